@@ -1,0 +1,21 @@
+# omote, the command line: one subcommand per cmd_*.c file.
+omote_src = files(
+	'omote.c',
+	'cli.c',
+	'cmd_analyze.c',
+	'cmd_synth.c',
+	'cmd_render.c',
+	'cmd_import.c',
+	'cmd_export.c',
+	'cmd_enroll.c',
+	'cmd_stream.c',
+	'cmd_view.c',
+	'cmd_record.c',
+	'cmd_replay.c',
+	'cmd_load.c',
+)
+
+omote_exe = executable('omote', omote_src,
+	dependencies: [config_dep, core_dep, proto_dep, lws_dep, png_dep,
+		       jpeg_dep, jansson_dep, m_dep],
+	install: true)

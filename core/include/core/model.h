@@ -1,0 +1,76 @@
+/*
+ * The expression model (thesis 4.1): standard neutral parameters of the 59
+ * points and the standard parameter change of each of the six expressions,
+ * all in head-frame parameters (a, b, c), with their spread.
+ *
+ * File (TSV): '#' comment lines, a header row, then 59 rows in index order:
+ *   index name a b c  anger_da anger_db anger_dc  disgust_da ... surprise_dc
+ * optionally followed by standard-deviation columns (see model.c).
+ */
+#ifndef OM_MODEL_H
+#define OM_MODEL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "core/landmarks.h"
+#include "core/log.h"
+
+#define OM_EXPR_COUNT 6
+
+/* The fixed order of every weight vector, file column and wire field. */
+enum om_expr {
+	OM_EXPR_ANGER,
+	OM_EXPR_DISGUST,
+	OM_EXPR_FEAR,
+	OM_EXPR_HAPPINESS,
+	OM_EXPR_SADNESS,
+	OM_EXPR_SURPRISE,
+};
+
+/* Accepted range of one weight (thesis 4.2.4 uses 0.25 .. 1.75). */
+#define OM_WEIGHT_MIN (-0.5)
+#define OM_WEIGHT_MAX 2.0
+
+/* "anger" ... "surprise", or NULL. */
+const char *om_expr_name(int k);
+
+/* Expression index of a name, or -ENOENT. */
+int om_expr_find(const char *name);
+
+/*
+ * Checks six weights: each finite and within [OM_WEIGHT_MIN, OM_WEIGHT_MAX].
+ * Returns 0 or -EINVAL with a message naming the first bad one.
+ */
+int om_weights_check(const double w[OM_EXPR_COUNT], const struct om_log *log);
+
+struct om_model {
+	double neutral[OM_LANDMARK_COUNT][3];		/* (a, b, c) */
+	double change[OM_EXPR_COUNT][OM_LANDMARK_COUNT][3];	/* (da, db, dc) */
+	bool has_sd;
+	double sd_neutral[OM_LANDMARK_COUNT][3];	/* across subjects */
+	double sd_change[OM_EXPR_COUNT][OM_LANDMARK_COUNT][3]; /* across subjects */
+};
+
+/*
+ * Parses a model file from memory. Wrong header, rows out of order, names
+ * that do not match the index, missing rows, non-numbers: -EINVAL with
+ * "source:line: field: what". *out is written only on success.
+ */
+int om_model_parse(const char *text, size_t len, const char *source,
+		   struct om_model *out, const struct om_log *log);
+
+int om_model_read_file(const char *path, struct om_model *out,
+		       const struct om_log *log);
+
+/*
+ * Formats a model file; `comment` (may be NULL, may be several lines)
+ * becomes '#' lines. *text is malloc'd and NUL-terminated.
+ */
+int om_model_format(const struct om_model *model, const char *comment,
+		    char **text, size_t *len);
+
+int om_model_write_file(const char *path, const struct om_model *model,
+			const char *comment, const struct om_log *log);
+
+#endif

@@ -1,0 +1,36 @@
+#!/bin/sh
+# Installs every Debian 12 package omote needs to build, test and run, then
+# configures the build directory. Idempotent; run as root (or with sudo).
+#   deploy/setup.sh [BUILDDIR]      (default: build)
+set -eu
+
+PKGS="build-essential pkg-config meson ninja-build clang valgrind
+libwebsockets-dev libprotobuf-c-dev protobuf-c-compiler
+libopenexr-dev liblapacke-dev libopenblas-dev liburing-dev
+libpng-dev libjpeg-dev libjansson-dev libssl-dev
+python3 python3-numpy python3-scipy python3-websockets python3-protobuf
+protobuf-compiler chromium haproxy curl"
+
+need=""
+for p in $PKGS; do
+	dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" ||
+		need="$need $p"
+done
+# Node.js may come from elsewhere (with npm bundled); Debian's npm then conflicts.
+command -v node >/dev/null 2>&1 || need="$need nodejs"
+command -v npm >/dev/null 2>&1 || need="$need npm"
+if [ -n "$need" ]; then
+	SUDO=""
+	[ "$(id -u)" -eq 0 ] || SUDO=sudo
+	echo "setup: installing:$need" >&2
+	$SUDO apt-get update -q
+	# shellcheck disable=SC2086
+	DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends $need
+fi
+
+top=$(cd "$(dirname "$0")/.." && pwd)
+build=${1:-build}
+cd "$top"
+if [ ! -f "$build/build.ninja" ]; then
+	meson setup "$build" --buildtype=debugoptimized
+fi

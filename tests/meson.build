@@ -1,0 +1,22 @@
+# Tests: unit (one executable per core module, core_dep only), integration
+# (the real omote-server on loopback), browser, fuzz; benchmarks.
+test_inc = include_directories('.')
+test_dep = declare_dependency(include_directories: test_inc,
+	dependencies: [config_dep])
+
+unit_tests = [
+	'scan',
+	'frame',
+]
+foreach name : unit_tests
+	test(name, executable('test_' + name, 'unit/test_' + name + '.c',
+			dependencies: [core_dep, test_dep]),
+		suite: 'unit', protocol: 'tap', timeout: 60)
+endforeach
+
+valgrind = find_program('valgrind', required: false)
+if valgrind.found()
+	add_test_setup('valgrind', exclude_suites: ['integration', 'browser'],
+		timeout_multiplier: 10,
+		exe_wrapper: [valgrind, '--leak-check=full', '--error-exitcode=3'])
+endif
