@@ -15,7 +15,19 @@ omote_src = files(
 	'cmd_load.c',
 )
 
+# shared helpers added by each group (one line each):
+# foundation
+omote_src += files()
+# warp
+omote_src += files()
+# data
+omote_src += files()
+# clients (network)
+omote_src += files()
+# export
+omote_src += files()
+
 omote_exe = executable('omote', omote_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, png_dep,
-		       jpeg_dep, jansson_dep, m_dep],
+		       jpeg_dep, jansson_dep, crypto_dep, m_dep],
 	install: true)

@@ -1,5 +1,6 @@
 # libomote-core: the method (scan, head frame, analysis, RBF warp) as a pure
-# library. Sources are listed by module; each module owns one om_<module>_*.
+# library. Each module owns one om_<module>_* prefix. Sources are grouped by
+# the work they belong to; each group edits only its own lines.
 core_src = files(
 	'log.c',
 	'scan.c',
@@ -7,13 +8,26 @@ core_src = files(
 	'expr.c',
 	'frame.c',
 )
+core_deps = [config_dep, m_dep, openexr_dep, lapacke_dep, blas_dep]
+
+# foundation: EXR, landmark and model files, analysis
+core_src += files()
+
+# warp: RBF, synthesis, rasterisation, grid mesh
+core_src += files()
+
+# data: mesh importers
+core_src += files()
+
+# export: glTF
+core_src += files()
 
 core_lib = static_library('omote-core', core_src,
 	include_directories: include_directories('include'),
-	dependencies: [config_dep, m_dep, openexr_dep, lapacke_dep, blas_dep],
+	dependencies: core_deps,
 	install: false)
 
 core_dep = declare_dependency(
 	link_with: core_lib,
 	include_directories: include_directories('include'),
-	dependencies: [m_dep])
+	dependencies: [m_dep, openexr_dep, lapacke_dep, blas_dep])

@@ -1,18 +1,37 @@
 # Tests: unit (one executable per core module, core_dep only), integration
 # (the real omote-server on loopback), browser, fuzz; benchmarks.
+# Each group of work edits only its own lines.
 test_inc = include_directories('.')
 test_dep = declare_dependency(include_directories: test_inc,
 	dependencies: [config_dep])
 
-unit_tests = [
-	'scan',
-	'frame',
-]
+unit_tests = ['scan', 'frame']
+# foundation
+unit_tests += []
+# warp
+unit_tests += []
+# data
+unit_tests += []
+# export
+unit_tests += []
+
 foreach name : unit_tests
 	test(name, executable('test_' + name, 'unit/test_' + name + '.c',
 			dependencies: [core_dep, test_dep]),
 		suite: 'unit', protocol: 'tap', timeout: 60)
 endforeach
+
+# foundation: other tests (CLI, data sets)
+
+# warp: other tests (cross-checks, benchmarks)
+
+# data: other tests
+
+# server: integration tests
+
+# clients: CLI, load and browser tests
+
+# export: other tests
 
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()
