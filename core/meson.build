@@ -14,7 +14,7 @@ core_deps = [config_dep, m_dep, openexr_dep, lapacke_dep, blas_dep]
 core_src += files()
 
 # warp: RBF, synthesis, rasterisation, grid mesh
-core_src += files()
+core_src += files('warp.c', 'raster.c', 'mesh.c')
 
 # data: mesh importers
 core_src += files()

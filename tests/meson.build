@@ -9,7 +9,7 @@ unit_tests = ['scan', 'frame']
 # foundation
 unit_tests += []
 # warp
-unit_tests += []
+unit_tests += ['warp', 'raster', 'mesh']
 # data
 unit_tests += []
 # export

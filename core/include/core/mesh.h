@@ -1,8 +1,9 @@
 /*
  * The scan's grid as a triangle mesh: one vertex per pixel with data, UVs on
- * the cylinder image, two triangles per grid quad whose four corners have
- * data, minus the triangles that straddle the mouth slit (so the mouth can
- * open). Shared by the server's mesh/basis modes and the glTF export.
+ * the cylinder image, up to two triangles per grid quad (each kept when its
+ * three corners have data), minus the triangles that straddle the mouth slit
+ * (so the mouth can open). Shared by the server's mesh/basis modes and the
+ * glTF export.
  */
 #ifndef OM_MESH_H
 #define OM_MESH_H
@@ -20,6 +21,8 @@ struct om_mesh {
 	float *uv;		/* vertex_count x 2: u = (c + .5)/cols, v = (r + .5)/rows */
 	size_t triangle_count;
 	uint32_t *index;	/* triangle_count x 3, counter-clockwise seen from outside */
+	size_t pixel_count;	/* cols * rows of the scan */
+	int32_t *vertex_of;	/* pixel -> vertex, or -1 (no data) */
 };
 
 /* Builds the grid mesh of a warp's scan (slit as in the warp). */
@@ -27,5 +30,17 @@ int om_mesh_create(const struct om_warp *warp, struct om_mesh **out,
 		   const struct om_log *log);
 
 void om_mesh_destroy(struct om_mesh *mesh);
+
+/* Mesh vertex of a pixel index r * cols + c, or -1 when it has no data. */
+long om_mesh_vertex_of_pixel(const struct om_mesh *mesh, size_t pixel);
+
+/*
+ * Mesh vertex of each region vertex of `warp` (the warp the mesh was built
+ * from): out[v] for v < om_warp_region_size(warp). Every region vertex has
+ * data, so every entry is a valid vertex id. Returns 0 or -EINVAL when the
+ * mesh does not belong to the warp.
+ */
+int om_mesh_region_vertices(const struct om_mesh *mesh,
+			    const struct om_warp *warp, uint32_t *out);
 
 #endif

@@ -29,7 +29,10 @@ struct om_warp_params {
 	double mu;		/* kernel exponent, default -1 */
 	bool slit;		/* mouth discontinuity, default true */
 	bool measured;		/* landmarks hold all 59 points: use as given */
-	double threshold_mm;	/* a vertex whose bound stays below it is fixed */
+	double threshold_mm;	/* a vertex whose bound stays below it is fixed;
+				   <= 0: every pixel with data is in the region */
+	double r_fixed;		/* > 0: every r_i is this (domain units), for
+				   cross-checks; 0: the rule of warp.c */
 };
 
 void om_warp_params_default(struct om_warp_params *params);
@@ -75,6 +78,27 @@ int om_warp_points(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
 		   double src[OM_LANDMARK_COUNT][3],
 		   double dst[OM_LANDMARK_COUNT][3], const struct om_log *log);
 
+/*
+ * The kernel width r_i of each point (domain units) and the RBF coefficients
+ * are internal; these expose them for tests and tools.
+ */
+void om_warp_radii(const struct om_warp *warp, double r[OM_LANDMARK_COUNT]);
+
+/* The (col, row) of each source point on the scan. */
+void om_warp_source_pixels(const struct om_warp *warp,
+			   double img[OM_LANDMARK_COUNT][2]);
+
+/*
+ * f(p) - p of eq. 4 for coefficients alpha (column-major 59 x 3, e.g. from
+ * om_synth_alpha) at the point with scan position img (col, row) and domain
+ * coordinates p; points across the slit from img are left out.
+ */
+void om_warp_eval(const struct om_warp *warp, const double *alpha,
+		  const double img[2], const double p[3], double out[3]);
+
+/* Region vertex of pixel index r * cols + c, or -1 when it cannot move. */
+long om_warp_region_index(const struct om_warp *warp, size_t pixel);
+
 /* Per-thread scratch and outputs of one frame. */
 struct om_synth;
 
@@ -87,6 +111,28 @@ void om_synth_destroy(struct om_synth *synth);
  */
 int om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		 const struct om_log *log);
+
+/* Which implementation computes Psi alpha. */
+enum om_kernel {
+	OM_KERNEL_AUTO,		/* AVX2+FMA when the CPU has them, else portable */
+	OM_KERNEL_PORTABLE,
+	OM_KERNEL_AVX2,
+};
+
+/* Selects the kernel; -ENOTSUP when AVX2 is asked for and missing. */
+int om_synth_set_kernel(struct om_synth *synth, enum om_kernel kernel);
+
+/* RBF coefficients of the last run: column-major 59 x 3, domain units. */
+const double *om_synth_alpha(const struct om_synth *synth);
+
+/*
+ * Evaluates eq. 4 directly (no Psi, no region) at every grid pixel with data
+ * for weights w: disp (rows * cols * 3, caller's) gets f(p) - p in domain
+ * coordinates, 0 where there is no data. The naive way, for checks, the
+ * --displacement output and the benchmark. Returns as om_synth_run.
+ */
+int om_synth_direct(struct om_synth *synth, const double w[OM_EXPR_COUNT],
+		    float *disp, const struct om_log *log);
 
 /* Displacements of the last run, region-size x 3, domain coordinates. */
 const float *om_synth_displacement(const struct om_synth *synth);

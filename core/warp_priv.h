@@ -1,0 +1,84 @@
+/*
+ * Internals shared by the warp (warp.c), its rasteriser (raster.c) and the
+ * grid mesh (mesh.c): the precomputed warp and the per-thread synth state.
+ * Not a public header: only the .c files of core/ include it.
+ */
+#ifndef OM_WARP_PRIV_H
+#define OM_WARP_PRIV_H
+
+#include <lapacke.h>
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "core/warp.h"
+
+#define WARP_N OM_LANDMARK_COUNT
+#define WARP_PANEL 16		/* rows of Psi per panel */
+#define SLIT_VERTS 6		/* 43, four lip midpoints, 44 */
+
+/*
+ * Flags of grid quad (c, r)-(c+1, r)-(c, r+1)-(c+1, r+1), indexed by its
+ * top-left pixel; c + 1 wraps around the cylinder. With corners a = (c, r),
+ * b = (c+1, r), d = (c, r+1), e = (c+1, r+1), triangle 1 is (a, e, b) and
+ * triangle 2 is (a, d, e), both counter-clockwise seen from outside. A
+ * triangle is usable when its three corners have data and none of its
+ * edges properly crosses the mouth slit.
+ */
+enum {
+	QUAD_TRI1 = 1,
+	QUAD_TRI2 = 2,
+};
+
+struct om_warp {
+	struct om_scan *scan;		/* own copy of the neutral scan */
+	struct om_warp_params params;
+	double s_c, s_r;		/* image-domain scales, mm per pixel */
+	double r0;			/* mean range of N, M_r, M_l, mm */
+
+	double src[WARP_N][3];		/* source points, domain coordinates */
+	double src_xyz[WARP_N][3];	/* the same as 3-D points, mm */
+	double src_img[WARP_N][2];	/* (col, row) on the scan */
+	double vec[OM_EXPR_COUNT][WARP_N][3];	/* 3-D move per unit weight */
+	double radius[WARP_N];		/* r_i, domain units */
+	bool across[WARP_N][WARP_N];	/* pair separated by the slit */
+
+	bool slit_on;
+	double slit[SLIT_VERTS][2];	/* polyline, (col, row) */
+	double slit_box[4];		/* its bounding box c0 r0 c1 r1 */
+
+	double lu[WARP_N * WARP_N];	/* dgetrf factors, column-major */
+	lapack_int ipiv[WARP_N];
+
+	size_t region_n, panels;	/* panels = ceil(region_n / 16) */
+	uint32_t *region;		/* region vertex -> pixel, ascending */
+	int32_t *region_of;		/* pixel -> region vertex, or -1 */
+	/* Psi in panels: element (vertex v, point i) at
+	 * psi[((v / 16) * WARP_N + i) * 16 + v % 16]; rows past region_n 0 */
+	float *psi;
+	uint8_t *quad;			/* rows * cols QUAD_* flags */
+};
+
+struct om_synth {
+	const struct om_warp *warp;
+	enum om_kernel kernel;
+	bool ran, xyz_valid;
+	double q[WARP_N][3];		/* targets of the last run, domain */
+	double alpha[WARP_N * 3];	/* column-major WARP_N x 3 */
+	float alpha_f[WARP_N * 3];	/* alpha[i][d] at i * 3 + d */
+	float *disp;			/* panels * 16 x 3 */
+	float *xyz;			/* region_n x 3 */
+
+	/* rasteriser scratch */
+	float *tgt;			/* region_n x 3: col, row, range */
+	uint8_t *moving;		/* region_n */
+	uint32_t *stamp;		/* rows * cols: quad seen in frame # */
+	uint32_t frame_no;
+	uint32_t *quads;		/* moving quads of this frame */
+	size_t quads_cap;
+};
+
+/* True when the segment p-q properly crosses the slit polyline. */
+bool om_warp_across(const struct om_warp *warp, const double p[2],
+		    const double q[2]);
+
+#endif
