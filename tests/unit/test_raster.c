@@ -1,2 +1,205 @@
+/*
+ * core/raster: the warped frame on the scan's grid. Weights 0 give the
+ * neutral scan back exactly; pixels that cannot move stay neutral; an opened
+ * mouth is filled with the dark recessed cavity; the surface lands where the
+ * warp sends the feature points; bad calls are refused.
+ */
 #include "config.h"
-int main(void) { return 0; }
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+
+#include "core/warp.h"
+#include "test.h"
+#include "unit/head_fixture.h"
+
+#define COLS 192
+#define ROWS 160
+
+static struct om_scan *scan, *out;
+static struct om_warp *warp;
+static struct om_synth *synth;
+
+static int
+frame(const double w[OM_EXPR_COUNT], int rect[4])
+{
+	int ret = om_synth_run(synth, w, NULL);
+
+	return ret < 0 ? ret : om_synth_frame(synth, out, rect);
+}
+
+static void
+zero_weights_give_neutral(void)
+{
+	const double w[OM_EXPR_COUNT] = { 0 };
+	int rect[4] = { -1, -1, -1, -1 };
+	size_t npx = (size_t)COLS * ROWS;
+	double worst = 0;
+
+	/* first dirty the output with another expression */
+	const double smile[OM_EXPR_COUNT] = { 0, 0, 0, 1, 0, 0 };
+
+	CHECK_INT_EQ(frame(smile, NULL), 0);
+	CHECK_INT_EQ(frame(w, rect), 0);
+	for (size_t px = 0; px < npx; px++)
+		worst = fmax(worst, fabs(out->range[px] - scan->range[px]));
+	CHECK(worst <= 1e-4);
+	CHECK(memcmp(out->rgb, scan->rgb, npx * 3 * sizeof(float)) == 0);
+	CHECK(rect[0] == rect[2]);
+	CHECK_NEAR(out->pitch, scan->pitch, 0);
+	CHECK_NEAR(out->top_y, scan->top_y, 0);
+}
+
+/* Pixels outside the changed rectangle, and outside the region, are the
+ * neutral scan's; the rectangle holds the mouth. */
+static void
+outside_is_neutral(void)
+{
+	const double w[OM_EXPR_COUNT] = { 0.5, 0, 0, 1.0, 0, 1.0 };
+	int rect[4];
+	double img[OM_LANDMARK_COUNT][2];
+	size_t bad = 0;
+
+	CHECK_INT_EQ(frame(w, rect), 0);
+	om_warp_source_pixels(warp, img);
+	CHECK(rect[0] < rect[2] && rect[1] < rect[3]);
+	CHECK(rect[0] <= img[OM_LM_MOUTH_CORNER_R][0] &&
+	      rect[2] > img[OM_LM_MOUTH_CORNER_L][0]);
+	CHECK(rect[1] <= img[OM_LM_SLIT_UPPER_40][1] &&
+	      rect[3] > img[OM_LM_SLIT_LOWER_40][1]);
+	for (int r = 0; r < ROWS; r++)
+		for (int c = 0; c < COLS; c++) {
+			size_t px = (size_t)r * COLS + c;
+			bool in = c >= rect[0] && c < rect[2] && r >= rect[1] &&
+				  r < rect[3];
+
+			if (in && om_warp_region_index(warp, px) >= 0)
+				continue;
+			bad += out->range[px] != scan->range[px] ||
+			       memcmp(out->rgb + px * 3, scan->rgb + px * 3,
+				      3 * sizeof(float)) != 0;
+		}
+	CHECK_INT_EQ(bad, 0);
+}
+
+/* Surprise drops the lower lip by 8 mm: between the lips, the cavity. */
+static void
+opened_mouth_is_a_cavity(void)
+{
+	const double w[OM_EXPR_COUNT] = { 0, 0, 0, 0, 0, 1.0 };
+	double img[OM_LANDMARK_COUNT][2];
+	int c, r, dark = 0, total = 0;
+
+	CHECK_INT_EQ(frame(w, NULL), 0);
+	om_warp_source_pixels(warp, img);
+	c = (int)round((img[OM_LM_SLIT_UPPER_40][0] +
+			img[OM_LM_SLIT_UPPER_60][0]) / 2);
+	/* rows 1 .. 12 mm below the upper lip's edge */
+	for (r = (int)img[OM_LM_SLIT_LOWER_40][1];
+	     r <= img[OM_LM_SLIT_LOWER_40][1] + 12.0 / scan->pitch; r++) {
+		size_t px = (size_t)r * COLS + c;
+
+		total++;
+		if (out->rgb[px * 3] < 0.1f && out->rgb[px * 3 + 1] < 0.1f) {
+			dark++;
+			CHECK_NEAR(out->range[px], scan->range[px] - 6.0, 1e-4);
+		}
+	}
+	printf("# %d of %d pixels below the upper lip are cavity\n", dark,
+	       total);
+	CHECK(dark >= 2);
+	CHECK(dark < total);	/* the lower lip is further down */
+}
+
+/* The frame's surface passes near each moved feature point's target. */
+static void
+surface_follows_points(void)
+{
+	const double w[OM_EXPR_COUNT] = { 0, 0, 0, 1.0, 0, 0 };
+	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3];
+	double s_c, s_r, worst = 0;
+
+	CHECK_INT_EQ(frame(w, NULL), 0);
+	CHECK_INT_EQ(om_warp_points(warp, w, src, dst, NULL), 0);
+	om_warp_scales(warp, &s_c, &s_r);
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
+		double c = dst[i][0] / s_c, r = dst[i][1] / s_r, rho;
+
+		/* the slit's points sit on the edge of the opening, where
+		 * the bilinear sample mixes lip and cavity */
+		if ((i >= OM_LM_MOUTH_CORNER_R && i <= OM_LM_SLIT_LOWER_80) ||
+		    om_scan_range_at(out, c, r, &rho) < 0)
+			continue;
+		worst = fmax(worst, fabs(rho - dst[i][2]));
+	}
+	printf("# max |range of frame at q_i - q_i's range| = %.3g mm\n", worst);
+	CHECK(worst < 0.5);
+}
+
+static void
+xyz_displacements(void)
+{
+	const double w[OM_EXPR_COUNT] = { 0, 0, 0, 1.0, 0, 0.5 };
+	const float *d, *x;
+	double dmax = 0, xmax = 0;
+
+	CHECK_INT_EQ(om_synth_run(synth, w, NULL), 0);
+	d = om_synth_displacement(synth);
+	x = om_synth_displacement_xyz(synth);
+	for (size_t v = 0; v < om_warp_region_size(warp); v++) {
+		const float *a = d + v * 3, *b = x + v * 3;
+
+		dmax = fmax(dmax, sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]));
+		xmax = fmax(xmax, sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]));
+	}
+	printf("# largest move %.3g mm (image domain), %.3g mm (3-D)\n", dmax,
+	       xmax);
+	CHECK(xmax > 0.7 * dmax && xmax < 1.3 * dmax);
+	CHECK(om_synth_displacement_xyz(synth) == x);
+}
+
+static void
+bad_calls_refused(void)
+{
+	struct om_scan *small;
+	struct om_synth *fresh;
+	const double w[OM_EXPR_COUNT] = { 0 };
+
+	CHECK_INT_EQ(om_synth_create(warp, &fresh), 0);
+	CHECK_INT_EQ(om_synth_frame(fresh, out, NULL), -EINVAL); /* no run */
+	CHECK_INT_EQ(om_synth_run(fresh, w, NULL), 0);
+	CHECK_INT_EQ(om_scan_create(COLS, ROWS - 1, &small), 0);
+	CHECK_INT_EQ(om_synth_frame(fresh, small, NULL), -EINVAL);
+	om_scan_destroy(small);
+	om_synth_destroy(fresh);
+}
+
+int
+main(void)
+{
+	struct om_landmarks lm;
+	struct om_model model;
+	struct om_warp_params params;
+
+	scan = head_scan(COLS, ROWS);
+	if (!scan || om_scan_create(COLS, ROWS, &out) < 0)
+		return 1;
+	head_landmarks(scan, &lm, false);
+	head_model(scan, &model);
+	om_warp_params_default(&params);
+	if (om_warp_create(scan, &lm, &model, &params, &warp, NULL) < 0 ||
+	    om_synth_create(warp, &synth) < 0)
+		return 1;
+	RUN(zero_weights_give_neutral);
+	RUN(outside_is_neutral);
+	RUN(opened_mouth_is_a_cavity);
+	RUN(surface_follows_points);
+	RUN(xyz_displacements);
+	RUN(bad_calls_refused);
+	om_synth_destroy(synth);
+	om_warp_destroy(warp);
+	om_scan_destroy(out);
+	om_scan_destroy(scan);
+	return test_done();
+}
