@@ -22,6 +22,24 @@ static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
 /* A triangle larger than this (pixels) is a vertex gone astray, not skin. */
 #define MAX_TRI_SPAN 256.0
 
+/* floor and ceil of values well inside int range; libm's are calls on
+ * x86-64 without SSE4.1, and these run several times per triangle. */
+static inline int
+ifloor(double x)
+{
+	int i = (int)x;
+
+	return i - (x < i);
+}
+
+static inline int
+iceil(double x)
+{
+	int i = (int)x;
+
+	return i + (x > i);
+}
+
 struct vtx {
 	double c, r, rho;
 	const float *rgb;
@@ -44,33 +62,79 @@ box_add(struct box *b, int c, int r)
 		b->r1 = r;
 }
 
-/* Where each region vertex lands this frame, and whether it moved at all. */
+/*
+ * Where each region vertex lands this frame and how it is drawn. A vertex
+ * that moves less than the region threshold is drawn where it was, like the
+ * vertices outside the region, so the frame is exactly the neutral scan
+ * wherever nothing visible happens. Most of the region is the kernels' far
+ * field, moving a fraction of a pixel; rasterising its triangles would cost
+ * more than the rest of a frame, and for a smooth sub-pixel move the
+ * rasteriser's answer is a resampling anyway. So a vertex that moves less
+ * than SMALL_PX in column and row gets the first-order range
+ * range(p) + d_range - grad . d and keeps its colour; one that moves less
+ * than NEAR_PX (= WARP_NEAR_PX, the reach of om_warp.interior) with all its
+ * neighbours on the same side of the slit is resampled backwards, range and
+ * colour bilinear at p - d, taking d(p - d) as d(p): off by |grad d| |d|,
+ * a tenth of a pixel where the field bends most outside the lips, which
+ * move further and are rasterised. Larger moves are cleared for
+ * rasterising.
+ */
+#define SMALL_PX 0.25
+#define NEAR_PX WARP_NEAR_PX
+
+/* Bilinear range and colour of the neutral scan at (c, r), inside it. */
 static void
-place_vertices(struct om_synth *synth)
+sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
+{
+	int cols = scan->cols, c0 = ifloor(c), r0 = ifloor(r), c1;
+	double fc = c - c0, fr = r - r0;
+	double w[4] = { (1 - fc) * (1 - fr), fc * (1 - fr), (1 - fc) * fr,
+			fc * fr };
+	size_t px[4];
+	double acc[4] = { 0, 0, 0, 0 };
+
+	c0 = c0 < 0 ? c0 + cols : c0 >= cols ? c0 - cols : c0;
+	c1 = c0 + 1 == cols ? 0 : c0 + 1;
+	px[0] = (size_t)r0 * cols + c0;
+	px[1] = (size_t)r0 * cols + c1;
+	px[2] = px[0] + cols;
+	px[3] = px[1] + cols;
+	for (int k = 0; k < 4; k++) {
+		acc[0] += w[k] * scan->range[px[k]];
+		for (int d = 0; d < 3; d++)
+			acc[d + 1] += w[k] * scan->rgb[px[k] * 3 + d];
+	}
+	*rho = (float)acc[0];
+	for (int d = 0; d < 3; d++)
+		rgb[d] = (float)acc[d + 1];
+}
+
+static void
+place_vertices(struct om_synth *synth, struct om_scan *out,
+	       struct box *touched)
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
-	/* A vertex that moves less than the region threshold is drawn where
-	 * it was, like the vertices outside the region, so that the frame is
-	 * exactly the neutral scan wherever nothing visible happens. */
 	double eps = warp->params.threshold_mm > 0 ? warp->params.threshold_mm
 						   : 0.0;
+	bool image = warp->params.domain == OM_DOMAIN_IMAGE;
+	double inv_c = 1.0 / warp->s_c, inv_r = 1.0 / warp->s_r;
 
 	for (size_t v = 0; v < warp->region_n; v++) {
 		size_t px = warp->region[v];
 		const float *d = synth->disp + v * 3;
-		double c = (double)(px % scan->cols), r = (double)(px / scan->cols);
-		double rho = scan->range[px];
+		int ic = warp->region_cr[v * 2], ir = warp->region_cr[v * 2 + 1];
+		double c = ic, r = ir, rho = scan->range[px], dc, dr, drho;
 		float *t = synth->tgt + v * 3;
 
-		synth->moving[v] = sqrt((double)d[0] * d[0] + (double)d[1] * d[1] +
-					(double)d[2] * d[2]) > eps;
-		if (!synth->moving[v])
+		if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > eps * eps)) {
+			synth->moving[v] = MOVE_NONE;
 			continue;
-		if (warp->params.domain == OM_DOMAIN_IMAGE) {
-			t[0] = (float)(c + d[0] / warp->s_c);
-			t[1] = (float)(r + d[1] / warp->s_r);
-			t[2] = (float)(rho + d[2]);
+		}
+		if (image) {
+			dc = d[0] * inv_c;
+			dr = d[1] * inv_r;
+			drho = d[2];
 		} else {
 			double x[3], tc, tr, trho;
 
@@ -79,9 +143,29 @@ place_vertices(struct om_synth *synth)
 				x[k] += d[k];
 			om_scan_cylinder(scan, x, &tc, &tr, &trho);
 			tc += scan->cols * round((c - tc) / scan->cols);
-			t[0] = (float)tc;
-			t[1] = (float)tr;
-			t[2] = (float)trho;
+			dc = tc - c;
+			dr = tr - r;
+			drho = trho - rho;
+		}
+		t[0] = (float)(c + dc);
+		t[1] = (float)(r + dr);
+		t[2] = (float)(rho + drho);
+		box_add(touched, ic, ir);
+		if (fabs(dc) <= SMALL_PX && fabs(dr) <= SMALL_PX) {
+			synth->moving[v] = MOVE_SMALL;
+			out->range[px] = (float)(rho + drho -
+						 warp->grad[v * 2] * dc -
+						 warp->grad[v * 2 + 1] * dr);
+		} else if (fabs(dc) < NEAR_PX && fabs(dr) < NEAR_PX &&
+			   warp->interior[v]) {
+			float s;
+
+			synth->moving[v] = MOVE_NEAR;
+			sample(scan, c - dc, r - dr, &s, out->rgb + px * 3);
+			out->range[px] = (float)(s + drho);
+		} else {
+			synth->moving[v] = MOVE_LARGE;
+			out->range[px] = 0.0f;
 		}
 	}
 }
@@ -102,7 +186,7 @@ push_quad(struct om_synth *synth, size_t *n, uint32_t q)
 	return 0;
 }
 
-/* The quads (by top-left pixel) that have a moving corner, each once. */
+/* The quads (by top-left pixel) that have a corner moving far, each once. */
 static int
 collect_quads(struct om_synth *synth, size_t *count)
 {
@@ -118,20 +202,22 @@ collect_quads(struct om_synth *synth, size_t *count)
 	for (size_t v = 0; v < warp->region_n; v++) {
 		int c, r;
 
-		if (!synth->moving[v])
+		if (synth->moving[v] != MOVE_LARGE)
 			continue;
-		c = (int)(warp->region[v] % cols);
-		r = (int)(warp->region[v] / cols);
+		c = warp->region_cr[v * 2];
+		r = warp->region_cr[v * 2 + 1];
 		for (int dr = -1; dr <= 0; dr++)
 			for (int dc = -1; dc <= 0; dc++) {
-				int qr = r + dr, qc = (c + dc + cols) % cols;
+				int qr = r + dr, qc = c + dc < 0 ? cols - 1 : c + dc;
 				size_t q = (size_t)qr * cols + qc;
 
 				if (qr < 0 || qr + 1 >= rows || !warp->quad[q] ||
 				    synth->stamp[q] == synth->frame_no)
 					continue;
 				synth->stamp[q] = synth->frame_no;
-				if (push_quad(synth, &n, (uint32_t)q) < 0)
+				/* packed column | row << 16 (both < 8192) */
+				if (push_quad(synth, &n,
+					      (uint32_t)qc | (uint32_t)qr << 16) < 0)
 					return -ENOMEM;
 			}
 	}
@@ -140,7 +226,7 @@ collect_quads(struct om_synth *synth, size_t *count)
 }
 
 /* Corner at pixel (col mod cols, r) whose unwrapped column is `col`. */
-static void
+static inline void
 corner(const struct om_synth *synth, int col, int r, struct vtx *out)
 {
 	const struct om_warp *warp = synth->warp;
@@ -150,7 +236,7 @@ corner(const struct om_synth *synth, int col, int r, struct vtx *out)
 	int32_t v = warp->region_of[px];
 
 	out->rgb = scan->rgb + px * 3;
-	if (v >= 0 && synth->moving[v]) {
+	if (v >= 0 && synth->moving[v] != MOVE_NONE) {
 		const float *t = synth->tgt + (size_t)v * 3;
 
 		out->c = t[0] + (col - c);
@@ -163,45 +249,74 @@ corner(const struct om_synth *synth, int col, int r, struct vtx *out)
 	}
 }
 
-static double
-edge(const struct vtx *a, const struct vtx *b, double c, double r)
+static inline double
+min3(double a, double b, double c)
 {
-	return (b->c - a->c) * (r - a->r) - (b->r - a->r) * (c - a->c);
+	double m = a < b ? a : b;
+
+	return m < c ? m : c;
 }
 
-/* Draws one triangle into out: a grid pixel inside it (edges included)
- * takes the interpolated range and colour when that is outermost. */
-static void
+static inline double
+max3(double a, double b, double c)
+{
+	double m = a > b ? a : b;
+
+	return m > c ? m : c;
+}
+
+/*
+ * Draws one triangle into out: a grid pixel inside it (edges included)
+ * takes the interpolated range and colour when that is outermost. The
+ * barycentric weights are affine in (c, r): set up once per triangle.
+ */
+static inline void
 draw(struct om_scan *out, const struct vtx *v0, const struct vtx *v1,
      const struct vtx *v2, struct box *touched)
 {
+	const struct vtx *v[3] = { v0, v1, v2 };
 	int cols = out->cols, rows = out->rows;
-	double area = edge(v0, v1, v2->c, v2->r);
-	double cmin = fmin(v0->c, fmin(v1->c, v2->c));
-	double cmax = fmax(v0->c, fmax(v1->c, v2->c));
-	double rmin = fmin(v0->r, fmin(v1->r, v2->r));
-	double rmax = fmax(v0->r, fmax(v1->r, v2->r));
+	double area = (v1->c - v0->c) * (v2->r - v0->r) -
+		      (v1->r - v0->r) * (v2->c - v0->c);
+	double cmin = min3(v0->c, v1->c, v2->c), cmax = max3(v0->c, v1->c, v2->c);
+	double rmin = min3(v0->r, v1->r, v2->r), rmax = max3(v0->r, v1->r, v2->r);
 	const double tol = 1e-9;
+	double ea[3], eb[3], ec[3], inv;
 	int c0, c1, r0, r1;
 
 	if (fabs(area) < 1e-12 || cmax - cmin > MAX_TRI_SPAN ||
 	    rmax - rmin > MAX_TRI_SPAN)
 		return;
-	c0 = (int)ceil(cmin - tol);
-	c1 = (int)floor(cmax + tol);
-	r0 = (int)fmax(ceil(rmin - tol), 0.0);
-	r1 = (int)fmin(floor(rmax + tol), rows - 1.0);
+	c0 = iceil(cmin - tol);
+	c1 = ifloor(cmax + tol);
+	r0 = iceil(rmin - tol);
+	r1 = ifloor(rmax + tol);
+	r0 = r0 < 0 ? 0 : r0;
+	r1 = r1 > rows - 1 ? rows - 1 : r1;
+	if (c0 > c1 || r0 > r1)
+		return;		/* covers no grid point */
+	inv = 1.0 / area;
+	/* w_k(c, r) = ea c + eb r + ec: the edge opposite vertex k over area */
+	for (int k = 0; k < 3; k++) {
+		const struct vtx *a = v[(k + 1) % 3], *b = v[(k + 2) % 3];
+
+		ea[k] = -(b->r - a->r) * inv;
+		eb[k] = (b->c - a->c) * inv;
+		ec[k] = ((b->r - a->r) * a->c - (b->c - a->c) * a->r) * inv;
+	}
 	for (int r = r0; r <= r1; r++)
 		for (int c = c0; c <= c1; c++) {
-			double w0 = edge(v1, v2, c, r) / area;
-			double w1 = edge(v2, v0, c, r) / area;
-			double w2 = edge(v0, v1, c, r) / area;
-			int cc = ((c % cols) + cols) % cols;
-			size_t px = (size_t)r * cols + cc;
+			double w0 = ea[0] * c + eb[0] * r + ec[0];
+			double w1 = ea[1] * c + eb[1] * r + ec[1];
+			double w2 = ea[2] * c + eb[2] * r + ec[2];
+			int cc;
+			size_t px;
 			float rho;
 
 			if (w0 < -tol || w1 < -tol || w2 < -tol)
 				continue;
+			cc = c < 0 ? c + cols : c >= cols ? c - cols : c;
+			px = (size_t)r * cols + cc;
 			rho = (float)(w0 * v0->rho + w1 * v1->rho + w2 * v2->rho);
 			if (!(rho > out->range[px]))
 				continue;
@@ -266,9 +381,9 @@ fill_holes(const struct om_synth *synth, struct om_scan *out,
 	mouth_polygon(synth, poly);
 	for (size_t v = 0; v < warp->region_n; v++) {
 		size_t px = warp->region[v];
-		int c = (int)(px % scan->cols), r = (int)(px / scan->cols);
+		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
-		if (!synth->moving[v] || out->range[px] > 0)
+		if (synth->moving[v] != MOVE_LARGE || out->range[px] > 0)
 			continue;
 		if (warp->slit_on && inside(poly, c, r)) {
 			out->range[px] = scan->range[px] - CAVITY_RECESS_MM;
@@ -282,30 +397,19 @@ fill_holes(const struct om_synth *synth, struct om_scan *out,
 	}
 }
 
-/* The bounding box of the pixels in `b` that differ from the neutral. */
+/* The rectangle of every pixel written this frame ([c0, r0, c1, r1)):
+ * outside it the frame is the neutral scan. */
 static void
-changed_rect(const struct om_scan *scan, const struct om_scan *out,
-	     const struct box *b, int rect[4])
+changed_rect(const struct box *b, int rect[4])
 {
-	struct box d = { scan->cols, scan->rows, -1, -1 };
-
-	for (int r = b->r0; r <= b->r1; r++)
-		for (int c = b->c0; c <= b->c1; c++) {
-			size_t px = (size_t)r * scan->cols + c;
-
-			if (out->range[px] != scan->range[px] ||
-			    memcmp(out->rgb + px * 3, scan->rgb + px * 3,
-				   3 * sizeof(float)) != 0)
-				box_add(&d, c, r);
-		}
-	if (d.c0 > d.c1) {
+	if (b->c0 > b->c1) {
 		rect[0] = rect[1] = rect[2] = rect[3] = 0;
 		return;
 	}
-	rect[0] = d.c0;
-	rect[1] = d.r0;
-	rect[2] = d.c1 + 1;
-	rect[3] = d.r1 + 1;
+	rect[0] = b->c0;
+	rect[1] = b->r0;
+	rect[2] = b->c1 + 1;
+	rect[3] = b->r1 + 1;
 }
 
 int
@@ -325,20 +429,18 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	memcpy(out->range, scan->range, npx * sizeof(*out->range));
 	memcpy(out->rgb, scan->rgb, npx * 3 * sizeof(*out->rgb));
 
-	place_vertices(synth);
+	/* A far-moving vertex's own pixel is redrawn from the triangles;
+	 * every other pixel starts as the neutral surface (or its first-order
+	 * update), which a moving triangle replaces only where it lies
+	 * outside it. */
+	place_vertices(synth, out, &touched);
 	ret = collect_quads(synth, &nq);
 	if (ret < 0)
 		return ret;
-	/* A moving vertex's own pixel is redrawn from the triangles; every
-	 * other pixel starts as the neutral surface, which a moving triangle
-	 * replaces only where it lies outside it. */
-	for (size_t v = 0; v < warp->region_n; v++)
-		if (synth->moving[v])
-			out->range[warp->region[v]] = 0.0f;
 	for (size_t k = 0; k < nq; k++) {
-		int c = (int)(synth->quads[k] % cols);
-		int r = (int)(synth->quads[k] / cols);
-		uint8_t f = warp->quad[synth->quads[k]];
+		int c = (int)(synth->quads[k] & 0xffff);
+		int r = (int)(synth->quads[k] >> 16);
+		uint8_t f = warp->quad[(size_t)r * cols + c];
 		struct vtx a, b, d, e;
 
 		corner(synth, c, r, &a);
@@ -352,6 +454,6 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	}
 	fill_holes(synth, out, &touched);
 	if (rect)
-		changed_rect(scan, out, &touched, rect);
+		changed_rect(&touched, rect);
 	return 0;
 }

@@ -507,6 +507,8 @@ region_add(struct om_warp *warp, size_t px, const double *row, size_t stride)
 
 	warp->region[v] = (uint32_t)px;
 	warp->region_of[px] = (int32_t)v;
+	warp->region_cr[v * 2] = (uint16_t)(px % warp->scan->cols);
+	warp->region_cr[v * 2 + 1] = (uint16_t)(px / warp->scan->cols);
 	for (int j = 0; j < N; j++)
 		blk[j * P + v % P] = (float)row[j * stride];
 }
@@ -527,14 +529,16 @@ build_region(struct om_warp *warp)
 		ndata += om_range_valid(scan->range[px]);
 	warp->region_of = malloc(npx * sizeof(*warp->region_of));
 	warp->region = malloc((ndata ? ndata : 1) * sizeof(*warp->region));
+	warp->region_cr = malloc((ndata ? ndata : 1) * 2 *
+				 sizeof(*warp->region_cr));
 	warp->psi = aligned_alloc(64, ((ndata + P - 1) / P + 1) * N * P *
 					      sizeof(float));
 	lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin));
 	rows = malloc(BATCH * N * sizeof(*rows));
 	prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
 	ret = -ENOMEM;
-	if (!warp->region_of || !warp->region || !warp->psi || !lin || !rows ||
-	    !prod)
+	if (!warp->region_of || !warp->region || !warp->region_cr ||
+	    !warp->psi || !lin || !rows || !prod)
 		goto err;
 	memset(warp->region_of, 0xff, npx * sizeof(*warp->region_of));
 	memset(warp->psi, 0, ((ndata + P - 1) / P + 1) * N * P * sizeof(float));
@@ -637,6 +641,63 @@ build_quads(struct om_warp *warp)
 	return 0;
 }
 
+/* Range gradient at each region vertex, central where both neighbours
+ * have data on the same side of the slit, else one-sided, else 0. */
+static int
+build_grad(struct om_warp *warp)
+{
+	const struct om_scan *scan = warp->scan;
+	int cols = scan->cols, rows = scan->rows;
+
+	warp->grad = calloc((warp->region_n ? warp->region_n : 1) * 2,
+			    sizeof(*warp->grad));
+	warp->interior = calloc(warp->region_n ? warp->region_n : 1, 1);
+	if (!warp->grad || !warp->interior)
+		return -ENOMEM;
+	for (size_t v = 0; v < warp->region_n; v++) {
+		size_t px = warp->region[v];
+		int c = (int)(px % cols), r = (int)(px / cols);
+		double me[2] = { c, r };
+		bool inner = r >= WARP_NEAR_PX && r + WARP_NEAR_PX < rows;
+
+		for (int dr = -WARP_NEAR_PX; dr <= WARP_NEAR_PX && inner; dr++)
+			for (int dc = -WARP_NEAR_PX; dc <= WARP_NEAR_PX && inner;
+			     dc++) {
+				double nb[2] = { c + dc, r + dr };
+				int nc = (c + dc + cols) % cols;
+
+				inner = om_range_valid(
+						scan->range[(size_t)(r + dr) * cols + nc]) &&
+					!om_warp_across(warp, me, nb);
+			}
+		warp->interior[v] = inner;
+
+		for (int axis = 0; axis < 2; axis++) {
+			double val[2], g = 0;
+			bool ok[2];
+
+			for (int s = 0; s < 2; s++) {
+				int nc = axis ? c : (c + (s ? 1 : -1) + cols) % cols;
+				int nr = axis ? r + (s ? 1 : -1) : r;
+				double nb[2] = { axis ? c : c + (s ? 1 : -1), nr };
+
+				ok[s] = nr >= 0 && nr < rows &&
+					om_range_valid(scan->range[(size_t)nr * cols + nc]) &&
+					!om_warp_across(warp, me, nb);
+				val[s] = ok[s] ? scan->range[(size_t)nr * cols + nc] : 0;
+			}
+			if (ok[0] && ok[1])
+				g = (val[1] - val[0]) / 2;
+			else if (ok[1])
+				g = val[1] - scan->range[px];
+			else if (ok[0])
+				g = scan->range[px] - val[0];
+			warp->grad[v * 2 + axis] = (float)g;
+		}
+	}
+	return 0;
+}
+
 int
 om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	       const struct om_model *model,
@@ -675,6 +736,9 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	ret = build_quads(warp);
 	if (ret < 0)
 		goto err;
+	ret = build_grad(warp);
+	if (ret < 0)
+		goto err;
 	*out = warp;
 	return 0;
 err:
@@ -690,8 +754,11 @@ om_warp_destroy(struct om_warp *warp)
 	om_scan_destroy(warp->scan);
 	free(warp->region);
 	free(warp->region_of);
+	free(warp->region_cr);
 	free(warp->psi);
 	free(warp->quad);
+	free(warp->grad);
+	free(warp->interior);
 	free(warp);
 }
 

@@ -15,6 +15,7 @@
 #define WARP_N OM_LANDMARK_COUNT
 #define WARP_PANEL 16		/* rows of Psi per panel */
 #define SLIT_VERTS 6		/* 43, four lip midpoints, 44 */
+#define WARP_NEAR_PX 2		/* backward resampling's reach, pixels */
 
 /*
  * Flags of grid quad (c, r)-(c+1, r)-(c, r+1)-(c+1, r+1), indexed by its
@@ -52,10 +53,24 @@ struct om_warp {
 	size_t region_n, panels;	/* panels = ceil(region_n / 16) */
 	uint32_t *region;		/* region vertex -> pixel, ascending */
 	int32_t *region_of;		/* pixel -> region vertex, or -1 */
+	uint16_t *region_cr;		/* region_n x 2: column, row */
 	/* Psi in panels: element (vertex v, point i) at
 	 * psi[((v / 16) * WARP_N + i) * 16 + v % 16]; rows past region_n 0 */
 	float *psi;
 	uint8_t *quad;			/* rows * cols QUAD_* flags */
+	float *grad;			/* region_n x 2: d range / d col, / d row
+					   (mm per pixel; not across the slit) */
+	uint8_t *interior;		/* region_n: its neighbours up to
+					   WARP_NEAR_PX away have data, none
+					   across the slit */
+};
+
+/* How a region vertex moves in one frame (om_synth.moving). */
+enum {
+	MOVE_NONE,	/* under the threshold: drawn where it was */
+	MOVE_SMALL,	/* under a quarter pixel: first-order range */
+	MOVE_NEAR,	/* under a pixel, smooth field: resampled backwards */
+	MOVE_LARGE,	/* rasterised as triangles */
 };
 
 struct om_synth {
@@ -70,7 +85,7 @@ struct om_synth {
 
 	/* rasteriser scratch */
 	float *tgt;			/* region_n x 3: col, row, range */
-	uint8_t *moving;		/* region_n */
+	uint8_t *moving;		/* region_n MOVE_* */
 	uint32_t *stamp;		/* rows * cols: quad seen in frame # */
 	uint32_t frame_no;
 	uint32_t *quads;		/* moving quads of this frame */

@@ -24,6 +24,9 @@ endforeach
 # foundation: other tests (CLI, data sets)
 
 # warp: other tests (cross-checks, benchmarks)
+benchmark('warp', executable('bench_warp', 'bench_warp.c',
+		dependencies: [core_dep, test_dep]),
+	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
 

@@ -147,8 +147,10 @@ const float *om_synth_displacement_xyz(struct om_synth *synth);
  * Rasterises the warped grid of the last run into `out`, a scan of the same
  * size (range and colour overwritten; pixels outside the region copied from
  * the neutral scan; the opened mouth filled with a dark recessed cavity).
- * If rect is not NULL it receives the bounding box [c0, r0, c1, r1) of the
- * pixels that differ from the neutral scan (empty: c0 == c1).
+ * If rect is not NULL it receives a rectangle [c0, r0, c1, r1) outside which
+ * every pixel equals the neutral scan: the bounding box of the pixels this
+ * frame rewrote (empty, c0 == c1, when nothing moved). Returns 0, -EINVAL
+ * (no run yet, or `out` not the scan's size) or -ENOMEM.
  */
 int om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4]);
 
