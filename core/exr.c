@@ -127,12 +127,49 @@ type_name(exr_pixel_type_t t)
 	}
 }
 
-/* One channel to decode: where its samples go, as the file's own type. */
+/*
+ * One channel to decode or encode, in the file's own type: cols * rows
+ * samples, row-major. Decoding writes through `data`.
+ */
 struct plane {
 	const char *name;
 	exr_pixel_type_t type;
-	uint8_t *data;		/* cols * rows samples, row-major */
+	const uint8_t *data;
 };
+
+/*
+ * Points the pipeline's channels at the planes for the chunk at (x0, y0)
+ * (relative to the data window); channels without a plane are skipped.
+ */
+static void
+point_channels(exr_coding_channel_info_t *chs, int nch,
+	       const struct plane *planes, int np, int cols, int x0, int y0,
+	       bool decoding)
+{
+	for (int i = 0; i < nch; i++) {
+		exr_coding_channel_info_t *ch = &chs[i];
+
+		if (decoding)
+			ch->decode_to_ptr = NULL;
+		for (int k = 0; k < np; k++) {
+			int bpe = planes[k].type == EXR_PIXEL_HALF ? 2 : 4;
+			const uint8_t *p = planes[k].data +
+				((size_t)y0 * (size_t)cols + (size_t)x0) *
+				(size_t)bpe;
+
+			if (strcmp(ch->channel_name, planes[k].name))
+				continue;
+			ch->user_data_type = (uint16_t)planes[k].type;
+			ch->user_bytes_per_element = (int16_t)bpe;
+			ch->user_pixel_stride = bpe;
+			ch->user_line_stride = bpe * cols;
+			if (decoding)
+				ch->decode_to_ptr = (uint8_t *)p;
+			else
+				ch->encode_from_ptr = p;
+		}
+	}
+}
 
 /*
  * Decodes one chunk (a block of scanlines or one tile) into the planes.
@@ -149,24 +186,8 @@ decode_chunk(exr_const_context_t ctx, exr_decode_pipeline_t *dec,
 			    exr_decoding_initialize(ctx, 0, ci, dec);
 	if (rv != EXR_ERR_SUCCESS)
 		return rv;
-	for (int i = 0; i < dec->channel_count; i++) {
-		exr_coding_channel_info_t *ch = &dec->channels[i];
-
-		ch->decode_to_ptr = NULL;	/* channels we do not want */
-		for (int k = 0; k < nplanes; k++) {
-			int bpe = planes[k].type == EXR_PIXEL_HALF ? 2 : 4;
-
-			if (strcmp(ch->channel_name, planes[k].name))
-				continue;
-			ch->user_data_type = (uint16_t)planes[k].type;
-			ch->user_bytes_per_element = (int16_t)bpe;
-			ch->user_pixel_stride = bpe;
-			ch->user_line_stride = bpe * cols;
-			ch->decode_to_ptr = planes[k].data +
-				((size_t)y0 * (size_t)cols + (size_t)x0) *
-				(size_t)bpe;
-		}
-	}
+	point_channels(dec->channels, dec->channel_count, planes, nplanes, cols,
+		       x0, y0, true);
 	if (!*initialised) {
 		rv = exr_decoding_choose_default_routines(ctx, 0, dec);
 		if (rv != EXR_ERR_SUCCESS)
@@ -389,10 +410,10 @@ om_exr_decode(const void *buf, size_t len, const char *source,
 		goto err;
 	}
 	planes[0] = (struct plane){ "Z", EXR_PIXEL_FLOAT,
-				    (uint8_t *)scan->range };
+				    (const uint8_t *)scan->range };
 	for (int k = 0; k < 3; k++)
 		planes[1 + k] = (struct plane){ names[1 + k], EXR_PIXEL_HALF,
-						(uint8_t *)(half_rgb + k * n) };
+						(const uint8_t *)(half_rgb + k * n) };
 	ret = decode_pixels(ctx, storage, &dw, (int)w, (int)h, planes, 4,
 			    source, &io, log);
 	if (ret < 0)
@@ -413,13 +434,6 @@ err:
 	return ret;
 }
 
-/* One channel to encode, already in the file's type. */
-struct out_plane {
-	const char *name;
-	exr_pixel_type_t type;
-	const uint8_t *data;	/* cols * rows samples, row-major */
-};
-
 static int
 set_float_attr(exr_context_t ctx, const char *name, double v)
 {
@@ -431,7 +445,7 @@ set_float_attr(exr_context_t ctx, const char *name, double v)
  * `scan` (may be NULL) supplies the geometry attributes.
  */
 static int
-encode_planes(int cols, int rows, const struct out_plane *planes, int np,
+encode_planes(int cols, int rows, const struct plane *planes, int np,
 	      const struct om_scan *scan, const char *credit, void **buf,
 	      size_t *len, const struct om_log *log)
 {
@@ -475,23 +489,8 @@ encode_planes(int cols, int rows, const struct out_plane *planes, int np,
 				   exr_encoding_initialize(ctx, 0, &ci, &enc);
 		if (rv != EXR_ERR_SUCCESS)
 			break;
-		for (int i = 0; i < enc.channel_count; i++) {
-			exr_coding_channel_info_t *ch = &enc.channels[i];
-
-			for (int k = 0; k < np; k++) {
-				int bpe = planes[k].type == EXR_PIXEL_HALF ?
-					  2 : 4;
-
-				if (strcmp(ch->channel_name, planes[k].name))
-					continue;
-				ch->user_data_type = (uint16_t)planes[k].type;
-				ch->user_bytes_per_element = (int16_t)bpe;
-				ch->user_pixel_stride = bpe;
-				ch->user_line_stride = bpe * cols;
-				ch->encode_from_ptr = planes[k].data +
-					(size_t)y * (size_t)cols * (size_t)bpe;
-			}
-		}
+		point_channels(enc.channels, enc.channel_count, planes, np,
+			       cols, 0, y, false);
 		if (!initialised) {
 			rv = exr_encoding_choose_default_routines(ctx, 0,
 								  &enc);
@@ -527,7 +526,7 @@ om_exr_encode(const struct om_scan *scan, const char *credit, void **buf,
 	      size_t *len, const struct om_log *log)
 {
 	size_t n = (size_t)scan->cols * (size_t)scan->rows;
-	struct out_plane planes[4];
+	struct plane planes[4];
 	uint16_t *half_rgb;
 	int ret;
 
@@ -538,13 +537,13 @@ om_exr_encode(const struct om_scan *scan, const char *credit, void **buf,
 		for (int k = 0; k < 3; k++)
 			half_rgb[k * n + i] =
 				imath_float_to_half(scan->rgb[i * 3 + k]);
-	planes[0] = (struct out_plane){ "Z", EXR_PIXEL_FLOAT,
+	planes[0] = (struct plane){ "Z", EXR_PIXEL_FLOAT,
 					(const uint8_t *)scan->range };
-	planes[1] = (struct out_plane){ "R", EXR_PIXEL_HALF,
+	planes[1] = (struct plane){ "R", EXR_PIXEL_HALF,
 					(const uint8_t *)half_rgb };
-	planes[2] = (struct out_plane){ "G", EXR_PIXEL_HALF,
+	planes[2] = (struct plane){ "G", EXR_PIXEL_HALF,
 					(const uint8_t *)(half_rgb + n) };
-	planes[3] = (struct out_plane){ "B", EXR_PIXEL_HALF,
+	planes[3] = (struct plane){ "B", EXR_PIXEL_HALF,
 					(const uint8_t *)(half_rgb + 2 * n) };
 	ret = encode_planes(scan->cols, scan->rows, planes, 4, scan, credit,
 			    buf, len, log);
@@ -671,7 +670,7 @@ om_exr_write_channels(const char *path, int cols, int rows, int nch,
 		      const char *const names[], const float *const planes[],
 		      const struct om_log *log)
 {
-	struct out_plane *op;
+	struct plane *op;
 	void *buf = NULL;
 	size_t len = 0;
 	int ret;
@@ -685,7 +684,7 @@ om_exr_write_channels(const char *path, int cols, int rows, int nch,
 	if (!op)
 		return -ENOMEM;
 	for (int k = 0; k < nch; k++)
-		op[k] = (struct out_plane){ names[k], EXR_PIXEL_FLOAT,
+		op[k] = (struct plane){ names[k], EXR_PIXEL_FLOAT,
 					    (const uint8_t *)planes[k] };
 	ret = encode_planes(cols, rows, op, nch, NULL, NULL, &buf, &len, log);
 	free(op);
