@@ -12,7 +12,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include <openexr.h>
 /*
@@ -23,6 +22,7 @@
 #include <Imath/half.h>
 
 #include "core/exr.h"
+#include "file.h"
 
 #define ATTR_PITCH "omoteRowPitch"
 #define ATTR_TOP_Y "omoteTopY"
@@ -551,97 +551,15 @@ om_exr_encode(const struct om_scan *scan, const char *credit, void **buf,
 	return ret;
 }
 
-/* Reads a whole file into a malloc'd buffer. */
-static int
-slurp(const char *path, void **buf, size_t *len, const struct om_log *log)
-{
-	FILE *f = fopen(path, "rb");
-	uint8_t *data = NULL;
-	size_t cap = 0, n = 0;
-	int ret;
-
-	if (!f) {
-		ret = -errno;
-		om_log_error(log, "%s: %s", path, strerror(errno));
-		return ret;
-	}
-	for (;;) {
-		size_t got;
-
-		if (n == cap) {
-			uint8_t *p;
-
-			cap = cap ? cap * 2 : 1 << 20;
-			p = realloc(data, cap);
-			if (!p) {
-				ret = -ENOMEM;
-				goto err;
-			}
-			data = p;
-		}
-		got = fread(data + n, 1, cap - n, f);
-		n += got;
-		if (got == 0)
-			break;
-	}
-	if (ferror(f)) {
-		ret = -EIO;
-		om_log_error(log, "%s: read error", path);
-		goto err;
-	}
-	fclose(f);
-	*buf = data;
-	*len = n;
-	return 0;
-err:
-	fclose(f);
-	free(data);
-	return ret;
-}
-
-/* Writes to path.tmp and renames, so a reader never sees half a file. */
-static int
-spill(const char *path, const void *buf, size_t len, const struct om_log *log)
-{
-	size_t tlen = strlen(path) + 5;
-	char *tmp = malloc(tlen);
-	FILE *f;
-	int ret = 0;
-
-	if (!tmp)
-		return -ENOMEM;
-	snprintf(tmp, tlen, "%s.tmp", path);
-	f = fopen(tmp, "wb");
-	if (!f) {
-		ret = -errno;
-		om_log_error(log, "%s: %s", tmp, strerror(errno));
-		free(tmp);
-		return ret;
-	}
-	if (fwrite(buf, 1, len, f) != len)
-		ret = -EIO;
-	if (fclose(f) != 0 && ret == 0)
-		ret = -EIO;
-	if (ret == 0 && rename(tmp, path) != 0)
-		ret = -errno;
-	if (ret < 0) {
-		om_log_error(log, "%s: cannot write: %s", path,
-			     strerror(-ret));
-		unlink(tmp);
-	}
-	free(tmp);
-	return ret;
-}
-
 int
 om_exr_read_file(const char *path, struct om_scan **out,
 		 const struct om_log *log)
 {
-	void *buf = NULL;
+	char *buf = NULL;
 	size_t len = 0;
 	int ret;
 
-	ret = slurp(path, &buf, &len, log);
+	ret = om_file_read(path, &buf, &len, log);
 	if (ret < 0)
 		return ret;
 	ret = om_exr_decode(buf, len, path, out, log);
@@ -660,7 +578,7 @@ om_exr_write_file(const char *path, const struct om_scan *scan,
 	ret = om_exr_encode(scan, credit, &buf, &len, log);
 	if (ret < 0)
 		return ret;
-	ret = spill(path, buf, len, log);
+	ret = om_file_write(path, buf, len, log);
 	free(buf);
 	return ret;
 }
@@ -690,7 +608,7 @@ om_exr_write_channels(const char *path, int cols, int rows, int nch,
 	free(op);
 	if (ret < 0)
 		return ret;
-	ret = spill(path, buf, len, log);
+	ret = om_file_write(path, buf, len, log);
 	free(buf);
 	return ret;
 }

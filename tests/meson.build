@@ -7,7 +7,7 @@ test_dep = declare_dependency(include_directories: test_inc,
 
 unit_tests = ['scan', 'frame']
 # foundation
-unit_tests += ['exr']
+unit_tests += ['exr', 'landmarks', 'model']
 # warp
 unit_tests += []
 # data

@@ -5,7 +5,10 @@
  *
  * File (TSV): '#' comment lines, a header row, then 59 rows in index order:
  *   index name a b c  anger_da anger_db anger_dc  disgust_da ... surprise_dc
- * optionally followed by standard-deviation columns (see model.c).
+ * optionally followed by the standard deviations across subjects, a block
+ * that starts with sd_a and must then be complete:
+ *   sd_a sd_b sd_c  anger_sd_da anger_sd_db anger_sd_dc ... surprise_sd_dc
+ * Other trailing columns are ignored.
  */
 #ifndef OM_MODEL_H
 #define OM_MODEL_H

@@ -1,0 +1,35 @@
+/*
+ * Whole-file reads and atomic writes for core's thin path helpers (internal
+ * to core; the server's store does its own I/O and hands core the bytes).
+ */
+#ifndef OM_CORE_FILE_H
+#define OM_CORE_FILE_H
+
+#include <stddef.h>
+
+#include "core/log.h"
+
+/*
+ * Reads a whole file into a malloc'd buffer with one extra NUL byte after
+ * the data (so text parsers may treat it as a string). Returns 0 or -errno
+ * with a message naming the path.
+ */
+int om_file_read(const char *path, char **buf, size_t *len,
+		 const struct om_log *log);
+
+/*
+ * Writes `len` bytes to path.tmp and renames it over path, so a reader
+ * never sees half a file. Returns 0 or -errno with a message.
+ */
+int om_file_write(const char *path, const void *buf, size_t len,
+		  const struct om_log *log);
+
+/*
+ * The end of every format-then-write helper: when `status` (the format
+ * call's result) is 0, writes text as om_file_write does. Frees text
+ * either way. Returns status or the write's result.
+ */
+int om_file_write_formatted(const char *path, char *text, size_t len,
+			    int status, const struct om_log *log);
+
+#endif

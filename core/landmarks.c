@@ -1,0 +1,222 @@
+/*
+ * Landmark files (core/landmarks.h): TSV rows "index name x y z" (3-D, mm)
+ * or "index name col row" (image pixels), the header row deciding which.
+ * Every refusal names source, line and field, because these files are
+ * typed or edited by people.
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/landmarks.h"
+#include "file.h"
+#include "tsv.h"
+
+static const char *const cols_3d[] = { "index", "name", "x", "y", "z" };
+static const char *const cols_image[] = { "index", "name", "col", "row" };
+
+static bool
+required(enum om_landmarks_need need, int id)
+{
+	switch (need) {
+	case OM_NEED_ALL:
+		return true;
+	case OM_NEED_ENROLLED:
+		return om_landmark_is_enrolled(id);
+	default:
+		return false;
+	}
+}
+
+/* Names the required points that are absent, e.g. "55 N, 56 M_r". */
+static int
+check_required(const struct tsv *t, enum om_landmarks_need need,
+	       const bool present[OM_LANDMARK_COUNT])
+{
+	char list[640];
+	size_t used = 0;
+	int missing = 0, listed = 0;
+
+	list[0] = '\0';
+	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
+		const struct om_landmark_info *info = om_landmark_info(id);
+
+		if (!required(need, id) || present[id])
+			continue;
+		missing++;
+		if (listed < 12 && used < sizeof(list)) {
+			used += (size_t)snprintf(list + used,
+						 sizeof(list) - used,
+						 "%s%d %s", listed ? ", " : "",
+						 info->index, info->name);
+			listed++;
+		}
+	}
+	if (!missing)
+		return 0;
+	if (missing > listed)
+		om_tsv_error(t, "points", "%d required points missing: %s and "
+			     "%d more", missing, list, missing - listed);
+	else
+		om_tsv_error(t, "points", "%d required point%s missing: %s",
+			     missing, missing == 1 ? "" : "s", list);
+	return -EINVAL;
+}
+
+int
+om_landmarks_parse(const char *text, size_t len, const char *source,
+		   enum om_landmarks_need need, struct om_landmarks *out,
+		   const struct om_log *log)
+{
+	struct om_landmarks lm = { 0 };
+	int first_line[OM_LANDMARK_COUNT] = { 0 };
+	const char *const *cols;
+	struct tsv *t;
+	int ncols, ret;
+
+	t = malloc(sizeof(*t));
+	if (!t)
+		return -ENOMEM;
+	om_tsv_init(t, text, len, source, log);
+	ret = om_tsv_next(t);
+	if (ret <= 0) {
+		if (ret == 0)
+			om_tsv_error(t, "header", "missing (expected a row "
+				     "'index name x y z' or "
+				     "'index name col row')");
+		ret = -EINVAL;
+		goto out;
+	}
+	if (om_tsv_row_is(t, cols_3d, 5)) {
+		lm.kind = OM_LANDMARKS_3D;
+		cols = cols_3d;
+		ncols = 5;
+	} else if (om_tsv_row_is(t, cols_image, 4)) {
+		lm.kind = OM_LANDMARKS_IMAGE;
+		cols = cols_image;
+		ncols = 4;
+	} else {
+		om_tsv_error(t, "header", "'%s%s%s...' is neither 'index name "
+			     "x y z' nor 'index name col row'", t->field[0],
+			     t->nfields > 1 ? "\t" : "",
+			     t->nfields > 1 ? t->field[1] : "");
+		ret = -EINVAL;
+		goto out;
+	}
+	while ((ret = om_tsv_next(t)) > 0) {
+		const struct om_landmark_info *info;
+		double v[3] = { 0, 0, 0 };
+		long index;
+		int id;
+
+		ret = om_tsv_int(t, 0, "index", 1, OM_LANDMARK_COUNT, &index);
+		if (ret < 0)
+			goto out;
+		if (t->nfields < 2) {
+			om_tsv_error(t, "name", "missing");
+			ret = -EINVAL;
+			goto out;
+		}
+		id = om_landmark_find(t->field[1]);
+		if (id < 0) {
+			om_tsv_error(t, "name", "unknown point '%s'",
+				     t->field[1]);
+			ret = -EINVAL;
+			goto out;
+		}
+		info = om_landmark_info(id);
+		if (info->index != index) {
+			om_tsv_error(t, "index", "%ld does not match name '%s' "
+				     "(point %d)", index, info->name,
+				     info->index);
+			ret = -EINVAL;
+			goto out;
+		}
+		if (lm.present[id]) {
+			om_tsv_error(t, "name", "%s: duplicate (first on line "
+				     "%d)", info->name, first_line[id]);
+			ret = -EINVAL;
+			goto out;
+		}
+		for (int k = 2; k < ncols; k++) {
+			ret = om_tsv_number(t, k, cols[k], &v[k - 2]);
+			if (ret < 0)
+				goto out;
+		}
+		lm.present[id] = true;
+		first_line[id] = t->line;
+		memcpy(lm.p[id], v, sizeof(v));
+	}
+	if (ret < 0)
+		goto out;
+	ret = check_required(t, need, lm.present);
+	if (ret < 0)
+		goto out;
+	*out = lm;
+out:
+	free(t);
+	return ret;
+}
+
+int
+om_landmarks_read_file(const char *path, enum om_landmarks_need need,
+		       struct om_landmarks *out, const struct om_log *log)
+{
+	char *text = NULL;
+	size_t len = 0;
+	int ret;
+
+	ret = om_file_read(path, &text, &len, log);
+	if (ret < 0)
+		return ret;
+	ret = om_landmarks_parse(text, len, path, need, out, log);
+	free(text);
+	return ret;
+}
+
+int
+om_landmarks_format(const struct om_landmarks *lm, const char *comment,
+		    char **text, size_t *len)
+{
+	bool is3d = lm->kind == OM_LANDMARKS_3D;
+	char *buf = NULL;
+	size_t n = 0;
+	FILE *f;
+
+	f = open_memstream(&buf, &n);
+	if (!f)
+		return -ENOMEM;
+	om_tsv_put_comment(f, comment);
+	fputs(is3d ? "index\tname\tx\ty\tz\n" : "index\tname\tcol\trow\n", f);
+	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
+		const struct om_landmark_info *info = om_landmark_info(id);
+
+		if (!lm->present[id])
+			continue;
+		fprintf(f, "%d\t%s", info->index, info->name);
+		for (int k = 0; k < (is3d ? 3 : 2); k++) {
+			fputc('\t', f);
+			om_tsv_put_number(f, lm->p[id][k]);
+		}
+		fputc('\n', f);
+	}
+	if (om_tsv_close(f, &buf) < 0)
+		return -ENOMEM;
+	*text = buf;
+	*len = n;
+	return 0;
+}
+
+int
+om_landmarks_write_file(const char *path, const struct om_landmarks *lm,
+			const char *comment, const struct om_log *log)
+{
+	char *text = NULL;
+	size_t len = 0;
+	int ret = om_landmarks_format(lm, comment, &text, &len);
+
+	return om_file_write_formatted(path, text, len, ret, log);
+}

@@ -1,0 +1,245 @@
+/*
+ * core/landmarks.c and the built-in layout: exact format/parse round trips
+ * of both kinds, the layout against spec/landmarks.tsv, and every refusal
+ * with its "source:line: field: what" message.
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "core/landmarks.h"
+#include "test.h"
+#include "log_capture.h"
+
+static struct om_landmarks
+all_points(enum om_landmarks_kind kind)
+{
+	struct om_landmarks lm = { .kind = kind };
+
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
+		lm.present[i] = true;
+		lm.p[i][0] = 0.1 * i + 0.2;	/* not short in binary */
+		lm.p[i][1] = -1.0 / (i + 3);
+		lm.p[i][2] = kind == OM_LANDMARKS_3D ? 1e-300 * i + 1e5 : 0;
+	}
+	return lm;
+}
+
+static void
+round_trip_3d_is_exact(void)
+{
+	struct om_landmarks lm = all_points(OM_LANDMARKS_3D), back;
+	char *text = NULL;
+	size_t len = 0;
+
+	lm.p[3][0] = -0.0;
+	CHECK_INT_EQ(om_landmarks_format(&lm, "made by a test\nsecond line",
+					 &text, &len), 0);
+	CHECK(text && strlen(text) == len);
+	CHECK(text && !strncmp(text, "# made by a test\n# second line\n"
+			       "index\tname\tx\ty\tz\n1\tbrow_inner_r\t", 48));
+	CHECK_INT_EQ(om_landmarks_parse(text, len, "rt", OM_NEED_ALL, &back,
+					NULL), 0);
+	CHECK_INT_EQ(back.kind, OM_LANDMARKS_3D);
+	CHECK(memcmp(lm.p, back.p, sizeof(lm.p)) == 0);
+	CHECK(memcmp(lm.present, back.present, sizeof(lm.present)) == 0);
+	free(text);
+}
+
+static void
+round_trip_image_subset(void)
+{
+	struct om_landmarks lm = all_points(OM_LANDMARKS_IMAGE), back;
+	char *text = NULL;
+	size_t len = 0;
+
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+		lm.present[i] = om_landmark_is_enrolled(i);
+	CHECK_INT_EQ(om_landmarks_format(&lm, NULL, &text, &len), 0);
+	CHECK(text && !strncmp(text, "index\tname\tcol\trow\n43\t", 22));
+	CHECK_INT_EQ(om_landmarks_parse(text, len, "img", OM_NEED_ENROLLED,
+					&back, NULL), 0);
+	CHECK_INT_EQ(back.kind, OM_LANDMARKS_IMAGE);
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
+		CHECK(back.present[i] == lm.present[i]);
+		if (lm.present[i])
+			CHECK(back.p[i][0] == lm.p[i][0] &&
+			      back.p[i][1] == lm.p[i][1] && back.p[i][2] == 0);
+	}
+	free(text);
+}
+
+static void
+file_round_trip(void)
+{
+	char dir[] = "/tmp/omote-test-lm-XXXXXX", path[64];
+	struct om_landmarks lm = all_points(OM_LANDMARKS_3D), back;
+	LOG_CAPTURE(log);
+
+	CHECK(mkdtemp(dir) != NULL);
+	snprintf(path, sizeof(path), "%s/lm.tsv", dir);
+	CHECK_INT_EQ(om_landmarks_write_file(path, &lm, "c", NULL), 0);
+	CHECK_INT_EQ(om_landmarks_read_file(path, OM_NEED_ALL, &back, NULL),
+		     0);
+	CHECK(memcmp(lm.p, back.p, sizeof(lm.p)) == 0);
+	unlink(path);
+	CHECK_INT_EQ(om_landmarks_read_file(path, OM_NEED_ALL, &back, &log),
+		     -ENOENT);
+	CHECK_STR_CONTAINS(log_cap.last, "lm.tsv");
+	rmdir(dir);
+}
+
+/* The built-in table is the spec file, row for row. */
+static void
+layout_matches_spec(void)
+{
+	char path[512], line[512];
+	FILE *f;
+	int rows = 0, bad = 0;
+
+	snprintf(path, sizeof(path), "%s/spec/landmarks.tsv",
+		 OMOTE_SHARED_DIR);
+	f = fopen(path, "r");
+	CHECK(f != NULL);
+	if (!f)
+		return;
+	while (fgets(line, sizeof(line), f)) {
+		const struct om_landmark_info *info;
+		int index;
+		char name[64], group[64], enroll[64];
+
+		if (line[0] == '#' || !strncmp(line, "index", 5))
+			continue;
+		if (sscanf(line, "%d\t%63s\t%63s\t%63s", &index, name, group,
+			   enroll) != 4) {
+			bad++;
+			continue;
+		}
+		rows++;
+		info = om_landmark_info(index - 1);
+		if (!info || strcmp(info->name, name) ||
+		    strcmp(info->group, group) || info->index != index ||
+		    om_landmark_find(name) != index - 1 ||
+		    (info->enroll == OM_ENROLL_YES) != !strcmp(enroll, "yes"))
+			bad++;
+	}
+	fclose(f);
+	CHECK_INT_EQ(rows, OM_LANDMARK_COUNT);
+	CHECK_INT_EQ(bad, 0);
+	CHECK(om_landmark_info(-1) == NULL && om_landmark_info(59) == NULL);
+	CHECK_INT_EQ(om_landmark_find("nope"), -ENOENT);
+}
+
+static void
+comments_crlf_and_extra_columns_are_accepted(void)
+{
+	const char text[] = "# a comment\r\n\r\nindex\tname\tx\ty\tz\tnote\r\n"
+			    "# another\n55\tN\t1\t2\t3\tsubnasale\r\n"
+			    "56\tM_r\t4\t5\t6";
+	struct om_landmarks lm;
+
+	CHECK_INT_EQ(om_landmarks_parse(text, sizeof(text) - 1, "t",
+					OM_NEED_NONE, &lm, NULL), 0);
+	CHECK(lm.present[OM_LM_N] && lm.present[OM_LM_M_R]);
+	CHECK(lm.p[OM_LM_M_R][2] == 6 && lm.p[OM_LM_N][0] == 1);
+	CHECK(!lm.present[0]);
+}
+
+/* Parses `text` and expects -EINVAL with `msg` in the message, and the
+ * output untouched. */
+static void
+refused(const char *text, enum om_landmarks_need need, const char *msg)
+{
+	LOG_CAPTURE(log);
+	struct om_landmarks lm, orig;
+
+	memset(&lm, 0x5a, sizeof(lm));
+	orig = lm;
+	CHECK_INT_EQ(om_landmarks_parse(text, strlen(text), "f.tsv", need,
+					&lm, &log), -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, msg);
+	CHECK(memcmp(&lm, &orig, sizeof(lm)) == 0);
+}
+
+#define H3 "index\tname\tx\ty\tz\n"
+
+static void
+bad_files_are_refused(void)
+{
+	refused("", OM_NEED_NONE, "f.tsv:1: header: missing");
+	refused("# only comments\n", OM_NEED_NONE, "header: missing");
+	refused("index\tname\tu\tv\n", OM_NEED_NONE,
+		"f.tsv:1: header: 'index\tname...' is neither");
+	refused(H3 "20\tnose_tipp\t1\t2\t3\n", OM_NEED_NONE,
+		"f.tsv:2: name: unknown point 'nose_tipp'");
+	refused(H3 "21\tnose_tip\t1\t2\t3\n", OM_NEED_NONE,
+		"f.tsv:2: index: 21 does not match name 'nose_tip' (point 20)");
+	refused(H3 "x\tnose_tip\t1\t2\t3\n", OM_NEED_NONE,
+		"f.tsv:2: index: 'x' is not a whole number");
+	refused(H3 "60\tnose_tip\t1\t2\t3\n", OM_NEED_NONE,
+		"f.tsv:2: index: 60 is outside 1 .. 59");
+	refused(H3 "20\tnose_tip\t1\t2\t3\n# c\n20\tnose_tip\t1\t2\t3\n",
+		OM_NEED_NONE,
+		"f.tsv:4: name: nose_tip: duplicate (first on line 2)");
+	refused(H3 "20\tnose_tip\t1\tabc\t3\n", OM_NEED_NONE,
+		"f.tsv:2: y: 'abc' is not a number");
+	refused(H3 "20\tnose_tip\t1\t2\tnan\n", OM_NEED_NONE,
+		"f.tsv:2: z: 'nan' is not finite");
+	refused(H3 "20\tnose_tip\t1\t2\t1e999\n", OM_NEED_NONE,
+		"f.tsv:2: z: '1e999' is not finite");
+	refused(H3 "20\tnose_tip\t1\t2\n", OM_NEED_NONE,
+		"f.tsv:2: z: missing");
+	refused("index\tname\tcol\trow\n20\tnose_tip\t1\n", OM_NEED_NONE,
+		"f.tsv:2: row: missing");
+	refused(H3 "20\tnose_tip\t1\t2\t3\n", OM_NEED_ENROLLED,
+		"f.tsv:2: points: 11 required points missing: 43 "
+		"mouth_corner_r, 44 mouth_corner_l, 45 slit_upper_20");
+	refused(H3 "55\tN\t1\t2\t3\n", OM_NEED_ALL,
+		"58 required points missing: 1 brow_inner_r, 2 brow_mid_r");
+	refused(H3 "55\tN\t1\t2\t3\n", OM_NEED_ALL, "and 46 more");
+}
+
+static void
+one_missing_point_is_named(void)
+{
+	struct om_landmarks lm = all_points(OM_LANDMARKS_3D);
+	char *text = NULL;
+	size_t len = 0;
+
+	lm.present[OM_LM_E_L] = false;
+	CHECK_INT_EQ(om_landmarks_format(&lm, NULL, &text, &len), 0);
+	refused(text, OM_NEED_ALL,
+		"f.tsv:59: points: 1 required point missing: 59 E_l");
+	free(text);
+}
+
+static void
+nul_byte_is_refused(void)
+{
+	LOG_CAPTURE(log);
+	const char text[] = H3 "20\tnose_tip\t1\0\t2\t3\n";
+	struct om_landmarks lm;
+
+	CHECK_INT_EQ(om_landmarks_parse(text, sizeof(text) - 1, "bin",
+					OM_NEED_NONE, &lm, &log), -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "bin:2: line: contains a NUL byte");
+}
+
+int
+main(void)
+{
+	RUN(round_trip_3d_is_exact);
+	RUN(round_trip_image_subset);
+	RUN(file_round_trip);
+	RUN(layout_matches_spec);
+	RUN(comments_crlf_and_extra_columns_are_accepted);
+	RUN(bad_files_are_refused);
+	RUN(one_missing_point_is_named);
+	RUN(nul_byte_is_refused);
+	return test_done();
+}
