@@ -1,12 +1,240 @@
-/* omote synth: placeholder until its issue lands; replaced, not extended. */
+/*
+ * omote synth: warps a neutral scan into a blend of the six expressions
+ * (thesis 4.2.3) and writes the warped scan, optionally the displacement
+ * field of eq. 4 and the source and target feature points.
+ */
 #include "config.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "commands.h"
+#include "core/exr.h"
+#include "core/landmarks.h"
+#include "core/model.h"
+#include "core/warp.h"
+
+static void
+usage(FILE *out)
+{
+	fprintf(out,
+		"usage: omote synth --scan S.exr --landmarks L.tsv [--model M.tsv]\n"
+		"                   --weights anger=0.5,happiness=1 -o OUT.exr\n"
+		"                   [--displacement D.exr] [--points P.tsv]\n"
+		"                   [--domain image|cartesian] [--no-slit] [--measured]\n"
+		"                   [--threshold MM] [--r-fixed R]\n"
+		"\n"
+		"Warps the neutral scan S into the blend of expressions given by\n"
+		"--weights (anger, disgust, fear, happiness, sadness, surprise; each\n"
+		"in [%g, %g], missing ones 0) and writes the warped range + colour\n"
+		"scan to OUT.\n"
+		"\n"
+		"  --landmarks L     image landmarks (col row) with the 11 enrolled\n"
+		"                    points (5 reference + 43, 44, 45, 47, 49, 51)\n"
+		"  --model M         expression model (default: the project's\n"
+		"                    default-model.tsv)\n"
+		"  --displacement D  EXR with float channels dx dy dz = f(p) - p of\n"
+		"                    eq. 4 at every pixel, domain coordinates\n"
+		"                    (0 where there is no data)\n"
+		"  --points P        TSV of the 59 source and target points, domain\n"
+		"                    coordinates\n"
+		"  --domain          image (thesis: column, row, range in mm; default)\n"
+		"                    or cartesian (x, y, z)\n"
+		"  --no-slit         no mouth discontinuity\n"
+		"  --measured        L holds all 59 points: use them as given\n"
+		"  --threshold MM    region threshold (default 0.02 mm)\n"
+		"  --r-fixed R       every kernel width r_i = R (cross-checks)\n",
+		OM_WEIGHT_MIN, OM_WEIGHT_MAX);
+}
+
+static int
+write_points(const char *path, const struct om_warp *warp,
+	     const double w[OM_EXPR_COUNT])
+{
+	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3];
+	double s_c, s_r, r[OM_LANDMARK_COUNT];
+	FILE *f;
+
+	if (om_warp_points(warp, w, src, dst, &cli_log) < 0)
+		return -EINVAL;
+	om_warp_scales(warp, &s_c, &s_r);
+	om_warp_radii(warp, r);
+	f = fopen(path, "w");
+	if (!f) {
+		cli_error("%s: %s", path, strerror(errno));
+		return -errno;
+	}
+	fprintf(f, "# omote synth points, domain %s: s_c %.9g s_r %.9g (mm per "
+		   "column, row)\n",
+		om_domain_name(om_warp_params(warp)->domain), s_c, s_r);
+	fprintf(f, "index\tname\tsx\tsy\tsz\ttx\tty\ttz\tr\n");
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+		fprintf(f, "%d\t%s\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\n",
+			i + 1, om_landmark_info(i)->name, src[i][0], src[i][1],
+			src[i][2], dst[i][0], dst[i][1], dst[i][2], r[i]);
+	if (fclose(f) != 0) {
+		cli_error("%s: %s", path, strerror(errno));
+		return -EIO;
+	}
+	return 0;
+}
+
+static int
+write_displacement(const char *path, struct om_synth *synth,
+		   const struct om_scan *scan, const double w[OM_EXPR_COUNT])
+{
+	static const char *const names[3] = { "dx", "dy", "dz" };
+	size_t n = (size_t)scan->cols * scan->rows;
+	float *disp = malloc(n * 3 * sizeof(float));
+	float *planes = malloc(n * 3 * sizeof(float));
+	const float *p[3];
+	int ret = -ENOMEM;
+
+	if (!disp || !planes)
+		goto err;
+	ret = om_synth_direct(synth, w, disp, &cli_log);
+	if (ret < 0)
+		goto err;
+	for (size_t i = 0; i < n; i++)
+		for (int d = 0; d < 3; d++)
+			planes[d * n + i] = disp[i * 3 + d];
+	for (int d = 0; d < 3; d++)
+		p[d] = planes + d * n;
+	ret = om_exr_write_channels(path, scan->cols, scan->rows, 3, names, p,
+				    &cli_log);
+err:
+	free(disp);
+	free(planes);
+	return ret;
+}
 
 int
 cmd_synth(int argc, char **argv)
 {
-	cli_error("not built yet");
-	return 1;
+	static const struct option opts[] = {
+		{ "scan", required_argument, NULL, 's' },
+		{ "landmarks", required_argument, NULL, 'l' },
+		{ "model", required_argument, NULL, 'm' },
+		{ "weights", required_argument, NULL, 'w' },
+		{ "output", required_argument, NULL, 'o' },
+		{ "displacement", required_argument, NULL, 'D' },
+		{ "points", required_argument, NULL, 'P' },
+		{ "domain", required_argument, NULL, 'd' },
+		{ "no-slit", no_argument, NULL, 'n' },
+		{ "measured", no_argument, NULL, 'M' },
+		{ "threshold", required_argument, NULL, 't' },
+		{ "r-fixed", required_argument, NULL, 'r' },
+		{ "help", no_argument, NULL, 'h' },
+		{ 0 },
+	};
+	const char *scan_path = NULL, *lm_path = NULL, *model_path = NULL;
+	const char *weights = NULL, *out_path = NULL, *disp_path = NULL;
+	const char *points_path = NULL;
+	struct om_warp_params params;
+	double w[OM_EXPR_COUNT];
+	struct om_scan *scan = NULL, *out = NULL;
+	struct om_landmarks lm;
+	struct om_model *model = NULL;
+	struct om_warp *warp = NULL;
+	struct om_synth *synth = NULL;
+	int c, status = 1;
+
+	om_warp_params_default(&params);
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
+		switch (c) {
+		case 's': scan_path = optarg; break;
+		case 'l': lm_path = optarg; break;
+		case 'm': model_path = optarg; break;
+		case 'w': weights = optarg; break;
+		case 'o': out_path = optarg; break;
+		case 'D': disp_path = optarg; break;
+		case 'P': points_path = optarg; break;
+		case 'n': params.slit = false; break;
+		case 'M': params.measured = true; break;
+		case 'd':
+			if (om_domain_parse(optarg, &params.domain) < 0) {
+				cli_error("--domain: '%s' is not image or "
+					  "cartesian", optarg);
+				return 2;
+			}
+			break;
+		case 't':
+			if (cli_parse_double("--threshold", optarg,
+					     &params.threshold_mm) < 0)
+				return 2;
+			break;
+		case 'r':
+			if (cli_parse_double("--r-fixed", optarg,
+					     &params.r_fixed) < 0)
+				return 2;
+			if (!(params.r_fixed > 0)) {
+				cli_error("--r-fixed: must be positive");
+				return 2;
+			}
+			break;
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 2;
+		}
+	}
+	if (optind < argc) {
+		cli_error("unexpected argument '%s'", argv[optind]);
+		return 2;
+	}
+	if (!scan_path || !lm_path || !weights || !out_path) {
+		cli_error("--scan, --landmarks, --weights and -o are required "
+			  "(see --help)");
+		return 2;
+	}
+	if (cli_parse_weights(weights, w) < 0)
+		return 2;
+	if (!model_path) {
+		model_path = cli_data_path("default-model.tsv");
+		if (access(model_path, R_OK) != 0) {
+			cli_error("no --model given, and the default model %s "
+				  "is missing (it is built by the data work); "
+				  "pass --model M.tsv", model_path);
+			return 1;
+		}
+	}
+	model = malloc(sizeof(*model));
+	if (!model) {
+		cli_error("out of memory");
+		return 1;
+	}
+	if (om_exr_read_file(scan_path, &scan, &cli_log) < 0 ||
+	    om_landmarks_read_file(lm_path,
+				   params.measured ? OM_NEED_ALL : OM_NEED_ENROLLED,
+				   &lm, &cli_log) < 0 ||
+	    om_model_read_file(model_path, model, &cli_log) < 0)
+		goto out;
+	if (om_warp_create(scan, &lm, model, &params, &warp, &cli_log) < 0)
+		goto out;
+	if (om_synth_create(warp, &synth) < 0 ||
+	    om_scan_create(scan->cols, scan->rows, &out) < 0) {
+		cli_error("out of memory");
+		goto out;
+	}
+	if (om_synth_run(synth, w, &cli_log) < 0 ||
+	    om_synth_frame(synth, out, NULL) < 0)
+		goto out;
+	if (om_exr_write_file(out_path, out, NULL, &cli_log) < 0)
+		goto out;
+	if (disp_path && write_displacement(disp_path, synth, scan, w) < 0)
+		goto out;
+	if (points_path && write_points(points_path, warp, w) < 0)
+		goto out;
+	status = 0;
+out:
+	om_scan_destroy(out);
+	om_synth_destroy(synth);
+	om_warp_destroy(warp);
+	om_scan_destroy(scan);
+	free(model);
+	return status;
 }

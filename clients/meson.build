@@ -19,7 +19,7 @@ omote_src = files(
 # foundation
 omote_src += files()
 # warp
-omote_src += files()
+omote_src += files('png_io.c')
 # data
 omote_src += files()
 # clients (network)

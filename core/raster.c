@@ -186,7 +186,13 @@ push_quad(struct om_synth *synth, size_t *n, uint32_t q)
 	return 0;
 }
 
-/* The quads (by top-left pixel) that have a corner moving far, each once. */
+/*
+ * The quads (by top-left pixel) to rasterise, each once: those within reach
+ * of a far-moving vertex. Its own pixel is cleared, and the surface that
+ * lands there may come from a quad whose corners all moved less than
+ * NEAR_PX (not rasterised otherwise), so every quad within NEAR_PX of it
+ * is drawn too.
+ */
 static int
 collect_quads(struct om_synth *synth, size_t *count)
 {
@@ -206,9 +212,11 @@ collect_quads(struct om_synth *synth, size_t *count)
 			continue;
 		c = warp->region_cr[v * 2];
 		r = warp->region_cr[v * 2 + 1];
-		for (int dr = -1; dr <= 0; dr++)
-			for (int dc = -1; dc <= 0; dc++) {
-				int qr = r + dr, qc = c + dc < 0 ? cols - 1 : c + dc;
+		for (int dr = -NEAR_PX - 1; dr <= NEAR_PX; dr++)
+			for (int dc = -NEAR_PX - 1; dc <= NEAR_PX; dc++) {
+				int qr = r + dr, qc = c + dc;
+
+				qc = qc < 0 ? qc + cols : qc >= cols ? qc - cols : qc;
 				size_t q = (size_t)qr * cols + qc;
 
 				if (qr < 0 || qr + 1 >= rows || !warp->quad[q] ||

@@ -24,6 +24,15 @@ endforeach
 # foundation: other tests (CLI, data sets)
 
 # warp: other tests (cross-checks, benchmarks)
+warp_fixture_exe = executable('warp_fixture', 'warp_fixture.c',
+	dependencies: [core_dep, test_dep])
+test('warp-scipy', find_program('/usr/bin/python3'),
+	args: [files('warp_scipy_check.py'), omote_exe, warp_fixture_exe],
+	env: ['OPENBLAS_NUM_THREADS=1'], suite: 'warp', protocol: 'tap',
+	timeout: 60)
+test('warp-cli', find_program('bash'),
+	args: [files('warp_cli_check.sh'), omote_exe, warp_fixture_exe],
+	suite: 'warp', protocol: 'tap', timeout: 60)
 benchmark('warp', executable('bench_warp', 'bench_warp.c',
 		dependencies: [core_dep, test_dep]),
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
