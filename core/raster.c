@@ -186,51 +186,65 @@ push_quad(struct om_synth *synth, size_t *n, uint32_t q)
 	return 0;
 }
 
-/*
- * The quads (by top-left pixel) to rasterise, each once: those within reach
- * of a far-moving vertex. Its own pixel is cleared, and the surface that
- * lands there may come from a quad whose corners all moved less than
- * NEAR_PX (not rasterised otherwise), so every quad within NEAR_PX of it
- * is drawn too.
- */
+/* Adds the quads with top-left corner (c + dc, r + dr), lo <= dc, dr <= hi,
+ * that have a usable triangle and are not listed yet. */
 static int
-collect_quads(struct om_synth *synth, size_t *count)
+add_quads(struct om_synth *synth, size_t *n, int c, int r, int lo, int hi)
 {
 	const struct om_warp *warp = synth->warp;
 	int cols = warp->scan->cols, rows = warp->scan->rows;
-	size_t n = 0;
 
-	if (++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
-		memset(synth->stamp, 0,
-		       (size_t)cols * rows * sizeof(*synth->stamp));
+	for (int dr = lo; dr <= hi; dr++)
+		for (int dc = lo; dc <= hi; dc++) {
+			int qr = r + dr, qc = c + dc;
+			size_t q;
+
+			if (qr < 0 || qr + 1 >= rows)
+				continue;
+			qc = qc < 0 ? qc + cols : qc >= cols ? qc - cols : qc;
+			q = (size_t)qr * cols + qc;
+			if (!warp->quad[q] || synth->stamp[q] == synth->frame_no)
+				continue;
+			synth->stamp[q] = synth->frame_no;
+			/* packed column | row << 16 (both < 8192) */
+			if (push_quad(synth, n, (uint32_t)qc | (uint32_t)qr << 16) < 0)
+				return -ENOMEM;
+		}
+	return 0;
+}
+
+/*
+ * The quads to rasterise, each once. First those with a far-moving corner.
+ * Then, around each far-moving vertex whose pixel nothing covered, every
+ * quad within NEAR_PX: the surface that lands there may come from a quad
+ * whose corners all moved less than NEAR_PX, which is not drawn otherwise.
+ * `ring` says which pass; new quads are appended at *count.
+ */
+static int
+collect_quads(struct om_synth *synth, const struct om_scan *out, bool ring,
+	      size_t *count)
+{
+	const struct om_warp *warp = synth->warp;
+	int ret = 0;
+
+	if (!ring && ++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
+		memset(synth->stamp, 0, (size_t)warp->scan->cols *
+						warp->scan->rows *
+						sizeof(*synth->stamp));
 		synth->frame_no = 1;
 	}
-	for (size_t v = 0; v < warp->region_n; v++) {
-		int c, r;
+	for (size_t v = 0; v < warp->region_n && ret == 0; v++) {
+		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
 		if (synth->moving[v] != MOVE_LARGE)
 			continue;
-		c = warp->region_cr[v * 2];
-		r = warp->region_cr[v * 2 + 1];
-		for (int dr = -NEAR_PX - 1; dr <= NEAR_PX; dr++)
-			for (int dc = -NEAR_PX - 1; dc <= NEAR_PX; dc++) {
-				int qr = r + dr, qc = c + dc;
-
-				qc = qc < 0 ? qc + cols : qc >= cols ? qc - cols : qc;
-				size_t q = (size_t)qr * cols + qc;
-
-				if (qr < 0 || qr + 1 >= rows || !warp->quad[q] ||
-				    synth->stamp[q] == synth->frame_no)
-					continue;
-				synth->stamp[q] = synth->frame_no;
-				/* packed column | row << 16 (both < 8192) */
-				if (push_quad(synth, &n,
-					      (uint32_t)qc | (uint32_t)qr << 16) < 0)
-					return -ENOMEM;
-			}
+		if (!ring)
+			ret = add_quads(synth, count, c, r, -1, 0);
+		else if (!(out->range[warp->region[v]] > 0))
+			ret = add_quads(synth, count, c, r, -NEAR_PX - 1,
+					NEAR_PX);
 	}
-	*count = n;
-	return 0;
+	return ret;
 }
 
 /* Corner at pixel (col mod cols, r) whose unwrapped column is `col`. */
@@ -420,13 +434,37 @@ changed_rect(const struct box *b, int rect[4])
 	rect[3] = b->r1 + 1;
 }
 
+static void
+draw_quads(const struct om_synth *synth, struct om_scan *out, size_t from,
+	   size_t to, struct box *touched)
+{
+	const struct om_warp *warp = synth->warp;
+	int cols = warp->scan->cols;
+
+	for (size_t k = from; k < to; k++) {
+		int c = (int)(synth->quads[k] & 0xffff);
+		int r = (int)(synth->quads[k] >> 16);
+		uint8_t f = warp->quad[(size_t)r * cols + c];
+		struct vtx a, b, d, e;
+
+		corner(synth, c, r, &a);
+		corner(synth, c + 1, r, &b);
+		corner(synth, c, r + 1, &d);
+		corner(synth, c + 1, r + 1, &e);
+		if (f & QUAD_TRI1)
+			draw(out, &a, &e, &b, touched);
+		if (f & QUAD_TRI2)
+			draw(out, &a, &d, &e, touched);
+	}
+}
+
 int
 om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	int cols = scan->cols;
-	size_t npx = (size_t)cols * scan->rows, nq;
+	size_t npx = (size_t)cols * scan->rows, nq, n1;
 	struct box touched = { cols, scan->rows, -1, -1 };
 	int ret;
 
@@ -442,24 +480,16 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	 * update), which a moving triangle replaces only where it lies
 	 * outside it. */
 	place_vertices(synth, out, &touched);
-	ret = collect_quads(synth, &nq);
+	nq = 0;
+	ret = collect_quads(synth, out, false, &nq);
 	if (ret < 0)
 		return ret;
-	for (size_t k = 0; k < nq; k++) {
-		int c = (int)(synth->quads[k] & 0xffff);
-		int r = (int)(synth->quads[k] >> 16);
-		uint8_t f = warp->quad[(size_t)r * cols + c];
-		struct vtx a, b, d, e;
-
-		corner(synth, c, r, &a);
-		corner(synth, c + 1, r, &b);
-		corner(synth, c, r + 1, &d);
-		corner(synth, c + 1, r + 1, &e);
-		if (f & QUAD_TRI1)
-			draw(out, &a, &e, &b, &touched);
-		if (f & QUAD_TRI2)
-			draw(out, &a, &d, &e, &touched);
-	}
+	draw_quads(synth, out, 0, nq, &touched);
+	n1 = nq;
+	ret = collect_quads(synth, out, true, &nq);
+	if (ret < 0)
+		return ret;
+	draw_quads(synth, out, n1, nq, &touched);
 	fill_holes(synth, out, &touched);
 	if (rect)
 		changed_rect(&touched, rect);

@@ -73,7 +73,7 @@ sgn(double v)
 
 /* Cheap rejection: both ends on one side of the slit's bounding box, or
  * the segment's columns inside the box's rows miss the box. */
-static bool
+static inline bool
 slit_box_misses(const struct om_warp *warp, const double p[2],
 		const double q[2])
 {
@@ -95,14 +95,12 @@ slit_box_misses(const struct om_warp *warp, const double p[2],
 	return (c0 < box[0] && c1 < box[0]) || (c0 > box[2] && c1 > box[2]);
 }
 
-bool
-om_warp_across(const struct om_warp *warp, const double p[2],
-	       const double q[2])
+/* The full test, once the bounding box could not rule a crossing out. */
+static bool
+crosses(const struct om_warp *warp, const double p[2], const double q[2])
 {
 	const double (*s)[2] = warp->slit;
 
-	if (!warp->slit_on || slit_box_misses(warp, p, q))
-		return false;
 	for (int k = 0; k + 1 < SLIT_VERTS; k++) {
 		int a = sgn(orient(p, q, s[k])), b = sgn(orient(p, q, s[k + 1]));
 		int c = sgn(orient(s[k], s[k + 1], p));
@@ -121,6 +119,26 @@ om_warp_across(const struct om_warp *warp, const double p[2],
 			return true;
 	}
 	return false;
+}
+
+/* True when the segment p-q (scan columns and rows) properly crosses the
+ * slit polyline. */
+static inline bool
+across(const struct om_warp *warp, const double p[2], const double q[2])
+{
+	return warp->slit_on && !slit_box_misses(warp, p, q) &&
+	       crosses(warp, p, q);
+}
+
+/* True when no segment from pixel (c, r) to one within `reach` pixels can
+ * cross the slit: the pixel is that far from the slit's bounding box. */
+static bool
+far_from_slit(const struct om_warp *warp, int c, int r, int reach)
+{
+	const double *box = warp->slit_box;
+
+	return !warp->slit_on || c + reach < box[0] || c - reach > box[2] ||
+	       r + reach < box[1] || r - reach > box[3];
 }
 
 /* ---- source points ----------------------------------------------------- */
@@ -334,8 +352,7 @@ factor(struct om_warp *warp, const struct om_log *log)
 	for (int i = 0; i < N; i++)
 		for (int j = 0; j < N; j++)
 			warp->across[i][j] = i != j &&
-				om_warp_across(warp, warp->src_img[i],
-					       warp->src_img[j]);
+				across(warp, warp->src_img[i], warp->src_img[j]);
 	/*
 	 * r_i = the distance to the nearest point that is not across the slit
 	 * from p_i. This refines eq. 6 deliberately: with the slit, the
@@ -484,7 +501,7 @@ basis_row(const struct om_warp *warp, double c, double r, const double p[3],
 	for (int j = 0; j < N; j++) {
 		double rj = warp->radius[j];
 
-		row[j * stride] = om_warp_across(warp, img, warp->src_img[j]) ?
+		row[j * stride] = across(warp, img, warp->src_img[j]) ?
 			0.0 : kernel(dist2(p, warp->src[j]), rj * rj, mu);
 	}
 }
@@ -541,7 +558,6 @@ build_region(struct om_warp *warp)
 	    !warp->psi || !lin || !rows || !prod)
 		goto err;
 	memset(warp->region_of, 0xff, npx * sizeof(*warp->region_of));
-	memset(warp->psi, 0, ((ndata + P - 1) / P + 1) * N * P * sizeof(float));
 	ret = bound_setup(warp, lin, beta, &all);
 	if (ret < 0)
 		goto err;
@@ -583,6 +599,11 @@ build_region(struct om_warp *warp)
 		nb = 0;
 	}
 	warp->panels = (warp->region_n + P - 1) / P;
+	/* rows past region_n in the last panel, and one spare panel: 0 (not
+	 * memset before: touching 50 MB twice costs a tenth of a second) */
+	for (size_t v = warp->region_n; v < (warp->panels + 1) * P; v++)
+		for (int j = 0; j < N; j++)
+			warp->psi[((v / P) * N + j) * P + v % P] = 0.0f;
 	/* Keep Psi tight: the worst case assumed every pixel with data. */
 	if (warp->panels + 1 < (ndata + P - 1) / P) {
 		tight = aligned_alloc(64, (warp->panels + 1) * N * P *
@@ -626,15 +647,16 @@ build_quads(struct om_warp *warp)
 
 			/* the diagonal a-e is shared; b-a and d-e are the
 			 * rows, e-b and a-d the columns */
-			bool diag = om_warp_across(warp, pa, pe);
+			bool far = far_from_slit(warp, c, r, 2);
+			bool diag = !far && across(warp, pa, pe);
 
 			if (a && e && b && !diag &&
-			    !om_warp_across(warp, pe, pb) &&
-			    !om_warp_across(warp, pb, pa))
+			    (far || (!across(warp, pe, pb) &&
+				     !across(warp, pb, pa))))
 				f |= QUAD_TRI1;
 			if (a && d && e && !diag &&
-			    !om_warp_across(warp, pa, pd) &&
-			    !om_warp_across(warp, pd, pe))
+			    (far || (!across(warp, pa, pd) &&
+				     !across(warp, pd, pe))))
 				f |= QUAD_TRI2;
 			warp->quad[(size_t)r * cols + c] = f;
 		}
@@ -659,6 +681,7 @@ build_grad(struct om_warp *warp)
 		int c = (int)(px % cols), r = (int)(px / cols);
 		double me[2] = { c, r };
 		bool inner = r >= WARP_NEAR_PX && r + WARP_NEAR_PX < rows;
+		bool far = far_from_slit(warp, c, r, WARP_NEAR_PX + 1);
 
 		for (int dr = -WARP_NEAR_PX; dr <= WARP_NEAR_PX && inner; dr++)
 			for (int dc = -WARP_NEAR_PX; dc <= WARP_NEAR_PX && inner;
@@ -668,7 +691,7 @@ build_grad(struct om_warp *warp)
 
 				inner = om_range_valid(
 						scan->range[(size_t)(r + dr) * cols + nc]) &&
-					!om_warp_across(warp, me, nb);
+					(far || !across(warp, me, nb));
 			}
 		warp->interior[v] = inner;
 
@@ -683,7 +706,7 @@ build_grad(struct om_warp *warp)
 
 				ok[s] = nr >= 0 && nr < rows &&
 					om_range_valid(scan->range[(size_t)nr * cols + nc]) &&
-					!om_warp_across(warp, me, nb);
+					(far || !across(warp, me, nb));
 				val[s] = ok[s] ? scan->range[(size_t)nr * cols + nc] : 0;
 			}
 			if (ok[0] && ok[1])

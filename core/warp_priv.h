@@ -92,8 +92,4 @@ struct om_synth {
 	size_t quads_cap;
 };
 
-/* True when the segment p-q properly crosses the slit polyline. */
-bool om_warp_across(const struct om_warp *warp, const double p[2],
-		    const double q[2]);
-
 #endif
