@@ -125,7 +125,7 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 		const float *d = synth->disp + v * 3;
 		int ic = warp->region_cr[v * 2], ir = warp->region_cr[v * 2 + 1];
 		double c = ic, r = ir, rho = scan->range[px], dc, dr, drho;
-		float *t = synth->tgt + v * 3;
+		float *t = synth->tgt + v * 3;	/* cartesian only */
 
 		if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > eps * eps)) {
 			synth->moving[v] = MOVE_NONE;
@@ -147,9 +147,11 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 			dr = tr - r;
 			drho = trho - rho;
 		}
-		t[0] = (float)(c + dc);
-		t[1] = (float)(r + dr);
-		t[2] = (float)(rho + drho);
+		if (!image) {	/* the image domain's corner() reads disp */
+			t[0] = (float)(c + dc);
+			t[1] = (float)(r + dr);
+			t[2] = (float)(rho + drho);
+		}
 		box_add(touched, ic, ir);
 		if (fabs(dc) <= SMALL_PX && fabs(dr) <= SMALL_PX) {
 			synth->moving[v] = MOVE_SMALL;
@@ -258,7 +260,14 @@ corner(const struct om_synth *synth, int col, int r, struct vtx *out)
 	int32_t v = warp->region_of[px];
 
 	out->rgb = scan->rgb + px * 3;
-	if (v >= 0 && synth->moving[v] != MOVE_NONE) {
+	if (v >= 0 && synth->moving[v] != MOVE_NONE &&
+	    warp->params.domain == OM_DOMAIN_IMAGE) {
+		const float *d = synth->disp + (size_t)v * 3;
+
+		out->c = col + d[0] / warp->s_c;
+		out->r = r + d[1] / warp->s_r;
+		out->rho = scan->range[px] + d[2];
+	} else if (v >= 0 && synth->moving[v] != MOVE_NONE) {
 		const float *t = synth->tgt + (size_t)v * 3;
 
 		out->c = t[0] + (col - c);

@@ -84,7 +84,8 @@ struct om_synth {
 	float *xyz;			/* region_n x 3 */
 
 	/* rasteriser scratch */
-	float *tgt;			/* region_n x 3: col, row, range */
+	float *tgt;			/* region_n x 3: col, row, range of a
+					   moved vertex (cartesian domain) */
 	uint8_t *moving;		/* region_n MOVE_* */
 	uint32_t *stamp;		/* rows * cols: quad seen in frame # */
 	uint32_t frame_no;
