@@ -82,8 +82,10 @@ box_add(struct box *b, int c, int r)
 #define SMALL_PX 0.25
 #define NEAR_PX WARP_NEAR_PX
 
-/* Bilinear range and colour of the neutral scan at (c, r), inside it. */
-static void
+/* Bilinear range and colour of the neutral scan at (c, r), inside it.
+ * Returns false (and leaves the outputs alone) when a neighbour has no
+ * data. */
+static bool
 sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
 {
 	int cols = scan->cols, c0 = ifloor(c), r0 = ifloor(r), c1;
@@ -99,6 +101,9 @@ sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
 	px[1] = (size_t)r0 * cols + c1;
 	px[2] = px[0] + cols;
 	px[3] = px[1] + cols;
+	for (int k = 0; k < 4; k++)
+		if (!om_range_valid(scan->range[px[k]]))
+			return false;
 	for (int k = 0; k < 4; k++) {
 		acc[0] += w[k] * scan->range[px[k]];
 		for (int d = 0; d < 3; d++)
@@ -107,6 +112,7 @@ sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
 	*rho = (float)acc[0];
 	for (int d = 0; d < 3; d++)
 		rgb[d] = (float)acc[d + 1];
+	return true;
 }
 
 static void
@@ -163,6 +169,7 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 			float s;
 
 			synth->moving[v] = MOVE_NEAR;
+			/* interior: the four neighbours have data */
 			sample(scan, c - dc, r - dr, &s, out->rgb + px * 3);
 			out->range[px] = (float)(s + drho);
 		} else {
@@ -399,11 +406,13 @@ inside(const double poly[10][2], double c, double r)
 }
 
 /* Holes left where vertices moved away: the mouth cavity inside the opened
- * slit, the neutral surface anywhere else (a hole there can only come
- * from dropped triangles at the edge of the data). */
+ * slit. Elsewhere a hole can only come from dropped triangles: the wedges
+ * at the mouth corners where the closed slit's triangles are gone, or the
+ * edge of the data. These take the surface that came from p - d(p), the
+ * backward resampling of place_vertices, or stay neutral when that falls
+ * off the scan. */
 static void
-fill_holes(const struct om_synth *synth, struct om_scan *out,
-	   struct box *touched)
+fill_holes(struct om_synth *synth, struct om_scan *out, struct box *touched)
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
@@ -419,10 +428,31 @@ fill_holes(const struct om_synth *synth, struct om_scan *out,
 		if (warp->slit_on && inside(poly, c, r)) {
 			out->range[px] = scan->range[px] - CAVITY_RECESS_MM;
 			memcpy(out->rgb + px * 3, cavity_rgb, sizeof(cavity_rgb));
+			synth->stats.cavity++;
 		} else {
-			out->range[px] = scan->range[px];
-			memcpy(out->rgb + px * 3, scan->rgb + px * 3,
-			       3 * sizeof(float));
+			const float *d = synth->disp + v * 3;
+			double sc = c, sr = r, drho = d[2];
+			float rho;
+
+			if (warp->params.domain == OM_DOMAIN_IMAGE) {
+				sc -= d[0] / warp->s_c;
+				sr -= d[1] / warp->s_r;
+			} else {
+				const float *t = synth->tgt + v * 3;
+
+				sc -= t[0] - c;
+				sr -= t[1] - r;
+				drho = t[2] - scan->range[px];
+			}
+			synth->stats.uncovered++;
+			if (sr >= 0 && sr < scan->rows - 1 &&
+			    sample(scan, sc, sr, &rho, out->rgb + px * 3))
+				out->range[px] = (float)(rho + drho);
+			if (!(out->range[px] > 0)) {
+				out->range[px] = scan->range[px];
+				memcpy(out->rgb + px * 3, scan->rgb + px * 3,
+				       3 * sizeof(float));
+			}
 		}
 		box_add(touched, c, r);
 	}
@@ -499,8 +529,22 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	if (ret < 0)
 		return ret;
 	draw_quads(synth, out, n1, nq, &touched);
+	memset(&synth->stats, 0, sizeof(synth->stats));
+	synth->stats.quads = nq;
+	for (size_t v = 0; v < warp->region_n; v++)
+		switch (synth->moving[v]) {
+		case MOVE_NONE: synth->stats.still++; break;
+		case MOVE_LARGE: synth->stats.rasterised++; break;
+		default: synth->stats.resampled++; break;
+		}
 	fill_holes(synth, out, &touched);
 	if (rect)
 		changed_rect(&touched, rect);
 	return 0;
+}
+
+void
+om_synth_stats(const struct om_synth *synth, struct om_synth_stats *out)
+{
+	*out = synth->stats;
 }

@@ -89,6 +89,7 @@ struct om_synth {
 	uint8_t *moving;		/* region_n MOVE_* */
 	uint32_t *stamp;		/* rows * cols: quad seen in frame # */
 	uint32_t frame_no;
+	struct om_synth_stats stats;	/* of the last frame */
 	uint32_t *quads;		/* moving quads of this frame */
 	size_t quads_cap;
 };

@@ -141,6 +141,9 @@ main(void)
 		om_synth_frame(synth, out, rect);
 		tf[f] = now() - t0;
 	}
+	struct om_synth_stats st;
+
+	om_synth_stats(synth, &st);
 	disp_t = median(td, FRAMES);
 	frame_t = median(tf, FRAMES);
 
@@ -166,8 +169,12 @@ main(void)
 	printf("full frame             %.3f ms (median of %d)\n", frame_t * 1e3,
 	       FRAMES);
 	printf("raster part            %.3f ms\n", (frame_t - disp_t) * 1e3);
-	printf("direct eq. 4           %.1f ms (%.0f x the full frame)\n",
-	       direct_t * 1e3, direct_t / frame_t);
+	printf("last frame             %zu still, %zu resampled, %zu rasterised "
+	       "vertices, %zu quads\n", st.still, st.resampled, st.rasterised,
+	       st.quads);
+	printf("direct eq. 4           %.1f ms (%.0f x the displacement, %.0f x "
+	       "the full frame)\n", direct_t * 1e3, direct_t / disp_t,
+	       direct_t / frame_t);
 	printf("read bandwidth         %.2f GB/s (one core, streaming sum)\n",
 	       bw / 1e9);
 	printf("Psi / bandwidth        %.3f ms; displacement is %.2f x that\n",

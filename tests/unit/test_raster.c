@@ -108,6 +108,18 @@ opened_mouth_is_a_cavity(void)
 	}
 	printf("# %d of %d pixels below the upper lip are cavity\n", dark,
 	       total);
+	struct om_synth_stats st;
+
+	om_synth_stats(synth, &st);
+	printf("# still %zu, resampled %zu, rasterised %zu, %zu quads, "
+	       "cavity %zu, uncovered %zu\n", st.still, st.resampled,
+	       st.rasterised, st.quads, st.cavity, st.uncovered);
+	CHECK(st.cavity >= (size_t)dark);
+	CHECK(st.rasterised > 0 && st.resampled > 0);
+	CHECK_INT_EQ(st.still + st.resampled + st.rasterised,
+		     om_warp_region_size(warp));
+	/* the surface tears only in the wedges at the mouth corners */
+	CHECK(st.uncovered <= 16);
 	CHECK(dark >= 2);
 	CHECK(dark < total);	/* the lower lip is further down */
 }

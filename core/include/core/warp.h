@@ -154,4 +154,17 @@ const float *om_synth_displacement_xyz(struct om_synth *synth);
  */
 int om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4]);
 
+/* What the last om_synth_frame did with the region, for tests and tuning. */
+struct om_synth_stats {
+	size_t still;		/* vertices that moved less than the threshold */
+	size_t resampled;	/* moved under two pixels: resampled in place */
+	size_t rasterised;	/* moved further: drawn as triangles */
+	size_t quads;		/* grid quads drawn */
+	size_t cavity;		/* pixels filled as the mouth's cavity */
+	size_t uncovered;	/* pixels nothing covered outside the mouth,
+				   left neutral */
+};
+
+void om_synth_stats(const struct om_synth *synth, struct om_synth_stats *out);
+
 #endif
