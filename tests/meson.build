@@ -8,8 +8,8 @@ test_dep = declare_dependency(include_directories: test_inc,
 unit_tests = ['scan', 'frame']
 # foundation
 unit_tests += ['exr', 'landmarks', 'model']
-# warp
-unit_tests += ['warp', 'raster', 'mesh']
+# warp (test_warp, with threads, is below)
+unit_tests += ['raster', 'mesh']
 # data
 unit_tests += []
 # export
@@ -24,6 +24,9 @@ endforeach
 # foundation: other tests (CLI, data sets)
 
 # warp: other tests (cross-checks, benchmarks)
+test('warp', executable('test_warp', 'unit/test_warp.c',
+		dependencies: [core_dep, test_dep, thread_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
 warp_fixture_exe = executable('warp_fixture', 'warp_fixture.c',
 	dependencies: [core_dep, test_dep])
 test('warp-scipy', find_program('/usr/bin/python3'),

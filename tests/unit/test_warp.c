@@ -8,6 +8,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 
 #include "core/warp.h"
@@ -15,8 +16,8 @@
 #include "test.h"
 #include "unit/head_fixture.h"
 
-#define COLS 192
-#define ROWS 160
+#define COLS 160
+#define ROWS 128
 
 static struct om_scan *scan;
 static struct om_landmarks lm;
@@ -315,6 +316,65 @@ simd_equals_portable(void)
 	om_warp_destroy(warp);
 }
 
+struct job {
+	const struct om_warp *warp;
+	double w[OM_EXPR_COUNT];
+	float *disp;		/* copy of the result */
+	int ret;
+};
+
+static void *
+run_job(void *arg)
+{
+	struct job *job = arg;
+	struct om_synth *synth;
+	size_t n = om_warp_region_size(job->warp) * 3;
+
+	job->ret = om_synth_create(job->warp, &synth);
+	for (int rep = 0; rep < 3 && job->ret == 0; rep++)
+		job->ret = om_synth_run(synth, job->w, NULL);
+	if (job->ret == 0)
+		memcpy(job->disp, om_synth_displacement(synth), n * sizeof(float));
+	om_synth_destroy(synth);
+	return NULL;
+}
+
+/* One warp, several threads, each with its own synth: the same results as
+ * one after the other (the warp is read-only after create). */
+static void
+threads_share_a_warp(void)
+{
+	struct om_warp *warp = make_warp(OM_DOMAIN_IMAGE, true, 0.02);
+	struct job jobs[3];
+	pthread_t tid[3];
+	size_t n;
+
+	if (!warp)
+		return;
+	n = om_warp_region_size(warp) * 3;
+	for (int t = 0; t < 3; t++) {
+		jobs[t].warp = warp;
+		for (int k = 0; k < OM_EXPR_COUNT; k++)
+			jobs[t].w[k] = w_mix[k] * (t + 1) / 3.0;
+		jobs[t].disp = malloc(n * sizeof(float));
+		CHECK_INT_EQ(pthread_create(&tid[t], NULL, run_job, &jobs[t]), 0);
+	}
+	for (int t = 0; t < 3; t++)
+		pthread_join(tid[t], NULL);
+	for (int t = 0; t < 3; t++) {
+		float *alone = malloc(n * sizeof(float));
+		float *threaded = jobs[t].disp;
+
+		CHECK_INT_EQ(jobs[t].ret, 0);
+		jobs[t].disp = alone;
+		run_job(&jobs[t]);
+		CHECK(memcmp(alone, threaded, n * sizeof(float)) == 0);
+		free(alone);
+		free(threaded);
+	}
+	om_warp_destroy(warp);
+}
+
 static void
 bad_weights_refused(void)
 {
@@ -452,6 +512,7 @@ main(void)
 	RUN(slit_separates_lips);
 	RUN(cartesian_is_linear);
 	RUN(simd_equals_portable);
+	RUN(threads_share_a_warp);
 	RUN(bad_weights_refused);
 	RUN(point_without_data_refused);
 	RUN(missing_points_refused);
