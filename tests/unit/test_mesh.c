@@ -13,8 +13,8 @@
 #include "test.h"
 #include "unit/head_fixture.h"
 
-#define COLS 192
-#define ROWS 160
+#define COLS 160
+#define ROWS 128
 
 static struct om_scan *scan;
 static struct om_landmarks lm;
