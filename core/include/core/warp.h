@@ -55,6 +55,7 @@ int om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 		   const struct om_warp_params *params, struct om_warp **out,
 		   const struct om_log *log);
 
+/* Frees a warp; NULL is a no-op. Every synth made from it must be gone. */
 void om_warp_destroy(struct om_warp *warp);
 
 const struct om_scan *om_warp_scan(const struct om_warp *warp);
@@ -78,10 +79,7 @@ int om_warp_points(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
 		   double src[OM_LANDMARK_COUNT][3],
 		   double dst[OM_LANDMARK_COUNT][3], const struct om_log *log);
 
-/*
- * The kernel width r_i of each point (domain units) and the RBF coefficients
- * are internal; these expose them for tests and tools.
- */
+/* The kernel width r_i of each point (domain units), for tests and tools. */
 void om_warp_radii(const struct om_warp *warp, double r[OM_LANDMARK_COUNT]);
 
 /* The (col, row) of each source point on the scan. */
@@ -102,6 +100,8 @@ long om_warp_region_index(const struct om_warp *warp, size_t pixel);
 /* Per-thread scratch and outputs of one frame. */
 struct om_synth;
 
+/* A synth borrows `warp` (which must outlive it); one thread uses it at a
+ * time. Returns 0 or -ENOMEM. */
 int om_synth_create(const struct om_warp *warp, struct om_synth **out);
 void om_synth_destroy(struct om_synth *synth);
 
