@@ -9,6 +9,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -82,37 +83,84 @@ box_add(struct box *b, int c, int r)
 #define SMALL_PX 0.25
 #define NEAR_PX WARP_NEAR_PX
 
-/* Bilinear range and colour of the neutral scan at (c, r), inside it.
- * Returns false (and leaves the outputs alone) when a neighbour has no
- * data. */
-static bool
-sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
+/* Pixel indices of the four neighbours of (c, r) and their weights. */
+static inline void
+bilinear(const struct om_scan *scan, float c, float r, size_t px[4],
+	 float w[4])
 {
 	int cols = scan->cols, c0 = ifloor(c), r0 = ifloor(r), c1;
-	double fc = c - c0, fr = r - r0;
-	double w[4] = { (1 - fc) * (1 - fr), fc * (1 - fr), (1 - fc) * fr,
-			fc * fr };
-	size_t px[4];
-	double acc[4] = { 0, 0, 0, 0 };
+	float fc = c - c0, fr = r - r0;
 
+	w[0] = (1 - fc) * (1 - fr);
+	w[1] = fc * (1 - fr);
+	w[2] = (1 - fc) * fr;
+	w[3] = fc * fr;
 	c0 = c0 < 0 ? c0 + cols : c0 >= cols ? c0 - cols : c0;
 	c1 = c0 + 1 == cols ? 0 : c0 + 1;
 	px[0] = (size_t)r0 * cols + c0;
 	px[1] = (size_t)r0 * cols + c1;
 	px[2] = px[0] + cols;
 	px[3] = px[1] + cols;
+}
+
+/* Bilinear range and colour of the neutral scan at (c, r), a position
+ * whose four neighbours are inside the scan and have data. */
+static inline void
+sample_fast(const struct om_scan *scan, const size_t px[4], const float w[4],
+	    float *rho, float *rgb)
+{
+	const float *g = scan->range, *t = scan->rgb;
+
+	*rho = w[0] * g[px[0]] + w[1] * g[px[1]] + w[2] * g[px[2]] +
+	       w[3] * g[px[3]];
+	for (int d = 0; d < 3; d++)
+		rgb[d] = w[0] * t[px[0] * 3 + d] + w[1] * t[px[1] * 3 + d] +
+			 w[2] * t[px[2] * 3 + d] + w[3] * t[px[3] * 3 + d];
+}
+
+/* The same at any (c, r) with 0 <= r < rows - 1: false, outputs untouched,
+ * when a neighbour has no data. */
+static bool
+sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
+{
+	size_t px[4];
+	float w[4];
+
+	bilinear(scan, (float)c, (float)r, px, w);
 	for (int k = 0; k < 4; k++)
 		if (!om_range_valid(scan->range[px[k]]))
 			return false;
-	for (int k = 0; k < 4; k++) {
-		acc[0] += w[k] * scan->range[px[k]];
-		for (int d = 0; d < 3; d++)
-			acc[d + 1] += w[k] * scan->rgb[px[k] * 3 + d];
-	}
-	*rho = (float)acc[0];
-	for (int d = 0; d < 3; d++)
-		rgb[d] = (float)acc[d + 1];
+	sample_fast(scan, px, w, rho, rgb);
 	return true;
+}
+
+/* Tier of a vertex moving (dc, dr) pixels, and its pixel's new range and
+ * colour for the resampled tiers. */
+static inline uint8_t
+place_one(const struct om_warp *warp, struct om_scan *out, size_t v,
+	  size_t px, float c, float r, float dc, float dr, float drho)
+{
+	const struct om_scan *scan = warp->scan;
+	float adc = fabsf(dc), adr = fabsf(dr);
+
+	if (adc <= SMALL_PX && adr <= SMALL_PX) {
+		out->range[px] = scan->range[px] + drho -
+				 warp->grad[v * 2] * dc -
+				 warp->grad[v * 2 + 1] * dr;
+		return MOVE_SMALL;
+	}
+	if (adc < NEAR_PX && adr < NEAR_PX && warp->interior[v]) {
+		size_t nb[4];
+		float w[4], s;
+
+		/* interior: the four neighbours have data */
+		bilinear(scan, c - dc, r - dr, nb, w);
+		sample_fast(scan, nb, w, &s, out->rgb + px * 3);
+		out->range[px] = s + drho;
+		return MOVE_NEAR;
+	}
+	out->range[px] = 0.0f;
+	return MOVE_LARGE;
 }
 
 static void
@@ -121,17 +169,18 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
-	double eps = warp->params.threshold_mm > 0 ? warp->params.threshold_mm
-						   : 0.0;
+	float eps = warp->params.threshold_mm > 0 ?
+			    (float)warp->params.threshold_mm : 0.0f;
+	float inv_c = (float)(1.0 / warp->s_c), inv_r = (float)(1.0 / warp->s_r);
 	bool image = warp->params.domain == OM_DOMAIN_IMAGE;
-	double inv_c = 1.0 / warp->s_c, inv_r = 1.0 / warp->s_r;
+	int cmin = scan->cols, cmax = -1;
+	size_t first = SIZE_MAX, last = 0, count[4] = { 0 };
 
 	for (size_t v = 0; v < warp->region_n; v++) {
 		size_t px = warp->region[v];
 		const float *d = synth->disp + v * 3;
 		int ic = warp->region_cr[v * 2], ir = warp->region_cr[v * 2 + 1];
-		double c = ic, r = ir, rho = scan->range[px], dc, dr, drho;
-		float *t = synth->tgt + v * 3;	/* cartesian only */
+		float dc, dr, drho;
 
 		if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > eps * eps)) {
 			synth->moving[v] = MOVE_NONE;
@@ -142,40 +191,42 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 			dr = d[1] * inv_r;
 			drho = d[2];
 		} else {
-			double x[3], tc, tr, trho;
+			double x[3], tc, tr, trho, rho = scan->range[px];
+			float *t = synth->tgt + v * 3;
 
-			om_scan_point(scan, c, r, rho, x);
+			om_scan_point(scan, ic, ir, rho, x);
 			for (int k = 0; k < 3; k++)
 				x[k] += d[k];
 			om_scan_cylinder(scan, x, &tc, &tr, &trho);
-			tc += scan->cols * round((c - tc) / scan->cols);
-			dc = tc - c;
-			dr = tr - r;
-			drho = trho - rho;
+			tc += scan->cols * round((ic - tc) / scan->cols);
+			t[0] = (float)tc;	/* corner() reads these */
+			t[1] = (float)tr;
+			t[2] = (float)trho;
+			dc = (float)(tc - ic);
+			dr = (float)(tr - ir);
+			drho = (float)(trho - rho);
 		}
-		if (!image) {	/* the image domain's corner() reads disp */
-			t[0] = (float)(c + dc);
-			t[1] = (float)(r + dr);
-			t[2] = (float)(rho + drho);
-		}
-		box_add(touched, ic, ir);
-		if (fabs(dc) <= SMALL_PX && fabs(dr) <= SMALL_PX) {
-			synth->moving[v] = MOVE_SMALL;
-			out->range[px] = (float)(rho + drho -
-						 warp->grad[v * 2] * dc -
-						 warp->grad[v * 2 + 1] * dr);
-		} else if (fabs(dc) < NEAR_PX && fabs(dr) < NEAR_PX &&
-			   warp->interior[v]) {
-			float s;
+		/* region rows ascend: the first and last moving vertex bound
+		 * the rows, columns need a min and max */
+		first = first == SIZE_MAX ? v : first;
+		last = v;
+		cmin = ic < cmin ? ic : cmin;
+		cmax = ic > cmax ? ic : cmax;
+		uint8_t tier = place_one(warp, out, v, px, ic, ir, dc, dr, drho);
 
-			synth->moving[v] = MOVE_NEAR;
-			/* interior: the four neighbours have data */
-			sample(scan, c - dc, r - dr, &s, out->rgb + px * 3);
-			out->range[px] = (float)(s + drho);
-		} else {
-			synth->moving[v] = MOVE_LARGE;
-			out->range[px] = 0.0f;
-		}
+		synth->moving[v] = tier;
+		if (tier == MOVE_LARGE)
+			synth->large[count[MOVE_LARGE]] = (uint32_t)v;
+		count[tier]++;
+	}
+	synth->n_large = count[MOVE_LARGE];
+	synth->stats.still = warp->region_n - count[MOVE_SMALL] -
+			     count[MOVE_NEAR] - count[MOVE_LARGE];
+	synth->stats.resampled = count[MOVE_SMALL] + count[MOVE_NEAR];
+	synth->stats.rasterised = count[MOVE_LARGE];
+	if (first != SIZE_MAX) {
+		box_add(touched, cmin, warp->region_cr[first * 2 + 1]);
+		box_add(touched, cmax, warp->region_cr[last * 2 + 1]);
 	}
 }
 
@@ -242,11 +293,10 @@ collect_quads(struct om_synth *synth, const struct om_scan *out, bool ring,
 						sizeof(*synth->stamp));
 		synth->frame_no = 1;
 	}
-	for (size_t v = 0; v < warp->region_n && ret == 0; v++) {
+	for (size_t k = 0; k < synth->n_large && ret == 0; k++) {
+		size_t v = synth->large[k];
 		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
-		if (synth->moving[v] != MOVE_LARGE)
-			continue;
 		if (!ring)
 			ret = add_quads(synth, count, c, r, -1, 0);
 		else if (!(out->range[warp->region[v]] > 0))
@@ -419,11 +469,11 @@ fill_holes(struct om_synth *synth, struct om_scan *out, struct box *touched)
 	double poly[10][2];
 
 	mouth_polygon(synth, poly);
-	for (size_t v = 0; v < warp->region_n; v++) {
-		size_t px = warp->region[v];
+	for (size_t k = 0; k < synth->n_large; k++) {
+		size_t v = synth->large[k], px = warp->region[v];
 		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
-		if (synth->moving[v] != MOVE_LARGE || out->range[px] > 0)
+		if (out->range[px] > 0)
 			continue;
 		if (warp->slit_on && inside(poly, c, r)) {
 			out->range[px] = scan->range[px] - CAVITY_RECESS_MM;
@@ -529,14 +579,8 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	if (ret < 0)
 		return ret;
 	draw_quads(synth, out, n1, nq, &touched);
-	memset(&synth->stats, 0, sizeof(synth->stats));
 	synth->stats.quads = nq;
-	for (size_t v = 0; v < warp->region_n; v++)
-		switch (synth->moving[v]) {
-		case MOVE_NONE: synth->stats.still++; break;
-		case MOVE_LARGE: synth->stats.rasterised++; break;
-		default: synth->stats.resampled++; break;
-		}
+	synth->stats.cavity = synth->stats.uncovered = 0;
 	fill_holes(synth, out, &touched);
 	if (rect)
 		changed_rect(&touched, rect);

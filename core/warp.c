@@ -894,9 +894,10 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	synth->xyz = calloc(nr * 3, sizeof(float));
 	synth->tgt = calloc(nr * 3, sizeof(float));
 	synth->moving = calloc(nr, 1);
+	synth->large = calloc(nr, sizeof(*synth->large));
 	synth->stamp = calloc(npx, sizeof(*synth->stamp));
 	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->moving ||
-	    !synth->stamp) {
+	    !synth->large || !synth->stamp) {
 		om_synth_destroy(synth);
 		return -ENOMEM;
 	}
@@ -913,6 +914,7 @@ om_synth_destroy(struct om_synth *synth)
 	free(synth->xyz);
 	free(synth->tgt);
 	free(synth->moving);
+	free(synth->large);
 	free(synth->stamp);
 	free(synth->quads);
 	free(synth);

@@ -87,6 +87,8 @@ struct om_synth {
 	float *tgt;			/* region_n x 3: col, row, range of a
 					   moved vertex (cartesian domain) */
 	uint8_t *moving;		/* region_n MOVE_* */
+	uint32_t *large;		/* the MOVE_LARGE vertices of the frame */
+	size_t n_large;
 	uint32_t *stamp;		/* rows * cols: quad seen in frame # */
 	uint32_t frame_no;
 	struct om_synth_stats stats;	/* of the last frame */
