@@ -17,7 +17,9 @@ omote_src = files(
 
 # shared helpers added by each group (one line each):
 # foundation
-omote_src += files()
+omote_src += files('demo_dataset.c')
+demo_dataset_dep = declare_dependency(sources: files('demo_dataset.c'),
+	include_directories: include_directories('.'), dependencies: core_dep)
 # warp
 omote_src += files()
 # data

@@ -11,7 +11,8 @@ core_src = files(
 core_deps = [config_dep, m_dep, openexr_dep, lapacke_dep, blas_dep]
 
 # foundation: EXR, landmark and model files, analysis
-core_src += files('exr.c', 'file.c', 'tsv.c', 'landmarks.c', 'model.c')
+core_src += files('exr.c', 'file.c', 'tsv.c', 'landmarks.c', 'model.c',
+	'analysis.c')
 
 # warp: RBF, synthesis, rasterisation, grid mesh
 core_src += files()

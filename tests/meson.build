@@ -22,6 +22,9 @@ foreach name : unit_tests
 endforeach
 
 # foundation: other tests (CLI, data sets)
+test('analysis', executable('test_analysis', 'unit/test_analysis.c',
+		dependencies: [core_dep, test_dep, demo_dataset_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
 
 # warp: other tests (cross-checks, benchmarks)
 

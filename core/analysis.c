@@ -1,0 +1,436 @@
+/*
+ * The analysis of thesis 4.1 (core/analysis.h): measurements are kept as
+ * head-frame parameters, one record each, and every mean or spread is
+ * computed from those records when asked for. Datasets are small (the
+ * thesis has 9 subjects x 7 expressions x 3 trials), so linear scans win
+ * over index structures.
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/analysis.h"
+#include "core/frame.h"
+
+#define NSLOT (OM_EXPR_COUNT + 1)	/* slot 0 neutral, 1 + OM_EXPR_* */
+
+struct meas {
+	int subject;
+	int slot;
+	char *trial;
+	double abc[OM_LANDMARK_COUNT][3];
+};
+
+struct om_analysis {
+	struct meas *m;		/* in order of addition */
+	int n, cap;
+	char **subjects;	/* in order of first appearance */
+	int nsubj, subjcap;
+};
+
+static const char *
+slot_name(int slot)
+{
+	return slot == 0 ? "neutral" : om_expr_name(slot - 1);
+}
+
+static bool
+slot_of(int expr, int *slot)
+{
+	if (expr < OM_ANALYSIS_NEUTRAL || expr >= OM_EXPR_COUNT)
+		return false;
+	*slot = expr + 1;
+	return true;
+}
+
+int
+om_analysis_create(struct om_analysis **out)
+{
+	struct om_analysis *an = calloc(1, sizeof(*an));
+
+	if (!an)
+		return -ENOMEM;
+	*out = an;
+	return 0;
+}
+
+void
+om_analysis_destroy(struct om_analysis *an)
+{
+	if (!an)
+		return;
+	for (int i = 0; i < an->n; i++)
+		free(an->m[i].trial);
+	for (int s = 0; s < an->nsubj; s++)
+		free(an->subjects[s]);
+	free(an->m);
+	free(an->subjects);
+	free(an);
+}
+
+/* Index of a subject, added if new; -ENOMEM. */
+static int
+subject_index(struct om_analysis *an, const char *name)
+{
+	for (int s = 0; s < an->nsubj; s++)
+		if (!strcmp(an->subjects[s], name))
+			return s;
+	if (an->nsubj == an->subjcap) {
+		int cap = an->subjcap ? an->subjcap * 2 : 16;
+		char **p = realloc(an->subjects, (size_t)cap * sizeof(*p));
+
+		if (!p)
+			return -ENOMEM;
+		an->subjects = p;
+		an->subjcap = cap;
+	}
+	an->subjects[an->nsubj] = strdup(name);
+	if (!an->subjects[an->nsubj])
+		return -ENOMEM;
+	return an->nsubj++;
+}
+
+static const struct meas *
+find(const struct om_analysis *an, const char *subject, int slot,
+     const char *trial)
+{
+	for (int i = 0; i < an->n; i++)
+		if (an->m[i].slot == slot &&
+		    !strcmp(an->subjects[an->m[i].subject], subject) &&
+		    !strcmp(an->m[i].trial, trial))
+			return &an->m[i];
+	return NULL;
+}
+
+int
+om_analysis_add(struct om_analysis *an, const char *subject, int expr,
+		const char *trial, const struct om_landmarks *lm,
+		const char *source, const struct om_log *log)
+{
+	struct om_frame frame;
+	struct meas *m;
+	int slot, s, ret, missing = 0, first = -1;
+
+	if (!source)
+		source = trial;
+	if (!slot_of(expr, &slot)) {
+		om_log_error(log, "%s: expression %d is not one of the six or "
+			     "neutral", source, expr);
+		return -EINVAL;
+	}
+	if (lm->kind != OM_LANDMARKS_3D) {
+		om_log_error(log, "%s: image landmarks (col row); the analysis "
+			     "needs measured 3-D points (x y z)", source);
+		return -EINVAL;
+	}
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+		if (!lm->present[i]) {
+			missing++;
+			if (first < 0)
+				first = i;
+		}
+	if (missing) {
+		om_log_error(log, "%s: %d of the 59 points missing (first: "
+			     "%d %s); the analysis needs all of them", source,
+			     missing, first + 1, om_landmark_info(first)->name);
+		return -EINVAL;
+	}
+	if (find(an, subject, slot, trial)) {
+		om_log_error(log, "%s: subject %s, %s, trial %s was already "
+			     "added", source, subject, slot_name(slot), trial);
+		return -EINVAL;
+	}
+	ret = om_frame_init_landmarks(&frame, lm, log);
+	if (ret < 0) {
+		om_log_error(log, "%s: no usable head frame (see above)",
+			     source);
+		return ret;
+	}
+	if (an->n == an->cap) {
+		int cap = an->cap ? an->cap * 2 : 64;
+		struct meas *p = realloc(an->m, (size_t)cap * sizeof(*p));
+
+		if (!p)
+			return -ENOMEM;
+		an->m = p;
+		an->cap = cap;
+	}
+	s = subject_index(an, subject);
+	if (s < 0)
+		return s;
+	m = &an->m[an->n];
+	m->trial = strdup(trial);
+	if (!m->trial)
+		return -ENOMEM;
+	m->subject = s;
+	m->slot = slot;
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+		om_frame_encode(&frame, lm->p[i], m->abc[i]);
+	an->n++;
+	return 0;
+}
+
+int
+om_analysis_subject_count(const struct om_analysis *an)
+{
+	return an->nsubj;
+}
+
+int
+om_analysis_measurement_count(const struct om_analysis *an)
+{
+	return an->n;
+}
+
+const char *
+om_analysis_subject_name(const struct om_analysis *an, int s)
+{
+	return s >= 0 && s < an->nsubj ? an->subjects[s] : NULL;
+}
+
+/* The t-th measurement of (s, slot), or NULL. */
+static const struct meas *
+nth(const struct om_analysis *an, int s, int slot, int t)
+{
+	for (int i = 0; i < an->n; i++)
+		if (an->m[i].subject == s && an->m[i].slot == slot && t-- == 0)
+			return &an->m[i];
+	return NULL;
+}
+
+static int
+count(const struct om_analysis *an, int s, int slot)
+{
+	int k = 0;
+
+	for (int i = 0; i < an->n; i++)
+		k += an->m[i].subject == s && an->m[i].slot == slot;
+	return k;
+}
+
+int
+om_analysis_trial_count(const struct om_analysis *an, int s, int expr)
+{
+	int slot;
+
+	if (!slot_of(expr, &slot))
+		return 0;
+	return count(an, s, slot);
+}
+
+int
+om_analysis_trial(const struct om_analysis *an, int s, int expr, int t,
+		  const char **name, double abc[OM_LANDMARK_COUNT][3])
+{
+	const struct meas *m;
+	int slot;
+
+	if (!slot_of(expr, &slot) || !(m = nth(an, s, slot, t)))
+		return -ENOENT;
+	if (name)
+		*name = m->trial;
+	if (abc)
+		memcpy(abc, m->abc, sizeof(m->abc));
+	return 0;
+}
+
+static int
+mean_of(const struct om_analysis *an, int s, int slot,
+	double abc[OM_LANDMARK_COUNT][3])
+{
+	double sum[OM_LANDMARK_COUNT][3] = { { 0 } };
+	int k = 0;
+
+	for (int i = 0; i < an->n; i++) {
+		if (an->m[i].subject != s || an->m[i].slot != slot)
+			continue;
+		for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+			for (int j = 0; j < 3; j++)
+				sum[p][j] += an->m[i].abc[p][j];
+		k++;
+	}
+	if (!k)
+		return -ENOENT;
+	for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+		for (int j = 0; j < 3; j++)
+			abc[p][j] = sum[p][j] / k;
+	return 0;
+}
+
+int
+om_analysis_subject_mean(const struct om_analysis *an, int s, int expr,
+			 double abc[OM_LANDMARK_COUNT][3])
+{
+	int slot;
+
+	if (!slot_of(expr, &slot))
+		return -ENOENT;
+	return mean_of(an, s, slot, abc);
+}
+
+int
+om_analysis_subject_change(const struct om_analysis *an, int s, int expr,
+			   double d[OM_LANDMARK_COUNT][3])
+{
+	double neutral[OM_LANDMARK_COUNT][3], e[OM_LANDMARK_COUNT][3];
+
+	if (expr < 0 || expr >= OM_EXPR_COUNT ||
+	    mean_of(an, s, 0, neutral) < 0 || mean_of(an, s, expr + 1, e) < 0)
+		return -ENOENT;
+	for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+		for (int j = 0; j < 3; j++)
+			d[p][j] = e[p][j] - neutral[p][j];
+	return 0;
+}
+
+int
+om_analysis_trial_sd(const struct om_analysis *an, int expr,
+		     double sd[OM_LANDMARK_COUNT][3])
+{
+	double ss[OM_LANDMARK_COUNT][3] = { { 0 } };
+	double mean[OM_LANDMARK_COUNT][3];
+	int slot, dof = 0;
+
+	if (!slot_of(expr, &slot))
+		return -ENOENT;
+	/* pooled variance: sum of squared deviations from each subject's
+	 * own mean over sum of (trials - 1) */
+	for (int s = 0; s < an->nsubj; s++) {
+		int k = count(an, s, slot);
+
+		if (k < 2)
+			continue;
+		mean_of(an, s, slot, mean);
+		for (int i = 0; i < an->n; i++) {
+			const struct meas *m = &an->m[i];
+
+			if (m->subject != s || m->slot != slot)
+				continue;
+			for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+				for (int j = 0; j < 3; j++) {
+					double dv = m->abc[p][j] - mean[p][j];
+
+					ss[p][j] += dv * dv;
+				}
+		}
+		dof += k - 1;
+	}
+	if (!dof)
+		return -ENOENT;
+	for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+		for (int j = 0; j < 3; j++)
+			sd[p][j] = sqrt(ss[p][j] / dof);
+	return 0;
+}
+
+/*
+ * Mean and sample standard deviation (n - 1; 0 for one value) over the
+ * subjects with use[s] of v[s] (59 x 3 each).
+ */
+static void
+mean_sd(double (*v)[OM_LANDMARK_COUNT][3], const bool *use, int nsubj,
+	double mean[OM_LANDMARK_COUNT][3], double sd[OM_LANDMARK_COUNT][3])
+{
+	int n = 0;
+
+	for (int s = 0; s < nsubj; s++)
+		n += use[s];
+	for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+		for (int j = 0; j < 3; j++) {
+			double sum = 0, ss = 0, mu;
+
+			for (int s = 0; s < nsubj; s++)
+				if (use[s])
+					sum += v[s][p][j];
+			mu = sum / n;
+			for (int s = 0; s < nsubj; s++)
+				if (use[s])
+					ss += (v[s][p][j] - mu) *
+					      (v[s][p][j] - mu);
+			mean[p][j] = mu;
+			sd[p][j] = n > 1 ? sqrt(ss / (n - 1)) : 0.0;
+		}
+}
+
+int
+om_analysis_compute(struct om_analysis *an, bool allow_incomplete,
+		    struct om_model *out, const struct om_log *log)
+{
+	enum om_log_level level = allow_incomplete ? OM_LOG_WARN : OM_LOG_ERROR;
+	double (*v)[OM_LANDMARK_COUNT][3] = NULL, (*per)[OM_LANDMARK_COUNT][3];
+	bool *has = NULL, *use = NULL;
+	struct om_model *m = NULL;
+	int nsubj = an->nsubj, gaps = 0, ret = -ENOMEM;
+
+	if (nsubj == 0) {
+		om_log_error(log, "no measurements to analyse");
+		return -EINVAL;
+	}
+	/* v[s * NSLOT + slot]: subject means, has[] says which exist; then
+	 * per[s]: the values one slot averages over subjects */
+	v = calloc((size_t)nsubj * (NSLOT + 1), sizeof(*v));
+	has = calloc((size_t)nsubj * NSLOT, sizeof(*has));
+	use = calloc((size_t)nsubj, sizeof(*use));
+	m = calloc(1, sizeof(*m));
+	if (!v || !has || !use || !m)
+		goto out;
+	per = v + (size_t)nsubj * NSLOT;
+	for (int s = 0; s < nsubj; s++)
+		for (int slot = 0; slot < NSLOT; slot++) {
+			int k = s * NSLOT + slot;
+
+			has[k] = mean_of(an, s, slot, v[k]) == 0;
+			if (has[k])
+				continue;
+			om_log(log, level, "subject %s: no %s measurements%s",
+			       an->subjects[s], slot_name(slot),
+			       !allow_incomplete ? "" : slot == 0 ?
+			       " (subject left out)" :
+			       " (left out of that mean)");
+			gaps++;
+		}
+	ret = -EINVAL;
+	if (gaps && !allow_incomplete) {
+		om_log_error(log, "%d missing (subject, expression) pairs; "
+			     "each subject needs neutral and all six "
+			     "expressions", gaps);
+		goto out;
+	}
+	for (int slot = 0; slot < NSLOT; slot++) {
+		int n = 0;
+
+		for (int s = 0; s < nsubj; s++) {
+			double (*e)[3] = v[s * NSLOT + slot];
+			double (*neutral)[3] = v[s * NSLOT];
+
+			use[s] = has[s * NSLOT] && has[s * NSLOT + slot];
+			n += use[s];
+			for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+				for (int j = 0; j < 3; j++)
+					per[s][p][j] = slot == 0 ? e[p][j] :
+						e[p][j] - neutral[p][j];
+		}
+		if (!n) {
+			om_log_error(log, "no subject has both neutral and %s "
+				     "measurements", slot_name(slot));
+			goto out;
+		}
+		if (slot == 0)
+			mean_sd(per, use, nsubj, m->neutral, m->sd_neutral);
+		else
+			mean_sd(per, use, nsubj, m->change[slot - 1],
+				m->sd_change[slot - 1]);
+	}
+	m->has_sd = true;
+	*out = *m;
+	ret = 0;
+out:
+	free(v);
+	free(has);
+	free(use);
+	free(m);
+	return ret;
+}

@@ -1,0 +1,95 @@
+/*
+ * The quantitative analysis of the six expressions (thesis 4.1). Measured
+ * 3-D landmark sets go in one at a time, each tagged with its subject,
+ * expression and trial; each is turned into head-frame parameters (a, b, c)
+ * of all 59 points by its own head frame, so pose and head size drop out.
+ * om_analysis_compute() then averages:
+ *
+ *   subject mean     m[s][e]  = mean over s's trials of expression e
+ *   subject change   d[s][e]  = m[s][e] - m[s][neutral]
+ *   standard neutral          = mean over subjects of m[s][neutral]
+ *   standard change of e      = mean over subjects of d[s][e]
+ *
+ * with sample standard deviations across subjects (of m[s][neutral] and of
+ * d[s][e]) and across trials (pooled within-subject). The per-trial and
+ * per-subject values stay available for plots.
+ */
+#ifndef OM_ANALYSIS_H
+#define OM_ANALYSIS_H
+
+#include <stdbool.h>
+
+#include "core/landmarks.h"
+#include "core/log.h"
+#include "core/model.h"
+
+/* The expression argument for neutral measurements; others are OM_EXPR_*. */
+#define OM_ANALYSIS_NEUTRAL (-1)
+
+struct om_analysis;
+
+/* An empty accumulator; caller owns *out. Returns 0 or -ENOMEM. */
+int om_analysis_create(struct om_analysis **out);
+
+void om_analysis_destroy(struct om_analysis *an);
+
+/*
+ * Adds one measurement: `lm` must be a 3-D set with all 59 points. `subject`
+ * and `trial` are copied; `source` (may be NULL) names the input in
+ * messages. Returns 0; -EINVAL (with a message) for an image set, missing
+ * points, a bad expression or a (subject, expression, trial) already added;
+ * -EDOM when the reference points make a degenerate head frame; -ENOMEM.
+ */
+int om_analysis_add(struct om_analysis *an, const char *subject, int expr,
+		    const char *trial, const struct om_landmarks *lm,
+		    const char *source, const struct om_log *log);
+
+/*
+ * Computes the model (with has_sd set). Each subject needs neutral and all
+ * six expressions: every missing (subject, expression) is reported, one
+ * message each, and the call fails with -EINVAL, unless `allow_incomplete`:
+ * then they are warnings, a subject without neutral is left out, and each
+ * expression is averaged over the subjects that have it. No subject at all
+ * for neutral or for some expression: -EINVAL either way.
+ * *out is written only on success.
+ */
+int om_analysis_compute(struct om_analysis *an, bool allow_incomplete,
+			struct om_model *out, const struct om_log *log);
+
+/* Numbers of subjects (in order of first appearance) and measurements. */
+int om_analysis_subject_count(const struct om_analysis *an);
+int om_analysis_measurement_count(const struct om_analysis *an);
+
+/* Name of subject s, or NULL. Lent, valid while `an` lives. */
+const char *om_analysis_subject_name(const struct om_analysis *an, int s);
+
+/* Number of trials of subject s for expr (OM_ANALYSIS_NEUTRAL or OM_EXPR_*),
+ * in order of addition; 0 for bad arguments. */
+int om_analysis_trial_count(const struct om_analysis *an, int s, int expr);
+
+/*
+ * Trial t of (s, expr): its name (lent) and parameters. Returns 0 or
+ * -ENOENT. Outputs are written only on success.
+ */
+int om_analysis_trial(const struct om_analysis *an, int s, int expr, int t,
+		      const char **name, double abc[OM_LANDMARK_COUNT][3]);
+
+/* Trial-averaged parameters m[s][expr]. Returns 0 or -ENOENT. */
+int om_analysis_subject_mean(const struct om_analysis *an, int s, int expr,
+			     double abc[OM_LANDMARK_COUNT][3]);
+
+/* Change d[s][expr] (expr is OM_EXPR_*). Returns 0 or -ENOENT when s lacks
+ * expr or neutral. */
+int om_analysis_subject_change(const struct om_analysis *an, int s, int expr,
+			       double d[OM_LANDMARK_COUNT][3]);
+
+/*
+ * Spread across trials: the pooled within-subject standard deviation of
+ * the trials' parameters of expr (for an expression this is also the
+ * spread of its change, the neutral mean being fixed per subject), over
+ * subjects with at least two trials. Returns 0 or -ENOENT when none has.
+ */
+int om_analysis_trial_sd(const struct om_analysis *an, int expr,
+			 double sd[OM_LANDMARK_COUNT][3]);
+
+#endif
