@@ -17,7 +17,7 @@ omote_src = files(
 
 # shared helpers added by each group (one line each):
 # foundation
-omote_src += files('demo_dataset.c')
+omote_src += files('demo_dataset.c', 'plot_svg.c', 'analyze_plots.c')
 demo_dataset_dep = declare_dependency(sources: files('demo_dataset.c'),
 	include_directories: include_directories('.'), dependencies: core_dep)
 # warp

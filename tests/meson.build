@@ -25,6 +25,9 @@ endforeach
 test('analysis', executable('test_analysis', 'unit/test_analysis.c',
 		dependencies: [core_dep, test_dep, demo_dataset_dep]),
 	suite: 'unit', protocol: 'tap', timeout: 60)
+test('analyze-cli', find_program('bash'),
+	args: [files('cli/analyze.sh'), omote_exe],
+	suite: 'cli', protocol: 'tap', timeout: 120)
 
 # warp: other tests (cross-checks, benchmarks)
 
