@@ -289,17 +289,74 @@ get_float_attr(exr_const_context_t ctx, const char *name, bool required,
 	return 0;
 }
 
+/* Starts a read context on `len` bytes, after checking the magic number. */
+static int
+open_read(const void *buf, size_t len, const char *source, struct mem_io *io,
+	  exr_context_t *ctx, const struct om_log *log)
+{
+	static const uint8_t magic[4] = { 0x76, 0x2f, 0x31, 0x01 };
+	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+	exr_result_t rv;
+
+	*io = (struct mem_io){ .rbuf = buf, .rlen = len };
+	*ctx = NULL;
+	if (len < sizeof(magic) || memcmp(buf, magic, sizeof(magic))) {
+		om_log_error(log, "%s: not an OpenEXR file (no EXR magic "
+			     "number)", source);
+		return -EINVAL;
+	}
+	init.user_data = io;
+	init.read_fn = mem_read;
+	init.size_fn = mem_size;
+	init.error_handler_fn = capture_error;
+	rv = exr_start_read(ctx, source, &init);
+	if (rv != EXR_ERR_SUCCESS) {
+		om_log_error(log, "%s: truncated or corrupt EXR header: %s",
+			     source, lib_msg(io, rv));
+		if (*ctx)
+			exr_finish(ctx);
+		*ctx = NULL;
+		return rv == EXR_ERR_OUT_OF_MEMORY ? -ENOMEM : -EINVAL;
+	}
+	return 0;
+}
+
+int
+om_exr_decode_credit(const void *buf, size_t len, const char *source,
+		     char **credit, const struct om_log *log)
+{
+	const exr_attribute_t *attr = NULL;
+	struct mem_io io;
+	exr_context_t ctx;
+	char *s = NULL;
+	int ret;
+
+	if (!source)
+		source = "<exr>";
+	ret = open_read(buf, len, source, &io, &ctx, log);
+	if (ret < 0)
+		return ret;
+	if (exr_get_attribute_by_name(ctx, 0, ATTR_CREDIT, &attr) ==
+	    EXR_ERR_SUCCESS && attr && attr->type == EXR_ATTR_STRING) {
+		s = strndup(attr->string->str, (size_t)attr->string->length);
+		if (!s)
+			ret = -ENOMEM;
+	}
+	exr_finish(&ctx);
+	if (ret == 0)
+		*credit = s;
+	return ret;
+}
+
 int
 om_exr_decode(const void *buf, size_t len, const char *source,
 	      struct om_scan **out, const struct om_log *log)
 {
-	static const uint8_t magic[4] = { 0x76, 0x2f, 0x31, 0x01 };
 	static const char *const names[4] = { "Z", "R", "G", "B" };
 	static const exr_pixel_type_t want[4] = {
 		EXR_PIXEL_FLOAT, EXR_PIXEL_HALF, EXR_PIXEL_HALF, EXR_PIXEL_HALF
 	};
-	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-	struct mem_io io = { .rbuf = buf, .rlen = len };
+	struct mem_io io;
 	exr_context_t ctx = NULL;
 	const exr_attr_chlist_t *chl;
 	exr_attr_box2i_t dw;
@@ -309,28 +366,15 @@ om_exr_decode(const void *buf, size_t len, const char *source,
 	uint16_t *half_rgb = NULL;
 	double pitch = 0, top_y = 0;
 	int64_t w, h;
-	int parts, ret = -EINVAL;
+	int parts, ret;
 	size_t n;
-	exr_result_t rv;
 
 	if (!source)
 		source = "<exr>";
-	if (len < sizeof(magic) || memcmp(buf, magic, sizeof(magic))) {
-		om_log_error(log, "%s: not an OpenEXR file (no EXR magic "
-			     "number)", source);
-		return -EINVAL;
-	}
-	init.user_data = &io;
-	init.read_fn = mem_read;
-	init.size_fn = mem_size;
-	init.error_handler_fn = capture_error;
-	rv = exr_start_read(&ctx, source, &init);
-	if (rv != EXR_ERR_SUCCESS) {
-		om_log_error(log, "%s: truncated or corrupt EXR header: %s",
-			     source, lib_msg(&io, rv));
-		ret = rv == EXR_ERR_OUT_OF_MEMORY ? -ENOMEM : -EINVAL;
-		goto err;
-	}
+	ret = open_read(buf, len, source, &io, &ctx, log);
+	if (ret < 0)
+		return ret;
+	ret = -EINVAL;
 	if (exr_get_count(ctx, &parts) != EXR_ERR_SUCCESS || parts != 1) {
 		om_log_error(log, "%s: %d parts; a scan is a one-part EXR file",
 			     source, parts);

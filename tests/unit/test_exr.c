@@ -67,6 +67,21 @@ round_trip_is_exact(void)
 		     0);
 	CHECK(len > 4);
 	CHECK_INT_EQ(om_exr_decode(buf, len, "mem", &back, NULL), 0);
+	{
+		char *credit = NULL;
+
+		CHECK_INT_EQ(om_exr_decode_credit(buf, len, "mem", &credit,
+						  NULL), 0);
+		CHECK(credit && !strcmp(credit, "a credit line"));
+		free(credit);
+		free(buf);
+		buf = NULL;
+		CHECK_INT_EQ(om_exr_encode(scan, NULL, &buf, &len, NULL), 0);
+		credit = (char *)"x";
+		CHECK_INT_EQ(om_exr_decode_credit(buf, len, "mem", &credit,
+						  NULL), 0);
+		CHECK(credit == NULL);	/* none stored */
+	}
 	if (!back)
 		goto out;
 	CHECK_INT_EQ(back->cols, 37);
@@ -135,6 +150,14 @@ not_exr_is_refused(void)
 	CHECK_STR_CONTAINS(log_cap.last, "lm.tsv: not an OpenEXR file");
 	CHECK_INT_EQ(om_exr_decode(text, 2, "short", &back, &log), -EINVAL);
 	CHECK_STR_CONTAINS(log_cap.last, "short: not an OpenEXR file");
+	{
+		char *credit = (char *)"untouched";
+
+		CHECK_INT_EQ(om_exr_decode_credit(text, sizeof(text), "c.tsv",
+						  &credit, &log), -EINVAL);
+		CHECK_STR_CONTAINS(log_cap.last, "c.tsv: not an OpenEXR file");
+		CHECK(!strcmp(credit, "untouched"));
+	}
 	CHECK(back == NULL);
 }
 

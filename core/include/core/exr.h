@@ -26,6 +26,15 @@ int om_exr_decode(const void *buf, size_t len, const char *source,
 int om_exr_encode(const struct om_scan *scan, const char *credit,
 		  void **buf, size_t *len, const struct om_log *log);
 
+/*
+ * The omoteCredit string of an EXR file in memory (e.g. the scan's
+ * licence credit), or NULL when it has none. *credit is malloc'd, owned
+ * by the caller. Returns 0, or -EINVAL (with a message) as om_exr_decode
+ * for input that is not a readable EXR header, or -ENOMEM.
+ */
+int om_exr_decode_credit(const void *buf, size_t len, const char *source,
+			 char **credit, const struct om_log *log);
+
 int om_exr_read_file(const char *path, struct om_scan **out,
 		     const struct om_log *log);
 
