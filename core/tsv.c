@@ -49,11 +49,12 @@ om_tsv_next(struct tsv *t)
 				     TSV_MAX_LINE - 1);
 			return -EINVAL;
 		}
-		if (n == 0 || start[0] == '#' ||
-		    strspn(start, " \t") >= n)
-			continue;
+		/* the input need not end in NUL: look at the copy only */
 		memcpy(t->buf, start, n);
 		t->buf[n] = '\0';
+		if (n == 0 || t->buf[0] == '#' ||
+		    strspn(t->buf, " \t") == n)
+			continue;
 		t->nfields = 0;
 		for (p = t->buf;;) {
 			char *tab = strchr(p, '\t');

@@ -28,6 +28,18 @@ test('analysis', executable('test_analysis', 'unit/test_analysis.c',
 test('analyze-cli', find_program('bash'),
 	args: [files('cli/analyze.sh'), omote_exe],
 	suite: 'cli', protocol: 'tap', timeout: 120)
+# Fuzz targets of core's decoders; for coverage of core itself configure
+#   CC=clang meson setup build-fuzz -Dfuzz=true -Db_sanitize=address,undefined \
+#     -Db_lundef=false -Dc_args=-fsanitize=fuzzer-no-link
+# and run e.g. build-fuzz/tests/fuzz_exr -max_total_time=60 CORPUS_DIR
+if get_option('fuzz')
+	foreach name : ['exr', 'landmarks', 'model']
+		executable('fuzz_' + name, 'fuzz/fuzz_' + name + '.c',
+			dependencies: [core_dep, config_dep],
+			c_args: ['-fsanitize=fuzzer'],
+			link_args: ['-fsanitize=fuzzer'])
+	endforeach
+endif
 
 # warp: other tests (cross-checks, benchmarks)
 

@@ -230,6 +230,21 @@ nul_byte_is_refused(void)
 	CHECK_STR_CONTAINS(log_cap.last, "bin:2: line: contains a NUL byte");
 }
 
+/* Found by fuzz_landmarks: a blank last line without a NUL after it. */
+static void
+unterminated_input_is_read_in_bounds(void)
+{
+	LOG_CAPTURE(log);
+	char *text = malloc(2);
+	struct om_landmarks lm;
+
+	memcpy(text, " \t", 2);	/* exactly 2 bytes, no NUL */
+	CHECK_INT_EQ(om_landmarks_parse(text, 2, "u", OM_NEED_NONE, &lm,
+					&log), -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "u:1: header: missing");
+	free(text);
+}
+
 int
 main(void)
 {
@@ -241,5 +256,6 @@ main(void)
 	RUN(bad_files_are_refused);
 	RUN(one_missing_point_is_named);
 	RUN(nul_byte_is_refused);
+	RUN(unterminated_input_is_read_in_bounds);
 	return test_done();
 }
