@@ -156,7 +156,8 @@ per_subject(const char *dir, const struct om_analysis *an,
 			 "subject (mean of its trials), cf. thesis figs 18-23",
 			 om_expr_name(expr));
 	}
-	ret = write_lines(path, title, expr < 0 ? "" : "change in ", &l);
+	ret = write_lines(path, title, expr < 0 ? "value of " : "change in ",
+			  &l);
 out:
 	lines_fini(&l);
 	return ret;
@@ -188,7 +189,7 @@ per_trial(const char *dir, const struct om_analysis *an, int s)
 			 subject);
 		snprintf(title, sizeof(title), "Neutral parameters of subject "
 			 "%s, each trial, cf. thesis fig. 14", subject);
-		ret = write_lines(path, title, "", &l);
+		ret = write_lines(path, title, "value of ", &l);
 	}
 	lines_fini(&l);
 	return ret;

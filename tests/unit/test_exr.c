@@ -245,6 +245,7 @@ struct raw {
 	bool pitch_as_string;	/* ... as a string instead of a float */
 	float pitch_value;
 	bool top_y;
+	int ox, oy;		/* data window origin */
 };
 
 /* A cols x rows file with Z (of raw->z_type) = 100 + index, R G B half
@@ -282,6 +283,16 @@ write_raw(const char *path, int cols, int rows, const struct raw *raw)
 						  raw->tiled ?
 						  EXR_COMPRESSION_ZIP :
 						  EXR_COMPRESSION_NONE);
+	if (raw->ox || raw->oy) {
+		exr_attr_box2i_t dw;
+
+		dw.min.x = raw->ox;
+		dw.min.y = raw->oy;
+		dw.max.x = raw->ox + cols - 1;
+		dw.max.y = raw->oy + rows - 1;
+
+		rv |= exr_set_data_window(ctx, 0, &dw);
+	}
 	if (raw->tiled)
 		rv |= exr_set_tile_descriptor(ctx, 0, 16, 8, EXR_TILE_ONE_LEVEL,
 					      EXR_TILE_ROUND_DOWN);
@@ -314,7 +325,8 @@ write_raw(const char *path, int cols, int rows, const struct raw *raw)
 				rv = exr_write_tile_chunk_info(ctx, 0, tx, ty,
 							       0, 0, &ci);
 			else
-				rv = exr_write_scanline_chunk_info(ctx, 0, ty,
+				rv = exr_write_scanline_chunk_info(ctx, 0,
+								   raw->oy + ty,
 								   &ci);
 			if (rv)
 				goto out;
@@ -381,6 +393,33 @@ tiled_file_is_read(void)
 			bad++;
 	CHECK_INT_EQ(bad, 0);
 	om_scan_destroy(back);
+}
+
+/* Files from other tools may place the data window anywhere. */
+static void
+offset_data_window_is_read(void)
+{
+	struct raw raw = { .z_type = EXR_PIXEL_FLOAT, .pitch = true,
+			   .pitch_value = 1, .ox = -7, .oy = 30 };
+	const char *path = tmp_path("offset.exr");
+	struct om_scan *back = NULL;
+
+	for (int tiled = 0; tiled < 2; tiled++) {
+		int bad = 0;
+
+		raw.tiled = tiled;
+		CHECK_INT_EQ(write_raw(path, 40, 20, &raw), 0);
+		CHECK_INT_EQ(om_exr_read_file(path, &back, NULL), 0);
+		if (!back)
+			continue;
+		CHECK_INT_EQ(back->cols, 40);
+		CHECK_INT_EQ(back->rows, 20);
+		for (int i = 0; i < 800; i++)
+			bad += back->range[i] != 100.0f + (float)i;
+		CHECK_INT_EQ(bad, 0);
+		om_scan_destroy(back);
+		back = NULL;
+	}
 }
 
 static void
@@ -457,13 +496,14 @@ main(void)
 	RUN(float_rgb_is_refused);
 	RUN(absurd_size_is_refused);
 	RUN(tiled_file_is_read);
+	RUN(offset_data_window_is_read);
 	RUN(half_z_is_refused);
 	RUN(pitch_missing_or_mistyped_is_refused);
 	RUN(missing_top_y_defaults_to_zero);
 	{
 		static const char *const files[] = {
 			"scan.exr", "zonly.exr", "floatrgb.exr", "wide.exr",
-			"tiled.exr", "halfz.exr", "pitch.exr", "notop.exr",
+			"tiled.exr", "offset.exr", "halfz.exr", "pitch.exr", "notop.exr",
 		};
 
 		for (size_t i = 0; i < sizeof(files) / sizeof(files[0]); i++)
