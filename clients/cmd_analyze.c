@@ -294,9 +294,11 @@ read_all(const struct scan *sc, struct om_analysis *an, int *bad)
 		struct om_landmarks lm;
 		int ret;
 
+		/* ends in CR so that an error message about this file
+		 * overwrites the progress line instead of trailing it */
 		if (tty && (i % 16 == 0 || i + 1 == sc->n))
-			fprintf(stderr, "\romote analyze: reading %d/%d", i + 1,
-				sc->n);
+			fprintf(stderr, "\033[Komote analyze: reading %d/%d\r",
+				i + 1, sc->n);
 		ret = om_landmarks_read_file(j->path, OM_NEED_ALL, &lm,
 					     &cli_log);
 		if (ret == 0)
@@ -308,7 +310,7 @@ read_all(const struct scan *sc, struct om_analysis *an, int *bad)
 			(*bad)++;
 	}
 	if (tty)
-		fputs("\r\033[K", stderr);
+		fputs("\033[K", stderr);
 	return 0;
 }
 
