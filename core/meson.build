@@ -15,7 +15,7 @@ core_src += files('exr.c', 'file.c', 'tsv.c', 'landmarks.c', 'model.c',
 	'analysis.c')
 
 # warp: RBF, synthesis, rasterisation, grid mesh
-core_src += files()
+core_src += files('warp.c', 'raster.c', 'mesh.c')
 
 # data: mesh importers
 core_src += files()

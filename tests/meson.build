@@ -9,7 +9,7 @@ unit_tests = ['scan', 'frame']
 # foundation
 unit_tests += ['exr', 'landmarks', 'model']
 # warp
-unit_tests += []
+unit_tests += ['warp', 'raster', 'mesh']
 # data
 unit_tests += []
 # export
@@ -30,6 +30,9 @@ test('analyze-cli', find_program('bash'),
 	suite: 'cli', protocol: 'tap', timeout: 120)
 
 # warp: other tests (cross-checks, benchmarks)
+benchmark('warp', executable('bench_warp', 'bench_warp.c',
+		dependencies: [core_dep, test_dep]),
+	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
 
