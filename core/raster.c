@@ -82,8 +82,10 @@ box_add(struct box *b, int c, int r)
 #define SMALL_PX 0.25
 #define NEAR_PX WARP_NEAR_PX
 
-/* Bilinear range and colour of the neutral scan at (c, r), inside it. */
-static void
+/* Bilinear range and colour of the neutral scan at (c, r), inside it.
+ * Returns false (and leaves the outputs alone) when a neighbour has no
+ * data. */
+static bool
 sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
 {
 	int cols = scan->cols, c0 = ifloor(c), r0 = ifloor(r), c1;
@@ -99,6 +101,9 @@ sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
 	px[1] = (size_t)r0 * cols + c1;
 	px[2] = px[0] + cols;
 	px[3] = px[1] + cols;
+	for (int k = 0; k < 4; k++)
+		if (!om_range_valid(scan->range[px[k]]))
+			return false;
 	for (int k = 0; k < 4; k++) {
 		acc[0] += w[k] * scan->range[px[k]];
 		for (int d = 0; d < 3; d++)
@@ -107,6 +112,7 @@ sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
 	*rho = (float)acc[0];
 	for (int d = 0; d < 3; d++)
 		rgb[d] = (float)acc[d + 1];
+	return true;
 }
 
 static void
@@ -125,7 +131,7 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 		const float *d = synth->disp + v * 3;
 		int ic = warp->region_cr[v * 2], ir = warp->region_cr[v * 2 + 1];
 		double c = ic, r = ir, rho = scan->range[px], dc, dr, drho;
-		float *t = synth->tgt + v * 3;
+		float *t = synth->tgt + v * 3;	/* cartesian only */
 
 		if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > eps * eps)) {
 			synth->moving[v] = MOVE_NONE;
@@ -147,9 +153,11 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 			dr = tr - r;
 			drho = trho - rho;
 		}
-		t[0] = (float)(c + dc);
-		t[1] = (float)(r + dr);
-		t[2] = (float)(rho + drho);
+		if (!image) {	/* the image domain's corner() reads disp */
+			t[0] = (float)(c + dc);
+			t[1] = (float)(r + dr);
+			t[2] = (float)(rho + drho);
+		}
 		box_add(touched, ic, ir);
 		if (fabs(dc) <= SMALL_PX && fabs(dr) <= SMALL_PX) {
 			synth->moving[v] = MOVE_SMALL;
@@ -161,6 +169,7 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 			float s;
 
 			synth->moving[v] = MOVE_NEAR;
+			/* interior: the four neighbours have data */
 			sample(scan, c - dc, r - dr, &s, out->rgb + px * 3);
 			out->range[px] = (float)(s + drho);
 		} else {
@@ -186,43 +195,65 @@ push_quad(struct om_synth *synth, size_t *n, uint32_t q)
 	return 0;
 }
 
-/* The quads (by top-left pixel) that have a corner moving far, each once. */
+/* Adds the quads with top-left corner (c + dc, r + dr), lo <= dc, dr <= hi,
+ * that have a usable triangle and are not listed yet. */
 static int
-collect_quads(struct om_synth *synth, size_t *count)
+add_quads(struct om_synth *synth, size_t *n, int c, int r, int lo, int hi)
 {
 	const struct om_warp *warp = synth->warp;
 	int cols = warp->scan->cols, rows = warp->scan->rows;
-	size_t n = 0;
 
-	if (++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
-		memset(synth->stamp, 0,
-		       (size_t)cols * rows * sizeof(*synth->stamp));
+	for (int dr = lo; dr <= hi; dr++)
+		for (int dc = lo; dc <= hi; dc++) {
+			int qr = r + dr, qc = c + dc;
+			size_t q;
+
+			if (qr < 0 || qr + 1 >= rows)
+				continue;
+			qc = qc < 0 ? qc + cols : qc >= cols ? qc - cols : qc;
+			q = (size_t)qr * cols + qc;
+			if (!warp->quad[q] || synth->stamp[q] == synth->frame_no)
+				continue;
+			synth->stamp[q] = synth->frame_no;
+			/* packed column | row << 16 (both < 8192) */
+			if (push_quad(synth, n, (uint32_t)qc | (uint32_t)qr << 16) < 0)
+				return -ENOMEM;
+		}
+	return 0;
+}
+
+/*
+ * The quads to rasterise, each once. First those with a far-moving corner.
+ * Then, around each far-moving vertex whose pixel nothing covered, every
+ * quad within NEAR_PX: the surface that lands there may come from a quad
+ * whose corners all moved less than NEAR_PX, which is not drawn otherwise.
+ * `ring` says which pass; new quads are appended at *count.
+ */
+static int
+collect_quads(struct om_synth *synth, const struct om_scan *out, bool ring,
+	      size_t *count)
+{
+	const struct om_warp *warp = synth->warp;
+	int ret = 0;
+
+	if (!ring && ++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
+		memset(synth->stamp, 0, (size_t)warp->scan->cols *
+						warp->scan->rows *
+						sizeof(*synth->stamp));
 		synth->frame_no = 1;
 	}
-	for (size_t v = 0; v < warp->region_n; v++) {
-		int c, r;
+	for (size_t v = 0; v < warp->region_n && ret == 0; v++) {
+		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
 		if (synth->moving[v] != MOVE_LARGE)
 			continue;
-		c = warp->region_cr[v * 2];
-		r = warp->region_cr[v * 2 + 1];
-		for (int dr = -1; dr <= 0; dr++)
-			for (int dc = -1; dc <= 0; dc++) {
-				int qr = r + dr, qc = c + dc < 0 ? cols - 1 : c + dc;
-				size_t q = (size_t)qr * cols + qc;
-
-				if (qr < 0 || qr + 1 >= rows || !warp->quad[q] ||
-				    synth->stamp[q] == synth->frame_no)
-					continue;
-				synth->stamp[q] = synth->frame_no;
-				/* packed column | row << 16 (both < 8192) */
-				if (push_quad(synth, &n,
-					      (uint32_t)qc | (uint32_t)qr << 16) < 0)
-					return -ENOMEM;
-			}
+		if (!ring)
+			ret = add_quads(synth, count, c, r, -1, 0);
+		else if (!(out->range[warp->region[v]] > 0))
+			ret = add_quads(synth, count, c, r, -NEAR_PX - 1,
+					NEAR_PX);
 	}
-	*count = n;
-	return 0;
+	return ret;
 }
 
 /* Corner at pixel (col mod cols, r) whose unwrapped column is `col`. */
@@ -236,7 +267,14 @@ corner(const struct om_synth *synth, int col, int r, struct vtx *out)
 	int32_t v = warp->region_of[px];
 
 	out->rgb = scan->rgb + px * 3;
-	if (v >= 0 && synth->moving[v] != MOVE_NONE) {
+	if (v >= 0 && synth->moving[v] != MOVE_NONE &&
+	    warp->params.domain == OM_DOMAIN_IMAGE) {
+		const float *d = synth->disp + (size_t)v * 3;
+
+		out->c = col + d[0] / warp->s_c;
+		out->r = r + d[1] / warp->s_r;
+		out->rho = scan->range[px] + d[2];
+	} else if (v >= 0 && synth->moving[v] != MOVE_NONE) {
 		const float *t = synth->tgt + (size_t)v * 3;
 
 		out->c = t[0] + (col - c);
@@ -368,11 +406,13 @@ inside(const double poly[10][2], double c, double r)
 }
 
 /* Holes left where vertices moved away: the mouth cavity inside the opened
- * slit, the neutral surface anywhere else (a hole there can only come
- * from dropped triangles at the edge of the data). */
+ * slit. Elsewhere a hole can only come from dropped triangles: the wedges
+ * at the mouth corners where the closed slit's triangles are gone, or the
+ * edge of the data. These take the surface that came from p - d(p), the
+ * backward resampling of place_vertices, or stay neutral when that falls
+ * off the scan. */
 static void
-fill_holes(const struct om_synth *synth, struct om_scan *out,
-	   struct box *touched)
+fill_holes(struct om_synth *synth, struct om_scan *out, struct box *touched)
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
@@ -388,10 +428,31 @@ fill_holes(const struct om_synth *synth, struct om_scan *out,
 		if (warp->slit_on && inside(poly, c, r)) {
 			out->range[px] = scan->range[px] - CAVITY_RECESS_MM;
 			memcpy(out->rgb + px * 3, cavity_rgb, sizeof(cavity_rgb));
+			synth->stats.cavity++;
 		} else {
-			out->range[px] = scan->range[px];
-			memcpy(out->rgb + px * 3, scan->rgb + px * 3,
-			       3 * sizeof(float));
+			const float *d = synth->disp + v * 3;
+			double sc = c, sr = r, drho = d[2];
+			float rho;
+
+			if (warp->params.domain == OM_DOMAIN_IMAGE) {
+				sc -= d[0] / warp->s_c;
+				sr -= d[1] / warp->s_r;
+			} else {
+				const float *t = synth->tgt + v * 3;
+
+				sc -= t[0] - c;
+				sr -= t[1] - r;
+				drho = t[2] - scan->range[px];
+			}
+			synth->stats.uncovered++;
+			if (sr >= 0 && sr < scan->rows - 1 &&
+			    sample(scan, sc, sr, &rho, out->rgb + px * 3))
+				out->range[px] = (float)(rho + drho);
+			if (!(out->range[px] > 0)) {
+				out->range[px] = scan->range[px];
+				memcpy(out->rgb + px * 3, scan->rgb + px * 3,
+				       3 * sizeof(float));
+			}
 		}
 		box_add(touched, c, r);
 	}
@@ -412,13 +473,37 @@ changed_rect(const struct box *b, int rect[4])
 	rect[3] = b->r1 + 1;
 }
 
+static void
+draw_quads(const struct om_synth *synth, struct om_scan *out, size_t from,
+	   size_t to, struct box *touched)
+{
+	const struct om_warp *warp = synth->warp;
+	int cols = warp->scan->cols;
+
+	for (size_t k = from; k < to; k++) {
+		int c = (int)(synth->quads[k] & 0xffff);
+		int r = (int)(synth->quads[k] >> 16);
+		uint8_t f = warp->quad[(size_t)r * cols + c];
+		struct vtx a, b, d, e;
+
+		corner(synth, c, r, &a);
+		corner(synth, c + 1, r, &b);
+		corner(synth, c, r + 1, &d);
+		corner(synth, c + 1, r + 1, &e);
+		if (f & QUAD_TRI1)
+			draw(out, &a, &e, &b, touched);
+		if (f & QUAD_TRI2)
+			draw(out, &a, &d, &e, touched);
+	}
+}
+
 int
 om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	int cols = scan->cols;
-	size_t npx = (size_t)cols * scan->rows, nq;
+	size_t npx = (size_t)cols * scan->rows, nq, n1;
 	struct box touched = { cols, scan->rows, -1, -1 };
 	int ret;
 
@@ -434,26 +519,32 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	 * update), which a moving triangle replaces only where it lies
 	 * outside it. */
 	place_vertices(synth, out, &touched);
-	ret = collect_quads(synth, &nq);
+	nq = 0;
+	ret = collect_quads(synth, out, false, &nq);
 	if (ret < 0)
 		return ret;
-	for (size_t k = 0; k < nq; k++) {
-		int c = (int)(synth->quads[k] & 0xffff);
-		int r = (int)(synth->quads[k] >> 16);
-		uint8_t f = warp->quad[(size_t)r * cols + c];
-		struct vtx a, b, d, e;
-
-		corner(synth, c, r, &a);
-		corner(synth, c + 1, r, &b);
-		corner(synth, c, r + 1, &d);
-		corner(synth, c + 1, r + 1, &e);
-		if (f & QUAD_TRI1)
-			draw(out, &a, &e, &b, &touched);
-		if (f & QUAD_TRI2)
-			draw(out, &a, &d, &e, &touched);
-	}
+	draw_quads(synth, out, 0, nq, &touched);
+	n1 = nq;
+	ret = collect_quads(synth, out, true, &nq);
+	if (ret < 0)
+		return ret;
+	draw_quads(synth, out, n1, nq, &touched);
+	memset(&synth->stats, 0, sizeof(synth->stats));
+	synth->stats.quads = nq;
+	for (size_t v = 0; v < warp->region_n; v++)
+		switch (synth->moving[v]) {
+		case MOVE_NONE: synth->stats.still++; break;
+		case MOVE_LARGE: synth->stats.rasterised++; break;
+		default: synth->stats.resampled++; break;
+		}
 	fill_holes(synth, out, &touched);
 	if (rect)
 		changed_rect(&touched, rect);
 	return 0;
+}
+
+void
+om_synth_stats(const struct om_synth *synth, struct om_synth_stats *out)
+{
+	*out = synth->stats;
 }

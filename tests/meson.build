@@ -8,8 +8,8 @@ test_dep = declare_dependency(include_directories: test_inc,
 unit_tests = ['scan', 'frame']
 # foundation
 unit_tests += ['exr', 'landmarks', 'model']
-# warp
-unit_tests += ['warp', 'raster', 'mesh']
+# warp (test_warp, with threads, is below)
+unit_tests += ['raster', 'mesh']
 # data
 unit_tests += []
 # export
@@ -42,6 +42,18 @@ if get_option('fuzz')
 endif
 
 # warp: other tests (cross-checks, benchmarks)
+test('warp', executable('test_warp', 'unit/test_warp.c',
+		dependencies: [core_dep, test_dep, thread_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+warp_fixture_exe = executable('warp_fixture', 'warp_fixture.c',
+	dependencies: [core_dep, test_dep])
+test('warp-scipy', find_program('/usr/bin/python3'),
+	args: [files('warp_scipy_check.py'), omote_exe, warp_fixture_exe],
+	env: ['OPENBLAS_NUM_THREADS=1'], suite: 'warp', protocol: 'tap',
+	timeout: 60)
+test('warp-cli', find_program('bash'),
+	args: [files('warp_cli_check.sh'), omote_exe, warp_fixture_exe],
+	suite: 'warp', protocol: 'tap', timeout: 60)
 benchmark('warp', executable('bench_warp', 'bench_warp.c',
 		dependencies: [core_dep, test_dep]),
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
