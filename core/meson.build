@@ -17,7 +17,9 @@ core_src += files()
 core_src += files()
 
 # data: mesh importers
-core_src += files()
+core_src += files('import.c', 'import_obj.c', 'import_vtk.c', 'import_gltf.c',
+	'import_cast.c')
+core_deps += [jansson_dep]
 
 # export: glTF
 core_src += files()

@@ -11,7 +11,7 @@ unit_tests += []
 # warp
 unit_tests += []
 # data
-unit_tests += []
+unit_tests += ['import']
 # export
 unit_tests += []
 

@@ -1,0 +1,48 @@
+/*
+ * Shared by the mesh parsers (import_*.c): a growable mesh under
+ * construction and the per-format entry points that core/import.c
+ * dispatches to. Not part of the public contract.
+ */
+#ifndef OM_IMPORT_PRIV_H
+#define OM_IMPORT_PRIV_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/import.h"
+#include "core/log.h"
+
+/* A mesh being built; capacities grow by doubling. */
+struct import_builder {
+	struct om_import_mesh *mesh;
+	size_t vertex_cap, uv_cap, triangle_cap, uv_index_cap;
+	int with_uv;		/* triangles carry uv_index */
+};
+
+int import_builder_init(struct import_builder *b, int with_uv);
+
+/* Hands the mesh over (NULL afterwards) or frees it. */
+struct om_import_mesh *import_builder_take(struct import_builder *b);
+void import_builder_fini(struct import_builder *b);
+
+/* Each returns 0 or -ENOMEM / -EINVAL (limits, logged by the caller). */
+int import_builder_vertex(struct import_builder *b, double x, double y, double z);
+int import_builder_uv(struct import_builder *b, double u, double v);
+int import_builder_triangle(struct import_builder *b, const uint32_t v[3],
+		     const uint32_t uv[3]);
+
+/*
+ * A NUL-terminated copy of a text format's bytes (strtod needs one); a NUL
+ * inside is refused naming `what` ("an OBJ text file").
+ */
+int import_text_copy(const char *buf, size_t len, const char *source,
+		     const char *what, char **out, const struct om_log *log);
+
+int import_parse_glb(const unsigned char *buf, size_t len, const char *source,
+		     struct om_import_mesh **out, const struct om_log *log);
+int import_parse_obj(const char *buf, size_t len, const char *source,
+		     struct om_import_mesh **out, const struct om_log *log);
+int import_parse_vtk(const char *buf, size_t len, const char *source,
+		     struct om_import_mesh **out, const struct om_log *log);
+
+#endif
