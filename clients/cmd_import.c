@@ -1,12 +1,350 @@
-/* omote import: placeholder until its issue lands; replaced, not extended. */
+/*
+ * omote import: a mesh (glb, OBJ, legacy VTK) and its texture become a
+ * cylindrical range + colour scan (EXR), optionally carrying a 3-D landmark
+ * file along as image landmarks of the new scan.
+ */
 #include "config.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
 
 #include "cli.h"
 #include "commands.h"
+#include "core/exr.h"
+#include "core/import.h"
+#include "core/landmarks.h"
+#include "core/scan.h"
+#include "image_io.h"
+
+#define MAX_MESH_BYTES (1L << 30)
+
+static void
+usage(FILE *out)
+{
+	fprintf(out,
+"usage: omote import MESH -o SCAN.exr [options]\n"
+"\n"
+"Casts MESH (.glb, .obj or legacy ASCII .vtk, told apart by content) into a\n"
+"cylindrical scan: for every column angle and row height the outermost\n"
+"surface along the ray from the vertical (y) axis, as a Cyberware scanner\n"
+"sees a head. The face (the most forward, +z, point near mid height) lands\n"
+"on the centre column; the rows cover the mesh's whole height.\n"
+"\n"
+"options:\n"
+"  -o, --output SCAN.exr     the scan to write (required)\n"
+"  --texture IMG             JPEG or PNG colour map for the mesh's UVs\n"
+"  --flip-v                  texture v runs down the image, against the\n"
+"                            format's convention (LeePerrySmith.glb)\n"
+"  --axis X,Z                the axis in mesh units (default: centre of the\n"
+"                            upper half's x/z bounding box)\n"
+"  --yaw DEG                 the way the face looks, degrees from +z to +x\n"
+"                            (default: towards the most forward point)\n"
+"  --cols N, --rows N        scan size (default 512 x 450)\n"
+"  --units MM                millimetres per mesh unit (default 1)\n"
+"  --credit TEXT             stored in the EXR as omoteCredit\n"
+"  --landmarks-in L3D.tsv    3-D landmarks in the MESH's own coordinates\n"
+"  --landmarks-out LIMG.tsv  ... written as image landmarks of the scan\n"
+"  --preview PNG             the colour image (sRGB), landmarks marked\n"
+"  -h, --help                this text\n");
+}
+
+static int
+read_all(const char *path, char **buf, size_t *len)
+{
+	FILE *f = fopen(path, "rb");
+	long n;
+	int ret = 0;
+
+	if (!f) {
+		ret = -errno;
+		cli_error("%s: %s", path, strerror(errno));
+		return ret;
+	}
+	if (fseek(f, 0, SEEK_END) < 0 || (n = ftell(f)) < 0 ||
+	    n > MAX_MESH_BYTES || fseek(f, 0, SEEK_SET) < 0) {
+		cli_error("%s: cannot size the file (or above 1 GiB)", path);
+		fclose(f);
+		return -EINVAL;
+	}
+	*buf = malloc((size_t)n + 1);
+	if (!*buf) {
+		fclose(f);
+		return -ENOMEM;
+	}
+	if (fread(*buf, 1, (size_t)n, f) != (size_t)n) {
+		cli_error("%s: short read", path);
+		free(*buf);
+		ret = -EIO;
+	}
+	fclose(f);
+	*len = (size_t)n;
+	return ret;
+}
+
+static int
+parse_axis(const char *text, double axis[2])
+{
+	char *end;
+
+	axis[0] = strtod(text, &end);
+	if (end == text || *end != ',')
+		goto bad;
+	text = end + 1;
+	axis[1] = strtod(text, &end);
+	if (end == text || *end || !isfinite(axis[0]) || !isfinite(axis[1]))
+		goto bad;
+	return 0;
+bad:
+	cli_error("--axis: '%s' is not X,Z", text);
+	return -EINVAL;
+}
+
+static uint8_t
+to_srgb8(float v)
+{
+	double c = v <= 0 ? 0 : v >= 1 ? 1 : v;
+
+	c = c <= 0.0031308 ? 12.92 * c : 1.055 * pow(c, 1 / 2.4) - 0.055;
+	return (uint8_t)lrint(c * 255);
+}
+
+/* The colour image, each landmark a small cross (red, enrolled yellow). */
+static int
+write_preview(const char *path, const struct om_scan *scan,
+	      const struct om_landmarks *lm)
+{
+	struct cli_image img = { scan->cols, scan->rows, NULL };
+	size_t n = (size_t)scan->cols * (size_t)scan->rows;
+	int ret;
+
+	img.rgb = malloc(n * 3);
+	if (!img.rgb)
+		return -ENOMEM;
+	for (size_t i = 0; i < 3 * n; i++)
+		img.rgb[i] = to_srgb8(scan->rgb[i]);
+	for (int id = 0; lm && id < OM_LANDMARK_COUNT; id++) {
+		int c = (int)lrint(lm->p[id][0]), r = (int)lrint(lm->p[id][1]);
+		bool yes = om_landmark_is_enrolled(id);
+
+		if (!lm->present[id])
+			continue;
+		for (int d = -3; d <= 3; d++) {
+			int px[2][2] = { { c + d, r }, { c, r + d } };
+
+			for (int k = 0; k < 2; k++) {
+				int x = px[k][0], y = px[k][1];
+				uint8_t *p;
+
+				if (x < 0 || y < 0 || x >= scan->cols ||
+				    y >= scan->rows)
+					continue;
+				p = img.rgb + 3 * ((size_t)y * scan->cols + x);
+				p[0] = 255;
+				p[1] = yes ? 255 : 0;
+				p[2] = 0;
+			}
+		}
+	}
+	ret = cli_image_write_png(path, &img);
+	free(img.rgb);
+	return ret;
+}
+
+/* The 3-D points (mesh coordinates) as image points of the scan. */
+static void
+carry_landmarks(const struct om_landmarks *in, const struct om_scan *scan,
+		const struct om_import_geometry *geo, struct om_landmarks *out)
+{
+	memset(out, 0, sizeof(*out));
+	out->kind = OM_LANDMARKS_IMAGE;
+	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
+		double q[3], c, r, rho, have;
+
+		if (!in->present[id])
+			continue;
+		om_import_to_scan(geo, in->p[id], q);
+		om_scan_cylinder(scan, q, &c, &r, &rho);
+		out->present[id] = true;
+		out->p[id][0] = c;
+		out->p[id][1] = r;
+		if (om_scan_range_at(scan, c, r, &have) < 0)
+			fprintf(stderr, "omote import: warning: landmark %s "
+				"at (%.1f, %.1f) has no scan data there\n",
+				om_landmark_info(id)->name, c, r);
+		else if (fabs(have - rho) > 3.0)
+			fprintf(stderr, "omote import: warning: landmark %s "
+				"is %.1f mm off the scanned surface\n",
+				om_landmark_info(id)->name, rho - have);
+	}
+}
 
 int
 cmd_import(int argc, char **argv)
 {
-	cli_error("not built yet");
-	return 1;
+	enum { O_TEXTURE = 256, O_AXIS, O_YAW, O_COLS, O_ROWS, O_UNITS,
+	       O_CREDIT, O_LM_IN, O_LM_OUT, O_PREVIEW, O_FLIP_V };
+	static const struct option opts[] = {
+		{ "output", required_argument, NULL, 'o' },
+		{ "texture", required_argument, NULL, O_TEXTURE },
+		{ "axis", required_argument, NULL, O_AXIS },
+		{ "yaw", required_argument, NULL, O_YAW },
+		{ "cols", required_argument, NULL, O_COLS },
+		{ "rows", required_argument, NULL, O_ROWS },
+		{ "units", required_argument, NULL, O_UNITS },
+		{ "credit", required_argument, NULL, O_CREDIT },
+		{ "landmarks-in", required_argument, NULL, O_LM_IN },
+		{ "landmarks-out", required_argument, NULL, O_LM_OUT },
+		{ "preview", required_argument, NULL, O_PREVIEW },
+		{ "flip-v", no_argument, NULL, O_FLIP_V },
+		{ "help", no_argument, NULL, 'h' },
+		{ NULL, 0, NULL, 0 },
+	};
+	const char *output = NULL, *texture = NULL, *credit = NULL,
+		   *lm_in = NULL, *lm_out = NULL, *preview = NULL;
+	struct om_import_params params;
+	struct om_import_geometry geo;
+	struct om_import_texture tex;
+	struct om_import_mesh *mesh = NULL;
+	struct om_landmarks lm3, lmi;
+	struct cli_image img = { 0, 0, NULL };
+	struct om_scan *scan = NULL;
+	struct timespec t0, t1;
+	char *buf = NULL, comment[1024];
+	size_t len = 0;
+	long v;
+	int opt, status = 1;
+
+	om_import_params_init(&params);
+	optind = 1;
+	while ((opt = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
+		switch (opt) {
+		case 'o':
+			output = optarg;
+			break;
+		case O_TEXTURE:
+			texture = optarg;
+			break;
+		case O_AXIS:
+			if (parse_axis(optarg, params.axis) < 0)
+				return 2;
+			params.axis_given = true;
+			break;
+		case O_YAW:
+			if (cli_parse_double("--yaw", optarg, &params.yaw) < 0)
+				return 2;
+			params.yaw *= M_PI / 180;
+			params.yaw_given = true;
+			break;
+		case O_COLS:
+		case O_ROWS:
+			if (cli_parse_int(opt == O_COLS ? "--cols" : "--rows",
+					  optarg, opt == O_COLS ? 3 : 2,
+					  OM_SCAN_MAX_COLS, &v) < 0)
+				return 2;
+			*(opt == O_COLS ? &params.cols : &params.rows) = (int)v;
+			break;
+		case O_UNITS:
+			if (cli_parse_double("--units", optarg,
+					     &params.mm_per_unit) < 0)
+				return 2;
+			if (params.mm_per_unit <= 0) {
+				cli_error("--units: must be positive");
+				return 2;
+			}
+			break;
+		case O_CREDIT:
+			credit = optarg;
+			break;
+		case O_LM_IN:
+			lm_in = optarg;
+			break;
+		case O_LM_OUT:
+			lm_out = optarg;
+			break;
+		case O_PREVIEW:
+			preview = optarg;
+			break;
+		case O_FLIP_V:
+			params.flip_v = true;
+			break;
+		case 'h':
+			usage(stdout);
+			return 0;
+		default:
+			usage(stderr);
+			return 2;
+		}
+	}
+	if (optind != argc - 1 || (!output && !preview)) {
+		cli_error("need one MESH and -o SCAN.exr (see --help)");
+		return 2;
+	}
+	if (!!lm_in != !!lm_out) {
+		cli_error("--landmarks-in and --landmarks-out go together");
+		return 2;
+	}
+	if (lm_in) {
+		if (om_landmarks_read_file(lm_in, OM_NEED_NONE, &lm3,
+					   &cli_log) < 0)
+			goto out;
+		if (lm3.kind != OM_LANDMARKS_3D) {
+			cli_error("%s: needs 3-D landmarks (x y z)", lm_in);
+			goto out;
+		}
+	}
+	if (read_all(argv[optind], &buf, &len) < 0)
+		goto out;
+	if (om_import_parse(buf, len, argv[optind], OM_IMPORT_AUTO, &mesh,
+			    &cli_log) < 0)
+		goto out;
+	if (texture) {
+		if (cli_image_read(texture, &img) < 0)
+			goto out;
+		tex.width = img.width;
+		tex.height = img.height;
+		tex.rgb = img.rgb;
+		params.texture = &tex;
+	}
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	if (om_import_cast(mesh, &params, &scan, &geo, &cli_log) < 0)
+		goto out;
+	clock_gettime(CLOCK_MONOTONIC, &t1);
+	printf("%s: %zu vertices, %zu triangles\n"
+	       "axis x %.4f z %.4f, yaw %.2f deg, face at (%.4f, %.4f, %.4f), "
+	       "%g mm per unit\n"
+	       "%d x %d, row pitch %.4f mm, top row at %.3f mm\n"
+	       "coverage %.1f%% of pixels; cast in %.0f ms\n",
+	       argv[optind], mesh->vertex_count, mesh->triangle_count,
+	       geo.axis[0], geo.axis[1], geo.yaw * 180 / M_PI, geo.face[0],
+	       geo.face[1], geo.face[2], geo.mm_per_unit, scan->cols,
+	       scan->rows, scan->pitch, scan->top_y, 100 * geo.coverage,
+	       (t1.tv_sec - t0.tv_sec) * 1e3 + (t1.tv_nsec - t0.tv_nsec) / 1e6);
+	if (lm_in)
+		carry_landmarks(&lm3, scan, &geo, &lmi);
+	if (output && om_exr_write_file(output, scan, credit, &cli_log) < 0)
+		goto out;
+	if (lm_out) {
+		snprintf(comment, sizeof(comment),
+			 "image landmarks of %s: %s carried through omote import"
+			 "\naxis %.4f,%.4f yaw %.2f deg, %g mm per unit",
+			 output ? output : "the scan", lm_in, geo.axis[0],
+			 geo.axis[1], geo.yaw * 180 / M_PI, geo.mm_per_unit);
+		if (om_landmarks_write_file(lm_out, &lmi, comment,
+					    &cli_log) < 0)
+			goto out;
+	}
+	if (preview && write_preview(preview, scan, lm_in ? &lmi : NULL) < 0)
+		goto out;
+	status = 0;
+out:
+	free(buf);
+	free(img.rgb);
+	om_import_mesh_destroy(mesh);
+	om_scan_destroy(scan);
+	return status;
 }

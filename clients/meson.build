@@ -21,7 +21,7 @@ omote_src += files()
 # warp
 omote_src += files()
 # data
-omote_src += files()
+omote_src += files('image_io.c')
 # clients (network)
 omote_src += files()
 # export

@@ -286,11 +286,12 @@ sweep(struct om_scan *scan, int r, const struct hit_point pt[2], int has_uv,
 	}
 }
 
-/* Bilinear texture lookup in linear light; v up the image (OBJ). */
+/* Bilinear texture lookup in linear light. */
 static void
 sample(const struct om_import_texture *tex, const double lut[256], double u,
        double v, float rgb[3])
 {
+	/* v up the image: row (1 - v) * height. */
 	double x = u * tex->width - 0.5, y = (1.0 - v) * tex->height - 0.5;
 	long x0, y0, x1, y1;
 	double fx, fy;
@@ -383,8 +384,9 @@ om_import_cast(const struct om_import_mesh *mesh,
 			continue;
 		filled++;
 		if (params->texture && isfinite(uv[2 * i]))
-			sample(params->texture, lut, uv[2 * i], uv[2 * i + 1],
-			       rgb);
+			sample(params->texture, lut, uv[2 * i],
+			       params->flip_v ? 1.0 - uv[2 * i + 1] :
+			       uv[2 * i + 1], rgb);
 		else
 			rgb[0] = rgb[1] = rgb[2] = 0.5f;
 	}

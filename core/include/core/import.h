@@ -76,6 +76,9 @@ struct om_import_params {
 	double yaw;			/* direction the face looks, radians from
 					 * +z toward +x; else found (see .c) */
 	const struct om_import_texture *texture;	/* may be NULL */
+	bool flip_v;			/* sample at row v * height instead: for
+					 * files whose v runs against their
+					 * format's convention */
 };
 
 /* How the mesh was placed in the scan, to carry other points along. */
