@@ -382,6 +382,9 @@ om_import_cast(const struct om_import_mesh *mesh,
 
 		if (!om_range_valid(scan->range[i]))
 			continue;
+		/* 1/1024 mm steps, far below any scanner's or mesh's precision:
+		 * the zeroed low mantissa bits let the EXR's ZIP compress. */
+		scan->range[i] = ldexpf(rintf(ldexpf(scan->range[i], 10)), -10);
 		filled++;
 		if (params->texture && isfinite(uv[2 * i]))
 			sample(params->texture, lut, uv[2 * i],

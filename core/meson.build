@@ -20,6 +20,9 @@ core_src += files()
 core_src += files('import.c', 'import_obj.c', 'import_vtk.c', 'import_gltf.c',
 	'import_cast.c')
 core_deps += [jansson_dep]
+# data: the demo avatar and default model, found by cli_data_path()
+install_data('data/demo/scan.exr', 'data/demo/landmarks.tsv',
+	install_dir: get_option('datadir') / 'omote' / 'demo')
 
 # export: glTF
 core_src += files()

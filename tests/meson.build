@@ -11,7 +11,7 @@ unit_tests += ['exr', 'landmarks', 'model']
 # warp
 unit_tests += []
 # data
-unit_tests += ['import']
+unit_tests += ['import', 'demo']
 # export
 unit_tests += []
 
