@@ -12,7 +12,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/frame.h"
 #include "core/import.h"
+#include "core/landmarks.h"
 #include "core/scan.h"
 #include "log_capture.h"
 #include "test.h"
@@ -511,6 +513,35 @@ slurp(const char *path, size_t *len)
 	return buf;
 }
 
+/* fran_cut has no ears: its landmarks lack E_r and E_l, and both the
+ * enrolment parse and the head frame refuse it, naming them. */
+static void
+fran_cannot_enrol(const struct om_scan *scan)
+{
+	LOG_CAPTURE(log);
+	const char *path = OMOTE_SRC_DATADIR "/../../tests/data/fran-landmarks.tsv";
+	struct om_landmarks img, lm = { .kind = OM_LANDMARKS_3D };
+	struct om_frame frame;
+
+	CHECK_INT_EQ(om_landmarks_read_file(path, OM_NEED_ENROLLED, &img, &log),
+		     -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "E_r");
+	CHECK_STR_CONTAINS(log_cap.last, "E_l");
+	CHECK_INT_EQ(om_landmarks_read_file(path, OM_NEED_NONE, &img, &log), 0);
+	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
+		double rho;
+
+		if (!img.present[id])
+			continue;
+		CHECK_INT_EQ(om_scan_range_at(scan, img.p[id][0], img.p[id][1],
+					      &rho), 0);
+		om_scan_point(scan, img.p[id][0], img.p[id][1], rho, lm.p[id]);
+		lm.present[id] = true;
+	}
+	CHECK_INT_EQ(om_frame_init_landmarks(&frame, &lm, &log), -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "missing reference points: E_r E_l");
+}
+
 static void
 fran_imports(void)
 {
@@ -552,6 +583,7 @@ fran_imports(void)
 		/* 93 degrees of 360 with data. */
 		CHECK(geo.coverage > 0.23 && geo.coverage < 0.27);
 		CHECK_NEAR(scan->pitch, 153.6 / 450, 1e-6);
+		fran_cannot_enrol(scan);
 	}
 	om_scan_destroy(scan);
 	om_import_mesh_destroy(mesh);

@@ -1,0 +1,289 @@
+#!/usr/bin/python3
+"""Generates the analysis dataset of the default expression model from the ICT Face Model.
+
+Writes DATASET/<subject>/<expression>/<trial>.tsv: 3-D landmark files (index
+name x y z, mm) of the 59 points, the layout `omote analyze` reads. Every
+choice (which ICT vertex is which point, what each expression is made of,
+the variation, the noise, the seed) is here and in README.md next to it.
+
+Usage: ict_dataset.py OUT_DIR [--ict DIR] [--subjects N] [--seed S]
+       ict_dataset.py --print-vertices [--ict DIR]
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+NV = 11248              # face + head/neck: the vertices the delta files cover
+FACE = 9409             # vertices 0..9408 are the face proper
+EXPRESSIONS = ["neutral", "anger", "disgust", "fear", "happiness", "sadness", "surprise"]
+
+# FACS prototypes (AU -> ICT shape pairs _L/_R, from ICT's README mapping),
+# with each shape's weight at full intensity.
+AU = {
+    1: "browInnerUp", 2: "browOuterUp", 4: "browDown", 5: "eyeWide",
+    6: "cheekSquint", 7: "eyeSquint", 9: "noseSneer", 12: "mouthSmile",
+    15: "mouthFrown", 16: "mouthLowerDown", 20: "mouthStretch",
+    23: "mouthPress",   # lip tightener: ICT has only the pressor (AU24) shape
+    26: "jawOpen",      # unpaired
+}
+PROTOTYPE = {
+    "happiness": {6: 0.8, 12: 1.0},
+    "sadness": {1: 0.9, 4: 0.4, 15: 0.9},
+    "surprise": {1: 1.0, 2: 1.0, 5: 0.8, 26: 0.45},
+    "fear": {1: 1.0, 2: 0.6, 4: 0.5, 5: 1.0, 7: 0.3, 20: 0.8, 26: 0.3},
+    "anger": {4: 1.0, 5: 0.5, 7: 0.6, 23: 0.8},
+    "disgust": {9: 1.0, 15: 0.5, 16: 0.4},
+}
+SUBJECT_INTENSITY_SD = 0.15     # per subject and expression: overall scale
+TRIAL_JITTER_SD = 0.08          # per trial and shape: relative weight jitter
+ASYMMETRY_SD = 0.07             # per subject and expression: L = w(1+a), R = w(1-a)
+POSE_DEG_SD = (8.0, 5.0, 3.0)   # yaw, pitch, roll per trial
+POSE_SHIFT_SD_MM = 30.0         # translation per trial and axis
+NOISE_SD_MM = 0.5               # per coordinate: a person clicking markers
+SEED = 1996
+
+
+def load(ict):
+    v = []
+    with open(os.path.join(ict, "generic_neutral_mesh.obj")) as f:
+        for line in f:
+            if line.startswith("v "):
+                v.append(line.split()[1:4])
+    neutral = np.array(v[:NV], float)
+    ids = np.fromfile(os.path.join(ict, "identity_deltas_20x11248x3_f32le.bin"),
+                      "<f4").reshape(20, NV, 3).astype(float)
+    expr = np.fromfile(os.path.join(ict, "expr_deltas_11248x3_f32le.bin"),
+                       "<f4").reshape(-1, NV, 3).astype(float)
+    names = open(os.path.join(ict, "expr_names.txt")).read().split()
+    lm68 = json.load(open(os.path.join(ict, "vertex_indices.json")))["idx_to_landmark_verts"]
+    return neutral, ids, dict(zip(names, expr)), lm68
+
+
+def choose_vertices(v, expr, lm68):
+    """One ICT vertex per point (0-based ids into the neutral mesh)."""
+    L = v[lm68]
+    face = v[:FACE]
+
+    def nearest(p):                     # the face vertex nearest a 3-D point
+        return int(np.argmin(((face - p) ** 2).sum(1)))
+
+    def surface(x, y, near):            # the frontmost vertex above (x, y)
+        d2 = (face[:, 0] - x) ** 2 + (face[:, 1] - y) ** 2
+        ok = (np.abs(face[:, 2] - near) < 2.0) & (d2 < 0.16)
+        return int(np.argmax(np.where(ok, face[:, 2] - 3 * d2, -1e9)))
+
+    def mid(a, b):
+        return nearest((L[a] + L[b]) / 2)
+
+    def below(pid, cm):
+        p = v[pts[pid]]
+        return surface(p[0], p[1] - cm, p[2])
+
+    # The lips' inner edges: upper-lip vertices barely move with jawOpen,
+    # lower-lip ones follow the jaw.
+    jaw_dy = expr["jawOpen"][:FACE, 1]
+
+    def slit(frac, upper):
+        a, b = L[48], L[54]
+        x = a[0] + frac * (b[0] - a[0])
+        # the inner lip line at x, from the 68 inner-lip landmarks
+        inner = L[[60, 61, 62, 63, 64]] if upper else L[[60, 67, 66, 65, 64]]
+        y = np.interp(x, inner[:, 0], inner[:, 1])
+        z = np.interp(x, inner[:, 0], inner[:, 2])
+        ok = (np.abs(face[:, 0] - x) < 0.25) & (np.abs(face[:, 1] - y) < 0.4) & \
+             (np.abs(face[:, 2] - z) < 0.35) & \
+             ((jaw_dy > -1.2) if upper else (jaw_dy < -1.8))
+        score = np.where(ok, (-face[:, 1] if upper else face[:, 1]) - 2 * np.abs(face[:, 0] - x), -1e9)
+        assert ok.any(), (frac, upper)
+        return int(np.argmax(score))
+
+    pts = {}
+    pts.update(brow_inner_r=lm68[21], brow_mid_r=lm68[19], brow_outer_r=lm68[17],
+               brow_inner_l=lm68[22], brow_mid_l=lm68[24], brow_outer_l=lm68[26])
+    pts.update(forehead_r=below("brow_mid_r", -2.0), forehead_l=below("brow_mid_l", -2.0))
+    g = (L[21] + L[22]) / 2
+    pts["glabella"] = surface(g[0], g[1], g[2])
+    pts.update(eye_outer_r=lm68[36], lid_upper_r=mid(37, 38), lid_lower_r=mid(40, 41),
+               eye_outer_l=lm68[45], lid_upper_l=mid(43, 44), lid_lower_l=mid(46, 47))
+    pts.update(infraorbital_r=below("lid_lower_r", 1.5), infraorbital_l=below("lid_lower_l", 1.5))
+    pts.update(ala_r=lm68[31], ala_l=lm68[35], nose_tip=lm68[30])
+    pts.update(cheekbone_r=surface(L[36][0], L[36][1] - 1.5, L[36][2]),
+               cheekbone_l=surface(L[45][0], L[45][1] - 1.5, L[45][2]))
+    pts.update(cheek_mid_r=surface((L[31][0] + L[2][0]) / 2, L[33][1], L[31][2] - 1),
+               cheek_mid_l=surface((L[35][0] + L[14][0]) / 2, L[33][1], L[35][2] - 1))
+    pts.update(cheek_low_r=surface(0.25 * L[48][0] + 0.75 * L[4][0], L[48][1], L[4][2] + 1),
+               cheek_low_l=surface(0.25 * L[54][0] + 0.75 * L[12][0], L[54][1], L[12][2] + 1))
+    n1 = (L[31] + L[48]) / 2
+    n2 = (L[35] + L[54]) / 2
+    pts.update(nasolabial_r=surface(n1[0] - 0.3, n1[1], n1[2]),
+               nasolabial_l=surface(n2[0] + 0.3, n2[1], n2[2]))
+    pts.update(chin_tip=lm68[8], jaw_r=lm68[5], jaw_l=lm68[11])
+    ph = (L[33] + L[51]) / 2
+    pts["philtrum"] = surface(ph[0], ph[1], ph[2])
+    pts.update(lip_upper_top=lm68[51], lip_upper_outer_r=mid(49, 50),
+               lip_upper_outer_l=mid(52, 53), lip_lower_bottom=lm68[57],
+               lip_lower_outer_r=mid(58, 59), lip_lower_outer_l=mid(55, 56))
+    # mentolabial: the deepest midline point between the lower lip and chin
+    m = (np.abs(face[:, 0]) < 0.15) & (face[:, 1] < L[57][1] - 0.3) & \
+        (face[:, 1] > L[57][1] - 2.0) & (face[:, 2] > 8)
+    pts["mentolabial"] = int(np.argmax(np.where(m, -face[:, 2], -1e9)))
+    cb = (v[lm68[8]] + v[pts["mentolabial"]]) / 2
+    pts["chin_boss"] = surface(cb[0], cb[1], cb[2])
+    pts.update(modiolus_r=surface(L[48][0] - 1.0, L[48][1], L[48][2]),
+               modiolus_l=surface(L[54][0] + 1.0, L[54][1], L[54][2]))
+    pts.update(mouth_corner_r=lm68[48], mouth_corner_l=lm68[54])
+    for k, frac in ((20, 0.2), (40, 0.4), (60, 0.6), (80, 0.8)):
+        pts[f"slit_upper_{k}"] = slit(frac, True)
+        pts[f"slit_lower_{k}"] = slit(frac, False)
+    pts.update(depressor_r=below("mouth_corner_r", 1.5), depressor_l=below("mouth_corner_l", 1.5))
+    pts.update(N=lm68[33], M_r=lm68[39], M_l=lm68[42])
+    # Beside the ear hole: the vertex nearest the tragus, in front of the
+    # canal (found by position on the generic head; the 68 have no ears).
+    allv = v[:NV]
+    pts["E_r"] = int(np.argmin(((allv - (-7.7, 2.3, 1.2)) ** 2).sum(1)))
+    pts["E_l"] = int(np.argmin(((allv - (7.7, 2.3, 1.2)) ** 2).sum(1)))
+    return pts
+
+
+def rotation(yaw, pitch, roll):
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cr, sr = math.cos(roll), math.sin(roll)
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rx = np.array([[1, 0, 0], [0, cp, -sp], [0, sp, cp]])
+    rz = np.array([[cr, -sr, 0], [sr, cr, 0], [0, 0, 1]])
+    return ry @ rx @ rz
+
+
+def shape_weights(expression, scale, asym, rng):
+    """ICT shape name -> weight for one trial."""
+    w = {}
+    for au, base in PROTOTYPE.get(expression, {}).items():
+        shape = AU[au]
+        jit = 1 + rng.normal(0, TRIAL_JITTER_SD)
+        val = base * scale * jit
+        if shape == "jawOpen":
+            w[shape] = val
+        else:
+            w[shape + "_L"] = val * (1 + asym)
+            w[shape + "_R"] = val * (1 - asym)
+    return {k: min(max(x, 0.0), 1.2) for k, x in w.items()}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", nargs="?")
+    ap.add_argument("--ict", default=os.path.join(
+        os.environ.get("OMOTE_SHARED_DIR", "/work/shared"), "data/ict-facekit"))
+    ap.add_argument("--subjects", type=int, default=12)
+    ap.add_argument("--seed", type=int, default=SEED)
+    ap.add_argument("--print-vertices", action="store_true")
+    a = ap.parse_args()
+    neutral, ids, expr, lm68 = load(a.ict)
+    pts = choose_vertices(neutral, expr, lm68)
+    names = list(pts)
+    order = [l.split("\t")[1] for l in LANDMARKS.strip().splitlines()]
+    assert sorted(order) == sorted(names), set(order) ^ set(names)
+    vid = np.array([pts[n] for n in order])
+    if a.print_vertices:
+        for i, n in enumerate(order, 1):
+            p = neutral[pts[n]]
+            print(f"{i}\t{n}\t{pts[n]}\t{p[0]:.2f}\t{p[1]:.2f}\t{p[2]:.2f}")
+        return
+    if not a.out:
+        ap.error("OUT_DIR is required")
+    rng = np.random.default_rng(a.seed)
+    for s in range(a.subjects):
+        c = rng.normal(0, 1, len(ids))
+        head = neutral + np.tensordot(c, ids, 1)            # cm
+        subject = f"ict{s + 1:02d}"
+        for e in EXPRESSIONS:
+            scale = max(0.6, min(1.4, 1 + rng.normal(0, SUBJECT_INTENSITY_SD)))
+            asym = rng.normal(0, ASYMMETRY_SD)
+            for t in range(1, 4):
+                w = shape_weights(e, scale, asym, rng)
+                p = head[vid].copy()
+                for shape in sorted(w):
+                    p += w[shape] * expr[shape][vid]
+                r = rotation(*np.radians(rng.normal(0, POSE_DEG_SD)))
+                shift = rng.normal(0, POSE_SHIFT_SD_MM, 3)
+                mm = (p * 10.0) @ r.T + shift
+                mm += rng.normal(0, NOISE_SD_MM, mm.shape)
+                d = os.path.join(a.out, subject, e)
+                os.makedirs(d, exist_ok=True)
+                with open(os.path.join(d, f"{t}.tsv"), "w") as f:
+                    f.write(f"# ICT-FaceKit synthetic subject {subject}, {e}, trial {t} "
+                            f"(core/data/gen/ict_dataset.py, seed {a.seed})\n")
+                    f.write("index\tname\tx\ty\tz\n")
+                    for i, n in enumerate(order):
+                        f.write(f"{i + 1}\t{n}\t{mm[i, 0]:.3f}\t{mm[i, 1]:.3f}\t{mm[i, 2]:.3f}\n")
+
+
+LANDMARKS = """
+1	brow_inner_r
+2	brow_mid_r
+3	brow_outer_r
+4	brow_inner_l
+5	brow_mid_l
+6	brow_outer_l
+7	forehead_r
+8	forehead_l
+9	glabella
+10	eye_outer_r
+11	lid_upper_r
+12	lid_lower_r
+13	eye_outer_l
+14	lid_upper_l
+15	lid_lower_l
+16	infraorbital_r
+17	infraorbital_l
+18	ala_r
+19	ala_l
+20	nose_tip
+21	cheekbone_r
+22	cheekbone_l
+23	cheek_mid_r
+24	cheek_mid_l
+25	cheek_low_r
+26	cheek_low_l
+27	nasolabial_r
+28	nasolabial_l
+29	chin_tip
+30	jaw_r
+31	jaw_l
+32	chin_boss
+33	philtrum
+34	lip_upper_top
+35	lip_upper_outer_r
+36	lip_upper_outer_l
+37	lip_lower_bottom
+38	lip_lower_outer_r
+39	lip_lower_outer_l
+40	mentolabial
+41	modiolus_r
+42	modiolus_l
+43	mouth_corner_r
+44	mouth_corner_l
+45	slit_upper_20
+46	slit_lower_20
+47	slit_upper_40
+48	slit_lower_40
+49	slit_upper_60
+50	slit_lower_60
+51	slit_upper_80
+52	slit_lower_80
+53	depressor_r
+54	depressor_l
+55	N
+56	M_r
+57	M_l
+58	E_r
+59	E_l
+"""
+
+if __name__ == "__main__":
+    main()
