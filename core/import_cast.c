@@ -251,7 +251,7 @@ cut(const struct om_import_mesh *mesh, const double *q, size_t t, double y,
 /* Rays of row r that cross segment pt[0] pt[1]; keeps the outermost. */
 static void
 sweep(struct om_scan *scan, int r, const struct hit_point pt[2], int has_uv,
-      float *uv)
+      const double *dir, float *uv)
 {
 	double two_pi = 2.0 * M_PI, k = scan->cols / two_pi;
 	double ta = atan2(pt[0].x, pt[0].z), d, ca, cb, ex, ez;
@@ -267,7 +267,7 @@ sweep(struct om_scan *scan, int r, const struct hit_point pt[2], int has_uv,
 	ez = pt[1].z - pt[0].z;
 	for (long ci = c0; ci <= c1; ci++) {
 		int c = (int)(((ci % scan->cols) + scan->cols) % scan->cols);
-		double th = om_scan_theta(scan, c), dx = sin(th), dz = cos(th);
+		double dx = dir[2 * c], dz = dir[2 * c + 1];
 		double den = dx * ez - dz * ex, t, s;
 		size_t pix = (size_t)r * (size_t)scan->cols + (size_t)c;
 
@@ -328,6 +328,7 @@ om_import_cast(const struct om_import_mesh *mesh,
 	size_t *start = NULL, n, filled = 0;
 	uint32_t *list = NULL;
 	float *uv = NULL;
+	double *dir = NULL;	/* per column: the ray's x and z direction */
 	int ret;
 
 	ret = check_params(mesh, params, log);
@@ -355,12 +356,17 @@ om_import_cast(const struct om_import_mesh *mesh,
 	n = (size_t)scan->cols * (size_t)scan->rows;
 	q = malloc(mesh->vertex_count * 3 * sizeof(*q));
 	uv = malloc(n * 2 * sizeof(*uv));
-	if (!q || !uv) {
+	dir = malloc((size_t)scan->cols * 2 * sizeof(*dir));
+	if (!q || !uv || !dir) {
 		ret = -ENOMEM;
 		goto err;
 	}
 	for (size_t i = 0; i < mesh->vertex_count; i++)
 		om_import_to_scan(&geo, mesh->position + 3 * i, q + 3 * i);
+	for (int c = 0; c < scan->cols; c++) {
+		dir[2 * c] = sin(om_scan_theta(scan, c));
+		dir[2 * c + 1] = cos(om_scan_theta(scan, c));
+	}
 	ret = bin_rows(mesh, q, scan, &start, &list);
 	if (ret < 0)
 		goto err;
@@ -372,7 +378,7 @@ om_import_cast(const struct om_import_mesh *mesh,
 			int has_uv;
 
 			if (cut(mesh, q, list[j], y, pt, &has_uv) == 2)
-				sweep(scan, r, pt, has_uv, uv);
+				sweep(scan, r, pt, has_uv, dir, uv);
 		}
 	}
 	for (int i = 0; i < 256; i++)
@@ -402,6 +408,7 @@ om_import_cast(const struct om_import_mesh *mesh,
 	geo.coverage = (double)filled / (double)n;
 	free(q);
 	free(uv);
+	free(dir);
 	free(start);
 	free(list);
 	*out = scan;
@@ -410,6 +417,7 @@ om_import_cast(const struct om_import_mesh *mesh,
 err:
 	free(q);
 	free(uv);
+	free(dir);
 	free(start);
 	free(list);
 	om_scan_destroy(scan);

@@ -26,6 +26,8 @@ endforeach
 # warp: other tests (cross-checks, benchmarks)
 
 # data: other tests
+benchmark('import-cast', executable('bench_import', 'bench/bench_import.c',
+		dependencies: [core_dep, test_dep]))
 
 # server: integration tests
 
