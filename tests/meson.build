@@ -26,6 +26,10 @@ endforeach
 # warp: other tests (cross-checks, benchmarks)
 
 # data: other tests
+test('cli-import', find_program('sh'),
+	args: [files('data/cli-import.sh'), omote_exe],
+	env: ['OMOTE_SHARED_DIR=' + meson.project_source_root() / '..' / 'shared'],
+	suite: 'unit', protocol: 'tap', timeout: 60)
 benchmark('import-cast', executable('bench_import', 'bench/bench_import.c',
 		dependencies: [core_dep, test_dep]))
 

@@ -53,7 +53,8 @@ struct om_import_mesh {
  * v/vt/vn corners). VTK: ASCII POLYDATA with POINTS, POLYGONS,
  * TRIANGLE_STRIPS and TEXTURE_COORDINATES. Truncated or malformed input,
  * indices out of range and meshes without triangles: -EINVAL with a message
- * "source:line: what" (glb: "source: offset N: what"). Caller owns *out.
+ * "source:line: what" (glb: "source: offset N: what" for the container,
+ * "source: accessor K (ATTRIBUTE): what" for the data). Caller owns *out.
  */
 int om_import_parse(const void *buf, size_t len, const char *source,
 		    enum om_import_format format, struct om_import_mesh **out,
