@@ -160,7 +160,7 @@ vtk_sphere(double r, int n, int m)
 static void
 sphere_casts_to_known_ranges(void)
 {
-	char *text = vtk_sphere(30, 256, 128);
+	char *text = vtk_sphere(30, 128, 64);
 	struct om_import_mesh *mesh = parse(text, OM_IMPORT_AUTO);
 	struct om_import_params p;
 	struct om_import_geometry geo;
@@ -170,7 +170,7 @@ sphere_casts_to_known_ranges(void)
 	if (!mesh)
 		return;
 	CHECK(mesh->uv_index != NULL);
-	CHECK_INT_EQ(mesh->triangle_count, 128 * 256 * 2);
+	CHECK_INT_EQ(mesh->triangle_count, 64 * 128 * 2);
 	om_import_params_init(&p);
 	p.axis_given = true;
 	CHECK_INT_EQ(om_import_cast(mesh, &p, &scan, &geo, NULL), 0);
