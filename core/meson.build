@@ -24,6 +24,8 @@ core_deps += [jansson_dep]
 # data: the demo avatar and default model, found by cli_data_path()
 install_data('data/demo/scan.exr', 'data/demo/landmarks.tsv',
 	install_dir: get_option('datadir') / 'omote' / 'demo')
+install_data('data/default-model.tsv',
+	install_dir: get_option('datadir') / 'omote')
 
 # export: glTF
 core_src += files()

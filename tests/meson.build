@@ -35,6 +35,11 @@ benchmark('warp', executable('bench_warp', 'bench_warp.c',
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
+test('model-determinism', find_program('sh'),
+	args: [files('data/model-determinism.sh'), omote_exe,
+	       meson.project_source_root(),
+	       meson.project_source_root() / '..' / 'shared'],
+	suite: 'data', protocol: 'tap', timeout: 300)
 test('cli-import', find_program('sh'),
 	args: [files('data/cli-import.sh'), omote_exe],
 	env: ['OMOTE_SHARED_DIR=' + meson.project_source_root() / '..' / 'shared'],

@@ -12,14 +12,21 @@ shared=${1:-${OMOTE_SHARED_DIR:-$top/../shared}}
 model=${2:-$top/core/data/default-model.tsv}
 plots=${3:-$top/core/data/plots}
 omote=${OMOTE:-$top/build/clients/omote}
+case $omote in /*) ;; *) omote=$(pwd)/$omote ;; esac
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT INT TERM
 
 /usr/bin/python3 "$top/core/data/gen/ict_dataset.py" "$tmp/ict" \
 	--ict "$shared/data/ict-facekit"
-# Relative paths only, so that nothing machine-specific lands in the model.
 cd "$tmp"
 "$omote" analyze ict -o model.tsv --plots plots
+# analyze records where and when it ran; the product file records how it
+# was made instead, so that the same seed gives the same bytes anywhere.
+sed -e 's|^# source: .*|# source: core/data/make-model.sh (core/data/gen/ict_dataset.py, ICT-FaceKit, MIT; see core/data/gen/README.md)|' \
+	-e '/^# date: /d' model.tsv >"$model"
 mkdir -p "$plots"
-cp model.tsv "$model"
-cp plots/*.svg "$plots/"
+# One subject's trials stand for all (the thesis's figure 14 shows one too).
+for f in plots/change_*.svg plots/mean_*.svg plots/neutral_subjects.svg \
+	 plots/neutral_trials_ict01.svg; do
+	sed -e "s|$tmp/||g" "$f" >"$plots/${f#plots/}"
+done
