@@ -169,8 +169,8 @@ check_landmarks(const struct om_landmarks *lm, bool measured,
 			      isfinite(lm->p[i][1])))
 			continue;
 		snprintf(missing + strlen(missing),
-			 sizeof(missing) - strlen(missing), " %d",
-			 om_landmark_info(i)->index);
+			 sizeof(missing) - strlen(missing), " %d (%s)",
+			 om_landmark_info(i)->index, om_landmark_info(i)->name);
 	}
 	if (missing[0]) {
 		om_log_error(log, "landmarks: missing points:%s%s", missing,

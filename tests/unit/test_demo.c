@@ -12,8 +12,11 @@
 
 #include "core/exr.h"
 #include "core/frame.h"
+#include "core/import.h"
 #include "core/landmarks.h"
+#include "core/model.h"
 #include "core/scan.h"
+#include "core/warp.h"
 #include "log_capture.h"
 #include "test.h"
 
@@ -94,10 +97,114 @@ demo_scan_carries_credit(void)
 		     41) != NULL);
 }
 
+/* The default model on the demo avatar: weight 0 gives the neutral scan
+ * back, and happiness moves the mouth corners up (rows shrink). */
+static void
+demo_synthesis_at_zero_is_neutral(void)
+{
+	LOG_CAPTURE(log);
+	const double zero[OM_EXPR_COUNT] = { 0 };
+	const double happy[OM_EXPR_COUNT] = { [OM_EXPR_HAPPINESS] = 1 };
+	struct om_scan *scan = NULL, *out = NULL;
+	struct om_landmarks lm;
+	struct om_model model;
+	struct om_warp_params params;
+	struct om_warp *warp = NULL;
+	struct om_synth *synth = NULL;
+	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3], worst = 0;
+	size_t n;
+
+	CHECK_INT_EQ(om_exr_read_file(DEMO "scan.exr", &scan, &log), 0);
+	CHECK_INT_EQ(om_landmarks_read_file(DEMO "landmarks.tsv",
+					    OM_NEED_ENROLLED, &lm, &log), 0);
+	CHECK_INT_EQ(om_model_read_file(OMOTE_SRC_DATADIR "/default-model.tsv",
+					&model, &log), 0);
+	if (!scan)
+		return;
+	om_warp_params_default(&params);
+	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &warp, &log), 0);
+	if (!warp) {
+		printf("# %s\n", log_cap.last);
+		om_scan_destroy(scan);
+		return;
+	}
+	CHECK_INT_EQ(om_synth_create(warp, &synth), 0);
+	CHECK_INT_EQ(om_scan_dup(scan, &out), 0);
+	CHECK_INT_EQ(om_synth_run(synth, zero, &log), 0);
+	CHECK_INT_EQ(om_synth_frame(synth, out, NULL), 0);
+	n = (size_t)scan->cols * (size_t)scan->rows;
+	for (size_t i = 0; i < n; i++)
+		worst = fmax(worst, fabs(out->range[i] - scan->range[i]));
+	CHECK(worst <= 1e-4);
+	CHECK(memcmp(out->rgb, scan->rgb, n * 3 * sizeof(float)) == 0);
+	/* Image domain: [1] is the row (mm). Smiling lifts the corners. */
+	CHECK_INT_EQ(om_warp_points(warp, happy, src, dst, &log), 0);
+	CHECK(dst[OM_LM_MOUTH_CORNER_R][1] < src[OM_LM_MOUTH_CORNER_R][1] - 1);
+	CHECK(dst[OM_LM_MOUTH_CORNER_L][1] < src[OM_LM_MOUTH_CORNER_L][1] - 1);
+	om_synth_destroy(synth);
+	om_warp_destroy(warp);
+	om_scan_destroy(out);
+	om_scan_destroy(scan);
+}
+
+/* fran_cut (face only, no ears) cannot be enrolled: the warp refuses it
+ * naming the missing reference points. */
+static void
+fran_warp_refused(void)
+{
+	LOG_CAPTURE(log);
+	FILE *f = fopen(OMOTE_SHARED_DIR "/data/fran/fran_cut.vtk", "rb");
+	struct om_import_mesh *mesh = NULL;
+	struct om_import_params p;
+	struct om_import_geometry geo;
+	struct om_scan *scan = NULL;
+	struct om_landmarks lm;
+	struct om_model model;
+	struct om_warp_params params;
+	struct om_warp *warp = (void *)&log;
+	char *buf;
+	long len;
+
+	CHECK(f != NULL);
+	if (!f)
+		return;
+	fseek(f, 0, SEEK_END);
+	len = ftell(f);
+	rewind(f);
+	buf = malloc((size_t)len);
+	CHECK(fread(buf, 1, (size_t)len, f) == (size_t)len);
+	fclose(f);
+	CHECK_INT_EQ(om_import_parse(buf, (size_t)len, "fran", OM_IMPORT_AUTO,
+				     &mesh, &log), 0);
+	free(buf);
+	om_import_params_init(&p);
+	p.axis_given = p.yaw_given = true;
+	p.yaw = 133.6 * M_PI / 180;
+	p.mm_per_unit = 1000;
+	CHECK_INT_EQ(om_import_cast(mesh, &p, &scan, &geo, &log), 0);
+	CHECK_INT_EQ(om_landmarks_read_file(OMOTE_SRC_DATADIR
+		"/../../tests/data/fran-landmarks.tsv", OM_NEED_NONE, &lm, &log),
+		0);
+	CHECK_INT_EQ(om_model_read_file(OMOTE_SRC_DATADIR "/default-model.tsv",
+					&model, &log), 0);
+	om_warp_params_default(&params);
+	if (scan) {
+		CHECK(om_warp_create(scan, &lm, &model, &params, &warp,
+				     &log) < 0);
+		CHECK(warp == (void *)&log);
+		CHECK_STR_CONTAINS(log_cap.last,
+				   "missing points: 58 (E_r) 59 (E_l)");
+	}
+	om_scan_destroy(scan);
+	om_import_mesh_destroy(mesh);
+}
+
 int
 main(void)
 {
 	RUN(demo_scan_and_landmarks);
 	RUN(demo_scan_carries_credit);
+	RUN(demo_synthesis_at_zero_is_neutral);
+	RUN(fran_warp_refused);
 	return test_done();
 }
