@@ -36,7 +36,7 @@ PROTOTYPE = {
     "surprise": {1: 1.0, 2: 1.0, 5: 0.8, 26: 0.45},
     "fear": {1: 1.0, 2: 0.6, 4: 0.5, 5: 1.0, 7: 0.3, 20: 0.8, 26: 0.3},
     "anger": {4: 1.0, 5: 0.5, 7: 0.6, 23: 0.8},
-    "disgust": {9: 1.0, 15: 0.5, 16: 0.4},
+    "disgust": {9: 0.8, 15: 0.7, 16: 0.15},
 }
 SUBJECT_INTENSITY_SD = 0.15     # per subject and expression: overall scale
 TRIAL_JITTER_SD = 0.08          # per trial and shape: relative weight jitter
