@@ -21,14 +21,18 @@ NV = 11248              # face + head/neck: the vertices the delta files cover
 FACE = 9409             # vertices 0..9408 are the face proper
 EXPRESSIONS = ["neutral", "anger", "disgust", "fear", "happiness", "sadness", "surprise"]
 
-# FACS prototypes (AU -> ICT shape pairs _L/_R, from ICT's README mapping),
-# with each shape's weight at full intensity.
+# FACS prototypes (AU -> ICT shapes with a factor, from ICT's README
+# mapping; a shape with _L/_R versions is applied to both sides), with each
+# AU's weight at full intensity.
 AU = {
-    1: "browInnerUp", 2: "browOuterUp", 4: "browDown", 5: "eyeWide",
-    6: "cheekSquint", 7: "eyeSquint", 9: "noseSneer", 12: "mouthSmile",
-    15: "mouthFrown", 16: "mouthLowerDown", 20: "mouthStretch",
-    23: "mouthPress",   # lip tightener: ICT has only the pressor (AU24) shape
-    26: "jawOpen",      # unpaired
+    1: [("browInnerUp", 1.0)], 2: [("browOuterUp", 1.0)], 4: [("browDown", 1.0)],
+    5: [("eyeWide", 1.0)], 6: [("cheekSquint", 1.0)], 7: [("eyeSquint", 1.0)],
+    9: [("noseSneer", 1.0)], 12: [("mouthSmile", 1.0)], 15: [("mouthFrown", 1.0)],
+    16: [("mouthLowerDown", 1.0)], 20: [("mouthStretch", 1.0)],
+    # lip tightener: ICT has no AU23 shape; the pressor (AU24) plus a little
+    # inward roll of both lips narrows the red of the lips as AU23 does
+    23: [("mouthPress", 1.0), ("mouthRollUpper", 0.3), ("mouthRollLower", 0.3)],
+    26: [("jawOpen", 1.0)],
 }
 PROTOTYPE = {
     "happiness": {6: 0.8, 12: 1.0},
@@ -159,18 +163,17 @@ def rotation(yaw, pitch, roll):
     return ry @ rx @ rz
 
 
-def shape_weights(expression, scale, asym, rng):
+def shape_weights(expression, scale, asym, rng, shapes):
     """ICT shape name -> weight for one trial."""
     w = {}
     for au, base in PROTOTYPE.get(expression, {}).items():
-        shape = AU[au]
-        jit = 1 + rng.normal(0, TRIAL_JITTER_SD)
-        val = base * scale * jit
-        if shape == "jawOpen":
-            w[shape] = val
-        else:
-            w[shape + "_L"] = val * (1 + asym)
-            w[shape + "_R"] = val * (1 - asym)
+        val = base * scale * (1 + rng.normal(0, TRIAL_JITTER_SD))
+        for shape, factor in AU[au]:
+            if shape + "_L" in shapes:
+                w[shape + "_L"] = w.get(shape + "_L", 0) + val * factor * (1 + asym)
+                w[shape + "_R"] = w.get(shape + "_R", 0) + val * factor * (1 - asym)
+            else:
+                w[shape] = w.get(shape, 0) + val * factor
     return {k: min(max(x, 0.0), 1.2) for k, x in w.items()}
 
 
@@ -205,7 +208,7 @@ def main():
             scale = max(0.6, min(1.4, 1 + rng.normal(0, SUBJECT_INTENSITY_SD)))
             asym = rng.normal(0, ASYMMETRY_SD)
             for t in range(1, 4):
-                w = shape_weights(e, scale, asym, rng)
+                w = shape_weights(e, scale, asym, rng, expr)
                 p = head[vid].copy()
                 for shape in sorted(w):
                     p += w[shape] * expr[shape][vid]
