@@ -4,12 +4,14 @@
   core/data/pictures/expressions.png  neutral + the six expressions at 1.0,
       front (top row) and turned 40 degrees (bottom row), like the thesis's
       figures 29-30; order: neutral anger disgust fear happiness sadness surprise
+  core/data/pictures/demo-landmarks-render.png  the 59 points on the 3-D view
+      (reference points red, mouth slit yellow, others cyan)
   core/data/pictures/intensity.png    each expression (rows, same order, no
       neutral) at 0.25 0.5 0.75 1.0 1.25 1.5 1.75 (columns), like figures 31-36
 
 Runs `omote synth` and `omote render` (OMOTE=path, default build/clients/omote)
 and tiles the views with numpy (core/data/gen/png.py).
-Usage: core/data/make-pictures.py
+Usage: core/data/make-pictures.py [--landmarks-only]
 """
 import os
 import subprocess
@@ -68,6 +70,13 @@ def main():
     pics = os.path.join(DATA, "pictures")
     os.makedirs(pics, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "landmarks.png")
+        run("render", os.path.join(DATA, "demo/scan.exr"), "--landmarks",
+            os.path.join(DATA, "demo/landmarks.tsv"), "-o", out, "--size", "1024")
+        png.write(os.path.join(pics, "demo-landmarks-render.png"),
+                  png.read(out)[150:560, 300:720])
+        if "--landmarks-only" in sys.argv:
+            return
         rows = []
         for yaw in (0, 40):
             rows.append([view(tmp, "", yaw, "neutral")] +
