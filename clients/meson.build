@@ -23,7 +23,7 @@ demo_dataset_dep = declare_dependency(sources: files('demo_dataset.c'),
 # warp
 omote_src += files('png_io.c')
 # data
-omote_src += files()
+omote_src += files('image_io.c')
 # clients (network)
 omote_src += files()
 # export

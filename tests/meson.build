@@ -11,7 +11,7 @@ unit_tests += ['exr', 'landmarks', 'model']
 # warp (test_warp, with threads, is below)
 unit_tests += ['raster', 'mesh']
 # data
-unit_tests += []
+unit_tests += ['import', 'demo']
 # export
 unit_tests += []
 
@@ -59,6 +59,17 @@ benchmark('warp', executable('bench_warp', 'bench_warp.c',
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
+test('model-determinism', find_program('sh'),
+	args: [files('data/model-determinism.sh'), omote_exe,
+	       meson.project_source_root(),
+	       meson.project_source_root() / '..' / 'shared'],
+	suite: 'data', protocol: 'tap', timeout: 300)
+test('cli-import', find_program('sh'),
+	args: [files('data/cli-import.sh'), omote_exe],
+	env: ['OMOTE_SHARED_DIR=' + meson.project_source_root() / '..' / 'shared'],
+	suite: 'unit', protocol: 'tap', timeout: 60)
+benchmark('import-cast', executable('bench_import', 'bench/bench_import.c',
+		dependencies: [core_dep, test_dep]))
 
 # server: integration tests
 
