@@ -11,7 +11,7 @@ unit_tests += ['exr', 'landmarks', 'model']
 # warp (test_warp, with threads, is below)
 unit_tests += ['raster', 'mesh']
 # data
-unit_tests += []
+unit_tests += ['import', 'demo']
 # export
 unit_tests += []
 
@@ -22,6 +22,24 @@ foreach name : unit_tests
 endforeach
 
 # foundation: other tests (CLI, data sets)
+test('analysis', executable('test_analysis', 'unit/test_analysis.c',
+		dependencies: [core_dep, test_dep, demo_dataset_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+test('analyze-cli', find_program('bash'),
+	args: [files('cli/analyze.sh'), omote_exe],
+	suite: 'cli', protocol: 'tap', timeout: 120)
+# Fuzz targets of core's decoders; for coverage of core itself configure
+#   CC=clang meson setup build-fuzz -Dfuzz=true -Db_sanitize=address,undefined \
+#     -Db_lundef=false -Dc_args=-fsanitize=fuzzer-no-link
+# and run e.g. build-fuzz/tests/fuzz_exr -max_total_time=60 CORPUS_DIR
+if get_option('fuzz')
+	foreach name : ['exr', 'landmarks', 'model']
+		executable('fuzz_' + name, 'fuzz/fuzz_' + name + '.c',
+			dependencies: [core_dep, config_dep],
+			c_args: ['-fsanitize=fuzzer'],
+			link_args: ['-fsanitize=fuzzer'])
+	endforeach
+endif
 
 # warp: other tests (cross-checks, benchmarks)
 test('warp', executable('test_warp', 'unit/test_warp.c',
@@ -41,6 +59,17 @@ benchmark('warp', executable('bench_warp', 'bench_warp.c',
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
+test('model-determinism', find_program('sh'),
+	args: [files('data/model-determinism.sh'), omote_exe,
+	       meson.project_source_root(),
+	       meson.project_source_root() / '..' / 'shared'],
+	suite: 'data', protocol: 'tap', timeout: 300)
+test('cli-import', find_program('sh'),
+	args: [files('data/cli-import.sh'), omote_exe],
+	env: ['OMOTE_SHARED_DIR=' + meson.project_source_root() / '..' / 'shared'],
+	suite: 'unit', protocol: 'tap', timeout: 60)
+benchmark('import-cast', executable('bench_import', 'bench/bench_import.c',
+		dependencies: [core_dep, test_dep]))
 
 # server: integration tests
 

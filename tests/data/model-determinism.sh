@@ -1,0 +1,37 @@
+#!/bin/sh
+# The default model is reproducible: the ICT dataset generator with its fixed
+# seed gives the same bytes twice, core/data/make-model.sh then gives the same
+# model and plots twice, and that model is the committed
+# core/data/default-model.tsv.
+# Usage: model-determinism.sh OMOTE SRCDIR SHARED_DIR   (TAP output)
+set -u
+omote=$(cd "$(dirname "$1")" && pwd)/$(basename "$1") src=$2 shared=$3
+if [ ! -d "$shared/data/ict-facekit" ]; then
+	echo "1..0 # SKIP no $shared/data/ict-facekit"; exit 0
+fi
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT INT TERM
+echo "1..3"
+for k in 1 2; do
+	/usr/bin/python3 "$src/core/data/gen/ict_dataset.py" "$tmp/ds$k" \
+		--ict "$shared/data/ict-facekit" >/dev/null
+	OMOTE=$omote sh "$src/core/data/make-model.sh" "$shared" \
+		"$tmp/model$k.tsv" "$tmp/plots$k" >/dev/null 2>"$tmp/err$k" ||
+		sed 's/^/# /' "$tmp/err$k"
+done
+if diff -r "$tmp/ds1" "$tmp/ds2" >/dev/null; then
+	echo "ok 1 - dataset is deterministic"
+else
+	echo "not ok 1 - dataset is deterministic"
+fi
+if [ -s "$tmp/model1.tsv" ] && cmp -s "$tmp/model1.tsv" "$tmp/model2.tsv" &&
+   diff -r "$tmp/plots1" "$tmp/plots2" >/dev/null; then
+	echo "ok 2 - model and plots are deterministic"
+else
+	echo "not ok 2 - model and plots are deterministic"
+fi
+if cmp -s "$tmp/model1.tsv" "$src/core/data/default-model.tsv"; then
+	echo "ok 3 - committed default-model.tsv is what make-model.sh builds"
+else
+	echo "not ok 3 - committed default-model.tsv is what make-model.sh builds"
+fi
