@@ -177,13 +177,11 @@ bin_rows(const struct om_import_mesh *mesh, const double *q,
 				ylo = fmin(ylo, q[3 * ix[k] + 1]);
 				yhi = fmax(yhi, q[3 * ix[k] + 1]);
 			}
-			/* Slack for rounding: cut() decides exactly. */
-			r0 = (long)ceil(om_scan_row(scan, yhi) - 1e-6);
-			r1 = (long)floor(om_scan_row(scan, ylo) + 1e-6);
-			if (r0 < 0)
-				r0 = 0;
-			if (r1 > scan->rows - 1)
-				r1 = scan->rows - 1;
+			/* Slack for rounding: cut() decides exactly. Clamped
+			 * before the conversion, which overflows otherwise. */
+			r0 = (long)ceil(fmax(om_scan_row(scan, yhi) - 1e-6, 0));
+			r1 = (long)floor(fmin(om_scan_row(scan, ylo) + 1e-6,
+					      scan->rows - 1.0));
 			for (long r = r0; r <= r1; r++) {
 				if (pass == 0)
 					start[r + 2]++;
@@ -345,6 +343,12 @@ om_import_cast(const struct om_import_mesh *mesh,
 		om_log_error(log, "mesh is flat in y: no height to scan");
 		return -EINVAL;
 	}
+	for (size_t i = 0; i < 3 * mesh->vertex_count; i++)
+		if (!(fabs(mesh->position[i] * params->mm_per_unit) < 1e9)) {
+			om_log_error(log, "vertex %zu lies beyond 1000 km: not a "
+				     "head", i / 3);
+			return -EINVAL;
+		}
 	geo.mm_per_unit = params->mm_per_unit;
 	place(mesh, params, &geo);
 

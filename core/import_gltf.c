@@ -331,8 +331,13 @@ chunks(struct glb *g, const unsigned char *buf, size_t len)
 			     "bytes, have %zu", g->source, total, len);
 		return -EINVAL;
 	}
+	if (total < off + 8) {
+		om_log_error(g->log, "%s: offset 8: length %u leaves no room for "
+			     "a chunk", g->source, total);
+		return -EINVAL;
+	}
 	len = total;
-	if (len - off < 8 || le32(buf + off + 4) != GLB_JSON) {
+	if (le32(buf + off + 4) != GLB_JSON) {
 		om_log_error(g->log, "%s: offset %zu: first chunk is not JSON",
 			     g->source, off);
 		return -EINVAL;

@@ -47,6 +47,11 @@ benchmark('warp', executable('bench_warp', 'bench_warp.c',
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
+if get_option('fuzz')
+	executable('fuzz_import', 'fuzz/fuzz_import.c',
+		dependencies: [core_dep, config_dep],
+		c_args: ['-fsanitize=fuzzer'], link_args: ['-fsanitize=fuzzer'])
+endif
 test('model-determinism', find_program('sh'),
 	args: [files('data/model-determinism.sh'), omote_exe,
 	       meson.project_source_root(),

@@ -455,6 +455,9 @@ malformed_glb_refused(void)
 	copy[21] = '[';		/* JSON: '{"a' -> '{[a' */
 	refused(copy, len, OM_IMPORT_GLB, "bad: offset 20: JSON chunk:");
 	memcpy(copy, buf, len);
+	put32(copy + 8, 0);	/* length field below the header (fuzz) */
+	refused(copy, len, OM_IMPORT_GLB, "length 0 leaves no room");
+	memcpy(copy, buf, len);
 	put32(copy + 12, (uint32_t)len);	/* JSON chunk too long */
 	refused(copy, len, OM_IMPORT_GLB, "JSON chunk of");
 	free(copy);
