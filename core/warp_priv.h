@@ -84,16 +84,14 @@ struct om_synth {
 	float *xyz;			/* region_n x 3 */
 
 	/* rasteriser scratch */
-	float *tgt;			/* region_n x 3: col, row, range */
+	float *tgt;			/* region_n x 3: col, row, range of a
+					   moved vertex (cartesian domain) */
 	uint8_t *moving;		/* region_n MOVE_* */
 	uint32_t *stamp;		/* rows * cols: quad seen in frame # */
 	uint32_t frame_no;
+	struct om_synth_stats stats;	/* of the last frame */
 	uint32_t *quads;		/* moving quads of this frame */
 	size_t quads_cap;
 };
-
-/* True when the segment p-q properly crosses the slit polyline. */
-bool om_warp_across(const struct om_warp *warp, const double p[2],
-		    const double q[2]);
 
 #endif
