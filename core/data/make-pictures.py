@@ -33,7 +33,10 @@ CW, CH = 250, 300
 
 
 def run(*args):
-    subprocess.run([OMOTE, *args], check=True, stdout=subprocess.DEVNULL)
+    r = subprocess.run([OMOTE, *args], stdout=subprocess.DEVNULL,
+                       stderr=subprocess.PIPE, text=True)
+    if r.returncode:
+        sys.exit(f"make-pictures: omote {args[0]} failed:\n{r.stderr}")
 
 
 def view(tmp, weights, yaw, name):
