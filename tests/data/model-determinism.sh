@@ -2,7 +2,8 @@
 # The default model is reproducible: the ICT dataset generator with its fixed
 # seed gives the same bytes twice, core/data/make-model.sh then gives the same
 # model and plots twice, and that model is the committed
-# core/data/default-model.tsv.
+# core/data/default-model.tsv; and core/data/make-demo.sh rebuilds the
+# committed demo avatar (the same EXR bytes, the same landmarks).
 # Usage: model-determinism.sh OMOTE SRCDIR SHARED_DIR   (TAP output)
 set -u
 omote=$(cd "$(dirname "$1")" && pwd)/$(basename "$1") src=$2 shared=$3
@@ -11,7 +12,7 @@ if [ ! -d "$shared/data/ict-facekit" ]; then
 fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT INT TERM
-echo "1..3"
+echo "1..4"
 for k in 1 2; do
 	/usr/bin/python3 "$src/core/data/gen/ict_dataset.py" "$tmp/ds$k" \
 		--ict "$shared/data/ict-facekit" >/dev/null
@@ -34,4 +35,13 @@ if cmp -s "$tmp/model1.tsv" "$src/core/data/default-model.tsv"; then
 	echo "ok 3 - committed default-model.tsv is what make-model.sh builds"
 else
 	echo "not ok 3 - committed default-model.tsv is what make-model.sh builds"
+fi
+OMOTE=$omote sh "$src/core/data/make-demo.sh" "$shared" "$tmp/demo" \
+	>/dev/null 2>"$tmp/err" || sed 's/^/# /' "$tmp/err"
+if cmp -s "$tmp/demo/demo/scan.exr" "$src/core/data/demo/scan.exr" &&
+   grep -v '^#' "$tmp/demo/demo/landmarks.tsv" >"$tmp/a" &&
+   grep -v '^#' "$src/core/data/demo/landmarks.tsv" | cmp -s "$tmp/a" -; then
+	echo "ok 4 - make-demo.sh rebuilds the committed demo avatar"
+else
+	echo "not ok 4 - make-demo.sh rebuilds the committed demo avatar"
 fi
