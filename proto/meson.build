@@ -6,8 +6,8 @@ proto_gen = custom_target('omote-proto',
 	command: [protoc_c, '--proto_path=@CURRENT_SOURCE_DIR@',
 		  '--c_out=@OUTDIR@', '@INPUT@'])
 
-proto_lib = static_library('omote-proto', proto_gen,
-	dependencies: [protoc_dep])
+proto_lib = static_library('omote-proto', proto_gen, 'envelope.c',
+	dependencies: [protoc_dep, config_dep])
 
 proto_dep = declare_dependency(
 	link_with: proto_lib,

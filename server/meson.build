@@ -1,0 +1,25 @@
+# omote-server: lws event loop, sessions and rooms, worker pool, store.
+# server
+server_src = files(
+	'admin.c',
+	'auth.c',
+	'codec.c',
+	'engine.c',
+	'http.c',
+	'log.c',
+	'main.c',
+	'metrics.c',
+	'room.c',
+	'session.c',
+	'store.c',
+	'worker.c',
+	'ws.c',
+)
+
+# link_whole: engine.c refers to core weakly (parts still in progress), and
+# a weak reference alone does not pull a member out of a static archive.
+server_exe = executable('omote-server', server_src,
+	dependencies: [config_dep, core_dep, proto_dep, lws_dep, uring_dep,
+		       crypto_dep, thread_dep, m_dep],
+	link_whole: core_lib,
+	install: true)

@@ -27,7 +27,29 @@ endforeach
 
 # data: other tests
 
-# server: integration tests
+# server: integration tests (Python: an independent client of omote.proto)
+server_python = find_program('/usr/bin/python3', required: false)
+server_protoc = find_program('protoc', required: false)
+if server_python.found() and server_protoc.found()
+	omote_pb2 = custom_target('omote_pb2',
+		input: meson.project_source_root() / 'proto' / 'omote.proto',
+		output: 'omote_pb2.py',
+		command: [server_protoc,
+			  '--proto_path=' + meson.project_source_root() / 'proto',
+			  '--python_out=@OUTDIR@', '@INPUT@'])
+	server_env = environment()
+	server_env.set('PYTHONPATH', meson.current_build_dir() + ':' +
+		meson.current_source_dir() / 'integration')
+	server_env.set('OMOTE_SERVER', server_exe.full_path())
+	server_env.set('OMOTE_SOURCE_ROOT', meson.project_source_root())
+	foreach t : ['protocol']
+		test('server-' + t, server_python,
+			args: [files('integration/test_' + t + '.py')],
+			depends: [omote_pb2, server_exe], env: server_env,
+			suite: 'integration', protocol: 'tap',
+			is_parallel: false, timeout: 180)
+	endforeach
+endif
 
 # clients: CLI, load and browser tests
 

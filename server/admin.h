@@ -1,0 +1,18 @@
+/*
+ * /v1/admin: Enroll and Delete with the admin token. Validation,
+ * precomputation and the durable store write run on a worker; the service
+ * thread then swaps the avatar in the registry and answers.
+ */
+#ifndef SRV_ADMIN_H
+#define SRV_ADMIN_H
+
+#include "omote.pb-c.h"
+#include "session.h"
+
+/* Handles one decoded message on an admin session. */
+void srv_admin_message(struct srv_session *ss, const Omote__V1__Envelope *env);
+
+/* Closes every session of avatar `a` with a fatal Error of `code`. */
+void srv_avatar_evict(struct srv_avatar *a, int code, const char *why);
+
+#endif

@@ -1,0 +1,74 @@
+/*
+ * Token generation and checking with OpenSSL's libcrypto: RAND_bytes for the
+ * 128 bits, EVP SHA-256 for what is stored, CRYPTO_memcmp to compare.
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <openssl/crypto.h>
+#include <openssl/evp.h>
+#include <openssl/rand.h>
+
+#include "auth.h"
+
+static void
+to_hex(const unsigned char *b, size_t n, char *hex)
+{
+	static const char digits[] = "0123456789abcdef";
+
+	for (size_t i = 0; i < n; i++) {
+		hex[2 * i] = digits[b[i] >> 4];
+		hex[2 * i + 1] = digits[b[i] & 15];
+	}
+	hex[2 * n] = '\0';
+}
+
+int
+srv_token_new(char token[SRV_TOKEN_LEN + 1])
+{
+	unsigned char b[SRV_TOKEN_LEN / 2];
+
+	if (RAND_bytes(b, sizeof(b)) != 1)
+		return -EIO;
+	to_hex(b, sizeof(b), token);
+	return 0;
+}
+
+void
+srv_token_hash(const char *token, char hash[SRV_HASH_LEN + 1])
+{
+	unsigned char md[EVP_MAX_MD_SIZE];
+	unsigned int n = 0;
+
+	EVP_Digest(token, strlen(token), md, &n, EVP_sha256(), NULL);
+	to_hex(md, n, hash);
+}
+
+bool
+srv_token_matches(const char *token, const char *hash)
+{
+	char h[SRV_HASH_LEN + 1];
+
+	if (!token || !hash || strlen(hash) != SRV_HASH_LEN)
+		return false;
+	srv_token_hash(token, h);
+	return CRYPTO_memcmp(h, hash, SRV_HASH_LEN) == 0;
+}
+
+bool
+srv_avatar_id_valid(const char *id, size_t len)
+{
+	if (len < 1 || len > SRV_ID_MAX)
+		return false;
+	for (size_t i = 0; i < len; i++) {
+		char c = id[i];
+
+		if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+		      c == '_' || c == '-'))
+			return false;
+	}
+	return true;
+}

@@ -1,0 +1,365 @@
+/*
+ * Encoding of every server -> client message. Byte fields are little-endian
+ * (the machines we run on are, and we assert it), so arrays are handed to
+ * protobuf-c without copies where they already have the wire layout.
+ */
+#include "config.h"
+
+#include <assert.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "codec.h"
+#include "envelope.h"
+
+_Static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
+	       "wire arrays are little-endian");
+
+struct srv_msg *
+srv_msg_ref(struct srv_msg *m)
+{
+	m->refs++;
+	return m;
+}
+
+void
+srv_msg_unref(struct srv_msg *m)
+{
+	if (!m || --m->refs > 0)
+		return;
+	free(m->buf);
+	free(m);
+}
+
+static struct srv_msg *
+pack(const Omote__V1__Envelope *env)
+{
+	struct srv_msg *m = calloc(1, sizeof(*m));
+
+	if (!m)
+		return NULL;
+	if (om_envelope_pack(env, LWS_PRE, &m->buf, &m->len) < 0) {
+		free(m);
+		return NULL;
+	}
+	m->refs = 1;
+	return m;
+}
+
+struct srv_output *
+srv_output_ref(struct srv_output *o)
+{
+	o->refs++;
+	return o;
+}
+
+void
+srv_output_unref(struct srv_output *o)
+{
+	if (!o || --o->refs > 0)
+		return;
+	free(o->range);
+	free(o->rgb);
+	free(o->mesh);
+	srv_msg_unref(o->frame_key);
+	srv_msg_unref(o->mesh_key);
+	srv_msg_unref(o->basis);
+	for (int i = 0; i < SRV_DELTA_CACHE; i++) {
+		srv_msg_unref(o->delta[i].frame);
+		srv_msg_unref(o->delta[i].mesh);
+	}
+	free(o);
+}
+
+struct srv_msg *
+srv_codec_error(int code, bool fatal, const char *fmt, ...)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__Error e = OMOTE__V1__ERROR__INIT;
+	char text[512];
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(text, sizeof(text), fmt, ap);
+	va_end(ap);
+	e.code = (Omote__V1__ErrorCode)code;
+	e.message = text;
+	e.fatal = fatal;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_ERROR;
+	env.error = &e;
+	return pack(&env);
+}
+
+struct srv_msg *
+srv_codec_welcome(const struct srv_welcome *w)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__Welcome m = OMOTE__V1__WELCOME__INIT;
+
+	m.version = 1;
+	m.avatar = (char *)w->avatar;
+	m.role = (Omote__V1__Role)w->role;
+	m.mode = (Omote__V1__Mode)w->mode;
+	m.cols = (uint32_t)w->geo->cols;
+	m.rows = (uint32_t)w->geo->rows;
+	m.pitch_mm = w->geo->pitch_mm;
+	m.top_y_mm = w->geo->top_y_mm;
+	m.range_unit_mm = SRV_RANGE_UNIT_MM;
+	m.mesh_unit_mm = SRV_MESH_UNIT_MM;
+	m.fps = w->fps;
+	m.last_seq = w->last_seq;
+	m.server_id = (char *)w->server_id;
+	m.vertex_count = (uint32_t)w->geo->vertex_count;
+	m.domain = (char *)w->geo->domain;
+	m.basis_exact = w->geo->basis_exact;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_WELCOME;
+	env.welcome = &m;
+	return pack(&env);
+}
+
+static ProtobufCBinaryData
+bytes(const void *p, size_t n)
+{
+	return (ProtobufCBinaryData){ .len = n, .data = (uint8_t *)p };
+}
+
+struct srv_msg *
+srv_codec_mesh_init(const struct srv_engine *e, bool basis)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__MeshInit m = OMOTE__V1__MESH_INIT__INIT;
+	ProtobufCBinaryData fields[OM_EXPR_COUNT];
+	struct srv_mesh_view v;
+
+	srv_engine_mesh(e, &v);
+	m.vertex_count = (uint32_t)v.vertex_count;
+	m.positions = bytes(v.position, v.vertex_count * 3 * sizeof(float));
+	m.uvs = bytes(v.uv, v.vertex_count * 2 * sizeof(float));
+	m.indices = bytes(v.index, v.triangle_count * 3 * sizeof(uint32_t));
+	m.texture_width = (uint32_t)v.tex_w;
+	m.texture_height = (uint32_t)v.tex_h;
+	m.texture = bytes(v.texture, (size_t)v.tex_w * (size_t)v.tex_h * 3);
+	m.mesh_unit_mm = SRV_MESH_UNIT_MM;
+	if (basis) {
+		for (int k = 0; k < OM_EXPR_COUNT; k++)
+			fields[k] = bytes(v.basis + (size_t)k *
+					  v.vertex_count * 3,
+					  v.vertex_count * 3 * sizeof(float));
+		m.n_basis = OM_EXPR_COUNT;
+		m.basis = fields;
+	}
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_INIT;
+	env.mesh_init = &m;
+	return pack(&env);
+}
+
+struct srv_msg *
+srv_codec_frame(const struct srv_output *o, const struct srv_output *base)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__Frame f = OMOTE__V1__FRAME__INIT;
+	size_t cols = (size_t)o->cols, rows = (size_t)o->rows;
+	size_t c0 = 0, r0 = 0, c1 = cols, r1 = rows, w, h;
+	uint16_t *range;
+	uint8_t *rgb;
+	struct srv_msg *m;
+	float weights[OM_EXPR_COUNT];
+
+	assert(o->range && (!base || base->range));
+	if (base) {
+		c0 = cols;
+		r0 = rows;
+		c1 = r1 = 0;
+		for (size_t r = 0; r < rows; r++)
+			for (size_t c = 0; c < cols; c++) {
+				size_t i = r * cols + c;
+
+				if (o->range[i] == base->range[i] &&
+				    !memcmp(&o->rgb[3 * i], &base->rgb[3 * i],
+					    3))
+					continue;
+				c0 = c < c0 ? c : c0;
+				c1 = c + 1 > c1 ? c + 1 : c1;
+				r0 = r < r0 ? r : r0;
+				r1 = r + 1;
+			}
+		if (c1 <= c0)
+			c0 = c1 = r0 = r1 = 0;
+	}
+	w = c1 - c0;
+	h = r1 - r0;
+	range = malloc(w * h * sizeof(*range) + 1);
+	rgb = malloc(w * h * 3 + 1);
+	if (!range || !rgb) {
+		free(range);
+		free(rgb);
+		return NULL;
+	}
+	for (size_t r = 0; r < h; r++) {
+		memcpy(&range[r * w], &o->range[(r0 + r) * cols + c0],
+		       w * sizeof(*range));
+		memcpy(&rgb[3 * r * w], &o->rgb[3 * ((r0 + r) * cols + c0)],
+		       3 * w);
+	}
+	memcpy(weights, o->weights, sizeof(weights));
+	f.seq = o->seq;
+	f.client_time_us = o->client_time_us;
+	f.frame_no = o->frame_no;
+	f.key = !base;
+	f.x = (uint32_t)c0;
+	f.y = (uint32_t)r0;
+	f.width = (uint32_t)w;
+	f.height = (uint32_t)h;
+	f.range = bytes(range, w * h * sizeof(*range));
+	f.rgb = bytes(rgb, w * h * 3);
+	f.n_weights = OM_EXPR_COUNT;
+	f.weights = weights;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_FRAME;
+	env.frame = &f;
+	m = pack(&env);
+	free(range);
+	free(rgb);
+	return m;
+}
+
+struct srv_msg *
+srv_codec_mesh_delta(const struct srv_output *o,
+		     const struct srv_output *base)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__MeshDelta d = OMOTE__V1__MESH_DELTA__INIT;
+	uint32_t *idx = malloc(o->nv * sizeof(*idx) + 1);
+	int16_t *val = malloc(o->nv * 3 * sizeof(*val) + 1);
+	float weights[OM_EXPR_COUNT];
+	struct srv_msg *m = NULL;
+	size_t n = 0;
+
+	assert(o->mesh && (!base || base->mesh));
+	if (!idx || !val)
+		goto out;
+	for (size_t v = 0; v < o->nv; v++) {
+		const int16_t *q = &o->mesh[3 * v];
+		const int16_t zero[3] = { 0, 0, 0 };
+		const int16_t *b = base ? &base->mesh[3 * v] : zero;
+
+		if (q[0] == b[0] && q[1] == b[1] && q[2] == b[2])
+			continue;
+		idx[n] = (uint32_t)v;
+		memcpy(&val[3 * n], q, 3 * sizeof(*q));
+		n++;
+	}
+	memcpy(weights, o->weights, sizeof(weights));
+	d.seq = o->seq;
+	d.client_time_us = o->client_time_us;
+	d.frame_no = o->frame_no;
+	d.base_frame_no = base ? base->frame_no : 0;
+	d.key = !base;
+	d.vertices = bytes(idx, n * sizeof(*idx));
+	d.values = bytes(val, n * 3 * sizeof(*val));
+	d.n_weights = OM_EXPR_COUNT;
+	d.weights = weights;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_DELTA;
+	env.mesh_delta = &d;
+	m = pack(&env);
+out:
+	free(idx);
+	free(val);
+	return m;
+}
+
+struct srv_msg *
+srv_codec_basis_weights(const struct srv_output *o)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__BasisWeights b = OMOTE__V1__BASIS_WEIGHTS__INIT;
+	float weights[OM_EXPR_COUNT];
+
+	memcpy(weights, o->weights, sizeof(weights));
+	b.seq = o->seq;
+	b.client_time_us = o->client_time_us;
+	b.frame_no = o->frame_no;
+	b.n_weights = OM_EXPR_COUNT;
+	b.weights = weights;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_BASIS_WEIGHTS;
+	env.basis_weights = &b;
+	return pack(&env);
+}
+
+struct srv_msg *
+srv_codec_stats(const struct srv_stats *s)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__Stats m = OMOTE__V1__STATS__INIT;
+
+	m.frames_sent = s->frames_sent;
+	m.frames_skipped = s->frames_skipped;
+	m.bytes_sent = s->bytes_sent;
+	m.emotions_received = s->emotions;
+	m.viewers = s->viewers;
+	m.synth_ms_p50 = s->p50_ms;
+	m.synth_ms_p99 = s->p99_ms;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_STATS;
+	env.stats = &m;
+	return pack(&env);
+}
+
+struct srv_msg *
+srv_codec_enrolled(const char *avatar, const char *publish, const char *view,
+		   uint64_t region, uint64_t psi_bytes, double ms)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__Enrolled m = OMOTE__V1__ENROLLED__INIT;
+
+	m.avatar = (char *)avatar;
+	m.publish_token = (char *)publish;
+	m.view_token = (char *)view;
+	m.region_vertices = region;
+	m.psi_bytes = psi_bytes;
+	m.precompute_ms = ms;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_ENROLLED;
+	env.enrolled = &m;
+	return pack(&env);
+}
+
+struct srv_msg *
+srv_codec_deleted(const char *avatar)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__Deleted m = OMOTE__V1__DELETED__INIT;
+
+	m.avatar = (char *)avatar;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_DELETED;
+	env.deleted = &m;
+	return pack(&env);
+}
+
+int
+srv_codec_weights(const float *in, size_t n, double out[OM_EXPR_COUNT],
+		  char *why, size_t why_len)
+{
+	double w[OM_EXPR_COUNT];
+
+	if (n != OM_EXPR_COUNT) {
+		snprintf(why, why_len, "Emotion.weights: %zu values, "
+			 "expected 6 (anger disgust fear happiness sadness "
+			 "surprise)", n);
+		return -EINVAL;
+	}
+	for (size_t k = 0; k < n; k++) {
+		if (!isfinite(in[k]) || in[k] < OM_WEIGHT_MIN ||
+		    in[k] > OM_WEIGHT_MAX) {
+			snprintf(why, why_len, "Emotion.weights[%zu] (%s) = %g: "
+				 "must be finite and within [%g, %g]", k,
+				 om_expr_name((int)k), (double)in[k],
+				 OM_WEIGHT_MIN, OM_WEIGHT_MAX);
+			return -EINVAL;
+		}
+		w[k] = in[k];
+	}
+	memcpy(out, w, sizeof(w));
+	return 0;
+}

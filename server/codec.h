@@ -1,0 +1,114 @@
+/*
+ * omote.v1 messages <-> server and core types. The generated protobuf-c
+ * types stop here: everything else passes srv_msg, a packed Envelope with
+ * LWS_PRE headroom that can be written to any number of sessions.
+ */
+#ifndef SRV_CODEC_H
+#define SRV_CODEC_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <libwebsockets.h>
+
+#include "core/model.h"
+#include "engine.h"
+
+/*
+ * A packed Envelope. Reference counted on the service thread (a worker may
+ * create one and hand it over whole). buf holds LWS_PRE bytes of headroom,
+ * then len bytes of payload.
+ */
+struct srv_msg {
+	int refs;
+	size_t len;
+	uint8_t *buf;
+};
+
+static inline uint8_t *
+srv_msg_payload(const struct srv_msg *m)
+{
+	return m->buf + LWS_PRE;
+}
+
+struct srv_msg *srv_msg_ref(struct srv_msg *m);
+void srv_msg_unref(struct srv_msg *m);
+
+/*
+ * One frame's quantised outputs (made by a worker, then read-only) and the
+ * messages encoded from it, made on demand and shared by every viewer.
+ */
+#define SRV_DELTA_CACHE 4
+
+struct srv_output {
+	int refs;			/* service thread */
+	uint64_t frame_no, seq, client_time_us;
+	float weights[OM_EXPR_COUNT];
+	int cols, rows;
+	uint16_t *range;		/* cols x rows, or NULL: not computed */
+	uint8_t *rgb;			/* cols x rows x 3 */
+	size_t nv;
+	int16_t *mesh;			/* nv x 3, or NULL */
+	struct srv_msg *frame_key, *mesh_key, *basis;
+	struct {
+		uint64_t base;		/* 0: unused slot */
+		struct srv_msg *frame, *mesh;
+	} delta[SRV_DELTA_CACHE];
+};
+
+struct srv_output *srv_output_ref(struct srv_output *o);
+void srv_output_unref(struct srv_output *o);
+
+/* Error; the message is formatted printf-style. NULL only on OOM. */
+struct srv_msg *srv_codec_error(int code, bool fatal, const char *fmt, ...)
+	__attribute__((format(printf, 3, 4)));
+
+struct srv_welcome {
+	const char *avatar, *server_id;
+	int role, mode;
+	const struct srv_geometry *geo;
+	uint32_t fps;
+	uint64_t last_seq;
+};
+
+struct srv_msg *srv_codec_welcome(const struct srv_welcome *w);
+
+/* MeshInit of the engine's mesh; with basis, the six fields too. */
+struct srv_msg *srv_codec_mesh_init(const struct srv_engine *e, bool basis);
+
+/*
+ * Frame of `o` against `base` (NULL: a key frame). Both must hold frame
+ * data. The rectangle is the bounding box of the pixels that differ.
+ */
+struct srv_msg *srv_codec_frame(const struct srv_output *o,
+				const struct srv_output *base);
+
+/* MeshDelta of `o` against `base` (NULL: key, against neutral). */
+struct srv_msg *srv_codec_mesh_delta(const struct srv_output *o,
+				     const struct srv_output *base);
+
+struct srv_msg *srv_codec_basis_weights(const struct srv_output *o);
+
+struct srv_stats {
+	uint64_t frames_sent, frames_skipped, bytes_sent, emotions;
+	uint32_t viewers;
+	double p50_ms, p99_ms;
+};
+
+struct srv_msg *srv_codec_stats(const struct srv_stats *s);
+
+struct srv_msg *srv_codec_enrolled(const char *avatar, const char *publish,
+				   const char *view, uint64_t region,
+				   uint64_t psi_bytes, double ms);
+
+struct srv_msg *srv_codec_deleted(const char *avatar);
+
+/*
+ * Six weights from the wire: exactly six, each finite and in
+ * [OM_WEIGHT_MIN, OM_WEIGHT_MAX]. Returns 0 or -EINVAL with a message.
+ */
+int srv_codec_weights(const float *in, size_t n, double out[OM_EXPR_COUNT],
+		      char *why, size_t why_len);
+
+#endif

@@ -1,0 +1,565 @@
+/*
+ * Profile bytes -> core objects -> quantised outputs. Core's parsers and the
+ * warp are developed in parallel with the server, so they are referenced
+ * weakly: while a part is missing from libomote-core the engine refuses with
+ * a clear message instead of failing to link, and when the warp is missing
+ * a radial stand-in deformation keeps the streaming plumbing testable.
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/exr.h"
+#include "core/landmarks.h"
+#include "core/mesh.h"
+#include "core/model.h"
+#include "core/warp.h"
+
+#include "engine.h"
+#include "log.h"
+#include "omote.pb-c.h"
+
+#pragma weak om_exr_decode
+#pragma weak om_landmarks_parse
+#pragma weak om_model_parse
+#pragma weak om_warp_params_default
+#pragma weak om_domain_parse
+#pragma weak om_warp_create
+#pragma weak om_warp_destroy
+#pragma weak om_warp_region_size
+#pragma weak om_warp_region
+#pragma weak om_warp_psi_bytes
+#pragma weak om_synth_create
+#pragma weak om_synth_destroy
+#pragma weak om_synth_run
+#pragma weak om_synth_displacement_xyz
+#pragma weak om_synth_frame
+#pragma weak om_mesh_create
+#pragma weak om_mesh_destroy
+
+static bool
+have_warp(void)
+{
+	return om_warp_create && om_warp_destroy && om_warp_params_default &&
+		om_warp_region_size && om_warp_region && om_warp_psi_bytes &&
+		om_synth_create && om_synth_destroy && om_synth_run &&
+		om_synth_displacement_xyz && om_synth_frame &&
+		om_mesh_create && om_mesh_destroy;
+}
+
+struct srv_engine {
+	struct om_scan *scan;		/* neutral; owned (the warp has its own) */
+	struct om_warp *warp;		/* NULL: stand-in deformation */
+	enum om_domain domain;
+	/* The mesh, ours or core's (fields copied either way). */
+	struct om_mesh *core_mesh;
+	size_t nv, nt;
+	uint32_t *pixel;		/* V: pixel index of each vertex */
+	float *position, *uv;		/* V x 3, V x 2 (own copies) */
+	uint32_t *index;		/* T x 3 */
+	size_t region_n;
+	int32_t *region_vertex;		/* region i -> mesh vertex, -1 none */
+	uint8_t *texture;		/* cols x rows x 3 sRGB */
+	uint16_t *neutral_range;	/* cols x rows */
+	float *basis;			/* 6 x V x 3 */
+};
+
+struct srv_synth {
+	const struct srv_engine *e;
+	struct om_synth *synth;
+	struct om_scan *out;
+	float *disp;			/* stand-in: region x 3 */
+};
+
+/* --- sRGB ---------------------------------------------------------- */
+
+#define SRGB_LUT 4096
+static uint8_t srgb_lut[SRGB_LUT + 1];
+static pthread_once_t srgb_once = PTHREAD_ONCE_INIT;
+
+static void
+srgb_init(void)
+{
+	for (int i = 0; i <= SRGB_LUT; i++) {
+		double l = (double)i / SRGB_LUT, s;
+
+		s = l <= 0.0031308 ? 12.92 * l :
+			1.055 * pow(l, 1 / 2.4) - 0.055;
+		srgb_lut[i] = (uint8_t)lround(s * 255);
+	}
+}
+
+static uint8_t
+to_srgb(float l)
+{
+	if (!(l > 0))	/* also NaN */
+		return 0;
+	if (l >= 1)
+		return 255;
+	return srgb_lut[(int)(l * SRGB_LUT + 0.5f)];
+}
+
+static uint16_t
+quant_range(float rho)
+{
+	float q;
+
+	if (!om_range_valid(rho))
+		return 0;
+	q = rho / SRV_RANGE_UNIT_MM + 0.5f;
+	return q >= 65535 ? 65535 : q < 1 ? 1 : (uint16_t)q;
+}
+
+static int16_t
+quant_mesh(float d)
+{
+	float q = d / SRV_MESH_UNIT_MM;
+
+	if (!(q == q))
+		return 0;
+	q = q < 0 ? q - 0.5f : q + 0.5f;
+	return q >= 32767 ? 32767 : q <= -32767 ? -32767 : (int16_t)q;
+}
+
+static void
+quantise_frame(const struct om_scan *s, uint16_t *range, uint8_t *rgb)
+{
+	size_t n = (size_t)s->cols * (size_t)s->rows;
+
+	for (size_t i = 0; i < n; i++)
+		range[i] = quant_range(s->range[i]);
+	for (size_t i = 0; i < 3 * n; i++)
+		rgb[i] = to_srgb(s->rgb[i]);
+}
+
+/* --- stand-in mesh and deformation (no core warp linked) --------------- */
+
+static int
+standin_mesh(struct srv_engine *e)
+{
+	const struct om_scan *s = e->scan;
+	size_t cols = (size_t)s->cols, rows = (size_t)s->rows, n = cols * rows;
+	int32_t *vid = malloc(n * sizeof(*vid));
+	size_t nv = 0, nt = 0;
+
+	if (!vid)
+		return -ENOMEM;
+	for (size_t i = 0; i < n; i++)
+		vid[i] = om_range_valid(s->range[i]) ? (int32_t)nv++ : -1;
+	e->pixel = malloc(nv * sizeof(*e->pixel) + 1);
+	e->position = malloc(nv * 3 * sizeof(float) + 1);
+	e->uv = malloc(nv * 2 * sizeof(float) + 1);
+	e->index = malloc(n * 6 * sizeof(uint32_t) + 1);
+	if (!e->pixel || !e->position || !e->uv || !e->index) {
+		free(vid);
+		return -ENOMEM;
+	}
+	for (size_t r = 0; r < rows; r++)
+		for (size_t c = 0; c < cols; c++) {
+			size_t i = r * cols + c;
+			int32_t v = vid[i];
+			double p[3];
+
+			if (v < 0)
+				continue;
+			e->pixel[v] = (uint32_t)i;
+			om_scan_point(s, (double)c, (double)r, s->range[i], p);
+			for (int k = 0; k < 3; k++)
+				e->position[3 * v + k] = (float)p[k];
+			e->uv[2 * v] = (float)((c + .5) / (double)cols);
+			e->uv[2 * v + 1] = (float)((r + .5) / (double)rows);
+			if (c + 1 < cols && r + 1 < rows) {
+				int32_t b = vid[i + 1], d = vid[i + cols],
+					f = vid[i + cols + 1];
+
+				if (b >= 0 && d >= 0 && f >= 0) {
+					uint32_t *t = &e->index[6 * nt++];
+
+					t[0] = (uint32_t)v; t[1] = (uint32_t)d;
+					t[2] = (uint32_t)b; t[3] = (uint32_t)b;
+					t[4] = (uint32_t)d; t[5] = (uint32_t)f;
+				}
+			}
+		}
+	free(vid);
+	e->nv = nv;
+	e->nt = 2 * nt;
+	/* The region: the middle half of the grid, as if it were the face. */
+	e->region_vertex = malloc(nv * sizeof(*e->region_vertex) + 1);
+	if (!e->region_vertex)
+		return -ENOMEM;
+	for (size_t v = 0; v < nv; v++) {
+		size_t c = e->pixel[v] % cols, r = e->pixel[v] / cols;
+
+		if (c >= cols / 4 && c < cols * 3 / 4 && r >= rows / 4 &&
+		    r < rows * 3 / 4)
+			e->region_vertex[e->region_n++] = (int32_t)v;
+	}
+	return 0;
+}
+
+/* Radial push of the region, a smooth bump scaled by the weights. */
+static void
+standin_run(struct srv_synth *s, const double w[OM_EXPR_COUNT])
+{
+	const struct srv_engine *e = s->e;
+	size_t cols = (size_t)e->scan->cols, rows = (size_t)e->scan->rows;
+	double amp = 0;
+
+	for (int k = 0; k < OM_EXPR_COUNT; k++)
+		amp += w[k] * (k + 1) * 0.5;
+	for (size_t i = 0; i < e->region_n; i++) {
+		uint32_t px = e->pixel[e->region_vertex[i]];
+		double c = (double)(px % cols), r = (double)(px / cols);
+		double u = (c - cols / 2.0) / (cols / 4.0);
+		double v = (r - rows / 2.0) / (rows / 4.0);
+		double b = fmax(0, 1 - (u * u + v * v)), th;
+
+		th = om_scan_theta(e->scan, c);
+		s->disp[3 * i] = (float)(amp * b * sin(th));
+		s->disp[3 * i + 1] = 0;
+		s->disp[3 * i + 2] = (float)(amp * b * cos(th));
+	}
+}
+
+/* --- creation ---------------------------------------------------------- */
+
+static int
+fail(int rc, int code, int *codep, char *msg, size_t len,
+     const char *first, const char *what)
+{
+	*codep = code;
+	snprintf(msg, len, "%s%s%s", what, first[0] ? ": " : "", first);
+	return rc < 0 ? rc : -EINVAL;
+}
+
+static int
+copy_core_mesh(struct srv_engine *e)
+{
+	const struct om_mesh *m = e->core_mesh;
+	const uint32_t *reg = om_warp_region(e->warp);
+	size_t nreg = om_warp_region_size(e->warp), j = 0;
+
+	e->nv = m->vertex_count;
+	e->nt = m->triangle_count;
+	e->pixel = m->pixel;
+	e->position = m->position;
+	e->uv = m->uv;
+	e->index = m->index;
+	e->region_n = nreg;
+	e->region_vertex = malloc(nreg * sizeof(*e->region_vertex) + 1);
+	if (!e->region_vertex)
+		return -ENOMEM;
+	/* Both lists ascend by pixel index: one merge. */
+	for (size_t i = 0; i < nreg; i++) {
+		while (j < e->nv && m->pixel[j] < reg[i])
+			j++;
+		e->region_vertex[i] = j < e->nv && m->pixel[j] == reg[i] ?
+			(int32_t)j : -1;
+	}
+	return 0;
+}
+
+int
+srv_engine_create(const struct srv_profile *p, const struct om_model *model,
+		  struct srv_engine **out, int *code, char *msg,
+		  size_t msg_len)
+{
+	struct srv_engine *e = calloc(1, sizeof(*e));
+	struct srv_core_log cl;
+	struct om_landmarks lm;
+	struct om_model own;
+	struct srv_synth *sy = NULL;
+	size_t n;
+	int rc;
+
+	pthread_once(&srgb_once, srgb_init);
+	srv_core_log_init(&cl, p->id);
+	if (!e)
+		return fail(-ENOMEM, OMOTE__V1__ERROR_CODE__INTERNAL, code,
+			    msg, msg_len, "", "out of memory");
+	if (!om_exr_decode || !om_landmarks_parse) {
+		rc = fail(-ENOSYS, OMOTE__V1__ERROR_CODE__INTERNAL, code, msg,
+			  msg_len, "", "this build cannot decode scans yet");
+		goto err;
+	}
+	rc = om_exr_decode(p->scan, p->scan_len, "scan", &e->scan, &cl.log);
+	if (rc < 0) {
+		rc = fail(rc, OMOTE__V1__ERROR_CODE__BAD_SCAN, code, msg,
+			  msg_len, cl.first_error, "scan");
+		goto err;
+	}
+	rc = om_landmarks_parse(p->landmarks, p->landmarks_len, "landmarks",
+				OM_NEED_ENROLLED, &lm, &cl.log);
+	if (rc == 0 && lm.kind != OM_LANDMARKS_IMAGE) {
+		snprintf(cl.first_error, sizeof(cl.first_error),
+			 "expected image landmarks (index name col row)");
+		rc = -EINVAL;
+	}
+	if (rc < 0) {
+		rc = fail(rc, OMOTE__V1__ERROR_CODE__BAD_LANDMARKS, code, msg,
+			  msg_len, cl.first_error, "landmarks");
+		goto err;
+	}
+	if (p->model && p->model_len) {
+		rc = om_model_parse ? om_model_parse(p->model, p->model_len,
+			"model", &own, &cl.log) : -ENOSYS;
+		if (rc < 0) {
+			rc = fail(rc, OMOTE__V1__ERROR_CODE__ENROLL_FAILED,
+				  code, msg, msg_len, cl.first_error, "model");
+			goto err;
+		}
+		model = &own;
+	}
+	e->domain = strcmp(p->domain, "cartesian") ? OM_DOMAIN_IMAGE :
+		OM_DOMAIN_CARTESIAN;
+
+	n = (size_t)e->scan->cols * (size_t)e->scan->rows;
+	e->texture = malloc(3 * n);
+	e->neutral_range = malloc(n * sizeof(uint16_t));
+	if (!e->texture || !e->neutral_range) {
+		rc = fail(-ENOMEM, OMOTE__V1__ERROR_CODE__INTERNAL, code, msg,
+			  msg_len, "", "out of memory");
+		goto err;
+	}
+	quantise_frame(e->scan, e->neutral_range, e->texture);
+
+	if (have_warp()) {
+		struct om_warp_params params;
+
+		if (!model) {
+			rc = fail(-ENOENT, OMOTE__V1__ERROR_CODE__ENROLL_FAILED,
+				  code, msg, msg_len, "",
+				  "no expression model loaded");
+			goto err;
+		}
+		om_warp_params_default(&params);
+		params.domain = e->domain;
+		rc = om_warp_create(e->scan, &lm, model, &params, &e->warp,
+				    &cl.log);
+		if (rc == 0)
+			rc = om_mesh_create(e->warp, &e->core_mesh, &cl.log);
+		if (rc == 0)
+			rc = copy_core_mesh(e);
+	} else {
+		srv_warn("%s: core has no warp yet; using a stand-in "
+			 "deformation", p->id);
+		rc = standin_mesh(e);
+	}
+	if (rc < 0) {
+		rc = fail(rc, OMOTE__V1__ERROR_CODE__ENROLL_FAILED, code, msg,
+			  msg_len, cl.first_error, "precompute");
+		goto err;
+	}
+
+	/* Six basis fields: one synthesis per expression at weight 1. */
+	e->basis = calloc(OM_EXPR_COUNT * e->nv * 3 + 1, sizeof(float));
+	rc = e->basis ? srv_synth_create(e, &sy) : -ENOMEM;
+	for (int k = 0; rc == 0 && k < OM_EXPR_COUNT; k++) {
+		double w[OM_EXPR_COUNT] = { 0 };
+		int16_t *tmp = malloc(e->nv * 3 * sizeof(*tmp) + 1);
+
+		w[k] = 1;
+		rc = tmp ? srv_synth_run(sy, w, NULL, NULL, tmp) : -ENOMEM;
+		/* The exact floats, not the quantised ones. */
+		if (rc == 0) {
+			const float *d = sy->synth ?
+				om_synth_displacement_xyz(sy->synth) : sy->disp;
+			float *b = e->basis + (size_t)k * e->nv * 3;
+
+			for (size_t i = 0; i < e->region_n; i++) {
+				int32_t v = e->region_vertex[i];
+
+				if (v >= 0)
+					memcpy(&b[3 * v], &d[3 * i],
+					       3 * sizeof(float));
+			}
+		}
+		free(tmp);
+	}
+	srv_synth_destroy(sy);
+	if (rc < 0) {
+		rc = fail(rc, OMOTE__V1__ERROR_CODE__ENROLL_FAILED, code, msg,
+			  msg_len, cl.first_error, "basis");
+		goto err;
+	}
+	*out = e;
+	return 0;
+err:
+	srv_engine_destroy(e);
+	return rc;
+}
+
+void
+srv_engine_destroy(struct srv_engine *e)
+{
+	if (!e)
+		return;
+	if (e->core_mesh) {
+		om_mesh_destroy(e->core_mesh);
+	} else {
+		free(e->pixel);
+		free(e->position);
+		free(e->uv);
+		free(e->index);
+	}
+	if (e->warp)
+		om_warp_destroy(e->warp);
+	om_scan_destroy(e->scan);
+	free(e->region_vertex);
+	free(e->texture);
+	free(e->neutral_range);
+	free(e->basis);
+	free(e);
+}
+
+void
+srv_engine_geometry(const struct srv_engine *e, struct srv_geometry *g)
+{
+	memset(g, 0, sizeof(*g));
+	g->cols = e->scan->cols;
+	g->rows = e->scan->rows;
+	g->pitch_mm = (float)e->scan->pitch;
+	g->top_y_mm = (float)e->scan->top_y;
+	g->vertex_count = e->nv;
+	g->triangle_count = e->nt;
+	g->region_vertices = e->region_n;
+	g->psi_bytes = e->warp ? om_warp_psi_bytes(e->warp) : 0;
+	g->basis_exact = e->domain == OM_DOMAIN_CARTESIAN || !e->warp;
+	g->domain = e->domain == OM_DOMAIN_CARTESIAN ? "cartesian" : "image";
+}
+
+void
+srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m)
+{
+	m->vertex_count = e->nv;
+	m->triangle_count = e->nt;
+	m->position = e->position;
+	m->uv = e->uv;
+	m->index = e->index;
+	m->tex_w = e->scan->cols;
+	m->tex_h = e->scan->rows;
+	m->texture = e->texture;
+	m->basis = e->basis;
+}
+
+const uint16_t *
+srv_engine_neutral_range(const struct srv_engine *e)
+{
+	return e->neutral_range;
+}
+
+const uint8_t *
+srv_engine_neutral_rgb(const struct srv_engine *e)
+{
+	return e->texture;
+}
+
+int
+srv_synth_create(const struct srv_engine *e, struct srv_synth **out)
+{
+	struct srv_synth *s = calloc(1, sizeof(*s));
+	int rc;
+
+	if (!s)
+		return -ENOMEM;
+	s->e = e;
+	rc = om_scan_dup(e->scan, &s->out);
+	if (rc == 0 && e->warp)
+		rc = om_synth_create(e->warp, &s->synth);
+	if (rc == 0 && !e->warp) {
+		s->disp = calloc(e->region_n * 3 + 1, sizeof(float));
+		rc = s->disp ? 0 : -ENOMEM;
+	}
+	if (rc < 0) {
+		srv_synth_destroy(s);
+		return rc;
+	}
+	*out = s;
+	return 0;
+}
+
+void
+srv_synth_destroy(struct srv_synth *s)
+{
+	if (!s)
+		return;
+	if (s->synth)
+		om_synth_destroy(s->synth);
+	om_scan_destroy(s->out);
+	free(s->disp);
+	free(s);
+}
+
+/* Stand-in frame: the neutral scan pushed radially, no image-plane motion. */
+static void
+standin_frame(struct srv_synth *s)
+{
+	const struct srv_engine *e = s->e;
+
+	memcpy(s->out->range, e->scan->range, (size_t)e->scan->cols *
+	       (size_t)e->scan->rows * sizeof(float));
+	for (size_t i = 0; i < e->region_n; i++) {
+		uint32_t px = e->pixel[e->region_vertex[i]];
+		double c = (double)(px % (uint32_t)e->scan->cols);
+		double th = om_scan_theta(e->scan, c);
+
+		s->out->range[px] += (float)(s->disp[3 * i] * sin(th) +
+					     s->disp[3 * i + 2] * cos(th));
+	}
+}
+
+int
+srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
+	      uint16_t *range, uint8_t *rgb, int16_t *mesh)
+{
+	const struct srv_engine *e = s->e;
+	struct srv_core_log cl;
+	const float *d;
+	int rc = 0;
+
+	srv_core_log_init(&cl, "synth");
+	if (s->synth) {
+		rc = om_synth_run(s->synth, w, &cl.log);
+		if (rc < 0)
+			return rc;
+		d = om_synth_displacement_xyz(s->synth);
+	} else {
+		standin_run(s, w);
+		d = s->disp;
+	}
+	if (range && rgb) {
+		if (s->synth)
+			rc = om_synth_frame(s->synth, s->out, NULL);
+		else
+			standin_frame(s);
+		if (rc < 0)
+			return rc;
+		quantise_frame(s->out, range, rgb);
+	}
+	if (mesh) {
+		memset(mesh, 0, e->nv * 3 * sizeof(*mesh));
+		for (size_t i = 0; i < e->region_n; i++) {
+			int32_t v = e->region_vertex[i];
+
+			if (v < 0)
+				continue;
+			for (int k = 0; k < 3; k++)
+				mesh[3 * v + k] = quant_mesh(d[3 * i + k]);
+		}
+	}
+	return 0;
+}
+
+int
+srv_domain_check(const char *name)
+{
+	if (!name[0] || !strcmp(name, "image") || !strcmp(name, "cartesian"))
+		return 0;
+	return -EINVAL;
+}

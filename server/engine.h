@@ -1,0 +1,81 @@
+/*
+ * The server's view of core: an avatar's precomputed warp (from the stored
+ * profile bytes), its grid mesh, and the quantised outputs of one frame.
+ * An engine is read-only after creation and shared by all jobs; a
+ * srv_synth is one job's scratch (one thread at a time).
+ */
+#ifndef SRV_ENGINE_H
+#define SRV_ENGINE_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/model.h"
+#include "store.h"
+
+/* Quantisation steps of the wire (Welcome.range_unit_mm, mesh_unit_mm). */
+#define SRV_RANGE_UNIT_MM 0.05f
+#define SRV_MESH_UNIT_MM 0.01f
+
+struct srv_engine;
+struct srv_synth;
+
+/*
+ * Decodes and precomputes a profile: EXR (BAD_SCAN), landmarks
+ * (BAD_LANDMARKS), model (BAD_LANDMARKS for a bad model file: it is part of
+ * the enrolment's point data), domain, head frame and RBF solve
+ * (ENROLL_FAILED); with `basis`, also the six per-expression fields.
+ * `model` is used when the profile has none. On failure returns -errno and
+ * stores an omote.v1.ErrorCode in *code and a message in msg.
+ */
+int srv_engine_create(const struct srv_profile *p,
+		      const struct om_model *model, struct srv_engine **out,
+		      int *code, char *msg, size_t msg_len);
+void srv_engine_destroy(struct srv_engine *e);
+
+struct srv_geometry {
+	int cols, rows;
+	float pitch_mm, top_y_mm;
+	size_t vertex_count;		/* mesh vertices */
+	size_t triangle_count;
+	size_t region_vertices;		/* vertices that can move */
+	size_t psi_bytes;
+	bool basis_exact;		/* cartesian domain: blends are exact */
+	const char *domain;
+};
+
+void srv_engine_geometry(const struct srv_engine *e, struct srv_geometry *g);
+
+/* The neutral mesh (borrowed, valid while the engine lives). */
+struct srv_mesh_view {
+	size_t vertex_count, triangle_count;
+	const float *position;		/* V x 3, mm */
+	const float *uv;		/* V x 2 */
+	const uint32_t *index;		/* T x 3 */
+	int tex_w, tex_h;
+	const uint8_t *texture;		/* tex_w x tex_h x 3 sRGB */
+	const float *basis;		/* 6 x V x 3 mm, weight 1 each */
+};
+
+void srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m);
+
+/* Neutral frame (range in SRV_RANGE_UNIT_MM steps, sRGB), cols x rows. */
+const uint16_t *srv_engine_neutral_range(const struct srv_engine *e);
+const uint8_t *srv_engine_neutral_rgb(const struct srv_engine *e);
+
+int srv_synth_create(const struct srv_engine *e, struct srv_synth **out);
+void srv_synth_destroy(struct srv_synth *s);
+
+/*
+ * Synthesises weights w. With range/rgb (cols x rows, x 3), writes the
+ * quantised warped frame; with mesh (V x 3), the quantised displacement of
+ * every mesh vertex in SRV_MESH_UNIT_MM. Returns 0 or -errno (logged).
+ */
+int srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
+		  uint16_t *range, uint8_t *rgb, int16_t *mesh);
+
+/* Parses a domain name; -EINVAL otherwise. */
+int srv_domain_check(const char *name);
+
+#endif

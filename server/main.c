@@ -1,0 +1,563 @@
+/*
+ * omote-server: options, the admin token, the store and the demo avatar,
+ * the lws context (one service thread: Debian's lws is built with
+ * LWS_MAX_SMP 1), the worker pool, signals and a clean shutdown.
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <getopt.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <libwebsockets.h>
+
+#include "auth.h"
+#include "core/model.h"
+#include "envelope.h"
+#include "log.h"
+#include "room.h"
+#include "server.h"
+#include "session.h"
+#include "store.h"
+#include "worker.h"
+
+#pragma weak om_model_read_file
+
+static volatile sig_atomic_t stop;
+
+static void
+on_signal(int sig)
+{
+	stop = sig;
+}
+
+static void
+usage(FILE *f)
+{
+	fprintf(f,
+"usage: omote-server [options]\n"
+"Streams warped faces of enrolled avatars over WebSocket (omote.v1).\n"
+"\n"
+"  --listen ADDR          address to bind (default 127.0.0.1)\n"
+"  --port N               port, 0 = any free one (default 8080)\n"
+"  --store DIR            avatar store (default $XDG_STATE_HOME/omote,\n"
+"                         else ~/.local/state/omote, else ./omote-store)\n"
+"  --web-root DIR         web client files served at / (default: the\n"
+"                         source tree's clients/web, else the installed copy)\n"
+"  --data-dir DIR         default-model.tsv and demo/ (default: core/data)\n"
+"  --admin-token-file F   admin token (else $OMOTE_ADMIN_TOKEN, else one is\n"
+"                         generated into STORE/admin-token); never on argv\n"
+"  --tls-cert F --tls-key F   serve https/wss\n"
+"  --workers N            compute threads (default: one per core)\n"
+"  --max-message BYTES    per message on /v1/avatars (default 65536)\n"
+"  --max-enroll BYTES     per message on /v1/admin (default 33554432)\n"
+"  --max-connections N    WebSocket sessions (default 1024)\n"
+"  --max-publish-rate R   Emotion messages per second per publisher (120)\n"
+"  --max-viewers N        viewers per avatar (default 500)\n"
+"  --idle-timeout S       ping after S idle seconds, close S later (30)\n"
+"  --write-timeout MS     close a viewer unwritable this long (10000)\n"
+"  --fps N                animation rate of transitions (default 30)\n"
+"  --no-demo              do not serve the built-in demo avatar\n"
+"  --verbose              debug logging\n"
+"  --help, --version\n");
+}
+
+enum {
+	O_LISTEN = 256, O_PORT, O_STORE, O_WEB, O_DATA, O_ADMIN, O_CERT, O_KEY,
+	O_WORKERS, O_MAXMSG, O_MAXENROLL, O_MAXCONN, O_RATE, O_VIEWERS,
+	O_IDLE, O_WTIMEOUT, O_FPS, O_NODEMO, O_VERBOSE, O_HELP, O_VERSION,
+};
+
+static const struct option longopts[] = {
+	{ "listen", required_argument, NULL, O_LISTEN },
+	{ "port", required_argument, NULL, O_PORT },
+	{ "store", required_argument, NULL, O_STORE },
+	{ "web-root", required_argument, NULL, O_WEB },
+	{ "data-dir", required_argument, NULL, O_DATA },
+	{ "admin-token-file", required_argument, NULL, O_ADMIN },
+	{ "tls-cert", required_argument, NULL, O_CERT },
+	{ "tls-key", required_argument, NULL, O_KEY },
+	{ "workers", required_argument, NULL, O_WORKERS },
+	{ "max-message", required_argument, NULL, O_MAXMSG },
+	{ "max-enroll", required_argument, NULL, O_MAXENROLL },
+	{ "max-connections", required_argument, NULL, O_MAXCONN },
+	{ "max-publish-rate", required_argument, NULL, O_RATE },
+	{ "max-viewers", required_argument, NULL, O_VIEWERS },
+	{ "idle-timeout", required_argument, NULL, O_IDLE },
+	{ "write-timeout", required_argument, NULL, O_WTIMEOUT },
+	{ "fps", required_argument, NULL, O_FPS },
+	{ "no-demo", no_argument, NULL, O_NODEMO },
+	{ "verbose", no_argument, NULL, O_VERBOSE },
+	{ "help", no_argument, NULL, O_HELP },
+	{ "version", no_argument, NULL, O_VERSION },
+	{ NULL, 0, NULL, 0 },
+};
+
+/* A number in [lo, hi] or exit with a message naming the option. */
+static double
+number(const char *opt, const char *arg, double lo, double hi)
+{
+	char *end;
+	double v = strtod(arg, &end);
+
+	if (end == arg || *end || !(v >= lo && v <= hi)) {
+		fprintf(stderr, "omote-server: --%s %s: expected a number in "
+			"[%g, %g]\n", opt, arg, lo, hi);
+		exit(2);
+	}
+	return v;
+}
+
+static bool
+is_dir(const char *path)
+{
+	struct stat st;
+
+	return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+static char *
+join(const char *a, const char *b)
+{
+	char *p;
+
+	if (asprintf(&p, "%s/%s", a, b) < 0)
+		abort();
+	return p;
+}
+
+/* Reads a whole small file; NULL with errno on failure. */
+static char *
+slurp(const char *path, size_t *len)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf = NULL;
+	size_t n = 0, cap = 0;
+
+	if (!f)
+		return NULL;
+	for (;;) {
+		if (n + 65536 + 1 > cap) {
+			char *b;
+
+			cap = cap ? 2 * cap : 1 << 20;
+			b = realloc(buf, cap);
+			if (!b) {
+				free(buf);
+				fclose(f);
+				errno = ENOMEM;
+				return NULL;
+			}
+			buf = b;
+		}
+		size_t k = fread(buf + n, 1, cap - n - 1, f);
+
+		n += k;
+		if (k == 0)
+			break;
+	}
+	fclose(f);
+	buf[n] = '\0';
+	*len = n;
+	return buf;
+}
+
+static char *
+default_store(void)
+{
+	const char *x = getenv("XDG_STATE_HOME"), *home = getenv("HOME");
+
+	if (x && x[0] == '/')
+		return join(x, "omote");
+	if (home && home[0] == '/') {
+		char *p;
+
+		if (asprintf(&p, "%s/.local/state/omote", home) < 0)
+			abort();
+		return p;
+	}
+	return strdup("omote-store");
+}
+
+/* Admin token: file, environment, or made and kept in the store. */
+static int
+admin_token(struct srv *s)
+{
+	char token[256], *path = NULL;
+	const char *env = getenv("OMOTE_ADMIN_TOKEN");
+	size_t n;
+
+	token[0] = '\0';
+	if (s->opt.admin_token_file) {
+		FILE *f = fopen(s->opt.admin_token_file, "r");
+
+		if (!f || !fgets(token, sizeof(token), f)) {
+			srv_err("--admin-token-file %s: %s",
+				s->opt.admin_token_file,
+				f ? "empty" : strerror(errno));
+			if (f)
+				fclose(f);
+			return -EINVAL;
+		}
+		fclose(f);
+	} else if (env && env[0]) {
+		snprintf(token, sizeof(token), "%s", env);
+	} else {
+		FILE *f;
+		int fd;
+
+		path = join(srv_store_dir(s->store), "admin-token");
+		f = fopen(path, "r");
+		if (f) {
+			if (!fgets(token, sizeof(token), f))
+				token[0] = '\0';
+			fclose(f);
+		}
+		token[strcspn(token, "\r\n")] = '\0';
+		if (!token[0]) {
+			if (srv_token_new(token) < 0)
+				return -EIO;
+			fd = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC,
+				  0600);
+			if (fd < 0 || dprintf(fd, "%s\n", token) < 0 ||
+			    fsync(fd) < 0) {
+				srv_err("%s: %s", path, strerror(errno));
+				if (fd >= 0)
+					close(fd);
+				free(path);
+				return -EIO;
+			}
+			close(fd);
+		}
+		printf("omote-server: admin token in %s\n", path);
+	}
+	token[strcspn(token, "\r\n")] = '\0';
+	n = strlen(token);
+	if (n == 0) {
+		free(path);
+		return -EINVAL;
+	}
+	if (n < 16)
+		srv_warn("the admin token is only %zu characters long", n);
+	srv_token_hash(token, s->admin_hash);
+	explicit_bzero(token, sizeof(token));
+	free(path);
+	return 0;
+}
+
+static void
+load_model(struct srv *s)
+{
+	char *path = join(s->opt.data_dir, "default-model.tsv");
+	struct srv_core_log cl;
+
+	srv_core_log_init(&cl, "default model");
+	if (!om_model_read_file) {
+		srv_warn("%s: this build cannot parse models yet", path);
+	} else if (om_model_read_file(path, &s->model, &cl.log) == 0) {
+		s->have_model = true;
+		srv_info("model: %s", path);
+	} else {
+		srv_warn("%s: no default model; enrolments must bring one",
+			 path);
+	}
+	free(path);
+}
+
+static void
+load_demo(struct srv *s)
+{
+	char *scan = join(s->opt.data_dir, "demo/scan.exr");
+	char *lm = join(s->opt.data_dir, "demo/landmarks.tsv");
+	struct srv_profile p = { .id = "demo", .domain = "image" };
+	struct srv_avatar *a;
+
+	p.scan = slurp(scan, &p.scan_len);
+	p.landmarks = p.scan ? slurp(lm, &p.landmarks_len) : NULL;
+	if (!p.scan || !p.landmarks) {
+		srv_warn("demo avatar unavailable: %s: %s",
+			 p.scan ? lm : scan, strerror(errno));
+		srv_profile_fini(&p);
+		goto out;
+	}
+	if (srv_token_new(s->demo_publish) < 0 ||
+	    srv_token_new(s->demo_view) < 0)
+		abort();
+	srv_token_hash(s->demo_publish, p.publish_hash);
+	srv_token_hash(s->demo_view, p.view_hash);
+	a = srv_avatar_new(s, "demo");
+	a->demo = true;
+	srv_avatar_load(a, &p);
+out:
+	free(scan);
+	free(lm);
+}
+
+static int
+load_store(struct srv *s)
+{
+	struct srv_ring *ring = srv_ring_create();
+	struct srv_profile *p;
+	size_t n;
+	int rc = srv_store_load_all(s->store, ring, &p, &n);
+
+	srv_ring_destroy(ring);
+	if (rc < 0) {
+		srv_err("store %s: %s", srv_store_dir(s->store), strerror(-rc));
+		return rc;
+	}
+	for (size_t i = 0; i < n; i++) {
+		if (srv_avatar_find(s, p[i].id)) {
+			srv_profile_fini(&p[i]);
+			continue;
+		}
+		srv_avatar_load(srv_avatar_new(s, p[i].id), &p[i]);
+	}
+	free(p);
+	srv_info("store %s: %zu avatar(s), precomputing on %d worker(s)",
+		 srv_store_dir(s->store), n, s->opt.workers);
+	return 0;
+}
+
+static void
+lws_emit(int level, const char *line)
+{
+	size_t n = strlen(line);
+
+	while (n && (line[n - 1] == '\n' || line[n - 1] == '\r'))
+		n--;
+	srv_log(level == LLL_ERR ? OM_LOG_ERROR : OM_LOG_WARN, "lws: %.*s",
+		(int)n, line);
+}
+
+static const struct lws_protocols protocols[] = {
+	{ OM_PROTO_NAME, srv_ws_callback, sizeof(struct srv_session), 65536,
+	  0, NULL, 0 },
+	{ NULL, NULL, 0, 0, 0, NULL, 0 },
+};
+
+static const struct lws_http_mount mount_metrics = {
+	.mountpoint = "/metrics",
+	.mountpoint_len = 8,
+	.origin = OM_PROTO_NAME,
+	.origin_protocol = LWSMPRO_CALLBACK,
+};
+
+static const struct lws_http_mount mount_healthz = {
+	.mount_next = &mount_metrics,
+	.mountpoint = "/healthz",
+	.mountpoint_len = 8,
+	.origin = OM_PROTO_NAME,
+	.origin_protocol = LWSMPRO_CALLBACK,
+};
+
+/* Idle sessions are pinged; silence for as long again closes them. */
+static lws_retry_bo_t retry;
+
+static void
+parse_args(struct srv_options *o, int argc, char **argv)
+{
+	int c;
+
+	while ((c = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
+		switch (c) {
+		case O_LISTEN: o->listen = optarg; break;
+		case O_PORT: o->port = (int)number("port", optarg, 0, 65535);
+			break;
+		case O_STORE: o->store_dir = optarg; break;
+		case O_WEB: o->web_root = optarg; break;
+		case O_DATA: o->data_dir = optarg; break;
+		case O_ADMIN: o->admin_token_file = optarg; break;
+		case O_CERT: o->tls_cert = optarg; break;
+		case O_KEY: o->tls_key = optarg; break;
+		case O_WORKERS:
+			o->workers = (int)number("workers", optarg, 1, 256);
+			break;
+		case O_MAXMSG:
+			o->max_message = (size_t)number("max-message", optarg,
+							64, 1 << 30);
+			break;
+		case O_MAXENROLL:
+			o->max_enroll = (size_t)number("max-enroll", optarg,
+						       64, 1u << 31);
+			break;
+		case O_MAXCONN:
+			o->max_connections = (int)number("max-connections",
+							 optarg, 1, 1 << 20);
+			break;
+		case O_RATE:
+			o->max_publish_rate = number("max-publish-rate",
+						     optarg, 1, 1e6);
+			break;
+		case O_VIEWERS:
+			o->max_viewers = (int)number("max-viewers", optarg, 1,
+						     1 << 20);
+			break;
+		case O_IDLE:
+			o->idle_timeout_s = (int)number("idle-timeout", optarg,
+							1, 3600);
+			break;
+		case O_WTIMEOUT:
+			o->write_timeout_ms = (int)number("write-timeout",
+							  optarg, 10, 3600000);
+			break;
+		case O_FPS: o->fps = (int)number("fps", optarg, 1, 240); break;
+		case O_NODEMO: o->demo = false; break;
+		case O_VERBOSE: o->verbose = true; break;
+		case O_HELP: usage(stdout); exit(0);
+		case O_VERSION:
+			printf("omote-server %s (protocol omote.v%d)\n",
+			       OMOTE_VERSION, OM_PROTO_VERSION);
+			exit(0);
+		default: usage(stderr); exit(2);
+		}
+	}
+	if (optind < argc) {
+		fprintf(stderr, "omote-server: unexpected argument '%s'\n",
+			argv[optind]);
+		exit(2);
+	}
+	if (!o->tls_cert != !o->tls_key) {
+		fprintf(stderr, "omote-server: --tls-cert and --tls-key go "
+			"together\n");
+		exit(2);
+	}
+}
+
+static char *
+default_dir(const char *src, const char *installed)
+{
+	return strdup(is_dir(src) ? src : installed);
+}
+
+int
+main(int argc, char **argv)
+{
+	static struct srv srv;
+	struct srv *s = &srv;
+	struct srv_options *o = &s->opt;
+	struct lws_context_creation_info info;
+	struct lws_http_mount mount_root;
+	char *store_dir = NULL, *web = NULL, *data = NULL, host[64];
+	struct sigaction sa = { .sa_handler = on_signal };
+	long cores = sysconf(_SC_NPROCESSORS_ONLN);
+	int rc = 1, port;
+	lws_usec_t deadline;
+
+	*o = (struct srv_options){
+		.listen = "127.0.0.1", .port = 8080,
+		.workers = cores > 0 ? (int)cores : 1,
+		.max_message = 64 << 10, .max_enroll = 32 << 20,
+		.max_connections = 1024, .max_publish_rate = 120,
+		.max_viewers = 500, .idle_timeout_s = 30,
+		.write_timeout_ms = 10000, .fps = 30, .demo = true,
+	};
+	parse_args(o, argc, argv);
+	srv_log_set_level(o->verbose ? OM_LOG_DEBUG : OM_LOG_INFO);
+	setvbuf(stdout, NULL, _IOLBF, 0);
+	signal(SIGPIPE, SIG_IGN);
+	sigaction(SIGINT, &sa, NULL);
+	sigaction(SIGTERM, &sa, NULL);
+
+	if (!o->store_dir)
+		o->store_dir = store_dir = default_store();
+	if (!o->web_root)
+		o->web_root = web = default_dir(OMOTE_SRC_DATADIR
+						"/../../clients/web",
+						OMOTE_DATADIR "/web");
+	if (!o->data_dir)
+		o->data_dir = data = default_dir(OMOTE_SRC_DATADIR,
+						 OMOTE_DATADIR);
+	gethostname(host, sizeof(host));
+	host[sizeof(host) - 1] = '\0';
+	snprintf(s->server_id, sizeof(s->server_id), "%.40s-%d", host,
+		 (int)getpid());
+
+	if (srv_store_open(o->store_dir, &s->store) < 0 || admin_token(s) < 0)
+		goto out;
+	load_model(s);
+
+	lws_set_log_level(LLL_ERR | LLL_WARN, lws_emit);
+	memset(&info, 0, sizeof(info));
+	info.port = o->port;
+	/* An IPv4 address with IPv6 enabled would bind every interface. */
+	info.iface = o->listen;
+	if (strchr(o->listen, '.'))
+		info.options |= LWS_SERVER_OPTION_DISABLE_IPV6;
+	info.protocols = protocols;
+	memset(&mount_root, 0, sizeof(mount_root));
+	mount_root.mount_next = &mount_healthz;
+	mount_root.mountpoint = "/";
+	mount_root.mountpoint_len = 1;
+	mount_root.origin = o->web_root;
+	mount_root.def = "index.html";
+	mount_root.origin_protocol = LWSMPRO_FILE;
+	info.mounts = is_dir(o->web_root) ? &mount_root : &mount_healthz;
+	if (!is_dir(o->web_root))
+		srv_warn("web root %s: not a directory; / is not served",
+			 o->web_root);
+	retry.secs_since_valid_ping = (uint16_t)o->idle_timeout_s;
+	retry.secs_since_valid_hangup = (uint16_t)(2 * o->idle_timeout_s);
+	info.retry_and_idle_policy = &retry;
+	info.user = s;
+	info.count_threads = 1;
+	if (o->tls_cert) {
+		info.options |= LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
+		info.ssl_cert_filepath = o->tls_cert;
+		info.ssl_private_key_filepath = o->tls_key;
+	}
+	s->ctx = lws_create_context(&info);
+	if (!s->ctx) {
+		srv_err("cannot listen on %s port %d", o->listen, o->port);
+		goto out;
+	}
+	s->vhost = lws_get_vhost_by_name(s->ctx, "default");
+	port = s->vhost ? lws_get_vhost_listen_port(s->vhost) : o->port;
+	if (srv_pool_create(o->workers, s->ctx, &s->pool) < 0)
+		goto out;
+	if (o->demo)
+		load_demo(s);
+	if (load_store(s) < 0)
+		goto out;
+	srv_ws_start(s);
+
+	printf("omote-server: listening on %s://%s:%d/\n",
+	       o->tls_cert ? "https" : "http", o->listen, port);
+	if (s->demo_publish[0])
+		printf("omote-server: web client %s://%s:%d/?avatar=demo&"
+		       "token=%s\n", o->tls_cert ? "https" : "http", o->listen,
+		       port, s->demo_publish);
+	srv_info("omote-server %s listening on %s:%d (%d workers)",
+		 OMOTE_VERSION, o->listen, port, o->workers);
+
+	while (!stop)
+		if (lws_service(s->ctx, 0) < 0)
+			break;
+
+	srv_info("shutting down (signal %d)", (int)stop);
+	srv_ws_shutdown(s);
+	deadline = lws_now_usecs() + 500 * LWS_US_PER_MS;
+	while (s->sessions && lws_now_usecs() < deadline)
+		lws_service(s->ctx, 0);
+	rc = 0;
+out:
+	srv_pool_destroy(s->pool);
+	s->pool = NULL;
+	while (s->avatars)
+		srv_avatar_unlist(s->avatars);
+	if (s->ctx)
+		lws_context_destroy(s->ctx);
+	srv_store_close(s->store);
+	free(store_dir);
+	free(web);
+	free(data);
+	if (rc == 0)
+		srv_info("stopped");
+	return rc;
+}

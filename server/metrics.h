@@ -1,0 +1,50 @@
+/*
+ * Counters of the whole server, served as Prometheus text on /metrics.
+ * Touched only on the service thread (workers report timings through their
+ * job results), so no locks.
+ */
+#ifndef SRV_METRICS_H
+#define SRV_METRICS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define SRV_ERROR_CODES 32	/* > number of omote.v1.ErrorCode values */
+#define SRV_SYNTH_BUCKETS 12
+
+struct srv_metrics {
+	uint64_t connections;		/* WebSocket sessions open now */
+	uint64_t connections_total;
+	uint64_t http_requests;
+	uint64_t avatars;		/* enrolled and ready */
+	uint64_t avatars_loading;
+	uint64_t publishers;
+	uint64_t viewers;
+	uint64_t emotions;		/* Emotion messages accepted */
+	uint64_t frames_computed;	/* synthesis jobs finished */
+	uint64_t frames_sent;		/* outputs written to viewers */
+	uint64_t frames_skipped;	/* outputs a viewer never got (latest-wins) */
+	uint64_t bytes_sent;
+	uint64_t bytes_received;
+	uint64_t slow_consumers;	/* viewers closed with SLOW_CONSUMER */
+	uint64_t enrolments;
+	uint64_t deletions;
+	uint64_t errors[SRV_ERROR_CODES];	/* Error messages sent, by code */
+	uint64_t synth_bucket[SRV_SYNTH_BUCKETS];	/* counts <= bound */
+	uint64_t synth_count;
+	double synth_sum_s;
+};
+
+/* Records one synthesis duration (seconds). */
+void srv_metrics_synth(struct srv_metrics *m, double seconds);
+
+/* Quantile q (0..1) of synthesis time in ms, estimated from the histogram. */
+double srv_metrics_synth_quantile_ms(const struct srv_metrics *m, double q);
+
+/*
+ * Formats every metric as Prometheus text exposition format 0.0.4.
+ * *text is malloc'd, owned by the caller. Returns 0 or -ENOMEM.
+ */
+int srv_metrics_format(const struct srv_metrics *m, char **text, size_t *len);
+
+#endif

@@ -1,0 +1,437 @@
+/*
+ * Avatars, emotion state and the latest-wins synthesis loop (see room.h).
+ * One job per avatar at a time: while it runs, new emotions only update
+ * `cur` and set `dirty`, and the job's completion starts the next one with
+ * the newest weights. So a publisher faster than synthesis is coalesced and
+ * nothing queues up, whatever the message rate.
+ */
+#include "config.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "log.h"
+#include "omote.pb-c.h"
+#include "room.h"
+#include "session.h"
+#include "worker.h"
+
+struct srv_avatar *
+srv_avatar_find(struct srv *s, const char *id)
+{
+	for (struct srv_avatar *a = s->avatars; a; a = a->next)
+		if (!strcmp(a->id, id))
+			return a;
+	return NULL;
+}
+
+struct srv_avatar *
+srv_avatar_new(struct srv *s, const char *id)
+{
+	struct srv_avatar *a = calloc(1, sizeof(*a));
+
+	if (!a)
+		abort();	/* small and fixed: OOM here is fatal */
+	a->srv = s;
+	a->refs = 1;		/* the registry's */
+	a->listed = true;
+	snprintf(a->id, sizeof(a->id), "%s", id);
+	a->next = s->avatars;
+	s->avatars = a;
+	return a;
+}
+
+void
+srv_avatar_ref(struct srv_avatar *a)
+{
+	a->refs++;
+}
+
+static void
+avatar_destroy(struct srv_avatar *a)
+{
+	lws_sul_cancel(&a->tick);
+	for (int i = 0; i < SRV_OUTPUT_RING; i++)
+		srv_output_unref(a->out[i]);
+	srv_msg_unref(a->mesh_init);
+	srv_msg_unref(a->basis_init);
+	srv_synth_destroy(a->synth);
+	srv_engine_destroy(a->engine);
+	free(a);
+}
+
+void
+srv_avatar_unref(struct srv_avatar *a)
+{
+	if (a && --a->refs == 0)
+		avatar_destroy(a);
+}
+
+void
+srv_avatar_unlist(struct srv_avatar *a)
+{
+	struct srv *s = a->srv;
+
+	if (!a->listed)
+		return;
+	for (struct srv_avatar **p = &s->avatars; *p; p = &(*p)->next)
+		if (*p == a) {
+			*p = a->next;
+			break;
+		}
+	a->listed = false;
+	if (a->state == SRV_AVATAR_READY)
+		s->metrics.avatars--;
+	else if (a->state == SRV_AVATAR_LOADING)
+		s->metrics.avatars_loading--;
+	lws_sul_cancel(&a->tick);
+	srv_avatar_unref(a);
+}
+
+/* --- precompute at start-up ------------------------------------------ */
+
+struct load_job {
+	struct srv_job job;
+	struct srv_avatar *a;
+	struct srv_profile p;
+	const struct om_model *model;
+	struct srv_engine *engine;
+	struct srv_msg *mesh_init, *basis_init;
+	int code;
+	char msg[256];
+};
+
+static void
+load_run(struct srv_job *job, struct srv_ring *ring)
+{
+	struct load_job *j = (struct load_job *)job;
+
+	if (srv_engine_create(&j->p, j->model, &j->engine, &j->code, j->msg,
+			      sizeof(j->msg)) < 0)
+		return;
+	j->mesh_init = srv_codec_mesh_init(j->engine, false);
+	j->basis_init = srv_codec_mesh_init(j->engine, true);
+}
+
+static void
+load_done(struct srv_job *job)
+{
+	struct load_job *j = (struct load_job *)job;
+	struct srv_avatar *a = j->a;
+	struct srv *s = a->srv;
+
+	if (a->listed)
+		s->metrics.avatars_loading--;
+	if (j->engine && j->mesh_init && j->basis_init && !job->cancelled) {
+		a->engine = j->engine;
+		srv_engine_geometry(a->engine, &a->geo);
+		a->mesh_init = j->mesh_init;
+		a->basis_init = j->basis_init;
+		a->state = SRV_AVATAR_READY;
+		if (a->listed)
+			s->metrics.avatars++;
+		srv_info("avatar %s: ready (%dx%d, %zu vertices, %zu moving, "
+			 "%.0f ms)", a->id, a->geo.cols, a->geo.rows,
+			 a->geo.vertex_count, a->geo.region_vertices,
+			 job->seconds * 1e3);
+	} else {
+		a->state = SRV_AVATAR_FAILED;
+		snprintf(a->fail_msg, sizeof(a->fail_msg), "%s",
+			 job->cancelled ? "shutting down" :
+			 j->msg[0] ? j->msg : "out of memory");
+		if (!job->cancelled)
+			srv_err("avatar %s: precompute failed: %s", a->id,
+				a->fail_msg);
+		srv_engine_destroy(j->engine);
+		srv_msg_unref(j->mesh_init);
+		srv_msg_unref(j->basis_init);
+	}
+	srv_profile_fini(&j->p);
+	srv_avatar_unref(a);
+	free(j);
+}
+
+void
+srv_avatar_load(struct srv_avatar *a, struct srv_profile *p)
+{
+	struct load_job *j = calloc(1, sizeof(*j));
+
+	if (!j)
+		abort();
+	j->job.run = load_run;
+	j->job.done = load_done;
+	j->a = a;
+	j->p = *p;
+	memset(p, 0, sizeof(*p));
+	j->model = a->srv->have_model ? &a->srv->model : NULL;
+	snprintf(a->publish_hash, sizeof(a->publish_hash), "%s",
+		 j->p.publish_hash);
+	snprintf(a->view_hash, sizeof(a->view_hash), "%s", j->p.view_hash);
+	snprintf(a->domain, sizeof(a->domain), "%s", j->p.domain);
+	a->state = SRV_AVATAR_LOADING;
+	a->srv->metrics.avatars_loading++;
+	srv_avatar_ref(a);
+	srv_pool_submit(a->srv->pool, &j->job);
+}
+
+/* --- synthesis ----------------------------------------------------------- */
+
+struct synth_job {
+	struct srv_job job;
+	struct srv_avatar *a;
+	double w[OM_EXPR_COUNT];
+	struct srv_output *out;
+	bool frame, mesh;
+	int rc;
+};
+
+static void
+synth_run(struct srv_job *job, struct srv_ring *ring)
+{
+	struct synth_job *j = (struct synth_job *)job;
+	struct srv_avatar *a = j->a;
+	struct srv_output *o = j->out;
+	size_t n = (size_t)a->geo.cols * (size_t)a->geo.rows;
+
+	if (!j->frame && !j->mesh)
+		return;		/* BASIS viewers only: weights suffice */
+	if (!a->synth && (j->rc = srv_synth_create(a->engine, &a->synth)) < 0)
+		return;
+	if (j->frame) {
+		o->range = malloc(n * sizeof(*o->range));
+		o->rgb = malloc(n * 3);
+	}
+	if (j->mesh)
+		o->mesh = malloc(o->nv * 3 * sizeof(*o->mesh) + 1);
+	if ((j->frame && (!o->range || !o->rgb)) || (j->mesh && !o->mesh)) {
+		j->rc = -ENOMEM;
+		return;
+	}
+	j->rc = srv_synth_run(a->synth, j->w, o->range, o->rgb, o->mesh);
+}
+
+static void synth_submit(struct srv_avatar *a);
+
+static void
+fan_out(struct srv_avatar *a)
+{
+	for (struct srv_session *ss = a->srv->sessions; ss; ss = ss->next)
+		if (ss->avatar == a && ss->role == OMOTE__V1__ROLE__VIEWER &&
+		    ss->state == SRV_SESSION_ACTIVE)
+			srv_session_kick(ss);
+}
+
+static void
+synth_done(struct srv_job *job)
+{
+	struct synth_job *j = (struct synth_job *)job;
+	struct srv_avatar *a = j->a;
+	struct srv *s = a->srv;
+
+	a->busy = false;
+	if (job->cancelled || !a->listed) {
+		srv_output_unref(j->out);
+	} else if (j->rc < 0) {
+		srv_err("avatar %s: synthesis failed: %s", a->id,
+			strerror(-j->rc));
+		srv_output_unref(j->out);
+	} else {
+		if (j->frame || j->mesh) {
+			s->metrics.frames_computed++;
+			srv_metrics_synth(&s->metrics, job->seconds);
+		}
+		srv_output_unref(a->out[SRV_OUTPUT_RING - 1]);
+		memmove(&a->out[1], &a->out[0],
+			(SRV_OUTPUT_RING - 1) * sizeof(a->out[0]));
+		a->out[0] = j->out;
+		fan_out(a);
+		if (a->dirty)
+			synth_submit(a);
+	}
+	srv_avatar_unref(a);
+	free(j);
+}
+
+static void
+synth_submit(struct srv_avatar *a)
+{
+	struct synth_job *j;
+	struct srv_output *o;
+
+	if (a->state != SRV_AVATAR_READY || !a->listed)
+		return;
+	if (!a->viewers[OMOTE__V1__MODE__FRAME] &&
+	    !a->viewers[OMOTE__V1__MODE__MESH] &&
+	    !a->viewers[OMOTE__V1__MODE__BASIS]) {
+		a->dirty = false;	/* nobody to show it to */
+		return;
+	}
+	j = calloc(1, sizeof(*j));
+	o = calloc(1, sizeof(*o));
+	if (!j || !o)
+		abort();
+	j->job.run = synth_run;
+	j->job.done = synth_done;
+	j->a = a;
+	memcpy(j->w, a->cur, sizeof(j->w));
+	j->frame = a->viewers[OMOTE__V1__MODE__FRAME] > 0;
+	j->mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
+	o->refs = 1;
+	o->frame_no = ++a->frame_no;
+	o->seq = a->seq;
+	o->client_time_us = a->client_time_us;
+	for (int k = 0; k < OM_EXPR_COUNT; k++)
+		o->weights[k] = (float)a->cur[k];
+	o->cols = a->geo.cols;
+	o->rows = a->geo.rows;
+	o->nv = a->geo.vertex_count;
+	j->out = o;
+	a->busy = true;
+	a->dirty = false;
+	srv_avatar_ref(a);
+	srv_pool_submit(a->srv->pool, &j->job);
+}
+
+static void
+request(struct srv_avatar *a)
+{
+	a->dirty = true;
+	if (!a->busy)
+		synth_submit(a);
+}
+
+/* Smoothstep easing: starts and ends at rest. */
+static double
+ease(double t)
+{
+	return t * t * (3 - 2 * t);
+}
+
+static void
+tick(lws_sorted_usec_list_t *sul)
+{
+	struct srv_avatar *a = lws_container_of(sul, struct srv_avatar, tick);
+	double t;
+
+	if (!a->dur_us)
+		return;
+	t = (double)(lws_now_usecs() - a->t0) / (double)a->dur_us;
+	if (t >= 1) {
+		memcpy(a->cur, a->to, sizeof(a->cur));
+		a->dur_us = 0;
+	} else {
+		for (int k = 0; k < OM_EXPR_COUNT; k++)
+			a->cur[k] = a->from[k] + (a->to[k] - a->from[k]) *
+				ease(t);
+		lws_sul_schedule(a->srv->ctx, 0, &a->tick, tick,
+				 LWS_US_PER_SEC / a->srv->opt.fps);
+	}
+	request(a);
+}
+
+void
+srv_avatar_emotion(struct srv_avatar *a, const double w[OM_EXPR_COUNT],
+		   uint32_t transition_ms, uint64_t seq,
+		   uint64_t client_time_us)
+{
+	a->seq = seq;
+	a->client_time_us = client_time_us;
+	memcpy(a->to, w, sizeof(a->to));
+	if (transition_ms == 0) {
+		a->dur_us = 0;
+		lws_sul_cancel(&a->tick);
+		memcpy(a->cur, w, sizeof(a->cur));
+		request(a);
+		return;
+	}
+	memcpy(a->from, a->cur, sizeof(a->from));
+	a->t0 = lws_now_usecs();
+	a->dur_us = (lws_usec_t)transition_ms * 1000;
+	lws_sul_schedule(a->srv->ctx, 0, &a->tick, tick,
+			 LWS_US_PER_SEC / a->srv->opt.fps);
+}
+
+static bool
+has_mode(const struct srv_output *o, int mode)
+{
+	switch (mode) {
+	case OMOTE__V1__MODE__FRAME:
+		return o->range != NULL;
+	case OMOTE__V1__MODE__MESH:
+		return o->mesh != NULL;
+	default:
+		return true;
+	}
+}
+
+struct srv_output *
+srv_avatar_latest(struct srv_avatar *a, int mode)
+{
+	for (int i = 0; i < SRV_OUTPUT_RING; i++)
+		if (a->out[i] && has_mode(a->out[i], mode))
+			return a->out[i];
+	return NULL;
+}
+
+void
+srv_avatar_want(struct srv_avatar *a, int mode)
+{
+	struct srv_output *o = a->out[0];
+
+	/* A new viewer must see the current state even if nothing changes. */
+	if (!o || !has_mode(o, mode) || a->dirty)
+		request(a);
+}
+
+struct srv_msg *
+srv_avatar_message(struct srv_avatar *a, struct srv_output *o, int mode,
+		   uint64_t have, bool key)
+{
+	struct srv_output *base = NULL;
+	int slot = -1;
+
+	if (mode == OMOTE__V1__MODE__BASIS) {
+		if (!o->basis)
+			o->basis = srv_codec_basis_weights(o);
+		return o->basis;
+	}
+	if (!key && have)
+		for (int i = 0; i < SRV_OUTPUT_RING; i++)
+			if (a->out[i] && a->out[i]->frame_no == have &&
+			    has_mode(a->out[i], mode))
+				base = a->out[i];
+	if (!base) {
+		struct srv_msg **k = mode == OMOTE__V1__MODE__FRAME ?
+			&o->frame_key : &o->mesh_key;
+
+		if (!*k)
+			*k = mode == OMOTE__V1__MODE__FRAME ?
+				srv_codec_frame(o, NULL) :
+				srv_codec_mesh_delta(o, NULL);
+		return *k;
+	}
+	for (int i = 0; i < SRV_DELTA_CACHE; i++) {
+		if (o->delta[i].base == base->frame_no) {
+			slot = i;
+			break;
+		}
+		if (slot < 0 && !o->delta[i].base)
+			slot = i;
+	}
+	if (slot < 0)
+		slot = 0;	/* more bases than slots: the ring prevents it */
+	if (o->delta[slot].base != base->frame_no) {
+		srv_msg_unref(o->delta[slot].frame);
+		srv_msg_unref(o->delta[slot].mesh);
+		o->delta[slot].frame = o->delta[slot].mesh = NULL;
+		o->delta[slot].base = base->frame_no;
+	}
+	if (mode == OMOTE__V1__MODE__FRAME) {
+		if (!o->delta[slot].frame)
+			o->delta[slot].frame = srv_codec_frame(o, base);
+		return o->delta[slot].frame;
+	}
+	if (!o->delta[slot].mesh)
+		o->delta[slot].mesh = srv_codec_mesh_delta(o, base);
+	return o->delta[slot].mesh;
+}

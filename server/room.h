@@ -1,0 +1,94 @@
+/*
+ * Avatars and their rooms: the registry, one publisher and any number of
+ * viewers per avatar, the emotion state with its eased transitions, and the
+ * latest-wins scheduling of synthesis: at most one job per avatar in
+ * flight, newer requests coalesced into the next one, each result fanned
+ * out to every viewer. Service thread only.
+ */
+#ifndef SRV_ROOM_H
+#define SRV_ROOM_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include <libwebsockets.h>
+
+#include "codec.h"
+#include "engine.h"
+#include "server.h"
+#include "store.h"
+
+/* Outputs kept per avatar: a viewer whose last frame is older gets a key. */
+#define SRV_OUTPUT_RING 4
+
+enum srv_avatar_state {
+	SRV_AVATAR_LOADING,	/* precompute job queued or running */
+	SRV_AVATAR_READY,
+	SRV_AVATAR_FAILED,	/* stored profile did not precompute */
+};
+
+struct srv_avatar {
+	struct srv *srv;
+	struct srv_avatar *next;	/* srv.avatars */
+	int refs;			/* registry + jobs + sessions */
+	bool listed;			/* in srv.avatars */
+	bool demo;			/* built in, not in the store */
+	char id[SRV_ID_MAX + 1];
+	enum srv_avatar_state state;
+	char fail_msg[256];
+	char publish_hash[SRV_HASH_LEN + 1], view_hash[SRV_HASH_LEN + 1];
+	char domain[16];
+
+	struct srv_engine *engine;	/* READY: read-only, shared by jobs */
+	struct srv_geometry geo;
+	struct srv_msg *mesh_init, *basis_init;
+	struct srv_synth *synth;	/* owned by the job in flight */
+
+	struct srv_session *publisher;
+	int viewers[4];			/* by mode */
+
+	/* Emotion state. Weights are the anger .. surprise order. */
+	double from[OM_EXPR_COUNT], to[OM_EXPR_COUNT], cur[OM_EXPR_COUNT];
+	lws_usec_t t0;			/* transition start, lws_now_usecs() */
+	lws_usec_t dur_us;		/* 0: no transition running */
+	uint64_t seq, client_time_us;	/* of the Emotion shown */
+	lws_sorted_usec_list_t tick;
+
+	bool busy;			/* a synthesis job is in flight */
+	bool dirty;			/* cur changed since that job */
+	uint64_t frame_no;		/* last frame number handed out */
+	struct srv_output *out[SRV_OUTPUT_RING];	/* [0] newest */
+};
+
+/* Registry. */
+struct srv_avatar *srv_avatar_find(struct srv *s, const char *id);
+struct srv_avatar *srv_avatar_new(struct srv *s, const char *id);
+void srv_avatar_ref(struct srv_avatar *a);
+void srv_avatar_unref(struct srv_avatar *a);
+/* Takes the avatar out of the registry (its registry reference dropped). */
+void srv_avatar_unlist(struct srv_avatar *a);
+
+/* Submits the precompute of `p` (taken over) for avatar `a`. */
+void srv_avatar_load(struct srv_avatar *a, struct srv_profile *p);
+
+/* New emotion (weights checked); transition_ms 0 jumps. */
+void srv_avatar_emotion(struct srv_avatar *a, const double w[OM_EXPR_COUNT],
+			uint32_t transition_ms, uint64_t seq,
+			uint64_t client_time_us);
+
+/* A viewer of `mode` joined: makes sure an output of that mode exists. */
+void srv_avatar_want(struct srv_avatar *a, int mode);
+
+/* The newest output holding data for `mode` (borrowed), or NULL. */
+struct srv_output *srv_avatar_latest(struct srv_avatar *a, int mode);
+
+/*
+ * The message taking a viewer of `mode` from frame `have` (0: nothing) to
+ * output `o`; cached on `o` so that every viewer with the same `have` gets
+ * the same bytes. Borrowed. NULL on OOM.
+ */
+struct srv_msg *srv_avatar_message(struct srv_avatar *a,
+				   struct srv_output *o, int mode,
+				   uint64_t have, bool key);
+
+#endif

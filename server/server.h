@@ -1,0 +1,83 @@
+/*
+ * The server's state, owned by the lws service thread: options, the avatar
+ * registry, the session list, metrics, and the pool and store it drives.
+ * Reached from callbacks through lws_context_user().
+ */
+#ifndef SRV_SERVER_H
+#define SRV_SERVER_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <libwebsockets.h>
+
+#include "auth.h"
+#include "core/model.h"
+#include "metrics.h"
+
+struct srv_options {
+	const char *listen;		/* address, default 127.0.0.1 */
+	int port;			/* 0: any free port */
+	const char *store_dir;
+	const char *web_root;
+	const char *data_dir;		/* default-model.tsv, demo/ */
+	const char *admin_token_file;
+	const char *tls_cert, *tls_key;
+	int workers;
+	size_t max_message;		/* bytes, /v1/avatars */
+	size_t max_enroll;		/* bytes, /v1/admin */
+	int max_connections;
+	double max_publish_rate;	/* Emotion messages per second */
+	int max_viewers;		/* per avatar */
+	int idle_timeout_s;
+	int write_timeout_ms;
+	int fps;
+	bool demo;
+	bool verbose;
+};
+
+struct srv_avatar;
+struct srv_session;
+struct srv_pool;
+struct srv_store;
+
+struct srv {
+	struct srv_options opt;
+	struct lws_context *ctx;
+	struct lws_vhost *vhost;
+	struct srv_pool *pool;
+	struct srv_store *store;
+	struct om_model model;
+	bool have_model;
+	char admin_hash[SRV_HASH_LEN + 1];
+	char server_id[64];
+	struct srv_avatar *avatars;	/* srv.avatars, by srv_avatar.next */
+	struct srv_session *sessions;	/* srv.sessions, doubly linked */
+	uint64_t next_session_id;
+	int ws_sessions;
+	struct srv_metrics metrics;
+	lws_sorted_usec_list_t sweep;	/* periodic: slow consumers */
+	bool shutting_down;
+	char demo_publish[SRV_TOKEN_LEN + 1], demo_view[SRV_TOKEN_LEN + 1];
+};
+
+static inline struct srv *
+srv_of(struct lws *wsi)
+{
+	return lws_context_user(lws_get_context(wsi));
+}
+
+/* The protocol callback of omote.v1 and HTTP (ws.c, http.c). */
+int srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
+		    void *user, void *in, size_t len);
+int srv_http_callback(struct lws *wsi, enum lws_callback_reasons reason,
+		      void *user, void *in, size_t len);
+
+/* Starts the periodic sweep (ws.c). */
+void srv_ws_start(struct srv *s);
+
+/* Sends SHUTTING_DOWN to every session and closes it (ws.c). */
+void srv_ws_shutdown(struct srv *s);
+
+#endif

@@ -1,0 +1,70 @@
+/*
+ * The avatar store: one directory per avatar under DIR/avatars/<id> holding
+ * scan.exr, landmarks.tsv, model.tsv (optional) and meta (token hashes,
+ * domain). Writes go to DIR/tmp, every file fsync'd, the directory fsync'd,
+ * then swapped in with one rename (RENAME_EXCHANGE over an old profile) and
+ * the parent fsync'd: a crash leaves the old profile or the new, never a mix.
+ * I/O goes through io_uring (liburing), one ring per thread; if the kernel
+ * or a seccomp policy refuses io_uring, plain syscalls do the same steps.
+ */
+#ifndef SRV_STORE_H
+#define SRV_STORE_H
+
+#include <stddef.h>
+
+#include "auth.h"
+
+/* One thread's ring. Never NULL-fatal: NULL or a refused ring = syscalls. */
+struct srv_ring;
+
+/* Creates this thread's ring; logs once per process if io_uring is refused. */
+struct srv_ring *srv_ring_create(void);
+void srv_ring_destroy(struct srv_ring *ring);
+
+struct srv_profile {
+	char id[SRV_ID_MAX + 1];
+	char domain[16];			/* "image" or "cartesian" */
+	char publish_hash[SRV_HASH_LEN + 1];	/* SHA-256 hex of the token */
+	char view_hash[SRV_HASH_LEN + 1];
+	void *scan;				/* EXR bytes, malloc'd */
+	size_t scan_len;
+	char *landmarks;			/* TSV, malloc'd, NUL-terminated */
+	size_t landmarks_len;
+	char *model;				/* NULL: the default model */
+	size_t model_len;
+};
+
+/* Frees what the profile holds (not the struct itself). */
+void srv_profile_fini(struct srv_profile *p);
+
+struct srv_store;
+
+/*
+ * Opens (creating) the store at `dir` and removes leftovers of interrupted
+ * writes from DIR/tmp. Returns 0 or -errno (logged).
+ */
+int srv_store_open(const char *dir, struct srv_store **out);
+void srv_store_close(struct srv_store *store);
+const char *srv_store_dir(const struct srv_store *store);
+
+/*
+ * Reads every profile with batched reads. A directory that does not hold a
+ * complete profile is skipped with a warning. *out (malloc'd array of *n)
+ * is owned by the caller: fini each, free the array.
+ */
+int srv_store_load_all(struct srv_store *store, struct srv_ring *ring,
+		       struct srv_profile **out, size_t *n);
+
+/*
+ * Makes `p` durable, replacing any profile of the same id atomically.
+ * Thread-safe (writes are serialised). Returns 0 or -errno (logged); on
+ * failure the old profile, if any, is intact.
+ */
+int srv_store_put(struct srv_store *store, struct srv_ring *ring,
+		  const struct srv_profile *p);
+
+/* Removes a profile durably. -ENOENT if there is none. Thread-safe. */
+int srv_store_delete(struct srv_store *store, struct srv_ring *ring,
+		     const char *id);
+
+#endif

@@ -1,0 +1,588 @@
+/*
+ * The omote.v1 protocol callback: session set-up from the URL, message
+ * assembly under the size limits, Hello / Emotion / KeyFrameRequest /
+ * StatsRequest, and the WRITEABLE handler that is the only place anything
+ * is written. Also the service-thread end of the worker pool
+ * (LWS_CALLBACK_EVENT_WAIT_CANCELLED) and the slow-consumer sweep.
+ */
+#include "config.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "admin.h"
+#include "auth.h"
+#include "envelope.h"
+#include "log.h"
+#include "room.h"
+#include "session.h"
+#include "worker.h"
+
+#define SWEEP_US (250 * LWS_US_PER_MS)
+
+static void
+sweep(lws_sorted_usec_list_t *sul)
+{
+	struct srv *s = lws_container_of(sul, struct srv, sweep);
+	lws_usec_t now = lws_now_usecs();
+	lws_usec_t limit = (lws_usec_t)s->opt.write_timeout_ms * LWS_US_PER_MS;
+
+	for (struct srv_session *ss = s->sessions; ss; ss = ss->next) {
+		if (!ss->want_since || now - ss->want_since <= limit)
+			continue;
+		/* It cannot take even the Error: count, log, drop. */
+		ss->want_since = 0;
+		ss->state = SRV_SESSION_CLOSING;
+		s->metrics.slow_consumers++;
+		s->metrics.errors[OMOTE__V1__ERROR_CODE__SLOW_CONSUMER]++;
+		srv_warn("session %llu (%s %s): fatal SLOW_CONSUMER: "
+			 "unwritable for more than %d ms",
+			 (unsigned long long)ss->id, ss->peer, ss->path_id,
+			 s->opt.write_timeout_ms);
+		lws_set_timeout(ss->wsi, PENDING_TIMEOUT_USER_OK,
+				LWS_TO_KILL_ASYNC);
+	}
+	lws_sul_schedule(s->ctx, 0, &s->sweep, sweep, SWEEP_US);
+}
+
+void
+srv_ws_start(struct srv *s)
+{
+	lws_sul_schedule(s->ctx, 0, &s->sweep, sweep, SWEEP_US);
+}
+
+void
+srv_ws_shutdown(struct srv *s)
+{
+	s->shutting_down = true;
+	lws_sul_cancel(&s->sweep);
+	for (struct srv_session *ss = s->sessions; ss; ss = ss->next)
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__SHUTTING_DOWN,
+				  true, "the server is shutting down");
+}
+
+static void
+pace(lws_sorted_usec_list_t *sul)
+{
+	struct srv_session *ss = lws_container_of(sul, struct srv_session,
+						  pace);
+
+	lws_callback_on_writable(ss->wsi);
+}
+
+/* --- set-up -------------------------------------------------------------- */
+
+static void
+established(struct srv *s, struct srv_session *ss, struct lws *wsi)
+{
+	char uri[256];
+	int n;
+
+	memset(ss, 0, sizeof(*ss));
+	ss->srv = s;
+	ss->wsi = wsi;
+	ss->id = ++s->next_session_id;
+	ss->next = s->sessions;
+	if (s->sessions)
+		s->sessions->prev = ss;
+	s->sessions = ss;
+	s->ws_sessions++;
+	s->metrics.connections++;
+	s->metrics.connections_total++;
+	lws_get_peer_simple(wsi, ss->peer, sizeof(ss->peer));
+
+	n = lws_hdr_copy(wsi, uri, sizeof(uri), WSI_TOKEN_GET_URI);
+	if (n < 0)
+		uri[0] = '\0';
+	srv_debug("session %llu: %s connected to %s",
+		  (unsigned long long)ss->id, ss->peer, uri);
+	if (s->shutting_down) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__SHUTTING_DOWN,
+				  true, "the server is shutting down");
+		return;
+	}
+	if (s->ws_sessions > s->opt.max_connections) {
+		srv_session_error(ss,
+				  OMOTE__V1__ERROR_CODE__TOO_MANY_CONNECTIONS,
+				  true, "the server holds %d connections, its "
+				  "limit", s->opt.max_connections);
+		return;
+	}
+	if (!strcmp(uri, "/v1/admin")) {
+		ss->kind = SRV_SESSION_ADMIN;
+		return;
+	}
+	ss->kind = SRV_SESSION_AVATAR;
+	if (strncmp(uri, "/v1/avatars/", 12)) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_AVATAR_ID,
+				  true, "path '%.64s': expected "
+				  "/v1/avatars/<id> or /v1/admin", uri);
+		return;
+	}
+	if (!srv_avatar_id_valid(uri + 12, strlen(uri + 12))) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_AVATAR_ID,
+				  true, "avatar id '%.80s' is not 1..64 of "
+				  "[a-z0-9_-]", uri + 12);
+		return;
+	}
+	snprintf(ss->path_id, sizeof(ss->path_id), "%s", uri + 12);
+}
+
+static void
+closed(struct srv *s, struct srv_session *ss)
+{
+	struct srv_avatar *a = ss->avatar;
+
+	if (!ss->srv)
+		return;		/* never established */
+	if (ss->prev)
+		ss->prev->next = ss->next;
+	else
+		s->sessions = ss->next;
+	if (ss->next)
+		ss->next->prev = ss->prev;
+	s->ws_sessions--;
+	s->metrics.connections--;
+	if (a) {
+		if (a->publisher == ss) {
+			a->publisher = NULL;
+			s->metrics.publishers--;
+		} else if (ss->role == OMOTE__V1__ROLE__VIEWER) {
+			a->viewers[ss->mode]--;
+			s->metrics.viewers--;
+		}
+		srv_avatar_unref(a);
+	}
+	lws_sul_cancel(&ss->pace);
+	for (int i = 0; i < ss->ctl_n; i++)
+		srv_msg_unref(ss->ctl[i]);
+	free(ss->rx);
+	srv_debug("session %llu: closed (%llu frames sent, %llu skipped)",
+		  (unsigned long long)ss->id,
+		  (unsigned long long)ss->frames_sent,
+		  (unsigned long long)ss->frames_skipped);
+	ss->srv = NULL;
+}
+
+/* --- messages from clients ----------------------------------------------- */
+
+static void
+hello(struct srv_session *ss, const Omote__V1__Hello *h)
+{
+	struct srv *s = ss->srv;
+	struct srv_avatar *a;
+	struct srv_welcome w = { 0 };
+	bool pub = h->role == OMOTE__V1__ROLE__PUBLISHER;
+	int mode = h->mode;
+
+	if (h->version != OM_PROTO_VERSION) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_VERSION, true,
+				  "Hello.version %u: this server speaks "
+				  "version %d", h->version, OM_PROTO_VERSION);
+		return;
+	}
+	if (!pub && h->role != OMOTE__V1__ROLE__VIEWER) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_MESSAGE, true,
+				  "Hello.role %d: expected PUBLISHER (1) or "
+				  "VIEWER (2)", h->role);
+		return;
+	}
+	if (mode == OMOTE__V1__MODE__MODE_UNSPECIFIED)
+		mode = OMOTE__V1__MODE__MESH;
+	if (!pub && (mode < OMOTE__V1__MODE__FRAME ||
+		     mode > OMOTE__V1__MODE__BASIS)) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_MODE, true,
+				  "Hello.mode %d: expected FRAME (1), MESH (2) "
+				  "or BASIS (3)", h->mode);
+		return;
+	}
+	a = srv_avatar_find(s, ss->path_id);
+	if (!a) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__UNKNOWN_AVATAR,
+				  true, "no avatar enrolled under '%s'",
+				  ss->path_id);
+		return;
+	}
+	if (!srv_token_matches(h->token, a->publish_hash) &&
+	    (pub || !srv_token_matches(h->token, a->view_hash))) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_TOKEN, true,
+				  "Hello.token is not the %s token of '%s'",
+				  pub ? "publish" : "view or publish", a->id);
+		return;
+	}
+	if (a->state == SRV_AVATAR_LOADING) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__NOT_READY, true,
+				  "avatar '%s' is still being precomputed; "
+				  "retry shortly", a->id);
+		return;
+	}
+	if (a->state == SRV_AVATAR_FAILED) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__INTERNAL, true,
+				  "avatar '%s' failed to load: %s", a->id,
+				  a->fail_msg);
+		return;
+	}
+	if (!pub && a->viewers[1] + a->viewers[2] + a->viewers[3] >=
+	    s->opt.max_viewers) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__TOO_MANY_VIEWERS,
+				  true, "avatar '%s' has %d viewers, the limit",
+				  a->id, s->opt.max_viewers);
+		return;
+	}
+	ss->avatar = a;
+	srv_avatar_ref(a);
+	ss->role = h->role;
+	ss->state = SRV_SESSION_ACTIVE;
+	if (pub) {
+		if (a->publisher) {
+			srv_session_error(a->publisher,
+					  OMOTE__V1__ERROR_CODE__TAKEN_OVER,
+					  true, "another publisher with this "
+					  "avatar's token took over");
+			a->publisher = NULL;
+		} else {
+			s->metrics.publishers++;
+		}
+		a->publisher = ss;
+		ss->mode = 0;
+		ss->bucket = s->opt.max_publish_rate;
+		ss->bucket_t = lws_now_usecs();
+	} else {
+		ss->mode = mode;
+		ss->max_fps = h->max_fps;
+		ss->need_init = mode != OMOTE__V1__MODE__FRAME;
+		a->viewers[mode]++;
+		s->metrics.viewers++;
+	}
+	w.avatar = a->id;
+	w.server_id = s->server_id;
+	w.role = ss->role;
+	w.mode = ss->mode;
+	w.geo = &a->geo;
+	w.fps = (uint32_t)s->opt.fps;
+	w.last_seq = a->seq;
+	srv_session_send(ss, srv_codec_welcome(&w));
+	srv_info("session %llu (%s): %s of '%s'%s%s", (unsigned long long)ss->id,
+		 ss->peer, pub ? "publisher" : "viewer", a->id,
+		 pub ? "" : ", mode ",
+		 pub ? "" : mode == 1 ? "FRAME" : mode == 2 ? "MESH" : "BASIS");
+	if (!pub) {
+		srv_avatar_want(a, mode);
+		srv_session_kick(ss);
+	}
+}
+
+/* Token bucket: max_publish_rate per second, bursts of as many. */
+static bool
+rate_ok(struct srv_session *ss)
+{
+	double rate = ss->srv->opt.max_publish_rate;
+	lws_usec_t now = lws_now_usecs();
+
+	ss->bucket += rate * (double)(now - ss->bucket_t) / 1e6;
+	ss->bucket_t = now;
+	if (ss->bucket > rate)
+		ss->bucket = rate;
+	if (ss->bucket < 1)
+		return false;
+	ss->bucket -= 1;
+	return true;
+}
+
+static void
+emotion(struct srv_session *ss, const Omote__V1__Emotion *e)
+{
+	double w[OM_EXPR_COUNT];
+	char why[200];
+
+	if (ss->role != OMOTE__V1__ROLE__PUBLISHER) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__UNEXPECTED_MESSAGE,
+				  true, "Emotion from a viewer: only the "
+				  "publisher sends emotions");
+		return;
+	}
+	if (!rate_ok(ss)) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__RATE_LIMITED,
+				  false, "above %g emotions per second; seq "
+				  "%llu dropped", ss->srv->opt.max_publish_rate,
+				  (unsigned long long)e->seq);
+		return;
+	}
+	if (srv_codec_weights(e->weights, e->n_weights, w, why,
+			      sizeof(why)) < 0) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_WEIGHTS, false,
+				  "%s", why);
+		return;
+	}
+	if (e->transition_ms > 10000) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_WEIGHTS, false,
+				  "Emotion.transition_ms %u above 10000",
+				  e->transition_ms);
+		return;
+	}
+	if (e->seq && e->seq <= ss->last_seq)
+		return;		/* older than one already applied */
+	ss->last_seq = e->seq;
+	ss->emotions++;
+	ss->srv->metrics.emotions++;
+	srv_avatar_emotion(ss->avatar, w, e->transition_ms, e->seq,
+			   e->client_time_us);
+}
+
+static void
+stats(struct srv_session *ss)
+{
+	struct srv *s = ss->srv;
+	struct srv_avatar *a = ss->avatar;
+	struct srv_stats st = {
+		.frames_sent = ss->frames_sent,
+		.frames_skipped = ss->frames_skipped,
+		.bytes_sent = ss->bytes_sent,
+		.emotions = ss->emotions,
+		.viewers = a ? (uint32_t)(a->viewers[1] + a->viewers[2] +
+					  a->viewers[3]) : 0,
+		.p50_ms = srv_metrics_synth_quantile_ms(&s->metrics, 0.5),
+		.p99_ms = srv_metrics_synth_quantile_ms(&s->metrics, 0.99),
+	};
+
+	srv_session_send(ss, srv_codec_stats(&st));
+}
+
+static void
+message(struct srv_session *ss, const uint8_t *buf, size_t len)
+{
+	size_t limit = ss->kind == SRV_SESSION_ADMIN ?
+		ss->srv->opt.max_enroll : ss->srv->opt.max_message;
+	Omote__V1__Envelope *env;
+	char why[200];
+	int rc;
+
+	rc = om_envelope_unpack(buf, len, limit, &env, why, sizeof(why));
+	if (rc < 0) {
+		srv_session_error(ss, rc == -EMSGSIZE ?
+				  OMOTE__V1__ERROR_CODE__TOO_LARGE :
+				  OMOTE__V1__ERROR_CODE__BAD_MESSAGE, true,
+				  "%s", why);
+		return;
+	}
+	if (ss->kind == SRV_SESSION_ADMIN) {
+		srv_admin_message(ss, env);
+	} else if (env->msg_case == OMOTE__V1__ENVELOPE__MSG_STATS_REQUEST) {
+		stats(ss);
+	} else if (ss->state == SRV_SESSION_HELLO) {
+		if (env->msg_case == OMOTE__V1__ENVELOPE__MSG_HELLO)
+			hello(ss, env->hello);
+		else
+			srv_session_error(ss,
+				OMOTE__V1__ERROR_CODE__UNEXPECTED_MESSAGE,
+				true, "%s before Hello: the first message "
+				"must be Hello", om_envelope_case_name(env));
+	} else if (env->msg_case == OMOTE__V1__ENVELOPE__MSG_EMOTION) {
+		emotion(ss, env->emotion);
+	} else if (env->msg_case ==
+		   OMOTE__V1__ENVELOPE__MSG_KEY_FRAME_REQUEST &&
+		   ss->role == OMOTE__V1__ROLE__VIEWER) {
+		ss->want_key = ss->force = true;
+		srv_session_kick(ss);
+	} else {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__UNEXPECTED_MESSAGE,
+				  true, "%s is not expected from a %s after "
+				  "Welcome", om_envelope_case_name(env),
+				  ss->role == OMOTE__V1__ROLE__PUBLISHER ?
+				  "publisher" : "viewer");
+	}
+	omote__v1__envelope__free_unpacked(env, NULL);
+}
+
+static void
+receive(struct srv_session *ss, struct lws *wsi, const void *in, size_t len)
+{
+	size_t limit = ss->kind == SRV_SESSION_ADMIN ?
+		ss->srv->opt.max_enroll : ss->srv->opt.max_message;
+
+	ss->srv->metrics.bytes_received += len;
+	if (ss->state == SRV_SESSION_CLOSING)
+		return;
+	if (lws_is_first_fragment(wsi)) {
+		ss->rx_len = 0;
+		ss->rx_skip = false;
+		ss->rx_text = !lws_frame_is_binary(wsi);
+	}
+	if (ss->rx_text) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_MESSAGE, true,
+				  "text message: omote.v1 messages are binary "
+				  "protobuf Envelopes");
+		ss->close_status = LWS_CLOSE_STATUS_UNACCEPTABLE_OPCODE;
+		return;
+	}
+	if (ss->rx_len + len > limit) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__TOO_LARGE, true,
+				  "message of more than %zu bytes exceeds the "
+				  "limit of %zu", ss->rx_len + len, limit);
+		free(ss->rx);
+		ss->rx = NULL;
+		ss->rx_cap = ss->rx_len = 0;
+		return;
+	}
+	if (ss->rx_len + len > ss->rx_cap) {
+		size_t cap = ss->rx_cap ? ss->rx_cap : 4096;
+		uint8_t *b;
+
+		while (cap < ss->rx_len + len)
+			cap *= 2;
+		if (cap > limit)
+			cap = limit;
+		b = realloc(ss->rx, cap);
+		if (!b) {
+			srv_session_error(ss, OMOTE__V1__ERROR_CODE__INTERNAL,
+					  true, "out of memory");
+			return;
+		}
+		ss->rx = b;
+		ss->rx_cap = cap;
+	}
+	memcpy(ss->rx + ss->rx_len, in, len);
+	ss->rx_len += len;
+	if (!lws_is_final_fragment(wsi))
+		return;
+	message(ss, ss->rx, ss->rx_len);
+	ss->rx_len = 0;
+	/* Keep a small buffer; give back what an enrolment needed. */
+	if (ss->rx_cap > 65536) {
+		free(ss->rx);
+		ss->rx = NULL;
+		ss->rx_cap = 0;
+	}
+}
+
+/* --- writing -------------------------------------------------------------- */
+
+static int
+write_msg(struct srv_session *ss, struct srv_msg *m)
+{
+	int n = lws_write(ss->wsi, srv_msg_payload(m), m->len,
+			  LWS_WRITE_BINARY);
+
+	if (n < (int)m->len)
+		return -1;
+	ss->bytes_sent += m->len;
+	ss->srv->metrics.bytes_sent += m->len;
+	return 0;
+}
+
+/* Writes the newest output, if this viewer lacks it. 1: wrote, 0: nothing. */
+static int
+viewer_write(struct srv_session *ss)
+{
+	struct srv_avatar *a = ss->avatar;
+	struct srv_output *o;
+	struct srv_msg *m;
+	lws_usec_t now;
+
+	if (ss->need_init) {
+		m = ss->mode == OMOTE__V1__MODE__MESH ? a->mesh_init :
+			a->basis_init;
+		ss->need_init = false;
+		return write_msg(ss, m) < 0 ? -1 : 1;
+	}
+	o = srv_avatar_latest(a, ss->mode);
+	if (!o || (o->frame_no == ss->have && !ss->force))
+		return 0;
+	now = lws_now_usecs();
+	if (ss->max_fps) {
+		if (now < ss->next_send) {
+			lws_sul_schedule(ss->srv->ctx, 0, &ss->pace, pace,
+					 ss->next_send - now);
+			return 0;
+		}
+		ss->next_send = now + LWS_US_PER_SEC / ss->max_fps;
+	}
+	m = srv_avatar_message(a, o, ss->mode, ss->have,
+			       ss->want_key || !ss->have);
+	if (!m)
+		return -1;
+	if (write_msg(ss, m) < 0)
+		return -1;
+	if (ss->have && o->frame_no > ss->have + 1) {
+		ss->frames_skipped += o->frame_no - ss->have - 1;
+		ss->srv->metrics.frames_skipped += o->frame_no - ss->have - 1;
+	}
+	ss->have = o->frame_no;
+	ss->want_key = ss->force = false;
+	ss->frames_sent++;
+	ss->srv->metrics.frames_sent++;
+	return 1;
+}
+
+static int
+writeable(struct srv_session *ss)
+{
+	int rc;
+
+	ss->want_since = 0;
+	if (ss->ctl_n) {
+		struct srv_msg *m = ss->ctl[0];
+
+		memmove(&ss->ctl[0], &ss->ctl[1],
+			(size_t)--ss->ctl_n * sizeof(ss->ctl[0]));
+		rc = write_msg(ss, m);
+		srv_msg_unref(m);
+		if (rc < 0)
+			return -1;
+		if (ss->ctl_n || ss->state == SRV_SESSION_ACTIVE)
+			lws_callback_on_writable(ss->wsi);
+		else if (ss->close_status)
+			lws_callback_on_writable(ss->wsi);
+		return 0;
+	}
+	if (ss->close_status) {
+		lws_close_reason(ss->wsi, ss->close_status,
+				 (unsigned char *)ss->close_reason,
+				 strlen(ss->close_reason));
+		return -1;
+	}
+	if (ss->state != SRV_SESSION_ACTIVE || !ss->avatar ||
+	    ss->role != OMOTE__V1__ROLE__VIEWER)
+		return 0;
+	rc = viewer_write(ss);
+	if (rc < 0)
+		return -1;
+	if (rc > 0)
+		lws_callback_on_writable(ss->wsi);	/* maybe more */
+	return 0;
+}
+
+int
+srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
+		void *user, void *in, size_t len)
+{
+	struct srv_session *ss = user;
+	struct srv *s;
+
+	switch (reason) {
+	case LWS_CALLBACK_ESTABLISHED:
+		established(srv_of(wsi), ss, wsi);
+		return 0;
+	case LWS_CALLBACK_RECEIVE:
+		if (!ss || !ss->srv)
+			return -1;
+		receive(ss, wsi, in, len);
+		return 0;
+	case LWS_CALLBACK_SERVER_WRITEABLE:
+		if (!ss || !ss->srv)
+			return -1;
+		return writeable(ss);
+	case LWS_CALLBACK_CLOSED:
+		if (ss)
+			closed(srv_of(wsi), ss);
+		return 0;
+	case LWS_CALLBACK_EVENT_WAIT_CANCELLED:
+		s = lws_context_user(lws_get_context(wsi));
+		if (s && s->pool)
+			srv_pool_collect(s->pool);
+		return 0;
+	default:
+		return srv_http_callback(wsi, reason, user, in, len);
+	}
+}

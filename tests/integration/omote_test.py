@@ -1,0 +1,342 @@
+"""Helpers for the omote-server integration tests (TAP output).
+
+Starts the real server on 127.0.0.1 with port 0 and reads the port it prints,
+writes fixture scans (a small synthetic head as an uncompressed OpenEXR file,
+written here independently of core's encoder), and speaks omote.v1 through
+python3-websockets with the classes protoc generated from proto/omote.proto:
+an independent client of the wire contract.
+"""
+import asyncio
+import math
+import os
+import re
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import traceback
+
+import numpy as np
+import websockets
+
+import omote_pb2 as pb
+
+SERVER = os.environ.get("OMOTE_SERVER", "omote-server")
+ADMIN_TOKEN = "integration-admin-token-0123456789"
+
+# ---------------------------------------------------------------- TAP --------
+
+_count = 0
+_failed = 0
+
+
+def ok(cond, name, detail=""):
+    global _count, _failed
+    _count += 1
+    if not cond:
+        _failed += 1
+    print(("ok" if cond else "not ok") + f" {_count} - {name}")
+    if not cond and detail:
+        for line in str(detail).splitlines():
+            print("# " + line)
+    sys.stdout.flush()
+    return cond
+
+
+def diag(msg):
+    for line in str(msg).splitlines():
+        print("# " + line)
+    sys.stdout.flush()
+
+
+def run(tests):
+    """Runs async test functions in order; an exception fails that test."""
+    for t in tests:
+        try:
+            asyncio.run(asyncio.wait_for(t(), 120))
+        except Exception:
+            ok(False, t.__name__ + " raised", traceback.format_exc())
+    print(f"1..{_count}")
+    sys.exit(1 if _failed else 0)
+
+
+# ---------------------------------------------------------------- server -----
+
+class Server:
+    """One omote-server process; stop() checks it exits cleanly."""
+
+    def __init__(self, store=None, args=(), env=None, tmp=None):
+        self.tmp = tmp or tempfile.mkdtemp(prefix="omote-it-")
+        self.store = store or os.path.join(self.tmp, "store")
+        self.log_path = os.path.join(self.tmp, f"server-{time.time_ns()}.log")
+        e = dict(os.environ)
+        e["OMOTE_ADMIN_TOKEN"] = ADMIN_TOKEN
+        e.update(env or {})
+        self.log = open(self.log_path, "w")
+        self.proc = subprocess.Popen(
+            [SERVER, "--port", "0", "--store", self.store, "--no-demo",
+             "--web-root", os.path.join(self.tmp, "web"), *args],
+            stdout=subprocess.PIPE, stderr=self.log, env=e, text=True)
+        self.lines = []
+        self.port = None
+        deadline = time.time() + 20
+        while time.time() < deadline:
+            line = self.proc.stdout.readline()
+            if not line:
+                break
+            self.lines.append(line.rstrip("\n"))
+            m = re.search(r"listening on http://127\.0\.0\.1:(\d+)/", line)
+            if m:
+                self.port = int(m.group(1))
+                break
+        if self.port is None:
+            self.proc.kill()
+            raise RuntimeError("server did not start:\n" + self.log_text())
+        # Keep draining stdout so the server never blocks on it.
+        threading.Thread(target=self._drain, daemon=True).start()
+
+    def _drain(self):
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    def log_text(self):
+        if not self.log.closed:
+            self.log.flush()
+        with open(self.log_path) as f:
+            return f.read()
+
+    def url(self, path):
+        return f"ws://127.0.0.1:{self.port}{path}"
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def kill9(self):
+        self.proc.kill()
+        self.proc.wait()
+        self.log.close()
+
+    def stop(self):
+        """SIGTERM; returns the exit status (0 = clean, leak-free under ASan)."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(30)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+                self.log.close()
+                return -9
+        self.log.close()
+        return self.proc.returncode
+
+    def fds(self):
+        return len(os.listdir(f"/proc/{self.proc.pid}/fd"))
+
+    def rss_kb(self):
+        with open(f"/proc/{self.proc.pid}/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1])
+        return 0
+
+    def http(self, path):
+        """GET path; returns (status, body)."""
+        import http.client
+        c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=10)
+        c.request("GET", path)
+        r = c.getresponse()
+        body = r.read().decode("utf-8", "replace")
+        c.close()
+        return r.status, body
+
+    def metric(self, name):
+        """Value of one sample line of /metrics ('name' or 'name{...}')."""
+        _, body = self.http("/metrics")
+        for line in body.splitlines():
+            if line.startswith(name + " "):
+                return float(line.split()[-1])
+        return None
+
+
+# ---------------------------------------------------------------- wire -------
+
+def envelope(**kw):
+    env = pb.Envelope()
+    for k, v in kw.items():
+        getattr(env, k).CopyFrom(v)
+    return env.SerializeToString()
+
+
+async def connect(server, path):
+    return await websockets.connect(
+        server.url(path), subprotocols=["omote.v1"], max_size=None,
+        compression=None, ping_interval=None, open_timeout=10,
+        close_timeout=5)
+
+
+async def recv(ws, timeout=10):
+    data = await asyncio.wait_for(ws.recv(), timeout)
+    env = pb.Envelope()
+    env.ParseFromString(data)
+    return env
+
+
+async def expect_error(ws, code, close=None, contains=None, timeout=10):
+    """Reads until an Error; checks its code, message and the close status.
+    Returns (ok, description)."""
+    try:
+        env = await recv(ws, timeout)
+        while env.WhichOneof("msg") != "error":
+            env = await recv(ws, timeout)
+    except websockets.ConnectionClosed as e:
+        return False, f"closed ({e.code}) before an Error"
+    err = env.error
+    what = (f"Error {pb.ErrorCode.Name(err.code)} fatal={err.fatal} "
+            f"'{err.message}'")
+    if err.code != code:
+        return False, what + f", expected {pb.ErrorCode.Name(code)}"
+    if contains and contains not in err.message:
+        return False, what + f", expected to contain '{contains}'"
+    if close is not None:
+        try:
+            await asyncio.wait_for(ws.wait_closed(), timeout)
+        except asyncio.TimeoutError:
+            return False, what + ", not closed"
+        if ws.close_code != close:
+            return False, what + f", closed with {ws.close_code}, " \
+                f"expected {close}"
+    return True, what
+
+
+async def hello(server, avatar, token, role=pb.VIEWER, mode=pb.MESH,
+                max_fps=0):
+    ws = await connect(server, f"/v1/avatars/{avatar}")
+    await ws.send(envelope(hello=pb.Hello(version=1, role=role, token=token,
+                                          mode=mode, max_fps=max_fps,
+                                          client="omote_test.py")))
+    return ws
+
+
+async def enroll(server, avatar, scan, landmarks, domain="", model="",
+                 token=ADMIN_TOKEN):
+    """Enrols; returns the reply Envelope (enrolled or error)."""
+    ws = await connect(server, "/v1/admin")
+    try:
+        await ws.send(envelope(enroll=pb.Enroll(
+            admin_token=token, avatar=avatar, scan=scan,
+            landmarks=landmarks, domain=domain, model=model)))
+        env = await recv(ws, 60)
+        while env.WhichOneof("msg") == "progress":
+            env = await recv(ws, 60)
+        return env
+    finally:
+        await ws.close()
+
+
+# ---------------------------------------------------------------- fixture ----
+
+def exr_bytes(z, rgb, pitch, top_y):
+    """An uncompressed scanline OpenEXR file: Z float, R G B half, plus the
+    omote attributes. z is rows x cols, rgb rows x cols x 3 (linear)."""
+    rows, cols = z.shape
+
+    def attr(name, typ, data):
+        return name.encode() + b"\0" + typ.encode() + b"\0" + \
+            struct.pack("<i", len(data)) + data
+
+    chans = b""
+    for name, ptype in (("B", 1), ("G", 1), ("R", 1), ("Z", 2)):
+        chans += name.encode() + b"\0" + struct.pack("<iB3xii", ptype, 0, 1, 1)
+    chans += b"\0"
+    box = struct.pack("<iiii", 0, 0, cols - 1, rows - 1)
+    hdr = struct.pack("<ii", 20000630, 2)
+    hdr += attr("channels", "chlist", chans)
+    hdr += attr("compression", "compression", b"\0")
+    hdr += attr("dataWindow", "box2i", box)
+    hdr += attr("displayWindow", "box2i", box)
+    hdr += attr("lineOrder", "lineOrder", b"\0")
+    hdr += attr("omoteRowPitch", "float", struct.pack("<f", pitch))
+    hdr += attr("omoteTopY", "float", struct.pack("<f", top_y))
+    hdr += attr("pixelAspectRatio", "float", struct.pack("<f", 1.0))
+    hdr += attr("screenWindowCenter", "v2f", struct.pack("<ff", 0, 0))
+    hdr += attr("screenWindowWidth", "float", struct.pack("<f", 1.0))
+    hdr += b"\0"
+    line_size = cols * (2 * 3 + 4)
+    table_end = len(hdr) + 8 * rows
+    offsets = [table_end + r * (8 + line_size) for r in range(rows)]
+    out = [hdr, struct.pack(f"<{rows}Q", *offsets)]
+    for r in range(rows):
+        out.append(struct.pack("<ii", r, line_size))
+        for c in (2, 1, 0):     # B, G, R
+            out.append(rgb[r, :, c].astype("<f2").tobytes())
+        out.append(z[r].astype("<f4").tobytes())
+    return b"".join(out)
+
+
+def make_head(cols=128, rows=112, seed=0):
+    """A synthetic head on a cylinder grid: an egg-shaped profile with a
+    nose, brows and a chin, coloured by height and angle. Returns
+    (exr bytes, landmark TSV text). Row pitch 2 mm: 224 mm of head."""
+    pitch = 2.0
+    top_y = 110.0
+    c = np.arange(cols)
+    r = np.arange(rows)
+    theta = (c - cols / 2) * 2 * math.pi / cols
+    y = top_y - r * pitch
+    T, Y = np.meshgrid(theta, y)
+    base = 80 + 15 * np.cos(T) - 0.002 * Y * Y
+    nose = 18 * np.exp(-((T / 0.12) ** 2) - (((Y + 5) / 18) ** 2))
+    brow = 4 * np.exp(-(((np.abs(T) - 0.35) / 0.2) ** 2) -
+                      (((Y - 30) / 5) ** 2))
+    chin = 5 * np.exp(-((T / 0.5) ** 2) - (((Y + 75) / 10) ** 2))
+    z = (base + nose + brow + chin).astype(np.float32)
+    rng = np.random.default_rng(seed)
+    z += rng.normal(0, 0.05, z.shape).astype(np.float32)
+    rgb = np.stack([0.55 + 0.2 * np.cos(T), 0.4 + 0.001 * Y,
+                    0.35 + 0.1 * np.sin(3 * T)], axis=-1).clip(0, 1)
+
+    def col(th):
+        return th * cols / (2 * math.pi) + cols / 2
+
+    def row(yy):
+        return (top_y - yy) / pitch
+
+    pts = {
+        "N": (col(0), row(-20)),
+        "M_r": (col(-0.16), row(18)),
+        "M_l": (col(0.16), row(18)),
+        "E_r": (col(-1.45), row(10)),
+        "E_l": (col(1.45), row(10)),
+        "mouth_corner_r": (col(-0.32), row(-45)),
+        "mouth_corner_l": (col(0.32), row(-45)),
+        "slit_upper_20": (col(-0.19), row(-44)),
+        "slit_upper_40": (col(-0.06), row(-43.5)),
+        "slit_upper_60": (col(0.06), row(-43.5)),
+        "slit_upper_80": (col(0.19), row(-44)),
+    }
+    index = {"mouth_corner_r": 43, "mouth_corner_l": 44, "slit_upper_20": 45,
+             "slit_upper_40": 47, "slit_upper_60": 49, "slit_upper_80": 51,
+             "N": 55, "M_r": 56, "M_l": 57, "E_r": 58, "E_l": 59}
+    lines = ["# synthetic head for omote integration tests",
+             "index\tname\tcol\trow"]
+    for name, i in sorted(index.items(), key=lambda kv: kv[1]):
+        cc, rr = pts[name]
+        lines.append(f"{i}\t{name}\t{cc:.3f}\t{rr:.3f}")
+    return exr_bytes(z, rgb, pitch, top_y), "\n".join(lines) + "\n"
+
+
+def web_root(tmp):
+    d = os.path.join(tmp, "web")
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, "index.html"), "w") as f:
+        f.write("<!doctype html><title>omote</title>\n")
+    return d
+
+
+def cleanup(tmp):
+    shutil.rmtree(tmp, ignore_errors=True)
