@@ -42,10 +42,19 @@ if server_python.found() and server_protoc.found()
 		meson.current_source_dir() / 'integration')
 	server_env.set('OMOTE_SERVER', server_exe.full_path())
 	server_env.set('OMOTE_SOURCE_ROOT', meson.project_source_root())
-	foreach t : ['protocol']
+	server_deps = [omote_pb2, server_exe]
+	# The fixture helper needs the warp's synthetic head (tests/unit).
+	if import('fs').exists('unit/head_fixture.h')
+		fixture_exe = executable('omote_fixture',
+			'integration/omote_fixture.c',
+			dependencies: [core_dep, test_dep])
+		server_env.set('OMOTE_FIXTURE', fixture_exe.full_path())
+		server_deps += fixture_exe
+	endif
+	foreach t : ['protocol', 'stream', 'store', 'cycles']
 		test('server-' + t, server_python,
 			args: [files('integration/test_' + t + '.py')],
-			depends: [omote_pb2, server_exe], env: server_env,
+			depends: server_deps, env: server_env,
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 180)
 	endforeach

@@ -56,10 +56,12 @@ def diag(msg):
 def run(tests):
     """Runs async test functions in order; an exception fails that test."""
     for t in tests:
+        t0 = time.time()
         try:
             asyncio.run(asyncio.wait_for(t(), 120))
         except Exception:
             ok(False, t.__name__ + " raised", traceback.format_exc())
+        diag(f"{t.__name__}: {time.time() - t0:.2f} s")
     print(f"1..{_count}")
     sys.exit(1 if _failed else 0)
 
@@ -328,6 +330,57 @@ def make_head(cols=128, rows=112, seed=0):
         cc, rr = pts[name]
         lines.append(f"{i}\t{name}\t{cc:.3f}\t{rr:.3f}")
     return exr_bytes(z, rgb, pitch, top_y), "\n".join(lines) + "\n"
+
+
+FIXTURE = os.environ.get("OMOTE_FIXTURE")
+
+
+def head_fixture(tmp, cols=128, rows=112):
+    """The synthetic head of tests/unit/head_fixture.h, written by the
+    omote_fixture helper: dict with scan (EXR bytes), landmarks and model
+    (TSV text) and dir. None when the helper is not built."""
+    if not FIXTURE:
+        return None
+    d = os.path.join(tmp, f"head-{cols}x{rows}")
+    os.makedirs(d, exist_ok=True)
+    subprocess.run([FIXTURE, "head", d, str(cols), str(rows)], check=True)
+    with open(os.path.join(d, "scan.exr"), "rb") as f:
+        scan = f.read()
+    with open(os.path.join(d, "landmarks.tsv")) as f:
+        lm = f.read()
+    with open(os.path.join(d, "model.tsv")) as f:
+        model = f.read()
+    return {"scan": scan, "landmarks": lm, "model": model, "dir": d,
+            "cols": cols, "rows": rows}
+
+
+def reference(fx, weights, domain="image"):
+    """core's own synthesis of `weights` (omote_fixture synth): dict of
+    numpy arrays range (rows x cols, mm), rgb (rows x cols x 3, linear) and
+    mesh (V x 3 displacement, mm)."""
+    out = os.path.join(fx["dir"], "ref")
+    subprocess.run([FIXTURE, "synth", fx["dir"], domain,
+                    *[repr(float(w)) for w in weights], out], check=True)
+    rows, cols = fx["rows"], fx["cols"]
+    return {
+        "range": np.fromfile(out + ".range", "<f4").reshape(rows, cols),
+        "rgb": np.fromfile(out + ".rgb", "<f4").reshape(rows, cols, 3),
+        "mesh": np.fromfile(out + ".mesh", "<f4").reshape(-1, 3),
+    }
+
+
+def srgb8(linear):
+    """Linear [0, 1] -> sRGB 8-bit, the standard curve."""
+    l = np.clip(linear, 0, 1)
+    s = np.where(l <= 0.0031308, 12.92 * l, 1.055 * l ** (1 / 2.4) - 0.055)
+    return np.round(s * 255).astype(np.int32)
+
+
+def skip(name, why):
+    global _count
+    _count += 1
+    print(f"ok {_count} - {name} # SKIP {why}")
+    sys.stdout.flush()
 
 
 def web_root(tmp):

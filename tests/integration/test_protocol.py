@@ -8,8 +8,8 @@ import struct
 import websockets
 
 from omote_test import (ADMIN_TOKEN, Server, cleanup, connect, diag, enroll,
-                        envelope, expect_error, hello, make_head, ok, pb,
-                        recv, run, web_root)
+                        envelope, expect_error, head_fixture, hello,
+                        make_head, ok, pb, recv, run, skip, web_root)
 import tempfile
 
 tmp = tempfile.mkdtemp(prefix="omote-it-")
@@ -143,8 +143,12 @@ async def test_admin_refusals():
 
 
 async def test_enroll_and_welcome():
-    scan, lm = make_head()
-    r = await enroll(srv, "fixture", scan, lm)
+    fx = head_fixture(tmp)
+    if not fx:
+        skip("fixture enrols", "omote_fixture not built (needs core warp)")
+        return
+    r = await enroll(srv, "fixture", fx["scan"], fx["landmarks"],
+                     model=fx["model"])
     if not ok(r.WhichOneof("msg") == "enrolled", "fixture enrols", str(r)):
         return
     e = r.enrolled
@@ -155,7 +159,7 @@ async def test_enroll_and_welcome():
     ws = await hello(srv, "fixture", fix["view"], mode=pb.FRAME)
     w = await recv(ws)
     ok(w.WhichOneof("msg") == "welcome" and w.welcome.cols == 128 and
-       w.welcome.rows == 112 and abs(w.welcome.pitch_mm - 2) < 1e-6 and
+       w.welcome.rows == 112 and abs(w.welcome.pitch_mm - 337.5 / 112) < 1e-4 and
        abs(w.welcome.range_unit_mm - 0.05) < 1e-7 and w.welcome.fps == 30
        and w.welcome.mode == pb.FRAME and w.welcome.avatar == "fixture",
        "Welcome describes the grid and units", str(w))

@@ -1,0 +1,335 @@
+"""omote-server streaming: each output mode reproduces core's synthesis
+within the stated quantisation, transitions ease, frames fan out to 50
+viewers with a slow one converging to the last frame, and a viewer that
+stops reading is disconnected as a slow consumer."""
+import asyncio
+import socket
+import tempfile
+
+import numpy as np
+import websockets
+
+from omote_test import (Server, cleanup, diag, enroll, envelope, head_fixture,
+                        hello, ok, pb, recv, reference, run, skip, srgb8)
+
+tmp = tempfile.mkdtemp(prefix="omote-it-")
+srv = Server(tmp=tmp, args=["--write-timeout", "1500"])
+fx = head_fixture(tmp)
+tok = {}
+W = [0.0, 0.0, 0.0, 1.0, 0.0, 0.5]     # happiness + half surprise
+
+
+class FrameView:
+    """Rebuilds a FRAME viewer's image from key frames and rectangles."""
+
+    def __init__(self, cols, rows):
+        self.range = np.zeros((rows, cols), np.uint16)
+        self.rgb = np.zeros((rows, cols, 3), np.uint8)
+        self.keyed = False
+
+    def apply(self, f):
+        if f.key:
+            self.keyed = True
+        if f.width and f.height:
+            r = np.frombuffer(f.range, "<u2").reshape(f.height, f.width)
+            c = np.frombuffer(f.rgb, np.uint8).reshape(f.height, f.width, 3)
+            self.range[f.y:f.y + f.height, f.x:f.x + f.width] = r
+            self.rgb[f.y:f.y + f.height, f.x:f.x + f.width] = c
+
+
+class MeshView:
+    """Rebuilds a MESH viewer's quantised displacements from deltas."""
+
+    def __init__(self, n):
+        self.q = np.zeros((n, 3), np.int32)
+        self.frame_no = 0
+
+    def apply(self, d):
+        if d.key:
+            self.q[:] = 0
+        elif d.base_frame_no != self.frame_no:
+            raise AssertionError(f"delta against {d.base_frame_no}, "
+                                 f"viewer has {self.frame_no}")
+        idx = np.frombuffer(d.vertices, "<u4")
+        val = np.frombuffer(d.values, "<i2").reshape(-1, 3)
+        self.q[idx] = val
+        self.frame_no = d.frame_no
+
+
+async def until_seq(ws, seq, handle, timeout=20):
+    """Reads outputs, applying each, until one shows Emotion `seq`."""
+    while True:
+        env = await recv(ws, timeout)
+        kind = env.WhichOneof("msg")
+        if kind in ("frame", "mesh_delta", "basis_weights"):
+            m = getattr(env, kind)
+            handle(m)
+            if m.seq == seq:
+                return m
+        elif kind == "error":
+            raise AssertionError(str(env.error))
+
+
+async def test_enroll():
+    if not fx:
+        skip("fixture enrols", "omote_fixture not built")
+        return
+    for name, domain in (("img", "image"), ("cart", "cartesian")):
+        r = await enroll(srv, name, fx["scan"], fx["landmarks"],
+                         domain=domain, model=fx["model"])
+        ok(r.WhichOneof("msg") == "enrolled", f"{domain} avatar enrols",
+           str(r))
+        tok[name] = (r.enrolled.publish_token, r.enrolled.view_token)
+
+
+async def publish(avatar, weights, seq, transition_ms=0):
+    p = await hello(srv, avatar, tok[avatar][0], role=pb.PUBLISHER)
+    w = await recv(p)
+    assert w.WhichOneof("msg") == "welcome", w
+    await p.send(envelope(emotion=pb.Emotion(
+        seq=seq, client_time_us=seq * 1000, weights=weights,
+        transition_ms=transition_ms)))
+    return p
+
+
+async def test_frame_matches_core():
+    if "img" not in tok:
+        return
+    v = await hello(srv, "img", tok["img"][1], mode=pb.FRAME)
+    w = (await recv(v)).welcome
+    view = FrameView(w.cols, w.rows)
+    p = await publish("img", W, 7)
+    last = await until_seq(v, 7, view.apply)
+    ref = reference(fx, W)
+    valid = np.isfinite(ref["range"]) & (ref["range"] > 0)
+    got = view.range.astype(np.float64) * w.range_unit_mm
+    err = np.abs(got - ref["range"])[valid]
+    ok(view.keyed and list(last.weights) == W and
+       last.client_time_us == 7000,
+       "FRAME output carries the seq, time and weights it shows")
+    ok(np.all(view.range[~valid] == 0), "no-data pixels are 0 on the wire")
+    ok(err.max() <= w.range_unit_mm / 2 + 1e-3,
+       "FRAME range equals core's synthesis within range_unit_mm / 2",
+       f"max error {err.max():.4f} mm")
+    drgb = np.abs(view.rgb.astype(np.int32) - srgb8(ref["rgb"]))
+    ok(drgb.max() <= 1, "FRAME colour equals core's (sRGB8) within 1",
+       f"max {drgb.max()}")
+    diag(f"FRAME: max range error {err.max():.4f} mm over {valid.sum()} px")
+    # A key frame on request, equal to what the deltas built.
+    await v.send(envelope(key_frame_request=pb.KeyFrameRequest()))
+    env = await recv(v)
+    while env.WhichOneof("msg") != "frame":
+        env = await recv(v)
+    k = env.frame
+    kr = np.frombuffer(k.range, "<u2").reshape(k.height, k.width)
+    ok(k.key and k.width == w.cols and np.array_equal(kr, view.range),
+       "KeyFrameRequest gets a key frame equal to the rebuilt image")
+    await p.close()
+    await v.close()
+
+
+async def test_mesh_matches_core():
+    if "img" not in tok:
+        return
+    v = await hello(srv, "img", tok["img"][1], mode=pb.MESH)
+    w = (await recv(v)).welcome
+    init = (await recv(v)).mesh_init
+    view = MeshView(init.vertex_count)
+    W2 = [0.3, 0, 0.2, 0.8, 0, 0]
+    p = await publish("img", W2, 9)
+    await until_seq(v, 9, view.apply)
+    ref = reference(fx, W2)
+    ok(init.vertex_count == w.vertex_count == len(ref["mesh"]) and
+       len(init.positions) == 12 * init.vertex_count and
+       len(init.indices) % 12 == 0 and
+       len(init.texture) == 3 * init.texture_width * init.texture_height,
+       "MeshInit holds the neutral mesh, UVs, triangles and texture")
+    err = np.abs(view.q * w.mesh_unit_mm - ref["mesh"])
+    ok(err.max() <= w.mesh_unit_mm / 2 + 1e-4,
+       "MESH reconstructed from deltas equals core's displacement within "
+       "mesh_unit_mm / 2", f"max error {err.max():.5f} mm")
+    diag(f"MESH: {init.vertex_count} vertices, max error "
+         f"{err.max():.5f} mm, {len(init.positions) >> 10} KiB of positions")
+    await p.close()
+    await v.close()
+
+
+async def basis_check(avatar, domain, exact):
+    v = await hello(srv, avatar, tok[avatar][1], mode=pb.BASIS)
+    w = (await recv(v)).welcome
+    init = (await recv(v)).mesh_init
+    n = init.vertex_count
+    basis = [np.frombuffer(b, "<f4").reshape(n, 3) for b in init.basis]
+    one = reference(fx, [0, 0, 0, 1, 0, 0], domain)["mesh"]
+    ok(len(basis) == 6 and np.abs(basis[3] - one).max() < 1e-4,
+       f"{domain}: basis field of happiness equals core at weight 1")
+    p = await publish(avatar, W, 11)
+    m = await until_seq(v, 11, lambda m: None)
+    blend = sum(wk * b for wk, b in zip(m.weights, basis))
+    err = np.abs(blend - reference(fx, W, domain)["mesh"]).max()
+    ok(w.basis_exact == exact, f"{domain}: Welcome.basis_exact = {exact}")
+    if exact:
+        ok(err < 1e-3, "cartesian: blended basis equals core's synthesis",
+           f"max error {err:.6f} mm")
+    diag(f"BASIS {domain}: blend vs synthesis max error {err:.4f} mm")
+    await p.close()
+    await v.close()
+
+
+async def test_basis():
+    if "img" not in tok:
+        return
+    await basis_check("cart", "cartesian", True)
+    await basis_check("img", "image", False)
+
+
+async def test_transition():
+    if "img" not in tok:
+        return
+    v = await hello(srv, "img", tok["img"][1], mode=pb.BASIS)
+    await recv(v)
+    await recv(v)
+    p = await publish("img", [0] * 6, 20)
+    await until_seq(v, 20, lambda m: None)
+    await p.send(envelope(emotion=pb.Emotion(
+        seq=21, weights=[0, 0, 0, 1.5, 0, 0], transition_ms=400)))
+    seen = []
+
+    def keep(m):
+        if m.seq == 21:
+            seen.append(m.weights[3])
+    while not seen or seen[-1] < 1.5:
+        await until_seq(v, 21, keep)
+    mid = [h for h in seen if 0 < h < 1.5]
+    ok(len(mid) >= 3 and all(a <= b for a, b in zip(seen, seen[1:])),
+       "transition_ms eases through intermediate weights at the avatar fps",
+       str(seen))
+    await p.close()
+    await v.close()
+
+
+def small_socket(port):
+    """A connected socket with a tiny receive buffer: a slow reader."""
+    s = socket.socket()
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    s.connect(("127.0.0.1", port))
+    s.setblocking(False)
+    return s
+
+
+async def slow_hello(avatar, token, mode):
+    ws = await websockets.connect(
+        srv.url(f"/v1/avatars/{avatar}"), sock=small_socket(srv.port),
+        subprotocols=["omote.v1"], max_size=None, compression=None,
+        ping_interval=None, max_queue=1, read_limit=4096, write_limit=4096)
+    await ws.send(envelope(hello=pb.Hello(version=1, role=pb.VIEWER,
+                                          token=token, mode=mode)))
+    return ws
+
+
+async def test_fan_out():
+    if "img" not in tok:
+        return
+    computed0 = srv.metric("omote_frames_computed_total")
+    viewers = []
+    for i in range(50):
+        viewers.append(await hello(srv, "img", tok["img"][1],
+                                   mode=(pb.MESH, pb.FRAME, pb.BASIS)[i % 3]))
+    slow = await slow_hello("img", tok["img"][1], pb.FRAME)
+    p = await publish("img", [0] * 6, 100)
+    last = 160
+
+    async def fast(ws):
+        got = []
+        while True:
+            env = await recv(ws, 30)
+            kind = env.WhichOneof("msg")
+            if kind in ("frame", "mesh_delta", "basis_weights"):
+                m = getattr(env, kind)
+                got.append(m.seq)
+                if m.seq == last:
+                    return got
+
+    async def slowly(ws):
+        got = []
+        t0 = asyncio.get_running_loop().time()
+        while True:
+            # Slow while the publisher runs, then catching up.
+            if asyncio.get_running_loop().time() - t0 < 2.5:
+                await asyncio.sleep(0.25)
+            env = await recv(ws, 30)
+            kind = env.WhichOneof("msg")
+            if kind == "frame":
+                got.append(env.frame.seq)
+                if env.frame.seq == last:
+                    break
+        await ws.send(envelope(stats_request=pb.StatsRequest()))
+        while True:
+            env = await recv(ws, 30)
+            if env.WhichOneof("msg") == "stats":
+                return got, env.stats
+
+    async def publisher():
+        for s in range(101, last + 1):
+            h = (s % 20) / 10.0
+            await p.send(envelope(emotion=pb.Emotion(
+                seq=s, weights=[0, 0, 0, h, 0, 2 - h])))
+            await asyncio.sleep(1 / 40)
+
+    results = await asyncio.gather(publisher(), slowly(slow),
+                                   *[fast(v) for v in viewers])
+    slow_got, stats = results[1]
+    fast_got = results[2:]
+    ok(all(g[-1] == last for g in fast_got),
+       "all 50 viewers end on the last frame")
+    ok(slow_got[-1] == last and stats.frames_skipped > 0,
+       "the slow viewer skips stale frames and ends on the last one",
+       f"slow got {len(slow_got)} outputs, skipped {stats.frames_skipped}")
+    median_fast = sorted(len(g) for g in fast_got)[25]
+    ok(median_fast > len(slow_got),
+       "the slow viewer does not hold the others back",
+       f"fast median {median_fast} outputs, slow {len(slow_got)}")
+    computed = srv.metric("omote_frames_computed_total") - computed0
+    ok(computed <= (last - 100) + 5,
+       "each frame is computed once per avatar, not per viewer",
+       f"{computed} frames computed for {last - 100} emotions, 51 viewers")
+    diag(f"fan-out: {computed:.0f} frames computed, slow viewer got "
+         f"{len(slow_got)} (skipped {stats.frames_skipped}), fast median "
+         f"{median_fast}")
+    for v in viewers + [slow, p]:
+        await v.close()
+
+
+async def test_slow_consumer_closed():
+    if "img" not in tok:
+        return
+    before = srv.metric("omote_slow_consumers_total")
+    stuck = await slow_hello("img", tok["img"][1], pb.FRAME)
+    p = await publish("img", [0] * 6, 500)
+    # Loopback send buffers take about a megabyte: ask for key frames
+    # (each the whole grid) so that the stuck viewer's socket fills up.
+    for s in range(501, 560):
+        h = (s % 20) / 10.0
+        await p.send(envelope(emotion=pb.Emotion(seq=s,
+                                                 weights=[h, 0, 0, 0, 0, 0])))
+        await stuck.send(envelope(key_frame_request=pb.KeyFrameRequest()))
+        await asyncio.sleep(1 / 30)
+    for _ in range(40):
+        if srv.metric("omote_slow_consumers_total") > before:
+            break
+        await asyncio.sleep(0.1)
+    ok(srv.metric("omote_slow_consumers_total") == before + 1,
+       "a viewer unwritable past --write-timeout is closed and counted")
+    ok(p.open, "the publisher is undisturbed")
+    await p.close()
+    stuck.transport.abort()
+
+
+async def test_shutdown():
+    ok(srv.stop() == 0, "clean shutdown", srv.log_text()[-2000:])
+
+
+run([test_enroll, test_frame_matches_core, test_mesh_matches_core,
+     test_basis, test_transition, test_fan_out, test_slow_consumer_closed,
+     test_shutdown])
+cleanup(tmp)
