@@ -1,9 +1,7 @@
 /*
- * Profile bytes -> core objects -> quantised outputs. Core's parsers and the
- * warp are developed in parallel with the server, so they are referenced
- * weakly: while a part is missing from libomote-core the engine refuses with
- * a clear message instead of failing to link, and when the warp is missing
- * a radial stand-in deformation keeps the streaming plumbing testable.
+ * Profile bytes -> core objects (scan, landmarks, model, warp, grid mesh)
+ * -> the quantised outputs of the wire: range in SRV_RANGE_UNIT_MM steps,
+ * sRGB 8-bit colour, mesh displacements in SRV_MESH_UNIT_MM steps.
  */
 #include "config.h"
 
@@ -24,43 +22,14 @@
 #include "log.h"
 #include "omote.pb-c.h"
 
-#pragma weak om_exr_decode
-#pragma weak om_landmarks_parse
-#pragma weak om_model_parse
-#pragma weak om_warp_params_default
-#pragma weak om_domain_parse
-#pragma weak om_warp_create
-#pragma weak om_warp_destroy
-#pragma weak om_warp_region_size
-#pragma weak om_warp_region
-#pragma weak om_warp_psi_bytes
-#pragma weak om_synth_create
-#pragma weak om_synth_destroy
-#pragma weak om_synth_run
-#pragma weak om_synth_displacement_xyz
-#pragma weak om_synth_frame
-#pragma weak om_mesh_create
-#pragma weak om_mesh_destroy
-
-static bool
-have_warp(void)
-{
-	return om_warp_create && om_warp_destroy && om_warp_params_default &&
-		om_warp_region_size && om_warp_region && om_warp_psi_bytes &&
-		om_synth_create && om_synth_destroy && om_synth_run &&
-		om_synth_displacement_xyz && om_synth_frame &&
-		om_mesh_create && om_mesh_destroy;
-}
-
 struct srv_engine {
 	struct om_scan *scan;		/* neutral; owned (the warp has its own) */
-	struct om_warp *warp;		/* NULL: stand-in deformation */
+	struct om_warp *warp;
 	enum om_domain domain;
-	/* The mesh, ours or core's (fields copied either way). */
-	struct om_mesh *core_mesh;
+	struct om_mesh *core_mesh;	/* the fields below point into it */
 	size_t nv, nt;
 	uint32_t *pixel;		/* V: pixel index of each vertex */
-	float *position, *uv;		/* V x 3, V x 2 (own copies) */
+	float *position, *uv;		/* V x 3, V x 2 */
 	uint32_t *index;		/* T x 3 */
 	size_t region_n;
 	int32_t *region_vertex;		/* region i -> mesh vertex, -1 none */
@@ -73,7 +42,6 @@ struct srv_synth {
 	const struct srv_engine *e;
 	struct om_synth *synth;
 	struct om_scan *out;
-	float *disp;			/* stand-in: region x 3 */
 };
 
 /* --- sRGB ---------------------------------------------------------- */
@@ -137,96 +105,6 @@ quantise_frame(const struct om_scan *s, uint16_t *range, uint8_t *rgb)
 		rgb[i] = to_srgb(s->rgb[i]);
 }
 
-/* --- stand-in mesh and deformation (no core warp linked) --------------- */
-
-static int
-standin_mesh(struct srv_engine *e)
-{
-	const struct om_scan *s = e->scan;
-	size_t cols = (size_t)s->cols, rows = (size_t)s->rows, n = cols * rows;
-	int32_t *vid = malloc(n * sizeof(*vid));
-	size_t nv = 0, nt = 0;
-
-	if (!vid)
-		return -ENOMEM;
-	for (size_t i = 0; i < n; i++)
-		vid[i] = om_range_valid(s->range[i]) ? (int32_t)nv++ : -1;
-	e->pixel = malloc(nv * sizeof(*e->pixel) + 1);
-	e->position = malloc(nv * 3 * sizeof(float) + 1);
-	e->uv = malloc(nv * 2 * sizeof(float) + 1);
-	e->index = malloc(n * 6 * sizeof(uint32_t) + 1);
-	if (!e->pixel || !e->position || !e->uv || !e->index) {
-		free(vid);
-		return -ENOMEM;
-	}
-	for (size_t r = 0; r < rows; r++)
-		for (size_t c = 0; c < cols; c++) {
-			size_t i = r * cols + c;
-			int32_t v = vid[i];
-			double p[3];
-
-			if (v < 0)
-				continue;
-			e->pixel[v] = (uint32_t)i;
-			om_scan_point(s, (double)c, (double)r, s->range[i], p);
-			for (int k = 0; k < 3; k++)
-				e->position[3 * v + k] = (float)p[k];
-			e->uv[2 * v] = (float)((c + .5) / (double)cols);
-			e->uv[2 * v + 1] = (float)((r + .5) / (double)rows);
-			if (c + 1 < cols && r + 1 < rows) {
-				int32_t b = vid[i + 1], d = vid[i + cols],
-					f = vid[i + cols + 1];
-
-				if (b >= 0 && d >= 0 && f >= 0) {
-					uint32_t *t = &e->index[6 * nt++];
-
-					t[0] = (uint32_t)v; t[1] = (uint32_t)d;
-					t[2] = (uint32_t)b; t[3] = (uint32_t)b;
-					t[4] = (uint32_t)d; t[5] = (uint32_t)f;
-				}
-			}
-		}
-	free(vid);
-	e->nv = nv;
-	e->nt = 2 * nt;
-	/* The region: the middle half of the grid, as if it were the face. */
-	e->region_vertex = malloc(nv * sizeof(*e->region_vertex) + 1);
-	if (!e->region_vertex)
-		return -ENOMEM;
-	for (size_t v = 0; v < nv; v++) {
-		size_t c = e->pixel[v] % cols, r = e->pixel[v] / cols;
-
-		if (c >= cols / 4 && c < cols * 3 / 4 && r >= rows / 4 &&
-		    r < rows * 3 / 4)
-			e->region_vertex[e->region_n++] = (int32_t)v;
-	}
-	return 0;
-}
-
-/* Radial push of the region, a smooth bump scaled by the weights. */
-static void
-standin_run(struct srv_synth *s, const double w[OM_EXPR_COUNT])
-{
-	const struct srv_engine *e = s->e;
-	size_t cols = (size_t)e->scan->cols, rows = (size_t)e->scan->rows;
-	double amp = 0;
-
-	for (int k = 0; k < OM_EXPR_COUNT; k++)
-		amp += w[k] * (k + 1) * 0.5;
-	for (size_t i = 0; i < e->region_n; i++) {
-		uint32_t px = e->pixel[e->region_vertex[i]];
-		double c = (double)(px % cols), r = (double)(px / cols);
-		double u = (c - cols / 2.0) / (cols / 4.0);
-		double v = (r - rows / 2.0) / (rows / 4.0);
-		double b = fmax(0, 1 - (u * u + v * v)), th;
-
-		th = om_scan_theta(e->scan, c);
-		s->disp[3 * i] = (float)(amp * b * sin(th));
-		s->disp[3 * i + 1] = 0;
-		s->disp[3 * i + 2] = (float)(amp * b * cos(th));
-	}
-}
-
 /* --- creation ---------------------------------------------------------- */
 
 static int
@@ -274,6 +152,7 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 	struct srv_core_log cl;
 	struct om_landmarks lm;
 	struct om_model own;
+	struct om_warp_params params;
 	struct srv_synth *sy = NULL;
 	size_t n;
 	int rc;
@@ -283,11 +162,6 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 	if (!e)
 		return fail(-ENOMEM, OMOTE__V1__ERROR_CODE__INTERNAL, code,
 			    msg, msg_len, "", "out of memory");
-	if (!om_exr_decode || !om_landmarks_parse) {
-		rc = fail(-ENOSYS, OMOTE__V1__ERROR_CODE__INTERNAL, code, msg,
-			  msg_len, "", "this build cannot decode scans yet");
-		goto err;
-	}
 	rc = om_exr_decode(p->scan, p->scan_len, "scan", &e->scan, &cl.log);
 	if (rc < 0) {
 		rc = fail(rc, OMOTE__V1__ERROR_CODE__BAD_SCAN, code, msg,
@@ -307,8 +181,8 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 		goto err;
 	}
 	if (p->model && p->model_len) {
-		rc = om_model_parse ? om_model_parse(p->model, p->model_len,
-			"model", &own, &cl.log) : -ENOSYS;
+		rc = om_model_parse(p->model, p->model_len, "model", &own,
+				    &cl.log);
 		if (rc < 0) {
 			rc = fail(rc, OMOTE__V1__ERROR_CODE__ENROLL_FAILED,
 				  code, msg, msg_len, cl.first_error, "model");
@@ -329,28 +203,19 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 	}
 	quantise_frame(e->scan, e->neutral_range, e->texture);
 
-	if (have_warp()) {
-		struct om_warp_params params;
-
-		if (!model) {
-			rc = fail(-ENOENT, OMOTE__V1__ERROR_CODE__ENROLL_FAILED,
-				  code, msg, msg_len, "",
-				  "no expression model loaded");
-			goto err;
-		}
-		om_warp_params_default(&params);
-		params.domain = e->domain;
-		rc = om_warp_create(e->scan, &lm, model, &params, &e->warp,
-				    &cl.log);
-		if (rc == 0)
-			rc = om_mesh_create(e->warp, &e->core_mesh, &cl.log);
-		if (rc == 0)
-			rc = copy_core_mesh(e);
-	} else {
-		srv_warn("%s: core has no warp yet; using a stand-in "
-			 "deformation", p->id);
-		rc = standin_mesh(e);
+	if (!model) {
+		rc = fail(-ENOENT, OMOTE__V1__ERROR_CODE__ENROLL_FAILED, code,
+			  msg, msg_len, "", "no expression model: the server "
+			  "has no default model and Enroll.model is empty");
+		goto err;
 	}
+	om_warp_params_default(&params);
+	params.domain = e->domain;
+	rc = om_warp_create(e->scan, &lm, model, &params, &e->warp, &cl.log);
+	if (rc == 0)
+		rc = om_mesh_create(e->warp, &e->core_mesh, &cl.log);
+	if (rc == 0)
+		rc = copy_core_mesh(e);
 	if (rc < 0) {
 		rc = fail(rc, OMOTE__V1__ERROR_CODE__ENROLL_FAILED, code, msg,
 			  msg_len, cl.first_error, "precompute");
@@ -368,8 +233,7 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 		rc = tmp ? srv_synth_run(sy, w, NULL, NULL, tmp) : -ENOMEM;
 		/* The exact floats, not the quantised ones. */
 		if (rc == 0) {
-			const float *d = sy->synth ?
-				om_synth_displacement_xyz(sy->synth) : sy->disp;
+			const float *d = om_synth_displacement_xyz(sy->synth);
 			float *b = e->basis + (size_t)k * e->nv * 3;
 
 			for (size_t i = 0; i < e->region_n; i++) {
@@ -400,16 +264,8 @@ srv_engine_destroy(struct srv_engine *e)
 {
 	if (!e)
 		return;
-	if (e->core_mesh) {
-		om_mesh_destroy(e->core_mesh);
-	} else {
-		free(e->pixel);
-		free(e->position);
-		free(e->uv);
-		free(e->index);
-	}
-	if (e->warp)
-		om_warp_destroy(e->warp);
+	om_mesh_destroy(e->core_mesh);
+	om_warp_destroy(e->warp);
 	om_scan_destroy(e->scan);
 	free(e->region_vertex);
 	free(e->texture);
@@ -429,8 +285,8 @@ srv_engine_geometry(const struct srv_engine *e, struct srv_geometry *g)
 	g->vertex_count = e->nv;
 	g->triangle_count = e->nt;
 	g->region_vertices = e->region_n;
-	g->psi_bytes = e->warp ? om_warp_psi_bytes(e->warp) : 0;
-	g->basis_exact = e->domain == OM_DOMAIN_CARTESIAN || !e->warp;
+	g->psi_bytes = om_warp_psi_bytes(e->warp);
+	g->basis_exact = e->domain == OM_DOMAIN_CARTESIAN;
 	g->domain = e->domain == OM_DOMAIN_CARTESIAN ? "cartesian" : "image";
 }
 
@@ -470,12 +326,8 @@ srv_synth_create(const struct srv_engine *e, struct srv_synth **out)
 		return -ENOMEM;
 	s->e = e;
 	rc = om_scan_dup(e->scan, &s->out);
-	if (rc == 0 && e->warp)
+	if (rc == 0)
 		rc = om_synth_create(e->warp, &s->synth);
-	if (rc == 0 && !e->warp) {
-		s->disp = calloc(e->region_n * 3 + 1, sizeof(float));
-		rc = s->disp ? 0 : -ENOMEM;
-	}
 	if (rc < 0) {
 		srv_synth_destroy(s);
 		return rc;
@@ -489,29 +341,9 @@ srv_synth_destroy(struct srv_synth *s)
 {
 	if (!s)
 		return;
-	if (s->synth)
-		om_synth_destroy(s->synth);
+	om_synth_destroy(s->synth);
 	om_scan_destroy(s->out);
-	free(s->disp);
 	free(s);
-}
-
-/* Stand-in frame: the neutral scan pushed radially, no image-plane motion. */
-static void
-standin_frame(struct srv_synth *s)
-{
-	const struct srv_engine *e = s->e;
-
-	memcpy(s->out->range, e->scan->range, (size_t)e->scan->cols *
-	       (size_t)e->scan->rows * sizeof(float));
-	for (size_t i = 0; i < e->region_n; i++) {
-		uint32_t px = e->pixel[e->region_vertex[i]];
-		double c = (double)(px % (uint32_t)e->scan->cols);
-		double th = om_scan_theta(e->scan, c);
-
-		s->out->range[px] += (float)(s->disp[3 * i] * sin(th) +
-					     s->disp[3 * i + 2] * cos(th));
-	}
 }
 
 int
@@ -524,20 +356,12 @@ srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 	int rc = 0;
 
 	srv_core_log_init(&cl, "synth");
-	if (s->synth) {
-		rc = om_synth_run(s->synth, w, &cl.log);
-		if (rc < 0)
-			return rc;
-		d = om_synth_displacement_xyz(s->synth);
-	} else {
-		standin_run(s, w);
-		d = s->disp;
-	}
+	rc = om_synth_run(s->synth, w, &cl.log);
+	if (rc < 0)
+		return rc;
+	d = om_synth_displacement_xyz(s->synth);
 	if (range && rgb) {
-		if (s->synth)
-			rc = om_synth_frame(s->synth, s->out, NULL);
-		else
-			standin_frame(s);
+		rc = om_synth_frame(s->synth, s->out, NULL);
 		if (rc < 0)
 			return rc;
 		quantise_frame(s->out, range, rgb);

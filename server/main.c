@@ -27,8 +27,6 @@
 #include "store.h"
 #include "worker.h"
 
-#pragma weak om_model_read_file
-
 static volatile sig_atomic_t stop;
 
 static void
@@ -62,6 +60,9 @@ usage(FILE *f)
 "  --max-viewers N        viewers per avatar (default 500)\n"
 "  --idle-timeout S       ping after S idle seconds, close S later (30)\n"
 "  --write-timeout MS     close a viewer unwritable this long (10000)\n"
+"  --send-buffer BYTES    kernel send buffer per connection, bounding the\n"
+"                         stale data a slow viewer can have queued\n"
+"                         (default 262144; 0 = the kernel's autotuning)\n"
 "  --fps N                animation rate of transitions (default 30)\n"
 "  --no-demo              do not serve the built-in demo avatar\n"
 "  --verbose              debug logging\n"
@@ -71,7 +72,7 @@ usage(FILE *f)
 enum {
 	O_LISTEN = 256, O_PORT, O_STORE, O_WEB, O_DATA, O_ADMIN, O_CERT, O_KEY,
 	O_WORKERS, O_MAXMSG, O_MAXENROLL, O_MAXCONN, O_RATE, O_VIEWERS,
-	O_IDLE, O_WTIMEOUT, O_FPS, O_NODEMO, O_VERBOSE, O_HELP, O_VERSION,
+	O_IDLE, O_WTIMEOUT, O_SNDBUF, O_FPS, O_NODEMO, O_VERBOSE, O_HELP, O_VERSION,
 };
 
 static const struct option longopts[] = {
@@ -91,6 +92,7 @@ static const struct option longopts[] = {
 	{ "max-viewers", required_argument, NULL, O_VIEWERS },
 	{ "idle-timeout", required_argument, NULL, O_IDLE },
 	{ "write-timeout", required_argument, NULL, O_WTIMEOUT },
+	{ "send-buffer", required_argument, NULL, O_SNDBUF },
 	{ "fps", required_argument, NULL, O_FPS },
 	{ "no-demo", no_argument, NULL, O_NODEMO },
 	{ "verbose", no_argument, NULL, O_VERBOSE },
@@ -258,9 +260,7 @@ load_model(struct srv *s)
 	struct srv_core_log cl;
 
 	srv_core_log_init(&cl, "default model");
-	if (!om_model_read_file) {
-		srv_warn("%s: this build cannot parse models yet", path);
-	} else if (om_model_read_file(path, &s->model, &cl.log) == 0) {
+	if (om_model_read_file(path, &s->model, &cl.log) == 0) {
 		s->have_model = true;
 		srv_info("model: %s", path);
 	} else {
@@ -407,6 +407,10 @@ parse_args(struct srv_options *o, int argc, char **argv)
 			o->write_timeout_ms = (int)number("write-timeout",
 							  optarg, 10, 3600000);
 			break;
+		case O_SNDBUF:
+			o->send_buffer = (int)number("send-buffer", optarg, 0,
+						     1 << 28);
+			break;
 		case O_FPS: o->fps = (int)number("fps", optarg, 1, 240); break;
 		case O_NODEMO: o->demo = false; break;
 		case O_VERBOSE: o->verbose = true; break;
@@ -456,7 +460,8 @@ main(int argc, char **argv)
 		.max_message = 64 << 10, .max_enroll = 32 << 20,
 		.max_connections = 1024, .max_publish_rate = 120,
 		.max_viewers = 500, .idle_timeout_s = 30,
-		.write_timeout_ms = 10000, .fps = 30, .demo = true,
+		.write_timeout_ms = 10000, .send_buffer = 256 << 10,
+		.fps = 30, .demo = true,
 	};
 	parse_args(o, argc, argv);
 	srv_log_set_level(o->verbose ? OM_LOG_DEBUG : OM_LOG_INFO);

@@ -16,10 +16,7 @@ server_src = files(
 	'ws.c',
 )
 
-# link_whole: engine.c refers to core weakly (parts still in progress), and
-# a weak reference alone does not pull a member out of a static archive.
 server_exe = executable('omote-server', server_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, uring_dep,
 		       crypto_dep, thread_dep, m_dep],
-	link_whole: core_lib,
 	install: true)

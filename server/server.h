@@ -32,6 +32,7 @@ struct srv_options {
 	int max_viewers;		/* per avatar */
 	int idle_timeout_s;
 	int write_timeout_ms;
+	int send_buffer;		/* SO_SNDBUF per session, bytes; 0: kernel */
 	int fps;
 	bool demo;
 	bool verbose;

@@ -7,9 +7,11 @@
  */
 #include "config.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 
 #include "admin.h"
 #include "auth.h"
@@ -91,6 +93,16 @@ established(struct srv *s, struct srv_session *ss, struct lws *wsi)
 	s->metrics.connections++;
 	s->metrics.connections_total++;
 	lws_get_peer_simple(wsi, ss->peer, sizeof(ss->peer));
+	/*
+	 * A fixed, small kernel send buffer: loopback autotuning would queue
+	 * megabytes of stale frames for a slow viewer before latest-wins had
+	 * any say. Now what can be queued is this plus one message in lws.
+	 */
+	if (s->opt.send_buffer > 0 &&
+	    setsockopt(lws_get_socket_fd(wsi), SOL_SOCKET, SO_SNDBUF,
+		       &s->opt.send_buffer, sizeof(s->opt.send_buffer)) < 0)
+		srv_debug("session %llu: SO_SNDBUF: %s",
+			  (unsigned long long)ss->id, strerror(errno));
 
 	n = lws_hdr_copy(wsi, uri, sizeof(uri), WSI_TOKEN_GET_URI);
 	if (n < 0)
@@ -442,11 +454,14 @@ receive(struct srv_session *ss, struct lws *wsi, const void *in, size_t len)
 		ss->rx = b;
 		ss->rx_cap = cap;
 	}
-	memcpy(ss->rx + ss->rx_len, in, len);
-	ss->rx_len += len;
+	if (len) {
+		memcpy(ss->rx + ss->rx_len, in, len);
+		ss->rx_len += len;
+	}
 	if (!lws_is_final_fragment(wsi))
 		return;
-	message(ss, ss->rx, ss->rx_len);
+	/* An empty message has no buffer yet: still a (refused) message. */
+	message(ss, ss->rx_len ? ss->rx : (const uint8_t *)"", ss->rx_len);
 	ss->rx_len = 0;
 	/* Keep a small buffer; give back what an enrolment needed. */
 	if (ss->rx_cap > 65536) {

@@ -237,7 +237,7 @@ async def test_fan_out():
                                    mode=(pb.MESH, pb.FRAME, pb.BASIS)[i % 3]))
     slow = await slow_hello("img", tok["img"][1], pb.FRAME)
     p = await publish("img", [0] * 6, 100)
-    last = 160
+    last = 200
 
     async def fast(ws):
         got = []
@@ -250,12 +250,15 @@ async def test_fan_out():
                 if m.seq == last:
                     return got
 
+    done = asyncio.Event()
+    fast_done = []
+
     async def slowly(ws):
+        # Reads a frame every 0.25 s while the publisher runs (never
+        # unwritable for long: it is slow, not stuck), then catches up.
         got = []
-        t0 = asyncio.get_running_loop().time()
         while True:
-            # Slow while the publisher runs, then catching up.
-            if asyncio.get_running_loop().time() - t0 < 2.5:
+            if not done.is_set():
                 await asyncio.sleep(0.25)
             env = await recv(ws, 30)
             kind = env.WhichOneof("msg")
@@ -269,15 +272,22 @@ async def test_fan_out():
             if env.WhichOneof("msg") == "stats":
                 return got, env.stats
 
+    async def fast_and_log(ws):
+        got = await fast(ws)
+        fast_done.append(len(got))
+        return got
+
     async def publisher():
+        # Alternating extremes: every frame changes the whole face.
         for s in range(101, last + 1):
-            h = (s % 20) / 10.0
+            h = 2.0 * (s % 2)
             await p.send(envelope(emotion=pb.Emotion(
                 seq=s, weights=[0, 0, 0, h, 0, 2 - h])))
             await asyncio.sleep(1 / 40)
+        done.set()
 
     results = await asyncio.gather(publisher(), slowly(slow),
-                                   *[fast(v) for v in viewers])
+                                   *[fast_and_log(v) for v in viewers])
     slow_got, stats = results[1]
     fast_got = results[2:]
     ok(all(g[-1] == last for g in fast_got),
@@ -295,7 +305,8 @@ async def test_fan_out():
        f"{computed} frames computed for {last - 100} emotions, 51 viewers")
     diag(f"fan-out: {computed:.0f} frames computed, slow viewer got "
          f"{len(slow_got)} (skipped {stats.frames_skipped}), fast median "
-         f"{median_fast}")
+         f"{median_fast}, {srv.metric('omote_bytes_sent_total') / 1e6:.1f} MB "
+         "sent in all")
     for v in viewers + [slow, p]:
         await v.close()
 
@@ -312,7 +323,11 @@ async def test_slow_consumer_closed():
         h = (s % 20) / 10.0
         await p.send(envelope(emotion=pb.Emotion(seq=s,
                                                  weights=[h, 0, 0, 0, 0, 0])))
-        await stuck.send(envelope(key_frame_request=pb.KeyFrameRequest()))
+        try:
+            await stuck.send(envelope(
+                key_frame_request=pb.KeyFrameRequest()))
+        except websockets.ConnectionClosed:
+            pass    # closed by the server already
         await asyncio.sleep(1 / 30)
     for _ in range(40):
         if srv.metric("omote_slow_consumers_total") > before:
