@@ -37,6 +37,18 @@ benchmark('warp', executable('bench_warp', 'bench_warp.c',
 # data: other tests
 
 # server: integration tests (Python: an independent client of omote.proto)
+test('envelope', executable('test_envelope', 'unit/test_envelope.c',
+		dependencies: [proto_dep, test_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+if get_option('fuzz')
+	# The decoder's own sources, so that they are instrumented too.
+	executable('fuzz_envelope', 'fuzz/fuzz_envelope.c',
+		meson.project_source_root() / 'proto' / 'envelope.c', proto_gen,
+		dependencies: [protoc_dep, test_dep],
+		include_directories: include_directories('../proto'),
+		c_args: ['-fsanitize=fuzzer,address'],
+		link_args: ['-fsanitize=fuzzer,address'])
+endif
 server_python = find_program('/usr/bin/python3', required: false)
 server_protoc = find_program('protoc', required: false)
 if server_python.found() and server_protoc.found()
