@@ -72,7 +72,7 @@ if server_python.found() and server_protoc.found()
 		server_env.set('OMOTE_FIXTURE', fixture_exe.full_path())
 		server_deps += fixture_exe
 	endif
-	foreach t : ['protocol', 'stream', 'store', 'cycles']
+	foreach t : ['protocol', 'stream', 'store', 'cycles', 'demo']
 		test('server-' + t, server_python,
 			args: [files('integration/test_' + t + '.py')],
 			depends: server_deps, env: server_env,

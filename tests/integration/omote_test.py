@@ -71,17 +71,21 @@ def run(tests):
 class Server:
     """One omote-server process; stop() checks it exits cleanly."""
 
-    def __init__(self, store=None, args=(), env=None, tmp=None):
+    def __init__(self, store=None, args=(), env=None, tmp=None, bare=False):
         self.tmp = tmp or tempfile.mkdtemp(prefix="omote-it-")
         self.store = store or os.path.join(self.tmp, "store")
         self.log_path = os.path.join(self.tmp, f"server-{time.time_ns()}.log")
         e = dict(os.environ)
-        e["OMOTE_ADMIN_TOKEN"] = ADMIN_TOKEN
+        if not bare:
+            e["OMOTE_ADMIN_TOKEN"] = ADMIN_TOKEN
         e.update(env or {})
         self.log = open(self.log_path, "w")
+        argv = [SERVER, "--port", "0", *args]
+        if not bare:    # bare: the defaults, demo included
+            argv += ["--store", self.store, "--no-demo", "--web-root",
+                     os.path.join(self.tmp, "web")]
         self.proc = subprocess.Popen(
-            [SERVER, "--port", "0", "--store", self.store, "--no-demo",
-             "--web-root", os.path.join(self.tmp, "web"), *args],
+            argv,
             stdout=subprocess.PIPE, stderr=self.log, env=e, text=True)
         self.lines = []
         self.port = None
@@ -94,6 +98,8 @@ class Server:
             m = re.search(r"listening on http://127\.0\.0\.1:(\d+)/", line)
             if m:
                 self.port = int(m.group(1))
+                if bare:    # the web client line follows
+                    self.lines.append(self.proc.stdout.readline().rstrip())
                 break
         if self.port is None:
             self.proc.kill()

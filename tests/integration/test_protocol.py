@@ -14,7 +14,8 @@ import tempfile
 
 tmp = tempfile.mkdtemp(prefix="omote-it-")
 web_root(tmp)
-srv = Server(tmp=tmp, args=["--max-viewers", "3", "--max-publish-rate", "20"])
+srv = Server(tmp=tmp, args=["--max-viewers", "3", "--max-publish-rate", "20",
+                            "--idle-timeout", "1"])
 fix = {}
 
 
@@ -280,6 +281,40 @@ async def test_takeover_and_limits():
     await still_serves("limits")
 
 
+async def test_idle_timeout():
+    """--idle-timeout 1: a silent peer is pinged after 1 s and dropped when
+    it does not answer; a live client (websockets answers pings) stays."""
+    import socket
+    live = await connect(srv, "/v1/avatars/fixture")
+    raw = socket.create_connection(("127.0.0.1", srv.port))
+    raw.sendall(b"GET /v1/avatars/fixture HTTP/1.1\r\nHost: x\r\n"
+                b"Upgrade: websocket\r\nConnection: Upgrade\r\n"
+                b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+                b"Sec-WebSocket-Protocol: omote.v1\r\n"
+                b"Sec-WebSocket-Version: 13\r\n\r\n")
+    raw.settimeout(8)
+    head = raw.recv(4096)
+    ok(b"101" in head.split(b"\r\n")[0], "raw upgrade accepted",
+       head[:80])
+    got, closed = b"", False
+    try:
+        while True:
+            chunk = raw.recv(4096)
+            if not chunk:
+                closed = True
+                break
+            got += chunk
+    except ConnectionResetError:
+        closed = True
+    except socket.timeout:
+        pass
+    raw.close()
+    ok(got[:1] == b"\x89" and closed,
+       "a silent peer is pinged, then closed", f"{got[:20]} closed={closed}")
+    ok(live.open, "a client that answers pings stays connected")
+    await live.close()
+
+
 async def test_metrics_count_errors():
     v = srv.metric('omote_errors_total{code="BAD_MESSAGE"}')
     ok(v is not None and v >= 5, "errors are counted by code in /metrics",
@@ -297,6 +332,7 @@ async def test_shutdown():
 
 run([test_http, test_bad_paths, test_bad_bytes, test_bad_state,
      test_admin_refusals, test_enroll_and_welcome, test_tokens_and_roles,
-     test_weights, test_takeover_and_limits, test_metrics_count_errors,
+     test_weights, test_takeover_and_limits, test_idle_timeout,
+     test_metrics_count_errors,
      test_shutdown])
 cleanup(tmp)

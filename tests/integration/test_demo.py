@@ -1,0 +1,83 @@
+"""omote-server with its defaults: serves the built-in demo avatar (core/data/
+demo) and prints a web client URL with a fresh publish token; the avatar
+answers NOT_READY until its precompute (on the workers, not blocking
+connections) is done. Also --help and --version."""
+import asyncio
+import os
+import re
+import subprocess
+import tempfile
+
+from omote_test import (SERVER, Server, cleanup, diag, envelope, hello, ok,
+                        pb, recv, run, skip)
+
+tmp = tempfile.mkdtemp(prefix="omote-it-")
+root = os.environ.get("OMOTE_SOURCE_ROOT", "")
+have_demo = os.path.exists(os.path.join(root, "core/data/demo/scan.exr"))
+
+
+async def test_help_version():
+    h = subprocess.run([SERVER, "--help"], capture_output=True, text=True)
+    ok(h.returncode == 0 and "--max-message" in h.stdout and
+       "--admin-token-file" in h.stdout, "--help lists the options")
+    v = subprocess.run([SERVER, "--version"], capture_output=True, text=True)
+    ok(v.returncode == 0 and v.stdout.startswith("omote-server "),
+       "--version", v.stdout)
+    b = subprocess.run([SERVER, "--port", "x"], capture_output=True,
+                       text=True)
+    ok(b.returncode == 2 and "--port x" in b.stderr,
+       "a bad option value is refused with a message", b.stderr)
+
+
+async def test_demo():
+    if not have_demo:
+        skip("the demo avatar is served", "core/data/demo not in the tree")
+        return
+    # No store, no token: the defaults, with HOME pointing at a scratch dir.
+    env = {"HOME": tmp, "XDG_STATE_HOME": ""}
+    env_all = dict(os.environ, **env)
+    env_all.pop("OMOTE_ADMIN_TOKEN", None)
+    srv = Server(tmp=tmp, bare=True, env=env)
+    url = next((l for l in srv.lines if "web client" in l), "")
+    m = re.search(r"http://127\.0\.0\.1:(\d+)/\?avatar=demo&token=([0-9a-f]{32})$",
+                  url)
+    ok(m and int(m.group(1)) == srv.port,
+       "prints the web client URL with a fresh token", "\n".join(srv.lines))
+    if not m:
+        srv.stop()
+        return
+    token = m.group(2)
+    ok(any("admin token in" in l for l in srv.lines) and
+       os.path.exists(os.path.join(tmp, ".local/state/omote/admin-token")),
+       "without a token it makes one in the default store and says where",
+       "\n".join(srv.lines))
+    ws = await hello(srv, "demo", token, mode=pb.FRAME)
+    env = await recv(ws)
+    if env.WhichOneof("msg") == "error":
+        ok(env.error.code == pb.NOT_READY and env.error.fatal,
+           "the demo answers NOT_READY while it precomputes", str(env))
+        await ws.wait_closed()
+        ok(ws.close_code == 1013, "NOT_READY closes with 1013 (try again)",
+           str(ws.close_code))
+    else:
+        skip("NOT_READY while precomputing", "precompute already done")
+    st, body = srv.http("/healthz")
+    ok(st == 200, "/healthz answers while the demo precomputes")
+    for _ in range(600):
+        ws = await hello(srv, "demo", token, mode=pb.FRAME)
+        env = await recv(ws)
+        if env.WhichOneof("msg") == "welcome":
+            break
+        await ws.close()
+        await asyncio.sleep(0.2)
+    w = env.welcome
+    ok(w.cols == 512 and w.rows == 450, "demo: Welcome 512 x 450", str(env))
+    f = await recv(ws, 60)
+    ok(f.WhichOneof("msg") == "frame" and f.frame.key and
+       len(f.frame.range) == 512 * 450 * 2, "demo: a key frame follows")
+    await ws.close()
+    ok(srv.stop() == 0, "clean stop", srv.log_text()[-1500:])
+
+
+run([test_help_version, test_demo])
+cleanup(tmp)
