@@ -79,5 +79,36 @@ async def test_demo():
     ok(srv.stop() == 0, "clean stop", srv.log_text()[-1500:])
 
 
-run([test_help_version, test_demo])
+async def test_tls():
+    import shutil
+    import ssl
+    import websockets
+    from omote_test import expect_error
+    if not shutil.which("openssl"):
+        skip("https and wss with --tls-cert/--tls-key", "no openssl")
+        return
+    key, cert = os.path.join(tmp, "k.pem"), os.path.join(tmp, "c.pem")
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048",
+                    "-nodes", "-keyout", key, "-out", cert, "-days", "1",
+                    "-subj", "/CN=localhost"], check=True,
+                   capture_output=True)
+    srv = Server(tmp=tmp, args=["--tls-cert", cert, "--tls-key", key])
+    ctx = ssl._create_unverified_context()
+    import http.client
+    c = http.client.HTTPSConnection("127.0.0.1", srv.port, context=ctx,
+                                    timeout=10)
+    c.request("GET", "/healthz")
+    r = c.getresponse()
+    ok(r.status == 200 and r.read() == b"ok\n", "/healthz over https")
+    ws = await websockets.connect(
+        f"wss://127.0.0.1:{srv.port}/v1/avatars/nobody", ssl=ctx,
+        subprotocols=["omote.v1"])
+    await ws.send(envelope(hello=pb.Hello(version=1, role=pb.VIEWER,
+                                          token="0" * 32)))
+    good, what = await expect_error(ws, pb.UNKNOWN_AVATAR, 1008)
+    ok(good, "omote.v1 over wss", what)
+    ok(srv.stop() == 0, "clean stop")
+
+
+run([test_help_version, test_demo, test_tls])
 cleanup(tmp)
