@@ -66,7 +66,9 @@ usage(FILE *f)
 "  --fps N                animation rate of transitions (default 30)\n"
 "  --no-demo              do not serve the built-in demo avatar\n"
 "  --verbose              debug logging\n"
-"  --help, --version\n");
+"  --help, --version\n"
+"Environment: OMOTE_ADMIN_TOKEN (admin token), OMOTE_IO_URING=0 (plain\n"
+"syscalls instead of io_uring for the store).\n");
 }
 
 enum {

@@ -44,11 +44,15 @@ struct srv_ring *
 srv_ring_create(void)
 {
 	struct srv_ring *r = calloc(1, sizeof(*r));
+	const char *e;
 	int rc;
 
 	if (!r)
 		return NULL;
-	rc = io_uring_queue_init(RING_DEPTH, &r->ring, 0);
+	/* OMOTE_IO_URING=0 takes the fallback path, as a seccomp policy would. */
+	e = getenv("OMOTE_IO_URING");
+	rc = e && !strcmp(e, "0") ? -EPERM :
+		io_uring_queue_init(RING_DEPTH, &r->ring, 0);
 	if (rc == 0)
 		r->ok = true;
 	else if (!atomic_exchange(&refused_logged, true))

@@ -79,6 +79,9 @@ if server_python.found() and server_protoc.found()
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 180)
 	endforeach
+	benchmark('server-stream', server_python,
+		args: [files('integration/bench_stream.py')],
+		depends: server_deps, env: server_env, timeout: 300)
 endif
 
 # clients: CLI, load and browser tests

@@ -315,6 +315,24 @@ async def test_idle_timeout():
     await live.close()
 
 
+async def test_max_connections():
+    small = Server(tmp=tmp, args=["--max-connections", "2"])
+    a = await connect(small, "/v1/avatars/x")
+    b = await connect(small, "/v1/avatars/x")
+    c = await connect(small, "/v1/avatars/x")
+    good, what = await expect_error(c, pb.TOO_MANY_CONNECTIONS, 1008)
+    ok(good, "above --max-connections is TOO_MANY_CONNECTIONS", what)
+    ok(a.open and b.open, "the connections within the limit are untouched")
+    await a.close()
+    await b.close()
+    await asyncio.sleep(0.1)
+    d = await connect(small, "/v1/avatars/x")
+    await d.send(envelope(hello=pb.Hello(version=1, role=pb.VIEWER)))
+    good, what = await expect_error(d, pb.UNKNOWN_AVATAR, 1008)
+    ok(good, "a slot frees when a connection closes", what)
+    ok(small.stop() == 0, "clean stop")
+
+
 async def test_metrics_count_errors():
     v = srv.metric('omote_errors_total{code="BAD_MESSAGE"}')
     ok(v is not None and v >= 5, "errors are counted by code in /metrics",
@@ -333,6 +351,7 @@ async def test_shutdown():
 run([test_http, test_bad_paths, test_bad_bytes, test_bad_state,
      test_admin_refusals, test_enroll_and_welcome, test_tokens_and_roles,
      test_weights, test_takeover_and_limits, test_idle_timeout,
+     test_max_connections,
      test_metrics_count_errors,
      test_shutdown])
 cleanup(tmp)

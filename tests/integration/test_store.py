@@ -154,5 +154,33 @@ async def test_kill9_during_enrolment():
     ok(srv.stop() == 0, "clean stop")
 
 
-run([test_restart_keeps_profiles, test_kill9_during_enrolment])
+async def test_syscall_fallback():
+    """OMOTE_IO_URING=0: the store works through plain syscalls and says
+    so once."""
+    if not fx:
+        skip("store without io_uring", "omote_fixture not built")
+        return
+    env = {"OMOTE_IO_URING": "0"}
+    srv = Server(store=store, tmp=tmp, env=env)
+    r = await enroll(srv, "plain", fx["scan"], fx["landmarks"],
+                     model=fx["model"])
+    ok(r.WhichOneof("msg") == "enrolled", "enrol without io_uring", str(r))
+    ok(srv.stop() == 0, "clean stop")
+    log = srv.log_text()
+    ok(log.count("io_uring unavailable") == 1,
+       "the fallback is logged once", log[-1500:])
+    srv = Server(store=store, tmp=tmp, env=env)
+    good = False
+    for _ in range(100):
+        good, env_ = await welcomed(srv, "plain", r.enrolled.view_token)
+        if good:
+            break
+        await asyncio.sleep(0.05)
+    ok(good and profile_complete("plain") is not False,
+       "and reads it back after a restart")
+    ok(srv.stop() == 0, "clean stop")
+
+
+run([test_restart_keeps_profiles, test_kill9_during_enrolment,
+     test_syscall_fallback])
 cleanup(tmp)
