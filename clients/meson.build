@@ -23,7 +23,14 @@ omote_src += files()
 # data
 omote_src += files()
 # clients (network)
-omote_src += files()
+clients_net_src = files('wire.c', 'jsonl.c', 'latency.c', 'wsclient.c')
+omote_src += clients_net_src
+clients_net_lib = static_library('omote-clients-net', clients_net_src,
+	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep,
+		       m_dep])
+clients_net_dep = declare_dependency(link_with: clients_net_lib,
+	include_directories: include_directories('.'),
+	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep])
 # export
 omote_src += files()
 

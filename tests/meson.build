@@ -30,6 +30,11 @@ endforeach
 # server: integration tests
 
 # clients: CLI, load and browser tests
+foreach name : ['jsonl', 'latency', 'wire']
+	test(name, executable('test_' + name, 'unit/test_' + name + '.c',
+			dependencies: [clients_net_dep, test_dep]),
+		suite: 'unit', protocol: 'tap', timeout: 60)
+endforeach
 
 # export: other tests
 

@@ -1,0 +1,667 @@
+/*
+ * libwebsockets 4.1 client layer (clients/wsclient.h). lws owns the wsi;
+ * a wsc_conn outlives its wsi across reconnects and finds it again through
+ * the wsi's opaque user data. Debian's 4.1.6 lacks lws_context_info_defaults
+ * and LWS_PROTOCOL_LIST_TERM, so the structs are filled by hand.
+ */
+#include "config.h"
+
+#include <arpa/inet.h>
+#include <errno.h>
+#include <netdb.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "wsclient.h"
+
+#define CHUNK (64 * 1024)
+#define BACKOFF_FIRST_US 200000
+#define BACKOFF_MAX_US 5000000
+
+struct msg {
+	struct msg *next;	/* conn.queue */
+	uint8_t *buf;		/* WSC_PRE + len */
+	size_t len, done;	/* done: bytes written so far */
+};
+
+struct wsc_conn {
+	struct wsc_conn *next;	/* wsc.conns */
+	struct wsc *ws;
+	const struct wsc_ops *ops;
+	void *user;
+	struct wsc_conn_opts opts;
+	char *url, *path, *host, *hostport;
+	int port;
+	bool tls;
+	struct lws *wsi;	/* NULL while not connected */
+	bool open, closing, finished, error_reported;
+	struct msg *head, *tail;
+	size_t queued;
+	uint8_t *rx;		/* message being received */
+	size_t rx_len, rx_cap;
+	bool rx_overflow;
+	unsigned retries;
+	uint64_t backoff_us;
+	struct wsc_timer retry;
+	char close_why[160];
+	struct wsc_counters counters;
+};
+
+struct wsc {
+	struct lws_context *ctx;
+	struct wsc_conn *conns;
+	bool stop, destroying;
+	void (*wake_fn)(void *arg);
+	void *wake_arg;
+};
+
+uint64_t
+wsc_now_us(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
+}
+
+static void
+queue_clear(struct wsc_conn *c)
+{
+	struct msg *m, *next;
+
+	for (m = c->head; m; m = next) {
+		next = m->next;
+		free(m->buf);
+		free(m);
+	}
+	c->head = c->tail = NULL;
+	c->queued = 0;
+}
+
+static void connect_now(struct wsc_conn *c);
+
+static void
+retry_fire(struct wsc_timer *t)
+{
+	struct wsc_conn *c = (struct wsc_conn *)((char *)t -
+		offsetof(struct wsc_conn, retry));
+
+	connect_now(c);
+}
+
+/* The wsi is gone (or never came): tell the owner, maybe schedule a retry. */
+static void
+lost(struct wsc_conn *c, const char *why)
+{
+	bool retry;
+
+	if (c->error_reported)
+		return;
+	c->error_reported = true;
+	c->wsi = NULL;
+	c->open = false;
+	c->counters.failures++;
+	queue_clear(c);
+	c->rx_len = 0;
+	retry = c->opts.reconnect && !c->closing &&
+		(!c->opts.max_retries || c->retries < c->opts.max_retries);
+	if (!retry)
+		c->finished = true;
+	if (c->ws->destroying)
+		return;		/* the owner is tearing down: no callbacks */
+	if (c->ops->closed)
+		c->ops->closed(c, why, retry, c->user);
+	if (retry && !c->finished) {
+		/* exponential backoff with +-25 % jitter, so that many
+		 * clients of a restarted server do not return in lockstep */
+		uint64_t d = c->backoff_us;
+
+		d = d * 3 / 4 + (uint64_t)rand() % (d / 2 + 1);
+		c->retries++;
+		c->backoff_us = c->backoff_us * 2 > BACKOFF_MAX_US ?
+				BACKOFF_MAX_US : c->backoff_us * 2;
+		wsc_timer_start(c->ws, &c->retry, d, retry_fire);
+	}
+}
+
+static int
+rx_append(struct wsc_conn *c, const void *in, size_t len)
+{
+	if (c->rx_overflow)
+		return 0;
+	if (c->rx_len + len > c->opts.max_message) {
+		c->rx_overflow = true;
+		return -1;
+	}
+	if (c->rx_len + len > c->rx_cap) {
+		size_t cap = c->rx_cap ? c->rx_cap : 65536;
+		uint8_t *p;
+
+		while (cap < c->rx_len + len)
+			cap *= 2;
+		p = realloc(c->rx, cap);
+		if (!p)
+			return -1;
+		c->rx = p;
+		c->rx_cap = cap;
+	}
+	memcpy(c->rx + c->rx_len, in, len);
+	c->rx_len += len;
+	return 0;
+}
+
+static int
+write_some(struct wsc_conn *c, struct lws *wsi)
+{
+	struct msg *m = c->head;
+	size_t n;
+	int flags;
+
+	if (!m) {
+		if (c->closing) {
+			lws_close_reason(wsi, LWS_CLOSE_STATUS_NORMAL, NULL, 0);
+			return -1;
+		}
+		return 0;
+	}
+	n = m->len - m->done;
+	if (n > CHUNK)
+		n = CHUNK;
+	/* fragments: the first is BINARY, later ones CONTINUATION; all but
+	 * the last carry NO_FIN. Each overwrites the WSC_PRE bytes before it,
+	 * which belong to the fragment already sent. */
+	flags = m->done ? LWS_WRITE_CONTINUATION : LWS_WRITE_BINARY;
+	if (m->done + n < m->len)
+		flags |= LWS_WRITE_NO_FIN;
+	if (lws_write(wsi, m->buf + WSC_PRE + m->done, n,
+		      (enum lws_write_protocol)flags) < (int)n) {
+		snprintf(c->close_why, sizeof(c->close_why), "write failed");
+		return -1;
+	}
+	m->done += n;
+	c->counters.bytes_out += n;
+	if (m->done == m->len) {
+		c->head = m->next;
+		if (!c->head)
+			c->tail = NULL;
+		c->queued--;
+		c->counters.messages_out++;
+		free(m->buf);
+		free(m);
+	}
+	if (c->head || c->closing)
+		lws_callback_on_writable(wsi);
+	else if (c->ops->drained)
+		c->ops->drained(c, c->user);
+	return 0;
+}
+
+static int
+callback(struct lws *wsi, enum lws_callback_reasons reason, void *user,
+	 void *in, size_t len)
+{
+	struct wsc_conn *c = wsi ? lws_get_opaque_user_data(wsi) : NULL;
+	struct wsc *ws;
+
+	switch (reason) {
+	case LWS_CALLBACK_EVENT_WAIT_CANCELLED:
+		ws = lws_context_user(lws_get_context(wsi));
+		if (ws && ws->wake_fn)
+			ws->wake_fn(ws->wake_arg);
+		return 0;
+	case LWS_CALLBACK_CLIENT_ESTABLISHED:
+		if (!c)
+			return -1;
+		c->open = true;
+		c->retries = 0;
+		c->backoff_us = BACKOFF_FIRST_US;
+		c->counters.connects++;
+		c->close_why[0] = '\0';
+		if (c->ops->open)
+			c->ops->open(c, c->user);
+		return 0;
+	case LWS_CALLBACK_CLIENT_CONNECTION_ERROR:
+		if (!c)
+			return 0;
+		{
+			char why[200];
+
+			snprintf(why, sizeof(why), "cannot connect to %s: %s",
+				 c->hostport,
+				 in ? (const char *)in : "connection error");
+			lost(c, why);
+		}
+		return 0;
+	case LWS_CALLBACK_WS_PEER_INITIATED_CLOSE:
+		if (c && len >= 2) {
+			const uint8_t *p = in;
+			unsigned code = (unsigned)p[0] << 8 | p[1];
+
+			snprintf(c->close_why, sizeof(c->close_why),
+				 "server closed the connection (%u%s%.*s)",
+				 code, len > 2 ? ": " : "",
+				 (int)(len > 100 ? 98 : len - 2),
+				 (const char *)p + 2);
+		}
+		return 0;
+	case LWS_CALLBACK_CLIENT_CLOSED:
+		if (c)
+			lost(c, c->close_why[0] ? c->close_why :
+				"connection closed");
+		return 0;
+	case LWS_CALLBACK_CLIENT_RECEIVE:
+		if (!c)
+			return -1;
+		c->counters.bytes_in += len;
+		if (rx_append(c, in, len) < 0) {
+			snprintf(c->close_why, sizeof(c->close_why),
+				 "message above %zu bytes", c->opts.max_message);
+			return -1;
+		}
+		if (lws_is_final_fragment(wsi) &&
+		    !lws_remaining_packet_payload(wsi)) {
+			c->counters.messages_in++;
+			if (c->ops->message && !c->closing)
+				c->ops->message(c, c->rx, c->rx_len, c->user);
+			c->rx_len = 0;
+		}
+		return 0;
+	case LWS_CALLBACK_CLIENT_WRITEABLE:
+		if (!c)
+			return -1;
+		return write_some(c, wsi);
+	case LWS_CALLBACK_WSI_DESTROY:
+		/* lost() already ran for any wsi that was ever ours */
+		if (c && c->wsi == wsi)
+			lost(c, c->close_why[0] ? c->close_why :
+				"connection closed");
+		return 0;
+	default:
+		return 0;
+	}
+}
+
+static const struct lws_protocols protocols[] = {
+	{ "omote.v1", callback, 0, 65536, 0, NULL, 0 },
+	{ NULL, NULL, 0, 0, 0, NULL, 0 },
+};
+
+static void
+lws_quiet(int level, const char *line)
+{
+	fprintf(stderr, "lws: %s", line);
+}
+
+int
+wsc_create(struct wsc **out)
+{
+	struct lws_context_creation_info info;
+	struct wsc *ws = calloc(1, sizeof(*ws));
+
+	if (!ws)
+		return -ENOMEM;
+	/* lws's own notices are noise for a CLI; OMOTE_LWS_DEBUG shows them */
+	if (getenv("OMOTE_LWS_DEBUG"))
+		lws_set_log_level(LLL_ERR | LLL_WARN | LLL_NOTICE | LLL_INFO,
+				  lws_quiet);
+	else
+		lws_set_log_level(0, NULL);
+	memset(&info, 0, sizeof(info));
+	info.port = CONTEXT_PORT_NO_LISTEN;
+	info.protocols = protocols;
+	info.options = LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
+	info.user = ws;
+	info.fd_limit_per_thread = 0;
+	ws->ctx = lws_create_context(&info);
+	if (!ws->ctx) {
+		free(ws);
+		return -EIO;
+	}
+	*out = ws;
+	return 0;
+}
+
+void
+wsc_destroy(struct wsc *ws)
+{
+	struct wsc_conn *c, *next;
+
+	if (!ws)
+		return;
+	/* stop reconnects first: destroying the context closes every wsi */
+	ws->destroying = true;
+	for (c = ws->conns; c; c = c->next) {
+		c->closing = true;
+		c->opts.reconnect = false;
+		wsc_timer_stop(&c->retry);
+	}
+	lws_context_destroy(ws->ctx);
+	for (c = ws->conns; c; c = next) {
+		next = c->next;
+		queue_clear(c);
+		free(c->rx);
+		free(c->url);
+		free(c->path);
+		free(c->host);
+		free(c->hostport);
+		free(c);
+	}
+	free(ws);
+}
+
+/* Splits "ws://host:port/prefix" into its parts; path gets `suffix`. */
+static int
+parse_url(struct wsc_conn *c, const char *url, const char *suffix)
+{
+	const char *p = url, *host, *end, *slash;
+	size_t hl;
+
+	if (!strncmp(p, "wss://", 6) || !strncmp(p, "https://", 8)) {
+		c->tls = true;
+		p = strstr(p, "//") + 2;
+		c->port = 443;
+	} else if (!strncmp(p, "ws://", 5) || !strncmp(p, "http://", 7)) {
+		p = strstr(p, "//") + 2;
+		c->port = 80;
+	} else {
+		return -EINVAL;
+	}
+	slash = strchr(p, '/');
+	end = slash ? slash : p + strlen(p);
+	if (*p == '[') {	/* [v6]:port */
+		const char *rb = memchr(p, ']', (size_t)(end - p));
+
+		if (!rb)
+			return -EINVAL;
+		host = p + 1;
+		hl = (size_t)(rb - host);
+		p = rb + 1;
+	} else {
+		const char *colon = memchr(p, ':', (size_t)(end - p));
+
+		host = p;
+		hl = (size_t)((colon ? colon : end) - p);
+		p = colon ? colon : end;
+	}
+	if (hl == 0)
+		return -EINVAL;
+	if (*p == ':') {
+		char *e;
+		long port = strtol(p + 1, &e, 10);
+
+		if (e != end || port < 1 || port > 65535)
+			return -EINVAL;
+		c->port = (int)port;
+	} else if (p != end) {
+		return -EINVAL;
+	}
+	c->host = strndup(host, hl);
+	if (!c->host)
+		return -ENOMEM;
+	if (asprintf(&c->hostport, "%s:%d", c->host, c->port) < 0)
+		return -ENOMEM;
+	{
+		size_t pl = slash ? strlen(slash) : 0;
+
+		while (pl && slash[pl - 1] == '/')
+			pl--;		/* "http://h/" + "/v1/..." */
+		if (asprintf(&c->path, "%.*s%s", (int)pl, slash ? slash : "",
+			     suffix ? suffix : "") < 0)
+			return -ENOMEM;
+		if (!c->path[0]) {
+			free(c->path);
+			c->path = strdup("/");
+			if (!c->path)
+				return -ENOMEM;
+		}
+	}
+	return 0;
+}
+
+static void
+connect_now(struct wsc_conn *c)
+{
+	struct lws_client_connect_info i;
+
+	if (c->closing) {
+		c->finished = true;
+		return;
+	}
+	memset(&i, 0, sizeof(i));
+	i.context = c->ws->ctx;
+	i.address = c->host;
+	i.port = c->port;
+	i.path = c->path;
+	i.host = c->host;
+	i.origin = c->host;
+	i.protocol = "omote.v1";
+	i.ssl_connection = c->tls ? LCCSCF_USE_SSL : 0;
+	i.opaque_user_data = c;
+	i.pwsi = &c->wsi;
+	c->error_reported = false;
+	c->rx_overflow = false;
+	c->rx_len = 0;
+	if (!lws_client_connect_via_info(&i)) {
+		/* lws may or may not have called CONNECTION_ERROR already;
+		 * lost() runs once either way */
+		char why[200];
+
+		snprintf(why, sizeof(why), "cannot connect to %s",
+			 c->hostport);
+		lost(c, why);
+	}
+}
+
+int
+wsc_open(struct wsc *ws, const struct wsc_conn_opts *opts,
+	 const struct wsc_ops *ops, void *user, struct wsc_conn **out)
+{
+	struct wsc_conn *c = calloc(1, sizeof(*c));
+	int ret;
+
+	if (!c)
+		return -ENOMEM;
+	c->ws = ws;
+	c->ops = ops;
+	c->user = user;
+	c->opts = *opts;
+	c->opts.url = NULL;
+	c->opts.path = NULL;
+	if (!c->opts.max_message)
+		c->opts.max_message = 64u << 20;
+	if (!c->opts.max_queue)
+		c->opts.max_queue = 64;
+	c->backoff_us = BACKOFF_FIRST_US;
+	ret = parse_url(c, opts->url, opts->path);
+	if (ret < 0) {
+		if (ret == -EINVAL)
+			fprintf(stderr, "omote: --url '%s': expected "
+				"ws://HOST:PORT (or wss://, http://)\n",
+				opts->url);
+		free(c->host);
+		free(c->hostport);
+		free(c->path);
+		free(c);
+		return ret;
+	}
+	c->next = ws->conns;
+	ws->conns = c;
+	*out = c;
+	connect_now(c);
+	return 0;
+}
+
+int
+wsc_send(struct wsc_conn *c, uint8_t *buf, size_t len)
+{
+	struct msg *m;
+
+	if (!c->open || !c->wsi || c->closing) {
+		free(buf);
+		return -ENOTCONN;
+	}
+	if (c->queued >= c->opts.max_queue) {
+		free(buf);
+		return -ENOBUFS;
+	}
+	m = calloc(1, sizeof(*m));
+	if (!m) {
+		free(buf);
+		return -ENOMEM;
+	}
+	m->buf = buf;
+	m->len = len;
+	if (c->tail)
+		c->tail->next = m;
+	else
+		c->head = m;
+	c->tail = m;
+	c->queued++;
+	lws_callback_on_writable(c->wsi);
+	return 0;
+}
+
+void
+wsc_close(struct wsc_conn *c)
+{
+	c->closing = true;
+	wsc_timer_stop(&c->retry);
+	if (c->wsi && c->open)
+		lws_callback_on_writable(c->wsi);
+	else if (!c->wsi)
+		c->finished = true;
+}
+
+bool
+wsc_is_open(const struct wsc_conn *c)
+{
+	return c->open;
+}
+
+size_t
+wsc_queued(const struct wsc_conn *c)
+{
+	return c->queued;
+}
+
+size_t
+wsc_sending_done(const struct wsc_conn *c)
+{
+	return c->head ? c->head->done : 0;
+}
+
+const struct wsc_counters *
+wsc_counters(const struct wsc_conn *c)
+{
+	return &c->counters;
+}
+
+int
+wsc_run(struct wsc *ws)
+{
+	ws->stop = false;
+	while (!ws->stop)
+		if (lws_service(ws->ctx, 0) < 0)
+			break;
+	return 0;
+}
+
+void
+wsc_stop(struct wsc *ws)
+{
+	ws->stop = true;
+	lws_cancel_service(ws->ctx);
+}
+
+void
+wsc_set_wake(struct wsc *ws, void (*fn)(void *arg), void *arg)
+{
+	ws->wake_fn = fn;
+	ws->wake_arg = arg;
+}
+
+void
+wsc_wake(struct wsc *ws)
+{
+	lws_cancel_service(ws->ctx);
+}
+
+static void
+timer_cb(lws_sorted_usec_list_t *sul)
+{
+	struct wsc_timer *t = (struct wsc_timer *)sul;
+
+	t->fn(t);
+}
+
+void
+wsc_timer_start(struct wsc *ws, struct wsc_timer *t, uint64_t delay_us,
+		void (*fn)(struct wsc_timer *t))
+{
+	t->ws = ws;
+	t->fn = fn;
+	lws_sul_schedule(ws->ctx, 0, &t->sul, timer_cb, (lws_usec_t)delay_us);
+}
+
+void
+wsc_timer_stop(struct wsc_timer *t)
+{
+	if (t->ws)
+		lws_sul_cancel(&t->sul);
+}
+
+int
+wsc_url_is_loopback(const char *url, char *why, size_t why_len)
+{
+	struct wsc_conn c;
+	struct addrinfo hints, *res = NULL, *ai;
+	int ret, rc;
+
+	memset(&c, 0, sizeof(c));
+	ret = parse_url(&c, url, NULL);
+	if (ret < 0) {
+		snprintf(why, why_len, "'%s' is not a ws:// URL", url);
+		goto out;
+	}
+	memset(&hints, 0, sizeof(hints));
+	hints.ai_socktype = SOCK_STREAM;
+	rc = getaddrinfo(c.host, NULL, &hints, &res);
+	if (rc) {
+		snprintf(why, why_len, "%s does not resolve: %s", c.host,
+			 gai_strerror(rc));
+		ret = -EINVAL;
+		goto out;
+	}
+	for (ai = res; ai; ai = ai->ai_next) {
+		char text[INET6_ADDRSTRLEN] = "?";
+		bool lo = false;
+
+		if (ai->ai_family == AF_INET) {
+			const struct sockaddr_in *s = (void *)ai->ai_addr;
+
+			lo = (ntohl(s->sin_addr.s_addr) >> 24) == 127;
+			inet_ntop(AF_INET, &s->sin_addr, text, sizeof(text));
+		} else if (ai->ai_family == AF_INET6) {
+			const struct sockaddr_in6 *s = (void *)ai->ai_addr;
+
+			lo = IN6_IS_ADDR_LOOPBACK(&s->sin6_addr);
+			inet_ntop(AF_INET6, &s->sin6_addr, text, sizeof(text));
+		}
+		if (!lo) {
+			snprintf(why, why_len, "%s resolves to %s, which is not "
+				 "a loopback address (127.0.0.0/8, ::1); "
+				 "--allow-remote permits it", c.host, text);
+			ret = -EPERM;
+			goto out;
+		}
+	}
+out:
+	if (res)
+		freeaddrinfo(res);
+	free(c.host);
+	free(c.hostport);
+	free(c.path);
+	return ret;
+}

@@ -1,0 +1,115 @@
+/*
+ * The clients' WebSocket layer over libwebsockets 4.1: one lws context and
+ * event loop, many connections, binary messages of subprotocol omote.v1,
+ * bounded send queues written only from LWS_CALLBACK_CLIENT_WRITEABLE, and
+ * reconnection with exponential backoff. Single-threaded: every call here
+ * runs on the thread that calls wsc_run(), except wsc_wake().
+ */
+#ifndef OM_WSCLIENT_H
+#define OM_WSCLIENT_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <libwebsockets.h>
+
+#define WSC_PRE LWS_PRE		/* headroom every send buffer reserves */
+
+struct wsc;
+struct wsc_conn;
+
+/* Callbacks of one connection; `user` is the pointer given to wsc_open. */
+struct wsc_ops {
+	/* The WebSocket is up (again, after a reconnect): send Hello. */
+	void (*open)(struct wsc_conn *c, void *user);
+	/* One complete binary message, borrowed for the call. */
+	void (*message)(struct wsc_conn *c, const uint8_t *buf, size_t len,
+			void *user);
+	/* Connecting failed or the connection dropped; `why` says how.
+	 * retrying: a reconnect is scheduled. Otherwise the connection is
+	 * finished (it stays allocated until wsc_destroy). */
+	void (*closed)(struct wsc_conn *c, const char *why, bool retrying,
+		       void *user);
+	/* All queued messages were written (may be NULL). */
+	void (*drained)(struct wsc_conn *c, void *user);
+};
+
+struct wsc_conn_opts {
+	const char *url;	/* ws[s]://host[:port][/prefix], http[s] too */
+	const char *path;	/* appended to the url's path: /v1/avatars/x */
+	bool reconnect;		/* retry with backoff after a drop */
+	unsigned max_retries;	/* 0: forever (while reconnect) */
+	size_t max_message;	/* receive bound, bytes; 0: 64 MiB */
+	size_t max_queue;	/* queued sends before -ENOBUFS; 0: 64 */
+};
+
+/* Per-connection counters (bytes are WebSocket payload bytes). */
+struct wsc_counters {
+	uint64_t bytes_in, bytes_out, messages_in, messages_out;
+	unsigned connects, failures;	/* established / failed or dropped */
+};
+
+/* A timer on the loop; embed it and use container_of-style casts. */
+struct wsc_timer {
+	lws_sorted_usec_list_t sul;	/* first: the callback casts back */
+	struct wsc *ws;
+	void (*fn)(struct wsc_timer *t);
+};
+
+/* One context for the process. Returns 0, -ENOMEM or -EIO (lws failed). */
+int wsc_create(struct wsc **out);
+
+/* Closes every connection and frees everything; NULL is a no-op. */
+void wsc_destroy(struct wsc *ws);
+
+/*
+ * Starts a connection (asynchronously: the ops report the outcome). The
+ * connection belongs to `ws`. Returns 0, -EINVAL (bad url, with a message
+ * on stderr) or -ENOMEM.
+ */
+int wsc_open(struct wsc *ws, const struct wsc_conn_opts *opts,
+	     const struct wsc_ops *ops, void *user, struct wsc_conn **out);
+
+/*
+ * Queues one binary message. Takes ownership of `buf`, which holds WSC_PRE
+ * bytes of headroom followed by `len` bytes (wire_encode with pre = WSC_PRE).
+ * Messages above 64 KiB go out as fragments, one per writeable callback.
+ * Returns 0, -ENOTCONN (not open; buf freed) or -ENOBUFS (queue full; buf
+ * freed).
+ */
+int wsc_send(struct wsc_conn *c, uint8_t *buf, size_t len);
+
+/* Closes after the queue drains, without reconnecting. */
+void wsc_close(struct wsc_conn *c);
+
+bool wsc_is_open(const struct wsc_conn *c);
+size_t wsc_queued(const struct wsc_conn *c);
+/* Bytes of the message being written that are already out (progress). */
+size_t wsc_sending_done(const struct wsc_conn *c);
+const struct wsc_counters *wsc_counters(const struct wsc_conn *c);
+
+/* Runs the loop until wsc_stop(). Returns 0. */
+int wsc_run(struct wsc *ws);
+void wsc_stop(struct wsc *ws);
+
+/* May be called from any thread: wakes the loop, which calls `fn(arg)`. */
+void wsc_set_wake(struct wsc *ws, void (*fn)(void *arg), void *arg);
+void wsc_wake(struct wsc *ws);
+
+/* Arms (or re-arms) t to run t->fn after `delay_us` on the loop. */
+void wsc_timer_start(struct wsc *ws, struct wsc_timer *t, uint64_t delay_us,
+		     void (*fn)(struct wsc_timer *t));
+void wsc_timer_stop(struct wsc_timer *t);
+
+/* Monotonic microseconds (the clock of client_time_us and of timers). */
+uint64_t wsc_now_us(void);
+
+/*
+ * Checks that every address `url`'s host resolves to is loopback
+ * (127.0.0.0/8 or ::1). Returns 0, -EPERM (with a message naming the
+ * address) or -EINVAL (bad url / does not resolve).
+ */
+int wsc_url_is_loopback(const char *url, char *why, size_t why_len);
+
+#endif
