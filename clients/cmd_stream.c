@@ -1,12 +1,177 @@
-/* omote stream: placeholder until its issue lands; replaced, not extended. */
+/*
+ * omote stream: publishes emotion weights to an avatar, either one state
+ * from --weights or JSON lines from stdin (an agent front-end's pipe), with
+ * reconnection when the connection drops.
+ */
 #include "config.h"
+
+#include <getopt.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "cli.h"
 #include "commands.h"
+#include "jsonl.h"
+#include "netutil.h"
+#include "publish.h"
+
+static void
+usage(FILE *out)
+{
+	fprintf(out,
+"usage: omote stream --url URL --avatar ID (--token T | --token-file F)\n"
+"                    [--weights NAME=W,...] [--transition MS] [--stdin]\n"
+"                    [--strict] [--no-reconnect] [--log-sends]\n"
+"\n"
+"Publishes emotion weights to avatar ID on an omote server.\n"
+"  --url URL          server, e.g. ws://127.0.0.1:8080\n"
+"  --avatar ID        avatar id (1-64 of a-z 0-9 _ -)\n"
+"  --token T          the avatar's publish token (or --token-file F)\n"
+"  --weights LIST     one state, e.g. happiness=0.8,surprise=0.2 (others 0)\n"
+"  --transition MS    ease over MS milliseconds (0..10000; for lines of\n"
+"                     --stdin that do not set transition_ms)\n"
+"  --stdin            read JSON lines, one state per line, e.g.\n"
+"                     {\"happiness\":0.8,\"surprise\":0.2,\"transition_ms\":300,\"t\":1.5}\n"
+"                     missing emotions are 0; \"t\" (s) schedules the line\n"
+"                     after the start; bad lines are reported and skipped\n"
+"  --strict           a bad line is fatal\n"
+"  --no-reconnect     exit when the connection drops (default: retry with\n"
+"                     backoff and resend the latest state)\n"
+"  --log-sends        print \"sent seq N line L at SECONDS\" per state\n");
+}
+
+struct reader {
+	struct pub *pub;
+	bool strict;
+};
+
+static void *
+read_stdin(void *arg)
+{
+	struct reader *r = arg;
+	char *line = NULL, why[256];
+	size_t cap = 0;
+	ssize_t len;
+	unsigned no = 0;
+	bool failed = false;
+
+	while ((len = getline(&line, &cap, stdin)) >= 0) {
+		struct jsonl_emotion e;
+		int ret;
+
+		no++;
+		ret = jsonl_parse(line, (size_t)len, &e, why, sizeof(why));
+		if (ret == 1)
+			continue;
+		if (ret < 0) {
+			cli_error("stdin:%u: %s%s", no, why,
+				  r->strict ? "" : " (line skipped)");
+			if (r->strict) {
+				failed = true;
+				break;
+			}
+			continue;
+		}
+		if (pub_push(r->pub, &e, no) < 0) {
+			failed = true;
+			break;
+		}
+	}
+	free(line);
+	pub_finish(r->pub, failed);
+	return NULL;
+}
 
 int
 cmd_stream(int argc, char **argv)
 {
-	cli_error("not built yet");
-	return 1;
+	static const struct option longopts[] = {
+		{ "url", required_argument, NULL, 'u' },
+		{ "avatar", required_argument, NULL, 'a' },
+		{ "token", required_argument, NULL, 't' },
+		{ "token-file", required_argument, NULL, 'T' },
+		{ "weights", required_argument, NULL, 'w' },
+		{ "transition", required_argument, NULL, 'm' },
+		{ "stdin", no_argument, NULL, 's' },
+		{ "strict", no_argument, NULL, 'S' },
+		{ "no-reconnect", no_argument, NULL, 'n' },
+		{ "log-sends", no_argument, NULL, 'l' },
+		{ "help", no_argument, NULL, 'h' },
+		{ NULL, 0, NULL, 0 },
+	};
+	const char *token = NULL, *token_file = NULL, *weights = NULL;
+	struct pub_opts po = { .url = NULL, .default_transition_ms = -1,
+			       .reconnect = true };
+	char tok[NET_TOKEN_MAX + 1];
+	bool use_stdin = false, strict = false;
+	struct pub *pub = NULL;
+	pthread_t thread;
+	long ms;
+	int c, status;
+
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'u': po.url = optarg; break;
+		case 'a': po.avatar = optarg; break;
+		case 't': token = optarg; break;
+		case 'T': token_file = optarg; break;
+		case 'w': weights = optarg; break;
+		case 'm':
+			if (cli_parse_int("--transition", optarg, 0, 10000,
+					  &ms) < 0)
+				return 2;
+			po.default_transition_ms = (int)ms;
+			break;
+		case 's': use_stdin = true; break;
+		case 'S': strict = true; break;
+		case 'n': po.reconnect = false; break;
+		case 'l': po.log_sends = true; break;
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 2;
+		}
+	}
+	if (optind < argc || !po.url || !po.avatar ||
+	    (!weights && !use_stdin) || (weights && use_stdin)) {
+		if (!weights && !use_stdin && po.url && po.avatar)
+			cli_error("give --weights or --stdin");
+		else if (weights && use_stdin)
+			cli_error("give --weights or --stdin, not both");
+		usage(stderr);
+		return 2;
+	}
+	if (net_token(token, token_file, tok, sizeof(tok)) < 0)
+		return 2;
+	po.token = tok;
+	if (pub_create(&po, &pub) < 0)
+		return 2;
+	if (weights) {
+		struct jsonl_emotion e = { 0 };
+
+		if (cli_parse_weights(weights, e.weights) < 0) {
+			pub_destroy(pub);
+			return 2;
+		}
+		pub_push(pub, &e, 0);
+		pub_finish(pub, false);
+	} else {
+		struct reader r = { pub, strict };
+
+		/* stdin blocks, so it gets a thread; the loop stays free */
+		if (pthread_create(&thread, NULL, read_stdin, &r)) {
+			pub_destroy(pub);
+			return 1;
+		}
+		pthread_detach(thread);
+		status = pub_run(pub);
+		/* the reader may still be blocked in getline: leave it be;
+		 * exit() ends it with the process */
+		fflush(stdout);
+		exit(status);
+	}
+	status = pub_run(pub);
+	pub_destroy(pub);
+	return status;
 }

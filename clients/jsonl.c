@@ -86,6 +86,7 @@ jsonl_parse(const char *line, size_t len, struct jsonl_emotion *out,
 				goto out;
 			}
 			e.transition_ms = (unsigned)ms;
+			e.has_transition = true;
 			continue;
 		}
 		if (k < 0 && strcmp(key, "t")) {
@@ -145,7 +146,7 @@ jsonl_format(const struct jsonl_emotion *e, char *buf, size_t cap)
 		if (e->weights[k] != 0)
 			PUT("%s\"%s\":%.9g", n > 1 ? "," : "", om_expr_name(k),
 			    e->weights[k]);
-	if (e->transition_ms)
+	if (e->transition_ms || e->has_transition)
 		PUT("%s\"transition_ms\":%u", n > 1 ? "," : "",
 		    e->transition_ms);
 	if (e->has_t)

@@ -17,6 +17,7 @@
 
 struct jsonl_emotion {
 	double weights[OM_EXPR_COUNT];	/* order of enum om_expr */
+	bool has_transition;		/* the line set transition_ms */
 	unsigned transition_ms;		/* 0 .. JSONL_TRANSITION_MAX_MS */
 	bool has_t;
 	double t;			/* seconds from the start, >= 0 */

@@ -40,11 +40,13 @@ missing_is_zero(void)
 		CHECK(e.weights[k] == 0);
 	CHECK(!e.has_t);
 	CHECK_INT_EQ(e.transition_ms, 0);
+	CHECK(!e.has_transition);
 	CHECK_INT_EQ(parse("  {\"anger\": 2, \"fear\": -0.5}\r\n", &e, why), 0);
 	CHECK_NEAR(e.weights[OM_EXPR_ANGER], 2, 0);
 	CHECK_NEAR(e.weights[OM_EXPR_FEAR], -0.5, 0);
 	CHECK_INT_EQ(parse("{\"transition_ms\": 300.0}", &e, why), 0);
 	CHECK_INT_EQ(e.transition_ms, 300);
+	CHECK(e.has_transition);
 }
 
 static void

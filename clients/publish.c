@@ -1,0 +1,353 @@
+/*
+ * Publisher engine (clients/publish.h). The loop thread owns everything but
+ * the inbox, which producers fill under a mutex before waking the loop.
+ * Times "t" count from the first established connection, so connecting
+ * does not eat into the schedule.
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "netutil.h"
+#include "publish.h"
+
+struct item {
+	struct jsonl_emotion e;
+	unsigned line;
+};
+
+struct pub {
+	struct pub_opts opts;
+	struct wsc *ws;
+	struct wsc_conn *conn;
+	pthread_mutex_t lock;
+	struct item *inbox;		/* {lock} */
+	size_t inbox_n, inbox_cap;	/* {lock} */
+	bool eof, input_failed;		/* {lock} */
+	struct item *items;		/* the loop's queue */
+	size_t n, cap, head;
+	bool started, ready, have_current, closing, done;
+	uint64_t start_us, seq;
+	struct wire_emotion current;
+	struct wsc_timer due, tick, linger;
+	int status;
+	unsigned sent;
+};
+
+static volatile sig_atomic_t interrupted;
+
+static void pump(struct pub *p);
+
+int
+pub_push(struct pub *p, const struct jsonl_emotion *e, unsigned line)
+{
+	int ret = 0;
+
+	pthread_mutex_lock(&p->lock);
+	if (p->inbox_n == p->inbox_cap) {
+		size_t cap = p->inbox_cap ? p->inbox_cap * 2 : 64;
+		struct item *a = realloc(p->inbox, cap * sizeof(*a));
+
+		if (!a) {
+			ret = -ENOMEM;
+			goto out;
+		}
+		p->inbox = a;
+		p->inbox_cap = cap;
+	}
+	p->inbox[p->inbox_n].e = *e;
+	p->inbox[p->inbox_n].line = line;
+	p->inbox_n++;
+out:
+	pthread_mutex_unlock(&p->lock);
+	wsc_wake(p->ws);
+	return ret;
+}
+
+void
+pub_finish(struct pub *p, bool failed)
+{
+	pthread_mutex_lock(&p->lock);
+	p->eof = true;
+	p->input_failed |= failed;
+	pthread_mutex_unlock(&p->lock);
+	wsc_wake(p->ws);
+}
+
+static void
+send_current(struct pub *p)
+{
+	struct wire_msg m = { .type = WIRE_EMOTION };
+	int ret;
+
+	m.u.emotion = p->current;
+	m.u.emotion.client_time_us = wsc_now_us();
+	ret = net_send(p->conn, &m);
+	if (ret < 0)
+		cli_error("emotion seq %llu not sent: %s",
+			  (unsigned long long)p->current.seq, strerror(-ret));
+}
+
+static void
+take_inbox(struct pub *p, bool *eof)
+{
+	pthread_mutex_lock(&p->lock);
+	if (p->inbox_n) {
+		if (p->n - p->head + p->inbox_n > p->cap || p->head) {
+			size_t live = p->n - p->head;
+			size_t cap = live + p->inbox_n + 64;
+			struct item *a = malloc(cap * sizeof(*a));
+
+			if (a) {
+				memcpy(a, p->items + p->head,
+				       live * sizeof(*a));
+				free(p->items);
+				p->items = a;
+				p->cap = cap;
+				p->n = live;
+				p->head = 0;
+			}
+		}
+		if (p->n + p->inbox_n <= p->cap) {
+			memcpy(p->items + p->n, p->inbox,
+			       p->inbox_n * sizeof(*p->items));
+			p->n += p->inbox_n;
+			p->inbox_n = 0;
+		}
+	}
+	*eof = p->eof && p->inbox_n == 0;
+	if (p->input_failed)
+		p->status = 1;
+	pthread_mutex_unlock(&p->lock);
+}
+
+static void
+due_fire(struct wsc_timer *t)
+{
+	pump((struct pub *)((char *)t - offsetof(struct pub, due)));
+}
+
+static void
+linger_fire(struct wsc_timer *t)
+{
+	struct pub *p = (struct pub *)((char *)t - offsetof(struct pub, linger));
+
+	wsc_close(p->conn);
+}
+
+static void
+pump(struct pub *p)
+{
+	bool eof;
+
+	take_inbox(p, &eof);
+	if (!p->started || p->closing)
+		return;
+	while (p->head < p->n) {
+		struct item *it = &p->items[p->head];
+		uint64_t now = wsc_now_us();
+
+		if (it->e.has_t) {
+			uint64_t due = p->start_us + (uint64_t)(it->e.t * 1e6);
+
+			/* the loop wakes within ~1 ms of a timer: aim a
+			 * little early and wait out the rest by polling */
+			if (due > now + 200) {
+				wsc_timer_start(p->ws, &p->due,
+						due - now > 1500 ? due - now - 1000
+								 : 100,
+						due_fire);
+				return;
+			}
+		}
+		p->head++;
+		memset(&p->current, 0, sizeof(p->current));
+		p->current.seq = ++p->seq;
+		for (int k = 0; k < OM_EXPR_COUNT; k++)
+			p->current.weights[k] = (float)it->e.weights[k];
+		p->current.transition_ms =
+			it->e.has_transition || p->opts.default_transition_ms < 0
+				? it->e.transition_ms
+				: (unsigned)p->opts.default_transition_ms;
+		p->have_current = true;
+		if (p->ready) {
+			send_current(p);
+			p->sent++;
+			if (p->opts.log_sends)
+				printf("sent seq %llu line %u at %.6f\n",
+				       (unsigned long long)p->current.seq,
+				       it->line,
+				       (double)(wsc_now_us() - p->start_us) /
+					       1e6);
+		}
+	}
+	if (p->opts.log_sends)
+		fflush(stdout);
+	if (eof && !p->closing) {
+		/* all sent: wait briefly for a late Error, then close */
+		p->closing = true;
+		wsc_timer_start(p->ws, &p->linger, 200000, linger_fire);
+	}
+}
+
+static void
+on_open(struct wsc_conn *c, void *user)
+{
+	struct pub *p = user;
+
+	if (net_send_hello(c, WIRE_PUBLISHER, p->opts.token,
+			   WIRE_MODE_UNSPECIFIED, 0) < 0)
+		wsc_close(c);
+}
+
+static void
+on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+{
+	struct pub *p = user;
+	struct wire_msg m;
+	char why[256];
+
+	if (wire_decode(buf, len, &m, why, sizeof(why)) < 0) {
+		cli_error("bad message from the server: %s", why);
+		return;
+	}
+	switch (m.type) {
+	case WIRE_WELCOME:
+		if (!p->started) {
+			p->started = true;
+			p->start_us = wsc_now_us();
+		}
+		/* resume after the last seq the server applied */
+		if (m.u.welcome.last_seq > p->seq)
+			p->seq = m.u.welcome.last_seq;
+		p->ready = true;
+		if (p->have_current && !p->closing) {
+			p->current.seq = ++p->seq;
+			send_current(p);
+		}
+		pump(p);
+		break;
+	case WIRE_ERROR:
+		cli_error("server: %s: %s%s", wire_error_name(m.u.error.code),
+			  m.u.error.message, m.u.error.fatal ? "" :
+			  " (not fatal)");
+		if (m.u.error.fatal) {
+			p->status = 1;
+			p->closing = true;
+			wsc_close(c);
+		}
+		break;
+	default:
+		break;	/* Stats and the like: nothing to do */
+	}
+	wire_msg_fini(&m);
+}
+
+static void
+on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
+{
+	struct pub *p = user;
+
+	p->ready = false;
+	if (retrying) {
+		cli_error("%s; reconnecting", why);
+		return;
+	}
+	if (!p->closing) {
+		cli_error("%s", why);
+		p->status = 1;
+	}
+	p->done = true;
+	wsc_stop(p->ws);
+}
+
+static const struct wsc_ops ops = {
+	.open = on_open,
+	.message = on_message,
+	.closed = on_closed,
+};
+
+static void
+tick_fire(struct wsc_timer *t)
+{
+	struct pub *p = (struct pub *)((char *)t - offsetof(struct pub, tick));
+
+	if (interrupted && !p->closing) {
+		p->closing = true;
+		p->status = 1;
+		wsc_close(p->conn);
+	}
+	wsc_timer_start(p->ws, &p->tick, 100000, tick_fire);
+}
+
+static void
+wake(void *arg)
+{
+	pump(arg);
+}
+
+int
+pub_create(const struct pub_opts *opts, struct pub **out)
+{
+	struct pub *p;
+	int ret;
+
+	if (!net_avatar_id_ok(opts->avatar)) {
+		cli_error("--avatar '%s': 1 to 64 of a-z 0-9 _ -",
+			  opts->avatar);
+		return -EINVAL;
+	}
+	p = calloc(1, sizeof(*p));
+	if (!p)
+		return -ENOMEM;
+	p->opts = *opts;
+	pthread_mutex_init(&p->lock, NULL);
+	ret = wsc_create(&p->ws);
+	if (ret < 0) {
+		pthread_mutex_destroy(&p->lock);
+		free(p);
+		return ret;
+	}
+	*out = p;
+	return 0;
+}
+
+int
+pub_run(struct pub *p)
+{
+	struct wsc_conn_opts co = { 0 };
+	char path[128];
+	int ret;
+
+	net_avatar_path(p->opts.avatar, path, sizeof(path));
+	co.url = p->opts.url;
+	co.path = path;
+	co.reconnect = p->opts.reconnect;
+	net_catch_signals(&interrupted);
+	wsc_set_wake(p->ws, wake, p);
+	ret = wsc_open(p->ws, &co, &ops, p, &p->conn);
+	if (ret < 0)
+		return 2;
+	wsc_timer_start(p->ws, &p->tick, 100000, tick_fire);
+	if (!p->done)
+		wsc_run(p->ws);
+	return p->status;
+}
+
+void
+pub_destroy(struct pub *p)
+{
+	if (!p)
+		return;
+	wsc_destroy(p->ws);
+	pthread_mutex_destroy(&p->lock);
+	free(p->inbox);
+	free(p->items);
+	free(p);
+}
