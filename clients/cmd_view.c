@@ -1,12 +1,634 @@
-/* omote view: placeholder until its issue lands; replaced, not extended. */
+/*
+ * omote view: connects to an avatar as a viewer, rebuilds what the server
+ * sends (frame rectangles onto the cylinder grid; mesh deltas or basis
+ * weights onto the neutral mesh) and saves each output: FRAME as an EXR scan,
+ * MESH and BASIS as binary PLY meshes; --png adds a picture of each.
+ */
 #include "config.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 #include "commands.h"
+#include "core/exr.h"
+#include "core/scan.h"
+#include "netutil.h"
+#include "pngout.h"
+
+struct view {
+	const char *dir, *avatar;
+	enum wire_mode mode;
+	long count, saved;
+	bool png, quiet;
+	char token[NET_TOKEN_MAX + 1];
+	unsigned max_fps;
+	struct wsc *ws;
+	struct wsc_conn *conn;
+	int status;
+	bool done;
+	struct wire_welcome wel;	/* strings not kept */
+	/* FRAME */
+	uint16_t *range;	/* cols * rows */
+	uint8_t *rgb;		/* cols * rows * 3 */
+	bool have_key;
+	/* MESH, BASIS */
+	uint32_t vc, nidx;
+	float *pos, *uv, *basis;	/* basis: 6 * vc * 3 */
+	uint32_t *idx;
+	int16_t *disp;			/* vc * 3 */
+	uint8_t *tex;
+	uint32_t tw, th;
+	float weights[WIRE_WEIGHTS];
+	struct wsc_timer tick, deadline;
+};
+
+static volatile sig_atomic_t interrupted;
+
+static void
+usage(FILE *out)
+{
+	fprintf(out,
+"usage: omote view --url URL --avatar ID (--token T | --token-file F)\n"
+"                  --mode frame|mesh|basis -o DIR [--count N] [--png]\n"
+"                  [--max-fps N] [--timeout SEC] [--no-reconnect]\n"
+"\n"
+"Receives an avatar's outputs and saves each one in DIR:\n"
+"  frame: frame-NNNNNN.exr, the warped range + colour scan (OpenEXR)\n"
+"  mesh, basis: mesh-NNNNNN.ply, the displaced mesh (binary PLY)\n"
+"  --png         also NNNNNN.png: the colour image (frame) or a front view\n"
+"  --count N     stop after N outputs (default: until interrupted)\n"
+"  --timeout SEC give up after SEC seconds (exit status 1)\n"
+"Prints one line per saved output: \"saved FRAME_NO seq SEQ PATH\".\n"
+"Reconnects with backoff when the connection drops.\n");
+}
+
+static void
+reset(struct view *v)
+{
+	free(v->range);
+	free(v->rgb);
+	free(v->pos);
+	free(v->uv);
+	free(v->basis);
+	free(v->idx);
+	free(v->disp);
+	free(v->tex);
+	v->range = NULL;
+	v->rgb = NULL;
+	v->pos = v->uv = v->basis = NULL;
+	v->idx = NULL;
+	v->disp = NULL;
+	v->tex = NULL;
+	v->vc = v->nidx = 0;
+	v->have_key = false;
+}
+
+static float
+srgb_to_linear(uint8_t v)
+{
+	double c = v / 255.0;
+
+	return (float)(c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4));
+}
+
+static int
+save_frame(struct view *v, uint64_t frame_no, char *path, size_t cap)
+{
+	int cols = (int)v->wel.cols, rows = (int)v->wel.rows, ret;
+	struct om_scan *scan;
+
+	ret = om_scan_create(cols, rows, &scan);
+	if (ret < 0)
+		return ret;
+	scan->pitch = v->wel.pitch_mm > 0 ? v->wel.pitch_mm : 1;
+	scan->top_y = v->wel.top_y_mm;
+	for (size_t i = 0; i < (size_t)cols * rows; i++) {
+		scan->range[i] = v->range[i] ? v->range[i] *
+					       v->wel.range_unit_mm : 0;
+		for (int k = 0; k < 3; k++)
+			scan->rgb[i * 3 + k] = srgb_to_linear(v->rgb[i * 3 + k]);
+	}
+	snprintf(path, cap, "%s/frame-%06llu.exr", v->dir,
+		 (unsigned long long)frame_no);
+	ret = om_exr_write_file(path, scan, NULL, &cli_log);
+	om_scan_destroy(scan);
+	if (ret == 0 && v->png) {
+		char p[4096];
+
+		snprintf(p, sizeof(p), "%s/frame-%06llu.png", v->dir,
+			 (unsigned long long)frame_no);
+		ret = pngout_write(p, cols, rows, v->rgb);
+	}
+	return ret;
+}
+
+/* Vertex positions for the current state, mm. */
+static void
+current_positions(const struct view *v, float *out)
+{
+	for (size_t i = 0; i < (size_t)v->vc * 3; i++) {
+		float p = v->pos[i];
+
+		if (v->basis)
+			for (int k = 0; k < WIRE_WEIGHTS; k++)
+				p += v->weights[k] *
+				     v->basis[(size_t)k * v->vc * 3 + i];
+		else
+			p += v->disp[i] * v->wel.mesh_unit_mm;
+		out[i] = p;
+	}
+}
+
+/* An orthographic front view of the mesh, each vertex a textured 2x2
+ * splat with a z-buffer: a check picture, not a renderer. */
+static int
+render_png(const struct view *v, const float *p, const char *path)
+{
+	const int W = 400, H = 400;
+	float xmin = 1e30f, xmax = -1e30f, ymin = 1e30f, ymax = -1e30f, s;
+	uint8_t *img = calloc((size_t)W * H, 3);
+	float *z = malloc((size_t)W * H * sizeof(float));
+	int ret;
+
+	if (!img || !z) {
+		free(img);
+		free(z);
+		return -ENOMEM;
+	}
+	for (int i = 0; i < W * H; i++)
+		z[i] = -1e30f;
+	for (uint32_t i = 0; i < v->vc; i++) {
+		xmin = fminf(xmin, p[i * 3]);
+		xmax = fmaxf(xmax, p[i * 3]);
+		ymin = fminf(ymin, p[i * 3 + 1]);
+		ymax = fmaxf(ymax, p[i * 3 + 1]);
+	}
+	s = 0.9f * W / fmaxf(fmaxf(xmax - xmin, ymax - ymin), 1e-3f);
+	for (uint32_t i = 0; i < v->vc; i++) {
+		int x = (int)(W / 2 + (p[i * 3] - (xmin + xmax) / 2) * s);
+		int y = (int)(H / 2 - (p[i * 3 + 1] - (ymin + ymax) / 2) * s);
+		int tx = (int)(v->uv[i * 2] * (float)(v->tw - 1) + 0.5f);
+		int ty = (int)(v->uv[i * 2 + 1] * (float)(v->th - 1) + 0.5f);
+		const uint8_t *c;
+
+		if (!v->tw || tx < 0 || ty < 0 || tx >= (int)v->tw ||
+		    ty >= (int)v->th)
+			continue;
+		c = v->tex + ((size_t)ty * v->tw + (size_t)tx) * 3;
+		for (int dy = 0; dy < 2; dy++)
+			for (int dx = 0; dx < 2; dx++) {
+				int X = x + dx, Y = y + dy;
+
+				if (X < 0 || Y < 0 || X >= W || Y >= H ||
+				    z[Y * W + X] >= p[i * 3 + 2])
+					continue;
+				z[Y * W + X] = p[i * 3 + 2];
+				memcpy(img + ((size_t)Y * W + X) * 3, c, 3);
+			}
+	}
+	ret = pngout_write(path, W, H, img);
+	free(img);
+	free(z);
+	return ret;
+}
+
+static int
+save_mesh(struct view *v, uint64_t frame_no, char *path, size_t cap)
+{
+	float *p = malloc((size_t)v->vc * 3 * sizeof(float) + 1);
+	FILE *f;
+	int ret = 0;
+
+	if (!p)
+		return -ENOMEM;
+	current_positions(v, p);
+	snprintf(path, cap, "%s/mesh-%06llu.ply", v->dir,
+		 (unsigned long long)frame_no);
+	f = fopen(path, "wb");
+	if (!f) {
+		ret = -errno;
+		cli_error("%s: %s", path, strerror(errno));
+		goto out;
+	}
+	fprintf(f, "ply\nformat binary_little_endian 1.0\n"
+		"comment omote view: avatar %s frame %llu, mm\n"
+		"element vertex %u\nproperty float x\nproperty float y\n"
+		"property float z\nproperty float s\nproperty float t\n"
+		"element face %u\nproperty list uchar uint vertex_indices\n"
+		"end_header\n", v->avatar,
+		(unsigned long long)frame_no, v->vc, v->nidx / 3);
+	for (uint32_t i = 0; i < v->vc; i++) {
+		float rec[5] = { p[i * 3], p[i * 3 + 1], p[i * 3 + 2],
+				 v->uv[i * 2], 1 - v->uv[i * 2 + 1] };
+
+		fwrite(rec, sizeof(rec), 1, f);
+	}
+	for (uint32_t t = 0; t < v->nidx / 3; t++) {
+		uint8_t three = 3;
+
+		fwrite(&three, 1, 1, f);
+		fwrite(v->idx + t * 3, 4, 3, f);
+	}
+	if (fclose(f)) {
+		ret = -EIO;
+		cli_error("%s: write failed", path);
+	}
+	if (ret == 0 && v->png) {
+		char pp[4096];
+
+		snprintf(pp, sizeof(pp), "%s/mesh-%06llu.png", v->dir,
+			 (unsigned long long)frame_no);
+		ret = render_png(v, p, pp);
+	}
+out:
+	free(p);
+	return ret;
+}
+
+static void
+saved(struct view *v, uint64_t frame_no, uint64_t seq, int ret,
+      const char *path)
+{
+	if (ret < 0) {
+		v->status = 1;
+		v->done = true;
+		wsc_close(v->conn);
+		return;
+	}
+	printf("saved %llu seq %llu %s\n", (unsigned long long)frame_no,
+	       (unsigned long long)seq, path);
+	fflush(stdout);
+	if (v->count && ++v->saved >= v->count) {
+		v->done = true;
+		wsc_close(v->conn);
+	}
+}
+
+static void *
+dup_bytes(struct wire_bytes b)
+{
+	void *p = malloc(b.len + 1);
+
+	if (p)
+		memcpy(p, b.data, b.len);
+	return p;
+}
+
+static int
+on_mesh_init(struct view *v, const struct wire_mesh_init *m)
+{
+	size_t n3 = (size_t)m->vertex_count * 3;
+
+	reset(v);
+	v->vc = m->vertex_count;
+	v->nidx = (uint32_t)(m->indices.len / 4);
+	v->pos = dup_bytes(m->positions);
+	v->uv = dup_bytes(m->uvs);
+	v->idx = dup_bytes(m->indices);
+	v->tex = dup_bytes(m->texture);
+	v->tw = m->texture_width;
+	v->th = m->texture_height;
+	v->disp = calloc(n3 + 1, sizeof(int16_t));
+	if (m->mesh_unit_mm > 0)
+		v->wel.mesh_unit_mm = m->mesh_unit_mm;
+	if (v->mode == WIRE_BASIS_MODE) {
+		if (m->n_basis != WIRE_WEIGHTS) {
+			cli_error("MeshInit for BASIS without six fields");
+			return -EBADMSG;
+		}
+		v->basis = malloc(WIRE_WEIGHTS * n3 * sizeof(float) + 1);
+		if (v->basis)
+			for (int k = 0; k < WIRE_WEIGHTS; k++)
+				memcpy(v->basis + k * n3, m->basis[k].data,
+				       n3 * sizeof(float));
+	}
+	for (uint32_t i = 0; v->idx && i < v->nidx; i++)
+		if (v->idx[i] >= v->vc) {
+			cli_error("MeshInit: index %u out of range", v->idx[i]);
+			return -EBADMSG;
+		}
+	if (!v->pos || !v->uv || !v->idx || !v->tex || !v->disp ||
+	    (v->mode == WIRE_BASIS_MODE && !v->basis))
+		return -ENOMEM;
+	return 0;
+}
+
+static int
+on_frame(struct view *v, const struct wire_frame *f)
+{
+	size_t cols = v->wel.cols, rows = v->wel.rows;
+
+	if ((uint64_t)f->x + f->width > cols ||
+	    (uint64_t)f->y + f->height > rows) {
+		cli_error("Frame rectangle %ux%u at (%u, %u) outside the "
+			  "%zux%zu grid", f->width, f->height, f->x, f->y,
+			  cols, rows);
+		return -EBADMSG;
+	}
+	if (!v->range) {
+		v->range = calloc(cols * rows + 1, 2);
+		v->rgb = calloc(cols * rows + 1, 3);
+		if (!v->range || !v->rgb)
+			return -ENOMEM;
+	}
+	if (f->key)
+		v->have_key = true;
+	for (uint32_t r = 0; r < f->height; r++) {
+		size_t dst = (f->y + r) * cols + f->x, src = (size_t)r * f->width;
+
+		for (uint32_t c = 0; c < f->width; c++) {
+			const uint8_t *q = f->range.data + (src + c) * 2;
+
+			v->range[dst + c] = (uint16_t)(q[0] | q[1] << 8);
+		}
+		memcpy(v->rgb + dst * 3, f->rgb.data + src * 3,
+		       (size_t)f->width * 3);
+	}
+	return 0;
+}
+
+static int
+on_delta(struct view *v, const struct wire_mesh_delta *d)
+{
+	if (!v->disp) {
+		cli_error("MeshDelta before MeshInit");
+		return -EBADMSG;
+	}
+	if (d->key)
+		memset(v->disp, 0, (size_t)v->vc * 3 * sizeof(int16_t));
+	for (size_t i = 0; i < d->n; i++) {
+		const uint8_t *q = d->vertices.data + i * 4;
+		uint32_t vi = (uint32_t)q[0] | (uint32_t)q[1] << 8 |
+			      (uint32_t)q[2] << 16 | (uint32_t)q[3] << 24;
+
+		if (vi >= v->vc) {
+			cli_error("MeshDelta: vertex %u out of range", vi);
+			return -EBADMSG;
+		}
+		for (int k = 0; k < 3; k++) {
+			const uint8_t *s = d->values.data + (i * 3 + k) * 2;
+
+			v->disp[vi * 3 + k] = (int16_t)(s[0] | s[1] << 8);
+		}
+	}
+	return 0;
+}
+
+static void
+on_open(struct wsc_conn *c, void *user)
+{
+	struct view *v = user;
+
+	if (net_send_hello(c, WIRE_VIEWER, v->token, v->mode, v->max_fps) < 0)
+		wsc_close(c);
+}
+
+static void
+on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+{
+	struct view *v = user;
+	struct wire_msg m;
+	char why[256], path[4096];
+	int ret = 0;
+
+	if (v->done)
+		return;
+	if (wire_decode(buf, len, &m, why, sizeof(why)) < 0) {
+		cli_error("bad message from the server: %s", why);
+		return;
+	}
+	switch (m.type) {
+	case WIRE_WELCOME:
+		reset(v);
+		v->wel = m.u.welcome;
+		v->wel.avatar = v->wel.server_id = NULL;
+		if (v->wel.cols > OM_SCAN_MAX_COLS ||
+		    v->wel.rows > OM_SCAN_MAX_ROWS) {
+			cli_error("Welcome: absurd grid %ux%u", v->wel.cols,
+				  v->wel.rows);
+			ret = -EBADMSG;
+		}
+		break;
+	case WIRE_MESH_INIT:
+		ret = on_mesh_init(v, &m.u.mesh_init);
+		break;
+	case WIRE_FRAME:
+		ret = on_frame(v, &m.u.frame);
+		if (ret == 0 && v->have_key)
+			saved(v, m.u.frame.frame_no, m.u.frame.seq,
+			      save_frame(v, m.u.frame.frame_no, path,
+					 sizeof(path)), path);
+		break;
+	case WIRE_MESH_DELTA:
+		ret = on_delta(v, &m.u.mesh_delta);
+		if (ret == 0)
+			saved(v, m.u.mesh_delta.frame_no, m.u.mesh_delta.seq,
+			      save_mesh(v, m.u.mesh_delta.frame_no, path,
+					sizeof(path)), path);
+		break;
+	case WIRE_BASIS_WEIGHTS:
+		if (!v->basis) {
+			cli_error("BasisWeights before MeshInit");
+			ret = -EBADMSG;
+			break;
+		}
+		memcpy(v->weights, m.u.basis_weights.weights,
+		       sizeof(v->weights));
+		saved(v, m.u.basis_weights.frame_no, m.u.basis_weights.seq,
+		      save_mesh(v, m.u.basis_weights.frame_no, path,
+				sizeof(path)), path);
+		break;
+	case WIRE_ERROR:
+		cli_error("server: %s: %s", wire_error_name(m.u.error.code),
+			  m.u.error.message);
+		if (m.u.error.fatal) {
+			v->status = 1;
+			v->done = true;
+			wsc_close(c);
+		}
+		break;
+	default:
+		break;
+	}
+	if (ret < 0) {
+		/* our picture is no longer trustworthy: ask for a key frame */
+		struct wire_msg k = { .type = WIRE_KEY_FRAME_REQUEST };
+
+		if (ret == -ENOMEM) {
+			v->status = 1;
+			v->done = true;
+			wsc_close(c);
+		} else {
+			net_send(c, &k);
+		}
+	}
+	wire_msg_fini(&m);
+}
+
+static void
+on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
+{
+	struct view *v = user;
+
+	if (retrying && !v->done) {
+		cli_error("%s; reconnecting", why);
+		return;
+	}
+	if (!v->done) {
+		cli_error("%s", why);
+		v->status = 1;
+	}
+	v->done = true;
+	wsc_stop(v->ws);
+}
+
+static const struct wsc_ops ops = {
+	.open = on_open,
+	.message = on_message,
+	.closed = on_closed,
+};
+
+static void
+tick_fire(struct wsc_timer *t)
+{
+	struct view *v = (struct view *)((char *)t - offsetof(struct view, tick));
+
+	if (interrupted && !v->done) {
+		v->done = true;
+		wsc_close(v->conn);
+	}
+	wsc_timer_start(v->ws, &v->tick, 100000, tick_fire);
+}
+
+static void
+deadline_fire(struct wsc_timer *t)
+{
+	struct view *v = (struct view *)((char *)t -
+		offsetof(struct view, deadline));
+
+	cli_error("timed out after %ld of %ld outputs", v->saved, v->count);
+	v->status = 1;
+	v->done = true;
+	wsc_close(v->conn);
+	wsc_stop(v->ws);	/* even if the close handshake hangs */
+}
+
+/* mkdir -p */
+static int
+make_dirs(const char *dir)
+{
+	char p[4096];
+
+	snprintf(p, sizeof(p), "%s", dir);
+	for (char *s = p + 1; *s; s++)
+		if (*s == '/') {
+			*s = '\0';
+			mkdir(p, 0777);
+			*s = '/';
+		}
+	if (mkdir(p, 0777) < 0 && errno != EEXIST) {
+		cli_error("%s: %s", dir, strerror(errno));
+		return -errno;
+	}
+	return 0;
+}
 
 int
 cmd_view(int argc, char **argv)
 {
-	cli_error("not built yet");
-	return 1;
+	static const struct option longopts[] = {
+		{ "url", required_argument, NULL, 'u' },
+		{ "avatar", required_argument, NULL, 'a' },
+		{ "token", required_argument, NULL, 't' },
+		{ "token-file", required_argument, NULL, 'T' },
+		{ "mode", required_argument, NULL, 'm' },
+		{ "count", required_argument, NULL, 'c' },
+		{ "png", no_argument, NULL, 'p' },
+		{ "max-fps", required_argument, NULL, 'f' },
+		{ "timeout", required_argument, NULL, 'w' },
+		{ "no-reconnect", no_argument, NULL, 'n' },
+		{ "help", no_argument, NULL, 'h' },
+		{ NULL, 0, NULL, 0 },
+	};
+	struct view v = { .mode = WIRE_MESH_MODE };
+	struct wsc_conn_opts co = { .reconnect = true };
+	const char *token = NULL, *token_file = NULL, *avatar = NULL;
+	char path[128];
+	double timeout = 0;
+	long n;
+	int c;
+
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'u': co.url = optarg; break;
+		case 'a': avatar = optarg; break;
+		case 't': token = optarg; break;
+		case 'T': token_file = optarg; break;
+		case 'm':
+			if (wire_mode_parse(optarg, &v.mode) < 0) {
+				cli_error("--mode: '%s' is not frame, mesh or "
+					  "basis", optarg);
+				return 2;
+			}
+			break;
+		case 'o': v.dir = optarg; break;
+		case 'c':
+			if (cli_parse_int("--count", optarg, 1, 1000000,
+					  &v.count) < 0)
+				return 2;
+			break;
+		case 'p': v.png = true; break;
+		case 'f':
+			if (cli_parse_int("--max-fps", optarg, 0, 1000, &n) < 0)
+				return 2;
+			v.max_fps = (unsigned)n;
+			break;
+		case 'w':
+			if (cli_parse_double("--timeout", optarg, &timeout) < 0
+			    || timeout < 0)
+				return 2;
+			break;
+		case 'n': co.reconnect = false; break;
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 2;
+		}
+	}
+	if (optind < argc || !co.url || !avatar || !v.dir) {
+		usage(stderr);
+		return 2;
+	}
+	if (!net_avatar_id_ok(avatar)) {
+		cli_error("--avatar '%s': 1 to 64 of a-z 0-9 _ -", avatar);
+		return 2;
+	}
+	v.avatar = avatar;
+	if (net_token(token, token_file, v.token, sizeof(v.token)) < 0)
+		return 2;
+	if (make_dirs(v.dir) < 0)
+		return 1;
+	if (wsc_create(&v.ws) < 0)
+		return 1;
+	net_catch_signals(&interrupted);
+	net_avatar_path(avatar, path, sizeof(path));
+	co.path = path;
+	if (wsc_open(v.ws, &co, &ops, &v, &v.conn) < 0) {
+		wsc_destroy(v.ws);
+		return 2;
+	}
+	wsc_timer_start(v.ws, &v.tick, 100000, tick_fire);
+	if (timeout > 0)
+		wsc_timer_start(v.ws, &v.deadline, (uint64_t)(timeout * 1e6),
+				deadline_fire);
+	if (!v.done)
+		wsc_run(v.ws);
+	wsc_destroy(v.ws);
+	reset(&v);
+	return v.status;
 }

@@ -25,7 +25,7 @@ omote_src += files()
 # clients (network)
 clients_net_src = files('wire.c', 'jsonl.c', 'latency.c', 'wsclient.c')
 omote_src += clients_net_src
-omote_src += files('netutil.c', 'publish.c')
+omote_src += files('netutil.c', 'publish.c', 'pngout.c')
 clients_net_lib = static_library('omote-clients-net', clients_net_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep,
 		       m_dep])
