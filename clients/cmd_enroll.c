@@ -1,12 +1,319 @@
-/* omote enroll: placeholder until its issue lands; replaced, not extended. */
+/*
+ * omote enroll: uploads a neutral scan and its landmarks to a server's
+ * /v1/admin endpoint with the admin token and prints the avatar's publish
+ * and view tokens. On a terminal it shows the upload and precompute progress.
+ */
 #include "config.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "cli.h"
 #include "commands.h"
+#include "core/exr.h"
+#include "netutil.h"
+
+#define MAX_UPLOAD (32u << 20)	/* the server's enrolment limit */
+
+struct enroll {
+	struct wsc *ws;
+	struct wsc_conn *conn;
+	struct wire_msg msg;
+	size_t total;
+	bool tty, got, done;
+	int status;
+	char stage[64];
+	float fraction;
+	struct wsc_timer tick, deadline;
+};
+
+static volatile sig_atomic_t interrupted;
+
+static void
+usage(FILE *out)
+{
+	fprintf(out,
+"usage: omote enroll --url URL --avatar ID --scan SCAN.exr --landmarks L.tsv\n"
+"                    [--domain image|cartesian] [--model MODEL.tsv]\n"
+"                    [--admin-token-file FILE] [--timeout SEC]\n"
+"\n"
+"Enrols (or re-enrols) avatar ID: uploads the neutral scan and its image\n"
+"landmarks, waits for the server's precomputation and prints\n"
+"  avatar=ID\n  publish_token=...\n  view_token=...\n"
+"The admin token is read from --admin-token-file or $OMOTE_ADMIN_TOKEN.\n");
+}
+
+static int
+slurp(const char *path, size_t max, char **out, size_t *len)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf = NULL;
+	size_t n = 0, cap = 0;
+
+	if (!f) {
+		cli_error("%s: %s", path, strerror(errno));
+		return -errno;
+	}
+	for (;;) {
+		size_t r;
+
+		if (n == cap) {
+			char *p;
+
+			cap = cap ? cap * 2 : 65536;
+			p = realloc(buf, cap + 1);
+			if (!p) {
+				free(buf);
+				fclose(f);
+				return -ENOMEM;
+			}
+			buf = p;
+		}
+		r = fread(buf + n, 1, cap - n, f);
+		n += r;
+		if (n > max) {
+			cli_error("%s: above %zu MiB, the server's limit", path,
+				  max >> 20);
+			free(buf);
+			fclose(f);
+			return -EFBIG;
+		}
+		if (r == 0)
+			break;
+	}
+	fclose(f);
+	buf[n] = '\0';
+	*out = buf;
+	*len = n;
+	return 0;
+}
+
+static void
+progress(struct enroll *e)
+{
+	if (!e->tty)
+		return;
+	if (e->stage[0])
+		fprintf(stderr, "\romote enroll: server %s %3.0f%%          ",
+			e->stage, 100.0 * e->fraction);
+	else if (wsc_queued(e->conn))
+		fprintf(stderr, "\romote enroll: upload %3.0f%% of %.1f MB",
+			100.0 * (double)wsc_sending_done(e->conn) /
+				(double)(e->total ? e->total : 1),
+			(double)e->total / 1e6);
+	else if (wsc_is_open(e->conn))
+		fprintf(stderr, "\romote enroll: uploaded, waiting for the "
+			"server ");
+}
+
+static void
+on_open(struct wsc_conn *c, void *user)
+{
+	struct enroll *e = user;
+	uint8_t *buf;
+	size_t len;
+
+	if (wire_encode(&e->msg, WSC_PRE, &buf, &len) < 0 ||
+	    wsc_send(c, buf, len) < 0) {
+		e->status = 1;
+		wsc_close(c);
+		return;
+	}
+	e->total = len;
+}
+
+static void
+on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+{
+	struct enroll *e = user;
+	struct wire_msg m;
+	char why[256];
+
+	if (wire_decode(buf, len, &m, why, sizeof(why)) < 0) {
+		cli_error("bad message from the server: %s", why);
+		return;
+	}
+	switch (m.type) {
+	case WIRE_PROGRESS:
+		snprintf(e->stage, sizeof(e->stage), "%s", m.u.progress.stage);
+		e->fraction = m.u.progress.fraction;
+		progress(e);
+		break;
+	case WIRE_ENROLLED:
+		if (e->tty)
+			fprintf(stderr, "\r%60s\r", "");
+		printf("avatar=%s\npublish_token=%s\nview_token=%s\n",
+		       m.u.enrolled.avatar, m.u.enrolled.publish_token,
+		       m.u.enrolled.view_token);
+		if (e->tty)
+			fprintf(stderr, "omote enroll: %llu vertices can move, "
+				"precomputed in %.0f ms\n",
+				(unsigned long long)m.u.enrolled.region_vertices,
+				m.u.enrolled.precompute_ms);
+		fflush(stdout);
+		e->got = true;
+		e->done = true;
+		wsc_close(c);
+		break;
+	case WIRE_ERROR:
+		if (e->tty)
+			fputc('\n', stderr);
+		cli_error("server refused: %s: %s",
+			  wire_error_name(m.u.error.code), m.u.error.message);
+		e->status = 1;
+		e->done = true;
+		wsc_close(c);
+		break;
+	default:
+		break;
+	}
+	wire_msg_fini(&m);
+}
+
+static void
+on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
+{
+	struct enroll *e = user;
+
+	if (!e->got && e->status == 0) {
+		cli_error("%s", why);
+		e->status = 1;
+	}
+	e->done = true;
+	wsc_stop(e->ws);
+}
+
+static const struct wsc_ops ops = {
+	.open = on_open,
+	.message = on_message,
+	.closed = on_closed,
+};
+
+static void
+tick_fire(struct wsc_timer *t)
+{
+	struct enroll *e = (struct enroll *)((char *)t -
+		offsetof(struct enroll, tick));
+
+	progress(e);
+	if (interrupted) {
+		e->status = 1;
+		wsc_stop(e->ws);
+		return;
+	}
+	wsc_timer_start(e->ws, &e->tick, 200000, tick_fire);
+}
+
+static void
+deadline_fire(struct wsc_timer *t)
+{
+	struct enroll *e = (struct enroll *)((char *)t -
+		offsetof(struct enroll, deadline));
+
+	cli_error("no answer from the server in time");
+	e->status = 1;
+	wsc_stop(e->ws);
+}
 
 int
 cmd_enroll(int argc, char **argv)
 {
-	cli_error("not built yet");
-	return 1;
+	static const struct option longopts[] = {
+		{ "url", required_argument, NULL, 'u' },
+		{ "avatar", required_argument, NULL, 'a' },
+		{ "scan", required_argument, NULL, 's' },
+		{ "landmarks", required_argument, NULL, 'l' },
+		{ "domain", required_argument, NULL, 'd' },
+		{ "model", required_argument, NULL, 'm' },
+		{ "admin-token-file", required_argument, NULL, 'A' },
+		{ "timeout", required_argument, NULL, 'w' },
+		{ "help", no_argument, NULL, 'h' },
+		{ NULL, 0, NULL, 0 },
+	};
+	const char *url = NULL, *avatar = NULL, *scan_path = NULL,
+		   *lm_path = NULL, *domain = "image", *model_path = NULL,
+		   *admin_file = NULL;
+	struct wsc_conn_opts co = { .path = "/v1/admin" };
+	char admin[NET_TOKEN_MAX + 1], *scan = NULL, *lm = NULL, *model = NULL;
+	size_t scan_len = 0, lm_len = 0, model_len = 0;
+	struct enroll e = { 0 };
+	struct om_scan *check;
+	double timeout = 300;
+	int c, status = 1;
+
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'u': url = optarg; break;
+		case 'a': avatar = optarg; break;
+		case 's': scan_path = optarg; break;
+		case 'l': lm_path = optarg; break;
+		case 'd': domain = optarg; break;
+		case 'm': model_path = optarg; break;
+		case 'A': admin_file = optarg; break;
+		case 'w':
+			if (cli_parse_double("--timeout", optarg, &timeout) < 0
+			    || timeout <= 0)
+				return 2;
+			break;
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 2;
+		}
+	}
+	if (optind < argc || !url || !avatar || !scan_path || !lm_path) {
+		usage(stderr);
+		return 2;
+	}
+	if (!net_avatar_id_ok(avatar)) {
+		cli_error("--avatar '%s': 1 to 64 of a-z 0-9 _ -", avatar);
+		return 2;
+	}
+	if (strcmp(domain, "image") && strcmp(domain, "cartesian")) {
+		cli_error("--domain: '%s' is not image or cartesian", domain);
+		return 2;
+	}
+	if (net_admin_token(admin_file, admin, sizeof(admin)) < 0)
+		return 2;
+	if (slurp(scan_path, MAX_UPLOAD, &scan, &scan_len) < 0 ||
+	    slurp(lm_path, 1u << 20, &lm, &lm_len) < 0 ||
+	    (model_path && slurp(model_path, 4u << 20, &model, &model_len) < 0))
+		goto out;
+	/* refuse a broken scan here rather than after uploading it */
+	if (om_exr_decode(scan, scan_len, scan_path, &check, &cli_log) < 0)
+		goto out;
+	om_scan_destroy(check);
+
+	e.msg.type = WIRE_ENROLL;
+	e.msg.u.enroll.admin_token = admin;
+	e.msg.u.enroll.avatar = avatar;
+	e.msg.u.enroll.scan = (struct wire_bytes){ (uint8_t *)scan, scan_len };
+	e.msg.u.enroll.landmarks = lm;
+	e.msg.u.enroll.domain = domain;
+	e.msg.u.enroll.model = model;
+	e.tty = cli_stderr_is_tty();
+	co.url = url;
+	co.max_queue = 4;
+	if (wsc_create(&e.ws) < 0)
+		goto out;
+	net_catch_signals(&interrupted);
+	if (wsc_open(e.ws, &co, &ops, &e, &e.conn) < 0) {
+		wsc_destroy(e.ws);
+		status = 2;
+		goto out;
+	}
+	wsc_timer_start(e.ws, &e.tick, 200000, tick_fire);
+	wsc_timer_start(e.ws, &e.deadline, (uint64_t)(timeout * 1e6),
+			deadline_fire);
+	if (!e.done)
+		wsc_run(e.ws);
+	wsc_destroy(e.ws);
+	status = e.got ? 0 : 1;
+out:
+	free(scan);
+	free(lm);
+	free(model);
+	return status;
 }

@@ -1,12 +1,103 @@
-/* omote record: placeholder until its issue lands; replaced, not extended. */
+/*
+ * omote record: reads emotion states as JSON lines on stdin and writes them
+ * with the time of arrival as "t" (seconds since the command started), so
+ * that `omote replay` can publish them again at the original pace.
+ */
 #include "config.h"
+
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "cli.h"
 #include "commands.h"
+#include "jsonl.h"
+#include "wsclient.h"
+
+static void
+usage(FILE *out)
+{
+	fprintf(out,
+"usage: omote record [-o FILE] [--strict]\n"
+"\n"
+"Reads emotion states as JSON lines on stdin, e.g.\n"
+"  {\"happiness\":0.8,\"transition_ms\":300}\n"
+"and writes each, validated, with \"t\": the seconds since the start, to\n"
+"FILE (default stdout), one line as soon as it arrives. A \"t\" in the input\n"
+"is replaced. Bad lines are reported with their number and skipped (fatal\n"
+"with --strict). Replay the file with 'omote replay FILE'.\n");
+}
 
 int
 cmd_record(int argc, char **argv)
 {
-	cli_error("not built yet");
-	return 1;
+	static const struct option longopts[] = {
+		{ "output", required_argument, NULL, 'o' },
+		{ "strict", no_argument, NULL, 'S' },
+		{ "help", no_argument, NULL, 'h' },
+		{ NULL, 0, NULL, 0 },
+	};
+	const char *path = NULL;
+	bool strict = false;
+	uint64_t start = wsc_now_us();
+	char *line = NULL, why[256], out[512];
+	size_t cap = 0;
+	ssize_t len;
+	unsigned no = 0, bad = 0;
+	FILE *f = stdout;
+	int c, status = 0;
+
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'o': path = optarg; break;
+		case 'S': strict = true; break;
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 2;
+		}
+	}
+	if (optind < argc) {
+		usage(stderr);
+		return 2;
+	}
+	if (path && !(f = fopen(path, "w"))) {
+		cli_error("%s: %s", path, strerror(errno));
+		return 1;
+	}
+	while ((len = getline(&line, &cap, stdin)) >= 0) {
+		uint64_t now = wsc_now_us();
+		struct jsonl_emotion e;
+		int ret, n;
+
+		no++;
+		ret = jsonl_parse(line, (size_t)len, &e, why, sizeof(why));
+		if (ret == 1)
+			continue;
+		if (ret < 0) {
+			cli_error("stdin:%u: %s%s", no, why,
+				  strict ? "" : " (line skipped)");
+			bad++;
+			if (strict) {
+				status = 1;
+				break;
+			}
+			continue;
+		}
+		e.has_t = true;
+		e.t = (double)(now - start) / 1e6;
+		n = jsonl_format(&e, out, sizeof(out));
+		if (n < 0 || fwrite(out, 1, (size_t)n, f) != (size_t)n ||
+		    fflush(f)) {
+			cli_error("%s: write failed", path ? path : "stdout");
+			status = 1;
+			break;
+		}
+	}
+	free(line);
+	if (path && fclose(f)) {
+		cli_error("%s: write failed", path);
+		status = 1;
+	}
+	return status;
 }

@@ -1,12 +1,122 @@
-/* omote replay: placeholder until its issue lands; replaced, not extended. */
+/*
+ * omote replay: publishes a file written by `omote record` (JSON lines with
+ * "t") at the original pace: each line at its "t" after the connection is
+ * up. A line without "t" follows the one before it at once.
+ */
 #include "config.h"
+
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "cli.h"
 #include "commands.h"
+#include "jsonl.h"
+#include "netutil.h"
+#include "publish.h"
+
+static void
+usage(FILE *out)
+{
+	fprintf(out,
+"usage: omote replay FILE --url URL --avatar ID (--token T | --token-file F)\n"
+"                    [--strict] [--no-reconnect] [--log-sends]\n"
+"\n"
+"Publishes the emotion states of FILE (JSON lines, as 'omote record' writes\n"
+"them) to avatar ID, each at its \"t\" seconds after the start. Bad lines\n"
+"are reported with their number and skipped (fatal with --strict).\n"
+"  --log-sends   print \"sent seq N line L at SECONDS\" per state\n");
+}
 
 int
 cmd_replay(int argc, char **argv)
 {
-	cli_error("not built yet");
-	return 1;
+	static const struct option longopts[] = {
+		{ "url", required_argument, NULL, 'u' },
+		{ "avatar", required_argument, NULL, 'a' },
+		{ "token", required_argument, NULL, 't' },
+		{ "token-file", required_argument, NULL, 'T' },
+		{ "strict", no_argument, NULL, 'S' },
+		{ "no-reconnect", no_argument, NULL, 'n' },
+		{ "log-sends", no_argument, NULL, 'l' },
+		{ "help", no_argument, NULL, 'h' },
+		{ NULL, 0, NULL, 0 },
+	};
+	struct pub_opts po = { .default_transition_ms = -1, .reconnect = true };
+	const char *token = NULL, *token_file = NULL, *path;
+	char tok[NET_TOKEN_MAX + 1], *line = NULL, why[256];
+	bool strict = false, failed = false;
+	struct pub *pub = NULL;
+	double last_t = 0;
+	size_t cap = 0;
+	ssize_t len;
+	unsigned no = 0;
+	FILE *f;
+	int c, status;
+
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'u': po.url = optarg; break;
+		case 'a': po.avatar = optarg; break;
+		case 't': token = optarg; break;
+		case 'T': token_file = optarg; break;
+		case 'S': strict = true; break;
+		case 'n': po.reconnect = false; break;
+		case 'l': po.log_sends = true; break;
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 2;
+		}
+	}
+	if (optind != argc - 1 || !po.url || !po.avatar) {
+		usage(stderr);
+		return 2;
+	}
+	path = argv[optind];
+	if (net_token(token, token_file, tok, sizeof(tok)) < 0)
+		return 2;
+	po.token = tok;
+	if (!(f = fopen(path, "r"))) {
+		cli_error("%s: %s", path, strerror(errno));
+		return 1;
+	}
+	if (pub_create(&po, &pub) < 0) {
+		fclose(f);
+		return 2;
+	}
+	while ((len = getline(&line, &cap, f)) >= 0) {
+		struct jsonl_emotion e;
+		int ret;
+
+		no++;
+		ret = jsonl_parse(line, (size_t)len, &e, why, sizeof(why));
+		if (ret == 1)
+			continue;
+		if (ret < 0) {
+			cli_error("%s:%u: %s%s", path, no, why,
+				  strict ? "" : " (line skipped)");
+			if (strict) {
+				failed = true;
+				break;
+			}
+			continue;
+		}
+		if (!e.has_t) {
+			e.has_t = true;
+			e.t = last_t;
+		}
+		last_t = e.t;
+		pub_push(pub, &e, no);
+	}
+	free(line);
+	fclose(f);
+	if (failed) {
+		pub_destroy(pub);
+		return 1;
+	}
+	pub_finish(pub, false);
+	status = pub_run(pub);
+	pub_destroy(pub);
+	return status;
 }
