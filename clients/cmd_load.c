@@ -1,12 +1,821 @@
-/* omote load: placeholder until its issue lands; replaced, not extended. */
+/*
+ * omote load: a bounded load test of a server on loopback. N publishers
+ * stream a changing blend at a fixed rate, N*M viewers receive outputs; the
+ * latency of every output is measured from its Emotion's send time
+ * (client_time_us, echoed by the server, same process clock) to arrival.
+ * One event loop drives every connection.
+ */
 #include "config.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
 
 #include "cli.h"
 #include "commands.h"
+#include "latency.h"
+#include "netutil.h"
+
+#define MAX_AVATARS 1000
+#define MAX_CONNS 20000
+#define DRAIN_US 1500000	/* after the last emotion, wait for outputs */
+
+struct load;
+
+struct peer {
+	struct load *L;
+	struct wsc_conn *conn;
+	int avatar;
+	bool publisher, welcomed, failed;
+	uint64_t last_seq;	/* viewer: newest seq shown; publisher: sent */
+	double phase;
+	struct wsc_timer start;	/* ramp: when to connect */
+	struct wsc_timer send;	/* publisher: next emotion */
+};
+
+struct avatar {
+	char id[80];
+	char token[NET_TOKEN_MAX + 1];
+};
+
+struct load {
+	/* options */
+	const char *url, *scan_path, *lm_path, *json_path, *prefix;
+	char admin[NET_TOKEN_MAX + 1];
+	enum wire_mode mode;
+	long n_avatars, viewers_per;
+	double rate, duration, ramp, max_p99_ms;
+	bool enroll, keep, tty;
+	/* state */
+	struct wsc *ws;
+	struct avatar *avatars;
+	struct peer *peers;
+	size_t n_peers;
+	uint64_t t0, t_end;	/* test start, publishing end */
+	uint64_t t_close;	/* when everything was closed */
+	bool publishing, draining, finished;
+	struct wsc_timer tick, phase_timer;
+	/* enrolment / deletion, one avatar at a time */
+	char *scan, *lm;
+	size_t scan_len;
+	long admin_i;
+	bool admin_delete, admin_failed;
+	struct wsc_conn *admin_conn;
+	/* figures */
+	uint64_t conns_made, conns_failed, emotions_sent, emotions_dropped;
+	uint64_t frames, skipped, stale;
+	uint64_t errors[WIRE_ERROR_CODE_MAX + 2];	/* last: undecodable */
+	struct latency lat;
+	uint64_t last_bytes_in, last_bytes_out;
+};
+
+static volatile sig_atomic_t interrupted;
+
+static void
+usage(FILE *out)
+{
+	fprintf(out,
+"usage: omote load --url URL --avatars N --viewers M --mode frame|mesh|basis\n"
+"                  --rate HZ --duration SEC [--ramp SEC] [--json REPORT.json]\n"
+"                  [--max-p99-ms X] [--allow-remote]\n"
+"                  (--tokens FILE | --enroll SCAN.exr --landmarks L.tsv\n"
+"                   [--prefix P] [--keep] [--admin-token-file F])\n"
+"\n"
+"Load-tests a server: N publishers stream a changing emotion blend at HZ,\n"
+"each avatar has M viewers. Reports connections made/failed, emotions sent,\n"
+"frames received and skipped, latency (emotion sent -> output received)\n"
+"p50/p90/p99/max, bytes/s each way and errors by code.\n"
+"  --tokens FILE     avatars to use: lines 'ID PUBLISH_TOKEN' (the first N)\n"
+"  --enroll SCAN     enrol N avatars PREFIX0..PREFIX<N-1> (default prefix\n"
+"                    'load-') with the admin token ($OMOTE_ADMIN_TOKEN or\n"
+"                    --admin-token-file) and delete them after (unless --keep)\n"
+"  --ramp SEC        open the connections over SEC seconds (default 1)\n"
+"  --max-p99-ms X    exit status 1 when the p99 latency is above X ms\n"
+"  --allow-remote    permit a target that is not a loopback address\n"
+"Bounds: N <= %d, N*(M+1) <= %d connections, rate <= 1000 Hz, duration\n"
+"<= 3600 s. Exit status 1 also when no output arrived at all.\n",
+		MAX_AVATARS, MAX_CONNS);
+}
+
+static uint64_t
+elapsed_us(const struct load *L)
+{
+	return wsc_now_us() - L->t0;
+}
+
+/* ---- publishers and viewers ---- */
+
+static void
+send_fire(struct wsc_timer *t)
+{
+	struct peer *p = (struct peer *)((char *)t - offsetof(struct peer, send));
+	struct load *L = p->L;
+	struct wire_msg m = { .type = WIRE_EMOTION };
+	double s;
+	int ret;
+
+	if (!L->publishing || !p->welcomed)
+		return;
+	s = (double)elapsed_us(L) / 1e6;
+	/* a blend that keeps changing, different per avatar: happiness and
+	 * surprise swing against each other, a little sadness drifts */
+	m.u.emotion.seq = ++p->last_seq;
+	m.u.emotion.client_time_us = wsc_now_us();
+	m.u.emotion.weights[3] = (float)(0.6 + 0.6 * sin(2.1 * s + p->phase));
+	m.u.emotion.weights[5] = (float)(0.6 + 0.6 * cos(1.3 * s + p->phase));
+	m.u.emotion.weights[4] = (float)(0.2 + 0.2 * sin(0.7 * s));
+	ret = net_send(p->conn, &m);
+	if (ret == 0)
+		L->emotions_sent++;
+	else
+		L->emotions_dropped++;
+	wsc_timer_start(L->ws, &p->send, (uint64_t)(1e6 / L->rate), send_fire);
+}
+
+static void
+on_open(struct wsc_conn *c, void *user)
+{
+	struct peer *p = user;
+	struct load *L = p->L;
+
+	L->conns_made++;
+	net_send_hello(c, p->publisher ? WIRE_PUBLISHER : WIRE_VIEWER,
+		       L->avatars[p->avatar].token,
+		       p->publisher ? WIRE_MODE_UNSPECIFIED : L->mode, 0);
+}
+
+static void
+output(struct peer *p, uint64_t seq, uint64_t client_time_us)
+{
+	struct load *L = p->L;
+	uint64_t now = wsc_now_us();
+
+	L->frames++;
+	/* a key frame of a state from before this test (its time is not
+	 * ours), or a repeat of a seq this viewer has seen */
+	if (seq <= p->last_seq || client_time_us < L->t0 ||
+	    client_time_us > now) {
+		L->stale++;
+		return;
+	}
+	if (p->last_seq && seq > p->last_seq + 1)
+		L->skipped += seq - p->last_seq - 1;
+	p->last_seq = seq;
+	latency_add(&L->lat, now - client_time_us);
+}
+
+static void
+on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+{
+	struct peer *p = user;
+	struct load *L = p->L;
+	struct wire_msg m;
+	char why[256];
+
+	if (wire_decode(buf, len, &m, why, sizeof(why)) < 0) {
+		L->errors[WIRE_ERROR_CODE_MAX + 1]++;
+		return;
+	}
+	switch (m.type) {
+	case WIRE_WELCOME:
+		p->welcomed = true;
+		if (p->publisher) {
+			if (m.u.welcome.last_seq > p->last_seq)
+				p->last_seq = m.u.welcome.last_seq;
+			if (L->publishing)
+				send_fire(&p->send);
+		} else {
+			p->last_seq = 0;
+		}
+		break;
+	case WIRE_FRAME:
+		output(p, m.u.frame.seq, m.u.frame.client_time_us);
+		break;
+	case WIRE_MESH_DELTA:
+		output(p, m.u.mesh_delta.seq, m.u.mesh_delta.client_time_us);
+		break;
+	case WIRE_BASIS_WEIGHTS:
+		output(p, m.u.basis_weights.seq,
+		       m.u.basis_weights.client_time_us);
+		break;
+	case WIRE_ERROR:
+		if (m.u.error.code >= 0 && m.u.error.code <= WIRE_ERROR_CODE_MAX)
+			L->errors[m.u.error.code]++;
+		if (m.u.error.fatal && !p->failed) {
+			p->failed = true;
+			if (L->errors[m.u.error.code] == 1)
+				cli_error("%s %s: %s: %s",
+					  p->publisher ? "publisher" : "viewer",
+					  L->avatars[p->avatar].id,
+					  wire_error_name(m.u.error.code),
+					  m.u.error.message);
+		}
+		break;
+	default:
+		break;
+	}
+	wire_msg_fini(&m);
+}
+
+static void
+on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
+{
+	struct peer *p = user;
+	struct load *L = p->L;
+
+	if (!L->finished) {
+		L->conns_failed++;
+		if (L->conns_failed <= 3)
+			cli_error("%s %s: %s", p->publisher ? "publisher" :
+				  "viewer", L->avatars[p->avatar].id, why);
+	}
+	p->welcomed = false;	/* the conn stays, for its byte counters */
+}
+
+static const struct wsc_ops peer_ops = {
+	.open = on_open,
+	.message = on_message,
+	.closed = on_closed,
+};
+
+static void
+start_fire(struct wsc_timer *t)
+{
+	struct peer *p = (struct peer *)((char *)t - offsetof(struct peer, start));
+	struct load *L = p->L;
+	struct wsc_conn_opts co = { .url = L->url, .max_queue = 16 };
+	char path[128];
+
+	net_avatar_path(L->avatars[p->avatar].id, path, sizeof(path));
+	co.path = path;
+	if (wsc_open(L->ws, &co, &peer_ops, p, &p->conn) < 0) {
+		L->conns_failed++;
+		p->conn = NULL;
+	}
+}
+
+/* ---- phases: ramp, publish, drain, report ---- */
+
+static void
+sum_bytes(const struct load *L, uint64_t *in, uint64_t *out)
+{
+	*in = *out = 0;
+	for (size_t i = 0; i < L->n_peers; i++)
+		if (L->peers[i].conn) {
+			const struct wsc_counters *k =
+				wsc_counters(L->peers[i].conn);
+
+			*in += k->bytes_in;
+			*out += k->bytes_out;
+		}
+}
+
+static uint64_t bytes_in_total, bytes_out_total;
+
+static void
+close_all(struct load *L)
+{
+	L->finished = true;
+	L->t_close = wsc_now_us();
+	sum_bytes(L, &bytes_in_total, &bytes_out_total);
+	for (size_t i = 0; i < L->n_peers; i++) {
+		wsc_timer_stop(&L->peers[i].start);
+		wsc_timer_stop(&L->peers[i].send);
+		if (L->peers[i].conn)
+			wsc_close(L->peers[i].conn);
+	}
+}
+
+static void start_admin(struct load *L);
+
+static void
+phase_fire(struct wsc_timer *t)
+{
+	struct load *L = (struct load *)((char *)t -
+		offsetof(struct load, phase_timer));
+
+	if (L->publishing) {		/* duration over: drain */
+		L->publishing = false;
+		L->draining = true;
+		wsc_timer_start(L->ws, &L->phase_timer, DRAIN_US, phase_fire);
+		return;
+	}
+	L->draining = false;
+	close_all(L);
+	if (L->enroll && !L->keep) {
+		L->admin_delete = true;
+		L->admin_i = 0;
+		start_admin(L);
+	} else {
+		wsc_stop(L->ws);
+	}
+}
+
+static void
+tick_fire(struct wsc_timer *t)
+{
+	struct load *L = (struct load *)((char *)t - offsetof(struct load, tick));
+	uint64_t in, out;
+
+	if (interrupted && !L->finished) {
+		cli_error("interrupted: reporting what was measured");
+		wsc_timer_stop(&L->phase_timer);
+		L->publishing = false;
+		close_all(L);
+		wsc_stop(L->ws);
+		return;
+	}
+	if (L->tty && !L->finished && L->t0) {
+		size_t open = 0;
+
+		for (size_t i = 0; i < L->n_peers; i++)
+			open += L->peers[i].conn && wsc_is_open(L->peers[i].conn);
+		sum_bytes(L, &in, &out);
+		fprintf(stderr, "\romote load: %4.0f s  %zu/%zu open  sent %llu  "
+			"frames %llu  p99 %.1f ms  in %.1f MB/s  ",
+			(double)elapsed_us(L) / 1e6, open, L->n_peers,
+			(unsigned long long)L->emotions_sent,
+			(unsigned long long)L->frames,
+			latency_quantile(&L->lat, 0.99) / 1e3,
+			(double)(in - L->last_bytes_in) / 1e6);
+		L->last_bytes_in = in;
+		L->last_bytes_out = out;
+	}
+	wsc_timer_start(L->ws, &L->tick, 1000000, tick_fire);
+}
+
+/* The ramp is over: publish for --duration (then phase_fire drains). */
+static void
+ramp_done(struct wsc_timer *t)
+{
+	struct load *L = (struct load *)((char *)t -
+		offsetof(struct load, phase_timer));
+
+	L->publishing = true;
+	L->t_end = wsc_now_us() + (uint64_t)(L->duration * 1e6);
+	for (size_t i = 0; i < L->n_peers; i++)
+		if (L->peers[i].publisher && L->peers[i].welcomed)
+			send_fire(&L->peers[i].send);
+	wsc_timer_start(L->ws, &L->phase_timer, (uint64_t)(L->duration * 1e6),
+			phase_fire);
+}
+
+static void
+begin_test(struct load *L)
+{
+	size_t n = 0;
+
+	L->t0 = wsc_now_us();
+	for (long a = 0; a < L->n_avatars; a++) {
+		for (long v = 0; v <= L->viewers_per; v++) {
+			struct peer *p = &L->peers[n++];
+
+			p->L = L;
+			p->avatar = (int)a;
+			/* viewers first, so they see the first emotions */
+			p->publisher = v == L->viewers_per;
+			p->phase = 0.7 * (double)a;
+		}
+	}
+	L->n_peers = n;
+	for (size_t i = 0; i < n; i++) {
+		struct peer *p = &L->peers[i];
+		/* spread the connections evenly over the ramp */
+		uint64_t at = (uint64_t)(L->ramp * 1e6 * (double)i / (double)n);
+
+		wsc_timer_start(L->ws, &p->start, at + 1, start_fire);
+	}
+	/* publishing starts when the ramp is over and lasts --duration */
+	L->publishing = false;
+	wsc_timer_start(L->ws, &L->phase_timer,
+			(uint64_t)(L->ramp * 1e6) + 100000, ramp_done);
+}
+
+/* ---- enrolment and deletion of the test avatars ---- */
+
+static void
+admin_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+{
+	struct load *L = user;
+	struct wire_msg m;
+	char why[256];
+
+	if (wire_decode(buf, len, &m, why, sizeof(why)) < 0)
+		return;
+	if (m.type == WIRE_ENROLLED) {
+		snprintf(L->avatars[L->admin_i].token,
+			 sizeof(L->avatars[L->admin_i].token), "%s",
+			 m.u.enrolled.publish_token);
+		wsc_close(c);
+	} else if (m.type == WIRE_DELETED) {
+		wsc_close(c);
+	} else if (m.type == WIRE_ERROR) {
+		cli_error("%s %s: %s: %s", L->admin_delete ? "delete" : "enrol",
+			  L->avatars[L->admin_i].id,
+			  wire_error_name(m.u.error.code), m.u.error.message);
+		L->admin_failed = true;
+		wsc_close(c);
+	}
+	wire_msg_fini(&m);
+}
+
+static void
+admin_open(struct wsc_conn *c, void *user)
+{
+	struct load *L = user;
+	struct wire_msg m = { .type = WIRE_ENROLL };
+
+	if (L->admin_delete) {
+		m.type = WIRE_DELETE;
+		m.delete_admin_token = L->admin;
+		m.u.avatar = L->avatars[L->admin_i].id;
+	} else {
+		m.u.enroll.admin_token = L->admin;
+		m.u.enroll.avatar = L->avatars[L->admin_i].id;
+		m.u.enroll.scan = (struct wire_bytes){ (uint8_t *)L->scan,
+						       L->scan_len };
+		m.u.enroll.landmarks = L->lm;
+		m.u.enroll.domain = "image";
+	}
+	net_send(c, &m);
+}
+
+static void
+admin_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
+{
+	struct load *L = user;
+
+	if (!L->admin_delete && !L->avatars[L->admin_i].token[0] &&
+	    !L->admin_failed) {
+		cli_error("enrol %s: %s", L->avatars[L->admin_i].id, why);
+		L->admin_failed = true;
+	}
+	if (L->admin_failed && !L->admin_delete) {
+		wsc_stop(L->ws);
+		return;
+	}
+	if (++L->admin_i < L->n_avatars) {
+		start_admin(L);
+	} else if (L->admin_delete) {
+		wsc_stop(L->ws);
+	} else {
+		if (L->tty)
+			fprintf(stderr, "omote load: enrolled %ld avatars\n",
+				L->n_avatars);
+		begin_test(L);
+	}
+}
+
+static const struct wsc_ops admin_ops = {
+	.open = admin_open,
+	.message = admin_message,
+	.closed = admin_closed,
+};
+
+static void
+start_admin(struct load *L)
+{
+	struct wsc_conn_opts co = { .url = L->url, .path = "/v1/admin" };
+
+	if (wsc_open(L->ws, &co, &admin_ops, L, &L->admin_conn) < 0) {
+		L->admin_failed = true;
+		wsc_stop(L->ws);
+	}
+}
+
+/* ---- options and report ---- */
+
+static int
+read_tokens(struct load *L, const char *path)
+{
+	FILE *f = fopen(path, "r");
+	char line[512];
+	long n = 0;
+	unsigned no = 0;
+
+	if (!f) {
+		cli_error("%s: %s", path, strerror(errno));
+		return -errno;
+	}
+	while (n < L->n_avatars && fgets(line, sizeof(line), f)) {
+		char id[80], tok[NET_TOKEN_MAX + 1];
+
+		no++;
+		if (line[0] == '#' || line[strspn(line, " \t\r\n")] == '\0')
+			continue;
+		if (sscanf(line, "%79s %128s", id, tok) != 2 ||
+		    !net_avatar_id_ok(id)) {
+			cli_error("%s:%u: expected 'AVATAR_ID PUBLISH_TOKEN'",
+				  path, no);
+			fclose(f);
+			return -EINVAL;
+		}
+		snprintf(L->avatars[n].id, sizeof(L->avatars[n].id), "%s", id);
+		snprintf(L->avatars[n].token, sizeof(L->avatars[n].token), "%s",
+			 tok);
+		n++;
+	}
+	fclose(f);
+	if (n < L->n_avatars) {
+		cli_error("%s: %ld avatars, --avatars asks for %ld", path, n,
+			  L->n_avatars);
+		return -EINVAL;
+	}
+	return 0;
+}
+
+static int
+report(struct load *L, double secs)
+{
+	double p50 = latency_quantile(&L->lat, 0.5) / 1e3,
+	       p90 = latency_quantile(&L->lat, 0.9) / 1e3,
+	       p99 = latency_quantile(&L->lat, 0.99) / 1e3,
+	       max = (double)L->lat.max_us / 1e3;
+	bool p99_ok = L->max_p99_ms <= 0 || p99 <= L->max_p99_ms;
+	bool got = L->lat.count > 0;
+	json_t *j, *errs;
+	uint64_t nerr = 0;
+
+	if (L->tty)
+		fputc('\n', stderr);
+	printf("connections: %llu made, %llu failed\n",
+	       (unsigned long long)L->conns_made,
+	       (unsigned long long)L->conns_failed);
+	printf("emotions sent: %llu (%llu dropped: client queue full)\n",
+	       (unsigned long long)L->emotions_sent,
+	       (unsigned long long)L->emotions_dropped);
+	printf("frames received: %llu (%llu measured, %llu stale or key), "
+	       "skipped: %llu\n", (unsigned long long)L->frames,
+	       (unsigned long long)L->lat.count,
+	       (unsigned long long)L->stale, (unsigned long long)L->skipped);
+	printf("latency ms: p50 %.3f  p90 %.3f  p99 %.3f  max %.3f  "
+	       "mean %.3f\n", p50, p90, p99, max, latency_mean(&L->lat) / 1e3);
+	printf("bytes/s: sent %.0f  received %.0f  over %.2f s (ramp, "
+	       "publishing and drain)\n",
+	       (double)bytes_out_total / secs, (double)bytes_in_total / secs,
+	       secs);
+	errs = json_object();
+	printf("errors:");
+	for (int k = 0; k <= WIRE_ERROR_CODE_MAX + 1; k++)
+		if (L->errors[k]) {
+			const char *name = k > WIRE_ERROR_CODE_MAX ?
+					   "UNDECODABLE" : wire_error_name(k);
+
+			printf(" %s %llu", name,
+			       (unsigned long long)L->errors[k]);
+			json_object_set_new(errs, name,
+					    json_integer((json_int_t)L->errors[k]));
+			nerr += L->errors[k];
+		}
+	printf("%s\n", nerr ? "" : " none");
+	if (!p99_ok)
+		printf("FAIL: p99 %.3f ms is above --max-p99-ms %g\n", p99,
+		       L->max_p99_ms);
+	if (!got)
+		printf("FAIL: no output arrived\n");
+	if (L->json_path) {
+		j = json_pack("{s:s, s:s, s:i, s:i, s:f, s:f, s:f,"
+			      " s:{s:I, s:I}, s:I, s:I, s:I, s:I, s:I,"
+			      " s:{s:I, s:f, s:f, s:f, s:f, s:f},"
+			      " s:{s:f, s:f}, s:o, s:f, s:b}",
+			      "url", L->url, "mode", wire_mode_name(L->mode),
+			      "avatars", (int)L->n_avatars,
+			      "viewers_per_avatar", (int)L->viewers_per,
+			      "rate_hz", L->rate, "duration_s", L->duration,
+			      "elapsed_s", secs,
+			      "connections", "made", (json_int_t)L->conns_made,
+			      "failed", (json_int_t)L->conns_failed,
+			      "emotions_sent", (json_int_t)L->emotions_sent,
+			      "emotions_dropped",
+			      (json_int_t)L->emotions_dropped,
+			      "frames_received", (json_int_t)L->frames,
+			      "frames_stale", (json_int_t)L->stale,
+			      "frames_skipped", (json_int_t)L->skipped,
+			      "latency_ms", "count", (json_int_t)L->lat.count,
+			      "p50", p50, "p90", p90, "p99", p99, "max", max,
+			      "mean", latency_mean(&L->lat) / 1e3,
+			      "bytes_per_s", "sent",
+			      (double)bytes_out_total / secs, "received",
+			      (double)bytes_in_total / secs,
+			      "errors", errs, "max_p99_ms", L->max_p99_ms,
+			      "passed", p99_ok && got);
+		if (!j || json_dump_file(j, L->json_path, JSON_INDENT(2)) < 0) {
+			cli_error("%s: cannot write the report", L->json_path);
+			json_decref(j);
+			return 1;
+		}
+		json_decref(j);
+	} else {
+		json_decref(errs);
+	}
+	return p99_ok && got ? 0 : 1;
+}
 
 int
 cmd_load(int argc, char **argv)
 {
-	cli_error("not built yet");
-	return 1;
+	static const struct option longopts[] = {
+		{ "url", required_argument, NULL, 'u' },
+		{ "avatars", required_argument, NULL, 'N' },
+		{ "viewers", required_argument, NULL, 'M' },
+		{ "mode", required_argument, NULL, 'm' },
+		{ "rate", required_argument, NULL, 'r' },
+		{ "duration", required_argument, NULL, 'd' },
+		{ "ramp", required_argument, NULL, 'R' },
+		{ "json", required_argument, NULL, 'j' },
+		{ "max-p99-ms", required_argument, NULL, 'p' },
+		{ "allow-remote", no_argument, NULL, 'A' },
+		{ "tokens", required_argument, NULL, 't' },
+		{ "enroll", required_argument, NULL, 'e' },
+		{ "landmarks", required_argument, NULL, 'l' },
+		{ "prefix", required_argument, NULL, 'P' },
+		{ "keep", no_argument, NULL, 'k' },
+		{ "admin-token-file", required_argument, NULL, 'a' },
+		{ "help", no_argument, NULL, 'h' },
+		{ NULL, 0, NULL, 0 },
+	};
+	static struct load L;	/* the histogram is big: not on the stack */
+	const char *tokens = NULL, *admin_file = NULL;
+	bool allow_remote = false;
+	char why[256];
+	int c, status = 1;
+
+	memset(&L, 0, sizeof(L));
+	L.mode = WIRE_MESH_MODE;
+	L.ramp = 1;
+	L.prefix = "load-";
+	L.n_avatars = -1;
+	L.viewers_per = -1;
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'u': L.url = optarg; break;
+		case 'N':
+			if (cli_parse_int("--avatars", optarg, 1, MAX_AVATARS,
+					  &L.n_avatars) < 0)
+				return 2;
+			break;
+		case 'M':
+			if (cli_parse_int("--viewers", optarg, 0, MAX_CONNS,
+					  &L.viewers_per) < 0)
+				return 2;
+			break;
+		case 'm':
+			if (wire_mode_parse(optarg, &L.mode) < 0) {
+				cli_error("--mode: '%s' is not frame, mesh or "
+					  "basis", optarg);
+				return 2;
+			}
+			break;
+		case 'r':
+			if (cli_parse_double("--rate", optarg, &L.rate) < 0 ||
+			    L.rate <= 0 || L.rate > 1000) {
+				cli_error("--rate: in (0, 1000] Hz");
+				return 2;
+			}
+			break;
+		case 'd':
+			if (cli_parse_double("--duration", optarg, &L.duration)
+			    < 0 || L.duration <= 0 || L.duration > 3600) {
+				cli_error("--duration: in (0, 3600] s");
+				return 2;
+			}
+			break;
+		case 'R':
+			if (cli_parse_double("--ramp", optarg, &L.ramp) < 0 ||
+			    L.ramp < 0 || L.ramp > 600) {
+				cli_error("--ramp: in [0, 600] s");
+				return 2;
+			}
+			break;
+		case 'j': L.json_path = optarg; break;
+		case 'p':
+			if (cli_parse_double("--max-p99-ms", optarg,
+					     &L.max_p99_ms) < 0 ||
+			    L.max_p99_ms <= 0) {
+				cli_error("--max-p99-ms: a positive number");
+				return 2;
+			}
+			break;
+		case 'A': allow_remote = true; break;
+		case 't': tokens = optarg; break;
+		case 'e': L.scan_path = optarg; L.enroll = true; break;
+		case 'l': L.lm_path = optarg; break;
+		case 'P': L.prefix = optarg; break;
+		case 'k': L.keep = true; break;
+		case 'a': admin_file = optarg; break;
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 2;
+		}
+	}
+	if (optind < argc || !L.url || L.n_avatars < 0 || L.viewers_per < 0 ||
+	    L.rate <= 0 || L.duration <= 0) {
+		cli_error("--url, --avatars, --viewers, --rate and --duration "
+			  "are required");
+		usage(stderr);
+		return 2;
+	}
+	if (!tokens == !L.enroll) {
+		cli_error("give --tokens FILE or --enroll SCAN --landmarks L");
+		return 2;
+	}
+	if (L.enroll && !L.lm_path) {
+		cli_error("--enroll needs --landmarks");
+		return 2;
+	}
+	if ((uint64_t)L.n_avatars * (uint64_t)(L.viewers_per + 1) > MAX_CONNS) {
+		cli_error("%ld avatars x (%ld viewers + 1 publisher) is above "
+			  "%d connections", L.n_avatars, L.viewers_per,
+			  MAX_CONNS);
+		return 2;
+	}
+	if (!allow_remote && wsc_url_is_loopback(L.url, why, sizeof(why)) < 0) {
+		cli_error("%s", why);
+		return 2;
+	}
+	L.avatars = calloc((size_t)L.n_avatars, sizeof(*L.avatars));
+	L.peers = calloc((size_t)(L.n_avatars * (L.viewers_per + 1)),
+			 sizeof(*L.peers));
+	if (!L.avatars || !L.peers)
+		goto out;
+	latency_init(&L.lat);
+	L.tty = cli_stderr_is_tty();
+	if (tokens) {
+		if (read_tokens(&L, tokens) < 0) {
+			status = 2;
+			goto out;
+		}
+	} else {
+		FILE *f;
+		long n;
+
+		if (net_admin_token(admin_file, L.admin, sizeof(L.admin)) < 0) {
+			status = 2;
+			goto out;
+		}
+		for (long i = 0; i < L.n_avatars; i++)
+			snprintf(L.avatars[i].id, sizeof(L.avatars[i].id),
+				 "%s%ld", L.prefix, i);
+		if (!net_avatar_id_ok(L.avatars[L.n_avatars - 1].id)) {
+			cli_error("--prefix '%s' makes bad avatar ids",
+				  L.prefix);
+			status = 2;
+			goto out;
+		}
+		/* read both files whole: each enrolment sends them */
+		f = fopen(L.scan_path, "rb");
+		if (!f || fseek(f, 0, SEEK_END) || (n = ftell(f)) < 0 ||
+		    n > (32l << 20) || fseek(f, 0, SEEK_SET) ||
+		    !(L.scan = malloc((size_t)n + 1)) ||
+		    fread(L.scan, 1, (size_t)n, f) != (size_t)n) {
+			cli_error("%s: cannot read (at most 32 MiB)",
+				  L.scan_path);
+			if (f)
+				fclose(f);
+			goto out;
+		}
+		fclose(f);
+		L.scan_len = (size_t)n;
+		f = fopen(L.lm_path, "r");
+		if (!f || fseek(f, 0, SEEK_END) || (n = ftell(f)) < 0 ||
+		    n > (1l << 20) || fseek(f, 0, SEEK_SET) ||
+		    !(L.lm = calloc((size_t)n + 1, 1)) ||
+		    fread(L.lm, 1, (size_t)n, f) != (size_t)n) {
+			cli_error("%s: cannot read", L.lm_path);
+			if (f)
+				fclose(f);
+			goto out;
+		}
+		fclose(f);
+	}
+	if (wsc_create(&L.ws) < 0)
+		goto out;
+	net_catch_signals(&interrupted);
+	wsc_timer_start(L.ws, &L.tick, 1000000, tick_fire);
+	if (L.enroll)
+		start_admin(&L);
+	else
+		begin_test(&L);
+	wsc_run(L.ws);
+	if (!L.finished) {
+		close_all(&L);
+	}
+	if (L.admin_failed && !L.admin_delete) {
+		wsc_destroy(L.ws);
+		goto out;
+	}
+	status = report(&L, L.t0 && L.t_close > L.t0 ?
+			    (double)(L.t_close - L.t0) / 1e6 : 1e-6);
+	wsc_destroy(L.ws);
+out:
+	free(L.avatars);
+	free(L.peers);
+	free(L.scan);
+	free(L.lm);
+	return status;
 }

@@ -266,6 +266,13 @@ callback(struct lws *wsi, enum lws_callback_reasons reason, void *user,
 			if (c->ops->message && !c->closing)
 				c->ops->message(c, c->rx, c->rx_len, c->user);
 			c->rx_len = 0;
+			if (c->rx_cap > (1u << 20)) {
+				/* a MeshInit is megabytes, the frames after it
+				 * are small: do not keep its buffer per viewer */
+				free(c->rx);
+				c->rx = NULL;
+				c->rx_cap = 0;
+			}
 		}
 		return 0;
 	case LWS_CALLBACK_CLIENT_WRITEABLE:
