@@ -179,7 +179,7 @@ async def http_files(path, headers):
     p = path.split('?')[0]
     if p == '/healthz':
         return http.HTTPStatus.OK, [], b'ok\n'
-    f = os.path.normpath(os.path.join(web_root, p.lstrip('/') or 'index.html'))
+    f = os.path.abspath(os.path.join(web_root, p.lstrip('/') or 'index.html'))
     if not f.startswith(os.path.abspath(web_root)) or not os.path.isfile(f):
         return http.HTTPStatus.NOT_FOUND, [], b'not found\n'
     ctype = mimetypes.guess_type(f)[0] or 'application/octet-stream'
