@@ -21,7 +21,7 @@ omote_src += files()
 # warp
 omote_src += files()
 # data
-omote_src += files()
+omote_src += files('image_io.c')
 # clients (network)
 clients_net_src = files('wire.c', 'jsonl.c', 'latency.c', 'wsclient.c')
 omote_src += clients_net_src

@@ -11,7 +11,7 @@ unit_tests += ['exr', 'landmarks', 'model']
 # warp
 unit_tests += []
 # data
-unit_tests += []
+unit_tests += ['import', 'demo']
 # export
 unit_tests += []
 
@@ -26,6 +26,8 @@ endforeach
 # warp: other tests (cross-checks, benchmarks)
 
 # data: other tests
+benchmark('import-cast', executable('bench_import', 'bench/bench_import.c',
+		dependencies: [core_dep, test_dep]))
 
 # server: integration tests (Python: an independent client of omote.proto)
 server_python = find_program('/usr/bin/python3', required: false)
