@@ -25,7 +25,7 @@ struct view {
 	const char *dir, *avatar;
 	enum wire_mode mode;
 	long count, saved;
-	bool png, quiet;
+	bool png, reconnect;
 	char token[NET_TOKEN_MAX + 1];
 	unsigned max_fps;
 	struct wsc *ws;
@@ -405,6 +405,7 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 	}
 	switch (m.type) {
 	case WIRE_WELCOME:
+		wsc_session_ok(c);
 		reset(v);
 		v->wel = m.u.welcome;
 		v->wel.avatar = v->wel.server_id = NULL;
@@ -447,7 +448,10 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 	case WIRE_ERROR:
 		cli_error("server: %s: %s", wire_error_name(m.u.error.code),
 			  m.u.error.message);
-		if (m.u.error.fatal) {
+		if (m.u.error.fatal && v->reconnect &&
+		    net_error_is_transient(m.u.error.code)) {
+			/* the server closes; the backoff retries */
+		} else if (m.u.error.fatal) {
 			v->status = 1;
 			v->done = true;
 			wsc_close(c);
@@ -613,6 +617,7 @@ cmd_view(int argc, char **argv)
 		return 2;
 	if (make_dirs(v.dir) < 0)
 		return 1;
+	v.reconnect = co.reconnect;
 	if (wsc_create(&v.ws) < 0)
 		return 1;
 	net_catch_signals(&interrupted);

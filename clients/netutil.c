@@ -127,6 +127,12 @@ net_send_hello(struct wsc_conn *c, enum wire_role role, const char *token,
 	return net_send(c, &m);
 }
 
+bool
+net_error_is_transient(int code)
+{
+	return code == 10 || code == 20;	/* NOT_READY, SHUTTING_DOWN */
+}
+
 void
 net_avatar_path(const char *id, char *out, size_t cap)
 {

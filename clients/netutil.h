@@ -43,6 +43,13 @@ int net_send(struct wsc_conn *c, const struct wire_msg *m);
 int net_send_hello(struct wsc_conn *c, enum wire_role role, const char *token,
 		   enum wire_mode mode, unsigned max_fps);
 
+/*
+ * True for fatal errors that a later attempt may not meet (NOT_READY while
+ * the server precomputes after a restart, SHUTTING_DOWN): reconnecting
+ * clients retry those instead of giving up.
+ */
+bool net_error_is_transient(int code);
+
 /* "/v1/avatars/<id>" into out[cap]. */
 void net_avatar_path(const char *id, char *out, size_t cap);
 

@@ -33,6 +33,8 @@ struct pub {
 	struct item *items;		/* the loop's queue */
 	size_t n, cap, head;
 	bool started, ready, have_current, closing, done;
+	bool unsent;		/* current was taken while disconnected */
+	unsigned current_line;
 	uint64_t start_us, seq;
 	struct wire_emotion current;
 	struct wsc_timer due, tick, linger;
@@ -78,6 +80,15 @@ pub_finish(struct pub *p, bool failed)
 	p->input_failed |= failed;
 	pthread_mutex_unlock(&p->lock);
 	wsc_wake(p->ws);
+}
+
+static void
+log_send(struct pub *p)
+{
+	if (p->opts.log_sends)
+		printf("sent seq %llu line %u at %.6f\n",
+		       (unsigned long long)p->current.seq, p->current_line,
+		       (double)(wsc_now_us() - p->start_us) / 1e6);
 }
 
 static void
@@ -176,20 +187,19 @@ pump(struct pub *p)
 				? it->e.transition_ms
 				: (unsigned)p->opts.default_transition_ms;
 		p->have_current = true;
+		p->current_line = it->line;
 		if (p->ready) {
 			send_current(p);
 			p->sent++;
-			if (p->opts.log_sends)
-				printf("sent seq %llu line %u at %.6f\n",
-				       (unsigned long long)p->current.seq,
-				       it->line,
-				       (double)(wsc_now_us() - p->start_us) /
-					       1e6);
+			log_send(p);
+		} else {
+			p->unsent = true;	/* latest wins: sent on Welcome */
 		}
 	}
 	if (p->opts.log_sends)
 		fflush(stdout);
-	if (eof && !p->closing) {
+	/* close only once the last state is out on a live session */
+	if (eof && !p->closing && p->ready && !p->unsent) {
 		/* all sent: wait briefly for a late Error, then close */
 		p->closing = true;
 		wsc_timer_start(p->ws, &p->linger, 200000, linger_fire);
@@ -227,9 +237,12 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		if (m.u.welcome.last_seq > p->seq)
 			p->seq = m.u.welcome.last_seq;
 		p->ready = true;
+		wsc_session_ok(c);
 		if (p->have_current && !p->closing) {
 			p->current.seq = ++p->seq;
 			send_current(p);
+			log_send(p);
+			p->unsent = false;
 		}
 		pump(p);
 		break;
@@ -237,7 +250,10 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		cli_error("server: %s: %s%s", wire_error_name(m.u.error.code),
 			  m.u.error.message, m.u.error.fatal ? "" :
 			  " (not fatal)");
-		if (m.u.error.fatal) {
+		if (m.u.error.fatal && p->opts.reconnect &&
+		    net_error_is_transient(m.u.error.code)) {
+			/* the server closes; the backoff retries */
+		} else if (m.u.error.fatal) {
 			p->status = 1;
 			p->closing = true;
 			wsc_close(c);

@@ -215,8 +215,6 @@ callback(struct lws *wsi, enum lws_callback_reasons reason, void *user,
 		if (!c)
 			return -1;
 		c->open = true;
-		c->retries = 0;
-		c->backoff_us = BACKOFF_FIRST_US;
 		c->counters.connects++;
 		c->close_why[0] = '\0';
 		if (c->ops->open)
@@ -533,12 +531,25 @@ wsc_send(struct wsc_conn *c, uint8_t *buf, size_t len)
 void
 wsc_close(struct wsc_conn *c)
 {
+	bool was_finished = c->finished;
+
 	c->closing = true;
 	wsc_timer_stop(&c->retry);
-	if (c->wsi && c->open)
+	if (c->wsi && c->open) {
 		lws_callback_on_writable(c->wsi);
-	else if (!c->wsi)
+	} else if (!c->wsi) {
 		c->finished = true;
+		if (!was_finished && c->ops->closed && !c->ws->destroying)
+			c->ops->closed(c, "closed while not connected", false,
+				       c->user);
+	}
+}
+
+void
+wsc_session_ok(struct wsc_conn *c)
+{
+	c->retries = 0;
+	c->backoff_us = BACKOFF_FIRST_US;
 }
 
 bool

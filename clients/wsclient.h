@@ -80,8 +80,16 @@ int wsc_open(struct wsc *ws, const struct wsc_conn_opts *opts,
  */
 int wsc_send(struct wsc_conn *c, uint8_t *buf, size_t len);
 
-/* Closes after the queue drains, without reconnecting. */
+/*
+ * Closes after the queue drains, without reconnecting. When not connected
+ * (waiting to retry) the connection finishes at once and ops->closed runs.
+ */
 void wsc_close(struct wsc_conn *c);
+
+/* The session on this connection was accepted (e.g. Welcome arrived):
+ * the next drop starts the backoff from its shortest delay again. A server
+ * that accepts the socket but refuses the session keeps backing off. */
+void wsc_session_ok(struct wsc_conn *c);
 
 bool wsc_is_open(const struct wsc_conn *c);
 size_t wsc_queued(const struct wsc_conn *c);

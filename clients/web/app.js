@@ -2,10 +2,12 @@
 // (MESH: neutral mesh + deltas, BASIS: six fields blended here, FRAME: the
 // range + colour image as a displaced grid), and, when the page holds the
 // publish token, a second WebSocket publishes the sliders' weights.
-// Messages are decoded with protobufjs from vendor/omote.proto, the same
+// Messages are decoded with protobufjs from proto/omote.proto (vendored as
+// vendor/omote-proto.js), the same
 // contract the C clients and the server use.
 import * as THREE from 'three';
 import { OrbitControls } from './vendor/OrbitControls.js';
+import { OMOTE_PROTO } from './vendor/omote-proto.js';
 
 const EXPRESSIONS = ['anger', 'disgust', 'fear', 'happiness', 'sadness', 'surprise'];
 const PRESETS = {
@@ -46,8 +48,8 @@ function status(text, level = '') {
 
 // ---- wire ----
 let Envelope = null;
-async function loadProto() {
-  const root = await protobuf.load('vendor/omote.proto');
+function loadProto() {
+  const root = protobuf.parse(OMOTE_PROTO).root;
   Envelope = root.lookupType('omote.v1.Envelope');
 }
 function encode(obj) {
@@ -237,6 +239,29 @@ const SRGB_TO_LINEAR = Float32Array.from({ length: 256 }, (_, v) => {
   return c <= 0.04045 ? c / 12.92 : ((c + 0.055) / 1.055) ** 2.4;
 });
 
+// Screen position (CSS px in the canvas) of cylinder-grid pixel (col, row)
+// as currently drawn, or null: lets tests find the mouth from landmarks.
+state.gridToScreen = (col, row) => {
+  if (!geo || !welcome) return null;
+  const pos = geo.attributes.position.array;
+  let vi = -1;
+  if (grid) {
+    vi = Math.round(row) * grid.cols + Math.round(col);
+  } else {
+    const uv = geo.attributes.uv.array;
+    const tu = col / (welcome.cols - 1), tv = row / (welcome.rows - 1);
+    let best = Infinity;
+    for (let i = 0; i < uv.length / 2; i++) {
+      const d = (uv[i * 2] - tu) ** 2 + (uv[i * 2 + 1] - tv) ** 2;
+      if (d < best) { best = d; vi = i; }
+    }
+  }
+  if (vi < 0) return null;
+  const v = new THREE.Vector3(pos[vi * 3], pos[vi * 3 + 1], pos[vi * 3 + 2]).project(camera);
+  const r = renderer.domElement.getBoundingClientRect();
+  return { x: r.left + (v.x + 1) / 2 * r.width, y: r.top + (1 - v.y) / 2 * r.height };
+};
+
 let fpsCount = 0;
 function shown(seq, clientTimeUs, frameNo) {
   state.frames++;
@@ -421,7 +446,7 @@ async function main() {
     return;
   }
   try {
-    await loadProto();
+    loadProto();
   } catch (e) {
     status(`cannot load the wire schema: ${e.message}`, 'error');
     return;

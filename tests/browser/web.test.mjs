@@ -3,14 +3,15 @@
 // by playwright-core, checks that the head is drawn with skin colour, moves
 // the happiness slider and checks that the mouth region changes and that a
 // frame with the new seq arrived.
-//   node web.test.mjs OUTDIR SERVER [SERVER-ARGS...]
+//   node web.test.mjs OUTDIR LANDMARKS.tsv SERVER [SERVER-ARGS...]
+// LANDMARKS.tsv: the demo avatar's image landmarks (to find its mouth).
 import { spawn } from 'node:child_process';
-import { mkdtempSync, rmSync, writeFileSync, mkdirSync } from 'node:fs';
+import { mkdtempSync, rmSync, writeFileSync, mkdirSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 
-const [outDir, serverExe, ...serverArgs] = process.argv.slice(2);
+const [outDir, landmarks, serverExe, ...serverArgs] = process.argv.slice(2);
 let n = 0, failed = 0;
 function ok(cond, name, detail = '') {
   n++;
@@ -46,49 +47,68 @@ function startServer() {
   });
 }
 
-// Statistics of a PNG screenshot, computed in the page (no PNG library here).
-async function analyse(page, png, box) {
-  return page.evaluate(async ({ b64, box }) => {
-    const img = new Image();
-    img.src = 'data:image/png;base64,' + b64;
-    await img.decode();
-    const c = document.createElement('canvas');
-    c.width = img.width; c.height = img.height;
-    const ctx = c.getContext('2d');
-    ctx.drawImage(img, 0, 0);
-    const d = ctx.getImageData(0, 0, c.width, c.height).data;
-    const bg = [d[0], d[1], d[2]];   // the corner is background
-    let x0 = 1e9, y0 = 1e9, x1 = -1, y1 = -1, fg = 0;
-    for (let y = 0; y < c.height; y++) {
-      for (let x = 0; x < box.maxX; x++) {
-        const i = (y * c.width + x) * 4;
-        if (Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 30) {
-          fg++;
-          if (x < x0) x0 = x; if (x > x1) x1 = x;
-          if (y < y0) y0 = y; if (y > y1) y1 = y;
-        }
+// Statistics of PNG screenshots, computed in the page (no PNG library
+// here): foreground pixel count left of `maxX`, and per region (CSS px
+// boxes) the mean colour of `a` and the mean absolute difference to `b`.
+async function stats(page, a, b, regions, maxX) {
+  return page.evaluate(async ({ a64, b64, regions, maxX }) => {
+    async function pixels(src) {
+      const img = new Image();
+      img.src = 'data:image/png;base64,' + src;
+      await img.decode();
+      const c = document.createElement('canvas');
+      c.width = img.width; c.height = img.height;
+      const ctx = c.getContext('2d');
+      ctx.drawImage(img, 0, 0);
+      return { w: c.width, h: c.height, d: ctx.getImageData(0, 0, c.width, c.height).data };
+    }
+    const A = await pixels(a64), B = b64 ? await pixels(b64) : null;
+    const bg = [A.d[0], A.d[1], A.d[2]];   // the corner is background
+    let fg = 0;
+    for (let y = 0; y < A.h; y++) {
+      for (let x = 0; x < maxX; x++) {
+        const i = (y * A.w + x) * 4;
+        if (Math.abs(A.d[i] - bg[0]) + Math.abs(A.d[i + 1] - bg[1]) + Math.abs(A.d[i + 2] - bg[2]) > 30) fg++;
       }
     }
-    return { w: c.width, h: c.height, fg, bbox: [x0, y0, x1, y1], pixels: Array.from(d) };
-  }, { b64: png.toString('base64'), box });
+    const out = regions.map(([x0, y0, x1, y1]) => {
+      let r = 0, g = 0, bl = 0, diff = 0, n = 0;
+      for (let y = Math.max(0, Math.round(y0)); y <= Math.min(A.h - 1, Math.round(y1)); y++) {
+        for (let x = Math.max(0, Math.round(x0)); x <= Math.min(A.w - 1, Math.round(x1)); x++) {
+          const i = (y * A.w + x) * 4;
+          r += A.d[i]; g += A.d[i + 1]; bl += A.d[i + 2];
+          if (B) for (let k = 0; k < 3; k++) diff += Math.abs(A.d[i + k] - B.d[i + k]);
+          n++;
+        }
+      }
+      n = Math.max(n, 1);
+      return { r: r / n, g: g / n, b: bl / n, diff: diff / n / 3, n };
+    });
+    return { fg, regions: out };
+  }, { a64: a.toString('base64'), b64: b ? b.toString('base64') : null, regions, maxX });
 }
 
-// Mean colour and mean absolute difference over a fractional box of bbox.
-function region(a, bbox, fx0, fy0, fx1, fy1, b = null) {
-  const [x0, y0, x1, y1] = bbox;
-  const X0 = Math.round(x0 + fx0 * (x1 - x0)), X1 = Math.round(x0 + fx1 * (x1 - x0));
-  const Y0 = Math.round(y0 + fy0 * (y1 - y0)), Y1 = Math.round(y0 + fy1 * (y1 - y0));
-  let r = 0, g = 0, bl = 0, diff = 0, cnt = 0;
-  for (let y = Y0; y <= Y1; y++) {
-    for (let x = X0; x <= X1; x++) {
-      const i = (y * a.w + x) * 4;
-      r += a.pixels[i]; g += a.pixels[i + 1]; bl += a.pixels[i + 2];
-      if (b) diff += Math.abs(a.pixels[i] - b.pixels[i]) + Math.abs(a.pixels[i + 1] - b.pixels[i + 1]) +
-        Math.abs(a.pixels[i + 2] - b.pixels[i + 2]);
-      cnt++;
-    }
+// Screen boxes of the mouth (points 43-52), the cheeks-and-nose skin and
+// the forehead (points 7, 8) from the scan's image landmarks.
+async function regionsFromLandmarks(page, tsv) {
+  const pts = {};
+  for (const line of readFileSync(tsv, 'utf8').split('\n')) {
+    const f = line.split('\t');
+    if (f.length >= 4 && /^\d+$/.test(f[0])) pts[Number(f[0])] = [Number(f[2]), Number(f[3])];
   }
-  return { r: r / cnt, g: g / cnt, b: bl / cnt, diff: diff / cnt / 3 };
+  const scr = {};
+  for (const k of [7, 8, 30, 43, 44, 45, 46, 47, 48, 49, 50, 51, 52, 16, 17]) {
+    if (!pts[k]) continue;
+    scr[k] = await page.evaluate(([c, r]) => window.omote.gridToScreen(c, r), pts[k]);
+  }
+  const box = (ks, pad) => {
+    const xs = ks.filter((k) => scr[k]).map((k) => scr[k].x), ys = ks.filter((k) => scr[k]).map((k) => scr[k].y);
+    return [Math.min(...xs) - pad, Math.min(...ys) - pad, Math.max(...xs) + pad, Math.max(...ys) + pad];
+  };
+  const mouth = box([43, 44, 45, 46, 47, 48, 49, 50, 51, 52], 6);
+  const forehead = box([7, 8], 4);
+  const cheeks = box([16, 17], 3);
+  return { mouth, forehead, cheeks };
 }
 
 const profile = mkdtempSync(join(tmpdir(), 'omote-chromium-'));
@@ -127,13 +147,16 @@ try {
   }
   ok(true, 'viewer received a frame, publisher accepted');
   await page.waitForTimeout(500);   // a few animation frames
-  const box = { maxX: 1000 - 300 };  // left of the control panel
+  const maxX = 1000 - 300;  // left of the control panel
+  const R = await regionsFromLandmarks(page, landmarks);
+  const regions = [R.cheeks, R.mouth, R.forehead];
   const before = await page.screenshot({ path: join(outDir, 'before.png') });
-  const a = await analyse(page, before, box);
-  ok(a.fg > 0.02 * box.maxX * a.h, 'screenshot is not blank', `${a.fg} foreground pixels`);
-  const face = region(a, a.bbox, 0.35, 0.3, 0.65, 0.5);
+  const a = await stats(page, before, null, regions, maxX);
+  ok(a.fg > 0.02 * maxX * 700, 'screenshot is not blank', `${a.fg} foreground pixels`);
+  const face = a.regions[0];
   ok(face.r > 90 && face.r > face.g && face.g > face.b && face.r - face.b > 25,
-    'face region has skin colour', `mean rgb ${face.r.toFixed(0)} ${face.g.toFixed(0)} ${face.b.toFixed(0)}`);
+    'face region has skin colour', `mean rgb ${face.r.toFixed(0)} ${face.g.toFixed(0)} ${face.b.toFixed(0)}` +
+    ` in box ${R.cheeks.map((v) => v.toFixed(0))}`);
 
   const seqBefore = await page.evaluate(() => window.omote.sentSeq);
   await page.locator('#w-happiness').fill('1.8');
@@ -141,17 +164,17 @@ try {
   const sent = await page.evaluate(() => window.omote.sentSeq);
   ok(sent > seqBefore, 'moving the slider publishes an emotion', `seq ${sent}`);
   let arrived = true;
-  await page.waitForFunction((s) => window.omote.lastFrameSeq >= s, sent, { timeout: 15000 })
+  await page.waitForFunction((s) => window.omote.lastFrameSeq >= s, sent, { timeout: 20000 })
     .catch(() => { arrived = false; });
   ok(arrived, 'a frame with the new seq arrived',
     `last frame seq ${await page.evaluate(() => window.omote.lastFrameSeq)}`);
-  await page.waitForTimeout(500);
+  await page.waitForTimeout(1000);   // let it draw
   const after = await page.screenshot({ path: join(outDir, 'after.png') });
-  const b = await analyse(page, after, box);
-  const mouth = region(b, a.bbox, 0.3, 0.55, 0.7, 0.85, a);
-  const brow = region(b, a.bbox, 0.3, 0.05, 0.7, 0.25, a);
-  ok(mouth.diff > 0.5 && mouth.diff > 2 * brow.diff, 'the mouth region changes',
-    `mean abs diff mouth ${mouth.diff.toFixed(2)}, forehead ${brow.diff.toFixed(2)}`);
+  const b = await stats(page, before, after, regions, maxX);
+  const mouth = b.regions[1], brow = b.regions[2];
+  ok(mouth.diff > 1 && mouth.diff > 2 * brow.diff, 'the mouth region changes',
+    `mean abs diff mouth ${mouth.diff.toFixed(2)} (box ${R.mouth.map((v) => v.toFixed(0))}), ` +
+    `forehead ${brow.diff.toFixed(2)}`);
   const lat = await page.evaluate(() => window.omote.latencyMs);
   ok(lat !== null && lat > 0, 'latency is shown', `${lat} ms`);
   writeFileSync(join(outDir, 'console.log'), logs.join('\n'));

@@ -1,0 +1,222 @@
+#!/usr/bin/env bash
+# Integration tests of the omote network commands against the real
+# omote-server on loopback (TAP): enrol -> stream -> view round trip,
+# record/replay timing, reconnection after a server restart, omote load.
+#   clients.sh OMOTE OMOTE-SERVER SOURCE-ROOT
+set -u
+omote=$1 server=$2 src=$3
+scan=$src/core/data/demo/scan.exr
+lm=$src/core/data/demo/landmarks.tsv
+tmp=$(mktemp -d)
+n=0 failed=0
+srv_pid=
+
+ok() {	# ok COND-STATUS NAME [DETAIL]
+	n=$((n + 1))
+	if [ "$1" -eq 0 ]; then echo "ok $n - $2"; else
+		failed=$((failed + 1)); echo "not ok $n - $2"
+		[ $# -gt 2 ] && printf '%s\n' "$3" | sed 's/^/# /'
+	fi
+}
+
+cleanup() {
+	[ -n "$srv_pid" ] && kill "$srv_pid" 2>/dev/null && wait "$srv_pid" 2>/dev/null
+	jobs -p | xargs -r kill 2>/dev/null
+	[ -n "${KEEP_TMP:-}" ] || rm -rf "$tmp"
+}
+trap cleanup EXIT
+
+# start_server PORT STORE: sets srv_pid, port, demo_token
+start_server() {
+	local out=$tmp/server.$RANDOM.out
+	# 7>&-: the fifo of the reconnection test must reach EOF when we close it
+	"$server" --port "$1" --store "$2" >"$out" 2>"$out.err" 7>&- &
+	srv_pid=$!
+	for _ in $(seq 100); do
+		grep -q 'web client' "$out" 2>/dev/null && break
+		sleep 0.1
+	done
+	port=$(sed -n 's|.*listening on http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$out" | head -1)
+	demo_token=$(sed -n 's|.*token=\([0-9a-f]*\).*|\1|p' "$out" | head -1)
+	[ -n "$port" ]
+}
+
+stop_server() {
+	kill "$srv_pid" 2>/dev/null
+	wait "$srv_pid" 2>/dev/null
+	srv_pid=
+}
+
+export OMOTE_ADMIN_TOKEN
+OMOTE_ADMIN_TOKEN=$(od -An -tx1 -N16 /dev/urandom | tr -d ' \n')
+store=$tmp/store
+start_server 0 "$store"
+ok $? "server starts" "$(cat "$tmp"/server.*.err 2>/dev/null | tail -5)"
+url=ws://127.0.0.1:$port
+
+# --- every command has --help
+for c in enroll stream view record replay load; do
+	"$omote" "$c" --help >"$tmp/help" 2>&1
+	ok $? "omote $c --help" "$(cat "$tmp/help")"
+done
+
+# --- enrol
+"$omote" enroll --url "$url" --avatar rt --scan "$scan" --landmarks "$lm" \
+	>"$tmp/enrol" 2>"$tmp/enrol.err"
+ok $? "enroll prints tokens" "$(cat "$tmp/enrol.err")"
+pub=$(sed -n 's/^publish_token=//p' "$tmp/enrol")
+view=$(sed -n 's/^view_token=//p' "$tmp/enrol")
+[ ${#pub} -eq 32 ] && [ ${#view} -eq 32 ]
+ok $? "publish and view tokens are 32 hex digits" "$(cat "$tmp/enrol")"
+
+OMOTE_ADMIN_TOKEN=0123456789abcdef0123456789abcdef "$omote" enroll --url "$url" \
+	--avatar rt2 --scan "$scan" --landmarks "$lm" >/dev/null 2>"$tmp/err"
+[ $? -eq 1 ] && grep -q BAD_TOKEN "$tmp/err"
+ok $? "enroll with a wrong admin token fails with BAD_TOKEN" "$(cat "$tmp/err")"
+env -u OMOTE_ADMIN_TOKEN "$omote" enroll --url "$url" --avatar x --scan "$scan" \
+	--landmarks "$lm" 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q 'never the command line' "$tmp/err"
+ok $? "enroll without an admin token explains where it comes from" "$(cat "$tmp/err")"
+echo "not an exr" >"$tmp/bad.exr"
+"$omote" enroll --url "$url" --avatar x --scan "$tmp/bad.exr" --landmarks "$lm" \
+	2>"$tmp/err"
+[ $? -ne 0 ] && grep -q 'bad.exr' "$tmp/err"
+ok $? "enroll refuses a broken scan before uploading" "$(cat "$tmp/err")"
+
+# --- stream -> view round trip, each output mode
+for mode in mesh frame basis; do
+	"$omote" view --url "$url" --avatar rt --token "$view" --mode $mode \
+		-o "$tmp/view-$mode" --count 2 --timeout 30 >"$tmp/view-$mode.out" \
+		2>"$tmp/view-$mode.err" &
+	vpid=$!
+	for _ in $(seq 100); do	# the key frame first: the viewer is in
+		[ -s "$tmp/view-$mode.out" ] && break
+		sleep 0.1
+	done
+	"$omote" stream --url "$url" --avatar rt --token "$pub" \
+		--weights happiness=1,surprise=0.5 2>"$tmp/stream.err"
+	ok $? "stream --weights ($mode)" "$(cat "$tmp/stream.err")"
+	wait $vpid
+	ok $? "view --mode $mode saves 2 outputs" \
+		"$(cat "$tmp/view-$mode.out" "$tmp/view-$mode.err")"
+	last=$(tail -1 "$tmp/view-$mode.out")
+	file=${last##* }
+	seq=$(echo "$last" | sed -n 's/.* seq \([0-9]*\) .*/\1/p')
+	[ -n "$seq" ] && [ "$seq" -ge 1 ] && [ -s "$file" ]
+	ok $? "the $mode output of the streamed emotion was saved" "$last"
+done
+head -c4 "$(tail -1 "$tmp/view-frame.out" | awk '{print $NF}')" | od -An -tx1 | grep -q '76 2f 31 01'
+ok $? "frame output is an OpenEXR file"
+
+"$omote" stream --url "$url" --avatar rt --token "$view" --weights happiness=1 \
+	2>"$tmp/err"
+[ $? -eq 1 ] && grep -q BAD_TOKEN "$tmp/err"
+ok $? "publishing with the view token is refused" "$(cat "$tmp/err")"
+
+# --- stream --stdin: good and bad lines
+printf '%s\n' '{"happiness":0.5}' 'nonsense' '{"joy":1}' '{"surprise":1,"t":0.1}' |
+	"$omote" stream --url "$url" --avatar rt --token "$pub" --stdin --log-sends \
+	>"$tmp/s.out" 2>"$tmp/s.err"
+st=$?
+[ $st -eq 0 ] && [ "$(grep -c '^sent seq' "$tmp/s.out")" -eq 2 ] &&
+	grep -q 'stdin:2: not JSON' "$tmp/s.err" && grep -q 'stdin:3: unknown key "joy"' "$tmp/s.err"
+ok $? "stream --stdin skips bad lines with their numbers" "$(cat "$tmp/s.out" "$tmp/s.err")"
+printf '%s\n' '{"happiness":0.5}' '{"happiness":5}' '{"surprise":1}' |
+	"$omote" stream --url "$url" --avatar rt --token "$pub" --stdin --strict --log-sends \
+	>"$tmp/s.out" 2>"$tmp/s.err"
+[ $? -eq 1 ] && grep -q 'stdin:2: happiness: 5 is outside' "$tmp/s.err" &&
+	! grep -q 'line 3' "$tmp/s.out"
+ok $? "stream --strict stops at a bad line" "$(cat "$tmp/s.out" "$tmp/s.err")"
+
+# --- record / replay timing (10 ms per line on loopback)
+/usr/bin/python3 - "$omote" "$tmp/rec.jsonl" >"$tmp/rec.check" 2>&1 <<'PY'
+import subprocess, sys, time
+plan = [0.0, 0.15, 0.2, 0.45, 0.5, 0.8]
+p = subprocess.Popen([sys.argv[1], 'record', '-o', sys.argv[2]], stdin=subprocess.PIPE)
+time.sleep(0.3)	# let it start: its clock starts with the process
+t0 = time.monotonic()
+for i, t in enumerate(plan):
+    time.sleep(max(0, t0 + t - time.monotonic()))
+    p.stdin.write(b'{"happiness":%.2f}\n' % (i / 5)); p.stdin.flush()
+p.stdin.close(); p.wait()
+import json
+ts = [json.loads(l)['t'] for l in open(sys.argv[2])]
+d = [abs((ts[i] - ts[0]) - (plan[i] - plan[0])) for i in range(len(plan))]
+print('recorded', ts, 'max error', max(d))
+sys.exit(0 if len(ts) == len(plan) and max(d) < 0.010 else 1)
+PY
+ok $? "record stamps lines within 10 ms" "$(cat "$tmp/rec.check")"
+"$omote" replay "$tmp/rec.jsonl" --url "$url" --avatar rt --token "$pub" --log-sends \
+	>"$tmp/replay.out" 2>"$tmp/replay.err"
+ok $? "replay publishes the recording" "$(cat "$tmp/replay.err")"
+/usr/bin/python3 - "$tmp/rec.jsonl" "$tmp/replay.out" >"$tmp/rep.check" 2>&1 <<'PY'
+import json, sys
+ts = [json.loads(l)['t'] for l in open(sys.argv[1])]
+at = [float(l.split()[-1]) for l in open(sys.argv[2]) if l.startswith('sent')]
+d = [abs((at[i] - at[0]) - (ts[i] - ts[0])) for i in range(len(ts))] if len(at) == len(ts) else [1]
+print('recorded', ts, 'sent at', at, 'max error', max(d))
+sys.exit(0 if max(d) < 0.010 else 1)
+PY
+ok $? "replay keeps the original pace within 10 ms per line" "$(cat "$tmp/rep.check")"
+
+# --- omote load
+"$omote" load --url "$url" --avatars 2 --viewers 2 --mode mesh --rate 10 --duration 2 \
+	--ramp 0.5 --enroll "$scan" --landmarks "$lm" --json "$tmp/load.json" \
+	>"$tmp/load.out" 2>"$tmp/load.err"
+ok $? "load with 2 enrolled avatars x 2 viewers" "$(cat "$tmp/load.out" "$tmp/load.err")"
+/usr/bin/python3 - "$tmp/load.json" >"$tmp/load.check" 2>&1 <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+print(json.dumps(r))
+good = (r['connections']['made'] == 6 and r['connections']['failed'] == 0 and
+        r['emotions_sent'] > 20 and r['frames_received'] > 0 and
+        r['latency_ms']['count'] > 0 and 0 < r['latency_ms']['p50'] <= r['latency_ms']['p99'] <=
+        r['latency_ms']['max'] and r['errors'] == {} and r['bytes_per_s']['received'] > 0 and
+        r['passed'])
+sys.exit(0 if good else 1)
+PY
+ok $? "load report is sane (frames > 0, latency > 0, no errors)" "$(cat "$tmp/load.check")"
+echo "demo $demo_token" >"$tmp/tokens"
+"$omote" load --url "$url" --avatars 1 --viewers 1 --mode basis --rate 20 --duration 1 \
+	--ramp 0.2 --tokens "$tmp/tokens" --max-p99-ms 0.001 >"$tmp/load.out" 2>&1
+[ $? -eq 1 ] && grep -q 'FAIL: p99' "$tmp/load.out"
+ok $? "load --max-p99-ms 0.001 fails" "$(cat "$tmp/load.out")"
+"$omote" load --url ws://192.0.2.1:80 --avatars 1 --viewers 1 --mode mesh --rate 1 \
+	--duration 1 --tokens "$tmp/tokens" >/dev/null 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q 'not a loopback address' "$tmp/err"
+ok $? "load refuses a non-loopback target" "$(cat "$tmp/err")"
+
+# --- reconnection after the server restarts (same port, same store)
+"$omote" view --url "$url" --avatar rt --token "$view" --mode basis -o "$tmp/rc" \
+	--count 2 --timeout 60 >"$tmp/rc.out" 2>"$tmp/rc.err" &
+vpid=$!
+mkfifo "$tmp/fifo"
+"$omote" stream --url "$url" --avatar rt --token "$pub" --stdin --log-sends \
+	<"$tmp/fifo" >"$tmp/rs.out" 2>"$tmp/rs.err" &
+spid=$!
+exec 7>"$tmp/fifo"
+trap '' PIPE	# a stream that died must fail a check, not kill the script
+echo '{"sadness":0.5}' >&7
+for _ in $(seq 50); do grep -q 'line 1' "$tmp/rs.out" 2>/dev/null && break; sleep 0.1; done
+stop_server
+start_server "$port" "$store"
+ok $? "server restarts on port $port"
+# the stream resends line 1 once it is back; the viewer needs a moment more
+for _ in $(seq 300); do [ "$(grep -c 'line 1' "$tmp/rs.out")" -ge 2 ] && break; sleep 0.1; done
+sleep 2
+echo '{"sadness":1.5}' >&7
+sleep 0.5
+echo '{"sadness":1.0}' >&7
+exec 7>&-
+wait $spid
+st=$?
+[ $st -eq 0 ] && grep -q 'reconnecting' "$tmp/rs.err" && grep -q 'line 2' "$tmp/rs.out"
+ok $? "stream reconnects after the restart and publishes" "$(cat "$tmp/rs.out" "$tmp/rs.err")"
+wait $vpid
+st=$?
+[ $st -eq 0 ] && grep -q 'reconnecting' "$tmp/rc.err"
+ok $? "view reconnects after the restart and keeps saving" "$(cat "$tmp/rc.out" "$tmp/rc.err")"
+
+stop_server
+echo "1..$n"
+[ $failed -eq 0 ]
