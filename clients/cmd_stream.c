@@ -47,6 +47,12 @@ struct reader {
 	bool strict;
 };
 
+/* With --stdin the process exits while the reader may still block in
+ * getline(); keeping the publisher reachable from here tells leak checkers
+ * that it is live, not lost. */
+static struct pub *live_pub;
+static struct reader live_reader;
+
 static void *
 read_stdin(void *arg)
 {
@@ -157,10 +163,10 @@ cmd_stream(int argc, char **argv)
 		pub_push(pub, &e, 0);
 		pub_finish(pub, false);
 	} else {
-		struct reader r = { pub, strict };
-
+		live_pub = pub;
+		live_reader = (struct reader){ pub, strict };
 		/* stdin blocks, so it gets a thread; the loop stays free */
-		if (pthread_create(&thread, NULL, read_stdin, &r)) {
+		if (pthread_create(&thread, NULL, read_stdin, &live_reader)) {
 			pub_destroy(pub);
 			return 1;
 		}

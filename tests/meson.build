@@ -59,6 +59,17 @@ foreach name : ['jsonl', 'latency', 'wire']
 			dependencies: [clients_net_dep, test_dep]),
 		suite: 'unit', protocol: 'tap', timeout: 60)
 endforeach
+clients_bash = find_program('bash')
+test('clients-cli', clients_bash,
+	args: [files('integration/clients.sh'), omote_exe, server_exe,
+	       meson.project_source_root()],
+	depends: [omote_exe, server_exe],
+	suite: 'integration', protocol: 'tap', is_parallel: false, timeout: 400)
+test('web-client', clients_bash,
+	args: [files('browser/run.sh'), server_exe, meson.project_source_root(),
+	       meson.current_build_dir() / 'browser-out'],
+	depends: [server_exe],
+	suite: 'browser', protocol: 'tap', is_parallel: false, timeout: 300)
 
 # export: other tests
 

@@ -278,6 +278,11 @@ function shown(seq, clientTimeUs, frameNo) {
 }
 setInterval(() => { $('fps').textContent = String(fpsCount); fpsCount = 0; }, 1000);
 
+// Draws only when something changed: a software-rendered page (no GPU)
+// stays responsive, and an idle one costs nothing.
+let redraw = true;
+controls.addEventListener('change', () => { redraw = true; });
+window.addEventListener('resize', () => { redraw = true; });
 function animate() {
   requestAnimationFrame(animate);
   if (dirty && geo) {
@@ -285,9 +290,13 @@ function animate() {
     geo.computeVertexNormals();
     geo.computeBoundingSphere();
     dirty = false;
+    redraw = true;
   }
   controls.update();
-  renderer.render(scene, camera);
+  if (redraw) {
+    renderer.render(scene, camera);
+    redraw = false;
+  }
 }
 
 // ---- connections ----

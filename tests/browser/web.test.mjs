@@ -5,7 +5,7 @@
 // frame with the new seq arrived.
 //   node web.test.mjs OUTDIR LANDMARKS.tsv SERVER [SERVER-ARGS...]
 // LANDMARKS.tsv: the demo avatar's image landmarks (to find its mouth).
-import { spawn } from 'node:child_process';
+import { spawn, spawnSync } from 'node:child_process';
 import { mkdtempSync, rmSync, writeFileSync, mkdirSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -109,6 +109,13 @@ async function regionsFromLandmarks(page, tsv) {
   const forehead = box([7, 8], 4);
   const cheeks = box([16, 17], 3);
   return { mouth, forehead, cheeks };
+}
+
+// The vendored libraries must be what package-lock.json pins.
+if (process.env.OMOTE_WEB_DIR) {
+  const r = spawnSync(process.execPath, [join(process.env.OMOTE_WEB_DIR, 'vendor.mjs'), '--check'],
+    { encoding: 'utf8' });
+  ok(r.status === 0, 'clients/web/vendor matches package-lock.json', (r.stderr || '').trim());
 }
 
 const profile = mkdtempSync(join(tmpdir(), 'omote-chromium-'));
