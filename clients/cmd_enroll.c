@@ -46,51 +46,6 @@ usage(FILE *out)
 "The admin token is read from --admin-token-file or $OMOTE_ADMIN_TOKEN.\n");
 }
 
-static int
-slurp(const char *path, size_t max, char **out, size_t *len)
-{
-	FILE *f = fopen(path, "rb");
-	char *buf = NULL;
-	size_t n = 0, cap = 0;
-
-	if (!f) {
-		cli_error("%s: %s", path, strerror(errno));
-		return -errno;
-	}
-	for (;;) {
-		size_t r;
-
-		if (n == cap) {
-			char *p;
-
-			cap = cap ? cap * 2 : 65536;
-			p = realloc(buf, cap + 1);
-			if (!p) {
-				free(buf);
-				fclose(f);
-				return -ENOMEM;
-			}
-			buf = p;
-		}
-		r = fread(buf + n, 1, cap - n, f);
-		n += r;
-		if (n > max) {
-			cli_error("%s: above %zu MiB, the server's limit", path,
-				  max >> 20);
-			free(buf);
-			fclose(f);
-			return -EFBIG;
-		}
-		if (r == 0)
-			break;
-	}
-	fclose(f);
-	buf[n] = '\0';
-	*out = buf;
-	*len = n;
-	return 0;
-}
-
 static void
 progress(struct enroll *e)
 {
@@ -277,9 +232,9 @@ cmd_enroll(int argc, char **argv)
 	}
 	if (net_admin_token(admin_file, admin, sizeof(admin)) < 0)
 		return 2;
-	if (slurp(scan_path, MAX_UPLOAD, &scan, &scan_len) < 0 ||
-	    slurp(lm_path, 1u << 20, &lm, &lm_len) < 0 ||
-	    (model_path && slurp(model_path, 4u << 20, &model, &model_len) < 0))
+	if (net_read_file(scan_path, MAX_UPLOAD, &scan, &scan_len) < 0 ||
+	    net_read_file(lm_path, 1u << 20, &lm, &lm_len) < 0 ||
+	    (model_path && net_read_file(model_path, 4u << 20, &model, &model_len) < 0))
 		goto out;
 	/* refuse a broken scan here rather than after uploading it */
 	if (om_exr_decode(scan, scan_len, scan_path, &check, &cli_log) < 0)

@@ -751,8 +751,7 @@ cmd_load(int argc, char **argv)
 			goto out;
 		}
 	} else {
-		FILE *f;
-		long n;
+		size_t lm_len;
 
 		if (net_admin_token(admin_file, L.admin, sizeof(L.admin)) < 0) {
 			status = 2;
@@ -768,30 +767,10 @@ cmd_load(int argc, char **argv)
 			goto out;
 		}
 		/* read both files whole: each enrolment sends them */
-		f = fopen(L.scan_path, "rb");
-		if (!f || fseek(f, 0, SEEK_END) || (n = ftell(f)) < 0 ||
-		    n > (32l << 20) || fseek(f, 0, SEEK_SET) ||
-		    !(L.scan = malloc((size_t)n + 1)) ||
-		    fread(L.scan, 1, (size_t)n, f) != (size_t)n) {
-			cli_error("%s: cannot read (at most 32 MiB)",
-				  L.scan_path);
-			if (f)
-				fclose(f);
+		if (net_read_file(L.scan_path, 32u << 20, &L.scan,
+				  &L.scan_len) < 0 ||
+		    net_read_file(L.lm_path, 1u << 20, &L.lm, &lm_len) < 0)
 			goto out;
-		}
-		fclose(f);
-		L.scan_len = (size_t)n;
-		f = fopen(L.lm_path, "r");
-		if (!f || fseek(f, 0, SEEK_END) || (n = ftell(f)) < 0 ||
-		    n > (1l << 20) || fseek(f, 0, SEEK_SET) ||
-		    !(L.lm = calloc((size_t)n + 1, 1)) ||
-		    fread(L.lm, 1, (size_t)n, f) != (size_t)n) {
-			cli_error("%s: cannot read", L.lm_path);
-			if (f)
-				fclose(f);
-			goto out;
-		}
-		fclose(f);
 	}
 	if (wsc_create(&L.ws) < 0)
 		goto out;

@@ -5,6 +5,7 @@
  */
 #include "config.h"
 
+#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,6 +30,41 @@ usage(FILE *out)
 "with --strict). Replay the file with 'omote replay FILE'.\n");
 }
 
+struct recorder {
+	FILE *f;
+	const char *name;
+	uint64_t start;
+	bool strict;
+};
+
+static int
+good_line(void *user, struct jsonl_emotion *e, unsigned line)
+{
+	struct recorder *r = user;
+	char out[512];
+	int n;
+
+	e->has_t = true;	/* stamped on arrival: getline returns at once */
+	e->t = (double)(wsc_now_us() - r->start) / 1e6;
+	n = jsonl_format(e, out, sizeof(out));
+	if (n < 0 || fwrite(out, 1, (size_t)n, r->f) != (size_t)n ||
+	    fflush(r->f)) {
+		cli_error("%s: write failed", r->name);
+		return -EIO;
+	}
+	return 0;
+}
+
+static int
+bad_line(void *user, unsigned line, const char *why)
+{
+	struct recorder *r = user;
+
+	cli_error("stdin:%u: %s%s", line, why, r->strict ? "" :
+		  " (line skipped)");
+	return r->strict ? -EINVAL : 0;
+}
+
 int
 cmd_record(int argc, char **argv)
 {
@@ -40,11 +76,7 @@ cmd_record(int argc, char **argv)
 	};
 	const char *path = NULL;
 	bool strict = false;
-	uint64_t start = wsc_now_us();
-	char *line = NULL, why[256], out[512];
-	size_t cap = 0;
-	ssize_t len;
-	unsigned no = 0, bad = 0;
+	struct recorder r = { .start = wsc_now_us() };
 	FILE *f = stdout;
 	int c, status = 0;
 
@@ -65,36 +97,11 @@ cmd_record(int argc, char **argv)
 		cli_error("%s: %s", path, strerror(errno));
 		return 1;
 	}
-	while ((len = getline(&line, &cap, stdin)) >= 0) {
-		uint64_t now = wsc_now_us();
-		struct jsonl_emotion e;
-		int ret, n;
-
-		no++;
-		ret = jsonl_parse(line, (size_t)len, &e, why, sizeof(why));
-		if (ret == 1)
-			continue;
-		if (ret < 0) {
-			cli_error("stdin:%u: %s%s", no, why,
-				  strict ? "" : " (line skipped)");
-			bad++;
-			if (strict) {
-				status = 1;
-				break;
-			}
-			continue;
-		}
-		e.has_t = true;
-		e.t = (double)(now - start) / 1e6;
-		n = jsonl_format(&e, out, sizeof(out));
-		if (n < 0 || fwrite(out, 1, (size_t)n, f) != (size_t)n ||
-		    fflush(f)) {
-			cli_error("%s: write failed", path ? path : "stdout");
-			status = 1;
-			break;
-		}
-	}
-	free(line);
+	r.f = f;
+	r.name = path ? path : "stdout";
+	r.strict = strict;
+	if (jsonl_read(stdin, good_line, bad_line, &r))
+		status = 1;
 	if (path && fclose(f)) {
 		cli_error("%s: write failed", path);
 		status = 1;

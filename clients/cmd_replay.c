@@ -29,6 +29,36 @@ usage(FILE *out)
 "  --log-sends   print \"sent seq N line L at SECONDS\" per state\n");
 }
 
+struct loader {
+	struct pub *pub;
+	const char *path;
+	bool strict;
+	double last_t;
+};
+
+static int
+good_line(void *user, struct jsonl_emotion *e, unsigned line)
+{
+	struct loader *l = user;
+
+	if (!e->has_t) {	/* follows the line before at once */
+		e->has_t = true;
+		e->t = l->last_t;
+	}
+	l->last_t = e->t;
+	return pub_push(l->pub, e, line) < 0 ? -ENOMEM : 0;
+}
+
+static int
+bad_line(void *user, unsigned line, const char *why)
+{
+	struct loader *l = user;
+
+	cli_error("%s:%u: %s%s", l->path, line, why, l->strict ? "" :
+		  " (line skipped)");
+	return l->strict ? -EINVAL : 0;
+}
+
 int
 cmd_replay(int argc, char **argv)
 {
@@ -45,13 +75,10 @@ cmd_replay(int argc, char **argv)
 	};
 	struct pub_opts po = { .default_transition_ms = -1, .reconnect = true };
 	const char *token = NULL, *token_file = NULL, *path;
-	char tok[NET_TOKEN_MAX + 1], *line = NULL, why[256];
-	bool strict = false, failed = false;
+	char tok[NET_TOKEN_MAX + 1];
+	bool strict = false;
+	struct loader l = { 0 };
 	struct pub *pub = NULL;
-	double last_t = 0;
-	size_t cap = 0;
-	ssize_t len;
-	unsigned no = 0;
 	FILE *f;
 	int c, status;
 
@@ -85,36 +112,13 @@ cmd_replay(int argc, char **argv)
 		fclose(f);
 		return 2;
 	}
-	while ((len = getline(&line, &cap, f)) >= 0) {
-		struct jsonl_emotion e;
-		int ret;
-
-		no++;
-		ret = jsonl_parse(line, (size_t)len, &e, why, sizeof(why));
-		if (ret == 1)
-			continue;
-		if (ret < 0) {
-			cli_error("%s:%u: %s%s", path, no, why,
-				  strict ? "" : " (line skipped)");
-			if (strict) {
-				failed = true;
-				break;
-			}
-			continue;
-		}
-		if (!e.has_t) {
-			e.has_t = true;
-			e.t = last_t;
-		}
-		last_t = e.t;
-		pub_push(pub, &e, no);
-	}
-	free(line);
-	fclose(f);
-	if (failed) {
+	l = (struct loader){ pub, path, strict, 0 };
+	if (jsonl_read(f, good_line, bad_line, &l)) {
+		fclose(f);
 		pub_destroy(pub);
 		return 1;
 	}
+	fclose(f);
 	pub_finish(pub, false);
 	status = pub_run(pub);
 	pub_destroy(pub);

@@ -5,6 +5,7 @@
  */
 #include "config.h"
 
+#include <errno.h>
 #include <getopt.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -53,40 +54,30 @@ struct reader {
 static struct pub *live_pub;
 static struct reader live_reader;
 
+static int
+good_line(void *user, struct jsonl_emotion *e, unsigned line)
+{
+	struct reader *r = user;
+
+	return pub_push(r->pub, e, line) < 0 ? -ENOMEM : 0;
+}
+
+static int
+bad_line(void *user, unsigned line, const char *why)
+{
+	struct reader *r = user;
+
+	cli_error("stdin:%u: %s%s", line, why, r->strict ? "" :
+		  " (line skipped)");
+	return r->strict ? -EINVAL : 0;
+}
+
 static void *
 read_stdin(void *arg)
 {
 	struct reader *r = arg;
-	char *line = NULL, why[256];
-	size_t cap = 0;
-	ssize_t len;
-	unsigned no = 0;
-	bool failed = false;
 
-	while ((len = getline(&line, &cap, stdin)) >= 0) {
-		struct jsonl_emotion e;
-		int ret;
-
-		no++;
-		ret = jsonl_parse(line, (size_t)len, &e, why, sizeof(why));
-		if (ret == 1)
-			continue;
-		if (ret < 0) {
-			cli_error("stdin:%u: %s%s", no, why,
-				  r->strict ? "" : " (line skipped)");
-			if (r->strict) {
-				failed = true;
-				break;
-			}
-			continue;
-		}
-		if (pub_push(r->pub, &e, no) < 0) {
-			failed = true;
-			break;
-		}
-	}
-	free(line);
-	pub_finish(r->pub, failed);
+	pub_finish(r->pub, jsonl_read(stdin, good_line, bad_line, r) != 0);
 	return NULL;
 }
 

@@ -9,6 +9,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <jansson.h>
@@ -154,4 +155,33 @@ jsonl_format(const struct jsonl_emotion *e, char *buf, size_t cap)
 	PUT("}\n");
 #undef PUT
 	return (int)n;
+}
+
+int
+jsonl_read(FILE *f,
+	   int (*good)(void *user, struct jsonl_emotion *e, unsigned line),
+	   int (*bad)(void *user, unsigned line, const char *why), void *user)
+{
+	char *line = NULL, why[256];
+	size_t cap = 0;
+	ssize_t len;
+	unsigned no = 0;
+	int ret = 0;
+
+	while ((len = getline(&line, &cap, f)) >= 0) {
+		struct jsonl_emotion e;
+		int r;
+
+		no++;
+		r = jsonl_parse(line, (size_t)len, &e, why, sizeof(why));
+		if (r == 1)
+			continue;
+		ret = r < 0 ? bad(user, no, why) : good(user, &e, no);
+		if (ret)
+			break;
+	}
+	if (!ret && ferror(f))
+		ret = -EIO;
+	free(line);
+	return ret;
 }

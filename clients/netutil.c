@@ -85,6 +85,53 @@ net_admin_token(const char *file, char *out, size_t cap)
 	return 0;
 }
 
+int
+net_read_file(const char *path, size_t max, char **out, size_t *len)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf = NULL;
+	size_t n = 0, cap = 0;
+
+	if (!f) {
+		int e = errno;
+
+		cli_error("%s: %s", path, strerror(e));
+		return -e;
+	}
+	for (;;) {
+		size_t r;
+
+		if (n == cap) {
+			char *p;
+
+			cap = cap ? cap * 2 : 65536;
+			p = realloc(buf, cap + 1);
+			if (!p) {
+				free(buf);
+				fclose(f);
+				return -ENOMEM;
+			}
+			buf = p;
+		}
+		r = fread(buf + n, 1, cap - n, f);
+		n += r;
+		if (n > max) {
+			cli_error("%s: above %zu KiB, the limit", path,
+				  max >> 10);
+			free(buf);
+			fclose(f);
+			return -EFBIG;
+		}
+		if (r == 0)
+			break;
+	}
+	fclose(f);
+	buf[n] = '\0';
+	*out = buf;
+	*len = n;
+	return 0;
+}
+
 bool
 net_avatar_id_ok(const char *id)
 {

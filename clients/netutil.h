@@ -33,6 +33,13 @@ int net_token(const char *value, const char *file, char *out, size_t cap);
 /* The admin token: --admin-token-file, else $OMOTE_ADMIN_TOKEN. */
 int net_admin_token(const char *file, char *out, size_t cap);
 
+/*
+ * Reads a whole file (at most `max` bytes) into a new NUL-terminated buffer
+ * *out of *len bytes, caller frees. Messages name the file. Returns 0,
+ * -errno, -EFBIG or -ENOMEM.
+ */
+int net_read_file(const char *path, size_t max, char **out, size_t *len);
+
 /* 1..64 of [a-z0-9_-], as the server requires. */
 bool net_avatar_id_ok(const char *id);
 

@@ -2,6 +2,7 @@
 #include "config.h"
 
 #include <errno.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "jsonl.h"
@@ -120,9 +121,60 @@ format_round_trip(void)
 	CHECK(!strcmp(buf, "{}\n"));
 }
 
+struct seen {
+	unsigned good[8], bad[8], ngood, nbad;
+	bool stop_on_bad;
+	char why[200];
+};
+
+static int
+on_good(void *user, struct jsonl_emotion *e, unsigned line)
+{
+	struct seen *s = user;
+
+	s->good[s->ngood++] = line;
+	return 0;
+}
+
+static int
+on_bad(void *user, unsigned line, const char *why)
+{
+	struct seen *s = user;
+
+	s->bad[s->nbad++] = line;
+	snprintf(s->why, sizeof(s->why), "%s", why);
+	return s->stop_on_bad ? -EINVAL : 0;
+}
+
+static void
+reads_lines_with_numbers(void)
+{
+	static const char text[] = "{\"anger\":1}\n\n{\"joy\":1}\n"
+				   "{\"fear\":0.5}\n{\"x\":1}\n{}";
+	struct seen s = { 0 };
+	FILE *f = fmemopen((void *)text, sizeof(text) - 1, "r");
+
+	CHECK_INT_EQ(jsonl_read(f, on_good, on_bad, &s), 0);
+	fclose(f);
+	CHECK_INT_EQ(s.ngood, 3);
+	CHECK(s.good[0] == 1 && s.good[1] == 4 && s.good[2] == 6);
+	CHECK_INT_EQ(s.nbad, 2);
+	CHECK(s.bad[0] == 3 && s.bad[1] == 5);
+	CHECK_STR_CONTAINS(s.why, "unknown key \"x\"");
+
+	memset(&s, 0, sizeof(s));
+	s.stop_on_bad = true;
+	f = fmemopen((void *)text, sizeof(text) - 1, "r");
+	CHECK_INT_EQ(jsonl_read(f, on_good, on_bad, &s), -EINVAL);
+	fclose(f);
+	CHECK_INT_EQ(s.ngood, 1);	/* stopped at line 3 */
+	CHECK_INT_EQ(s.nbad, 1);
+}
+
 int
 main(void)
 {
+	RUN(reads_lines_with_numbers);
 	RUN(full_line);
 	RUN(missing_is_zero);
 	RUN(blank_lines);
