@@ -150,3 +150,9 @@ if valgrind.found()
 		timeout_multiplier: 10,
 		exe_wrapper: [valgrind, '--leak-check=full', '--error-exitcode=3'])
 endif
+
+# perf: synthesis of the demo avatar (JSON), side by side with scipy/numpy
+bench_synth_exe = executable('bench_synth', 'bench/bench_synth.c',
+	dependencies: [core_dep, config_dep])
+benchmark('synth-demo', bench_synth_exe,
+	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)

@@ -1,0 +1,200 @@
+/*
+ * Per-frame synthesis of a real avatar (default: the demo avatar with the
+ * default model) on one core, as JSON for tests/bench/side_by_side.py and
+ * the benchmark table: precompute, region, Psi bytes, displacement and full
+ * frame medians, read bandwidth and the Psi / bandwidth bound.
+ *   bench_synth [--scan S.exr --landmarks L.tsv --model M.tsv]
+ *               [--no-slit] [--r-fixed R] [--threshold MM]
+ *               [--kernel auto|portable|avx2] [--frames N] [--dump DIR]
+ * --dump writes DIR/points.tsv (59 source and target points, radii; domain
+ * coordinates), DIR/grid.f32 (region vertices' domain points, n x 3) and
+ * DIR/disp.f32 (omote's displacement of the same frame, n x 3).
+ */
+#include "config.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/exr.h"
+#include "core/warp.h"
+#include "bench_util.h"
+
+static int
+dump(const char *dir, struct om_warp *warp, struct om_synth *synth,
+     const double w[OM_EXPR_COUNT])
+{
+	const struct om_scan *scan = om_warp_scan(warp);
+	const uint32_t *reg = om_warp_region(warp);
+	size_t n = om_warp_region_size(warp);
+	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3];
+	double r[OM_LANDMARK_COUNT], s_c, s_r;
+	char path[4096];
+	float *p = malloc(n * 3 * sizeof(*p));
+	FILE *f;
+
+	if (!p || om_warp_points(warp, w, src, dst, NULL) < 0)
+		return -1;
+	om_warp_radii(warp, r);
+	om_warp_scales(warp, &s_c, &s_r);
+	snprintf(path, sizeof(path), "%s/points.tsv", dir);
+	if (!(f = fopen(path, "w")))
+		return -1;
+	fprintf(f, "sx\tsy\tsz\ttx\tty\ttz\tr\n");
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+		fprintf(f, "%.17g\t%.17g\t%.17g\t%.17g\t%.17g\t%.17g\t%.17g\n",
+			src[i][0], src[i][1], src[i][2], dst[i][0], dst[i][1],
+			dst[i][2], r[i]);
+	fclose(f);
+	/* the image domain: (c s_c, r s_r, rho) */
+	for (size_t v = 0; v < n; v++) {
+		size_t c = reg[v] % (size_t)scan->cols;
+		size_t row = reg[v] / (size_t)scan->cols;
+
+		p[v * 3] = (float)(c * s_c);
+		p[v * 3 + 1] = (float)(row * s_r);
+		p[v * 3 + 2] = scan->range[reg[v]];
+	}
+	snprintf(path, sizeof(path), "%s/grid.f32", dir);
+	if (!(f = fopen(path, "wb")) || fwrite(p, sizeof(*p) * 3, n, f) != n)
+		return -1;
+	fclose(f);
+	snprintf(path, sizeof(path), "%s/disp.f32", dir);
+	if (!(f = fopen(path, "wb")) ||
+	    fwrite(om_synth_displacement(synth), sizeof(float) * 3, n, f) != n)
+		return -1;
+	fclose(f);
+	free(p);
+	return 0;
+}
+
+int
+main(int argc, char **argv)
+{
+	const char *scan_path = OMOTE_SRC_DATADIR "/demo/scan.exr";
+	const char *lm_path = OMOTE_SRC_DATADIR "/demo/landmarks.tsv";
+	const char *model_path = OMOTE_SRC_DATADIR "/default-model.tsv";
+	const char *dump_dir = NULL;
+	enum om_kernel kernel = OM_KERNEL_AUTO;
+	struct om_warp_params params;
+	struct om_scan *scan = NULL, *out = NULL;
+	struct om_landmarks lm;
+	static struct om_model model;
+	struct om_warp *warp = NULL;
+	struct om_synth *synth = NULL;
+	struct om_synth_stats st;
+	int frames = 101, rect[4];
+	size_t valid = 0;
+	double tp[3], *td, *tf, pre, disp_t, frame_t, bw;
+
+	om_warp_params_default(&params);
+	for (int i = 1; i < argc; i++) {
+		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+
+		if (!strcmp(a, "--no-slit")) {
+			params.slit = false;
+			continue;
+		}
+		if (!v)
+			goto usage;
+		i++;
+		if (!strcmp(a, "--scan"))
+			scan_path = v;
+		else if (!strcmp(a, "--landmarks"))
+			lm_path = v;
+		else if (!strcmp(a, "--model"))
+			model_path = v;
+		else if (!strcmp(a, "--r-fixed"))
+			params.r_fixed = atof(v);
+		else if (!strcmp(a, "--threshold"))
+			params.threshold_mm = atof(v);
+		else if (!strcmp(a, "--frames"))
+			frames = atoi(v) > 0 ? atoi(v) : 1;
+		else if (!strcmp(a, "--dump"))
+			dump_dir = v;
+		else if (!strcmp(a, "--kernel"))
+			kernel = !strcmp(v, "portable") ? OM_KERNEL_PORTABLE :
+				 !strcmp(v, "avx2") ? OM_KERNEL_AVX2 :
+				 OM_KERNEL_AUTO;
+		else
+			goto usage;
+	}
+	if (om_exr_read_file(scan_path, &scan, NULL) < 0 ||
+	    om_landmarks_read_file(lm_path, OM_NEED_ENROLLED, &lm, NULL) < 0 ||
+	    om_model_read_file(model_path, &model, NULL) < 0) {
+		fprintf(stderr, "bench_synth: cannot read the avatar\n");
+		return 1;
+	}
+	for (int k = 0; k < 3; k++) {
+		double t0 = bench_now();
+
+		om_warp_destroy(warp);
+		if (om_warp_create(scan, &lm, &model, &params, &warp, NULL) < 0)
+			return 1;
+		tp[k] = bench_now() - t0;
+	}
+	pre = bench_median(tp, 3);
+	td = calloc(frames, sizeof(*td));
+	tf = calloc(frames, sizeof(*tf));
+	if (!td || !tf || om_synth_create(warp, &synth) < 0 ||
+	    om_synth_set_kernel(synth, kernel) < 0 ||
+	    om_scan_create(scan->cols, scan->rows, &out) < 0)
+		return 1;
+	/* a blend changing every frame, as in steady animation */
+	for (int f = 0; f < frames; f++) {
+		double w[OM_EXPR_COUNT] = { 0 }, t0;
+
+		w[OM_EXPR_HAPPINESS] = 0.25 + 1.5 * f / frames;
+		w[OM_EXPR_SURPRISE] = 1.0 - 0.5 * f / frames;
+		t0 = bench_now();
+		om_synth_run(synth, w, NULL);
+		td[f] = bench_now() - t0;
+		om_synth_frame(synth, out, rect);
+		tf[f] = bench_now() - t0;
+	}
+	om_synth_stats(synth, &st);
+	for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)
+		valid += om_range_valid(scan->range[i]);
+	disp_t = bench_median(td, frames);
+	frame_t = bench_median(tf, frames);
+	bw = bench_bandwidth();
+	if (dump_dir) {
+		double w[OM_EXPR_COUNT] = { 0.5, 0.25, 0.75, 1.0, 0.3, 1.25 };
+
+		if (om_synth_run(synth, w, NULL) < 0 ||
+		    dump(dump_dir, warp, synth, w) < 0) {
+			fprintf(stderr, "bench_synth: cannot write %s\n",
+				dump_dir);
+			return 1;
+		}
+	}
+	printf("{\"scan\": \"%s\", \"cols\": %d, \"rows\": %d, "
+	       "\"threshold_mm\": %g, \"slit\": %s, \"pixels_with_data\": %zu,\n"
+	       " \"precompute_ms\": %.2f, \"region\": %zu, \"psi_bytes\": %zu,\n"
+	       " \"displacement_ms\": %.4f, \"frame_ms\": %.4f, "
+	       "\"raster_ms\": %.4f, \"frames\": %d,\n"
+	       " \"bandwidth_gbs\": %.3f, \"bound_ms\": %.4f, "
+	       "\"displacement_over_bound\": %.3f,\n"
+	       " \"still\": %zu, \"resampled\": %zu, \"rasterised\": %zu, "
+	       "\"quads\": %zu}\n",
+	       scan_path, scan->cols, scan->rows, params.threshold_mm,
+	       params.slit ? "true" : "false",
+	       valid,
+	       pre * 1e3, om_warp_region_size(warp), om_warp_psi_bytes(warp),
+	       disp_t * 1e3, frame_t * 1e3, (frame_t - disp_t) * 1e3, frames,
+	       bw / 1e9, bw > 0 ? om_warp_psi_bytes(warp) / bw * 1e3 : 0,
+	       bw > 0 ? disp_t / (om_warp_psi_bytes(warp) / bw) : 0,
+	       st.still, st.resampled, st.rasterised, st.quads);
+	free(td);
+	free(tf);
+	om_synth_destroy(synth);
+	om_warp_destroy(warp);
+	om_scan_destroy(out);
+	om_scan_destroy(scan);
+	return 0;
+usage:
+	fprintf(stderr, "usage: bench_synth [--scan S --landmarks L --model M]"
+		" [--no-slit] [--r-fixed R] [--threshold MM] [--kernel K]"
+		" [--frames N] [--dump DIR]\n");
+	return 2;
+}
