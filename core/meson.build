@@ -30,6 +30,9 @@ install_data('data/default-model.tsv',
 # export: glTF
 core_src += files()
 
+# perf: Psi in half precision
+core_src += files('psi_half.c')
+
 core_lib = static_library('omote-core', core_src,
 	include_directories: include_directories('include'),
 	dependencies: core_deps,

@@ -37,6 +37,7 @@ om_warp_params_default(struct om_warp_params *params)
 	 * so a vertex left out never moves visibly. */
 	params->threshold_mm = 0.02;
 	params->r_fixed = 0.0;
+	params->half = false;
 }
 
 const char *
@@ -754,6 +755,12 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	if (ret < 0)
 		goto err;
 	ret = build_region(warp);
+	if (ret == 0 && params->half) {
+		ret = psi_half_make(warp);
+		if (ret == -ENOTSUP)
+			om_log_error(log, "warp: half-precision Psi needs a "
+					  "CPU with AVX2, FMA and F16C");
+	}
 	if (ret < 0)
 		goto err;
 	ret = build_quads(warp);
@@ -784,6 +791,7 @@ om_warp_destroy(struct om_warp *warp)
 	free(warp->region_of);
 	free(warp->region_cr);
 	free(warp->psi);
+	free(warp->psi_h);
 	free(warp->quad);
 	free(warp->grad);
 	free(warp->interior);
@@ -832,7 +840,8 @@ om_warp_region_index(const struct om_warp *warp, size_t pixel)
 size_t
 om_warp_psi_bytes(const struct om_warp *warp)
 {
-	return warp->panels * N * P * sizeof(float);
+	return warp->panels * N * P *
+	       (warp->psi_h ? sizeof(uint16_t) : sizeof(float));
 }
 
 void
@@ -1051,7 +1060,9 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		return ret;
 	simd = synth->kernel == OM_KERNEL_AVX2 ||
 	       (synth->kernel == OM_KERNEL_AUTO && have_avx2());
-	if (simd)
+	if (warp->psi_h)
+		psi_half_apply(warp, synth->alpha_f, synth->disp, simd);
+	else if (simd)
 		psi_apply_avx2(warp->psi, warp->panels, synth->alpha_f,
 			       synth->disp);
 	else

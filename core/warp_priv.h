@@ -56,7 +56,9 @@ struct om_warp {
 	uint16_t *region_cr;		/* region_n x 2: column, row */
 	/* Psi in panels: element (vertex v, point i) at
 	 * psi[((v / 16) * WARP_N + i) * 16 + v % 16]; rows past region_n 0 */
-	float *psi;
+	float *psi;			/* NULL when params.half */
+	uint16_t *psi_h;		/* params.half: Psi * psi_scale, binary16 */
+	float psi_scale;
 	uint8_t *quad;			/* rows * cols QUAD_* flags */
 	float *grad;			/* region_n x 2: d range / d col, / d row
 					   (mm per pixel; not across the slit) */
@@ -95,5 +97,12 @@ struct om_synth {
 	uint32_t *quads;		/* moving quads of this frame */
 	size_t quads_cap;
 };
+
+/* psi_half.c: Psi in half precision. make converts warp->psi (freed) to
+ * psi_h; -ENOTSUP without AVX2 + FMA + F16C. apply = Psi alpha. */
+bool psi_half_supported(void);
+int psi_half_make(struct om_warp *warp);
+void psi_half_apply(const struct om_warp *warp, const float *alpha,
+		    float *disp, bool simd);
 
 #endif

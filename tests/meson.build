@@ -14,6 +14,8 @@ unit_tests += ['raster', 'mesh']
 unit_tests += ['import', 'demo']
 # export
 unit_tests += []
+# perf
+unit_tests += ['psi_half']
 
 foreach name : unit_tests
 	test(name, executable('test_' + name, 'unit/test_' + name + '.c',

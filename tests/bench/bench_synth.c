@@ -4,7 +4,7 @@
  * the benchmark table: precompute, region, Psi bytes, displacement and full
  * frame medians, read bandwidth and the Psi / bandwidth bound.
  *   bench_synth [--scan S.exr --landmarks L.tsv --model M.tsv]
- *               [--no-slit] [--r-fixed R] [--threshold MM]
+ *               [--no-slit] [--half] [--r-fixed R] [--threshold MM]
  *               [--kernel auto|portable|avx2] [--frames N] [--dump DIR]
  * --dump writes DIR/points.tsv (59 source and target points, radii; domain
  * coordinates), DIR/grid.f32 (region vertices' domain points, n x 3) and
@@ -12,6 +12,7 @@
  */
 #include "config.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -85,14 +86,16 @@ main(int argc, char **argv)
 	struct om_synth_stats st;
 	int frames = 101, rect[4];
 	size_t valid = 0;
+	double half_err = 0;
 	double tp[3], *td, *tf, pre, disp_t, frame_t, bw;
 
 	om_warp_params_default(&params);
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 
-		if (!strcmp(a, "--no-slit")) {
-			params.slit = false;
+		if (!strcmp(a, "--no-slit") || !strcmp(a, "--half")) {
+			params.slit = a[2] == 'h' ? params.slit : false;
+			params.half = a[2] == 'h' || params.half;
 			continue;
 		}
 		if (!v)
@@ -158,6 +161,28 @@ main(int argc, char **argv)
 	disp_t = bench_median(td, frames);
 	frame_t = bench_median(tf, frames);
 	bw = bench_bandwidth();
+	if (params.half) {
+		/* error of the half-precision Psi against the float one */
+		struct om_warp_params pf = params;
+		struct om_warp *wf = NULL;
+		struct om_synth *sf = NULL;
+		double w[OM_EXPR_COUNT] = { 0.5, 0.25, 0.75, 1.0, 0.3, 1.25 };
+
+		pf.half = false;
+		if (om_warp_create(scan, &lm, &model, &pf, &wf, NULL) < 0 ||
+		    om_synth_create(wf, &sf) < 0 ||
+		    om_synth_run(sf, w, NULL) < 0 ||
+		    om_synth_run(synth, w, NULL) < 0)
+			return 1;
+		for (size_t i = 0; i < om_warp_region_size(wf) * 3; i++) {
+			double e = fabs(om_synth_displacement(sf)[i] -
+					om_synth_displacement(synth)[i]);
+
+			half_err = e > half_err ? e : half_err;
+		}
+		om_synth_destroy(sf);
+		om_warp_destroy(wf);
+	}
 	if (dump_dir) {
 		double w[OM_EXPR_COUNT] = { 0.5, 0.25, 0.75, 1.0, 0.3, 1.25 };
 
@@ -169,22 +194,22 @@ main(int argc, char **argv)
 		}
 	}
 	printf("{\"scan\": \"%s\", \"cols\": %d, \"rows\": %d, "
-	       "\"threshold_mm\": %g, \"slit\": %s, \"pixels_with_data\": %zu,\n"
+	       "\"threshold_mm\": %g, \"slit\": %s, \"half\": %s, \"pixels_with_data\": %zu,\n"
 	       " \"precompute_ms\": %.2f, \"region\": %zu, \"psi_bytes\": %zu,\n"
 	       " \"displacement_ms\": %.4f, \"frame_ms\": %.4f, "
 	       "\"raster_ms\": %.4f, \"frames\": %d,\n"
 	       " \"bandwidth_gbs\": %.3f, \"bound_ms\": %.4f, "
 	       "\"displacement_over_bound\": %.3f,\n"
 	       " \"still\": %zu, \"resampled\": %zu, \"rasterised\": %zu, "
-	       "\"quads\": %zu}\n",
+	       "\"quads\": %zu, \"half_max_error_mm\": %.3g}\n",
 	       scan_path, scan->cols, scan->rows, params.threshold_mm,
-	       params.slit ? "true" : "false",
+	       params.slit ? "true" : "false", params.half ? "true" : "false",
 	       valid,
 	       pre * 1e3, om_warp_region_size(warp), om_warp_psi_bytes(warp),
 	       disp_t * 1e3, frame_t * 1e3, (frame_t - disp_t) * 1e3, frames,
 	       bw / 1e9, bw > 0 ? om_warp_psi_bytes(warp) / bw * 1e3 : 0,
 	       bw > 0 ? disp_t / (om_warp_psi_bytes(warp) / bw) : 0,
-	       st.still, st.resampled, st.rasterised, st.quads);
+	       st.still, st.resampled, st.rasterised, st.quads, half_err);
 	free(td);
 	free(tf);
 	om_synth_destroy(synth);
@@ -194,7 +219,7 @@ main(int argc, char **argv)
 	return 0;
 usage:
 	fprintf(stderr, "usage: bench_synth [--scan S --landmarks L --model M]"
-		" [--no-slit] [--r-fixed R] [--threshold MM] [--kernel K]"
+		" [--no-slit] [--half] [--r-fixed R] [--threshold MM] [--kernel K]"
 		" [--frames N] [--dump DIR]\n");
 	return 2;
 }

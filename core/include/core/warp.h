@@ -33,6 +33,9 @@ struct om_warp_params {
 				   <= 0: every pixel with data is in the region */
 	double r_fixed;		/* > 0: every r_i is this (domain units), for
 				   cross-checks; 0: the rule of warp.c */
+	bool half;		/* Psi in half precision (needs F16C, else
+				   om_warp_create fails with -ENOTSUP): half
+				   the bytes per frame and per avatar */
 };
 
 void om_warp_params_default(struct om_warp_params *params);

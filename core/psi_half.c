@@ -1,0 +1,152 @@
+/*
+ * Psi in half precision (om_warp_params.half): the same panels as the float
+ * Psi, each element scaled by a power of two so the largest is near 2^15 and
+ * stored as IEEE binary16. Half the bytes per frame and half the memory per
+ * avatar; the relative error per element is 2^-11 (see deploy/docs/
+ * BENCHMARKS.md for what that does to the displacement).
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <immintrin.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "warp_priv.h"
+
+#define N WARP_N
+#define P WARP_PANEL
+
+bool
+psi_half_supported(void)
+{
+	return __builtin_cpu_supports("avx2") &&
+	       __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+}
+
+/* binary16 -> float, for the portable kernel (subnormals included). */
+static inline float
+half_to_float(uint16_t h)
+{
+	int e = (h >> 10) & 0x1f, m = h & 0x3ff;
+	float v = e == 0 ? ldexpf((float)m, -24) :
+		  ldexpf((float)(m | 0x400), e - 25);
+
+	return h & 0x8000 ? -v : v;
+}
+
+__attribute__((target("avx2,f16c"))) static void
+convert(const float *src, uint16_t *dst, size_t n, float scale)
+{
+	__m256 s = _mm256_set1_ps(scale);
+
+	/* n is a multiple of P = 16 */
+	for (size_t i = 0; i < n; i += 8) {
+		__m128i h = _mm256_cvtps_ph(_mm256_mul_ps(
+						    _mm256_load_ps(src + i), s),
+					    _MM_FROUND_TO_NEAREST_INT);
+
+		_mm_store_si128((__m128i *)(dst + i), h);
+	}
+}
+
+int
+psi_half_make(struct om_warp *warp)
+{
+	size_t n = (warp->panels + 1) * N * P;
+	float big = 0;
+
+	if (!psi_half_supported())
+		return -ENOTSUP;
+	for (size_t i = 0; i < n; i++)
+		big = fabsf(warp->psi[i]) > big ? fabsf(warp->psi[i]) : big;
+	/* a power of two: exact to apply, and the largest element < 65504 */
+	warp->psi_scale = big > 0 ? ldexpf(1.0f, 15 - ilogbf(big) - 1) : 1.0f;
+	warp->psi_h = aligned_alloc(64, n * sizeof(uint16_t));
+	if (!warp->psi_h)
+		return -ENOMEM;
+	convert(warp->psi, warp->psi_h, n, warp->psi_scale);
+	free(warp->psi);
+	warp->psi = NULL;
+	return 0;
+}
+
+static void
+apply_portable(const uint16_t *psi, size_t panels, const float *alpha,
+	       float *disp)
+{
+	for (size_t p = 0; p < panels; p++) {
+		const uint16_t *blk = psi + p * N * P;
+		float acc[3][P] = { { 0 } };
+		float *o = disp + p * P * 3;
+
+		for (int i = 0; i < N; i++)
+			for (int j = 0; j < P; j++) {
+				float x = half_to_float(blk[i * P + j]);
+
+				for (int d = 0; d < 3; d++)
+					acc[d][j] += x * alpha[i * 3 + d];
+			}
+		for (int j = 0; j < P; j++)
+			for (int d = 0; d < 3; d++)
+				o[j * 3 + d] = acc[d][j];
+	}
+}
+
+/* As psi_apply_avx2 of warp.c, converting 16 halves per point with F16C:
+ * 32 bytes read per point and panel instead of 64. */
+__attribute__((target("avx2,fma,f16c"))) static void
+apply_f16c(const uint16_t *psi, size_t panels, const float *alpha,
+	   float *disp)
+{
+	for (size_t p = 0; p < panels; p++) {
+		const uint16_t *blk = psi + p * N * P;
+		__m256 x0 = _mm256_setzero_ps(), x1 = x0, y0 = x0, y1 = x0;
+		__m256 z0 = x0, z1 = x0;
+		float t[3][P] __attribute__((aligned(32)));
+		float *o = disp + p * P * 3;
+
+		for (int i = 0; i < N; i++) {
+			__m256i h = _mm256_load_si256(
+				(const __m256i *)(blk + i * P));
+			__m256 lo = _mm256_cvtph_ps(_mm256_castsi256_si128(h));
+			__m256 hi = _mm256_cvtph_ps(
+				_mm256_extracti128_si256(h, 1));
+			__m256 ax = _mm256_broadcast_ss(alpha + i * 3);
+			__m256 ay = _mm256_broadcast_ss(alpha + i * 3 + 1);
+			__m256 az = _mm256_broadcast_ss(alpha + i * 3 + 2);
+
+			x0 = _mm256_fmadd_ps(lo, ax, x0);
+			x1 = _mm256_fmadd_ps(hi, ax, x1);
+			y0 = _mm256_fmadd_ps(lo, ay, y0);
+			y1 = _mm256_fmadd_ps(hi, ay, y1);
+			z0 = _mm256_fmadd_ps(lo, az, z0);
+			z1 = _mm256_fmadd_ps(hi, az, z1);
+		}
+		_mm256_store_ps(t[0], x0);
+		_mm256_store_ps(t[0] + 8, x1);
+		_mm256_store_ps(t[1], y0);
+		_mm256_store_ps(t[1] + 8, y1);
+		_mm256_store_ps(t[2], z0);
+		_mm256_store_ps(t[2] + 8, z1);
+		for (int j = 0; j < P; j++)
+			for (int d = 0; d < 3; d++)
+				o[j * 3 + d] = t[d][j];
+	}
+}
+
+void
+psi_half_apply(const struct om_warp *warp, const float *alpha, float *disp,
+	       bool simd)
+{
+	float a[N * 3];
+
+	/* undo the scale on the 177 coefficients, not the 13 M products */
+	for (int i = 0; i < N * 3; i++)
+		a[i] = alpha[i] / warp->psi_scale;
+	if (simd)
+		apply_f16c(warp->psi_h, warp->panels, a, disp);
+	else
+		apply_portable(warp->psi_h, warp->panels, a, disp);
+}
