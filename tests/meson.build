@@ -158,3 +158,6 @@ bench_synth_exe = executable('bench_synth', 'bench/bench_synth.c',
 	dependencies: [core_dep, config_dep])
 benchmark('synth-demo', bench_synth_exe,
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
+benchmark('side-by-side', find_program('/usr/bin/python3'),
+	args: [files('bench/side_by_side.py'), bench_synth_exe],
+	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 600)
