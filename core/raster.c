@@ -142,17 +142,26 @@ place_one(const struct om_warp *warp, struct om_scan *out, size_t v,
 {
 	const struct om_scan *scan = warp->scan;
 	float adc = fabsf(dc), adr = fabsf(dr);
+	size_t nb[4];
+	float w[4], s;
 
 	if (adc <= SMALL_PX && adr <= SMALL_PX) {
-		out->range[px] = scan->range[px] + drho -
-				 warp->grad[v * 2] * dc -
-				 warp->grad[v * 2 + 1] * dr;
+		if (!warp->interior[v]) {	/* next to a hole or the slit */
+			out->range[px] = scan->range[px] + drho -
+					 warp->grad[v * 2] * dc -
+					 warp->grad[v * 2 + 1] * dr;
+			return MOVE_SMALL;
+		}
+		/* the same bilinear range as MOVE_NEAR, so that the two tiers
+		 * meet without a crease (shading shows 0.05 mm steps) */
+		bilinear(scan, c - dc, r - dr, nb, w);
+		out->range[px] = w[0] * scan->range[nb[0]] +
+				 w[1] * scan->range[nb[1]] +
+				 w[2] * scan->range[nb[2]] +
+				 w[3] * scan->range[nb[3]] + drho;
 		return MOVE_SMALL;
 	}
 	if (adc < NEAR_PX && adr < NEAR_PX && warp->interior[v]) {
-		size_t nb[4];
-		float w[4], s;
-
 		/* interior: the four neighbours have data */
 		bilinear(scan, c - dc, r - dr, nb, w);
 		sample_fast(scan, nb, w, &s, out->rgb + px * 3);
