@@ -27,7 +27,7 @@ usage(FILE *out)
 		"                   --weights anger=0.5,happiness=1 -o OUT.exr\n"
 		"                   [--displacement D.exr] [--points P.tsv]\n"
 		"                   [--domain image|cartesian] [--no-slit] [--measured]\n"
-		"                   [--threshold MM] [--r-fixed R]\n"
+		"                   [--threshold MM] [--r-fixed R] [--slit-fade F]\n"
 		"\n"
 		"Warps the neutral scan S into the blend of expressions given by\n"
 		"--weights (anger, disgust, fear, happiness, sadness, surprise; each\n"
@@ -48,7 +48,11 @@ usage(FILE *out)
 		"  --no-slit         no mouth discontinuity\n"
 		"  --measured        L holds all 59 points: use them as given\n"
 		"  --threshold MM    region threshold (default 0.02 mm)\n"
-		"  --r-fixed R       every kernel width r_i = R (cross-checks)\n",
+		"  --r-fixed R       every kernel width r_i = R (cross-checks)\n"
+		"  --slit-fade F     let the slit's mask fade out over the fraction F\n"
+		"                    (0 .. 0.5) of its length next to each mouth\n"
+		"                    corner (default 0: the thesis's hard mask, which\n"
+		"                    creases the skin along rays through the corners)\n",
 		OM_WEIGHT_MIN, OM_WEIGHT_MAX);
 }
 
@@ -129,6 +133,7 @@ cmd_synth(int argc, char **argv)
 		{ "measured", no_argument, NULL, 'M' },
 		{ "threshold", required_argument, NULL, 't' },
 		{ "r-fixed", required_argument, NULL, 'r' },
+		{ "slit-fade", required_argument, NULL, 'f' },
 		{ "help", no_argument, NULL, 'h' },
 		{ 0 },
 	};
@@ -177,6 +182,11 @@ cmd_synth(int argc, char **argv)
 				cli_error("--r-fixed: must be positive");
 				return 2;
 			}
+			break;
+		case 'f':
+			if (cli_parse_double("--slit-fade", optarg,
+					     &params.slit_fade) < 0)
+				return 2;
 			break;
 		case 'h': usage(stdout); return 0;
 		default: usage(stderr); return 2;

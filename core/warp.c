@@ -37,6 +37,7 @@ om_warp_params_default(struct om_warp_params *params)
 	 * so a vertex left out never moves visibly. */
 	params->threshold_mm = 0.02;
 	params->r_fixed = 0.0;
+	params->slit_fade = 0.0;
 }
 
 const char *
@@ -95,30 +96,63 @@ slit_box_misses(const struct om_warp *warp, const double p[2],
 	return (c0 < box[0] && c1 < box[0]) || (c0 > box[2] && c1 > box[2]);
 }
 
-/* The full test, once the bounding box could not rule a crossing out. */
-static bool
-crosses(const struct om_warp *warp, const double p[2], const double q[2])
+/*
+ * The full test, once the bounding box could not rule a crossing out:
+ * where along the slit (0 at point 43, 1 at point 44, by arc length) the
+ * segment p-q first properly crosses it, or -1.
+ */
+static double
+crossing(const struct om_warp *warp, const double p[2], const double q[2])
 {
 	const double (*s)[2] = warp->slit;
 
 	for (int k = 0; k + 1 < SLIT_VERTS; k++) {
-		int a = sgn(orient(p, q, s[k])), b = sgn(orient(p, q, s[k + 1]));
+		double oa = orient(p, q, s[k]), ob = orient(p, q, s[k + 1]);
+		int a = sgn(oa), b = sgn(ob);
 		int c = sgn(orient(s[k], s[k + 1], p));
 		int d = sgn(orient(s[k], s[k + 1], q));
 
 		if (c * d >= 0)
 			continue;	/* p, q not strictly either side */
 		if (a * b < 0)
-			return true;
+			return warp->slit_at[k] + oa / (oa - ob) *
+				(warp->slit_at[k + 1] - warp->slit_at[k]);
 		/* p-q runs through the inner vertex s[k+1] (the segment 45-46
 		 * does, through their midpoint): it crosses when the slit
 		 * goes on to the other side. Through 43 or 44 (k + 1 the last
 		 * vertex, or a == 0 at k == 0) is touching, not crossing. */
 		if (b == 0 && k + 2 < SLIT_VERTS &&
 		    a * sgn(orient(p, q, s[k + 2])) < 0)
-			return true;
+			return warp->slit_at[k + 1];
 	}
-	return false;
+	return -1.0;
+}
+
+static bool
+crosses(const struct om_warp *warp, const double p[2], const double q[2])
+{
+	return crossing(warp, p, q) >= 0;
+}
+
+/* Weight of the kernel of a point at q seen from p: 1 when the segment
+ * does not cross the slit, 0 when it does (thesis 4.2.2), or with
+ * params.slit_fade a smooth step back to 1 as the crossing nears a
+ * corner: the hard mask jumps along the rays from each point through 43
+ * and 44, and the warped surface shows those rays as creases. */
+static double
+mask(const struct om_warp *warp, const double p[2], const double q[2])
+{
+	double u, x, fade = warp->params.slit_fade;
+
+	if (!warp->slit_on || slit_box_misses(warp, p, q))
+		return 1.0;
+	u = crossing(warp, p, q);
+	if (u < 0)
+		return 1.0;
+	if (!(fade > 0))
+		return 0.0;
+	x = fmin(u, 1.0 - u) / fade;
+	return x >= 1.0 ? 0.0 : 1.0 - x * x * (3.0 - 2.0 * x);
 }
 
 /* True when the segment p-q (scan columns and rows) properly crosses the
@@ -325,6 +359,13 @@ build_slit(struct om_warp *warp)
 		warp->slit_box[3] = fmax(warp->slit_box[3], s[k][1]);
 	}
 	warp->slit_on = warp->params.slit;
+	warp->slit_at[0] = 0.0;
+	for (int k = 1; k < SLIT_VERTS; k++)
+		warp->slit_at[k] = warp->slit_at[k - 1] +
+				   hypot(s[k][0] - s[k - 1][0], s[k][1] - s[k - 1][1]);
+	for (int k = 1; k < SLIT_VERTS; k++)
+		warp->slit_at[k] /= warp->slit_at[SLIT_VERTS - 1] > 0 ?
+				    warp->slit_at[SLIT_VERTS - 1] : 1.0;
 }
 
 static double
@@ -353,6 +394,10 @@ factor(struct om_warp *warp, const struct om_log *log)
 		for (int j = 0; j < N; j++)
 			warp->across[i][j] = i != j &&
 				across(warp, warp->src_img[i], warp->src_img[j]);
+	for (int i = 0; i < N; i++)
+		for (int j = 0; j < N; j++)
+			warp->mask[i][j] = i == j ? 1.0 :
+				mask(warp, warp->src_img[i], warp->src_img[j]);
 	/*
 	 * r_i = the distance to the nearest point that is not across the slit
 	 * from p_i. This refines eq. 6 deliberately: with the slit, the
@@ -379,10 +424,11 @@ factor(struct om_warp *warp, const struct om_log *log)
 			return -EDOM;
 		}
 	}
-	/* Phi_ij = (d_ij^2 + r_j^2)^mu, 0 across the slit; column-major. */
+	/* Phi_ij = (d_ij^2 + r_j^2)^mu, 0 across the slit (or the faded
+	 * weight); column-major. */
 	for (int j = 0; j < N; j++)
 		for (int i = 0; i < N; i++)
-			warp->lu[i + j * N] = warp->across[i][j] ? 0.0 :
+			warp->lu[i + j * N] = warp->mask[i][j] *
 				kernel(dist2(warp->src[i], warp->src[j]),
 				       warp->radius[j] * warp->radius[j], mu);
 	info = LAPACKE_dgetrf(LAPACK_COL_MAJOR, N, N, warp->lu, N, warp->ipiv);
@@ -500,9 +546,10 @@ basis_row(const struct om_warp *warp, double c, double r, const double p[3],
 
 	for (int j = 0; j < N; j++) {
 		double rj = warp->radius[j];
+		double m = mask(warp, img, warp->src_img[j]);
 
-		row[j * stride] = across(warp, img, warp->src_img[j]) ?
-			0.0 : kernel(dist2(p, warp->src[j]), rj * rj, mu);
+		row[j * stride] = m == 0.0 ? 0.0 :
+			m * kernel(dist2(p, warp->src[j]), rj * rj, mu);
 	}
 }
 
@@ -737,6 +784,11 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	}
 	if (!isfinite(params->threshold_mm) || !(params->r_fixed >= 0)) {
 		om_log_error(log, "warp: bad threshold or fixed radius");
+		return -EINVAL;
+	}
+	if (!(params->slit_fade >= 0 && params->slit_fade <= 0.5)) {
+		om_log_error(log, "warp: slit fade %g is outside [0, 0.5]",
+			     params->slit_fade);
 		return -EINVAL;
 	}
 	warp = calloc(1, sizeof(*warp));

@@ -46,6 +46,8 @@ struct om_warp {
 	bool slit_on;
 	double slit[SLIT_VERTS][2];	/* polyline, (col, row) */
 	double slit_box[4];		/* its bounding box c0 r0 c1 r1 */
+	double slit_at[SLIT_VERTS];	/* arc length to each vertex / total */
+	double mask[WARP_N][WARP_N];	/* weight of pair i, j (1: not across) */
 
 	double lu[WARP_N * WARP_N];	/* dgetrf factors, column-major */
 	lapack_int ipiv[WARP_N];

@@ -33,6 +33,10 @@ check "points file: header with s_c, 59 rows" bash -c \
 	 test \$(grep -vc '^#' '$dir/p.tsv') -eq 60"
 check "synth cartesian, no slit" \
 	"$omote" synth "${s[@]}" --weights fear=0.25 -o "$dir/c.exr" --domain cartesian --no-slit
+check "synth with a faded slit" \
+	"$omote" synth "${s[@]}" --weights surprise=1 --slit-fade 0.25 -o "$dir/f.exr"
+refuses "slit fade out of range" "slit fade 0.7 is outside" \
+	"$omote" synth "${s[@]}" --weights surprise=1 --slit-fade 0.7 -o "$dir/x.exr"
 check "synth measured" "$omote" synth --scan "$dir/scan.exr" \
 	--landmarks "$dir/landmarks59.tsv" --model "$dir/model.tsv" --measured \
 	--weights anger=1 -o "$dir/m.exr"

@@ -22,6 +22,7 @@
 static struct om_scan *scan;
 static struct om_landmarks lm;
 static struct om_model model;
+static double fade;		/* params.slit_fade of make_warp */
 
 static struct om_warp *
 make_warp(enum om_domain domain, bool slit, double threshold)
@@ -34,6 +35,7 @@ make_warp(enum om_domain domain, bool slit, double threshold)
 	params.domain = domain;
 	params.slit = slit;
 	params.threshold_mm = threshold;
+	params.slit_fade = fade;
 	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &warp, &log), 0);
 	if (log_cap.count)
 		printf("# %s\n", log_cap.last);
@@ -485,6 +487,33 @@ measured_points_used_as_given(void)
 	om_warp_destroy(warp);
 }
 
+/* With the mask faded near the corners the warp still interpolates, the
+ * Psi path is still eq. 4, and the lips still part in the middle. */
+static void
+faded_slit(void)
+{
+	double up, low;
+	struct om_warp_params params;
+	struct om_warp *warp = NULL;
+	LOG_CAPTURE(log);
+
+	fade = 0.25;
+	check_interpolates(OM_DOMAIN_IMAGE, true);
+	check_precomputed_is_direct(OM_DOMAIN_IMAGE);
+	low = lower_lip_move(true, &up);
+	printf("# faded: upper lip >= %.3g mm, lower lip <= %.3g mm\n", -up,
+	       low);
+	CHECK(-up > 3.0);
+	CHECK(low < 0.1 * -up);
+	fade = 0;
+	om_warp_params_default(&params);
+	params.slit_fade = 0.6;
+	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &warp, &log),
+		     -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "slit fade 0.6 is outside [0, 0.5]");
+	CHECK(warp == NULL);
+}
+
 static void
 domain_names_round_trip(void)
 {
@@ -517,6 +546,7 @@ main(void)
 	RUN(point_without_data_refused);
 	RUN(missing_points_refused);
 	RUN(measured_points_used_as_given);
+	RUN(faded_slit);
 	RUN(domain_names_round_trip);
 	om_scan_destroy(scan);
 	return test_done();
