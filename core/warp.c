@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 
 #include "core/frame.h"
 #include "warp_priv.h"
@@ -577,6 +578,26 @@ region_add(struct om_warp *warp, size_t px, const double *row, size_t stride)
 		blk[j * P + v % P] = (float)row[j * stride];
 }
 
+/*
+ * Psi's storage: tens of megabytes written once and streamed every frame.
+ * 2 MB aligned and advised as huge pages, so that filling it costs a few
+ * dozen page faults instead of ten thousand (a fault is slow in a VM) and
+ * streaming it needs few TLB entries. The advice may be ignored.
+ */
+static float *
+psi_alloc(size_t panels)
+{
+	size_t align = (size_t)2 << 20;
+	size_t bytes = panels * N * P * sizeof(float);
+	float *p;
+
+	bytes = (bytes + align - 1) / align * align;
+	p = aligned_alloc(align, bytes);
+	if (p)
+		madvise(p, bytes, MADV_HUGEPAGE);
+	return p;
+}
+
 static int
 build_region(struct om_warp *warp)
 {
@@ -595,8 +616,7 @@ build_region(struct om_warp *warp)
 	warp->region = malloc((ndata ? ndata : 1) * sizeof(*warp->region));
 	warp->region_cr = malloc((ndata ? ndata : 1) * 2 *
 				 sizeof(*warp->region_cr));
-	warp->psi = aligned_alloc(64, ((ndata + P - 1) / P + 1) * N * P *
-					      sizeof(float));
+	warp->psi = psi_alloc((ndata + P - 1) / P + 1);
 	lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin));
 	rows = malloc(BATCH * N * sizeof(*rows));
 	prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
@@ -653,8 +673,7 @@ build_region(struct om_warp *warp)
 			warp->psi[((v / P) * N + j) * P + v % P] = 0.0f;
 	/* Keep Psi tight: the worst case assumed every pixel with data. */
 	if (warp->panels + 1 < (ndata + P - 1) / P) {
-		tight = aligned_alloc(64, (warp->panels + 1) * N * P *
-						  sizeof(float));
+		tight = psi_alloc(warp->panels + 1);
 		if (tight) {
 			memcpy(tight, warp->psi,
 			       (warp->panels + 1) * N * P * sizeof(float));
