@@ -208,6 +208,30 @@ async def test_transition():
     await v.close()
 
 
+async def test_max_fps():
+    """Hello.max_fps caps a viewer's rate; it still ends on the newest."""
+    if "img" not in tok:
+        return
+    v = await hello(srv, "img", tok["img"][1], mode=pb.BASIS, max_fps=4)
+    await recv(v)
+    await recv(v)
+    p = await publish("img", [0] * 6, 300)
+    got = []
+    t0 = asyncio.get_running_loop().time()
+    for s in range(301, 331):       # 30 emotions over one second
+        await p.send(envelope(emotion=pb.Emotion(
+            seq=s, weights=[0, (s % 10) / 10, 0, 0, 0, 0])))
+        await asyncio.sleep(1 / 30)
+    m = await until_seq(v, 330, lambda m: got.append(m.seq))
+    span = asyncio.get_running_loop().time() - t0
+    # At 4 per second, at most 4 * span + 1 outputs can have arrived.
+    ok(len(got) <= 4 * span + 1 and m.seq == 330,
+       "max_fps 4 caps the viewer's outputs and it ends on the newest",
+       f"{len(got)} outputs in {span:.2f} s")
+    await p.close()
+    await v.close()
+
+
 def small_socket(port):
     """A connected socket with a tiny receive buffer: a slow reader."""
     s = socket.socket()
@@ -345,6 +369,6 @@ async def test_shutdown():
 
 
 run([test_enroll, test_frame_matches_core, test_mesh_matches_core,
-     test_basis, test_transition, test_fan_out, test_slow_consumer_closed,
-     test_shutdown])
+     test_basis, test_transition, test_max_fps, test_fan_out,
+     test_slow_consumer_closed, test_shutdown])
 cleanup(tmp)
