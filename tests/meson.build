@@ -8,10 +8,10 @@ test_dep = declare_dependency(include_directories: test_inc,
 unit_tests = ['scan', 'frame']
 # foundation
 unit_tests += ['exr', 'landmarks', 'model']
-# warp
-unit_tests += ['warp', 'raster', 'mesh']
+# warp (test_warp, with threads, is below)
+unit_tests += ['raster', 'mesh']
 # data
-unit_tests += []
+unit_tests += ['import', 'demo']
 # export
 unit_tests += []
 
@@ -28,13 +28,53 @@ test('analysis', executable('test_analysis', 'unit/test_analysis.c',
 test('analyze-cli', find_program('bash'),
 	args: [files('cli/analyze.sh'), omote_exe],
 	suite: 'cli', protocol: 'tap', timeout: 120)
+# Fuzz targets of core's decoders; for coverage of core itself configure
+#   CC=clang meson setup build-fuzz -Dfuzz=true -Db_sanitize=address,undefined \
+#     -Db_lundef=false -Dc_args=-fsanitize=fuzzer-no-link
+# and run e.g. build-fuzz/tests/fuzz_exr -max_total_time=60 CORPUS_DIR
+if get_option('fuzz')
+	foreach name : ['exr', 'landmarks', 'model']
+		executable('fuzz_' + name, 'fuzz/fuzz_' + name + '.c',
+			dependencies: [core_dep, config_dep],
+			c_args: ['-fsanitize=fuzzer'],
+			link_args: ['-fsanitize=fuzzer'])
+	endforeach
+endif
 
 # warp: other tests (cross-checks, benchmarks)
+test('warp', executable('test_warp', 'unit/test_warp.c',
+		dependencies: [core_dep, test_dep, thread_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+warp_fixture_exe = executable('warp_fixture', 'warp_fixture.c',
+	dependencies: [core_dep, test_dep])
+test('warp-scipy', find_program('/usr/bin/python3'),
+	args: [files('warp_scipy_check.py'), omote_exe, warp_fixture_exe],
+	env: ['OPENBLAS_NUM_THREADS=1'], suite: 'warp', protocol: 'tap',
+	timeout: 60)
+test('warp-cli', find_program('bash'),
+	args: [files('warp_cli_check.sh'), omote_exe, warp_fixture_exe],
+	suite: 'warp', protocol: 'tap', timeout: 60)
 benchmark('warp', executable('bench_warp', 'bench_warp.c',
 		dependencies: [core_dep, test_dep]),
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
+if get_option('fuzz')
+	executable('fuzz_import', 'fuzz/fuzz_import.c',
+		dependencies: [core_dep, config_dep],
+		c_args: ['-fsanitize=fuzzer'], link_args: ['-fsanitize=fuzzer'])
+endif
+test('model-determinism', find_program('sh'),
+	args: [files('data/model-determinism.sh'), omote_exe,
+	       meson.project_source_root(),
+	       meson.project_source_root() / '..' / 'shared'],
+	suite: 'data', protocol: 'tap', timeout: 300)
+test('cli-import', find_program('sh'),
+	args: [files('data/cli-import.sh'), omote_exe],
+	env: ['OMOTE_SHARED_DIR=' + meson.project_source_root() / '..' / 'shared'],
+	suite: 'unit', protocol: 'tap', timeout: 60)
+benchmark('import-cast', executable('bench_import', 'bench/bench_import.c',
+		dependencies: [core_dep, test_dep]))
 
 # server: integration tests (Python: an independent client of omote.proto)
 test('envelope', executable('test_envelope', 'unit/test_envelope.c',
@@ -85,6 +125,22 @@ if server_python.found() and server_protoc.found()
 endif
 
 # clients: CLI, load and browser tests
+foreach name : ['jsonl', 'latency', 'wire']
+	test(name, executable('test_' + name, 'unit/test_' + name + '.c',
+			dependencies: [clients_net_dep, test_dep]),
+		suite: 'unit', protocol: 'tap', timeout: 60)
+endforeach
+clients_bash = find_program('bash')
+test('clients-cli', clients_bash,
+	args: [files('integration/clients.sh'), omote_exe, server_exe,
+	       meson.project_source_root()],
+	depends: [omote_exe, server_exe],
+	suite: 'integration', protocol: 'tap', is_parallel: false, timeout: 400)
+test('web-client', clients_bash,
+	args: [files('browser/run.sh'), server_exe, meson.project_source_root(),
+	       meson.current_build_dir() / 'browser-out'],
+	depends: [server_exe],
+	suite: 'browser', protocol: 'tap', is_parallel: false, timeout: 300)
 
 # export: other tests
 
