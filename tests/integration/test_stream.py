@@ -224,8 +224,9 @@ async def test_max_fps():
         await asyncio.sleep(1 / 30)
     m = await until_seq(v, 330, lambda m: got.append(m.seq))
     span = asyncio.get_running_loop().time() - t0
-    # At 4 per second, at most 4 * span + 1 outputs can have arrived.
-    ok(len(got) <= 4 * span + 1 and m.seq == 330,
+    # At 4 per second, at most 4 * span + 1 can have been sent in the
+    # window, plus one sent just before it and read inside.
+    ok(len(got) <= 4 * span + 2 and m.seq == 330,
        "max_fps 4 caps the viewer's outputs and it ends on the newest",
        f"{len(got)} outputs in {span:.2f} s")
     await p.close()
