@@ -24,6 +24,8 @@
 #define MAX_AVATARS 1000
 #define MAX_CONNS 20000
 #define DRAIN_US 1500000	/* after the last emotion, wait for outputs */
+#define PRIME_MAX_US 30000000	/* after the ramp, wait this long at most for
+				 * every viewer's MeshInit or key frame */
 
 struct load;
 
@@ -32,6 +34,7 @@ struct peer {
 	struct wsc_conn *conn;
 	int avatar;
 	bool publisher, welcomed, failed;
+	bool primed;		/* viewer: has what it needs to show frames */
 	uint64_t last_seq;	/* viewer: newest seq shown; publisher: sent */
 	double phase;
 	struct wsc_timer start;	/* ramp: when to connect */
@@ -193,7 +196,11 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 			p->last_seq = 0;
 		}
 		break;
+	case WIRE_MESH_INIT:
+		p->primed = true;
+		break;
 	case WIRE_FRAME:
+		p->primed = true;
 		output(p, m.u.frame.seq, m.u.frame.client_time_us);
 		break;
 	case WIRE_MESH_DELTA:
@@ -349,13 +356,33 @@ tick_fire(struct wsc_timer *t)
 	wsc_timer_start(L->ws, &L->tick, 1000000, tick_fire);
 }
 
-/* The ramp is over: publish for --duration (then phase_fire drains). */
+/*
+ * The ramp is over: once every viewer holds its MeshInit or first key frame
+ * (megabytes each, which would otherwise count as latency) or PRIME_MAX_US
+ * has passed, publish for --duration (then phase_fire drains).
+ */
 static void
 ramp_done(struct wsc_timer *t)
 {
 	struct load *L = (struct load *)((char *)t -
 		offsetof(struct load, phase_timer));
+	size_t waiting = 0;
 
+	for (size_t i = 0; i < L->n_peers; i++) {
+		const struct peer *p = &L->peers[i];
+
+		if (!p->failed && p->conn && wsc_is_open(p->conn) &&
+		    (p->publisher ? !p->welcomed : !p->primed))
+			waiting++;
+	}
+	if (waiting && wsc_now_us() - L->t0 <
+			       (uint64_t)(L->ramp * 1e6) + PRIME_MAX_US) {
+		wsc_timer_start(L->ws, &L->phase_timer, 100000, ramp_done);
+		return;
+	}
+	if (waiting)
+		cli_error("%zu connections still not ready; publishing anyway",
+			  waiting);
 	L->publishing = true;
 	L->t_end = wsc_now_us() + (uint64_t)(L->duration * 1e6);
 	for (size_t i = 0; i < L->n_peers; i++)

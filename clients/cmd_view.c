@@ -405,6 +405,8 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 	}
 	switch (m.type) {
 	case WIRE_WELCOME:
+		if (wsc_counters(c)->connects > 1)
+			cli_error("reconnected");
 		wsc_session_ok(c);
 		reset(v);
 		v->wel = m.u.welcome;

@@ -116,8 +116,9 @@ take_inbox(struct pub *p, bool *eof)
 			struct item *a = malloc(cap * sizeof(*a));
 
 			if (a) {
-				memcpy(a, p->items + p->head,
-				       live * sizeof(*a));
+				if (live)	/* p->items may still be NULL */
+					memcpy(a, p->items + p->head,
+					       live * sizeof(*a));
 				free(p->items);
 				p->items = a;
 				p->cap = cap;
@@ -237,6 +238,8 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		if (m.u.welcome.last_seq > p->seq)
 			p->seq = m.u.welcome.last_seq;
 		p->ready = true;
+		if (wsc_counters(c)->connects > 1)
+			cli_error("reconnected");
 		wsc_session_ok(c);
 		if (p->have_current && !p->closing) {
 			p->current.seq = ++p->seq;

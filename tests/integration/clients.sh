@@ -188,7 +188,7 @@ ok $? "load refuses a non-loopback target" "$(cat "$tmp/err")"
 
 # --- reconnection after the server restarts (same port, same store)
 "$omote" view --url "$url" --avatar rt --token "$view" --mode basis -o "$tmp/rc" \
-	--count 2 --timeout 60 >"$tmp/rc.out" 2>"$tmp/rc.err" &
+	--count 2 --timeout 120 >"$tmp/rc.out" 2>"$tmp/rc.err" &
 vpid=$!
 mkfifo "$tmp/fifo"
 "$omote" stream --url "$url" --avatar rt --token "$pub" --stdin --log-sends \
@@ -201,20 +201,22 @@ for _ in $(seq 50); do grep -q 'line 1' "$tmp/rs.out" 2>/dev/null && break; slee
 stop_server
 start_server "$port" "$store"
 ok $? "server restarts on port $port"
-# the stream resends line 1 once it is back; the viewer needs a moment more
-for _ in $(seq 300); do [ "$(grep -c 'line 1' "$tmp/rs.out")" -ge 2 ] && break; sleep 0.1; done
-sleep 2
+# both say so once they are back (the stream then resends line 1)
+for _ in $(seq 600); do
+	grep -q reconnected "$tmp/rs.err" && grep -q reconnected "$tmp/rc.err" && break
+	sleep 0.1
+done
 echo '{"sadness":1.5}' >&7
 sleep 0.5
 echo '{"sadness":1.0}' >&7
 exec 7>&-
 wait $spid
 st=$?
-[ $st -eq 0 ] && grep -q 'reconnecting' "$tmp/rs.err" && grep -q 'line 2' "$tmp/rs.out"
+[ $st -eq 0 ] && grep -q 'reconnected' "$tmp/rs.err" && grep -q 'line 2' "$tmp/rs.out"
 ok $? "stream reconnects after the restart and publishes" "$(cat "$tmp/rs.out" "$tmp/rs.err")"
 wait $vpid
 st=$?
-[ $st -eq 0 ] && grep -q 'reconnecting' "$tmp/rc.err"
+[ $st -eq 0 ] && grep -q 'reconnected' "$tmp/rc.err"
 ok $? "view reconnects after the restart and keeps saving" "$(cat "$tmp/rc.out" "$tmp/rc.err")"
 
 stop_server
