@@ -8,8 +8,8 @@ test_dep = declare_dependency(include_directories: test_inc,
 unit_tests = ['scan', 'frame']
 # foundation
 unit_tests += ['exr', 'landmarks', 'model']
-# warp
-unit_tests += []
+# warp (test_warp, with threads, is below)
+unit_tests += ['raster', 'mesh']
 # data
 unit_tests += ['import', 'demo']
 # export
@@ -22,14 +22,73 @@ foreach name : unit_tests
 endforeach
 
 # foundation: other tests (CLI, data sets)
+test('analysis', executable('test_analysis', 'unit/test_analysis.c',
+		dependencies: [core_dep, test_dep, demo_dataset_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+test('analyze-cli', find_program('bash'),
+	args: [files('cli/analyze.sh'), omote_exe],
+	suite: 'cli', protocol: 'tap', timeout: 120)
+# Fuzz targets of core's decoders; for coverage of core itself configure
+#   CC=clang meson setup build-fuzz -Dfuzz=true -Db_sanitize=address,undefined \
+#     -Db_lundef=false -Dc_args=-fsanitize=fuzzer-no-link
+# and run e.g. build-fuzz/tests/fuzz_exr -max_total_time=60 CORPUS_DIR
+if get_option('fuzz')
+	foreach name : ['exr', 'landmarks', 'model']
+		executable('fuzz_' + name, 'fuzz/fuzz_' + name + '.c',
+			dependencies: [core_dep, config_dep],
+			c_args: ['-fsanitize=fuzzer'],
+			link_args: ['-fsanitize=fuzzer'])
+	endforeach
+endif
 
 # warp: other tests (cross-checks, benchmarks)
+test('warp', executable('test_warp', 'unit/test_warp.c',
+		dependencies: [core_dep, test_dep, thread_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+warp_fixture_exe = executable('warp_fixture', 'warp_fixture.c',
+	dependencies: [core_dep, test_dep])
+test('warp-scipy', find_program('/usr/bin/python3'),
+	args: [files('warp_scipy_check.py'), omote_exe, warp_fixture_exe],
+	env: ['OPENBLAS_NUM_THREADS=1'], suite: 'warp', protocol: 'tap',
+	timeout: 60)
+test('warp-cli', find_program('bash'),
+	args: [files('warp_cli_check.sh'), omote_exe, warp_fixture_exe],
+	suite: 'warp', protocol: 'tap', timeout: 60)
+benchmark('warp', executable('bench_warp', 'bench_warp.c',
+		dependencies: [core_dep, test_dep]),
+	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
+if get_option('fuzz')
+	executable('fuzz_import', 'fuzz/fuzz_import.c',
+		dependencies: [core_dep, config_dep],
+		c_args: ['-fsanitize=fuzzer'], link_args: ['-fsanitize=fuzzer'])
+endif
+test('model-determinism', find_program('sh'),
+	args: [files('data/model-determinism.sh'), omote_exe,
+	       meson.project_source_root(),
+	       meson.project_source_root() / '..' / 'shared'],
+	suite: 'data', protocol: 'tap', timeout: 300)
+test('cli-import', find_program('sh'),
+	args: [files('data/cli-import.sh'), omote_exe],
+	env: ['OMOTE_SHARED_DIR=' + meson.project_source_root() / '..' / 'shared'],
+	suite: 'unit', protocol: 'tap', timeout: 60)
 benchmark('import-cast', executable('bench_import', 'bench/bench_import.c',
 		dependencies: [core_dep, test_dep]))
 
 # server: integration tests (Python: an independent client of omote.proto)
+test('envelope', executable('test_envelope', 'unit/test_envelope.c',
+		dependencies: [proto_dep, test_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+if get_option('fuzz')
+	# The decoder's own sources, so that they are instrumented too.
+	executable('fuzz_envelope', 'fuzz/fuzz_envelope.c',
+		meson.project_source_root() / 'proto' / 'envelope.c', proto_gen,
+		dependencies: [protoc_dep, test_dep],
+		include_directories: include_directories('../proto'),
+		c_args: ['-fsanitize=fuzzer,address'],
+		link_args: ['-fsanitize=fuzzer,address'])
+endif
 server_python = find_program('/usr/bin/python3', required: false)
 server_protoc = find_program('protoc', required: false)
 if server_python.found() and server_protoc.found()
@@ -44,13 +103,25 @@ if server_python.found() and server_protoc.found()
 		meson.current_source_dir() / 'integration')
 	server_env.set('OMOTE_SERVER', server_exe.full_path())
 	server_env.set('OMOTE_SOURCE_ROOT', meson.project_source_root())
-	foreach t : ['protocol']
+	server_deps = [omote_pb2, server_exe]
+	# The fixture helper needs the warp's synthetic head (tests/unit).
+	if import('fs').exists('unit/head_fixture.h')
+		fixture_exe = executable('omote_fixture',
+			'integration/omote_fixture.c',
+			dependencies: [core_dep, test_dep])
+		server_env.set('OMOTE_FIXTURE', fixture_exe.full_path())
+		server_deps += fixture_exe
+	endif
+	foreach t : ['protocol', 'stream', 'store', 'cycles', 'demo']
 		test('server-' + t, server_python,
 			args: [files('integration/test_' + t + '.py')],
-			depends: [omote_pb2, server_exe], env: server_env,
+			depends: server_deps, env: server_env,
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 180)
 	endforeach
+	benchmark('server-stream', server_python,
+		args: [files('integration/bench_stream.py')],
+		depends: server_deps, env: server_env, timeout: 300)
 endif
 
 # clients: CLI, load and browser tests

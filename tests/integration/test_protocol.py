@@ -8,13 +8,14 @@ import struct
 import websockets
 
 from omote_test import (ADMIN_TOKEN, Server, cleanup, connect, diag, enroll,
-                        envelope, expect_error, hello, make_head, ok, pb,
-                        recv, run, web_root)
+                        envelope, expect_error, head_fixture, hello,
+                        make_head, ok, pb, recv, run, skip, web_root)
 import tempfile
 
 tmp = tempfile.mkdtemp(prefix="omote-it-")
 web_root(tmp)
-srv = Server(tmp=tmp, args=["--max-viewers", "3", "--max-publish-rate", "20"])
+srv = Server(tmp=tmp, args=["--max-viewers", "3", "--max-publish-rate", "20",
+                            "--idle-timeout", "1"])
 fix = {}
 
 
@@ -143,8 +144,12 @@ async def test_admin_refusals():
 
 
 async def test_enroll_and_welcome():
-    scan, lm = make_head()
-    r = await enroll(srv, "fixture", scan, lm)
+    fx = head_fixture(tmp)
+    if not fx:
+        skip("fixture enrols", "omote_fixture not built (needs core warp)")
+        return
+    r = await enroll(srv, "fixture", fx["scan"], fx["landmarks"],
+                     model=fx["model"])
     if not ok(r.WhichOneof("msg") == "enrolled", "fixture enrols", str(r)):
         return
     e = r.enrolled
@@ -155,7 +160,7 @@ async def test_enroll_and_welcome():
     ws = await hello(srv, "fixture", fix["view"], mode=pb.FRAME)
     w = await recv(ws)
     ok(w.WhichOneof("msg") == "welcome" and w.welcome.cols == 128 and
-       w.welcome.rows == 112 and abs(w.welcome.pitch_mm - 2) < 1e-6 and
+       w.welcome.rows == 112 and abs(w.welcome.pitch_mm - 337.5 / 112) < 1e-4 and
        abs(w.welcome.range_unit_mm - 0.05) < 1e-7 and w.welcome.fps == 30
        and w.welcome.mode == pb.FRAME and w.welcome.avatar == "fixture",
        "Welcome describes the grid and units", str(w))
@@ -276,6 +281,58 @@ async def test_takeover_and_limits():
     await still_serves("limits")
 
 
+async def test_idle_timeout():
+    """--idle-timeout 1: a silent peer is pinged after 1 s and dropped when
+    it does not answer; a live client (websockets answers pings) stays."""
+    import socket
+    live = await connect(srv, "/v1/avatars/fixture")
+    raw = socket.create_connection(("127.0.0.1", srv.port))
+    raw.sendall(b"GET /v1/avatars/fixture HTTP/1.1\r\nHost: x\r\n"
+                b"Upgrade: websocket\r\nConnection: Upgrade\r\n"
+                b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+                b"Sec-WebSocket-Protocol: omote.v1\r\n"
+                b"Sec-WebSocket-Version: 13\r\n\r\n")
+    raw.settimeout(8)
+    head = raw.recv(4096)
+    ok(b"101" in head.split(b"\r\n")[0], "raw upgrade accepted",
+       head[:80])
+    got, closed = b"", False
+    try:
+        while True:
+            chunk = raw.recv(4096)
+            if not chunk:
+                closed = True
+                break
+            got += chunk
+    except ConnectionResetError:
+        closed = True
+    except socket.timeout:
+        pass
+    raw.close()
+    ok(got[:1] == b"\x89" and closed,
+       "a silent peer is pinged, then closed", f"{got[:20]} closed={closed}")
+    ok(live.open, "a client that answers pings stays connected")
+    await live.close()
+
+
+async def test_max_connections():
+    small = Server(tmp=tmp, args=["--max-connections", "2"])
+    a = await connect(small, "/v1/avatars/x")
+    b = await connect(small, "/v1/avatars/x")
+    c = await connect(small, "/v1/avatars/x")
+    good, what = await expect_error(c, pb.TOO_MANY_CONNECTIONS, 1008)
+    ok(good, "above --max-connections is TOO_MANY_CONNECTIONS", what)
+    ok(a.open and b.open, "the connections within the limit are untouched")
+    await a.close()
+    await b.close()
+    await asyncio.sleep(0.1)
+    d = await connect(small, "/v1/avatars/x")
+    await d.send(envelope(hello=pb.Hello(version=1, role=pb.VIEWER)))
+    good, what = await expect_error(d, pb.UNKNOWN_AVATAR, 1008)
+    ok(good, "a slot frees when a connection closes", what)
+    ok(small.stop() == 0, "clean stop")
+
+
 async def test_metrics_count_errors():
     v = srv.metric('omote_errors_total{code="BAD_MESSAGE"}')
     ok(v is not None and v >= 5, "errors are counted by code in /metrics",
@@ -293,6 +350,8 @@ async def test_shutdown():
 
 run([test_http, test_bad_paths, test_bad_bytes, test_bad_state,
      test_admin_refusals, test_enroll_and_welcome, test_tokens_and_roles,
-     test_weights, test_takeover_and_limits, test_metrics_count_errors,
+     test_weights, test_takeover_and_limits, test_idle_timeout,
+     test_max_connections,
+     test_metrics_count_errors,
      test_shutdown])
 cleanup(tmp)
