@@ -19,8 +19,9 @@ core_src += files('warp.c', 'raster.c', 'mesh.c')
 # data: mesh importers
 core_src += files()
 
-# export: glTF
-core_src += files()
+# export: expression basis, glTF
+core_src += files('basis.c', 'gltf.c')
+core_deps += [jansson_dep]
 
 core_lib = static_library('omote-core', core_src,
 	include_directories: include_directories('include'),

@@ -32,6 +32,9 @@ endforeach
 # clients: CLI, load and browser tests
 
 # export: other tests
+test('gltf', executable('test_gltf', 'unit/test_gltf.c',
+		dependencies: [core_dep, test_dep, jansson_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
 
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()

@@ -1,0 +1,73 @@
+/*
+ * Binary glTF 2.0 (.glb) export of an avatar: the scan's grid mesh (or a
+ * subsampled one, core/basis.h), normals, UVs, the colour image as an
+ * embedded PNG texture, and six morph targets (anger ... surprise, the
+ * cartesian warp at intensity 1), so any glTF renderer blends expressions.
+ *
+ * Layout of the file (what tests and readers may rely on):
+ * - units are metres (the scan's millimetres / 1000), +y up, the face looks
+ *   toward +z, the origin on the cylinder's axis at height 0 of the scan;
+ * - one scene, one node, one mesh with one indexed triangle primitive;
+ *   its first V vertices are the basis mesh's, in its order (pixel order);
+ *   after them come copies of column-0 vertices with u + 1 for the
+ *   triangles that close the cylinder at the back (the sampler repeats in
+ *   u), so the texture does not run backwards across that seam;
+ * - morph target k holds POSITION and NORMAL deltas of expression k at
+ *   intensity 1 as sparse accessors (only vertices that move are stored);
+ *   mesh.weights are 0, mesh.extras.targetNames name them;
+ * - asset.copyright and asset.extras.credit carry the scan's credit line,
+ *   asset.extras.model the model's provenance.
+ */
+#ifndef OM_GLTF_H
+#define OM_GLTF_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/log.h"
+#include "core/scan.h"
+#include "core/warp.h"
+
+struct om_gltf_params {
+	int step;		/* grid step, 1 .. OM_BASIS_MAX_STEP (basis.h) */
+	const void *png;	/* the colour texture as PNG bytes, or NULL:
+				   no texture, a plain skin-coloured material */
+	size_t png_len;
+	const char *credit;	/* the scan's credit line, or NULL */
+	const char *provenance;	/* the model's provenance, or NULL */
+};
+
+/* Step 1, no texture, no credit, no provenance. */
+void om_gltf_params_default(struct om_gltf_params *params);
+
+/* What an export holds, for reports. */
+struct om_gltf_info {
+	size_t vertex_count;	/* including the seam copies */
+	size_t triangle_count;
+	size_t moving[OM_EXPR_COUNT];	/* vertices with a POSITION delta, per target */
+	size_t json_bytes, bin_bytes, glb_bytes;
+};
+
+/*
+ * Encodes the avatar of `warp` (cartesian domain: om_basis_fields) as a
+ * .glb; *glb is malloc'd, owned by the caller. info may be NULL.
+ * Returns 0, -EINVAL (image domain, bad step: with a message), -EDOM or
+ * -ENOMEM. Outputs are written only on success.
+ */
+int om_gltf_encode(const struct om_warp *warp,
+		   const struct om_gltf_params *params, void **glb, size_t *len,
+		   struct om_gltf_info *info, const struct om_log *log);
+
+/* om_gltf_encode, then an atomic write to path. */
+int om_gltf_write_file(const char *path, const struct om_warp *warp,
+		       const struct om_gltf_params *params,
+		       struct om_gltf_info *info, const struct om_log *log);
+
+/*
+ * The scan's colour image as 8-bit sRGB (glTF's base colour textures are
+ * sRGB; the scan holds linear RGB): rgb8 (caller's, rows x cols x 3, row 0
+ * at the top, as the mesh's UVs expect) for the caller to encode as PNG.
+ */
+void om_gltf_texture(const struct om_scan *scan, uint8_t *rgb8);
+
+#endif

@@ -1,0 +1,430 @@
+/*
+ * core/basis + core/gltf: the subsampled grid mesh keeps the mouth open,
+ * the .glb holds what gltf.h promises (read back with an independent
+ * reader), and in the cartesian domain base + sum_k w_k target_k equals the
+ * synthesised displacement for random blends.
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+
+#include "core/basis.h"
+#include "core/gltf.h"
+#include "log_capture.h"
+#include "test.h"
+#include "unit/glb_read.h"
+#include "unit/head_fixture.h"
+
+#define COLS 192
+#define ROWS 160
+
+static struct om_scan *scan;
+static struct om_landmarks lm;
+static struct om_model model;
+static struct om_warp *cart;	/* cartesian warp shared by the tests */
+
+static struct om_warp *
+make_warp(enum om_domain domain)
+{
+	struct om_warp_params params;
+	struct om_warp *warp = NULL;
+
+	om_warp_params_default(&params);
+	params.domain = domain;
+	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &warp, NULL), 0);
+	return warp;
+}
+
+/* Encodes with `params` and opens the result; 0 or -1. */
+static int
+encode(const struct om_gltf_params *params, void **buf, struct glb_file *glb,
+       struct om_gltf_info *info)
+{
+	size_t len = 0;
+
+	CHECK_INT_EQ(om_gltf_encode(cart, params, buf, &len, info, NULL), 0);
+	if (!*buf)
+		return -1;
+	CHECK_INT_EQ(info->glb_bytes, len);
+	CHECK_INT_EQ(glb_open(*buf, len, glb), 0);
+	return glb->json ? 0 : -1;
+}
+
+static long
+attr(json_t *obj, const char *name)
+{
+	json_t *v = json_object_get(obj, name);
+
+	return v ? (long)json_integer_value(v) : -1;
+}
+
+/* No triangle edge of the mesh crosses the fixture's slit: the horizontal
+ * segment at row r_u + 0.5 between the mouth corners. */
+static size_t
+slit_crossings(const struct om_mesh *mesh)
+{
+	double cr[2], cl[2];
+	int r_u = (int)floor(om_scan_row(scan, HEAD_MOUTH_Y));
+	size_t bad = 0;
+
+	head_pixel(scan, OM_LM_MOUTH_CORNER_R, cr);
+	head_pixel(scan, OM_LM_MOUTH_CORNER_L, cl);
+	for (size_t t = 0; t < mesh->triangle_count; t++)
+		for (int k = 0; k < 3; k++) {
+			uint32_t p = mesh->pixel[mesh->index[t * 3 + k]];
+			uint32_t q = mesh->pixel[mesh->index[t * 3 + (k + 1) % 3]];
+			double pc = p % COLS, pr = p / COLS, qc = q % COLS;
+			double qr = q / COLS, y = r_u + 0.5, x;
+
+			if ((pr - y) * (qr - y) >= 0 || fabs(pc - qc) > COLS / 2)
+				continue;	/* not across row y, or at the back */
+			x = pc + (qc - pc) * (y - pr) / (qr - pr);
+			bad += x > cr[0] + 1e-9 && x < cl[0] - 1e-9;
+		}
+	return bad;
+}
+
+static void
+coarse_meshes_keep_the_mouth_open(void)
+{
+	size_t full = 0;
+
+	for (int step = 1; step <= 4; step++) {
+		struct om_mesh *mesh = NULL;
+		size_t unused = 0;
+		uint8_t *seen;
+
+		CHECK_INT_EQ(om_basis_mesh_create(cart, step, &mesh, NULL), 0);
+		if (!mesh)
+			return;
+		CHECK_INT_EQ(slit_crossings(mesh), 0);
+		seen = calloc(mesh->vertex_count + 1, 1);
+		for (size_t i = 0; i < mesh->triangle_count * 3; i++)
+			seen[mesh->index[i]] = 1;
+		for (size_t v = 0; v < mesh->vertex_count; v++) {
+			uint32_t px = mesh->pixel[v];
+
+			unused += !seen[v];
+			unused += px % COLS % step || px / COLS % step;
+			unused += mesh->vertex_of[px] != (int32_t)v;
+		}
+		CHECK_INT_EQ(unused, 0);
+		if (step == 1)
+			full = mesh->vertex_count;
+		else	/* about 1 / step^2 of the vertices */
+			CHECK_NEAR((double)mesh->vertex_count * step * step / full,
+				   1.0, 0.1);
+		CHECK(mesh->triangle_count > mesh->vertex_count);
+		free(seen);
+		om_mesh_destroy(mesh);
+	}
+}
+
+static void
+budget_picks_the_finest_step(void)
+{
+	struct om_mesh *m2;
+	int step = 0;
+	LOG_CAPTURE(log);
+
+	CHECK_INT_EQ(om_basis_mesh_create(cart, 2, &m2, NULL), 0);
+	CHECK_INT_EQ(om_basis_step_for_budget(cart, m2->vertex_count, &step,
+					      NULL), 0);
+	CHECK_INT_EQ(step, 2);
+	CHECK_INT_EQ(om_basis_step_for_budget(cart, m2->vertex_count - 1,
+					      &step, NULL), 0);
+	CHECK_INT_EQ(step, 3);
+	CHECK_INT_EQ(om_basis_step_for_budget(cart, 0, &step, NULL), 0);
+	CHECK_INT_EQ(step, 1);
+	step = -7;
+	CHECK_INT_EQ(om_basis_step_for_budget(cart, 10, &step, &log), -EINVAL);
+	CHECK_INT_EQ(step, -7);
+	CHECK_STR_CONTAINS(log_cap.last, "budget of 10 vertices is below");
+	om_mesh_destroy(m2);
+}
+
+static void
+bad_steps_are_refused(void)
+{
+	struct om_gltf_params params;
+	struct om_mesh *mesh = NULL;
+	void *buf = NULL;
+	size_t len = 0;
+	LOG_CAPTURE(log);
+
+	CHECK_INT_EQ(om_basis_mesh_create(cart, 0, &mesh, &log), -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "grid step 0 outside 1 .. 8");
+	om_gltf_params_default(&params);
+	params.step = 9;
+	CHECK_INT_EQ(om_gltf_encode(cart, &params, &buf, &len, NULL, &log),
+		     -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "grid step 9 outside");
+	CHECK(buf == NULL && len == 0 && mesh == NULL);
+}
+
+static void
+image_domain_is_refused(void)
+{
+	struct om_warp *warp = make_warp(OM_DOMAIN_IMAGE);
+	struct om_gltf_params params;
+	struct om_mesh *mesh;
+	void *buf = NULL;
+	size_t len = 0;
+	float one[3 * OM_EXPR_COUNT];
+	LOG_CAPTURE(log);
+
+	if (!warp)
+		return;
+	om_gltf_params_default(&params);
+	CHECK_INT_EQ(om_gltf_encode(warp, &params, &buf, &len, NULL, &log),
+		     -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "morph targets need the cartesian");
+	CHECK_STR_CONTAINS(log_cap.last, "image-domain warp is not linear");
+	CHECK(buf == NULL);
+	CHECK_INT_EQ(om_basis_mesh_create(warp, 1, &mesh, NULL), 0);
+	CHECK_INT_EQ(om_basis_fields(warp, mesh, one, &log), -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "image domain is not linear");
+	om_mesh_destroy(mesh);
+	om_warp_destroy(warp);
+}
+
+/* The file's layout as gltf.h states it. */
+static void
+file_holds_the_avatar(void)
+{
+	struct om_gltf_params params;
+	struct om_gltf_info info;
+	struct om_mesh *mesh;
+	struct glb_file glb;
+	void *buf = NULL;
+	json_t *msh, *prim, *attrs, *targets, *names, *asset;
+	double *pos, *nrm, *uv, *idx;
+	size_t n, k, ni, bad = 0;
+	uint8_t png[40] = { 0x89, 'P', 'N', 'G' };	/* bytes, not checked */
+
+	om_gltf_params_default(&params);
+	params.png = png;
+	params.png_len = sizeof(png);
+	params.credit = "A test head by code";
+	params.provenance = "synthetic model, seed 1";
+	if (encode(&params, &buf, &glb, &info) < 0)
+		return;
+	CHECK_INT_EQ(om_basis_mesh_create(cart, 1, &mesh, NULL), 0);
+	msh = glb_get(&glb, "meshes", 0);
+	prim = json_array_get(json_object_get(msh, "primitives"), 0);
+	attrs = json_object_get(prim, "attributes");
+	targets = json_object_get(prim, "targets");
+	names = json_object_get(json_object_get(msh, "extras"), "targetNames");
+	asset = json_object_get(glb.json, "asset");
+	CHECK_INT_EQ(json_array_size(targets), OM_EXPR_COUNT);
+	CHECK_INT_EQ(json_array_size(names), OM_EXPR_COUNT);
+	CHECK_INT_EQ(json_array_size(json_object_get(msh, "weights")),
+		     OM_EXPR_COUNT);
+	for (int e = 0; e < OM_EXPR_COUNT; e++) {
+		CHECK(!strcmp(json_string_value(json_array_get(names, e)) ?: "",
+			      om_expr_name(e)));
+		CHECK(json_real_value(json_array_get(
+			      json_object_get(msh, "weights"), e)) == 0.0);
+	}
+	CHECK(!strcmp(json_string_value(json_object_get(asset, "version")) ?: "",
+		      "2.0"));
+	CHECK(!strcmp(json_string_value(json_object_get(asset, "copyright")) ?: "",
+		      params.credit));
+	CHECK(!strcmp(json_string_value(json_object_get(
+			      json_object_get(asset, "extras"), "model")) ?: "",
+		      params.provenance));
+
+	pos = glb_accessor(&glb, attr(attrs, "POSITION"), &n, &k);
+	nrm = glb_accessor(&glb, attr(attrs, "NORMAL"), &ni, &k);
+	uv = glb_accessor(&glb, attr(attrs, "TEXCOORD_0"), &ni, &k);
+	idx = glb_accessor(&glb, attr(prim, "indices"), &ni, &k);
+	CHECK(pos && nrm && uv && idx);
+	if (!pos || !nrm || !uv || !idx)
+		goto out;
+	CHECK_INT_EQ(n, info.vertex_count);
+	CHECK(n >= mesh->vertex_count && n < mesh->vertex_count * 11 / 10);
+	CHECK_INT_EQ(ni, mesh->triangle_count * 3);
+	CHECK_INT_EQ(info.triangle_count, mesh->triangle_count);
+	/* metres, the mesh's vertices first, in order */
+	for (size_t v = 0; v < mesh->vertex_count; v++)
+		for (int j = 0; j < 3; j++)
+			bad += fabs(pos[v * 3 + j] -
+				    mesh->position[v * 3 + j] / 1000.0) > 1e-8;
+	for (size_t v = 0; v < n; v++) {
+		double l = hypot(hypot(nrm[v * 3], nrm[v * 3 + 1]), nrm[v * 3 + 2]);
+
+		bad += fabs(l - 1) > 1e-5;
+	}
+	/* every triangle's texture span is local: the seam is split */
+	for (size_t t = 0; t < ni / 3; t++) {
+		double lo = 9, hi = -9;
+
+		for (int j = 0; j < 3; j++) {
+			size_t v = (size_t)idx[t * 3 + j];
+
+			bad += v >= n;
+			if (v >= n)
+				continue;
+			lo = fmin(lo, uv[v * 2]);
+			hi = fmax(hi, uv[v * 2]);
+		}
+		bad += hi - lo > 0.1;
+	}
+	CHECK_INT_EQ(bad, 0);
+	CHECK(n > mesh->vertex_count);	/* the fixture's head closes at the back */
+	/* the texture is the caller's bytes */
+	{
+		json_t *img = glb_get(&glb, "images", 0);
+		size_t bytes = 0;
+		const uint8_t *p = glb_view(&glb, attr(img, "bufferView"), &bytes);
+
+		CHECK(p && bytes == sizeof(png) && !memcmp(p, png, bytes));
+		CHECK(!strcmp(json_string_value(json_object_get(img, "mimeType")) ?: "",
+			      "image/png"));
+	}
+	/* targets are sparse: vertices outside the warp's region are not
+	 * stored (on this small head nearly every vertex is in it) */
+	CHECK(info.moving[OM_EXPR_HAPPINESS] > 100);
+	CHECK(info.moving[OM_EXPR_HAPPINESS] <=
+	      om_warp_region_size(cart) + (n - mesh->vertex_count));
+out:
+	free(pos);
+	free(nrm);
+	free(uv);
+	free(idx);
+	om_mesh_destroy(mesh);
+	glb_close(&glb);
+	free(buf);
+}
+
+/*
+ * Random blends: base + sum_k w_k target_k from the file against
+ * om_synth_run for the same weights, and against the direct evaluation of
+ * eq. 4 in double. Both sides are float32 sums of Psi alpha; the file adds
+ * the rounding of metres to float32 (1e-8 m on a 0.1 m head).
+ */
+#define BLEND_TOL_MM 1e-3
+
+static void
+blends_equal_synthesis(void)
+{
+	struct om_gltf_params params;
+	struct om_gltf_info info;
+	struct om_synth *synth;
+	struct glb_file glb;
+	void *buf = NULL;
+	json_t *prim, *targets;
+	double *base, *t[OM_EXPR_COUNT] = { 0 }, worst = 0, worst_direct = 0;
+	float *direct = malloc((size_t)COLS * ROWS * 3 * sizeof(float));
+	size_t n, k, nr = om_warp_region_size(cart);
+	const uint32_t *region = om_warp_region(cart);
+	struct om_mesh *mesh;
+
+	om_gltf_params_default(&params);
+	if (encode(&params, &buf, &glb, &info) < 0)
+		return;
+	CHECK_INT_EQ(om_basis_mesh_create(cart, 1, &mesh, NULL), 0);
+	CHECK_INT_EQ(om_synth_create(cart, &synth), 0);
+	prim = json_array_get(json_object_get(glb_get(&glb, "meshes", 0),
+					      "primitives"), 0);
+	targets = json_object_get(prim, "targets");
+	base = glb_accessor(&glb, attr(json_object_get(prim, "attributes"),
+				       "POSITION"), &n, &k);
+	for (int e = 0; e < OM_EXPR_COUNT; e++) {
+		size_t m;
+
+		t[e] = glb_accessor(&glb, attr(json_array_get(targets, e),
+					       "POSITION"), &m, &k);
+		CHECK(t[e] && m == n);
+	}
+	srand(10);
+	for (int trial = 0; trial < 8 && base && t[5] && direct; trial++) {
+		double w[OM_EXPR_COUNT];
+		const float *d;
+
+		for (int e = 0; e < OM_EXPR_COUNT; e++)
+			w[e] = trial == 0 ? (e == OM_EXPR_SURPRISE) :
+					    1.5 * rand() / RAND_MAX;
+		CHECK_INT_EQ(om_synth_run(synth, w, NULL), 0);
+		d = om_synth_displacement_xyz(synth);
+		CHECK_INT_EQ(om_synth_direct(synth, w, direct, NULL), 0);
+		for (size_t r = 0; r < nr; r++) {
+			long v = om_mesh_vertex_of_pixel(mesh, region[r]);
+
+			if (v < 0)
+				continue;	/* an isolated pixel */
+			for (int j = 0; j < 3; j++) {
+				double b = base[v * 3 + j];
+				double want = mesh->position[v * 3 + j] + d[r * 3 + j];
+
+				for (int e = 0; e < OM_EXPR_COUNT; e++)
+					b += w[e] * t[e][v * 3 + j];
+				worst = fmax(worst, fabs(b * 1000.0 - want));
+				want = mesh->position[v * 3 + j] +
+				       direct[region[r] * 3 + j];
+				worst_direct = fmax(worst_direct,
+						    fabs(b * 1000.0 - want));
+			}
+		}
+	}
+	printf("# max |file blend - om_synth_run| = %.3g mm, "
+	       "- direct eq. 4 = %.3g mm\n", worst, worst_direct);
+	CHECK(worst <= BLEND_TOL_MM);
+	CHECK(worst_direct <= BLEND_TOL_MM);
+	for (int e = 0; e < OM_EXPR_COUNT; e++)
+		free(t[e]);
+	free(base);
+	free(direct);
+	om_synth_destroy(synth);
+	om_mesh_destroy(mesh);
+	glb_close(&glb);
+	free(buf);
+}
+
+static void
+texture_is_srgb(void)
+{
+	struct om_scan *s;
+	uint8_t rgb[6];
+
+	CHECK_INT_EQ(om_scan_create(2, 1, &s), 0);
+	s->rgb[0] = 0.0f;
+	s->rgb[1] = 1.0f;
+	s->rgb[2] = 0.5f;	/* sRGB 0.7354 */
+	s->rgb[3] = 0.002f;	/* the linear toe: 12.92 x */
+	s->rgb[4] = -1.0f;
+	s->rgb[5] = 7.0f;
+	om_gltf_texture(s, rgb);
+	CHECK_INT_EQ(rgb[0], 0);
+	CHECK_INT_EQ(rgb[1], 255);
+	CHECK_INT_EQ(rgb[2], 188);
+	CHECK_INT_EQ(rgb[3], 7);
+	CHECK_INT_EQ(rgb[4], 0);
+	CHECK_INT_EQ(rgb[5], 255);
+	om_scan_destroy(s);
+}
+
+int
+main(void)
+{
+	scan = head_scan(COLS, ROWS);
+	if (!scan)
+		return 1;
+	head_landmarks(scan, &lm, false);
+	head_model(scan, &model);
+	cart = make_warp(OM_DOMAIN_CARTESIAN);
+	if (!cart)
+		return 1;
+	RUN(coarse_meshes_keep_the_mouth_open);
+	RUN(budget_picks_the_finest_step);
+	RUN(bad_steps_are_refused);
+	RUN(image_domain_is_refused);
+	RUN(file_holds_the_avatar);
+	RUN(blends_equal_synthesis);
+	RUN(texture_is_srgb);
+	om_warp_destroy(cart);
+	om_scan_destroy(scan);
+	return test_done();
+}
