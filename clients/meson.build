@@ -27,7 +27,7 @@ omote_src += files()
 # clients (network)
 omote_src += files()
 # export
-omote_src += files()
+omote_src += files('png_encode.c')
 
 omote_exe = executable('omote', omote_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, png_dep,

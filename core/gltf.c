@@ -141,13 +141,15 @@ dense_add(struct glb *g, const float *data, size_t count, int n, bool bounds)
 }
 
 /*
- * A VEC3 float accessor of `count` elements stored sparsely: only the
- * elements with a non-zero component (spec 3.6.2.3; an accessor without
- * a buffer view is zeros, which also covers the case of none). Returns the
- * accessor index; *stored gets the number of elements stored.
+ * A VEC3 float accessor of `count` elements for a morph target: sparse
+ * (spec 3.6.2.3: only the elements with a non-zero component, as index +
+ * value) when that is smaller than dense, which it is when fewer than 3/4
+ * of the vertices move; an accessor without a buffer view is zeros, which
+ * covers the case of none. Returns the accessor index; *stored gets the
+ * number of non-zero elements.
  */
 static int
-sparse_add(struct glb *g, const float *data, size_t count, bool bounds,
+target_add(struct glb *g, const float *data, size_t count, bool bounds,
 	   size_t *stored)
 {
 	json_t *acc = json_pack("{s:i, s:I, s:s}", "componentType", GL_FLOAT,
@@ -169,7 +171,11 @@ sparse_add(struct glb *g, const float *data, size_t count, bool bounds,
 		memcpy(val + n * 3, d, 3 * sizeof(*d));
 		n++;
 	}
-	if (n) {
+	if (n * (sizeof(*idx) + 3 * sizeof(*val)) >= count * 3 * sizeof(*val)) {
+		set(g, acc, "bufferView",
+		    json_integer(view_add(g, data, count * 3 * sizeof(*data),
+					  GL_ARRAY_BUFFER)));
+	} else if (n) {
 		int iv = view_add(g, idx, n * sizeof(*idx), 0);
 		int vv = view_add(g, val, n * 3 * sizeof(*val), 0);
 
@@ -474,8 +480,8 @@ om_gltf_encode(const struct om_warp *warp,
 			nk[i] -= n0[i];
 		gather(&v, f, MM, dpos);
 		gather(&v, nk, 1.0, dnrm);
-		ap = sparse_add(&g, dpos, n, true, &inf.moving[k]);
-		an = sparse_add(&g, dnrm, n, false, &stored);
+		ap = target_add(&g, dpos, n, true, &inf.moving[k]);
+		an = target_add(&g, dnrm, n, false, &stored);
 		append(&g, targets,
 		       json_pack("{s:i, s:i}", "POSITION", ap, "NORMAL", an));
 		append(&g, names, json_string(om_expr_name(k)));

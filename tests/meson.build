@@ -41,6 +41,8 @@ test('analyze-cli', find_program('bash'),
 test('gltf', executable('test_gltf', 'unit/test_gltf.c',
 		dependencies: [core_dep, test_dep, jansson_dep]),
 	suite: 'unit', protocol: 'tap', timeout: 60)
+gltf_fixture_exe = executable('gltf_fixture', 'gltf/fixture.c',
+	dependencies: [core_dep, test_dep])
 
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()

@@ -39,12 +39,12 @@ make_warp(enum om_domain domain)
 
 /* Encodes with `params` and opens the result; 0 or -1. */
 static int
-encode(const struct om_gltf_params *params, void **buf, struct glb_file *glb,
-       struct om_gltf_info *info)
+encode(struct om_warp *warp, const struct om_gltf_params *params, void **buf,
+       struct glb_file *glb, struct om_gltf_info *info)
 {
 	size_t len = 0;
 
-	CHECK_INT_EQ(om_gltf_encode(cart, params, buf, &len, info, NULL), 0);
+	CHECK_INT_EQ(om_gltf_encode(warp, params, buf, &len, info, NULL), 0);
 	if (!*buf)
 		return -1;
 	CHECK_INT_EQ(info->glb_bytes, len);
@@ -209,7 +209,7 @@ file_holds_the_avatar(void)
 	params.png_len = sizeof(png);
 	params.credit = "A test head by code";
 	params.provenance = "synthetic model, seed 1";
-	if (encode(&params, &buf, &glb, &info) < 0)
+	if (encode(cart, &params, &buf, &glb, &info) < 0)
 		return;
 	CHECK_INT_EQ(om_basis_mesh_create(cart, 1, &mesh, NULL), 0);
 	msh = glb_get(&glb, "meshes", 0);
@@ -284,8 +284,8 @@ file_holds_the_avatar(void)
 		CHECK(!strcmp(json_string_value(json_object_get(img, "mimeType")) ?: "",
 			      "image/png"));
 	}
-	/* targets are sparse: vertices outside the warp's region are not
-	 * stored (on this small head nearly every vertex is in it) */
+	/* vertices outside the warp's region do not move (on this small
+	 * head nearly every vertex is in it) */
 	CHECK(info.moving[OM_EXPR_HAPPINESS] > 100);
 	CHECK(info.moving[OM_EXPR_HAPPINESS] <=
 	      om_warp_region_size(cart) + (n - mesh->vertex_count));
@@ -301,14 +301,18 @@ out:
 
 /*
  * Random blends: base + sum_k w_k target_k from the file against
- * om_synth_run for the same weights, and against the direct evaluation of
- * eq. 4 in double. Both sides are float32 sums of Psi alpha; the file adds
- * the rounding of metres to float32 (1e-8 m on a 0.1 m head).
+ * om_synth_run for the same weights (0 outside the warp's region), and
+ * against the direct evaluation of eq. 4 at every pixel. Both sides are
+ * float32 sums of Psi alpha; the file adds the rounding of metres to
+ * float32 (4e-6 mm on a 100 mm head). Measured: 1.5e-5 mm.
  */
-#define BLEND_TOL_MM 1e-3
+#define BLEND_TOL_MM 1e-4
 
-static void
-blends_equal_synthesis(void)
+/* Largest blend error of the file of `warp` at grid step `step`; against
+ * the direct evaluation too, in the region, when `direct_tol` > 0. *sparse
+ * counts the targets stored sparse. */
+static double
+blend_error(struct om_warp *warp, int step, double direct_tol, int *sparse)
 {
 	struct om_gltf_params params;
 	struct om_gltf_info info;
@@ -317,16 +321,18 @@ blends_equal_synthesis(void)
 	void *buf = NULL;
 	json_t *prim, *targets;
 	double *base, *t[OM_EXPR_COUNT] = { 0 }, worst = 0, worst_direct = 0;
+	double outside = 0;
 	float *direct = malloc((size_t)COLS * ROWS * 3 * sizeof(float));
-	size_t n, k, nr = om_warp_region_size(cart);
-	const uint32_t *region = om_warp_region(cart);
+	size_t n, k;
 	struct om_mesh *mesh;
 
 	om_gltf_params_default(&params);
-	if (encode(&params, &buf, &glb, &info) < 0)
-		return;
-	CHECK_INT_EQ(om_basis_mesh_create(cart, 1, &mesh, NULL), 0);
-	CHECK_INT_EQ(om_synth_create(cart, &synth), 0);
+	params.step = step;
+	*sparse = 0;
+	if (encode(warp, &params, &buf, &glb, &info) < 0)
+		return INFINITY;
+	CHECK_INT_EQ(om_basis_mesh_create(warp, step, &mesh, NULL), 0);
+	CHECK_INT_EQ(om_synth_create(warp, &synth), 0);
 	prim = json_array_get(json_object_get(glb_get(&glb, "meshes", 0),
 					      "primitives"), 0);
 	targets = json_object_get(prim, "targets");
@@ -334,13 +340,15 @@ blends_equal_synthesis(void)
 				       "POSITION"), &n, &k);
 	for (int e = 0; e < OM_EXPR_COUNT; e++) {
 		size_t m;
+		long a = attr(json_array_get(targets, e), "POSITION");
 
-		t[e] = glb_accessor(&glb, attr(json_array_get(targets, e),
-					       "POSITION"), &m, &k);
+		t[e] = glb_accessor(&glb, a, &m, &k);
 		CHECK(t[e] && m == n);
+		*sparse += json_object_get(glb_get(&glb, "accessors", (size_t)a),
+					   "sparse") != NULL;
 	}
 	srand(10);
-	for (int trial = 0; trial < 8 && base && t[5] && direct; trial++) {
+	for (int trial = 0; trial < 3 && base && t[5] && direct; trial++) {
 		double w[OM_EXPR_COUNT];
 		const float *d;
 
@@ -349,30 +357,36 @@ blends_equal_synthesis(void)
 					    1.5 * rand() / RAND_MAX;
 		CHECK_INT_EQ(om_synth_run(synth, w, NULL), 0);
 		d = om_synth_displacement_xyz(synth);
-		CHECK_INT_EQ(om_synth_direct(synth, w, direct, NULL), 0);
-		for (size_t r = 0; r < nr; r++) {
-			long v = om_mesh_vertex_of_pixel(mesh, region[r]);
+		if (direct_tol > 0)
+			CHECK_INT_EQ(om_synth_direct(synth, w, direct, NULL), 0);
+		for (size_t v = 0; v < mesh->vertex_count; v++) {
+			uint32_t px = mesh->pixel[v];
+			long r = om_warp_region_index(warp, px);
 
-			if (v < 0)
-				continue;	/* an isolated pixel */
 			for (int j = 0; j < 3; j++) {
-				double b = base[v * 3 + j];
-				double want = mesh->position[v * 3 + j] + d[r * 3 + j];
+				double b = base[v * 3 + j], p = mesh->position[v * 3 + j];
 
 				for (int e = 0; e < OM_EXPR_COUNT; e++)
 					b += w[e] * t[e][v * 3 + j];
-				worst = fmax(worst, fabs(b * 1000.0 - want));
-				want = mesh->position[v * 3 + j] +
-				       direct[region[r] * 3 + j];
-				worst_direct = fmax(worst_direct,
-						    fabs(b * 1000.0 - want));
+				b *= 1000.0;
+				worst = fmax(worst, fabs(b - p - (r < 0 ? 0 : d[r * 3 + j])));
+				/* outside the region the warp's bound holds */
+				if (direct_tol <= 0)
+					continue;
+				if (r >= 0)
+					worst_direct = fmax(worst_direct,
+							    fabs(b - p - direct[px * 3 + j]));
+				else
+					outside = fmax(outside, fabs(direct[px * 3 + j]));
 			}
 		}
 	}
-	printf("# max |file blend - om_synth_run| = %.3g mm, "
-	       "- direct eq. 4 = %.3g mm\n", worst, worst_direct);
-	CHECK(worst <= BLEND_TOL_MM);
-	CHECK(worst_direct <= BLEND_TOL_MM);
+	printf("# step %d: max |file blend - om_synth_run| = %.3g mm, "
+	       "- direct eq. 4 = %.3g mm; outside the region eq. 4 moves "
+	       "%.3g mm\n", step, worst, worst_direct, outside);
+	if (direct_tol > 0)
+		CHECK(worst_direct <= direct_tol);
+	CHECK(outside <= om_warp_params(warp)->threshold_mm);
 	for (int e = 0; e < OM_EXPR_COUNT; e++)
 		free(t[e]);
 	free(base);
@@ -381,6 +395,29 @@ blends_equal_synthesis(void)
 	om_mesh_destroy(mesh);
 	glb_close(&glb);
 	free(buf);
+	return worst;
+}
+
+static void
+blends_equal_synthesis(void)
+{
+	struct om_warp_params params;
+	struct om_warp *tight = NULL;
+	int sparse;
+
+	CHECK(blend_error(cart, 1, BLEND_TOL_MM, &sparse) <= BLEND_TOL_MM);
+	CHECK_INT_EQ(sparse, 0);	/* nearly every vertex moves a little */
+	CHECK(blend_error(cart, 3, 0, &sparse) <= BLEND_TOL_MM);
+	/* a coarser region: fewer vertices move, the targets go sparse */
+	om_warp_params_default(&params);
+	params.domain = OM_DOMAIN_CARTESIAN;
+	params.threshold_mm = 0.5;
+	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &tight, NULL), 0);
+	if (!tight)
+		return;
+	CHECK(blend_error(tight, 1, 0, &sparse) <= BLEND_TOL_MM);
+	CHECK_INT_EQ(sparse, OM_EXPR_COUNT);
+	om_warp_destroy(tight);
 }
 
 static void

@@ -13,7 +13,9 @@
  *   triangles that close the cylinder at the back (the sampler repeats in
  *   u), so the texture does not run backwards across that seam;
  * - morph target k holds POSITION and NORMAL deltas of expression k at
- *   intensity 1 as sparse accessors (only vertices that move are stored);
+ *   intensity 1, float32, exact (no cut-off: the warp's far field is small
+ *   but not zero); stored sparse (only the vertices that move) when that
+ *   is smaller, which it is when fewer than 3/4 of the vertices move;
  *   mesh.weights are 0, mesh.extras.targetNames name them;
  * - asset.copyright and asset.extras.credit carry the scan's credit line,
  *   asset.extras.model the model's provenance.
