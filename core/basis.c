@@ -15,38 +15,64 @@
 #include "warp_priv.h"
 
 /*
- * Triangles of the grid sampled every `step` pixels, as pixel-index
- * triples in *tri (malloc'd), with used[px] set for their corners.
- * The rule is build_quads()'s in warp.c on coarse quads: corners
- * a = (c, r), b = (c2, r), d = (c, r + s), e = (c2, r + s), where c2 is the
- * next kept column (column 0 after the last one; the slit test sees it
- * unwrapped, as cols, since the slit never reaches the back of the head).
+ * The rows the coarse grid keeps: every step-th, plus every row the mouth
+ * slit's bounding box touches, so that the lips keep their full-grid edges
+ * and the closed mouth shows a one-row gap, not a step-high one. Returns
+ * the count; rows (caller's, `rows` entries) gets them ascending.
+ */
+static int
+kept_rows(const struct om_warp *warp, int step, int *out)
+{
+	int rows = warp->scan->rows, n = 0;
+	double lo = warp->slit_on ? floor(warp->slit_box[1]) : 1.0;
+	double hi = warp->slit_on ? ceil(warp->slit_box[3]) : 0.0;
+
+	for (int r = 0; r < rows; r++)
+		if (r % step == 0 || (r >= lo && r <= hi))
+			out[n++] = r;
+	return n;
+}
+
+/*
+ * Triangles of the coarse grid as pixel-index triples in *tri (malloc'd),
+ * with used[px] set for their corners. The rule is build_quads()'s in
+ * warp.c on coarse quads: corners a = (c, r), b = (c2, r), d = (c, r2),
+ * e = (c2, r2), r2 the next kept row, c2 the next kept column (column 0
+ * after the last one; the slit test sees it unwrapped, as cols, since the
+ * slit never reaches the back of the head).
  */
 static int
 coarse_triangles(const struct om_warp *warp, int step, uint8_t *used,
 		 uint32_t **tri, size_t *ntri)
 {
 	const struct om_scan *scan = warp->scan;
-	int cols = scan->cols, rows = scan->rows;
-	size_t ncol = (size_t)(cols + step - 1) / step;
-	size_t nrow = (size_t)(rows + step - 1) / step, n = 0;
-	uint32_t *t = malloc((ncol * nrow * 2 + 1) * 3 * sizeof(*t));
+	int cols = scan->cols, nrow;
+	size_t ncol = (size_t)(cols + step - 1) / step, n = 0;
+	int *rowlist = malloc((size_t)scan->rows * sizeof(*rowlist));
+	uint32_t *t = NULL;
 
-	if (!t)
+	if (!rowlist)
 		return -ENOMEM;
-	for (int r = 0; r + step < rows; r += step)
+	nrow = kept_rows(warp, step, rowlist);
+	t = malloc((ncol * (size_t)nrow * 2 + 1) * 3 * sizeof(*t));
+	if (!t) {
+		free(rowlist);
+		return -ENOMEM;
+	}
+	for (int i = 0; i + 1 < nrow; i++)
 		for (int c = 0; c < cols; c += step) {
+			int r = rowlist[i], r2 = rowlist[i + 1];
 			int cu = c + step < cols ? c + step : cols;
 			int c2 = cu % cols;
 			size_t pa = (size_t)r * cols + c, pb = (size_t)r * cols + c2;
-			size_t pd = (size_t)(r + step) * cols + c;
-			size_t pe = (size_t)(r + step) * cols + c2;
+			size_t pd = (size_t)r2 * cols + c;
+			size_t pe = (size_t)r2 * cols + c2;
 			bool a = om_range_valid(scan->range[pa]);
 			bool b = om_range_valid(scan->range[pb]);
 			bool d = om_range_valid(scan->range[pd]);
 			bool e = om_range_valid(scan->range[pe]);
 			double ia[2] = { c, r }, ib[2] = { cu, r };
-			double id[2] = { c, r + step }, ie[2] = { cu, r + step };
+			double id[2] = { c, r2 }, ie[2] = { cu, r2 };
 			bool diag = om_warp_across(warp, ia, ie);
 
 			if (c2 == c)
@@ -66,6 +92,7 @@ coarse_triangles(const struct om_warp *warp, int step, uint8_t *used,
 		}
 	for (size_t k = 0; k < n; k++)
 		used[t[k]] = 1;
+	free(rowlist);
 	*tri = t;
 	*ntri = n / 3;
 	return 0;

@@ -90,6 +90,7 @@ static void
 coarse_meshes_keep_the_mouth_open(void)
 {
 	size_t full = 0;
+	int r_u = (int)floor(om_scan_row(scan, HEAD_MOUTH_Y));
 
 	for (int step = 1; step <= 4; step++) {
 		struct om_mesh *mesh = NULL;
@@ -100,6 +101,10 @@ coarse_meshes_keep_the_mouth_open(void)
 		if (!mesh)
 			return;
 		CHECK_INT_EQ(slit_crossings(mesh), 0);
+		/* both lips keep their full-grid rows at the slit */
+		for (int r = r_u; r <= r_u + 1; r++)
+			CHECK(om_mesh_vertex_of_pixel(mesh, (size_t)r * COLS +
+						      COLS / 2) >= 0);
 		seen = calloc(mesh->vertex_count + 1, 1);
 		for (size_t i = 0; i < mesh->triangle_count * 3; i++)
 			seen[mesh->index[i]] = 1;
@@ -107,7 +112,7 @@ coarse_meshes_keep_the_mouth_open(void)
 			uint32_t px = mesh->pixel[v];
 
 			unused += !seen[v];
-			unused += px % COLS % step || px / COLS % step;
+			unused += px % COLS % step != 0;
 			unused += mesh->vertex_of[px] != (int32_t)v;
 		}
 		CHECK_INT_EQ(unused, 0);

@@ -21,8 +21,10 @@
 
 /*
  * The grid mesh of the warp's scan sampled every `step` columns and rows
- * (1 .. OM_BASIS_MAX_STEP; 1 is the full grid): pixels (c, r) with
- * c % step == 0 and r % step == 0 and data become vertices, each coarse quad
+ * (1 .. OM_BASIS_MAX_STEP; 1 is the full grid): pixels (c, r) with data,
+ * c % step == 0, and r % step == 0 or r a row the mouth slit's bounding box
+ * touches (so the closed mouth keeps the full grid's one-row gap) become
+ * vertices, each coarse quad
  * up to two triangles by the rule of the full grid (every corner has data,
  * no edge crosses the mouth slit, so the mouth stays open), the last kept
  * column joined to column 0 around the cylinder. Vertices that no triangle

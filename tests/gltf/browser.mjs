@@ -1,0 +1,182 @@
+// Loads an exported .glb with three.js's GLTFLoader in headless Chromium
+// (Debian's, driven by playwright-core; WebGL on SwiftShader), sets
+// morphTargetInfluences and checks that the rendered face changes. TAP.
+//   node browser.mjs AVATAR.glb OUTDIR     (screenshots go to OUTDIR)
+import { createServer } from 'node:http';
+import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { dirname, join, normalize } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const [glbPath, outDir] = process.argv.slice(2);
+const here = dirname(fileURLToPath(import.meta.url));
+const threeDir = join(here, 'node_modules', 'three');
+const names = ['anger', 'disgust', 'fear', 'happiness', 'sadness', 'surprise'];
+const SIZE = 320;
+
+const page_html = `<!doctype html>
+<html><head><meta charset="utf-8">
+<script type="importmap">{"imports": {"three": "/three/build/three.module.js",
+  "three/addons/": "/three/examples/jsm/"}}</script></head>
+<body style="margin:0"><canvas id="c" width="${SIZE}" height="${SIZE}"></canvas>
+<script type="module">
+import * as THREE from 'three';
+import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+
+const canvas = document.getElementById('c');
+const renderer = new THREE.WebGLRenderer({ canvas, preserveDrawingBuffer: true });
+renderer.setPixelRatio(1);
+renderer.setSize(${SIZE}, ${SIZE}, false);
+const gl = renderer.getContext();
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(0x000000);
+scene.add(new THREE.HemisphereLight(0xffffff, 0x303030, 1.2));
+const sun = new THREE.DirectionalLight(0xffffff, 2.5);
+sun.position.set(0.4, 0.6, 1.0);
+scene.add(sun);
+let mesh, camera, neutral;
+
+function pixels() {
+  renderer.render(scene, camera);
+  const p = new Uint8Array(${SIZE} * ${SIZE} * 4);
+  gl.readPixels(0, 0, ${SIZE}, ${SIZE}, gl.RGBA, gl.UNSIGNED_BYTE, p);
+  return p;
+}
+
+// The face region: the middle half of the picture, around the nose.
+function region(fn) {
+  const lo = ${SIZE} / 4, hi = ${SIZE} * 3 / 4;
+  let n = 0, total = 0;
+  for (let y = lo; y < hi; y++)
+    for (let x = lo; x < hi; x++, total++)
+      n += fn((y * ${SIZE} + x) * 4) ? 1 : 0;
+  return { n, total };
+}
+
+window.setup = async () => {
+  const gltf = await new GLTFLoader().loadAsync('/avatar.glb');
+  gltf.scene.traverse((o) => { if (o.isMesh) mesh = o; });
+  scene.add(gltf.scene);
+  // aim at the nose tip: the vertex furthest toward +z
+  const pos = mesh.geometry.attributes.position;
+  let tip = 0;
+  for (let i = 1; i < pos.count; i++)
+    if (pos.getZ(i) > pos.getZ(tip)) tip = i;
+  const t = new THREE.Vector3(pos.getX(tip), pos.getY(tip) + 0.01, 0);
+  camera = new THREE.PerspectiveCamera(30, 1, 0.01, 10);
+  camera.position.set(t.x, t.y, pos.getZ(tip) + 0.5);
+  camera.lookAt(t);
+  neutral = pixels();
+  const covered = region((i) => neutral[i] + neutral[i + 1] + neutral[i + 2] > 30);
+  return {
+    dictionary: mesh.morphTargetDictionary,
+    influences: mesh.morphTargetInfluences.length,
+    vertices: pos.count,
+    covered: covered.n / covered.total,
+  };
+};
+
+// Renders with the given influences; counts face-region pixels that
+// differ from the neutral picture by more than 12 in some channel.
+window.render = (w) => {
+  for (let k = 0; k < w.length; k++) mesh.morphTargetInfluences[k] = w[k];
+  const p = pixels();
+  const d = region((i) => Math.max(Math.abs(p[i] - neutral[i]),
+    Math.abs(p[i + 1] - neutral[i + 1]), Math.abs(p[i + 2] - neutral[i + 2])) > 12);
+  return d.n / d.total;
+};
+window.loaded = true;
+</script></body></html>`;
+
+function serve(req, res) {
+  const url = new URL(req.url, 'http://localhost');
+  let body, type;
+  if (url.pathname === '/') {
+    body = page_html;
+    type = 'text/html';
+  } else if (url.pathname === '/avatar.glb') {
+    body = readFileSync(glbPath);
+    type = 'model/gltf-binary';
+  } else if (url.pathname.startsWith('/three/')) {
+    const file = normalize(join(threeDir, url.pathname.slice(7)));
+    if (!file.startsWith(threeDir + '/') || !file.endsWith('.js')) {
+      res.writeHead(404).end();
+      return;
+    }
+    try {
+      body = readFileSync(file);
+    } catch {
+      res.writeHead(404).end();
+      return;
+    }
+    type = 'text/javascript';
+  } else if (url.pathname === '/favicon.ico') {
+    res.writeHead(204).end();
+    return;
+  } else {
+    res.writeHead(404).end();
+    return;
+  }
+  res.writeHead(200, { 'Content-Type': type }).end(body);
+}
+
+let n = 0, failed = 0;
+function check(ok, what) {
+  n++;
+  if (!ok) failed++;
+  console.log(`${ok ? '' : 'not '}ok ${n} - ${what}`);
+}
+
+const server = createServer(serve);
+await new Promise((r) => server.listen(0, '127.0.0.1', r));
+const port = server.address().port;
+const profile = mkdtempSync(join(tmpdir(), 'omote-chromium-'));
+let context;
+try {
+  context = await chromium.launchPersistentContext(profile, {
+    executablePath: '/usr/bin/chromium',
+    headless: true,
+    viewport: { width: SIZE, height: SIZE },
+    args: ['--headless', '--no-sandbox', '--disable-gpu',
+      '--disable-background-networking', '--disable-component-update',
+      '--no-first-run', '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
+  });
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  await page.goto(`http://127.0.0.1:${port}/`);
+  await page.waitForFunction(() => window.loaded === true, null, { timeout: 60000 });
+  const info = await page.evaluate(() => window.setup());
+  console.log(`# ${glbPath}: ${info.vertices} vertices, face region ` +
+    `${(100 * info.covered).toFixed(1)}% covered`);
+  check(JSON.stringify(info.dictionary) ===
+    JSON.stringify(Object.fromEntries(names.map((s, i) => [s, i]))),
+    `GLTFLoader names the six targets (${JSON.stringify(info.dictionary)})`);
+  check(info.influences === 6, 'six morphTargetInfluences');
+  check(info.covered > 0.6, 'the face fills the middle of the picture');
+  await page.screenshot({ path: join(outDir, 'neutral.png') });
+  check(await page.evaluate(() => window.render([0, 0, 0, 0, 0, 0])) === 0,
+    'neutral renders the same twice');
+  for (const [k, name] of names.entries()) {
+    const w = names.map((_, j) => (j === k ? 1 : 0));
+    const changed = await page.evaluate((x) => window.render(x), w);
+    await page.screenshot({ path: join(outDir, `${name}.png`) });
+    check(changed > 0.01, `${name} = 1 changes ${(100 * changed).toFixed(2)}% ` +
+      'of the face region (> 1%)');
+  }
+  const blend = await page.evaluate(() => window.render([0, 0, 0, 0.5, 0, 0.5]));
+  await page.screenshot({ path: join(outDir, 'happiness+surprise.png') });
+  check(blend > 0.01, `a blend (happiness 0.5, surprise 0.5) changes ` +
+    `${(100 * blend).toFixed(2)}% of the face region`);
+  check(errors.length === 0, `no page errors${errors.length ? ': ' + errors.join('; ') : ''}`);
+} catch (e) {
+  check(false, `browser run: ${e.message}`);
+} finally {
+  if (context) await context.close();
+  server.close();
+  rmSync(profile, { recursive: true, force: true });
+}
+console.log(`1..${n}`);
+process.exit(failed ? 1 : 0);
