@@ -21,7 +21,7 @@ omote_src += files('demo_dataset.c', 'plot_svg.c', 'analyze_plots.c')
 demo_dataset_dep = declare_dependency(sources: files('demo_dataset.c'),
 	include_directories: include_directories('.'), dependencies: core_dep)
 # warp
-omote_src += files()
+omote_src += files('png_io.c')
 # data
 omote_src += files()
 # clients (network)
