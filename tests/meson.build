@@ -65,13 +65,11 @@ benchmark('warp', executable('bench_warp', 'bench_warp.c',
 test('gltf', executable('test_gltf', 'unit/test_gltf.c',
 		dependencies: [core_dep, test_dep, jansson_dep]),
 	suite: 'unit', protocol: 'tap', timeout: 60)
-gltf_fixture_exe = executable('gltf_fixture', 'gltf/fixture.c',
-	dependencies: [core_dep, test_dep])
 foreach mode : [['cli', 'cli', 120], ['validate', 'cli', 300],
 		['browser', 'browser', 300]]
 	test('export-' + mode[0], find_program('bash'),
 		args: [files('gltf/export.sh'), mode[0], omote_exe,
-		       gltf_fixture_exe],
+		       warp_fixture_exe],
 		suite: mode[1], protocol: 'tap', timeout: mode[2])
 endforeach
 

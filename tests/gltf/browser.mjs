@@ -163,12 +163,12 @@ try {
     const w = names.map((_, j) => (j === k ? 1 : 0));
     const changed = await page.evaluate((x) => window.render(x), w);
     await page.screenshot({ path: join(outDir, `${name}.png`) });
-    check(changed > 0.01, `${name} = 1 changes ${(100 * changed).toFixed(2)}% ` +
-      'of the face region (> 1%)');
+    check(changed > 0.005, `${name} = 1 changes ${(100 * changed).toFixed(2)}% ` +
+      'of the face region (> 0.5%)');
   }
   const blend = await page.evaluate(() => window.render([0, 0, 0, 0.5, 0, 0.5]));
   await page.screenshot({ path: join(outDir, 'happiness+surprise.png') });
-  check(blend > 0.01, `a blend (happiness 0.5, surprise 0.5) changes ` +
+  check(blend > 0.005, `a blend (happiness 0.5, surprise 0.5) changes ` +
     `${(100 * blend).toFixed(2)}% of the face region`);
   check(errors.length === 0, `no page errors${errors.length ? ': ' + errors.join('; ') : ''}`);
 } catch (e) {

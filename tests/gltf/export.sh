@@ -7,14 +7,14 @@
 #   export.sh browser OMOTE FIXTURE   three.js in headless Chromium (see
 #                                     browser.mjs); screenshots are kept in
 #                                     ./gltf-browser of the build directory
-# FIXTURE is the gltf_fixture program (the synthetic head as files).
+# FIXTURE is the warp_fixture program (the synthetic head as files).
 set -u
 mode=$1 omote=$2 fixture=$3
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/../tap.sh"
 tmp=$(mktemp -d /tmp/omote-test-export-XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
-"$fixture" "$tmp" || { echo "not ok 1 - fixture"; exit 1; }
+"$fixture" write "$tmp" || { echo "not ok 1 - fixture"; exit 1; }
 syn=(--scan "$tmp/scan.exr" --landmarks "$tmp/landmarks.tsv" --model "$tmp/model.tsv")
 data=$(cd "$here/../../core/data" && pwd)
 demo=false
@@ -57,11 +57,11 @@ import json, struct, sys
 b = open(sys.argv[1], "rb").read()
 n = struct.unpack("<I", b[12:16])[0]
 a = json.loads(b[20:20 + n])["asset"]
-assert a["copyright"] == "synthetic head (omote tests)", a
+assert a["copyright"] == "omote synthetic test head", a
 assert a["extras"]["credit"] == a["copyright"], a
-assert a["extras"]["model"].startswith("model.tsv: synthetic model of"), a
+assert a["extras"]["model"].startswith("model.tsv: synthetic model"), a
 PY
-	ok "--decimate fits the budget" export_glb dec "${syn[@]}" --decimate 8000
+	ok "--decimate fits the budget" export_glb dec "${syn[@]}" --decimate 5000
 	ok "with a coarser grid" contains "$tmp/dec.out" "(grid step 3)"
 	ok "--help exits 0 and explains the targets" \
 		bash -c '"$0" export --help | grep -q "anger"' "$omote"
@@ -107,7 +107,7 @@ browser)
 		export_glb web --decimate 20000
 	else
 		echo "# the demo avatar or the default model is not there yet: synthetic head"
-		export_glb web "${syn[@]}" --decimate 20000
+		export_glb web "${syn[@]}"
 	fi || { echo "not ok 1 - export"; exit 1; }
 	mkdir -p gltf-browser
 	exec node "$here/browser.mjs" "$tmp/web.glb" gltf-browser
