@@ -199,7 +199,7 @@ int
 om_basis_fields(const struct om_warp *warp, const struct om_mesh *mesh,
 		float *out, const struct om_log *log)
 {
-	size_t nv = mesh->vertex_count;
+	size_t nv = mesh ? mesh->vertex_count : warp->region_n;
 	struct om_synth *synth = NULL;
 	int ret;
 
@@ -210,7 +210,8 @@ om_basis_fields(const struct om_warp *warp, const struct om_mesh *mesh,
 			     om_domain_name(warp->params.domain));
 		return -EINVAL;
 	}
-	if (mesh->pixel_count != (size_t)warp->scan->cols * warp->scan->rows) {
+	if (mesh &&
+	    mesh->pixel_count != (size_t)warp->scan->cols * warp->scan->rows) {
 		om_log_error(log, "basis: the mesh is not of this warp's scan");
 		return -EINVAL;
 	}
@@ -229,6 +230,10 @@ om_basis_fields(const struct om_warp *warp, const struct om_mesh *mesh,
 		if (ret < 0)
 			goto err;
 		d = om_synth_displacement_xyz(synth);
+		if (!mesh) {
+			memcpy(f, d, nv * 3 * sizeof(*f));
+			continue;
+		}
 		for (size_t v = 0; v < nv; v++) {
 			long rv = om_warp_region_index(warp, mesh->pixel[v]);
 

@@ -425,6 +425,41 @@ blends_equal_synthesis(void)
 	om_warp_destroy(tight);
 }
 
+/* The region form: region order, and the mesh form is it scattered. */
+static void
+region_fields_are_the_mesh_fields(void)
+{
+	size_t nr = om_warp_region_size(cart), bad = 0;
+	const uint32_t *region = om_warp_region(cart);
+	struct om_mesh *mesh;
+	float *fr = malloc(nr * 3 * OM_EXPR_COUNT * sizeof(*fr)), *fm;
+
+	CHECK_INT_EQ(om_mesh_create(cart, &mesh, NULL), 0);
+	fm = malloc(mesh->vertex_count * 3 * OM_EXPR_COUNT * sizeof(*fm));
+	CHECK_INT_EQ(om_basis_fields(cart, NULL, fr, NULL), 0);
+	CHECK_INT_EQ(om_basis_fields(cart, mesh, fm, NULL), 0);
+	for (int k = 0; k < OM_EXPR_COUNT; k++)
+		for (size_t r = 0; r < nr; r++) {
+			long v = om_mesh_vertex_of_pixel(mesh, region[r]);
+
+			for (int j = 0; j < 3; j++)
+				bad += v < 0 ||
+				       fr[(k * nr + r) * 3 + j] !=
+					       fm[(k * mesh->vertex_count + v) * 3 + j];
+		}
+	CHECK_INT_EQ(bad, 0);
+	{	/* surprise drops the jaw by some 8 mm in the fixture */
+		float lo = 0;
+
+		for (size_t r = 0; r < nr; r++)
+			lo = fminf(lo, fr[(OM_EXPR_SURPRISE * nr + r) * 3 + 1]);
+		CHECK(lo < -4.0f);
+	}
+	free(fr);
+	free(fm);
+	om_mesh_destroy(mesh);
+}
+
 static void
 texture_is_srgb(void)
 {
@@ -465,6 +500,7 @@ main(void)
 	RUN(image_domain_is_refused);
 	RUN(file_holds_the_avatar);
 	RUN(blends_equal_synthesis);
+	RUN(region_fields_are_the_mesh_fields);
 	RUN(texture_is_srgb);
 	om_warp_destroy(cart);
 	om_scan_destroy(scan);

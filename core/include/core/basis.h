@@ -46,13 +46,14 @@ int om_basis_step_for_budget(const struct om_warp *warp, size_t max_vertices,
 
 /*
  * The six displacement fields at intensity 1: out (caller's,
- * OM_EXPR_COUNT x mesh->vertex_count x 3 floats, field k at
- * out + k * vertex_count * 3) gets the 3-D displacement (mm) of each mesh
- * vertex for weights e_k, 0 for vertices outside the warp's region. `mesh`
- * must be built from `warp` (om_mesh_create or om_basis_mesh_create).
- * Needs the cartesian domain: in the image domain the displacement is not
- * linear in the weights and the fields would not blend; -EINVAL with a
- * message then. Returns 0, -EINVAL, -EDOM or -ENOMEM.
+ * OM_EXPR_COUNT x V x 3 floats, field k at out + k * V * 3) gets the 3-D
+ * displacement (mm) of each vertex for weights e_k. With a mesh (built from
+ * `warp` by om_mesh_create or om_basis_mesh_create), V = vertex_count and
+ * vertices outside the warp's region get 0; with mesh NULL, V is
+ * om_warp_region_size(warp), in region order (what moves, for a sender
+ * that ships only those). Needs the cartesian domain: in the image domain
+ * the displacement is not linear in the weights and the fields would not
+ * blend; -EINVAL with a message then. Returns 0, -EINVAL, -EDOM or -ENOMEM.
  */
 int om_basis_fields(const struct om_warp *warp, const struct om_mesh *mesh,
 		    float *out, const struct om_log *log);
