@@ -289,6 +289,29 @@ file_holds_the_avatar(void)
 		CHECK(!strcmp(json_string_value(json_object_get(img, "mimeType")) ?: "",
 			      "image/png"));
 	}
+	/* NORMAL targets: neutral + delta is the normal of the expression's
+	 * surface, unit length, facing out */
+	{
+		json_t *tg = json_object_get(json_array_get(targets,
+					OM_EXPR_SURPRISE), "NORMAL");
+		double *dn = glb_accessor(&glb, (long)json_integer_value(tg), &ni, &k);
+		size_t turned = 0, badn = 0;
+
+		CHECK(dn && ni == n);
+		for (size_t v = 0; dn && v < n; v++) {
+			double m[3], l;
+
+			for (int j = 0; j < 3; j++)
+				m[j] = nrm[v * 3 + j] + dn[v * 3 + j];
+			l = sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+			badn += fabs(l - 1) > 1e-4;
+			turned += fabs(dn[v * 3]) + fabs(dn[v * 3 + 1]) +
+				  fabs(dn[v * 3 + 2]) > 0.05;
+		}
+		CHECK_INT_EQ(badn, 0);
+		CHECK(turned > 50);	/* the opened mouth's lips and chin */
+		free(dn);
+	}
 	/* vertices outside the warp's region do not move (on this small
 	 * head nearly every vertex is in it) */
 	CHECK(info.moving[OM_EXPR_HAPPINESS] > 100);
