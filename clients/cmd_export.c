@@ -253,11 +253,12 @@ cmd_export(int argc, char **argv)
 	    om_basis_step_for_budget(warp, (size_t)budget, &step, &cli_log) < 0)
 		goto out;
 
-	rgb8 = malloc((size_t)scan->cols * scan->rows * 3);
+	rgb8 = malloc((size_t)scan->cols * (scan->rows + OM_GLTF_CAVITY_ROWS) * 3);
 	if (!rgb8)
 		goto oom;
 	om_gltf_texture(scan, rgb8);
-	if (cli_png_encode(scan->cols, scan->rows, rgb8, &png, &png_len) < 0)
+	if (cli_png_encode(scan->cols, scan->rows + OM_GLTF_CAVITY_ROWS, rgb8,
+			   &png, &png_len) < 0)
 		goto out;
 	om_gltf_params_default(&gp);
 	gp.step = step;

@@ -15,6 +15,7 @@
 #include "core/basis.h"
 #include "core/gltf.h"
 #include "file.h"
+#include "warp_priv.h"
 
 /* glTF enumerations (spec, 5.1 and 5.26) */
 #define GL_UNSIGNED_SHORT 5123
@@ -220,27 +221,34 @@ indices_add(struct glb *g, const uint32_t *index, size_t n, size_t nv)
 	return (int)json_array_size(g->accessors) - 1;
 }
 
-/* Vertex arrays of the file: the basis mesh plus the seam copies. */
+/*
+ * Vertex arrays of the file: the basis mesh, the seam copies, then the
+ * mouth cavity. The first `grid_n` take their data from mesh vertex
+ * src[i]; the cavity's positions and normals are its own.
+ */
 struct verts {
-	size_t n, tri_n;
-	uint32_t *src;		/* file vertex -> mesh vertex */
+	size_t n, grid_n, tri_n;
+	uint32_t *src;		/* grid_n: file vertex -> mesh vertex */
 	uint32_t *index;	/* tri_n x 3, file vertices */
 	float *uv;		/* n x 2 */
+	float *cav_pos;		/* (n - grid_n) x 3, metres */
+	float *cav_nrm;		/* (n - grid_n) x 3 */
 };
 
 /*
  * Triangles that close the cylinder (corners on both sides of the back
  * seam, columns more than half the grid apart) get copies of their
  * low-column corners with u + 1, sampled through the repeating sampler.
+ * v is scaled by vscale (the texture may hold rows below the scan's).
  */
 static int
-seam_split(const struct om_mesh *mesh, int cols, struct verts *out)
+seam_split(const struct om_mesh *mesh, int cols, float vscale,
+	   struct verts *out)
 {
 	size_t nv = mesh->vertex_count, nt = mesh->triangle_count, extra = 0;
 	int32_t *dup = malloc((nv ? nv : 1) * sizeof(*dup));
 	int ret = -ENOMEM;
 
-	memset(out, 0, sizeof(*out));
 	out->index = malloc((nt ? nt : 1) * 3 * sizeof(*out->index));
 	out->src = malloc((nv ? nv : 1) * 2 * sizeof(*out->src));
 	out->uv = malloc((nv ? nv : 1) * 4 * sizeof(*out->uv));
@@ -249,7 +257,8 @@ seam_split(const struct om_mesh *mesh, int cols, struct verts *out)
 	memset(dup, 0xff, nv * sizeof(*dup));
 	for (size_t v = 0; v < nv; v++) {
 		out->src[v] = (uint32_t)v;
-		memcpy(out->uv + v * 2, mesh->uv + v * 2, 2 * sizeof(float));
+		out->uv[v * 2] = mesh->uv[v * 2];
+		out->uv[v * 2 + 1] = mesh->uv[v * 2 + 1] * vscale;
 	}
 	for (size_t t = 0; t < nt; t++) {
 		const uint32_t *i = mesh->index + t * 3;
@@ -269,19 +278,127 @@ seam_split(const struct om_mesh *mesh, int cols, struct verts *out)
 
 					dup[v] = (int32_t)d;
 					out->src[d] = v;
-					out->uv[d * 2] = mesh->uv[v * 2] + 1.0f;
-					out->uv[d * 2 + 1] = mesh->uv[v * 2 + 1];
+					out->uv[d * 2] = out->uv[v * 2] + 1.0f;
+					out->uv[d * 2 + 1] = out->uv[v * 2 + 1];
 				}
 				v = (uint32_t)dup[v];
 			}
 			out->index[t * 3 + k] = v;
 		}
 	}
-	out->n = nv + extra;
+	out->n = out->grid_n = nv + extra;
 	out->tri_n = nt;
 	ret = 0;
 err:
 	free(dup);
+	return ret;
+}
+
+/*
+ * The mouth cavity: a dark sheet CAVITY_MM behind the skin over the slit
+ * and the lips around it (from CAVITY_ABOVE_MM above the slit to
+ * CAVITY_BELOW_MM below it, where the jaw drops to), so that the opened
+ * mouth shows a dark inside rather than the back of the head's inner side
+ * (the frame output's cavity, core/raster.c, does the same in the image).
+ * It is hidden behind the closed lips, does not move, samples the texture's
+ * dark rows, and is sampled on the mesh's grid step.
+ */
+#define CAVITY_MM 10.0
+#define CAVITY_ABOVE_MM 8.0
+#define CAVITY_BELOW_MM 25.0
+
+static int
+cavity_add(const struct om_warp *warp, int step, struct verts *v)
+{
+	const struct om_scan *scan = warp->scan;
+	int cols = scan->cols, rows = scan->rows;
+	int c0 = (int)floor(warp->slit_box[0]) - 4;
+	int c1 = (int)ceil(warp->slit_box[2]) + 4;
+	int r0 = (int)floor(warp->slit_box[1] - CAVITY_ABOVE_MM / scan->pitch);
+	int r1 = (int)ceil(warp->slit_box[3] + CAVITY_BELOW_MM / scan->pitch);
+	float vstrip = (rows + OM_GLTF_CAVITY_ROWS / 2.0f) /
+		       (rows + OM_GLTF_CAVITY_ROWS);
+	size_t cells, n = 0, t = 0;
+	int32_t *id = NULL;
+	int nc, nr, ret = -ENOMEM;
+	void *p;
+
+	if (!warp->slit_on)
+		return 0;
+	c0 = c0 < 0 ? 0 : c0;
+	c1 = c1 > cols - 1 ? cols - 1 : c1;
+	r0 = r0 < 0 ? 0 : r0;
+	r1 = r1 > rows - 1 ? rows - 1 : r1;
+	nc = c1 >= c0 ? (c1 - c0) / step + 1 : 0;
+	nr = r1 >= r0 ? (r1 - r0) / step + 1 : 0;
+	cells = (size_t)nc * nr;
+	if (!cells)
+		return 0;
+	/* id: -2 no data, -1 not used by a triangle yet, else file vertex */
+	id = malloc(cells * sizeof(*id));
+	p = realloc(v->index, (v->tri_n + cells * 2) * 3 * sizeof(uint32_t));
+	if (!id || !p)
+		goto err;
+	v->index = p;
+	for (int j = 0; j < nr; j++)
+		for (int i = 0; i < nc; i++) {
+			float rho = scan->range[(size_t)(r0 + j * step) * cols +
+						c0 + i * step];
+
+			id[j * nc + i] = om_range_valid(rho) &&
+						 rho > CAVITY_MM + 1.0 ? -1 : -2;
+		}
+	for (int j = 0; j + 1 < nr; j++)
+		for (int i = 0; i + 1 < nc; i++) {
+			int32_t *q[4] = { &id[j * nc + i], &id[j * nc + i + 1],
+					  &id[(j + 1) * nc + i],
+					  &id[(j + 1) * nc + i + 1] };
+			/* corners a b d e; triangles as the grid's:
+			 * (a, e, b) and (a, d, e) */
+			static const int order[6] = { 0, 3, 1, 0, 2, 3 };
+			uint32_t *o = v->index + (v->tri_n + t) * 3;
+
+			if (*q[0] == -2 || *q[1] == -2 || *q[2] == -2 || *q[3] == -2)
+				continue;
+			for (int k = 0; k < 4; k++)
+				if (*q[k] == -1)
+					*q[k] = (int32_t)(v->n + n++);
+			for (int k = 0; k < 6; k++)
+				o[k] = (uint32_t)*q[order[k]];
+			t += 2;
+		}
+	v->cav_pos = malloc((n ? n : 1) * 3 * sizeof(float));
+	v->cav_nrm = malloc((n ? n : 1) * 3 * sizeof(float));
+	p = realloc(v->uv, (v->n + n) * 2 * sizeof(float));
+	if (!v->cav_pos || !v->cav_nrm || !p)
+		goto err;
+	v->uv = p;
+	for (int j = 0; j < nr; j++)
+		for (int i = 0; i < nc; i++) {
+			int c = c0 + i * step, r = r0 + j * step;
+			int32_t f = id[j * nc + i];
+			size_t k = (size_t)f - v->n;
+			double x[3], len;
+
+			if (f < 0)
+				continue;
+			om_scan_point(scan, c, r,
+				      scan->range[(size_t)r * cols + c] - CAVITY_MM,
+				      x);
+			len = hypot(x[0], x[2]);
+			for (int d = 0; d < 3; d++)
+				v->cav_pos[k * 3 + d] = (float)(x[d] * MM);
+			v->cav_nrm[k * 3] = (float)(x[0] / len);
+			v->cav_nrm[k * 3 + 1] = 0.0f;
+			v->cav_nrm[k * 3 + 2] = (float)(x[2] / len);
+			v->uv[f * 2] = (float)((c + 0.5) / cols);
+			v->uv[f * 2 + 1] = vstrip;
+		}
+	v->n += n;
+	v->tri_n += t;
+	ret = 0;
+err:
+	free(id);
 	return ret;
 }
 
@@ -291,15 +408,25 @@ verts_fini(struct verts *v)
 	free(v->src);
 	free(v->index);
 	free(v->uv);
+	free(v->cav_pos);
+	free(v->cav_nrm);
 }
 
-/* Gathers count x 3 floats of `from` through v->src, scaled. */
+/* Gathers n x 3 floats: the grid's from `from` (mesh vertices) through
+ * v->src, scaled; the cavity's from `tail`, or zeros when it is NULL. */
 static void
-gather(const struct verts *v, const float *from, double scale, float *to)
+gather(const struct verts *v, const float *from, double scale,
+       const float *tail, float *to)
 {
-	for (size_t i = 0; i < v->n; i++)
+	for (size_t i = 0; i < v->grid_n; i++)
 		for (int k = 0; k < 3; k++)
 			to[i * 3 + k] = (float)(from[v->src[i] * 3 + k] * scale);
+	if (tail)
+		memcpy(to + v->grid_n * 3, tail,
+		       (v->n - v->grid_n) * 3 * sizeof(*to));
+	else
+		memset(to + v->grid_n * 3, 0,
+		       (v->n - v->grid_n) * 3 * sizeof(*to));
 }
 
 static json_t *
@@ -437,7 +564,12 @@ om_gltf_encode(const struct om_warp *warp,
 	n0 = malloc((nv ? nv : 1) * 3 * sizeof(*n0));
 	nk = malloc((nv ? nv : 1) * 3 * sizeof(*nk));
 	moved = malloc((nv ? nv : 1) * 3 * sizeof(*moved));
-	if (!field || !n0 || !nk || !moved || seam_split(mesh, scan->cols, &v) < 0)
+	if (!field || !n0 || !nk || !moved)
+		goto err;
+	/* with a texture, its dark rows below the scan's are the cavity's */
+	if (seam_split(mesh, scan->cols, params->png ? (float)scan->rows /
+			       (scan->rows + OM_GLTF_CAVITY_ROWS) : 1.0f, &v) < 0 ||
+	    (params->png && cavity_add(warp, params->step, &v) < 0))
 		goto err;
 	n = v.n;
 	pos = malloc(n * 3 * sizeof(*pos));
@@ -455,8 +587,8 @@ om_gltf_encode(const struct om_warp *warp,
 	ret = -ENOMEM;
 
 	om_basis_normals(mesh, mesh->position, n0);
-	gather(&v, mesh->position, MM, pos);
-	gather(&v, n0, 1.0, nrm);
+	gather(&v, mesh->position, MM, v.cav_pos, pos);
+	gather(&v, n0, 1.0, v.cav_nrm, nrm);
 	attrs = json_pack("{s:i, s:i, s:i}", "POSITION",
 			  dense_add(&g, pos, n, 3, true), "NORMAL",
 			  dense_add(&g, nrm, n, 3, false), "TEXCOORD_0",
@@ -478,8 +610,8 @@ om_gltf_encode(const struct om_warp *warp,
 		om_basis_normals(mesh, moved, nk);
 		for (size_t i = 0; i < nv * 3; i++)
 			nk[i] -= n0[i];
-		gather(&v, f, MM, dpos);
-		gather(&v, nk, 1.0, dnrm);
+		gather(&v, f, MM, NULL, dpos);
+		gather(&v, nk, 1.0, NULL, dnrm);
 		ap = target_add(&g, dpos, n, true, &inf.moving[k]);
 		an = target_add(&g, dnrm, n, false, &stored);
 		append(&g, targets,
@@ -564,7 +696,12 @@ void
 om_gltf_texture(const struct om_scan *scan, uint8_t *rgb8)
 {
 	size_t n = (size_t)scan->cols * scan->rows * 3;
+	size_t pad = (size_t)scan->cols * OM_GLTF_CAVITY_ROWS;
+	/* the inside of a mouth: dark red, in sRGB */
+	static const uint8_t cavity[3] = { 38, 12, 14 };
 
 	for (size_t i = 0; i < n; i++)
 		rgb8[i] = srgb8(scan->rgb[i]);
+	for (size_t i = 0; i < pad; i++)
+		memcpy(rgb8 + n + i * 3, cavity, 3);
 }

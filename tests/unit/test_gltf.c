@@ -250,8 +250,8 @@ file_holds_the_avatar(void)
 		goto out;
 	CHECK_INT_EQ(n, info.vertex_count);
 	CHECK(n >= mesh->vertex_count && n < mesh->vertex_count * 11 / 10);
-	CHECK_INT_EQ(ni, mesh->triangle_count * 3);
-	CHECK_INT_EQ(info.triangle_count, mesh->triangle_count);
+	CHECK(ni > mesh->triangle_count * 3);	/* + the cavity's */
+	CHECK_INT_EQ(info.triangle_count, ni / 3);
 	/* metres, the mesh's vertices first, in order */
 	for (size_t v = 0; v < mesh->vertex_count; v++)
 		for (int j = 0; j < 3; j++)
@@ -288,6 +288,38 @@ file_holds_the_avatar(void)
 		CHECK(p && bytes == sizeof(png) && !memcmp(p, png, bytes));
 		CHECK(!strcmp(json_string_value(json_object_get(img, "mimeType")) ?: "",
 			      "image/png"));
+	}
+	/* the mouth cavity: vertices sampling the texture's dark rows, 10 mm
+	 * inside the skin, around the mouth, not moving */
+	{
+		size_t ncav = 0, badc = 0, m;
+		double vmin = (double)ROWS / (ROWS + OM_GLTF_CAVITY_ROWS), cr[2];
+		double *dp = glb_accessor(&glb, attr(json_array_get(targets,
+					OM_EXPR_SURPRISE), "POSITION"), &m, &k);
+
+		head_pixel(scan, OM_LM_MOUTH_CORNER_R, cr);
+		for (size_t v = 0; dp && v < n; v++) {
+			double x[3], c, r, rho, skin;
+
+			if (uv[v * 2 + 1] <= vmin) {
+				badc += v >= mesh->vertex_count &&
+					uv[v * 2] < 1.0;	/* not a seam copy */
+				continue;
+			}
+			ncav++;
+			for (int j = 0; j < 3; j++)
+				x[j] = pos[v * 3 + j] * 1000.0;
+			om_scan_cylinder(scan, x, &c, &r, &rho);
+			skin = scan->range[(size_t)lround(r) * COLS + lround(c)];
+			badc += fabs(skin - rho - 10.0) > 0.01;
+			badc += fabs(r - cr[1]) > 30.0 / scan->pitch;
+			badc += dp[v * 3] != 0 || dp[v * 3 + 1] != 0 ||
+				dp[v * 3 + 2] != 0;
+		}
+		CHECK(dp != NULL);
+		CHECK(ncav > 50);
+		CHECK_INT_EQ(badc, 0);
+		free(dp);
 	}
 	/* NORMAL targets: neutral + delta is the normal of the expression's
 	 * surface, unit length, facing out */
@@ -487,7 +519,7 @@ static void
 texture_is_srgb(void)
 {
 	struct om_scan *s;
-	uint8_t rgb[6];
+	uint8_t rgb[6 * (1 + OM_GLTF_CAVITY_ROWS)];
 
 	CHECK_INT_EQ(om_scan_create(2, 1, &s), 0);
 	s->rgb[0] = 0.0f;
@@ -503,6 +535,8 @@ texture_is_srgb(void)
 	CHECK_INT_EQ(rgb[3], 7);
 	CHECK_INT_EQ(rgb[4], 0);
 	CHECK_INT_EQ(rgb[5], 255);
+	for (int i = 6; i < 6 * (1 + OM_GLTF_CAVITY_ROWS); i += 3)
+		CHECK(rgb[i] < 60 && rgb[i + 1] < 30 && rgb[i + 2] < 30);
 	om_scan_destroy(s);
 }
 

@@ -11,7 +11,9 @@
  *   its first V vertices are the basis mesh's, in its order (pixel order);
  *   after them come copies of column-0 vertices with u + 1 for the
  *   triangles that close the cylinder at the back (the sampler repeats in
- *   u), so the texture does not run backwards across that seam;
+ *   u), so the texture does not run backwards across that seam; with a
+ *   texture, then the vertices of the mouth cavity (a dark sheet 10 mm
+ *   behind the lips that shows when the mouth opens; it does not move);
  * - morph target k holds POSITION and NORMAL deltas of expression k at
  *   intensity 1, float32, exact (no cut-off: the warp's far field is small
  *   but not zero); stored sparse (only the vertices that move) when that
@@ -32,8 +34,9 @@
 
 struct om_gltf_params {
 	int step;		/* grid step, 1 .. OM_BASIS_MAX_STEP (basis.h) */
-	const void *png;	/* the colour texture as PNG bytes, or NULL:
-				   no texture, a plain skin-coloured material */
+	const void *png;	/* om_gltf_texture's image as PNG bytes, or
+				   NULL: no texture, a plain skin-coloured
+				   material, no mouth cavity */
 	size_t png_len;
 	const char *credit;	/* the scan's credit line, or NULL */
 	const char *provenance;	/* the model's provenance, or NULL */
@@ -65,10 +68,14 @@ int om_gltf_write_file(const char *path, const struct om_warp *warp,
 		       const struct om_gltf_params *params,
 		       struct om_gltf_info *info, const struct om_log *log);
 
+/* Rows of the texture below the scan's image: the mouth cavity's colour. */
+#define OM_GLTF_CAVITY_ROWS 4
+
 /*
- * The scan's colour image as 8-bit sRGB (glTF's base colour textures are
- * sRGB; the scan holds linear RGB): rgb8 (caller's, rows x cols x 3, row 0
- * at the top, as the mesh's UVs expect) for the caller to encode as PNG.
+ * The texture: the scan's colour image as 8-bit sRGB (glTF's base colour
+ * textures are sRGB; the scan holds linear RGB), row 0 at the top, then
+ * OM_GLTF_CAVITY_ROWS rows of the cavity's dark red. rgb8 is the caller's,
+ * (rows + OM_GLTF_CAVITY_ROWS) x cols x 3, for the caller to encode as PNG.
  */
 void om_gltf_texture(const struct om_scan *scan, uint8_t *rgb8);
 
