@@ -130,6 +130,15 @@ across(const struct om_warp *warp, const double p[2], const double q[2])
 	       crosses(warp, p, q);
 }
 
+/* The same for the rest of core (warp_priv.h): the glTF export's coarse
+ * grid (basis.c) applies the slit rule to its longer edges. */
+bool
+om_warp_across(const struct om_warp *warp, const double p[2],
+	       const double q[2])
+{
+	return across(warp, p, q);
+}
+
 /* True when no segment from pixel (c, r) to one within `reach` pixels can
  * cross the slit: the pixel is that far from the slit's bounding box. */
 static bool

@@ -96,4 +96,9 @@ struct om_synth {
 	size_t quads_cap;
 };
 
+/* True when the segment p-q (scan columns and rows) properly crosses the
+ * slit polyline; for core modules that build their own grids (basis.c). */
+bool om_warp_across(const struct om_warp *warp, const double p[2],
+		    const double q[2]);
+
 #endif
