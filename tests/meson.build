@@ -143,6 +143,16 @@ test('web-client', clients_bash,
 	suite: 'browser', protocol: 'tap', is_parallel: false, timeout: 300)
 
 # export: other tests
+test('gltf', executable('test_gltf', 'unit/test_gltf.c',
+		dependencies: [core_dep, test_dep, jansson_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+foreach mode : [['cli', 'cli', 120], ['validate', 'cli', 300],
+		['browser', 'browser', 300]]
+	test('export-' + mode[0], find_program('bash'),
+		args: [files('gltf/export.sh'), mode[0], omote_exe,
+		       warp_fixture_exe],
+		suite: mode[1], protocol: 'tap', timeout: mode[2])
+endforeach
 
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()
