@@ -33,6 +33,13 @@ endforeach
 
 # export: other tests
 
+# deploy: the server's configuration file; later the HAProxy integration test
+test('config', executable('test_config', 'unit/test_config.c',
+		meson.project_source_root() / 'server' / 'conffile.c',
+		include_directories: include_directories('../server'),
+		dependencies: [test_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 30)
+
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()
 	add_test_setup('valgrind', exclude_suites: ['integration', 'browser'],
