@@ -2,6 +2,8 @@
 # Installs every Debian 12 package omote needs to build, test and run, then
 # configures the build directory. Idempotent; run as root (or with sudo).
 #   deploy/setup.sh [BUILDDIR]      (default: build)
+#   deploy/setup.sh --runtime       only what a built omote-server needs to run
+#                                   (the container's runtime stage); no build dir
 set -eu
 
 PKGS="build-essential pkg-config meson ninja-build clang valgrind
@@ -9,7 +11,19 @@ libwebsockets-dev libprotobuf-c-dev protobuf-c-compiler
 libopenexr-dev liblapacke-dev libopenblas-dev liburing-dev
 libpng-dev libjpeg-dev libjansson-dev libssl-dev
 python3 python3-numpy python3-scipy python3-websockets python3-protobuf
-protobuf-compiler chromium haproxy curl"
+protobuf-compiler chromium haproxy curl python3-yaml"
+
+# The shared libraries omote-server links (Debian 12 names), and curl for the
+# container's health check.
+RUNTIME_PKGS="libwebsockets17 libprotobuf-c1 libopenexr-3-1-30 liblapacke
+libopenblas0-pthread liburing2 libpng16-16 libjpeg62-turbo libjansson4 libssl3
+ca-certificates curl"
+
+runtime=false
+if [ "${1:-}" = "--runtime" ]; then
+	runtime=true
+	PKGS=$RUNTIME_PKGS
+fi
 
 need=""
 for p in $PKGS; do
@@ -17,8 +31,10 @@ for p in $PKGS; do
 		need="$need $p"
 done
 # Node.js may come from elsewhere (with npm bundled); Debian's npm then conflicts.
-command -v node >/dev/null 2>&1 || need="$need nodejs"
-command -v npm >/dev/null 2>&1 || need="$need npm"
+if ! $runtime; then
+	command -v node >/dev/null 2>&1 || need="$need nodejs"
+	command -v npm >/dev/null 2>&1 || need="$need npm"
+fi
 if [ -n "$need" ]; then
 	SUDO=""
 	[ "$(id -u)" -eq 0 ] || SUDO=sudo
@@ -27,6 +43,8 @@ if [ -n "$need" ]; then
 	# shellcheck disable=SC2086
 	DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends $need
 fi
+
+$runtime && exit 0
 
 top=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-build}
