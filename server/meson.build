@@ -11,6 +11,7 @@ server_src = files(
 	'metrics.c',
 	'room.c',
 	'session.c',
+	'share.c',
 	'store.c',
 	'worker.c',
 	'ws.c',

@@ -546,9 +546,10 @@ struct loading {
 	bool bad;
 };
 
-int
-srv_store_load_all(struct srv_store *s, struct srv_ring *r,
-		   struct srv_profile **out, size_t *count)
+/* Reads every profile, or only the one named `only` when it is not NULL. */
+static int
+load(struct srv_store *s, struct srv_ring *r, const char *only,
+     struct srv_profile **out, size_t *count)
 {
 	struct loading *l = NULL;
 	struct srv_profile *res = NULL;
@@ -567,7 +568,8 @@ srv_store_load_all(struct srv_store *s, struct srv_ring *r,
 	while ((e = readdir(d))) {
 		int dfd;
 
-		if (!srv_avatar_id_valid(e->d_name, strlen(e->d_name)))
+		if (!srv_avatar_id_valid(e->d_name, strlen(e->d_name)) ||
+		    (only && strcmp(e->d_name, only)))
 			continue;
 		dfd = openat(s->avatars_fd, e->d_name,
 			     O_RDONLY | O_DIRECTORY | O_CLOEXEC);
@@ -693,5 +695,62 @@ done:
 	}
 	*out = res;
 	*count = good;
+	return 0;
+}
+
+int
+srv_store_load_all(struct srv_store *s, struct srv_ring *r,
+		   struct srv_profile **out, size_t *count)
+{
+	return load(s, r, NULL, out, count);
+}
+
+int
+srv_store_load_one(struct srv_store *s, struct srv_ring *r, const char *id,
+		   struct srv_profile *out)
+{
+	struct srv_profile *p;
+	size_t n;
+	int rc;
+
+	if (!srv_avatar_id_valid(id, strlen(id)))
+		return -EINVAL;
+	rc = load(s, r, id, &p, &n);
+	if (rc < 0)
+		return rc;
+	if (n == 0) {
+		free(p);
+		return faccessat(s->avatars_fd, id, F_OK, 0) == 0 ? -EINVAL :
+			-ENOENT;
+	}
+	*out = p[0];
+	free(p);
+	return 0;
+}
+
+int
+srv_store_peek(struct srv_store *s, const char *id, struct srv_profile *out)
+{
+	struct srv_profile p = { 0 };
+	char path[SRV_ID_MAX + 8], meta[1024];
+	ssize_t n;
+	int fd, rc;
+
+	if (!srv_avatar_id_valid(id, strlen(id)))
+		return -EINVAL;
+	snprintf(path, sizeof(path), "%s/meta", id);
+	fd = openat(s->avatars_fd, path, O_RDONLY | O_CLOEXEC);
+	if (fd < 0)
+		return -errno;
+	n = read(fd, meta, sizeof(meta) - 1);
+	rc = n < 0 ? -errno : 0;
+	close(fd);
+	if (rc < 0)
+		return rc;
+	meta[n] = '\0';
+	snprintf(p.id, sizeof(p.id), "%s", id);
+	if (meta_parse(meta, &p) < 0)
+		return -EINVAL;
+	*out = p;
 	return 0;
 }

@@ -56,6 +56,22 @@ int srv_store_load_all(struct srv_store *store, struct srv_ring *ring,
 		       struct srv_profile **out, size_t *n);
 
 /*
+ * Reads the profile of `id` alone (an avatar another instance sharing the
+ * store enrolled). Fills *out (fini it) and returns 0, or -ENOENT (no such
+ * avatar), -EINVAL (incomplete profile or bad id), -errno.
+ */
+int srv_store_load_one(struct srv_store *store, struct srv_ring *ring,
+		       const char *id, struct srv_profile *out);
+
+/*
+ * Reads only the meta of `id` (domain and token hashes; no data pointers
+ * set), with plain syscalls: cheap enough to ask on a refused token whether
+ * another instance re-enrolled the avatar. Returns 0, -ENOENT, -EINVAL.
+ */
+int srv_store_peek(struct srv_store *store, const char *id,
+		   struct srv_profile *out);
+
+/*
  * Makes `p` durable, replacing any profile of the same id atomically.
  * Thread-safe (writes are serialised). Returns 0 or -errno (logged); on
  * failure the old profile, if any, is intact.

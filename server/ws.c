@@ -17,6 +17,7 @@
 #include "log.h"
 #include "room.h"
 #include "session.h"
+#include "share.h"
 #include "worker.h"
 
 #define SWEEP_US (250 * LWS_US_PER_MS)
@@ -197,7 +198,7 @@ hello(struct srv_session *ss, const Omote__V1__Hello *h)
 				  "or BASIS (3)", h->mode);
 		return;
 	}
-	a = srv_avatar_find(s, ss->path_id);
+	a = srv_share_sync(s, ss->path_id, srv_avatar_find(s, ss->path_id));
 	if (!a) {
 		srv_session_error(ss, OMOTE__V1__ERROR_CODE__UNKNOWN_AVATAR,
 				  true, "no avatar enrolled under '%s'",
