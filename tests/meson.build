@@ -61,6 +61,20 @@ test('config', executable('test_config', 'unit/test_config.c',
 		include_directories: include_directories('../server'),
 		dependencies: [test_dep]),
 	suite: 'unit', protocol: 'tap', timeout: 30)
+haproxy = find_program('haproxy', dirs: ['/usr/sbin'], required: false)
+if server_python.found() and server_protoc.found() and haproxy.found()
+	deploy_env = environment()
+	deploy_env.set('PYTHONPATH', meson.current_build_dir() + ':' +
+		meson.current_source_dir() / 'integration')
+	deploy_env.set('OMOTE_SERVER', server_exe.full_path())
+	deploy_env.set('OMOTE_SOURCE_ROOT', meson.project_source_root())
+	deploy_env.set('OMOTE_HAPROXY', haproxy.full_path())
+	test('deploy-haproxy', server_python,
+		args: [files('integration/test_haproxy.py')],
+		depends: [omote_pb2, server_exe], env: deploy_env,
+		suite: 'integration', protocol: 'tap', is_parallel: false,
+		timeout: 240)
+endif
 
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()
