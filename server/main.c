@@ -18,6 +18,7 @@
 #include <libwebsockets.h>
 
 #include "auth.h"
+#include "conffile.h"
 #include "core/model.h"
 #include "envelope.h"
 #include "log.h"
@@ -44,6 +45,8 @@ usage(FILE *f)
 "usage: omote-server [options]\n"
 "Streams warped faces of enrolled avatars over WebSocket (omote.v1).\n"
 "\n"
+"  --config FILE          \"key = value\" lines, keys as the flags below;\n"
+"                         flags on the command line override the file\n"
 "  --listen ADDR          address to bind (default 127.0.0.1)\n"
 "  --port N               port, 0 = any free one (default 8080)\n"
 "  --store DIR            avatar store (default $XDG_STATE_HOME/omote,\n"
@@ -445,6 +448,7 @@ main(int argc, char **argv)
 	struct lws_context_creation_info info;
 	struct lws_http_mount mount_root;
 	char *store_dir = NULL, *web = NULL, *data = NULL, host[64];
+	char **args = NULL, err[512];
 	struct sigaction sa = { .sa_handler = on_signal };
 	long cores = sysconf(_SC_NPROCESSORS_ONLN);
 	int rc = 1, port;
@@ -458,7 +462,13 @@ main(int argc, char **argv)
 		.max_viewers = 500, .idle_timeout_s = 30,
 		.write_timeout_ms = 10000, .fps = 30, .demo = true,
 	};
-	parse_args(o, argc, argv);
+	/* The file's flags go first: getopt keeps the last value given. */
+	if (srv_conffile_expand(argc, argv, longopts, &argc, &args, err,
+				sizeof(err)) < 0) {
+		fprintf(stderr, "omote-server: %s\n", err);
+		return 2;
+	}
+	parse_args(o, argc, args);
 	srv_log_set_level(o->verbose ? OM_LOG_DEBUG : OM_LOG_INFO);
 	setvbuf(stdout, NULL, _IOLBF, 0);
 	signal(SIGPIPE, SIG_IGN);
@@ -557,6 +567,7 @@ out:
 	free(store_dir);
 	free(web);
 	free(data);
+	srv_conffile_free(args);
 	if (rc == 0)
 		srv_info("stopped");
 	return rc;

@@ -4,6 +4,7 @@ server_src = files(
 	'admin.c',
 	'auth.c',
 	'codec.c',
+	'conffile.c',
 	'engine.c',
 	'http.c',
 	'log.c',

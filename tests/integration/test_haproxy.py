@@ -99,14 +99,19 @@ tmp = tempfile.mkdtemp(prefix="omote-it-lb-")
 web_root(tmp)
 store = os.path.join(tmp, "store")
 ports = [free_port(), free_port()]
-srvs = [Server(tmp=tmp, store=store, args=["--port", str(p), "--workers",
-                                           "1"]) for p in ports]
+conf = os.path.join(tmp, "omote.conf")
+with open(conf, "w") as f:
+    f.write("# as deploy/omote.conf; --port on the command line wins\n"
+            "port = 1\nworkers = 1\nfps = 24\nno-demo = true\n")
+srvs = [Server(tmp=tmp, store=store, args=["--config", conf, "--port",
+                                           str(p)]) for p in ports]
 lb = Balancer(tmp, ports)
 tokens = {}         # avatar -> (publish, view)
 home = {}           # avatar -> server_id it was served from
 clients = {}        # avatar -> [publisher, viewer FRAME, viewer MESH]
 enrolled_on = {"i": 0}  # index in srvs of the instance /v1/admin goes to
 seq = {"n": 0}
+fps = set()         # Welcome.fps values seen
 
 
 def server_id_of(srv):
@@ -171,6 +176,7 @@ async def connect_all(avatar):
     vf, w2 = await join(avatar, view_t, pb.VIEWER, pb.FRAME)
     vm, w3 = await join(avatar, view_t, pb.VIEWER, pb.MESH)
     clients[avatar] = [pub, vf, vm]
+    fps.update({w1.fps, w2.fps, w3.fps})
     return {w1.server_id, w2.server_id, w3.server_id}
 
 
@@ -186,6 +192,18 @@ async def test_balancer_up():
     st, body = http_get(lb.stats, "/metrics")
     ok(st == 200 and "haproxy_backend_active_servers" in body,
        "HAProxy's own metrics are on the stats listener", str(st))
+
+
+async def test_bad_config():
+    bad = os.path.join(tmp, "bad.conf")
+    with open(bad, "w") as f:
+        f.write("fps = 24\nfsp = 25\n")
+    r = subprocess.run([os.environ.get("OMOTE_SERVER", "omote-server"),
+                        "--config", bad], capture_output=True, text=True,
+                       timeout=10)
+    ok(r.returncode == 2 and f"{bad}:2: unknown key 'fsp'" in r.stderr,
+       "a config file with an unknown key is refused naming file and line",
+       f"{r.returncode} {r.stderr}")
 
 
 async def test_enroll_twenty():
@@ -259,6 +277,8 @@ async def routing():
         home[a] = min(met)
     ok(not split, "each avatar's publisher and viewers land on one instance",
        "\n".join(split))
+    ok(fps == {24}, "both instances run with the fps of their --config file",
+       str(fps))
     per = [sum(1 for a in AVATARS if home[a] == sid) for sid in ids]
     ok(set(home.values()) <= set(ids) and all(n > 0 for n in per),
        f"the hash spreads avatars over both instances ({per[0]} + {per[1]})",
@@ -337,7 +357,7 @@ async def test_scale_out():
 
 
 try:
-    run([test_balancer_up, test_enroll_twenty, test_shared_store,
+    run([test_balancer_up, test_bad_config, test_enroll_twenty, test_shared_store,
          test_scale_out])
 finally:
     for s in srvs:
