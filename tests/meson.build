@@ -74,6 +74,13 @@ if server_python.found() and server_protoc.found() and haproxy.found()
 		depends: [omote_pb2, server_exe], env: deploy_env,
 		suite: 'integration', protocol: 'tap', is_parallel: false,
 		timeout: 240)
+	test('deploy-manifests', server_python,
+		args: [files('integration/test_manifests.py')],
+		depends: [omote_pb2, server_exe], env: deploy_env,
+		suite: 'integration', protocol: 'tap', timeout: 120)
+	benchmark('deploy-footprint', server_python,
+		args: [files('integration/bench_footprint.py')],
+		depends: [omote_pb2, server_exe], env: deploy_env, timeout: 120)
 endif
 
 valgrind = find_program('valgrind', required: false)
