@@ -9,7 +9,7 @@ unit_tests = ['scan', 'frame']
 # foundation
 unit_tests += ['exr', 'landmarks', 'model']
 # warp
-unit_tests += []
+unit_tests += ['warp', 'raster', 'mesh']
 # data
 unit_tests += []
 # export
@@ -22,8 +22,29 @@ foreach name : unit_tests
 endforeach
 
 # foundation: other tests (CLI, data sets)
+test('analysis', executable('test_analysis', 'unit/test_analysis.c',
+		dependencies: [core_dep, test_dep, demo_dataset_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+test('analyze-cli', find_program('bash'),
+	args: [files('cli/analyze.sh'), omote_exe],
+	suite: 'cli', protocol: 'tap', timeout: 120)
+# Fuzz targets of core's decoders; for coverage of core itself configure
+#   CC=clang meson setup build-fuzz -Dfuzz=true -Db_sanitize=address,undefined \
+#     -Db_lundef=false -Dc_args=-fsanitize=fuzzer-no-link
+# and run e.g. build-fuzz/tests/fuzz_exr -max_total_time=60 CORPUS_DIR
+if get_option('fuzz')
+	foreach name : ['exr', 'landmarks', 'model']
+		executable('fuzz_' + name, 'fuzz/fuzz_' + name + '.c',
+			dependencies: [core_dep, config_dep],
+			c_args: ['-fsanitize=fuzzer'],
+			link_args: ['-fsanitize=fuzzer'])
+	endforeach
+endif
 
 # warp: other tests (cross-checks, benchmarks)
+benchmark('warp', executable('bench_warp', 'bench_warp.c',
+		dependencies: [core_dep, test_dep]),
+	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
 
