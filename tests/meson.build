@@ -49,6 +49,18 @@ benchmark('warp', executable('bench_warp', 'bench_warp.c',
 # data: other tests
 
 # server: integration tests (Python: an independent client of omote.proto)
+test('envelope', executable('test_envelope', 'unit/test_envelope.c',
+		dependencies: [proto_dep, test_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+if get_option('fuzz')
+	# The decoder's own sources, so that they are instrumented too.
+	executable('fuzz_envelope', 'fuzz/fuzz_envelope.c',
+		meson.project_source_root() / 'proto' / 'envelope.c', proto_gen,
+		dependencies: [protoc_dep, test_dep],
+		include_directories: include_directories('../proto'),
+		c_args: ['-fsanitize=fuzzer,address'],
+		link_args: ['-fsanitize=fuzzer,address'])
+endif
 server_python = find_program('/usr/bin/python3', required: false)
 server_protoc = find_program('protoc', required: false)
 if server_python.found() and server_protoc.found()
@@ -63,10 +75,19 @@ if server_python.found() and server_protoc.found()
 		meson.current_source_dir() / 'integration')
 	server_env.set('OMOTE_SERVER', server_exe.full_path())
 	server_env.set('OMOTE_SOURCE_ROOT', meson.project_source_root())
-	foreach t : ['protocol']
+	server_deps = [omote_pb2, server_exe]
+	# The fixture helper needs the warp's synthetic head (tests/unit).
+	if import('fs').exists('unit/head_fixture.h')
+		fixture_exe = executable('omote_fixture',
+			'integration/omote_fixture.c',
+			dependencies: [core_dep, test_dep])
+		server_env.set('OMOTE_FIXTURE', fixture_exe.full_path())
+		server_deps += fixture_exe
+	endif
+	foreach t : ['protocol', 'stream', 'store', 'cycles']
 		test('server-' + t, server_python,
 			args: [files('integration/test_' + t + '.py')],
-			depends: [omote_pb2, server_exe], env: server_env,
+			depends: server_deps, env: server_env,
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 180)
 	endforeach
