@@ -105,24 +105,20 @@ test('config', executable('test_config', 'unit/test_config.c',
 	suite: 'unit', protocol: 'tap', timeout: 30)
 haproxy = find_program('haproxy', dirs: ['/usr/sbin'], required: false)
 if server_python.found() and server_protoc.found() and haproxy.found()
-	deploy_env = environment()
-	deploy_env.set('PYTHONPATH', meson.current_build_dir() + ':' +
-		meson.current_source_dir() / 'integration')
-	deploy_env.set('OMOTE_SERVER', server_exe.full_path())
-	deploy_env.set('OMOTE_SOURCE_ROOT', meson.project_source_root())
-	deploy_env.set('OMOTE_HAPROXY', haproxy.full_path())
+	# server_env: PYTHONPATH for omote_test.py and omote_pb2, the server and
+	# its fixture helper; the tests find haproxy in /usr/sbin.
 	test('deploy-haproxy', server_python,
 		args: [files('integration/test_haproxy.py')],
-		depends: [omote_pb2, server_exe], env: deploy_env,
+		depends: server_deps, env: server_env,
 		suite: 'integration', protocol: 'tap', is_parallel: false,
 		timeout: 240)
 	test('deploy-manifests', server_python,
 		args: [files('integration/test_manifests.py')],
-		depends: [omote_pb2, server_exe], env: deploy_env,
+		depends: server_deps, env: server_env,
 		suite: 'integration', protocol: 'tap', timeout: 120)
 	benchmark('deploy-footprint', server_python,
 		args: [files('integration/bench_footprint.py')],
-		depends: [omote_pb2, server_exe], env: deploy_env, timeout: 120)
+		depends: server_deps, env: server_env, timeout: 120)
 endif
 
 valgrind = find_program('valgrind', required: false)

@@ -3,16 +3,19 @@
 # mount the one ReadWriteMany store, read the admin token from a Secret file
 # and their settings from a ConfigMap (--config), and answer /healthz.
 #
-# Sizing (resources below). Measured on this branch with a synthetic head,
-# one worker, FRAME + MESH viewers (tests/integration/bench_footprint.py,
-# `meson test -C build --benchmark deploy-footprint`): a 512 x 112 grid
-# costs about 22 MiB resident per avatar and 2 ms of synthesis per frame;
-# a 512 x 450 scan (the Cyberware grid, 4x the rows) is assumed to cost 4x:
-# ~90 MiB and ~8 ms, i.e. 0.25 core per avatar animated at 30 fps. Re-measure
-# with real scans before relying on these numbers. A pod with 2 workers
-# serves ~8 avatars animating at once; memory is requested for ~20 avatars
-# loaded and limited at twice that, because an instance takes over the
-# avatars of a failed one.
+# Sizing (resources below), from `meson test -C build --benchmark
+# deploy-footprint` (tests/integration/bench_footprint.py: the synthetic test
+# head, one worker, OPENBLAS_NUM_THREADS=1, one FRAME and one MESH viewer) on
+# the 2-core development machine at a load average of 10 (other jobs), so
+# times are pessimistic:
+#   512 x 450 (the thesis's Cyberware grid): enrolment 4 s, +126 MiB resident
+#   for the avatar and +30 MiB with viewers of both modes, 120 ms of
+#   synthesis per frame; 512 x 112: +32 MiB, 11-22 ms per frame.
+# So a full-grid avatar animating at 30 fps wants several cores; with fewer,
+# latest-wins lowers its frame rate rather than queueing. The pod below
+# (4 workers) is sized for ~16 loaded avatars of which a few animate at once;
+# the memory limit is twice the request because an instance takes over the
+# avatars of a failed one. Re-measure with your scans and adjust workers.
 apiVersion: v1
 kind: ConfigMap
 metadata:
@@ -23,7 +26,7 @@ data:
   # Keys are omote-server's long flags (deploy/omote.conf). --listen, --port
   # and --store come from the image's entrypoint and override the file.
   omote.conf: |
-    workers = 2
+    workers = 4
     no-demo = true
     max-connections = 2048
     max-viewers = 500
@@ -118,11 +121,11 @@ spec:
             failureThreshold: 3
           resources:
             requests:
-              cpu: "2"
-              memory: 2Gi
+              cpu: "4"
+              memory: 4Gi
             limits:
               # No CPU limit: throttling shows up as frame latency.
-              memory: 4Gi
+              memory: 8Gi
           securityContext:
             allowPrivilegeEscalation: false
             readOnlyRootFilesystem: true

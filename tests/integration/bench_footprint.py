@@ -1,14 +1,15 @@
 """Footprint of one avatar, for sizing deployments (deploy/k8s): resident
 memory added by enrolling a synthetic head of a few grid widths, and the
-mean synthesis time per frame with a FRAME and a MESH viewer, one worker.
+mean synthesis time per frame with a FRAME and a MESH viewer, one worker
+(OPENBLAS_NUM_THREADS=1, as deployed).
 Prints figures; asserts nothing (meson test --benchmark deploy-footprint)."""
 import asyncio
 import tempfile
 
 import websockets
 
-from omote_test import (Server, cleanup, enroll, envelope, hello, make_head,
-                        pb, recv, web_root)
+from omote_test import (Server, cleanup, enroll, envelope, head_fixture,
+                        hello, pb, recv, web_root)
 
 tmp = tempfile.mkdtemp(prefix="omote-bench-")
 web_root(tmp)
@@ -26,15 +27,17 @@ async def drain(ws):
 
 async def one(cols, rows):
     rss0 = srv.rss_kb()
-    scan, lm = make_head(cols=cols, rows=rows)
-    r = await enroll(srv, f"bench-{cols}", scan, lm)
+    fx = head_fixture(tmp, cols, rows)
+    r = await enroll(srv, f"bench-{cols}-{rows}", fx["scan"], fx["landmarks"],
+                     model=fx["model"])
     e = r.enrolled
     rss1 = srv.rss_kb()
-    pub = await hello(srv, f"bench-{cols}", e.publish_token, role=pb.PUBLISHER)
+    pub = await hello(srv, f"bench-{cols}-{rows}", e.publish_token,
+                      role=pb.PUBLISHER)
     await recv(pub)
     viewers = []
     for mode in (pb.FRAME, pb.MESH):
-        v = await hello(srv, f"bench-{cols}", e.view_token, mode=mode)
+        v = await hello(srv, f"bench-{cols}-{rows}", e.view_token, mode=mode)
         await recv(v)
         viewers.append(v)
     c0 = srv.metric("omote_synth_seconds_count")
@@ -57,8 +60,9 @@ async def one(cols, rows):
 
 
 async def main():
-    for cols in (128, 256, 512):
-        await one(cols, 112)
+    # 512 x 450 is the Cyberware grid of the thesis, the size that counts.
+    for cols, rows in ((128, 112), (512, 112), (512, 450)):
+        await one(cols, rows)
 
 try:
     asyncio.run(main())

@@ -16,8 +16,8 @@ import urllib.request
 import websockets
 
 from omote_test import (ADMIN_TOKEN, Server, cleanup, connect, diag, enroll,
-                        envelope, hello, make_head, ok, pb,
-                        recv, run, web_root)
+                        envelope, head_fixture, hello, ok, pb, recv, run,
+                        skip, web_root)
 
 HAPROXY = os.environ.get("OMOTE_HAPROXY", "/usr/sbin/haproxy")
 CFG = os.path.join(os.environ.get("OMOTE_SOURCE_ROOT", "."), "deploy",
@@ -106,6 +106,7 @@ with open(conf, "w") as f:
 srvs = [Server(tmp=tmp, store=store, args=["--config", conf, "--port",
                                            str(p)]) for p in ports]
 lb = Balancer(tmp, ports)
+fx = head_fixture(tmp)
 tokens = {}         # avatar -> (publish, view)
 home = {}           # avatar -> server_id it was served from
 clients = {}        # avatar -> [publisher, viewer FRAME, viewer MESH]
@@ -207,9 +208,12 @@ async def test_bad_config():
 
 
 async def test_enroll_twenty():
-    for i, a in enumerate(AVATARS):
-        scan, lm = make_head(seed=i)
-        r = await enroll(lb, a, scan, lm)
+    if not fx:
+        skip("20 avatars enrol through HAProxy", "no omote_fixture helper")
+        return
+    for a in AVATARS:
+        r = await enroll(lb, a, fx["scan"], fx["landmarks"],
+                         model=fx["model"])
         if r.WhichOneof("msg") == "enrolled":
             tokens[a] = (r.enrolled.publish_token, r.enrolled.view_token)
         else:
@@ -243,13 +247,15 @@ async def viewer_error(srv, avatar, token):
 async def test_shared_store():
     """Enrol, re-enrol and delete on one instance directly; the other one
     follows the store on its next Hello."""
+    if not fx:
+        return
     a, b = srvs
-    scan, lm = make_head(seed=99)
-    r1 = await enroll(a, "roaming", scan, lm)
+    scan, lm, model = fx["scan"], fx["landmarks"], fx["model"]
+    r1 = await enroll(a, "roaming", scan, lm, model=model)
     got = await viewer_error(b, "roaming", r1.enrolled.view_token)
     ok(got == "welcome", "an avatar enrolled on one instance is served by "
        "the other from the store", got)
-    r2 = await enroll(a, "roaming", scan, lm)
+    r2 = await enroll(a, "roaming", scan, lm, model=model)
     old = await viewer_error(b, "roaming", r1.enrolled.view_token)
     new = await viewer_error(b, "roaming", r2.enrolled.view_token)
     ok(old == "BAD_TOKEN" and new == "welcome", "after a re-enrolment on one "
