@@ -13,11 +13,11 @@ libpng-dev libjpeg-dev libjansson-dev libssl-dev
 python3 python3-numpy python3-scipy python3-websockets python3-protobuf
 protobuf-compiler chromium haproxy curl python3-yaml"
 
-# The shared libraries omote-server links (Debian 12 names), and curl for the
+# The shared libraries omote-server links (Debian 12 names; checked against
+# the binary by tests/integration/test_manifests.py), and curl for the
 # container's health check.
-RUNTIME_PKGS="libwebsockets17 libprotobuf-c1 libopenexr-3-1-30 liblapacke
-libopenblas0-pthread liburing2 libpng16-16 libjpeg62-turbo libjansson4 libssl3
-ca-certificates curl"
+RUNTIME_PKGS="libwebsockets17 libprotobuf-c1 libopenexr-3-1-30 libimath-3-1-29
+liblapacke libopenblas0-pthread liburing2 libssl3 ca-certificates curl"
 
 runtime=false
 if [ "${1:-}" = "--runtime" ]; then

@@ -200,8 +200,49 @@ async def test_systemd_unit():
     ok(good, "omote-server accepts the unit's flags", err)
 
 
+def packages_of(paths):
+    """{library path: Debian package}, one dpkg -S for all (usr-merged
+    paths are asked both ways)."""
+    ask = {}
+    for p in paths:
+        real = os.path.realpath(p)
+        for q in (real, real.replace("/usr/lib/", "/lib/", 1)):
+            ask[q] = p
+    r = subprocess.run(["dpkg", "-S", *ask], capture_output=True, text=True)
+    out = {}
+    for line in r.stdout.splitlines():
+        pkg, _, path = line.partition(": ")
+        if path in ask:
+            out[ask[path]] = pkg.split(":")[0]
+    return out
+
+
+async def test_runtime_packages():
+    """Every library omote-server links comes from setup.sh --runtime's
+    list (or libc6, in every Debian image): the container's slim stage."""
+    if not shutil.which("readelf") or not shutil.which("dpkg"):
+        ok(True, "# SKIP readelf or dpkg missing")
+        return
+    with open(os.path.join(DEPLOY, "setup.sh")) as f:
+        m = re.search(r'^RUNTIME_PKGS="([^"]*)"', f.read(), re.M)
+    runtime = set(m.group(1).split()) if m else set()
+    needed = re.findall(r"\(NEEDED\).*\[(.*)\]", subprocess.run(
+        ["readelf", "-d", SERVER], capture_output=True, text=True).stdout)
+    where = {}
+    for line in subprocess.run(["ldd", SERVER], capture_output=True,
+                               text=True).stdout.splitlines():
+        f = line.split()
+        if len(f) >= 3 and f[1] == "=>":
+            where[f[0]] = f[2]
+    pkgs = packages_of(where.get(lib, lib) for lib in needed)
+    missing = [f"{lib} ({pkgs.get(where.get(lib, lib))})" for lib in needed
+               if pkgs.get(where.get(lib, lib)) not in runtime | {"libc6"}]
+    ok(needed and not missing, "setup.sh --runtime installs every library "
+       "omote-server links", ", ".join(missing) or str(needed))
+
+
 try:
     run([test_yaml, test_statefulset, test_haproxy_configs,
-         test_systemd_unit])
+         test_systemd_unit, test_runtime_packages])
 finally:
     shutil.rmtree(tmp, ignore_errors=True)
