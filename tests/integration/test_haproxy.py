@@ -334,7 +334,9 @@ async def failover():
     bad = [a for a in kept if not await publish_and_see(a)]
     ok(not bad, f"the {len(kept)} avatars already on the other instance "
        "kept their sessions and still work", bad)
-    ok(lb.wait_up({"omote2"}), "HAProxy marks the stopped instance down")
+    # deploy/haproxy.cfg names OMOTE_SERVER1/2 omote1/2: srvs[0] and srvs[1].
+    ok(lb.wait_up({f"omote{2 - enrolled_on['i']}"}),
+       "HAProxy marks the stopped instance down")
     lost = []
     for a in AVATARS:
         try:
@@ -362,9 +364,16 @@ async def test_scale_out():
                 await ws.close()
 
 
+async def test_clean_exit():
+    rc = srvs[1 - enrolled_on["i"]].stop()
+    ok(rc == 0, "the remaining instance, which took the load over, stops "
+       "cleanly (exit 0; leak-free under ASan)", str(rc))
+
+
 try:
-    run([test_balancer_up, test_bad_config, test_enroll_twenty, test_shared_store,
-         test_scale_out])
+    run([test_balancer_up, test_bad_config, test_enroll_twenty,
+         test_shared_store,
+         test_scale_out, test_clean_exit])
 finally:
     for s in srvs:
         s.stop()
