@@ -372,8 +372,7 @@ async def test_clean_exit():
 
 try:
     run([test_balancer_up, test_bad_config, test_enroll_twenty,
-         test_shared_store,
-         test_scale_out, test_clean_exit])
+         test_shared_store, test_scale_out, test_clean_exit])
 finally:
     for s in srvs:
         s.stop()
