@@ -25,6 +25,7 @@
 #include "room.h"
 #include "server.h"
 #include "session.h"
+#include "share.h"
 #include "store.h"
 #include "worker.h"
 
@@ -68,6 +69,10 @@ usage(FILE *f)
 "                         (default 262144; 0 = the kernel's autotuning)\n"
 "  --fps N                animation rate of transitions (default 30)\n"
 "  --no-demo              do not serve the built-in demo avatar\n"
+"  --load-on-demand       do not preload the store; load an avatar when a\n"
+"                         Hello asks for it (instances sharing a store)\n"
+"  --unload-idle S        unload avatars without sessions for S seconds\n"
+"                         (default 0: never)\n"
 "  --verbose              debug logging\n"
 "  --help, --version\n");
 }
@@ -76,6 +81,7 @@ enum {
 	O_LISTEN = 256, O_PORT, O_STORE, O_WEB, O_DATA, O_ADMIN, O_CERT, O_KEY,
 	O_WORKERS, O_MAXMSG, O_MAXENROLL, O_MAXCONN, O_RATE, O_VIEWERS,
 	O_IDLE, O_WTIMEOUT, O_SNDBUF, O_FPS, O_NODEMO, O_VERBOSE, O_HELP, O_VERSION,
+	O_ONDEMAND, O_UNLOAD,
 };
 
 static const struct option longopts[] = {
@@ -98,6 +104,8 @@ static const struct option longopts[] = {
 	{ "send-buffer", required_argument, NULL, O_SNDBUF },
 	{ "fps", required_argument, NULL, O_FPS },
 	{ "no-demo", no_argument, NULL, O_NODEMO },
+	{ "load-on-demand", no_argument, NULL, O_ONDEMAND },
+	{ "unload-idle", required_argument, NULL, O_UNLOAD },
 	{ "verbose", no_argument, NULL, O_VERBOSE },
 	{ "help", no_argument, NULL, O_HELP },
 	{ "version", no_argument, NULL, O_VERSION },
@@ -416,6 +424,11 @@ parse_args(struct srv_options *o, int argc, char **argv)
 			break;
 		case O_FPS: o->fps = (int)number("fps", optarg, 1, 240); break;
 		case O_NODEMO: o->demo = false; break;
+		case O_ONDEMAND: o->load_on_demand = true; break;
+		case O_UNLOAD:
+			o->unload_idle_s = (int)number("unload-idle", optarg, 0,
+						       86400);
+			break;
 		case O_VERBOSE: o->verbose = true; break;
 		case O_HELP: usage(stdout); exit(0);
 		case O_VERSION:
@@ -538,9 +551,10 @@ main(int argc, char **argv)
 		goto out;
 	if (o->demo)
 		load_demo(s);
-	if (load_store(s) < 0)
+	if (!o->load_on_demand && load_store(s) < 0)
 		goto out;
 	srv_ws_start(s);
+	srv_share_start(s);
 
 	printf("omote-server: listening on %s://%s:%d/\n",
 	       o->tls_cert ? "https" : "http", o->listen, port);

@@ -36,6 +36,8 @@ struct srv_options {
 	int fps;
 	bool demo;
 	bool verbose;
+	bool load_on_demand;		/* share.c: no preload of the store */
+	int unload_idle_s;		/* share.c: 0 = keep avatars loaded */
 };
 
 struct srv_avatar;
@@ -59,6 +61,7 @@ struct srv {
 	int ws_sessions;
 	struct srv_metrics metrics;
 	lws_sorted_usec_list_t sweep;	/* periodic: slow consumers */
+	lws_sorted_usec_list_t unload;	/* periodic: idle avatars (share.c) */
 	bool shutting_down;
 	char demo_publish[SRV_TOKEN_LEN + 1], demo_view[SRV_TOKEN_LEN + 1];
 };

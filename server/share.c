@@ -2,7 +2,7 @@
  * Instances sharing one store (see share.h). Only the meta file (about 200
  * bytes) is read on every Hello; the whole profile is read, on the service
  * thread and with plain syscalls, only when it is new to this instance:
- * once per avatar and instance, a few milliseconds for a 512 x 450 scan.
+ * once per avatar load, a few milliseconds for a 512 x 450 scan.
  */
 #include "config.h"
 
@@ -54,4 +54,40 @@ srv_share_sync(struct srv *s, const char *id, struct srv_avatar *known)
 	a = srv_avatar_new(s, id);
 	srv_avatar_load(a, &p);
 	return a;
+}
+
+static void
+unload_sweep(lws_sorted_usec_list_t *sul)
+{
+	struct srv *s = lws_container_of(sul, struct srv, unload);
+	lws_usec_t now = lws_now_usecs();
+	lws_usec_t idle = (lws_usec_t)s->opt.unload_idle_s * LWS_US_PER_SEC;
+	struct srv_avatar *a, *next;
+
+	if (s->shutting_down)
+		return;
+	for (a = s->avatars; a; a = next) {
+		next = a->next;
+		/* refs: the registry's alone means no session and no job. */
+		if (a->demo || a->state == SRV_AVATAR_LOADING || a->refs > 1) {
+			a->idle_since = 0;
+		} else if (!a->idle_since) {
+			a->idle_since = now;
+		} else if (now - a->idle_since >= idle) {
+			srv_info("avatar %s: unloaded, idle for %d s (the store "
+				 "keeps it)", a->id, s->opt.unload_idle_s);
+			srv_avatar_unlist(a);
+		}
+	}
+	/* Four sweeps per period: an avatar goes within 1.25 periods. */
+	lws_sul_schedule(s->ctx, 0, &s->unload, unload_sweep, idle / 4);
+}
+
+void
+srv_share_start(struct srv *s)
+{
+	if (s->opt.unload_idle_s > 0)
+		lws_sul_schedule(s->ctx, 0, &s->unload, unload_sweep,
+				 (lws_usec_t)s->opt.unload_idle_s *
+				 LWS_US_PER_SEC / 4);
 }

@@ -2,7 +2,8 @@
  * Several omote-server instances may share one store, with HAProxy routing
  * each avatar to one of them (deploy/haproxy.cfg). The store is then the
  * truth: a Hello checks it for avatars enrolled, re-enrolled or deleted
- * through another instance. Service thread only.
+ * through another instance; --load-on-demand skips the preload and
+ * --unload-idle drops avatars nobody watches. Service thread only.
  */
 #ifndef SRV_SHARE_H
 #define SRV_SHARE_H
@@ -18,5 +19,13 @@
  */
 struct srv_avatar *srv_share_sync(struct srv *s, const char *id,
 				  struct srv_avatar *known);
+
+/*
+ * With --unload-idle S > 0, starts the sweep that unloads avatars that have
+ * had no session and no job for S seconds (the store keeps them; the next
+ * Hello loads them again): instances behind HAProxy then hold only the
+ * avatars routed to them, not every avatar enrolled through them.
+ */
+void srv_share_start(struct srv *s);
 
 #endif

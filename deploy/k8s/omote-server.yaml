@@ -28,6 +28,10 @@ data:
   omote.conf: |
     workers = 4
     no-demo = true
+    # Every pod shares the store: load an avatar when HAProxy routes it
+    # here, drop it ten minutes after its last session.
+    load-on-demand = true
+    unload-idle = 600
     max-connections = 2048
     max-viewers = 500
     idle-timeout = 30

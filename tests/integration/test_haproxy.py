@@ -102,7 +102,8 @@ ports = [free_port(), free_port()]
 conf = os.path.join(tmp, "omote.conf")
 with open(conf, "w") as f:
     f.write("# as deploy/omote.conf; --port on the command line wins\n"
-            "port = 1\nworkers = 1\nfps = 24\nno-demo = true\n")
+            "port = 1\nworkers = 1\nfps = 24\nno-demo = true\n"
+            "load-on-demand = true\nunload-idle = 2\n")
 srvs = [Server(tmp=tmp, store=store, args=["--config", conf, "--port",
                                            str(p)]) for p in ports]
 lb = Balancer(tmp, ports)
@@ -227,6 +228,12 @@ async def test_enroll_twenty():
     ok(sorted(counts) == [0, 20], "/v1/admin is routed to one instance",
        str(counts))
     enrolled_on["i"] = counts.index(20) if 20 in counts else 0
+    e = srvs[enrolled_on["i"]]
+    deadline = time.time() + 30
+    while e.metric("omote_avatars") and time.time() < deadline:
+        await asyncio.sleep(0.2)
+    ok(e.metric("omote_avatars") == 0, "the enrolling instance unloads the "
+       "avatars once idle (--unload-idle)", str(e.metric("omote_avatars")))
 
 
 async def viewer_error(srv, avatar, token):
@@ -286,6 +293,9 @@ async def routing():
     ok(fps == {24}, "both instances run with the fps of their --config file",
        str(fps))
     per = [sum(1 for a in AVATARS if home[a] == sid) for sid in ids]
+    held = [s.metric("omote_avatars") for s in srvs]
+    ok(held == per, "each instance holds only the avatars routed to it "
+       "(--load-on-demand)", f"held {held}, routed {per}")
     ok(set(home.values()) <= set(ids) and all(n > 0 for n in per),
        f"the hash spreads avatars over both instances ({per[0]} + {per[1]})",
        str(home))
