@@ -9,6 +9,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -82,31 +83,84 @@ box_add(struct box *b, int c, int r)
 #define SMALL_PX 0.25
 #define NEAR_PX WARP_NEAR_PX
 
-/* Bilinear range and colour of the neutral scan at (c, r), inside it. */
-static void
-sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
+/* Pixel indices of the four neighbours of (c, r) and their weights. */
+static inline void
+bilinear(const struct om_scan *scan, float c, float r, size_t px[4],
+	 float w[4])
 {
 	int cols = scan->cols, c0 = ifloor(c), r0 = ifloor(r), c1;
-	double fc = c - c0, fr = r - r0;
-	double w[4] = { (1 - fc) * (1 - fr), fc * (1 - fr), (1 - fc) * fr,
-			fc * fr };
-	size_t px[4];
-	double acc[4] = { 0, 0, 0, 0 };
+	float fc = c - c0, fr = r - r0;
 
+	w[0] = (1 - fc) * (1 - fr);
+	w[1] = fc * (1 - fr);
+	w[2] = (1 - fc) * fr;
+	w[3] = fc * fr;
 	c0 = c0 < 0 ? c0 + cols : c0 >= cols ? c0 - cols : c0;
 	c1 = c0 + 1 == cols ? 0 : c0 + 1;
 	px[0] = (size_t)r0 * cols + c0;
 	px[1] = (size_t)r0 * cols + c1;
 	px[2] = px[0] + cols;
 	px[3] = px[1] + cols;
-	for (int k = 0; k < 4; k++) {
-		acc[0] += w[k] * scan->range[px[k]];
-		for (int d = 0; d < 3; d++)
-			acc[d + 1] += w[k] * scan->rgb[px[k] * 3 + d];
-	}
-	*rho = (float)acc[0];
+}
+
+/* Bilinear range and colour of the neutral scan at (c, r), a position
+ * whose four neighbours are inside the scan and have data. */
+static inline void
+sample_fast(const struct om_scan *scan, const size_t px[4], const float w[4],
+	    float *rho, float *rgb)
+{
+	const float *g = scan->range, *t = scan->rgb;
+
+	*rho = w[0] * g[px[0]] + w[1] * g[px[1]] + w[2] * g[px[2]] +
+	       w[3] * g[px[3]];
 	for (int d = 0; d < 3; d++)
-		rgb[d] = (float)acc[d + 1];
+		rgb[d] = w[0] * t[px[0] * 3 + d] + w[1] * t[px[1] * 3 + d] +
+			 w[2] * t[px[2] * 3 + d] + w[3] * t[px[3] * 3 + d];
+}
+
+/* The same at any (c, r) with 0 <= r < rows - 1: false, outputs untouched,
+ * when a neighbour has no data. */
+static bool
+sample(const struct om_scan *scan, double c, double r, float *rho, float *rgb)
+{
+	size_t px[4];
+	float w[4];
+
+	bilinear(scan, (float)c, (float)r, px, w);
+	for (int k = 0; k < 4; k++)
+		if (!om_range_valid(scan->range[px[k]]))
+			return false;
+	sample_fast(scan, px, w, rho, rgb);
+	return true;
+}
+
+/* Tier of a vertex moving (dc, dr) pixels, and its pixel's new range and
+ * colour for the resampled tiers. */
+static inline uint8_t
+place_one(const struct om_warp *warp, struct om_scan *out, size_t v,
+	  size_t px, float c, float r, float dc, float dr, float drho)
+{
+	const struct om_scan *scan = warp->scan;
+	float adc = fabsf(dc), adr = fabsf(dr);
+
+	if (adc <= SMALL_PX && adr <= SMALL_PX) {
+		out->range[px] = scan->range[px] + drho -
+				 warp->grad[v * 2] * dc -
+				 warp->grad[v * 2 + 1] * dr;
+		return MOVE_SMALL;
+	}
+	if (adc < NEAR_PX && adr < NEAR_PX && warp->interior[v]) {
+		size_t nb[4];
+		float w[4], s;
+
+		/* interior: the four neighbours have data */
+		bilinear(scan, c - dc, r - dr, nb, w);
+		sample_fast(scan, nb, w, &s, out->rgb + px * 3);
+		out->range[px] = s + drho;
+		return MOVE_NEAR;
+	}
+	out->range[px] = 0.0f;
+	return MOVE_LARGE;
 }
 
 static void
@@ -115,17 +169,18 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
-	double eps = warp->params.threshold_mm > 0 ? warp->params.threshold_mm
-						   : 0.0;
+	float eps = warp->params.threshold_mm > 0 ?
+			    (float)warp->params.threshold_mm : 0.0f;
+	float inv_c = (float)(1.0 / warp->s_c), inv_r = (float)(1.0 / warp->s_r);
 	bool image = warp->params.domain == OM_DOMAIN_IMAGE;
-	double inv_c = 1.0 / warp->s_c, inv_r = 1.0 / warp->s_r;
+	int cmin = scan->cols, cmax = -1;
+	size_t first = SIZE_MAX, last = 0, count[4] = { 0 };
 
 	for (size_t v = 0; v < warp->region_n; v++) {
 		size_t px = warp->region[v];
 		const float *d = synth->disp + v * 3;
 		int ic = warp->region_cr[v * 2], ir = warp->region_cr[v * 2 + 1];
-		double c = ic, r = ir, rho = scan->range[px], dc, dr, drho;
-		float *t = synth->tgt + v * 3;
+		float dc, dr, drho;
 
 		if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > eps * eps)) {
 			synth->moving[v] = MOVE_NONE;
@@ -136,37 +191,42 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 			dr = d[1] * inv_r;
 			drho = d[2];
 		} else {
-			double x[3], tc, tr, trho;
+			double x[3], tc, tr, trho, rho = scan->range[px];
+			float *t = synth->tgt + v * 3;
 
-			om_scan_point(scan, c, r, rho, x);
+			om_scan_point(scan, ic, ir, rho, x);
 			for (int k = 0; k < 3; k++)
 				x[k] += d[k];
 			om_scan_cylinder(scan, x, &tc, &tr, &trho);
-			tc += scan->cols * round((c - tc) / scan->cols);
-			dc = tc - c;
-			dr = tr - r;
-			drho = trho - rho;
+			tc += scan->cols * round((ic - tc) / scan->cols);
+			t[0] = (float)tc;	/* corner() reads these */
+			t[1] = (float)tr;
+			t[2] = (float)trho;
+			dc = (float)(tc - ic);
+			dr = (float)(tr - ir);
+			drho = (float)(trho - rho);
 		}
-		t[0] = (float)(c + dc);
-		t[1] = (float)(r + dr);
-		t[2] = (float)(rho + drho);
-		box_add(touched, ic, ir);
-		if (fabs(dc) <= SMALL_PX && fabs(dr) <= SMALL_PX) {
-			synth->moving[v] = MOVE_SMALL;
-			out->range[px] = (float)(rho + drho -
-						 warp->grad[v * 2] * dc -
-						 warp->grad[v * 2 + 1] * dr);
-		} else if (fabs(dc) < NEAR_PX && fabs(dr) < NEAR_PX &&
-			   warp->interior[v]) {
-			float s;
+		/* region rows ascend: the first and last moving vertex bound
+		 * the rows, columns need a min and max */
+		first = first == SIZE_MAX ? v : first;
+		last = v;
+		cmin = ic < cmin ? ic : cmin;
+		cmax = ic > cmax ? ic : cmax;
+		uint8_t tier = place_one(warp, out, v, px, ic, ir, dc, dr, drho);
 
-			synth->moving[v] = MOVE_NEAR;
-			sample(scan, c - dc, r - dr, &s, out->rgb + px * 3);
-			out->range[px] = (float)(s + drho);
-		} else {
-			synth->moving[v] = MOVE_LARGE;
-			out->range[px] = 0.0f;
-		}
+		synth->moving[v] = tier;
+		if (tier == MOVE_LARGE)
+			synth->large[count[MOVE_LARGE]] = (uint32_t)v;
+		count[tier]++;
+	}
+	synth->n_large = count[MOVE_LARGE];
+	synth->stats.still = warp->region_n - count[MOVE_SMALL] -
+			     count[MOVE_NEAR] - count[MOVE_LARGE];
+	synth->stats.resampled = count[MOVE_SMALL] + count[MOVE_NEAR];
+	synth->stats.rasterised = count[MOVE_LARGE];
+	if (first != SIZE_MAX) {
+		box_add(touched, cmin, warp->region_cr[first * 2 + 1]);
+		box_add(touched, cmax, warp->region_cr[last * 2 + 1]);
 	}
 }
 
@@ -186,43 +246,64 @@ push_quad(struct om_synth *synth, size_t *n, uint32_t q)
 	return 0;
 }
 
-/* The quads (by top-left pixel) that have a corner moving far, each once. */
+/* Adds the quads with top-left corner (c + dc, r + dr), lo <= dc, dr <= hi,
+ * that have a usable triangle and are not listed yet. */
 static int
-collect_quads(struct om_synth *synth, size_t *count)
+add_quads(struct om_synth *synth, size_t *n, int c, int r, int lo, int hi)
 {
 	const struct om_warp *warp = synth->warp;
 	int cols = warp->scan->cols, rows = warp->scan->rows;
-	size_t n = 0;
 
-	if (++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
-		memset(synth->stamp, 0,
-		       (size_t)cols * rows * sizeof(*synth->stamp));
+	for (int dr = lo; dr <= hi; dr++)
+		for (int dc = lo; dc <= hi; dc++) {
+			int qr = r + dr, qc = c + dc;
+			size_t q;
+
+			if (qr < 0 || qr + 1 >= rows)
+				continue;
+			qc = qc < 0 ? qc + cols : qc >= cols ? qc - cols : qc;
+			q = (size_t)qr * cols + qc;
+			if (!warp->quad[q] || synth->stamp[q] == synth->frame_no)
+				continue;
+			synth->stamp[q] = synth->frame_no;
+			/* packed column | row << 16 (both < 8192) */
+			if (push_quad(synth, n, (uint32_t)qc | (uint32_t)qr << 16) < 0)
+				return -ENOMEM;
+		}
+	return 0;
+}
+
+/*
+ * The quads to rasterise, each once. First those with a far-moving corner.
+ * Then, around each far-moving vertex whose pixel nothing covered, every
+ * quad within NEAR_PX: the surface that lands there may come from a quad
+ * whose corners all moved less than NEAR_PX, which is not drawn otherwise.
+ * `ring` says which pass; new quads are appended at *count.
+ */
+static int
+collect_quads(struct om_synth *synth, const struct om_scan *out, bool ring,
+	      size_t *count)
+{
+	const struct om_warp *warp = synth->warp;
+	int ret = 0;
+
+	if (!ring && ++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
+		memset(synth->stamp, 0, (size_t)warp->scan->cols *
+						warp->scan->rows *
+						sizeof(*synth->stamp));
 		synth->frame_no = 1;
 	}
-	for (size_t v = 0; v < warp->region_n; v++) {
-		int c, r;
+	for (size_t k = 0; k < synth->n_large && ret == 0; k++) {
+		size_t v = synth->large[k];
+		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
-		if (synth->moving[v] != MOVE_LARGE)
-			continue;
-		c = warp->region_cr[v * 2];
-		r = warp->region_cr[v * 2 + 1];
-		for (int dr = -1; dr <= 0; dr++)
-			for (int dc = -1; dc <= 0; dc++) {
-				int qr = r + dr, qc = c + dc < 0 ? cols - 1 : c + dc;
-				size_t q = (size_t)qr * cols + qc;
-
-				if (qr < 0 || qr + 1 >= rows || !warp->quad[q] ||
-				    synth->stamp[q] == synth->frame_no)
-					continue;
-				synth->stamp[q] = synth->frame_no;
-				/* packed column | row << 16 (both < 8192) */
-				if (push_quad(synth, &n,
-					      (uint32_t)qc | (uint32_t)qr << 16) < 0)
-					return -ENOMEM;
-			}
+		if (!ring)
+			ret = add_quads(synth, count, c, r, -1, 0);
+		else if (!(out->range[warp->region[v]] > 0))
+			ret = add_quads(synth, count, c, r, -NEAR_PX - 1,
+					NEAR_PX);
 	}
-	*count = n;
-	return 0;
+	return ret;
 }
 
 /* Corner at pixel (col mod cols, r) whose unwrapped column is `col`. */
@@ -236,7 +317,14 @@ corner(const struct om_synth *synth, int col, int r, struct vtx *out)
 	int32_t v = warp->region_of[px];
 
 	out->rgb = scan->rgb + px * 3;
-	if (v >= 0 && synth->moving[v] != MOVE_NONE) {
+	if (v >= 0 && synth->moving[v] != MOVE_NONE &&
+	    warp->params.domain == OM_DOMAIN_IMAGE) {
+		const float *d = synth->disp + (size_t)v * 3;
+
+		out->c = col + d[0] / warp->s_c;
+		out->r = r + d[1] / warp->s_r;
+		out->rho = scan->range[px] + d[2];
+	} else if (v >= 0 && synth->moving[v] != MOVE_NONE) {
 		const float *t = synth->tgt + (size_t)v * 3;
 
 		out->c = t[0] + (col - c);
@@ -368,30 +456,53 @@ inside(const double poly[10][2], double c, double r)
 }
 
 /* Holes left where vertices moved away: the mouth cavity inside the opened
- * slit, the neutral surface anywhere else (a hole there can only come
- * from dropped triangles at the edge of the data). */
+ * slit. Elsewhere a hole can only come from dropped triangles: the wedges
+ * at the mouth corners where the closed slit's triangles are gone, or the
+ * edge of the data. These take the surface that came from p - d(p), the
+ * backward resampling of place_vertices, or stay neutral when that falls
+ * off the scan. */
 static void
-fill_holes(const struct om_synth *synth, struct om_scan *out,
-	   struct box *touched)
+fill_holes(struct om_synth *synth, struct om_scan *out, struct box *touched)
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	double poly[10][2];
 
 	mouth_polygon(synth, poly);
-	for (size_t v = 0; v < warp->region_n; v++) {
-		size_t px = warp->region[v];
+	for (size_t k = 0; k < synth->n_large; k++) {
+		size_t v = synth->large[k], px = warp->region[v];
 		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
-		if (synth->moving[v] != MOVE_LARGE || out->range[px] > 0)
+		if (out->range[px] > 0)
 			continue;
 		if (warp->slit_on && inside(poly, c, r)) {
 			out->range[px] = scan->range[px] - CAVITY_RECESS_MM;
 			memcpy(out->rgb + px * 3, cavity_rgb, sizeof(cavity_rgb));
+			synth->stats.cavity++;
 		} else {
-			out->range[px] = scan->range[px];
-			memcpy(out->rgb + px * 3, scan->rgb + px * 3,
-			       3 * sizeof(float));
+			const float *d = synth->disp + v * 3;
+			double sc = c, sr = r, drho = d[2];
+			float rho;
+
+			if (warp->params.domain == OM_DOMAIN_IMAGE) {
+				sc -= d[0] / warp->s_c;
+				sr -= d[1] / warp->s_r;
+			} else {
+				const float *t = synth->tgt + v * 3;
+
+				sc -= t[0] - c;
+				sr -= t[1] - r;
+				drho = t[2] - scan->range[px];
+			}
+			synth->stats.uncovered++;
+			if (sr >= 0 && sr < scan->rows - 1 &&
+			    sample(scan, sc, sr, &rho, out->rgb + px * 3))
+				out->range[px] = (float)(rho + drho);
+			if (!(out->range[px] > 0)) {
+				out->range[px] = scan->range[px];
+				memcpy(out->rgb + px * 3, scan->rgb + px * 3,
+				       3 * sizeof(float));
+			}
 		}
 		box_add(touched, c, r);
 	}
@@ -412,13 +523,37 @@ changed_rect(const struct box *b, int rect[4])
 	rect[3] = b->r1 + 1;
 }
 
+static void
+draw_quads(const struct om_synth *synth, struct om_scan *out, size_t from,
+	   size_t to, struct box *touched)
+{
+	const struct om_warp *warp = synth->warp;
+	int cols = warp->scan->cols;
+
+	for (size_t k = from; k < to; k++) {
+		int c = (int)(synth->quads[k] & 0xffff);
+		int r = (int)(synth->quads[k] >> 16);
+		uint8_t f = warp->quad[(size_t)r * cols + c];
+		struct vtx a, b, d, e;
+
+		corner(synth, c, r, &a);
+		corner(synth, c + 1, r, &b);
+		corner(synth, c, r + 1, &d);
+		corner(synth, c + 1, r + 1, &e);
+		if (f & QUAD_TRI1)
+			draw(out, &a, &e, &b, touched);
+		if (f & QUAD_TRI2)
+			draw(out, &a, &d, &e, touched);
+	}
+}
+
 int
 om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	int cols = scan->cols;
-	size_t npx = (size_t)cols * scan->rows, nq;
+	size_t npx = (size_t)cols * scan->rows, nq, n1;
 	struct box touched = { cols, scan->rows, -1, -1 };
 	int ret;
 
@@ -434,26 +569,26 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	 * update), which a moving triangle replaces only where it lies
 	 * outside it. */
 	place_vertices(synth, out, &touched);
-	ret = collect_quads(synth, &nq);
+	nq = 0;
+	ret = collect_quads(synth, out, false, &nq);
 	if (ret < 0)
 		return ret;
-	for (size_t k = 0; k < nq; k++) {
-		int c = (int)(synth->quads[k] & 0xffff);
-		int r = (int)(synth->quads[k] >> 16);
-		uint8_t f = warp->quad[(size_t)r * cols + c];
-		struct vtx a, b, d, e;
-
-		corner(synth, c, r, &a);
-		corner(synth, c + 1, r, &b);
-		corner(synth, c, r + 1, &d);
-		corner(synth, c + 1, r + 1, &e);
-		if (f & QUAD_TRI1)
-			draw(out, &a, &e, &b, &touched);
-		if (f & QUAD_TRI2)
-			draw(out, &a, &d, &e, &touched);
-	}
+	draw_quads(synth, out, 0, nq, &touched);
+	n1 = nq;
+	ret = collect_quads(synth, out, true, &nq);
+	if (ret < 0)
+		return ret;
+	draw_quads(synth, out, n1, nq, &touched);
+	synth->stats.quads = nq;
+	synth->stats.cavity = synth->stats.uncovered = 0;
 	fill_holes(synth, out, &touched);
 	if (rect)
 		changed_rect(&touched, rect);
 	return 0;
+}
+
+void
+om_synth_stats(const struct om_synth *synth, struct om_synth_stats *out)
+{
+	*out = synth->stats;
 }

@@ -74,7 +74,9 @@ usage(FILE *f)
 "  --unload-idle S        unload avatars without sessions for S seconds\n"
 "                         (default 0: never)\n"
 "  --verbose              debug logging\n"
-"  --help, --version\n");
+"  --help, --version\n"
+"Environment: OMOTE_ADMIN_TOKEN (admin token), OMOTE_IO_URING=0 (plain\n"
+"syscalls instead of io_uring for the store).\n");
 }
 
 enum {
