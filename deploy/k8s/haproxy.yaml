@@ -40,7 +40,8 @@ data:
 
     frontend omote
     	bind :8000
-    	http-request deny deny_status 404 if { path /metrics } || { path_beg /metrics/ }
+    	acl public_path path -m reg ^/(v1/[A-Za-z0-9_/-]*|healthz|([A-Za-z0-9_-][A-Za-z0-9_.-]*/)*[A-Za-z0-9_-][A-Za-z0-9_.-]*[.][A-Za-z0-9]+)?$
+    	http-request deny deny_status 404 unless public_path
     	default_backend omote
 
     backend omote

@@ -188,9 +188,20 @@ async def test_balancer_up():
     st, body = http_get(lb.port, "/healthz")
     ok(st == 200 and body == "ok\n", "/healthz answers through HAProxy",
        f"{st} {body}")
-    st, _ = http_get(lb.port, "/metrics")
-    ok(st == 404, "/metrics is not exposed through the public frontend",
-       str(st))
+    hidden = ["/metrics", "//metrics", "/./metrics", "/%6detrics",
+              "/v1/../metrics", "/x/../metrics", "/metrics/"]
+    direct = [srvs[0].http(p.replace("/v1/..", ""))[0] for p in hidden[:4]]
+    through = {p: http_get(lb.port, p)[0] for p in hidden}
+    ok(direct == [200] * 4 and set(through.values()) == {404},
+       "/metrics is not reachable through the public frontend, however "
+       "spelt (the server itself normalises the path)",
+       f"direct {direct}, through HAProxy {through}")
+    shown = {p: http_get(lb.port, p)[0] for p in
+             ["/", "/index.html", "/vendor/three.module.js", "/healthz"]}
+    ok(shown == {"/": 200, "/index.html": 200, "/vendor/three.module.js":
+                 404, "/healthz": 200},
+       "the web client's paths and /healthz pass (404 from the server for "
+       "a file its test web root lacks)", str(shown))
     st, body = http_get(lb.stats, "/metrics")
     ok(st == 200 and "haproxy_backend_active_servers" in body,
        "HAProxy's own metrics are on the stats listener", str(st))
