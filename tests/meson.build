@@ -154,6 +154,30 @@ foreach mode : [['cli', 'cli', 120], ['validate', 'cli', 300],
 		suite: mode[1], protocol: 'tap', timeout: mode[2])
 endforeach
 
+# deploy: the server's configuration file; later the HAProxy integration test
+test('config', executable('test_config', 'unit/test_config.c',
+		meson.project_source_root() / 'server' / 'conffile.c',
+		include_directories: include_directories('../server'),
+		dependencies: [test_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 30)
+haproxy = find_program('haproxy', dirs: ['/usr/sbin'], required: false)
+if server_python.found() and server_protoc.found() and haproxy.found()
+	# server_env: PYTHONPATH for omote_test.py and omote_pb2, the server and
+	# its fixture helper; the tests find haproxy in /usr/sbin.
+	test('deploy-haproxy', server_python,
+		args: [files('integration/test_haproxy.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap', is_parallel: false,
+		timeout: 240)
+	test('deploy-manifests', server_python,
+		args: [files('integration/test_manifests.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap', timeout: 120)
+	benchmark('deploy-footprint', server_python,
+		args: [files('integration/bench_footprint.py')],
+		depends: server_deps, env: server_env, timeout: 120)
+endif
+
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()
 	add_test_setup('valgrind', exclude_suites: ['integration', 'browser'],
