@@ -13,6 +13,16 @@
 
 #include "tsv.h"
 
+/* The row is not NUL-terminated (the text need not be): no strspn. */
+static bool
+is_blank(const char *s, size_t n)
+{
+	for (size_t i = 0; i < n; i++)
+		if (s[i] != ' ' && s[i] != '\t')
+			return false;
+	return true;
+}
+
 void
 om_tsv_init(struct tsv *t, const char *text, size_t len, const char *source,
 	    const struct om_log *log)
@@ -49,8 +59,7 @@ om_tsv_next(struct tsv *t)
 				     TSV_MAX_LINE - 1);
 			return -EINVAL;
 		}
-		if (n == 0 || start[0] == '#' ||
-		    strspn(start, " \t") >= n)
+		if (n == 0 || start[0] == '#' || is_blank(start, n))
 			continue;
 		memcpy(t->buf, start, n);
 		t->buf[n] = '\0';
