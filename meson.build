@@ -48,6 +48,12 @@ conf.set_quoted('OMOTE_SHARED_DIR', shared_dir)
 configure_file(output: 'config.h', configuration: conf)
 config_dep = declare_dependency(include_directories: include_directories('.'))
 
+# hardening: with -Dfuzz=true every object carries libFuzzer's coverage
+# hooks, so the fuzz targets (tests/fuzz) see the code they drive.
+if get_option('fuzz')
+	add_project_arguments('-fsanitize=fuzzer-no-link', language: 'c')
+endif
+
 subdir('proto')
 subdir('core')
 subdir('server')

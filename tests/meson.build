@@ -39,3 +39,15 @@ if valgrind.found()
 		timeout_multiplier: 10,
 		exe_wrapper: [valgrind, '--leak-check=full', '--error-exitcode=3'])
 endif
+
+# hardening: every input a fuzz target crashed on, fed again in every build
+test('fuzz_regress', executable('test_fuzz_regress', 'unit/test_fuzz_regress.c',
+		dependencies: [core_dep, test_dep],
+		c_args: ['-DREGRESS_DIR="@0@"'.format(
+			meson.current_source_dir() / 'fuzz' / 'regress')]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+
+# hardening: libFuzzer targets and their short runs (suite 'fuzz')
+if get_option('fuzz')
+	subdir('fuzz')
+endif

@@ -4,21 +4,25 @@
 # "N passed, N failed" summed over all of them from meson's test logs.
 #   tests/run.sh            every job
 #   tests/run.sh quick      only the first job (gcc, -Dwerror=true)
+#   tests/run.sh JOB...     the named jobs (gcc asan tsan valgrind release fuzz)
+# Jobs keep their build directories (build-ci-JOB) between runs; remove one to
+# configure it afresh.
 set -u
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
-which=${1:-all}
+which="${*:-all}"
 
 sh deploy/setup.sh build >/dev/null || { echo "setup failed"; echo "0 passed, 1 failed"; exit 1; }
 
 logs=()
 status=0
-job() {	# job NAME MESON-SETUP-ARGS... -- MESON-TEST-ARGS...
+job() {	# [VAR=value] job NAME MESON-SETUP-ARGS... -- MESON-TEST-ARGS...
 	local name=$1; shift
 	local setup=() testargs=()
 	while [ $# -gt 0 ] && [ "$1" != "--" ]; do setup+=("$1"); shift; done
 	[ $# -gt 0 ] && shift
 	testargs=("$@")
+	case " $which " in *" all "*|*" $name "*) ;; *) return ;; esac
 	local dir="build-ci-$name"
 	echo "=== job $name: meson setup ${setup[*]}; meson test ${testargs[*]}"
 	local t0=$SECONDS
@@ -29,20 +33,39 @@ job() {	# job NAME MESON-SETUP-ARGS... -- MESON-TEST-ARGS...
 	if ! ninja -C "$dir" >"$dir.build.log" 2>&1; then
 		tail -50 "$dir.build.log"; status=1; return
 	fi
+	rm -f "$dir/meson-logs/testlog.json"
 	meson test -C "$dir" --print-errorlogs "${testargs[@]}" || status=1
-	logs+=("$dir/meson-logs/testlog.json")
+	# a suite with no tests yet (meson: "No suitable tests defined")
+	# writes no log; a failure is caught by meson's status above
+	if [ -f "$dir/meson-logs/testlog.json" ]; then
+		logs+=("$dir/meson-logs/testlog.json")
+	else
+		echo "=== job $name: no tests in ${testargs[*]}"
+	fi
 	echo "=== job $name took $((SECONDS - t0)) s"
 }
 
-export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1
+# Sanitizer reports must fail the test that triggered them: meson 1.0.1 sets
+# none of these. Each program gets a non-zero exit and a stack trace.
+export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:print_stacktrace=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 export OPENBLAS_NUM_THREADS=1
 
+[ "$which" = quick ] && which=gcc
 job gcc --buildtype=debugoptimized -Dwerror=true --
-if [ "$which" = all ]; then
-	job asan --buildtype=debug -Db_sanitize=address,undefined -Db_lundef=false -- \
-		--suite unit --suite integration
-fi
+job asan --buildtype=debug -Db_sanitize=address,undefined -Db_lundef=false -- \
+	--suite unit --suite integration
+# ThreadSanitizer on what has threads: the server's worker pool and service
+# thread. lws and OpenBLAS are not instrumented; tests/tsan.supp silences
+# their frames only.
+TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$top/tests/tsan.supp" \
+CC=clang job tsan --buildtype=debug -Db_sanitize=thread -Db_lundef=false -- \
+	--suite integration
+job valgrind --buildtype=debug -- --setup=valgrind --suite unit
+job release --buildtype=release -Db_ndebug=true --
+# A short libFuzzer run of every target from its seeds (tests/fuzz).
+CC=clang job fuzz --buildtype=debugoptimized -Dfuzz=true \
+	-Db_sanitize=address,undefined -Db_lundef=false -- --suite fuzz
 
 python3 - "${logs[@]}" <<'PY'
 import json, sys

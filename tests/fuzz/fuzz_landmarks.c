@@ -1,0 +1,65 @@
+/*
+ * libFuzzer target for om_landmarks_parse (landmark files typed by people
+ * and the 11 points of every enrolment). The first byte picks how many
+ * points the parse insists on; the header row picks 3-D or image. Whatever
+ * parses must format and parse back to the same points, bit for bit.
+ */
+#include "config.h"
+
+#include "core/landmarks.h"
+#include "fuzz.h"
+
+static void
+round_trip(const struct om_landmarks *lm, enum om_landmarks_need need)
+{
+	struct om_landmarks back;
+	char *text = NULL;
+	size_t len = 0;
+
+	if (om_landmarks_format(lm, "fuzz\nround trip", &text, &len) < 0)
+		return;
+	FUZZ_CHECK(om_landmarks_parse(text, len, "<round trip>", need, &back,
+				      NULL) == 0);
+	FUZZ_CHECK(back.kind == lm->kind);
+	FUZZ_CHECK(!memcmp(back.present, lm->present, sizeof(lm->present)));
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+		FUZZ_CHECK(!lm->present[i] ||
+			   !memcmp(back.p[i], lm->p[i], sizeof(lm->p[i])));
+	free(text);
+}
+
+int
+LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+	static const enum om_landmarks_need needs[3] = {
+		OM_NEED_NONE, OM_NEED_ENROLLED, OM_NEED_ALL
+	};
+	enum om_landmarks_need need;
+	struct om_landmarks lm, untouched;
+	FUZZ_LOG(log);
+	int ret;
+
+	if (size < 1)
+		return 0;
+	need = needs[data[0] % 3];
+	memset(&lm, 0xa5, sizeof(lm));
+	untouched = lm;
+	/* the text is not NUL-terminated: the parser must not need it */
+	ret = om_landmarks_parse((const char *)data + 1, size - 1, "<fuzz>",
+				 need, &lm, &log);
+	FUZZ_CHECK_RESULT(ret, log);
+	if (ret < 0) {
+		FUZZ_CHECK(!memcmp(&lm, &untouched, sizeof(lm)));
+		return 0;
+	}
+	FUZZ_CHECK(lm.kind == OM_LANDMARKS_3D || lm.kind == OM_LANDMARKS_IMAGE);
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
+		if (need == OM_NEED_ALL ||
+		    (need == OM_NEED_ENROLLED && om_landmark_is_enrolled(i)))
+			FUZZ_CHECK(lm.present[i]);
+		if (lm.present[i] && lm.kind == OM_LANDMARKS_IMAGE)
+			FUZZ_CHECK(lm.p[i][2] == 0);
+	}
+	round_trip(&lm, need);
+	return 0;
+}

@@ -1,0 +1,14 @@
+#!/bin/sh
+# One short libFuzzer run as a meson test (suite 'fuzz'): the target explores
+# from its checked-in seeds into a scratch corpus that is thrown away, so CI
+# never writes into the source tree. A crash leaves its reproducer in the
+# build directory (crash-*) and fails the test.
+#   run_short.sh TARGET SEED-DIR SECONDS
+set -eu
+target=$1 seeds=$2 secs=$3
+scratch=$(mktemp -d "${TMPDIR:-/tmp}/omote-fuzz-XXXXXX")
+trap 'rm -rf "$scratch"' EXIT
+exec_dir=$(pwd)
+"$target" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=20 \
+	-print_final_stats=1 -artifact_prefix="$exec_dir/" \
+	"$scratch" "$seeds"
