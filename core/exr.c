@@ -434,6 +434,31 @@ err:
 	return ret;
 }
 
+/*
+ * OpenEXRCore 3.1.5 keeps a ZIP chunk whose compressed size comes out
+ * exactly equal to its raw size, but in the format equal sizes mean "stored
+ * raw", so every reader (the C++ library too) scrambles that chunk's pixels.
+ * Found by tests/fuzz/fuzz_exr (a 3-row last chunk). Such a chunk is stored
+ * raw instead: the library's compressor, then this check.
+ */
+struct compress_guard {
+	exr_result_t (*lib_compress)(exr_encode_pipeline_t *enc);
+};
+
+static exr_result_t
+compress_unambiguous(exr_encode_pipeline_t *enc)
+{
+	const struct compress_guard *g = enc->encoding_user_data;
+	exr_result_t rv = g->lib_compress(enc);
+
+	if (rv == EXR_ERR_SUCCESS && enc->compressed_buffer &&
+	    enc->compressed_buffer != enc->packed_buffer &&
+	    enc->compressed_bytes == enc->packed_bytes)
+		memcpy(enc->compressed_buffer, enc->packed_buffer,
+		       enc->packed_bytes);
+	return rv;
+}
+
 static int
 set_float_attr(exr_context_t ctx, const char *name, double v)
 {
@@ -452,6 +477,7 @@ encode_planes(int cols, int rows, const struct plane *planes, int np,
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
 	exr_encode_pipeline_t enc = EXR_ENCODE_PIPELINE_INITIALIZER;
 	struct mem_io io = { 0 };
+	struct compress_guard guard = { NULL };
 	exr_context_t ctx = NULL;
 	exr_chunk_info_t ci;
 	bool initialised = false;
@@ -496,6 +522,11 @@ encode_planes(int cols, int rows, const struct plane *planes, int np,
 								  &enc);
 			if (rv != EXR_ERR_SUCCESS)
 				break;
+			if (enc.compress_fn) {
+				guard.lib_compress = enc.compress_fn;
+				enc.compress_fn = compress_unambiguous;
+				enc.encoding_user_data = &guard;
+			}
 			initialised = true;
 		}
 		rv = exr_encoding_run(ctx, 0, &enc);

@@ -91,15 +91,31 @@ check_refusal(int ret, const struct log_capture *cap, const char *path)
 	CHECK(ret == 0 || (ret == -EINVAL && cap->count > 0));
 }
 
+/* A scan that decodes must also survive encode + decode bit for bit (as in
+ * fuzz_exr.c; core/exr.c once stored a ZIP chunk of exactly its raw size
+ * compressed, which readers take for raw). */
 static void
 feed_exr(const struct guarded *g, const char *path)
 {
-	struct om_scan *scan = NULL;
+	struct om_scan *scan = NULL, *back = NULL;
 	LOG_CAPTURE(log);
 	int ret = om_exr_decode(g->data, g->len, path, &scan, &log);
+	void *buf = NULL;
+	size_t len = 0, n;
 
 	check_refusal(ret, &log_cap, path);
+	if (ret < 0)
+		return;
+	n = (size_t)scan->cols * (size_t)scan->rows;
+	CHECK_INT_EQ(om_exr_encode(scan, NULL, &buf, &len, NULL), 0);
+	CHECK_INT_EQ(om_exr_decode(buf, len, "<round trip>", &back, NULL), 0);
+	if (back) {
+		CHECK(memcmp(back->range, scan->range, n * sizeof(float)) == 0);
+		CHECK(memcmp(back->rgb, scan->rgb, 3 * n * sizeof(float)) == 0);
+	}
+	om_scan_destroy(back);
 	om_scan_destroy(scan);
+	free(buf);
 }
 
 /* As in fuzz_landmarks.c: the first byte picks the need level. */
@@ -165,7 +181,7 @@ feed_dir(const char *target,
 static void
 exr_inputs(void)
 {
-	feed_dir("exr", feed_exr);
+	CHECK(feed_dir("exr", feed_exr) > 0);
 }
 
 static void
