@@ -9,7 +9,7 @@ unit_tests = ['scan', 'frame']
 # foundation
 unit_tests += ['exr', 'landmarks', 'model']
 # warp
-unit_tests += []
+unit_tests += ['warp', 'raster', 'mesh']
 # data
 unit_tests += []
 # export
@@ -22,8 +22,17 @@ foreach name : unit_tests
 endforeach
 
 # foundation: other tests (CLI, data sets)
+test('analysis', executable('test_analysis', 'unit/test_analysis.c',
+		dependencies: [core_dep, test_dep, demo_dataset_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+test('analyze-cli', find_program('bash'),
+	args: [files('cli/analyze.sh'), omote_exe],
+	suite: 'cli', protocol: 'tap', timeout: 120)
 
 # warp: other tests (cross-checks, benchmarks)
+benchmark('warp', executable('bench_warp', 'bench_warp.c',
+		dependencies: [core_dep, test_dep]),
+	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
 
