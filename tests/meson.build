@@ -56,6 +56,16 @@ test('fuzz_regress', executable('test_fuzz_regress', 'unit/test_fuzz_regress.c',
 			meson.current_source_dir() / 'fuzz' / 'regress')]),
 	suite: 'unit', protocol: 'tap', timeout: 60)
 
+# hardening: fault tests against the real server (integration/test_faults.py;
+# the store tests mount a tmpfs and skip where that is not permitted)
+if is_variable('server_env')
+	test('server-faults', server_python,
+		args: [files('integration/test_faults.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap',
+		is_parallel: false, timeout: 300)
+endif
+
 # hardening: libFuzzer targets and their short runs (suite 'fuzz')
 if get_option('fuzz')
 	subdir('fuzz')

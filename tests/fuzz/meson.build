@@ -10,22 +10,45 @@ fuzz_args = ['-fsanitize=fuzzer']
 fuzz_seconds = '8'
 fuzz_run = find_program('run_short.sh')
 
-# name: dependencies. Seeds live in corpus/<name>.
+# name: [source, dependencies, extra c_args]. Seeds live in corpus/<name>.
+# Targets of code that other groups are still landing are added when their
+# code is there, so that this file builds at every merge.
 fuzz_targets = {
-	'exr': [core_dep],
-	'landmarks': [core_dep],
-	'model': [core_dep],
+	'exr': ['fuzz_exr.c', [core_dep], []],
+	'landmarks': ['fuzz_landmarks.c', [core_dep], []],
+	'model': ['fuzz_model.c', [core_dep], []],
 }
+if import('fs').exists(meson.project_source_root() / 'core' / 'include' /
+		       'core' / 'import.h')
+	foreach fmt : ['glb', 'obj', 'vtk']
+		fuzz_targets += { 'import_' + fmt: ['fuzz_import.c', [core_dep],
+			['-DFUZZ_FORMAT=OM_IMPORT_' + fmt.to_upper()]] }
+	endforeach
+endif
+if is_variable('clients_net_dep')
+	fuzz_targets += { 'jsonl': ['fuzz_jsonl.c', [clients_net_dep], []] }
+endif
+# The server's message handling on fake connections (lws_fake.c), from
+# the server's protocol code without main.c (server/meson.build).
+if is_variable('server_fuzz_dep')
+	fuzz_targets += { 'envelope': [['fuzz_envelope.c', 'lws_fake.c'],
+		[server_fuzz_dep, test_dep], []] }
+endif
 
-foreach name, deps : fuzz_targets
-	exe = executable('fuzz_' + name, 'fuzz_' + name + '.c',
-		dependencies: deps + [config_dep],
-		c_args: fuzz_args, link_args: fuzz_args)
+foreach name, t : fuzz_targets
+	exe = executable('fuzz_' + name, t[0],
+		dependencies: t[1] + [config_dep],
+		c_args: fuzz_args + t[2], link_args: fuzz_args)
 	test('fuzz_' + name, fuzz_run,
 		args: [exe, meson.current_source_dir() / 'corpus' / name,
 		       fuzz_seconds],
 		suite: 'fuzz', is_parallel: false, timeout: 120)
 endforeach
 
-make_seeds = executable('make_seeds', 'make_seeds.c',
+# Seed writers (run by hand; see their opening comments).
+executable('make_seeds', 'make_seeds.c',
 	dependencies: [core_dep, config_dep])
+if is_variable('server_fuzz_dep')
+	executable('make_envelope_seeds', 'make_envelope_seeds.c',
+		dependencies: [core_dep, proto_dep, test_dep, config_dep])
+endif

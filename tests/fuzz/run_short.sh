@@ -4,11 +4,14 @@
 # never writes into the source tree. A crash leaves its reproducer in the
 # build directory (crash-*) and fails the test.
 #   run_short.sh TARGET SEED-DIR SECONDS
+# SEED-DIR.dict, when it exists, is the target's dictionary.
 set -eu
 target=$1 seeds=$2 secs=$3
+dict=
+[ -f "${seeds%/}.dict" ] && dict="-dict=${seeds%/}.dict"
 scratch=$(mktemp -d "${TMPDIR:-/tmp}/omote-fuzz-XXXXXX")
 trap 'rm -rf "$scratch"' EXIT
 exec_dir=$(pwd)
 "$target" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=20 \
-	-print_final_stats=1 -artifact_prefix="$exec_dir/" \
+	-print_final_stats=1 -artifact_prefix="$exec_dir/" $dict \
 	"$scratch" "$seeds"
