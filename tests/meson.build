@@ -56,12 +56,28 @@ test('fuzz_regress', executable('test_fuzz_regress', 'unit/test_fuzz_regress.c',
 			meson.current_source_dir() / 'fuzz' / 'regress')]),
 	suite: 'unit', protocol: 'tap', timeout: 60)
 
+# hardening: the server's message handling replays its fuzz inputs (crashes
+# found, then the seeds) in every build, on fake connections
+if is_variable('server_fuzz_dep')
+	test('envelope_regress', executable('test_envelope_regress',
+			'fuzz/fuzz_envelope.c', 'fuzz/lws_fake.c',
+			'fuzz/regress_main.c',
+			dependencies: [server_fuzz_dep, test_dep]),
+		args: [meson.current_source_dir() / 'fuzz' / 'regress' / 'envelope',
+		       meson.current_source_dir() / 'fuzz' / 'corpus' / 'envelope'],
+		suite: 'unit', protocol: 'tap', timeout: 120)
+endif
+
 # hardening: fault tests against the real server (integration/test_faults.py;
 # the store tests mount a tmpfs and skip where that is not permitted)
 if is_variable('server_env')
+	faults_deps = [omote_pb2, server_exe]
+	if is_variable('fixture_exe')
+		faults_deps += fixture_exe
+	endif
 	test('server-faults', server_python,
 		args: [files('integration/test_faults.py')],
-		depends: server_deps, env: server_env,
+		depends: faults_deps, env: server_env,
 		suite: 'integration', protocol: 'tap',
 		is_parallel: false, timeout: 300)
 endif

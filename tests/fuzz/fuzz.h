@@ -21,7 +21,7 @@ struct fuzz_log {
 	int empty;		/* messages with no text at all */
 };
 
-static void
+static inline void
 fuzz_log_fn(void *user, enum om_log_level level, const char *msg)
 {
 	struct fuzz_log *fl = user;
