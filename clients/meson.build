@@ -21,11 +21,19 @@ omote_src += files('demo_dataset.c', 'plot_svg.c', 'analyze_plots.c')
 demo_dataset_dep = declare_dependency(sources: files('demo_dataset.c'),
 	include_directories: include_directories('.'), dependencies: core_dep)
 # warp
-omote_src += files()
+omote_src += files('png_io.c')
 # data
-omote_src += files()
+omote_src += files('image_io.c')
 # clients (network)
-omote_src += files()
+clients_net_src = files('wire.c', 'jsonl.c', 'latency.c', 'wsclient.c')
+omote_src += clients_net_src
+omote_src += files('netutil.c', 'publish.c', 'pngout.c')
+clients_net_lib = static_library('omote-clients-net', clients_net_src,
+	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep,
+		       m_dep])
+clients_net_dep = declare_dependency(link_with: clients_net_lib,
+	include_directories: include_directories('.'),
+	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep])
 # export
 omote_src += files()
 

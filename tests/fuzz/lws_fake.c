@@ -142,6 +142,12 @@ lws_get_peer_simple(struct lws *wsi, char *name, size_t namelen)
 	return name;
 }
 
+lws_sockfd_type
+lws_get_socket_fd(struct lws *wsi)
+{
+	return -1;	/* no socket: setsockopt() fails, as it may */
+}
+
 struct lws_context *
 lws_get_context(const struct lws *wsi)
 {

@@ -2,8 +2,11 @@
  * Writes the seed corpus of fuzz_envelope (tests/fuzz/corpus/envelope) in
  * its input format (fuzz_envelope.h): protobuf Envelopes made with the
  * generated code, one scenario per file, covering every message type a
- * client sends in each session state. Run by hand when the protocol changes:
- *   build-fuzz/tests/fuzz/make_envelope_seeds tests/fuzz/corpus/envelope
+ * client sends in each session state; with a second directory, every
+ * Envelope also alone (the seeds of fuzz_proto). Run by hand when the
+ * protocol changes:
+ *   build-fuzz/tests/fuzz/make_envelope_seeds tests/fuzz/corpus/envelope \
+ *       tests/fuzz/corpus/proto
  */
 #include "config.h"
 
@@ -35,6 +38,9 @@ put_bytes(struct seed *s, const void *p, size_t n)
 	s->len += n;
 }
 
+static const char *raw_dir;	/* NULL: no single Envelopes */
+static int raw_count;
+
 static void
 start(struct seed *s, unsigned sel)
 {
@@ -53,6 +59,16 @@ record(struct seed *s, unsigned flags, const Omote__V1__Envelope *env)
 
 	if (om_envelope_pack(env, 0, &buf, &len) < 0 || len > 0xffff)
 		abort();
+	if (raw_dir) {
+		char path[512];
+		FILE *f;
+
+		snprintf(path, sizeof(path), "%s/envelope-%02d", raw_dir,
+			 raw_count++);
+		f = fopen(path, "wb");
+		if (!f || fwrite(buf, 1, len, f) != len || fclose(f))
+			abort();
+	}
 	hdr[0] = (uint8_t)flags;
 	hdr[1] = (uint8_t)len;
 	hdr[2] = (uint8_t)(len >> 8);
@@ -99,11 +115,12 @@ main(int argc, char **argv)
 	size_t exr_len, lm_len;
 	char *lm_text;
 
-	if (argc != 2) {
-		fprintf(stderr, "usage: make_envelope_seeds DIR\n");
+	if (argc != 2 && argc != 3) {
+		fprintf(stderr, "usage: make_envelope_seeds DIR [RAW-DIR]\n");
 		return 2;
 	}
 	dir = argv[1];
+	raw_dir = argc == 3 ? argv[2] : NULL;
 	hp.version = hv.version = OM_PROTO_VERSION;
 	hp.role = OMOTE__V1__ROLE__PUBLISHER;
 	hp.token = FZ_PUBLISH_TOKEN;

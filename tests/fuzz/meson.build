@@ -25,6 +25,7 @@ if import('fs').exists(meson.project_source_root() / 'core' / 'include' /
 			['-DFUZZ_FORMAT=OM_IMPORT_' + fmt.to_upper()]] }
 	endforeach
 endif
+fuzz_targets += { 'proto': ['fuzz_proto.c', [proto_dep], []] }
 if is_variable('clients_net_dep')
 	fuzz_targets += { 'jsonl': ['fuzz_jsonl.c', [clients_net_dep], []] }
 endif
