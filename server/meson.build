@@ -8,7 +8,6 @@ server_src = files(
 	'engine.c',
 	'http.c',
 	'log.c',
-	'main.c',
 	'metrics.c',
 	'room.c',
 	'session.c',
@@ -18,7 +17,17 @@ server_src = files(
 	'ws.c',
 )
 
-server_exe = executable('omote-server', server_src,
+server_exe = executable('omote-server', server_src + files('main.c'),
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, uring_dep,
 		       crypto_dep, thread_dep, m_dep],
 	install: true)
+
+# hardening: the protocol code (server_src, without main.c) against
+# libwebsockets' headers only, for tests/fuzz/fuzz_envelope, which supplies
+# fake connections (tests/fuzz/lws_fake.c)
+server_fuzz_dep = declare_dependency(sources: server_src,
+	include_directories: include_directories('.'),
+	dependencies: [config_dep, core_dep, proto_dep,
+		       lws_dep.partial_dependency(compile_args: true,
+						  includes: true),
+		       uring_dep, crypto_dep, thread_dep, m_dep])
