@@ -27,8 +27,9 @@ install_data('data/demo/scan.exr', 'data/demo/landmarks.tsv',
 install_data('data/default-model.tsv',
 	install_dir: get_option('datadir') / 'omote')
 
-# export: glTF
-core_src += files()
+# export: expression basis, glTF
+core_src += files('basis.c', 'gltf.c')
+core_deps += [jansson_dep]
 
 # perf: Psi in half precision
 core_src += files('psi_half.c')

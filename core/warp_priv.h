@@ -46,6 +46,8 @@ struct om_warp {
 	bool slit_on;
 	double slit[SLIT_VERTS][2];	/* polyline, (col, row) */
 	double slit_box[4];		/* its bounding box c0 r0 c1 r1 */
+	double slit_at[SLIT_VERTS];	/* arc length to each vertex / total */
+	double mask[WARP_N][WARP_N];	/* weight of pair i, j (1: not across) */
 
 	double lu[WARP_N * WARP_N];	/* dgetrf factors, column-major */
 	lapack_int ipiv[WARP_N];
@@ -104,5 +106,9 @@ bool psi_half_supported(void);
 int psi_half_make(struct om_warp *warp);
 void psi_half_apply(const struct om_warp *warp, const float *alpha,
 		    float *disp, bool simd);
+/* True when the segment p-q (scan columns and rows) properly crosses the
+ * slit polyline; for core modules that build their own grids (basis.c). */
+bool om_warp_across(const struct om_warp *warp, const double p[2],
+		    const double q[2]);
 
 #endif

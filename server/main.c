@@ -18,12 +18,14 @@
 #include <libwebsockets.h>
 
 #include "auth.h"
+#include "conffile.h"
 #include "core/model.h"
 #include "envelope.h"
 #include "log.h"
 #include "room.h"
 #include "server.h"
 #include "session.h"
+#include "share.h"
 #include "store.h"
 #include "worker.h"
 
@@ -42,6 +44,8 @@ usage(FILE *f)
 "usage: omote-server [options]\n"
 "Streams warped faces of enrolled avatars over WebSocket (omote.v1).\n"
 "\n"
+"  --config FILE          \"key = value\" lines, keys as the flags below;\n"
+"                         flags on the command line override the file\n"
 "  --listen ADDR          address to bind (default 127.0.0.1)\n"
 "  --port N               port, 0 = any free one (default 8080)\n"
 "  --store DIR            avatar store (default $XDG_STATE_HOME/omote,\n"
@@ -65,6 +69,10 @@ usage(FILE *f)
 "                         (default 262144; 0 = the kernel's autotuning)\n"
 "  --fps N                animation rate of transitions (default 30)\n"
 "  --no-demo              do not serve the built-in demo avatar\n"
+"  --load-on-demand       do not preload the store; load an avatar when a\n"
+"                         Hello asks for it (instances sharing a store)\n"
+"  --unload-idle S        unload avatars without sessions for S seconds\n"
+"                         (default 0: never)\n"
 "  --verbose              debug logging\n"
 "  --help, --version\n"
 "Environment: OMOTE_ADMIN_TOKEN (admin token), OMOTE_IO_URING=0 (plain\n"
@@ -75,6 +83,7 @@ enum {
 	O_LISTEN = 256, O_PORT, O_STORE, O_WEB, O_DATA, O_ADMIN, O_CERT, O_KEY,
 	O_WORKERS, O_MAXMSG, O_MAXENROLL, O_MAXCONN, O_RATE, O_VIEWERS,
 	O_IDLE, O_WTIMEOUT, O_SNDBUF, O_FPS, O_NODEMO, O_VERBOSE, O_HELP, O_VERSION,
+	O_ONDEMAND, O_UNLOAD,
 };
 
 static const struct option longopts[] = {
@@ -97,6 +106,8 @@ static const struct option longopts[] = {
 	{ "send-buffer", required_argument, NULL, O_SNDBUF },
 	{ "fps", required_argument, NULL, O_FPS },
 	{ "no-demo", no_argument, NULL, O_NODEMO },
+	{ "load-on-demand", no_argument, NULL, O_ONDEMAND },
+	{ "unload-idle", required_argument, NULL, O_UNLOAD },
 	{ "verbose", no_argument, NULL, O_VERBOSE },
 	{ "help", no_argument, NULL, O_HELP },
 	{ "version", no_argument, NULL, O_VERSION },
@@ -415,6 +426,11 @@ parse_args(struct srv_options *o, int argc, char **argv)
 			break;
 		case O_FPS: o->fps = (int)number("fps", optarg, 1, 240); break;
 		case O_NODEMO: o->demo = false; break;
+		case O_ONDEMAND: o->load_on_demand = true; break;
+		case O_UNLOAD:
+			o->unload_idle_s = (int)number("unload-idle", optarg, 0,
+						       86400);
+			break;
 		case O_VERBOSE: o->verbose = true; break;
 		case O_HELP: usage(stdout); exit(0);
 		case O_VERSION:
@@ -451,6 +467,7 @@ main(int argc, char **argv)
 	struct lws_context_creation_info info;
 	struct lws_http_mount mount_root;
 	char *store_dir = NULL, *web = NULL, *data = NULL, host[64];
+	char **args = NULL, err[512];
 	struct sigaction sa = { .sa_handler = on_signal };
 	long cores = sysconf(_SC_NPROCESSORS_ONLN);
 	int rc = 1, port;
@@ -465,7 +482,13 @@ main(int argc, char **argv)
 		.write_timeout_ms = 10000, .send_buffer = 256 << 10,
 		.fps = 30, .demo = true,
 	};
-	parse_args(o, argc, argv);
+	/* The file's flags go first: getopt keeps the last value given. */
+	if (srv_conffile_expand(argc, argv, longopts, &argc, &args, err,
+				sizeof(err)) < 0) {
+		fprintf(stderr, "omote-server: %s\n", err);
+		return 2;
+	}
+	parse_args(o, argc, args);
 	srv_log_set_level(o->verbose ? OM_LOG_DEBUG : OM_LOG_INFO);
 	setvbuf(stdout, NULL, _IOLBF, 0);
 	signal(SIGPIPE, SIG_IGN);
@@ -530,9 +553,10 @@ main(int argc, char **argv)
 		goto out;
 	if (o->demo)
 		load_demo(s);
-	if (load_store(s) < 0)
+	if (!o->load_on_demand && load_store(s) < 0)
 		goto out;
 	srv_ws_start(s);
+	srv_share_start(s);
 
 	printf("omote-server: listening on %s://%s:%d/\n",
 	       o->tls_cert ? "https" : "http", o->listen, port);
@@ -564,6 +588,7 @@ out:
 	free(store_dir);
 	free(web);
 	free(data);
+	srv_conffile_free(args);
 	if (rc == 0)
 		srv_info("stopped");
 	return rc;

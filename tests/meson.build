@@ -30,18 +30,6 @@ test('analysis', executable('test_analysis', 'unit/test_analysis.c',
 test('analyze-cli', find_program('bash'),
 	args: [files('cli/analyze.sh'), omote_exe],
 	suite: 'cli', protocol: 'tap', timeout: 120)
-# Fuzz targets of core's decoders; for coverage of core itself configure
-#   CC=clang meson setup build-fuzz -Dfuzz=true -Db_sanitize=address,undefined \
-#     -Db_lundef=false -Dc_args=-fsanitize=fuzzer-no-link
-# and run e.g. build-fuzz/tests/fuzz_exr -max_total_time=60 CORPUS_DIR
-if get_option('fuzz')
-	foreach name : ['exr', 'landmarks', 'model']
-		executable('fuzz_' + name, 'fuzz/fuzz_' + name + '.c',
-			dependencies: [core_dep, config_dep],
-			c_args: ['-fsanitize=fuzzer'],
-			link_args: ['-fsanitize=fuzzer'])
-	endforeach
-endif
 
 # warp: other tests (cross-checks, benchmarks)
 test('warp', executable('test_warp', 'unit/test_warp.c',
@@ -61,11 +49,6 @@ benchmark('warp', executable('bench_warp', 'bench_warp.c',
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # data: other tests
-if get_option('fuzz')
-	executable('fuzz_import', 'fuzz/fuzz_import.c',
-		dependencies: [core_dep, config_dep],
-		c_args: ['-fsanitize=fuzzer'], link_args: ['-fsanitize=fuzzer'])
-endif
 test('model-determinism', find_program('sh'),
 	args: [files('data/model-determinism.sh'), omote_exe,
 	       meson.project_source_root(),
@@ -82,15 +65,6 @@ benchmark('import-cast', executable('bench_import', 'bench/bench_import.c',
 test('envelope', executable('test_envelope', 'unit/test_envelope.c',
 		dependencies: [proto_dep, test_dep]),
 	suite: 'unit', protocol: 'tap', timeout: 60)
-if get_option('fuzz')
-	# The decoder's own sources, so that they are instrumented too.
-	executable('fuzz_envelope', 'fuzz/fuzz_envelope.c',
-		meson.project_source_root() / 'proto' / 'envelope.c', proto_gen,
-		dependencies: [protoc_dep, test_dep],
-		include_directories: include_directories('../proto'),
-		c_args: ['-fsanitize=fuzzer,address'],
-		link_args: ['-fsanitize=fuzzer,address'])
-endif
 server_python = find_program('/usr/bin/python3', required: false)
 server_protoc = find_program('protoc', required: false)
 if server_python.found() and server_protoc.found()
@@ -145,12 +119,84 @@ test('web-client', clients_bash,
 	suite: 'browser', protocol: 'tap', is_parallel: false, timeout: 300)
 
 # export: other tests
+test('gltf', executable('test_gltf', 'unit/test_gltf.c',
+		dependencies: [core_dep, test_dep, jansson_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+foreach mode : [['cli', 'cli', 120], ['validate', 'cli', 300],
+		['browser', 'browser', 300]]
+	test('export-' + mode[0], find_program('bash'),
+		args: [files('gltf/export.sh'), mode[0], omote_exe,
+		       warp_fixture_exe],
+		suite: mode[1], protocol: 'tap', timeout: mode[2])
+endforeach
+
+# deploy: the server's configuration file; later the HAProxy integration test
+test('config', executable('test_config', 'unit/test_config.c',
+		meson.project_source_root() / 'server' / 'conffile.c',
+		include_directories: include_directories('../server'),
+		dependencies: [test_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 30)
+haproxy = find_program('haproxy', dirs: ['/usr/sbin'], required: false)
+if server_python.found() and server_protoc.found() and haproxy.found()
+	# server_env: PYTHONPATH for omote_test.py and omote_pb2, the server and
+	# its fixture helper; the tests find haproxy in /usr/sbin.
+	test('deploy-haproxy', server_python,
+		args: [files('integration/test_haproxy.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap', is_parallel: false,
+		timeout: 240)
+	test('deploy-manifests', server_python,
+		args: [files('integration/test_manifests.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap', timeout: 120)
+	benchmark('deploy-footprint', server_python,
+		args: [files('integration/bench_footprint.py')],
+		depends: server_deps, env: server_env, timeout: 120)
+endif
 
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()
 	add_test_setup('valgrind', exclude_suites: ['integration', 'browser'],
 		timeout_multiplier: 10,
 		exe_wrapper: [valgrind, '--leak-check=full', '--error-exitcode=3'])
+endif
+
+# hardening: every input a fuzz target crashed on, fed again in every build
+test('fuzz_regress', executable('test_fuzz_regress', 'unit/test_fuzz_regress.c',
+		dependencies: [core_dep, test_dep],
+		c_args: ['-DREGRESS_DIR="@0@"'.format(
+			meson.current_source_dir() / 'fuzz' / 'regress')]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+
+# hardening: the server's message handling replays its fuzz inputs (crashes
+# found, then the seeds) in every build, on fake connections
+if is_variable('server_fuzz_dep')
+	test('envelope_regress', executable('test_envelope_regress',
+			'fuzz/fuzz_envelope.c', 'fuzz/lws_fake.c',
+			'fuzz/regress_main.c',
+			dependencies: [server_fuzz_dep, test_dep]),
+		args: [meson.current_source_dir() / 'fuzz' / 'regress' / 'envelope',
+		       meson.current_source_dir() / 'fuzz' / 'corpus' / 'envelope'],
+		suite: 'unit', protocol: 'tap', timeout: 120)
+endif
+
+# hardening: fault tests against the real server (integration/test_faults.py;
+# the store tests mount a tmpfs and skip where that is not permitted)
+if is_variable('server_env')
+	faults_deps = [omote_pb2, server_exe]
+	if is_variable('fixture_exe')
+		faults_deps += fixture_exe
+	endif
+	test('server-faults', server_python,
+		args: [files('integration/test_faults.py')],
+		depends: faults_deps, env: server_env,
+		suite: 'integration', protocol: 'tap',
+		is_parallel: false, timeout: 300)
+endif
+
+# hardening: libFuzzer targets and their short runs (suite 'fuzz')
+if get_option('fuzz')
+	subdir('fuzz')
 endif
 
 # perf: synthesis of the demo avatar (JSON), side by side with scipy/numpy

@@ -36,6 +36,12 @@ struct om_warp_params {
 	bool half;		/* Psi in half precision (needs F16C, else
 				   om_warp_create fails with -ENOTSUP): half
 				   the bytes per frame and per avatar */
+	double slit_fade;	/* 0 (default): the thesis's mask, a point
+				   across the slit is left out; f in (0, 0.5]:
+				   its weight fades back to 1 over the fraction
+				   f of the slit's length next to each corner,
+				   so the surface has no crease along the rays
+				   through points 43 and 44 */
 };
 
 void om_warp_params_default(struct om_warp_params *params);
