@@ -12,6 +12,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 
 #include "warp_priv.h"
 
@@ -54,7 +55,7 @@ convert(const float *src, uint16_t *dst, size_t n, float scale)
 int
 psi_half_make(struct om_warp *warp)
 {
-	size_t n = (warp->panels + 1) * N * P;
+	size_t n = (warp->panels + 1) * N * P, align = (size_t)2 << 20, bytes;
 	float big = 0;
 
 	if (!psi_half_supported())
@@ -63,9 +64,12 @@ psi_half_make(struct om_warp *warp)
 		big = fabsf(warp->psi[i]) > big ? fabsf(warp->psi[i]) : big;
 	/* a power of two: exact to apply, and the largest element < 65504 */
 	warp->psi_scale = big > 0 ? ldexpf(1.0f, 15 - ilogbf(big) - 1) : 1.0f;
-	warp->psi_h = aligned_alloc(64, n * sizeof(uint16_t));
+	/* 2 MB pages, as warp.c's psi_alloc: fewer TLB misses per frame */
+	bytes = (n * sizeof(uint16_t) + align - 1) / align * align;
+	warp->psi_h = aligned_alloc(align, bytes);
 	if (!warp->psi_h)
 		return -ENOMEM;
+	madvise(warp->psi_h, bytes, MADV_HUGEPAGE);
 	convert(warp->psi, warp->psi_h, n, warp->psi_scale);
 	free(warp->psi);
 	warp->psi = NULL;
