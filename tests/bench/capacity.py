@@ -103,10 +103,10 @@ def run_load(build, srv, admin, name, avatars, viewers, mode, rate, p99,
         t0 = None
         while not done.is_set():
             try:
-                m = srv.metrics()
                 r = rss_kb(srv.pid)
-            except OSError:
-                break
+                m = srv.metrics()
+            except OSError:     # a busy server answers late
+                continue
             pub = m.get("omote_publishers", 0)
             if pub >= avatars and t0 is None:
                 t0 = time.monotonic()
