@@ -8,6 +8,8 @@ memory per avatar and per viewer. Then the knee of (a), and start-up with
 100 stored avatars. Writes JSON and an SVG plot (p50/p90/p99 against
 viewer count).
 usage: capacity.py BUILD_DIR OUT_DIR [--duration S] [--only a,b,c,d,knee,startup]
+       capacity.py --replot OUT_DIR   (the SVG again from OUT_DIR/load-*.json,
+                                       e.g. after an interrupted run)
 """
 import json
 import os
@@ -174,7 +176,7 @@ def svg(runs, path):
     """p50/p90/p99 against total viewers, log x, one point per run."""
     pts = [(r["avatars"] * r["viewers_per_avatar"], r["load"]["latency_ms"], r["name"])
            for r in runs if r.get("load") and r["load"]["latency_ms"].get("count")]
-    pts.sort()
+    pts.sort(key=lambda p: (p[0], p[1]["p99"]))
     W, H, L, B = 640, 400, 60, 50
     import math
     xs = [math.log10(max(1, p[0])) for p in pts] or [0, 1]
@@ -216,7 +218,22 @@ def svg(runs, path):
         f.write("\n".join(out) + "\n")
 
 
+def replot(out):
+    import glob
+    runs = []
+    for path in sorted(glob.glob(f"{out}/load-*.json")):
+        with open(path) as f:
+            d = json.load(f)
+        name = os.path.basename(path)[5:-5]
+        runs.append({"name": f"{name} ({d['mode']})", "avatars": d["avatars"],
+                     "viewers_per_avatar": d["viewers_per_avatar"], "load": d})
+    svg(runs, f"{out}/capacity.svg")
+    return 0
+
+
 def main():
+    if sys.argv[1] == "--replot":
+        return replot(sys.argv[2])
     build, out = sys.argv[1], sys.argv[2]
     dur = int(sys.argv[sys.argv.index("--duration") + 1]) if "--duration" in sys.argv else 60
     only = (sys.argv[sys.argv.index("--only") + 1].split(",")
