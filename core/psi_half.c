@@ -142,15 +142,15 @@ apply_f16c(const uint16_t *psi, size_t panels, const float *alpha,
 
 void
 psi_half_apply(const struct om_warp *warp, const float *alpha, float *disp,
-	       bool simd)
+	       enum om_kernel kernel)
 {
 	float a[N * 3];
 
 	/* undo the scale on the 177 coefficients, not the 13 M products */
 	for (int i = 0; i < N * 3; i++)
 		a[i] = alpha[i] / warp->psi_scale;
-	if (simd)
-		apply_f16c(warp->psi_h, warp->panels, a, disp);
-	else
+	if (kernel == OM_KERNEL_PORTABLE || !psi_half_supported())
 		apply_portable(warp->psi_h, warp->panels, a, disp);
+	else
+		apply_f16c(warp->psi_h, warp->panels, a, disp);
 }

@@ -1141,7 +1141,8 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	simd = synth->kernel == OM_KERNEL_AVX2 ||
 	       (synth->kernel == OM_KERNEL_AUTO && have_avx2());
 	if (warp->psi_h)
-		psi_half_apply(warp, synth->alpha_f, synth->disp, simd);
+		psi_half_apply(warp, synth->alpha_f, synth->disp,
+			       synth->kernel);
 	else if (simd)
 		psi_apply_avx2(warp->psi, warp->panels, synth->alpha_f,
 			       synth->disp);

@@ -101,11 +101,12 @@ struct om_synth {
 };
 
 /* psi_half.c: Psi in half precision. make converts warp->psi (freed) to
- * psi_h; -ENOTSUP without AVX2 + FMA + F16C. apply = Psi alpha. */
+ * psi_h; -ENOTSUP without AVX2 + FMA + F16C. apply = Psi alpha with the
+ * AVX2 + F16C kernel unless `kernel` is OM_KERNEL_PORTABLE. */
 bool psi_half_supported(void);
 int psi_half_make(struct om_warp *warp);
 void psi_half_apply(const struct om_warp *warp, const float *alpha,
-		    float *disp, bool simd);
+		    float *disp, enum om_kernel kernel);
 /* True when the segment p-q (scan columns and rows) properly crosses the
  * slit polyline; for core modules that build their own grids (basis.c). */
 bool om_warp_across(const struct om_warp *warp, const double p[2],

@@ -211,19 +211,7 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 	}
 	om_warp_params_default(&params);
 	params.domain = e->domain;
-	/* Psi in half precision: half the memory per avatar and the bytes per
-	 * frame, error < 0.01 mm (deploy/docs/BENCHMARKS.md); float on a CPU
-	 * without F16C. */
-	params.half = true;
-	rc = om_warp_create(e->scan, &lm, model, &params, &e->warp, NULL);
-	if (rc == -ENOTSUP) {
-		params.half = false;
-		rc = om_warp_create(e->scan, &lm, model, &params, &e->warp,
-				    NULL);
-	}
-	if (rc < 0)	/* again, for the message */
-		rc = om_warp_create(e->scan, &lm, model, &params, &e->warp,
-				    &cl.log);
+	rc = om_warp_create(e->scan, &lm, model, &params, &e->warp, &cl.log);
 	if (rc == 0)
 		rc = om_mesh_create(e->warp, &e->core_mesh, &cl.log);
 	if (rc == 0)

@@ -44,9 +44,11 @@ test_half_matches_float(void)
 	CHECK_INT_EQ(om_synth_create(wf, &sf), 0);
 	CHECK_INT_EQ(om_synth_create(wh, &sh), 0);
 	CHECK_INT_EQ(om_synth_run(sf, w, NULL), 0);
-	for (int k = 0; k < 2; k++) {
-		CHECK_INT_EQ(om_synth_set_kernel(sh, k ? OM_KERNEL_PORTABLE :
-							 OM_KERNEL_AUTO), 0);
+	/* AUTO, AVX2 + F16C asked for, portable */
+	for (int k = 0; k < 3; k++) {
+		CHECK_INT_EQ(om_synth_set_kernel(sh, k == 0 ? OM_KERNEL_AUTO :
+						 k == 1 ? OM_KERNEL_AVX2 :
+						 OM_KERNEL_PORTABLE), 0);
 		CHECK_INT_EQ(om_synth_run(sh, w, NULL), 0);
 		const float *a = om_synth_displacement(sf);
 		const float *b = om_synth_displacement(sh);
