@@ -52,6 +52,42 @@ srv_avatar_evict(struct srv_avatar *a, int code, const char *why)
 			srv_session_error(ss, code, true, "%s", why);
 }
 
+/* A Progress report on its way from the worker to the admin session. */
+struct progress_job {
+	struct srv_job job;
+	struct srv *srv;
+	uint64_t session;
+	char stage[16];
+	float fraction;
+};
+
+static void
+progress_done(struct srv_job *job)
+{
+	struct progress_job *p = (struct progress_job *)job;
+	struct srv_session *ss = srv_session_find(p->srv, p->session);
+
+	if (ss && !job->cancelled)
+		srv_session_send(ss, srv_codec_progress(p->stage, p->fraction));
+	free(p);
+}
+
+static void
+progress(void *user, const char *stage, float fraction)
+{
+	struct admin_job *j = user;
+	struct progress_job *p = calloc(1, sizeof(*p));
+
+	if (!p)
+		return;		/* a report less */
+	p->job.done = progress_done;
+	p->srv = j->srv;
+	p->session = j->session;
+	snprintf(p->stage, sizeof(p->stage), "%s", stage);
+	p->fraction = fraction;
+	srv_pool_post(j->srv->pool, &p->job);
+}
+
 static void
 admin_run(struct srv_job *job, struct srv_ring *ring)
 {
@@ -61,8 +97,8 @@ admin_run(struct srv_job *job, struct srv_ring *ring)
 		j->rc = srv_store_delete(j->srv->store, ring, j->p.id);
 		return;
 	}
-	j->rc = srv_engine_create(&j->p, j->model, &j->engine, &j->code,
-				  j->msg, sizeof(j->msg));
+	j->rc = srv_engine_create(&j->p, j->model, progress, j, &j->engine,
+				  &j->code, j->msg, sizeof(j->msg));
 	if (j->rc < 0)
 		return;
 	j->mesh_init = srv_codec_mesh_init(j->engine, false);
@@ -73,6 +109,7 @@ admin_run(struct srv_job *job, struct srv_ring *ring)
 		snprintf(j->msg, sizeof(j->msg), "out of memory");
 		return;
 	}
+	progress(j, "store", 0.9f);
 	j->rc = srv_store_put(j->srv->store, ring, &j->p);
 	if (j->rc < 0) {
 		j->code = OMOTE__V1__ERROR_CODE__STORE_FAILED;

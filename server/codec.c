@@ -337,6 +337,19 @@ srv_codec_deleted(const char *avatar)
 	return pack(&env);
 }
 
+struct srv_msg *
+srv_codec_progress(const char *stage, float fraction)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__Progress m = OMOTE__V1__PROGRESS__INIT;
+
+	m.stage = (char *)stage;
+	m.fraction = fraction;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_PROGRESS;
+	env.progress = &m;
+	return pack(&env);
+}
+
 int
 srv_codec_weights(const float *in, size_t n, double out[OM_EXPR_COUNT],
 		  char *why, size_t why_len)

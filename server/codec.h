@@ -104,6 +104,8 @@ struct srv_msg *srv_codec_enrolled(const char *avatar, const char *publish,
 
 struct srv_msg *srv_codec_deleted(const char *avatar);
 
+struct srv_msg *srv_codec_progress(const char *stage, float fraction);
+
 /*
  * Six weights from the wire: exactly six, each finite and in
  * [OM_WEIGHT_MIN, OM_WEIGHT_MAX]. Returns 0 or -EINVAL with a message.

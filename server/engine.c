@@ -145,6 +145,7 @@ copy_core_mesh(struct srv_engine *e)
 
 int
 srv_engine_create(const struct srv_profile *p, const struct om_model *model,
+		  srv_progress_fn progress, void *user,
 		  struct srv_engine **out, int *code, char *msg,
 		  size_t msg_len)
 {
@@ -162,6 +163,8 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 	if (!e)
 		return fail(-ENOMEM, OMOTE__V1__ERROR_CODE__INTERNAL, code,
 			    msg, msg_len, "", "out of memory");
+	if (progress)
+		progress(user, "decode", 0.05f);
 	rc = om_exr_decode(p->scan, p->scan_len, "scan", &e->scan, &cl.log);
 	if (rc < 0) {
 		rc = fail(rc, OMOTE__V1__ERROR_CODE__BAD_SCAN, code, msg,
@@ -211,6 +214,8 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 	}
 	om_warp_params_default(&params);
 	params.domain = e->domain;
+	if (progress)
+		progress(user, "precompute", 0.1f);
 	rc = om_warp_create(e->scan, &lm, model, &params, &e->warp, &cl.log);
 	if (rc == 0)
 		rc = om_mesh_create(e->warp, &e->core_mesh, &cl.log);
@@ -223,6 +228,8 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 	}
 
 	/* Six basis fields: one synthesis per expression at weight 1. */
+	if (progress)
+		progress(user, "basis", 0.7f);
 	e->basis = calloc(OM_EXPR_COUNT * e->nv * 3 + 1, sizeof(float));
 	rc = e->basis ? srv_synth_create(e, &sy) : -ENOMEM;
 	for (int k = 0; rc == 0 && k < OM_EXPR_COUNT; k++) {

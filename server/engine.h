@@ -29,9 +29,14 @@ struct srv_synth;
  * `model` is used when the profile has none. On failure returns -errno and
  * stores an omote.v1.ErrorCode in *code and a message in msg.
  */
+typedef void (*srv_progress_fn)(void *user, const char *stage,
+				float fraction);
+
+/* `progress` (may be NULL) hears of each stage as it starts. */
 int srv_engine_create(const struct srv_profile *p,
-		      const struct om_model *model, struct srv_engine **out,
-		      int *code, char *msg, size_t msg_len);
+		      const struct om_model *model, srv_progress_fn progress,
+		      void *user, struct srv_engine **out, int *code,
+		      char *msg, size_t msg_len);
 void srv_engine_destroy(struct srv_engine *e);
 
 struct srv_geometry {

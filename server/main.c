@@ -62,7 +62,7 @@ usage(FILE *f)
 "  --write-timeout MS     close a viewer unwritable this long (10000)\n"
 "  --send-buffer BYTES    kernel send buffer per connection, bounding the\n"
 "                         stale data a slow viewer can have queued\n"
-"                         (default 262144; 0 = the kernel's autotuning)\n"
+"                         (default 1048576; 0 = the kernel's autotuning)\n"
 "  --fps N                animation rate of transitions (default 30)\n"
 "  --no-demo              do not serve the built-in demo avatar\n"
 "  --verbose              debug logging\n"
@@ -462,7 +462,7 @@ main(int argc, char **argv)
 		.max_message = 64 << 10, .max_enroll = 32 << 20,
 		.max_connections = 1024, .max_publish_rate = 120,
 		.max_viewers = 500, .idle_timeout_s = 30,
-		.write_timeout_ms = 10000, .send_buffer = 256 << 10,
+		.write_timeout_ms = 10000, .send_buffer = 1 << 20,
 		.fps = 30, .demo = true,
 	};
 	parse_args(o, argc, argv);

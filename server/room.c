@@ -106,8 +106,8 @@ load_run(struct srv_job *job, struct srv_ring *ring)
 {
 	struct load_job *j = (struct load_job *)job;
 
-	if (srv_engine_create(&j->p, j->model, &j->engine, &j->code, j->msg,
-			      sizeof(j->msg)) < 0)
+	if (srv_engine_create(&j->p, j->model, NULL, NULL, &j->engine,
+			      &j->code, j->msg, sizeof(j->msg)) < 0)
 		return;
 	j->mesh_init = srv_codec_mesh_init(j->engine, false);
 	j->basis_init = srv_codec_mesh_init(j->engine, true);

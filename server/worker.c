@@ -125,11 +125,23 @@ void
 srv_pool_submit(struct srv_pool *pool, struct srv_job *job)
 {
 	job->cancelled = false;
+	job->posted = false;
 	pthread_mutex_lock(&pool->lock);
 	push(&pool->todo_tail, job);
 	pool->pending++;
 	pthread_cond_signal(&pool->wake);
 	pthread_mutex_unlock(&pool->lock);
+}
+
+void
+srv_pool_post(struct srv_pool *pool, struct srv_job *job)
+{
+	job->posted = true;
+	job->cancelled = false;
+	pthread_mutex_lock(&pool->lock);
+	push(&pool->done_tail, job);
+	pthread_mutex_unlock(&pool->lock);
+	lws_cancel_service(pool->ctx);
 }
 
 void
@@ -145,8 +157,9 @@ srv_pool_collect(struct srv_pool *pool)
 	pthread_mutex_unlock(&pool->lock);
 	for (; list; list = next) {
 		next = list->next;
+		if (!list->posted)
+			n++;	/* before done(), which frees the job */
 		list->done(list);
-		n++;
 	}
 	if (n) {
 		pthread_mutex_lock(&pool->lock);

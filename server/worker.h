@@ -21,6 +21,7 @@ struct srv_job {
 	 */
 	void (*done)(struct srv_job *job);
 	bool cancelled;
+	bool posted;		/* srv_pool_post(): done() only, never run */
 	double seconds;		/* wall time of run() */
 	struct srv_job *next;	/* {pool.lock} todo or done list */
 };
@@ -36,6 +37,12 @@ int srv_pool_create(int threads, struct lws_context *ctx,
 
 /* Queues a job (FIFO). Any thread. The pool owns it until done(). */
 void srv_pool_submit(struct srv_pool *pool, struct srv_job *job);
+
+/*
+ * From a running job: hands `job` straight to the service thread, whose
+ * done() then takes it (e.g. a progress report). Any thread.
+ */
+void srv_pool_post(struct srv_pool *pool, struct srv_job *job);
 
 /* Service thread: calls done() of every finished job. */
 void srv_pool_collect(struct srv_pool *pool);

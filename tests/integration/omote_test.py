@@ -231,8 +231,9 @@ async def hello(server, avatar, token, role=pb.VIEWER, mode=pb.MESH,
 
 
 async def enroll(server, avatar, scan, landmarks, domain="", model="",
-                 token=ADMIN_TOKEN):
-    """Enrols; returns the reply Envelope (enrolled or error)."""
+                 token=ADMIN_TOKEN, progress=None):
+    """Enrols; returns the reply Envelope (enrolled or error). Progress
+    messages on the way are appended to `progress` (a list) if given."""
     ws = await connect(server, "/v1/admin")
     try:
         await ws.send(envelope(enroll=pb.Enroll(
@@ -240,6 +241,8 @@ async def enroll(server, avatar, scan, landmarks, domain="", model="",
             landmarks=landmarks, domain=domain, model=model)))
         env = await recv(ws, 60)
         while env.WhichOneof("msg") == "progress":
+            if progress is not None:
+                progress.append((env.progress.stage, env.progress.fraction))
             env = await recv(ws, 60)
         return env
     finally:

@@ -148,10 +148,14 @@ async def test_enroll_and_welcome():
     if not fx:
         skip("fixture enrols", "omote_fixture not built (needs core warp)")
         return
+    stages = []
     r = await enroll(srv, "fixture", fx["scan"], fx["landmarks"],
-                     model=fx["model"])
+                     model=fx["model"], progress=stages)
     if not ok(r.WhichOneof("msg") == "enrolled", "fixture enrols", str(r)):
         return
+    ok([s for s, _ in stages] == ["decode", "precompute", "basis", "store"]
+       and all(a[1] < b[1] for a, b in zip(stages, stages[1:])),
+       "Progress reports each stage before Enrolled", str(stages))
     e = r.enrolled
     ok(len(e.publish_token) == 32 and len(e.view_token) == 32 and
        e.publish_token != e.view_token and e.region_vertices > 0,
