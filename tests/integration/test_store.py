@@ -111,7 +111,7 @@ async def test_kill9_during_enrolment():
                      model=fx["model"])
     span = time.time() - t0
     ok(r.WhichOneof("msg") == "enrolled", "enrol 'victim'", str(r))
-    acked = True
+    acked = True    # from here on a profile must always be there
     srv.kill9()
     bad = []
     kills_before_ack = 0
@@ -133,9 +133,14 @@ async def test_kill9_during_enrolment():
         await ws.send(envelope(enroll=pb.Enroll(
             admin_token=ADMIN_TOKEN, avatar="victim", scan=fx["scan"],
             landmarks=fx["landmarks"], model=fx["model"])))
+        async def until_enrolled():
+            while True:
+                env = await recv(ws, 60)
+                if env.WhichOneof("msg") == "enrolled":
+                    return
         try:
-            env = await asyncio.wait_for(ws.recv(), rng.uniform(0.3 * span, 1.3 * span))
-            acked = True
+            await asyncio.wait_for(until_enrolled(),
+                                   rng.uniform(0.3 * span, 1.3 * span))
         except asyncio.TimeoutError:
             kills_before_ack += 1
         srv.kill9()
