@@ -14,7 +14,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 
 #include "core/frame.h"
 #include "warp_priv.h"
@@ -579,23 +578,15 @@ region_add(struct om_warp *warp, size_t px, const double *row, size_t stride)
 }
 
 /*
- * Psi's storage: tens of megabytes written once and streamed every frame.
- * 2 MB aligned and advised as huge pages, so that filling it costs a few
- * dozen page faults instead of ten thousand (a fault is slow in a VM) and
- * streaming it needs few TLB entries. The advice may be ignored.
+ * Psi's storage: tens of megabytes written once and streamed every frame,
+ * 64-byte aligned for the kernel's aligned loads. (Advising huge pages made
+ * filling it faster alone, but stalled the server's precompute in direct
+ * compaction when the machine was busy: not done.)
  */
 static float *
 psi_alloc(size_t panels)
 {
-	size_t align = (size_t)2 << 20;
-	size_t bytes = panels * N * P * sizeof(float);
-	float *p;
-
-	bytes = (bytes + align - 1) / align * align;
-	p = aligned_alloc(align, bytes);
-	if (p)
-		madvise(p, bytes, MADV_HUGEPAGE);
-	return p;
+	return aligned_alloc(64, panels * N * P * sizeof(float));
 }
 
 static int
