@@ -7,6 +7,7 @@
  */
 #include "config.h"
 
+#include <cpuid.h>
 #include <errno.h>
 #include <immintrin.h>
 #include <math.h>
@@ -22,8 +23,12 @@
 bool
 psi_half_supported(void)
 {
-	return __builtin_cpu_supports("avx2") &&
-	       __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+	unsigned int a, b, c, d;
+
+	/* clang's __builtin_cpu_supports does not know "f16c": ask cpuid */
+	if (!__get_cpuid(1, &a, &b, &c, &d) || !(c & bit_F16C))
+		return false;
+	return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
 }
 
 /* binary16 -> float, for the portable kernel (subnormals included). */
