@@ -51,8 +51,8 @@ usage(FILE *out)
 		"  --r-fixed R       every kernel width r_i = R (cross-checks)\n"
 		"  --slit-fade F     let the slit's mask fade out over the fraction F\n"
 		"                    (0 .. 0.5) of its length next to each mouth\n"
-		"                    corner (default 0: the thesis's hard mask, which\n"
-		"                    creases the skin along rays through the corners)\n",
+		"                    corner (default 0.25; 0 is the thesis's hard mask,\n"
+		"                    which creases the skin along rays through them)\n",
 		OM_WEIGHT_MIN, OM_WEIGHT_MAX);
 }
 

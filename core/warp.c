@@ -37,7 +37,13 @@ om_warp_params_default(struct om_warp_params *params)
 	 * so a vertex left out never moves visibly. */
 	params->threshold_mm = 0.02;
 	params->r_fixed = 0.0;
-	params->slit_fade = 0.0;
+	/* A third deliberate refinement of the thesis (after r_i and the
+	 * radial placement): the mask fades out over the quarter of the slit
+	 * next to each corner. The lips still part along the middle half,
+	 * but the surface no longer creases along every ray from a feature
+	 * point through 43 or 44 (seen on the demo avatar at happiness 1).
+	 * 0 gives the thesis's hard mask (--slit-fade 0). */
+	params->slit_fade = 0.25;
 }
 
 const char *

@@ -33,12 +33,12 @@ struct om_warp_params {
 				   <= 0: every pixel with data is in the region */
 	double r_fixed;		/* > 0: every r_i is this (domain units), for
 				   cross-checks; 0: the rule of warp.c */
-	double slit_fade;	/* 0 (default): the thesis's mask, a point
+	double slit_fade;	/* 0: the thesis's mask, a point
 				   across the slit is left out; f in (0, 0.5]:
 				   its weight fades back to 1 over the fraction
 				   f of the slit's length next to each corner,
 				   so the surface has no crease along the rays
-				   through points 43 and 44 */
+				   through points 43 and 44; default 0.25 */
 };
 
 void om_warp_params_default(struct om_warp_params *params);
