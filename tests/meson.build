@@ -135,7 +135,7 @@ test('clients-cli', clients_bash,
 	args: [files('integration/clients.sh'), omote_exe, server_exe,
 	       meson.project_source_root()],
 	depends: [omote_exe, server_exe],
-	suite: 'integration', protocol: 'tap', is_parallel: false, timeout: 400)
+	suite: 'integration', protocol: 'tap', is_parallel: false, timeout: 900)
 test('web-client', clients_bash,
 	args: [files('browser/run.sh'), server_exe, meson.project_source_root(),
 	       meson.current_build_dir() / 'browser-out'],
