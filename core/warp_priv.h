@@ -46,6 +46,8 @@ struct om_warp {
 	bool slit_on;
 	double slit[SLIT_VERTS][2];	/* polyline, (col, row) */
 	double slit_box[4];		/* its bounding box c0 r0 c1 r1 */
+	double slit_at[SLIT_VERTS];	/* arc length to each vertex / total */
+	double mask[WARP_N][WARP_N];	/* weight of pair i, j (1: not across) */
 
 	double lu[WARP_N * WARP_N];	/* dgetrf factors, column-major */
 	lapack_int ipiv[WARP_N];
@@ -95,5 +97,10 @@ struct om_synth {
 	uint32_t *quads;		/* moving quads of this frame */
 	size_t quads_cap;
 };
+
+/* True when the segment p-q (scan columns and rows) properly crosses the
+ * slit polyline; for core modules that build their own grids (basis.c). */
+bool om_warp_across(const struct om_warp *warp, const double p[2],
+		    const double q[2]);
 
 #endif
