@@ -234,6 +234,8 @@ async def test_runtime_packages():
         f = line.split()
         if len(f) >= 3 and f[1] == "=>":
             where[f[0]] = f[2]
+    # Sanitizer runtimes belong to the CI build, not to a release.
+    needed = [n for n in needed if not re.match(r"lib[a-z]*san\.", n)]
     pkgs = packages_of(where.get(lib, lib) for lib in needed)
     missing = [f"{lib} ({pkgs.get(where.get(lib, lib))})" for lib in needed
                if pkgs.get(where.get(lib, lib)) not in runtime | {"libc6"}]
