@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "admin.h"
+#include "auth.h"
 #include "log.h"
 #include "omote.pb-c.h"
 #include "room.h"
@@ -17,7 +18,8 @@
 #include "store.h"
 
 struct srv_avatar *
-srv_share_sync(struct srv *s, const char *id, struct srv_avatar *known)
+srv_share_sync(struct srv *s, const char *id, struct srv_avatar *known,
+	       const char *token)
 {
 	struct srv_profile p;
 	struct srv_avatar *a;
@@ -36,6 +38,14 @@ srv_share_sync(struct srv *s, const char *id, struct srv_avatar *known)
 	if (rc < 0 || (known && !strcmp(p.publish_hash, known->publish_hash) &&
 		       !strcmp(p.view_hash, known->view_hash)))
 		return known;
+	/*
+	 * A load costs a worker seconds and the avatar's memory: only a token
+	 * of the stored profile may cause one, or else anyone who knows ids
+	 * could make an instance hold every avatar. A stale copy goes anyway.
+	 */
+	if (!known && !srv_token_matches(token, p.publish_hash) &&
+	    !srv_token_matches(token, p.view_hash))
+		return NULL;
 	rc = srv_store_load_one(s->store, NULL, id, &p);
 	if (rc < 0) {
 		if (rc != -ENOENT)
@@ -49,8 +59,9 @@ srv_share_sync(struct srv *s, const char *id, struct srv_avatar *known)
 				 "its new token");
 		srv_avatar_unlist(known);
 	}
-	srv_info("avatar %s: %s through another instance; loading it from the "
-		 "store", id, known ? "re-enrolled" : "enrolled");
+	srv_info("avatar %s: %s; loading it from the store", id,
+		 known ? "re-enrolled through another instance" :
+		 "not loaded here");
 	a = srv_avatar_new(s, id);
 	srv_avatar_load(a, &p);
 	return a;

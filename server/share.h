@@ -11,14 +11,16 @@
 #include "server.h"
 
 /*
- * The avatar a Hello for `id` should use, given `known` (this instance's,
- * or NULL). Reads the profile's meta from the store: if the avatar is gone,
- * `known` is evicted and NULL returned; if another instance (re-)enrolled
- * it, the old one is evicted and a new avatar, LOADING from the store, is
- * returned. The demo avatar and store errors leave `known` as it is.
+ * The avatar a Hello for `id` with `token` should use, given `known` (this
+ * instance's, or NULL). Reads the profile's meta from the store: if the
+ * avatar is gone, `known` is evicted and NULL returned; if another instance
+ * re-enrolled it, `known` is evicted and a new avatar, LOADING from the
+ * store, returned; if it is in the store but not here, it is loaded only
+ * when `token` is one of its tokens (else NULL: unknown to this caller).
+ * The demo avatar and store errors leave `known` as it is.
  */
 struct srv_avatar *srv_share_sync(struct srv *s, const char *id,
-				  struct srv_avatar *known);
+				  struct srv_avatar *known, const char *token);
 
 /*
  * With --unload-idle S > 0, starts the sweep that unloads avatars that have

@@ -210,7 +210,8 @@ hello(struct srv_session *ss, const Omote__V1__Hello *h)
 				  "or BASIS (3)", h->mode);
 		return;
 	}
-	a = srv_share_sync(s, ss->path_id, srv_avatar_find(s, ss->path_id));
+	a = srv_share_sync(s, ss->path_id, srv_avatar_find(s, ss->path_id),
+			   h->token);
 	if (!a) {
 		srv_session_error(ss, OMOTE__V1__ERROR_CODE__UNKNOWN_AVATAR,
 				  true, "no avatar enrolled under '%s'",

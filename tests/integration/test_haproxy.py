@@ -270,6 +270,12 @@ async def test_shared_store():
     a, b = srvs
     scan, lm, model = fx["scan"], fx["landmarks"], fx["model"]
     r1 = await enroll(a, "roaming", scan, lm, model=model)
+    held = b.metric("omote_avatars") + b.metric("omote_avatars_loading")
+    wrong = await viewer_error(b, "roaming", "0" * 32)
+    after = b.metric("omote_avatars") + b.metric("omote_avatars_loading")
+    ok(wrong == "UNKNOWN_AVATAR" and after == held, "a wrong token does not "
+       "make an instance load an avatar from the store",
+       f"{wrong}, avatars {held} -> {after}")
     got = await viewer_error(b, "roaming", r1.enrolled.view_token)
     ok(got == "welcome", "an avatar enrolled on one instance is served by "
        "the other from the store", got)
