@@ -219,7 +219,7 @@ def packages_of(paths):
 
 async def test_runtime_packages():
     """Every library omote-server links comes from setup.sh --runtime's
-    list (or libc6, in every Debian image): the container's slim stage."""
+    list (or libc6 and libgcc-s1, essential in every Debian image)."""
     if not shutil.which("readelf") or not shutil.which("dpkg"):
         ok(True, "# SKIP readelf or dpkg missing")
         return
@@ -238,7 +238,8 @@ async def test_runtime_packages():
     needed = [n for n in needed if not re.match(r"lib[a-z]*san\.", n)]
     pkgs = packages_of(where.get(lib, lib) for lib in needed)
     missing = [f"{lib} ({pkgs.get(where.get(lib, lib))})" for lib in needed
-               if pkgs.get(where.get(lib, lib)) not in runtime | {"libc6"}]
+               if pkgs.get(where.get(lib, lib)) not in
+               runtime | {"libc6", "libgcc-s1"}]
     ok(needed and not missing, "setup.sh --runtime installs every library "
        "omote-server links", ", ".join(missing) or str(needed))
 
