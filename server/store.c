@@ -468,8 +468,11 @@ srv_store_put(struct srv_store *s, struct srv_ring *r,
 			continue;
 		if (ops[i + 2].res == 0)
 			fds[f] = -1;	/* closed by the chain */
+		/* A short write to a regular file is a full file system
+		 * (the next write would say ENOSPC): say so, not "I/O
+		 * error" (tests/integration/test_faults.py). */
 		if (rc == 0 && ops[i].res != (int)len[f])
-			rc = ops[i].res < 0 ? ops[i].res : -EIO;
+			rc = ops[i].res < 0 ? ops[i].res : -ENOSPC;
 		if (rc == 0 && ops[i + 1].res < 0)
 			rc = ops[i + 1].res;
 		i += 3;

@@ -141,7 +141,7 @@ if is_variable('server_fuzz_dep')
 			dependencies: [server_fuzz_dep, test_dep]),
 		args: [meson.current_source_dir() / 'fuzz' / 'regress' / 'envelope',
 		       meson.current_source_dir() / 'fuzz' / 'corpus' / 'envelope'],
-		suite: 'unit', protocol: 'tap', timeout: 120)
+		suite: ['unit', 'threads'], protocol: 'tap', timeout: 120)
 endif
 
 # hardening: fault tests against the real server (integration/test_faults.py;

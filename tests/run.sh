@@ -53,14 +53,19 @@ export OPENBLAS_NUM_THREADS=1
 
 [ "$which" = quick ] && which=gcc
 job gcc --buildtype=debugoptimized -Dwerror=true --
+# (test_faults.py's 10,000-connection burst is 2,000 under the sanitizers:
+# each attempt costs them ten times as much; the gcc job runs it whole)
+OMOTE_FAULT_BURST=2000 \
 job asan --buildtype=debug -Db_sanitize=address,undefined -Db_lundef=false -- \
 	--suite unit --suite integration
 # ThreadSanitizer on what has threads: the server's worker pool and service
-# thread. lws and OpenBLAS are not instrumented; tests/tsan.supp silences
+# thread, through the integration suite and the envelope replay (suite
+# 'threads'). lws and OpenBLAS are not instrumented; tests/tsan.supp silences
 # their frames only.
 TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$top/tests/tsan.supp" \
+OMOTE_FAULT_BURST=2000 \
 CC=clang job tsan --buildtype=debug -Db_sanitize=thread -Db_lundef=false -- \
-	--suite integration
+	--suite integration --suite threads
 job valgrind --buildtype=debug -- --setup=valgrind --suite unit
 job release --buildtype=release -Db_ndebug=true --
 # A short libFuzzer run of every target from its seeds (tests/fuzz).

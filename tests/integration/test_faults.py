@@ -15,6 +15,8 @@ import websockets
 from omote_test import (Server, cleanup, connect, diag, enroll, envelope,
                         head_fixture, hello, ok, pb, recv, run, skip)
 
+# The burst's size; tests/run.sh lowers it under the slow sanitizers.
+BURST = int(os.environ.get("OMOTE_FAULT_BURST", "10000"))
 tmp = tempfile.mkdtemp(prefix="omote-faults-")
 srv = Server(tmp=tmp, args=["--max-publish-rate", "60",
                             "--write-timeout", "3000",
@@ -261,7 +263,7 @@ async def test_slowloris():
 
 
 async def test_connection_burst():
-    """10,000 connection attempts as fast as the loopback takes them, at most
+    """BURST (10,000) connection attempts as fast as loopback takes them, at most
     500 at once: a third plain TCP connect + close, a third a WebSocket
     handshake then an abort, a third a handshake and a bad message. The
     server survives, refuses cleanly and ends with no session or fd left."""
@@ -295,19 +297,26 @@ async def test_connection_burst():
                 counts["failed"] += 1
 
     t0 = time.time()
-    await asyncio.gather(*[one(i) for i in range(10000)])
+    await asyncio.gather(*[one(i) for i in range(BURST)])
     dt = time.time() - t0
-    ok(srv.alive(), "the server survives 10,000 connection attempts")
-    for _ in range(50):
+    ok(srv.alive(), f"the server survives {BURST} connection attempts")
+    # lws closes a connection that sent nothing when it notices EOF or
+    # its handshake timeout (5 s) passes: allow for both
+    for _ in range(150):
         if srv.metric("omote_connections") == 0 and srv.fds() <= fd0:
             break
         await asyncio.sleep(0.1)
-    diag(f"burst: 10,000 attempts in {dt:.1f} s ({10000 / dt:.0f}/s): "
-         f"{counts}; fds {fd0} -> {srv.fds()}")
+    fd1 = srv.fds()
+    diag(f"burst: {BURST} attempts in {dt:.1f} s ({BURST / dt:.0f}/s): "
+         f"{counts}; fds {fd0} -> {fd1}")
     ok(srv.metric("omote_connections") == 0, "no session left after the burst")
-    ok(srv.fds() <= fd0, "no fd left after the burst",
-       f"{fd0} -> {srv.fds()}")
-    await served("a burst of 10,000 connections")
+    extra = ""
+    if fd1 > fd0:
+        fd_dir = f"/proc/{srv.proc.pid}/fd"
+        extra = " ".join(sorted(os.readlink(os.path.join(fd_dir, n))
+                                for n in os.listdir(fd_dir)))
+    ok(fd1 <= fd0, "no fd left after the burst", f"{fd0} -> {fd1}: {extra}")
+    await served(f"a burst of {BURST} connections")
 
 
 def mount_tmpfs(path, size):
@@ -350,7 +359,9 @@ async def test_store_full_and_read_only():
         r = await enroll(s2, "full", fx["scan"], fx["landmarks"],
                          model=fx["model"])
         code = r.error.code if r.WhichOneof("msg") == "error" else None
-        ok(code == pb.STORE_FAILED, "a full store: STORE_FAILED", str(r))
+        ok(code == pb.STORE_FAILED and
+           "No space left" in r.error.message,
+           "a full store: STORE_FAILED, no space left", str(r))
         diag(f"full store: {r.error.message if code else r}")
         ok(not os.path.exists(os.path.join(store, "avatars", "full")),
            "nothing of the failed enrolment is left in the store")
