@@ -35,7 +35,7 @@ clients_net_dep = declare_dependency(link_with: clients_net_lib,
 	include_directories: include_directories('.'),
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep])
 # export
-omote_src += files()
+omote_src += files('png_encode.c')
 
 omote_exe = executable('omote', omote_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, png_dep,

@@ -27,8 +27,9 @@ install_data('data/demo/scan.exr', 'data/demo/landmarks.tsv',
 install_data('data/default-model.tsv',
 	install_dir: get_option('datadir') / 'omote')
 
-# export: glTF
-core_src += files()
+# export: expression basis, glTF
+core_src += files('basis.c', 'gltf.c')
+core_deps += [jansson_dep]
 
 core_lib = static_library('omote-core', core_src,
 	include_directories: include_directories('include'),

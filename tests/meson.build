@@ -117,6 +117,40 @@ test('web-client', clients_bash,
 	suite: 'browser', protocol: 'tap', is_parallel: false, timeout: 300)
 
 # export: other tests
+test('gltf', executable('test_gltf', 'unit/test_gltf.c',
+		dependencies: [core_dep, test_dep, jansson_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
+foreach mode : [['cli', 'cli', 120], ['validate', 'cli', 300],
+		['browser', 'browser', 300]]
+	test('export-' + mode[0], find_program('bash'),
+		args: [files('gltf/export.sh'), mode[0], omote_exe,
+		       warp_fixture_exe],
+		suite: mode[1], protocol: 'tap', timeout: mode[2])
+endforeach
+
+# deploy: the server's configuration file; later the HAProxy integration test
+test('config', executable('test_config', 'unit/test_config.c',
+		meson.project_source_root() / 'server' / 'conffile.c',
+		include_directories: include_directories('../server'),
+		dependencies: [test_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 30)
+haproxy = find_program('haproxy', dirs: ['/usr/sbin'], required: false)
+if server_python.found() and server_protoc.found() and haproxy.found()
+	# server_env: PYTHONPATH for omote_test.py and omote_pb2, the server and
+	# its fixture helper; the tests find haproxy in /usr/sbin.
+	test('deploy-haproxy', server_python,
+		args: [files('integration/test_haproxy.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap', is_parallel: false,
+		timeout: 240)
+	test('deploy-manifests', server_python,
+		args: [files('integration/test_manifests.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap', timeout: 120)
+	benchmark('deploy-footprint', server_python,
+		args: [files('integration/bench_footprint.py')],
+		depends: server_deps, env: server_env, timeout: 120)
+endif
 
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()
