@@ -59,15 +59,17 @@ OMOTE_FAULT_BURST=2000 \
 job asan --buildtype=debug -Db_sanitize=address,undefined -Db_lundef=false -- \
 	--suite unit --suite integration
 # ThreadSanitizer on what has threads: the server's worker pool and service
-# thread, through the integration suite and the envelope replay (suite
-# 'threads'). lws and OpenBLAS are not instrumented; tests/tsan.supp silences
+# thread, through the server's integration tests and the envelope replay. lws and OpenBLAS are not instrumented; tests/tsan.supp silences
 # their frames only.
 TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$top/tests/tsan.supp" \
 OMOTE_FAULT_BURST=2000 \
 CC=clang job tsan --buildtype=debug -Db_sanitize=thread -Db_lundef=false -- \
-	--suite integration --suite threads
+	server-protocol server-stream server-store server-cycles envelope_regress
 job valgrind --buildtype=debug -- --setup=valgrind --suite unit
-job release --buildtype=release -Db_ndebug=true --
+# Release: the same code with asserts compiled out; the network suites ran
+# above (three times), so this one keeps CI within its half hour.
+job release --buildtype=release -Db_ndebug=true -- \
+	--no-suite integration --no-suite browser
 # A short libFuzzer run of every target from its seeds (tests/fuzz).
 CC=clang job fuzz --buildtype=debugoptimized -Dfuzz=true \
 	-Db_sanitize=address,undefined -Db_lundef=false -- --suite fuzz
