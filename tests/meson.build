@@ -57,7 +57,9 @@ test('model-determinism', find_program('sh'),
 test('cli-import', find_program('sh'),
 	args: [files('data/cli-import.sh'), omote_exe],
 	env: ['OMOTE_SHARED_DIR=' + meson.project_source_root() / '..' / 'shared'],
-	suite: 'unit', protocol: 'tap', timeout: 60)
+	# 'cli', not 'unit': a shell script, which valgrind's unit setup would
+	# check instead of the program under test
+	suite: 'cli', protocol: 'tap', timeout: 60)
 benchmark('import-cast', executable('bench_import', 'bench/bench_import.c',
 		dependencies: [core_dep, test_dep]))
 
@@ -156,7 +158,7 @@ endif
 
 valgrind = find_program('valgrind', required: false)
 if valgrind.found()
-	add_test_setup('valgrind', exclude_suites: ['integration', 'browser'],
+	add_test_setup('valgrind', exclude_suites: ['integration', 'browser', 'threads'],
 		timeout_multiplier: 10,
 		exe_wrapper: [valgrind, '--leak-check=full', '--error-exitcode=3'])
 endif

@@ -33,12 +33,17 @@ job() {	# [VAR=value] job NAME MESON-SETUP-ARGS... -- MESON-TEST-ARGS...
 	if ! ninja -C "$dir" >"$dir.build.log" 2>&1; then
 		tail -50 "$dir.build.log"; status=1; return
 	fi
-	rm -f "$dir/meson-logs/testlog.json"
+	# meson names the log after a test setup: testlog-valgrind.json
+	local log="$dir/meson-logs/testlog.json" a
+	for a in "${testargs[@]}"; do
+		case $a in --setup=*) log="$dir/meson-logs/testlog-${a#--setup=}.json" ;; esac
+	done
+	rm -f "$log"
 	meson test -C "$dir" --print-errorlogs "${testargs[@]}" || status=1
 	# a suite with no tests yet (meson: "No suitable tests defined")
 	# writes no log; a failure is caught by meson's status above
-	if [ -f "$dir/meson-logs/testlog.json" ]; then
-		logs+=("$dir/meson-logs/testlog.json")
+	if [ -f "$log" ]; then
+		logs+=("$log")
 	else
 		echo "=== job $name: no tests in ${testargs[*]}"
 	fi
