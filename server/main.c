@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -59,15 +60,19 @@ usage(FILE *f)
 "  --workers N            compute threads (default: one per core)\n"
 "  --max-message BYTES    per message on /v1/avatars (default 65536)\n"
 "  --max-enroll BYTES     per message on /v1/admin (default 33554432)\n"
-"  --max-connections N    WebSocket sessions (default 1024)\n"
+"  --max-connections N    WebSocket sessions (default 8192; lowered to\n"
+"                         what the open-file limit allows, with a warning)\n"
 "  --max-publish-rate R   Emotion messages per second per publisher (120)\n"
-"  --max-viewers N        viewers per avatar (default 500)\n"
+"  --max-viewers N        viewers per avatar (default 4096)\n"
 "  --idle-timeout S       ping after S idle seconds, close S later (30)\n"
 "  --write-timeout MS     close a viewer unwritable this long (10000)\n"
 "  --send-buffer BYTES    kernel send buffer per connection, bounding the\n"
 "                         stale data a slow viewer can have queued\n"
 "                         (default 1048576; 0 = the kernel's autotuning)\n"
 "  --fps N                animation rate of transitions (default 30)\n"
+"  --deflate              offer permessage-deflate (RFC 7692) to clients\n"
+"                         that ask for it (default off: it costs more CPU\n"
+"                         than the bytes it saves, see BENCHMARKS.md)\n"
 "  --no-demo              do not serve the built-in demo avatar\n"
 "  --load-on-demand       do not preload the store; load an avatar when a\n"
 "                         Hello asks for it (instances sharing a store)\n"
@@ -83,7 +88,7 @@ enum {
 	O_LISTEN = 256, O_PORT, O_STORE, O_WEB, O_DATA, O_ADMIN, O_CERT, O_KEY,
 	O_WORKERS, O_MAXMSG, O_MAXENROLL, O_MAXCONN, O_RATE, O_VIEWERS,
 	O_IDLE, O_WTIMEOUT, O_SNDBUF, O_FPS, O_NODEMO, O_VERBOSE, O_HELP, O_VERSION,
-	O_ONDEMAND, O_UNLOAD,
+	O_ONDEMAND, O_UNLOAD, O_DEFLATE,
 };
 
 static const struct option longopts[] = {
@@ -105,6 +110,7 @@ static const struct option longopts[] = {
 	{ "write-timeout", required_argument, NULL, O_WTIMEOUT },
 	{ "send-buffer", required_argument, NULL, O_SNDBUF },
 	{ "fps", required_argument, NULL, O_FPS },
+	{ "deflate", no_argument, NULL, O_DEFLATE },
 	{ "no-demo", no_argument, NULL, O_NODEMO },
 	{ "load-on-demand", no_argument, NULL, O_ONDEMAND },
 	{ "unload-idle", required_argument, NULL, O_UNLOAD },
@@ -349,9 +355,16 @@ lws_emit(int level, const char *line)
 		(int)n, line);
 }
 
+/*
+ * rx_buffer_size is allocated per connection by lws: clients send small
+ * messages (an enrolment is assembled in the session's own buffer anyway),
+ * so 8 KiB, not 64, per viewer. tx_packet_size lets one send() take a whole
+ * SRV_WRITE_CHUNK fragment; by default lws would cap it at rx_buffer_size
+ * and keep a private copy of the rest per session.
+ */
 static const struct lws_protocols protocols[] = {
-	{ OM_PROTO_NAME, srv_ws_callback, sizeof(struct srv_session), 65536,
-	  0, NULL, 0 },
+	{ OM_PROTO_NAME, srv_ws_callback, sizeof(struct srv_session), 8192,
+	  0, NULL, SRV_WRITE_CHUNK },
 	{ NULL, NULL, 0, 0, 0, NULL, 0 },
 };
 
@@ -369,6 +382,48 @@ static const struct lws_http_mount mount_healthz = {
 	.origin = OM_PROTO_NAME,
 	.origin_protocol = LWSMPRO_CALLBACK,
 };
+
+/* permessage-deflate through lws's own extension, when --deflate. */
+static const struct lws_extension extensions[] = {
+	{ "permessage-deflate", lws_extension_callback_pm_deflate,
+	  "permessage-deflate; client_no_context_takeover; "
+	  "client_max_window_bits" },
+	{ NULL, NULL, NULL },
+};
+
+/*
+ * Every session is a socket: raise the soft open-file limit to the hard one
+ * (often 1024 against 512 K) before lws sizes its fd table from it, and keep
+ * --max-connections below what is left, so that connections above the limit
+ * get TOO_MANY_CONNECTIONS instead of failed accepts.
+ */
+static void
+raise_nofile(struct srv_options *o)
+{
+	struct rlimit rl;
+	long room;
+
+	if (getrlimit(RLIMIT_NOFILE, &rl) < 0)
+		return;
+	if (rl.rlim_cur < rl.rlim_max) {
+		rlim_t was = rl.rlim_cur;
+
+		rl.rlim_cur = rl.rlim_max;
+		if (setrlimit(RLIMIT_NOFILE, &rl) < 0)
+			rl.rlim_cur = was;
+	}
+	/* the store, the listener, workers' wake-ups, log files: 64 spare */
+	room = rl.rlim_cur == RLIM_INFINITY || rl.rlim_cur > (1u << 20) ?
+	       1 << 20 : (long)rl.rlim_cur - 64;
+	if (room < 1)
+		room = 1;
+	if (o->max_connections > room) {
+		srv_warn("--max-connections %d: the open-file limit is %ld; "
+			 "using %ld", o->max_connections, (long)rl.rlim_cur,
+			 room);
+		o->max_connections = (int)room;
+	}
+}
 
 /* Idle sessions are pinged; silence for as long again closes them. */
 static lws_retry_bo_t retry;
@@ -426,6 +481,7 @@ parse_args(struct srv_options *o, int argc, char **argv)
 			break;
 		case O_FPS: o->fps = (int)number("fps", optarg, 1, 240); break;
 		case O_NODEMO: o->demo = false; break;
+		case O_DEFLATE: o->deflate = true; break;
 		case O_ONDEMAND: o->load_on_demand = true; break;
 		case O_UNLOAD:
 			o->unload_idle_s = (int)number("unload-idle", optarg, 0,
@@ -477,8 +533,8 @@ main(int argc, char **argv)
 		.listen = "127.0.0.1", .port = 8080,
 		.workers = cores > 0 ? (int)cores : 1,
 		.max_message = 64 << 10, .max_enroll = 32 << 20,
-		.max_connections = 1024, .max_publish_rate = 120,
-		.max_viewers = 500, .idle_timeout_s = 30,
+		.max_connections = 8192, .max_publish_rate = 120,
+		.max_viewers = 4096, .idle_timeout_s = 30,
 		.write_timeout_ms = 10000, .send_buffer = 1 << 20,
 		.fps = 30, .demo = true,
 	};
@@ -514,6 +570,7 @@ main(int argc, char **argv)
 	load_model(s);
 
 	lws_set_log_level(LLL_ERR | LLL_WARN, lws_emit);
+	raise_nofile(o);
 	memset(&info, 0, sizeof(info));
 	info.port = o->port;
 	/* An IPv4 address with IPv6 enabled would bind every interface. */
@@ -537,6 +594,8 @@ main(int argc, char **argv)
 	info.retry_and_idle_policy = &retry;
 	info.user = s;
 	info.count_threads = 1;
+	if (o->deflate)
+		info.extensions = extensions;
 	if (o->tls_cert) {
 		info.options |= LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
 		info.ssl_cert_filepath = o->tls_cert;

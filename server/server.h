@@ -34,6 +34,7 @@ struct srv_options {
 	int write_timeout_ms;
 	int send_buffer;		/* SO_SNDBUF per session, bytes; 0: kernel */
 	int fps;
+	bool deflate;			/* offer permessage-deflate */
 	bool demo;
 	bool verbose;
 	bool load_on_demand;		/* share.c: no preload of the store */

@@ -5,8 +5,9 @@
  * sent. Output frames are never queued: on each WRITEABLE a viewer is sent
  * the newest output against the frame it last got (latest-wins), so the
  * memory a viewer holds is this struct, at most SRV_CTL_MAX control
- * messages (shared), its receive buffer (<= the message limit) and whatever
- * lws holds of one partly written message.
+ * messages (shared), its receive buffer (<= the message limit) and what lws
+ * holds of one partly written fragment (<= SRV_WRITE_CHUNK): big messages
+ * (MeshInit, key frames) go out in fragments from the shared buffer.
  */
 #ifndef SRV_SESSION_H
 #define SRV_SESSION_H
@@ -20,6 +21,7 @@
 #include "server.h"
 
 #define SRV_CTL_MAX 6
+#define SRV_WRITE_CHUNK (128 * 1024)	/* bytes per WRITEABLE, at most */
 
 enum srv_session_kind {
 	SRV_SESSION_AVATAR,	/* /v1/avatars/<id> */
@@ -58,6 +60,11 @@ struct srv_session {
 	struct srv_msg *ctl[SRV_CTL_MAX];	/* FIFO, ctl[0] first */
 	int ctl_n;
 	int close_status;		/* after the queue drains; 0: none */
+
+	/* A message above SRV_WRITE_CHUNK being written in fragments (ws.c):
+	 * referenced, shared with every other session sending it. */
+	struct srv_msg *out;
+	size_t out_done;		/* payload bytes already written */
 	char close_reason[64];
 
 	/* Viewer. */

@@ -168,6 +168,7 @@ closed(struct srv *s, struct srv_session *ss)
 		srv_avatar_unref(a);
 	}
 	lws_sul_cancel(&ss->pace);
+	srv_msg_unref(ss->out);
 	for (int i = 0; i < ss->ctl_n; i++)
 		srv_msg_unref(ss->ctl[i]);
 	free(ss->rx);
@@ -475,16 +476,72 @@ receive(struct srv_session *ss, struct lws *wsi, const void *in, size_t len)
 
 /* --- writing -------------------------------------------------------------- */
 
+/*
+ * Big messages are written SRV_WRITE_CHUNK at a time, one fragment per
+ * WRITEABLE, copied from the shared message into this buffer: lws_write()
+ * puts each fragment's header in the LWS_PRE bytes before it, which in the
+ * shared buffer would be another session's payload. Handing lws a whole
+ * multi-megabyte message instead makes it copy what the socket does not take
+ * into a private buffer per session (a 27 MB MeshInit times every viewer
+ * joining), and the one service thread stalls on those copies while
+ * handshakes time out. Only the service thread writes: one buffer.
+ */
+static uint8_t chunk_buf[LWS_PRE + SRV_WRITE_CHUNK];
+
+static void
+sent(struct srv_session *ss, size_t n)
+{
+	ss->bytes_sent += n;
+	ss->srv->metrics.bytes_sent += n;
+}
+
+/* The next fragment of ss->out. 0: written (maybe more to come), -1: lost. */
+static int
+write_fragment(struct srv_session *ss)
+{
+	struct srv_msg *m = ss->out;
+	size_t n = m->len - ss->out_done;
+	int flags;
+
+	if (n > SRV_WRITE_CHUNK)
+		n = SRV_WRITE_CHUNK;
+	flags = ss->out_done ? LWS_WRITE_CONTINUATION : LWS_WRITE_BINARY;
+	if (ss->out_done + n < m->len)
+		flags |= LWS_WRITE_NO_FIN;
+	memcpy(chunk_buf + LWS_PRE, srv_msg_payload(m) + ss->out_done, n);
+	if (lws_write(ss->wsi, chunk_buf + LWS_PRE, n,
+		      (enum lws_write_protocol)flags) < (int)n)
+		return -1;
+	sent(ss, n);
+	ss->out_done += n;
+	if (ss->out_done == m->len) {
+		srv_msg_unref(m);
+		ss->out = NULL;
+		ss->out_done = 0;
+	} else if (!ss->want_since) {
+		/* a viewer that stops reading mid-message is a slow one */
+		ss->want_since = lws_now_usecs();
+	}
+	return 0;
+}
+
+/* Writes m (borrowed) whole, or its first fragment when it is big. */
 static int
 write_msg(struct srv_session *ss, struct srv_msg *m)
 {
-	int n = lws_write(ss->wsi, srv_msg_payload(m), m->len,
-			  LWS_WRITE_BINARY);
+	int n;
 
+	if (m->len > SRV_WRITE_CHUNK) {
+		ss->out = srv_msg_ref(m);
+		ss->out_done = 0;
+		return write_fragment(ss);
+	}
+	/* Small: straight from the shared buffer. Its LWS_PRE bytes get the
+	 * same header for every session, so sharing them is harmless. */
+	n = lws_write(ss->wsi, srv_msg_payload(m), m->len, LWS_WRITE_BINARY);
 	if (n < (int)m->len)
 		return -1;
-	ss->bytes_sent += m->len;
-	ss->srv->metrics.bytes_sent += m->len;
+	sent(ss, m->len);
 	return 0;
 }
 
@@ -532,12 +589,25 @@ viewer_write(struct srv_session *ss)
 	return 1;
 }
 
+/*
+ * One write per WRITEABLE, in this order: the rest of a fragmented message
+ * (nothing may come between its fragments), a control message, the close,
+ * the viewer's newest output.
+ */
 static int
 writeable(struct srv_session *ss)
 {
 	int rc;
 
 	ss->want_since = 0;
+	if (ss->out) {
+		if (write_fragment(ss) < 0)
+			return -1;
+		if (ss->out || ss->ctl_n || ss->close_status ||
+		    ss->state == SRV_SESSION_ACTIVE)
+			lws_callback_on_writable(ss->wsi);
+		return 0;
+	}
 	if (ss->ctl_n) {
 		struct srv_msg *m = ss->ctl[0];
 
@@ -547,9 +617,8 @@ writeable(struct srv_session *ss)
 		srv_msg_unref(m);
 		if (rc < 0)
 			return -1;
-		if (ss->ctl_n || ss->state == SRV_SESSION_ACTIVE)
-			lws_callback_on_writable(ss->wsi);
-		else if (ss->close_status)
+		if (ss->out || ss->ctl_n || ss->close_status ||
+		    ss->state == SRV_SESSION_ACTIVE)
 			lws_callback_on_writable(ss->wsi);
 		return 0;
 	}

@@ -97,6 +97,12 @@ if server_python.found() and server_protoc.found()
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 180)
 	endforeach
+	# load: connection scalability (a thousand viewers, fd limit, deflate)
+	test('server-scale', server_python,
+		args: [files('integration/test_scale.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap',
+		is_parallel: false, timeout: 180)
 	benchmark('server-stream', server_python,
 		args: [files('integration/bench_stream.py')],
 		depends: server_deps, env: server_env, timeout: 300)
