@@ -3,7 +3,8 @@
  * stream a changing blend at a fixed rate, N*M viewers receive outputs; the
  * latency of every output is measured from its Emotion's send time
  * (client_time_us, echoed by the server, same process clock) to arrival.
- * One event loop drives every connection.
+ * One event loop drives every connection. Also bytes per output and per
+ * set-up, the server's RSS and CPU (--server-pid), and this process's CPU.
  */
 #include "config.h"
 
@@ -13,6 +14,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <jansson.h>
 
@@ -26,6 +29,8 @@
 #define DRAIN_US 1500000	/* after the last emotion, wait for outputs */
 #define PRIME_MAX_US 30000000	/* after the ramp, wait this long at most for
 				 * every viewer's MeshInit or key frame */
+#define MAX_SAMPLES 4000	/* RSS samples, one a second */
+#define ENVELOPE_MESH_INIT 0x2a	/* Envelope field 5 (mesh_init), LEN */
 
 struct load;
 
@@ -36,6 +41,7 @@ struct peer {
 	bool publisher, welcomed, failed;
 	bool primed;		/* viewer: has what it needs to show frames */
 	uint64_t last_seq;	/* viewer: newest seq shown; publisher: sent */
+	uint64_t setup_bytes;	/* viewer: received up to its MeshInit */
 	double phase;
 	struct wsc_timer start;	/* ramp: when to connect */
 	struct wsc_timer send;	/* publisher: next emotion */
@@ -53,7 +59,8 @@ struct load {
 	enum wire_mode mode;
 	long n_avatars, viewers_per;
 	double rate, duration, ramp, max_p99_ms;
-	bool enroll, keep, tty;
+	bool enroll, keep, tty, deflate;
+	long server_pid;		/* 0: not sampled */
 	/* state */
 	struct wsc *ws;
 	struct avatar *avatars;
@@ -75,6 +82,14 @@ struct load {
 	uint64_t errors[WIRE_ERROR_CODE_MAX + 2];	/* last: undecodable */
 	struct latency lat;
 	uint64_t last_bytes_in, last_bytes_out;
+	uint64_t out_bytes, out_count;	/* outputs while publishing */
+	uint64_t setup_bytes, setup_count;
+	/* server RSS (kB, one a second from publishing start) and CPU */
+	long rss[MAX_SAMPLES];
+	size_t n_rss;
+	double srv_cpu0, srv_cpu1, cpu0, cpu1;	/* s, publishing start / end */
+	uint64_t frames0, frames1;		/* frames at those times */
+	uint64_t t_pub;				/* publishing start */
 };
 
 static volatile sig_atomic_t interrupted;
@@ -85,7 +100,7 @@ usage(FILE *out)
 	fprintf(out,
 "usage: omote load --url URL --avatars N --viewers M --mode frame|mesh|basis\n"
 "                  --rate HZ --duration SEC [--ramp SEC] [--json REPORT.json]\n"
-"                  [--max-p99-ms X] [--allow-remote]\n"
+"                  [--max-p99-ms X] [--deflate] [--server-pid PID]\n"
 "                  (--tokens FILE | --enroll SCAN.exr --landmarks L.tsv\n"
 "                   [--prefix P] [--keep] [--admin-token-file F])\n"
 "\n"
@@ -99,9 +114,11 @@ usage(FILE *out)
 "                    --admin-token-file) and delete them after (unless --keep)\n"
 "  --ramp SEC        open the connections over SEC seconds (default 1)\n"
 "  --max-p99-ms X    exit status 1 when the p99 latency is above X ms\n"
-"  --allow-remote    permit a target that is not a loopback address\n"
+"  --deflate         offer permessage-deflate on every connection\n"
+"  --server-pid PID  sample the server's RSS and CPU from /proc/PID\n"
 "Bounds: N <= %d, N*(M+1) <= %d connections, rate <= 1000 Hz, duration\n"
-"<= 3600 s. Exit status 1 also when no output arrived at all.\n",
+"<= 3600 s, loopback targets only. Exit status 1 also when no output\n"
+"arrived at all. Progress on stderr; the report on stdout (and --json).\n",
 		MAX_AVATARS, MAX_CONNS);
 }
 
@@ -152,13 +169,29 @@ on_open(struct wsc_conn *c, void *user)
 		       p->publisher ? WIRE_MODE_UNSPECIFIED : L->mode, 0);
 }
 
+/* The viewer has its set-up (MeshInit, or a FRAME viewer's first frame). */
 static void
-output(struct peer *p, uint64_t seq, uint64_t client_time_us)
+primed(struct peer *p)
+{
+	if (p->primed)
+		return;
+	p->primed = true;
+	p->setup_bytes = wsc_counters(p->conn)->bytes_in;
+	p->L->setup_bytes += p->setup_bytes;
+	p->L->setup_count++;
+}
+
+static void
+output(struct peer *p, uint64_t seq, uint64_t client_time_us, size_t len)
 {
 	struct load *L = p->L;
 	uint64_t now = wsc_now_us();
 
 	L->frames++;
+	if (L->publishing || L->draining) {
+		L->out_bytes += len;
+		L->out_count++;
+	}
 	/* a key frame of a state from before this test (its time is not
 	 * ours), or a repeat of a seq this viewer has seen */
 	if (seq <= p->last_seq || client_time_us < L->t0 ||
@@ -180,6 +213,10 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 	struct wire_msg m;
 	char why[256];
 
+	if (len && buf[0] == ENVELOPE_MESH_INIT) {
+		primed(p);	/* only its head was kept (assemble) */
+		return;
+	}
 	if (wire_decode(buf, len, &m, why, sizeof(why)) < 0) {
 		L->errors[WIRE_ERROR_CODE_MAX + 1]++;
 		return;
@@ -196,19 +233,17 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 			p->last_seq = 0;
 		}
 		break;
-	case WIRE_MESH_INIT:
-		p->primed = true;
-		break;
 	case WIRE_FRAME:
-		p->primed = true;
-		output(p, m.u.frame.seq, m.u.frame.client_time_us);
+		primed(p);
+		output(p, m.u.frame.seq, m.u.frame.client_time_us, len);
 		break;
 	case WIRE_MESH_DELTA:
-		output(p, m.u.mesh_delta.seq, m.u.mesh_delta.client_time_us);
+		output(p, m.u.mesh_delta.seq, m.u.mesh_delta.client_time_us,
+		       len);
 		break;
 	case WIRE_BASIS_WEIGHTS:
 		output(p, m.u.basis_weights.seq,
-		       m.u.basis_weights.client_time_us);
+		       m.u.basis_weights.client_time_us, len);
 		break;
 	case WIRE_ERROR:
 		if (m.u.error.code >= 0 && m.u.error.code <= WIRE_ERROR_CODE_MAX)
@@ -244,10 +279,19 @@ on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
 	p->welcomed = false;	/* the conn stays, for its byte counters */
 }
 
+/* A MeshInit is megabytes per viewer; that it came is all a load test
+ * needs, so it is not assembled (thousands at once would not fit). */
+static bool
+assemble(struct wsc_conn *c, const uint8_t *head, size_t len, void *user)
+{
+	return head[0] != ENVELOPE_MESH_INIT;
+}
+
 static const struct wsc_ops peer_ops = {
 	.open = on_open,
 	.message = on_message,
 	.closed = on_closed,
+	.assemble = assemble,
 };
 
 static void
@@ -255,7 +299,9 @@ start_fire(struct wsc_timer *t)
 {
 	struct peer *p = (struct peer *)((char *)t - offsetof(struct peer, start));
 	struct load *L = p->L;
-	struct wsc_conn_opts co = { .url = L->url, .max_queue = 16 };
+	/* own framing unless permessage-deflate (lws's extension) is on */
+	struct wsc_conn_opts co = { .url = L->url, .max_queue = 16,
+				    .raw = !L->deflate };
 	char path[128];
 
 	net_avatar_path(L->avatars[p->avatar].id, path, sizeof(path));
@@ -263,6 +309,79 @@ start_fire(struct wsc_timer *t)
 	if (wsc_open(L->ws, &co, &peer_ops, p, &p->conn) < 0) {
 		L->conns_failed++;
 		p->conn = NULL;
+	}
+}
+
+/* ---- the server's RSS and CPU, this process's CPU ---- */
+
+/* VmRSS of pid in kB, or -1. */
+static long
+proc_rss_kb(long pid)
+{
+	char path[64], line[256];
+	long kb = -1;
+	FILE *f;
+
+	snprintf(path, sizeof(path), "/proc/%ld/status", pid);
+	f = fopen(path, "r");
+	if (!f)
+		return -1;
+	while (fgets(line, sizeof(line), f))
+		if (sscanf(line, "VmRSS: %ld", &kb) == 1)
+			break;
+	fclose(f);
+	return kb;
+}
+
+/* utime + stime of pid (every thread) in seconds, or -1. */
+static double
+proc_cpu_s(long pid)
+{
+	char path[64], buf[1024], *p;
+	unsigned long long ut, st;
+	size_t n;
+	FILE *f;
+
+	snprintf(path, sizeof(path), "/proc/%ld/stat", pid);
+	f = fopen(path, "r");
+	if (!f)
+		return -1;
+	n = fread(buf, 1, sizeof(buf) - 1, f);
+	fclose(f);
+	buf[n] = '\0';
+	/* the command name may hold spaces and ')': fields follow the last */
+	p = strrchr(buf, ')');
+	if (!p || sscanf(p + 1, " %*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u "
+			 "%llu %llu", &ut, &st) != 2)
+		return -1;
+	return (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
+}
+
+static double
+self_cpu_s(void)
+{
+	struct rusage ru;
+
+	getrusage(RUSAGE_SELF, &ru);
+	return (double)ru.ru_utime.tv_sec + (double)ru.ru_stime.tv_sec +
+	       (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) / 1e6;
+}
+
+/* Publishing starts (end = false) or ends: CPU and frame marks. */
+static void
+mark_cpu(struct load *L, bool end)
+{
+	double srv = L->server_pid ? proc_cpu_s(L->server_pid) : -1;
+
+	if (end) {
+		L->srv_cpu1 = srv;
+		L->cpu1 = self_cpu_s();
+		L->frames1 = L->frames;
+	} else {
+		L->srv_cpu0 = srv;
+		L->cpu0 = self_cpu_s();
+		L->frames0 = L->frames;
+		L->t_pub = wsc_now_us();
 	}
 }
 
@@ -307,6 +426,7 @@ phase_fire(struct wsc_timer *t)
 		offsetof(struct load, phase_timer));
 
 	if (L->publishing) {		/* duration over: drain */
+		mark_cpu(L, true);
 		L->publishing = false;
 		L->draining = true;
 		wsc_timer_start(L->ws, &L->phase_timer, DRAIN_US, phase_fire);
@@ -337,19 +457,29 @@ tick_fire(struct wsc_timer *t)
 		wsc_stop(L->ws);
 		return;
 	}
-	if (L->tty && !L->finished && L->t0) {
+	if (L->publishing && L->server_pid && L->n_rss < MAX_SAMPLES) {
+		long kb = proc_rss_kb(L->server_pid);
+
+		if (kb > 0)
+			L->rss[L->n_rss++] = kb;
+	}
+	/* progress: a live line on a terminal, else one every 10 s */
+	if (!L->finished && L->t0 &&
+	    (L->tty || (elapsed_us(L) / 1000000) % 10 == 9)) {
 		size_t open = 0;
 
 		for (size_t i = 0; i < L->n_peers; i++)
 			open += L->peers[i].conn && wsc_is_open(L->peers[i].conn);
 		sum_bytes(L, &in, &out);
-		fprintf(stderr, "\romote load: %4.0f s  %zu/%zu open  sent %llu  "
-			"frames %llu  p99 %.1f ms  in %.1f MB/s  ",
+		fprintf(stderr, "%somote load: %4.0f s  %zu/%zu open  sent %llu  "
+			"frames %llu  p99 %.1f ms  in %.1f MB/s  %s",
+			L->tty ? "\r" : "",
 			(double)elapsed_us(L) / 1e6, open, L->n_peers,
 			(unsigned long long)L->emotions_sent,
 			(unsigned long long)L->frames,
 			latency_quantile(&L->lat, 0.99) / 1e3,
-			(double)(in - L->last_bytes_in) / 1e6);
+			(double)(in - L->last_bytes_in) / 1e6 /
+			(L->tty ? 1 : 10), L->tty ? "" : "\n");
 		L->last_bytes_in = in;
 		L->last_bytes_out = out;
 	}
@@ -384,6 +514,7 @@ ramp_done(struct wsc_timer *t)
 		cli_error("%zu connections still not ready; publishing anyway",
 			  waiting);
 	L->publishing = true;
+	mark_cpu(L, false);
 	L->t_end = wsc_now_us() + (uint64_t)(L->duration * 1e6);
 	for (size_t i = 0; i < L->n_peers; i++)
 		if (L->peers[i].publisher && L->peers[i].welcomed)
@@ -556,6 +687,90 @@ read_tokens(struct load *L, const char *path)
 	return 0;
 }
 
+/*
+ * Server RSS after warm-up (the first quarter of the samples dropped):
+ * first, last, min, max and the largest deviation from the first, as a
+ * fraction. NULL without samples.
+ */
+static json_t *
+rss_report(const struct load *L)
+{
+	size_t w = L->n_rss / 4, n = L->n_rss - w;
+	const long *r = L->rss + w;
+	long lo, hi;
+	double dev = 0;
+	json_t *j, *all;
+
+	if (n == 0)
+		return NULL;
+	lo = hi = r[0];
+	for (size_t i = 0; i < n; i++) {
+		double d = fabs((double)(r[i] - r[0])) / (double)r[0];
+
+		lo = r[i] < lo ? r[i] : lo;
+		hi = r[i] > hi ? r[i] : hi;
+		dev = d > dev ? d : dev;
+	}
+	all = json_array();
+	for (size_t i = 0; i < L->n_rss; i++)
+		json_array_append_new(all, json_integer(L->rss[i]));
+	j = json_pack("{s:I, s:I, s:I, s:I, s:f, s:o}",
+		      "first", (json_int_t)r[0], "last", (json_int_t)r[n - 1],
+		      "min", (json_int_t)lo, "max", (json_int_t)hi,
+		      "max_deviation", dev, "samples", all);
+	printf("server RSS after warm-up: %ld -> %ld kB (min %ld, max %ld, "
+	       "largest deviation %.2f %%)\n", r[0], r[n - 1], lo, hi,
+	       100 * dev);
+	return j;
+}
+
+/* Bytes and CPU per output: the figures that compare modes and deflate. */
+static json_t *
+cost_report(struct load *L)
+{
+	uint64_t frames;
+	double per_out = L->out_count ?
+		(double)L->out_bytes / (double)L->out_count : 0;
+	double per_setup = L->setup_count ?
+		(double)L->setup_bytes / (double)L->setup_count : 0;
+	double srv = -1, cli;
+	json_t *j;
+
+	if (L->t_pub && !L->cpu1)
+		mark_cpu(L, true);	/* interrupted while publishing */
+	frames = L->frames1 - L->frames0;
+	cli = L->cpu1 - L->cpu0;
+	if (L->server_pid && L->srv_cpu0 >= 0 && L->srv_cpu1 >= 0)
+		srv = L->srv_cpu1 - L->srv_cpu0;
+	printf("bytes per output: %.0f (%llu outputs while publishing); set-up "
+	       "per viewer: %.0f (%llu viewers)%s\n", per_out,
+	       (unsigned long long)L->out_count, per_setup,
+	       (unsigned long long)L->setup_count,
+	       L->deflate ? ", permessage-deflate offered" : "");
+	printf("CPU while publishing: omote load %.2f s (%.3f ms per output)",
+	       cli, frames ? 1e3 * cli / (double)frames : 0);
+	if (srv >= 0)
+		printf(", server %.2f s (%.3f ms per output)", srv,
+		       frames ? 1e3 * srv / (double)frames : 0);
+	printf("\n");
+	j = json_pack("{s:f, s:I, s:f, s:I, s:b, s:f, s:f}",
+		      "bytes_per_output", per_out,
+		      "outputs_measured", (json_int_t)L->out_count,
+		      "setup_bytes_per_viewer", per_setup,
+		      "viewers_set_up", (json_int_t)L->setup_count,
+		      "deflate_offered", L->deflate,
+		      "client_cpu_s", cli,
+		      "client_cpu_ms_per_output",
+		      frames ? 1e3 * cli / (double)frames : 0.0);
+	if (srv >= 0) {
+		json_object_set_new(j, "server_cpu_s", json_real(srv));
+		json_object_set_new(j, "server_cpu_ms_per_output",
+				    json_real(frames ? 1e3 * srv /
+					      (double)frames : 0.0));
+	}
+	return j;
+}
+
 static int
 report(struct load *L, double secs)
 {
@@ -565,7 +780,7 @@ report(struct load *L, double secs)
 	       max = (double)L->lat.max_us / 1e3;
 	bool p99_ok = L->max_p99_ms <= 0 || p99 <= L->max_p99_ms;
 	bool got = L->lat.count > 0;
-	json_t *j, *errs;
+	json_t *j, *errs, *cost, *rss;
 	uint64_t nerr = 0;
 
 	if (L->tty)
@@ -600,6 +815,8 @@ report(struct load *L, double secs)
 			nerr += L->errors[k];
 		}
 	printf("%s\n", nerr ? "" : " none");
+	cost = cost_report(L);
+	rss = rss_report(L);
 	if (!p99_ok)
 		printf("FAIL: p99 %.3f ms is above --max-p99-ms %g\n", p99,
 		       L->max_p99_ms);
@@ -631,15 +848,24 @@ report(struct load *L, double secs)
 			      (double)bytes_in_total / secs,
 			      "errors", errs, "max_p99_ms", L->max_p99_ms,
 			      "passed", p99_ok && got);
+		if (j) {
+			json_object_update(j, cost);
+			if (rss)
+				json_object_set(j, "server_rss_kb", rss);
+		}
 		if (!j || json_dump_file(j, L->json_path, JSON_INDENT(2)) < 0) {
 			cli_error("%s: cannot write the report", L->json_path);
 			json_decref(j);
+			json_decref(cost);
+			json_decref(rss);
 			return 1;
 		}
 		json_decref(j);
 	} else {
 		json_decref(errs);
 	}
+	json_decref(cost);
+	json_decref(rss);
 	return p99_ok && got ? 0 : 1;
 }
 
@@ -656,7 +882,8 @@ cmd_load(int argc, char **argv)
 		{ "ramp", required_argument, NULL, 'R' },
 		{ "json", required_argument, NULL, 'j' },
 		{ "max-p99-ms", required_argument, NULL, 'p' },
-		{ "allow-remote", no_argument, NULL, 'A' },
+		{ "deflate", no_argument, NULL, 'D' },
+		{ "server-pid", required_argument, NULL, 'S' },
 		{ "tokens", required_argument, NULL, 't' },
 		{ "enroll", required_argument, NULL, 'e' },
 		{ "landmarks", required_argument, NULL, 'l' },
@@ -668,7 +895,7 @@ cmd_load(int argc, char **argv)
 	};
 	static struct load L;	/* the histogram is big: not on the stack */
 	const char *tokens = NULL, *admin_file = NULL;
-	bool allow_remote = false;
+	struct wsc_opts wo = { 0 };
 	char why[256];
 	int c, status = 1;
 
@@ -729,7 +956,18 @@ cmd_load(int argc, char **argv)
 				return 2;
 			}
 			break;
-		case 'A': allow_remote = true; break;
+		case 'D': L.deflate = true; break;
+		case 'S':
+			if (cli_parse_int("--server-pid", optarg, 1, 1 << 30,
+					  &L.server_pid) < 0)
+				return 2;
+			if (proc_rss_kb(L.server_pid) < 0) {
+				cli_error("--server-pid %ld: no such process "
+					  "(/proc/%ld/status)", L.server_pid,
+					  L.server_pid);
+				return 2;
+			}
+			break;
 		case 't': tokens = optarg; break;
 		case 'e': L.scan_path = optarg; L.enroll = true; break;
 		case 'l': L.lm_path = optarg; break;
@@ -761,7 +999,13 @@ cmd_load(int argc, char **argv)
 			  MAX_CONNS);
 		return 2;
 	}
-	if (!allow_remote && wsc_url_is_loopback(L.url, why, sizeof(why)) < 0) {
+	/* a load test saturates what it targets: only this machine */
+	if (wsc_url_is_loopback(L.url, why, sizeof(why)) < 0) {
+		cli_error("%s", why);
+		return 2;
+	}
+	if (net_raise_nofile((size_t)(L.n_avatars * (L.viewers_per + 1)) + 32,
+			     why, sizeof(why)) < 0) {
 		cli_error("%s", why);
 		return 2;
 	}
@@ -799,7 +1043,8 @@ cmd_load(int argc, char **argv)
 		    net_read_file(L.lm_path, 1u << 20, &L.lm, &lm_len) < 0)
 			goto out;
 	}
-	if (wsc_create(&L.ws) < 0)
+	wo.deflate = L.deflate;
+	if (wsc_create_opts(&wo, &L.ws) < 0)
 		goto out;
 	net_catch_signals(&interrupted);
 	wsc_timer_start(L.ws, &L.tick, 1000000, tick_fire);

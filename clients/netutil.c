@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 
 #include "cli.h"
 #include "netutil.h"
@@ -184,6 +185,29 @@ void
 net_avatar_path(const char *id, char *out, size_t cap)
 {
 	snprintf(out, cap, "/v1/avatars/%s", id);
+}
+
+int
+net_raise_nofile(size_t need, char *why, size_t why_len)
+{
+	struct rlimit rl;
+
+	if (getrlimit(RLIMIT_NOFILE, &rl) < 0)
+		return 0;	/* nothing known: let the sockets tell */
+	if (rl.rlim_cur < rl.rlim_max) {
+		rlim_t was = rl.rlim_cur;
+
+		rl.rlim_cur = rl.rlim_max;
+		if (setrlimit(RLIMIT_NOFILE, &rl) < 0)
+			rl.rlim_cur = was;
+	}
+	if (rl.rlim_cur != RLIM_INFINITY && rl.rlim_cur < need) {
+		snprintf(why, why_len, "%zu open files needed (one per "
+			 "connection), the limit is %llu (ulimit -Hn)", need,
+			 (unsigned long long)rl.rlim_cur);
+		return -EMFILE;
+	}
+	return 0;
 }
 
 static volatile sig_atomic_t *stop_flag;

@@ -60,6 +60,14 @@ bool net_error_is_transient(int code);
 /* "/v1/avatars/<id>" into out[cap]. */
 void net_avatar_path(const char *id, char *out, size_t cap);
 
+/*
+ * Raises the soft open-file limit to the hard one (one socket per
+ * connection, and lws sizes its fd table from the limit). Returns 0, or
+ * -EMFILE with a message in why[] when even the hard limit leaves fewer
+ * than `need` descriptors.
+ */
+int net_raise_nofile(size_t need, char *why, size_t why_len);
+
 /* Installs SIGINT/SIGTERM handlers that set *flag (and ignores SIGPIPE). */
 void net_catch_signals(volatile sig_atomic_t *flag);
 

@@ -42,11 +42,23 @@ struct wsc_conn {
 	uint8_t *rx;		/* message being received */
 	size_t rx_len, rx_cap;
 	bool rx_overflow;
+	bool rx_decided, rx_skip;	/* ops->assemble asked; said no */
 	unsigned retries;
 	uint64_t backoff_us;
 	struct wsc_timer retry;
 	char close_why[160];
 	struct wsc_counters counters;
+	/* opts.raw: this file's own RFC 6455 framing on an lws RAW socket */
+	bool hs_sent, hs_done, pong_due, close_sent;
+	char hs[2048];		/* the server's handshake response */
+	size_t hs_len;
+	uint8_t fh[14];		/* frame header being read */
+	size_t fh_len;
+	bool in_payload, f_fin, in_msg;
+	int f_op;
+	uint64_t f_left;	/* payload bytes of this frame still to come */
+	uint8_t ctl[125];	/* control frame payload (ping, close) */
+	size_t ctl_len;
 };
 
 struct wsc {
@@ -105,6 +117,7 @@ lost(struct wsc_conn *c, const char *why)
 	c->counters.failures++;
 	queue_clear(c);
 	c->rx_len = 0;
+	c->rx_decided = c->rx_skip = false;
 	retry = c->opts.reconnect && !c->closing &&
 		(!c->opts.max_retries || c->retries < c->opts.max_retries);
 	if (!retry)
@@ -131,6 +144,25 @@ rx_append(struct wsc_conn *c, const void *in, size_t len)
 {
 	if (c->rx_overflow)
 		return 0;
+	if (!c->rx_decided && len && c->ops->assemble) {
+		c->rx_decided = true;
+		c->rx_skip = !c->ops->assemble(c, in, len, c->user);
+	}
+	if (c->rx_skip) {
+		/* keep only the head; nothing to bound, nothing to grow */
+		if (c->rx_len < WSC_HEAD) {
+			size_t n = WSC_HEAD - c->rx_len < len ?
+				   WSC_HEAD - c->rx_len : len;
+
+			if (!c->rx && !(c->rx = malloc(WSC_HEAD)))
+				return -1;
+			if (c->rx_cap < WSC_HEAD)
+				c->rx_cap = WSC_HEAD;
+			memcpy(c->rx + c->rx_len, in, n);
+			c->rx_len += n;
+		}
+		return 0;
+	}
 	if (c->rx_len + len > c->opts.max_message) {
 		c->rx_overflow = true;
 		return -1;
@@ -150,6 +182,45 @@ rx_append(struct wsc_conn *c, const void *in, size_t len)
 	memcpy(c->rx + c->rx_len, in, len);
 	c->rx_len += len;
 	return 0;
+}
+
+/* A whole message is in c->rx: hand it over, reset for the next. */
+static void
+deliver(struct wsc_conn *c)
+{
+	c->counters.messages_in++;
+	if (c->ops->message && !c->closing)
+		c->ops->message(c, c->rx, c->rx_len, c->user);
+	c->rx_len = 0;
+	c->rx_decided = c->rx_skip = false;
+	if (c->rx_cap > (1u << 20)) {
+		/* a MeshInit is megabytes, the frames after it are small:
+		 * do not keep its buffer per viewer */
+		free(c->rx);
+		c->rx = NULL;
+		c->rx_cap = 0;
+	}
+}
+
+/* After a write: drop the head message if it is done, ask for more. */
+static void
+written(struct wsc_conn *c, struct lws *wsi, bool head_done)
+{
+	struct msg *m = c->head;
+
+	if (head_done) {
+		c->head = m->next;
+		if (!c->head)
+			c->tail = NULL;
+		c->queued--;
+		c->counters.messages_out++;
+		free(m->buf);
+		free(m);
+	}
+	if (c->head || c->closing)
+		lws_callback_on_writable(wsi);
+	else if (c->ops->drained)
+		c->ops->drained(c, c->user);
 }
 
 static int
@@ -182,19 +253,7 @@ write_some(struct wsc_conn *c, struct lws *wsi)
 	}
 	m->done += n;
 	c->counters.bytes_out += n;
-	if (m->done == m->len) {
-		c->head = m->next;
-		if (!c->head)
-			c->tail = NULL;
-		c->queued--;
-		c->counters.messages_out++;
-		free(m->buf);
-		free(m);
-	}
-	if (c->head || c->closing)
-		lws_callback_on_writable(wsi);
-	else if (c->ops->drained)
-		c->ops->drained(c, c->user);
+	written(c, wsi, m->done == m->len);
 	return 0;
 }
 
@@ -259,19 +318,8 @@ callback(struct lws *wsi, enum lws_callback_reasons reason, void *user,
 			return -1;
 		}
 		if (lws_is_final_fragment(wsi) &&
-		    !lws_remaining_packet_payload(wsi)) {
-			c->counters.messages_in++;
-			if (c->ops->message && !c->closing)
-				c->ops->message(c, c->rx, c->rx_len, c->user);
-			c->rx_len = 0;
-			if (c->rx_cap > (1u << 20)) {
-				/* a MeshInit is megabytes, the frames after it
-				 * are small: do not keep its buffer per viewer */
-				free(c->rx);
-				c->rx = NULL;
-				c->rx_cap = 0;
-			}
-		}
+		    !lws_remaining_packet_payload(wsi))
+			deliver(c);
 		return 0;
 	case LWS_CALLBACK_CLIENT_WRITEABLE:
 		if (!c)
@@ -288,8 +336,287 @@ callback(struct lws *wsi, enum lws_callback_reasons reason, void *user,
 	}
 }
 
+/* ---- opts.raw: RFC 6455 framing of our own on an lws RAW socket ----
+ *
+ * lws 4.1's client parser handles payload a byte at a time: about 8 ns a
+ * byte, 120 MB/s per core, so a load generator receiving hundreds of
+ * viewers' frames would measure itself. Here the payload of a frame is
+ * copied in one piece; lws still does the event loop, timers and writes.
+ * No extensions (permessage-deflate needs the lws path) and no TLS.
+ */
+
+static int
+raw_fail(struct wsc_conn *c, const char *why)
+{
+	snprintf(c->close_why, sizeof(c->close_why), "%s", why);
+	return -1;
+}
+
+/* Frame header (FIN, opcode, masked with a fresh key) before `payload`,
+ * which has WSC_PRE bytes of headroom; masks the payload in place. */
+static uint8_t *
+raw_frame(int op, uint8_t *payload, size_t len, size_t *total)
+{
+	uint8_t key[4], *h;
+	size_t hl = 2 + (len > 65535 ? 8 : len > 125 ? 2 : 0) + 4;
+	uint32_t r = (uint32_t)rand();
+
+	memcpy(key, &r, 4);
+	h = payload - hl;
+	h[0] = (uint8_t)(0x80 | op);
+	if (len > 65535) {
+		h[1] = 0x80 | 127;
+		for (int i = 0; i < 8; i++)
+			h[2 + i] = (uint8_t)((uint64_t)len >> (56 - 8 * i));
+	} else if (len > 125) {
+		h[1] = 0x80 | 126;
+		h[2] = (uint8_t)(len >> 8);
+		h[3] = (uint8_t)len;
+	} else {
+		h[1] = (uint8_t)(0x80 | len);
+	}
+	memcpy(payload - 4, key, 4);
+	for (size_t i = 0; i < len; i++)
+		payload[i] ^= key[i & 3];
+	*total = hl + len;
+	return h;
+}
+
+static int
+raw_handshake_send(struct wsc_conn *c, struct lws *wsi)
+{
+	uint8_t buf[LWS_PRE + 1024], nonce[16];
+	char key[32];
+	int n;
+
+	for (int i = 0; i < 16; i++)
+		nonce[i] = (uint8_t)rand();
+	lws_b64_encode_string((const char *)nonce, 16, key, sizeof(key));
+	n = snprintf((char *)buf + LWS_PRE, sizeof(buf) - LWS_PRE,
+		     "GET %s HTTP/1.1\r\nHost: %s\r\nUpgrade: websocket\r\n"
+		     "Connection: Upgrade\r\nSec-WebSocket-Key: %s\r\n"
+		     "Sec-WebSocket-Version: 13\r\n"
+		     "Sec-WebSocket-Protocol: omote.v1\r\nOrigin: %s\r\n\r\n",
+		     c->path, c->hostport, key, c->host);
+	if (n < 0 || (size_t)n >= sizeof(buf) - LWS_PRE)
+		return raw_fail(c, "request path too long");
+	c->hs_sent = true;
+	if (lws_write(wsi, buf + LWS_PRE, (size_t)n, LWS_WRITE_RAW) < n)
+		return raw_fail(c, "write failed");
+	return 0;
+}
+
+static int
+raw_writeable(struct wsc_conn *c, struct lws *wsi)
+{
+	struct msg *m = c->head;
+	uint8_t *h, ctl[WSC_PRE + 125];
+	size_t total;
+
+	if (!c->hs_sent)
+		return raw_handshake_send(c, wsi);
+	if (!c->hs_done)
+		return 0;
+	if (c->pong_due) {
+		c->pong_due = false;
+		memcpy(ctl + WSC_PRE, c->ctl, c->ctl_len);
+		h = raw_frame(10, ctl + WSC_PRE, c->ctl_len, &total);
+		if (lws_write(wsi, h, total, LWS_WRITE_RAW) < (int)total)
+			return raw_fail(c, "write failed");
+		lws_callback_on_writable(wsi);
+		return 0;
+	}
+	if (!m) {
+		if (!c->closing)
+			return 0;
+		ctl[WSC_PRE] = 1000 >> 8;	/* normal closure */
+		ctl[WSC_PRE + 1] = 1000 & 0xff;
+		h = raw_frame(8, ctl + WSC_PRE, 2, &total);
+		lws_write(wsi, h, total, LWS_WRITE_RAW);
+		return -1;
+	}
+	h = raw_frame(2, m->buf + WSC_PRE, m->len, &total);
+	if (lws_write(wsi, h, total, LWS_WRITE_RAW) < (int)total)
+		return raw_fail(c, "write failed");
+	c->counters.bytes_out += m->len;
+	written(c, wsi, true);
+	return 0;
+}
+
+/* A whole frame has arrived (its payload delivered or in c->ctl). */
+static int
+raw_frame_end(struct wsc_conn *c, struct lws *wsi)
+{
+	c->in_payload = false;
+	switch (c->f_op) {
+	case 8: {
+		unsigned code = c->ctl_len >= 2 ?
+				(unsigned)c->ctl[0] << 8 | c->ctl[1] : 1005;
+
+		snprintf(c->close_why, sizeof(c->close_why),
+			 "server closed the connection (%u%s%.*s)", code,
+			 c->ctl_len > 2 ? ": " : "",
+			 (int)(c->ctl_len > 2 ? c->ctl_len - 2 : 0),
+			 (const char *)c->ctl + 2);
+		queue_clear(c);		/* echo the close, then go */
+		c->closing = true;
+		lws_callback_on_writable(wsi);
+		return 0;
+	}
+	case 9:
+		c->pong_due = true;
+		lws_callback_on_writable(wsi);
+		return 0;
+	case 10:
+		return 0;
+	default:
+		if (c->f_fin) {
+			c->in_msg = false;
+			deliver(c);
+		}
+		return 0;
+	}
+}
+
+/* Frame headers byte by byte (2-10 of them), payload in one piece. */
+static int
+raw_frames(struct wsc_conn *c, struct lws *wsi, const uint8_t *p, size_t n)
+{
+	while (n) {
+		if (!c->in_payload) {
+			size_t need;
+			unsigned l7;
+
+			c->fh[c->fh_len++] = *p++;
+			n--;
+			if (c->fh_len < 2)
+				continue;
+			if (c->fh[1] & 0x80)
+				return raw_fail(c, "the server masked a frame");
+			l7 = c->fh[1] & 0x7f;
+			need = 2 + (l7 == 126 ? 2 : l7 == 127 ? 8 : 0);
+			if (c->fh_len < need)
+				continue;
+			c->f_fin = c->fh[0] & 0x80;
+			c->f_op = c->fh[0] & 0x0f;
+			c->f_left = l7;
+			if (l7 >= 126) {
+				c->f_left = 0;
+				for (size_t i = 2; i < need; i++)
+					c->f_left = c->f_left << 8 | c->fh[i];
+			}
+			c->fh_len = 0;
+			c->ctl_len = 0;
+			if (c->fh[0] & 0x70)
+				return raw_fail(c, "frame with RSV bits: no "
+						"extension was negotiated");
+			if (c->f_op >= 8 ? c->f_op > 10 || !c->f_fin ||
+					   c->f_left > 125 :
+			    c->f_op > 2 || (c->f_op == 0) != c->in_msg)
+				return raw_fail(c, "bad frame sequence");
+			if (c->f_op == 1 || c->f_op == 2)
+				c->in_msg = true;
+			c->in_payload = true;
+			if (!c->f_left && raw_frame_end(c, wsi) < 0)
+				return -1;
+			continue;
+		}
+		size_t k = n < c->f_left ? n : (size_t)c->f_left;
+
+		if (c->f_op >= 8) {
+			memcpy(c->ctl + c->ctl_len, p, k);
+			c->ctl_len += k;
+		} else {
+			c->counters.bytes_in += k;
+			if (rx_append(c, p, k) < 0) {
+				snprintf(c->close_why, sizeof(c->close_why),
+					 "message above %zu bytes",
+					 c->opts.max_message);
+				return -1;
+			}
+		}
+		p += k;
+		n -= k;
+		c->f_left -= k;
+		if (!c->f_left && raw_frame_end(c, wsi) < 0)
+			return -1;
+	}
+	return 0;
+}
+
+/* The handshake response, then frames. */
+static int
+raw_rx(struct wsc_conn *c, struct lws *wsi, const uint8_t *in, size_t len)
+{
+	size_t room, used, hdr;
+	char *end;
+
+	if (c->hs_done)
+		return raw_frames(c, wsi, in, len);
+	room = sizeof(c->hs) - 1 - c->hs_len;
+	used = len < room ? len : room;
+	memcpy(c->hs + c->hs_len, in, used);
+	c->hs_len += used;
+	c->hs[c->hs_len] = '\0';
+	end = strstr(c->hs, "\r\n\r\n");
+	if (!end)
+		return c->hs_len == sizeof(c->hs) - 1 ?
+		       raw_fail(c, "handshake response too long") : 0;
+	/* Sec-WebSocket-Accept is not checked: a loopback load test of our
+	 * own server, where it guards against caching proxies. */
+	if (strncmp(c->hs, "HTTP/1.1 101", 12)) {
+		char why[160];
+
+		snprintf(why, sizeof(why), "handshake refused: %.*s",
+			 (int)strcspn(c->hs, "\r\n"), c->hs);
+		return raw_fail(c, why);
+	}
+	if (!strcasestr(c->hs, "\r\nSec-WebSocket-Protocol: omote.v1\r\n"))
+		return raw_fail(c, "handshake without subprotocol omote.v1");
+	c->hs_done = true;
+	c->open = true;
+	c->counters.connects++;
+	c->close_why[0] = '\0';
+	if (c->ops->open)
+		c->ops->open(c, c->user);
+	/* what of `in` is past the response: the first frames */
+	hdr = (size_t)(end + 4 - c->hs) - (c->hs_len - used);
+	return raw_frames(c, wsi, in + hdr, len - hdr);
+}
+
+static int
+raw_callback(struct lws *wsi, enum lws_callback_reasons reason, void *user,
+	     void *in, size_t len)
+{
+	struct wsc_conn *c = wsi ? lws_get_opaque_user_data(wsi) : NULL;
+
+	switch (reason) {
+	case LWS_CALLBACK_RAW_CONNECTED:
+		if (!c)
+			return -1;
+		lws_callback_on_writable(wsi);
+		return 0;
+	case LWS_CALLBACK_RAW_RX:
+		if (!c)
+			return -1;
+		return raw_rx(c, wsi, in, len);
+	case LWS_CALLBACK_RAW_WRITEABLE:
+		if (!c)
+			return -1;
+		return raw_writeable(c, wsi);
+	case LWS_CALLBACK_RAW_CLOSE:
+		if (c)
+			lost(c, c->close_why[0] ? c->close_why :
+				"connection closed");
+		return 0;
+	default:
+		return callback(wsi, reason, user, in, len);
+	}
+}
+
 static const struct lws_protocols protocols[] = {
 	{ "omote.v1", callback, 0, 65536, 0, NULL, 0 },
+	{ "omote.raw", raw_callback, 0, 0, 0, NULL, 0 },
 	{ NULL, NULL, 0, 0, 0, NULL, 0 },
 };
 
@@ -299,8 +626,21 @@ lws_quiet(int level, const char *line)
 	fprintf(stderr, "lws: %s", line);
 }
 
+/* permessage-deflate through lws's own extension, when asked for. */
+static const struct lws_extension extensions[] = {
+	{ "permessage-deflate", lws_extension_callback_pm_deflate,
+	  "permessage-deflate; client_max_window_bits" },
+	{ NULL, NULL, NULL },
+};
+
 int
 wsc_create(struct wsc **out)
+{
+	return wsc_create_opts(NULL, out);
+}
+
+int
+wsc_create_opts(const struct wsc_opts *opts, struct wsc **out)
 {
 	struct lws_context_creation_info info;
 	struct wsc *ws = calloc(1, sizeof(*ws));
@@ -319,6 +659,10 @@ wsc_create(struct wsc **out)
 	info.options = LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
 	info.user = ws;
 	info.fd_limit_per_thread = 0;
+	/* RAW sockets read this much per wake-up: big, for throughput */
+	info.pt_serv_buf_size = 256 * 1024;
+	if (opts && opts->deflate)
+		info.extensions = extensions;
 	ws->ctx = lws_create_context(&info);
 	if (!ws->ctx) {
 		free(ws);
@@ -442,12 +786,20 @@ connect_now(struct wsc_conn *c)
 	i.host = c->host;
 	i.origin = c->host;
 	i.protocol = "omote.v1";
+	if (c->opts.raw) {
+		i.method = "RAW";
+		i.protocol = "omote.raw";
+	}
 	i.ssl_connection = c->tls ? LCCSCF_USE_SSL : 0;
 	i.opaque_user_data = c;
 	i.pwsi = &c->wsi;
 	c->error_reported = false;
 	c->rx_overflow = false;
 	c->rx_len = 0;
+	c->rx_decided = c->rx_skip = false;
+	c->hs_sent = c->hs_done = c->pong_due = false;
+	c->hs_len = c->fh_len = 0;
+	c->in_payload = c->in_msg = false;
 	if (!lws_client_connect_via_info(&i)) {
 		/* lws may or may not have called CONNECTION_ERROR already;
 		 * lost() runs once either way */
@@ -480,6 +832,11 @@ wsc_open(struct wsc *ws, const struct wsc_conn_opts *opts,
 		c->opts.max_queue = 64;
 	c->backoff_us = BACKOFF_FIRST_US;
 	ret = parse_url(c, opts->url, opts->path);
+	if (ret == 0 && c->opts.raw && c->tls) {
+		fprintf(stderr, "omote: --url '%s': wss:// needs libwebsockets' "
+			"own framing, not the raw one\n", opts->url);
+		ret = -EPROTONOSUPPORT;
+	}
 	if (ret < 0) {
 		if (ret == -EINVAL)
 			fprintf(stderr, "omote: --url '%s': expected "
@@ -669,8 +1026,8 @@ wsc_url_is_loopback(const char *url, char *why, size_t why_len)
 		}
 		if (!lo) {
 			snprintf(why, why_len, "%s resolves to %s, which is not "
-				 "a loopback address (127.0.0.0/8, ::1); "
-				 "--allow-remote permits it", c.host, text);
+				 "a loopback address (127.0.0.0/8, ::1)",
+				 c.host, text);
 			ret = -EPERM;
 			goto out;
 		}

@@ -33,6 +33,19 @@ struct wsc_ops {
 		       void *user);
 	/* All queued messages were written (may be NULL). */
 	void (*drained)(struct wsc_conn *c, void *user);
+	/* May be NULL. Called with the first bytes of each message (at least
+	 * one): false means do not assemble it; ->message then gets only its
+	 * first WSC_HEAD bytes (or fewer) once it has all arrived. For load
+	 * tests that need to know a megabyte set-up came, not its contents. */
+	bool (*assemble)(struct wsc_conn *c, const uint8_t *head, size_t len,
+			 void *user);
+};
+
+#define WSC_HEAD 64
+
+/* Options of the whole context. */
+struct wsc_opts {
+	bool deflate;		/* offer permessage-deflate (RFC 7692) */
 };
 
 struct wsc_conn_opts {
@@ -42,6 +55,9 @@ struct wsc_conn_opts {
 	unsigned max_retries;	/* 0: forever (while reconnect) */
 	size_t max_message;	/* receive bound, bytes; 0: 64 MiB */
 	size_t max_queue;	/* queued sends before -ENOBUFS; 0: 64 */
+	bool raw;		/* own framing on a RAW socket: ws:// only, no
+				 * extensions, several times lws's receive
+				 * throughput (wsclient.c says why) */
 };
 
 /* Per-connection counters (bytes are WebSocket payload bytes). */
@@ -59,6 +75,8 @@ struct wsc_timer {
 
 /* One context for the process. Returns 0, -ENOMEM or -EIO (lws failed). */
 int wsc_create(struct wsc **out);
+/* The same with options (NULL: the defaults). */
+int wsc_create_opts(const struct wsc_opts *opts, struct wsc **out);
 
 /* Closes every connection and frees everything; NULL is a no-op. */
 void wsc_destroy(struct wsc *ws);
@@ -66,7 +84,8 @@ void wsc_destroy(struct wsc *ws);
 /*
  * Starts a connection (asynchronously: the ops report the outcome). The
  * connection belongs to `ws`. Returns 0, -EINVAL (bad url, with a message
- * on stderr) or -ENOMEM.
+ * on stderr), -EPROTONOSUPPORT (raw with wss://, with a message) or
+ * -ENOMEM.
  */
 int wsc_open(struct wsc *ws, const struct wsc_conn_opts *opts,
 	     const struct wsc_ops *ops, void *user, struct wsc_conn **out);

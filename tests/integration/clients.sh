@@ -170,7 +170,7 @@ ok $? "replay keeps the original pace within 10 ms per line" "$(cat "$tmp/rep.ch
 # unoptimised sanitizer build of the server still keeps up)
 "$omote" load --url "$url" --avatars 1 --viewers 2 --mode basis --rate 10 --duration 2 \
 	--ramp 0.5 --enroll "$scan" --landmarks "$lm" --json "$tmp/load.json" \
-	>"$tmp/load.out" 2>"$tmp/load.err"
+	--server-pid "$srv_pid" >"$tmp/load.out" 2>"$tmp/load.err"
 ok $? "load with 1 enrolled avatar x 2 viewers" "$(cat "$tmp/load.out" "$tmp/load.err")"
 /usr/bin/python3 - "$tmp/load.json" >"$tmp/load.check" 2>&1 <<'PY'
 import json, sys
@@ -181,9 +181,17 @@ good = (r['connections']['made'] == 3 and r['connections']['failed'] == 0 and
         r['latency_ms']['count'] > 0 and 0 < r['latency_ms']['p50'] <= r['latency_ms']['p99'] <=
         r['latency_ms']['max'] and r['errors'] == {} and r['bytes_per_s']['received'] > 0 and
         r['passed'])
-sys.exit(0 if good else 1)
+# BasisWeights are tens of bytes; the set-up (Welcome + MeshInit) megabytes
+cost = (0 < r['bytes_per_output'] < 200 and r['viewers_set_up'] == 2 and
+        r['setup_bytes_per_viewer'] > 100000 and r['server_cpu_s'] > 0 and
+        r['client_cpu_s'] > 0 and not r['deflate_offered'])
+rss = r.get('server_rss_kb', {})
+rss_ok = (rss.get('min', 0) > 1000 and rss['min'] <= rss['first'] <= rss['max'] and
+          len(rss['samples']) >= 1 and 0 <= rss['max_deviation'] < 1)
+print('cost', cost, 'rss', rss_ok)
+sys.exit(0 if good and cost and rss_ok else 1)
 PY
-ok $? "load report is sane (frames > 0, latency > 0, no errors)" "$(cat "$tmp/load.check")"
+ok $? "load report is sane (frames > 0, latency > 0, bytes per output and set-up, server RSS and CPU)" "$(cat "$tmp/load.check")"
 echo "demo $demo_token" >"$tmp/tokens"
 "$omote" load --url "$url" --avatars 1 --viewers 1 --mode basis --rate 20 --duration 1 \
 	--ramp 0.2 --tokens "$tmp/tokens" --max-p99-ms 0.001 >"$tmp/load.out" 2>&1
@@ -193,6 +201,17 @@ ok $? "load --max-p99-ms 0.001 fails" "$(cat "$tmp/load.out")"
 	--duration 1 --tokens "$tmp/tokens" >/dev/null 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q 'not a loopback address' "$tmp/err"
 ok $? "load refuses a non-loopback target" "$(cat "$tmp/err")"
+"$omote" load --url "$url" --avatars 1 --viewers 1 --mode basis --rate 1 \
+	--duration 1 --tokens "$tmp/tokens" --server-pid 999999999 >/dev/null 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q -- '--server-pid 999999999: no such process' "$tmp/err"
+ok $? "load refuses a --server-pid that is not running" "$(cat "$tmp/err")"
+# permessage-deflate goes through lws's framing: offered, declined by a
+# server without --deflate, and the run still measures
+"$omote" load --url "$url" --avatars 1 --viewers 1 --mode basis --rate 20 --duration 1 \
+	--ramp 0.2 --tokens "$tmp/tokens" --deflate --json "$tmp/deflate.json" \
+	>"$tmp/load.out" 2>&1 &&
+	/usr/bin/python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); sys.exit(0 if r["deflate_offered"] and r["latency_ms"]["count"] > 0 else 1)' "$tmp/deflate.json"
+ok $? "load --deflate runs through libwebsockets' framing" "$(cat "$tmp/load.out")"
 
 # --- reconnection after the server restarts (same port, same store)
 "$omote" view --url "$url" --avatar rt --token "$view" --mode basis -o "$tmp/rc" \
