@@ -89,6 +89,7 @@ struct load {
 	size_t n_rss;
 	double srv_cpu0, srv_cpu1, cpu0, cpu1;	/* s, publishing start / end */
 	uint64_t frames0, frames1;		/* frames at those times */
+	uint64_t wire0, wire1;			/* viewers' TCP bytes in */
 	uint64_t t_pub;				/* publishing start */
 };
 
@@ -367,20 +368,36 @@ self_cpu_s(void)
 	       (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) / 1e6;
 }
 
-/* Publishing starts (end = false) or ends: CPU and frame marks. */
+/* TCP bytes every viewer has received (compression included). */
+static uint64_t
+viewer_wire_in(const struct load *L)
+{
+	uint64_t sum = 0, in, out;
+
+	for (size_t i = 0; i < L->n_peers; i++)
+		if (!L->peers[i].publisher && L->peers[i].conn &&
+		    wsc_tcp_bytes(L->peers[i].conn, &in, &out) == 0)
+			sum += in;
+	return sum;
+}
+
+/* Publishing starts (end = false) or ends: CPU, wire and frame marks. */
 static void
 mark_cpu(struct load *L, bool end)
 {
 	double srv = L->server_pid ? proc_cpu_s(L->server_pid) : -1;
+	uint64_t wire = viewer_wire_in(L);
 
 	if (end) {
 		L->srv_cpu1 = srv;
 		L->cpu1 = self_cpu_s();
 		L->frames1 = L->frames;
+		L->wire1 = wire;
 	} else {
 		L->srv_cpu0 = srv;
 		L->cpu0 = self_cpu_s();
 		L->frames0 = L->frames;
+		L->wire0 = wire;
 		L->t_pub = wsc_now_us();
 	}
 }
@@ -733,7 +750,7 @@ cost_report(struct load *L)
 		(double)L->out_bytes / (double)L->out_count : 0;
 	double per_setup = L->setup_count ?
 		(double)L->setup_bytes / (double)L->setup_count : 0;
-	double srv = -1, cli;
+	double srv = -1, cli, wire;
 	json_t *j;
 
 	if (L->t_pub && !L->cpu1)
@@ -742,9 +759,11 @@ cost_report(struct load *L)
 	cli = L->cpu1 - L->cpu0;
 	if (L->server_pid && L->srv_cpu0 >= 0 && L->srv_cpu1 >= 0)
 		srv = L->srv_cpu1 - L->srv_cpu0;
-	printf("bytes per output: %.0f (%llu outputs while publishing); set-up "
-	       "per viewer: %.0f (%llu viewers)%s\n", per_out,
-	       (unsigned long long)L->out_count, per_setup,
+	wire = frames && L->wire1 > L->wire0 ?
+	       (double)(L->wire1 - L->wire0) / (double)frames : 0;
+	printf("bytes per output: %.0f (%llu outputs while publishing), %.0f "
+	       "on the wire; set-up per viewer: %.0f (%llu viewers)%s\n",
+	       per_out, (unsigned long long)L->out_count, wire, per_setup,
 	       (unsigned long long)L->setup_count,
 	       L->deflate ? ", permessage-deflate offered" : "");
 	printf("CPU while publishing: omote load %.2f s (%.3f ms per output)",
@@ -753,8 +772,9 @@ cost_report(struct load *L)
 		printf(", server %.2f s (%.3f ms per output)", srv,
 		       frames ? 1e3 * srv / (double)frames : 0);
 	printf("\n");
-	j = json_pack("{s:f, s:I, s:f, s:I, s:b, s:f, s:f}",
+	j = json_pack("{s:f, s:f, s:I, s:f, s:I, s:b, s:f, s:f}",
 		      "bytes_per_output", per_out,
+		      "wire_bytes_per_output", wire,
 		      "outputs_measured", (json_int_t)L->out_count,
 		      "setup_bytes_per_viewer", per_setup,
 		      "viewers_set_up", (json_int_t)L->setup_count,

@@ -9,6 +9,8 @@
 #include <arpa/inet.h>
 #include <errno.h>
 #include <netdb.h>
+#include <netinet/in.h>
+#include <linux/tcp.h>	/* glibc's tcp_info lacks the byte counts */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -931,6 +933,20 @@ const struct wsc_counters *
 wsc_counters(const struct wsc_conn *c)
 {
 	return &c->counters;
+}
+
+int
+wsc_tcp_bytes(const struct wsc_conn *c, uint64_t *in, uint64_t *out)
+{
+	struct tcp_info ti;
+	socklen_t len = sizeof(ti);
+	int fd = c->wsi && c->open ? (int)lws_get_socket_fd(c->wsi) : -1;
+
+	if (fd < 0 || getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) < 0)
+		return -ENOTCONN;
+	*in = ti.tcpi_bytes_received;
+	*out = ti.tcpi_bytes_acked;
+	return 0;
 }
 
 int

@@ -115,6 +115,9 @@ size_t wsc_queued(const struct wsc_conn *c);
 /* Bytes of the message being written that are already out (progress). */
 size_t wsc_sending_done(const struct wsc_conn *c);
 const struct wsc_counters *wsc_counters(const struct wsc_conn *c);
+/* Bytes on the wire (TCP_INFO: received, and sent and acknowledged) of the
+ * open socket: frames, headers and compression included. 0 or -ENOTCONN. */
+int wsc_tcp_bytes(const struct wsc_conn *c, uint64_t *in, uint64_t *out);
 
 /* Runs the loop until wsc_stop(). Returns 0. */
 int wsc_run(struct wsc *ws);
