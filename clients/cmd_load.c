@@ -55,6 +55,7 @@ struct avatar {
 struct load {
 	/* options */
 	const char *url, *scan_path, *lm_path, *json_path, *prefix;
+	const char *tokens_out;		/* --save-tokens */
 	char admin[NET_TOKEN_MAX + 1];
 	enum wire_mode mode;
 	long n_avatars, viewers_per;
@@ -103,7 +104,8 @@ usage(FILE *out)
 "                  --rate HZ --duration SEC [--ramp SEC] [--json REPORT.json]\n"
 "                  [--max-p99-ms X] [--deflate] [--server-pid PID]\n"
 "                  (--tokens FILE | --enroll SCAN.exr --landmarks L.tsv\n"
-"                   [--prefix P] [--keep] [--admin-token-file F])\n"
+"                   [--prefix P] [--keep [--save-tokens FILE]]\n"
+"                   [--admin-token-file F])\n"
 "\n"
 "Load-tests a server: N publishers stream a changing emotion blend at HZ,\n"
 "each avatar has M viewers. Reports connections made/failed, emotions sent,\n"
@@ -113,6 +115,8 @@ usage(FILE *out)
 "  --enroll SCAN     enrol N avatars PREFIX0..PREFIX<N-1> (default prefix\n"
 "                    'load-') with the admin token ($OMOTE_ADMIN_TOKEN or\n"
 "                    --admin-token-file) and delete them after (unless --keep)\n"
+"  --save-tokens F   with --keep: write the enrolled avatars to F, in\n"
+"                    the format of --tokens, for later runs\n"
 "  --ramp SEC        open the connections over SEC seconds (default 1)\n"
 "  --max-p99-ms X    exit status 1 when the p99 latency is above X ms\n"
 "  --deflate         offer permessage-deflate on every connection\n"
@@ -620,6 +624,27 @@ admin_open(struct wsc_conn *c, void *user)
 	net_send(c, &m);
 }
 
+/* --save-tokens: the enrolled avatars as --tokens reads them. */
+static int
+save_tokens(const struct load *L)
+{
+	FILE *f = fopen(L->tokens_out, "w");
+
+	if (!f) {
+		cli_error("--save-tokens %s: %s", L->tokens_out,
+			  strerror(errno));
+		return -errno;
+	}
+	for (long i = 0; i < L->n_avatars; i++)
+		fprintf(f, "%s %s\n", L->avatars[i].id, L->avatars[i].token);
+	if (fclose(f) != 0) {
+		cli_error("--save-tokens %s: %s", L->tokens_out,
+			  strerror(errno));
+		return -EIO;
+	}
+	return 0;
+}
+
 static void
 admin_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
 {
@@ -642,6 +667,11 @@ admin_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
 		if (L->tty)
 			fprintf(stderr, "omote load: enrolled %ld avatars\n",
 				L->n_avatars);
+		if (L->tokens_out && save_tokens(L) < 0) {
+			L->admin_failed = true;
+			wsc_stop(L->ws);
+			return;
+		}
 		begin_test(L);
 	}
 }
@@ -909,6 +939,7 @@ cmd_load(int argc, char **argv)
 		{ "landmarks", required_argument, NULL, 'l' },
 		{ "prefix", required_argument, NULL, 'P' },
 		{ "keep", no_argument, NULL, 'k' },
+		{ "save-tokens", required_argument, NULL, 'T' },
 		{ "admin-token-file", required_argument, NULL, 'a' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
@@ -993,6 +1024,7 @@ cmd_load(int argc, char **argv)
 		case 'l': L.lm_path = optarg; break;
 		case 'P': L.prefix = optarg; break;
 		case 'k': L.keep = true; break;
+		case 'T': L.tokens_out = optarg; break;
 		case 'a': admin_file = optarg; break;
 		case 'h': usage(stdout); return 0;
 		default: usage(stderr); return 2;
@@ -1007,6 +1039,10 @@ cmd_load(int argc, char **argv)
 	}
 	if (!tokens == !L.enroll) {
 		cli_error("give --tokens FILE or --enroll SCAN --landmarks L");
+		return 2;
+	}
+	if (L.tokens_out && !(L.enroll && L.keep)) {
+		cli_error("--save-tokens goes with --enroll and --keep");
 		return 2;
 	}
 	if (L.enroll && !L.lm_path) {

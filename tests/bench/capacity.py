@@ -1,37 +1,50 @@
 #!/usr/bin/python3
 """Capacity of omote-server on loopback with `omote load`, server and load
-generator sharing this machine's cores (the real set-up here). Each
-scenario enrols its avatars (the demo scan), runs for --duration seconds,
-and records latency percentiles, errors, server RSS (sampled each second),
-bytes per frame sent in steady state (from /metrics, after warm-up), the
-memory per avatar and per viewer. Then the knee of (a), and start-up with
-100 stored avatars. Writes JSON and an SVG plot (p50/p90/p99 against
-viewer count).
-usage: capacity.py BUILD_DIR OUT_DIR [--duration S] [--only a,b,c,d,knee,startup]
-       capacity.py --replot OUT_DIR   (the SVG again from OUT_DIR/load-*.json,
-                                       e.g. after an interrupted run)
+generator sharing this machine's cores (the real set-up here). One server;
+avatars (copies of the demo scan) are enrolled once and reused by every run.
+
+  a  32 avatars, each a publisher at 30 Hz + 2 mesh viewers: p99 <= 40 ms
+  b  1 avatar at 30 Hz, 500 mesh viewers: p99 <= 100 ms
+  c  8 avatars at 30 Hz, 2 frame viewers each: p99 <= 60 ms
+  d  basis: 1 avatar at 60 Hz, 2,000 viewers: p99 <= 50 ms
+  knee   the largest N for (a) still meeting 40 ms (bisection, shorter
+         runs; the answer confirmed at full length)
+  sweep  1 avatar, 1..1,000 mesh viewers: latency percentiles against
+         viewers (the plot) and server RSS against viewers (bytes per viewer)
+  deflate  mesh and frame viewers with and without permessage-deflate:
+         bytes on the wire and server CPU per output
+
+A run passes with zero errors and failed connections, p99 within its target
+and server RSS within +-5 % after warm-up. Every figure records the load
+average before and after. Writes OUT/capacity.json, OUT/load-NAME.json (the
+raw `omote load` reports) and OUT/capacity.svg.
+
+usage: capacity.py BUILD_DIR OUT_DIR [--duration S] [--knee-duration S]
+                   [--sweep-duration S] [--only a,b,c,d,knee,sweep,deflate]
+       capacity.py --replot OUT_DIR   (the SVG again from OUT_DIR/capacity.json)
 """
 import json
+import math
 import os
-import re
 import shutil
 import socket
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 import urllib.request
 
 SRC = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCAN = f"{SRC}/core/data/demo/scan.exr"
 LMS = f"{SRC}/core/data/demo/landmarks.tsv"
-SCENARIOS = {  # avatars, viewers per avatar, mode, rate, p99 target
+SCENARIOS = {  # avatars, viewers per avatar, mode, rate, p99 target (ms)
     "a": (32, 2, "mesh", 30, 40),
     "b": (1, 500, "mesh", 30, 100),
     "c": (8, 2, "frame", 30, 60),
     "d": (1, 2000, "basis", 60, 50),
 }
+SWEEP = [1, 10, 100, 250, 500, 1000]
+RSS_FLAT = 0.05
 
 
 def free_port():
@@ -42,257 +55,311 @@ def free_port():
     return p
 
 
-def rss_kb(pid):
-    with open(f"/proc/{pid}/status") as f:
-        return int(re.search(r"VmRSS:\s+(\d+)", f.read()).group(1))
+def loadavg():
+    return round(os.getloadavg()[0], 2)
 
 
 class Server:
-    def __init__(self, build, store, admin):
+    def __init__(self, build, tmp, admin, args=()):
         self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
-        self.t0 = time.monotonic()
-        self.log = open(f"{store}.log", "a")
+        self.url = f"ws://127.0.0.1:{self.port}"
+        self.log = open(f"{tmp}/server-{self.port}.log", "w")
         self.p = subprocess.Popen(
-            ["nice", f"{build}/server/omote-server", "--port", str(self.port),
-             "--store", store, "--admin-token-file", admin,
-             "--max-viewers", "2000", "--max-connections", "4096"],
+            [f"{build}/server/omote-server", "--port", str(self.port),
+             "--store", f"{tmp}/store-{self.port}", "--admin-token-file",
+             admin, "--no-demo", *args],
             stdout=self.log, stderr=subprocess.STDOUT,
             env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
         self.pid = self.p.pid
-        self.serving_s = None
-        while time.monotonic() - self.t0 < 30:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 30:
             try:
-                urllib.request.urlopen(self.url + "/healthz", timeout=1).read()
-                self.serving_s = time.monotonic() - self.t0
-                break
+                urllib.request.urlopen(
+                    f"http://127.0.0.1:{self.port}/healthz", timeout=1).read()
+                return
             except OSError:
-                time.sleep(0.02)
-
-    def metrics(self):
-        text = urllib.request.urlopen(self.url + "/metrics", timeout=5).read().decode()
-        out = {}
-        for line in text.splitlines():
-            m = re.match(r"^(omote_[a-z_]+) ([0-9.e+]+)$", line)
-            if m:
-                out[m.group(1)] = float(m.group(2))
-        return out
-
-    def wait_ready(self, n, limit):
-        while time.monotonic() - self.t0 < limit:
-            try:
-                if self.metrics().get("omote_avatars", 0) >= n:
-                    return time.monotonic() - self.t0
-            except OSError:
-                pass
-            time.sleep(0.2)
-        return None
+                time.sleep(0.05)
+        raise RuntimeError("the server did not start")
 
     def stop(self):
         self.p.terminate()
-        self.p.wait(timeout=20)
+        self.p.wait(timeout=30)
+        self.log.close()
 
 
-def run_load(build, srv, admin, name, avatars, viewers, mode, rate, p99,
-             duration, out, keep=False):
-    """One `omote load` run; samples RSS and /metrics meanwhile."""
-    rep = f"{out}/load-{name}.json"
-    rss, marks = [], {}
-    done = threading.Event()
-    before = rss_kb(srv.pid)
+class Bench:
+    def __init__(self, build, out, tmp, admin):
+        self.build, self.out, self.tmp, self.admin = build, out, tmp, admin
+        self.tokens = f"{tmp}/tokens"
+        self.enrolled = 0
 
-    def sample():
-        t0 = None
-        while not done.is_set():
-            try:
-                r = rss_kb(srv.pid)
-                m = srv.metrics()
-            except OSError:     # a busy server answers late
-                continue
-            pub = m.get("omote_publishers", 0)
-            if pub >= avatars and t0 is None:
-                t0 = time.monotonic()
-            if t0 is not None:
-                el = time.monotonic() - t0
-                rss.append((el, r))
-                # steady window: from 25 % to 90 % of the run
-                if el >= 0.25 * duration and "start" not in marks:
-                    marks["start"] = m
-                if el <= 0.9 * duration:
-                    marks["end"] = m
-            time.sleep(1.0)
+    def omote_load(self, srv, args, report):
+        cmd = [f"{self.build}/clients/omote", "load", "--url", srv.url,
+               "--server-pid", str(srv.pid), "--json", report, *args]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        try:
+            with open(report) as f:
+                return json.load(f), r
+        except (OSError, ValueError):
+            return None, r
 
-    th = threading.Thread(target=sample)
-    th.start()
-    cmd = ["nice", f"{build}/clients/omote", "load",
-           "--url", srv.url.replace("http", "ws"), "--avatars", str(avatars),
-           "--viewers", str(viewers), "--mode", mode, "--rate", str(rate),
-           "--duration", str(duration), "--ramp", "3",
-           "--enroll", SCAN, "--landmarks", LMS, "--prefix", f"{name}-",
-           "--admin-token-file", admin, "--json", rep]
-    if keep:
-        cmd.append("--keep")
-    t0 = time.monotonic()
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    done.set()
-    th.join()
-    wall = time.monotonic() - t0
-    res = {"name": name, "avatars": avatars, "viewers_per_avatar": viewers,
-           "mode": mode, "rate_hz": rate, "p99_target_ms": p99,
-           "duration_s": duration, "wall_s": wall, "exit": r.returncode,
-           "load_average": os.getloadavg()[0], "rss_before_kb": before}
+    def enrol(self, srv, n):
+        """At least n avatars enrolled on srv (tokens in self.tokens)."""
+        if n <= self.enrolled:
+            return
+        extra = f"{self.tmp}/tokens-{n}"
+        t0 = time.monotonic()
+        _, r = self.omote_load(
+            srv, ["--avatars", str(n - self.enrolled), "--viewers", "0",
+                  "--mode", "mesh", "--rate", "1", "--duration", "0.1",
+                  "--ramp", "0", "--enroll", SCAN, "--landmarks", LMS,
+                  "--prefix", f"cap{self.enrolled}-", "--keep",
+                  "--save-tokens", extra, "--admin-token-file", self.admin],
+            f"{self.tmp}/enrol.json")
+        if not os.path.exists(extra):
+            raise RuntimeError("enrolment failed:\n" + r.stderr[-2000:])
+        with open(extra) as f, open(self.tokens, "a") as t:
+            t.write(f.read())
+        print(f"# enrolled {n - self.enrolled} avatars in "
+              f"{time.monotonic() - t0:.1f} s", flush=True)
+        self.enrolled = n
+
+    def run(self, srv, name, avatars, viewers, mode, rate, target, duration,
+            extra=()):
+        self.enrol(srv, avatars)
+        rep = f"{self.out}/load-{name}.json"
+        la0 = loadavg()
+        ramp = max(1.0, (avatars * (viewers + 1)) / 500)
+        d, r = self.omote_load(
+            srv, ["--tokens", self.tokens, "--avatars", str(avatars),
+                  "--viewers", str(viewers), "--mode", mode, "--rate",
+                  str(rate), "--duration", str(duration), "--ramp",
+                  str(ramp), *extra], rep)
+        res = {"name": name, "avatars": avatars, "viewers_per_avatar": viewers,
+               "viewers": avatars * viewers, "mode": mode, "rate_hz": rate,
+               "p99_target_ms": target, "duration_s": duration,
+               "load_average": [la0, loadavg()], "exit": r.returncode}
+        if d is None:
+            res.update(passed=False, stderr=r.stderr[-1500:])
+            print(f"# {name}: no report\n{r.stderr[-800:]}", flush=True)
+            return res
+        lat, rss = d["latency_ms"], d.get("server_rss_kb", {})
+        res.update({
+            "latency_ms": {k: lat[k] for k in ("count", "p50", "p90", "p99",
+                                                "max")},
+            "errors": d["errors"], "connections": d["connections"],
+            "frames_skipped": d["frames_skipped"],
+            "emotions_sent": d["emotions_sent"],
+            "bytes_per_output": d["bytes_per_output"],
+            "wire_bytes_per_output": d["wire_bytes_per_output"],
+            "setup_bytes_per_viewer": d["setup_bytes_per_viewer"],
+            "server_cpu_ms_per_output": d.get("server_cpu_ms_per_output"),
+            "client_cpu_ms_per_output": d["client_cpu_ms_per_output"],
+            "server_cpu_s": d.get("server_cpu_s"),
+            "client_cpu_s": d["client_cpu_s"],
+        })
+        if rss:
+            warm = rss["samples"][len(rss["samples"]) // 4:]
+            res["server_rss_kb"] = {
+                "first": rss["first"], "last": rss["last"], "min": rss["min"],
+                "max": rss["max"], "mean": sum(warm) / len(warm),
+                "max_deviation": rss["max_deviation"]}
+        flat = bool(rss) and rss["max_deviation"] <= RSS_FLAT
+        res["rss_flat"] = flat
+        res["passed"] = (not d["errors"] and d["connections"]["failed"] == 0
+                         and lat["count"] > 0 and lat["p99"] <= target
+                         and flat)
+        print(f"# {name}: {avatars} x ({viewers} {mode} viewers) at {rate} Hz,"
+              f" {duration} s: p50 {lat['p50']:.1f} p90 {lat['p90']:.1f} p99 "
+              f"{lat['p99']:.1f} max {lat['max']:.1f} ms (target {target}); "
+              f"{d['connections']['failed']} failed connections, errors "
+              f"{d['errors'] or 'none'}; {d['bytes_per_output']:.0f} B per "
+              f"output; RSS {rss.get('first')}->{rss.get('last')} kB "
+              f"(dev {100 * rss.get('max_deviation', 0):.2f} %); server CPU "
+              f"{d.get('server_cpu_ms_per_output', 0):.2f} ms/output; load "
+              f"{la0}->{res['load_average'][1]}: "
+              f"{'PASS' if res['passed'] else 'FAIL'}", flush=True)
+        return res
+
+
+def knee(bench, srv, res, duration, knee_duration):
+    """Largest N for (a) meeting its p99: bisection with shorter runs."""
+    av, vp, mode, rate, target = SCENARIOS["a"]
+    a = next((r for r in res["runs"] if r["name"] == "a"), None)
+    lo, hi, steps = 0, None, []
+    if a is not None:
+        lo, hi = (32, None) if a["passed"] else (0, 32)
+    while hi is None or hi - lo > max(1, lo // 8):
+        n = lo * 2 if hi is None else (lo + hi) // 2
+        n = max(n, 1)
+        r = bench.run(srv, f"knee{n}", n, vp, mode, rate, target,
+                      knee_duration)
+        steps.append(r)
+        if r["passed"]:
+            lo = n
+        else:
+            hi = n
+        if hi is None and lo >= 128:
+            break
+    res["knee_steps"] = steps
+    res["knee"] = lo or None
+    if lo and lo != 32:
+        res["knee_confirm"] = bench.run(srv, f"knee{lo}-confirm", lo, vp,
+                                        mode, rate, target, duration)
+        if not res["knee_confirm"]["passed"]:
+            res["knee_note"] = "the confirmation run at full length missed"
+    print(f"# knee: {res['knee']} avatars (bisection over "
+          f"{[s['avatars'] for s in steps]})", flush=True)
+
+
+def sweep(bench, srv, res, duration):
+    pts = []
+    for v in SWEEP:
+        pts.append(bench.run(srv, f"sweep{v}", 1, v, "mesh", 30, 100,
+                             duration))
+    res["sweep"] = pts
+    # memory per viewer: least squares of mean RSS against viewers
+    xy = [(p["viewers"], p["server_rss_kb"]["mean"]) for p in pts
+          if p.get("server_rss_kb")]
+    if len(xy) >= 2:
+        mx = sum(x for x, _ in xy) / len(xy)
+        my = sum(y for _, y in xy) / len(xy)
+        sxx = sum((x - mx) ** 2 for x, _ in xy)
+        slope = sum((x - mx) * (y - my) for x, y in xy) / sxx
+        res["rss_per_viewer_bytes"] = slope * 1024
+        print(f"# memory per mesh viewer: {slope * 1024:.0f} B "
+              f"(RSS slope over {[x for x, _ in xy]} viewers)", flush=True)
+
+
+def deflate(bench, out, tmp, admin, res, duration):
+    srv = Server(bench.build, tmp, admin, ["--deflate"])
+    b = Bench(bench.build, out, tmp + "/pmd", admin)
+    os.makedirs(tmp + "/pmd", exist_ok=True)
     try:
-        with open(rep) as f:
-            res["load"] = json.load(f)
-    except (OSError, ValueError):
-        res["load"] = None
-        res["stderr"] = r.stderr[-2000:]
-    warm = [k for t, k in rss if 0.25 * duration <= t <= 0.9 * duration]
-    if warm:
-        res["rss_kb"] = {"min": min(warm), "max": max(warm),
-                         "first": warm[0], "last": warm[-1],
-                         "drift": (warm[-1] - warm[0]) / warm[0]}
-    a, b = marks.get("start"), marks.get("end")
-    if a and b and b["omote_frames_sent_total"] > a["omote_frames_sent_total"]:
-        res["bytes_per_frame_sent"] = (
-            (b["omote_bytes_sent_total"] - a["omote_bytes_sent_total"]) /
-            (b["omote_frames_sent_total"] - a["omote_frames_sent_total"]))
-    lat = (res["load"] or {}).get("latency_ms", {})
-    errs = (res["load"] or {}).get("errors", {})
-    res["p99_ms"] = lat.get("p99")
-    res["passed"] = (res["load"] is not None and not errs and
-                     lat.get("p99") is not None and lat["p99"] <= p99 and
-                     res["load"]["connections"]["failed"] == 0)
-    print(f"# {name}: {avatars} x ({viewers} {mode} viewers) at {rate} Hz: "
-          f"p50 {lat.get('p50', float('nan')):.1f} p99 "
-          f"{lat.get('p99', float('nan')):.1f} ms (target {p99}), errors "
-          f"{errs or 'none'}, B/frame {res.get('bytes_per_frame_sent', 0):.0f}, "
-          f"RSS {res.get('rss_kb', {})}, load avg {res['load_average']:.1f}",
-          flush=True)
-    return res
+        rows = []
+        for mode in ("mesh", "frame"):
+            for flag in ((), ("--deflate",)):
+                name = f"pmd-{mode}{'-deflate' if flag else ''}"
+                rows.append(b.run(srv, name, 1, 2, mode, 30, 1e9, duration,
+                                  flag))
+        res["deflate"] = rows
+    finally:
+        srv.stop()
 
 
-def svg(runs, path):
-    """p50/p90/p99 against total viewers, log x, one point per run."""
-    pts = [(r["avatars"] * r["viewers_per_avatar"], r["load"]["latency_ms"], r["name"])
-           for r in runs if r.get("load") and r["load"]["latency_ms"].get("count")]
-    pts.sort(key=lambda p: (p[0], p[1]["p99"]))
-    W, H, L, B = 640, 400, 60, 50
-    import math
-    xs = [math.log10(max(1, p[0])) for p in pts] or [0, 1]
-    ymax = max([p[1]["p99"] for p in pts] + [1]) * 1.1
+def svg(res, path):
+    """p50/p90/p99 against viewers (log x): the sweep's lines, and the
+    scenarios as labelled points."""
+    W, H, L, B = 680, 420, 64, 56
+    line = [p for p in res.get("sweep", []) if p.get("latency_ms", {}).get("count")]
+    pts = [p for p in res.get("runs", []) if p.get("latency_ms", {}).get("count")]
+    allp = line + pts
+    if not allp:
+        return
+    xs = [math.log10(max(1, p["viewers"])) for p in allp]
     x0, x1 = min(xs), max(xs) + 1e-9
+    ymax = max(p["latency_ms"]["p99"] for p in allp) * 1.1 + 1
+    log_y = ymax > 2000
+    y_top = math.log10(ymax) if log_y else ymax
 
     def X(v):
-        return L + (math.log10(max(1, v)) - x0) / (x1 - x0 + 1e-9) * (W - L - 20)
+        return L + (math.log10(max(1, v)) - x0) / (x1 - x0 + 1e-9) * (W - L - 110)
 
     def Y(v):
-        return H - B - v / ymax * (H - B - 30)
+        u = math.log10(max(v, 0.1)) + 1 if log_y else v
+        top = y_top + 1 if log_y else y_top
+        return H - B - u / top * (H - B - 34)
 
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" '
-           f'font-family="sans-serif" font-size="12">',
-           f'<text x="{W / 2}" y="18" text-anchor="middle">omote-server latency '
-           f'(emotion to output) against viewers, loopback, 2 shared cores</text>',
-           f'<line x1="{L}" y1="{H - B}" x2="{W - 20}" y2="{H - B}" stroke="black"/>',
-           f'<line x1="{L}" y1="30" x2="{L}" y2="{H - B}" stroke="black"/>',
-           f'<text x="{W / 2}" y="{H - 12}" text-anchor="middle">viewers (all avatars, log scale)</text>',
-           f'<text x="16" y="{H / 2}" transform="rotate(-90 16 {H / 2})" text-anchor="middle">ms</text>']
-    for k in range(5):
-        v = ymax * k / 4
-        out.append(f'<text x="{L - 6}" y="{Y(v) + 4}" text-anchor="end">{v:.0f}</text>')
-    for n, _, name in pts:
-        out.append(f'<text x="{X(n)}" y="{H - B + 16}" text-anchor="middle">{n}</text>')
-    for key, col in (("p50", "#1b9e77"), ("p90", "#d95f02"), ("p99", "#7570b3")):
-        line = " ".join(f"{X(n):.1f},{Y(l[key]):.1f}" for n, l, _ in pts)
-        out.append(f'<polyline points="{line}" fill="none" stroke="{col}" stroke-width="2"/>')
-        for n, l, name in pts:
-            out.append(f'<circle cx="{X(n):.1f}" cy="{Y(l[key]):.1f}" r="3" fill="{col}">'
-                       f'<title>{name} {key} {l[key]:.1f} ms</title></circle>')
-        i = ("p50", "p90", "p99").index(key)
-        out.append(f'<text x="{W - 90}" y="{40 + 16 * i}" fill="{col}">{key}</text>')
-    for n, l, name in pts:
-        out.append(f'<text x="{X(n):.1f}" y="{Y(l["p99"]) - 8:.1f}" text-anchor="middle" '
-                   f'font-size="10">{name}</text>')
-    out.append("</svg>")
+    o = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" '
+         f'font-family="sans-serif" font-size="12">',
+         f'<text x="{W / 2}" y="18" text-anchor="middle">omote-server: emotion '
+         f'to output latency against viewers (loopback, 2 shared cores)</text>',
+         f'<line x1="{L}" y1="{H - B}" x2="{W - 100}" y2="{H - B}" stroke="black"/>',
+         f'<line x1="{L}" y1="30" x2="{L}" y2="{H - B}" stroke="black"/>',
+         f'<text x="{(W - 40) / 2}" y="{H - 14}" text-anchor="middle">viewers '
+         f'(log scale); lines: 1 avatar, mesh, 30 Hz; points: scenarios</text>',
+         f'<text x="16" y="{H / 2}" transform="rotate(-90 16 {H / 2})" '
+         f'text-anchor="middle">ms{" (log scale)" if log_y else ""}</text>']
+    ticks = ([10 ** k for k in range(-1, int(y_top) + 1)] if log_y else
+             [ymax * k / 5 for k in range(6)])
+    for v in ticks:
+        o.append(f'<text x="{L - 6}" y="{Y(v) + 4:.1f}" text-anchor="end">'
+                 f'{v:g}</text>' if log_y else f'{v:.0f}</text>')
+        o.append(f'<line x1="{L}" y1="{Y(v):.1f}" x2="{W - 100}" y2="{Y(v):.1f}" '
+                 f'stroke="#ddd"/>')
+    for v in sorted({p["viewers"] for p in allp}):
+        o.append(f'<text x="{X(v):.1f}" y="{H - B + 16}" text-anchor="middle">'
+                 f'{v}</text>')
+    cols = {"p50": "#1b9e77", "p90": "#d95f02", "p99": "#7570b3"}
+    for i, (key, col) in enumerate(cols.items()):
+        if line:
+            pl = " ".join(f"{X(p['viewers']):.1f},{Y(p['latency_ms'][key]):.1f}"
+                          for p in line)
+            o.append(f'<polyline points="{pl}" fill="none" stroke="{col}" '
+                     f'stroke-width="2"/>')
+        for p in allp:
+            o.append(f'<circle cx="{X(p["viewers"]):.1f}" '
+                     f'cy="{Y(p["latency_ms"][key]):.1f}" r="3" fill="{col}">'
+                     f'<title>{p["name"]} {key} {p["latency_ms"][key]:.1f} ms'
+                     f'</title></circle>')
+        o.append(f'<text x="{W - 90}" y="{44 + 16 * i}" fill="{col}">{key}</text>')
+    for p in pts:
+        o.append(f'<text x="{X(p["viewers"]) + 5:.1f}" '
+                 f'y="{Y(p["latency_ms"]["p99"]) - 6:.1f}" font-size="10">'
+                 f'({p["name"]}) {p["mode"]}</text>')
+        t = p["p99_target_ms"]
+        o.append(f'<line x1="{X(p["viewers"]) - 6:.1f}" y1="{Y(t):.1f}" '
+                 f'x2="{X(p["viewers"]) + 6:.1f}" y2="{Y(t):.1f}" stroke="red">'
+                 f'<title>{p["name"]} target {t} ms</title></line>')
+    o.append(f'<text x="{W - 90}" y="{44 + 16 * 3}" fill="red">target</text>')
+    o.append("</svg>")
     with open(path, "w") as f:
-        f.write("\n".join(out) + "\n")
-
-
-def replot(out):
-    import glob
-    runs = []
-    for path in sorted(glob.glob(f"{out}/load-*.json")):
-        with open(path) as f:
-            d = json.load(f)
-        name = os.path.basename(path)[5:-5]
-        runs.append({"name": f"{name} ({d['mode']})", "avatars": d["avatars"],
-                     "viewers_per_avatar": d["viewers_per_avatar"], "load": d})
-    svg(runs, f"{out}/capacity.svg")
-    return 0
+        f.write("\n".join(o) + "\n")
 
 
 def main():
-    if sys.argv[1] == "--replot":
-        return replot(sys.argv[2])
-    build, out = sys.argv[1], sys.argv[2]
-    dur = int(sys.argv[sys.argv.index("--duration") + 1]) if "--duration" in sys.argv else 60
-    only = (sys.argv[sys.argv.index("--only") + 1].split(",")
-            if "--only" in sys.argv else ["a", "b", "c", "d", "knee", "startup"])
+    argv = sys.argv[1:]
+    if argv and argv[0] == "--replot":
+        with open(f"{argv[1]}/capacity.json") as f:
+            svg(json.load(f), f"{argv[1]}/capacity.svg")
+        return 0
+
+    def opt(name, default):
+        return type(default)(argv[argv.index(name) + 1]) if name in argv else default
+
+    build, out = argv[0], argv[1]
+    dur = opt("--duration", 60)
+    kdur = opt("--knee-duration", 20)
+    sdur = opt("--sweep-duration", 15)
+    only = opt("--only", "a,b,c,d,knee,sweep,deflate").split(",")
     os.makedirs(out, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="omote-capacity-")
     admin = f"{tmp}/admin-token"
     with open(admin, "w") as f:
         f.write(os.urandom(16).hex() + "\n")
     os.chmod(admin, 0o600)
-    res = {"cores": os.cpu_count(), "duration_s": dur, "runs": [], "knee": None}
+    res = {"cores": os.cpu_count(), "duration_s": dur,
+           "knee_duration_s": kdur, "sweep_duration_s": sdur, "runs": [],
+           "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     try:
-        srv = Server(build, f"{tmp}/store", admin)
-        srv.wait_ready(1, 120)          # the demo avatar
-        res["rss_idle_kb"] = rss_kb(srv.pid)
-        for name in [s for s in "abcd" if s in only]:
-            res["runs"].append(run_load(build, srv, admin, name,
-                                        *SCENARIOS[name], dur, out))
-        if "knee" in only:
-            a = next((r for r in res["runs"] if r["name"] == "a"), None)
-            ns = [16, 8, 4] if a is None or not a["passed"] else [48, 64]
-            for n in ns:
-                r = run_load(build, srv, admin, f"a{n}", n, 2, "mesh", 30, 40,
-                             dur, out)
-                res["runs"].append(r)
-                if r["passed"] == (a is None or not a["passed"]):
-                    break
-            ok = [r["avatars"] for r in res["runs"]
-                  if r["name"].startswith("a") and r["passed"]]
-            res["knee"] = max(ok) if ok else None
-        # memory: RSS per avatar from 100 stored avatars, start-up time
-        if "startup" in only:
-            r0 = rss_kb(srv.pid)
-            t0 = time.monotonic()
-            r = subprocess.run(
-                ["nice", f"{build}/clients/omote", "load", "--url",
-                 srv.url.replace("http", "ws"), "--avatars", "100",
-                 "--viewers", "0", "--mode", "basis", "--rate", "1",
-                 "--duration", "1", "--enroll", SCAN, "--landmarks", LMS,
-                 "--prefix", "s-", "--keep", "--admin-token-file", admin],
-                capture_output=True, text=True)
-            res["enrol_100_s"] = time.monotonic() - t0
-            r1 = rss_kb(srv.pid)
-            res["rss_per_avatar_kb"] = (r1 - r0) / 100
-            res["rss_101_avatars_kb"] = r1
+        srv = Server(build, tmp, admin)
+        bench = Bench(build, out, tmp, admin)
+        try:
+            for name in [s for s in "abcd" if s in only]:
+                res["runs"].append(bench.run(srv, name, *SCENARIOS[name], dur))
+            if "knee" in only:
+                knee(bench, srv, res, dur, kdur)
+            if "sweep" in only:
+                sweep(bench, srv, res, sdur)
+        finally:
             srv.stop()
-            srv = Server(build, f"{tmp}/store", admin)
-            res["startup_serving_s"] = srv.serving_s
-            res["startup_all_ready_s"] = srv.wait_ready(101, 300)
-            res["startup_rss_kb"] = rss_kb(srv.pid)
-            print(f"# 100 stored avatars: serving {srv.serving_s} s, all ready "
-                  f"{res['startup_all_ready_s']} s, RSS {res['startup_rss_kb']} kB, "
-                  f"{res['rss_per_avatar_kb']:.0f} kB per avatar", flush=True)
-        srv.stop()
+        if "deflate" in only:
+            deflate(bench, out, tmp, admin, res, sdur)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    with open(f"{out}/capacity.json", "w") as f:
-        json.dump(res, f, indent=1)
-    svg(res["runs"], f"{out}/capacity.svg")
+        with open(f"{out}/capacity.json", "w") as f:
+            json.dump(res, f, indent=1)
+        svg(res, f"{out}/capacity.svg")
     return 0
 
 
