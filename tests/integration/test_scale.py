@@ -57,9 +57,10 @@ async def enrol_fixture(srv, name):
 
 
 async def viewer(srv, avatar, token, out):
-    """One viewer: Welcome then MeshInit; records what arrived."""
+    """One BASIS viewer (the biggest set-up: the mesh and six fields):
+    Welcome then MeshInit; records what arrived."""
     try:
-        ws = await hello(srv, avatar, token)
+        ws = await hello(srv, avatar, token, mode=pb.BASIS)
     except (OSError, asyncio.TimeoutError, websockets.WebSocketException) as e:
         out["failed"].append(f"connect: {e!r}")
         return None
@@ -82,9 +83,10 @@ async def viewer(srv, avatar, token, out):
 async def test_thousand_viewers():
     """VIEWERS viewers of one avatar connect at once to a server started
     with a soft open-file limit of 256 (hard 8192): every one gets Welcome
-    and MeshInit, and the server's peak RSS grows by less than a tenth of
+    and MeshInit, and the server's peak RSS grows by less than a quarter of
     VIEWERS MeshInits (lws copying each unsent remainder would be all of
-    them)."""
+    them; what is left is lws's and the session's own, ~15 KB a viewer,
+    ~26 KB under ASan)."""
     if not fx:
         return skip("thousand viewers", "omote_fixture not built")
     srv = low_nofile_server(256, 8192)
@@ -105,12 +107,12 @@ async def test_thousand_viewers():
            "MeshInit", "\n".join(sorted(set(out["failed"]))[:5]))
         ok(conns == VIEWERS, "the server holds every one of them",
            f"{conns}")
-        ok(out["init_bytes"] > 128 * 1024,
-           "the MeshInit is big enough to go out in fragments",
+        ok(out["init_bytes"] > 2 * 128 * 1024,
+           "the MeshInit is big enough to go out in several fragments",
            f"{out['init_bytes']} B")
         growth = (hwm1 - hwm0) * 1024
-        ok(growth < VIEWERS * out["init_bytes"] / 10,
-           "server peak memory grew by less than a tenth of the MeshInits "
+        ok(growth < VIEWERS * out["init_bytes"] / 4,
+           "server peak memory grew by less than a quarter of the MeshInits "
            "sent", f"{growth} B against {VIEWERS * out['init_bytes']} B")
         text = srv.log_text()
         ok("lws:" not in text, "no libwebsockets error in the log",
