@@ -145,8 +145,57 @@ current_positions(const struct view *v, float *out)
 	}
 }
 
-/* An orthographic front view of the mesh, each vertex a textured 2x2
- * splat with a z-buffer: a check picture, not a renderer. */
+/* One textured triangle of the front view (screen x, y, depth z, uv in
+ * texture pixels per corner), nearest-z wins. */
+static void
+draw_tri(const struct view *v, const float (*q)[5], int W, int H,
+	 uint8_t *img, float *z)
+{
+	float x0 = fminf(q[0][0], fminf(q[1][0], q[2][0]));
+	float x1 = fmaxf(q[0][0], fmaxf(q[1][0], q[2][0]));
+	float y0 = fminf(q[0][1], fminf(q[1][1], q[2][1]));
+	float y1 = fmaxf(q[0][1], fmaxf(q[1][1], q[2][1]));
+	float area = (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) -
+		     (q[2][0] - q[0][0]) * (q[1][1] - q[0][1]);
+
+	if (!(fabsf(area) > 1e-9f))
+		return;
+	for (int Y = (int)fmaxf(0, floorf(y0)); Y <= (int)fminf(H - 1, y1); Y++)
+		for (int X = (int)fmaxf(0, floorf(x0));
+		     X <= (int)fminf(W - 1, x1); X++) {
+			float px = X + 0.5f, py = Y + 0.5f, b[3], d = 0, u = 0,
+			      t = 0;
+			int tx, ty;
+
+			for (int k = 0; k < 3; k++) {
+				const float *a = q[(k + 1) % 3], *c = q[(k + 2) % 3];
+
+				b[k] = ((c[0] - a[0]) * (py - a[1]) -
+					(px - a[0]) * (c[1] - a[1])) / area;
+			}
+			if (b[0] < 0 || b[1] < 0 || b[2] < 0)
+				continue;
+			for (int k = 0; k < 3; k++) {
+				d += b[k] * q[k][2];
+				u += b[k] * q[k][3];
+				t += b[k] * q[k][4];
+			}
+			if (z[Y * W + X] >= d)
+				continue;
+			tx = (int)(u + 0.5f);
+			ty = (int)(t + 0.5f);
+			if (tx < 0 || ty < 0 || tx >= (int)v->tw ||
+			    ty >= (int)v->th)
+				continue;
+			z[Y * W + X] = d;
+			memcpy(img + ((size_t)Y * W + X) * 3,
+			       v->tex + ((size_t)ty * v->tw + (size_t)tx) * 3, 3);
+		}
+}
+
+/* An orthographic front view of the mesh's textured triangles with a
+ * z-buffer (the view mesh is a few thousand vertices: splatting them
+ * would leave holes): a check picture, not a renderer. */
 static int
 render_png(const struct view *v, const float *p, const char *path)
 {
@@ -170,27 +219,19 @@ render_png(const struct view *v, const float *p, const char *path)
 		ymax = fmaxf(ymax, p[i * 3 + 1]);
 	}
 	s = 0.9f * W / fmaxf(fmaxf(xmax - xmin, ymax - ymin), 1e-3f);
-	for (uint32_t i = 0; i < v->vc; i++) {
-		int x = (int)(W / 2 + (p[i * 3] - (xmin + xmax) / 2) * s);
-		int y = (int)(H / 2 - (p[i * 3 + 1] - (ymin + ymax) / 2) * s);
-		int tx = (int)(v->uv[i * 2] * (float)(v->tw - 1) + 0.5f);
-		int ty = (int)(v->uv[i * 2 + 1] * (float)(v->th - 1) + 0.5f);
-		const uint8_t *c;
+	for (uint32_t t = 0; v->tw && t + 2 < v->nidx; t += 3) {
+		float q[3][5];
 
-		if (!v->tw || tx < 0 || ty < 0 || tx >= (int)v->tw ||
-		    ty >= (int)v->th)
-			continue;
-		c = v->tex + ((size_t)ty * v->tw + (size_t)tx) * 3;
-		for (int dy = 0; dy < 2; dy++)
-			for (int dx = 0; dx < 2; dx++) {
-				int X = x + dx, Y = y + dy;
+		for (int k = 0; k < 3; k++) {
+			uint32_t i = v->idx[t + k];
 
-				if (X < 0 || Y < 0 || X >= W || Y >= H ||
-				    z[Y * W + X] >= p[i * 3 + 2])
-					continue;
-				z[Y * W + X] = p[i * 3 + 2];
-				memcpy(img + ((size_t)Y * W + X) * 3, c, 3);
-			}
+			q[k][0] = W / 2 + (p[i * 3] - (xmin + xmax) / 2) * s;
+			q[k][1] = H / 2 - (p[i * 3 + 1] - (ymin + ymax) / 2) * s;
+			q[k][2] = p[i * 3 + 2];
+			q[k][3] = v->uv[i * 2] * (float)(v->tw - 1);
+			q[k][4] = v->uv[i * 2 + 1] * (float)(v->th - 1);
+		}
+		draw_tri(v, q, W, H, img, z);
 	}
 	ret = pngout_write(path, W, H, img);
 	free(img);

@@ -15,22 +15,49 @@
 #include "warp_priv.h"
 
 /*
- * The rows the coarse grid keeps: every step-th, plus every row the mouth
- * slit's bounding box touches, so that the lips keep their full-grid edges
- * and the closed mouth shows a one-row gap, not a step-high one. Returns
- * the count; rows (caller's, `rows` entries) gets them ascending.
+ * Which grid lines of one axis (n of them) a coarse grid keeps: every
+ * fine-th line from lo within [lo, hi], every coarse-th one (from 0)
+ * outside it, line 0 always (the column that closes the cylinder), and
+ * every line in [keep_lo, keep_hi] (the rows the mouth slit's bounding
+ * box touches, so that the lips keep their full-grid edges and the closed
+ * mouth shows a one-row gap, not a step-high one). Returns the count; out
+ * (caller's, n entries) gets them ascending.
  */
-static int
-kept_rows(const struct om_warp *warp, int step, int *out)
-{
-	int rows = warp->scan->rows, n = 0;
-	double lo = warp->slit_on ? floor(warp->slit_box[1]) : 1.0;
-	double hi = warp->slit_on ? ceil(warp->slit_box[3]) : 0.0;
+struct axis {
+	int fine, coarse, lo, hi;
+	double keep_lo, keep_hi;
+};
 
-	for (int r = 0; r < rows; r++)
-		if (r % step == 0 || (r >= lo && r <= hi))
-			out[n++] = r;
-	return n;
+static int
+kept_lines(int n, const struct axis *a, int *out)
+{
+	int k = 0;
+
+	for (int x = 0; x < n; x++) {
+		bool in = x >= a->lo && x <= a->hi;
+
+		if (x == 0 || (x >= a->keep_lo && x <= a->keep_hi) ||
+		    (in ? (x - a->lo) % a->fine == 0 : x % a->coarse == 0))
+			out[k++] = x;
+	}
+	return k;
+}
+
+/* A grid's kept columns and rows (both axes as struct axis). */
+struct grid {
+	struct axis col, row;
+};
+
+/* The uniform grid of om_basis_mesh_create: every step-th line. */
+static void
+uniform_grid(const struct om_warp *warp, int step, struct grid *g)
+{
+	g->col = (struct axis){ step, step, 0, warp->scan->cols - 1, 1, 0 };
+	g->row = (struct axis){ step, step, 0, warp->scan->rows - 1, 1, 0 };
+	if (warp->slit_on) {
+		g->row.keep_lo = floor(warp->slit_box[1]);
+		g->row.keep_hi = ceil(warp->slit_box[3]);
+	}
 }
 
 /*
@@ -42,27 +69,28 @@ kept_rows(const struct om_warp *warp, int step, int *out)
  * slit never reaches the back of the head).
  */
 static int
-coarse_triangles(const struct om_warp *warp, int step, uint8_t *used,
-		 uint32_t **tri, size_t *ntri)
+coarse_triangles(const struct om_warp *warp, const struct grid *g,
+		 uint8_t *used, uint32_t **tri, size_t *ntri)
 {
 	const struct om_scan *scan = warp->scan;
-	int cols = scan->cols, nrow;
-	size_t ncol = (size_t)(cols + step - 1) / step, n = 0;
+	int cols = scan->cols, nrow, ncol;
+	size_t n = 0;
 	int *rowlist = malloc((size_t)scan->rows * sizeof(*rowlist));
+	int *collist = malloc((size_t)cols * sizeof(*collist));
 	uint32_t *t = NULL;
 
-	if (!rowlist)
-		return -ENOMEM;
-	nrow = kept_rows(warp, step, rowlist);
-	t = malloc((ncol * (size_t)nrow * 2 + 1) * 3 * sizeof(*t));
-	if (!t) {
-		free(rowlist);
-		return -ENOMEM;
-	}
+	if (!rowlist || !collist)
+		goto oom;
+	nrow = kept_lines(scan->rows, &g->row, rowlist);
+	ncol = kept_lines(cols, &g->col, collist);
+	t = malloc(((size_t)ncol * (size_t)nrow * 2 + 1) * 3 * sizeof(*t));
+	if (!t)
+		goto oom;
 	for (int i = 0; i + 1 < nrow; i++)
-		for (int c = 0; c < cols; c += step) {
+		for (int ci = 0; ci < ncol; ci++) {
 			int r = rowlist[i], r2 = rowlist[i + 1];
-			int cu = c + step < cols ? c + step : cols;
+			int c = collist[ci];
+			int cu = ci + 1 < ncol ? collist[ci + 1] : cols;
 			int c2 = cu % cols;
 			size_t pa = (size_t)r * cols + c, pb = (size_t)r * cols + c2;
 			size_t pd = (size_t)r2 * cols + c;
@@ -93,14 +121,20 @@ coarse_triangles(const struct om_warp *warp, int step, uint8_t *used,
 	for (size_t k = 0; k < n; k++)
 		used[t[k]] = 1;
 	free(rowlist);
+	free(collist);
 	*tri = t;
 	*ntri = n / 3;
 	return 0;
+oom:
+	free(rowlist);
+	free(collist);
+	return -ENOMEM;
 }
 
-int
-om_basis_mesh_create(const struct om_warp *warp, int step,
-		     struct om_mesh **out, const struct om_log *log)
+/* The mesh of grid g (om_basis_mesh_create's rules). */
+static int
+grid_mesh(const struct om_warp *warp, const struct grid *g,
+	  struct om_mesh **out, const struct om_log *log)
 {
 	const struct om_scan *scan = warp->scan;
 	int cols = scan->cols, rows = scan->rows;
@@ -110,17 +144,12 @@ om_basis_mesh_create(const struct om_warp *warp, int step,
 	struct om_mesh *mesh = NULL;
 	int ret;
 
-	if (step < 1 || step > OM_BASIS_MAX_STEP) {
-		om_log_error(log, "mesh: grid step %d outside 1 .. %d", step,
-			     OM_BASIS_MAX_STEP);
-		return -EINVAL;
-	}
 	ret = -ENOMEM;
 	used = calloc(npx, 1);
 	mesh = calloc(1, sizeof(*mesh));
 	if (!used || !mesh)
 		goto err;
-	ret = coarse_triangles(warp, step, used, &tri, &nt);
+	ret = coarse_triangles(warp, g, used, &tri, &nt);
 	if (ret < 0)
 		goto err;
 	ret = -ENOMEM;
@@ -163,6 +192,92 @@ err:
 	free(tri);
 	om_mesh_destroy(mesh);
 	return ret;
+}
+
+int
+om_basis_mesh_create(const struct om_warp *warp, int step,
+		     struct om_mesh **out, const struct om_log *log)
+{
+	struct grid g;
+
+	if (step < 1 || step > OM_BASIS_MAX_STEP) {
+		om_log_error(log, "mesh: grid step %d outside 1 .. %d", step,
+			     OM_BASIS_MAX_STEP);
+		return -EINVAL;
+	}
+	uniform_grid(warp, step, &g);
+	return grid_mesh(warp, &g, out, log);
+}
+
+/*
+ * The face box of the view mesh: the bounding box of the 59 points but the
+ * two beside the ears (which would widen it to half the head), with a
+ * margin of a quarter of its size on each side (forehead, cheeks, under
+ * the chin), clamped to the grid.
+ */
+static void
+face_box(const struct om_warp *warp, int box[4])
+{
+	double lo[2] = { 1e30, 1e30 }, hi[2] = { -1e30, -1e30 };
+	int lim[2] = { warp->scan->cols - 1, warp->scan->rows - 1 };
+
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+		for (int k = 0; i != OM_LM_E_R && i != OM_LM_E_L && k < 2;
+		     k++) {
+			lo[k] = fmin(lo[k], warp->src_img[i][k]);
+			hi[k] = fmax(hi[k], warp->src_img[i][k]);
+		}
+	for (int k = 0; k < 2; k++) {
+		double m = 0.25 * (hi[k] - lo[k]);
+
+		box[k] = (int)fmax(0, floor(lo[k] - m));
+		box[k + 2] = (int)fmin(lim[k], ceil(hi[k] + m));
+	}
+}
+
+int
+om_basis_view_mesh_create(const struct om_warp *warp, size_t max_vertices,
+			  struct om_mesh **out, const struct om_log *log)
+{
+	size_t last = 0;
+	int box[4];
+
+	face_box(warp, box);
+	/* Finest face first; for each, the back of the head at 2, 3, 4
+	 * times the face's step (at most 32 pixels: a coarser back would
+	 * cut through the silhouette's curve visibly). */
+	for (int fine = 1; fine <= OM_BASIS_MAX_STEP; fine++)
+		for (int m = 2; m <= 4; m++) {
+			struct grid g;
+			struct om_mesh *mesh;
+			int ret;
+
+			if (fine * m > 32)
+				continue;
+			uniform_grid(warp, fine, &g);
+			g.col.coarse = g.row.coarse = fine * m;
+			g.col.lo = box[0];
+			g.col.hi = box[2];
+			g.row.lo = box[1];
+			g.row.hi = box[3];
+			ret = grid_mesh(warp, &g, &mesh, log);
+			if (ret < 0)
+				return ret;
+			last = mesh->vertex_count;
+			if (last <= max_vertices || max_vertices == 0) {
+				om_log_info(log, "view mesh: %zu vertices, "
+					    "face step %d in columns %d..%d, "
+					    "rows %d..%d, back step %d", last,
+					    fine, box[0], box[2], box[1],
+					    box[3], fine * m);
+				*out = mesh;
+				return 0;
+			}
+			om_mesh_destroy(mesh);
+		}
+	om_log_error(log, "view mesh: a budget of %zu vertices is below the "
+		     "coarsest view mesh (%zu vertices)", max_vertices, last);
+	return -EINVAL;
 }
 
 int

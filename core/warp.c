@@ -45,6 +45,8 @@ om_warp_params_default(struct om_warp_params *params)
 	 * point through 43 or 44 (seen on the demo avatar at happiness 1).
 	 * 0 gives the thesis's hard mask (--slit-fade 0). */
 	params->slit_fade = 0.25;
+	params->pixels = NULL;
+	params->pixel_count = 0;
 }
 
 const char *
@@ -605,11 +607,18 @@ psi_alloc(size_t panels)
 	return aligned_alloc(64, panels * N * P * sizeof(float));
 }
 
+/*
+ * The region: pixels with data (all of them, or those of `subset`, n
+ * ascending indices) whose bound exceeds the threshold. A subset warp
+ * evaluates the kernels at its own pixels only, so a view mesh of a few
+ * thousand vertices costs a few milliseconds, not the whole grid's 0.3 s.
+ */
 static int
-build_region(struct om_warp *warp)
+build_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 {
 	const struct om_scan *scan = warp->scan;
 	size_t npx = (size_t)scan->cols * scan->rows, ndata = 0, nb = 0;
+	size_t end = subset ? n : npx;
 	double *lin = NULL, *rows = NULL, *prod = NULL, beta[N];
 	size_t batch[BATCH];
 	bool all;
@@ -617,8 +626,8 @@ build_region(struct om_warp *warp)
 	float *tight;
 	int ret;
 
-	for (size_t px = 0; px < npx; px++)
-		ndata += om_range_valid(scan->range[px]);
+	for (size_t i = 0; i < end; i++)
+		ndata += om_range_valid(scan->range[subset ? subset[i] : i]);
 	warp->region_of = malloc(npx * sizeof(*warp->region_of));
 	warp->region = malloc((ndata ? ndata : 1) * sizeof(*warp->region));
 	warp->region_cr = malloc((ndata ? ndata : 1) * 2 *
@@ -638,7 +647,9 @@ build_region(struct om_warp *warp)
 
 	/* Batches of pixels: basis rows (BATCH x 59, column-major), then one
 	 * dgemm for the linear part of every pixel's bound. */
-	for (size_t px = 0; px <= npx; px++) {
+	for (size_t i = 0; i <= end; i++) {
+		size_t px = i < end ? (subset ? subset[i] : i) : npx;
+
 		if (px < npx && om_range_valid(scan->range[px])) {
 			double p[3];
 
@@ -648,7 +659,7 @@ build_region(struct om_warp *warp)
 				  BATCH);
 			batch[nb++] = px;
 		}
-		if (nb < BATCH && px < npx)
+		if (nb < BATCH && i < end)
 			continue;
 		if (nb == 0)
 			break;
@@ -817,10 +828,26 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 			     params->slit_fade);
 		return -EINVAL;
 	}
+	if (params->pixels) {
+		size_t npx = (size_t)scan->cols * scan->rows;
+
+		for (size_t i = 0; i < params->pixel_count; i++)
+			if (params->pixels[i] >= npx ||
+			    (i && params->pixels[i] <= params->pixels[i - 1])) {
+				om_log_error(log, "warp: subset pixel %zu (%u) "
+					     "is not ascending within the "
+					     "%d x %d grid", i,
+					     params->pixels[i], scan->cols,
+					     scan->rows);
+				return -EINVAL;
+			}
+	}
 	warp = calloc(1, sizeof(*warp));
 	if (!warp)
 		return -ENOMEM;
 	warp->params = *params;
+	warp->params.pixels = NULL;	/* borrowed for this call only */
+	warp->subset = params->pixels != NULL;
 	ret = om_scan_dup(scan, &warp->scan);
 	if (ret < 0)
 		goto err;
@@ -831,7 +858,7 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	ret = factor(warp, log);
 	if (ret < 0)
 		goto err;
-	ret = build_region(warp);
+	ret = build_region(warp, params->pixels, params->pixel_count);
 	if (ret == 0 && params->half) {
 		ret = psi_half_make(warp);
 		if (ret == -ENOTSUP)
@@ -873,6 +900,12 @@ om_warp_destroy(struct om_warp *warp)
 	free(warp->grad);
 	free(warp->interior);
 	free(warp);
+}
+
+bool
+om_warp_is_subset(const struct om_warp *warp)
+{
+	return warp->subset;
 }
 
 const struct om_scan *
@@ -1146,7 +1179,9 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	else
 		psi_apply_portable(warp->psi, warp->panels, synth->alpha_f,
 				   synth->disp);
-	synth->ran = true;
+	/* om_synth_frame rasterises only after a run of a full warp: a
+	 * subset warp's displacements leave holes in the grid. */
+	synth->ran = !warp->subset;
 	synth->xyz_valid = false;
 	return 0;
 }

@@ -33,6 +33,7 @@ enum {
 struct om_warp {
 	struct om_scan *scan;		/* own copy of the neutral scan */
 	struct om_warp_params params;
+	bool subset;			/* made with params.pixels */
 	double s_c, s_r;		/* image-domain scales, mm per pixel */
 	double r0;			/* mean range of N, M_r, M_l, mm */
 
@@ -80,7 +81,9 @@ enum {
 struct om_synth {
 	const struct om_warp *warp;
 	enum om_kernel kernel;
-	bool ran, xyz_valid;
+	bool ran;			/* a run om_synth_frame can draw: false
+					   for a subset warp (raster.c) */
+	bool xyz_valid;
 	double q[WARP_N][3];		/* targets of the last run, domain */
 	double alpha[WARP_N * 3];	/* column-major WARP_N x 3 */
 	float alpha_f[WARP_N * 3];	/* alpha[i][d] at i * 3 + d */

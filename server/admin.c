@@ -97,8 +97,9 @@ admin_run(struct srv_job *job, struct srv_ring *ring)
 		j->rc = srv_store_delete(j->srv->store, ring, j->p.id);
 		return;
 	}
-	j->rc = srv_engine_create(&j->p, j->model, progress, j, &j->engine,
-				  &j->code, j->msg, sizeof(j->msg));
+	j->rc = srv_engine_create(&j->p, j->model, j->srv->opt.view_vertices,
+				  progress, j, &j->engine, &j->code, j->msg,
+				  sizeof(j->msg));
 	if (j->rc < 0)
 		return;
 	j->mesh_init = srv_codec_mesh_init(j->engine, false);

@@ -1,7 +1,8 @@
 /*
- * Profile bytes -> core objects (scan, landmarks, model, warp, grid mesh)
- * -> the quantised outputs of the wire: range in SRV_RANGE_UNIT_MM steps,
- * sRGB 8-bit colour, mesh displacements in SRV_MESH_UNIT_MM steps.
+ * Profile bytes -> core objects (scan, landmarks, model, the view mesh and
+ * its subset warp, and on demand the full-grid warp for FRAME) -> the
+ * quantised outputs of the wire: range in SRV_RANGE_UNIT_MM steps, sRGB
+ * 8-bit colour, mesh displacements in SRV_MESH_UNIT_MM steps.
  */
 #include "config.h"
 
@@ -12,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/basis.h"
 #include "core/exr.h"
 #include "core/landmarks.h"
 #include "core/mesh.h"
@@ -24,9 +26,13 @@
 
 struct srv_engine {
 	struct om_scan *scan;		/* neutral; owned (the warp has its own) */
-	struct om_warp *warp;
+	struct om_landmarks lm;		/* for the full warp, built later */
+	struct om_model model;
+	struct om_warp *warp;		/* subset warp at the view mesh */
+	struct om_warp *full;		/* full grid for FRAME, or NULL */
+	unsigned full_gen;		/* bumped by each srv_engine_full_set */
 	enum om_domain domain;
-	struct om_mesh *core_mesh;	/* the fields below point into it */
+	struct om_mesh *core_mesh;	/* view mesh; fields below point in */
 	size_t nv, nt;
 	uint32_t *pixel;		/* V: pixel index of each vertex */
 	float *position, *uv;		/* V x 3, V x 2 */
@@ -40,7 +46,9 @@ struct srv_engine {
 
 struct srv_synth {
 	const struct srv_engine *e;
-	struct om_synth *synth;
+	struct om_synth *synth;		/* of the view warp */
+	struct om_synth *full;		/* of e->full, or NULL */
+	unsigned full_gen;		/* e->full_gen it was made for */
 	struct om_scan *out;
 };
 
@@ -143,17 +151,46 @@ copy_core_mesh(struct srv_engine *e)
 	return 0;
 }
 
+/*
+ * The view mesh and its subset warp: a warp of no pixels gives the grid's
+ * slit and quads to build the mesh from (some 20 ms: no kernel is
+ * evaluated), then the warp of the mesh's vertices only.
+ */
+static int
+build_view(struct srv_engine *e, size_t view_vertices,
+	   const struct om_log *log)
+{
+	static const uint32_t none[1];
+	struct om_warp_params params;
+	struct om_warp *geo = NULL;
+	int rc;
+
+	om_warp_params_default(&params);
+	params.domain = e->domain;
+	params.pixels = none;
+	params.pixel_count = 0;
+	rc = om_warp_create(e->scan, &e->lm, &e->model, &params, &geo, log);
+	if (rc == 0)
+		rc = om_basis_view_mesh_create(geo, view_vertices,
+					       &e->core_mesh, log);
+	om_warp_destroy(geo);
+	if (rc < 0)
+		return rc;
+	params.pixels = e->core_mesh->pixel;
+	params.pixel_count = e->core_mesh->vertex_count;
+	return om_warp_create(e->scan, &e->lm, &e->model, &params, &e->warp,
+			      log);
+}
+
 int
 srv_engine_create(const struct srv_profile *p, const struct om_model *model,
-		  srv_progress_fn progress, void *user,
+		  size_t view_vertices, srv_progress_fn progress, void *user,
 		  struct srv_engine **out, int *code, char *msg,
 		  size_t msg_len)
 {
 	struct srv_engine *e = calloc(1, sizeof(*e));
 	struct srv_core_log cl;
-	struct om_landmarks lm;
 	struct om_model own;
-	struct om_warp_params params;
 	struct srv_synth *sy = NULL;
 	size_t n;
 	int rc;
@@ -172,8 +209,8 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 		goto err;
 	}
 	rc = om_landmarks_parse(p->landmarks, p->landmarks_len, "landmarks",
-				OM_NEED_ENROLLED, &lm, &cl.log);
-	if (rc == 0 && lm.kind != OM_LANDMARKS_IMAGE) {
+				OM_NEED_ENROLLED, &e->lm, &cl.log);
+	if (rc == 0 && e->lm.kind != OM_LANDMARKS_IMAGE) {
 		snprintf(cl.first_error, sizeof(cl.first_error),
 			 "expected image landmarks (index name col row)");
 		rc = -EINVAL;
@@ -212,13 +249,10 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 			  "has no default model and Enroll.model is empty");
 		goto err;
 	}
-	om_warp_params_default(&params);
-	params.domain = e->domain;
+	e->model = *model;
 	if (progress)
 		progress(user, "precompute", 0.1f);
-	rc = om_warp_create(e->scan, &lm, model, &params, &e->warp, &cl.log);
-	if (rc == 0)
-		rc = om_mesh_create(e->warp, &e->core_mesh, &cl.log);
+	rc = build_view(e, view_vertices, &cl.log);
 	if (rc == 0)
 		rc = copy_core_mesh(e);
 	if (rc < 0) {
@@ -273,6 +307,7 @@ srv_engine_destroy(struct srv_engine *e)
 		return;
 	om_mesh_destroy(e->core_mesh);
 	om_warp_destroy(e->warp);
+	om_warp_destroy(e->full);
 	om_scan_destroy(e->scan);
 	free(e->region_vertex);
 	free(e->texture);
@@ -324,6 +359,72 @@ srv_engine_neutral_rgb(const struct srv_engine *e)
 }
 
 int
+srv_engine_full_build(const struct srv_engine *e, struct om_warp **out,
+		      char *msg, size_t msg_len)
+{
+	struct srv_core_log cl;
+	struct om_warp_params params;
+	int rc;
+
+	srv_core_log_init(&cl, "full warp");
+	om_warp_params_default(&params);
+	params.domain = e->domain;
+	/* Half-precision Psi: its error (0.0077 mm on the demo avatar) is
+	 * far below the frame's range quantum, SRV_RANGE_UNIT_MM. */
+	params.half = true;
+	rc = om_warp_create(e->scan, &e->lm, &e->model, &params, out,
+			    &cl.log);
+	if (rc == -ENOTSUP) {
+		params.half = false;
+		rc = om_warp_create(e->scan, &e->lm, &e->model, &params, out,
+				    &cl.log);
+	}
+	if (rc < 0)
+		snprintf(msg, msg_len, "%s", cl.first_error[0] ?
+			 cl.first_error : strerror(-rc));
+	return rc;
+}
+
+void
+srv_engine_full_set(struct srv_engine *e, struct om_warp *full)
+{
+	om_warp_destroy(e->full);
+	e->full = full;
+	e->full_gen++;
+}
+
+bool
+srv_engine_has_full(const struct srv_engine *e)
+{
+	return e->full != NULL;
+}
+
+/* Bytes of a scan's planes. */
+static size_t
+scan_bytes(const struct om_scan *s)
+{
+	return (size_t)s->cols * (size_t)s->rows * 4 * sizeof(float);
+}
+
+size_t
+srv_engine_bytes(const struct srv_engine *e, bool with_full)
+{
+	size_t npx = (size_t)e->scan->cols * (size_t)e->scan->rows;
+	/* Per pixel in a warp: its scan copy, region_of (4), quad (1). */
+	size_t warp_px = scan_bytes(e->scan) + 5 * npx;
+	size_t b = sizeof(*e) + scan_bytes(e->scan) + 5 * npx;
+
+	b += warp_px + om_warp_psi_bytes(e->warp) +
+		om_warp_region_size(e->warp) * 25;
+	b += npx * sizeof(int32_t) + e->nv * (4 + 12 + 8) + e->nt * 12;
+	b += e->region_n * 4 + OM_EXPR_COUNT * e->nv * 12;
+	if (with_full && e->full)
+		b += warp_px + om_warp_psi_bytes(e->full) +
+			om_warp_region_size(e->full) * 25;
+	return b;
+}
+
+int
 srv_synth_create(const struct srv_engine *e, struct srv_synth **out)
 {
 	struct srv_synth *s = calloc(1, sizeof(*s));
@@ -349,6 +450,7 @@ srv_synth_destroy(struct srv_synth *s)
 	if (!s)
 		return;
 	om_synth_destroy(s->synth);
+	om_synth_destroy(s->full);
 	om_scan_destroy(s->out);
 	free(s);
 }
@@ -363,26 +465,42 @@ srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 	int rc = 0;
 
 	srv_core_log_init(&cl, "synth");
-	rc = om_synth_run(s->synth, w, &cl.log);
-	if (rc < 0)
-		return rc;
-	d = om_synth_displacement_xyz(s->synth);
 	if (range && rgb) {
-		rc = om_synth_frame(s->synth, s->out, NULL);
+		if (!e->full)
+			return -EAGAIN;
+		if (s->full && s->full_gen != e->full_gen) {
+			om_synth_destroy(s->full);
+			s->full = NULL;
+		}
+		if (!s->full) {
+			rc = om_synth_create(e->full, &s->full);
+			if (rc < 0)
+				return rc;
+			s->full_gen = e->full_gen;
+		}
+		rc = om_synth_run(s->full, w, &cl.log);
+		if (rc == 0)
+			rc = om_synth_frame(s->full, s->out, NULL);
 		if (rc < 0)
 			return rc;
 		quantise_frame(s->out, range, rgb);
 	}
-	if (mesh) {
-		memset(mesh, 0, e->nv * 3 * sizeof(*mesh));
-		for (size_t i = 0; i < e->region_n; i++) {
-			int32_t v = e->region_vertex[i];
+	if (!mesh)
+		return 0;
+	/* The view mesh from its own subset warp: Psi of a few thousand
+	 * vertices, microseconds. */
+	rc = om_synth_run(s->synth, w, &cl.log);
+	if (rc < 0)
+		return rc;
+	d = om_synth_displacement_xyz(s->synth);
+	memset(mesh, 0, e->nv * 3 * sizeof(*mesh));
+	for (size_t i = 0; i < e->region_n; i++) {
+		int32_t v = e->region_vertex[i];
 
-			if (v < 0)
-				continue;
-			for (int k = 0; k < 3; k++)
-				mesh[3 * v + k] = quant_mesh(d[3 * i + k]);
-		}
+		if (v < 0)
+			continue;
+		for (int k = 0; k < 3; k++)
+			mesh[3 * v + k] = quant_mesh(d[3 * i + k]);
 	}
 	return 0;
 }

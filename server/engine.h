@@ -32,11 +32,16 @@ struct srv_synth;
 typedef void (*srv_progress_fn)(void *user, const char *stage,
 				float fraction);
 
-/* `progress` (may be NULL) hears of each stage as it starts. */
+/* `progress` (may be NULL) hears of each stage as it starts. The mesh of
+ * MESH and BASIS is a view mesh of at most view_vertices vertices
+ * (om_basis_view_mesh_create; 0: the finest), synthesised by a subset warp
+ * at its vertices. The full-grid warp that FRAME needs is not built here
+ * (srv_engine_full_build). */
 int srv_engine_create(const struct srv_profile *p,
-		      const struct om_model *model, srv_progress_fn progress,
-		      void *user, struct srv_engine **out, int *code,
-		      char *msg, size_t msg_len);
+		      const struct om_model *model, size_t view_vertices,
+		      srv_progress_fn progress, void *user,
+		      struct srv_engine **out, int *code, char *msg,
+		      size_t msg_len);
 void srv_engine_destroy(struct srv_engine *e);
 
 struct srv_geometry {
@@ -49,6 +54,27 @@ struct srv_geometry {
 	bool basis_exact;		/* cartesian domain: blends are exact */
 	const char *domain;
 };
+
+/*
+ * Builds the full-grid warp of the engine's avatar for FRAME, with
+ * half-precision Psi when the CPU has F16C (else float). Any thread (reads
+ * only); the warp is the caller's until srv_engine_full_set takes it.
+ * Returns 0 or -errno with a message.
+ */
+struct om_warp;
+int srv_engine_full_build(const struct srv_engine *e, struct om_warp **out,
+			  char *msg, size_t msg_len);
+
+/*
+ * Installs `full` (taken over; NULL drops the current one). Only while no
+ * job uses the engine: every srv_synth notices and remakes its full synth.
+ */
+void srv_engine_full_set(struct srv_engine *e, struct om_warp *full);
+bool srv_engine_has_full(const struct srv_engine *e);
+
+/* Heap bytes of the engine (an estimate from its tables' sizes), with or
+ * without the full warp. */
+size_t srv_engine_bytes(const struct srv_engine *e, bool with_full);
 
 void srv_engine_geometry(const struct srv_engine *e, struct srv_geometry *g);
 
@@ -74,8 +100,9 @@ void srv_synth_destroy(struct srv_synth *s);
 
 /*
  * Synthesises weights w. With range/rgb (cols x rows, x 3), writes the
- * quantised warped frame; with mesh (V x 3), the quantised displacement of
- * every mesh vertex in SRV_MESH_UNIT_MM. Returns 0 or -errno (logged).
+ * quantised warped frame (-EAGAIN when the engine has no full warp); with
+ * mesh (V x 3), the quantised displacement of every view mesh vertex in
+ * SRV_MESH_UNIT_MM. Returns 0 or -errno (logged).
  */
 int srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 		  uint16_t *range, uint8_t *rgb, int16_t *mesh);

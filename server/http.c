@@ -11,6 +11,7 @@
 
 #include "log.h"
 #include "metrics.h"
+#include "room.h"
 #include "server.h"
 #include "session.h"
 
@@ -65,6 +66,8 @@ request(struct lws *wsi, struct srv_http *h)
 			       "text/plain", body, strlen(body));
 	}
 	if (!strcmp(uri, "/metrics")) {
+		srv_avatar_memory(s, &s->metrics.avatar_bytes,
+				  &s->metrics.full_warps);
 		if (srv_metrics_format(&s->metrics, &body, &len) < 0)
 			return 1;
 		return respond(wsi, h, 200, "text/plain; version=0.0.4", body,

@@ -68,6 +68,11 @@ usage(FILE *f)
 "                         stale data a slow viewer can have queued\n"
 "                         (default 1048576; 0 = the kernel's autotuning)\n"
 "  --fps N                animation rate of transitions (default 30)\n"
+"  --view-vertices N      vertex budget of the MESH/BASIS view mesh, finer\n"
+"                         on the face (default 2900: a MeshDelta <= 30 KB;\n"
+"                         0 = the finest view mesh)\n"
+"  --frame-idle S         keep an avatar's full-grid FRAME warp S seconds\n"
+"                         after its last FRAME viewer left (default 60)\n"
 "  --no-demo              do not serve the built-in demo avatar\n"
 "  --load-on-demand       do not preload the store; load an avatar when a\n"
 "                         Hello asks for it (instances sharing a store)\n"
@@ -83,7 +88,7 @@ enum {
 	O_LISTEN = 256, O_PORT, O_STORE, O_WEB, O_DATA, O_ADMIN, O_CERT, O_KEY,
 	O_WORKERS, O_MAXMSG, O_MAXENROLL, O_MAXCONN, O_RATE, O_VIEWERS,
 	O_IDLE, O_WTIMEOUT, O_SNDBUF, O_FPS, O_NODEMO, O_VERBOSE, O_HELP, O_VERSION,
-	O_ONDEMAND, O_UNLOAD,
+	O_ONDEMAND, O_UNLOAD, O_VIEWVERTS, O_FRAMEIDLE,
 };
 
 static const struct option longopts[] = {
@@ -108,6 +113,8 @@ static const struct option longopts[] = {
 	{ "no-demo", no_argument, NULL, O_NODEMO },
 	{ "load-on-demand", no_argument, NULL, O_ONDEMAND },
 	{ "unload-idle", required_argument, NULL, O_UNLOAD },
+	{ "view-vertices", required_argument, NULL, O_VIEWVERTS },
+	{ "frame-idle", required_argument, NULL, O_FRAMEIDLE },
 	{ "verbose", no_argument, NULL, O_VERBOSE },
 	{ "help", no_argument, NULL, O_HELP },
 	{ "version", no_argument, NULL, O_VERSION },
@@ -431,6 +438,14 @@ parse_args(struct srv_options *o, int argc, char **argv)
 			o->unload_idle_s = (int)number("unload-idle", optarg, 0,
 						       86400);
 			break;
+		case O_VIEWVERTS:
+			o->view_vertices = (size_t)number("view-vertices",
+							  optarg, 0, 1 << 24);
+			break;
+		case O_FRAMEIDLE:
+			o->frame_idle_s = (int)number("frame-idle", optarg, 0,
+						      86400);
+			break;
 		case O_VERBOSE: o->verbose = true; break;
 		case O_HELP: usage(stdout); exit(0);
 		case O_VERSION:
@@ -481,6 +496,9 @@ main(int argc, char **argv)
 		.max_viewers = 500, .idle_timeout_s = 30,
 		.write_timeout_ms = 10000, .send_buffer = 1 << 20,
 		.fps = 30, .demo = true,
+		/* 2,640 vertices on the demo avatar: 26 KB per MeshDelta
+		 * when every vertex moves (10 bytes each). */
+		.view_vertices = 2900, .frame_idle_s = 60,
 	};
 	/* The file's flags go first: getopt keeps the last value given. */
 	if (srv_conffile_expand(argc, argv, longopts, &argc, &args, err,

@@ -66,6 +66,11 @@ srv_metrics_format(const struct srv_metrics *m, char **text, size_t *len)
 	metric(f, "omote_avatars", "gauge", "avatars ready", m->avatars);
 	metric(f, "omote_avatars_loading", "gauge",
 	       "avatars being precomputed", m->avatars_loading);
+	metric(f, "omote_full_warps", "gauge",
+	       "avatars holding the full-grid warp FRAME needs", m->full_warps);
+	metric(f, "omote_avatar_bytes", "gauge",
+	       "heap bytes of the ready avatars (engines and set-up messages)",
+	       m->avatar_bytes);
 	metric(f, "omote_publishers", "gauge", "publishers connected",
 	       m->publishers);
 	metric(f, "omote_viewers", "gauge", "viewers connected", m->viewers);

@@ -18,6 +18,9 @@ struct srv_metrics {
 	uint64_t http_requests;
 	uint64_t avatars;		/* enrolled and ready */
 	uint64_t avatars_loading;
+	uint64_t full_warps;		/* avatars with a FRAME warp built */
+	uint64_t avatar_bytes;		/* heap of every ready avatar, set
+					   when /metrics is formatted */
 	uint64_t publishers;
 	uint64_t viewers;
 	uint64_t emotions;		/* Emotion messages accepted */

@@ -10,6 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/warp.h"
+
 #include "log.h"
 #include "omote.pb-c.h"
 #include "room.h"
@@ -51,6 +53,8 @@ static void
 avatar_destroy(struct srv_avatar *a)
 {
 	lws_sul_cancel(&a->tick);
+	lws_sul_cancel(&a->full_check);
+	om_warp_destroy(a->full_pending);
 	for (int i = 0; i < SRV_OUTPUT_RING; i++)
 		srv_output_unref(a->out[i]);
 	srv_msg_unref(a->mesh_init);
@@ -85,6 +89,7 @@ srv_avatar_unlist(struct srv_avatar *a)
 	else if (a->state == SRV_AVATAR_LOADING)
 		s->metrics.avatars_loading--;
 	lws_sul_cancel(&a->tick);
+	lws_sul_cancel(&a->full_check);
 	srv_avatar_unref(a);
 }
 
@@ -95,6 +100,7 @@ struct load_job {
 	struct srv_avatar *a;
 	struct srv_profile p;
 	const struct om_model *model;
+	size_t view_vertices;
 	struct srv_engine *engine;
 	struct srv_msg *mesh_init, *basis_init;
 	int code;
@@ -106,8 +112,9 @@ load_run(struct srv_job *job, struct srv_ring *ring)
 {
 	struct load_job *j = (struct load_job *)job;
 
-	if (srv_engine_create(&j->p, j->model, NULL, NULL, &j->engine,
-			      &j->code, j->msg, sizeof(j->msg)) < 0)
+	if (srv_engine_create(&j->p, j->model, j->view_vertices, NULL, NULL,
+			      &j->engine, &j->code, j->msg,
+			      sizeof(j->msg)) < 0)
 		return;
 	j->mesh_init = srv_codec_mesh_init(j->engine, false);
 	j->basis_init = srv_codec_mesh_init(j->engine, true);
@@ -164,6 +171,7 @@ srv_avatar_load(struct srv_avatar *a, struct srv_profile *p)
 	j->p = *p;
 	memset(p, 0, sizeof(*p));
 	j->model = a->srv->have_model ? &a->srv->model : NULL;
+	j->view_vertices = a->srv->opt.view_vertices;
 	snprintf(a->publish_hash, sizeof(a->publish_hash), "%s",
 		 j->p.publish_hash);
 	snprintf(a->view_hash, sizeof(a->view_hash), "%s", j->p.view_hash);
@@ -211,6 +219,120 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 }
 
 static void synth_submit(struct srv_avatar *a);
+static void request(struct srv_avatar *a);
+
+/* --- the full-grid warp for FRAME ---------------------------------------- */
+
+struct full_job {
+	struct srv_job job;
+	struct srv_avatar *a;
+	struct om_warp *warp;
+	int rc;
+	char msg[256];
+};
+
+static void
+full_run(struct srv_job *job, struct srv_ring *ring)
+{
+	struct full_job *j = (struct full_job *)job;
+
+	j->rc = srv_engine_full_build(j->a->engine, &j->warp, j->msg,
+				      sizeof(j->msg));
+}
+
+/* Period of the drop check: a quarter of the idle time, 0.25 .. 10 s. */
+static lws_usec_t
+full_check_period(const struct srv *s)
+{
+	lws_usec_t us = (lws_usec_t)s->opt.frame_idle_s * LWS_US_PER_SEC / 4;
+
+	return us < LWS_US_PER_SEC / 4 ? LWS_US_PER_SEC / 4 :
+		us > 10 * LWS_US_PER_SEC ? 10 * LWS_US_PER_SEC : us;
+}
+
+/* Installs a built full warp; only between synthesis jobs (engine.h). */
+static void
+full_install(struct srv_avatar *a, struct om_warp *warp)
+{
+	srv_engine_full_set(a->engine, warp);
+	a->frame_gone_since = 0;
+	srv_info("avatar %s: full-grid warp ready for FRAME (%zu vertices, "
+		 "Psi %.1f MB)", a->id, om_warp_region_size(warp),
+		 om_warp_psi_bytes(warp) / 1e6);
+}
+
+static void
+full_check(lws_sorted_usec_list_t *sul)
+{
+	struct srv_avatar *a = lws_container_of(sul, struct srv_avatar,
+						full_check);
+	struct srv *s = a->srv;
+	lws_usec_t now = lws_now_usecs();
+
+	if (!a->engine || !srv_engine_has_full(a->engine))
+		return;
+	if (a->viewers[OMOTE__V1__MODE__FRAME] > 0) {
+		a->frame_gone_since = 0;
+	} else if (!a->frame_gone_since) {
+		a->frame_gone_since = now;
+	} else if (now - a->frame_gone_since >=
+		   (lws_usec_t)s->opt.frame_idle_s * LWS_US_PER_SEC &&
+		   !a->busy) {
+		/* Nothing uses it between jobs: the avatar's synth remakes
+		 * its full synth if the warp comes back. */
+		srv_engine_full_set(a->engine, NULL);
+		srv_info("avatar %s: full-grid warp dropped (no FRAME viewer "
+			 "for %d s)", a->id, s->opt.frame_idle_s);
+		return;
+	}
+	lws_sul_schedule(s->ctx, 0, &a->full_check, full_check,
+			 full_check_period(s));
+}
+
+static void
+full_done(struct srv_job *job)
+{
+	struct full_job *j = (struct full_job *)job;
+	struct srv_avatar *a = j->a;
+
+	a->full_building = false;
+	if (job->cancelled || !a->listed || j->rc < 0) {
+		if (j->rc < 0 && !job->cancelled)
+			srv_err("avatar %s: full-grid warp failed: %s", a->id,
+				j->msg);
+		om_warp_destroy(j->warp);
+	} else {
+		if (a->busy) {
+			a->full_pending = j->warp;	/* synth_done installs */
+		} else {
+			full_install(a, j->warp);
+			request(a);
+		}
+		lws_sul_schedule(a->srv->ctx, 0, &a->full_check, full_check,
+				 full_check_period(a->srv));
+	}
+	srv_avatar_unref(a);
+	free(j);
+}
+
+/* Starts building the full warp unless it exists or is being built. */
+static void
+full_start(struct srv_avatar *a)
+{
+	struct full_job *j;
+
+	if (a->full_building || a->full_pending)
+		return;
+	j = calloc(1, sizeof(*j));
+	if (!j)
+		abort();
+	j->job.run = full_run;
+	j->job.done = full_done;
+	j->a = a;
+	a->full_building = true;
+	srv_avatar_ref(a);
+	srv_pool_submit(a->srv->pool, &j->job);
+}
 
 static void
 fan_out(struct srv_avatar *a)
@@ -229,6 +351,11 @@ synth_done(struct srv_job *job)
 	struct srv *s = a->srv;
 
 	a->busy = false;
+	if (a->full_pending) {
+		full_install(a, a->full_pending);
+		a->full_pending = NULL;
+		a->dirty = true;	/* FRAME viewers wait for a key */
+	}
 	if (job->cancelled || !a->listed) {
 		srv_output_unref(j->out);
 	} else if (j->rc < 0) {
@@ -257,6 +384,7 @@ synth_submit(struct srv_avatar *a)
 {
 	struct synth_job *j;
 	struct srv_output *o;
+	bool frame;
 
 	if (a->state != SRV_AVATAR_READY || !a->listed)
 		return;
@@ -266,6 +394,16 @@ synth_submit(struct srv_avatar *a)
 		a->dirty = false;	/* nobody to show it to */
 		return;
 	}
+	frame = a->viewers[OMOTE__V1__MODE__FRAME] > 0;
+	if (frame && !srv_engine_has_full(a->engine)) {
+		/* Built in a worker; its completion requests the frame.
+		 * Until then the other modes go on without it. */
+		full_start(a);
+		frame = false;
+		if (!a->viewers[OMOTE__V1__MODE__MESH] &&
+		    !a->viewers[OMOTE__V1__MODE__BASIS])
+			return;		/* stays dirty */
+	}
 	j = calloc(1, sizeof(*j));
 	o = calloc(1, sizeof(*o));
 	if (!j || !o)
@@ -274,7 +412,7 @@ synth_submit(struct srv_avatar *a)
 	j->job.done = synth_done;
 	j->a = a;
 	memcpy(j->w, a->cur, sizeof(j->w));
-	j->frame = a->viewers[OMOTE__V1__MODE__FRAME] > 0;
+	j->frame = frame;
 	j->mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
 	o->refs = 1;
 	o->frame_no = ++a->frame_no;
@@ -434,4 +572,17 @@ srv_avatar_message(struct srv_avatar *a, struct srv_output *o, int mode,
 	if (!o->delta[slot].mesh)
 		o->delta[slot].mesh = srv_codec_mesh_delta(o, base);
 	return o->delta[slot].mesh;
+}
+
+void
+srv_avatar_memory(struct srv *s, uint64_t *bytes, uint64_t *full)
+{
+	*bytes = *full = 0;
+	for (struct srv_avatar *a = s->avatars; a; a = a->next) {
+		if (a->state != SRV_AVATAR_READY)
+			continue;
+		*bytes += srv_engine_bytes(a->engine, true) +
+			a->mesh_init->len + a->basis_init->len;
+		*full += srv_engine_has_full(a->engine);
+	}
 }

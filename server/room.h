@@ -55,6 +55,13 @@ struct srv_avatar {
 	uint64_t seq, client_time_us;	/* of the Emotion shown */
 	lws_sorted_usec_list_t tick;
 
+	/* The full-grid warp for FRAME, built when the first FRAME viewer
+	 * needs it and dropped frame_idle_s after the last one left. */
+	bool full_building;		/* its job is in flight */
+	struct om_warp *full_pending;	/* built while a synthesis ran */
+	lws_usec_t frame_gone_since;	/* 0: FRAME viewers seen */
+	lws_sorted_usec_list_t full_check;
+
 	bool busy;			/* a synthesis job is in flight */
 	bool dirty;			/* cur changed since that job */
 	uint64_t frame_no;		/* last frame number handed out */
@@ -91,5 +98,9 @@ struct srv_output *srv_avatar_latest(struct srv_avatar *a, int mode);
 struct srv_msg *srv_avatar_message(struct srv_avatar *a,
 				   struct srv_output *o, int mode,
 				   uint64_t have, bool key);
+
+/* Heap bytes of the ready avatars (engines, cached MeshInit messages) and
+ * how many hold the full-grid warp, for /metrics. */
+void srv_avatar_memory(struct srv *s, uint64_t *bytes, uint64_t *full);
 
 #endif

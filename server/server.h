@@ -38,6 +38,8 @@ struct srv_options {
 	bool verbose;
 	bool load_on_demand;		/* share.c: no preload of the store */
 	int unload_idle_s;		/* share.c: 0 = keep avatars loaded */
+	size_t view_vertices;		/* view mesh budget, 0: finest */
+	int frame_idle_s;		/* full warp kept after FRAME viewers */
 };
 
 struct srv_avatar;

@@ -15,7 +15,7 @@ unit_tests += ['import', 'demo']
 # export
 unit_tests += []
 # perf
-unit_tests += ['psi_half']
+unit_tests += ['psi_half', 'subset']
 
 foreach name : unit_tests
 	test(name, executable('test_' + name, 'unit/test_' + name + '.c',

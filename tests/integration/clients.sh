@@ -195,8 +195,10 @@ ok $? "load --max-p99-ms 0.001 fails" "$(cat "$tmp/load.out")"
 ok $? "load refuses a non-loopback target" "$(cat "$tmp/err")"
 
 # --- reconnection after the server restarts (same port, same store)
+# --count 4: at most 2 outputs (the state on joining, line 1) arrive before
+# the restart, so at least 2 must come after it.
 "$omote" view --url "$url" --avatar rt --token "$view" --mode basis -o "$tmp/rc" \
-	--count 2 --timeout 300 >"$tmp/rc.out" 2>"$tmp/rc.err" &
+	--count 4 --timeout 300 >"$tmp/rc.out" 2>"$tmp/rc.err" &
 vpid=$!
 mkfifo "$tmp/fifo"
 "$omote" stream --url "$url" --avatar rt --token "$pub" --stdin --log-sends \

@@ -3,10 +3,14 @@
  * server code), so that it is an independent reference:
  *   omote_fixture head DIR COLS ROWS   writes the synthetic head of
  *       tests/unit/head_fixture.h as DIR/{scan.exr,landmarks.tsv,model.tsv}
- *   omote_fixture synth DIR DOMAIN W1..W6 OUT   synthesises those weights
- *       with core and writes OUT.range (float32 cols x rows, mm), OUT.rgb
- *       (float32 x 3, linear) and OUT.mesh (float32 x 3 per mesh vertex,
- *       3-D displacement in mm, in om_mesh vertex order)
+ *   omote_fixture synth DIR DOMAIN W1..W6 OUT VIEW   synthesises those
+ *       weights with core and writes OUT.range (float32 cols x rows, mm),
+ *       OUT.rgb (float32 x 3, linear) and OUT.mesh (float32 x 3 per vertex
+ *       of the view mesh of at most VIEW vertices, 3-D displacement in mm,
+ *       in om_mesh vertex order). As the server does, the frame comes from
+ *       a full warp with half-precision Psi when the CPU has F16C; the mesh
+ *       from a full float warp at the view mesh's pixels (the server uses
+ *       a subset warp there: the two agree exactly).
  */
 #include "config.h"
 
@@ -15,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/basis.h"
 #include "core/exr.h"
 #include "core/landmarks.h"
 #include "core/mesh.h"
@@ -73,14 +78,15 @@ head(const char *dir, int cols, int rows)
 }
 
 static int
-synth(const char *dir, const char *domain, char **wv, const char *out)
+synth(const char *dir, const char *domain, char **wv, const char *out,
+      size_t view)
 {
 	struct om_scan *scan = NULL, *frame = NULL;
 	struct om_landmarks lm;
 	struct om_model model;
 	struct om_warp_params params;
-	struct om_warp *warp = NULL;
-	struct om_synth *sy = NULL;
+	struct om_warp *warp = NULL, *half = NULL;
+	struct om_synth *sy = NULL, *hy = NULL;
 	struct om_mesh *mesh = NULL;
 	double w[OM_EXPR_COUNT];
 	char path[4096];
@@ -102,10 +108,20 @@ synth(const char *dir, const char *domain, char **wv, const char *out)
 	if (om_domain_parse(domain, &params.domain) < 0 ||
 	    om_warp_create(scan, &lm, &model, &params, &warp, &logger) < 0 ||
 	    om_synth_create(warp, &sy) < 0 ||
-	    om_mesh_create(warp, &mesh, &logger) < 0 ||
-	    om_synth_run(sy, w, &logger) < 0 ||
+	    om_basis_view_mesh_create(warp, view, &mesh, &logger) < 0 ||
+	    om_synth_run(sy, w, &logger) < 0)
+		goto out;
+	params.half = true;
+	if (om_warp_create(scan, &lm, &model, &params, &half, NULL) < 0) {
+		params.half = false;	/* no F16C: the server uses float */
+		if (om_warp_create(scan, &lm, &model, &params, &half,
+				   &logger) < 0)
+			goto out;
+	}
+	if (om_synth_create(half, &hy) < 0 ||
+	    om_synth_run(hy, w, &logger) < 0 ||
 	    om_scan_dup(scan, &frame) < 0 ||
-	    om_synth_frame(sy, frame, NULL) < 0)
+	    om_synth_frame(hy, frame, NULL) < 0)
 		goto out;
 	md = calloc(mesh->vertex_count * 3 + 1, sizeof(float));
 	if (!md)
@@ -131,7 +147,9 @@ synth(const char *dir, const char *domain, char **wv, const char *out)
 out:
 	om_mesh_destroy(mesh);
 	om_synth_destroy(sy);
+	om_synth_destroy(hy);
 	om_warp_destroy(warp);
+	om_warp_destroy(half);
 	om_scan_destroy(frame);
 	om_scan_destroy(scan);
 	return rc;
@@ -142,9 +160,10 @@ main(int argc, char **argv)
 {
 	if (argc == 5 && !strcmp(argv[1], "head"))
 		return head(argv[2], atoi(argv[3]), atoi(argv[4]));
-	if (argc == 11 && !strcmp(argv[1], "synth"))
-		return synth(argv[2], argv[3], &argv[4], argv[10]);
+	if (argc == 12 && !strcmp(argv[1], "synth"))
+		return synth(argv[2], argv[3], &argv[4], argv[10],
+			     strtoul(argv[11], NULL, 10));
 	fprintf(stderr, "usage: omote_fixture head DIR COLS ROWS\n"
-		"       omote_fixture synth DIR DOMAIN W1 .. W6 OUT\n");
+		"       omote_fixture synth DIR DOMAIN W1 .. W6 OUT VIEW\n");
 	return 2;
 }

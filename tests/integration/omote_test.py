@@ -363,13 +363,19 @@ def head_fixture(tmp, cols=128, rows=112):
             "cols": cols, "rows": rows}
 
 
-def reference(fx, weights, domain="image"):
+# omote-server's default --view-vertices: the MESH/BASIS view mesh budget.
+VIEW_VERTICES = 2900
+
+
+def reference(fx, weights, domain="image", view=VIEW_VERTICES):
     """core's own synthesis of `weights` (omote_fixture synth): dict of
     numpy arrays range (rows x cols, mm), rgb (rows x cols x 3, linear) and
-    mesh (V x 3 displacement, mm)."""
+    mesh (V x 3 displacement, mm, at the vertices of the view mesh of at
+    most `view` vertices)."""
     out = os.path.join(fx["dir"], "ref")
     subprocess.run([FIXTURE, "synth", fx["dir"], domain,
-                    *[repr(float(w)) for w in weights], out], check=True)
+                    *[repr(float(w)) for w in weights], out, str(view)],
+                   check=True)
     rows, cols = fx["rows"], fx["cols"]
     return {
         "range": np.fromfile(out + ".range", "<f4").reshape(rows, cols),

@@ -37,6 +37,19 @@ int om_basis_mesh_create(const struct om_warp *warp, int step,
 			 struct om_mesh **out, const struct om_log *log);
 
 /*
+ * A view mesh of at most max_vertices vertices (0: the finest, face step 1
+ * and back step 2): om_basis_mesh_create's rules on a grid that is finer
+ * on the face (every f-th column and row inside the box of the 59 points
+ * but E_r and E_l, widened by a quarter on each side) than on the back of
+ * the head (every 2f-th, 3f-th or 4f-th line there, at most 32). The
+ * finest f (1 .. OM_BASIS_MAX_STEP) with a back step that fits the budget
+ * wins, then the finest back step. Returns 0, -ENOMEM, or -EINVAL with a
+ * message giving the coarsest count.
+ */
+int om_basis_view_mesh_create(const struct om_warp *warp, size_t max_vertices,
+			      struct om_mesh **out, const struct om_log *log);
+
+/*
  * The smallest step whose mesh has at most `max_vertices` vertices (0: no
  * budget, step 1). Counts exactly, by building. Returns 0, -ENOMEM, or
  * -EINVAL with a message giving the smallest reachable count.

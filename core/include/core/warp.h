@@ -42,6 +42,18 @@ struct om_warp_params {
 				   f of the slit's length next to each corner,
 				   so the surface has no crease along the rays
 				   through points 43 and 44; default 0.25 */
+	const uint32_t *pixels;	/* NULL: every pixel; else a subset warp:
+				   the region is the bound's within these
+				   pixel indices (r * cols + c, strictly
+				   ascending, pixel_count of them; pixels
+				   without data are skipped), and Psi is
+				   built for them only. om_synth_run and
+				   the displacements work as for a full warp;
+				   om_synth_frame refuses (-EINVAL), its
+				   raster needs the whole grid. Borrowed by
+				   om_warp_create only: om_warp_params() of
+				   the warp has pixels NULL, pixel_count kept */
+	size_t pixel_count;
 };
 
 void om_warp_params_default(struct om_warp_params *params);
@@ -63,6 +75,9 @@ int om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 		   const struct om_model *model,
 		   const struct om_warp_params *params, struct om_warp **out,
 		   const struct om_log *log);
+
+/* True for a warp made with params->pixels (a subset warp). */
+bool om_warp_is_subset(const struct om_warp *warp);
 
 /* Frees a warp; NULL is a no-op. Every synth made from it must be gone. */
 void om_warp_destroy(struct om_warp *warp);
@@ -159,7 +174,8 @@ const float *om_synth_displacement_xyz(struct om_synth *synth);
  * If rect is not NULL it receives a rectangle [c0, r0, c1, r1) outside which
  * every pixel equals the neutral scan: the bounding box of the pixels this
  * frame rewrote (empty, c0 == c1, when nothing moved). Returns 0, -EINVAL
- * (no run yet, or `out` not the scan's size) or -ENOMEM.
+ * (no run yet, `out` not the scan's size, or a subset warp: see
+ * om_warp_params.pixels) or -ENOMEM.
  */
 int om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4]);
 
