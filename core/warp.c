@@ -1014,7 +1014,9 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	synth->tgt = calloc(nr * 3, sizeof(float));
 	synth->moving = calloc(nr, 1);
 	synth->large = calloc(nr, sizeof(*synth->large));
-	synth->stamp = calloc(npx, sizeof(*synth->stamp));
+	/* Only the raster uses the per-pixel stamps: a subset warp cannot
+	 * draw (0.9 MB saved per view synth of a 512 x 450 scan). */
+	synth->stamp = calloc(warp->subset ? 1 : npx, sizeof(*synth->stamp));
 	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->moving ||
 	    !synth->large || !synth->stamp) {
 		om_synth_destroy(synth);

@@ -25,7 +25,9 @@
 #include "omote.pb-c.h"
 
 struct srv_engine {
-	struct om_scan *scan;		/* neutral; owned (the warp has its own) */
+	struct om_scan *scan;		/* decoded; freed once the view warp
+					   holds its copy */
+	const struct om_scan *neutral;	/* the view warp's copy */
 	struct om_landmarks lm;		/* for the full warp, built later */
 	struct om_model model;
 	struct om_warp *warp;		/* subset warp at the view mesh */
@@ -255,6 +257,12 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 	rc = build_view(e, view_vertices, &cl.log);
 	if (rc == 0)
 		rc = copy_core_mesh(e);
+	if (rc == 0) {
+		/* One copy of the neutral scan per avatar, not two. */
+		e->neutral = om_warp_scan(e->warp);
+		om_scan_destroy(e->scan);
+		e->scan = NULL;
+	}
 	if (rc < 0) {
 		rc = fail(rc, OMOTE__V1__ERROR_CODE__ENROLL_FAILED, code, msg,
 			  msg_len, cl.first_error, "precompute");
@@ -320,10 +328,10 @@ void
 srv_engine_geometry(const struct srv_engine *e, struct srv_geometry *g)
 {
 	memset(g, 0, sizeof(*g));
-	g->cols = e->scan->cols;
-	g->rows = e->scan->rows;
-	g->pitch_mm = (float)e->scan->pitch;
-	g->top_y_mm = (float)e->scan->top_y;
+	g->cols = e->neutral->cols;
+	g->rows = e->neutral->rows;
+	g->pitch_mm = (float)e->neutral->pitch;
+	g->top_y_mm = (float)e->neutral->top_y;
 	g->vertex_count = e->nv;
 	g->triangle_count = e->nt;
 	g->region_vertices = e->region_n;
@@ -340,8 +348,8 @@ srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m)
 	m->position = e->position;
 	m->uv = e->uv;
 	m->index = e->index;
-	m->tex_w = e->scan->cols;
-	m->tex_h = e->scan->rows;
+	m->tex_w = e->neutral->cols;
+	m->tex_h = e->neutral->rows;
 	m->texture = e->texture;
 	m->basis = e->basis;
 }
@@ -372,11 +380,11 @@ srv_engine_full_build(const struct srv_engine *e, struct om_warp **out,
 	/* Half-precision Psi: its error (0.0077 mm on the demo avatar) is
 	 * far below the frame's range quantum, SRV_RANGE_UNIT_MM. */
 	params.half = true;
-	rc = om_warp_create(e->scan, &e->lm, &e->model, &params, out,
+	rc = om_warp_create(e->neutral, &e->lm, &e->model, &params, out,
 			    &cl.log);
 	if (rc == -ENOTSUP) {
 		params.half = false;
-		rc = om_warp_create(e->scan, &e->lm, &e->model, &params, out,
+		rc = om_warp_create(e->neutral, &e->lm, &e->model, &params, out,
 				    &cl.log);
 	}
 	if (rc < 0)
@@ -409,10 +417,11 @@ scan_bytes(const struct om_scan *s)
 size_t
 srv_engine_bytes(const struct srv_engine *e, bool with_full)
 {
-	size_t npx = (size_t)e->scan->cols * (size_t)e->scan->rows;
+	size_t npx = (size_t)e->neutral->cols * (size_t)e->neutral->rows;
 	/* Per pixel in a warp: its scan copy, region_of (4), quad (1). */
-	size_t warp_px = scan_bytes(e->scan) + 5 * npx;
-	size_t b = sizeof(*e) + scan_bytes(e->scan) + 5 * npx;
+	size_t warp_px = scan_bytes(e->neutral) + 5 * npx;
+	/* The engine's own: texture (3), neutral range (2). */
+	size_t b = sizeof(*e) + 5 * npx;
 
 	b += warp_px + om_warp_psi_bytes(e->warp) +
 		om_warp_region_size(e->warp) * 25;
@@ -433,9 +442,7 @@ srv_synth_create(const struct srv_engine *e, struct srv_synth **out)
 	if (!s)
 		return -ENOMEM;
 	s->e = e;
-	rc = om_scan_dup(e->scan, &s->out);
-	if (rc == 0)
-		rc = om_synth_create(e->warp, &s->synth);
+	rc = om_synth_create(e->warp, &s->synth);
 	if (rc < 0) {
 		srv_synth_destroy(s);
 		return rc;
@@ -478,6 +485,9 @@ srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 				return rc;
 			s->full_gen = e->full_gen;
 		}
+		/* The frame's scan only for FRAME: 3.7 MB on the demo. */
+		if (!s->out && (rc = om_scan_dup(e->neutral, &s->out)) < 0)
+			return rc;
 		rc = om_synth_run(s->full, w, &cl.log);
 		if (rc == 0)
 			rc = om_synth_frame(s->full, s->out, NULL);

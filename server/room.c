@@ -111,7 +111,21 @@ static void
 load_run(struct srv_job *job, struct srv_ring *ring)
 {
 	struct load_job *j = (struct load_job *)job;
+	int rc;
 
+	if (!j->p.scan) {	/* listed at start-up: read the data now */
+		struct srv_profile full;
+
+		rc = srv_store_load_one(j->a->srv->store, ring, j->p.id, &full);
+		if (rc < 0) {
+			j->code = OMOTE__V1__ERROR_CODE__INTERNAL;
+			snprintf(j->msg, sizeof(j->msg), "store: %s",
+				 strerror(-rc));
+			return;
+		}
+		srv_profile_fini(&j->p);
+		j->p = full;
+	}
 	if (srv_engine_create(&j->p, j->model, j->view_vertices, NULL, NULL,
 			      &j->engine, &j->code, j->msg,
 			      sizeof(j->msg)) < 0)
@@ -516,6 +530,13 @@ srv_avatar_want(struct srv_avatar *a, int mode)
 {
 	struct srv_output *o = a->out[0];
 
+	/* A FRAME viewer waits for the full warp, whose completion requests
+	 * its frame: no mesh-only job meanwhile for each one that joins. */
+	if (mode == OMOTE__V1__MODE__FRAME &&
+	    !srv_engine_has_full(a->engine)) {
+		full_start(a);
+		return;
+	}
 	/* A new viewer must see the current state even if nothing changes. */
 	if (!o || !has_mode(o, mode) || a->dirty)
 		request(a);

@@ -76,7 +76,8 @@ void srv_avatar_unref(struct srv_avatar *a);
 /* Takes the avatar out of the registry (its registry reference dropped). */
 void srv_avatar_unlist(struct srv_avatar *a);
 
-/* Submits the precompute of `p` (taken over) for avatar `a`. */
+/* Submits the precompute of `p` (taken over) for avatar `a`; a `p` with
+ * only the meta (srv_store_list) has its data read by the job. */
 void srv_avatar_load(struct srv_avatar *a, struct srv_profile *p);
 
 /* New emotion (weights checked); transition_ms 0 jumps. */

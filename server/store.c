@@ -761,3 +761,44 @@ srv_store_peek(struct srv_store *s, const char *id, struct srv_profile *out)
 	*out = p;
 	return 0;
 }
+
+int
+srv_store_list(struct srv_store *s, struct srv_profile **out, size_t *count)
+{
+	int fd = dup(s->avatars_fd);
+	DIR *d = fd < 0 ? NULL : fdopendir(fd);
+	struct srv_profile *res = NULL;
+	size_t n = 0, cap = 0;
+	struct dirent *e;
+
+	if (!d) {
+		if (fd >= 0)
+			close(fd);
+		return -errno;
+	}
+	rewinddir(d);
+	while ((e = readdir(d))) {
+		struct srv_profile p;
+
+		if (!srv_avatar_id_valid(e->d_name, strlen(e->d_name)) ||
+		    srv_store_peek(s, e->d_name, &p) < 0)
+			continue;
+		if (n == cap) {
+			struct srv_profile *nr;
+
+			cap = cap ? 2 * cap : 16;
+			nr = realloc(res, cap * sizeof(*res));
+			if (!nr) {
+				closedir(d);
+				free(res);
+				return -ENOMEM;
+			}
+			res = nr;
+		}
+		res[n++] = p;
+	}
+	closedir(d);
+	*out = res;
+	*count = n;
+	return 0;
+}

@@ -64,6 +64,15 @@ int srv_store_load_one(struct srv_store *store, struct srv_ring *ring,
 		       const char *id, struct srv_profile *out);
 
 /*
+ * The meta of every stored profile (srv_store_peek of each id; no data
+ * pointers set), in *out (malloc'd, n of them): what start-up needs to
+ * serve at once, the data being read later by each avatar's load job.
+ * Profiles whose meta does not parse are left out. Returns 0 or -errno.
+ */
+int srv_store_list(struct srv_store *store, struct srv_profile **out,
+		   size_t *n);
+
+/*
  * Reads only the meta of `id` (domain and token hashes; no data pointers
  * set), with plain syscalls: cheap enough to ask on a refused token whether
  * another instance re-enrolled the avatar. Returns 0, -ENOENT, -EINVAL.

@@ -13,7 +13,7 @@ from omote_test import (Server, cleanup, diag, enroll, envelope, head_fixture,
                         hello, ok, pb, recv, reference, run, skip, srgb8)
 
 tmp = tempfile.mkdtemp(prefix="omote-it-")
-srv = Server(tmp=tmp, args=["--write-timeout", "1500"])
+srv = Server(tmp=tmp, args=["--write-timeout", "1500", "--frame-idle", "1"])
 fx = head_fixture(tmp)
 tok = {}
 W = [0.0, 0.0, 0.0, 1.0, 0.0, 0.5]     # happiness + half surprise
@@ -181,6 +181,53 @@ async def test_basis():
         return
     await basis_check("cart", "cartesian", True)
     await basis_check("img", "image", False)
+
+
+async def until_metric(name, value, timeout=10):
+    t = asyncio.get_running_loop().time() + timeout
+    while srv.metric(name) != value:
+        if asyncio.get_running_loop().time() > t:
+            return False
+        await asyncio.sleep(0.05)
+    return True
+
+
+async def test_lazy_full_warp():
+    """The full-grid warp exists only while FRAME viewers need it: MESH and
+    BASIS run on the view mesh's subset warp."""
+    if "cart" not in tok:
+        return
+    ok(await until_metric("omote_full_warps", 0),
+       "the full warp is dropped --frame-idle after the last FRAME viewer")
+    m = await hello(srv, "cart", tok["cart"][1], mode=pb.MESH)
+    w = (await recv(m)).welcome
+    view = MeshView((await recv(m)).mesh_init.vertex_count)
+    p = await publish("cart", W, 21)
+    await until_seq(m, 21, view.apply)
+    ok(srv.metric("omote_full_warps") == 0,
+       "a MESH viewer needs no full-grid warp")
+    f = await hello(srv, "cart", tok["cart"][1], mode=pb.FRAME)
+    fw = await recv(f)
+    ok(fw.WhichOneof("msg") == "welcome",
+       "a FRAME viewer gets its Welcome before the warp is built")
+    fv = FrameView(fw.welcome.cols, fw.welcome.rows)
+    last = await until_seq(f, 21, fv.apply)
+    ref = reference(fx, W, "cartesian")
+    valid = np.isfinite(ref["range"]) & (ref["range"] > 0)
+    err = np.abs(fv.range * w.range_unit_mm - ref["range"])[valid]
+    ok(last.key and srv.metric("omote_full_warps") == 1 and
+       err.max() <= w.range_unit_mm / 2 + 1e-3,
+       "then its key frame from the lazily built warp equals core's",
+       f"max error {err.max():.4f} mm")
+    await f.close()
+    ok(await until_metric("omote_full_warps", 0),
+       "the full warp is freed after the last FRAME viewer left")
+    await p.send(envelope(emotion=pb.Emotion(seq=22, weights=[0, 0, 0, 0.5,
+                                                            0, 0])))
+    d = await until_seq(m, 22, view.apply)
+    ok(d.seq == 22, "MESH goes on after the full warp is freed")
+    await p.close()
+    await m.close()
 
 
 async def test_transition():
@@ -370,6 +417,6 @@ async def test_shutdown():
 
 
 run([test_enroll, test_frame_matches_core, test_mesh_matches_core,
-     test_basis, test_transition, test_max_fps, test_fan_out,
+     test_basis, test_lazy_full_warp, test_transition, test_max_fps, test_fan_out,
      test_slow_consumer_closed, test_shutdown])
 cleanup(tmp)
