@@ -32,6 +32,8 @@ png_dep = dependency('libpng')
 jpeg_dep = dependency('libjpeg')
 jansson_dep = dependency('jansson')
 crypto_dep = dependency('libcrypto')
+# fcodec: FRAME_PACKED range
+zlib_dep = dependency('zlib')
 protoc_c = find_program('protoc-c')
 
 conf = configuration_data()

@@ -34,6 +34,10 @@ core_deps += [jansson_dep]
 # perf: Psi in half precision
 core_src += files('psi_half.c')
 
+# fcodec: FRAME_PACKED (zlib range, JPEG colour)
+core_src += files('fcodec.c')
+core_deps += [zlib_dep, jpeg_dep]
+
 core_lib = static_library('omote-core', core_src,
 	include_directories: include_directories('include'),
 	dependencies: core_deps,
@@ -42,4 +46,5 @@ core_lib = static_library('omote-core', core_src,
 core_dep = declare_dependency(
 	link_with: core_lib,
 	include_directories: include_directories('include'),
-	dependencies: [m_dep, openexr_dep, lapacke_dep, blas_dep])
+	dependencies: [m_dep, openexr_dep, lapacke_dep, blas_dep, zlib_dep,
+		jpeg_dep])

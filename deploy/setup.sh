@@ -9,7 +9,7 @@ set -eu
 PKGS="build-essential pkg-config meson ninja-build clang valgrind
 libwebsockets-dev libprotobuf-c-dev protobuf-c-compiler
 libopenexr-dev liblapacke-dev libopenblas-dev liburing-dev
-libpng-dev libjpeg-dev libjansson-dev libssl-dev
+libpng-dev libjpeg-dev libjansson-dev libssl-dev zlib1g-dev
 python3 python3-numpy python3-scipy python3-websockets python3-protobuf
 protobuf-compiler chromium haproxy curl python3-yaml"
 
@@ -17,7 +17,8 @@ protobuf-compiler chromium haproxy curl python3-yaml"
 # the binary by tests/integration/test_manifests.py), and curl for the
 # container's health check.
 RUNTIME_PKGS="libwebsockets17 libprotobuf-c1 libopenexr-3-1-30 libimath-3-1-29
-liblapacke libopenblas0-pthread liburing2 libssl3 ca-certificates curl"
+liblapacke libopenblas0-pthread liburing2 libssl3 zlib1g libjpeg62-turbo
+ca-certificates curl"
 
 runtime=false
 if [ "${1:-}" = "--runtime" ]; then

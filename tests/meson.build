@@ -16,6 +16,8 @@ unit_tests += ['import', 'demo']
 unit_tests += []
 # perf
 unit_tests += ['psi_half']
+# fcodec
+unit_tests += ['fcodec']
 
 foreach name : unit_tests
 	test(name, executable('test_' + name, 'unit/test_' + name + '.c',

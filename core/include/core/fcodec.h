@@ -1,0 +1,87 @@
+/*
+ * The FRAME mode's image codecs (omote.proto, FrameCodec): a viewer's
+ * picture is a cylinder grid of uint16 range steps and sRGB colour, updated
+ * by rectangles. FRAME_RAW carries them as they are; FRAME_PACKED carries
+ * range losslessly (prediction + zlib) and colour as a baseline JPEG.
+ */
+#ifndef OM_FCODEC_H
+#define OM_FCODEC_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/log.h"
+
+/* The values of omote.proto's FrameCodec. */
+enum om_fcodec {
+	OM_FCODEC_RAW = 0,
+	OM_FCODEC_PACKED = 1,
+};
+
+/* Defaults of the server's encoder: zlib level and JPEG quality. */
+#define OM_FCODEC_ZLIB_LEVEL 1
+#define OM_FCODEC_JPEG_QUALITY 90
+
+/* A picture: cols x rows, row-major; range 0 = no data; rgb 3 per pixel. */
+struct om_fcodec_image {
+	uint32_t cols, rows;
+	uint16_t *range;
+	uint8_t *rgb;
+};
+
+/* Columns [x, x + w), rows [y, y + h). */
+struct om_fcodec_rect {
+	uint32_t x, y, w, h;
+};
+
+/*
+ * The smallest rectangle holding every pixel where `cur` differs from
+ * `base` (range or colour); with base NULL, from an empty picture (range 0,
+ * colour 0). Both the same size. Empty: all zero.
+ */
+void om_fcodec_rect(const struct om_fcodec_image *cur,
+		    const struct om_fcodec_image *base,
+		    struct om_fcodec_rect *out);
+
+/*
+ * FRAME_PACKED range of rectangle `r` of `cur` against `base` (NULL: a key
+ * frame, against zero), zlib `level` 0..9: the layout is in omote.proto.
+ * On success stores a malloc'd buffer in *out (caller frees) and its length
+ * in *len; an empty rectangle gives an empty (but non-NULL) buffer.
+ * Returns 0, -EINVAL (rectangle outside) or -ENOMEM.
+ */
+int om_fcodec_range_pack(const struct om_fcodec_image *cur,
+			 const struct om_fcodec_image *base,
+			 const struct om_fcodec_rect *r, int level,
+			 uint8_t **out, size_t *len, struct om_log *log);
+
+/*
+ * FRAME_PACKED colour of rectangle `r`: a baseline JPEG (YCbCr 4:2:0) at
+ * `quality` 1..100. Out and errors as om_fcodec_range_pack; -EIO if
+ * libjpeg fails (logged).
+ */
+int om_fcodec_rgb_pack(const struct om_fcodec_image *cur,
+		       const struct om_fcodec_rect *r, int quality,
+		       uint8_t **out, size_t *len, struct om_log *log);
+
+/* One received Frame's picture data (borrowed bytes). */
+struct om_fcodec_frame {
+	enum om_fcodec codec;
+	bool key;
+	struct om_fcodec_rect rect;
+	const uint8_t *range, *rgb;
+	size_t range_len, rgb_len;
+};
+
+/*
+ * Applies frame `f` to the viewer's picture `img` (a key frame first
+ * clears it), validating every size and field: these bytes come from the
+ * network. Refusals are -EINVAL (a field names the problem in the log) and
+ * leave `img` untouched; -ENOMEM. Decoding a delta needs the picture the
+ * server encoded it against, i.e. the viewer's previous Frame applied.
+ */
+int om_fcodec_apply(struct om_fcodec_image *img,
+		    const struct om_fcodec_frame *f, struct om_log *log);
+
+#endif
