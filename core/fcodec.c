@@ -81,17 +81,76 @@ unzigzag(uint16_t z)
 	return (uint16_t)(z & 1 ? -(int)((z + 1u) >> 1) : (int)(z >> 1));
 }
 
+/*
+ * The residual of pixel i of the rectangle's row-major order, z[i]: the
+ * zigzag of d - prediction, d = cur - base (mod 2^16), predicted from the
+ * left neighbour (the first column from the one above, pixel 0 from 0).
+ */
+struct residuals {
+	const struct om_fcodec_image *cur, *base;
+	const struct om_fcodec_rect *r;
+	size_t y, x;		/* the next pixel */
+	uint16_t prev, above;
+};
+
+static uint16_t
+residual_next(struct residuals *s)
+{
+	size_t i = (s->r->y + s->y) * s->cur->cols + s->r->x + s->x;
+	uint16_t d = (uint16_t)(s->cur->range[i] -
+				(s->base ? s->base->range[i] : 0));
+	uint16_t e;
+
+	if (!s->x)
+		s->prev = s->above;
+	e = zigzag((uint16_t)(d - s->prev));
+	if (!s->x)
+		s->above = d;
+	s->prev = d;
+	if (++s->x == s->r->w) {
+		s->x = 0;
+		s->y++;
+	}
+	return e;
+}
+
+/* Deflates `len` bytes, growing *out (capacity *cap) as needed. */
+static int
+deflate_chunk(z_stream *zs, const uint8_t *in, size_t len, bool last,
+	      uint8_t **out, size_t *cap)
+{
+	int zr;
+
+	zs->next_in = (Bytef *)in;
+	zs->avail_in = (uInt)len;
+	do {
+		if (!zs->avail_out) {
+			uint8_t *p = realloc(*out, 2 * *cap);
+
+			if (!p)
+				return -ENOMEM;
+			*out = p;
+			zs->next_out = p + *cap;
+			zs->avail_out = (uInt)*cap;
+			*cap *= 2;
+		}
+		zr = deflate(zs, last ? Z_FINISH : Z_NO_FLUSH);
+		if (zr == Z_STREAM_ERROR)
+			return -EIO;
+	} while (zs->avail_in || !zs->avail_out || (last && zr != Z_STREAM_END));
+	return 0;
+}
+
 int
 om_fcodec_range_pack(const struct om_fcodec_image *cur,
 		     const struct om_fcodec_image *base,
 		     const struct om_fcodec_rect *r, int level,
 		     uint8_t **out, size_t *len, struct om_log *log)
 {
-	size_t n = (size_t)r->w * r->h, cols = cur->cols;
-	uLongf cap;
-	uint8_t *plane = NULL, *z = NULL;
-	uint16_t above = 0;	/* d of the previous row's first pixel */
-	int zr;
+	size_t n = (size_t)r->w * r->h, cap = n / 4 + 64;
+	uint8_t chunk[16384], *z;
+	z_stream zs = { 0 };
+	int ret = -ENOMEM;
 
 	if (!rect_inside(cur, r) || level < 0 || level > 9) {
 		om_log_error(log, "range pack: rectangle %ux%u+%u+%u or level "
@@ -99,92 +158,112 @@ om_fcodec_range_pack(const struct om_fcodec_image *cur,
 			     r->y, level, cur->cols, cur->rows);
 		return -EINVAL;
 	}
+	if (!(z = malloc(cap)))
+		return -ENOMEM;
 	if (!n) {
-		if (!(z = malloc(1)))
-			return -ENOMEM;
 		*out = z;
 		*len = 0;
 		return 0;
 	}
-	cap = compressBound((uLong)(2 * n));
-	plane = malloc(2 * n);
-	z = malloc(cap);
-	if (!plane || !z)
-		goto nomem;
-	for (size_t y = 0; y < r->h; y++) {
-		size_t row = (r->y + y) * cols + r->x;
-		uint16_t prev = above;
+	/* A delta's residuals are mostly 0 and +-1: Z_RLE codes them in 20 %
+	 * fewer bytes than level 1's default matching (demo avatar), but a
+	 * key frame's, with their repeated patterns, in 20 % more. */
+	if (deflateInit2(&zs, level, Z_DEFLATED, 15, 8,
+			 base ? Z_RLE : Z_DEFAULT_STRATEGY) != Z_OK) {
+		free(z);
+		return -ENOMEM;
+	}
+	zs.next_out = z;
+	zs.avail_out = (uInt)cap;
+	/* one byte per residual below 255, else 255 and two bytes (LE) */
+	{
+		struct residuals s = { cur, base, r, 0, 0, 0, 0 };
 
-		for (size_t x = 0; x < r->w; x++) {
-			uint16_t d = (uint16_t)(cur->range[row + x] -
-				(base ? base->range[row + x] : 0));
-			uint16_t e = zigzag((uint16_t)(d - prev));
+		for (size_t i = 0; i < n;) {
+			size_t k = 0;
 
-			plane[y * r->w + x] = (uint8_t)e;
-			plane[n + y * r->w + x] = (uint8_t)(e >> 8);
-			if (!x)
-				above = d;
-			prev = d;
+			for (; k + 3 <= sizeof(chunk) && i < n; i++) {
+				uint16_t e = residual_next(&s);
+
+				if (e < 255) {
+					chunk[k++] = (uint8_t)e;
+					continue;
+				}
+				chunk[k++] = 255;
+				chunk[k++] = (uint8_t)e;
+				chunk[k++] = (uint8_t)(e >> 8);
+			}
+			if ((ret = deflate_chunk(&zs, chunk, k, i == n, &z,
+						 &cap)) < 0)
+				goto err;
 		}
 	}
-	zr = compress2(z, &cap, plane, (uLong)(2 * n), level);
-	free(plane);
-	if (zr != Z_OK) {
-		free(z);
-		return zr == Z_MEM_ERROR ? -ENOMEM : -EIO;
-	}
+	*len = zs.total_out;
 	*out = z;
-	*len = cap;
+	deflateEnd(&zs);
 	return 0;
-nomem:
-	free(plane);
+err:
+	deflateEnd(&zs);
 	free(z);
-	return -ENOMEM;
+	return ret;
 }
 
-/* Inflates Frame.range into d (2n bytes of planes -> n differences). */
+/* Inflates Frame.range into d (n differences against the base). */
 static int
 range_unpack(const struct om_fcodec_frame *f, uint16_t *d,
 	     struct om_log *log)
 {
-	size_t n = (size_t)f->rect.w * f->rect.h;
-	uLongf got = (uLongf)(2 * n);
+	size_t n = (size_t)f->rect.w * f->rect.h, k = 0, i = 0;
+	/* at most 3 bytes a pixel; one more shows a stream that is longer */
+	uLongf got = (uLongf)(3 * n + 1);
 	uLong used = (uLong)f->range_len;
-	uint8_t *plane = malloc(2 * n);
-	uint16_t above = 0;
+	uint8_t *b = malloc(3 * n + 1);
+	uint16_t above = 0, prev = 0;
+	const char *why = NULL;
 	int zr;
 
-	if (!plane)
+	if (!b)
 		return -ENOMEM;
-	zr = uncompress2(plane, &got, f->range, &used);
-	if (zr != Z_OK || got != 2 * n || used != f->range_len) {
-		om_log_error(log, "Frame.range: %s (%zu bytes; expected a zlib "
-			     "stream of exactly %zu bytes for %ux%u)",
-			     zr == Z_MEM_ERROR ? "out of memory" :
-			     zr == Z_DATA_ERROR ? "corrupt zlib data" :
-			     zr == Z_BUF_ERROR ? "truncated, or inflates to "
-			     "more bytes than the rectangle holds" :
-			     zr != Z_OK ? "bad zlib stream" :
-			     got != 2 * n ? "inflates to too few bytes" :
-			     "bytes after the zlib stream",
-			     f->range_len, 2 * n, f->rect.w, f->rect.h);
-		free(plane);
-		return zr == Z_MEM_ERROR ? -ENOMEM : -EINVAL;
+	zr = uncompress2(b, &got, f->range, &used);
+	if (zr == Z_MEM_ERROR) {
+		free(b);
+		return -ENOMEM;
 	}
-	for (size_t y = 0; y < f->rect.h; y++) {
-		uint16_t prev = above;
+	if (zr == Z_DATA_ERROR)
+		why = "corrupt or truncated zlib data";
+	else if (zr == Z_BUF_ERROR && got == 3 * n + 1)
+		why = "inflates to more than 3 bytes a pixel";
+	else if (zr != Z_OK)
+		why = "incomplete zlib stream";
+	else if (used != f->range_len)
+		why = "bytes after the zlib stream";
+	for (; !why && i < n; i++) {
+		uint16_t e;
 
-		for (size_t x = 0; x < f->rect.w; x++) {
-			size_t i = y * f->rect.w + x;
-			uint16_t e = (uint16_t)(plane[i] | plane[n + i] << 8);
-
-			d[i] = (uint16_t)(prev + unzigzag(e));
-			if (!x)
-				above = d[i];
-			prev = d[i];
+		if (k < got && b[k] < 255) {
+			e = b[k++];
+		} else if (k + 3 <= got) {
+			e = (uint16_t)(b[k + 1] | b[k + 2] << 8);
+			k += 3;
+		} else {
+			why = "inflates to too few residuals";
+			break;
 		}
+		if (i % f->rect.w == 0)
+			prev = above;
+		d[i] = (uint16_t)(prev + unzigzag(e));
+		if (i % f->rect.w == 0)
+			above = d[i];
+		prev = d[i];
 	}
-	free(plane);
+	if (!why && k != got)
+		why = "inflates to more residuals than the rectangle holds";
+	free(b);
+	if (why) {
+		om_log_error(log, "Frame.range: %s (%zu bytes for %ux%u)", why,
+			     f->range_len, f->rect.w, f->rect.h);
+		return -EINVAL;
+	}
 	return 0;
 }
 

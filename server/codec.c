@@ -13,6 +13,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/fcodec.h"
+
 #include "codec.h"
 #include "envelope.h"
 
@@ -68,6 +70,8 @@ srv_output_unref(struct srv_output *o)
 	srv_msg_unref(o->frame_key);
 	srv_msg_unref(o->mesh_key);
 	srv_msg_unref(o->basis);
+	srv_msg_unref(o->packed_key);
+	srv_msg_unref(o->packed_delta);
 	for (int i = 0; i < SRV_DELTA_CACHE; i++) {
 		srv_msg_unref(o->delta[i].frame);
 		srv_msg_unref(o->delta[i].mesh);
@@ -157,41 +161,62 @@ srv_codec_mesh_init(const struct srv_engine *e, bool basis)
 	return pack(&env);
 }
 
-struct srv_msg *
-srv_codec_frame(const struct srv_output *o, const struct srv_output *base)
+static struct om_fcodec_image
+picture(const struct srv_output *o)
+{
+	struct om_fcodec_image p = { (uint32_t)o->cols, (uint32_t)o->rows,
+				     o->range, o->rgb };
+
+	return p;
+}
+
+/* The Frame of `o` against `base` (NULL: key) with these coded bytes. */
+static struct srv_msg *
+frame_msg(const struct srv_output *o, const struct srv_output *base,
+	  const struct om_fcodec_rect *r, int codec, const void *range,
+	  size_t range_len, const void *rgb, size_t rgb_len)
 {
 	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
 	Omote__V1__Frame f = OMOTE__V1__FRAME__INIT;
-	size_t cols = (size_t)o->cols, rows = (size_t)o->rows;
-	size_t c0 = 0, r0 = 0, c1 = cols, r1 = rows, w, h;
+	float weights[OM_EXPR_COUNT];
+
+	memcpy(weights, o->weights, sizeof(weights));
+	f.seq = o->seq;
+	f.client_time_us = o->client_time_us;
+	f.frame_no = o->frame_no;
+	f.key = !base;
+	f.base_frame_no = base ? base->frame_no : 0;
+	f.codec = (Omote__V1__FrameCodec)codec;
+	f.x = r->x;
+	f.y = r->y;
+	f.width = r->w;
+	f.height = r->h;
+	f.range = bytes(range, range_len);
+	f.rgb = bytes(rgb, rgb_len);
+	f.n_weights = OM_EXPR_COUNT;
+	f.weights = weights;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_FRAME;
+	env.frame = &f;
+	return pack(&env);
+}
+
+struct srv_msg *
+srv_codec_frame(const struct srv_output *o, const struct srv_output *base)
+{
+	struct om_fcodec_image cur = picture(o), prev;
+	struct om_fcodec_rect r = { 0, 0, cur.cols, cur.rows };
+	size_t cols = (size_t)o->cols, w, h;
 	uint16_t *range;
 	uint8_t *rgb;
 	struct srv_msg *m;
-	float weights[OM_EXPR_COUNT];
 
 	assert(o->range && (!base || base->range));
 	if (base) {
-		c0 = cols;
-		r0 = rows;
-		c1 = r1 = 0;
-		for (size_t r = 0; r < rows; r++)
-			for (size_t c = 0; c < cols; c++) {
-				size_t i = r * cols + c;
-
-				if (o->range[i] == base->range[i] &&
-				    !memcmp(&o->rgb[3 * i], &base->rgb[3 * i],
-					    3))
-					continue;
-				c0 = c < c0 ? c : c0;
-				c1 = c + 1 > c1 ? c + 1 : c1;
-				r0 = r < r0 ? r : r0;
-				r1 = r + 1;
-			}
-		if (c1 <= c0)
-			c0 = c1 = r0 = r1 = 0;
+		prev = picture(base);
+		om_fcodec_rect(&cur, &prev, &r);
 	}
-	w = c1 - c0;
-	h = r1 - r0;
+	w = r.w;
+	h = r.h;
 	range = malloc(w * h * sizeof(*range) + 1);
 	rgb = malloc(w * h * 3 + 1);
 	if (!range || !rgb) {
@@ -199,31 +224,78 @@ srv_codec_frame(const struct srv_output *o, const struct srv_output *base)
 		free(rgb);
 		return NULL;
 	}
-	for (size_t r = 0; r < h; r++) {
-		memcpy(&range[r * w], &o->range[(r0 + r) * cols + c0],
+	for (size_t y = 0; y < h; y++) {
+		memcpy(&range[y * w], &o->range[(r.y + y) * cols + r.x],
 		       w * sizeof(*range));
-		memcpy(&rgb[3 * r * w], &o->rgb[3 * ((r0 + r) * cols + c0)],
+		memcpy(&rgb[3 * y * w], &o->rgb[3 * ((r.y + y) * cols + r.x)],
 		       3 * w);
 	}
-	memcpy(weights, o->weights, sizeof(weights));
-	f.seq = o->seq;
-	f.client_time_us = o->client_time_us;
-	f.frame_no = o->frame_no;
-	f.key = !base;
-	f.x = (uint32_t)c0;
-	f.y = (uint32_t)r0;
-	f.width = (uint32_t)w;
-	f.height = (uint32_t)h;
-	f.range = bytes(range, w * h * sizeof(*range));
-	f.rgb = bytes(rgb, w * h * 3);
-	f.n_weights = OM_EXPR_COUNT;
-	f.weights = weights;
-	env.msg_case = OMOTE__V1__ENVELOPE__MSG_FRAME;
-	env.frame = &f;
-	m = pack(&env);
+	m = frame_msg(o, base, &r, OM_FCODEC_RAW, range, w * h * sizeof(*range),
+		      rgb, w * h * 3);
 	free(range);
 	free(rgb);
 	return m;
+}
+
+/* Range and colour of one rectangle, coded; colour NULL: code it here. */
+static struct srv_msg *
+packed(const struct srv_output *o, const struct srv_output *base,
+       const struct om_fcodec_rect *r, uint8_t **rgb, size_t *rgb_len)
+{
+	struct om_fcodec_image cur = picture(o), prev;
+	uint8_t *range = NULL;
+	size_t range_len;
+	struct srv_msg *m = NULL;
+
+	if (base)
+		prev = picture(base);
+	if (om_fcodec_range_pack(&cur, base ? &prev : NULL, r,
+				 OM_FCODEC_ZLIB_LEVEL, &range, &range_len,
+				 NULL) < 0)
+		return NULL;
+	if (!*rgb && om_fcodec_rgb_pack(&cur, r, OM_FCODEC_JPEG_QUALITY, rgb,
+					rgb_len, NULL) < 0)
+		goto out;
+	m = frame_msg(o, base, r, OM_FCODEC_PACKED, range, range_len, *rgb,
+		      *rgb_len);
+out:
+	free(range);
+	return m;
+}
+
+int
+srv_codec_frames_packed(const struct srv_output *o,
+			const struct srv_output *base, struct srv_msg **key,
+			struct srv_msg **delta)
+{
+	struct om_fcodec_image cur = picture(o), prev;
+	struct om_fcodec_rect kr, dr;
+	uint8_t *rgb = NULL;
+	size_t rgb_len = 0;
+	struct srv_msg *k, *d = NULL;
+
+	assert(o->range && (!base || base->range));
+	om_fcodec_rect(&cur, NULL, &kr);
+	k = packed(o, NULL, &kr, &rgb, &rgb_len);
+	if (k && base) {
+		prev = picture(base);
+		om_fcodec_rect(&cur, &prev, &dr);
+		/* In steady animation both are the head: one JPEG serves. */
+		if (memcmp(&dr, &kr, sizeof(dr))) {
+			free(rgb);
+			rgb = NULL;
+		}
+		d = packed(o, base, &dr, &rgb, &rgb_len);
+	}
+	free(rgb);
+	if (!k || (base && !d)) {
+		srv_msg_unref(k);
+		srv_msg_unref(d);
+		return -ENOMEM;
+	}
+	*key = k;
+	*delta = d;
+	return 0;
 }
 
 struct srv_msg *

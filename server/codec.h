@@ -51,6 +51,10 @@ struct srv_output {
 	size_t nv;
 	int16_t *mesh;			/* nv x 3, or NULL */
 	struct srv_msg *frame_key, *mesh_key, *basis;
+	/* FRAME_PACKED, made by the worker with the output: the key frame and
+	 * the delta against frame packed_base (0: none). */
+	struct srv_msg *packed_key, *packed_delta;
+	uint64_t packed_base;
 	struct {
 		uint64_t base;		/* 0: unused slot */
 		struct srv_msg *frame, *mesh;
@@ -83,6 +87,15 @@ struct srv_msg *srv_codec_mesh_init(const struct srv_engine *e, bool basis);
  */
 struct srv_msg *srv_codec_frame(const struct srv_output *o,
 				const struct srv_output *base);
+
+/*
+ * FRAME_PACKED key frame of `o` and, with `base`, the delta against it
+ * (else *delta = NULL), sharing one JPEG when the rectangles agree. Safe
+ * on a worker (touches nothing shared). Returns 0 or -ENOMEM.
+ */
+int srv_codec_frames_packed(const struct srv_output *o,
+			    const struct srv_output *base,
+			    struct srv_msg **key, struct srv_msg **delta);
 
 /* MeshDelta of `o` against `base` (NULL: key, against neutral). */
 struct srv_msg *srv_codec_mesh_delta(const struct srv_output *o,

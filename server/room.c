@@ -181,7 +181,8 @@ struct synth_job {
 	struct srv_avatar *a;
 	double w[OM_EXPR_COUNT];
 	struct srv_output *out;
-	bool frame, mesh;
+	struct srv_output *base;	/* FRAME_PACKED delta base, or NULL */
+	bool frame, mesh, packed;
 	int rc;
 };
 
@@ -208,6 +209,12 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 		return;
 	}
 	j->rc = srv_synth_run(a->synth, j->w, o->range, o->rgb, o->mesh);
+	/* Coded here, not on the service thread: milliseconds per frame. */
+	if (j->rc == 0 && j->packed) {
+		j->rc = srv_codec_frames_packed(o, j->base, &o->packed_key,
+						&o->packed_delta);
+		o->packed_base = j->base ? j->base->frame_no : 0;
+	}
 }
 
 static void synth_submit(struct srv_avatar *a);
@@ -229,6 +236,7 @@ synth_done(struct srv_job *job)
 	struct srv *s = a->srv;
 
 	a->busy = false;
+	srv_output_unref(j->base);
 	if (job->cancelled || !a->listed) {
 		srv_output_unref(j->out);
 	} else if (j->rc < 0) {
@@ -276,6 +284,11 @@ synth_submit(struct srv_avatar *a)
 	memcpy(j->w, a->cur, sizeof(j->w));
 	j->frame = a->viewers[OMOTE__V1__MODE__FRAME] > 0;
 	j->mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
+	j->packed = a->packed_viewers > 0;
+	if (j->packed)
+		j->base = srv_avatar_latest(a, OMOTE__V1__MODE__FRAME);
+	if (j->base)
+		srv_output_ref(j->base);
 	o->refs = 1;
 	o->frame_no = ++a->frame_no;
 	o->seq = a->seq;
@@ -359,6 +372,8 @@ has_mode(const struct srv_output *o, int mode)
 		return o->range != NULL;
 	case OMOTE__V1__MODE__MESH:
 		return o->mesh != NULL;
+	case SRV_MODE_PACKED:
+		return o->packed_key != NULL;
 	default:
 		return true;
 	}
@@ -395,6 +410,9 @@ srv_avatar_message(struct srv_avatar *a, struct srv_output *o, int mode,
 			o->basis = srv_codec_basis_weights(o);
 		return o->basis;
 	}
+	if (mode == SRV_MODE_PACKED)	/* other bases fall back to the key */
+		return !key && have && have == o->packed_base ?
+			o->packed_delta : o->packed_key;
 	if (!key && have)
 		for (int i = 0; i < SRV_OUTPUT_RING; i++)
 			if (a->out[i] && a->out[i]->frame_no == have &&

@@ -18,6 +18,10 @@
 #include "server.h"
 #include "store.h"
 
+/* FRAME viewers that asked for FRAME_PACKED: srv_avatar_latest, _want and
+ * _message take it as a mode (not a wire value). */
+#define SRV_MODE_PACKED 4
+
 /* Outputs kept per avatar: a viewer whose last frame is older gets a key. */
 #define SRV_OUTPUT_RING 4
 
@@ -47,6 +51,7 @@ struct srv_avatar {
 
 	struct srv_session *publisher;
 	int viewers[4];			/* by mode */
+	int packed_viewers;		/* FRAME viewers taking FRAME_PACKED */
 
 	/* Emotion state. Weights are the anger .. surprise order. */
 	double from[OM_EXPR_COUNT], to[OM_EXPR_COUNT], cur[OM_EXPR_COUNT];

@@ -62,6 +62,7 @@ struct srv_session {
 
 	/* Viewer. */
 	bool need_init;			/* MeshInit not sent yet */
+	bool packed;			/* FRAME with FRAME_PACKED */
 	bool want_key;
 	bool force;			/* resend even if the newest was sent */
 	uint64_t have;			/* frame_no it last got, 0: none */

@@ -163,6 +163,7 @@ closed(struct srv *s, struct srv_session *ss)
 			s->metrics.publishers--;
 		} else if (ss->role == OMOTE__V1__ROLE__VIEWER) {
 			a->viewers[ss->mode]--;
+			a->packed_viewers -= ss->packed;
 			s->metrics.viewers--;
 		}
 		srv_avatar_unref(a);
@@ -208,6 +209,13 @@ hello(struct srv_session *ss, const Omote__V1__Hello *h)
 		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_MODE, true,
 				  "Hello.mode %d: expected FRAME (1), MESH (2) "
 				  "or BASIS (3)", h->mode);
+		return;
+	}
+	if (!pub && h->frame_codec != OMOTE__V1__FRAME_CODEC__FRAME_RAW &&
+	    h->frame_codec != OMOTE__V1__FRAME_CODEC__FRAME_PACKED) {
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_MODE, true,
+				  "Hello.frame_codec %d: expected FRAME_RAW (0) "
+				  "or FRAME_PACKED (1)", h->frame_codec);
 		return;
 	}
 	a = srv_share_sync(s, ss->path_id, srv_avatar_find(s, ss->path_id),
@@ -266,7 +274,10 @@ hello(struct srv_session *ss, const Omote__V1__Hello *h)
 		ss->mode = mode;
 		ss->max_fps = h->max_fps;
 		ss->need_init = mode != OMOTE__V1__MODE__FRAME;
+		ss->packed = mode == OMOTE__V1__MODE__FRAME &&
+			h->frame_codec == OMOTE__V1__FRAME_CODEC__FRAME_PACKED;
 		a->viewers[mode]++;
+		a->packed_viewers += ss->packed;
 		s->metrics.viewers++;
 	}
 	w.avatar = a->id;
@@ -282,7 +293,7 @@ hello(struct srv_session *ss, const Omote__V1__Hello *h)
 		 pub ? "" : ", mode ",
 		 pub ? "" : mode == 1 ? "FRAME" : mode == 2 ? "MESH" : "BASIS");
 	if (!pub) {
-		srv_avatar_want(a, mode);
+		srv_avatar_want(a, ss->packed ? SRV_MODE_PACKED : mode);
 		srv_session_kick(ss);
 	}
 }
@@ -496,6 +507,7 @@ viewer_write(struct srv_session *ss)
 	struct srv_output *o;
 	struct srv_msg *m;
 	lws_usec_t now;
+	int mode;
 
 	if (ss->need_init) {
 		m = ss->mode == OMOTE__V1__MODE__MESH ? a->mesh_init :
@@ -503,7 +515,8 @@ viewer_write(struct srv_session *ss)
 		ss->need_init = false;
 		return write_msg(ss, m) < 0 ? -1 : 1;
 	}
-	o = srv_avatar_latest(a, ss->mode);
+	mode = ss->packed ? SRV_MODE_PACKED : ss->mode;
+	o = srv_avatar_latest(a, mode);
 	if (!o || (o->frame_no == ss->have && !ss->force))
 		return 0;
 	now = lws_now_usecs();
@@ -515,7 +528,7 @@ viewer_write(struct srv_session *ss)
 		}
 		ss->next_send = now + LWS_US_PER_SEC / ss->max_fps;
 	}
-	m = srv_avatar_message(a, o, ss->mode, ss->have,
+	m = srv_avatar_message(a, o, mode, ss->have,
 			       ss->want_key || !ss->have);
 	if (!m)
 		return -1;

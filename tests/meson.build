@@ -211,3 +211,15 @@ benchmark('synth-demo', bench_synth_exe,
 benchmark('side-by-side', find_program('/usr/bin/python3'),
 	args: [files('bench/side_by_side.py'), bench_synth_exe],
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 600)
+
+# fcodec: FRAME bytes per frame, RAW against FRAME_PACKED, and encode time,
+# with the server's own engine and encoders on the demo avatar
+bench_fcodec_exe = executable('bench_fcodec', 'bench/bench_fcodec.c',
+	meson.project_source_root() / 'server' / 'engine.c',
+	meson.project_source_root() / 'server' / 'codec.c',
+	meson.project_source_root() / 'server' / 'log.c',
+	include_directories: include_directories('../server'),
+	dependencies: [core_dep, proto_dep, lws_dep, uring_dep, crypto_dep,
+		       test_dep, zlib_dep, thread_dep, m_dep])
+benchmark('fcodec', bench_fcodec_exe, env: ['OPENBLAS_NUM_THREADS=1'],
+	timeout: 300)

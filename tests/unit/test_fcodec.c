@@ -116,7 +116,7 @@ key_and_delta_round_trip(void)
 	pack(&a, NULL, &f, &rb, &cb);
 	CHECK(f.rect.x == 10 && f.rect.y == 8 && f.rect.w == COLS - 22 &&
 	      f.rect.h == ROWS - 14);
-	CHECK(f.range_len < f.rect.w * f.rect.h);	/* < 1 byte a pixel */
+	CHECK(f.range_len < f.rect.w * f.rect.h / 2);	/* < 4 bits a pixel */
 	CHECK_INT_EQ(om_fcodec_apply(&v, &f, NULL), 0);
 	CHECK(!memcmp(v.range, a.range, sizeof(range_a)));
 	colour_error(&v, &a, &max, &mean);
@@ -228,7 +228,7 @@ bad_packed_input_is_refused(void)
 	g = f;
 	g.range_len -= 5;		/* truncated */
 	CHECK_INT_EQ(om_fcodec_apply(&v, &g, &log), -EINVAL);
-	CHECK_STR_CONTAINS(log_cap.last, "Frame.range: truncated");
+	CHECK_STR_CONTAINS(log_cap.last, "Frame.range: corrupt or truncated");
 
 	memcpy(big, rb, f.range_len);	/* bytes after the stream */
 	memset(big + f.range_len, 0, 4);
@@ -242,7 +242,7 @@ bad_packed_input_is_refused(void)
 	g.range = small_rb;
 	g.range_len = small_rl;
 	CHECK_INT_EQ(om_fcodec_apply(&v, &g, &log), -EINVAL);
-	CHECK_STR_CONTAINS(log_cap.last, "Frame.range: inflates to too few");
+	CHECK_STR_CONTAINS(log_cap.last, "Frame.range: inflates to too few residuals");
 
 	g = f;
 	g.range_len = 0;
