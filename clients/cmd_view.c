@@ -17,6 +17,7 @@
 #include "cli.h"
 #include "commands.h"
 #include "core/exr.h"
+#include "core/fcodec.h"
 #include "core/scan.h"
 #include "netutil.h"
 #include "pngout.h"
@@ -37,6 +38,8 @@ struct view {
 	uint16_t *range;	/* cols * rows */
 	uint8_t *rgb;		/* cols * rows * 3 */
 	bool have_key;
+	uint64_t frame_no;	/* the last Frame applied */
+	bool raw;		/* --raw: ask for FRAME_RAW */
 	/* MESH, BASIS */
 	uint32_t vc, nidx;
 	float *pos, *uv, *basis;	/* basis: 6 * vc * 3 */
@@ -56,12 +59,14 @@ usage(FILE *out)
 	fprintf(out,
 "usage: omote view --url URL --avatar ID (--token T | --token-file F)\n"
 "                  --mode frame|mesh|basis -o DIR [--count N] [--png]\n"
-"                  [--max-fps N] [--timeout SEC] [--no-reconnect]\n"
+"                  [--max-fps N] [--timeout SEC] [--no-reconnect] [--raw]\n"
 "\n"
 "Receives an avatar's outputs and saves each one in DIR:\n"
 "  frame: frame-NNNNNN.exr, the warped range + colour scan (OpenEXR)\n"
 "  mesh, basis: mesh-NNNNNN.ply, the displaced mesh (binary PLY)\n"
 "  --png         also NNNNNN.png: the colour image (frame) or a front view\n"
+"  --raw         frame: ask for FRAME_RAW (default FRAME_PACKED: range\n"
+"                lossless, colour JPEG within its error; a fraction of the bytes)\n"
 "  --count N     stop after N outputs (default: until interrupted)\n"
 "  --timeout SEC give up after SEC seconds (exit status 1)\n"
 "Prints one line per saved output: \"saved FRAME_NO seq SEQ PATH\".\n"
@@ -87,6 +92,7 @@ reset(struct view *v)
 	v->tex = NULL;
 	v->vc = v->nidx = 0;
 	v->have_key = false;
+	v->frame_no = 0;
 }
 
 static float
@@ -319,16 +325,32 @@ on_mesh_init(struct view *v, const struct wire_mesh_init *m)
 	return 0;
 }
 
+static void
+log_to_cli(void *user, enum om_log_level level, const char *msg)
+{
+	cli_error("%s", msg);
+}
+
 static int
 on_frame(struct view *v, const struct wire_frame *f)
 {
 	size_t cols = v->wel.cols, rows = v->wel.rows;
+	struct om_log log = { log_to_cli, NULL };
+	struct om_fcodec_image img;
+	struct om_fcodec_frame ff = {
+		.codec = (enum om_fcodec)f->codec, .key = f->key,
+		.rect = { f->x, f->y, f->width, f->height },
+		.range = f->range.data, .range_len = f->range.len,
+		.rgb = f->rgb.data, .rgb_len = f->rgb.len,
+	};
+	int ret;
 
-	if ((uint64_t)f->x + f->width > cols ||
-	    (uint64_t)f->y + f->height > rows) {
-		cli_error("Frame rectangle %ux%u at (%u, %u) outside the "
-			  "%zux%zu grid", f->width, f->height, f->x, f->y,
-			  cols, rows);
+	/* A PACKED delta is relative to the picture it was made against. */
+	if (!f->key && f->base_frame_no && f->base_frame_no != v->frame_no) {
+		cli_error("Frame %llu: delta against frame %llu, but this "
+			  "viewer has %llu", (unsigned long long)f->frame_no,
+			  (unsigned long long)f->base_frame_no,
+			  (unsigned long long)v->frame_no);
 		return -EBADMSG;
 	}
 	if (!v->range) {
@@ -337,19 +359,14 @@ on_frame(struct view *v, const struct wire_frame *f)
 		if (!v->range || !v->rgb)
 			return -ENOMEM;
 	}
+	img = (struct om_fcodec_image){ (uint32_t)cols, (uint32_t)rows,
+					v->range, v->rgb };
+	ret = om_fcodec_apply(&img, &ff, &log);
+	if (ret < 0)
+		return ret == -ENOMEM ? ret : -EBADMSG;
 	if (f->key)
 		v->have_key = true;
-	for (uint32_t r = 0; r < f->height; r++) {
-		size_t dst = (f->y + r) * cols + f->x, src = (size_t)r * f->width;
-
-		for (uint32_t c = 0; c < f->width; c++) {
-			const uint8_t *q = f->range.data + (src + c) * 2;
-
-			v->range[dst + c] = (uint16_t)(q[0] | q[1] << 8);
-		}
-		memcpy(v->rgb + dst * 3, f->rgb.data + src * 3,
-		       (size_t)f->width * 3);
-	}
+	v->frame_no = f->frame_no;
 	return 0;
 }
 
@@ -385,7 +402,9 @@ on_open(struct wsc_conn *c, void *user)
 {
 	struct view *v = user;
 
-	if (net_send_hello(c, WIRE_VIEWER, v->token, v->mode, v->max_fps) < 0)
+	if (net_send_hello_codec(c, WIRE_VIEWER, v->token, v->mode,
+				 v->max_fps, v->raw ? WIRE_FRAME_RAW :
+				 WIRE_FRAME_PACKED) < 0)
 		wsc_close(c);
 }
 
@@ -559,6 +578,7 @@ cmd_view(int argc, char **argv)
 		{ "max-fps", required_argument, NULL, 'f' },
 		{ "timeout", required_argument, NULL, 'w' },
 		{ "no-reconnect", no_argument, NULL, 'n' },
+		{ "raw", no_argument, NULL, 'r' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
@@ -602,6 +622,7 @@ cmd_view(int argc, char **argv)
 				return 2;
 			break;
 		case 'n': co.reconnect = false; break;
+		case 'r': v.raw = true; break;
 		case 'h': usage(stdout); return 0;
 		default: usage(stderr); return 2;
 		}

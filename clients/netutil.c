@@ -163,6 +163,16 @@ int
 net_send_hello(struct wsc_conn *c, enum wire_role role, const char *token,
 	       enum wire_mode mode, unsigned max_fps)
 {
+	return net_send_hello_codec(c, role, token, mode, max_fps,
+				    mode == WIRE_FRAME_MODE ?
+				    WIRE_FRAME_PACKED : WIRE_FRAME_RAW);
+}
+
+int
+net_send_hello_codec(struct wsc_conn *c, enum wire_role role,
+		     const char *token, enum wire_mode mode, unsigned max_fps,
+		     enum wire_frame_codec codec)
+{
 	struct wire_msg m = { .type = WIRE_HELLO };
 
 	m.u.hello.version = 1;
@@ -171,6 +181,7 @@ net_send_hello(struct wsc_conn *c, enum wire_role role, const char *token,
 	m.u.hello.mode = mode;
 	m.u.hello.max_fps = max_fps;
 	m.u.hello.client = NET_CLIENT;
+	m.u.hello.frame_codec = codec;
 	return net_send(c, &m);
 }
 

@@ -46,9 +46,15 @@ bool net_avatar_id_ok(const char *id);
 /* Encodes and queues `m`; returns wsc_send's result or -ENOMEM. */
 int net_send(struct wsc_conn *c, const struct wire_msg *m);
 
-/* Sends Hello {version 1, role, token, mode, max_fps, NET_CLIENT}. */
+/* Sends Hello {version 1, role, token, mode, max_fps, NET_CLIENT}; FRAME
+ * viewers ask for FRAME_PACKED. */
 int net_send_hello(struct wsc_conn *c, enum wire_role role, const char *token,
 		   enum wire_mode mode, unsigned max_fps);
+
+/* The same with the frame codec chosen. */
+int net_send_hello_codec(struct wsc_conn *c, enum wire_role role,
+			 const char *token, enum wire_mode mode,
+			 unsigned max_fps, enum wire_frame_codec codec);
 
 /*
  * True for fatal errors that a later attempt may not meet (NOT_READY while

@@ -63,6 +63,8 @@ wire_encode(const struct wire_msg *msg, size_t pre, uint8_t **buf,
 		hello.mode = (Omote__V1__Mode)msg->u.hello.mode;
 		hello.max_fps = msg->u.hello.max_fps;
 		hello.client = str(msg->u.hello.client);
+		hello.frame_codec =
+			(Omote__V1__FrameCodec)msg->u.hello.frame_codec;
 		env.hello = &hello;
 		break;
 	case WIRE_WELCOME:
@@ -95,6 +97,8 @@ wire_encode(const struct wire_msg *msg, size_t pre, uint8_t **buf,
 		frame.client_time_us = msg->u.frame.client_time_us;
 		frame.frame_no = msg->u.frame.frame_no;
 		frame.key = msg->u.frame.key;
+		frame.base_frame_no = msg->u.frame.base_frame_no;
+		frame.codec = (Omote__V1__FrameCodec)msg->u.frame.codec;
 		frame.x = msg->u.frame.x;
 		frame.y = msg->u.frame.y;
 		frame.width = msg->u.frame.width;
@@ -249,11 +253,18 @@ decode_frame(const Omote__V1__Frame *f, struct wire_frame *o, char *why,
 	o->client_time_us = f->client_time_us;
 	o->frame_no = f->frame_no;
 	o->key = f->key;
+	o->base_frame_no = f->base_frame_no;
+	o->codec = (enum wire_frame_codec)f->codec;
 	o->x = f->x;
 	o->y = f->y;
 	o->width = f->width;
 	o->height = f->height;
-	if (f->range.len != px * 2 || f->rgb.len != px * 3)
+	if (f->codec != OMOTE__V1__FRAME_CODEC__FRAME_RAW &&
+	    f->codec != OMOTE__V1__FRAME_CODEC__FRAME_PACKED)
+		return bad(why, why_len, "Frame.codec %d: expected FRAME_RAW "
+			   "(0) or FRAME_PACKED (1)", (int)f->codec);
+	if (f->codec == OMOTE__V1__FRAME_CODEC__FRAME_RAW &&
+	    (f->range.len != px * 2 || f->rgb.len != px * 3))
 		return bad(why, why_len,
 			   "Frame %ux%u: range %zu bytes, rgb %zu bytes "
 			   "(expected %llu and %llu)", f->width, f->height,
@@ -356,6 +367,8 @@ wire_decode(const void *buf, size_t len, struct wire_msg *out, char *why,
 		m.u.hello.mode = (enum wire_mode)env->hello->mode;
 		m.u.hello.max_fps = env->hello->max_fps;
 		m.u.hello.client = env->hello->client;
+		m.u.hello.frame_codec =
+			(enum wire_frame_codec)env->hello->frame_codec;
 		break;
 	case OMOTE__V1__ENVELOPE__MSG_WELCOME: {
 		const Omote__V1__Welcome *w = env->welcome;

@@ -35,6 +35,9 @@ enum wire_role { WIRE_ROLE_UNSPECIFIED, WIRE_PUBLISHER, WIRE_VIEWER };
 enum wire_mode { WIRE_MODE_UNSPECIFIED, WIRE_FRAME_MODE, WIRE_MESH_MODE,
 		 WIRE_BASIS_MODE };
 
+/* FrameCodec: how Frame.range and Frame.rgb are coded (core/fcodec.h). */
+enum wire_frame_codec { WIRE_FRAME_RAW, WIRE_FRAME_PACKED };
+
 #define WIRE_WEIGHTS 6
 #define WIRE_ERROR_CODE_MAX 22	/* highest ErrorCode in omote.proto */
 
@@ -51,6 +54,7 @@ struct wire_hello {
 	enum wire_mode mode;
 	uint32_t max_fps;
 	const char *client;
+	enum wire_frame_codec frame_codec;	/* FRAME viewers: accepted */
 };
 
 struct wire_welcome {
@@ -72,13 +76,15 @@ struct wire_emotion {
 	uint32_t transition_ms;
 };
 
-/* Sizes checked by wire_decode: range = width*height*2, rgb = *3. */
+/* FRAME_RAW sizes checked by wire_decode: range = width*height*2,
+ * rgb = *3; FRAME_PACKED bytes are checked by om_fcodec_apply(). */
 struct wire_frame {
-	uint64_t seq, client_time_us, frame_no;
+	uint64_t seq, client_time_us, frame_no, base_frame_no;
 	bool key;
+	enum wire_frame_codec codec;
 	uint32_t x, y, width, height;
-	struct wire_bytes range;	/* uint16 LE, row-major */
-	struct wire_bytes rgb;		/* sRGB 8-bit */
+	struct wire_bytes range;	/* RAW: uint16 LE, row-major */
+	struct wire_bytes rgb;		/* RAW: sRGB 8-bit */
 	bool has_weights;
 	float weights[WIRE_WEIGHTS];
 };

@@ -1,9 +1,9 @@
 /*
- * FRAME_PACKED (see fcodec.h and proto/omote.proto): range as residuals of
- * a left-neighbour prediction of (picture - base), zigzagged, split into a
- * low-byte and a high-byte plane and deflated with zlib; colour as a
- * baseline JPEG from libjpeg-turbo. And the viewer's side, which checks
- * every length, since the bytes come from the network.
+ * FRAME_PACKED (see fcodec.h and proto/omote.proto): range as zigzagged
+ * residuals of a left-neighbour prediction of (picture - base), a byte each
+ * (three when large), deflated with zlib; colour as a baseline JPEG from
+ * libjpeg-turbo. And the viewer's side, which checks every length, since
+ * the bytes come from the network.
  */
 #include "config.h"
 

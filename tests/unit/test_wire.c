@@ -32,9 +32,11 @@ hello_and_emotion(void)
 	char why[200];
 
 	m.u.hello = (struct wire_hello){ 1, WIRE_VIEWER, "00ff", WIRE_BASIS_MODE,
-					 30, "omote-cli/test" };
+					 30, "omote-cli/test",
+					 WIRE_FRAME_PACKED };
 	CHECK_INT_EQ(round_trip(&m, &o, why), 0);
 	CHECK_INT_EQ(o.type, WIRE_HELLO);
+	CHECK_INT_EQ(o.u.hello.frame_codec, WIRE_FRAME_PACKED);
 	CHECK_INT_EQ(o.u.hello.role, WIRE_VIEWER);
 	CHECK_INT_EQ(o.u.hello.mode, WIRE_BASIS_MODE);
 	CHECK_INT_EQ(o.u.hello.max_fps, 30);
@@ -86,6 +88,17 @@ frame_sizes(void)
 	m.u.frame.height = 3;	/* claims 9 pixels, carries 6 */
 	CHECK_INT_EQ(round_trip(&m, &o, why), -EBADMSG);
 	CHECK_STR_CONTAINS(why, "Frame 3x3: range 12 bytes");
+
+	/* PACKED sizes are the codec's to check (core/fcodec.c) */
+	m.u.frame.codec = WIRE_FRAME_PACKED;
+	m.u.frame.base_frame_no = 4;
+	CHECK_INT_EQ(round_trip(&m, &o, why), 0);
+	CHECK_INT_EQ(o.u.frame.codec, WIRE_FRAME_PACKED);
+	CHECK_INT_EQ(o.u.frame.base_frame_no, 4);
+	wire_msg_fini(&o);
+	m.u.frame.codec = 5;
+	CHECK_INT_EQ(round_trip(&m, &o, why), -EBADMSG);
+	CHECK_STR_CONTAINS(why, "Frame.codec 5: expected FRAME_RAW");
 }
 
 static void
