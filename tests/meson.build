@@ -223,3 +223,14 @@ bench_fcodec_exe = executable('bench_fcodec', 'bench/bench_fcodec.c',
 		       test_dep, zlib_dep, thread_dep, m_dep])
 benchmark('fcodec', bench_fcodec_exe, env: ['OPENBLAS_NUM_THREADS=1'],
 	timeout: 300)
+# fcodec: FRAME_PACKED end to end, colour checked with libjpeg itself
+jpeg_decode_exe = executable('jpeg_decode', 'integration/jpeg_decode.c',
+	dependencies: [config_dep, jpeg_dep])
+if server_python.found() and server_protoc.found()
+	test('server-fcodec', server_python,
+		args: [files('integration/test_fcodec.py'),
+		       jpeg_decode_exe.full_path()],
+		depends: server_deps + [jpeg_decode_exe], env: server_env,
+		suite: 'integration', protocol: 'tap', is_parallel: false,
+		timeout: 180)
+endif

@@ -1,0 +1,209 @@
+"""FRAME_PACKED end to end: a viewer asking for it gets key frames and deltas
+against its previous Frame that this independent decoder (zlib + numpy for
+range, libjpeg via jpeg_decode for colour) rebuilds into core's synthesis:
+range exactly as a FRAME_RAW viewer gets it (within range_unit_mm / 2 of
+core), colour within the JPEG's error; KeyFrameRequest gets a PACKED key;
+an unknown Hello.frame_codec is refused.
+usage: test_fcodec.py JPEG_DECODE"""
+import os
+import subprocess
+import sys
+import tempfile
+import zlib
+
+import numpy as np
+
+from omote_test import (Server, cleanup, connect, diag, enroll, envelope,
+                        expect_error, head_fixture, ok, pb, recv, reference,
+                        run, skip, srgb8)
+
+JPEG_DECODE = sys.argv[1]
+tmp = tempfile.mkdtemp(prefix="omote-fc-")
+srv = Server(tmp=tmp)
+fx = head_fixture(tmp)
+tok = {}
+W1 = [0.0, 0.0, 0.0, 1.0, 0.0, 0.5]
+W2 = [0.3, 0.0, 0.0, 0.6, 0.2, 0.9]
+# JPEG quality 90, 4:2:0, as omote.proto states; the bounds are for the
+# fixture head's colour, per channel at pixels with data.
+MEAN_MAX, ERR_MAX = 3.0, 64
+
+
+def residuals(raw, n):
+    """Frame.range after inflating: n zigzagged residuals (1 or 3 bytes)."""
+    z = np.empty(n, np.int64)
+    k = 0
+    for i in range(n):
+        if raw[k] < 255:
+            z[i] = raw[k]
+            k += 1
+        else:
+            z[i] = raw[k + 1] | raw[k + 2] << 8
+            k += 3
+    assert k == len(raw), f"{len(raw) - k} bytes left over"
+    return z
+
+
+def unpack_range(data, w, h, base):
+    d = zlib.decompressobj()
+    raw = d.decompress(data)
+    assert d.eof and not d.unused_data, "not exactly one zlib stream"
+    z = residuals(raw, w * h)
+    e = np.where(z & 1, -((z + 1) >> 1), z >> 1).reshape(h, w)
+    e[:, 0] = np.cumsum(e[:, 0])          # first column: from above
+    diff = np.cumsum(e, axis=1)           # then from the left
+    return ((base.astype(np.int64) + diff) & 0xFFFF).astype(np.uint16)
+
+
+def unpack_rgb(data, w, h):
+    path = os.path.join(tmp, "f.jpg")
+    with open(path, "wb") as f:
+        f.write(data)
+    r = subprocess.run([JPEG_DECODE, path, path + ".rgb"],
+                       capture_output=True, text=True, check=True)
+    assert r.stdout.split() == [str(w), str(h), "3", "0"], r.stdout
+    return np.fromfile(path + ".rgb", np.uint8).reshape(h, w, 3)
+
+
+class Picture:
+    """A FRAME viewer's picture, rebuilt from either codec."""
+
+    def __init__(self, cols, rows):
+        self.range = np.zeros((rows, cols), np.uint16)
+        self.rgb = np.zeros((rows, cols, 3), np.uint8)
+        self.frame_no = 0
+        self.bytes = 0
+        self.kinds = []      # (codec, key, base_frame_no, frame_no)
+
+    def apply(self, f):
+        self.kinds.append((f.codec, f.key, f.base_frame_no, f.frame_no))
+        self.bytes += len(f.range) + len(f.rgb)
+        if f.key:
+            self.range[:] = 0
+            self.rgb[:] = 0
+        h, w, y, x = f.height, f.width, f.y, f.x
+        if w and h and f.codec == pb.FRAME_PACKED:
+            base = self.range[y:y + h, x:x + w]
+            self.range[y:y + h, x:x + w] = unpack_range(f.range, w, h, base)
+            self.rgb[y:y + h, x:x + w] = unpack_rgb(f.rgb, w, h)
+        elif w and h:
+            self.range[y:y + h, x:x + w] = np.frombuffer(
+                f.range, "<u2").reshape(h, w)
+            self.rgb[y:y + h, x:x + w] = np.frombuffer(
+                f.rgb, np.uint8).reshape(h, w, 3)
+        self.frame_no = f.frame_no
+
+
+async def viewer(codec):
+    ws = await connect(srv, "/v1/avatars/img")
+    await ws.send(envelope(hello=pb.Hello(
+        version=1, role=pb.VIEWER, token=tok["img"][1], mode=pb.FRAME,
+        frame_codec=codec, client="test_fcodec.py")))
+    w = (await recv(ws)).welcome
+    return ws, Picture(w.cols, w.rows), w
+
+
+async def until_seq(ws, pic, seq):
+    while True:
+        env = await recv(ws, 20)
+        kind = env.WhichOneof("msg")
+        if kind == "error":
+            raise AssertionError(str(env.error))
+        if kind == "frame":
+            pic.apply(env.frame)
+            if env.frame.seq == seq:
+                return env.frame
+
+
+async def test_enroll():
+    if not fx:
+        skip("fixture enrols", "omote_fixture not built")
+        return
+    r = await enroll(srv, "img", fx["scan"], fx["landmarks"],
+                     model=fx["model"])
+    ok(r.WhichOneof("msg") == "enrolled", "avatar enrols", str(r))
+    tok["img"] = (r.enrolled.publish_token, r.enrolled.view_token)
+
+
+def compare(pic, raw, ref, unit, what):
+    valid = np.isfinite(ref["range"]) & (ref["range"] > 0)
+    ok(np.array_equal(pic.range, raw.range),
+       f"{what}: PACKED range equals the FRAME_RAW viewer's exactly",
+       f"{np.count_nonzero(pic.range != raw.range)} pixels differ")
+    err = np.abs(pic.range * float(unit) - ref["range"])[valid]
+    ok(err.max() <= unit / 2 + 1e-3,
+       f"{what}: range equals core's synthesis within range_unit_mm / 2",
+       f"max {err.max():.4f} mm")
+    drgb = np.abs(pic.rgb.astype(np.int32) - srgb8(ref["rgb"]))[valid]
+    ok(drgb.mean() <= MEAN_MAX and drgb.max() <= ERR_MAX,
+       f"{what}: colour within the JPEG's error (mean <= {MEAN_MAX}, "
+       f"max <= {ERR_MAX})", f"mean {drgb.mean():.2f}, max {drgb.max()}")
+    diag(f"{what}: colour error mean {drgb.mean():.2f} max {drgb.max()} "
+         f"over {valid.sum()} px")
+
+
+async def test_packed_matches_core():
+    if "img" not in tok:
+        return
+    vp, pic, w = await viewer(pb.FRAME_PACKED)
+    vr, raw, _ = await viewer(pb.FRAME_RAW)
+    p = await connect(srv, "/v1/avatars/img")
+    await p.send(envelope(hello=pb.Hello(version=1, role=pb.PUBLISHER,
+                                         token=tok["img"][0])))
+    await recv(p)
+    for seq, weights in ((7, W1), (8, W2)):
+        await p.send(envelope(emotion=pb.Emotion(
+            seq=seq, client_time_us=seq, weights=weights)))
+        await until_seq(vp, pic, seq)
+        await until_seq(vr, raw, seq)
+        compare(pic, raw, reference(fx, weights), w.range_unit_mm,
+                f"seq {seq}")
+    codecs = {k[0] for k in pic.kinds}
+    ok(codecs == {pb.FRAME_PACKED} and
+       {k[0] for k in raw.kinds} == {pb.FRAME_RAW},
+       "each viewer gets the codec it asked for", str(pic.kinds))
+    keys = [k for k in pic.kinds if k[1]]
+    deltas = [k for k in pic.kinds if not k[1]]
+    prev = {k[3]: i for i, k in enumerate(pic.kinds)}
+    ok(keys and keys[0] == pic.kinds[0] and keys[0][2] == 0 and deltas and
+       all(pic.kinds[prev[d[3]] - 1][3] == d[2] for d in deltas),
+       "a key frame first (base 0), then deltas against the previous Frame",
+       str(pic.kinds))
+    ok(pic.bytes * 3 < raw.bytes, "PACKED carries under a third of RAW's "
+       "bytes", f"{pic.bytes} against {raw.bytes}")
+    diag(f"bytes: PACKED {pic.bytes}, RAW {raw.bytes} "
+         f"({len(pic.kinds)} and {len(raw.kinds)} frames)")
+    # A key frame on request, PACKED, equal to what the deltas built.
+    await vp.send(envelope(key_frame_request=pb.KeyFrameRequest()))
+    env = await recv(vp)
+    while env.WhichOneof("msg") != "frame":
+        env = await recv(vp)
+    k = Picture(w.cols, w.rows)
+    k.apply(env.frame)
+    ok(env.frame.key and env.frame.codec == pb.FRAME_PACKED and
+       np.array_equal(k.range, pic.range),
+       "KeyFrameRequest gets a PACKED key frame equal to the rebuilt image")
+    for ws in (p, vp, vr):
+        await ws.close()
+
+
+async def test_unknown_codec_refused():
+    if "img" not in tok:
+        return
+    ws = await connect(srv, "/v1/avatars/img")
+    await ws.send(envelope(hello=pb.Hello(
+        version=1, role=pb.VIEWER, token=tok["img"][1], mode=pb.FRAME,
+        frame_codec=9)))
+    good, what = await expect_error(ws, pb.BAD_MODE,
+                                    contains="Hello.frame_codec 9")
+    ok(good, "an unknown Hello.frame_codec is refused as BAD_MODE", what)
+    await ws.close()
+
+
+async def test_shutdown():
+    ok(srv.stop() == 0, "clean shutdown", srv.log_text()[-2000:])
+
+
+run([test_enroll, test_packed_matches_core, test_unknown_codec_refused,
+     test_shutdown])
+cleanup(tmp)
