@@ -185,12 +185,71 @@ function applyBasis(w) {
   dirty = true;
 }
 
+// FRAME_PACKED (omote.proto, Frame): range = zlib stream of zigzagged
+// residuals (1 byte, or 255 + uint16 LE), predicted from the left (first
+// column from above) on the difference to the previous picture; rgb = JPEG.
+const FRAME_RAW = 0, FRAME_PACKED = 1;
+async function inflate(bytes) {
+  const s = new Blob([bytes]).stream().pipeThrough(new DecompressionStream('deflate'));
+  return new Uint8Array(await new Response(s).arrayBuffer());
+}
+async function unpackRange(bytes, w, h, base) {
+  const raw = await inflate(bytes), n = w * h, d = new Uint16Array(n);
+  let k = 0, above = 0, prev = 0;
+  for (let i = 0; i < n; i++) {
+    let z;
+    if (k < raw.length && raw[k] < 255) z = raw[k++];
+    else if (k + 3 <= raw.length) { z = raw[k + 1] | raw[k + 2] << 8; k += 3; }
+    else throw new Error(`Frame.range: ${n} residuals expected, the stream ends at ${i}`);
+    const e = z & 1 ? -((z + 1) >> 1) : z >> 1;
+    if (i % w === 0) prev = above;
+    d[i] = prev + e;
+    if (i % w === 0) above = d[i];
+    prev = d[i];
+  }
+  if (k !== raw.length) throw new Error(`Frame.range: ${raw.length - k} bytes after ${n} residuals`);
+  for (let i = 0; i < n; i++) d[i] += base[i];
+  return d;
+}
+async function unpackRgb(bytes, w, h) {
+  const bmp = await createImageBitmap(new Blob([bytes], { type: 'image/jpeg' }),
+    { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
+  if (bmp.width !== w || bmp.height !== h) throw new Error(`Frame.rgb: JPEG ${bmp.width}x${bmp.height}, rectangle ${w}x${h}`);
+  const c = new OffscreenCanvas(w, h), ctx = c.getContext('2d');
+  ctx.drawImage(bmp, 0, 0);
+  const rgba = ctx.getImageData(0, 0, w, h).data, rgb = new Uint8Array(w * h * 3);
+  for (let i = 0; i < w * h; i++) {
+    rgb[i * 3] = rgba[i * 4]; rgb[i * 3 + 1] = rgba[i * 4 + 1]; rgb[i * 3 + 2] = rgba[i * 4 + 2];
+  }
+  return rgb;
+}
+
+// The rectangle's range and rgb as RAW arrays, every size checked.
+async function frameRect(f, cols, rows) {
+  const w = f.width, h = f.height, n = w * h;
+  if (f.x + w > cols || f.y + h > rows) throw new Error(`Frame rectangle ${w}x${h} at (${f.x}, ${f.y}) is outside the ${cols}x${rows} grid`);
+  const codec = f.codec || FRAME_RAW;
+  if (codec === FRAME_RAW) {
+    if (f.range.length !== 2 * n || f.rgb.length !== 3 * n) throw new Error(`Frame ${w}x${h}: range ${f.range.length} bytes, rgb ${f.rgb.length}`);
+    return [u16(f.range), f.rgb];
+  }
+  if (codec !== FRAME_PACKED) throw new Error(`Frame.codec ${codec}: expected FRAME_RAW (0) or FRAME_PACKED (1)`);
+  if (!n) {
+    if (f.range.length || f.rgb.length) throw new Error('an empty FRAME_PACKED rectangle carries no bytes');
+    return [new Uint16Array(0), new Uint8Array(0)];
+  }
+  if (!f.key && Number(f.baseFrameNo) !== grid.frameNo) throw new Error(`Frame ${f.frameNo}: delta against ${f.baseFrameNo}, this viewer has ${grid.frameNo}`);
+  const base = new Uint16Array(n);
+  for (let r = 0; r < h && !f.key; r++) base.set(grid.range.subarray((f.y + r) * cols + f.x, (f.y + r) * cols + f.x + w), r * w);
+  return Promise.all([unpackRange(f.range, w, h, base), unpackRgb(f.rgb, w, h)]);
+}
+
 // FRAME: the cylinder grid itself becomes the mesh, one vertex per pixel.
-function applyFrame(f) {
+async function applyFrame(f) {
   const cols = welcome.cols, rows = welcome.rows;
   if (!grid) {
     clearMesh();
-    grid = { cols, rows, range: new Uint16Array(cols * rows), rgb: new Uint8Array(cols * rows * 3) };
+    grid = { cols, rows, range: new Uint16Array(cols * rows), rgb: new Uint8Array(cols * rows * 3), frameNo: 0 };
     geo = new THREE.BufferGeometry();
     geo.setAttribute('position', new THREE.BufferAttribute(new Float32Array(cols * rows * 3), 3));
     geo.setAttribute('color', new THREE.BufferAttribute(new Float32Array(cols * rows * 3), 3));
@@ -198,12 +257,17 @@ function applyFrame(f) {
     scene.add(mesh);
     grid.framed = false;
   }
-  const r16 = u16(f.range), rgb = f.rgb;
+  const [r16, rgb] = await frameRect(f, cols, rows);
+  if (f.key) { grid.range.fill(0); grid.rgb.fill(0); }
   for (let r = 0; r < f.height; r++) {
     const dst = (f.y + r) * cols + f.x, src = r * f.width;
     grid.range.set(r16.subarray(src, src + f.width), dst);
     grid.rgb.set(rgb.subarray(src * 3, (src + f.width) * 3), dst * 3);
   }
+  grid.frameNo = Number(f.frameNo);
+  state.packedDeltas = (state.packedDeltas || 0) + (f.codec === FRAME_PACKED && !f.key ? 1 : 0);
+  state.picture = { frameNo: grid.frameNo, packedDeltas: state.packedDeltas, rangeSum: grid.range.reduce((a, v) => a + v, 0),
+    rgbSum: grid.rgb.reduce((a, v) => a + v, 0) };
   const pos = geo.attributes.position.array, col = geo.attributes.color.array;
   const unit = welcome.rangeUnitMm, pitch = welcome.pitchMm, top = welcome.topYMm;
   for (let r = 0; r < rows; r++) {
@@ -346,15 +410,24 @@ class Link {
   }
 }
 
+let frameChain = Promise.resolve();
 const viewer = new Link('viewer',
-  () => ({ version: 1, role: ROLE.VIEWER, token: viewToken, mode: MODE[mode], client: 'omote-web/0.1' }),
+  () => ({ version: 1, role: ROLE.VIEWER, token: viewToken, mode: MODE[mode], client: 'omote-web/0.1',
+    frameCodec: q.get('codec') === 'raw' ? FRAME_RAW : FRAME_PACKED }),
   (kind, m) => {
     switch (kind) {
       case 'welcome': welcome = m; clearMesh(); break;
       case 'meshInit': onMeshInit(m); break;
       case 'meshDelta': applyDelta(m); shown(m.seq, m.clientTimeUs, m.frameNo); break;
       case 'basisWeights': applyBasis(m.weights); shown(m.seq, m.clientTimeUs, m.frameNo); break;
-      case 'frame': applyFrame(m); shown(m.seq, m.clientTimeUs, m.frameNo); break;
+      case 'frame':
+        // decoding is asynchronous: keep frames in order
+        frameChain = frameChain.then(() => applyFrame(m)).then(() => shown(m.seq, m.clientTimeUs, m.frameNo), (e) => {
+          state.errors.push(e.message);
+          status(`bad frame: ${e.message}; asking for a key frame`, 'warn');
+          viewer.send({ keyFrameRequest: {} });
+        });
+        break;
       default: break;
     }
   },

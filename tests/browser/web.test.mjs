@@ -185,6 +185,33 @@ try {
   const lat = await page.evaluate(() => window.omote.latencyMs);
   ok(lat !== null && lat > 0, 'latency is shown', `${lat} ms`);
   writeFileSync(join(outDir, 'console.log'), logs.join('\n'));
+
+  // FRAME mode, FRAME_PACKED (the default) against FRAME_RAW: view-only
+  // pages, so the avatar keeps its state; the same frame must give the
+  // same range (lossless) and nearly the same colour (JPEG).
+  const view = server.url.replace('token=', 'view=') + '&mode=frame';
+  const pages = [];
+  for (const codec of ['packed', 'raw']) {
+    const p = await browser.newPage();
+    p.on('pageerror', (e) => logs.push(`pageerror (${codec}): ${e.message}`));
+    await p.goto(view + (codec === 'raw' ? '&codec=raw' : ''));
+    await p.waitForFunction(() => window.omote && window.omote.picture, null, { timeout: 30000 })
+      .catch(() => {});
+    pages.push(p);
+  }
+  // a change after both joined: the packed page decodes a delta
+  const joined = await pages[0].evaluate(() => window.omote.picture && window.omote.picture.frameNo);
+  await page.locator('#w-happiness').fill('0.4');
+  await pages[0].waitForFunction((f) => window.omote.picture.frameNo > f, joined, { timeout: 20000 })
+    .catch(() => {});
+  await page.waitForTimeout(1500);
+  const pics = [];
+  for (const p of pages) pics.push(await p.evaluate(() => ({ pic: window.omote.picture, errors: window.omote.errors })));
+  const [pk, rw] = pics;
+  ok(pk.pic && rw.pic && pk.errors.length === 0 && pk.pic.frameNo === rw.pic.frameNo && pk.pic.frameNo > joined && pk.pic.packedDeltas > 0 &&
+    pk.pic.rangeSum === rw.pic.rangeSum && Math.abs(pk.pic.rgbSum - rw.pic.rgbSum) < 0.01 * rw.pic.rgbSum,
+  'FRAME_PACKED decodes in the browser to the FRAME_RAW picture (range exact, colour within 1 %)',
+  `joined at frame ${joined}: ${JSON.stringify(pics)}`);
 } catch (e) {
   ok(false, `unexpected: ${e.stack}`);
 } finally {
