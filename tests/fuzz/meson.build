@@ -26,6 +26,8 @@ if import('fs').exists(meson.project_source_root() / 'core' / 'include' /
 	endforeach
 endif
 fuzz_targets += { 'proto': ['fuzz_proto.c', [proto_dep], []] }
+# fcodec: the viewers' FRAME decoder
+fuzz_targets += { 'fcodec': ['fuzz_fcodec.c', [core_dep], []] }
 if is_variable('clients_net_dep')
 	fuzz_targets += { 'jsonl': ['fuzz_jsonl.c', [clients_net_dep], []] }
 endif
@@ -49,6 +51,8 @@ endforeach
 # Seed writers (run by hand; see their opening comments).
 executable('make_seeds', 'make_seeds.c',
 	dependencies: [core_dep, config_dep])
+executable('make_fcodec_seeds', 'make_fcodec_seeds.c',
+	dependencies: [core_dep, config_dep, m_dep])
 if is_variable('server_fuzz_dep')
 	executable('make_envelope_seeds', 'make_envelope_seeds.c',
 		dependencies: [core_dep, proto_dep, test_dep, config_dep])
