@@ -25,35 +25,37 @@ rect_inside(const struct om_fcodec_image *img, const struct om_fcodec_rect *r)
 	       (uint64_t)r->y + r->h <= img->rows;
 }
 
+static inline bool
+differs(const struct om_fcodec_image *cur, const struct om_fcodec_image *base,
+	size_t i)
+{
+	const uint8_t *c = &cur->rgb[3 * i];
+
+	if (!base)
+		return cur->range[i] || c[0] || c[1] || c[2];
+	return cur->range[i] != base->range[i] || c[0] != base->rgb[3 * i] ||
+	       c[1] != base->rgb[3 * i + 1] || c[2] != base->rgb[3 * i + 2];
+}
+
 void
 om_fcodec_rect(const struct om_fcodec_image *cur,
 	       const struct om_fcodec_image *base, struct om_fcodec_rect *out)
 {
 	size_t cols = cur->cols, rows = cur->rows;
 	size_t c0 = cols, r0 = rows, c1 = 0, r1 = 0;
-	static const uint8_t zero[3];
 
+	/* per row, only the unchanged margins are scanned: from each end */
 	for (size_t r = 0; r < rows; r++) {
-		const uint16_t *v = &cur->range[r * cols];
-		const uint8_t *c = &cur->rgb[3 * r * cols];
-		size_t first = cols, last = 0;
+		size_t row = r * cols, lo = 0, hi = cols;
 
-		for (size_t x = 0; x < cols; x++) {
-			size_t i = r * cols + x;
-			bool same = base ?
-				v[x] == base->range[i] &&
-				!memcmp(&c[3 * x], &base->rgb[3 * i], 3) :
-				!v[x] && !memcmp(&c[3 * x], zero, 3);
-
-			if (same)
-				continue;
-			first = x < first ? x : first;
-			last = x + 1;
-		}
-		if (first == cols)
+		while (lo < cols && !differs(cur, base, row + lo))
+			lo++;
+		if (lo == cols)
 			continue;
-		c0 = first < c0 ? first : c0;
-		c1 = last > c1 ? last : c1;
+		while (hi > lo + 1 && !differs(cur, base, row + hi - 1))
+			hi--;
+		c0 = lo < c0 ? lo : c0;
+		c1 = hi > c1 ? hi : c1;
 		r0 = r < r0 ? r : r0;
 		r1 = r + 1;
 	}
@@ -82,36 +84,33 @@ unzigzag(uint16_t z)
 }
 
 /*
- * The residual of pixel i of the rectangle's row-major order, z[i]: the
+ * Codes one row of residuals into out (at most 3 bytes a pixel): the
  * zigzag of d - prediction, d = cur - base (mod 2^16), predicted from the
- * left neighbour (the first column from the one above, pixel 0 from 0).
+ * left neighbour, the first pixel from *above (the previous row's first d,
+ * 0 for the first row), which is updated. Returns the bytes written.
  */
-struct residuals {
-	const struct om_fcodec_image *cur, *base;
-	const struct om_fcodec_rect *r;
-	size_t y, x;		/* the next pixel */
-	uint16_t prev, above;
-};
-
-static uint16_t
-residual_next(struct residuals *s)
+static size_t
+residual_row(const uint16_t *v, const uint16_t *b, size_t w,
+	     uint16_t *above, uint8_t *out)
 {
-	size_t i = (s->r->y + s->y) * s->cur->cols + s->r->x + s->x;
-	uint16_t d = (uint16_t)(s->cur->range[i] -
-				(s->base ? s->base->range[i] : 0));
-	uint16_t e;
+	uint16_t prev = *above;
+	size_t k = 0;
 
-	if (!s->x)
-		s->prev = s->above;
-	e = zigzag((uint16_t)(d - s->prev));
-	if (!s->x)
-		s->above = d;
-	s->prev = d;
-	if (++s->x == s->r->w) {
-		s->x = 0;
-		s->y++;
+	for (size_t x = 0; x < w; x++) {
+		uint16_t d = (uint16_t)(v[x] - (b ? b[x] : 0));
+		uint16_t e = zigzag((uint16_t)(d - prev));
+
+		prev = d;
+		if (e < 255) {
+			out[k++] = (uint8_t)e;
+			continue;
+		}
+		out[k++] = 255;
+		out[k++] = (uint8_t)e;
+		out[k++] = (uint8_t)(e >> 8);
 	}
-	return e;
+	*above = (uint16_t)(v[0] - (b ? b[0] : 0));
+	return k;
 }
 
 /* Deflates `len` bytes, growing *out (capacity *cap) as needed. */
@@ -148,7 +147,9 @@ om_fcodec_range_pack(const struct om_fcodec_image *cur,
 		     uint8_t **out, size_t *len, struct om_log *log)
 {
 	size_t n = (size_t)r->w * r->h, cap = n / 4 + 64;
-	uint8_t chunk[16384], *z;
+	size_t chunk_cap = 3 * (size_t)r->w > 65536 ? 3 * (size_t)r->w : 65536;
+	uint8_t *chunk = NULL, *z;
+	uint16_t above = 0;
 	z_stream zs = { 0 };
 	int ret = -ENOMEM;
 
@@ -165,45 +166,43 @@ om_fcodec_range_pack(const struct om_fcodec_image *cur,
 		*len = 0;
 		return 0;
 	}
+	if (!(chunk = malloc(chunk_cap))) {
+		free(z);
+		return -ENOMEM;
+	}
 	/* A delta's residuals are mostly 0 and +-1: Z_RLE codes them in 20 %
 	 * fewer bytes than level 1's default matching (demo avatar), but a
 	 * key frame's, with their repeated patterns, in 20 % more. */
 	if (deflateInit2(&zs, level, Z_DEFLATED, 15, 8,
 			 base ? Z_RLE : Z_DEFAULT_STRATEGY) != Z_OK) {
+		free(chunk);
 		free(z);
 		return -ENOMEM;
 	}
 	zs.next_out = z;
 	zs.avail_out = (uInt)cap;
-	/* one byte per residual below 255, else 255 and two bytes (LE) */
-	{
-		struct residuals s = { cur, base, r, 0, 0, 0, 0 };
+	/* rows are coded into a chunk, deflated when the next might not fit */
+	for (size_t y = 0, k = 0; y < r->h; y++) {
+		size_t row = (r->y + y) * cur->cols + r->x;
 
-		for (size_t i = 0; i < n;) {
-			size_t k = 0;
-
-			for (; k + 3 <= sizeof(chunk) && i < n; i++) {
-				uint16_t e = residual_next(&s);
-
-				if (e < 255) {
-					chunk[k++] = (uint8_t)e;
-					continue;
-				}
-				chunk[k++] = 255;
-				chunk[k++] = (uint8_t)e;
-				chunk[k++] = (uint8_t)(e >> 8);
-			}
-			if ((ret = deflate_chunk(&zs, chunk, k, i == n, &z,
-						 &cap)) < 0)
-				goto err;
-		}
+		k += residual_row(&cur->range[row],
+				  base ? &base->range[row] : NULL, r->w, &above,
+				  chunk + k);
+		if (y + 1 < r->h && k + 3 * (size_t)r->w <= chunk_cap)
+			continue;
+		if ((ret = deflate_chunk(&zs, chunk, k, y + 1 == r->h, &z,
+					 &cap)) < 0)
+			goto err;
+		k = 0;
 	}
+	free(chunk);
 	*len = zs.total_out;
 	*out = z;
 	deflateEnd(&zs);
 	return 0;
 err:
 	deflateEnd(&zs);
+	free(chunk);
 	free(z);
 	return ret;
 }
