@@ -74,6 +74,13 @@ srv_metrics_format(const struct srv_metrics *m, char **text, size_t *len)
 	metric(f, "omote_frames_computed_total", "counter",
 	       "frames synthesised (once per avatar, all modes)",
 	       m->frames_computed);
+	metric(f, "omote_frames_packed_total", "counter",
+	       "outputs coded as FRAME_PACKED (key and delta, on a worker)",
+	       m->frames_packed);
+	fprintf(f, "# HELP omote_frame_packed_seconds_total worker time coding "
+		"FRAME_PACKED (not in omote_synth_seconds)\n"
+		"# TYPE omote_frame_packed_seconds_total counter\n"
+		"omote_frame_packed_seconds_total %.6f\n", m->packed_sum_s);
 	metric(f, "omote_frames_sent_total", "counter",
 	       "outputs written to viewers", m->frames_sent);
 	metric(f, "omote_frames_skipped_total", "counter",

@@ -33,6 +33,8 @@ struct srv_metrics {
 	uint64_t synth_bucket[SRV_SYNTH_BUCKETS];	/* counts <= bound */
 	uint64_t synth_count;
 	double synth_sum_s;
+	uint64_t frames_packed;		/* outputs coded as FRAME_PACKED */
+	double packed_sum_s;		/* worker time coding them */
 };
 
 /* Records one synthesis duration (seconds). */

@@ -9,6 +9,7 @@
 
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "log.h"
 #include "omote.pb-c.h"
@@ -183,8 +184,18 @@ struct synth_job {
 	struct srv_output *out;
 	struct srv_output *base;	/* FRAME_PACKED delta base, or NULL */
 	bool frame, mesh, packed;
+	double packed_s;		/* of job.seconds: FRAME_PACKED coding */
 	int rc;
 };
+
+static double
+now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
 
 static void
 synth_run(struct srv_job *job, struct srv_ring *ring)
@@ -211,9 +222,12 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 	j->rc = srv_synth_run(a->synth, j->w, o->range, o->rgb, o->mesh);
 	/* Coded here, not on the service thread: milliseconds per frame. */
 	if (j->rc == 0 && j->packed) {
+		double t0 = now_s();
+
 		j->rc = srv_codec_frames_packed(o, j->base, &o->packed_key,
 						&o->packed_delta);
 		o->packed_base = j->base ? j->base->frame_no : 0;
+		j->packed_s = now_s() - t0;
 	}
 }
 
@@ -246,7 +260,12 @@ synth_done(struct srv_job *job)
 	} else {
 		if (j->frame || j->mesh) {
 			s->metrics.frames_computed++;
-			srv_metrics_synth(&s->metrics, job->seconds);
+			srv_metrics_synth(&s->metrics,
+					  job->seconds - j->packed_s);
+		}
+		if (j->packed) {
+			s->metrics.frames_packed++;
+			s->metrics.packed_sum_s += j->packed_s;
 		}
 		srv_output_unref(a->out[SRV_OUTPUT_RING - 1]);
 		memmove(&a->out[1], &a->out[0],

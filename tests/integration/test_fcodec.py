@@ -183,6 +183,12 @@ async def test_packed_matches_core():
     ok(env.frame.key and env.frame.codec == pb.FRAME_PACKED and
        np.array_equal(k.range, pic.range),
        "KeyFrameRequest gets a PACKED key frame equal to the rebuilt image")
+    n, secs = (srv.metric("omote_frames_packed_total"),
+               srv.metric("omote_frame_packed_seconds_total"))
+    ok(n and n >= len(pic.kinds) - 1 and secs and secs > 0,
+       "/metrics counts the PACKED outputs and their worker coding time",
+       f"{n} outputs, {secs} s")
+    diag(f"server: {secs / n * 1e3:.2f} ms per PACKED output (key + delta)")
     for ws in (p, vp, vr):
         await ws.close()
 
