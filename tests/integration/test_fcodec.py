@@ -188,7 +188,9 @@ async def test_packed_matches_core():
     ok(n and n >= len(pic.kinds) - 1 and secs and secs > 0,
        "/metrics counts the PACKED outputs and their worker coding time",
        f"{n} outputs, {secs} s")
-    diag(f"server: {secs / n * 1e3:.2f} ms per PACKED output (key + delta)")
+    if n and secs:
+        diag(f"server: {secs / n * 1e3:.2f} ms per PACKED output "
+             "(key + delta)")
     for ws in (p, vp, vr):
         await ws.close()
 
