@@ -16,6 +16,8 @@ unit_tests += ['import', 'demo']
 unit_tests += []
 # perf
 unit_tests += ['psi_half', 'subset']
+# fcodec
+unit_tests += ['fcodec']
 
 foreach name : unit_tests
 	test(name, executable('test_' + name, 'unit/test_' + name + '.c',
@@ -209,3 +211,26 @@ benchmark('synth-demo', bench_synth_exe,
 benchmark('side-by-side', find_program('/usr/bin/python3'),
 	args: [files('bench/side_by_side.py'), bench_synth_exe],
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 600)
+
+# fcodec: FRAME bytes per frame, RAW against FRAME_PACKED, and encode time,
+# with the server's own engine and encoders on the demo avatar
+bench_fcodec_exe = executable('bench_fcodec', 'bench/bench_fcodec.c',
+	meson.project_source_root() / 'server' / 'engine.c',
+	meson.project_source_root() / 'server' / 'codec.c',
+	meson.project_source_root() / 'server' / 'log.c',
+	include_directories: include_directories('../server'),
+	dependencies: [core_dep, proto_dep, lws_dep, uring_dep, crypto_dep,
+		       test_dep, zlib_dep, thread_dep, m_dep])
+benchmark('fcodec', bench_fcodec_exe, env: ['OPENBLAS_NUM_THREADS=1'],
+	timeout: 300)
+# fcodec: FRAME_PACKED end to end, colour checked with libjpeg itself
+jpeg_decode_exe = executable('jpeg_decode', 'integration/jpeg_decode.c',
+	dependencies: [config_dep, jpeg_dep])
+if server_python.found() and server_protoc.found()
+	test('server-fcodec', server_python,
+		args: [files('integration/test_fcodec.py'),
+		       jpeg_decode_exe.full_path()],
+		depends: server_deps + [jpeg_decode_exe], env: server_env,
+		suite: 'integration', protocol: 'tap', is_parallel: false,
+		timeout: 180)
+endif
