@@ -60,7 +60,7 @@ struct load {
 	enum wire_mode mode;
 	long n_avatars, viewers_per;
 	double rate, duration, ramp, max_p99_ms;
-	bool enroll, keep, tty, deflate;
+	bool enroll, keep, tty, deflate, raw_frames;
 	long server_pid;		/* 0: not sampled */
 	/* state */
 	struct wsc *ws;
@@ -103,6 +103,7 @@ usage(FILE *out)
 "usage: omote load --url URL --avatars N --viewers M --mode frame|mesh|basis\n"
 "                  --rate HZ --duration SEC [--ramp SEC] [--json REPORT.json]\n"
 "                  [--max-p99-ms X] [--deflate] [--server-pid PID]\n"
+"                  [--raw-frames]\n"
 "                  (--tokens FILE | --enroll SCAN.exr --landmarks L.tsv\n"
 "                   [--prefix P] [--keep [--save-tokens FILE]]\n"
 "                   [--admin-token-file F])\n"
@@ -120,6 +121,7 @@ usage(FILE *out)
 "  --ramp SEC        open the connections over SEC seconds (default 1)\n"
 "  --max-p99-ms X    exit status 1 when the p99 latency is above X ms\n"
 "  --deflate         offer permessage-deflate on every connection\n"
+"  --raw-frames      FRAME viewers ask for FRAME_RAW (default FRAME_PACKED)\n"
 "  --server-pid PID  sample the server's RSS and CPU from /proc/PID\n"
 "Bounds: N <= %d, N*(M+1) <= %d connections, rate <= 1000 Hz, duration\n"
 "<= 3600 s, loopback targets only. Exit status 1 also when no output\n"
@@ -169,9 +171,11 @@ on_open(struct wsc_conn *c, void *user)
 	struct load *L = p->L;
 
 	L->conns_made++;
-	net_send_hello(c, p->publisher ? WIRE_PUBLISHER : WIRE_VIEWER,
-		       L->avatars[p->avatar].token,
-		       p->publisher ? WIRE_MODE_UNSPECIFIED : L->mode, 0);
+	net_send_hello_codec(c, p->publisher ? WIRE_PUBLISHER : WIRE_VIEWER,
+			     L->avatars[p->avatar].token,
+			     p->publisher ? WIRE_MODE_UNSPECIFIED : L->mode, 0,
+			     L->mode == WIRE_FRAME_MODE && !L->raw_frames ?
+			     WIRE_FRAME_PACKED : WIRE_FRAME_RAW);
 }
 
 /* The viewer has its set-up (MeshInit, or a FRAME viewer's first frame). */
@@ -933,6 +937,7 @@ cmd_load(int argc, char **argv)
 		{ "json", required_argument, NULL, 'j' },
 		{ "max-p99-ms", required_argument, NULL, 'p' },
 		{ "deflate", no_argument, NULL, 'D' },
+		{ "raw-frames", no_argument, NULL, 'W' },
 		{ "server-pid", required_argument, NULL, 'S' },
 		{ "tokens", required_argument, NULL, 't' },
 		{ "enroll", required_argument, NULL, 'e' },
@@ -1008,6 +1013,7 @@ cmd_load(int argc, char **argv)
 			}
 			break;
 		case 'D': L.deflate = true; break;
+		case 'W': L.raw_frames = true; break;
 		case 'S':
 			if (cli_parse_int("--server-pid", optarg, 1, 1 << 30,
 					  &L.server_pid) < 0)

@@ -73,6 +73,11 @@ usage(FILE *f)
 "  --deflate              offer permessage-deflate (RFC 7692) to clients\n"
 "                         that ask for it (default off: it costs more CPU\n"
 "                         than the bytes it saves, see BENCHMARKS.md)\n"
+"  --view-vertices N      vertex budget of the MESH/BASIS view mesh, finer\n"
+"                         on the face (default 2900: a MeshDelta <= 30 KB;\n"
+"                         0 = the finest view mesh)\n"
+"  --frame-idle S         keep an avatar's full-grid FRAME warp S seconds\n"
+"                         after its last FRAME viewer left (default 60)\n"
 "  --no-demo              do not serve the built-in demo avatar\n"
 "  --load-on-demand       do not preload the store; load an avatar when a\n"
 "                         Hello asks for it (instances sharing a store)\n"
@@ -88,7 +93,7 @@ enum {
 	O_LISTEN = 256, O_PORT, O_STORE, O_WEB, O_DATA, O_ADMIN, O_CERT, O_KEY,
 	O_WORKERS, O_MAXMSG, O_MAXENROLL, O_MAXCONN, O_RATE, O_VIEWERS,
 	O_IDLE, O_WTIMEOUT, O_SNDBUF, O_FPS, O_NODEMO, O_VERBOSE, O_HELP, O_VERSION,
-	O_ONDEMAND, O_UNLOAD, O_DEFLATE,
+	O_ONDEMAND, O_UNLOAD, O_VIEWVERTS, O_FRAMEIDLE, O_DEFLATE,
 };
 
 static const struct option longopts[] = {
@@ -114,6 +119,8 @@ static const struct option longopts[] = {
 	{ "no-demo", no_argument, NULL, O_NODEMO },
 	{ "load-on-demand", no_argument, NULL, O_ONDEMAND },
 	{ "unload-idle", required_argument, NULL, O_UNLOAD },
+	{ "view-vertices", required_argument, NULL, O_VIEWVERTS },
+	{ "frame-idle", required_argument, NULL, O_FRAMEIDLE },
 	{ "verbose", no_argument, NULL, O_VERBOSE },
 	{ "help", no_argument, NULL, O_HELP },
 	{ "version", no_argument, NULL, O_VERSION },
@@ -318,15 +325,18 @@ out:
 	free(lm);
 }
 
+/*
+ * Only the metas here (some 0.1 ms per avatar): each avatar's load job
+ * reads its scan in a worker, so the server answers from the first moment
+ * whatever the store holds (reading every scan first took 1.5 s with 100).
+ */
 static int
 load_store(struct srv *s)
 {
-	struct srv_ring *ring = srv_ring_create();
 	struct srv_profile *p;
 	size_t n;
-	int rc = srv_store_load_all(s->store, ring, &p, &n);
+	int rc = srv_store_list(s->store, &p, &n);
 
-	srv_ring_destroy(ring);
 	if (rc < 0) {
 		srv_err("store %s: %s", srv_store_dir(s->store), strerror(-rc));
 		return rc;
@@ -487,6 +497,14 @@ parse_args(struct srv_options *o, int argc, char **argv)
 			o->unload_idle_s = (int)number("unload-idle", optarg, 0,
 						       86400);
 			break;
+		case O_VIEWVERTS:
+			o->view_vertices = (size_t)number("view-vertices",
+							  optarg, 0, 1 << 24);
+			break;
+		case O_FRAMEIDLE:
+			o->frame_idle_s = (int)number("frame-idle", optarg, 0,
+						      86400);
+			break;
 		case O_VERBOSE: o->verbose = true; break;
 		case O_HELP: usage(stdout); exit(0);
 		case O_VERSION:
@@ -537,6 +555,9 @@ main(int argc, char **argv)
 		.max_viewers = 4096, .idle_timeout_s = 30,
 		.write_timeout_ms = 10000, .send_buffer = 1 << 20,
 		.fps = 30, .demo = true,
+		/* 2,640 vertices on the demo avatar: 26 KB per MeshDelta
+		 * when every vertex moves (10 bytes each). */
+		.view_vertices = 2900, .frame_idle_s = 60,
 	};
 	/* The file's flags go first: getopt keeps the last value given. */
 	if (srv_conffile_expand(argc, argv, longopts, &argc, &args, err,
