@@ -132,7 +132,7 @@ main(int argc, char **argv)
 			    &p.landmarks_len);
 	p.model = slurp(OMOTE_SRC_DATADIR "/default-model.tsv", &p.model_len);
 	if (!p.scan || !p.landmarks || !p.model ||
-	    srv_engine_create(&p, NULL, NULL, NULL, &e, &code, msg,
+	    srv_engine_create(&p, NULL, 0, NULL, NULL, &e, &code, msg,
 			      sizeof(msg)) < 0 ||
 	    srv_synth_create(e, &sy) < 0) {
 		fprintf(stderr, "bench_fcodec: cannot load the demo avatar\n");
