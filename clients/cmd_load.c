@@ -45,6 +45,7 @@ struct peer {
 	double phase;
 	struct wsc_timer start;	/* ramp: when to connect */
 	struct wsc_timer send;	/* publisher: next emotion */
+	uint64_t send_at;	/* publisher: when it is due (absolute) */
 };
 
 struct avatar {
@@ -161,7 +162,20 @@ send_fire(struct wsc_timer *t)
 		L->emotions_sent++;
 	else
 		L->emotions_dropped++;
-	wsc_timer_start(L->ws, &p->send, (uint64_t)(1e6 / L->rate), send_fire);
+	/*
+	 * Against absolute deadlines: a loop busy with thousands of viewers
+	 * wakes late, and re-arming from "now" would lower the rate by that
+	 * lateness every time. More than a period behind: start afresh.
+	 */
+	{
+		uint64_t now = wsc_now_us(), period = (uint64_t)(1e6 / L->rate);
+
+		p->send_at = p->send_at && p->send_at + 2 * period > now ?
+			     p->send_at + period : now + period;
+		wsc_timer_start(L->ws, &p->send,
+				p->send_at > now ? p->send_at - now : 0,
+				send_fire);
+	}
 }
 
 static void
