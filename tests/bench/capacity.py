@@ -21,6 +21,7 @@ raw `omote load` reports) and OUT/capacity.svg.
 
 usage: capacity.py BUILD_DIR OUT_DIR [--duration S] [--knee-duration S]
                    [--sweep-duration S] [--only a,b,c,d,knee,sweep,deflate]
+                   [--knee-range PASSING,FAILING]
        capacity.py --replot OUT_DIR   (the SVG again from OUT_DIR/capacity.json)
 """
 import json
@@ -182,12 +183,15 @@ class Bench:
         return res
 
 
-def knee(bench, srv, res, duration, knee_duration):
-    """Largest N for (a) meeting its p99: bisection with shorter runs."""
+def knee(bench, srv, res, duration, knee_duration, bounds=None):
+    """Largest N for (a) meeting its p99: bisection with shorter runs.
+    bounds: (passing N, failing N) already known."""
     av, vp, mode, rate, target = SCENARIOS["a"]
     a = next((r for r in res["runs"] if r["name"] == "a"), None)
     lo, hi, steps = 0, None, []
-    if a is not None:
+    if bounds:
+        lo, hi = bounds
+    elif a is not None:
         lo, hi = (32, None) if a["passed"] else (0, 32)
     while hi is None or hi - lo > max(1, lo // 8):
         n = lo * 2 if hi is None else (lo + hi) // 2
@@ -203,7 +207,7 @@ def knee(bench, srv, res, duration, knee_duration):
             break
     res["knee_steps"] = steps
     res["knee"] = lo or None
-    if lo and lo != 32:
+    if lo and lo != 32 and knee_duration < duration:
         res["knee_confirm"] = bench.run(srv, f"knee{lo}-confirm", lo, vp,
                                         mode, rate, target, duration)
         if not res["knee_confirm"]["passed"]:
@@ -259,7 +263,7 @@ def svg(res, path):
     xs = [math.log10(max(1, p["viewers"])) for p in allp]
     x0, x1 = min(xs), max(xs) + 1e-9
     ymax = max(p["latency_ms"]["p99"] for p in allp) * 1.1 + 1
-    log_y = ymax > 2000
+    log_y = ymax > 200	# milliseconds and seconds on one plot
     y_top = math.log10(ymax) if log_y else ymax
 
     def X(v):
@@ -283,8 +287,9 @@ def svg(res, path):
     ticks = ([10 ** k for k in range(-1, int(y_top) + 1)] if log_y else
              [ymax * k / 5 for k in range(6)])
     for v in ticks:
+        label = f"{v:g}" if log_y else f"{v:.0f}"
         o.append(f'<text x="{L - 6}" y="{Y(v) + 4:.1f}" text-anchor="end">'
-                 f'{v:g}</text>' if log_y else f'{v:.0f}</text>')
+                 f'{label}</text>')
         o.append(f'<line x1="{L}" y1="{Y(v):.1f}" x2="{W - 100}" y2="{Y(v):.1f}" '
                  f'stroke="#ddd"/>')
     for v in sorted({p["viewers"] for p in allp}):
@@ -302,7 +307,7 @@ def svg(res, path):
                      f'cy="{Y(p["latency_ms"][key]):.1f}" r="3" fill="{col}">'
                      f'<title>{p["name"]} {key} {p["latency_ms"][key]:.1f} ms'
                      f'</title></circle>')
-        o.append(f'<text x="{W - 90}" y="{44 + 16 * i}" fill="{col}">{key}</text>')
+        o.append(f'<text x="{L + 12}" y="{44 + 16 * i}" fill="{col}">{key}</text>')
     for p in pts:
         o.append(f'<text x="{X(p["viewers"]) + 5:.1f}" '
                  f'y="{Y(p["latency_ms"]["p99"]) - 6:.1f}" font-size="10">'
@@ -311,7 +316,7 @@ def svg(res, path):
         o.append(f'<line x1="{X(p["viewers"]) - 6:.1f}" y1="{Y(t):.1f}" '
                  f'x2="{X(p["viewers"]) + 6:.1f}" y2="{Y(t):.1f}" stroke="red">'
                  f'<title>{p["name"]} target {t} ms</title></line>')
-    o.append(f'<text x="{W - 90}" y="{44 + 16 * 3}" fill="red">target</text>')
+    o.append(f'<text x="{L + 12}" y="{44 + 16 * 3}" fill="red">target</text>')
     o.append("</svg>")
     with open(path, "w") as f:
         f.write("\n".join(o) + "\n")
@@ -332,6 +337,8 @@ def main():
     kdur = opt("--knee-duration", 20)
     sdur = opt("--sweep-duration", 15)
     only = opt("--only", "a,b,c,d,knee,sweep,deflate").split(",")
+    kr = opt("--knee-range", "")
+    bounds = tuple(int(x) for x in kr.split(",")) if kr else None
     os.makedirs(out, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="omote-capacity-")
     admin = f"{tmp}/admin-token"
@@ -345,10 +352,13 @@ def main():
         srv = Server(build, tmp, admin)
         bench = Bench(build, out, tmp, admin)
         try:
-            for name in [s for s in "abcd" if s in only]:
+            # c last: its avatars' full-grid FRAME warps are dropped
+            # --frame-idle (60 s) after it, which would fall into the RSS
+            # window of the next run
+            for name in [s for s in "abdc" if s in only]:
                 res["runs"].append(bench.run(srv, name, *SCENARIOS[name], dur))
             if "knee" in only:
-                knee(bench, srv, res, dur, kdur)
+                knee(bench, srv, res, dur, kdur, bounds)
             if "sweep" in only:
                 sweep(bench, srv, res, sdur)
         finally:
