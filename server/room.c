@@ -240,6 +240,7 @@ static void request(struct srv_avatar *a);
 struct full_job {
 	struct srv_job job;
 	struct srv_avatar *a;
+	const struct srv_engine *engine;	/* a's, read-only meanwhile */
 	struct om_warp *warp;
 	int rc;
 	char msg[256];
@@ -250,7 +251,7 @@ full_run(struct srv_job *job, struct srv_ring *ring)
 {
 	struct full_job *j = (struct full_job *)job;
 
-	j->rc = srv_engine_full_build(j->a->engine, &j->warp, j->msg,
+	j->rc = srv_engine_full_build(j->engine, &j->warp, j->msg,
 				      sizeof(j->msg));
 }
 
@@ -264,15 +265,16 @@ full_check_period(const struct srv *s)
 		us > 10 * LWS_US_PER_SEC ? 10 * LWS_US_PER_SEC : us;
 }
 
+static void full_check(lws_sorted_usec_list_t *sul);
+
 /* Installs a built full warp; only between synthesis jobs (engine.h). */
 static void
 full_install(struct srv_avatar *a, struct om_warp *warp)
 {
 	srv_engine_full_set(a->engine, warp);
 	a->frame_gone_since = 0;
-	srv_info("avatar %s: full-grid warp ready for FRAME (%zu vertices, "
-		 "Psi %.1f MB)", a->id, om_warp_region_size(warp),
-		 om_warp_psi_bytes(warp) / 1e6);
+	lws_sul_schedule(a->srv->ctx, 0, &a->full_check, full_check,
+			 full_check_period(a->srv));
 }
 
 static void
@@ -316,14 +318,16 @@ full_done(struct srv_job *job)
 				j->msg);
 		om_warp_destroy(j->warp);
 	} else {
+		srv_info("avatar %s: full-grid warp for FRAME built (%zu "
+			 "vertices, Psi %.1f MB, %.0f ms)", a->id,
+			 om_warp_region_size(j->warp),
+			 om_warp_psi_bytes(j->warp) / 1e6, job->seconds * 1e3);
 		if (a->busy) {
 			a->full_pending = j->warp;	/* synth_done installs */
 		} else {
 			full_install(a, j->warp);
 			request(a);
 		}
-		lws_sul_schedule(a->srv->ctx, 0, &a->full_check, full_check,
-				 full_check_period(a->srv));
 	}
 	srv_avatar_unref(a);
 	free(j);
@@ -343,6 +347,7 @@ full_start(struct srv_avatar *a)
 	j->job.run = full_run;
 	j->job.done = full_done;
 	j->a = a;
+	j->engine = a->engine;
 	a->full_building = true;
 	srv_avatar_ref(a);
 	srv_pool_submit(a->srv->pool, &j->job);

@@ -17,8 +17,8 @@
 #include "test.h"
 #include "unit/head_fixture.h"
 
-#define COLS 192
-#define ROWS 160
+#define COLS 160
+#define ROWS 128
 
 static struct om_scan *scan;
 static struct om_landmarks lm;
@@ -120,7 +120,7 @@ bad_subsets_refused(void)
 	CHECK(strstr(log_cap.last, "subset pixel 2 (9) is not ascending"));
 	w = make_warp(OM_DOMAIN_IMAGE, beyond, 2, &log);
 	CHECK(w == NULL);
-	CHECK(strstr(log_cap.last, "within the 192 x 160 grid"));
+	CHECK(strstr(log_cap.last, "within the 160 x 128 grid"));
 }
 
 /* The raster needs every pixel's displacement: a subset cannot draw. */
