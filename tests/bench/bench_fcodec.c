@@ -123,6 +123,7 @@ main(int argc, char **argv)
 	long worst = 0;
 	size_t npx;
 	struct om_fcodec_image view;
+	struct om_warp *full = NULL;
 
 	for (int i = 1; i + 1 < argc; i += 2)
 		if (!strcmp(argv[i], "--frames"))
@@ -132,9 +133,10 @@ main(int argc, char **argv)
 			    &p.landmarks_len);
 	p.model = slurp(OMOTE_SRC_DATADIR "/default-model.tsv", &p.model_len);
 	if (!p.scan || !p.landmarks || !p.model ||
-	    srv_engine_create(&p, NULL, NULL, NULL, &e, &code, msg,
+	    srv_engine_create(&p, NULL, 0, NULL, NULL, &e, &code, msg,
 			      sizeof(msg)) < 0 ||
-	    srv_synth_create(e, &sy) < 0) {
+	    srv_engine_full_build(e, &full, msg, sizeof(msg)) < 0 ||
+	    (srv_engine_full_set(e, full), srv_synth_create(e, &sy)) < 0) {
 		fprintf(stderr, "bench_fcodec: cannot load the demo avatar\n");
 		return 1;
 	}
