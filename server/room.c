@@ -9,6 +9,7 @@
 
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "core/warp.h"
 
@@ -203,9 +204,20 @@ struct synth_job {
 	struct srv_avatar *a;
 	double w[OM_EXPR_COUNT];
 	struct srv_output *out;
-	bool frame, mesh;
+	struct srv_output *base;	/* FRAME_PACKED delta base, or NULL */
+	bool frame, mesh, packed;
+	double packed_s;		/* of job.seconds: FRAME_PACKED coding */
 	int rc;
 };
+
+static double
+now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
 
 static void
 synth_run(struct srv_job *job, struct srv_ring *ring)
@@ -230,6 +242,15 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 		return;
 	}
 	j->rc = srv_synth_run(a->synth, j->w, o->range, o->rgb, o->mesh);
+	/* Coded here, not on the service thread: milliseconds per frame. */
+	if (j->rc == 0 && j->packed) {
+		double t0 = now_s();
+
+		j->rc = srv_codec_frames_packed(o, j->base, &o->packed_key,
+						&o->packed_delta);
+		o->packed_base = j->base ? j->base->frame_no : 0;
+		j->packed_s = now_s() - t0;
+	}
 }
 
 static void synth_submit(struct srv_avatar *a);
@@ -375,6 +396,7 @@ synth_done(struct srv_job *job)
 		a->full_pending = NULL;
 		a->dirty = true;	/* FRAME viewers wait for a key */
 	}
+	srv_output_unref(j->base);
 	if (job->cancelled || !a->listed) {
 		srv_output_unref(j->out);
 	} else if (j->rc < 0) {
@@ -384,7 +406,12 @@ synth_done(struct srv_job *job)
 	} else {
 		if (j->frame || j->mesh) {
 			s->metrics.frames_computed++;
-			srv_metrics_synth(&s->metrics, job->seconds);
+			srv_metrics_synth(&s->metrics,
+					  job->seconds - j->packed_s);
+		}
+		if (j->packed) {
+			s->metrics.frames_packed++;
+			s->metrics.packed_sum_s += j->packed_s;
 		}
 		srv_output_unref(a->out[SRV_OUTPUT_RING - 1]);
 		memmove(&a->out[1], &a->out[0],
@@ -433,6 +460,11 @@ synth_submit(struct srv_avatar *a)
 	memcpy(j->w, a->cur, sizeof(j->w));
 	j->frame = frame;
 	j->mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
+	j->packed = frame && a->packed_viewers > 0;
+	if (j->packed)
+		j->base = srv_avatar_latest(a, OMOTE__V1__MODE__FRAME);
+	if (j->base)
+		srv_output_ref(j->base);
 	o->refs = 1;
 	o->frame_no = ++a->frame_no;
 	o->seq = a->seq;
@@ -516,6 +548,8 @@ has_mode(const struct srv_output *o, int mode)
 		return o->range != NULL;
 	case OMOTE__V1__MODE__MESH:
 		return o->mesh != NULL;
+	case SRV_MODE_PACKED:
+		return o->packed_key != NULL;
 	default:
 		return true;
 	}
@@ -559,6 +593,9 @@ srv_avatar_message(struct srv_avatar *a, struct srv_output *o, int mode,
 			o->basis = srv_codec_basis_weights(o);
 		return o->basis;
 	}
+	if (mode == SRV_MODE_PACKED)	/* other bases fall back to the key */
+		return !key && have && have == o->packed_base ?
+			o->packed_delta : o->packed_key;
 	if (!key && have)
 		for (int i = 0; i < SRV_OUTPUT_RING; i++)
 			if (a->out[i] && a->out[i]->frame_no == have &&
