@@ -15,7 +15,7 @@ unit_tests += ['import', 'demo']
 # export
 unit_tests += []
 # perf
-unit_tests += ['psi_half']
+unit_tests += ['psi_half', 'subset']
 # fcodec
 unit_tests += ['fcodec']
 
