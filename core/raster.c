@@ -8,10 +8,12 @@
 #include "config.h"
 
 #include <errno.h>
+#include <immintrin.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "warp_priv.h"
 
@@ -22,6 +24,17 @@ static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
 
 /* A triangle larger than this (pixels) is a vertex gone astray, not skin. */
 #define MAX_TRI_SPAN 256.0
+
+/* Monotonic clock, seconds, for the phase split in om_synth_stats: the
+ * vDSO makes it a few tens of nanoseconds, negligible against a frame. */
+static double
+now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
 
 /* floor and ceil of values well inside int range; libm's are calls on
  * x86-64 without SSE4.1, and these run several times per triangle. */
@@ -172,6 +185,353 @@ place_one(const struct om_warp *warp, struct om_scan *out, size_t v,
 	return MOVE_LARGE;
 }
 
+/* The AVX2 paths follow om_synth_set_kernel, like Psi alpha: the portable
+ * ones stay the reference, and tests compare the two. */
+static bool
+raster_simd(const struct om_synth *synth)
+{
+	return synth->kernel == OM_KERNEL_AVX2 ||
+	       (synth->kernel == OM_KERNEL_AUTO &&
+		__builtin_cpu_supports("avx2"));
+}
+
+/* What place_vertices gathers while it goes: the moving vertices' rows
+ * (region rows ascend, so the first and last bound them), their columns,
+ * and the count of each tier. */
+struct place_acc {
+	size_t first, last, count[4];
+	int cmin, cmax;
+};
+
+/* Records vertex v (column ic) in tier `tier`. */
+static inline void
+place_note(struct om_synth *synth, struct place_acc *acc, size_t v, int ic,
+	   uint8_t tier)
+{
+	acc->first = acc->first == SIZE_MAX ? v : acc->first;
+	acc->last = v;
+	acc->cmin = ic < acc->cmin ? ic : acc->cmin;
+	acc->cmax = ic > acc->cmax ? ic : acc->cmax;
+	synth->moving[v] = tier;
+	if (tier == MOVE_LARGE)
+		synth->large[acc->count[MOVE_LARGE]] = (uint32_t)v;
+	acc->count[tier]++;
+}
+
+/* One region vertex, any domain: the reference the AVX2 kernel matches
+ * bit for bit. */
+static inline void
+place_scalar(struct om_synth *synth, struct om_scan *out, size_t v,
+	     float eps, float inv_c, float inv_r, struct place_acc *acc)
+{
+	const struct om_warp *warp = synth->warp;
+	const struct om_scan *scan = warp->scan;
+	size_t px = warp->region[v];
+	const float *d = synth->disp + v * 3;
+	int ic = warp->region_cr[v * 2], ir = warp->region_cr[v * 2 + 1];
+	float dc, dr, drho;
+
+	if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > eps * eps)) {
+		synth->moving[v] = MOVE_NONE;
+		return;
+	}
+	if (warp->params.domain == OM_DOMAIN_IMAGE) {
+		dc = d[0] * inv_c;
+		dr = d[1] * inv_r;
+		drho = d[2];
+	} else {
+		double x[3], tc, tr, trho, rho = scan->range[px];
+		float *t = synth->tgt + v * 3;
+
+		om_scan_point(scan, ic, ir, rho, x);
+		for (int k = 0; k < 3; k++)
+			x[k] += d[k];
+		om_scan_cylinder(scan, x, &tc, &tr, &trho);
+		tc += scan->cols * round((ic - tc) / scan->cols);
+		t[0] = (float)tc;	/* corner() reads these */
+		t[1] = (float)tr;
+		t[2] = (float)trho;
+		dc = (float)(tc - ic);
+		dr = (float)(tr - ir);
+		drho = (float)(trho - rho);
+	}
+	place_note(synth, acc, v, ic,
+		   place_one(warp, out, v, px, ic, ir, dc, dr, drho));
+}
+
+/* x, y, z of eight interleaved triples at p (24 floats). */
+__attribute__((target("avx2"))) static inline void
+deint3(const float *p, __m256 *x, __m256 *y, __m256 *z)
+{
+	__m256 a = _mm256_loadu_ps(p), b = _mm256_loadu_ps(p + 8);
+	__m256 c = _mm256_loadu_ps(p + 16);
+
+	*x = _mm256_permutevar8x32_ps(
+		_mm256_blend_ps(_mm256_blend_ps(a, b, 0x92), c, 0x24),
+		_mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5));
+	*y = _mm256_permutevar8x32_ps(
+		_mm256_blend_ps(_mm256_blend_ps(a, b, 0x24), c, 0x49),
+		_mm256_setr_epi32(1, 4, 7, 2, 5, 0, 3, 6));
+	*z = _mm256_permutevar8x32_ps(
+		_mm256_blend_ps(_mm256_blend_ps(a, b, 0x49), c, 0x92),
+		_mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7));
+}
+
+/* The inverse: stores the lanes of `mask` of x, y, z interleaved at p. */
+__attribute__((target("avx2"))) static inline void
+int3_store(float *p, __m256 x, __m256 y, __m256 z, __m256i mask)
+{
+	/* output vector k, element j holds lane (8k + j) / 3, channel
+	 * (8k + j) % 3 */
+	static const int32_t lane[3][8] = {
+		{ 0, 0, 0, 1, 1, 1, 2, 2 },
+		{ 2, 3, 3, 3, 4, 4, 4, 5 },
+		{ 5, 5, 6, 6, 6, 7, 7, 7 },
+	};
+
+	for (int k = 0; k < 3; k++) {
+		__m256i idx = _mm256_loadu_si256((const __m256i *)lane[k]);
+		__m256 px = _mm256_permutevar8x32_ps(x, idx);
+		__m256 py = _mm256_permutevar8x32_ps(y, idx);
+		__m256 pz = _mm256_permutevar8x32_ps(z, idx);
+		/* channel of element j: (8k + j) % 3 */
+		__m256 o = k == 0 ? _mm256_blend_ps(_mm256_blend_ps(px, py, 0x92),
+						     pz, 0x24) :
+			   k == 1 ? _mm256_blend_ps(_mm256_blend_ps(px, py, 0x24),
+						     pz, 0x49) :
+				    _mm256_blend_ps(_mm256_blend_ps(px, py, 0x49),
+						     pz, 0x92);
+
+		_mm256_maskstore_ps(p + 8 * k,
+				    _mm256_permutevar8x32_epi32(mask, idx), o);
+	}
+}
+
+/*
+ * Eight image-domain vertices v .. v + 7 on consecutive pixels of one row,
+ * two or more pixels from the row's ends: the same float operations as
+ * place_scalar in the same order (no FMA contraction), so the frame is
+ * identical. Gathers are slow here (~4 ns each, even from L1), so there
+ * are none: a resampled vertex's bilinear cell starts at an offset of
+ * -2 .. 1 pixels in column and row from its own pixel, the field is smooth,
+ * so a block holds one or a few offsets, and each is a set of unaligned
+ * row loads shared by the lanes that use it.
+ */
+__attribute__((target("avx2"))) static void
+place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
+		 float eps, float inv_c, float inv_r, struct place_acc *acc)
+{
+	const struct om_warp *warp = synth->warp;
+	const struct om_scan *scan = warp->scan;
+	const size_t px0 = warp->region[v];
+	const int c0i = warp->region_cr[v * 2], ri = warp->region_cr[v * 2 + 1];
+	const int cols = scan->cols;
+	__m256 dx, dy, dz, n2, moved;
+	int mmask;
+
+	deint3(synth->disp + v * 3, &dx, &dy, &dz);
+	n2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx),
+					 _mm256_mul_ps(dy, dy)),
+			   _mm256_mul_ps(dz, dz));
+	moved = _mm256_cmp_ps(n2, _mm256_set1_ps(eps * eps), _CMP_GT_OQ);
+	mmask = _mm256_movemask_ps(moved);
+	if (!mmask) {
+		memset(synth->moving + v, MOVE_NONE, 8);
+		return;
+	}
+	if (warp->region[v + 7] - px0 != 7 || c0i < 2 || c0i + 9 > cols - 1 ||
+	    ri < 1 || ri + 1 >= scan->rows) {
+		for (int l = 0; l < 8; l++)
+			place_scalar(synth, out, v + l, eps, inv_c, inv_r, acc);
+		return;
+	}
+
+	const __m256 one = _mm256_set1_ps(1.0f), sign = _mm256_set1_ps(-0.0f);
+	__m256 dc = _mm256_mul_ps(dx, _mm256_set1_ps(inv_c));
+	__m256 dr = _mm256_mul_ps(dy, _mm256_set1_ps(inv_r));
+	__m256 adc = _mm256_andnot_ps(sign, dc), adr = _mm256_andnot_ps(sign, dr);
+	__m256 q = _mm256_set1_ps((float)SMALL_PX);
+	__m256 small = _mm256_and_ps(_mm256_cmp_ps(adc, q, _CMP_LE_OQ),
+				     _mm256_cmp_ps(adr, q, _CMP_LE_OQ));
+	__m256 np = _mm256_set1_ps((float)NEAR_PX);
+	__m256 nearby = _mm256_and_ps(_mm256_cmp_ps(adc, np, _CMP_LT_OQ),
+				      _mm256_cmp_ps(adr, np, _CMP_LT_OQ));
+	__m128i in8 = _mm_loadl_epi64((const __m128i *)(warp->interior + v));
+	__m256 inner = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
+		_mm256_cvtepu8_epi32(in8), _mm256_setzero_si256()));
+	__m256 t_small = _mm256_and_ps(moved, small);
+	__m256 t_near = _mm256_andnot_ps(small, _mm256_and_ps(
+		moved, _mm256_and_ps(nearby, inner)));
+	__m256 bil = _mm256_or_ps(t_near, _mm256_and_ps(t_small, inner));
+	__m256 first = _mm256_andnot_ps(inner, t_small);
+	int smask = _mm256_movemask_ps(t_small);
+	int nmask = _mm256_movemask_ps(t_near);
+	int bmask = _mm256_movemask_ps(bil);
+	int lmask = mmask & ~(smask | nmask);
+	const float *g = scan->range + px0;
+	__m256 res = _mm256_setzero_ps();	/* MOVE_LARGE lanes: 0 */
+
+	if (bmask) {
+		__m256 cv = _mm256_add_ps(_mm256_set1_ps((float)c0i),
+					  _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
+		__m256 rv = _mm256_set1_ps((float)ri);
+		__m256 sc = _mm256_sub_ps(cv, dc), sr = _mm256_sub_ps(rv, dr);
+		__m256 flc = _mm256_floor_ps(sc), flr = _mm256_floor_ps(sr);
+		__m256 fc = _mm256_sub_ps(sc, flc), fr = _mm256_sub_ps(sr, flr);
+		/* the cell's offset class, (row + 2) * 4 + column + 2, from
+		 * offsets in -2 .. 1 */
+		__m256i oc = _mm256_cvtps_epi32(_mm256_sub_ps(flc, cv));
+		__m256i orow = _mm256_cvtps_epi32(_mm256_sub_ps(flr, rv));
+		__m256i cls = _mm256_add_epi32(
+			_mm256_slli_epi32(_mm256_add_epi32(orow,
+							   _mm256_set1_epi32(2)), 2),
+			_mm256_add_epi32(oc, _mm256_set1_epi32(2)));
+		__m256 r00 = one, r01 = one, r10 = one, r11 = one;
+		__m256 t00[3], t01[3], t10[3], t11[3];
+		int32_t cl[8];
+
+		for (int k = 0; k < 3; k++)
+			t00[k] = t01[k] = t10[k] = t11[k] = one;
+		_mm256_storeu_si256((__m256i *)cl, cls);
+		for (int m = bmask; m;) {
+			int c = cl[__builtin_ctz(m)];
+			__m256 in = _mm256_and_ps(bil, _mm256_castsi256_ps(
+				_mm256_cmpeq_epi32(cls, _mm256_set1_epi32(c))));
+			ptrdiff_t o = (ptrdiff_t)(c / 4 - 2) * cols + (c % 4 - 2);
+			const float *b = g + o;
+
+			r00 = _mm256_blendv_ps(r00, _mm256_loadu_ps(b), in);
+			r01 = _mm256_blendv_ps(r01, _mm256_loadu_ps(b + 1), in);
+			r10 = _mm256_blendv_ps(r10, _mm256_loadu_ps(b + cols), in);
+			r11 = _mm256_blendv_ps(r11, _mm256_loadu_ps(b + cols + 1),
+					       in);
+			if (_mm256_movemask_ps(_mm256_and_ps(in, t_near))) {
+				const float *t = scan->rgb + (px0 + o) * 3;
+				__m256 x[3];
+
+				deint3(t, &x[0], &x[1], &x[2]);
+				for (int k = 0; k < 3; k++)
+					t00[k] = _mm256_blendv_ps(t00[k], x[k], in);
+				deint3(t + 3, &x[0], &x[1], &x[2]);
+				for (int k = 0; k < 3; k++)
+					t01[k] = _mm256_blendv_ps(t01[k], x[k], in);
+				deint3(t + cols * 3, &x[0], &x[1], &x[2]);
+				for (int k = 0; k < 3; k++)
+					t10[k] = _mm256_blendv_ps(t10[k], x[k], in);
+				deint3(t + cols * 3 + 3, &x[0], &x[1], &x[2]);
+				for (int k = 0; k < 3; k++)
+					t11[k] = _mm256_blendv_ps(t11[k], x[k], in);
+			}
+			m &= ~_mm256_movemask_ps(in);
+		}
+		__m256 w0 = _mm256_mul_ps(_mm256_sub_ps(one, fc),
+					  _mm256_sub_ps(one, fr));
+		__m256 w1 = _mm256_mul_ps(fc, _mm256_sub_ps(one, fr));
+		__m256 w2 = _mm256_mul_ps(_mm256_sub_ps(one, fc), fr);
+		__m256 w3 = _mm256_mul_ps(fc, fr);
+		__m256 s = _mm256_mul_ps(w0, r00);
+
+		s = _mm256_add_ps(s, _mm256_mul_ps(w1, r01));
+		s = _mm256_add_ps(s, _mm256_mul_ps(w2, r10));
+		s = _mm256_add_ps(s, _mm256_mul_ps(w3, r11));
+		res = _mm256_blendv_ps(res, _mm256_add_ps(s, dz), bil);
+		if (nmask) {
+			__m256 rgb[3];
+
+			for (int k = 0; k < 3; k++) {
+				__m256 a = _mm256_mul_ps(w0, t00[k]);
+
+				a = _mm256_add_ps(a, _mm256_mul_ps(w1, t01[k]));
+				a = _mm256_add_ps(a, _mm256_mul_ps(w2, t10[k]));
+				rgb[k] = _mm256_add_ps(a, _mm256_mul_ps(w3, t11[k]));
+			}
+			int3_store(out->rgb + px0 * 3, rgb[0], rgb[1], rgb[2],
+				   _mm256_castps_si256(t_near));
+		}
+	}
+	if (_mm256_movemask_ps(first)) {
+		/* next to a hole or the slit: first-order range */
+		const float *gr = warp->grad + v * 2;
+		__m256 ga = _mm256_loadu_ps(gr), gb = _mm256_loadu_ps(gr + 8);
+		__m256 ev = _mm256_shuffle_ps(ga, gb, _MM_SHUFFLE(2, 0, 2, 0));
+		__m256 od = _mm256_shuffle_ps(ga, gb, _MM_SHUFFLE(3, 1, 3, 1));
+		/* shuffle works per 128-bit half: 0 2 8 10 | 4 6 12 14 */
+		__m256 g0 = _mm256_castpd_ps(_mm256_permute4x64_pd(
+			_mm256_castps_pd(ev), _MM_SHUFFLE(3, 1, 2, 0)));
+		__m256 g1 = _mm256_castpd_ps(_mm256_permute4x64_pd(
+			_mm256_castps_pd(od), _MM_SHUFFLE(3, 1, 2, 0)));
+		__m256 f = _mm256_add_ps(_mm256_loadu_ps(g), dz);
+
+		f = _mm256_sub_ps(f, _mm256_mul_ps(g0, dc));
+		f = _mm256_sub_ps(f, _mm256_mul_ps(g1, dr));
+		res = _mm256_blendv_ps(res, f, first);
+	}
+	_mm256_maskstore_ps(out->range + px0, _mm256_castps_si256(moved), res);
+
+	/* the bookkeeping of place_note for the block: columns ascend */
+	__m256i tier = _mm256_and_si256(_mm256_castps_si256(moved),
+					_mm256_set1_epi32(MOVE_LARGE));
+	__m128i t16;
+
+	tier = _mm256_blendv_epi8(tier, _mm256_set1_epi32(MOVE_SMALL),
+				  _mm256_castps_si256(t_small));
+	tier = _mm256_blendv_epi8(tier, _mm256_set1_epi32(MOVE_NEAR),
+				  _mm256_castps_si256(t_near));
+	t16 = _mm_packs_epi32(_mm256_castsi256_si128(tier),
+			      _mm256_extracti128_si256(tier, 1));
+	_mm_storel_epi64((__m128i *)(synth->moving + v),
+			 _mm_packus_epi16(t16, t16));
+	acc->first = acc->first == SIZE_MAX ? v + __builtin_ctz(mmask) :
+					      acc->first;
+	acc->last = v + 31 - __builtin_clz(mmask);
+	acc->cmin = c0i + __builtin_ctz(mmask) < acc->cmin ?
+			    c0i + __builtin_ctz(mmask) : acc->cmin;
+	acc->cmax = c0i + 31 - __builtin_clz(mmask) > acc->cmax ?
+			    c0i + 31 - __builtin_clz(mmask) : acc->cmax;
+	acc->count[MOVE_SMALL] += __builtin_popcount(smask);
+	acc->count[MOVE_NEAR] += __builtin_popcount(nmask);
+	for (int m = lmask; m; m &= m - 1)
+		synth->large[acc->count[MOVE_LARGE]++] =
+			(uint32_t)(v + __builtin_ctz(m));
+}
+
+__attribute__((target("avx2"))) static size_t
+place_avx2(struct om_synth *synth, struct om_scan *out, size_t v, size_t end,
+	   float eps, float inv_c, float inv_r, struct place_acc *acc)
+{
+	for (; v + 8 <= end; v += 8)
+		place_avx2_block(synth, out, v, eps, inv_c, inv_r, acc);
+	return v;
+}
+
+/* First region vertex at pixel >= px, searched in [lo, region_n). */
+static size_t
+region_lower(const struct om_warp *warp, size_t lo, size_t px)
+{
+	size_t hi = warp->region_n;
+
+	while (lo < hi) {
+		size_t mid = lo + (hi - lo) / 2;
+
+		if (warp->region[mid] < px)
+			lo = mid + 1;
+		else
+			hi = mid;
+	}
+	return lo;
+}
+
+/* Rows per band of the fused copy-and-place pass: the band's output and
+ * the scan rows its resampling reads (two more above and below) stay in
+ * L2, where the scalar MOVE_NEAR path otherwise waits on L3. */
+#define BAND_ROWS 8
+
+/*
+ * Every pixel gets the neutral scan, then every region vertex its tier
+ * and, for the resampled tiers, its new range and colour. Done band by
+ * band: copying a band and placing its vertices right away touches each
+ * output pixel while it is in cache.
+ */
 static void
 place_vertices(struct om_synth *synth, struct om_scan *out,
 	       struct box *touched)
@@ -181,61 +541,37 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 	float eps = warp->params.threshold_mm > 0 ?
 			    (float)warp->params.threshold_mm : 0.0f;
 	float inv_c = (float)(1.0 / warp->s_c), inv_r = (float)(1.0 / warp->s_r);
-	bool image = warp->params.domain == OM_DOMAIN_IMAGE;
-	int cmin = scan->cols, cmax = -1;
-	size_t first = SIZE_MAX, last = 0, count[4] = { 0 };
+	struct place_acc acc = { SIZE_MAX, 0, { 0 }, scan->cols, -1 };
+	bool simd = warp->params.domain == OM_DOMAIN_IMAGE && raster_simd(synth);
+	size_t cols = (size_t)scan->cols, v = 0;
+	double copy = 0;
 
-	for (size_t v = 0; v < warp->region_n; v++) {
-		size_t px = warp->region[v];
-		const float *d = synth->disp + v * 3;
-		int ic = warp->region_cr[v * 2], ir = warp->region_cr[v * 2 + 1];
-		float dc, dr, drho;
+	for (int r0 = 0; r0 < scan->rows; r0 += BAND_ROWS) {
+		int r1 = r0 + BAND_ROWS < scan->rows ? r0 + BAND_ROWS : scan->rows;
+		size_t p0 = r0 * cols, n = (r1 - r0) * cols;
+		size_t end = region_lower(warp, v, p0 + n);
+		double t = now_s();
 
-		if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > eps * eps)) {
-			synth->moving[v] = MOVE_NONE;
-			continue;
-		}
-		if (image) {
-			dc = d[0] * inv_c;
-			dr = d[1] * inv_r;
-			drho = d[2];
-		} else {
-			double x[3], tc, tr, trho, rho = scan->range[px];
-			float *t = synth->tgt + v * 3;
-
-			om_scan_point(scan, ic, ir, rho, x);
-			for (int k = 0; k < 3; k++)
-				x[k] += d[k];
-			om_scan_cylinder(scan, x, &tc, &tr, &trho);
-			tc += scan->cols * round((ic - tc) / scan->cols);
-			t[0] = (float)tc;	/* corner() reads these */
-			t[1] = (float)tr;
-			t[2] = (float)trho;
-			dc = (float)(tc - ic);
-			dr = (float)(tr - ir);
-			drho = (float)(trho - rho);
-		}
-		/* region rows ascend: the first and last moving vertex bound
-		 * the rows, columns need a min and max */
-		first = first == SIZE_MAX ? v : first;
-		last = v;
-		cmin = ic < cmin ? ic : cmin;
-		cmax = ic > cmax ? ic : cmax;
-		uint8_t tier = place_one(warp, out, v, px, ic, ir, dc, dr, drho);
-
-		synth->moving[v] = tier;
-		if (tier == MOVE_LARGE)
-			synth->large[count[MOVE_LARGE]] = (uint32_t)v;
-		count[tier]++;
+		memcpy(out->range + p0, scan->range + p0, n * sizeof(float));
+		memcpy(out->rgb + p0 * 3, scan->rgb + p0 * 3,
+		       n * 3 * sizeof(float));
+		copy += now_s() - t;
+		if (simd)
+			v = place_avx2(synth, out, v, end, eps, inv_c, inv_r,
+				       &acc);
+		for (; v < end; v++)
+			place_scalar(synth, out, v, eps, inv_c, inv_r, &acc);
 	}
-	synth->n_large = count[MOVE_LARGE];
-	synth->stats.still = warp->region_n - count[MOVE_SMALL] -
-			     count[MOVE_NEAR] - count[MOVE_LARGE];
-	synth->stats.resampled = count[MOVE_SMALL] + count[MOVE_NEAR];
-	synth->stats.rasterised = count[MOVE_LARGE];
-	if (first != SIZE_MAX) {
-		box_add(touched, cmin, warp->region_cr[first * 2 + 1]);
-		box_add(touched, cmax, warp->region_cr[last * 2 + 1]);
+	synth->stats.copy_s = copy;
+	synth->n_large = acc.count[MOVE_LARGE];
+	synth->stats.still = warp->region_n - acc.count[MOVE_SMALL] -
+			     acc.count[MOVE_NEAR] - acc.count[MOVE_LARGE];
+	synth->stats.resampled = acc.count[MOVE_SMALL] + acc.count[MOVE_NEAR];
+	synth->stats.near = acc.count[MOVE_NEAR];
+	synth->stats.rasterised = acc.count[MOVE_LARGE];
+	if (acc.first != SIZE_MAX) {
+		box_add(touched, acc.cmin, warp->region_cr[acc.first * 2 + 1]);
+		box_add(touched, acc.cmax, warp->region_cr[acc.last * 2 + 1]);
 	}
 }
 
@@ -562,22 +898,23 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	int cols = scan->cols;
-	size_t npx = (size_t)cols * scan->rows, nq, n1;
+	size_t nq, n1;
 	struct box touched = { cols, scan->rows, -1, -1 };
+	double t0, t2;
 	int ret;
 
 	if (!synth->ran || out->cols != cols || out->rows != scan->rows)
 		return -EINVAL;
+	t0 = now_s();
 	out->pitch = scan->pitch;
 	out->top_y = scan->top_y;
-	memcpy(out->range, scan->range, npx * sizeof(*out->range));
-	memcpy(out->rgb, scan->rgb, npx * 3 * sizeof(*out->rgb));
 
 	/* A far-moving vertex's own pixel is redrawn from the triangles;
 	 * every other pixel starts as the neutral surface (or its first-order
 	 * update), which a moving triangle replaces only where it lies
 	 * outside it. */
 	place_vertices(synth, out, &touched);
+	t2 = now_s();
 	nq = 0;
 	ret = collect_quads(synth, out, false, &nq);
 	if (ret < 0)
@@ -593,6 +930,8 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	fill_holes(synth, out, &touched);
 	if (rect)
 		changed_rect(&touched, rect);
+	synth->stats.resample_s = t2 - t0 - synth->stats.copy_s;
+	synth->stats.triangles_s = now_s() - t2;
 	return 0;
 }
 

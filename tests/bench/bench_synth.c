@@ -85,6 +85,7 @@ main(int argc, char **argv)
 	struct om_synth *synth = NULL;
 	struct om_synth_stats st;
 	int frames = 101, rect[4];
+	double *ts[3];
 	size_t valid = 0;
 	double half_err = 0;
 	double tp[3], *td, *tf, pre, disp_t, frame_t, bw;
@@ -139,7 +140,9 @@ main(int argc, char **argv)
 	pre = bench_median(tp, 3);
 	td = calloc(frames, sizeof(*td));
 	tf = calloc(frames, sizeof(*tf));
-	if (!td || !tf || om_synth_create(warp, &synth) < 0 ||
+	for (int k = 0; k < 3; k++)
+		ts[k] = calloc(frames, sizeof(*ts[k]));
+	if (!td || !tf || !ts[0] || !ts[1] || !ts[2] || om_synth_create(warp, &synth) < 0 ||
 	    om_synth_set_kernel(synth, kernel) < 0 ||
 	    om_scan_create(scan->cols, scan->rows, &out) < 0)
 		return 1;
@@ -154,6 +157,10 @@ main(int argc, char **argv)
 		td[f] = bench_now() - t0;
 		om_synth_frame(synth, out, rect);
 		tf[f] = bench_now() - t0;
+		om_synth_stats(synth, &st);
+		ts[0][f] = st.copy_s;
+		ts[1][f] = st.resample_s;
+		ts[2][f] = st.triangles_s;
 	}
 	om_synth_stats(synth, &st);
 	for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)
@@ -198,18 +205,26 @@ main(int argc, char **argv)
 	       " \"precompute_ms\": %.2f, \"region\": %zu, \"psi_bytes\": %zu,\n"
 	       " \"displacement_ms\": %.4f, \"frame_ms\": %.4f, "
 	       "\"raster_ms\": %.4f, \"frames\": %d,\n"
+	       " \"copy_ms\": %.4f, \"resample_ms\": %.4f, "
+	       "\"triangles_ms\": %.4f,\n"
 	       " \"bandwidth_gbs\": %.3f, \"bound_ms\": %.4f, "
 	       "\"displacement_over_bound\": %.3f,\n"
 	       " \"still\": %zu, \"resampled\": %zu, \"rasterised\": %zu, "
-	       "\"quads\": %zu, \"half_max_error_mm\": %.3g}\n",
+	       "\"near\": %zu, \"quads\": %zu, \"half_max_error_mm\": %.3g}\n",
 	       scan_path, scan->cols, scan->rows, params.threshold_mm,
 	       params.slit ? "true" : "false", params.half ? "true" : "false",
 	       valid,
 	       pre * 1e3, om_warp_region_size(warp), om_warp_psi_bytes(warp),
 	       disp_t * 1e3, frame_t * 1e3, (frame_t - disp_t) * 1e3, frames,
+	       bench_median(ts[0], frames) * 1e3,
+	       bench_median(ts[1], frames) * 1e3,
+	       bench_median(ts[2], frames) * 1e3,
 	       bw / 1e9, bw > 0 ? om_warp_psi_bytes(warp) / bw * 1e3 : 0,
 	       bw > 0 ? disp_t / (om_warp_psi_bytes(warp) / bw) : 0,
-	       st.still, st.resampled, st.rasterised, st.quads, half_err);
+	       st.still, st.resampled, st.rasterised, st.near, st.quads,
+	       half_err);
+	for (int k = 0; k < 3; k++)
+		free(ts[k]);
 	free(td);
 	free(tf);
 	om_synth_destroy(synth);

@@ -9,6 +9,7 @@
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "core/warp.h"
 #include "test.h"
@@ -171,6 +172,52 @@ xyz_displacements(void)
 	CHECK(om_synth_displacement_xyz(synth) == x);
 }
 
+/* The AVX2 rasteriser gives the portable one's frame bit for bit, over
+ * blends that open the mouth and move most vertices by a fraction of a
+ * pixel to a few pixels; both rasterise the same displacements. */
+static void
+simd_matches_portable(void)
+{
+	const double ws[][OM_EXPR_COUNT] = {
+		{ 0, 0, 0, 1.0, 0, 0 },
+		{ 0.5, 0, 0, 1.0, 0, 1.0 },
+		{ 0, 0, 0, 0, 0, 1.75 },
+		{ 0.3, 0.6, 0.2, 0.1, 0.9, 0.4 },
+	};
+	size_t npx = (size_t)COLS * ROWS, bad = 0, near = 0;
+	struct om_scan *ref;
+	struct om_synth_stats sa, sb;
+	int ra[4], rb[4];
+
+	if (om_synth_set_kernel(synth, OM_KERNEL_AVX2) == -ENOTSUP) {
+		printf("# skipped: no AVX2\n");
+		return;
+	}
+	CHECK_INT_EQ(om_scan_create(COLS, ROWS, &ref), 0);
+	for (size_t k = 0; k < sizeof(ws) / sizeof(ws[0]); k++) {
+		CHECK_INT_EQ(om_synth_run(synth, ws[k], NULL), 0);
+		CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_PORTABLE), 0);
+		CHECK_INT_EQ(om_synth_frame(synth, ref, ra), 0);
+		om_synth_stats(synth, &sa);
+		CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_AVX2), 0);
+		CHECK_INT_EQ(om_synth_frame(synth, out, rb), 0);
+		om_synth_stats(synth, &sb);
+		bad += memcmp(ref->range, out->range, npx * sizeof(float)) != 0;
+		bad += memcmp(ref->rgb, out->rgb, npx * 3 * sizeof(float)) != 0;
+		bad += memcmp(ra, rb, sizeof(ra)) != 0;
+		CHECK_INT_EQ(sa.resampled, sb.resampled);
+		CHECK_INT_EQ(sa.near, sb.near);
+		CHECK_INT_EQ(sa.rasterised, sb.rasterised);
+		CHECK_INT_EQ(sa.quads, sb.quads);
+		CHECK_INT_EQ(sa.cavity, sb.cavity);
+		near += sb.near;
+	}
+	CHECK_INT_EQ(bad, 0);
+	CHECK(near > 0);	/* the colour path ran */
+	CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_AUTO), 0);
+	om_scan_destroy(ref);
+}
+
 static void
 bad_calls_refused(void)
 {
@@ -208,6 +255,7 @@ main(void)
 	RUN(opened_mouth_is_a_cavity);
 	RUN(surface_follows_points);
 	RUN(xyz_displacements);
+	RUN(simd_matches_portable);
 	RUN(bad_calls_refused);
 	om_synth_destroy(synth);
 	om_warp_destroy(warp);

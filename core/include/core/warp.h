@@ -172,6 +172,12 @@ struct om_synth_stats {
 	size_t cavity;		/* pixels filled as the mouth's cavity */
 	size_t uncovered;	/* pixels nothing covered outside the mouth,
 				   left neutral */
+	size_t near;		/* of `resampled`: moved over a quarter
+				   pixel, colour resampled too */
+	/* wall time (CLOCK_MONOTONIC) of the frame's phases, seconds: the
+	 * neutral copies, the per-vertex pass (resampling), and the
+	 * triangles with the hole filling */
+	double copy_s, resample_s, triangles_s;
 };
 
 void om_synth_stats(const struct om_synth *synth, struct om_synth_stats *out);
