@@ -619,6 +619,56 @@ add_quads(struct om_synth *synth, size_t *n, int c, int r, int lo, int hi)
 }
 
 /*
+ * The first pass of collect_quads: the four quads that share each
+ * far-moving vertex, in add_quads(-1, 0)'s order. Room for all of them is
+ * made once, and a vertex away from the scan's edges, nearly all, takes
+ * the short way with no bounds or wrap tests.
+ */
+static int
+collect_first(struct om_synth *synth, size_t *count)
+{
+	const struct om_warp *warp = synth->warp;
+	const uint8_t *quad = warp->quad;
+	uint32_t *stamp = synth->stamp, fno = synth->frame_no;
+	int cols = warp->scan->cols, rows = warp->scan->rows;
+	size_t need = *count + 4 * synth->n_large, n = *count;
+
+	if (need > synth->quads_cap) {
+		uint32_t *p = realloc(synth->quads, need * sizeof(*p));
+
+		if (!p)
+			return -ENOMEM;
+		synth->quads = p;
+		synth->quads_cap = need;
+	}
+	for (size_t k = 0; k < synth->n_large; k++) {
+		size_t v = synth->large[k];
+		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
+
+		if (c < 1 || r < 1 || r + 1 >= rows) {
+			*count = n;
+			if (add_quads(synth, count, c, r, -1, 0) < 0)
+				return -ENOMEM;	/* not reached: room made */
+			n = *count;
+			continue;
+		}
+		for (int dr = -1; dr <= 0; dr++) {
+			size_t q = (size_t)(r + dr) * cols + (c - 1);
+
+			for (int dc = 0; dc < 2; dc++, q++) {
+				if (!quad[q] || stamp[q] == fno)
+					continue;
+				stamp[q] = fno;
+				synth->quads[n++] = (uint32_t)(c - 1 + dc) |
+						    (uint32_t)(r + dr) << 16;
+			}
+		}
+	}
+	*count = n;
+	return 0;
+}
+
+/*
  * The quads to rasterise, each once. First those with a far-moving corner.
  * Then, around each far-moving vertex whose pixel nothing covered, every
  * quad within NEAR_PX: the surface that lands there may come from a quad
@@ -638,13 +688,13 @@ collect_quads(struct om_synth *synth, const struct om_scan *out, bool ring,
 						sizeof(*synth->stamp));
 		synth->frame_no = 1;
 	}
+	if (!ring)
+		return collect_first(synth, count);
 	for (size_t k = 0; k < synth->n_large && ret == 0; k++) {
 		size_t v = synth->large[k];
 		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
-		if (!ring)
-			ret = add_quads(synth, count, c, r, -1, 0);
-		else if (!(out->range[warp->region[v]] > 0))
+		if (!(out->range[warp->region[v]] > 0))
 			ret = add_quads(synth, count, c, r, -NEAR_PX - 1,
 					NEAR_PX);
 	}
@@ -657,7 +707,8 @@ corner(const struct om_synth *synth, int col, int r, struct vtx *out)
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
-	int cols = scan->cols, c = col % cols;
+	/* col < 2 cols: no division, which costs more than the rest here */
+	int cols = scan->cols, c = col >= cols ? col - cols : col;
 	size_t px = (size_t)r * cols + c;
 	int32_t v = warp->region_of[px];
 

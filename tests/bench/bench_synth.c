@@ -5,7 +5,8 @@
  * frame medians, read bandwidth and the Psi / bandwidth bound.
  *   bench_synth [--scan S.exr --landmarks L.tsv --model M.tsv]
  *               [--no-slit] [--half] [--r-fixed R] [--threshold MM]
- *               [--kernel auto|portable|avx2] [--frames N] [--dump DIR]
+ *               [--kernel auto|portable|avx2] [--frames N] [--creates N]
+ *               [--dump DIR]
  * --dump writes DIR/points.tsv (59 source and target points, radii; domain
  * coordinates), DIR/grid.f32 (region vertices' domain points, n x 3) and
  * DIR/disp.f32 (omote's displacement of the same frame, n x 3).
@@ -84,7 +85,7 @@ main(int argc, char **argv)
 	struct om_warp *warp = NULL;
 	struct om_synth *synth = NULL;
 	struct om_synth_stats st;
-	int frames = 101, rect[4];
+	int frames = 101, creates = 3, rect[4];
 	double *ts[3];
 	size_t valid = 0;
 	double half_err = 0;
@@ -114,6 +115,8 @@ main(int argc, char **argv)
 			params.threshold_mm = atof(v);
 		else if (!strcmp(a, "--frames"))
 			frames = atoi(v) > 0 ? atoi(v) : 1;
+		else if (!strcmp(a, "--creates"))	/* 1 under callgrind */
+			creates = atoi(v) > 0 && atoi(v) <= 3 ? atoi(v) : 3;
 		else if (!strcmp(a, "--dump"))
 			dump_dir = v;
 		else if (!strcmp(a, "--kernel"))
@@ -129,7 +132,7 @@ main(int argc, char **argv)
 		fprintf(stderr, "bench_synth: cannot read the avatar\n");
 		return 1;
 	}
-	for (int k = 0; k < 3; k++) {
+	for (int k = 0; k < creates; k++) {
 		double t0 = bench_now();
 
 		om_warp_destroy(warp);
@@ -137,7 +140,7 @@ main(int argc, char **argv)
 			return 1;
 		tp[k] = bench_now() - t0;
 	}
-	pre = bench_median(tp, 3);
+	pre = bench_median(tp, creates);
 	td = calloc(frames, sizeof(*td));
 	tf = calloc(frames, sizeof(*tf));
 	for (int k = 0; k < 3; k++)
@@ -235,6 +238,6 @@ main(int argc, char **argv)
 usage:
 	fprintf(stderr, "usage: bench_synth [--scan S --landmarks L --model M]"
 		" [--no-slit] [--half] [--r-fixed R] [--threshold MM] [--kernel K]"
-		" [--frames N] [--dump DIR]\n");
+		" [--frames N] [--creates N] [--dump DIR]\n");
 	return 2;
 }
