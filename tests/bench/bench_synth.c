@@ -79,7 +79,7 @@ main(int argc, char **argv)
 	const char *dump_dir = NULL;
 	enum om_kernel kernel = OM_KERNEL_AUTO;
 	struct om_warp_params params;
-	struct om_scan *scan = NULL, *out = NULL;
+	struct om_scan *scan = NULL, *out = NULL, *ref = NULL;
 	struct om_landmarks lm;
 	static struct om_model model;
 	struct om_warp *warp = NULL;
@@ -87,7 +87,7 @@ main(int argc, char **argv)
 	struct om_synth_stats st;
 	int frames = 101, creates = 3, rect[4];
 	double *ts[3];
-	size_t valid = 0;
+	size_t valid = 0, mismatch = 0;
 	double half_err = 0;
 	double tp[3], *td, *tf, pre, disp_t, frame_t, bw;
 
@@ -166,6 +166,19 @@ main(int argc, char **argv)
 		ts[2][f] = st.triangles_s;
 	}
 	om_synth_stats(synth, &st);
+	/* the last frame again with the portable rasteriser: pixels that
+	 * differ from the SIMD one (0: it is bit for bit the same) */
+	if (om_scan_create(scan->cols, scan->rows, &ref) == 0 &&
+	    om_synth_set_kernel(synth, OM_KERNEL_PORTABLE) == 0 &&
+	    om_synth_frame(synth, ref, NULL) == 0) {
+		for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)
+			mismatch += ref->range[i] != out->range[i] ||
+				    memcmp(ref->rgb + i * 3, out->rgb + i * 3,
+					   3 * sizeof(float)) != 0;
+		om_synth_set_kernel(synth, kernel);
+		om_synth_frame(synth, out, rect);
+	}
+	om_scan_destroy(ref);
 	for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)
 		valid += om_range_valid(scan->range[i]);
 	disp_t = bench_median(td, frames);
@@ -213,7 +226,8 @@ main(int argc, char **argv)
 	       " \"bandwidth_gbs\": %.3f, \"bound_ms\": %.4f, "
 	       "\"displacement_over_bound\": %.3f,\n"
 	       " \"still\": %zu, \"resampled\": %zu, \"rasterised\": %zu, "
-	       "\"near\": %zu, \"quads\": %zu, \"half_max_error_mm\": %.3g}\n",
+	       "\"near\": %zu, \"quads\": %zu, \"half_max_error_mm\": %.3g,\n"
+	       " \"raster_portable_mismatch_px\": %zu}\n",
 	       scan_path, scan->cols, scan->rows, params.threshold_mm,
 	       params.slit ? "true" : "false", params.half ? "true" : "false",
 	       valid,
@@ -225,7 +239,7 @@ main(int argc, char **argv)
 	       bw / 1e9, bw > 0 ? om_warp_psi_bytes(warp) / bw * 1e3 : 0,
 	       bw > 0 ? disp_t / (om_warp_psi_bytes(warp) / bw) : 0,
 	       st.still, st.resampled, st.rasterised, st.near, st.quads,
-	       half_err);
+	       half_err, mismatch);
 	for (int k = 0; k < 3; k++)
 		free(ts[k]);
 	free(td);
