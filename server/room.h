@@ -18,6 +18,10 @@
 #include "server.h"
 #include "store.h"
 
+/* FRAME viewers that asked for FRAME_PACKED: srv_avatar_latest, _want and
+ * _message take it as a mode (not a wire value). */
+#define SRV_MODE_PACKED 4
+
 /* Outputs kept per avatar: a viewer whose last frame is older gets a key. */
 #define SRV_OUTPUT_RING 4
 
@@ -47,6 +51,7 @@ struct srv_avatar {
 
 	struct srv_session *publisher;
 	int viewers[4];			/* by mode */
+	int packed_viewers;		/* FRAME viewers taking FRAME_PACKED */
 
 	/* Emotion state. Weights are the anger .. surprise order. */
 	double from[OM_EXPR_COUNT], to[OM_EXPR_COUNT], cur[OM_EXPR_COUNT];
@@ -54,6 +59,13 @@ struct srv_avatar {
 	lws_usec_t dur_us;		/* 0: no transition running */
 	uint64_t seq, client_time_us;	/* of the Emotion shown */
 	lws_sorted_usec_list_t tick;
+
+	/* The full-grid warp for FRAME, built when the first FRAME viewer
+	 * needs it and dropped frame_idle_s after the last one left. */
+	bool full_building;		/* its job is in flight */
+	struct om_warp *full_pending;	/* built while a synthesis ran */
+	lws_usec_t frame_gone_since;	/* 0: FRAME viewers seen */
+	lws_sorted_usec_list_t full_check;
 
 	bool busy;			/* a synthesis job is in flight */
 	bool dirty;			/* cur changed since that job */
@@ -69,7 +81,8 @@ void srv_avatar_unref(struct srv_avatar *a);
 /* Takes the avatar out of the registry (its registry reference dropped). */
 void srv_avatar_unlist(struct srv_avatar *a);
 
-/* Submits the precompute of `p` (taken over) for avatar `a`. */
+/* Submits the precompute of `p` (taken over) for avatar `a`; a `p` with
+ * only the meta (srv_store_list) has its data read by the job. */
 void srv_avatar_load(struct srv_avatar *a, struct srv_profile *p);
 
 /* New emotion (weights checked); transition_ms 0 jumps. */
@@ -91,5 +104,9 @@ struct srv_output *srv_avatar_latest(struct srv_avatar *a, int mode);
 struct srv_msg *srv_avatar_message(struct srv_avatar *a,
 				   struct srv_output *o, int mode,
 				   uint64_t have, bool key);
+
+/* Heap bytes of the ready avatars (engines, cached MeshInit messages) and
+ * how many hold the full-grid warp, for /metrics. */
+void srv_avatar_memory(struct srv *s, uint64_t *bytes, uint64_t *full);
 
 #endif
