@@ -5,7 +5,8 @@
  * frame medians, read bandwidth and the Psi / bandwidth bound.
  *   bench_synth [--scan S.exr --landmarks L.tsv --model M.tsv]
  *               [--no-slit] [--half] [--r-fixed R] [--threshold MM]
- *               [--kernel auto|portable|avx2] [--frames N] [--dump DIR]
+ *               [--kernel auto|portable|avx2] [--frames N] [--creates N]
+ *               [--dump DIR]
  * --dump writes DIR/points.tsv (59 source and target points, radii; domain
  * coordinates), DIR/grid.f32 (region vertices' domain points, n x 3) and
  * DIR/disp.f32 (omote's displacement of the same frame, n x 3).
@@ -78,14 +79,15 @@ main(int argc, char **argv)
 	const char *dump_dir = NULL;
 	enum om_kernel kernel = OM_KERNEL_AUTO;
 	struct om_warp_params params;
-	struct om_scan *scan = NULL, *out = NULL;
+	struct om_scan *scan = NULL, *out = NULL, *ref = NULL;
 	struct om_landmarks lm;
 	static struct om_model model;
 	struct om_warp *warp = NULL;
 	struct om_synth *synth = NULL;
 	struct om_synth_stats st;
-	int frames = 101, rect[4];
-	size_t valid = 0;
+	int frames = 101, creates = 3, rect[4];
+	double *ts[3];
+	size_t valid = 0, mismatch = 0;
 	double half_err = 0;
 	double tp[3], *td, *tf, pre, disp_t, frame_t, bw;
 
@@ -113,6 +115,8 @@ main(int argc, char **argv)
 			params.threshold_mm = atof(v);
 		else if (!strcmp(a, "--frames"))
 			frames = atoi(v) > 0 ? atoi(v) : 1;
+		else if (!strcmp(a, "--creates"))	/* 1 under callgrind */
+			creates = atoi(v) > 0 && atoi(v) <= 3 ? atoi(v) : 3;
 		else if (!strcmp(a, "--dump"))
 			dump_dir = v;
 		else if (!strcmp(a, "--kernel"))
@@ -128,7 +132,7 @@ main(int argc, char **argv)
 		fprintf(stderr, "bench_synth: cannot read the avatar\n");
 		return 1;
 	}
-	for (int k = 0; k < 3; k++) {
+	for (int k = 0; k < creates; k++) {
 		double t0 = bench_now();
 
 		om_warp_destroy(warp);
@@ -136,10 +140,12 @@ main(int argc, char **argv)
 			return 1;
 		tp[k] = bench_now() - t0;
 	}
-	pre = bench_median(tp, 3);
+	pre = bench_median(tp, creates);
 	td = calloc(frames, sizeof(*td));
 	tf = calloc(frames, sizeof(*tf));
-	if (!td || !tf || om_synth_create(warp, &synth) < 0 ||
+	for (int k = 0; k < 3; k++)
+		ts[k] = calloc(frames, sizeof(*ts[k]));
+	if (!td || !tf || !ts[0] || !ts[1] || !ts[2] || om_synth_create(warp, &synth) < 0 ||
 	    om_synth_set_kernel(synth, kernel) < 0 ||
 	    om_scan_create(scan->cols, scan->rows, &out) < 0)
 		return 1;
@@ -154,8 +160,25 @@ main(int argc, char **argv)
 		td[f] = bench_now() - t0;
 		om_synth_frame(synth, out, rect);
 		tf[f] = bench_now() - t0;
+		om_synth_stats(synth, &st);
+		ts[0][f] = st.copy_s;
+		ts[1][f] = st.resample_s;
+		ts[2][f] = st.triangles_s;
 	}
 	om_synth_stats(synth, &st);
+	/* the last frame again with the portable rasteriser: pixels that
+	 * differ from the SIMD one (0: it is bit for bit the same) */
+	if (om_scan_create(scan->cols, scan->rows, &ref) == 0 &&
+	    om_synth_set_kernel(synth, OM_KERNEL_PORTABLE) == 0 &&
+	    om_synth_frame(synth, ref, NULL) == 0) {
+		for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)
+			mismatch += ref->range[i] != out->range[i] ||
+				    memcmp(ref->rgb + i * 3, out->rgb + i * 3,
+					   3 * sizeof(float)) != 0;
+		om_synth_set_kernel(synth, kernel);
+		om_synth_frame(synth, out, rect);
+	}
+	om_scan_destroy(ref);
 	for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)
 		valid += om_range_valid(scan->range[i]);
 	disp_t = bench_median(td, frames);
@@ -198,18 +221,27 @@ main(int argc, char **argv)
 	       " \"precompute_ms\": %.2f, \"region\": %zu, \"psi_bytes\": %zu,\n"
 	       " \"displacement_ms\": %.4f, \"frame_ms\": %.4f, "
 	       "\"raster_ms\": %.4f, \"frames\": %d,\n"
+	       " \"copy_ms\": %.4f, \"resample_ms\": %.4f, "
+	       "\"triangles_ms\": %.4f,\n"
 	       " \"bandwidth_gbs\": %.3f, \"bound_ms\": %.4f, "
 	       "\"displacement_over_bound\": %.3f,\n"
 	       " \"still\": %zu, \"resampled\": %zu, \"rasterised\": %zu, "
-	       "\"quads\": %zu, \"half_max_error_mm\": %.3g}\n",
+	       "\"near\": %zu, \"quads\": %zu, \"half_max_error_mm\": %.3g,\n"
+	       " \"raster_portable_mismatch_px\": %zu}\n",
 	       scan_path, scan->cols, scan->rows, params.threshold_mm,
 	       params.slit ? "true" : "false", params.half ? "true" : "false",
 	       valid,
 	       pre * 1e3, om_warp_region_size(warp), om_warp_psi_bytes(warp),
 	       disp_t * 1e3, frame_t * 1e3, (frame_t - disp_t) * 1e3, frames,
+	       bench_median(ts[0], frames) * 1e3,
+	       bench_median(ts[1], frames) * 1e3,
+	       bench_median(ts[2], frames) * 1e3,
 	       bw / 1e9, bw > 0 ? om_warp_psi_bytes(warp) / bw * 1e3 : 0,
 	       bw > 0 ? disp_t / (om_warp_psi_bytes(warp) / bw) : 0,
-	       st.still, st.resampled, st.rasterised, st.quads, half_err);
+	       st.still, st.resampled, st.rasterised, st.near, st.quads,
+	       half_err, mismatch);
+	for (int k = 0; k < 3; k++)
+		free(ts[k]);
 	free(td);
 	free(tf);
 	om_synth_destroy(synth);
@@ -220,6 +252,6 @@ main(int argc, char **argv)
 usage:
 	fprintf(stderr, "usage: bench_synth [--scan S --landmarks L --model M]"
 		" [--no-slit] [--half] [--r-fixed R] [--threshold MM] [--kernel K]"
-		" [--frames N] [--dump DIR]\n");
+		" [--frames N] [--creates N] [--dump DIR]\n");
 	return 2;
 }
