@@ -51,7 +51,7 @@ struct wsc_conn {
 	char close_why[160];
 	struct wsc_counters counters;
 	/* opts.raw: this file's own RFC 6455 framing on an lws RAW socket */
-	bool hs_sent, hs_done, pong_due, close_sent;
+	bool hs_sent, hs_done, pong_due, close_due;	/* close_due: echo */
 	char hs[2048];		/* the server's handshake response */
 	size_t hs_len;
 	uint8_t fh[14];		/* frame header being read */
@@ -428,15 +428,15 @@ raw_writeable(struct wsc_conn *c, struct lws *wsi)
 		lws_callback_on_writable(wsi);
 		return 0;
 	}
-	if (!m) {
-		if (!c->closing)
-			return 0;
+	if (c->close_due || (!m && c->closing)) {
 		ctl[WSC_PRE] = 1000 >> 8;	/* normal closure */
 		ctl[WSC_PRE + 1] = 1000 & 0xff;
 		h = raw_frame(8, ctl + WSC_PRE, 2, &total);
 		lws_write(wsi, h, total, LWS_WRITE_RAW);
 		return -1;
 	}
+	if (!m)
+		return 0;
 	h = raw_frame(2, m->buf + WSC_PRE, m->len, &total);
 	if (lws_write(wsi, h, total, LWS_WRITE_RAW) < (int)total)
 		return raw_fail(c, "write failed");
@@ -460,8 +460,10 @@ raw_frame_end(struct wsc_conn *c, struct lws *wsi)
 			 c->ctl_len > 2 ? ": " : "",
 			 (int)(c->ctl_len > 2 ? c->ctl_len - 2 : 0),
 			 (const char *)c->ctl + 2);
-		queue_clear(c);		/* echo the close, then go */
-		c->closing = true;
+		/* echo the close, then go; a reconnect may follow, as on
+		 * lws's path */
+		queue_clear(c);
+		c->close_due = true;
 		lws_callback_on_writable(wsi);
 		return 0;
 	}
@@ -799,7 +801,7 @@ connect_now(struct wsc_conn *c)
 	c->rx_overflow = false;
 	c->rx_len = 0;
 	c->rx_decided = c->rx_skip = false;
-	c->hs_sent = c->hs_done = c->pong_due = false;
+	c->hs_sent = c->hs_done = c->pong_due = c->close_due = false;
 	c->hs_len = c->fh_len = 0;
 	c->in_payload = c->in_msg = false;
 	if (!lws_client_connect_via_info(&i)) {

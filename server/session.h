@@ -60,12 +60,12 @@ struct srv_session {
 	struct srv_msg *ctl[SRV_CTL_MAX];	/* FIFO, ctl[0] first */
 	int ctl_n;
 	int close_status;		/* after the queue drains; 0: none */
+	char close_reason[64];
 
 	/* A message above SRV_WRITE_CHUNK being written in fragments (ws.c):
 	 * referenced, shared with every other session sending it. */
 	struct srv_msg *out;
 	size_t out_done;		/* payload bytes already written */
-	char close_reason[64];
 
 	/* Viewer. */
 	bool need_init;			/* MeshInit not sent yet */
