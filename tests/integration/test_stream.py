@@ -308,6 +308,18 @@ async def test_fan_out():
         viewers.append(await hello(srv, "img", tok["img"][1],
                                    mode=(pb.MESH, pb.FRAME, pb.BASIS)[i % 3]))
     slow = await slow_hello("img", tok["img"][1], pb.FRAME)
+
+    async def first_output(ws):
+        while True:
+            env = await recv(ws, 120)
+            if env.WhichOneof("msg") in ("frame", "mesh_delta",
+                                         "basis_weights"):
+                return
+
+    # FRAME's full-grid warp is built when its first viewer arrives (seconds
+    # under a sanitizer): publish only once every viewer has its first
+    # output, so that the publisher's 2.5 s all produce frames to skip.
+    await asyncio.gather(*[first_output(v) for v in viewers + [slow]])
     p = await publish("img", [0] * 6, 100)
     last = 200
 
