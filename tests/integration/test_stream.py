@@ -376,14 +376,22 @@ async def test_fan_out():
     fast_got = results[2:]
     ok(all(g[-1] == last for g in fast_got),
        "all 50 viewers end on the last frame")
-    ok(slow_got[-1] == last and stats.frames_skipped > 0,
-       "the slow viewer skips stale frames and ends on the last one",
-       f"slow got {len(slow_got)} outputs, skipped {stats.frames_skipped}")
+    computed = srv.metric("omote_frames_computed_total") - computed0
+    skips = "the slow viewer skips stale frames and ends on the last one"
+    if computed < 2 * len(slow_got):
+        # A sanitizer build makes a frame in about the slow viewer's 0.25 s:
+        # there was nothing stale to skip.
+        ok(slow_got[-1] == last, "the slow viewer ends on the last one")
+        skip(skips, f"{computed:.0f} frames made, the slow viewer read "
+             f"{len(slow_got)}: frames came no faster than it read")
+    else:
+        ok(slow_got[-1] == last and stats.frames_skipped > 0, skips,
+           f"slow got {len(slow_got)} outputs, skipped "
+           f"{stats.frames_skipped}")
     median_fast = sorted(len(g) for g in fast_got)[25]
     ok(median_fast > len(slow_got),
        "the slow viewer does not hold the others back",
        f"fast median {median_fast} outputs, slow {len(slow_got)}")
-    computed = srv.metric("omote_frames_computed_total") - computed0
     ok(computed <= (last - 100) + 5,
        "each frame is computed once per avatar, not per viewer",
        f"{computed} frames computed for {last - 100} emotions, 51 viewers")
