@@ -72,11 +72,12 @@ async def test_restart_keeps_profiles():
        "tokens are stored only as SHA-256 hashes", meta)
     srv = Server(store=store, tmp=tmp)
     good = False
-    for _ in range(100):     # precompute runs on the workers after start
+    deadline = time.monotonic() + 120   # precompute runs on the workers
+    while time.monotonic() < deadline:   # after start (slow under TSan)
         good, env = await welcomed(srv, "stable", state["stable"])
         if good or env.error.code != pb.NOT_READY:
             break
-        await asyncio.sleep(0.05)
+        await asyncio.sleep(0.1)
     ok(good, "after a restart the profile is served with its old token",
        str(env))
     ws = await connect(srv, "/v1/admin")
@@ -176,11 +177,14 @@ async def test_syscall_fallback():
        "the fallback is logged once", log[-1500:])
     srv = Server(store=store, tmp=tmp, env=env)
     good = False
-    for _ in range(100):
+    # Each stored avatar loads in a worker after start, this one maybe
+    # behind the earlier tests' (seconds each under ThreadSanitizer).
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
         good, env_ = await welcomed(srv, "plain", r.enrolled.view_token)
         if good:
             break
-        await asyncio.sleep(0.05)
+        await asyncio.sleep(0.1)
     ok(good and profile_complete("plain") is not False,
        "and reads it back after a restart")
     ok(srv.stop() == 0, "clean stop")
