@@ -376,8 +376,12 @@ static int
 meta_parse(char *text, struct srv_profile *p)
 {
 	bool version = false;
+	char *save = NULL;
 
-	for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n")) {
+	/* strtok_r: workers parse metas in parallel (strtok's state is
+	 * process-wide). */
+	for (char *line = strtok_r(text, "\n", &save); line;
+	     line = strtok_r(NULL, "\n", &save)) {
 		char *v = strchr(line, ' ');
 
 		if (!v)
@@ -553,6 +557,18 @@ struct loading {
 	bool bad;
 };
 
+/*
+ * A new open file description of the avatars directory for readdir. Not
+ * dup(): a dup shares the directory position, and workers load avatars in
+ * parallel, so one thread's rewinddir/readdir could make another's skip
+ * entries.
+ */
+static int
+dir_open(struct srv_store *s)
+{
+	return openat(s->avatars_fd, ".", O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+}
+
 /* Reads every profile, or only the one named `only` when it is not NULL. */
 static int
 load(struct srv_store *s, struct srv_ring *r, const char *only,
@@ -562,7 +578,7 @@ load(struct srv_store *s, struct srv_ring *r, const char *only,
 	struct srv_profile *res = NULL;
 	struct op *ops = NULL;
 	size_t n = 0, cap = 0, nops, good = 0;
-	int fd = dup(s->avatars_fd), rc = 0;
+	int fd = dir_open(s), rc = 0;
 	DIR *d = fd < 0 ? NULL : fdopendir(fd);
 	struct dirent *e;
 
@@ -765,7 +781,7 @@ srv_store_peek(struct srv_store *s, const char *id, struct srv_profile *out)
 int
 srv_store_list(struct srv_store *s, struct srv_profile **out, size_t *count)
 {
-	int fd = dup(s->avatars_fd);
+	int fd = dir_open(s);
 	DIR *d = fd < 0 ? NULL : fdopendir(fd);
 	struct srv_profile *res = NULL;
 	size_t n = 0, cap = 0;

@@ -140,6 +140,16 @@ foreach mode : [['cli', 'cli', 120], ['validate', 'cli', 300],
 		suite: mode[1], protocol: 'tap', timeout: mode[2])
 endforeach
 
+# server: the store read by parallel workers
+test('store_par', executable('test_store_par', 'unit/test_store_par.c',
+		meson.project_source_root() / 'server' / 'store.c',
+		meson.project_source_root() / 'server' / 'auth.c',
+		meson.project_source_root() / 'server' / 'log.c',
+		include_directories: include_directories('../server'),
+		dependencies: [test_dep, config_dep, core_dep, uring_dep,
+			       crypto_dep, lws_dep, thread_dep]),
+	suite: ['unit', 'threads'], protocol: 'tap', timeout: 60)
+
 # deploy: the server's configuration file; later the HAProxy integration test
 test('config', executable('test_config', 'unit/test_config.c',
 		meson.project_source_root() / 'server' / 'conffile.c',
