@@ -22,6 +22,10 @@ static struct srv_store *store;
 
 struct reader {
 	pthread_t t;
+	struct srv_ring *ring;	/* made and freed by main, like a worker's for
+				   its life: liburing maps rings with raw
+				   syscalls, so TSan would take a new ring at a
+				   finished thread's address for a race */
 	int failed, first_rc;
 };
 
@@ -46,7 +50,7 @@ static void *
 read_many(void *arg)
 {
 	struct reader *r = arg;
-	struct srv_ring *ring = srv_ring_create();
+	struct srv_ring *ring = r->ring;
 
 	for (int k = 0; k < READS; k++) {
 		struct srv_profile p;
@@ -73,7 +77,6 @@ read_many(void *arg)
 		if (rc < 0 && !r->failed++)
 			r->first_rc = rc;
 	}
-	srv_ring_destroy(ring);
 	return NULL;
 }
 
@@ -83,6 +86,8 @@ parallel_loads_all_succeed(void)
 	struct reader r[THREADS] = { 0 };
 
 	for (int i = 0; i < THREADS; i++)
+		r[i].ring = srv_ring_create();
+	for (int i = 0; i < THREADS; i++)
 		CHECK(pthread_create(&r[i].t, NULL, read_many, &r[i]) == 0);
 	for (int i = 0; i < THREADS; i++) {
 		pthread_join(r[i].t, NULL);
@@ -91,6 +96,8 @@ parallel_loads_all_succeed(void)
 			       i, r[i].failed, READS, r[i].first_rc);
 		CHECK_INT_EQ(r[i].failed, 0);
 	}
+	for (int i = 0; i < THREADS; i++)
+		srv_ring_destroy(r[i].ring);
 }
 
 int
