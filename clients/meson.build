@@ -30,10 +30,11 @@ omote_src += clients_net_src
 omote_src += files('netutil.c', 'publish.c', 'pngout.c')
 clients_net_lib = static_library('omote-clients-net', clients_net_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep,
-		       m_dep])
+		       crypto_dep, m_dep])
 clients_net_dep = declare_dependency(link_with: clients_net_lib,
 	include_directories: include_directories('.'),
-	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep])
+	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep,
+		       crypto_dep])
 # export
 omote_src += files('png_encode.c')
 

@@ -14,7 +14,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <time.h>
+
+#include <openssl/sha.h>
 
 #include "wsclient.h"
 
@@ -53,6 +56,7 @@ struct wsc_conn {
 	/* opts.raw: this file's own RFC 6455 framing on an lws RAW socket */
 	bool hs_sent, hs_done, pong_due, close_due;	/* close_due: echo */
 	char hs[2048];		/* the server's handshake response */
+	char hs_accept[32];	/* the Sec-WebSocket-Accept it must carry */
 	size_t hs_len;
 	uint8_t fh[14];		/* frame header being read */
 	size_t fh_len;
@@ -384,6 +388,47 @@ raw_frame(int op, uint8_t *payload, size_t len, size_t *total)
 	return h;
 }
 
+/* RFC 6455 4.2.2: base64(SHA-1(key + the protocol's GUID)). */
+static void
+expected_accept(const char *key, char *out, size_t out_len)
+{
+	static const char guid[] = "258EAFA5-E914-47DA-95CA-C5AB0DC85B11";
+	unsigned char md[SHA_DIGEST_LENGTH];
+	char in[64];
+	int n = snprintf(in, sizeof(in), "%s%s", key, guid);
+
+	SHA1((const unsigned char *)in, (size_t)n, md);
+	lws_b64_encode_string((const char *)md, SHA_DIGEST_LENGTH, out,
+			      (int)out_len);
+}
+
+/* The value of header `name` (case-insensitive) in response `hs`, copied
+ * into out; false when absent. */
+static bool
+header_value(const char *hs, const char *name, char *out, size_t out_len)
+{
+	size_t nl = strlen(name);
+
+	for (const char *l = strstr(hs, "\r\n"); l; l = strstr(l, "\r\n")) {
+		l += 2;
+		if (!strncasecmp(l, name, nl) && l[nl] == ':') {
+			const char *v = l + nl + 1;
+			size_t len;
+
+			v += strspn(v, " \t");
+			len = strcspn(v, "\r\n");
+			if (len >= out_len)
+				return false;
+			memcpy(out, v, len);
+			out[len] = '\0';
+			while (len && (out[len - 1] == ' ' || out[len - 1] == '\t'))
+				out[--len] = '\0';
+			return true;
+		}
+	}
+	return false;
+}
+
 static int
 raw_handshake_send(struct wsc_conn *c, struct lws *wsi)
 {
@@ -394,6 +439,7 @@ raw_handshake_send(struct wsc_conn *c, struct lws *wsi)
 	for (int i = 0; i < 16; i++)
 		nonce[i] = (uint8_t)rand();
 	lws_b64_encode_string((const char *)nonce, 16, key, sizeof(key));
+	expected_accept(key, c->hs_accept, sizeof(c->hs_accept));
 	n = snprintf((char *)buf + LWS_PRE, sizeof(buf) - LWS_PRE,
 		     "GET %s HTTP/1.1\r\nHost: %s\r\nUpgrade: websocket\r\n"
 		     "Connection: Upgrade\r\nSec-WebSocket-Key: %s\r\n"
@@ -566,8 +612,6 @@ raw_rx(struct wsc_conn *c, struct lws *wsi, const uint8_t *in, size_t len)
 	if (!end)
 		return c->hs_len == sizeof(c->hs) - 1 ?
 		       raw_fail(c, "handshake response too long") : 0;
-	/* Sec-WebSocket-Accept is not checked: a loopback load test of our
-	 * own server, where it guards against caching proxies. */
 	if (strncmp(c->hs, "HTTP/1.1 101", 12)) {
 		char why[160];
 
@@ -577,6 +621,15 @@ raw_rx(struct wsc_conn *c, struct lws *wsi, const uint8_t *in, size_t len)
 	}
 	if (!strcasestr(c->hs, "\r\nSec-WebSocket-Protocol: omote.v1\r\n"))
 		return raw_fail(c, "handshake without subprotocol omote.v1");
+	{
+		char accept[64];
+
+		if (!header_value(c->hs, "Sec-WebSocket-Accept", accept,
+				  sizeof(accept)) ||
+		    strcmp(accept, c->hs_accept))
+			return raw_fail(c, "handshake: Sec-WebSocket-Accept "
+					"missing or not the key's");
+	}
 	c->hs_done = true;
 	c->open = true;
 	c->counters.connects++;

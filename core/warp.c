@@ -873,11 +873,18 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	ret = build_grad(warp);
 	if (ret < 0)
 		goto err;
-	om_log_info(log, "warp: %s domain, slit %s, %zu of %d x %d pixels can "
-			 "move (bound %g mm), Psi %.1f MB",
-		    om_domain_name(params->domain), warp->slit_on ? "on" : "off",
-		    warp->region_n, scan->cols, scan->rows, params->threshold_mm,
-		    om_warp_psi_bytes(warp) / 1e6);
+	if (params->pixels && params->pixel_count == 0)	/* grid and slit only */
+		om_log_info(log, "warp: %s domain, slit %s, geometry only "
+				 "(no pixels asked for)",
+			    om_domain_name(params->domain),
+			    warp->slit_on ? "on" : "off");
+	else
+		om_log_info(log, "warp: %s domain, slit %s, %zu of %d x %d "
+				 "pixels can move (bound %g mm), Psi %.1f MB",
+			    om_domain_name(params->domain),
+			    warp->slit_on ? "on" : "off", warp->region_n,
+			    scan->cols, scan->rows, params->threshold_mm,
+			    om_warp_psi_bytes(warp) / 1e6);
 	*out = warp;
 	return 0;
 err:
