@@ -559,9 +559,8 @@ struct loading {
 
 /*
  * A new open file description of the avatars directory for readdir. Not
- * dup(): a dup shares the directory position, and workers load avatars in
- * parallel, so one thread's rewinddir/readdir could make another's skip
- * entries.
+ * dup(): a dup shares the directory position with every other reader of
+ * avatars_fd, on any thread.
  */
 static int
 dir_open(struct srv_store *s)
@@ -569,56 +568,34 @@ dir_open(struct srv_store *s)
 	return openat(s->avatars_fd, ".", O_RDONLY | O_DIRECTORY | O_CLOEXEC);
 }
 
-/* Reads every profile, or only the one named `only` when it is not NULL. */
+/*
+ * Reads the profile `id` into (*out)[0], *count = 1, or *count = 0 when its
+ * directory is missing or incomplete. (The batches below take any number
+ * of profiles; start-up no longer reads them all, each avatar's load job
+ * reads its own.)
+ */
 static int
-load(struct srv_store *s, struct srv_ring *r, const char *only,
+load(struct srv_store *s, struct srv_ring *r, const char *id,
      struct srv_profile **out, size_t *count)
 {
 	struct loading *l = NULL;
 	struct srv_profile *res = NULL;
 	struct op *ops = NULL;
-	size_t n = 0, cap = 0, nops, good = 0;
-	int fd = dir_open(s), rc = 0;
-	DIR *d = fd < 0 ? NULL : fdopendir(fd);
-	struct dirent *e;
+	size_t n = 0, nops, good = 0;
+	int dfd, rc = 0;
 
-	if (!d) {
-		if (fd >= 0)
-			close(fd);
-		return -errno;
-	}
-	rewinddir(d);
-	while ((e = readdir(d))) {
-		int dfd;
-
-		if (!srv_avatar_id_valid(e->d_name, strlen(e->d_name)) ||
-		    (only && strcmp(e->d_name, only)))
-			continue;
-		dfd = openat(s->avatars_fd, e->d_name,
-			     O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-		if (dfd < 0)
-			continue;
-		if (n == cap) {
-			struct loading *nl;
-
-			cap = cap ? 2 * cap : 16;
-			nl = realloc(l, cap * sizeof(*l));
-			if (!nl) {
-				close(dfd);
-				rc = -ENOMEM;
-				break;
-			}
-			l = nl;
-		}
-		memset(&l[n], 0, sizeof(l[n]));
-		snprintf(l[n].p.id, sizeof(l[n].p.id), "%s", e->d_name);
-		l[n].dfd = dfd;
+	l = calloc(1, sizeof(*l));
+	if (!l)
+		return -ENOMEM;
+	dfd = openat(s->avatars_fd, id, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+	if (dfd >= 0) {
+		snprintf(l[0].p.id, sizeof(l[0].p.id), "%s", id);
+		l[0].dfd = dfd;
 		for (int f = 0; f < NFILES; f++)
-			l[n].fd[f] = -1;
-		n++;
+			l[0].fd[f] = -1;
+		n = 1;
 	}
-	closedir(d);
-	if (rc < 0 || n == 0)
+	if (n == 0)
 		goto done;
 	ops = calloc(n * NFILES, sizeof(*ops));
 	if (!ops) {
@@ -719,13 +696,6 @@ done:
 	*out = res;
 	*count = good;
 	return 0;
-}
-
-int
-srv_store_load_all(struct srv_store *s, struct srv_ring *r,
-		   struct srv_profile **out, size_t *count)
-{
-	return load(s, r, NULL, out, count);
 }
 
 int

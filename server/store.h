@@ -48,16 +48,8 @@ void srv_store_close(struct srv_store *store);
 const char *srv_store_dir(const struct srv_store *store);
 
 /*
- * Reads every profile with batched reads. A directory that does not hold a
- * complete profile is skipped with a warning. *out (malloc'd array of *n)
- * is owned by the caller: fini each, free the array.
- */
-int srv_store_load_all(struct srv_store *store, struct srv_ring *ring,
-		       struct srv_profile **out, size_t *n);
-
-/*
- * Reads the profile of `id` alone (an avatar another instance sharing the
- * store enrolled). Fills *out (fini it) and returns 0, or -ENOENT (no such
+ * Reads the profile of `id` (each avatar's load job after start-up, or an
+ * avatar another instance sharing the store enrolled). Fills *out (fini it) and returns 0, or -ENOENT (no such
  * avatar), -EINVAL (incomplete profile or bad id), -errno.
  */
 int srv_store_load_one(struct srv_store *store, struct srv_ring *ring,
