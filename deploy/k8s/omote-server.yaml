@@ -6,16 +6,19 @@
 # Sizing (resources below), from `meson test -C build --benchmark
 # deploy-footprint` (tests/integration/bench_footprint.py: the synthetic test
 # head, one worker, OPENBLAS_NUM_THREADS=1, one FRAME and one MESH viewer) on
-# the 2-core development machine at a load average of 10 (other jobs), so
+# the 2-core development machine at a load average of 3 (other jobs), so
 # times are pessimistic:
-#   512 x 450 (the thesis's Cyberware grid): enrolment 4 s, +126 MiB resident
-#   for the avatar and +30 MiB with viewers of both modes, 120 ms of
-#   synthesis per frame; 512 x 112: +32 MiB, 11-22 ms per frame.
-# So a full-grid avatar animating at 30 fps wants several cores; with fewer,
-# latest-wins lowers its frame rate rather than queueing. The pod below
-# (4 workers) is sized for ~16 loaded avatars of which a few animate at once;
-# the memory limit is twice the request because an instance takes over the
-# avatars of a failed one. Re-measure with your scans and adjust workers.
+#   512 x 450 (the thesis's Cyberware grid): enrolment 71 ms, +16 MiB
+#   resident for the avatar; its first FRAME viewer builds the full-grid warp
+#   (RSS 99 MiB with both viewers, dropped frame-idle after the last FRAME
+#   viewer), 10 ms of synthesis and coding per frame; 512 x 112: +4 MiB,
+#   2.5 ms per frame. MESH and BASIS viewers alone cost ~12 KB each.
+# So an avatar with FRAME viewers animating at 30 fps wants a third of a
+# core; with fewer, latest-wins lowers its frame rate rather than queueing.
+# The pod below (4 workers) is sized for ~40 loaded avatars of which a dozen
+# have FRAME viewers; the memory limit is twice the request because an
+# instance takes over the avatars of a failed one. Re-measure with your
+# scans and adjust workers.
 apiVersion: v1
 kind: ConfigMap
 metadata:
@@ -32,8 +35,8 @@ data:
     # here, drop it ten minutes after its last session.
     load-on-demand = true
     unload-idle = 600
-    max-connections = 2048
-    max-viewers = 500
+    max-connections = 8192
+    max-viewers = 4096
     idle-timeout = 30
     write-timeout = 10000
     fps = 30

@@ -142,6 +142,39 @@ async def test_statefulset():
     good, err = server_accepts(["--config",
                                 os.path.join(DEPLOY, "omote.conf")])
     ok(good, "omote-server accepts deploy/omote.conf", err)
+    wrong = conf_defaults_differ(os.path.join(DEPLOY, "omote.conf"))
+    ok(not wrong, "deploy/omote.conf's 'defaults shown' are --help's "
+       "defaults", "; ".join(wrong))
+
+
+def conf_defaults_differ(path):
+    """The lines of path's '# Limits (defaults shown' block whose value is
+    not the default that omote-server --help gives for that flag."""
+    helptext = subprocess.run([SERVER, "--help"], capture_output=True,
+                              text=True, timeout=10).stdout
+    wrong, block = [], False
+    with open(path) as f:
+        for n, line in enumerate(f, 1):
+            line = line.strip()
+            if line.startswith("# Limits (defaults shown"):
+                block = True
+                continue
+            if block and not line:
+                break
+            if not block or line.startswith("#"):
+                continue
+            key, value = (x.strip() for x in line.split("=", 1))
+            # "--key ARG   what (default V" or "... (V)" on the flag's line
+            m = re.search(r"^\s*--%s\b[^\n]*?\((?:default )?([^;)]+)"
+                          % re.escape(key), helptext, re.M)
+            if not m:
+                wrong.append(f"{path}:{n}: {key}: no default in --help")
+            elif m.group(1).strip() != value:
+                wrong.append(f"{path}:{n}: {key} = {value}, --help's "
+                             f"default is {m.group(1).strip()}")
+    if not block:
+        wrong.append(f"{path}: no '# Limits (defaults shown' block")
+    return wrong
 
 
 async def test_haproxy_configs():
