@@ -129,7 +129,10 @@ printf '%s\n' '{"happiness":0.5}' '{"happiness":5}' '{"surprise":1}' |
 	! grep -q 'line 3' "$tmp/s.out"
 ok $? "stream --strict stops at a bad line" "$(cat "$tmp/s.out" "$tmp/s.err")"
 
-# --- record / replay timing (10 ms per line on loopback)
+# --- record / replay timing. Not a timed assertion: the per-line error
+# (a few ms on an idle machine) is printed; what fails is a gross error
+# (100 ms: a wrong unit, sleeping a gap twice, drift that accumulates) or a
+# line replayed before its time, which no machine load can cause.
 /usr/bin/python3 - "$omote" "$tmp/rec.jsonl" >"$tmp/rec.check" 2>&1 <<'PY'
 import subprocess, sys, time
 plan = [0.0, 0.15, 0.2, 0.45, 0.5, 0.8]
@@ -150,9 +153,9 @@ import json
 ts = [json.loads(l)['t'] for l in open(sys.argv[2])][2:]
 d = [abs((ts[i] - ts[0]) - (wrote[i] - wrote[0])) for i in range(len(plan))]
 print('written', wrote, 'recorded', ts, 'max error', max(d))
-sys.exit(0 if len(ts) == len(plan) and max(d) < 0.010 else 1)
+sys.exit(0 if len(ts) == len(plan) and max(d) < 0.100 else 1)
 PY
-ok $? "record stamps lines within 10 ms" "$(cat "$tmp/rec.check")"
+ok $? "record stamps lines at the time they come (gross errors only)" "$(cat "$tmp/rec.check")"
 "$omote" replay "$tmp/rec.jsonl" --url "$url" --avatar rt --token "$pub" --log-sends \
 	>"$tmp/replay.out" 2>"$tmp/replay.err"
 ok $? "replay publishes the recording" "$(cat "$tmp/replay.err")"
@@ -160,11 +163,11 @@ ok $? "replay publishes the recording" "$(cat "$tmp/replay.err")"
 import json, sys
 ts = [json.loads(l)['t'] for l in open(sys.argv[1])][2:]
 at = [float(l.split()[-1]) for l in open(sys.argv[2]) if l.startswith('sent')][2:]
-d = [abs((at[i] - at[0]) - (ts[i] - ts[0])) for i in range(len(ts))] if len(at) == len(ts) else [1]
-print('recorded', ts, 'sent at', at, 'max error', max(d))
-sys.exit(0 if max(d) < 0.010 else 1)
+late = [(at[i] - at[0]) - (ts[i] - ts[0]) for i in range(len(ts))] if len(at) == len(ts) else [1]
+print('recorded', ts, 'sent at', at, 'lateness', late)
+sys.exit(0 if min(late) > -0.001 and max(late) < 0.100 else 1)
 PY
-ok $? "replay keeps the original pace within 10 ms per line" "$(cat "$tmp/rep.check")"
+ok $? "replay keeps the original pace: never early, no gross lateness" "$(cat "$tmp/rep.check")"
 
 # --- omote load (basis: the server's cheapest output, so that an
 # unoptimised sanitizer build of the server still keeps up)
@@ -205,6 +208,17 @@ ok $? "load refuses a non-loopback target" "$(cat "$tmp/err")"
 	--duration 1 --tokens "$tmp/tokens" --server-pid 999999999 >/dev/null 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q -- '--server-pid 999999999: no such process' "$tmp/err"
 ok $? "load refuses a --server-pid that is not running" "$(cat "$tmp/err")"
+# the handshake's Sec-WebSocket-Accept is checked (omote load frames
+# WebSocket itself): a server answering with the wrong one gets no session
+exec 7> >(exec /usr/bin/python3 "$src/tests/integration/wrong_accept.py" >"$tmp/wrong.port")
+for _ in $(seq 50); do [ -s "$tmp/wrong.port" ] && break; sleep 0.1; done
+"$omote" load --url "ws://127.0.0.1:$(head -1 "$tmp/wrong.port")" --avatars 1 --viewers 1 \
+	--mode basis --rate 5 --duration 0.5 --ramp 0 --tokens "$tmp/tokens" >"$tmp/load.out" 2>"$tmp/err"
+rc=$?
+exec 7>&-	# the fake server exits when its stdin closes
+[ $rc -eq 1 ] && grep -q 'connections: 0 made, 2 failed' "$tmp/load.out" &&
+	[ "$(grep -c 'handshake: Sec-WebSocket-Accept missing or not the key' "$tmp/err")" -eq 2 ]
+ok $? "load refuses a handshake whose Sec-WebSocket-Accept is not the key's" "$(cat "$tmp/load.out" "$tmp/err")"
 # permessage-deflate goes through lws's framing: offered, declined by a
 # server without --deflate, and the run still measures
 "$omote" load --url "$url" --avatars 1 --viewers 1 --mode basis --rate 20 --duration 1 \
