@@ -104,7 +104,7 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		       m.u.enrolled.avatar, m.u.enrolled.publish_token,
 		       m.u.enrolled.view_token);
 		if (e->tty)
-			fprintf(stderr, "omote enroll: %llu vertices can move, "
+			fprintf(stderr, "omote enroll: %llu view-mesh vertices can move, "
 				"precomputed in %.0f ms\n",
 				(unsigned long long)m.u.enrolled.region_vertices,
 				m.u.enrolled.precompute_ms);
