@@ -265,19 +265,22 @@ out:
 
 int
 srv_codec_frames_packed(const struct srv_output *o,
-			const struct srv_output *base, struct srv_msg **key,
-			struct srv_msg **delta)
+			const struct srv_output *base, bool want_key,
+			struct srv_msg **key, struct srv_msg **delta)
 {
 	struct om_fcodec_image cur = picture(o), prev;
-	struct om_fcodec_rect kr, dr;
+	struct om_fcodec_rect kr = { 0 }, dr;
 	uint8_t *rgb = NULL;
 	size_t rgb_len = 0;
-	struct srv_msg *k, *d = NULL;
+	struct srv_msg *k = NULL, *d = NULL;
 
 	assert(o->range && (!base || base->range));
-	om_fcodec_rect(&cur, NULL, &kr);
-	k = packed(o, NULL, &kr, &rgb, &rgb_len);
-	if (k && base) {
+	want_key = want_key || !base;
+	if (want_key) {
+		om_fcodec_rect(&cur, NULL, &kr);
+		k = packed(o, NULL, &kr, &rgb, &rgb_len);
+	}
+	if ((k || !want_key) && base) {
 		prev = picture(base);
 		om_fcodec_rect(&cur, &prev, &dr);
 		/* In steady animation both are the head: one JPEG serves. */
@@ -288,7 +291,7 @@ srv_codec_frames_packed(const struct srv_output *o,
 		d = packed(o, base, &dr, &rgb, &rgb_len);
 	}
 	free(rgb);
-	if (!k || (base && !d)) {
+	if ((want_key && !k) || (base && !d)) {
 		srv_msg_unref(k);
 		srv_msg_unref(d);
 		return -ENOMEM;

@@ -51,8 +51,9 @@ struct srv_output {
 	size_t nv;
 	int16_t *mesh;			/* nv x 3, or NULL */
 	struct srv_msg *frame_key, *mesh_key, *basis;
-	/* FRAME_PACKED, made by the worker with the output: the key frame and
-	 * the delta against frame packed_base (0: none). */
+	/* FRAME_PACKED, made by the worker with the output: the key frame
+	 * (only when a viewer needs one, else NULL) and the delta against
+	 * frame packed_base (0: none). */
 	struct srv_msg *packed_key, *packed_delta;
 	uint64_t packed_base;
 	struct {
@@ -89,12 +90,13 @@ struct srv_msg *srv_codec_frame(const struct srv_output *o,
 				const struct srv_output *base);
 
 /*
- * FRAME_PACKED key frame of `o` and, with `base`, the delta against it
- * (else *delta = NULL), sharing one JPEG when the rectangles agree. Safe
- * on a worker (touches nothing shared). Returns 0 or -ENOMEM.
+ * FRAME_PACKED frames of `o`: with `want_key` (or without a base) the key
+ * frame in *key, else *key = NULL; with `base` the delta against it in
+ * *delta, else NULL. Key and delta share one JPEG when their rectangles
+ * agree. Safe on a worker (touches nothing shared). Returns 0 or -ENOMEM.
  */
 int srv_codec_frames_packed(const struct srv_output *o,
-			    const struct srv_output *base,
+			    const struct srv_output *base, bool want_key,
 			    struct srv_msg **key, struct srv_msg **delta);
 
 /* MeshDelta of `o` against `base` (NULL: key, against neutral). */

@@ -80,8 +80,11 @@ srv_metrics_format(const struct srv_metrics *m, char **text, size_t *len)
 	       "frames synthesised (once per avatar, all modes)",
 	       m->frames_computed);
 	metric(f, "omote_frames_packed_total", "counter",
-	       "outputs coded as FRAME_PACKED (key and delta, on a worker)",
+	       "outputs coded as FRAME_PACKED (on a worker)",
 	       m->frames_packed);
+	metric(f, "omote_frame_packed_keys_total", "counter",
+	       "FRAME_PACKED key frames coded (only when a viewer needs one)",
+	       m->packed_keys);
 	fprintf(f, "# HELP omote_frame_packed_seconds_total worker time coding "
 		"FRAME_PACKED (not in omote_synth_seconds)\n"
 		"# TYPE omote_frame_packed_seconds_total counter\n"

@@ -37,6 +37,7 @@ struct srv_metrics {
 	uint64_t synth_count;
 	double synth_sum_s;
 	uint64_t frames_packed;		/* outputs coded as FRAME_PACKED */
+	uint64_t packed_keys;		/* of them with a key frame */
 	double packed_sum_s;		/* worker time coding them */
 };
 

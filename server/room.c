@@ -206,6 +206,7 @@ struct synth_job {
 	struct srv_output *out;
 	struct srv_output *base;	/* FRAME_PACKED delta base, or NULL */
 	bool frame, mesh, packed;
+	bool key;			/* FRAME_PACKED key frame too */
 	double packed_s;		/* of job.seconds: FRAME_PACKED coding */
 	int rc;
 };
@@ -246,7 +247,8 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 	if (j->rc == 0 && j->packed) {
 		double t0 = now_s();
 
-		j->rc = srv_codec_frames_packed(o, j->base, &o->packed_key,
+		j->rc = srv_codec_frames_packed(o, j->base, j->key,
+						&o->packed_key,
 						&o->packed_delta);
 		o->packed_base = j->base ? j->base->frame_no : 0;
 		j->packed_s = now_s() - t0;
@@ -391,6 +393,7 @@ synth_done(struct srv_job *job)
 	struct srv *s = a->srv;
 
 	a->busy = false;
+	a->key_coming = false;
 	if (a->full_pending) {
 		full_install(a, a->full_pending);
 		a->full_pending = NULL;
@@ -411,6 +414,7 @@ synth_done(struct srv_job *job)
 		}
 		if (j->packed) {
 			s->metrics.frames_packed++;
+			s->metrics.packed_keys += j->key;
 			s->metrics.packed_sum_s += j->packed_s;
 		}
 		srv_output_unref(a->out[SRV_OUTPUT_RING - 1]);
@@ -423,6 +427,55 @@ synth_done(struct srv_job *job)
 	}
 	srv_avatar_unref(a);
 	free(j);
+}
+
+/* The newest output with FRAME_PACKED data, or NULL. */
+static struct srv_output *
+newest_packed(struct srv_avatar *a)
+{
+	for (int i = 0; i < SRV_OUTPUT_RING; i++)
+		if (a->out[i] && (a->out[i]->packed_key ||
+				  a->out[i]->packed_delta))
+			return a->out[i];
+	return NULL;
+}
+
+/*
+ * Whether FRAME_PACKED viewer `ss` can take output `o` as it is: it has it
+ * already, or o carries a key frame, or o's delta is against the frame it
+ * has (and it asked for no key).
+ */
+static bool
+serves(const struct srv_output *o, const struct srv_session *ss)
+{
+	if (o->packed_key)
+		return true;
+	if (ss->want_key || !ss->have)
+		return false;
+	return ss->have == o->frame_no ||
+		(o->packed_delta && ss->have == o->packed_base);
+}
+
+/* Whether every FRAME_PACKED viewer of `a` can take output `o`. */
+static bool
+serves_all(struct srv_avatar *a, const struct srv_output *o)
+{
+	for (struct srv_session *ss = a->srv->sessions; ss; ss = ss->next)
+		if (ss->avatar == a && ss->role == OMOTE__V1__ROLE__VIEWER &&
+		    ss->state == SRV_SESSION_ACTIVE && ss->packed &&
+		    !serves(o, ss))
+			return false;
+	return true;
+}
+
+/* A FRAME_PACKED viewer needs a key frame: the next output codes one. */
+static void
+want_key(struct srv_avatar *a)
+{
+	if (a->key_coming)
+		return;		/* on its way */
+	a->key_wanted = true;
+	request(a);		/* busy: the job after this one */
 }
 
 static void
@@ -462,9 +515,16 @@ synth_submit(struct srv_avatar *a)
 	j->mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
 	j->packed = frame && a->packed_viewers > 0;
 	if (j->packed)
-		j->base = srv_avatar_latest(a, OMOTE__V1__MODE__FRAME);
+		j->base = newest_packed(a);
 	if (j->base)
 		srv_output_ref(j->base);
+	/* Keys only when a viewer needs one: a key and a delta cost twice a
+	 * delta. A viewer the base cannot serve will not reach it either. */
+	j->key = j->packed && (a->key_wanted || !j->base ||
+			       !serves_all(a, j->base));
+	if (j->key)
+		a->key_wanted = false;
+	a->key_coming = j->key;
 	o->refs = 1;
 	o->frame_no = ++a->frame_no;
 	o->seq = a->seq;
@@ -549,7 +609,7 @@ has_mode(const struct srv_output *o, int mode)
 	case OMOTE__V1__MODE__MESH:
 		return o->mesh != NULL;
 	case SRV_MODE_PACKED:
-		return o->packed_key != NULL;
+		return o->packed_key || o->packed_delta;
 	default:
 		return true;
 	}
@@ -558,6 +618,18 @@ has_mode(const struct srv_output *o, int mode)
 struct srv_output *
 srv_avatar_latest(struct srv_avatar *a, int mode)
 {
+	struct srv_output *o;
+
+	if (mode == SRV_MODE_PACKED) {
+		/* Nothing any viewer could not decode: while one needs a key
+		 * that the newest output lacks, all wait for the next. */
+		o = newest_packed(a);
+		if (o && !serves_all(a, o)) {
+			want_key(a);
+			return NULL;
+		}
+		return o;
+	}
 	for (int i = 0; i < SRV_OUTPUT_RING; i++)
 		if (a->out[i] && has_mode(a->out[i], mode))
 			return a->out[i];
@@ -567,7 +639,7 @@ srv_avatar_latest(struct srv_avatar *a, int mode)
 void
 srv_avatar_want(struct srv_avatar *a, int mode)
 {
-	struct srv_output *o = a->out[0];
+	struct srv_output *o = a->out[0], *p = newest_packed(a);
 
 	/* A FRAME viewer waits for the full warp, whose completion requests
 	 * its frame: no mesh-only job meanwhile for each one that joins. */
@@ -576,7 +648,12 @@ srv_avatar_want(struct srv_avatar *a, int mode)
 		full_start(a);
 		return;
 	}
-	/* A new viewer must see the current state even if nothing changes. */
+	/* A new viewer must see the current state even if nothing changes;
+	 * a FRAME_PACKED one starts from a key frame. */
+	if (mode == SRV_MODE_PACKED && p && !p->packed_key) {
+		want_key(a);
+		return;
+	}
 	if (!o || !has_mode(o, mode) || a->dirty)
 		request(a);
 }
@@ -593,9 +670,9 @@ srv_avatar_message(struct srv_avatar *a, struct srv_output *o, int mode,
 			o->basis = srv_codec_basis_weights(o);
 		return o->basis;
 	}
-	if (mode == SRV_MODE_PACKED)	/* other bases fall back to the key */
-		return !key && have && have == o->packed_base ?
-			o->packed_delta : o->packed_key;
+	if (mode == SRV_MODE_PACKED)	/* srv_avatar_latest checked it */
+		return !key && have && have == o->packed_base &&
+			o->packed_delta ? o->packed_delta : o->packed_key;
 	if (!key && have)
 		for (int i = 0; i < SRV_OUTPUT_RING; i++)
 			if (a->out[i] && a->out[i]->frame_no == have &&

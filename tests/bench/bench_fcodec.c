@@ -183,11 +183,11 @@ main(int argc, char **argv)
 		raw[f] = rawm->len;
 		srv_msg_unref(rawm);
 		t0 = bench_now();
-		if (srv_codec_frames_packed(o, prev, &key, &delta) < 0)
+		if (srv_codec_frames_packed(o, prev, true, &key, &delta) < 0)
 			return 1;
 		t_pack[f] = bench_now() - t0;
 		t0 = bench_now();
-		srv_codec_frames_packed(o, NULL, &k2, &d2);
+		srv_codec_frames_packed(o, NULL, true, &k2, &d2);
 		t_key[f] = bench_now() - t0;
 		srv_msg_unref(k2);
 		pk[f] = key->len;

@@ -3,7 +3,8 @@ against its previous Frame that this independent decoder (zlib + numpy for
 range, libjpeg via jpeg_decode for colour) rebuilds into core's synthesis:
 range exactly as a FRAME_RAW viewer gets it (within range_unit_mm / 2 of
 core), colour within the JPEG's error; KeyFrameRequest gets a PACKED key;
-an unknown Hello.frame_codec is refused.
+an unknown Hello.frame_codec is refused; key frames are coded only when a
+viewer needs one.
 usage: test_fcodec.py JPEG_DECODE"""
 import os
 import subprocess
@@ -195,6 +196,65 @@ async def test_packed_matches_core():
         await ws.close()
 
 
+def chained(pic):
+    """A key frame first, then each delta against the Frame before it."""
+    k = pic.kinds
+    return bool(k) and k[0][1] and k[0][2] == 0 and all(
+        f[1] or f[2] == k[i][3] for i, f in enumerate(k[1:]))
+
+
+async def test_keys_on_demand():
+    """Keys are coded when a viewer needs one, not with every output: a
+    steady viewer gets deltas while the key counter stands still; a late
+    joiner gets a key that decodes to the steady viewer's picture."""
+    if "img" not in tok:
+        return
+    va, pa, w = await viewer(pb.FRAME_PACKED)
+    p = await connect(srv, "/v1/avatars/img")
+    await p.send(envelope(hello=pb.Hello(version=1, role=pb.PUBLISHER,
+                                         token=tok["img"][0])))
+    await recv(p)
+    seq = 100
+
+    async def step(*views):
+        nonlocal seq
+        seq += 1
+        t = seq / 30.0
+        wts = [0.1 * (seq % 3), 0.0, 0.0, 0.6 + 0.6 * np.sin(2.1 * t), 0.0,
+               0.6 + 0.6 * np.cos(1.3 * t)]
+        await p.send(envelope(emotion=pb.Emotion(
+            seq=seq, client_time_us=seq, weights=wts)))
+        for ws, pic in views:
+            await until_seq(ws, pic, seq)
+
+    await step((va, pa))
+    keys0 = srv.metric("omote_frame_packed_keys_total")
+    outs0 = srv.metric("omote_frames_packed_total")
+    for _ in range(12):
+        await step((va, pa))
+    keys1 = srv.metric("omote_frame_packed_keys_total")
+    outs1 = srv.metric("omote_frames_packed_total")
+    ok(keys1 == keys0 and outs1 - outs0 >= 12,
+       "a steady viewer alone: no key frame coded for 12 outputs",
+       f"keys {keys0} -> {keys1}, outputs {outs0} -> {outs1}")
+    ok(chained(pa) and sum(k[1] for k in pa.kinds) == 1,
+       "the steady viewer gets one key, then only deltas", str(pa.kinds))
+    vb, pc, _ = await viewer(pb.FRAME_PACKED)
+    for _ in range(4):
+        await step((va, pa), (vb, pc))
+    keys2 = srv.metric("omote_frame_packed_keys_total")
+    ok(chained(pc) and pc.kinds[0][1] and
+       np.array_equal(pc.range, pa.range),
+       "a late joiner gets a key first, then deltas, rebuilding the "
+       "steady viewer's range exactly", str(pc.kinds))
+    ok(chained(pa), "the steady viewer's deltas stay decodable across the "
+       "join", str(pa.kinds))
+    ok(1 <= keys2 - keys1 <= 2, "the join codes one key (two at most: one "
+       "output may be in flight)", f"keys {keys1} -> {keys2}")
+    for ws in (p, va, vb):
+        await ws.close()
+
+
 async def test_unknown_codec_refused():
     if "img" not in tok:
         return
@@ -212,6 +272,7 @@ async def test_shutdown():
     ok(srv.stop() == 0, "clean shutdown", srv.log_text()[-2000:])
 
 
-run([test_enroll, test_packed_matches_core, test_unknown_codec_refused,
+run([test_enroll, test_packed_matches_core, test_keys_on_demand,
+     test_unknown_codec_refused,
      test_shutdown])
 cleanup(tmp)
