@@ -95,6 +95,14 @@ void srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m);
 const uint16_t *srv_engine_neutral_range(const struct srv_engine *e);
 const uint8_t *srv_engine_neutral_rgb(const struct srv_engine *e);
 
+/*
+ * The wire's quantisation of n pixels: range rho (mm) to SRV_RANGE_UNIT_MM
+ * steps (0: no data), linear colour (3 n) to sRGB 8-bit. With `simd`, AVX2
+ * when the CPU has it; both give the same bytes (test_quantise).
+ */
+void srv_engine_quantise(const float *rho, const float *lin, size_t n,
+			 uint16_t *range, uint8_t *rgb, bool simd);
+
 int srv_synth_create(const struct srv_engine *e, struct srv_synth **out);
 void srv_synth_destroy(struct srv_synth *s);
 

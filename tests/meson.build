@@ -250,3 +250,13 @@ if server_python.found() and server_protoc.found()
 		suite: 'integration', protocol: 'tap', is_parallel: false,
 		timeout: 180)
 endif
+# frame: the wire's quantisation, AVX2 against portable (server/engine.c)
+test('quantise', executable('test_quantise', 'unit/test_quantise.c',
+		meson.project_source_root() / 'server' / 'engine.c',
+		meson.project_source_root() / 'server' / 'codec.c',
+		meson.project_source_root() / 'server' / 'log.c',
+		include_directories: include_directories('../server'),
+		dependencies: [core_dep, proto_dep, lws_dep, uring_dep,
+			       crypto_dep, test_dep, zlib_dep, thread_dep,
+			       m_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
