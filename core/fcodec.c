@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <immintrin.h>
 #include <jpeglib.h>
 #include <zlib.h>
 
@@ -83,21 +84,26 @@ unzigzag(uint16_t z)
 	return (uint16_t)(z & 1 ? -(int)((z + 1u) >> 1) : (int)(z >> 1));
 }
 
+/* d of pixel x of a row: cur - base (mod 2^16). */
+static inline uint16_t
+diff_at(const uint16_t *v, const uint16_t *b, size_t x)
+{
+	return (uint16_t)(v[x] - (b ? b[x] : 0));
+}
+
 /*
- * Codes one row of residuals into out (at most 3 bytes a pixel): the
- * zigzag of d - prediction, d = cur - base (mod 2^16), predicted from the
- * left neighbour, the first pixel from *above (the previous row's first d,
- * 0 for the first row), which is updated. Returns the bytes written.
+ * Codes the residuals of pixels [x0, x1) of a row into out (at most 3
+ * bytes a pixel): the zigzag of d - prediction, predicted from the left
+ * neighbour, pixel x0 from `prev`. Returns the bytes written.
  */
 static size_t
-residual_row(const uint16_t *v, const uint16_t *b, size_t w,
-	     uint16_t *above, uint8_t *out)
+residual_span(const uint16_t *v, const uint16_t *b, size_t x0, size_t x1,
+	      uint16_t prev, uint8_t *out)
 {
-	uint16_t prev = *above;
 	size_t k = 0;
 
-	for (size_t x = 0; x < w; x++) {
-		uint16_t d = (uint16_t)(v[x] - (b ? b[x] : 0));
+	for (size_t x = x0; x < x1; x++) {
+		uint16_t d = diff_at(v, b, x);
 		uint16_t e = zigzag((uint16_t)(d - prev));
 
 		prev = d;
@@ -109,7 +115,63 @@ residual_row(const uint16_t *v, const uint16_t *b, size_t w,
 		out[k++] = (uint8_t)e;
 		out[k++] = (uint8_t)(e >> 8);
 	}
-	*above = (uint16_t)(v[0] - (b ? b[0] : 0));
+	return k;
+}
+
+/*
+ * residual_span of pixels [1, w), 16 a step: a step whose residuals all
+ * fit a byte is stored at once, any other goes through residual_span.
+ * zigzag(e) is (e << 1) ^ (e >> 15), the shift arithmetic.
+ */
+__attribute__((target("avx2"))) static size_t
+residual_avx2(const uint16_t *v, const uint16_t *b, size_t w, uint8_t *out)
+{
+	const __m256i most = _mm256_set1_epi16(254);
+	size_t x = 1, k = 0;
+
+	for (; x + 16 <= w; x += 16) {
+		__m256i c = _mm256_loadu_si256((const __m256i *)(v + x));
+		__m256i p = _mm256_loadu_si256((const __m256i *)(v + x - 1));
+		__m256i e, z;
+
+		if (b) {
+			c = _mm256_sub_epi16(c, _mm256_loadu_si256(
+				(const __m256i *)(b + x)));
+			p = _mm256_sub_epi16(p, _mm256_loadu_si256(
+				(const __m256i *)(b + x - 1)));
+		}
+		e = _mm256_sub_epi16(c, p);
+		z = _mm256_xor_si256(_mm256_slli_epi16(e, 1),
+				     _mm256_srai_epi16(e, 15));
+		if (_mm256_movemask_epi8(_mm256_cmpeq_epi16(
+			    _mm256_max_epu16(z, most), most)) != -1) {
+			k += residual_span(v, b, x, x + 16,
+					   diff_at(v, b, x - 1), out + k);
+			continue;
+		}
+		/* packus works per 128-bit lane: 0xd8 puts the quads back */
+		_mm_storeu_si128((__m128i *)(out + k), _mm256_castsi256_si128(
+			_mm256_permute4x64_epi64(_mm256_packus_epi16(z, z),
+						 0xd8)));
+		k += 16;
+	}
+	return k + residual_span(v, b, x, w, diff_at(v, b, x - 1), out + k);
+}
+
+/*
+ * Codes one row of w > 0 residuals into out: the first pixel is predicted
+ * from *above (the previous row's first d, 0 for the first row), which is
+ * updated. Returns the bytes written.
+ */
+static size_t
+residual_row(const uint16_t *v, const uint16_t *b, size_t w,
+	     uint16_t *above, bool simd, uint8_t *out)
+{
+	size_t k = residual_span(v, b, 0, simd ? 1 : w, *above, out);
+
+	if (simd)
+		k += residual_avx2(v, b, w, out + k);
+	*above = diff_at(v, b, 0);
 	return k;
 }
 
@@ -146,11 +208,24 @@ om_fcodec_range_pack(const struct om_fcodec_image *cur,
 		     const struct om_fcodec_rect *r, int level,
 		     uint8_t **out, size_t *len, struct om_log *log)
 {
+	return om_fcodec_range_pack_kernel(cur, base, r, level,
+					   OM_KERNEL_AUTO, out, len, log);
+}
+
+int
+om_fcodec_range_pack_kernel(const struct om_fcodec_image *cur,
+			    const struct om_fcodec_image *base,
+			    const struct om_fcodec_rect *r, int level,
+			    enum om_kernel kernel, uint8_t **out, size_t *len,
+			    struct om_log *log)
+{
 	size_t n = (size_t)r->w * r->h, cap = n / 4 + 64;
 	size_t chunk_cap = 3 * (size_t)r->w > 65536 ? 3 * (size_t)r->w : 65536;
 	uint8_t *chunk = NULL, *z;
 	uint16_t above = 0;
 	z_stream zs = { 0 };
+	bool simd = kernel == OM_KERNEL_AVX2 ||
+		(kernel == OM_KERNEL_AUTO && __builtin_cpu_supports("avx2"));
 	int ret = -ENOMEM;
 
 	if (!rect_inside(cur, r) || level < 0 || level > 9) {
@@ -159,6 +234,8 @@ om_fcodec_range_pack(const struct om_fcodec_image *cur,
 			     r->y, level, cur->cols, cur->rows);
 		return -EINVAL;
 	}
+	if (kernel == OM_KERNEL_AVX2 && !__builtin_cpu_supports("avx2"))
+		return -ENOTSUP;
 	if (!(z = malloc(cap)))
 		return -ENOMEM;
 	if (!n) {
@@ -187,7 +264,7 @@ om_fcodec_range_pack(const struct om_fcodec_image *cur,
 
 		k += residual_row(&cur->range[row],
 				  base ? &base->range[row] : NULL, r->w, &above,
-				  chunk + k);
+				  simd, chunk + k);
 		if (y + 1 < r->h && k + 3 * (size_t)r->w <= chunk_cap)
 			continue;
 		if ((ret = deflate_chunk(&zs, chunk, k, y + 1 == r->h, &z,

@@ -2,7 +2,8 @@
  * FRAME codecs (core/fcodec.c): PACKED round trips (range exact, colour
  * within the JPEG's error) for key frames, deltas and empty rectangles,
  * RAW applied the same way, and every refusal of bad bytes by the viewer's
- * decoder, each with the field it names.
+ * decoder, each with the field it names; the AVX2 and portable range
+ * residuals agree.
  */
 #include "config.h"
 
@@ -300,6 +301,60 @@ encoder_refuses_bad_arguments(void)
 	CHECK(out == NULL && len == 7);	/* untouched on failure */
 }
 
+/*
+ * The AVX2 residuals give the portable bytes: on pictures whose residuals
+ * are mostly small with jumps that need three bytes scattered through the
+ * 16-pixel steps, key and delta, rectangles of every width around 16.
+ */
+static void
+kernels_agree(void)
+{
+	struct om_fcodec_image a = picture(range_a, rgb_a, 0.0);
+	struct om_fcodec_image b = picture(range_b, rgb_b, 0.7);
+	uint32_t seed = 1;
+	int same = 0, tried = 0;
+
+	for (size_t i = 0; i < COLS * ROWS; i++) {
+		seed = seed * 1103515245u + 12345u;
+		if ((seed >> 16) % 37 == 0 && i / COLS != 20 && i / COLS != 30)
+			range_b[i] = (uint16_t)(seed >> 3);	/* a jump */
+	}
+	/* one residual of -128 (zigzag 255, the escape byte: the first that
+	 * takes three bytes) among zeros, in the step of columns 20 .. 35 (the
+	 * rectangle starts at 3): row 20 for the key, row 30 for the delta */
+	for (int c = 20; c < 36; c++) {
+		size_t k = 20 * COLS, d = 30 * COLS;
+
+		range_b[k + c] = (uint16_t)(range_b[k + 19] - (c >= 25) * 128);
+		range_b[d + c] = (uint16_t)(range_a[d + c] + range_b[d + 19] -
+					    range_a[d + 19] - (c >= 25) * 128);
+	}
+	for (uint32_t w = 1; w <= 40; w++) {
+		struct om_fcodec_rect r = { 3, 5, w, ROWS - 9 };
+
+		for (int delta = 0; delta < 2; delta++) {
+			uint8_t *p = NULL, *q = NULL;
+			size_t pl = 0, ql = 0;
+			const struct om_fcodec_image *base = delta ? &a : NULL;
+			int rc = om_fcodec_range_pack_kernel(&b, base, &r, 1,
+				OM_KERNEL_AVX2, &q, &ql, NULL);
+
+			if (rc == -ENOTSUP) {
+				printf("# skipped: no AVX2\n");
+				return;
+			}
+			CHECK_INT_EQ(rc, 0);
+			CHECK_INT_EQ(om_fcodec_range_pack_kernel(&b, base, &r, 1,
+				OM_KERNEL_PORTABLE, &p, &pl, NULL), 0);
+			tried++;
+			same += pl == ql && !memcmp(p, q, pl);
+			free(p);
+			free(q);
+		}
+	}
+	CHECK_INT_EQ(same, tried);
+}
+
 int
 main(void)
 {
@@ -308,5 +363,6 @@ main(void)
 	RUN(raw_is_applied_too);
 	RUN(bad_packed_input_is_refused);
 	RUN(encoder_refuses_bad_arguments);
+	RUN(kernels_agree);
 	return test_done();
 }

@@ -12,6 +12,7 @@
 #include <stdint.h>
 
 #include "core/log.h"
+#include "core/warp.h"
 
 /* The values of omote.proto's FrameCodec. */
 enum om_fcodec {
@@ -55,6 +56,17 @@ int om_fcodec_range_pack(const struct om_fcodec_image *cur,
 			 const struct om_fcodec_image *base,
 			 const struct om_fcodec_rect *r, int level,
 			 uint8_t **out, size_t *len, struct om_log *log);
+
+/*
+ * om_fcodec_range_pack with the residuals' implementation chosen
+ * (OM_KERNEL_AUTO: AVX2 when the CPU has it): the same bytes either way.
+ * -ENOTSUP when AVX2 is asked for and missing.
+ */
+int om_fcodec_range_pack_kernel(const struct om_fcodec_image *cur,
+				const struct om_fcodec_image *base,
+				const struct om_fcodec_rect *r, int level,
+				enum om_kernel kernel, uint8_t **out,
+				size_t *len, struct om_log *log);
 
 /*
  * FRAME_PACKED colour of rectangle `r`: a baseline JPEG (YCbCr 4:2:0) at
