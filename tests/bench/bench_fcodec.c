@@ -2,8 +2,10 @@
  * FRAME bytes per frame, RAW against FRAME_PACKED, in steady animation on
  * the demo avatar (the weights omote load publishes at 30 Hz), with the
  * server's own synthesis and encoders (server/engine.c, server/codec.c):
- * encode CPU ms, the decoded colour's error, and the alternative of coding
- * colour losslessly (the range's prediction per channel + zlib).
+ * encode CPU ms (key and delta, key alone, delta alone: a steady viewer's
+ * cost, keys being coded only for viewers that need one), the decoded
+ * colour's error, and the alternative of coding colour losslessly (the
+ * range's prediction per channel + zlib).
  *   bench_fcodec [--frames N] [--quality Q]
  */
 #include "config.h"
@@ -119,7 +121,8 @@ main(int argc, char **argv)
 	int frames = 31, code;
 	char msg[256];
 	size_t *raw, *pk, *pd, *ll, *llk, *rd, *jd;
-	double *t_pack, *t_key, *t_range, *t_rgb, *t_dec, *t_ll, mean_sum = 0;
+	double *t_pack, *t_key, *t_delta, *t_range, *t_rgb, *t_dec, *t_ll;
+	double mean_sum = 0;
 	long worst = 0;
 	size_t npx;
 	struct om_fcodec_image view;
@@ -154,6 +157,7 @@ main(int argc, char **argv)
 	t_ll = calloc((size_t)frames, sizeof(double));
 	t_pack = calloc((size_t)frames, sizeof(double));
 	t_key = calloc((size_t)frames, sizeof(double));
+	t_delta = calloc((size_t)frames, sizeof(double));
 	t_range = calloc((size_t)frames, sizeof(double));
 	t_rgb = calloc((size_t)frames, sizeof(double));
 	t_dec = calloc((size_t)frames, sizeof(double));
@@ -190,6 +194,11 @@ main(int argc, char **argv)
 		srv_codec_frames_packed(o, NULL, true, &k2, &d2);
 		t_key[f] = bench_now() - t0;
 		srv_msg_unref(k2);
+		/* what a steady viewer costs: keys only when one is needed */
+		t0 = bench_now();
+		srv_codec_frames_packed(o, prev, false, &k2, &d2);
+		t_delta[f] = bench_now() - t0;
+		srv_msg_unref(d2);
 		pk[f] = key->len;
 		pd[f] = delta ? delta->len : key->len;
 		/* the parts, on the delta's rectangle */
@@ -249,6 +258,7 @@ main(int argc, char **argv)
 	       "\"lossless_rgb_delta_bytes\": %zu, "
 	       "\"lossless_rgb_key_bytes\": %zu, \"lossless_rgb_ms\": %.2f,\n"
 	       " \"encode_key_and_delta_ms\": %.2f, \"encode_key_ms\": %.2f, "
+	       "\"encode_delta_ms\": %.2f, "
 	       "\"range_ms\": %.2f, \"jpeg_ms\": %.2f, \"decode_ms\": %.2f,\n"
 	       " \"rgb_max_error\": %ld, \"rgb_mean_error\": %.3f}\n",
 	       geo.cols, geo.rows, frames, OM_FCODEC_ZLIB_LEVEL,
@@ -261,6 +271,7 @@ main(int argc, char **argv)
 	       1e3 * bench_median(t_ll + 1, frames - 1),
 	       1e3 * bench_median(t_pack + 1, frames - 1),
 	       1e3 * bench_median(t_key, frames),
+	       1e3 * bench_median(t_delta + 1, frames - 1),
 	       1e3 * bench_median(t_range + 1, frames - 1),
 	       1e3 * bench_median(t_rgb + 1, frames - 1),
 	       1e3 * bench_median(t_dec + 1, frames - 1), worst,
