@@ -7,6 +7,7 @@
  */
 #include "config.h"
 
+#include <assert.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -468,14 +469,77 @@ serves_all(struct srv_avatar *a, const struct srv_output *o)
 	return true;
 }
 
-/* A FRAME_PACKED viewer needs a key frame: the next output codes one. */
+/* --- key frames on demand ------------------------------------------------ */
+
+struct key_job {
+	struct srv_job job;
+	struct srv_avatar *a;
+	struct srv_output *o;		/* referenced; read-only meanwhile */
+	struct srv_msg *key;
+	int rc;
+};
+
 static void
-want_key(struct srv_avatar *a)
+key_run(struct srv_job *job, struct srv_ring *ring)
 {
-	if (a->key_coming)
+	struct key_job *j = (struct key_job *)job;
+	struct srv_msg *none;
+
+	j->rc = srv_codec_frames_packed(j->o, NULL, true, &j->key, &none);
+}
+
+static void
+key_done(struct srv_job *job)
+{
+	struct key_job *j = (struct key_job *)job;
+	struct srv_avatar *a = j->a;
+	struct srv *s = a->srv;
+
+	a->key_job = false;
+	if (job->cancelled || !a->listed || j->rc < 0) {
+		if (j->rc < 0 && !job->cancelled)
+			srv_err("avatar %s: key frame: %s", a->id,
+				strerror(-j->rc));
+	} else {
+		s->metrics.packed_keys++;
+		s->metrics.packed_sum_s += job->seconds;
+		assert(!j->o->packed_key);	/* one key job an output */
+		j->o->packed_key = j->key;
+		j->key = NULL;
+		if (j->o == newest_packed(a) && serves_all(a, j->o))
+			a->key_wanted = false;	/* served: none needed next */
+		fan_out(a);
+	}
+	srv_msg_unref(j->key);
+	srv_output_unref(j->o);
+	srv_avatar_unref(a);
+	free(j);
+}
+
+/*
+ * A FRAME_PACKED viewer needs a key frame that output `o`, the newest,
+ * lacks: coded in a worker (a few ms; the viewers wait for it, not for the
+ * next synthesis). If a synthesis is in flight its output will lack one
+ * too: the job after it codes one unless this key serves everyone first.
+ */
+static void
+want_key(struct srv_avatar *a, struct srv_output *o)
+{
+	struct key_job *j;
+
+	if (a->key_coming || a->key_job)
 		return;		/* on its way */
-	a->key_wanted = true;
-	request(a);		/* busy: the job after this one */
+	j = calloc(1, sizeof(*j));
+	if (!j)
+		abort();
+	j->job.run = key_run;
+	j->job.done = key_done;
+	j->a = a;
+	j->o = srv_output_ref(o);
+	a->key_job = true;
+	a->key_wanted = a->busy;
+	srv_avatar_ref(a);
+	srv_pool_submit(a->srv->pool, &j->job);
 }
 
 static void
@@ -518,10 +582,9 @@ synth_submit(struct srv_avatar *a)
 		j->base = newest_packed(a);
 	if (j->base)
 		srv_output_ref(j->base);
-	/* Keys only when a viewer needs one: a key and a delta cost twice a
-	 * delta. A viewer the base cannot serve will not reach it either. */
-	j->key = j->packed && (a->key_wanted || !j->base ||
-			       !serves_all(a, j->base));
+	/* Keys only when a viewer needs one (want_key): a key and a delta
+	 * cost twice a delta. */
+	j->key = j->packed && (a->key_wanted || !j->base);
 	if (j->key)
 		a->key_wanted = false;
 	a->key_coming = j->key;
@@ -625,7 +688,7 @@ srv_avatar_latest(struct srv_avatar *a, int mode)
 		 * that the newest output lacks, all wait for the next. */
 		o = newest_packed(a);
 		if (o && !serves_all(a, o)) {
-			want_key(a);
+			want_key(a, o);
 			return NULL;
 		}
 		return o;
@@ -651,7 +714,7 @@ srv_avatar_want(struct srv_avatar *a, int mode)
 	/* A new viewer must see the current state even if nothing changes;
 	 * a FRAME_PACKED one starts from a key frame. */
 	if (mode == SRV_MODE_PACKED && p && !p->packed_key) {
-		want_key(a);
+		want_key(a, p);
 		return;
 	}
 	if (!o || !has_mode(o, mode) || a->dirty)

@@ -69,8 +69,9 @@ struct srv_avatar {
 
 	bool busy;			/* a synthesis job is in flight */
 	bool dirty;			/* cur changed since that job */
-	bool key_wanted;		/* a FRAME_PACKED viewer needs a key */
-	bool key_coming;		/* the job in flight codes one */
+	bool key_wanted;		/* the next synthesis codes a key */
+	bool key_coming;		/* the synthesis in flight codes one */
+	bool key_job;			/* a key job is in flight */
 	uint64_t frame_no;		/* last frame number handed out */
 	struct srv_output *out[SRV_OUTPUT_RING];	/* [0] newest */
 };
@@ -98,7 +99,7 @@ void srv_avatar_want(struct srv_avatar *a, int mode);
 /*
  * The newest output holding data for `mode` (borrowed), or NULL. For
  * SRV_MODE_PACKED, NULL while a viewer needs a key frame that output lacks
- * (the next one codes it): no viewer is sent what it cannot decode.
+ * (a worker codes it): no viewer is sent what it cannot decode.
  */
 struct srv_output *srv_avatar_latest(struct srv_avatar *a, int mode);
 

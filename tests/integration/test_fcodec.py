@@ -6,6 +6,7 @@ core), colour within the JPEG's error; KeyFrameRequest gets a PACKED key;
 an unknown Hello.frame_codec is refused; key frames are coded only when a
 viewer needs one.
 usage: test_fcodec.py JPEG_DECODE"""
+import asyncio
 import os
 import subprocess
 import sys
@@ -95,11 +96,11 @@ class Picture:
         self.frame_no = f.frame_no
 
 
-async def viewer(codec):
+async def viewer(codec, max_fps=0):
     ws = await connect(srv, "/v1/avatars/img")
     await ws.send(envelope(hello=pb.Hello(
         version=1, role=pb.VIEWER, token=tok["img"][1], mode=pb.FRAME,
-        frame_codec=codec, client="test_fcodec.py")))
+        frame_codec=codec, max_fps=max_fps, client="test_fcodec.py")))
     w = (await recv(ws)).welcome
     return ws, Picture(w.cols, w.rows), w
 
@@ -251,7 +252,23 @@ async def test_keys_on_demand():
        "join", str(pa.kinds))
     ok(1 <= keys2 - keys1 <= 2, "the join codes one key (two at most: one "
        "output may be in flight)", f"keys {keys1} -> {keys2}")
-    for ws in (p, va, vb):
+    # A viewer paced by max_fps skips outputs, so each frame it is sent
+    # needs a key; the steady viewer meanwhile keeps getting deltas.
+    vc, pp, _ = await viewer(pb.FRAME_PACKED, max_fps=5)
+    for _ in range(12):
+        await step((va, pa))
+    await asyncio.sleep(0.3)
+    await step((va, pa), (vc, pp))
+    ok(chained(pp) and len(pp.kinds) >= 2 and
+       np.array_equal(pp.range, pa.range),
+       "a paced viewer that skips outputs gets only frames it can decode, "
+       "ending at the steady viewer's range", str(pp.kinds))
+    ok(chained(pa) and sum(k[1] for k in pa.kinds) == 1,
+       "the steady viewer still gets only deltas", str(pa.kinds))
+    diag(f"paced viewer: {len(pp.kinds)} frames, "
+         f"{sum(k[1] for k in pp.kinds)} keys; server keys "
+         f"{srv.metric('omote_frame_packed_keys_total')}")
+    for ws in (p, va, vb, vc):
         await ws.close()
 
 
