@@ -457,15 +457,25 @@ serves(const struct srv_output *o, const struct srv_session *ss)
 		(o->packed_delta && ss->have == o->packed_base);
 }
 
-/* Whether every FRAME_PACKED viewer of `a` can take output `o`. */
+/*
+ * Whether every FRAME_PACKED viewer of `a` can take output `o`. Called for
+ * each PACKED write of an output without a key: the walk stops at a's
+ * last PACKED viewer.
+ */
 static bool
 serves_all(struct srv_avatar *a, const struct srv_output *o)
 {
-	for (struct srv_session *ss = a->srv->sessions; ss; ss = ss->next)
-		if (ss->avatar == a && ss->role == OMOTE__V1__ROLE__VIEWER &&
-		    ss->state == SRV_SESSION_ACTIVE && ss->packed &&
-		    !serves(o, ss))
+	int left = a->packed_viewers;
+
+	for (struct srv_session *ss = a->srv->sessions; ss && left > 0;
+	     ss = ss->next) {
+		if (ss->avatar != a || ss->role != OMOTE__V1__ROLE__VIEWER ||
+		    !ss->packed)
+			continue;
+		left--;
+		if (ss->state == SRV_SESSION_ACTIVE && !serves(o, ss))
 			return false;
+	}
 	return true;
 }
 
