@@ -722,9 +722,16 @@ srv_avatar_want(struct srv_avatar *a, int mode)
 		return;
 	}
 	/* A new viewer must see the current state even if nothing changes;
-	 * a FRAME_PACKED one starts from a key frame. */
-	if (mode == SRV_MODE_PACKED && p && !p->packed_key) {
-		want_key(a, p);
+	 * a FRAME_PACKED one starts from a key frame: the current output's,
+	 * or the next output codes one. */
+	if (mode == SRV_MODE_PACKED) {
+		if (p && p == o && !a->dirty) {
+			if (!p->packed_key)
+				want_key(a, p);
+			return;
+		}
+		a->key_wanted = true;
+		request(a);
 		return;
 	}
 	if (!o || !has_mode(o, mode) || a->dirty)

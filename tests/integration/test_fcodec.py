@@ -272,6 +272,31 @@ async def test_keys_on_demand():
         await ws.close()
 
 
+async def test_packed_join_after_raw():
+    """A PACKED viewer joining while only RAW viewers watched (the ring's
+    newest PACKED output is stale) and the publisher is idle gets the
+    current state, as a key frame."""
+    if "img" not in tok:
+        return
+    vr, raw, w = await viewer(pb.FRAME_RAW)
+    p = await connect(srv, "/v1/avatars/img")
+    await p.send(envelope(hello=pb.Hello(version=1, role=pb.PUBLISHER,
+                                         token=tok["img"][0])))
+    await recv(p)
+    for seq, weights in ((300, W2), (301, W1)):
+        await p.send(envelope(emotion=pb.Emotion(
+            seq=seq, client_time_us=seq, weights=weights)))
+        await until_seq(vr, raw, seq)
+    vp, pic, _ = await viewer(pb.FRAME_PACKED)
+    f = await until_seq(vp, pic, 301)
+    ok(pic.kinds[0][1] and f.codec == pb.FRAME_PACKED and
+       np.array_equal(pic.range, raw.range),
+       "a PACKED viewer joining after RAW-only outputs gets the current "
+       "state as a key frame", str(pic.kinds))
+    for ws in (p, vr, vp):
+        await ws.close()
+
+
 async def test_unknown_codec_refused():
     if "img" not in tok:
         return
@@ -290,6 +315,6 @@ async def test_shutdown():
 
 
 run([test_enroll, test_packed_matches_core, test_keys_on_demand,
-     test_unknown_codec_refused,
+     test_packed_join_after_raw, test_unknown_codec_refused,
      test_shutdown])
 cleanup(tmp)
