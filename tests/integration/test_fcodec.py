@@ -105,6 +105,23 @@ async def viewer(codec, max_fps=0):
     return ws, Picture(w.cols, w.rows), w
 
 
+async def publisher():
+    ws = await connect(srv, "/v1/avatars/img")
+    await ws.send(envelope(hello=pb.Hello(version=1, role=pb.PUBLISHER,
+                                          token=tok["img"][0])))
+    await recv(ws)
+    return ws
+
+
+async def emotions(p, steps, *views):
+    """Publishes (seq, weights) steps, each awaited on every (ws, pic)."""
+    for seq, weights in steps:
+        await p.send(envelope(emotion=pb.Emotion(
+            seq=seq, client_time_us=seq, weights=weights)))
+        for ws, pic in views:
+            await until_seq(ws, pic, seq)
+
+
 async def until_seq(ws, pic, seq):
     while True:
         env = await recv(ws, 20)
@@ -149,10 +166,7 @@ async def test_packed_matches_core():
         return
     vp, pic, w = await viewer(pb.FRAME_PACKED)
     vr, raw, _ = await viewer(pb.FRAME_RAW)
-    p = await connect(srv, "/v1/avatars/img")
-    await p.send(envelope(hello=pb.Hello(version=1, role=pb.PUBLISHER,
-                                         token=tok["img"][0])))
-    await recv(p)
+    p = await publisher()
     for seq, weights in ((7, W1), (8, W2)):
         await p.send(envelope(emotion=pb.Emotion(
             seq=seq, client_time_us=seq, weights=weights)))
@@ -211,10 +225,7 @@ async def test_keys_on_demand():
     if "img" not in tok:
         return
     va, pa, w = await viewer(pb.FRAME_PACKED)
-    p = await connect(srv, "/v1/avatars/img")
-    await p.send(envelope(hello=pb.Hello(version=1, role=pb.PUBLISHER,
-                                         token=tok["img"][0])))
-    await recv(p)
+    p = await publisher()
     seq = 100
 
     async def step(*views):
@@ -223,10 +234,7 @@ async def test_keys_on_demand():
         t = seq / 30.0
         wts = [0.1 * (seq % 3), 0.0, 0.0, 0.6 + 0.6 * np.sin(2.1 * t), 0.0,
                0.6 + 0.6 * np.cos(1.3 * t)]
-        await p.send(envelope(emotion=pb.Emotion(
-            seq=seq, client_time_us=seq, weights=wts)))
-        for ws, pic in views:
-            await until_seq(ws, pic, seq)
+        await emotions(p, ((seq, wts),), *views)
 
     await step((va, pa))
     keys0 = srv.metric("omote_frame_packed_keys_total")
@@ -279,14 +287,8 @@ async def test_packed_join_after_raw():
     if "img" not in tok:
         return
     vr, raw, w = await viewer(pb.FRAME_RAW)
-    p = await connect(srv, "/v1/avatars/img")
-    await p.send(envelope(hello=pb.Hello(version=1, role=pb.PUBLISHER,
-                                         token=tok["img"][0])))
-    await recv(p)
-    for seq, weights in ((300, W2), (301, W1)):
-        await p.send(envelope(emotion=pb.Emotion(
-            seq=seq, client_time_us=seq, weights=weights)))
-        await until_seq(vr, raw, seq)
+    p = await publisher()
+    await emotions(p, ((300, W2), (301, W1)), (vr, raw))
     vp, pic, _ = await viewer(pb.FRAME_PACKED)
     f = await until_seq(vp, pic, 301)
     ok(pic.kinds[0][1] and f.codec == pb.FRAME_PACKED and
