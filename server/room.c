@@ -7,6 +7,7 @@
  */
 #include "config.h"
 
+#include <assert.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -206,6 +207,7 @@ struct synth_job {
 	struct srv_output *out;
 	struct srv_output *base;	/* FRAME_PACKED delta base, or NULL */
 	bool frame, mesh, packed;
+	bool key;			/* FRAME_PACKED key frame too */
 	double packed_s;		/* of job.seconds: FRAME_PACKED coding */
 	int rc;
 };
@@ -246,7 +248,8 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 	if (j->rc == 0 && j->packed) {
 		double t0 = now_s();
 
-		j->rc = srv_codec_frames_packed(o, j->base, &o->packed_key,
+		j->rc = srv_codec_frames_packed(o, j->base, j->key,
+						&o->packed_key,
 						&o->packed_delta);
 		o->packed_base = j->base ? j->base->frame_no : 0;
 		j->packed_s = now_s() - t0;
@@ -391,6 +394,7 @@ synth_done(struct srv_job *job)
 	struct srv *s = a->srv;
 
 	a->busy = false;
+	a->key_coming = false;
 	if (a->full_pending) {
 		full_install(a, a->full_pending);
 		a->full_pending = NULL;
@@ -411,6 +415,7 @@ synth_done(struct srv_job *job)
 		}
 		if (j->packed) {
 			s->metrics.frames_packed++;
+			s->metrics.packed_keys += j->key;
 			s->metrics.packed_sum_s += j->packed_s;
 		}
 		srv_output_unref(a->out[SRV_OUTPUT_RING - 1]);
@@ -423,6 +428,128 @@ synth_done(struct srv_job *job)
 	}
 	srv_avatar_unref(a);
 	free(j);
+}
+
+/* The newest output with FRAME_PACKED data, or NULL. */
+static struct srv_output *
+newest_packed(struct srv_avatar *a)
+{
+	for (int i = 0; i < SRV_OUTPUT_RING; i++)
+		if (a->out[i] && (a->out[i]->packed_key ||
+				  a->out[i]->packed_delta))
+			return a->out[i];
+	return NULL;
+}
+
+/*
+ * Whether FRAME_PACKED viewer `ss` can take output `o` as it is: it has it
+ * already, or o carries a key frame, or o's delta is against the frame it
+ * has (and it asked for no key).
+ */
+static bool
+serves(const struct srv_output *o, const struct srv_session *ss)
+{
+	if (o->packed_key)
+		return true;
+	if (ss->want_key || !ss->have)
+		return false;
+	return ss->have == o->frame_no ||
+		(o->packed_delta && ss->have == o->packed_base);
+}
+
+/*
+ * Whether every FRAME_PACKED viewer of `a` can take output `o`. Called for
+ * each PACKED write of an output without a key: the walk stops at a's
+ * last PACKED viewer.
+ */
+static bool
+serves_all(struct srv_avatar *a, const struct srv_output *o)
+{
+	int left = a->packed_viewers;
+
+	for (struct srv_session *ss = a->srv->sessions; ss && left > 0;
+	     ss = ss->next) {
+		if (ss->avatar != a || ss->role != OMOTE__V1__ROLE__VIEWER ||
+		    !ss->packed)
+			continue;
+		left--;
+		if (ss->state == SRV_SESSION_ACTIVE && !serves(o, ss))
+			return false;
+	}
+	return true;
+}
+
+/* --- key frames on demand ------------------------------------------------ */
+
+struct key_job {
+	struct srv_job job;
+	struct srv_avatar *a;
+	struct srv_output *o;		/* referenced; read-only meanwhile */
+	struct srv_msg *key;
+	int rc;
+};
+
+static void
+key_run(struct srv_job *job, struct srv_ring *ring)
+{
+	struct key_job *j = (struct key_job *)job;
+	struct srv_msg *none;
+
+	j->rc = srv_codec_frames_packed(j->o, NULL, true, &j->key, &none);
+}
+
+static void
+key_done(struct srv_job *job)
+{
+	struct key_job *j = (struct key_job *)job;
+	struct srv_avatar *a = j->a;
+	struct srv *s = a->srv;
+
+	a->key_job = false;
+	if (job->cancelled || !a->listed || j->rc < 0) {
+		if (j->rc < 0 && !job->cancelled)
+			srv_err("avatar %s: key frame: %s", a->id,
+				strerror(-j->rc));
+	} else {
+		s->metrics.packed_keys++;
+		s->metrics.packed_sum_s += job->seconds;
+		assert(!j->o->packed_key);	/* one key job an output */
+		j->o->packed_key = j->key;
+		j->key = NULL;
+		if (j->o == newest_packed(a) && serves_all(a, j->o))
+			a->key_wanted = false;	/* served: none needed next */
+		fan_out(a);
+	}
+	srv_msg_unref(j->key);
+	srv_output_unref(j->o);
+	srv_avatar_unref(a);
+	free(j);
+}
+
+/*
+ * A FRAME_PACKED viewer needs a key frame that output `o`, the newest,
+ * lacks: coded in a worker (a few ms; the viewers wait for it, not for the
+ * next synthesis). If a synthesis is in flight its output will lack one
+ * too: the job after it codes one unless this key serves everyone first.
+ */
+static void
+want_key(struct srv_avatar *a, struct srv_output *o)
+{
+	struct key_job *j;
+
+	if (a->key_coming || a->key_job)
+		return;		/* on its way */
+	j = calloc(1, sizeof(*j));
+	if (!j)
+		abort();
+	j->job.run = key_run;
+	j->job.done = key_done;
+	j->a = a;
+	j->o = srv_output_ref(o);
+	a->key_job = true;
+	a->key_wanted = a->busy;
+	srv_avatar_ref(a);
+	srv_pool_submit(a->srv->pool, &j->job);
 }
 
 static void
@@ -462,9 +589,15 @@ synth_submit(struct srv_avatar *a)
 	j->mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
 	j->packed = frame && a->packed_viewers > 0;
 	if (j->packed)
-		j->base = srv_avatar_latest(a, OMOTE__V1__MODE__FRAME);
+		j->base = newest_packed(a);
 	if (j->base)
 		srv_output_ref(j->base);
+	/* Keys only when a viewer needs one (want_key): a key and a delta
+	 * cost twice a delta. */
+	j->key = j->packed && (a->key_wanted || !j->base);
+	if (j->key)
+		a->key_wanted = false;
+	a->key_coming = j->key;
 	o->refs = 1;
 	o->frame_no = ++a->frame_no;
 	o->seq = a->seq;
@@ -549,7 +682,7 @@ has_mode(const struct srv_output *o, int mode)
 	case OMOTE__V1__MODE__MESH:
 		return o->mesh != NULL;
 	case SRV_MODE_PACKED:
-		return o->packed_key != NULL;
+		return o->packed_key || o->packed_delta;
 	default:
 		return true;
 	}
@@ -558,6 +691,18 @@ has_mode(const struct srv_output *o, int mode)
 struct srv_output *
 srv_avatar_latest(struct srv_avatar *a, int mode)
 {
+	struct srv_output *o;
+
+	if (mode == SRV_MODE_PACKED) {
+		/* Nothing any viewer could not decode: while one needs a key
+		 * that the newest output lacks, all wait for the next. */
+		o = newest_packed(a);
+		if (o && !serves_all(a, o)) {
+			want_key(a, o);
+			return NULL;
+		}
+		return o;
+	}
 	for (int i = 0; i < SRV_OUTPUT_RING; i++)
 		if (a->out[i] && has_mode(a->out[i], mode))
 			return a->out[i];
@@ -567,7 +712,7 @@ srv_avatar_latest(struct srv_avatar *a, int mode)
 void
 srv_avatar_want(struct srv_avatar *a, int mode)
 {
-	struct srv_output *o = a->out[0];
+	struct srv_output *o = a->out[0], *p = newest_packed(a);
 
 	/* A FRAME viewer waits for the full warp, whose completion requests
 	 * its frame: no mesh-only job meanwhile for each one that joins. */
@@ -576,7 +721,19 @@ srv_avatar_want(struct srv_avatar *a, int mode)
 		full_start(a);
 		return;
 	}
-	/* A new viewer must see the current state even if nothing changes. */
+	/* A new viewer must see the current state even if nothing changes;
+	 * a FRAME_PACKED one starts from a key frame: the current output's,
+	 * or the next output codes one. */
+	if (mode == SRV_MODE_PACKED) {
+		if (p && p == o && !a->dirty) {
+			if (!p->packed_key)
+				want_key(a, p);
+			return;
+		}
+		a->key_wanted = true;
+		request(a);
+		return;
+	}
 	if (!o || !has_mode(o, mode) || a->dirty)
 		request(a);
 }
@@ -593,9 +750,9 @@ srv_avatar_message(struct srv_avatar *a, struct srv_output *o, int mode,
 			o->basis = srv_codec_basis_weights(o);
 		return o->basis;
 	}
-	if (mode == SRV_MODE_PACKED)	/* other bases fall back to the key */
-		return !key && have && have == o->packed_base ?
-			o->packed_delta : o->packed_key;
+	if (mode == SRV_MODE_PACKED)	/* srv_avatar_latest checked it */
+		return !key && have && have == o->packed_base &&
+			o->packed_delta ? o->packed_delta : o->packed_key;
 	if (!key && have)
 		for (int i = 0; i < SRV_OUTPUT_RING; i++)
 			if (a->out[i] && a->out[i]->frame_no == have &&
