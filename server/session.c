@@ -88,6 +88,8 @@ srv_session_error(struct srv_session *ss, int code, bool fatal,
 void
 srv_session_kick(struct srv_session *ss)
 {
+	if (srv_ws_write_now(ss))
+		return;
 	if (!ss->want_since)
 		ss->want_since = lws_now_usecs();
 	lws_callback_on_writable(ss->wsi);

@@ -610,6 +610,7 @@ viewer_write(struct srv_session *ss)
 static int
 writeable(struct srv_session *ss)
 {
+	bool init;
 	int rc;
 
 	ss->want_since = 0;
@@ -644,12 +645,53 @@ writeable(struct srv_session *ss)
 	if (ss->state != SRV_SESSION_ACTIVE || !ss->avatar ||
 	    ss->role != OMOTE__V1__ROLE__VIEWER)
 		return 0;
+	init = ss->need_init;
 	rc = viewer_write(ss);
 	if (rc < 0)
 		return -1;
-	if (rc > 0)
-		lws_callback_on_writable(ss->wsi);	/* maybe more */
+	/*
+	 * After the set-up (or its first fragment) the newest output is due.
+	 * After an output nothing is: the next one kicks this session itself,
+	 * and asking anyway cost every viewer a second, empty WRITEABLE per
+	 * output (a poll() over all descriptors to find it).
+	 */
+	if (rc > 0 && (init || ss->out))
+		lws_callback_on_writable(ss->wsi);
 	return 0;
+}
+
+/*
+ * A BASIS output is a few tens of bytes, sent to every viewer of the avatar
+ * at up to 60 Hz: 2,000 viewers are 120,000 messages a second, and the
+ * round trip through lws_callback_on_writable(), poll() over every
+ * descriptor and one WRITEABLE callback each cost more than the send.
+ * So the fan-out writes it at once when nothing can be ahead of it on this
+ * connection: no control message queued or fragment under way, no close,
+ * no WRITEABLE already asked for, and nothing lws buffered from an earlier
+ * write (a partial send). lws_write() from the service thread outside
+ * WRITEABLE is safe then: the frame is whole, and what the socket does not
+ * take lws keeps and flushes before anything else, asking for WRITEABLE
+ * itself. A viewer whose socket is full thus drops back to the WRITEABLE
+ * path (latest-wins, the slow-consumer sweep) until lws has flushed it.
+ * Not with permessage-deflate, whose state lws keeps per message.
+ * Returns true if handled (written, paced, or failed and closing).
+ */
+bool
+srv_ws_write_now(struct srv_session *ss)
+{
+	if (ss->mode != OMOTE__V1__MODE__BASIS ||
+	    ss->role != OMOTE__V1__ROLE__VIEWER ||
+	    ss->state != SRV_SESSION_ACTIVE || ss->need_init || ss->out ||
+	    ss->ctl_n || ss->close_status || ss->want_since ||
+	    ss->srv->opt.deflate || lws_partial_buffered(ss->wsi))
+		return false;
+	if (viewer_write(ss) < 0) {
+		/* As a failed write in WRITEABLE would: close it. */
+		ss->state = SRV_SESSION_CLOSING;
+		lws_set_timeout(ss->wsi, PENDING_TIMEOUT_USER_OK,
+				LWS_TO_KILL_ASYNC);
+	}
+	return true;
 }
 
 int

@@ -105,6 +105,12 @@ if server_python.found() and server_protoc.found()
 		depends: server_deps, env: server_env,
 		suite: 'integration', protocol: 'tap',
 		is_parallel: false, timeout: 180)
+	# basis: the fan-out's direct writes (ordering, closes, full sockets)
+	test('server-basis', server_python,
+		args: [files('integration/test_basis.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap',
+		is_parallel: false, timeout: 180)
 	benchmark('server-stream', server_python,
 		args: [files('integration/bench_stream.py')],
 		depends: server_deps, env: server_env, timeout: 300)

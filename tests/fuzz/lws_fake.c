@@ -99,6 +99,14 @@ lws_write(struct lws *wsi, unsigned char *buf, size_t len,
 	return (int)len;
 }
 
+/* Every fake write is whole: nothing is ever left buffered. */
+int
+lws_partial_buffered(struct lws *wsi)
+{
+	(void)wsi;
+	return 0;
+}
+
 int
 lws_hdr_copy(struct lws *wsi, char *dest, int len, enum lws_token_indexes h)
 {

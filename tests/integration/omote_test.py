@@ -12,6 +12,7 @@ import os
 import re
 import shutil
 import signal
+import socket
 import struct
 import subprocess
 import sys
@@ -404,6 +405,24 @@ def web_root(tmp):
     with open(os.path.join(d, "index.html"), "w") as f:
         f.write("<!doctype html><title>omote</title>\n")
     return d
+
+
+def small_socket(port, rcvbuf=4096):
+    """A socket connected to the server with a tiny receive buffer: a
+    viewer that stops reading fills its TCP window at once."""
+    s = socket.socket()
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+    s.connect(("127.0.0.1", port))
+    s.setblocking(False)
+    return s
+
+
+async def wait_metric_above(server, name, value, timeout=4.0):
+    """Polls a metric until it exceeds value or timeout passes; returns it."""
+    deadline = time.monotonic() + timeout
+    while server.metric(name) <= value and time.monotonic() < deadline:
+        await asyncio.sleep(0.1)
+    return server.metric(name)
 
 
 def cleanup(tmp):

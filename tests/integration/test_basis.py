@@ -1,0 +1,200 @@
+"""BASIS fan-out written from the fan-out itself (server/ws.c
+srv_ws_write_now): every viewer gets its outputs in order, once each, ending
+on the newest; viewers closing mid-stream disturb nobody; a viewer whose
+socket is full drops back to WRITEABLE, skips stale outputs and still reads
+whole, ordered messages; one that stops reading is closed as a slow
+consumer."""
+import asyncio
+import tempfile
+
+import websockets
+
+from omote_test import (Server, cleanup, diag, enroll, envelope, head_fixture,
+                        hello, ok, pb, recv, run, skip, small_socket,
+                        wait_metric_above)
+
+tmp = tempfile.mkdtemp(prefix="omote-basis-")
+# A small kernel send buffer, so that a viewer that stops reading fills its
+# socket within a few hundred 40-byte outputs; a publish rate above the
+# default, so that 400 emotions take well under a second.
+srv = Server(tmp=tmp, args=["--send-buffer", "4608", "--max-publish-rate",
+                            "2000", "--write-timeout", "2000"])
+fx = head_fixture(tmp)
+tok = {}
+OUTPUT = "basis_weights"
+
+
+async def test_enroll():
+    if not fx:
+        skip("fixture enrols", "omote_fixture not built")
+        return
+    r = await enroll(srv, "b", fx["scan"], fx["landmarks"], domain="image",
+                     model=fx["model"])
+    ok(r.WhichOneof("msg") == "enrolled", "avatar enrols", str(r))
+    tok["b"] = (r.enrolled.publish_token, r.enrolled.view_token)
+
+
+async def viewer(sock=None):
+    kw = {}
+    if sock is not None:
+        kw = dict(sock=sock, max_queue=1, read_limit=4096, write_limit=4096)
+    ws = await websockets.connect(
+        srv.url("/v1/avatars/b"), subprotocols=["omote.v1"], max_size=None,
+        compression=None, ping_interval=None, open_timeout=30, **kw)
+    await ws.send(envelope(hello=pb.Hello(version=1, role=pb.VIEWER,
+                                          token=tok["b"][1], mode=pb.BASIS)))
+    return ws
+
+
+async def first_output(ws):
+    """Reads Welcome and the set-up, up to and including one output."""
+    while True:
+        env = await recv(ws, 60)
+        kind = env.WhichOneof("msg")
+        if kind == OUTPUT:
+            return env.basis_weights.seq
+        if kind == "error":
+            raise AssertionError(str(env.error))
+
+
+async def read_to(ws, last, got):
+    """Appends each output's seq to got until the one of `last`."""
+    while True:
+        env = await recv(ws, 30)
+        kind = env.WhichOneof("msg")
+        if kind == OUTPUT:
+            got.append(env.basis_weights.seq)
+            if env.basis_weights.seq == last:
+                return got
+        elif kind == "error":
+            raise AssertionError(str(env.error))
+
+
+def ordered(got):
+    return all(a < b for a, b in zip(got, got[1:]))
+
+
+async def publisher(first, last, hz):
+    p = await hello(srv, "b", tok["b"][0], role=pb.PUBLISHER)
+    w = await recv(p)
+    assert w.WhichOneof("msg") == "welcome", w
+
+    async def run_it():
+        for s in range(first, last + 1):
+            h = (s % 20) / 10.0
+            await p.send(envelope(emotion=pb.Emotion(
+                seq=s, weights=[0, 0, 0, h, 0, 2 - h])))
+            await asyncio.sleep(1 / hz)
+    return p, run_it
+
+
+async def test_fan_out_order():
+    """100 viewers, 10 of which close abruptly mid-stream."""
+    if "b" not in tok:
+        return
+    vs = [await viewer() for _ in range(100)]
+    await asyncio.gather(*[first_output(v) for v in vs])
+    p, pub = await publisher(1001, 1200, 200)
+    got = [[] for _ in vs]
+
+    async def read(i, v):
+        if i % 10 == 9:
+            # Closes in flight: gone without a close handshake after a few
+            # outputs, while the fan-out keeps writing to it.
+            while len(got[i]) < 20:
+                env = await recv(v, 30)
+                if env.WhichOneof("msg") == OUTPUT:
+                    got[i].append(env.basis_weights.seq)
+            v.transport.abort()
+            return
+        await read_to(v, 1200, got[i])
+
+    await asyncio.gather(pub(), *[read(i, v) for i, v in enumerate(vs)])
+    stay = [g for i, g in enumerate(got) if i % 10 != 9]
+    ok(all(g[-1] == 1200 for g in stay),
+       "90 viewers end on the last output while 10 others close mid-stream")
+    ok(all(ordered(g) for g in got),
+       "each viewer's outputs come in order, each at most once")
+    median = sorted(len(g) for g in stay)[45]
+    ok(srv.alive() and p.open, "server and publisher undisturbed")
+    diag(f"fan-out: median {median} of 200 outputs per viewer; "
+         f"{srv.metric('omote_frames_skipped_total'):.0f} skipped in all")
+    for v in vs + [p]:
+        await v.close()
+
+
+async def test_full_socket():
+    """A viewer that pauses fills its socket: lws holds a partial write, the
+    fan-out leaves it to WRITEABLE, and what it reads afterwards is whole,
+    ordered and ends on the newest, with stale outputs skipped."""
+    if "b" not in tok:
+        return
+    fast = [await viewer() for _ in range(5)]
+    slow = await viewer(small_socket(srv.port))
+    await asyncio.gather(*[first_output(v) for v in fast + [slow]])
+    p, pub = await publisher(2001, 2600, 1000)
+    paused = asyncio.Event()
+
+    async def slowly():
+        got = []
+        await paused.wait()     # not reading while the publisher runs
+        await read_to(slow, 2600, got)
+        await slow.send(envelope(stats_request=pb.StatsRequest()))
+        while True:
+            env = await recv(slow, 30)
+            if env.WhichOneof("msg") == "stats":
+                return got, env.stats
+
+    async def run_pub():
+        await pub()
+        await asyncio.sleep(0.3)
+        paused.set()
+
+    res = await asyncio.gather(run_pub(), slowly(),
+                               *[read_to(v, 2600, []) for v in fast])
+    slow_got, stats = res[1]
+    fast_got = res[2:]
+    ok(all(g[-1] == 2600 and ordered(g) for g in fast_got),
+       "fast viewers end on the last output, in order")
+    ok(slow_got[-1] == 2600 and ordered(slow_got),
+       "the paused viewer reads whole messages in order, ending on the last",
+       f"{len(slow_got)} outputs")
+    ok(stats.frames_skipped > 0 and len(slow_got) < 600,
+       "the paused viewer skipped stale outputs (latest-wins)",
+       f"got {len(slow_got)}, skipped {stats.frames_skipped}")
+    diag(f"full socket: paused viewer got {len(slow_got)} of 600, skipped "
+         f"{stats.frames_skipped}; fast got "
+         f"{sorted(len(g) for g in fast_got)}")
+    for v in fast + [slow, p]:
+        await v.close()
+
+
+async def test_stuck_viewer_closed():
+    """One that never reads again is closed by the sweep, the fan-out's
+    writes to it having dropped back to WRITEABLE."""
+    if "b" not in tok:
+        return
+    before = srv.metric("omote_slow_consumers_total")
+    stuck = await viewer(small_socket(srv.port))
+    await first_output(stuck)
+    other = await viewer()
+    await first_output(other)
+    p, pub = await publisher(3001, 4200, 400)
+    got = []
+    await asyncio.gather(pub(), read_to(other, 4200, got))
+    n = await wait_metric_above(srv, "omote_slow_consumers_total", before)
+    ok(n == before + 1,
+       "a BASIS viewer unwritable past --write-timeout is closed, counted")
+    ok(got[-1] == 4200 and p.open, "the others are undisturbed")
+    stuck.transport.abort()
+    for v in (other, p):
+        await v.close()
+
+
+async def test_shutdown():
+    ok(srv.stop() == 0, "clean shutdown", srv.log_text()[-2000:])
+
+
+run([test_enroll, test_fan_out_order, test_full_socket,
+     test_stuck_viewer_closed, test_shutdown])
+cleanup(tmp)
