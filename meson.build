@@ -27,6 +27,7 @@ if not blas_dep.found()
 endif
 uring_dep = dependency('liburing')
 lws_dep = dependency('libwebsockets', version: '>=4.1')
+ev_dep = cc.find_library('ev')	# lws's libev loop (omote load: epoll)
 protoc_dep = dependency('libprotobuf-c')
 png_dep = dependency('libpng')
 jpeg_dep = dependency('libjpeg')

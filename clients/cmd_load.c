@@ -1120,6 +1120,7 @@ cmd_load(int argc, char **argv)
 			goto out;
 	}
 	wo.deflate = L.deflate;
+	wo.epoll = true;	/* 2,000 sockets: poll() over all per wake-up */
 	if (wsc_create_opts(&wo, &L.ws) < 0)
 		goto out;
 	net_catch_signals(&interrupted);

@@ -30,15 +30,15 @@ omote_src += clients_net_src
 omote_src += files('netutil.c', 'publish.c', 'pngout.c')
 clients_net_lib = static_library('omote-clients-net', clients_net_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep,
-		       crypto_dep, m_dep])
+		       crypto_dep, m_dep, ev_dep])
 clients_net_dep = declare_dependency(link_with: clients_net_lib,
 	include_directories: include_directories('.'),
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep,
-		       crypto_dep])
+		       crypto_dep, ev_dep])
 # export
 omote_src += files('png_encode.c')
 
 omote_exe = executable('omote', omote_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, png_dep,
-		       jpeg_dep, jansson_dep, crypto_dep, m_dep],
+		       jpeg_dep, jansson_dep, crypto_dep, m_dep, ev_dep],
 	install: true)

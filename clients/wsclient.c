@@ -17,6 +17,7 @@
 #include <strings.h>
 #include <time.h>
 
+#include <ev.h>
 #include <openssl/sha.h>
 
 #include "wsclient.h"
@@ -71,6 +72,8 @@ struct wsc {
 	struct lws_context *ctx;
 	struct wsc_conn *conns;
 	bool stop, destroying;
+	struct ev_loop *loop;	/* opts.epoll: lws runs on this libev loop */
+	void *loops[1];		/* info.foreign_loops */
 	void (*wake_fn)(void *arg);
 	void *wake_arg;
 };
@@ -720,8 +723,20 @@ wsc_create_opts(const struct wsc_opts *opts, struct wsc **out)
 	info.pt_serv_buf_size = 256 * 1024;
 	if (opts && opts->deflate)
 		info.extensions = extensions;
+	if (opts && opts->epoll) {
+		ws->loop = ev_loop_new(EVBACKEND_EPOLL | EVFLAG_NOSIGMASK);
+		if (!ws->loop) {
+			free(ws);
+			return -EIO;
+		}
+		ws->loops[0] = ws->loop;
+		info.foreign_loops = ws->loops;
+		info.options |= LWS_SERVER_OPTION_LIBEV;
+	}
 	ws->ctx = lws_create_context(&info);
 	if (!ws->ctx) {
+		if (ws->loop)
+			ev_loop_destroy(ws->loop);
 		free(ws);
 		return -EIO;
 	}
@@ -744,6 +759,8 @@ wsc_destroy(struct wsc *ws)
 		wsc_timer_stop(&c->retry);
 	}
 	lws_context_destroy(ws->ctx);
+	if (ws->loop)
+		ev_loop_destroy(ws->loop);
 	for (c = ws->conns; c; c = next) {
 		next = c->next;
 		queue_clear(c);
@@ -1008,7 +1025,10 @@ int
 wsc_run(struct wsc *ws)
 {
 	ws->stop = false;
-	while (!ws->stop)
+	/* wsc_stop()'s lws_cancel_service() is an event of the loop too */
+	while (!ws->stop && ws->loop)
+		ev_run(ws->loop, EVRUN_ONCE);
+	while (!ws->stop && !ws->loop)
 		if (lws_service(ws->ctx, 0) < 0)
 			break;
 	return 0;

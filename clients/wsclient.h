@@ -46,6 +46,7 @@ struct wsc_ops {
 /* Options of the whole context. */
 struct wsc_opts {
 	bool deflate;		/* offer permessage-deflate (RFC 7692) */
+	bool epoll;		/* lws on a libev epoll loop, not poll() */
 };
 
 struct wsc_conn_opts {
