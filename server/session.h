@@ -91,12 +91,11 @@ void srv_session_error(struct srv_session *ss, int code, bool fatal,
 		       const char *fmt, ...)
 	__attribute__((format(printf, 4, 5)));
 
-/* A new output is available: write it now (ws.c, BASIS) or ask for
- * WRITEABLE. */
+/* A new output is available: write it now (ws.c) or ask for WRITEABLE. */
 void srv_session_kick(struct srv_session *ss);
 
-/* Writes a BASIS viewer's newest output at once if nothing can be ahead of
- * it; false: the caller asks for WRITEABLE (ws.c). */
+/* Writes a viewer's newest output at once if nothing can be ahead of it;
+ * false: the caller asks for WRITEABLE (ws.c). */
 bool srv_ws_write_now(struct srv_session *ss);
 
 /* The session with this id, or NULL (closed). */

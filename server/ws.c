@@ -661,35 +661,49 @@ writeable(struct srv_session *ss)
 }
 
 /*
- * A BASIS output is a few tens of bytes, sent to every viewer of the avatar
- * at up to 60 Hz: 2,000 viewers are 120,000 messages a second, and the
- * round trip through lws_callback_on_writable(), poll() over every
- * descriptor and one WRITEABLE callback each cost more than the send.
- * So the fan-out writes it at once when nothing can be ahead of it on this
- * connection: no control message queued or fragment under way, no close,
- * no WRITEABLE already asked for, and nothing lws buffered from an earlier
- * write (a partial send). lws_write() from the service thread outside
- * WRITEABLE is safe then: the frame is whole, and what the socket does not
- * take lws keeps and flushes before anything else, asking for WRITEABLE
- * itself. A viewer whose socket is full thus drops back to the WRITEABLE
- * path (latest-wins, the slow-consumer sweep) until lws has flushed it.
- * Not with permessage-deflate, whose state lws keeps per message.
- * Returns true if handled (written, paced, or failed and closing).
+ * Each output goes to every viewer of the avatar: 2,000 BASIS viewers at
+ * 60 Hz are 120,000 messages a second of 40 bytes, and the round trip
+ * through lws_callback_on_writable(), poll() or epoll_ctl() and a WRITEABLE
+ * callback cost more than the send. So the fan-out writes at once when
+ * nothing can be ahead of the output on this connection: no set-up, control
+ * message or fragment pending, no close, no WRITEABLE already asked for,
+ * and nothing lws buffered from an earlier write (a partial send).
+ * lws_write() from the service thread outside WRITEABLE is safe then: the
+ * frame is whole, and what the socket does not take (at most one fragment,
+ * SRV_WRITE_CHUNK) lws keeps and flushes before anything else, asking for
+ * WRITEABLE itself. A viewer whose socket is full thus drops back to the
+ * WRITEABLE path (latest-wins, the slow-consumer sweep) until lws has
+ * flushed it. Not with permessage-deflate, whose state lws keeps per
+ * message. Returns true if handled (written, paced, or failed and closing).
  */
 bool
 srv_ws_write_now(struct srv_session *ss)
 {
-	if (ss->mode != OMOTE__V1__MODE__BASIS ||
-	    ss->role != OMOTE__V1__ROLE__VIEWER ||
+	int rc;
+
+	if (ss->role != OMOTE__V1__ROLE__VIEWER ||
 	    ss->state != SRV_SESSION_ACTIVE || ss->need_init || ss->out ||
 	    ss->ctl_n || ss->close_status || ss->want_since ||
 	    ss->srv->opt.deflate || lws_partial_buffered(ss->wsi))
 		return false;
-	if (viewer_write(ss) < 0) {
+	/*
+	 * A MESH or FRAME output is kilobytes: written only if the socket
+	 * would report POLLOUT now (one poll() of this descriptor), as in
+	 * WRITEABLE; otherwise a socket filled past that mark would keep the
+	 * viewer's writes waiting for lws's flush, not for its reads, and a
+	 * slow reader would be taken for a stuck one. Not worth a system call
+	 * for a BASIS output's 40 bytes.
+	 */
+	if (ss->mode != OMOTE__V1__MODE__BASIS && lws_send_pipe_choked(ss->wsi))
+		return false;
+	rc = viewer_write(ss);
+	if (rc < 0) {
 		/* As a failed write in WRITEABLE would: close it. */
 		ss->state = SRV_SESSION_CLOSING;
 		lws_set_timeout(ss->wsi, PENDING_TIMEOUT_USER_OK,
 				LWS_TO_KILL_ASYNC);
+	} else if (rc > 0 && ss->out) {
+		lws_callback_on_writable(ss->wsi);	/* the next fragment */
 	}
 	return true;
 }

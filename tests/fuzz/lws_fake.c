@@ -99,12 +99,19 @@ lws_write(struct lws *wsi, unsigned char *buf, size_t len,
 	return (int)len;
 }
 
-/* Every fake write is whole: nothing is ever left buffered. */
+/* Every fake write is whole: nothing is ever left buffered... */
 int
 lws_partial_buffered(struct lws *wsi)
 {
 	(void)wsi;
 	return 0;
+}
+
+/* ...and a connection takes writes unless it refuses them. */
+int
+lws_send_pipe_choked(struct lws *wsi)
+{
+	return wsi->refuse_writes;
 }
 
 int
