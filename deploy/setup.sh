@@ -8,16 +8,19 @@ set -eu
 
 PKGS="build-essential pkg-config meson ninja-build clang valgrind
 libwebsockets-dev libprotobuf-c-dev protobuf-c-compiler
-libopenexr-dev liblapacke-dev libopenblas-dev liburing-dev
+libopenexr-dev liblapacke-dev libopenblas-dev liburing-dev libev-dev
+libwebsockets-evlib-ev
 libpng-dev libjpeg-dev libjansson-dev libssl-dev zlib1g-dev
 python3 python3-numpy python3-scipy python3-websockets python3-protobuf
 protobuf-compiler chromium haproxy curl python3-yaml"
 
 # The shared libraries omote-server links (Debian 12 names; checked against
-# the binary by tests/integration/test_manifests.py), and curl for the
+# the binary by tests/integration/test_manifests.py), lws's libev plugin
+# (dlopened: the server's loop is libev's epoll), and curl for the
 # container's health check.
 RUNTIME_PKGS="libwebsockets17 libprotobuf-c1 libopenexr-3-1-30 libimath-3-1-29
 liblapacke libopenblas0-pthread liburing2 libssl3 zlib1g libjpeg62-turbo
+libev4 libwebsockets-evlib-ev
 ca-certificates curl"
 
 runtime=false

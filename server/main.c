@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <ev.h>
 #include <libwebsockets.h>
 
 #include "auth.h"
@@ -36,6 +37,14 @@ static void
 on_signal(int sig)
 {
 	stop = sig;
+}
+
+static void
+tick_cb(struct ev_loop *loop, ev_timer *w, int revents)
+{
+	(void)loop;
+	(void)w;
+	(void)revents;
 }
 
 static void
@@ -546,6 +555,8 @@ main(int argc, char **argv)
 	long cores = sysconf(_SC_NPROCESSORS_ONLN);
 	int rc = 1, port;
 	lws_usec_t deadline;
+	void *loops[1];
+	ev_timer tick;
 
 	*o = (struct srv_options){
 		.listen = "127.0.0.1", .port = 8080,
@@ -622,9 +633,27 @@ main(int argc, char **argv)
 		info.ssl_cert_filepath = o->tls_cert;
 		info.ssl_private_key_filepath = o->tls_key;
 	}
+	/*
+	 * lws on a libev epoll loop, not its poll(): with thousands of
+	 * viewers every wake-up of poll() scanned all their descriptors.
+	 * The loop is ours (foreign) so that the loop below keeps checking
+	 * `stop`; our handlers are put back after lws, which may watch SIGINT.
+	 */
+	s->loop = ev_loop_new(EVBACKEND_EPOLL | EVFLAG_NOSIGMASK);
+	if (!s->loop) {
+		srv_err("libev: no epoll loop");
+		goto out;
+	}
+	loops[0] = s->loop;
+	info.foreign_loops = loops;
+	info.options |= LWS_SERVER_OPTION_LIBEV;
 	s->ctx = lws_create_context(&info);
+	sigaction(SIGINT, &sa, NULL);
+	sigaction(SIGTERM, &sa, NULL);
 	if (!s->ctx) {
-		srv_err("cannot listen on %s port %d", o->listen, o->port);
+		srv_err("cannot listen on %s port %d (or lws's libev plugin, "
+			"libwebsockets-evlib-ev, is missing)", o->listen,
+			o->port);
 		goto out;
 	}
 	s->vhost = lws_get_vhost_by_name(s->ctx, "default");
@@ -647,15 +676,19 @@ main(int argc, char **argv)
 	srv_info("omote-server %s listening on %s:%d (%d workers)",
 		 OMOTE_VERSION, o->listen, port, o->workers);
 
+	/* A signal interrupts epoll_wait(): one iteration, then `stop`. */
 	while (!stop)
-		if (lws_service(s->ctx, 0) < 0)
-			break;
+		ev_run(s->loop, EVRUN_ONCE);
 
 	srv_info("shutting down (signal %d)", (int)stop);
 	srv_ws_shutdown(s);
 	deadline = lws_now_usecs() + 500 * LWS_US_PER_MS;
+	/* A tick, so that the deadline is seen with no traffic either. */
+	ev_timer_init(&tick, tick_cb, 0.01, 0.01);
+	ev_timer_start(s->loop, &tick);
 	while (s->sessions && lws_now_usecs() < deadline)
-		lws_service(s->ctx, 0);
+		ev_run(s->loop, EVRUN_ONCE);
+	ev_timer_stop(s->loop, &tick);
 	rc = 0;
 out:
 	srv_pool_destroy(s->pool);
@@ -664,6 +697,8 @@ out:
 		srv_avatar_unlist(s->avatars);
 	if (s->ctx)
 		lws_context_destroy(s->ctx);
+	if (s->loop)
+		ev_loop_destroy(s->loop);
 	srv_store_close(s->store);
 	free(store_dir);
 	free(web);

@@ -19,7 +19,7 @@ server_src = files(
 
 server_exe = executable('omote-server', server_src + files('main.c'),
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, uring_dep,
-		       crypto_dep, thread_dep, m_dep],
+		       crypto_dep, thread_dep, m_dep, ev_dep],
 	install: true)
 
 # hardening: the protocol code (server_src, without main.c) against

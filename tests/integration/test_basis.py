@@ -5,12 +5,16 @@ socket is full drops back to WRITEABLE, skips stale outputs and still reads
 whole, ordered messages; one that stops reading is closed as a slow
 consumer."""
 import asyncio
+import signal
+import subprocess
 import tempfile
+import time
 
 import websockets
 
-from omote_test import (Server, cleanup, diag, enroll, envelope, head_fixture,
-                        hello, ok, pb, recv, run, skip, small_socket,
+from omote_test import (Server, cleanup, connect, diag, enroll, envelope,
+                        head_fixture, hello, ok, pb, recv, run, skip,
+                        small_socket,
                         wait_metric_above)
 
 tmp = tempfile.mkdtemp(prefix="omote-basis-")
@@ -191,10 +195,42 @@ async def test_stuck_viewer_closed():
         await v.close()
 
 
+async def test_sigint_with_viewer():
+    """The service loop is libev's (main.c), which lws may have told to
+    watch SIGINT itself: SIGINT still stops the server, at once and
+    cleanly, with a viewer connected that reads nothing more."""
+    if "b" not in tok:
+        return
+    other = Server(tmp=tmp, store=srv.store + "-sigint")
+    r = await enroll(other, "s", fx["scan"], fx["landmarks"],
+                     domain="image", model=fx["model"])
+    v = await connect(other, "/v1/avatars/s")
+    await v.send(envelope(hello=pb.Hello(
+        version=1, role=pb.VIEWER, token=r.enrolled.view_token,
+        mode=pb.BASIS)))
+    await first_output(v)
+    v.transport.pause_reading()     # it will not see the close frame
+    t0 = time.monotonic()
+    other.proc.send_signal(signal.SIGINT)
+    try:
+        rc = await asyncio.get_running_loop().run_in_executor(
+            None, other.proc.wait, 10)
+    except subprocess.TimeoutExpired:
+        rc = None
+    took = time.monotonic() - t0
+    ok(rc == 0 and took < 5, "SIGINT stops the server cleanly",
+       f"exit {rc} after {took:.2f} s")
+    if rc is None:
+        other.kill9()
+    else:
+        other.stop()    # exited: closes its log
+    v.transport.abort()
+
+
 async def test_shutdown():
     ok(srv.stop() == 0, "clean shutdown", srv.log_text()[-2000:])
 
 
 run([test_enroll, test_fan_out_order, test_full_socket,
-     test_stuck_viewer_closed, test_shutdown])
+     test_stuck_viewer_closed, test_sigint_with_viewer, test_shutdown])
 cleanup(tmp)
