@@ -729,6 +729,15 @@ wsc_create_opts(const struct wsc_opts *opts, struct wsc **out)
 			free(ws);
 			return -EIO;
 		}
+		/*
+		 * Thousands of sockets each getting a small message a frame
+		 * woke the loop every few messages (36,000 times a second for
+		 * 2,000 viewers at 60 Hz), each wake-up costing more than the
+		 * reads it served, in this process and in the sender's
+		 * wake-ups of it. Collecting for 1 ms serves ~100 a time; it
+		 * adds at most 1 ms to what is received.
+		 */
+		ev_set_io_collect_interval(ws->loop, 0.001);
 		ws->loops[0] = ws->loop;
 		info.foreign_loops = ws->loops;
 		info.options |= LWS_SERVER_OPTION_LIBEV;
