@@ -72,7 +72,7 @@ struct wsc {
 	struct lws_context *ctx;
 	struct wsc_conn *conns;
 	bool stop, destroying;
-	struct ev_loop *loop;	/* opts.epoll: lws runs on this libev loop */
+	struct ev_loop *loop;	/* opts.epoll: lws runs on it */
 	void *loops[1];		/* info.foreign_loops */
 	void (*wake_fn)(void *arg);
 	void *wake_arg;

@@ -2,8 +2,9 @@
  * One WebSocket session (lws per-session storage): its path and role, the
  * bytes of the message being received, a short queue of control messages
  * (Welcome, Error, Stats, MeshInit, ...) and, for a viewer, what it has been
- * sent. Output frames are never queued: on each WRITEABLE a viewer is sent
- * the newest output against the frame it last got (latest-wins), so the
+ * sent. Output frames are never queued: on each WRITEABLE, or at once from
+ * the fan-out when nothing is ahead of it (ws.c srv_ws_write_now), a viewer
+ * is sent the newest output against the frame it last got (latest-wins), so the
  * memory a viewer holds is this struct, at most SRV_CTL_MAX control
  * messages (shared), its receive buffer (<= the message limit) and what lws
  * holds of one partly written fragment (<= SRV_WRITE_CHUNK): big messages

@@ -703,7 +703,7 @@ srv_ws_write_now(struct srv_session *ss)
 		lws_set_timeout(ss->wsi, PENDING_TIMEOUT_USER_OK,
 				LWS_TO_KILL_ASYNC);
 	} else if (rc > 0 && ss->out) {
-		lws_callback_on_writable(ss->wsi);	/* the next fragment */
+		lws_callback_on_writable(ss->wsi);	/* next fragment */
 	}
 	return true;
 }
