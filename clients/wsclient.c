@@ -17,6 +17,7 @@
 #include <strings.h>
 #include <time.h>
 
+#include <ev.h>
 #include <openssl/sha.h>
 
 #include "wsclient.h"
@@ -71,6 +72,8 @@ struct wsc {
 	struct lws_context *ctx;
 	struct wsc_conn *conns;
 	bool stop, destroying;
+	struct ev_loop *loop;	/* opts.epoll: lws runs on it */
+	void *loops[1];		/* info.foreign_loops */
 	void (*wake_fn)(void *arg);
 	void *wake_arg;
 };
@@ -720,8 +723,29 @@ wsc_create_opts(const struct wsc_opts *opts, struct wsc **out)
 	info.pt_serv_buf_size = 256 * 1024;
 	if (opts && opts->deflate)
 		info.extensions = extensions;
+	if (opts && opts->epoll) {
+		ws->loop = ev_loop_new(EVBACKEND_EPOLL | EVFLAG_NOSIGMASK);
+		if (!ws->loop) {
+			free(ws);
+			return -EIO;
+		}
+		/*
+		 * Thousands of sockets each getting a small message a frame
+		 * woke the loop every few messages (36,000 times a second for
+		 * 2,000 viewers at 60 Hz), each wake-up costing more than the
+		 * reads it served, in this process and in the sender's
+		 * wake-ups of it. Collecting for 1 ms serves ~100 a time; it
+		 * adds at most 1 ms to what is received.
+		 */
+		ev_set_io_collect_interval(ws->loop, 0.001);
+		ws->loops[0] = ws->loop;
+		info.foreign_loops = ws->loops;
+		info.options |= LWS_SERVER_OPTION_LIBEV;
+	}
 	ws->ctx = lws_create_context(&info);
 	if (!ws->ctx) {
+		if (ws->loop)
+			ev_loop_destroy(ws->loop);
 		free(ws);
 		return -EIO;
 	}
@@ -744,6 +768,8 @@ wsc_destroy(struct wsc *ws)
 		wsc_timer_stop(&c->retry);
 	}
 	lws_context_destroy(ws->ctx);
+	if (ws->loop)
+		ev_loop_destroy(ws->loop);
 	for (c = ws->conns; c; c = next) {
 		next = c->next;
 		queue_clear(c);
@@ -1008,7 +1034,10 @@ int
 wsc_run(struct wsc *ws)
 {
 	ws->stop = false;
-	while (!ws->stop)
+	/* wsc_stop()'s lws_cancel_service() is an event of the loop too */
+	while (!ws->stop && ws->loop)
+		ev_run(ws->loop, EVRUN_ONCE);
+	while (!ws->stop && !ws->loop)
 		if (lws_service(ws->ctx, 0) < 0)
 			break;
 	return 0;
