@@ -14,7 +14,7 @@ import tempfile
 
 import yaml
 
-from omote_test import ok, run
+from omote_test import Server, ok, run
 
 ROOT = os.environ.get("OMOTE_SOURCE_ROOT", ".")
 DEPLOY = os.path.join(ROOT, "deploy")
@@ -275,6 +275,27 @@ async def test_runtime_packages():
                runtime | {"libc6", "libgcc-s1"}]
     ok(needed and not missing, "setup.sh --runtime installs every library "
        "omote-server links", ", ".join(missing) or str(needed))
+    # lws loads its event-loop plugin (libev) with dlopen, which readelf
+    # of the server does not show: the running server's maps do. The plugin
+    # and what it links (libev4) must be runtime packages too.
+    srv = Server(tmp=tmp, args=["--no-demo"])
+    with open(f"/proc/{srv.proc.pid}/maps") as f:
+        plugins = sorted({ln.split()[-1] for ln in f
+                          if "libwebsockets-evlib" in ln})
+    srv.stop()
+    libs = list(plugins)
+    for plugin in plugins:
+        for lib in re.findall(r"\(NEEDED\).*\[(.*)\]", subprocess.run(
+                ["readelf", "-d", plugin], capture_output=True,
+                text=True).stdout):
+            libs.append(where.get(lib) or os.path.join(
+                os.path.dirname(plugin), lib))
+    pkgs = packages_of(libs)
+    missing = [f"{lib} ({pkgs.get(lib)})" for lib in libs
+               if pkgs.get(lib) not in runtime | {"libc6", "libgcc-s1"}]
+    ok(plugins and not missing, "setup.sh --runtime installs the lws "
+       "event-loop plugin omote-server loads, and what it links",
+       ", ".join(missing) or str(libs))
 
 
 try:
