@@ -38,6 +38,7 @@ om_warp_params_default(struct om_warp_params *params)
 	params->threshold_mm = 0.02;
 	params->r_fixed = 0.0;
 	params->half = false;
+	params->coarse = false;
 	/* A third deliberate refinement of the thesis (after r_i and the
 	 * radial placement): the mask fades out over the quarter of the slit
 	 * next to each corner. The lips still part along the middle half,
@@ -555,6 +556,32 @@ bound_setup(const struct om_warp *warp, double *lin, double beta[N],
 	return 0;
 }
 
+/*
+ * The bound of bound_setup for nb rows psi (BATCH x 59, column-major, in
+ * rows): one dgemm for their linear parts (prod, BATCH x 18), then
+ * bound[b] = wmax sum_k |psi_b A_k| + sum_j |psi_bj| beta_j.
+ */
+static void
+batch_bounds(const double *rows, size_t nb, const double *lin,
+	     const double beta[N], double *prod, double bound[BATCH])
+{
+	cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)nb,
+		    3 * OM_EXPR_COUNT, N, 1.0, rows, BATCH, lin, N, 0.0, prod,
+		    BATCH);
+	for (size_t b = 0; b < nb; b++) {
+		bound[b] = 0;
+		for (int k = 0; k < OM_EXPR_COUNT; k++) {
+			double x = prod[b + (3 * k) * BATCH];
+			double y = prod[b + (3 * k + 1) * BATCH];
+			double z = prod[b + (3 * k + 2) * BATCH];
+
+			bound[b] += wmax * sqrt(x * x + y * y + z * z);
+		}
+		for (int j = 0; j < N; j++)
+			bound[b] += fabs(rows[b + j * BATCH]) * beta[j];
+	}
+}
+
 /* Masked basis row psi_j(p) of pixel (c, r) at domain point p. */
 static void
 basis_row(const struct om_warp *warp, double c, double r, const double p[3],
@@ -608,6 +635,32 @@ psi_alloc(size_t panels)
 }
 
 /*
+ * Psi holds its first n vertices in `allocated` panels: panels = the ones
+ * they fill; the rows past n in the last and one spare panel are set to 0
+ * (not memset before: touching 50 MB twice costs a tenth of a second), and
+ * Psi is moved to a tight allocation when that is smaller.
+ */
+static void
+psi_finish(struct om_warp *warp, size_t n, size_t allocated)
+{
+	float *tight;
+
+	warp->panels = (n + P - 1) / P;
+	for (size_t v = n; v < (warp->panels + 1) * P; v++)
+		for (int j = 0; j < N; j++)
+			warp->psi[((v / P) * N + j) * P + v % P] = 0.0f;
+	if (warp->panels + 1 >= allocated)
+		return;
+	tight = psi_alloc(warp->panels + 1);
+	if (tight) {
+		memcpy(tight, warp->psi,
+		       (warp->panels + 1) * N * P * sizeof(float));
+		free(warp->psi);
+		warp->psi = tight;
+	}
+}
+
+/*
  * The region: pixels with data (all of them, or those of `subset`, n
  * ascending indices) whose bound exceeds the threshold. A subset warp
  * evaluates the kernels at its own pixels only, so a view mesh of a few
@@ -619,11 +672,10 @@ build_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 	const struct om_scan *scan = warp->scan;
 	size_t npx = (size_t)scan->cols * scan->rows, ndata = 0, nb = 0;
 	size_t end = subset ? n : npx;
-	double *lin = NULL, *rows = NULL, *prod = NULL, beta[N];
+	double *lin = NULL, *rows = NULL, *prod = NULL, beta[N], bound[BATCH];
 	size_t batch[BATCH];
 	bool all;
 	double thr = warp->params.threshold_mm;
-	float *tight;
 	int ret;
 
 	for (size_t i = 0; i < end; i++)
@@ -663,48 +715,213 @@ build_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 			continue;
 		if (nb == 0)
 			break;
-		cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)nb,
-			    3 * OM_EXPR_COUNT, N, 1.0, rows, BATCH, lin, N, 0.0,
-			    prod, BATCH);
-		for (size_t b = 0; b < nb; b++) {
-			double bound = 0;
-
-			for (int k = 0; k < OM_EXPR_COUNT; k++) {
-				double x = prod[b + (3 * k) * BATCH];
-				double y = prod[b + (3 * k + 1) * BATCH];
-				double z = prod[b + (3 * k + 2) * BATCH];
-
-				bound += wmax * sqrt(x * x + y * y + z * z);
-			}
-			for (int j = 0; j < N; j++)
-				bound += fabs(rows[b + j * BATCH]) * beta[j];
-			if (all || thr <= 0 || bound > thr)
+		batch_bounds(rows, nb, lin, beta, prod, bound);
+		for (size_t b = 0; b < nb; b++)
+			if (all || thr <= 0 || bound[b] > thr)
 				region_add(warp, batch[b], rows + b, BATCH);
-		}
 		nb = 0;
 	}
-	warp->panels = (warp->region_n + P - 1) / P;
-	/* rows past region_n in the last panel, and one spare panel: 0 (not
-	 * memset before: touching 50 MB twice costs a tenth of a second) */
-	for (size_t v = warp->region_n; v < (warp->panels + 1) * P; v++)
-		for (int j = 0; j < N; j++)
-			warp->psi[((v / P) * N + j) * P + v % P] = 0.0f;
-	/* Keep Psi tight: the worst case assumed every pixel with data. */
-	if (warp->panels + 1 < (ndata + P - 1) / P) {
-		tight = psi_alloc(warp->panels + 1);
-		if (tight) {
-			memcpy(tight, warp->psi,
-			       (warp->panels + 1) * N * P * sizeof(float));
-			free(warp->psi);
-			warp->psi = tight;
-		}
-	}
+	/* the worst case assumed every pixel with data (kept when the
+	 * region is within a panel of it) */
+	psi_finish(warp, warp->region_n, (ndata + P - 1) / P);
 	ret = 0;
 err:
 	free(lin);
 	free(rows);
 	free(prod);
 	return ret;
+}
+
+/* ---- the coarse lattice (om_warp_params.coarse) ------------------------- */
+
+/*
+ * Region indices of the lattice neighbours whose mean stands in for region
+ * vertex v (1-4 of them, in node[]); 0 when v is itself a lattice node
+ * (even column and row), -1 when no mean can stand in: a neighbour off the
+ * grid, outside the region or across the slit. Column c + 1 wraps around the
+ * cylinder (a wrapped neighbour has an even column only when cols is even,
+ * which is the only case c + 1 == cols is reached from an odd c).
+ */
+static int
+lattice_nodes(const struct om_warp *warp, size_t v, long node[4])
+{
+	int cols = warp->scan->cols, rows = warp->scan->rows;
+	int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
+	int cs[2] = { c, c }, rs[2] = { r, r }, nc = 1, nr = 1, n = 0;
+	double p[2] = { c, r };
+
+	if (c & 1) {
+		cs[0] = c - 1;
+		cs[1] = c + 1;
+		nc = 2;
+	}
+	if (r & 1) {
+		if (r + 1 >= rows)
+			return -1;
+		rs[0] = r - 1;
+		rs[1] = r + 1;
+		nr = 2;
+	}
+	if (nc == 1 && nr == 1)
+		return 0;
+	for (int i = 0; i < nr; i++)
+		for (int j = 0; j < nc; j++) {
+			double q[2] = { cs[j], rs[i] };
+			long k = warp->region_of[(size_t)rs[i] * cols +
+						 cs[j] % cols];
+
+			if (k < 0 || across(warp, p, q))
+				return -1;
+			node[n++] = k;
+		}
+	return n;
+}
+
+/*
+ * Chooses each region vertex's LAT_* and keeps in Psi only the LAT_EXACT
+ * ones. A vertex is interpolated when the bound of bound_setup, applied to
+ * its Psi row minus the mean of its neighbours' rows (the error of the mean
+ * is that row times alpha), stays under OM_WARP_COARSE_TOL_MM for every
+ * weight: the approximation's error is bounded where it is used, and range
+ * steps or the slit's fade, where the field is not smooth, stay exact.
+ */
+static int
+build_lattice(struct om_warp *warp)
+{
+	size_t n = warp->region_n, k = 0, nb = 0;
+	double *lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin)), beta[N];
+	double *rows = malloc(BATCH * N * sizeof(*rows));
+	double *prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
+	size_t batch[BATCH], at[LAT_CELL + 1] = { 0 };
+	double bound[BATCH];
+	uint8_t kind[BATCH], *lat = calloc(n ? n : 1, 1);
+	bool all;
+	int ret = -ENOMEM;
+
+	warp->exact = malloc((n ? n : 1) * sizeof(*warp->exact));
+	warp->interp = malloc((n ? n : 1) * sizeof(*warp->interp));
+	if (!lin || !rows || !prod || !lat || !warp->exact || !warp->interp)
+		goto err;
+	/* With `all` (the image domain's remainder has no bound: a point
+	 * could reach the axis at the extreme weights) beta stays 0 and the
+	 * bound is that of the part linear in w; BENCHMARKS.md has the
+	 * measured error. */
+	ret = bound_setup(warp, lin, beta, &all);
+	if (ret < 0)
+		goto err;
+	/* batches of difference rows (BATCH x 59, column-major), one dgemm
+	 * for their linear parts, as build_region's bound */
+	for (size_t v = 0; v <= n; v++) {
+		long node[4];
+		int m = v < n ? lattice_nodes(warp, v, node) : 0;
+
+		if (m > 0) {
+			const float *at_v = warp->psi + (v / P) * N * P + v % P;
+			const float *at_n[4];
+
+			for (int i = 0; i < m; i++)
+				at_n[i] = warp->psi + (node[i] / P) * N * P +
+					  node[i] % P;
+			for (int j = 0; j < N; j++) {
+				double mean = 0;
+
+				for (int i = 0; i < m; i++)
+					mean += at_n[i][j * P];
+				rows[nb + j * BATCH] = at_v[j * P] - mean / m;
+			}
+			kind[nb] = m == 4 ? LAT_CELL :
+				   warp->region_cr[v * 2] & 1 ? LAT_ROW :
+				   LAT_COL;
+			batch[nb++] = v;
+		}
+		if (nb < BATCH && v < n)
+			continue;
+		if (nb == 0)
+			continue;
+		batch_bounds(rows, nb, lin, beta, prod, bound);
+		for (size_t b = 0; b < nb; b++)
+			if (bound[b] < OM_WARP_COARSE_TOL_MM)
+				lat[batch[b]] = kind[b];
+		nb = 0;
+	}
+	/* Compact Psi to the exact vertices in place: vertex v's elements
+	 * move to slot k <= v, never onto an element not yet moved. */
+	for (size_t v = 0; v < n; v++)
+		at[lat[v]]++;
+	for (int t = LAT_ROW + 1; t <= LAT_CELL; t++)
+		at[t] += at[t - 1];
+	for (int t = LAT_ROW; t <= LAT_CELL; t++)
+		warp->interp_at[t] = at[t];
+	for (size_t v = n; v-- > 0;)
+		if (lat[v] != LAT_EXACT)
+			warp->interp[--at[lat[v]]] = (uint32_t)v;
+	for (size_t v = 0; v < n; v++) {
+		if (lat[v] != LAT_EXACT)
+			continue;
+		for (int j = 0; j < N; j++)
+			warp->psi[((k / P) * N + j) * P + k % P] =
+				warp->psi[((v / P) * N + j) * P + v % P];
+		warp->exact[k++] = (uint32_t)v;
+	}
+	warp->exact_n = k;
+	psi_finish(warp, k, warp->panels + 1);
+	ret = 0;
+err:
+	free(lin);
+	free(rows);
+	free(prod);
+	free(lat);
+	return ret;
+}
+
+/*
+ * Coarse warp, per frame: the exact displacements (cd, Psi's order) to
+ * their region vertices, then each kind's means of lattice neighbours,
+ * which are all exact (even column and row). A loop per kind, no branch
+ * per vertex: a third of the time of one switch over the region.
+ */
+static void
+lattice_expand(const struct om_warp *warp, const float *cd, float *disp)
+{
+	const int32_t *of = warp->region_of;
+	const uint32_t *reg = warp->region, *it = warp->interp;
+	const size_t *at = warp->interp_at;
+	size_t cols = (size_t)warp->scan->cols;
+
+	for (size_t k = 0; k < warp->exact_n; k++)
+		memcpy(disp + (size_t)warp->exact[k] * 3, cd + k * 3,
+		       3 * sizeof(float));
+	for (size_t i = 0; i < at[LAT_ROW]; i++) {
+		size_t v = it[i], px = reg[v];
+		size_t right = (size_t)warp->region_cr[v * 2] + 1 == cols ?
+			       px + 1 - cols : px + 1;
+		const float *a = disp + (size_t)of[px - 1] * 3;
+		const float *b = disp + (size_t)of[right] * 3;
+
+		for (int d = 0; d < 3; d++)
+			disp[v * 3 + d] = (a[d] + b[d]) * 0.5f;
+	}
+	for (size_t i = at[LAT_ROW]; i < at[LAT_COL]; i++) {
+		size_t v = it[i], px = reg[v];
+		const float *a = disp + (size_t)of[px - cols] * 3;
+		const float *b = disp + (size_t)of[px + cols] * 3;
+
+		for (int d = 0; d < 3; d++)
+			disp[v * 3 + d] = (a[d] + b[d]) * 0.5f;
+	}
+	for (size_t i = at[LAT_COL]; i < at[LAT_CELL]; i++) {
+		size_t v = it[i], px = reg[v] - cols;
+		size_t right = (size_t)warp->region_cr[v * 2] + 1 == cols ?
+			       px + 1 - cols : px + 1;
+		const float *a = disp + (size_t)of[px - 1] * 3;
+		const float *b = disp + (size_t)of[right] * 3;
+		const float *e = disp + (size_t)of[px - 1 + 2 * cols] * 3;
+		const float *f = disp + (size_t)of[right + 2 * cols] * 3;
+
+		for (int d = 0; d < 3; d++)
+			disp[v * 3 + d] = ((a[d] + b[d]) + (e[d] + f[d])) *
+					  0.25f;
+	}
 }
 
 /* Usable triangles of each grid quad (warp_priv.h). */
@@ -859,6 +1076,8 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	if (ret < 0)
 		goto err;
 	ret = build_region(warp, params->pixels, params->pixel_count);
+	if (ret == 0 && params->coarse && !params->pixels)
+		ret = build_lattice(warp);
 	if (ret == 0 && params->half) {
 		ret = psi_half_make(warp);
 		if (ret == -ENOTSUP)
@@ -906,6 +1125,8 @@ om_warp_destroy(struct om_warp *warp)
 	free(warp->quad);
 	free(warp->grad);
 	free(warp->interior);
+	free(warp->exact);
+	free(warp->interp);
 	free(warp);
 }
 
@@ -1016,7 +1237,11 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 		return -ENOMEM;
 	synth->warp = warp;
 	synth->kernel = OM_KERNEL_AUTO;
-	synth->disp = calloc((warp->panels + 1) * P * 3, sizeof(float));
+	synth->disp = calloc(((warp->region_n + P - 1) / P + 1) * P * 3,
+			     sizeof(float));
+	if (warp->exact)
+		synth->cdisp = calloc((warp->panels + 1) * P * 3,
+				      sizeof(float));
 	synth->xyz = calloc(nr * 3, sizeof(float));
 	synth->tgt = calloc(nr * 3, sizeof(float));
 	synth->moving = calloc(nr, 1);
@@ -1024,8 +1249,9 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	/* Only the raster uses the per-pixel stamps: a subset warp cannot
 	 * draw (0.9 MB saved per view synth of a 512 x 450 scan). */
 	synth->stamp = calloc(warp->subset ? 1 : npx, sizeof(*synth->stamp));
-	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->moving ||
-	    !synth->large || !synth->stamp) {
+	if (!synth->disp || (warp->exact && !synth->cdisp) ||
+	    !synth->xyz || !synth->tgt || !synth->moving || !synth->large ||
+	    !synth->stamp) {
 		om_synth_destroy(synth);
 		return -ENOMEM;
 	}
@@ -1039,6 +1265,7 @@ om_synth_destroy(struct om_synth *synth)
 	if (!synth)
 		return;
 	free(synth->disp);
+	free(synth->cdisp);
 	free(synth->xyz);
 	free(synth->tgt);
 	free(synth->moving);
@@ -1172,6 +1399,7 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	     const struct om_log *log)
 {
 	const struct om_warp *warp = synth->warp;
+	float *out;
 	bool simd;
 	int ret = solve_alpha(synth, w, log);
 
@@ -1179,15 +1407,16 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		return ret;
 	simd = synth->kernel == OM_KERNEL_AVX2 ||
 	       (synth->kernel == OM_KERNEL_AUTO && have_avx2());
+	out = synth->cdisp ? synth->cdisp : synth->disp;
 	if (warp->psi_h)
-		psi_half_apply(warp, synth->alpha_f, synth->disp,
-			       synth->kernel);
+		psi_half_apply(warp, synth->alpha_f, out, synth->kernel);
 	else if (simd)
-		psi_apply_avx2(warp->psi, warp->panels, synth->alpha_f,
-			       synth->disp);
+		psi_apply_avx2(warp->psi, warp->panels, synth->alpha_f, out);
 	else
 		psi_apply_portable(warp->psi, warp->panels, synth->alpha_f,
-				   synth->disp);
+				   out);
+	if (synth->cdisp)
+		lattice_expand(warp, synth->cdisp, synth->disp);
 	/* om_synth_frame rasterises only after a run of a full warp: a
 	 * subset warp's displacements leave holes in the grid. */
 	synth->ran = !warp->subset;

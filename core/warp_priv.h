@@ -30,6 +30,14 @@ enum {
 	QUAD_TRI2 = 2,
 };
 
+/* How a coarse warp gets a region vertex's displacement (warp.c). */
+enum {
+	LAT_EXACT,	/* from Psi */
+	LAT_ROW,	/* odd column: mean of its left and right neighbours */
+	LAT_COL,	/* odd row: of the ones above and below */
+	LAT_CELL,	/* both odd: of the four diagonal neighbours */
+};
+
 struct om_warp {
 	struct om_scan *scan;		/* own copy of the neutral scan */
 	struct om_warp_params params;
@@ -65,6 +73,14 @@ struct om_warp {
 	uint8_t *quad;			/* rows * cols QUAD_* flags */
 	float *grad;			/* region_n x 2: d range / d col, / d row
 					   (mm per pixel; not across the slit) */
+	/* params.coarse (else NULL, Psi in region order): the LAT_EXACT
+	 * region vertices, those Psi holds, in its order; the others by
+	 * LAT_* kind, interp[interp_at[k - 1] .. interp_at[k]) of kind k,
+	 * ascending within each */
+	uint32_t *exact;
+	size_t exact_n;
+	uint32_t *interp;
+	size_t interp_at[LAT_CELL + 1];
 	uint8_t *interior;		/* region_n: its neighbours up to
 					   WARP_NEAR_PX away have data, none
 					   across the slit */
@@ -87,7 +103,9 @@ struct om_synth {
 	double q[WARP_N][3];		/* targets of the last run, domain */
 	double alpha[WARP_N * 3];	/* column-major WARP_N x 3 */
 	float alpha_f[WARP_N * 3];	/* alpha[i][d] at i * 3 + d */
-	float *disp;			/* panels * 16 x 3 */
+	float *disp;			/* region_n (padded to 16) x 3 */
+	float *cdisp;			/* coarse warp: Psi alpha, exact_n
+					   (padded) x 3; else NULL */
 	float *xyz;			/* region_n x 3 */
 
 	/* rasteriser scratch */

@@ -378,8 +378,11 @@ srv_engine_full_build(const struct srv_engine *e, struct om_warp **out,
 	om_warp_params_default(&params);
 	params.domain = e->domain;
 	/* Half-precision Psi: its error (0.0077 mm on the demo avatar) is
-	 * far below the frame's range quantum, SRV_RANGE_UNIT_MM. */
+	 * far below the frame's range quantum, SRV_RANGE_UNIT_MM; so is the
+	 * coarse lattice's (0.013 mm), which cuts Psi to 0.39 of its bytes
+	 * and the displacement's time per FRAME to a half or less. */
 	params.half = true;
+	params.coarse = true;
 	rc = om_warp_create(e->neutral, &e->lm, &e->model, &params, out,
 			    &cl.log);
 	if (rc == -ENOTSUP) {

@@ -16,6 +16,7 @@ unit_tests += ['import', 'demo']
 unit_tests += []
 # perf
 unit_tests += ['psi_half', 'subset']
+unit_tests += ['raster_coarse']
 # fcodec
 unit_tests += ['fcodec']
 

@@ -4,7 +4,7 @@
  * the benchmark table: precompute, region, Psi bytes, displacement and full
  * frame medians, read bandwidth and the Psi / bandwidth bound.
  *   bench_synth [--scan S.exr --landmarks L.tsv --model M.tsv]
- *               [--no-slit] [--half] [--r-fixed R] [--threshold MM]
+ *               [--no-slit] [--half] [--coarse] [--r-fixed R] [--threshold MM]
  *               [--kernel auto|portable|avx2] [--frames N] [--creates N]
  *               [--dump DIR]
  * --dump writes DIR/points.tsv (59 source and target points, radii; domain
@@ -70,6 +70,82 @@ dump(const char *dir, struct om_warp *warp, struct om_synth *synth,
 	return 0;
 }
 
+static int
+cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return (x > y) - (x < y);
+}
+
+/*
+ * Error of the coarse lattice (--coarse) against the exact field of the
+ * same Psi precision, over six blends (mouth open in several): out gets the
+ * max and p99 of |d_coarse - d_exact| over region vertices and blends, in
+ * mm (3-D norm in the domain) and in pixels (the column and row part).
+ */
+static int
+coarse_error(const struct om_scan *scan, const struct om_landmarks *lm,
+	     const struct om_model *model, const struct om_warp_params *params,
+	     struct om_synth *synth, double out[4])
+{
+	static const double blends[][OM_EXPR_COUNT] = {
+		{ 0.5, 0.25, 0.75, 1.0, 0.3, 1.25 },
+		{ 1, 0, 0, 0, 0, 0 }, { 0, 1, 0, 0, 0, 0 },
+		{ 0, 0, 0, 0, 0, 1.5 }, { 0, 0, 2, 0, 0, 0 },
+		{ -0.5, 0.5, 0, 1, 0, 2 },
+	};
+	size_t nb = sizeof(blends) / sizeof(blends[0]);
+	struct om_warp_params pe = *params;
+	struct om_warp *we = NULL;
+	struct om_synth *se = NULL;
+	double s_c, s_r, *mm = NULL, *px = NULL;
+	size_t n, m = 0;
+	int ret = -1;
+
+	pe.coarse = false;
+	if (om_warp_create(scan, lm, model, &pe, &we, NULL) < 0 ||
+	    om_synth_create(we, &se) < 0)
+		goto err;
+	n = om_warp_region_size(we);
+	om_warp_scales(we, &s_c, &s_r);
+	mm = malloc(n * nb * sizeof(*mm));
+	px = malloc(n * nb * sizeof(*px));
+	if (!mm || !px)
+		goto err;
+	for (size_t b = 0; b < nb; b++) {
+		const float *dc, *de;
+
+		if (om_synth_run(se, blends[b], NULL) < 0 ||
+		    om_synth_run(synth, blends[b], NULL) < 0)
+			goto err;
+		dc = om_synth_displacement(synth);
+		de = om_synth_displacement(se);
+		for (size_t v = 0; v < n; v++, m++) {
+			double e[3];
+
+			for (int d = 0; d < 3; d++)
+				e[d] = (double)dc[v * 3 + d] - de[v * 3 + d];
+			mm[m] = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+			px[m] = params->domain == OM_DOMAIN_IMAGE ?
+				hypot(e[0] / s_c, e[1] / s_r) : 0;
+		}
+	}
+	qsort(mm, m, sizeof(*mm), cmp_double);
+	qsort(px, m, sizeof(*px), cmp_double);
+	out[0] = mm[m - 1];
+	out[1] = mm[m * 99 / 100];
+	out[2] = px[m - 1];
+	out[3] = px[m * 99 / 100];
+	ret = 0;
+err:
+	free(mm);
+	free(px);
+	om_synth_destroy(se);
+	om_warp_destroy(we);
+	return ret;
+}
+
 int
 main(int argc, char **argv)
 {
@@ -88,13 +164,17 @@ main(int argc, char **argv)
 	int frames = 101, creates = 3, rect[4];
 	double *ts[3];
 	size_t valid = 0, mismatch = 0;
-	double half_err = 0;
+	double half_err = 0, coarse_err[4] = { 0, 0, 0, 0 };
 	double tp[3], *td, *tf, pre, disp_t, frame_t, bw;
 
 	om_warp_params_default(&params);
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 
+		if (!strcmp(a, "--coarse")) {
+			params.coarse = true;
+			continue;
+		}
 		if (!strcmp(a, "--no-slit") || !strcmp(a, "--half")) {
 			params.slit = a[2] == 'h' ? params.slit : false;
 			params.half = a[2] == 'h' || params.half;
@@ -206,6 +286,9 @@ main(int argc, char **argv)
 		om_synth_destroy(sf);
 		om_warp_destroy(wf);
 	}
+	if (params.coarse && coarse_error(scan, &lm, &model, &params, synth,
+					  coarse_err) < 0)
+		return 1;
 	if (dump_dir) {
 		double w[OM_EXPR_COUNT] = { 0.5, 0.25, 0.75, 1.0, 0.3, 1.25 };
 
@@ -227,7 +310,9 @@ main(int argc, char **argv)
 	       "\"displacement_over_bound\": %.3f,\n"
 	       " \"still\": %zu, \"resampled\": %zu, \"rasterised\": %zu, "
 	       "\"near\": %zu, \"quads\": %zu, \"half_max_error_mm\": %.3g,\n"
-	       " \"raster_portable_mismatch_px\": %zu}\n",
+	       " \"raster_portable_mismatch_px\": %zu,\n"
+	       " \"coarse\": %s, \"coarse_max_mm\": %.3g, \"coarse_p99_mm\": %.3g, "
+	       "\"coarse_max_px\": %.3g, \"coarse_p99_px\": %.3g}\n",
 	       scan_path, scan->cols, scan->rows, params.threshold_mm,
 	       params.slit ? "true" : "false", params.half ? "true" : "false",
 	       valid,
@@ -239,7 +324,8 @@ main(int argc, char **argv)
 	       bw / 1e9, bw > 0 ? om_warp_psi_bytes(warp) / bw * 1e3 : 0,
 	       bw > 0 ? disp_t / (om_warp_psi_bytes(warp) / bw) : 0,
 	       st.still, st.resampled, st.rasterised, st.near, st.quads,
-	       half_err, mismatch);
+	       half_err, mismatch, params.coarse ? "true" : "false",
+	       coarse_err[0], coarse_err[1], coarse_err[2], coarse_err[3]);
 	for (int k = 0; k < 3; k++)
 		free(ts[k]);
 	free(td);
@@ -251,7 +337,7 @@ main(int argc, char **argv)
 	return 0;
 usage:
 	fprintf(stderr, "usage: bench_synth [--scan S --landmarks L --model M]"
-		" [--no-slit] [--half] [--r-fixed R] [--threshold MM] [--kernel K]"
+		" [--no-slit] [--half] [--coarse] [--r-fixed R] [--threshold MM] [--kernel K]"
 		" [--frames N] [--creates N] [--dump DIR]\n");
 	return 2;
 }

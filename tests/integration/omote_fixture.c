@@ -112,6 +112,7 @@ synth(const char *dir, const char *domain, char **wv, const char *out,
 	    om_synth_run(sy, w, &logger) < 0)
 		goto out;
 	params.half = true;
+	params.coarse = true;	/* as srv_engine_full_build */
 	if (om_warp_create(scan, &lm, &model, &params, &half, NULL) < 0) {
 		params.half = false;	/* no F16C: the server uses float */
 		if (om_warp_create(scan, &lm, &model, &params, &half,

@@ -36,6 +36,21 @@ struct om_warp_params {
 	bool half;		/* Psi in half precision (needs F16C, else
 				   om_warp_create fails with -ENOTSUP): half
 				   the bytes per frame and per avatar */
+	bool coarse;		/* Psi only on a lattice of every second
+				   column and row, and where the lattice
+				   cannot stand in: the other region
+				   vertices get the mean of their 2 or 4
+				   lattice neighbours when none is across
+				   the slit or outside the region and the
+				   error of that mean is bounded by
+				   OM_WARP_COARSE_TOL_MM for all weights
+				   (the image domain: its part linear in w;
+				   measured figures in BENCHMARKS.md), else
+				   they are computed exactly. Lattice nodes
+				   equal the exact field bit for bit. 0.4
+				   of Psi's bytes on the demo avatar. Full
+				   warps only (ignored with pixels); default
+				   false */
 	double slit_fade;	/* 0: the thesis's mask, a point
 				   across the slit is left out; f in (0, 0.5]:
 				   its weight fades back to 1 over the fraction
@@ -57,6 +72,10 @@ struct om_warp_params {
 };
 
 void om_warp_params_default(struct om_warp_params *params);
+
+/* om_warp_params.coarse: the largest error bound an interpolated vertex may
+ * have, mm of displacement (a fifth of the frame's 0.05 mm range quantum). */
+#define OM_WARP_COARSE_TOL_MM 0.01
 
 /* "image" / "cartesian" <-> enum; parse returns -EINVAL for anything else. */
 const char *om_domain_name(enum om_domain domain);
