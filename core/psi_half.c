@@ -83,12 +83,11 @@ psi_half_make(struct om_warp *warp)
 
 static void
 apply_portable(const uint16_t *psi, size_t panels, const float *alpha,
-	       float *disp)
+	       const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const uint16_t *blk = psi + p * N * P;
 		float acc[3][P] = { { 0 } };
-		float *o = disp + p * P * 3;
 
 		for (int i = 0; i < N; i++)
 			for (int j = 0; j < P; j++) {
@@ -97,9 +96,12 @@ apply_portable(const uint16_t *psi, size_t panels, const float *alpha,
 				for (int d = 0; d < 3; d++)
 					acc[d][j] += x * alpha[i * 3 + d];
 			}
-		for (int j = 0; j < P; j++)
+		for (int j = 0; j < P; j++) {
+			float *o = disp + PSI_TO(to, p * P + j) * 3;
+
 			for (int d = 0; d < 3; d++)
-				o[j * 3 + d] = acc[d][j];
+				o[d] = acc[d][j];
+		}
 	}
 }
 
@@ -107,14 +109,13 @@ apply_portable(const uint16_t *psi, size_t panels, const float *alpha,
  * 32 bytes read per point and panel instead of 64. */
 __attribute__((target("avx2,fma,f16c"))) static void
 apply_f16c(const uint16_t *psi, size_t panels, const float *alpha,
-	   float *disp)
+	   const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const uint16_t *blk = psi + p * N * P;
 		__m256 x0 = _mm256_setzero_ps(), x1 = x0, y0 = x0, y1 = x0;
 		__m256 z0 = x0, z1 = x0;
 		float t[3][P] __attribute__((aligned(32)));
-		float *o = disp + p * P * 3;
 
 		for (int i = 0; i < N; i++) {
 			__m256i h = _mm256_load_si256(
@@ -139,9 +140,12 @@ apply_f16c(const uint16_t *psi, size_t panels, const float *alpha,
 		_mm256_store_ps(t[1] + 8, y1);
 		_mm256_store_ps(t[2], z0);
 		_mm256_store_ps(t[2] + 8, z1);
-		for (int j = 0; j < P; j++)
+		for (int j = 0; j < P; j++) {
+			float *o = disp + PSI_TO(to, p * P + j) * 3;
+
 			for (int d = 0; d < 3; d++)
-				o[j * 3 + d] = t[d][j];
+				o[d] = t[d][j];
+		}
 	}
 }
 
@@ -155,7 +159,8 @@ psi_half_apply(const struct om_warp *warp, const float *alpha, float *disp,
 	for (int i = 0; i < N * 3; i++)
 		a[i] = alpha[i] / warp->psi_scale;
 	if (kernel == OM_KERNEL_PORTABLE || !psi_half_supported())
-		apply_portable(warp->psi_h, warp->panels, a, disp);
+		apply_portable(warp->psi_h, warp->panels, a, warp->exact,
+			       disp);
 	else
-		apply_f16c(warp->psi_h, warp->panels, a, disp);
+		apply_f16c(warp->psi_h, warp->panels, a, warp->exact, disp);
 }

@@ -798,8 +798,8 @@ build_lattice(struct om_warp *warp)
 	bool all;
 	int ret = -ENOMEM;
 
-	warp->exact = malloc((n ? n : 1) * sizeof(*warp->exact));
-	warp->interp = malloc((n ? n : 1) * sizeof(*warp->interp));
+	warp->exact = malloc((n + P) * sizeof(*warp->exact));
+	warp->interp = malloc((n ? n : 1) * 5 * sizeof(*warp->interp));
 	if (!lin || !rows || !prod || !lat || !warp->exact || !warp->interp)
 		goto err;
 	/* With `all` (the image domain's remainder has no bound: a point
@@ -844,17 +844,33 @@ build_lattice(struct om_warp *warp)
 				lat[batch[b]] = kind[b];
 		nb = 0;
 	}
+	if (at[LAT_CELL]) {	/* keep what the lists use */
+		uint32_t *fit = realloc(warp->interp,
+					at[LAT_CELL] * sizeof(*fit));
+
+		warp->interp = fit ? fit : warp->interp;
+	}
 	/* Compact Psi to the exact vertices in place: vertex v's elements
 	 * move to slot k <= v, never onto an element not yet moved. */
+	/* the lists: entries of 3 (row, column) or 5 (cell) vertices */
 	for (size_t v = 0; v < n; v++)
-		at[lat[v]]++;
+		at[lat[v]] += lat[v] == LAT_CELL ? 5 : 3;
 	for (int t = LAT_ROW + 1; t <= LAT_CELL; t++)
 		at[t] += at[t - 1];
 	for (int t = LAT_ROW; t <= LAT_CELL; t++)
 		warp->interp_at[t] = at[t];
-	for (size_t v = n; v-- > 0;)
-		if (lat[v] != LAT_EXACT)
-			warp->interp[--at[lat[v]]] = (uint32_t)v;
+	for (size_t v = n; v-- > 0;) {
+		long node[4];
+		int m;
+
+		if (lat[v] == LAT_EXACT)
+			continue;
+		m = lattice_nodes(warp, v, node);
+		at[lat[v]] -= (size_t)m + 1;
+		warp->interp[at[lat[v]]] = (uint32_t)v;
+		for (int i = 0; i < m; i++)
+			warp->interp[at[lat[v]] + 1 + i] = (uint32_t)node[i];
+	}
 	for (size_t v = 0; v < n; v++) {
 		if (lat[v] != LAT_EXACT)
 			continue;
@@ -865,6 +881,8 @@ build_lattice(struct om_warp *warp)
 	}
 	warp->exact_n = k;
 	psi_finish(warp, k, warp->panels + 1);
+	for (; k < warp->panels * P; k++)
+		warp->exact[k] = (uint32_t)n;
 	ret = 0;
 err:
 	free(lin);
@@ -875,52 +893,34 @@ err:
 }
 
 /*
- * Coarse warp, per frame: the exact displacements (cd, Psi's order) to
- * their region vertices, then each kind's means of lattice neighbours,
- * which are all exact (even column and row). A loop per kind, no branch
- * per vertex: a third of the time of one switch over the region.
+ * Coarse warp, per frame, after Psi alpha has stored the exact vertices:
+ * each interpolated one gets the mean of its lattice neighbours, which are
+ * all exact (even column and row). One loop per kind over lists that name
+ * the neighbours: no branch and no index lookups per vertex.
  */
 static void
-lattice_expand(const struct om_warp *warp, const float *cd, float *disp)
+lattice_expand(const struct om_warp *warp, float *disp)
 {
-	const int32_t *of = warp->region_of;
-	const uint32_t *reg = warp->region, *it = warp->interp;
+	const uint32_t *it = warp->interp;
 	const size_t *at = warp->interp_at;
-	size_t cols = (size_t)warp->scan->cols;
 
-	for (size_t k = 0; k < warp->exact_n; k++)
-		memcpy(disp + (size_t)warp->exact[k] * 3, cd + k * 3,
-		       3 * sizeof(float));
-	for (size_t i = 0; i < at[LAT_ROW]; i++) {
-		size_t v = it[i], px = reg[v];
-		size_t right = (size_t)warp->region_cr[v * 2] + 1 == cols ?
-			       px + 1 - cols : px + 1;
-		const float *a = disp + (size_t)of[px - 1] * 3;
-		const float *b = disp + (size_t)of[right] * 3;
+	for (size_t i = 0; i < at[LAT_COL]; i += 3) {
+		const float *a = disp + (size_t)it[i + 1] * 3;
+		const float *b = disp + (size_t)it[i + 2] * 3;
+		float *o = disp + (size_t)it[i] * 3;
 
 		for (int d = 0; d < 3; d++)
-			disp[v * 3 + d] = (a[d] + b[d]) * 0.5f;
+			o[d] = (a[d] + b[d]) * 0.5f;
 	}
-	for (size_t i = at[LAT_ROW]; i < at[LAT_COL]; i++) {
-		size_t v = it[i], px = reg[v];
-		const float *a = disp + (size_t)of[px - cols] * 3;
-		const float *b = disp + (size_t)of[px + cols] * 3;
+	for (size_t i = at[LAT_COL]; i < at[LAT_CELL]; i += 5) {
+		const float *a = disp + (size_t)it[i + 1] * 3;
+		const float *b = disp + (size_t)it[i + 2] * 3;
+		const float *e = disp + (size_t)it[i + 3] * 3;
+		const float *f = disp + (size_t)it[i + 4] * 3;
+		float *o = disp + (size_t)it[i] * 3;
 
 		for (int d = 0; d < 3; d++)
-			disp[v * 3 + d] = (a[d] + b[d]) * 0.5f;
-	}
-	for (size_t i = at[LAT_COL]; i < at[LAT_CELL]; i++) {
-		size_t v = it[i], px = reg[v] - cols;
-		size_t right = (size_t)warp->region_cr[v * 2] + 1 == cols ?
-			       px + 1 - cols : px + 1;
-		const float *a = disp + (size_t)of[px - 1] * 3;
-		const float *b = disp + (size_t)of[right] * 3;
-		const float *e = disp + (size_t)of[px - 1 + 2 * cols] * 3;
-		const float *f = disp + (size_t)of[right + 2 * cols] * 3;
-
-		for (int d = 0; d < 3; d++)
-			disp[v * 3 + d] = ((a[d] + b[d]) + (e[d] + f[d])) *
-					  0.25f;
+			o[d] = ((a[d] + b[d]) + (e[d] + f[d])) * 0.25f;
 	}
 }
 
@@ -1239,9 +1239,6 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	synth->kernel = OM_KERNEL_AUTO;
 	synth->disp = calloc(((warp->region_n + P - 1) / P + 1) * P * 3,
 			     sizeof(float));
-	if (warp->exact)
-		synth->cdisp = calloc((warp->panels + 1) * P * 3,
-				      sizeof(float));
 	synth->xyz = calloc(nr * 3, sizeof(float));
 	synth->tgt = calloc(nr * 3, sizeof(float));
 	synth->moving = calloc(nr, 1);
@@ -1249,8 +1246,7 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	/* Only the raster uses the per-pixel stamps: a subset warp cannot
 	 * draw (0.9 MB saved per view synth of a 512 x 450 scan). */
 	synth->stamp = calloc(warp->subset ? 1 : npx, sizeof(*synth->stamp));
-	if (!synth->disp || (warp->exact && !synth->cdisp) ||
-	    !synth->xyz || !synth->tgt || !synth->moving || !synth->large ||
+	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->moving || !synth->large ||
 	    !synth->stamp) {
 		om_synth_destroy(synth);
 		return -ENOMEM;
@@ -1265,7 +1261,6 @@ om_synth_destroy(struct om_synth *synth)
 	if (!synth)
 		return;
 	free(synth->disp);
-	free(synth->cdisp);
 	free(synth->xyz);
 	free(synth->tgt);
 	free(synth->moving);
@@ -1328,12 +1323,11 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 /* disp (16 x 3 per panel, interleaved) = Psi alpha, plain C. */
 static void
 psi_apply_portable(const float *psi, size_t panels, const float *alpha,
-		   float *disp)
+		   const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const float *blk = psi + p * N * P;
 		float acc[3][P] = { { 0 } };
-		float *o = disp + p * P * 3;
 
 		for (int i = 0; i < N; i++) {
 			const float *col = blk + i * P;
@@ -1346,9 +1340,12 @@ psi_apply_portable(const float *psi, size_t panels, const float *alpha,
 				acc[2][j] += col[j] * a2;
 			}
 		}
-		for (int j = 0; j < P; j++)
+		for (int j = 0; j < P; j++) {
+			float *o = disp + PSI_TO(to, p * P + j) * 3;
+
 			for (int d = 0; d < 3; d++)
-				o[j * 3 + d] = acc[d][j];
+				o[d] = acc[d][j];
+		}
 	}
 }
 
@@ -1356,7 +1353,7 @@ psi_apply_portable(const float *psi, size_t panels, const float *alpha,
  * once, in order, 64-byte aligned. Memory-bound by design. */
 __attribute__((target("avx2,fma"))) static void
 psi_apply_avx2(const float *psi, size_t panels, const float *alpha,
-	       float *disp)
+	       const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const float *blk = psi + p * N * P;
@@ -1364,7 +1361,6 @@ psi_apply_avx2(const float *psi, size_t panels, const float *alpha,
 		__m256 y0 = _mm256_setzero_ps(), y1 = _mm256_setzero_ps();
 		__m256 z0 = _mm256_setzero_ps(), z1 = _mm256_setzero_ps();
 		float t[3][P] __attribute__((aligned(32)));
-		float *o = disp + p * P * 3;
 
 		for (int i = 0; i < N; i++) {
 			__m256 lo = _mm256_load_ps(blk + i * P);
@@ -1387,9 +1383,11 @@ psi_apply_avx2(const float *psi, size_t panels, const float *alpha,
 		_mm256_store_ps(t[2], z0);
 		_mm256_store_ps(t[2] + 8, z1);
 		for (int j = 0; j < P; j++) {
-			o[j * 3] = t[0][j];
-			o[j * 3 + 1] = t[1][j];
-			o[j * 3 + 2] = t[2][j];
+			float *o = disp + PSI_TO(to, p * P + j) * 3;
+
+			o[0] = t[0][j];
+			o[1] = t[1][j];
+			o[2] = t[2][j];
 		}
 	}
 }
@@ -1399,7 +1397,6 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	     const struct om_log *log)
 {
 	const struct om_warp *warp = synth->warp;
-	float *out;
 	bool simd;
 	int ret = solve_alpha(synth, w, log);
 
@@ -1407,16 +1404,17 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		return ret;
 	simd = synth->kernel == OM_KERNEL_AVX2 ||
 	       (synth->kernel == OM_KERNEL_AUTO && have_avx2());
-	out = synth->cdisp ? synth->cdisp : synth->disp;
 	if (warp->psi_h)
-		psi_half_apply(warp, synth->alpha_f, out, synth->kernel);
+		psi_half_apply(warp, synth->alpha_f, synth->disp,
+			       synth->kernel);
 	else if (simd)
-		psi_apply_avx2(warp->psi, warp->panels, synth->alpha_f, out);
+		psi_apply_avx2(warp->psi, warp->panels, synth->alpha_f,
+			       warp->exact, synth->disp);
 	else
 		psi_apply_portable(warp->psi, warp->panels, synth->alpha_f,
-				   out);
-	if (synth->cdisp)
-		lattice_expand(warp, synth->cdisp, synth->disp);
+				   warp->exact, synth->disp);
+	if (warp->exact)
+		lattice_expand(warp, synth->disp);
 	/* om_synth_frame rasterises only after a run of a full warp: a
 	 * subset warp's displacements leave holes in the grid. */
 	synth->ran = !warp->subset;

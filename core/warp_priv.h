@@ -74,9 +74,10 @@ struct om_warp {
 	float *grad;			/* region_n x 2: d range / d col, / d row
 					   (mm per pixel; not across the slit) */
 	/* params.coarse (else NULL, Psi in region order): the LAT_EXACT
-	 * region vertices, those Psi holds, in its order; the others by
-	 * LAT_* kind, interp[interp_at[k - 1] .. interp_at[k]) of kind k,
-	 * ascending within each */
+	 * region vertices, those Psi holds, in its order, padded to whole
+	 * panels with region_n (a spare slot of om_synth.disp); the others
+	 * by LAT_* kind, each entry the vertex and its 2 or 4 neighbours,
+	 * interp[interp_at[k - 1] .. interp_at[k]) of kind k */
 	uint32_t *exact;
 	size_t exact_n;
 	uint32_t *interp;
@@ -104,8 +105,6 @@ struct om_synth {
 	double alpha[WARP_N * 3];	/* column-major WARP_N x 3 */
 	float alpha_f[WARP_N * 3];	/* alpha[i][d] at i * 3 + d */
 	float *disp;			/* region_n (padded to 16) x 3 */
-	float *cdisp;			/* coarse warp: Psi alpha, exact_n
-					   (padded) x 3; else NULL */
 	float *xyz;			/* region_n x 3 */
 
 	/* rasteriser scratch */
@@ -123,11 +122,14 @@ struct om_synth {
 
 /* psi_half.c: Psi in half precision. make converts warp->psi (freed) to
  * psi_h; -ENOTSUP without AVX2 + FMA + F16C. apply = Psi alpha with the
- * AVX2 + F16C kernel unless `kernel` is OM_KERNEL_PORTABLE. */
+ * AVX2 + F16C kernel unless `kernel` is OM_KERNEL_PORTABLE, each vertex's
+ * result stored at PSI_TO(warp->exact, k) of disp. */
 bool psi_half_supported(void);
 int psi_half_make(struct om_warp *warp);
 void psi_half_apply(const struct om_warp *warp, const float *alpha,
 		    float *disp, enum om_kernel kernel);
+/* Where Psi's vertex k goes in om_synth.disp: through warp->exact, or k. */
+#define PSI_TO(to, k) ((to) ? (size_t)(to)[k] : (size_t)(k))
 /* True when the segment p-q (scan columns and rows) properly crosses the
  * slit polyline; for core modules that build their own grids (basis.c). */
 bool om_warp_across(const struct om_warp *warp, const double p[2],
