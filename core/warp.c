@@ -559,7 +559,8 @@ bound_setup(const struct om_warp *warp, double *lin, double beta[N],
 /*
  * The bound of bound_setup for nb rows psi (BATCH x 59, column-major, in
  * rows): one dgemm for their linear parts (prod, BATCH x 18), then
- * bound[b] = wmax sum_k |psi_b A_k| + sum_j |psi_bj| beta_j.
+ * bound[b] = wmax sum_k |psi_b A_k| + sum_j |psi_bj| beta_j (no second
+ * term when beta is NULL).
  */
 static void
 batch_bounds(const double *rows, size_t nb, const double *lin,
@@ -577,7 +578,7 @@ batch_bounds(const double *rows, size_t nb, const double *lin,
 
 			bound[b] += wmax * sqrt(x * x + y * y + z * z);
 		}
-		for (int j = 0; j < N; j++)
+		for (int j = 0; beta && j < N; j++)
 			bound[b] += fabs(rows[b + j * BATCH]) * beta[j];
 	}
 }
@@ -715,7 +716,9 @@ build_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 			continue;
 		if (nb == 0)
 			break;
-		batch_bounds(rows, nb, lin, beta, prod, bound);
+		/* with no bound or no threshold every pixel is in */
+		if (!all && thr > 0)
+			batch_bounds(rows, nb, lin, beta, prod, bound);
 		for (size_t b = 0; b < nb; b++)
 			if (all || thr <= 0 || bound[b] > thr)
 				region_add(warp, batch[b], rows + b, BATCH);
@@ -838,7 +841,7 @@ build_lattice(struct om_warp *warp)
 			continue;
 		if (nb == 0)
 			continue;
-		batch_bounds(rows, nb, lin, beta, prod, bound);
+		batch_bounds(rows, nb, lin, all ? NULL : beta, prod, bound);
 		for (size_t b = 0; b < nb; b++)
 			if (bound[b] < OM_WARP_COARSE_TOL_MM)
 				lat[batch[b]] = kind[b];

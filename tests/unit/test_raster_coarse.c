@@ -118,7 +118,7 @@ check_avatar(const char *what, const struct om_scan *scan,
 	CHECK(mm < COARSE_MAX_MM);
 	CHECK(px < 0.05);
 	CHECK_INT_EQ(nodes, 0);
-	CHECK(bad * 1000 < npx * NBLENDS);	/* under 0.1 % */
+	CHECK(bad * 10000 < npx * NBLENDS);	/* under 0.01 % */
 }
 
 static void
