@@ -1249,8 +1249,8 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	/* Only the raster uses the per-pixel stamps: a subset warp cannot
 	 * draw (0.9 MB saved per view synth of a 512 x 450 scan). */
 	synth->stamp = calloc(warp->subset ? 1 : npx, sizeof(*synth->stamp));
-	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->moving || !synth->large ||
-	    !synth->stamp) {
+	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->moving ||
+	    !synth->large || !synth->stamp) {
 		om_synth_destroy(synth);
 		return -ENOMEM;
 	}

@@ -311,8 +311,9 @@ main(int argc, char **argv)
 	       " \"still\": %zu, \"resampled\": %zu, \"rasterised\": %zu, "
 	       "\"near\": %zu, \"quads\": %zu, \"half_max_error_mm\": %.3g,\n"
 	       " \"raster_portable_mismatch_px\": %zu,\n"
-	       " \"coarse\": %s, \"coarse_max_mm\": %.3g, \"coarse_p99_mm\": %.3g, "
-	       "\"coarse_max_px\": %.3g, \"coarse_p99_px\": %.3g}\n",
+	       " \"coarse\": %s, \"coarse_max_mm\": %.3g, "
+	       "\"coarse_p99_mm\": %.3g, \"coarse_max_px\": %.3g, "
+	       "\"coarse_p99_px\": %.3g}\n",
 	       scan_path, scan->cols, scan->rows, params.threshold_mm,
 	       params.slit ? "true" : "false", params.half ? "true" : "false",
 	       valid,
@@ -337,7 +338,8 @@ main(int argc, char **argv)
 	return 0;
 usage:
 	fprintf(stderr, "usage: bench_synth [--scan S --landmarks L --model M]"
-		" [--no-slit] [--half] [--coarse] [--r-fixed R] [--threshold MM] [--kernel K]"
+		" [--no-slit] [--half] [--coarse] [--r-fixed R] [--threshold MM]"
+		" [--kernel K]"
 		" [--frames N] [--creates N] [--dump DIR]\n");
 	return 2;
 }

@@ -89,7 +89,8 @@ compare(const struct om_scan *scan, const struct om_landmarks *lm,
 		CHECK_INT_EQ(om_synth_frame(se, fe, NULL), 0);
 		CHECK_INT_EQ(om_synth_frame(sc, fc, NULL), 0);
 		for (size_t i = 0; i < npx; i++)
-			*frame_bad += fabsf(fe->range[i] - fc->range[i]) > 0.05f;
+			*frame_bad += fabsf(fe->range[i] - fc->range[i]) >
+				      0.05f;
 	}
 out:
 	om_scan_destroy(fe);
@@ -114,7 +115,7 @@ check_avatar(const char *what, const struct om_scan *scan,
 	       "over %zu blends\n", what, ratio, mm, px, nodes, bad, npx,
 	       NBLENDS);
 	CHECK(ratio < 0.5);
-	CHECK(mm > 0);		/* it is an approximation: something moved */
+	CHECK(mm > 0);	/* an approximation: something moved */
 	CHECK(mm < COARSE_MAX_MM);
 	CHECK(px < 0.05);
 	CHECK_INT_EQ(nodes, 0);
