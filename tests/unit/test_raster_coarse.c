@@ -141,6 +141,56 @@ head_both_domains(void)
 	om_scan_destroy(scan);
 }
 
+/* An odd number of columns (the lattice cannot wrap around the cylinder)
+ * and a subset warp (coarse is ignored: Psi and displacements as without
+ * it). */
+static void
+odd_grid_and_subset(void)
+{
+	struct om_scan *scan = head_scan(255, 224);
+	struct om_landmarks lm;
+	struct om_model model;
+	struct om_warp_params params;
+	struct om_warp *wa = NULL, *wb = NULL;
+	struct om_synth *sa = NULL, *sb = NULL;
+	uint32_t *px;
+	size_t n = 0, npx;
+
+	if (!scan)
+		return;
+	npx = (size_t)scan->cols * scan->rows;
+	head_landmarks(scan, &lm, false);
+	head_model(scan, &model);
+	om_warp_params_default(&params);
+	check_avatar("head, 255 columns", scan, &lm, &model, &params);
+	px = malloc(npx / 7 * sizeof(*px));
+	if (!px)
+		goto out;
+	for (size_t i = 0; i < npx && n < npx / 7; i += 7)
+		px[n++] = (uint32_t)i;
+	params.pixels = px;
+	params.pixel_count = n;
+	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &wa, NULL), 0);
+	params.coarse = true;
+	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &wb, NULL), 0);
+	if (!wa || !wb)
+		goto out;
+	CHECK_INT_EQ(om_warp_psi_bytes(wb), om_warp_psi_bytes(wa));
+	CHECK_INT_EQ(om_synth_create(wa, &sa), 0);
+	CHECK_INT_EQ(om_synth_create(wb, &sb), 0);
+	CHECK_INT_EQ(om_synth_run(sa, blends[1], NULL), 0);
+	CHECK_INT_EQ(om_synth_run(sb, blends[1], NULL), 0);
+	CHECK(memcmp(om_synth_displacement(sa), om_synth_displacement(sb),
+		     om_warp_region_size(wa) * 3 * sizeof(float)) == 0);
+out:
+	free(px);
+	om_synth_destroy(sa);
+	om_synth_destroy(sb);
+	om_warp_destroy(wa);
+	om_warp_destroy(wb);
+	om_scan_destroy(scan);
+}
+
 /* The server's FRAME warp: half Psi (where F16C is) with the lattice. */
 static void
 demo_half(void)
@@ -218,6 +268,7 @@ main(void)
 {
 	RUN(head_both_domains);
 	RUN(kernels_agree);
+	RUN(odd_grid_and_subset);
 	RUN(demo_half);
 	return test_done();
 }
