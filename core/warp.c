@@ -847,14 +847,6 @@ build_lattice(struct om_warp *warp)
 				lat[batch[b]] = kind[b];
 		nb = 0;
 	}
-	if (at[LAT_CELL]) {	/* keep what the lists use */
-		uint32_t *fit = realloc(warp->interp,
-					at[LAT_CELL] * sizeof(*fit));
-
-		warp->interp = fit ? fit : warp->interp;
-	}
-	/* Compact Psi to the exact vertices in place: vertex v's elements
-	 * move to slot k <= v, never onto an element not yet moved. */
 	/* the lists: entries of 3 (row, column) or 5 (cell) vertices */
 	for (size_t v = 0; v < n; v++)
 		at[lat[v]] += lat[v] == LAT_CELL ? 5 : 3;
@@ -874,6 +866,14 @@ build_lattice(struct om_warp *warp)
 		for (int i = 0; i < m; i++)
 			warp->interp[at[lat[v]] + 1 + i] = (uint32_t)node[i];
 	}
+	if (warp->interp_at[LAT_CELL]) {	/* keep what the lists use */
+		size_t used = warp->interp_at[LAT_CELL] * sizeof(uint32_t);
+		uint32_t *fit = realloc(warp->interp, used);
+
+		warp->interp = fit ? fit : warp->interp;
+	}
+	/* Compact Psi to the exact vertices in place: vertex v's elements
+	 * move to slot k <= v, never onto an element not yet moved. */
 	for (size_t v = 0; v < n; v++) {
 		if (lat[v] != LAT_EXACT)
 			continue;
