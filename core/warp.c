@@ -795,7 +795,7 @@ build_lattice(struct om_warp *warp)
 	double *lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin)), beta[N];
 	double *rows = malloc(BATCH * N * sizeof(*rows));
 	double *prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
-	size_t batch[BATCH], at[LAT_CELL + 1] = { 0 };
+	size_t batch[BATCH];
 	double bound[BATCH];
 	uint8_t kind[BATCH], *lat = calloc(n ? n : 1, 1);
 	bool all;
@@ -847,27 +847,22 @@ build_lattice(struct om_warp *warp)
 				lat[batch[b]] = kind[b];
 		nb = 0;
 	}
-	/* the lists: entries of 3 (row, column) or 5 (cell) vertices */
-	for (size_t v = 0; v < n; v++)
-		at[lat[v]] += lat[v] == LAT_CELL ? 5 : 3;
-	for (int t = LAT_ROW + 1; t <= LAT_CELL; t++)
-		at[t] += at[t - 1];
-	for (int t = LAT_ROW; t <= LAT_CELL; t++)
-		warp->interp_at[t] = at[t];
-	for (size_t v = n; v-- > 0;) {
+	/* the list, in region order: entries of 3 (row, column) or 5 (cell)
+	 * vertices, the first tagged LAT_CELL_TAG for a cell */
+	for (size_t v = 0; v < n; v++) {
 		long node[4];
 		int m;
 
 		if (lat[v] == LAT_EXACT)
 			continue;
 		m = lattice_nodes(warp, v, node);
-		at[lat[v]] -= (size_t)m + 1;
-		warp->interp[at[lat[v]]] = (uint32_t)v;
+		warp->interp[warp->interp_n++] = (uint32_t)v |
+			(lat[v] == LAT_CELL ? LAT_CELL_TAG : 0);
 		for (int i = 0; i < m; i++)
-			warp->interp[at[lat[v]] + 1 + i] = (uint32_t)node[i];
+			warp->interp[warp->interp_n++] = (uint32_t)node[i];
 	}
-	if (warp->interp_at[LAT_CELL]) {	/* keep what the lists use */
-		size_t used = warp->interp_at[LAT_CELL] * sizeof(uint32_t);
+	if (warp->interp_n) {	/* keep what the list uses */
+		size_t used = warp->interp_n * sizeof(uint32_t);
 		uint32_t *fit = realloc(warp->interp, used);
 
 		warp->interp = fit ? fit : warp->interp;
@@ -898,32 +893,32 @@ err:
 /*
  * Coarse warp, per frame, after Psi alpha has stored the exact vertices:
  * each interpolated one gets the mean of its lattice neighbours, which are
- * all exact (even column and row). One loop per kind over lists that name
- * the neighbours: no branch and no index lookups per vertex.
+ * all exact (even column and row). One pass in region order over a list
+ * that names the neighbours: no index lookups per vertex, and disp read
+ * once, as a stream (a pass per kind read it three times).
  */
 static void
 lattice_expand(const struct om_warp *warp, float *disp)
 {
-	const uint32_t *it = warp->interp;
-	const size_t *at = warp->interp_at;
+	const uint32_t *it = warp->interp, *end = it + warp->interp_n;
 
-	for (size_t i = 0; i < at[LAT_COL]; i += 3) {
-		const float *a = disp + (size_t)it[i + 1] * 3;
-		const float *b = disp + (size_t)it[i + 2] * 3;
-		float *o = disp + (size_t)it[i] * 3;
+	while (it < end) {
+		float *o = disp + (size_t)(it[0] & ~LAT_CELL_TAG) * 3;
+		const float *a = disp + (size_t)it[1] * 3;
+		const float *b = disp + (size_t)it[2] * 3;
 
-		for (int d = 0; d < 3; d++)
-			o[d] = (a[d] + b[d]) * 0.5f;
-	}
-	for (size_t i = at[LAT_COL]; i < at[LAT_CELL]; i += 5) {
-		const float *a = disp + (size_t)it[i + 1] * 3;
-		const float *b = disp + (size_t)it[i + 2] * 3;
-		const float *e = disp + (size_t)it[i + 3] * 3;
-		const float *f = disp + (size_t)it[i + 4] * 3;
-		float *o = disp + (size_t)it[i] * 3;
+		if (it[0] & LAT_CELL_TAG) {
+			const float *c = disp + (size_t)it[3] * 3;
+			const float *f = disp + (size_t)it[4] * 3;
 
-		for (int d = 0; d < 3; d++)
-			o[d] = ((a[d] + b[d]) + (e[d] + f[d])) * 0.25f;
+			for (int d = 0; d < 3; d++)
+				o[d] = ((a[d] + b[d]) + (c[d] + f[d])) * 0.25f;
+			it += 5;
+		} else {
+			for (int d = 0; d < 3; d++)
+				o[d] = (a[d] + b[d]) * 0.5f;
+			it += 3;
+		}
 	}
 }
 

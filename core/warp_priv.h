@@ -76,16 +76,18 @@ struct om_warp {
 	/* params.coarse (else NULL, Psi in region order): the LAT_EXACT
 	 * region vertices, those Psi holds, in its order, padded to whole
 	 * panels with region_n (a spare slot of om_synth.disp); the others
-	 * by LAT_* kind, each entry the vertex and its 2 or 4 neighbours,
-	 * interp[interp_at[k - 1] .. interp_at[k]) of kind k */
+	 * in region order, each entry the vertex (| LAT_CELL_TAG for a
+	 * cell's) and its 2 or 4 neighbours, interp_n words in all */
 	uint32_t *exact;
 	size_t exact_n;
 	uint32_t *interp;
-	size_t interp_at[LAT_CELL + 1];
+	size_t interp_n;
 	uint8_t *interior;		/* region_n: its neighbours up to
 					   WARP_NEAR_PX away have data, none
 					   across the slit */
 };
+
+#define LAT_CELL_TAG 0x80000000u	/* in om_warp.interp */
 
 /* How a region vertex moves in one frame (om_synth.moving). */
 enum {
