@@ -738,31 +738,37 @@ err:
 /* ---- the coarse lattice (om_warp_params.coarse) ------------------------- */
 
 /*
- * Region indices of the lattice neighbours whose mean stands in for region
- * vertex v (1-4 of them, in node[]); 0 when v is itself a lattice node
- * (even column and row), -1 when no mean can stand in: a neighbour off the
- * grid, outside the region or across the slit. Column c + 1 wraps around the
- * cylinder (a wrapped neighbour has an even column only when cols is even,
- * which is the only case c + 1 == cols is reached from an odd c).
+ * The lattice has two levels: nodes at every fourth column and row (always
+ * exact), level 1 the other vertices of even column and row, level 0 the
+ * rest. Region indices of the neighbours whose mean stands in for region
+ * vertex v at `level` (1-4 of them, in node[]): those 2^level pixels away
+ * in the column and/or row where v is off the next level's grid. 0 when v
+ * is not a vertex of that level, -1 when no mean can stand in: a neighbour
+ * off the grid, outside the region, across the slit, or (wrapping around
+ * the cylinder when cols is not a multiple of 2^(level+1)) not one of the
+ * next level's vertices.
  */
 static int
-lattice_nodes(const struct om_warp *warp, size_t v, long node[4])
+lattice_nodes(const struct om_warp *warp, size_t v, int level, long node[4])
 {
 	int cols = warp->scan->cols, rows = warp->scan->rows;
 	int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
-	int cs[2] = { c, c }, rs[2] = { r, r }, nc = 1, nr = 1, n = 0;
+	int s = 1 << level, cs[2] = { c, c }, rs[2] = { r, r }, nc = 1, nr = 1;
+	int n = 0;
 	double p[2] = { c, r };
 
-	if (c & 1) {
-		cs[0] = c - 1;
-		cs[1] = c + 1;
+	if (c % s || r % s)
+		return 0;
+	if (c % (2 * s)) {
+		cs[0] = c - s;
+		cs[1] = c + s;
 		nc = 2;
 	}
-	if (r & 1) {
-		if (r + 1 >= rows)
+	if (r % (2 * s)) {
+		if (r + s >= rows)
 			return -1;
-		rs[0] = r - 1;
-		rs[1] = r + 1;
+		rs[0] = r - s;
+		rs[1] = r + s;
 		nr = 2;
 	}
 	if (nc == 1 && nr == 1)
@@ -773,11 +779,58 @@ lattice_nodes(const struct om_warp *warp, size_t v, long node[4])
 			long k = warp->region_of[(size_t)rs[i] * cols +
 						 cs[j] % cols];
 
-			if (k < 0 || across(warp, p, q))
+			if (k < 0 || (cs[j] % cols) % (2 * s) ||
+			    across(warp, p, q))
 				return -1;
 			node[n++] = k;
 		}
 	return n;
+}
+
+/* Row b of the batch `rows` (BATCH x 59, column-major): v's Psi row minus
+ * the mean of its m neighbours' rows. */
+static void
+lattice_diff(const struct om_warp *warp, size_t v, const long node[4], int m,
+	     double *row)
+{
+	const float *at_v = warp->psi + (v / P) * N * P + v % P;
+	const float *at_n[4];
+
+	for (int i = 0; i < m; i++)
+		at_n[i] = warp->psi + (node[i] / P) * N * P + node[i] % P;
+	for (int j = 0; j < N; j++) {
+		double mean = 0;
+
+		for (int i = 0; i < m; i++)
+			mean += at_n[i][j * P];
+		row[j * BATCH] = at_v[j * P] - mean / m;
+	}
+}
+
+/*
+ * Between the levels: each level-1 vertex chosen for a mean gets, in place
+ * of its Psi row, the mean of its neighbours' rows, which is what level 0
+ * then sees of it (its own row is not needed again: Psi keeps only exact
+ * vertices). Neighbours of level 1 are nodes, never overwritten.
+ */
+static void
+lattice_level_rows(struct om_warp *warp, const uint8_t *lat)
+{
+	for (size_t v = 0; v < warp->region_n; v++) {
+		long node[4];
+		int m = lat[v] == LAT_EXACT ? 0 :
+			lattice_nodes(warp, v, 1, node);
+		float *at_v = warp->psi + (v / P) * N * P + v % P;
+
+		for (int j = 0; j < N && m > 0; j++) {
+			double mean = 0;
+
+			for (int i = 0; i < m; i++)
+				mean += warp->psi[(node[i] / P) * N * P +
+						  node[i] % P + j * P];
+			at_v[j * P] = (float)(mean / m);
+		}
+	}
 }
 
 /*
@@ -786,7 +839,9 @@ lattice_nodes(const struct om_warp *warp, size_t v, long node[4])
  * its Psi row minus the mean of its neighbours' rows (the error of the mean
  * is that row times alpha), stays under OM_WARP_COARSE_TOL_MM for every
  * weight: the approximation's error is bounded where it is used, and range
- * steps or the slit's fade, where the field is not smooth, stay exact.
+ * steps or the slit's fade, where the field is not smooth, stay exact. At
+ * level 0 a level-1 neighbour's row is already its own mean's, so the bound
+ * is of the whole chain.
  */
 static int
 build_lattice(struct om_warp *warp)
@@ -812,55 +867,52 @@ build_lattice(struct om_warp *warp)
 	ret = bound_setup(warp, lin, beta, &all);
 	if (ret < 0)
 		goto err;
-	/* batches of difference rows (BATCH x 59, column-major), one dgemm
-	 * for their linear parts, as build_region's bound */
-	for (size_t v = 0; v <= n; v++) {
-		long node[4];
-		int m = v < n ? lattice_nodes(warp, v, node) : 0;
+	/* Level 1, then level 0 against the rows level 1 leaves: batches
+	 * of difference rows (BATCH x 59, column-major), one dgemm for their
+	 * linear parts, as build_region's bound. */
+	for (int level = 1; level >= 0; level--) {
+		if (level == 0)
+			lattice_level_rows(warp, lat);
+		for (size_t v = 0; v <= n; v++) {
+			long node[4];
+			int m = v < n ? lattice_nodes(warp, v, level, node) : 0;
 
-		if (m > 0) {
-			const float *at_v = warp->psi + (v / P) * N * P + v % P;
-			const float *at_n[4];
-
-			for (int i = 0; i < m; i++)
-				at_n[i] = warp->psi + (node[i] / P) * N * P +
-					  node[i] % P;
-			for (int j = 0; j < N; j++) {
-				double mean = 0;
-
-				for (int i = 0; i < m; i++)
-					mean += at_n[i][j * P];
-				rows[nb + j * BATCH] = at_v[j * P] - mean / m;
+			if (m > 0) {
+				lattice_diff(warp, v, node, m, rows + nb);
+				kind[nb] = m == 4 ? LAT_CELL :
+					   warp->region_cr[v * 2] >> level & 1 ?
+					   LAT_ROW : LAT_COL;
+				batch[nb++] = v;
 			}
-			kind[nb] = m == 4 ? LAT_CELL :
-				   warp->region_cr[v * 2] & 1 ? LAT_ROW :
-				   LAT_COL;
-			batch[nb++] = v;
+			if (nb < BATCH && v < n)
+				continue;
+			if (nb == 0)
+				continue;
+			batch_bounds(rows, nb, lin, all ? NULL : beta, prod,
+				     bound);
+			for (size_t b = 0; b < nb; b++)
+				if (bound[b] < OM_WARP_COARSE_TOL_MM)
+					lat[batch[b]] = kind[b];
+			nb = 0;
 		}
-		if (nb < BATCH && v < n)
-			continue;
-		if (nb == 0)
-			continue;
-		batch_bounds(rows, nb, lin, all ? NULL : beta, prod, bound);
-		for (size_t b = 0; b < nb; b++)
-			if (bound[b] < OM_WARP_COARSE_TOL_MM)
-				lat[batch[b]] = kind[b];
-		nb = 0;
 	}
-	/* the list, in region order: entries of 3 (row, column) or 5 (cell)
-	 * vertices, the first tagged LAT_CELL_TAG for a cell */
-	for (size_t v = 0; v < n; v++) {
-		long node[4];
-		int m;
+	/* the list, level 1 then level 0, each in region order: entries of
+	 * 3 (row, column) or 5 (cell) vertices, the first tagged
+	 * LAT_CELL_TAG for a cell */
+	for (int level = 1; level >= 0; level--)
+		for (size_t v = 0; v < n; v++) {
+			long node[4];
+			int m = lat[v] == LAT_EXACT ? 0 :
+				lattice_nodes(warp, v, level, node);
 
-		if (lat[v] == LAT_EXACT)
-			continue;
-		m = lattice_nodes(warp, v, node);
-		warp->interp[warp->interp_n++] = (uint32_t)v |
-			(lat[v] == LAT_CELL ? LAT_CELL_TAG : 0);
-		for (int i = 0; i < m; i++)
-			warp->interp[warp->interp_n++] = (uint32_t)node[i];
-	}
+			if (m <= 0)
+				continue;	/* exact, or another level */
+			warp->interp[warp->interp_n++] = (uint32_t)v |
+				(lat[v] == LAT_CELL ? LAT_CELL_TAG : 0);
+			for (int i = 0; i < m; i++)
+				warp->interp[warp->interp_n++] =
+					(uint32_t)node[i];
+		}
 	if (warp->interp_n) {	/* keep what the list uses */
 		size_t used = warp->interp_n * sizeof(uint32_t);
 		uint32_t *fit = realloc(warp->interp, used);
@@ -892,10 +944,11 @@ err:
 
 /*
  * Coarse warp, per frame, after Psi alpha has stored the exact vertices:
- * each interpolated one gets the mean of its lattice neighbours, which are
- * all exact (even column and row). One pass in region order over a list
- * that names the neighbours: no index lookups per vertex, and disp read
- * once, as a stream (a pass per kind read it three times).
+ * each interpolated one gets the mean of its neighbours, level 1 first
+ * (from nodes, all exact), then level 0 (from nodes and level 1). One pass
+ * per level in region order over a list that names the neighbours: no
+ * index lookups per vertex, and disp read as a stream (a pass per kind of
+ * mean read it three times).
  */
 static void
 lattice_expand(const struct om_warp *warp, float *disp)

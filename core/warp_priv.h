@@ -30,12 +30,15 @@ enum {
 	QUAD_TRI2 = 2,
 };
 
-/* How a coarse warp gets a region vertex's displacement (warp.c). */
+/* How a coarse warp gets a region vertex's displacement (warp.c): level 1
+ * (even column and row, off the nodes at every fourth) from nodes 2 pixels
+ * away, level 0 (the rest) from level-1 vertices or nodes 1 pixel away. */
 enum {
 	LAT_EXACT,	/* from Psi */
-	LAT_ROW,	/* odd column: mean of its left and right neighbours */
-	LAT_COL,	/* odd row: of the ones above and below */
-	LAT_CELL,	/* both odd: of the four diagonal neighbours */
+	LAT_ROW,	/* off the next level's columns: mean of the left and
+			   right neighbours */
+	LAT_COL,	/* off its rows: of the ones above and below */
+	LAT_CELL,	/* off both: of the four diagonal neighbours */
 };
 
 struct om_warp {
@@ -76,8 +79,9 @@ struct om_warp {
 	/* params.coarse (else NULL, Psi in region order): the LAT_EXACT
 	 * region vertices, those Psi holds, in its order, padded to whole
 	 * panels with region_n (a spare slot of om_synth.disp); the others
-	 * in region order, each entry the vertex (| LAT_CELL_TAG for a
-	 * cell's) and its 2 or 4 neighbours, interp_n words in all */
+	 * level 1 then level 0, each in region order, each entry the vertex
+	 * (| LAT_CELL_TAG for a cell's) and its 2 or 4 neighbours, interp_n
+	 * words in all */
 	uint32_t *exact;
 	size_t exact_n;
 	uint32_t *interp;

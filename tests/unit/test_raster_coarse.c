@@ -81,7 +81,7 @@ compare(const struct om_scan *scan, const struct om_landmarks *lm,
 					     e[2] * e[2]));
 			if (params.domain == OM_DOMAIN_IMAGE)
 				*px = fmax(*px, hypot(e[0] / s_c, e[1] / s_r));
-			if (c % 2 == 0 && r % 2 == 0)
+			if (c % 4 == 0 && r % 4 == 0)
 				*node_diff += memcmp(dc + v * 3, de + v * 3,
 						     3 * sizeof(float)) != 0;
 		}

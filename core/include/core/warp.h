@@ -36,18 +36,19 @@ struct om_warp_params {
 	bool half;		/* Psi in half precision (needs F16C, else
 				   om_warp_create fails with -ENOTSUP): half
 				   the bytes per frame and per avatar */
-	bool coarse;		/* Psi only on a lattice of every second
+	bool coarse;		/* Psi only on a lattice of every fourth
 				   column and row, and where the lattice
 				   cannot stand in: the other region
 				   vertices get the mean of their 2 or 4
-				   lattice neighbours when none is across
-				   the slit or outside the region and the
-				   error of that mean is bounded by
+				   neighbours 2 (even column and row) or 1
+				   pixel away, when none is across the slit
+				   or outside the region and the error of
+				   that mean is bounded by
 				   OM_WARP_COARSE_TOL_MM for all weights
 				   (the image domain: its part linear in w;
 				   measured figures in BENCHMARKS.md), else
 				   they are computed exactly. Lattice nodes
-				   equal the exact field bit for bit. 0.4
+				   equal the exact field bit for bit. 0.27
 				   of Psi's bytes on the demo avatar. Full
 				   warps only (ignored with pixels); default
 				   false */
