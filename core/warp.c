@@ -38,6 +38,7 @@ om_warp_params_default(struct om_warp_params *params)
 	params->threshold_mm = 0.02;
 	params->r_fixed = 0.0;
 	params->half = false;
+	params->coarse = false;
 	/* A third deliberate refinement of the thesis (after r_i and the
 	 * radial placement): the mask fades out over the quarter of the slit
 	 * next to each corner. The lips still part along the middle half,
@@ -555,6 +556,33 @@ bound_setup(const struct om_warp *warp, double *lin, double beta[N],
 	return 0;
 }
 
+/*
+ * The bound of bound_setup for nb rows psi (BATCH x 59, column-major, in
+ * rows): one dgemm for their linear parts (prod, BATCH x 18), then
+ * bound[b] = wmax sum_k |psi_b A_k| + sum_j |psi_bj| beta_j (no second
+ * term when beta is NULL).
+ */
+static void
+batch_bounds(const double *rows, size_t nb, const double *lin,
+	     const double beta[N], double *prod, double bound[BATCH])
+{
+	cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)nb,
+		    3 * OM_EXPR_COUNT, N, 1.0, rows, BATCH, lin, N, 0.0, prod,
+		    BATCH);
+	for (size_t b = 0; b < nb; b++) {
+		bound[b] = 0;
+		for (int k = 0; k < OM_EXPR_COUNT; k++) {
+			double x = prod[b + (3 * k) * BATCH];
+			double y = prod[b + (3 * k + 1) * BATCH];
+			double z = prod[b + (3 * k + 2) * BATCH];
+
+			bound[b] += wmax * sqrt(x * x + y * y + z * z);
+		}
+		for (int j = 0; beta && j < N; j++)
+			bound[b] += fabs(rows[b + j * BATCH]) * beta[j];
+	}
+}
+
 /* Masked basis row psi_j(p) of pixel (c, r) at domain point p. */
 static void
 basis_row(const struct om_warp *warp, double c, double r, const double p[3],
@@ -608,6 +636,32 @@ psi_alloc(size_t panels)
 }
 
 /*
+ * Psi holds its first n vertices in `allocated` panels: panels = the ones
+ * they fill; the rows past n in the last and one spare panel are set to 0
+ * (not memset before: touching 50 MB twice costs a tenth of a second), and
+ * Psi is moved to a tight allocation when that is smaller.
+ */
+static void
+psi_finish(struct om_warp *warp, size_t n, size_t allocated)
+{
+	float *tight;
+
+	warp->panels = (n + P - 1) / P;
+	for (size_t v = n; v < (warp->panels + 1) * P; v++)
+		for (int j = 0; j < N; j++)
+			warp->psi[((v / P) * N + j) * P + v % P] = 0.0f;
+	if (warp->panels + 1 >= allocated)
+		return;
+	tight = psi_alloc(warp->panels + 1);
+	if (tight) {
+		memcpy(tight, warp->psi,
+		       (warp->panels + 1) * N * P * sizeof(float));
+		free(warp->psi);
+		warp->psi = tight;
+	}
+}
+
+/*
  * The region: pixels with data (all of them, or those of `subset`, n
  * ascending indices) whose bound exceeds the threshold. A subset warp
  * evaluates the kernels at its own pixels only, so a view mesh of a few
@@ -619,11 +673,10 @@ build_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 	const struct om_scan *scan = warp->scan;
 	size_t npx = (size_t)scan->cols * scan->rows, ndata = 0, nb = 0;
 	size_t end = subset ? n : npx;
-	double *lin = NULL, *rows = NULL, *prod = NULL, beta[N];
+	double *lin = NULL, *rows = NULL, *prod = NULL, beta[N], bound[BATCH];
 	size_t batch[BATCH];
 	bool all;
 	double thr = warp->params.threshold_mm;
-	float *tight;
 	int ret;
 
 	for (size_t i = 0; i < end; i++)
@@ -663,48 +716,263 @@ build_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 			continue;
 		if (nb == 0)
 			break;
-		cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)nb,
-			    3 * OM_EXPR_COUNT, N, 1.0, rows, BATCH, lin, N, 0.0,
-			    prod, BATCH);
-		for (size_t b = 0; b < nb; b++) {
-			double bound = 0;
-
-			for (int k = 0; k < OM_EXPR_COUNT; k++) {
-				double x = prod[b + (3 * k) * BATCH];
-				double y = prod[b + (3 * k + 1) * BATCH];
-				double z = prod[b + (3 * k + 2) * BATCH];
-
-				bound += wmax * sqrt(x * x + y * y + z * z);
-			}
-			for (int j = 0; j < N; j++)
-				bound += fabs(rows[b + j * BATCH]) * beta[j];
-			if (all || thr <= 0 || bound > thr)
+		/* with no bound or no threshold every pixel is in */
+		if (!all && thr > 0)
+			batch_bounds(rows, nb, lin, beta, prod, bound);
+		for (size_t b = 0; b < nb; b++)
+			if (all || thr <= 0 || bound[b] > thr)
 				region_add(warp, batch[b], rows + b, BATCH);
-		}
 		nb = 0;
 	}
-	warp->panels = (warp->region_n + P - 1) / P;
-	/* rows past region_n in the last panel, and one spare panel: 0 (not
-	 * memset before: touching 50 MB twice costs a tenth of a second) */
-	for (size_t v = warp->region_n; v < (warp->panels + 1) * P; v++)
-		for (int j = 0; j < N; j++)
-			warp->psi[((v / P) * N + j) * P + v % P] = 0.0f;
-	/* Keep Psi tight: the worst case assumed every pixel with data. */
-	if (warp->panels + 1 < (ndata + P - 1) / P) {
-		tight = psi_alloc(warp->panels + 1);
-		if (tight) {
-			memcpy(tight, warp->psi,
-			       (warp->panels + 1) * N * P * sizeof(float));
-			free(warp->psi);
-			warp->psi = tight;
-		}
-	}
+	/* the worst case assumed every pixel with data (kept when the
+	 * region is within a panel of it) */
+	psi_finish(warp, warp->region_n, (ndata + P - 1) / P);
 	ret = 0;
 err:
 	free(lin);
 	free(rows);
 	free(prod);
 	return ret;
+}
+
+/* ---- the coarse lattice (om_warp_params.coarse) ------------------------- */
+
+/*
+ * The lattice has two levels: nodes at every fourth column and row (always
+ * exact), level 1 the other vertices of even column and row, level 0 the
+ * rest. Region indices of the neighbours whose mean stands in for region
+ * vertex v at `level` (1-4 of them, in node[]): those 2^level pixels away
+ * in the column and/or row where v is off the next level's grid. 0 when v
+ * is not a vertex of that level, -1 when no mean can stand in: a neighbour
+ * off the grid, outside the region, across the slit, or (wrapping around
+ * the cylinder when cols is not a multiple of 2^(level+1)) not one of the
+ * next level's vertices.
+ */
+static int
+lattice_nodes(const struct om_warp *warp, size_t v, int level, long node[4])
+{
+	int cols = warp->scan->cols, rows = warp->scan->rows;
+	int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
+	int s = 1 << level, cs[2] = { c, c }, rs[2] = { r, r }, nc = 1, nr = 1;
+	int n = 0;
+	double p[2] = { c, r };
+
+	if (c % s || r % s)
+		return 0;
+	if (c % (2 * s)) {
+		cs[0] = c - s;
+		cs[1] = c + s;
+		nc = 2;
+	}
+	if (r % (2 * s)) {
+		if (r + s >= rows)
+			return -1;
+		rs[0] = r - s;
+		rs[1] = r + s;
+		nr = 2;
+	}
+	if (nc == 1 && nr == 1)
+		return 0;
+	for (int i = 0; i < nr; i++)
+		for (int j = 0; j < nc; j++) {
+			double q[2] = { cs[j], rs[i] };
+			long k = warp->region_of[(size_t)rs[i] * cols +
+						 cs[j] % cols];
+
+			if (k < 0 || (cs[j] % cols) % (2 * s) ||
+			    across(warp, p, q))
+				return -1;
+			node[n++] = k;
+		}
+	return n;
+}
+
+/* Row b of the batch `rows` (BATCH x 59, column-major): v's Psi row minus
+ * the mean of its m neighbours' rows. */
+static void
+lattice_diff(const struct om_warp *warp, size_t v, const long node[4], int m,
+	     double *row)
+{
+	const float *at_v = warp->psi + (v / P) * N * P + v % P;
+	const float *at_n[4];
+
+	for (int i = 0; i < m; i++)
+		at_n[i] = warp->psi + (node[i] / P) * N * P + node[i] % P;
+	for (int j = 0; j < N; j++) {
+		double mean = 0;
+
+		for (int i = 0; i < m; i++)
+			mean += at_n[i][j * P];
+		row[j * BATCH] = at_v[j * P] - mean / m;
+	}
+}
+
+/*
+ * Between the levels: each level-1 vertex chosen for a mean gets, in place
+ * of its Psi row, the mean of its neighbours' rows, which is what level 0
+ * then sees of it (its own row is not needed again: Psi keeps only exact
+ * vertices). Neighbours of level 1 are nodes, never overwritten.
+ */
+static void
+lattice_level_rows(struct om_warp *warp, const uint8_t *lat)
+{
+	for (size_t v = 0; v < warp->region_n; v++) {
+		long node[4];
+		int m = lat[v] == LAT_EXACT ? 0 :
+			lattice_nodes(warp, v, 1, node);
+		float *at_v = warp->psi + (v / P) * N * P + v % P;
+
+		for (int j = 0; j < N && m > 0; j++) {
+			double mean = 0;
+
+			for (int i = 0; i < m; i++)
+				mean += warp->psi[(node[i] / P) * N * P +
+						  node[i] % P + j * P];
+			at_v[j * P] = (float)(mean / m);
+		}
+	}
+}
+
+/*
+ * Chooses each region vertex's LAT_* and keeps in Psi only the LAT_EXACT
+ * ones. A vertex is interpolated when the bound of bound_setup, applied to
+ * its Psi row minus the mean of its neighbours' rows (the error of the mean
+ * is that row times alpha), stays under OM_WARP_COARSE_TOL_MM for every
+ * weight: the approximation's error is bounded where it is used, and range
+ * steps or the slit's fade, where the field is not smooth, stay exact. At
+ * level 0 a level-1 neighbour's row is already its own mean's, so the bound
+ * is of the whole chain.
+ */
+static int
+build_lattice(struct om_warp *warp)
+{
+	size_t n = warp->region_n, k = 0, nb = 0;
+	double *lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin)), beta[N];
+	double *rows = malloc(BATCH * N * sizeof(*rows));
+	double *prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
+	size_t batch[BATCH];
+	double bound[BATCH];
+	uint8_t kind[BATCH], *lat = calloc(n ? n : 1, 1);
+	bool all;
+	int ret = -ENOMEM;
+
+	warp->exact = malloc((n + P) * sizeof(*warp->exact));
+	warp->interp = malloc((n ? n : 1) * 5 * sizeof(*warp->interp));
+	if (!lin || !rows || !prod || !lat || !warp->exact || !warp->interp)
+		goto err;
+	/* With `all` (the image domain's remainder has no bound: a point
+	 * could reach the axis at the extreme weights) beta stays 0 and the
+	 * bound is that of the part linear in w; BENCHMARKS.md has the
+	 * measured error. */
+	ret = bound_setup(warp, lin, beta, &all);
+	if (ret < 0)
+		goto err;
+	/* Level 1, then level 0 against the rows level 1 leaves: batches
+	 * of difference rows (BATCH x 59, column-major), one dgemm for their
+	 * linear parts, as build_region's bound. */
+	for (int level = 1; level >= 0; level--) {
+		if (level == 0)
+			lattice_level_rows(warp, lat);
+		for (size_t v = 0; v <= n; v++) {
+			long node[4];
+			int m = v < n ? lattice_nodes(warp, v, level, node) : 0;
+
+			if (m > 0) {
+				lattice_diff(warp, v, node, m, rows + nb);
+				kind[nb] = m == 4 ? LAT_CELL :
+					   warp->region_cr[v * 2] >> level & 1 ?
+					   LAT_ROW : LAT_COL;
+				batch[nb++] = v;
+			}
+			if (nb < BATCH && v < n)
+				continue;
+			if (nb == 0)
+				continue;
+			batch_bounds(rows, nb, lin, all ? NULL : beta, prod,
+				     bound);
+			for (size_t b = 0; b < nb; b++)
+				if (bound[b] < OM_WARP_COARSE_TOL_MM)
+					lat[batch[b]] = kind[b];
+			nb = 0;
+		}
+	}
+	/* the list, level 1 then level 0, each in region order: entries of
+	 * 3 (row, column) or 5 (cell) vertices, the first tagged
+	 * LAT_CELL_TAG for a cell */
+	for (int level = 1; level >= 0; level--)
+		for (size_t v = 0; v < n; v++) {
+			long node[4];
+			int m = lat[v] == LAT_EXACT ? 0 :
+				lattice_nodes(warp, v, level, node);
+
+			if (m <= 0)
+				continue;	/* exact, or another level */
+			warp->interp[warp->interp_n++] = (uint32_t)v |
+				(lat[v] == LAT_CELL ? LAT_CELL_TAG : 0);
+			for (int i = 0; i < m; i++)
+				warp->interp[warp->interp_n++] =
+					(uint32_t)node[i];
+		}
+	if (warp->interp_n) {	/* keep what the list uses */
+		size_t used = warp->interp_n * sizeof(uint32_t);
+		uint32_t *fit = realloc(warp->interp, used);
+
+		warp->interp = fit ? fit : warp->interp;
+	}
+	/* Compact Psi to the exact vertices in place: vertex v's elements
+	 * move to slot k <= v, never onto an element not yet moved. */
+	for (size_t v = 0; v < n; v++) {
+		if (lat[v] != LAT_EXACT)
+			continue;
+		for (int j = 0; j < N; j++)
+			warp->psi[((k / P) * N + j) * P + k % P] =
+				warp->psi[((v / P) * N + j) * P + v % P];
+		warp->exact[k++] = (uint32_t)v;
+	}
+	warp->exact_n = k;
+	psi_finish(warp, k, warp->panels + 1);
+	for (; k < warp->panels * P; k++)
+		warp->exact[k] = (uint32_t)n;
+	ret = 0;
+err:
+	free(lin);
+	free(rows);
+	free(prod);
+	free(lat);
+	return ret;
+}
+
+/*
+ * Coarse warp, per frame, after Psi alpha has stored the exact vertices:
+ * each interpolated one gets the mean of its neighbours, level 1 first
+ * (from nodes, all exact), then level 0 (from nodes and level 1). One pass
+ * per level in region order over a list that names the neighbours: no
+ * index lookups per vertex, and disp read as a stream (a pass per kind of
+ * mean read it three times).
+ */
+static void
+lattice_expand(const struct om_warp *warp, float *disp)
+{
+	const uint32_t *it = warp->interp, *end = it + warp->interp_n;
+
+	while (it < end) {
+		float *o = disp + (size_t)(it[0] & ~LAT_CELL_TAG) * 3;
+		const float *a = disp + (size_t)it[1] * 3;
+		const float *b = disp + (size_t)it[2] * 3;
+
+		if (it[0] & LAT_CELL_TAG) {
+			const float *c = disp + (size_t)it[3] * 3;
+			const float *f = disp + (size_t)it[4] * 3;
+
+			for (int d = 0; d < 3; d++)
+				o[d] = ((a[d] + b[d]) + (c[d] + f[d])) * 0.25f;
+			it += 5;
+		} else {
+			for (int d = 0; d < 3; d++)
+				o[d] = (a[d] + b[d]) * 0.5f;
+			it += 3;
+		}
+	}
 }
 
 /* Usable triangles of each grid quad (warp_priv.h). */
@@ -859,6 +1127,8 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	if (ret < 0)
 		goto err;
 	ret = build_region(warp, params->pixels, params->pixel_count);
+	if (ret == 0 && params->coarse && !params->pixels)
+		ret = build_lattice(warp);
 	if (ret == 0 && params->half) {
 		ret = psi_half_make(warp);
 		if (ret == -ENOTSUP)
@@ -906,6 +1176,8 @@ om_warp_destroy(struct om_warp *warp)
 	free(warp->quad);
 	free(warp->grad);
 	free(warp->interior);
+	free(warp->exact);
+	free(warp->interp);
 	free(warp);
 }
 
@@ -1016,7 +1288,8 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 		return -ENOMEM;
 	synth->warp = warp;
 	synth->kernel = OM_KERNEL_AUTO;
-	synth->disp = calloc((warp->panels + 1) * P * 3, sizeof(float));
+	synth->disp = calloc(((warp->region_n + P - 1) / P + 1) * P * 3,
+			     sizeof(float));
 	synth->xyz = calloc(nr * 3, sizeof(float));
 	synth->tgt = calloc(nr * 3, sizeof(float));
 	synth->moving = calloc(nr, 1);
@@ -1101,12 +1374,11 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 /* disp (16 x 3 per panel, interleaved) = Psi alpha, plain C. */
 static void
 psi_apply_portable(const float *psi, size_t panels, const float *alpha,
-		   float *disp)
+		   const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const float *blk = psi + p * N * P;
 		float acc[3][P] = { { 0 } };
-		float *o = disp + p * P * 3;
 
 		for (int i = 0; i < N; i++) {
 			const float *col = blk + i * P;
@@ -1119,9 +1391,12 @@ psi_apply_portable(const float *psi, size_t panels, const float *alpha,
 				acc[2][j] += col[j] * a2;
 			}
 		}
-		for (int j = 0; j < P; j++)
+		for (int j = 0; j < P; j++) {
+			float *o = disp + PSI_TO(to, p * P + j) * 3;
+
 			for (int d = 0; d < 3; d++)
-				o[j * 3 + d] = acc[d][j];
+				o[d] = acc[d][j];
+		}
 	}
 }
 
@@ -1129,7 +1404,7 @@ psi_apply_portable(const float *psi, size_t panels, const float *alpha,
  * once, in order, 64-byte aligned. Memory-bound by design. */
 __attribute__((target("avx2,fma"))) static void
 psi_apply_avx2(const float *psi, size_t panels, const float *alpha,
-	       float *disp)
+	       const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const float *blk = psi + p * N * P;
@@ -1137,7 +1412,6 @@ psi_apply_avx2(const float *psi, size_t panels, const float *alpha,
 		__m256 y0 = _mm256_setzero_ps(), y1 = _mm256_setzero_ps();
 		__m256 z0 = _mm256_setzero_ps(), z1 = _mm256_setzero_ps();
 		float t[3][P] __attribute__((aligned(32)));
-		float *o = disp + p * P * 3;
 
 		for (int i = 0; i < N; i++) {
 			__m256 lo = _mm256_load_ps(blk + i * P);
@@ -1160,9 +1434,11 @@ psi_apply_avx2(const float *psi, size_t panels, const float *alpha,
 		_mm256_store_ps(t[2], z0);
 		_mm256_store_ps(t[2] + 8, z1);
 		for (int j = 0; j < P; j++) {
-			o[j * 3] = t[0][j];
-			o[j * 3 + 1] = t[1][j];
-			o[j * 3 + 2] = t[2][j];
+			float *o = disp + PSI_TO(to, p * P + j) * 3;
+
+			o[0] = t[0][j];
+			o[1] = t[1][j];
+			o[2] = t[2][j];
 		}
 	}
 }
@@ -1184,10 +1460,12 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 			       synth->kernel);
 	else if (simd)
 		psi_apply_avx2(warp->psi, warp->panels, synth->alpha_f,
-			       synth->disp);
+			       warp->exact, synth->disp);
 	else
 		psi_apply_portable(warp->psi, warp->panels, synth->alpha_f,
-				   synth->disp);
+				   warp->exact, synth->disp);
+	if (warp->exact)
+		lattice_expand(warp, synth->disp);
 	/* om_synth_frame rasterises only after a run of a full warp: a
 	 * subset warp's displacements leave holes in the grid. */
 	synth->ran = !warp->subset;

@@ -30,6 +30,17 @@ enum {
 	QUAD_TRI2 = 2,
 };
 
+/* How a coarse warp gets a region vertex's displacement (warp.c): level 1
+ * (even column and row, off the nodes at every fourth) from nodes 2 pixels
+ * away, level 0 (the rest) from level-1 vertices or nodes 1 pixel away. */
+enum {
+	LAT_EXACT,	/* from Psi */
+	LAT_ROW,	/* off the next level's columns: mean of the left and
+			   right neighbours */
+	LAT_COL,	/* off its rows: of the ones above and below */
+	LAT_CELL,	/* off both: of the four diagonal neighbours */
+};
+
 struct om_warp {
 	struct om_scan *scan;		/* own copy of the neutral scan */
 	struct om_warp_params params;
@@ -65,10 +76,22 @@ struct om_warp {
 	uint8_t *quad;			/* rows * cols QUAD_* flags */
 	float *grad;			/* region_n x 2: d range / d col, / d row
 					   (mm per pixel; not across the slit) */
+	/* params.coarse (else NULL, Psi in region order): the LAT_EXACT
+	 * region vertices, those Psi holds, in its order, padded to whole
+	 * panels with region_n (a spare slot of om_synth.disp); the others
+	 * level 1 then level 0, each in region order, each entry the vertex
+	 * (| LAT_CELL_TAG for a cell's) and its 2 or 4 neighbours, interp_n
+	 * words in all */
+	uint32_t *exact;
+	size_t exact_n;
+	uint32_t *interp;
+	size_t interp_n;
 	uint8_t *interior;		/* region_n: its neighbours up to
 					   WARP_NEAR_PX away have data, none
 					   across the slit */
 };
+
+#define LAT_CELL_TAG 0x80000000u	/* in om_warp.interp */
 
 /* How a region vertex moves in one frame (om_synth.moving). */
 enum {
@@ -87,7 +110,7 @@ struct om_synth {
 	double q[WARP_N][3];		/* targets of the last run, domain */
 	double alpha[WARP_N * 3];	/* column-major WARP_N x 3 */
 	float alpha_f[WARP_N * 3];	/* alpha[i][d] at i * 3 + d */
-	float *disp;			/* panels * 16 x 3 */
+	float *disp;			/* region_n (padded to 16) x 3 */
 	float *xyz;			/* region_n x 3 */
 
 	/* rasteriser scratch */
@@ -105,11 +128,14 @@ struct om_synth {
 
 /* psi_half.c: Psi in half precision. make converts warp->psi (freed) to
  * psi_h; -ENOTSUP without AVX2 + FMA + F16C. apply = Psi alpha with the
- * AVX2 + F16C kernel unless `kernel` is OM_KERNEL_PORTABLE. */
+ * AVX2 + F16C kernel unless `kernel` is OM_KERNEL_PORTABLE, each vertex's
+ * result stored at PSI_TO(warp->exact, k) of disp. */
 bool psi_half_supported(void);
 int psi_half_make(struct om_warp *warp);
 void psi_half_apply(const struct om_warp *warp, const float *alpha,
 		    float *disp, enum om_kernel kernel);
+/* Where Psi's vertex k goes in om_synth.disp: through warp->exact, or k. */
+#define PSI_TO(to, k) ((to) ? (size_t)(to)[k] : (size_t)(k))
 /* True when the segment p-q (scan columns and rows) properly crosses the
  * slit polyline; for core modules that build their own grids (basis.c). */
 bool om_warp_across(const struct om_warp *warp, const double p[2],
