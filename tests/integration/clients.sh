@@ -253,7 +253,14 @@ spid=$!
 exec 7>"$tmp/fifo"
 trap '' PIPE	# a stream that died must fail a check, not kill the script
 echo '{"sadness":0.5}' >&7
-for _ in $(seq 50); do grep -q 'line 1' "$tmp/rs.out" 2>/dev/null && break; sleep 0.1; done
+# the viewer must have its first output before the restart: else, on a slow
+# machine, its first connection is what the restart breaks and its later
+# one is no reconnection
+for _ in $(seq 300); do
+	grep -q 'line 1' "$tmp/rs.out" 2>/dev/null && grep -q '^saved' "$tmp/rc.out" 2>/dev/null &&
+		break
+	sleep 0.1
+done
 stop_server
 start_server "$port" "$store" --no-demo	# less to precompute again
 ok $? "server restarts on port $port"
