@@ -129,6 +129,79 @@ printf '%s\n' '{"happiness":0.5}' '{"happiness":5}' '{"surprise":1}' |
 	! grep -q 'line 3' "$tmp/s.out"
 ok $? "stream --strict stops at a bad line" "$(cat "$tmp/s.out" "$tmp/s.err")"
 
+# --- how a session ends: --timeout, Ctrl-C, a refused or silent server
+"$omote" view --url "$url" --avatar rt --token "$view" --mode basis -o "$tmp/to" \
+	--count 1000 --timeout 1.5 >"$tmp/to.out" 2>"$tmp/to.err"
+[ $? -eq 1 ] && grep -q 'timed out after [0-9]* of 1000 outputs' "$tmp/to.err"
+ok $? "view --timeout ends with status 1 and says how far it got" "$(cat "$tmp/to.err")"
+"$omote" view --url "$url" --avatar rt --token "$view" --mode basis -o "$tmp/int" \
+	>"$tmp/int.out" 2>"$tmp/int.err" &
+vpid=$!
+for _ in $(seq 300); do grep -q '^saved' "$tmp/int.out" 2>/dev/null && break; sleep 0.1; done
+kill -INT $vpid
+wait $vpid
+[ $? -eq 0 ] && grep -q '^saved' "$tmp/int.out" && [ ! -s "$tmp/int.err" ]
+ok $? "view stops quietly with status 0 on SIGINT" "$(cat "$tmp/int.out" "$tmp/int.err")"
+mkfifo "$tmp/ififo"
+"$omote" stream --url "$url" --avatar rt --token "$pub" --stdin --log-sends \
+	<"$tmp/ififo" >"$tmp/is.out" 2>"$tmp/is.err" &
+spid=$!
+exec 8>"$tmp/ififo"
+echo '{"sadness":0.2}' >&8
+for _ in $(seq 300); do grep -q 'line 1' "$tmp/is.out" 2>/dev/null && break; sleep 0.1; done
+kill -INT $spid
+wait $spid
+st=$?
+exec 8>&-
+[ $st -eq 1 ] && grep -q 'line 1' "$tmp/is.out" && [ ! -s "$tmp/is.err" ]
+ok $? "stream --stdin stops with status 1 on SIGINT" "$(cat "$tmp/is.out" "$tmp/is.err")"
+# port 1: nothing listens there, the connection is refused
+"$omote" enroll --url ws://127.0.0.1:1 --avatar x --scan "$scan" --landmarks "$lm" \
+	>/dev/null 2>"$tmp/err"
+[ $? -eq 1 ] && [ "$(wc -l <"$tmp/err")" -eq 1 ] && ! grep -q reconnecting "$tmp/err"
+ok $? "enroll to a refused port fails at once with one message" "$(cat "$tmp/err")"
+"$omote" view --url ws://127.0.0.1:1 --avatar rt --token "$view" -o "$tmp/nr" \
+	--no-reconnect >/dev/null 2>"$tmp/err"
+[ $? -eq 1 ] && [ "$(wc -l <"$tmp/err")" -eq 1 ] && ! grep -q reconnecting "$tmp/err"
+ok $? "view --no-reconnect to a refused port fails with one message" "$(cat "$tmp/err")"
+"$omote" view --url ws://127.0.0.1:1 --avatar rt --token "$view" -o "$tmp/nr" \
+	--timeout 1 >/dev/null 2>"$tmp/err"
+[ $? -eq 1 ] && grep -q '; reconnecting$' "$tmp/err" &&
+	[ "$(tail -1 "$tmp/err")" = "omote view: timed out after 0 of 0 outputs" ]
+ok $? "view to a refused port retries until its --timeout" "$(cat "$tmp/err")"
+# a server that takes the TCP connection and never answers; it prints its
+# port, then a line per connection
+exec 8> >(exec /usr/bin/python3 -c '
+import socket, sys, threading
+s = socket.socket(); s.bind(("127.0.0.1", 0)); s.listen(8)
+print(s.getsockname()[1], flush=True)
+conns = []
+def serve():
+    while True:
+        conns.append(s.accept()); print("accepted", flush=True)
+threading.Thread(target=serve, daemon=True).start()
+sys.stdin.read()' >"$tmp/silent.port")
+for _ in $(seq 50); do [ -s "$tmp/silent.port" ] && break; sleep 0.1; done
+"$omote" enroll --url "ws://127.0.0.1:$(head -1 "$tmp/silent.port")" --avatar x \
+	--scan "$scan" --landmarks "$lm" --timeout 1 >/dev/null 2>"$tmp/err"
+[ $? -eq 1 ] && [ "$(cat "$tmp/err")" = "omote enroll: no answer from the server in time" ]
+ok $? "enroll --timeout gives up on a silent server" "$(cat "$tmp/err")"
+"$omote" enroll --url "ws://127.0.0.1:$(head -1 "$tmp/silent.port")" --avatar x \
+	--scan "$scan" --landmarks "$lm" --timeout 20 >/dev/null 2>"$tmp/err" &
+epid=$!
+# connected: its handler is in place (a background job starts with SIGINT
+# ignored, and the handler comes just before the connection)
+for _ in $(seq 300); do
+	[ "$(grep -c accepted "$tmp/silent.port")" -ge 2 ] && break
+	sleep 0.1
+done
+kill -INT $epid
+wait $epid
+rc=$?
+exec 8>&-	# the silent server exits when its stdin closes
+[ $rc -eq 1 ] && [ ! -s "$tmp/err" ]
+ok $? "enroll stops quietly with status 1 on SIGINT" "$(cat "$tmp/err")"
+
 # --- record / replay timing. Not a timed assertion: the per-line error
 # (a few ms on an idle machine) is printed; what fails is a gross error
 # (100 ms: a wrong unit, sleeping a gap twice, drift that accumulates) or a
