@@ -19,18 +19,13 @@
 #define MAX_UPLOAD (32u << 20)	/* the server's enrolment limit */
 
 struct enroll {
-	struct wsc *ws;
-	struct wsc_conn *conn;
+	struct net_session s;
 	struct wire_msg msg;
 	size_t total;
-	bool tty, got, done;
-	int status;
+	bool tty, got;
 	char stage[64];
 	float fraction;
-	struct wsc_timer tick, deadline;
 };
-
-static volatile sig_atomic_t interrupted;
 
 static void
 usage(FILE *out)
@@ -54,12 +49,12 @@ progress(struct enroll *e)
 	if (e->stage[0])
 		fprintf(stderr, "\romote enroll: server %s %3.0f%%          ",
 			e->stage, 100.0 * e->fraction);
-	else if (wsc_queued(e->conn))
+	else if (wsc_queued(e->s.conn))
 		fprintf(stderr, "\romote enroll: upload %3.0f%% of %.1f MB",
-			100.0 * (double)wsc_sending_done(e->conn) /
+			100.0 * (double)wsc_sending_done(e->s.conn) /
 				(double)(e->total ? e->total : 1),
 			(double)e->total / 1e6);
-	else if (wsc_is_open(e->conn))
+	else if (wsc_is_open(e->s.conn))
 		fprintf(stderr, "\romote enroll: uploaded, waiting for the "
 			"server ");
 }
@@ -73,8 +68,7 @@ on_open(struct wsc_conn *c, void *user)
 
 	if (wire_encode(&e->msg, WSC_PRE, &buf, &len) < 0 ||
 	    wsc_send(c, buf, len) < 0) {
-		e->status = 1;
-		wsc_close(c);
+		net_session_end(&e->s, 1);
 		return;
 	}
 	e->total = len;
@@ -85,12 +79,9 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 {
 	struct enroll *e = user;
 	struct wire_msg m;
-	char why[256];
 
-	if (wire_decode(buf, len, &m, why, sizeof(why)) < 0) {
-		cli_error("bad message from the server: %s", why);
+	if (net_decode(buf, len, &m) < 0)
 		return;
-	}
 	switch (m.type) {
 	case WIRE_PROGRESS:
 		snprintf(e->stage, sizeof(e->stage), "%s", m.u.progress.stage);
@@ -110,17 +101,14 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 				m.u.enrolled.precompute_ms);
 		fflush(stdout);
 		e->got = true;
-		e->done = true;
-		wsc_close(c);
+		net_session_end(&e->s, 0);
 		break;
 	case WIRE_ERROR:
 		if (e->tty)
 			fputc('\n', stderr);
 		cli_error("server refused: %s: %s",
 			  wire_error_name(m.u.error.code), m.u.error.message);
-		e->status = 1;
-		e->done = true;
-		wsc_close(c);
+		net_session_end(&e->s, 1);
 		break;
 	default:
 		break;
@@ -133,12 +121,7 @@ on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
 {
 	struct enroll *e = user;
 
-	if (!e->got && e->status == 0) {
-		cli_error("%s", why);
-		e->status = 1;
-	}
-	e->done = true;
-	wsc_stop(e->ws);
+	net_session_closed(&e->s, why, retrying);
 }
 
 static const struct wsc_ops ops = {
@@ -148,29 +131,15 @@ static const struct wsc_ops ops = {
 };
 
 static void
-tick_fire(struct wsc_timer *t)
+tick(struct net_session *s)
 {
-	struct enroll *e = (struct enroll *)((char *)t -
-		offsetof(struct enroll, tick));
-
-	progress(e);
-	if (interrupted) {
-		e->status = 1;
-		wsc_stop(e->ws);
-		return;
-	}
-	wsc_timer_start(e->ws, &e->tick, 200000, tick_fire);
+	progress((struct enroll *)((char *)s - offsetof(struct enroll, s)));
 }
 
 static void
-deadline_fire(struct wsc_timer *t)
+timed_out(struct net_session *s)
 {
-	struct enroll *e = (struct enroll *)((char *)t -
-		offsetof(struct enroll, deadline));
-
 	cli_error("no answer from the server in time");
-	e->status = 1;
-	wsc_stop(e->ws);
 }
 
 int
@@ -194,7 +163,10 @@ cmd_enroll(int argc, char **argv)
 	struct wsc_conn_opts co = { .path = "/v1/admin" };
 	char admin[NET_TOKEN_MAX + 1], *scan = NULL, *lm = NULL, *model = NULL;
 	size_t scan_len = 0, lm_len = 0, model_len = 0;
-	struct enroll e = { 0 };
+	/* Ctrl-C stops at once: closing would wait out the upload */
+	struct enroll e = { .s = { .tick_ms = 200, .interrupt_status = 1,
+				   .interrupt_stops = true, .tick_fn = tick,
+				   .timed_out = timed_out } };
 	struct om_scan *check;
 	double timeout = 300;
 	int c, status = 1;
@@ -222,10 +194,8 @@ cmd_enroll(int argc, char **argv)
 		usage(stderr);
 		return 2;
 	}
-	if (!net_avatar_id_ok(avatar)) {
-		cli_error("--avatar '%s': 1 to 64 of a-z 0-9 _ -", avatar);
+	if (net_check_avatar(avatar) < 0)
 		return 2;
-	}
 	if (strcmp(domain, "image") && strcmp(domain, "cartesian")) {
 		cli_error("--domain: '%s' is not image or cartesian", domain);
 		return 2;
@@ -251,21 +221,12 @@ cmd_enroll(int argc, char **argv)
 	e.tty = cli_stderr_is_tty();
 	co.url = url;
 	co.max_queue = 4;
-	if (wsc_create(&e.ws) < 0)
+	if (wsc_create(&e.s.ws) < 0)
 		goto out;
-	net_catch_signals(&interrupted);
-	if (wsc_open(e.ws, &co, &ops, &e, &e.conn) < 0) {
-		wsc_destroy(e.ws);
-		status = 2;
-		goto out;
-	}
-	wsc_timer_start(e.ws, &e.tick, 200000, tick_fire);
-	wsc_timer_start(e.ws, &e.deadline, (uint64_t)(timeout * 1e6),
-			deadline_fire);
-	if (!e.done)
-		wsc_run(e.ws);
-	wsc_destroy(e.ws);
-	status = e.got ? 0 : 1;
+	status = net_session_run(&e.s, &co, &ops, &e, timeout);
+	if (status != 2)	/* the tokens came, deadline or not */
+		status = e.got ? 0 : 1;
+	wsc_destroy(e.s.ws);
 out:
 	free(scan);
 	free(lm);

@@ -63,18 +63,15 @@ int
 cmd_replay(int argc, char **argv)
 {
 	static const struct option longopts[] = {
-		{ "url", required_argument, NULL, 'u' },
-		{ "avatar", required_argument, NULL, 'a' },
-		{ "token", required_argument, NULL, 't' },
-		{ "token-file", required_argument, NULL, 'T' },
+		NET_CONN_OPTIONS,
+		PUB_OPTIONS,
 		{ "strict", no_argument, NULL, 'S' },
-		{ "no-reconnect", no_argument, NULL, 'n' },
-		{ "log-sends", no_argument, NULL, 'l' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
 	struct pub_opts po = { .default_transition_ms = -1, .reconnect = true };
-	const char *token = NULL, *token_file = NULL, *path;
+	struct net_conn_args a = { 0 };
+	const char *path;
 	char tok[NET_TOKEN_MAX + 1];
 	bool strict = false;
 	struct loader l = { 0 };
@@ -84,25 +81,23 @@ cmd_replay(int argc, char **argv)
 
 	optind = 1;
 	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+		if (net_conn_arg(&a, c, optarg) || pub_opts_arg(&po, c))
+			continue;
 		switch (c) {
-		case 'u': po.url = optarg; break;
-		case 'a': po.avatar = optarg; break;
-		case 't': token = optarg; break;
-		case 'T': token_file = optarg; break;
 		case 'S': strict = true; break;
-		case 'n': po.reconnect = false; break;
-		case 'l': po.log_sends = true; break;
 		case 'h': usage(stdout); return 0;
 		default: usage(stderr); return 2;
 		}
 	}
-	if (optind != argc - 1 || !po.url || !po.avatar) {
+	if (optind != argc - 1 || !a.url || !a.avatar) {
 		usage(stderr);
 		return 2;
 	}
 	path = argv[optind];
-	if (net_token(token, token_file, tok, sizeof(tok)) < 0)
+	if (net_token(a.token, a.token_file, tok, sizeof(tok)) < 0)
 		return 2;
+	po.url = a.url;
+	po.avatar = a.avatar;
 	po.token = tok;
 	if (!(f = fopen(path, "r"))) {
 		cli_error("%s: %s", path, strerror(errno));

@@ -85,22 +85,18 @@ int
 cmd_stream(int argc, char **argv)
 {
 	static const struct option longopts[] = {
-		{ "url", required_argument, NULL, 'u' },
-		{ "avatar", required_argument, NULL, 'a' },
-		{ "token", required_argument, NULL, 't' },
-		{ "token-file", required_argument, NULL, 'T' },
+		NET_CONN_OPTIONS,
+		PUB_OPTIONS,
 		{ "weights", required_argument, NULL, 'w' },
 		{ "transition", required_argument, NULL, 'm' },
 		{ "stdin", no_argument, NULL, 's' },
 		{ "strict", no_argument, NULL, 'S' },
-		{ "no-reconnect", no_argument, NULL, 'n' },
-		{ "log-sends", no_argument, NULL, 'l' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
-	const char *token = NULL, *token_file = NULL, *weights = NULL;
-	struct pub_opts po = { .url = NULL, .default_transition_ms = -1,
-			       .reconnect = true };
+	struct net_conn_args a = { 0 };
+	const char *weights = NULL;
+	struct pub_opts po = { .default_transition_ms = -1, .reconnect = true };
 	char tok[NET_TOKEN_MAX + 1];
 	bool use_stdin = false, strict = false;
 	struct pub *pub = NULL;
@@ -110,11 +106,9 @@ cmd_stream(int argc, char **argv)
 
 	optind = 1;
 	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+		if (net_conn_arg(&a, c, optarg) || pub_opts_arg(&po, c))
+			continue;
 		switch (c) {
-		case 'u': po.url = optarg; break;
-		case 'a': po.avatar = optarg; break;
-		case 't': token = optarg; break;
-		case 'T': token_file = optarg; break;
 		case 'w': weights = optarg; break;
 		case 'm':
 			if (cli_parse_int("--transition", optarg, 0, 10000,
@@ -124,23 +118,23 @@ cmd_stream(int argc, char **argv)
 			break;
 		case 's': use_stdin = true; break;
 		case 'S': strict = true; break;
-		case 'n': po.reconnect = false; break;
-		case 'l': po.log_sends = true; break;
 		case 'h': usage(stdout); return 0;
 		default: usage(stderr); return 2;
 		}
 	}
-	if (optind < argc || !po.url || !po.avatar ||
+	if (optind < argc || !a.url || !a.avatar ||
 	    (!weights && !use_stdin) || (weights && use_stdin)) {
-		if (!weights && !use_stdin && po.url && po.avatar)
+		if (!weights && !use_stdin && a.url && a.avatar)
 			cli_error("give --weights or --stdin");
 		else if (weights && use_stdin)
 			cli_error("give --weights or --stdin, not both");
 		usage(stderr);
 		return 2;
 	}
-	if (net_token(token, token_file, tok, sizeof(tok)) < 0)
+	if (net_token(a.token, a.token_file, tok, sizeof(tok)) < 0)
 		return 2;
+	po.url = a.url;
+	po.avatar = a.avatar;
 	po.token = tok;
 	if (pub_create(&po, &pub) < 0)
 		return 2;

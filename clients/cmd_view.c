@@ -29,10 +29,7 @@ struct view {
 	bool png, reconnect;
 	char token[NET_TOKEN_MAX + 1];
 	unsigned max_fps;
-	struct wsc *ws;
-	struct wsc_conn *conn;
-	int status;
-	bool done;
+	struct net_session s;
 	struct wire_welcome wel;	/* strings not kept */
 	/* FRAME */
 	uint16_t *range;	/* cols * rows */
@@ -48,10 +45,7 @@ struct view {
 	uint8_t *tex;
 	uint32_t tw, th;
 	float weights[WIRE_WEIGHTS];
-	struct wsc_timer tick, deadline;
 };
-
-static volatile sig_atomic_t interrupted;
 
 static void
 usage(FILE *out)
@@ -303,18 +297,14 @@ saved(struct view *v, uint64_t frame_no, uint64_t seq, int ret,
       const char *path)
 {
 	if (ret < 0) {
-		v->status = 1;
-		v->done = true;
-		wsc_close(v->conn);
+		net_session_end(&v->s, 1);
 		return;
 	}
 	printf("saved %llu seq %llu %s\n", (unsigned long long)frame_no,
 	       (unsigned long long)seq, path);
 	fflush(stdout);
-	if (v->count && ++v->saved >= v->count) {
-		v->done = true;
-		wsc_close(v->conn);
-	}
+	if (v->count && ++v->saved >= v->count)
+		net_session_end(&v->s, 0);
 }
 
 static void *
@@ -454,15 +444,13 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 {
 	struct view *v = user;
 	struct wire_msg m;
-	char why[256], path[4096];
+	char path[4096];
 	int ret = 0;
 
-	if (v->done)
+	if (v->s.ending)
 		return;
-	if (wire_decode(buf, len, &m, why, sizeof(why)) < 0) {
-		cli_error("bad message from the server: %s", why);
+	if (net_decode(buf, len, &m) < 0)
 		return;
-	}
 	switch (m.type) {
 	case WIRE_WELCOME:
 		if (wsc_counters(c)->connects > 1)
@@ -514,9 +502,7 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		    net_error_is_transient(m.u.error.code)) {
 			/* the server closes; the backoff retries */
 		} else if (m.u.error.fatal) {
-			v->status = 1;
-			v->done = true;
-			wsc_close(c);
+			net_session_end(&v->s, 1);
 		}
 		break;
 	default:
@@ -526,13 +512,10 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		/* our picture is no longer trustworthy: ask for a key frame */
 		struct wire_msg k = { .type = WIRE_KEY_FRAME_REQUEST };
 
-		if (ret == -ENOMEM) {
-			v->status = 1;
-			v->done = true;
-			wsc_close(c);
-		} else {
+		if (ret == -ENOMEM)
+			net_session_end(&v->s, 1);
+		else
 			net_send(c, &k);
-		}
 	}
 	wire_msg_fini(&m);
 }
@@ -542,16 +525,7 @@ on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
 {
 	struct view *v = user;
 
-	if (retrying && !v->done) {
-		cli_error("%s; reconnecting", why);
-		return;
-	}
-	if (!v->done) {
-		cli_error("%s", why);
-		v->status = 1;
-	}
-	v->done = true;
-	wsc_stop(v->ws);
+	net_session_closed(&v->s, why, retrying);
 }
 
 static const struct wsc_ops ops = {
@@ -561,28 +535,11 @@ static const struct wsc_ops ops = {
 };
 
 static void
-tick_fire(struct wsc_timer *t)
+timed_out(struct net_session *s)
 {
-	struct view *v = (struct view *)((char *)t - offsetof(struct view, tick));
-
-	if (interrupted && !v->done) {
-		v->done = true;
-		wsc_close(v->conn);
-	}
-	wsc_timer_start(v->ws, &v->tick, 100000, tick_fire);
-}
-
-static void
-deadline_fire(struct wsc_timer *t)
-{
-	struct view *v = (struct view *)((char *)t -
-		offsetof(struct view, deadline));
+	struct view *v = (struct view *)((char *)s - offsetof(struct view, s));
 
 	cli_error("timed out after %ld of %ld outputs", v->saved, v->count);
-	v->status = 1;
-	v->done = true;
-	wsc_close(v->conn);
-	wsc_stop(v->ws);	/* even if the close handshake hangs */
 }
 
 /* mkdir -p */
@@ -609,10 +566,7 @@ int
 cmd_view(int argc, char **argv)
 {
 	static const struct option longopts[] = {
-		{ "url", required_argument, NULL, 'u' },
-		{ "avatar", required_argument, NULL, 'a' },
-		{ "token", required_argument, NULL, 't' },
-		{ "token-file", required_argument, NULL, 'T' },
+		NET_CONN_OPTIONS,
 		{ "mode", required_argument, NULL, 'm' },
 		{ "count", required_argument, NULL, 'c' },
 		{ "png", no_argument, NULL, 'p' },
@@ -623,21 +577,20 @@ cmd_view(int argc, char **argv)
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
-	struct view v = { .mode = WIRE_MESH_MODE };
+	struct view v = { .mode = WIRE_MESH_MODE,
+			  .s = { .tick_ms = 100, .timed_out = timed_out } };
 	struct wsc_conn_opts co = { .reconnect = true };
-	const char *token = NULL, *token_file = NULL, *avatar = NULL;
+	struct net_conn_args a = { 0 };
 	char path[128];
 	double timeout = 0;
 	long n;
-	int c;
+	int c, status;
 
 	optind = 1;
 	while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
+		if (net_conn_arg(&a, c, optarg))
+			continue;
 		switch (c) {
-		case 'u': co.url = optarg; break;
-		case 'a': avatar = optarg; break;
-		case 't': token = optarg; break;
-		case 'T': token_file = optarg; break;
 		case 'm':
 			if (wire_mode_parse(optarg, &v.mode) < 0) {
 				cli_error("--mode: '%s' is not frame, mesh or "
@@ -668,36 +621,25 @@ cmd_view(int argc, char **argv)
 		default: usage(stderr); return 2;
 		}
 	}
-	if (optind < argc || !co.url || !avatar || !v.dir) {
+	if (optind < argc || !a.url || !a.avatar || !v.dir) {
 		usage(stderr);
 		return 2;
 	}
-	if (!net_avatar_id_ok(avatar)) {
-		cli_error("--avatar '%s': 1 to 64 of a-z 0-9 _ -", avatar);
+	if (net_check_avatar(a.avatar) < 0)
 		return 2;
-	}
-	v.avatar = avatar;
-	if (net_token(token, token_file, v.token, sizeof(v.token)) < 0)
+	v.avatar = a.avatar;
+	if (net_token(a.token, a.token_file, v.token, sizeof(v.token)) < 0)
 		return 2;
 	if (make_dirs(v.dir) < 0)
 		return 1;
 	v.reconnect = co.reconnect;
-	if (wsc_create(&v.ws) < 0)
+	if (wsc_create(&v.s.ws) < 0)
 		return 1;
-	net_catch_signals(&interrupted);
-	net_avatar_path(avatar, path, sizeof(path));
+	net_avatar_path(a.avatar, path, sizeof(path));
+	co.url = a.url;
 	co.path = path;
-	if (wsc_open(v.ws, &co, &ops, &v, &v.conn) < 0) {
-		wsc_destroy(v.ws);
-		return 2;
-	}
-	wsc_timer_start(v.ws, &v.tick, 100000, tick_fire);
-	if (timeout > 0)
-		wsc_timer_start(v.ws, &v.deadline, (uint64_t)(timeout * 1e6),
-				deadline_fire);
-	if (!v.done)
-		wsc_run(v.ws);
-	wsc_destroy(v.ws);
+	status = net_session_run(&v.s, &co, &ops, &v, timeout);
+	wsc_destroy(v.s.ws);
 	reset(&v);
-	return v.status;
+	return status;
 }

@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <signal.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -149,6 +150,27 @@ net_avatar_id_ok(const char *id)
 }
 
 int
+net_check_avatar(const char *id)
+{
+	if (net_avatar_id_ok(id))
+		return 0;
+	cli_error("--avatar '%s': 1 to 64 of a-z 0-9 _ -", id);
+	return -EINVAL;
+}
+
+int
+net_decode(const uint8_t *buf, size_t len, struct wire_msg *m)
+{
+	char why[256];
+
+	if (wire_decode(buf, len, m, why, sizeof(why)) < 0) {
+		cli_error("bad message from the server: %s", why);
+		return -EBADMSG;
+	}
+	return 0;
+}
+
+int
 net_send(struct wsc_conn *c, const struct wire_msg *m)
 {
 	uint8_t *buf;
@@ -241,4 +263,93 @@ net_catch_signals(volatile sig_atomic_t *flag)
 	sigaction(SIGINT, &sa, NULL);
 	sigaction(SIGTERM, &sa, NULL);
 	signal(SIGPIPE, SIG_IGN);
+}
+
+bool
+net_conn_arg(struct net_conn_args *a, int c, const char *arg)
+{
+	switch (c) {
+	case 'u': a->url = arg; return true;
+	case 'a': a->avatar = arg; return true;
+	case 't': a->token = arg; return true;
+	case 'T': a->token_file = arg; return true;
+	default: return false;
+	}
+}
+
+/* ---- a command's session ---- */
+
+static volatile sig_atomic_t interrupted;
+
+static void
+session_tick(struct wsc_timer *t)
+{
+	struct net_session *s = (struct net_session *)((char *)t -
+		offsetof(struct net_session, tick));
+
+	if (s->tick_fn)
+		s->tick_fn(s);
+	if (interrupted && !s->ending)
+		net_session_end(s, s->interrupt_status);
+	if (interrupted && s->interrupt_stops) {
+		wsc_stop(s->ws);
+		return;
+	}
+	wsc_timer_start(s->ws, &s->tick, (uint64_t)s->tick_ms * 1000,
+			session_tick);
+}
+
+static void
+session_deadline(struct wsc_timer *t)
+{
+	struct net_session *s = (struct net_session *)((char *)t -
+		offsetof(struct net_session, deadline));
+
+	s->timed_out(s);
+	net_session_end(s, 1);
+	wsc_stop(s->ws);	/* even if the close handshake hangs */
+}
+
+int
+net_session_run(struct net_session *s, const struct wsc_conn_opts *co,
+		const struct wsc_ops *ops, void *user, double timeout_s)
+{
+	net_catch_signals(&interrupted);
+	if (wsc_open(s->ws, co, ops, user, &s->conn) < 0)
+		return 2;
+	wsc_timer_start(s->ws, &s->tick, (uint64_t)s->tick_ms * 1000,
+			session_tick);
+	if (timeout_s > 0)
+		wsc_timer_start(s->ws, &s->deadline,
+				(uint64_t)(timeout_s * 1e6), session_deadline);
+	/* a connection that failed at once is over before the loop runs */
+	if (!s->over)
+		wsc_run(s->ws);
+	return s->status;
+}
+
+void
+net_session_end(struct net_session *s, int status)
+{
+	if (status)
+		s->status = status;
+	s->ending = true;
+	wsc_close(s->conn);
+}
+
+void
+net_session_closed(struct net_session *s, const char *why, bool retrying)
+{
+	/* wsc never retries a close we asked for */
+	if (retrying) {
+		cli_error("%s; reconnecting", why);
+		return;
+	}
+	if (!s->ending) {
+		cli_error("%s", why);
+		s->status = 1;
+	}
+	s->ending = true;
+	s->over = true;
+	wsc_stop(s->ws);
 }

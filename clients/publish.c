@@ -8,7 +8,6 @@
 
 #include <errno.h>
 #include <pthread.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,25 +23,21 @@ struct item {
 
 struct pub {
 	struct pub_opts opts;
-	struct wsc *ws;
-	struct wsc_conn *conn;
+	struct net_session s;	/* s.ending: closing, no more is sent */
 	pthread_mutex_t lock;
 	struct item *inbox;		/* {lock} */
 	size_t inbox_n, inbox_cap;	/* {lock} */
 	bool eof, input_failed;		/* {lock} */
 	struct item *items;		/* the loop's queue */
 	size_t n, cap, head;
-	bool started, ready, have_current, closing, done;
+	bool started, ready, have_current;
 	bool unsent;		/* current was taken while disconnected */
 	unsigned current_line;
 	uint64_t start_us, seq;
 	struct wire_emotion current;
-	struct wsc_timer due, tick, linger;
-	int status;
+	struct wsc_timer due, linger;
 	unsigned sent;
 };
-
-static volatile sig_atomic_t interrupted;
 
 static void pump(struct pub *p);
 
@@ -68,7 +63,7 @@ pub_push(struct pub *p, const struct jsonl_emotion *e, unsigned line)
 	p->inbox_n++;
 out:
 	pthread_mutex_unlock(&p->lock);
-	wsc_wake(p->ws);
+	wsc_wake(p->s.ws);
 	return ret;
 }
 
@@ -79,7 +74,7 @@ pub_finish(struct pub *p, bool failed)
 	p->eof = true;
 	p->input_failed |= failed;
 	pthread_mutex_unlock(&p->lock);
-	wsc_wake(p->ws);
+	wsc_wake(p->s.ws);
 }
 
 static void
@@ -99,7 +94,7 @@ send_current(struct pub *p)
 
 	m.u.emotion = p->current;
 	m.u.emotion.client_time_us = wsc_now_us();
-	ret = net_send(p->conn, &m);
+	ret = net_send(p->s.conn, &m);
 	if (ret < 0)
 		cli_error("emotion seq %llu not sent: %s",
 			  (unsigned long long)p->current.seq, strerror(-ret));
@@ -135,7 +130,7 @@ take_inbox(struct pub *p, bool *eof)
 	}
 	*eof = p->eof && p->inbox_n == 0;
 	if (p->input_failed)
-		p->status = 1;
+		p->s.status = 1;
 	pthread_mutex_unlock(&p->lock);
 }
 
@@ -150,7 +145,7 @@ linger_fire(struct wsc_timer *t)
 {
 	struct pub *p = (struct pub *)((char *)t - offsetof(struct pub, linger));
 
-	wsc_close(p->conn);
+	wsc_close(p->s.conn);
 }
 
 static void
@@ -159,7 +154,7 @@ pump(struct pub *p)
 	bool eof;
 
 	take_inbox(p, &eof);
-	if (!p->started || p->closing)
+	if (!p->started || p->s.ending)
 		return;
 	while (p->head < p->n) {
 		struct item *it = &p->items[p->head];
@@ -171,7 +166,7 @@ pump(struct pub *p)
 			/* the loop wakes within ~1 ms of a timer: aim a
 			 * little early and wait out the rest by polling */
 			if (due > now + 200) {
-				wsc_timer_start(p->ws, &p->due,
+				wsc_timer_start(p->s.ws, &p->due,
 						due - now > 1500 ? due - now - 1000
 								 : 100,
 						due_fire);
@@ -200,10 +195,10 @@ pump(struct pub *p)
 	if (p->opts.log_sends)
 		fflush(stdout);
 	/* close only once the last state is out on a live session */
-	if (eof && !p->closing && p->ready && !p->unsent) {
+	if (eof && !p->s.ending && p->ready && !p->unsent) {
 		/* all sent: wait briefly for a late Error, then close */
-		p->closing = true;
-		wsc_timer_start(p->ws, &p->linger, 200000, linger_fire);
+		p->s.ending = true;
+		wsc_timer_start(p->s.ws, &p->linger, 200000, linger_fire);
 	}
 }
 
@@ -222,12 +217,9 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 {
 	struct pub *p = user;
 	struct wire_msg m;
-	char why[256];
 
-	if (wire_decode(buf, len, &m, why, sizeof(why)) < 0) {
-		cli_error("bad message from the server: %s", why);
+	if (net_decode(buf, len, &m) < 0)
 		return;
-	}
 	switch (m.type) {
 	case WIRE_WELCOME:
 		if (!p->started) {
@@ -241,7 +233,7 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		if (wsc_counters(c)->connects > 1)
 			cli_error("reconnected");
 		wsc_session_ok(c);
-		if (p->have_current && !p->closing) {
+		if (p->have_current && !p->s.ending) {
 			p->current.seq = ++p->seq;
 			send_current(p);
 			log_send(p);
@@ -257,9 +249,7 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		    net_error_is_transient(m.u.error.code)) {
 			/* the server closes; the backoff retries */
 		} else if (m.u.error.fatal) {
-			p->status = 1;
-			p->closing = true;
-			wsc_close(c);
+			net_session_end(&p->s, 1);
 		}
 		break;
 	default:
@@ -274,16 +264,7 @@ on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
 	struct pub *p = user;
 
 	p->ready = false;
-	if (retrying) {
-		cli_error("%s; reconnecting", why);
-		return;
-	}
-	if (!p->closing) {
-		cli_error("%s", why);
-		p->status = 1;
-	}
-	p->done = true;
-	wsc_stop(p->ws);
+	net_session_closed(&p->s, why, retrying);
 }
 
 static const struct wsc_ops ops = {
@@ -293,22 +274,19 @@ static const struct wsc_ops ops = {
 };
 
 static void
-tick_fire(struct wsc_timer *t)
-{
-	struct pub *p = (struct pub *)((char *)t - offsetof(struct pub, tick));
-
-	if (interrupted && !p->closing) {
-		p->closing = true;
-		p->status = 1;
-		wsc_close(p->conn);
-	}
-	wsc_timer_start(p->ws, &p->tick, 100000, tick_fire);
-}
-
-static void
 wake(void *arg)
 {
 	pump(arg);
+}
+
+bool
+pub_opts_arg(struct pub_opts *o, int c)
+{
+	switch (c) {
+	case 'n': o->reconnect = false; return true;
+	case 'l': o->log_sends = true; return true;
+	default: return false;
+	}
 }
 
 int
@@ -317,17 +295,17 @@ pub_create(const struct pub_opts *opts, struct pub **out)
 	struct pub *p;
 	int ret;
 
-	if (!net_avatar_id_ok(opts->avatar)) {
-		cli_error("--avatar '%s': 1 to 64 of a-z 0-9 _ -",
-			  opts->avatar);
+	if (net_check_avatar(opts->avatar) < 0)
 		return -EINVAL;
-	}
 	p = calloc(1, sizeof(*p));
 	if (!p)
 		return -ENOMEM;
 	p->opts = *opts;
+	/* Ctrl-C: close (what is queued still goes out), exit status 1 */
+	p->s.tick_ms = 100;
+	p->s.interrupt_status = 1;
 	pthread_mutex_init(&p->lock, NULL);
-	ret = wsc_create(&p->ws);
+	ret = wsc_create(&p->s.ws);
 	if (ret < 0) {
 		pthread_mutex_destroy(&p->lock);
 		free(p);
@@ -342,21 +320,13 @@ pub_run(struct pub *p)
 {
 	struct wsc_conn_opts co = { 0 };
 	char path[128];
-	int ret;
 
 	net_avatar_path(p->opts.avatar, path, sizeof(path));
 	co.url = p->opts.url;
 	co.path = path;
 	co.reconnect = p->opts.reconnect;
-	net_catch_signals(&interrupted);
-	wsc_set_wake(p->ws, wake, p);
-	ret = wsc_open(p->ws, &co, &ops, p, &p->conn);
-	if (ret < 0)
-		return 2;
-	wsc_timer_start(p->ws, &p->tick, 100000, tick_fire);
-	if (!p->done)
-		wsc_run(p->ws);
-	return p->status;
+	wsc_set_wake(p->s.ws, wake, p);
+	return net_session_run(&p->s, &co, &ops, p, 0);
 }
 
 void
@@ -364,7 +334,7 @@ pub_destroy(struct pub *p)
 {
 	if (!p)
 		return;
-	wsc_destroy(p->ws);
+	wsc_destroy(p->s.ws);
 	pthread_mutex_destroy(&p->lock);
 	free(p->inbox);
 	free(p->items);

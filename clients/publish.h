@@ -18,6 +18,16 @@ struct pub_opts {
 	bool reconnect;
 };
 
+/* The publisher flags of stream and replay, for their longopts[]:
+ * --no-reconnect, --log-sends ('n', 'l'). */
+#define PUB_OPTIONS \
+	{ "no-reconnect", no_argument, NULL, 'n' }, \
+	{ "log-sends", no_argument, NULL, 'l' }
+
+/* Keeps getopt's answer `c` in *o when it is one of PUB_OPTIONS: true,
+ * else false. */
+bool pub_opts_arg(struct pub_opts *o, int c);
+
 struct pub;
 
 /* Returns 0, -EINVAL (bad url or avatar, message on stderr), -ENOMEM. */
