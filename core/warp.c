@@ -1233,6 +1233,15 @@ om_warp_psi_bytes(const struct om_warp *warp)
 	       (warp->psi_h ? sizeof(uint16_t) : sizeof(float));
 }
 
+size_t
+om_warp_lattice_bytes(const struct om_warp *warp)
+{
+	if (!warp->interp)
+		return 0;
+	return (warp->region_n + P) * sizeof(*warp->exact) +
+	       warp->interp_n * sizeof(*warp->interp);
+}
+
 void
 om_warp_radii(const struct om_warp *warp, double r[OM_LANDMARK_COUNT])
 {

@@ -508,6 +508,7 @@ srv_engine_bytes(const struct srv_engine *e, bool with_full)
 	b += e->region_n * 4 + OM_EXPR_COUNT * e->nv * 12;
 	if (with_full && e->full)
 		b += warp_px + om_warp_psi_bytes(e->full) +
+			om_warp_lattice_bytes(e->full) +
 			om_warp_region_size(e->full) * 25;
 	return b;
 }

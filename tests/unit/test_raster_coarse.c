@@ -56,6 +56,10 @@ compare(const struct om_scan *scan, const struct om_landmarks *lm,
 		goto out;
 	CHECK_INT_EQ(om_warp_region_size(wc), om_warp_region_size(we));
 	*bytes_ratio = (double)om_warp_psi_bytes(wc) / om_warp_psi_bytes(we);
+	/* the lists are memory too (server/engine.c counts them): at least
+	 * a word per region vertex for where Psi's rows go */
+	CHECK_INT_EQ(om_warp_lattice_bytes(we), 0);
+	CHECK(om_warp_lattice_bytes(wc) >= om_warp_region_size(wc) * 4);
 	om_warp_scales(we, &s_c, &s_r);
 	CHECK_INT_EQ(om_synth_create(we, &se), 0);
 	CHECK_INT_EQ(om_synth_create(wc, &sc), 0);

@@ -115,6 +115,10 @@ const uint32_t *om_warp_region(const struct om_warp *warp);
 /* Bytes of Psi read per frame. */
 size_t om_warp_psi_bytes(const struct om_warp *warp);
 
+/* Bytes of the coarse lattice's vertex lists (0 without params.coarse):
+ * memory a warp holds besides Psi, read once per frame too. */
+size_t om_warp_lattice_bytes(const struct om_warp *warp);
+
 /*
  * Source and target points for six weights, in domain coordinates.
  * Returns 0 or -EINVAL (bad weights, with a message).
