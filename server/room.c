@@ -457,26 +457,14 @@ serves(const struct srv_output *o, const struct srv_session *ss)
 		(o->packed_delta && ss->have == o->packed_base);
 }
 
-/*
- * Whether every FRAME_PACKED viewer of `a` can take output `o`. Called for
- * each PACKED write of an output without a key: the walk stops at a's
- * last PACKED viewer.
- */
-static bool
-serves_all(struct srv_avatar *a, const struct srv_output *o)
+/* The output of the ring with frame number `no`, or NULL. */
+static struct srv_output *
+ring_find(struct srv_avatar *a, uint64_t no)
 {
-	int left = a->packed_viewers;
-
-	for (struct srv_session *ss = a->srv->sessions; ss && left > 0;
-	     ss = ss->next) {
-		if (ss->avatar != a || ss->role != OMOTE__V1__ROLE__VIEWER ||
-		    !ss->packed)
-			continue;
-		left--;
-		if (ss->state == SRV_SESSION_ACTIVE && !serves(o, ss))
-			return false;
-	}
-	return true;
+	for (int i = 0; i < SRV_OUTPUT_RING; i++)
+		if (a->out[i] && a->out[i]->frame_no == no)
+			return a->out[i];
+	return NULL;
 }
 
 /* --- key frames on demand ------------------------------------------------ */
@@ -516,8 +504,6 @@ key_done(struct srv_job *job)
 		assert(!j->o->packed_key);	/* one key job an output */
 		j->o->packed_key = j->key;
 		j->key = NULL;
-		if (j->o == newest_packed(a) && serves_all(a, j->o))
-			a->key_wanted = false;	/* served: none needed next */
 		fan_out(a);
 	}
 	srv_msg_unref(j->key);
@@ -528,9 +514,10 @@ key_done(struct srv_job *job)
 
 /*
  * A FRAME_PACKED viewer needs a key frame that output `o`, the newest,
- * lacks: coded in a worker (a few ms; the viewers wait for it, not for the
- * next synthesis). If a synthesis is in flight its output will lack one
- * too: the job after it codes one unless this key serves everyone first.
+ * lacks: coded in a worker (a few ms; that viewer waits for it, not for
+ * the next synthesis). A synthesis in flight codes its delta against `o`:
+ * once `o` has its key the viewer takes both (srv_avatar_latest), so no
+ * further key is needed for it.
  */
 static void
 want_key(struct srv_avatar *a, struct srv_output *o)
@@ -547,7 +534,6 @@ want_key(struct srv_avatar *a, struct srv_output *o)
 	j->a = a;
 	j->o = srv_output_ref(o);
 	a->key_job = true;
-	a->key_wanted = a->busy;
 	srv_avatar_ref(a);
 	srv_pool_submit(a->srv->pool, &j->job);
 }
@@ -688,21 +674,41 @@ has_mode(const struct srv_output *o, int mode)
 	}
 }
 
-struct srv_output *
-srv_avatar_latest(struct srv_avatar *a, int mode)
+/*
+ * What FRAME_PACKED viewer `ss` can take now: the newest output, or, when
+ * it cannot decode that, the newest's base if it can decode that one
+ * (a key or a delta on the frame it has) and has not had it: the newest
+ * follows as a delta on it at once, instead of after a key job. Not for
+ * a paced viewer, whose next write is a pace away. Else a key is coded
+ * for the newest and only this viewer waits for it.
+ */
+static struct srv_output *
+latest_packed(struct srv_avatar *a, const struct srv_session *ss,
+	      bool *behind)
 {
-	struct srv_output *o;
+	struct srv_output *o = newest_packed(a), *b;
 
-	if (mode == SRV_MODE_PACKED) {
-		/* Nothing any viewer could not decode: while one needs a key
-		 * that the newest output lacks, all wait for the next. */
-		o = newest_packed(a);
-		if (o && !serves_all(a, o)) {
-			want_key(a, o);
-			return NULL;
-		}
+	if (!o || serves(o, ss))
 		return o;
+	b = o->packed_delta && !ss->max_fps ?
+		ring_find(a, o->packed_base) : NULL;
+	if (b && b->frame_no > ss->have && serves(b, ss)) {
+		*behind = true;
+		return b;
 	}
+	want_key(a, o);
+	return NULL;
+}
+
+struct srv_output *
+srv_avatar_latest(struct srv_avatar *a, const struct srv_session *ss,
+		  bool *behind)
+{
+	int mode = ss->packed ? SRV_MODE_PACKED : ss->mode;
+
+	*behind = false;
+	if (mode == SRV_MODE_PACKED)
+		return latest_packed(a, ss, behind);
 	for (int i = 0; i < SRV_OUTPUT_RING; i++)
 		if (a->out[i] && has_mode(a->out[i], mode))
 			return a->out[i];

@@ -18,8 +18,10 @@
 #include "server.h"
 #include "store.h"
 
-/* FRAME viewers that asked for FRAME_PACKED: srv_avatar_latest, _want and
- * _message take it as a mode (not a wire value). */
+struct srv_session;
+
+/* FRAME viewers that asked for FRAME_PACKED: srv_avatar_want and _message
+ * take it as a mode (not a wire value). */
 #define SRV_MODE_PACKED 4
 
 /* Outputs kept per avatar: a viewer whose last frame is older gets a key. */
@@ -97,11 +99,16 @@ void srv_avatar_emotion(struct srv_avatar *a, const double w[OM_EXPR_COUNT],
 void srv_avatar_want(struct srv_avatar *a, int mode);
 
 /*
- * The newest output holding data for `mode` (borrowed), or NULL. For
- * SRV_MODE_PACKED, NULL while a viewer needs a key frame that output lacks
- * (a worker codes it): no viewer is sent what it cannot decode.
+ * The output to send viewer `ss` of `a` next (borrowed), or NULL: the
+ * newest holding data for its mode. A FRAME_PACKED viewer gets only what
+ * it can decode: when the newest is neither a key nor a delta on the frame
+ * it has, the newest's base if that one is (*behind set: the newest
+ * follows at once, as a delta on it), else NULL while a worker codes the
+ * newest's key. Only that viewer waits: the others are sent the newest.
  */
-struct srv_output *srv_avatar_latest(struct srv_avatar *a, int mode);
+struct srv_output *srv_avatar_latest(struct srv_avatar *a,
+				     const struct srv_session *ss,
+				     bool *behind);
 
 /*
  * The message taking a viewer of `mode` from frame `have` (0: nothing) to

@@ -564,6 +564,7 @@ viewer_write(struct srv_session *ss)
 	struct srv_output *o;
 	struct srv_msg *m;
 	lws_usec_t now;
+	bool behind;
 	int mode;
 
 	if (ss->need_init) {
@@ -573,7 +574,7 @@ viewer_write(struct srv_session *ss)
 		return write_msg(ss, m) < 0 ? -1 : 1;
 	}
 	mode = ss->packed ? SRV_MODE_PACKED : ss->mode;
-	o = srv_avatar_latest(a, mode);
+	o = srv_avatar_latest(a, ss, &behind);
 	if (!o || (o->frame_no == ss->have && !ss->force))
 		return 0;
 	now = lws_now_usecs();
@@ -599,6 +600,8 @@ viewer_write(struct srv_session *ss)
 	ss->want_key = ss->force = false;
 	ss->frames_sent++;
 	ss->srv->metrics.frames_sent++;
+	if (behind)	/* the newest is due now, not at the next output */
+		lws_callback_on_writable(ss->wsi);
 	return 1;
 }
 

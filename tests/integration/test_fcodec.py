@@ -4,7 +4,7 @@ range, libjpeg via jpeg_decode for colour) rebuilds into core's synthesis:
 range exactly as a FRAME_RAW viewer gets it (within range_unit_mm / 2 of
 core), colour within the JPEG's error; KeyFrameRequest gets a PACKED key;
 an unknown Hello.frame_codec is refused; key frames are coded only when a
-viewer needs one.
+viewer needs one, and only that viewer waits for it.
 usage: test_fcodec.py JPEG_DECODE"""
 import asyncio
 import os
@@ -279,6 +279,42 @@ async def test_keys_on_demand():
     for ws in (p, va, vb, vc):
         await ws.close()
 
+async def test_key_request_holds_only_its_viewer():
+    """KeyFrameRequests from one viewer, each sent as the publisher moves
+    on (a synthesis likely in flight): that viewer gets a key and decodes
+    every frame; the other keeps getting deltas; no request codes more
+    than one key (none for the output after it: the requester takes the
+    key's output, then that output's delta)."""
+    if "img" not in tok:
+        return
+    va, pa, w = await viewer(pb.FRAME_PACKED)
+    vb, pb_, _ = await viewer(pb.FRAME_PACKED)
+    p = await publisher()
+    await emotions(p, ((400, W1),), (va, pa), (vb, pb_))
+    keys0 = srv.metric("omote_frame_packed_keys_total")
+    n = 6
+    for i in range(n):
+        seq = 401 + i
+        wts = [0.05 * i, 0.0, 0.0, 0.4 + 0.1 * i, 0.0, 0.9 - 0.1 * i]
+        await p.send(envelope(emotion=pb.Emotion(
+            seq=seq, client_time_us=seq, weights=wts)))
+        await vb.send(envelope(key_frame_request=pb.KeyFrameRequest()))
+        await until_seq(va, pa, seq)
+        await until_seq(vb, pb_, seq)
+    keys1 = srv.metric("omote_frame_packed_keys_total")
+    ok(chained(pa) and sum(k[1] for k in pa.kinds) == 1,
+       "the other viewer gets one key, then only deltas", str(pa.kinds))
+    ok(chained(pb_) and sum(k[1] for k in pb_.kinds) >= 2 and
+       np.array_equal(pb_.range, pa.range),
+       "the requesting viewer gets keys and frames it can decode, ending "
+       "at the other viewer's range", str(pb_.kinds))
+    ok(1 <= keys1 - keys0 <= n, f"{n} requests code at most {n} keys",
+       f"keys {keys0} -> {keys1}")
+    diag(f"{n} key requests: {keys1 - keys0} keys coded, requester got "
+         f"{sum(k[1] for k in pb_.kinds) - 1} keys")
+    for ws in (p, va, vb):
+        await ws.close()
+
 
 async def test_packed_join_after_raw():
     """A PACKED viewer joining while only RAW viewers watched (the ring's
@@ -317,6 +353,6 @@ async def test_shutdown():
 
 
 run([test_enroll, test_packed_matches_core, test_keys_on_demand,
-     test_packed_join_after_raw, test_unknown_codec_refused,
+     test_key_request_holds_only_its_viewer, test_packed_join_after_raw, test_unknown_codec_refused,
      test_shutdown])
 cleanup(tmp)
