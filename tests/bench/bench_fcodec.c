@@ -4,8 +4,9 @@
  * server's own synthesis and encoders (server/engine.c, server/codec.c):
  * encode CPU ms (key and delta, key alone, delta alone: a steady viewer's
  * cost, keys being coded only for viewers that need one), the decoded
- * colour's error, and the alternative of coding colour losslessly (the
- * range's prediction per channel + zlib).
+ * colour's error, the alternative of coding colour losslessly (the
+ * range's prediction per channel + zlib), and the delta residuals' deflate
+ * alone: core's om_fcodec_rle_deflate against zlib's Z_RLE (level 1).
  *   bench_fcodec [--frames N] [--quality Q]
  */
 #include "config.h"
@@ -72,6 +73,28 @@ lossless_rgb(const struct srv_output *o, const struct srv_output *base,
 	return cap;
 }
 
+/* zlib's Z_RLE at level 1 on the n bytes `in` (what deltas used before
+ * om_fcodec_rle_deflate): bytes out. */
+static size_t
+zlib_rle(const uint8_t *in, size_t n)
+{
+	z_stream zs = { 0 };
+	uLong cap = deflateBound(&zs, (uLong)n) + 1024;
+	uint8_t *z = malloc(cap);
+	size_t len;
+
+	deflateInit2(&zs, 1, Z_DEFLATED, 15, 8, Z_RLE);
+	zs.next_in = (Bytef *)in;
+	zs.avail_in = (uInt)n;
+	zs.next_out = z;
+	zs.avail_out = (uInt)cap;
+	deflate(&zs, Z_FINISH);
+	len = zs.total_out;
+	deflateEnd(&zs);
+	free(z);
+	return len;
+}
+
 static int
 cmp_size(const void *a, const void *b)
 {
@@ -120,8 +143,9 @@ main(int argc, char **argv)
 	struct srv_output *prev = NULL;
 	int frames = 31, code;
 	char msg[256];
-	size_t *raw, *pk, *pd, *ll, *llk, *rd, *jd;
+	size_t *raw, *pk, *pd, *ll, *llk, *rd, *jd, *zr, *rr;
 	double *t_pack, *t_key, *t_delta, *t_range, *t_rgb, *t_dec, *t_ll;
+	double *t_zr, *t_rr;
 	double mean_sum = 0;
 	long worst = 0;
 	size_t npx;
@@ -154,6 +178,10 @@ main(int argc, char **argv)
 	llk = calloc((size_t)frames, sizeof(*llk));
 	rd = calloc((size_t)frames, sizeof(*rd));
 	jd = calloc((size_t)frames, sizeof(*jd));
+	zr = calloc((size_t)frames, sizeof(*zr));
+	rr = calloc((size_t)frames, sizeof(*rr));
+	t_zr = calloc((size_t)frames, sizeof(double));
+	t_rr = calloc((size_t)frames, sizeof(double));
 	t_ll = calloc((size_t)frames, sizeof(double));
 	t_pack = calloc((size_t)frames, sizeof(double));
 	t_key = calloc((size_t)frames, sizeof(double));
@@ -213,6 +241,24 @@ main(int argc, char **argv)
 				     OM_FCODEC_ZLIB_LEVEL, &buf, &len, NULL);
 		t_range[f] = bench_now() - t0;
 		rd[f] = len;
+		if (prev) {	/* the residuals again, for deflate alone */
+			uLongf n = 3 * (uLongf)r.w * r.h + 1;
+			uint8_t *res = malloc(n), *z;
+			size_t zl;
+
+			if (uncompress(res, &n, buf, (uLong)len) != Z_OK)
+				return 1;
+			t0 = bench_now();
+			zr[f] = zlib_rle(res, n);
+			t_zr[f] = bench_now() - t0;
+			t0 = bench_now();
+			if (om_fcodec_rle_deflate(res, n, &z, &zl) < 0)
+				return 1;
+			t_rr[f] = bench_now() - t0;
+			rr[f] = zl;
+			free(z);
+			free(res);
+		}
 		free(buf);
 		t0 = bench_now();
 		om_fcodec_rgb_pack(&cur, &r, OM_FCODEC_JPEG_QUALITY, &buf, &len,
@@ -260,7 +306,10 @@ main(int argc, char **argv)
 	       " \"encode_key_and_delta_ms\": %.2f, \"encode_key_ms\": %.2f, "
 	       "\"encode_delta_ms\": %.2f, "
 	       "\"range_ms\": %.2f, \"jpeg_ms\": %.2f, \"decode_ms\": %.2f,\n"
-	       " \"rgb_max_error\": %ld, \"rgb_mean_error\": %.3f}\n",
+	       " \"rgb_max_error\": %ld, \"rgb_mean_error\": %.3f,\n"
+	       " \"residual_deflate_ms\": %.2f, \"residual_deflate_bytes\": %zu, "
+	       "\"residual_zlib_rle_ms\": %.2f, "
+	       "\"residual_zlib_rle_bytes\": %zu}\n",
 	       geo.cols, geo.rows, frames, OM_FCODEC_ZLIB_LEVEL,
 	       OM_FCODEC_JPEG_QUALITY, median_size(raw + 1, frames - 1),
 	       median_size(pd + 1, frames - 1), median_size(pk + 1, frames - 1),
@@ -275,7 +324,10 @@ main(int argc, char **argv)
 	       1e3 * bench_median(t_range + 1, frames - 1),
 	       1e3 * bench_median(t_rgb + 1, frames - 1),
 	       1e3 * bench_median(t_dec + 1, frames - 1), worst,
-	       mean_sum / frames);
+	       mean_sum / frames, 1e3 * bench_median(t_rr + 1, frames - 1),
+	       median_size(rr + 1, frames - 1),
+	       1e3 * bench_median(t_zr + 1, frames - 1),
+	       median_size(zr + 1, frames - 1));
 	srv_output_unref(prev);
 	srv_synth_destroy(sy);
 	srv_engine_destroy(e);

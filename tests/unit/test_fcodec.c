@@ -3,7 +3,8 @@
  * within the JPEG's error) for key frames, deltas and empty rectangles,
  * RAW applied the same way, and every refusal of bad bytes by the viewer's
  * decoder, each with the field it names; the AVX2 and portable range
- * residuals agree.
+ * residuals agree; om_fcodec_rle_deflate's streams inflate with zlib to
+ * their input, whatever its statistics.
  */
 #include "config.h"
 
@@ -11,6 +12,8 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <zlib.h>
 
 #include "core/fcodec.h"
 #include "log_capture.h"
@@ -355,6 +358,88 @@ kernels_agree(void)
 	CHECK_INT_EQ(same, tried);
 }
 
+/* Deflates n bytes with om_fcodec_rle_deflate, inflates them with zlib:
+ * 1 if they come back. Its length in *len. */
+static int
+rle_round_trip(const uint8_t *in, size_t n, size_t *len)
+{
+	uint8_t *z = NULL, *back = malloc(n + 1);
+	uLongf got = n + 1;
+	int good;
+
+	CHECK_INT_EQ(om_fcodec_rle_deflate(in, n, &z, len), 0);
+	good = z && uncompress(back, &got, z, (uLong)*len) == Z_OK &&
+		got == n && !memcmp(back, in, n);
+	free(z);
+	free(back);
+	return good;
+}
+
+/*
+ * The RLE deflate inflates to its input: nothing, one byte, runs of every
+ * length 1 .. 300 (each length code and its extra bits, runs over 258
+ * split), 300 KB of zeros (runs only), uniform bytes (every literal, more
+ * than one block), frequencies in the Fibonacci sequence (a Huffman code
+ * deeper than deflate's 15 bits, which must be limited), and residual-like
+ * bytes, mostly 0 and 1-2 with escapes, coded no larger than zlib's Z_RLE
+ * at level 1 codes them (68,521 bytes with zlib 1.2.13).
+ */
+static void
+rle_deflate_inflates(void)
+{
+	size_t n = 300000, len, k = 0;
+	uint8_t *b = malloc(n);
+	uint32_t seed = 7;
+
+	CHECK(rle_round_trip(b, 0, &len));
+	b[0] = 42;
+	CHECK(rle_round_trip(b, 1, &len));
+	for (int run = 1; run <= 300; run++)
+		for (int i = 0; i < run; i++)
+			b[k++] = (uint8_t)(run & 1 ? 3 : 250);
+	CHECK(rle_round_trip(b, k, &len));
+	memset(b, 0, n);
+	CHECK(rle_round_trip(b, n, &len));
+	CHECK(len < 2000);
+	for (size_t i = 0; i < n; i++) {
+		seed = seed * 1103515245u + 12345u;
+		b[i] = (uint8_t)(seed >> 16);
+	}
+	CHECK(rle_round_trip(b, n, &len));
+	CHECK(len < n + n / 50);
+	{	/* byte v appears fib(v + 1) times, shuffled */
+		uint32_t f0 = 1, f1 = 1;
+
+		k = 0;
+		for (int v = 0; v < 26 && k < n; v++) {
+			for (uint32_t i = 0; i < f0 && k < n; i++)
+				b[k++] = (uint8_t)v;
+			f1 += f0;
+			f0 = f1 - f0;
+		}
+		for (size_t i = k - 1; i > 0; i--) {
+			uint8_t t = b[i];
+			size_t j;
+
+			seed = seed * 1103515245u + 12345u;
+			j = (seed >> 8) % (i + 1);
+			b[i] = b[j];
+			b[j] = t;
+		}
+		CHECK(rle_round_trip(b, k, &len));
+	}
+	for (size_t i = 0; i < n; i++) {
+		seed = seed * 1103515245u + 12345u;
+		b[i] = (seed >> 16) % 100 < 70 ? 0 : (seed >> 16) % 100 < 98 ?
+			(uint8_t)(1 + (seed >> 24) % 2) :
+			(uint8_t)(3 + (seed >> 20) % 253);
+	}
+	CHECK(rle_round_trip(b, n, &len));
+	CHECK(len <= 68521);
+	printf("# residual-like 300 KB: %zu bytes\n", len);
+	free(b);
+}
+
 int
 main(void)
 {
@@ -364,5 +449,6 @@ main(void)
 	RUN(bad_packed_input_is_refused);
 	RUN(encoder_refuses_bad_arguments);
 	RUN(kernels_agree);
+	RUN(rle_deflate_inflates);
 	return test_done();
 }

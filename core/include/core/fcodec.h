@@ -47,7 +47,8 @@ void om_fcodec_rect(const struct om_fcodec_image *cur,
 
 /*
  * FRAME_PACKED range of rectangle `r` of `cur` against `base` (NULL: a key
- * frame, against zero), zlib `level` 0..9: the layout is in omote.proto.
+ * frame, against zero), the layout in omote.proto: a key's residuals
+ * deflated by zlib at `level` 0..9, a delta's by om_fcodec_rle_deflate.
  * On success stores a malloc'd buffer in *out (caller frees) and its length
  * in *len; an empty rectangle gives an empty (but non-NULL) buffer.
  * Returns 0, -EINVAL (rectangle outside) or -ENOMEM.
@@ -56,6 +57,15 @@ int om_fcodec_range_pack(const struct om_fcodec_image *cur,
 			 const struct om_fcodec_image *base,
 			 const struct om_fcodec_rect *r, int level,
 			 uint8_t **out, size_t *len, struct om_log *log);
+
+/*
+ * A zlib stream (RFC 1950) of the n bytes `in`: literals and distance-1
+ * matches (runs) in dynamic-Huffman blocks, as zlib's Z_RLE codes them, in
+ * about a third of its time. For a delta's residuals, mostly 0 and +-1.
+ * *out malloc'd (caller frees), *len its length. 0 or -ENOMEM.
+ */
+int om_fcodec_rle_deflate(const uint8_t *in, size_t n, uint8_t **out,
+			  size_t *len);
 
 /*
  * om_fcodec_range_pack with the residuals' implementation chosen
