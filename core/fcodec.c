@@ -435,15 +435,22 @@ static void
 rle_block(struct bits *b, const uint16_t *tok, size_t n, bool last,
 	  const uint8_t *lidx)
 {
-	uint32_t tf[515] = { 0 }, lf[286] = { 0 }, cf[19] = { 0 }, tc[515];
+	uint32_t tf[2][515] = { { 0 } }, lf[286] = { 0 }, cf[19] = { 0 };
+	uint32_t tc[515];
 	uint8_t ll[286 + 2], cl[19], tn[515];
 	uint16_t lc[286], cc[19], cs[286 + 2];
 	int hlit = 286, hclen = 19, ncs, used = 0;
 
-	for (size_t i = 0; i < n; i++)
-		tf[tok[i]]++;
+	/* two tables: runs of one token would wait on each increment */
+	for (size_t i = 0; i + 1 < n; i += 2) {
+		tf[0][tok[i]]++;
+		tf[1][tok[i + 1]]++;
+	}
+	if (n & 1)
+		tf[0][tok[n - 1]]++;
 	for (int t = 0; t < 515; t++)
-		lf[t < 256 ? t : t < 259 ? 256 : 257 + lidx[t - 256]] += tf[t];
+		lf[t < 256 ? t : t < 259 ? 256 : 257 + lidx[t - 256]] +=
+			tf[0][t] + tf[1][t];
 	lf[256] = 1;		/* end of block (lengths 0..2 never occur) */
 	if (n == 0)
 		lf[0] = 1;	/* two codes at least */
@@ -490,9 +497,72 @@ rle_block(struct bits *b, const uint16_t *tok, size_t n, bool last,
 		if (s >= 16)
 			put_bits(b, (uint32_t)e, s == 16 ? 2 : s == 17 ? 3 : 7);
 	}
-	for (size_t i = 0; i < n; i++)
-		put_bits(b, tc[tok[i]], tn[tok[i]]);
+	{	/* locals: the byte stores could alias *b, kept in memory */
+		struct bits l = *b;
+
+		for (size_t i = 0; i < n; i++)
+			put_bits(&l, tc[tok[i]], tn[tok[i]]);
+		*b = l;
+	}
 	put_bits(b, lc[256], ll[256]);
+}
+
+/*
+ * Adler-32 (RFC 1950) 32 bytes a step: for a step of bytes x0..x31 from
+ * sums (a, b), a gains their sum and b 32 a plus their sum weighted
+ * 32 .. 1. Blocks of up to 173 steps (zlib's NMAX, 5,552 bytes) keep the
+ * lanes in 32 bits; the block's total is taken in 64. zlib's own is
+ * scalar, a quarter of the RLE deflate's time.
+ */
+__attribute__((target("avx2"))) static uint32_t
+adler32_avx2(uint32_t adler, const uint8_t *p, size_t n)
+{
+	const __m256i w = _mm256_setr_epi8(32, 31, 30, 29, 28, 27, 26, 25,
+		24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12, 11, 10, 9,
+		8, 7, 6, 5, 4, 3, 2, 1);
+	const __m256i ones = _mm256_set1_epi16(1), zero = _mm256_setzero_si256();
+	uint64_t a = adler & 0xffff, b = adler >> 16;
+
+	while (n >= 32) {
+		size_t steps = n / 32 < 173 ? n / 32 : 173;
+		__m256i s1 = zero, before = zero, s2 = zero;
+		uint32_t v1[8], vb[8], v2[8];
+		uint64_t t1 = 0, tb = 0, t2 = 0;
+
+		for (size_t i = 0; i < steps; i++, p += 32) {
+			__m256i x = _mm256_loadu_si256((const __m256i *)p);
+
+			before = _mm256_add_epi32(before, s1);
+			s1 = _mm256_add_epi32(s1, _mm256_sad_epu8(x, zero));
+			s2 = _mm256_add_epi32(s2, _mm256_madd_epi16(
+				_mm256_maddubs_epi16(x, w), ones));
+		}
+		_mm256_storeu_si256((__m256i *)v1, s1);
+		_mm256_storeu_si256((__m256i *)vb, before);
+		_mm256_storeu_si256((__m256i *)v2, s2);
+		for (int k = 0; k < 8; k++) {
+			t1 += v1[k];
+			tb += vb[k];
+			t2 += v2[k];
+		}
+		b = (b + 32 * a * steps + 32 * tb + t2) % 65521;
+		a = (a + t1) % 65521;
+		n -= 32 * steps;
+	}
+	for (size_t i = 0; i < n; i++) {
+		a += p[i];
+		b += a;
+	}
+	return (uint32_t)((b % 65521) << 16 | a % 65521);
+}
+
+uint32_t
+om_fcodec_adler32(uint32_t adler, const uint8_t *p, size_t n,
+		  enum om_kernel kernel)
+{
+	if (kernel != OM_KERNEL_PORTABLE && __builtin_cpu_supports("avx2"))
+		return adler32_avx2(adler, p, n);
+	return (uint32_t)adler32_z(adler, p, n);
 }
 
 int
@@ -503,7 +573,7 @@ om_fcodec_rle_deflate(const uint8_t *in, size_t n, uint8_t **out, size_t *len)
 	uint16_t *tok = malloc((n + 1) * sizeof(*tok));
 	uint8_t *z = malloc(cap), lidx[259];
 	struct bits b;
-	uLong adler = adler32_z(1, in, n);
+	uint32_t adler = om_fcodec_adler32(1, in, n, OM_KERNEL_AUTO);
 
 	if (!tok || !z) {
 		free(tok);

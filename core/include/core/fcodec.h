@@ -68,6 +68,14 @@ int om_fcodec_rle_deflate(const uint8_t *in, size_t n, uint8_t **out,
 			  size_t *len);
 
 /*
+ * Adler-32 of n bytes continuing from `adler` (1 to start), as zlib's
+ * adler32_z (OM_KERNEL_PORTABLE calls it); AVX2 when the CPU has it and
+ * the kernel allows.
+ */
+uint32_t om_fcodec_adler32(uint32_t adler, const uint8_t *p, size_t n,
+			   enum om_kernel kernel);
+
+/*
  * om_fcodec_range_pack with the residuals' implementation chosen
  * (OM_KERNEL_AUTO: AVX2 when the CPU has it): the same bytes either way.
  * -ENOTSUP when AVX2 is asked for and missing.
