@@ -387,9 +387,43 @@ clen_symbols(const uint8_t *l, int n, uint16_t *out)
 	return k;
 }
 
-/* Token: a literal byte 0..255, or 256 + a distance-1 match's length. */
+/*
+ * How many bytes from in[i] (i >= 1) on are literals for rle_tokens: no
+ * run of three equal to the byte before starts among them. 32 at a time,
+ * their tokens stored (up to 31 more beyond: a token is at least a byte,
+ * so tok has room); stops at the first run or 34 bytes from the end.
+ */
+__attribute__((target("avx2"))) static size_t
+literals_avx2(const uint8_t *in, size_t i, size_t n, uint16_t *tok)
+{
+	size_t k = 0;
+
+	for (; i + k + 34 <= n; k += 32) {
+		const uint8_t *p = in + i + k;
+		__m256i a = _mm256_loadu_si256((const __m256i *)(p - 1));
+		__m256i b = _mm256_loadu_si256((const __m256i *)p);
+		__m256i c = _mm256_loadu_si256((const __m256i *)(p + 1));
+		__m256i d = _mm256_loadu_si256((const __m256i *)(p + 2));
+		uint32_t run = (uint32_t)_mm256_movemask_epi8(_mm256_and_si256(
+			_mm256_and_si256(_mm256_cmpeq_epi8(b, a),
+					 _mm256_cmpeq_epi8(c, b)),
+			_mm256_cmpeq_epi8(d, c)));
+
+		_mm256_storeu_si256((__m256i *)(tok + k), _mm256_cvtepu8_epi16(
+			_mm256_castsi256_si128(b)));
+		_mm256_storeu_si256((__m256i *)(tok + k + 16),
+				    _mm256_cvtepu8_epi16(
+					_mm256_extracti128_si256(b, 1)));
+		if (run)
+			return k + (size_t)__builtin_ctz(run);
+	}
+	return k;
+}
+
+/* Token: a literal byte 0..255, or 256 + a distance-1 match's length.
+ * With `simd` the literals between runs go 32 at a time: same tokens. */
 static size_t
-rle_tokens(const uint8_t *in, size_t n, uint16_t *tok)
+rle_tokens(const uint8_t *in, size_t n, bool simd, uint16_t *tok)
 {
 	size_t i = 0, k = 0;
 
@@ -397,8 +431,18 @@ rle_tokens(const uint8_t *in, size_t n, uint16_t *tok)
 		tok[k++] = in[i++];
 	while (i < n) {
 		uint64_t pat = 0x0101010101010101ull * in[i - 1], x;
-		size_t run = 0, cap = n - i < 258 ? n - i : 258;
+		size_t run = 0, cap;
 
+		if (simd) {
+			size_t lit = literals_avx2(in, i, n, tok + k);
+
+			i += lit;
+			k += lit;
+			if (i == n)
+				break;
+			pat = 0x0101010101010101ull * in[i - 1];
+		}
+		cap = n - i < 258 ? n - i : 258;
 		while (run + 8 <= cap) {
 			memcpy(&x, in + i + run, 8);
 			x ^= pat;
@@ -566,7 +610,8 @@ om_fcodec_adler32(uint32_t adler, const uint8_t *p, size_t n,
 }
 
 int
-om_fcodec_rle_deflate(const uint8_t *in, size_t n, uint8_t **out, size_t *len)
+om_fcodec_rle_deflate(const uint8_t *in, size_t n, enum om_kernel kernel,
+		      uint8_t **out, size_t *len)
 {
 	/* a literal is at most 15 bits, a block's header at most 600 bytes */
 	size_t cap = 2 * n + 600 * (n / RLE_BLOCK + 1) + 16, k;
@@ -582,7 +627,8 @@ om_fcodec_rle_deflate(const uint8_t *in, size_t n, uint8_t **out, size_t *len)
 	}
 	for (unsigned l = 3; l <= 258; l++)
 		lidx[l] = (uint8_t)len_index(l);
-	k = rle_tokens(in, n, tok);
+	k = rle_tokens(in, n, kernel != OM_KERNEL_PORTABLE &&
+		       __builtin_cpu_supports("avx2"), tok);
 	z[0] = 0x78;		/* deflate, 32 KB window */
 	z[1] = 0x01;		/* fastest; (0x78 << 8 | 0x01) % 31 == 0 */
 	b = (struct bits){ z + 2, 0, 0 };
@@ -619,7 +665,8 @@ range_delta(const struct om_fcodec_image *cur,
 		k += residual_row(&cur->range[row], &base->range[row], r->w,
 				  &above, simd, res + k);
 	}
-	rc = om_fcodec_rle_deflate(res, k, out, len);
+	rc = om_fcodec_rle_deflate(res, k, simd ? OM_KERNEL_AVX2 :
+				   OM_KERNEL_PORTABLE, out, len);
 	free(res);
 	return rc;
 }

@@ -252,7 +252,8 @@ main(int argc, char **argv)
 			zr[f] = zlib_rle(res, n);
 			t_zr[f] = bench_now() - t0;
 			t0 = bench_now();
-			if (om_fcodec_rle_deflate(res, n, &z, &zl) < 0)
+			if (om_fcodec_rle_deflate(res, n, OM_KERNEL_AUTO, &z,
+						  &zl) < 0)
 				return 1;
 			t_rr[f] = bench_now() - t0;
 			rr[f] = zl;

@@ -359,24 +359,31 @@ kernels_agree(void)
 }
 
 /* Deflates n bytes with om_fcodec_rle_deflate, inflates them with zlib:
- * 1 if they come back. Its length in *len. */
+ * 1 if they come back and the portable kernel gave the same bytes. Its
+ * length in *len. */
 static int
 rle_round_trip(const uint8_t *in, size_t n, size_t *len)
 {
-	uint8_t *z = NULL, *back = malloc(n + 1);
+	uint8_t *z = NULL, *zp = NULL, *back = malloc(n + 1);
 	uLongf got = n + 1;
+	size_t lp = 0;
 	int good;
 
-	CHECK_INT_EQ(om_fcodec_rle_deflate(in, n, &z, len), 0);
+	CHECK_INT_EQ(om_fcodec_rle_deflate(in, n, OM_KERNEL_AUTO, &z, len), 0);
+	CHECK_INT_EQ(om_fcodec_rle_deflate(in, n, OM_KERNEL_PORTABLE, &zp,
+					   &lp), 0);
 	good = z && uncompress(back, &got, z, (uLong)*len) == Z_OK &&
-		got == n && !memcmp(back, in, n);
+		got == n && !memcmp(back, in, n) && zp && lp == *len &&
+		!memcmp(z, zp, lp);
 	free(z);
+	free(zp);
 	free(back);
 	return good;
 }
 
 /*
- * The RLE deflate inflates to its input: nothing, one byte, runs of every
+ * The RLE deflate inflates to its input, AVX2 and portable alike: nothing,
+ * one byte, runs of every
  * length 1 .. 300 (each length code and its extra bits, runs over 258
  * split), 300 KB of zeros (runs only), uniform bytes (every literal, more
  * than one block), frequencies in the Fibonacci sequence (a Huffman code

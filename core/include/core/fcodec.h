@@ -61,11 +61,12 @@ int om_fcodec_range_pack(const struct om_fcodec_image *cur,
 /*
  * A zlib stream (RFC 1950) of the n bytes `in`: literals and distance-1
  * matches (runs) in dynamic-Huffman blocks, as zlib's Z_RLE codes them, in
- * about a third of its time. For a delta's residuals, mostly 0 and +-1.
- * *out malloc'd (caller frees), *len its length. 0 or -ENOMEM.
+ * under half its time. For a delta's residuals, mostly 0 and +-1. The
+ * same bytes with either kernel (AVX2 when the CPU has it and the kernel
+ * allows). *out malloc'd (caller frees), *len its length. 0 or -ENOMEM.
  */
-int om_fcodec_rle_deflate(const uint8_t *in, size_t n, uint8_t **out,
-			  size_t *len);
+int om_fcodec_rle_deflate(const uint8_t *in, size_t n, enum om_kernel kernel,
+			  uint8_t **out, size_t *len);
 
 /*
  * Adler-32 of n bytes continuing from `adler` (1 to start), as zlib's
