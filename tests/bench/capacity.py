@@ -82,6 +82,17 @@ class Server:
                 time.sleep(0.05)
         raise RuntimeError("the server did not start")
 
+    def metrics(self, *names):
+        """The named /metrics counters (None where absent)."""
+        body = urllib.request.urlopen(f"http://127.0.0.1:{self.port}/metrics",
+                                      timeout=5).read().decode()
+        vals = {}
+        for line in body.splitlines():
+            k, _, v = line.partition(" ")
+            if k in names:
+                vals[k] = float(v)
+        return [vals.get(n) for n in names]
+
     def stop(self):
         self.p.terminate()
         self.p.wait(timeout=30)
@@ -130,16 +141,25 @@ class Bench:
         self.enrol(srv, avatars)
         rep = f"{self.out}/load-{name}.json"
         la0 = loadavg()
+        counters = ("omote_frames_packed_total",
+                    "omote_frame_packed_keys_total",
+                    "omote_frames_computed_total")
+        m0 = srv.metrics(*counters)
         ramp = max(1.0, (avatars * (viewers + 1)) / 500)
         d, r = self.omote_load(
             srv, ["--tokens", self.tokens, "--avatars", str(avatars),
                   "--viewers", str(viewers), "--mode", mode, "--rate",
                   str(rate), "--duration", str(duration), "--ramp",
                   str(ramp), *extra], rep)
+        m1 = srv.metrics(*counters)
         res = {"name": name, "avatars": avatars, "viewers_per_avatar": viewers,
                "viewers": avatars * viewers, "mode": mode, "rate_hz": rate,
                "p99_target_ms": target, "duration_s": duration,
-               "load_average": [la0, loadavg()], "exit": r.returncode}
+               "load_average": [la0, loadavg()], "exit": r.returncode,
+               "server_counters": {
+                   k.replace("omote_", "").replace("_total", ""):
+                   (b - a if a is not None and b is not None else None)
+                   for k, a, b in zip(counters, m0, m1)}}
         if d is None:
             res.update(passed=False, stderr=r.stderr[-1500:])
             print(f"# {name}: no report\n{r.stderr[-800:]}", flush=True)
@@ -177,7 +197,9 @@ class Bench:
               f"{d['errors'] or 'none'}; {d['bytes_per_output']:.0f} B per "
               f"output; RSS {rss.get('first')}->{rss.get('last')} kB "
               f"(dev {100 * rss.get('max_deviation', 0):.2f} %); server CPU "
-              f"{d.get('server_cpu_ms_per_output', 0):.2f} ms/output; load "
+              f"{d.get('server_cpu_ms_per_output', 0):.2f} ms/output; "
+              f"{res['server_counters']['frame_packed_keys']} keys in "
+              f"{res['server_counters']['frames_packed']} PACKED outputs; load "
               f"{la0}->{res['load_average'][1]}: "
               f"{'PASS' if res['passed'] else 'FAIL'}", flush=True)
         return res
