@@ -28,6 +28,8 @@ endif
 fuzz_targets += { 'proto': ['fuzz_proto.c', [proto_dep], []] }
 # fcodec: the viewers' FRAME decoder
 fuzz_targets += { 'fcodec': ['fuzz_fcodec.c', [core_dep], []] }
+# deflate: the server's own RLE deflate encoder, against zlib's inflate
+fuzz_targets += { 'deflate': ['fuzz_deflate.c', [core_dep, zlib_dep], []] }
 if is_variable('clients_net_dep')
 	fuzz_targets += { 'jsonl': ['fuzz_jsonl.c', [clients_net_dep], []] }
 endif

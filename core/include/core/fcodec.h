@@ -61,7 +61,11 @@ int om_fcodec_range_pack(const struct om_fcodec_image *cur,
 /*
  * A zlib stream (RFC 1950) of the n bytes `in`: literals and distance-1
  * matches (runs) in dynamic-Huffman blocks, as zlib's Z_RLE codes them, in
- * under half its time. For a delta's residuals, mostly 0 and +-1. The
+ * under half its time. For a delta's residuals, mostly 0 and +-1. Our own
+ * because the libraries are slower on them: on the demo's 230 KB deltas
+ * 0.5-0.6 ms against 1.5 for zlib's Z_RLE and 1.07 for Debian's
+ * libdeflate at level 1 (same data, one run); any inflate reads it
+ * (fuzz_deflate checks against zlib's). The
  * same bytes with either kernel (AVX2 when the CPU has it and the kernel
  * allows). *out malloc'd (caller frees), *len its length. 0 or -ENOMEM.
  */
