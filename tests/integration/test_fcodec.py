@@ -287,6 +287,13 @@ async def test_key_request_holds_only_its_viewer():
     key's output, then that output's delta)."""
     if "img" not in tok:
         return
+    # The key counter is the server's: the previous test's paced viewer,
+    # closed but perhaps not yet gone on the server's side, would take a
+    # key of its own from the outputs below.
+    for _ in range(100):
+        if srv.metric("omote_viewers") == 0:
+            break
+        await asyncio.sleep(0.05)
     va, pa, w = await viewer(pb.FRAME_PACKED)
     vb, pb_, _ = await viewer(pb.FRAME_PACKED)
     p = await publisher()
@@ -308,11 +315,8 @@ async def test_key_request_holds_only_its_viewer():
        np.array_equal(pb_.range, pa.range),
        "the requesting viewer gets keys and frames it can decode, ending "
        "at the other viewer's range", str(pb_.kinds))
-    # n in most runs; n + 1 was seen once on a loaded machine (an extra key
-    # nobody was sent: a race not yet explained). What must not come back
-    # is a key per request plus one more for the synthesis after it.
-    ok(1 <= keys1 - keys0 < 2 * n, f"{n} requests code fewer than {2 * n} "
-       "keys", f"keys {keys0} -> {keys1}")
+    ok(1 <= keys1 - keys0 <= n, f"{n} requests code at most {n} keys",
+       f"keys {keys0} -> {keys1}")
     diag(f"{n} key requests: {keys1 - keys0} keys coded, requester got "
          f"{sum(k[1] for k in pb_.kinds) - 1} keys")
     for ws in (p, va, vb):
