@@ -1034,12 +1034,13 @@ int
 wsc_run(struct wsc *ws)
 {
 	ws->stop = false;
-	/* wsc_stop()'s lws_cancel_service() is an event of the loop too */
-	while (!ws->stop && ws->loop)
-		ev_run(ws->loop, EVRUN_ONCE);
-	while (!ws->stop && !ws->loop)
-		if (lws_service(ws->ctx, 0) < 0)
+	while (!ws->stop) {
+		/* wsc_stop()'s lws_cancel_service() is an event of the loop */
+		if (ws->loop)
+			ev_run(ws->loop, EVRUN_ONCE);
+		else if (lws_service(ws->ctx, 0) < 0)
 			break;
+	}
 	return 0;
 }
 

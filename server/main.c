@@ -555,6 +555,7 @@ main(int argc, char **argv)
 	long cores = sysconf(_SC_NPROCESSORS_ONLN);
 	int rc = 1, port;
 	lws_usec_t deadline;
+	struct ev_loop *loop = NULL;
 	void *loops[1];
 	ev_timer tick;
 
@@ -639,12 +640,12 @@ main(int argc, char **argv)
 	 * The loop is ours (foreign) so that the loop below keeps checking
 	 * `stop`; our handlers are put back after lws, which may watch SIGINT.
 	 */
-	s->loop = ev_loop_new(EVBACKEND_EPOLL | EVFLAG_NOSIGMASK);
-	if (!s->loop) {
+	loop = ev_loop_new(EVBACKEND_EPOLL | EVFLAG_NOSIGMASK);
+	if (!loop) {
 		srv_err("libev: no epoll loop");
 		goto out;
 	}
-	loops[0] = s->loop;
+	loops[0] = loop;
 	info.foreign_loops = loops;
 	info.options |= LWS_SERVER_OPTION_LIBEV;
 	s->ctx = lws_create_context(&info);
@@ -678,17 +679,17 @@ main(int argc, char **argv)
 
 	/* A signal interrupts epoll_wait(): one iteration, then `stop`. */
 	while (!stop)
-		ev_run(s->loop, EVRUN_ONCE);
+		ev_run(loop, EVRUN_ONCE);
 
 	srv_info("shutting down (signal %d)", (int)stop);
 	srv_ws_shutdown(s);
 	deadline = lws_now_usecs() + 500 * LWS_US_PER_MS;
 	/* A tick, so that the deadline is seen with no traffic either. */
 	ev_timer_init(&tick, tick_cb, 0.01, 0.01);
-	ev_timer_start(s->loop, &tick);
+	ev_timer_start(loop, &tick);
 	while (s->sessions && lws_now_usecs() < deadline)
-		ev_run(s->loop, EVRUN_ONCE);
-	ev_timer_stop(s->loop, &tick);
+		ev_run(loop, EVRUN_ONCE);
+	ev_timer_stop(loop, &tick);
 	rc = 0;
 out:
 	srv_pool_destroy(s->pool);
@@ -697,8 +698,8 @@ out:
 		srv_avatar_unlist(s->avatars);
 	if (s->ctx)
 		lws_context_destroy(s->ctx);
-	if (s->loop)
-		ev_loop_destroy(s->loop);
+	if (loop)
+		ev_loop_destroy(loop);
 	srv_store_close(s->store);
 	free(store_dir);
 	free(web);

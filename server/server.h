@@ -43,7 +43,6 @@ struct srv_options {
 	int frame_idle_s;		/* full warp kept after FRAME viewers */
 };
 
-struct ev_loop;
 struct srv_avatar;
 struct srv_session;
 struct srv_pool;
@@ -52,7 +51,6 @@ struct srv_store;
 struct srv {
 	struct srv_options opt;
 	struct lws_context *ctx;
-	struct ev_loop *loop;		/* lws runs on it (main.c) */
 	struct lws_vhost *vhost;
 	struct srv_pool *pool;
 	struct srv_store *store;
