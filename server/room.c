@@ -677,10 +677,11 @@ has_mode(const struct srv_output *o, int mode)
 /*
  * What FRAME_PACKED viewer `ss` can take now: the newest output, or, when
  * it cannot decode that, the newest's base if it can decode that one
- * (a key or a delta on the frame it has) and has not had it: the newest
- * follows as a delta on it at once, instead of after a key job. Not for
- * a paced viewer, whose next write is a pace away. Else a key is coded
- * for the newest and only this viewer waits for it.
+ * (a key or a delta on the frame it has) and has not had it (or has it
+ * and asked for a key, which b has): the newest follows as a delta on it
+ * at once, instead of after a key job. Not for a paced viewer, whose next
+ * write is a pace away. Else a key is coded for the newest and only this
+ * viewer waits for it.
  */
 static struct srv_output *
 latest_packed(struct srv_avatar *a, const struct srv_session *ss,
@@ -692,7 +693,12 @@ latest_packed(struct srv_avatar *a, const struct srv_session *ss,
 		return o;
 	b = o->packed_delta && !ss->max_fps ?
 		ring_find(a, o->packed_base) : NULL;
-	if (b && b->frame_no > ss->have && serves(b, ss)) {
+	/* A viewer that asked for a key while at b takes b's key: coded for
+	 * its request as o was synthesised, it would be wasted were a
+	 * second key coded for o. Never an older frame than it has. */
+	if (b && (b->frame_no > ss->have ||
+		  (b->frame_no == ss->have && ss->want_key)) &&
+	    serves(b, ss)) {
 		*behind = true;
 		return b;
 	}
