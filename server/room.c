@@ -3,7 +3,9 @@
  * One job per avatar at a time: while it runs, new emotions only update
  * `cur` and set `dirty`, and the job's completion starts the next one with
  * the newest weights. So a publisher faster than synthesis is coalesced and
- * nothing queues up, whatever the message rate.
+ * nothing queues up, whatever the message rate. A job takes the weights
+ * when a worker starts it (srv_live), not when it is queued: behind other
+ * avatars' jobs on a busy server it still shows the newest emotion.
  */
 #include "config.h"
 
@@ -39,6 +41,7 @@ srv_avatar_new(struct srv *s, const char *id)
 	a->srv = s;
 	a->refs = 1;		/* the registry's */
 	a->listed = true;
+	pthread_mutex_init(&a->live_lock, NULL);
 	snprintf(a->id, sizeof(a->id), "%s", id);
 	a->next = s->avatars;
 	s->avatars = a;
@@ -63,6 +66,7 @@ avatar_destroy(struct srv_avatar *a)
 	srv_msg_unref(a->basis_init);
 	srv_synth_destroy(a->synth);
 	srv_engine_destroy(a->engine);
+	pthread_mutex_destroy(&a->live_lock);
 	free(a);
 }
 
@@ -203,7 +207,8 @@ srv_avatar_load(struct srv_avatar *a, struct srv_profile *p)
 struct synth_job {
 	struct srv_job job;
 	struct srv_avatar *a;
-	double w[OM_EXPR_COUNT];
+	double w[OM_EXPR_COUNT];	/* a->live's, as the job started */
+	uint64_t version;		/* of a->live, likewise */
 	struct srv_output *out;
 	struct srv_output *base;	/* FRAME_PACKED delta base, or NULL */
 	bool frame, mesh, packed;
@@ -229,6 +234,14 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 	struct srv_output *o = j->out;
 	size_t n = (size_t)a->geo.cols * (size_t)a->geo.rows;
 
+	pthread_mutex_lock(&a->live_lock);
+	memcpy(j->w, a->live.w, sizeof(j->w));
+	o->seq = a->live.seq;
+	o->client_time_us = a->live.client_time_us;
+	j->version = a->live.version;
+	pthread_mutex_unlock(&a->live_lock);
+	for (int k = 0; k < OM_EXPR_COUNT; k++)
+		o->weights[k] = (float)j->w[k];
 	if (!j->frame && !j->mesh)
 		return;		/* BASIS viewers only: weights suffice */
 	if (!a->synth && (j->rc = srv_synth_create(a->engine, &a->synth)) < 0)
@@ -398,7 +411,7 @@ synth_done(struct srv_job *job)
 	if (a->full_pending) {
 		full_install(a, a->full_pending);
 		a->full_pending = NULL;
-		a->dirty = true;	/* FRAME viewers wait for a key */
+		a->dirty = a->redo = true;	/* FRAME viewers wait for a key */
 	}
 	srv_output_unref(j->base);
 	if (job->cancelled || !a->listed) {
@@ -423,6 +436,10 @@ synth_done(struct srv_job *job)
 			(SRV_OUTPUT_RING - 1) * sizeof(a->out[0]));
 		a->out[0] = j->out;
 		fan_out(a);
+		/* Changes made while the job waited in the queue are in its
+		 * output already (srv_live): no second job for them. */
+		if (!a->redo && j->version == a->live.version)
+			a->dirty = false;
 		if (a->dirty)
 			synth_submit(a);
 	}
@@ -550,7 +567,7 @@ synth_submit(struct srv_avatar *a)
 	if (!a->viewers[OMOTE__V1__MODE__FRAME] &&
 	    !a->viewers[OMOTE__V1__MODE__MESH] &&
 	    !a->viewers[OMOTE__V1__MODE__BASIS]) {
-		a->dirty = false;	/* nobody to show it to */
+		a->dirty = a->redo = false;	/* nobody to show it to */
 		return;
 	}
 	frame = a->viewers[OMOTE__V1__MODE__FRAME] > 0;
@@ -570,7 +587,6 @@ synth_submit(struct srv_avatar *a)
 	j->job.run = synth_run;
 	j->job.done = synth_done;
 	j->a = a;
-	memcpy(j->w, a->cur, sizeof(j->w));
 	j->frame = frame;
 	j->mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
 	j->packed = frame && a->packed_viewers > 0;
@@ -586,23 +602,35 @@ synth_submit(struct srv_avatar *a)
 	a->key_coming = j->key;
 	o->refs = 1;
 	o->frame_no = ++a->frame_no;
-	o->seq = a->seq;
-	o->client_time_us = a->client_time_us;
-	for (int k = 0; k < OM_EXPR_COUNT; k++)
-		o->weights[k] = (float)a->cur[k];
 	o->cols = a->geo.cols;
 	o->rows = a->geo.rows;
 	o->nv = a->geo.vertex_count;
 	j->out = o;
 	a->busy = true;
-	a->dirty = false;
+	a->dirty = a->redo = false;
 	srv_avatar_ref(a);
 	srv_pool_submit(a->srv->pool, &j->job);
 }
 
+/* Another synthesis, whatever the weights: a viewer's mode, a warp. */
 static void
 request(struct srv_avatar *a)
 {
+	a->dirty = a->redo = true;
+	if (!a->busy)
+		synth_submit(a);
+}
+
+/* cur changed: published for the next job to take as it starts. */
+static void
+weights_changed(struct srv_avatar *a)
+{
+	pthread_mutex_lock(&a->live_lock);
+	memcpy(a->live.w, a->cur, sizeof(a->live.w));
+	a->live.seq = a->seq;
+	a->live.client_time_us = a->client_time_us;
+	a->live.version++;
+	pthread_mutex_unlock(&a->live_lock);
 	a->dirty = true;
 	if (!a->busy)
 		synth_submit(a);
@@ -634,7 +662,7 @@ tick(lws_sorted_usec_list_t *sul)
 		lws_sul_schedule(a->srv->ctx, 0, &a->tick, tick,
 				 LWS_US_PER_SEC / a->srv->opt.fps);
 	}
-	request(a);
+	weights_changed(a);
 }
 
 void
@@ -649,7 +677,7 @@ srv_avatar_emotion(struct srv_avatar *a, const double w[OM_EXPR_COUNT],
 		a->dur_us = 0;
 		lws_sul_cancel(&a->tick);
 		memcpy(a->cur, w, sizeof(a->cur));
-		request(a);
+		weights_changed(a);
 		return;
 	}
 	memcpy(a->from, a->cur, sizeof(a->from));

@@ -8,6 +8,7 @@
 #ifndef SRV_ROOM_H
 #define SRV_ROOM_H
 
+#include <pthread.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -69,8 +70,21 @@ struct srv_avatar {
 	lws_usec_t frame_gone_since;	/* 0: FRAME viewers seen */
 	lws_sorted_usec_list_t full_check;
 
+	/* What a synthesis shows: cur, seq and client_time_us as of the last
+	 * change, taken by the job when it starts, not when it is queued, so
+	 * a job that waited behind other avatars' shows the newest weights.
+	 * Written by the service thread, read by a worker: live_lock. */
+	pthread_mutex_t live_lock;
+	struct srv_live {
+		double w[OM_EXPR_COUNT];
+		uint64_t seq, client_time_us;
+		uint64_t version;	/* counts the changes */
+	} live;
+
 	bool busy;			/* a synthesis job is in flight */
-	bool dirty;			/* cur changed since that job */
+	bool dirty;			/* a change or a need since that job */
+	bool redo;			/* a need its start cannot cover: a
+					 * viewer's mode, a warp installed */
 	bool key_wanted;		/* the next synthesis codes a key */
 	bool key_coming;		/* the synthesis in flight codes one */
 	bool key_job;			/* a key job is in flight */

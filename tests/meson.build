@@ -106,6 +106,12 @@ if server_python.found() and server_protoc.found()
 		depends: server_deps, env: server_env,
 		suite: 'integration', protocol: 'tap',
 		is_parallel: false, timeout: 180)
+	# queue: a job takes the weights as it starts, not as it was queued
+	test('server-queue', server_python,
+		args: [files('integration/test_queue.py')],
+		depends: server_deps, env: server_env,
+		suite: 'integration', protocol: 'tap',
+		is_parallel: false, timeout: 120)
 	# basis: the fan-out's direct writes (ordering, closes, full sockets)
 	test('server-basis', server_python,
 		args: [files('integration/test_basis.py')],
