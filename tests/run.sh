@@ -64,13 +64,14 @@ OMOTE_FAULT_BURST=2000 \
 job asan --buildtype=debug -Db_sanitize=address,undefined -Db_lundef=false -- \
 	--suite unit --suite integration
 # ThreadSanitizer on what has threads: the server's worker pool and service
-# thread, through the server's integration tests and the envelope replay. lws and OpenBLAS are not instrumented; tests/tsan.supp silences
-# their frames only.
+# thread, through the server's integration tests and the envelope replay.
+# lws and OpenBLAS are not instrumented; tests/tsan.supp silences their
+# frames only.
 TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$top/tests/tsan.supp" \
 OMOTE_FAULT_BURST=2000 \
 CC=clang job tsan --buildtype=debug -Db_sanitize=thread -Db_lundef=false -- \
-	server-protocol server-stream server-store server-cycles server-fcodec server-basis \
-	envelope_regress store_par
+	server-protocol server-stream server-store server-cycles server-fcodec \
+	server-basis server-queue envelope_regress store_par
 # (envelope_regress keeps a worker pool alive across inputs, like a fuzzer:
 # its threads are never joined, which valgrind reports as possibly lost)
 job valgrind --buildtype=debug -- --setup=valgrind --suite unit --no-suite threads
