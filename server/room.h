@@ -2,8 +2,9 @@
  * Avatars and their rooms: the registry, one publisher and any number of
  * viewers per avatar, the emotion state with its eased transitions, and the
  * latest-wins scheduling of synthesis: at most one job per avatar in
- * flight, newer requests coalesced into the next one, each result fanned
- * out to every viewer. Service thread only.
+ * flight, newer requests coalesced into it if it has not started (it takes
+ * the weights as it starts: srv_live) or into the next one, each result
+ * fanned out to every viewer. Service thread only, but for srv_live.
  */
 #ifndef SRV_ROOM_H
 #define SRV_ROOM_H
