@@ -701,9 +701,11 @@ collect_quads(struct om_synth *synth, const struct om_scan *out, bool ring,
 	return ret;
 }
 
-/* Corner at pixel (col mod cols, r) whose unwrapped column is `col`. */
+/* Corner at pixel (col mod cols, r) whose unwrapped column is `col`;
+ * inv: 1 / s_c, 1 / s_r (a multiply, not a division, per corner). */
 static inline void
-corner(const struct om_synth *synth, int col, int r, struct vtx *out)
+corner(const struct om_synth *synth, const double inv[2], int col, int r,
+       struct vtx *out)
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
@@ -717,8 +719,8 @@ corner(const struct om_synth *synth, int col, int r, struct vtx *out)
 	    warp->params.domain == OM_DOMAIN_IMAGE) {
 		const float *d = synth->disp + (size_t)v * 3;
 
-		out->c = col + d[0] / warp->s_c;
-		out->r = r + d[1] / warp->s_r;
+		out->c = col + d[0] * inv[0];
+		out->r = r + d[1] * inv[1];
 		out->rho = scan->range[px] + d[2];
 	} else if (v >= 0 && synth->moving[v] != MOVE_NONE) {
 		const float *t = synth->tgt + (size_t)v * 3;
@@ -925,6 +927,7 @@ draw_quads(const struct om_synth *synth, struct om_scan *out, size_t from,
 {
 	const struct om_warp *warp = synth->warp;
 	int cols = warp->scan->cols;
+	const double inv[2] = { 1.0 / warp->s_c, 1.0 / warp->s_r };
 
 	for (size_t k = from; k < to; k++) {
 		int c = (int)(synth->quads[k] & 0xffff);
@@ -932,10 +935,10 @@ draw_quads(const struct om_synth *synth, struct om_scan *out, size_t from,
 		uint8_t f = warp->quad[(size_t)r * cols + c];
 		struct vtx a, b, d, e;
 
-		corner(synth, c, r, &a);
-		corner(synth, c + 1, r, &b);
-		corner(synth, c, r + 1, &d);
-		corner(synth, c + 1, r + 1, &e);
+		corner(synth, inv, c, r, &a);
+		corner(synth, inv, c + 1, r, &b);
+		corner(synth, inv, c, r + 1, &d);
+		corner(synth, inv, c + 1, r + 1, &e);
 		if (f & QUAD_TRI1)
 			draw(out, &a, &e, &b, touched);
 		if (f & QUAD_TRI2)
