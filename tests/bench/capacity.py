@@ -284,7 +284,9 @@ def svg(res, path):
         return
     xs = [math.log10(max(1, p["viewers"])) for p in allp]
     x0, x1 = min(xs), max(xs) + 1e-9
-    ymax = max(p["latency_ms"]["p99"] for p in allp) * 1.1 + 1
+    # the targets too: a point under its target line should show both
+    tgt = [p["p99_target_ms"] for p in pts if p.get("p99_target_ms", 0) < 1e6]
+    ymax = max([p["latency_ms"]["p99"] for p in allp] + tgt) * 1.1 + 1
     log_y = ymax > 200	# milliseconds and seconds on one plot
     y_top = math.log10(ymax) if log_y else ymax
 
@@ -306,8 +308,10 @@ def svg(res, path):
          f'(log scale); lines: 1 avatar, mesh, 30 Hz; points: scenarios</text>',
          f'<text x="16" y="{H / 2}" transform="rotate(-90 16 {H / 2})" '
          f'text-anchor="middle">ms{" (log scale)" if log_y else ""}</text>']
+    step = next(m * 10 ** e for e in range(-1, 6) for m in (1, 2, 5)
+                if m * 10 ** e >= ymax / 6)     # round numbers on a linear axis
     ticks = ([10 ** k for k in range(-1, int(y_top) + 1)] if log_y else
-             [ymax * k / 5 for k in range(6)])
+             [step * k for k in range(int(ymax / step) + 1)])
     for v in ticks:
         label = f"{v:g}" if log_y else f"{v:.0f}"
         o.append(f'<text x="{L - 6}" y="{Y(v) + 4:.1f}" text-anchor="end">'
