@@ -417,6 +417,16 @@ def small_socket(port, rcvbuf=4096):
     return s
 
 
+async def wait_metric(server, name, value, timeout=10.0):
+    """Polls a metric until it equals value; False if timeout passes."""
+    deadline = time.monotonic() + timeout
+    while server.metric(name) != value:
+        if time.monotonic() > deadline:
+            return False
+        await asyncio.sleep(0.01)
+    return True
+
+
 async def wait_metric_above(server, name, value, timeout=4.0):
     """Polls a metric until it exceeds value or timeout passes; returns it."""
     deadline = time.monotonic() + timeout

@@ -3,11 +3,10 @@ when a worker starts it, not when it was queued. With one worker held by
 the full-grid warp's build (a FRAME viewer joined), emotions that arrive
 while the avatar's job waits behind it are all in that job's output: its
 viewers get the newest emotion at once, not a stale one first."""
-import asyncio
 import tempfile
 
 from omote_test import (Server, cleanup, diag, enroll, envelope, head_fixture,
-                        hello, ok, pb, recv, run, skip)
+                        hello, ok, pb, recv, run, skip, wait_metric)
 
 tmp = tempfile.mkdtemp(prefix="omote-it-")
 srv = Server(tmp=tmp, args=["--workers", "1"])
@@ -32,15 +31,6 @@ async def outputs_until(ws, seq, kind):
             seen.append(m.seq)
             if m.seq == seq:
                 return seen, m
-
-
-async def until_metric(name, value, timeout=20):
-    t = asyncio.get_running_loop().time() + timeout
-    while srv.metric(name) != value:
-        if asyncio.get_running_loop().time() > t:
-            return False
-        await asyncio.sleep(0.01)
-    return True
 
 
 async def test_late_binding():
@@ -71,7 +61,8 @@ async def test_late_binding():
     c0 = srv.metric("omote_frames_computed_total")
     for seq, w in BURST:
         await p.send(envelope(emotion=pb.Emotion(seq=seq, weights=w)))
-    got = await until_metric("omote_emotions_total", n0 + len(BURST))
+    got = await wait_metric(srv, "omote_emotions_total",
+                            n0 + len(BURST), 20)
     building = srv.metric("omote_full_warps") == 0
     ok(got, "the server took the burst of emotions")
     mseen, _ = await outputs_until(m, BURST[-1][0], "mesh_delta")

@@ -10,7 +10,8 @@ import numpy as np
 import websockets
 
 from omote_test import (Server, cleanup, diag, enroll, envelope, head_fixture,
-                        hello, ok, pb, recv, reference, run, skip, srgb8)
+                        hello, ok, pb, recv, reference, run, skip, srgb8,
+                        wait_metric)
 
 tmp = tempfile.mkdtemp(prefix="omote-it-")
 srv = Server(tmp=tmp, args=["--write-timeout", "1500", "--frame-idle", "1"])
@@ -183,21 +184,12 @@ async def test_basis():
     await basis_check("img", "image", False)
 
 
-async def until_metric(name, value, timeout=10):
-    t = asyncio.get_running_loop().time() + timeout
-    while srv.metric(name) != value:
-        if asyncio.get_running_loop().time() > t:
-            return False
-        await asyncio.sleep(0.05)
-    return True
-
-
 async def test_lazy_full_warp():
     """The full-grid warp exists only while FRAME viewers need it: MESH and
     BASIS run on the view mesh's subset warp."""
     if "cart" not in tok:
         return
-    ok(await until_metric("omote_full_warps", 0),
+    ok(await wait_metric(srv, "omote_full_warps", 0),
        "the full warp is dropped --frame-idle after the last FRAME viewer")
     m = await hello(srv, "cart", tok["cart"][1], mode=pb.MESH)
     w = (await recv(m)).welcome
@@ -220,7 +212,7 @@ async def test_lazy_full_warp():
        "then its key frame from the lazily built warp equals core's",
        f"max error {err.max():.4f} mm")
     await f.close()
-    ok(await until_metric("omote_full_warps", 0),
+    ok(await wait_metric(srv, "omote_full_warps", 0),
        "the full warp is freed after the last FRAME viewer left")
     await p.send(envelope(emotion=pb.Emotion(seq=22, weights=[0, 0, 0, 0.5,
                                                             0, 0])))
