@@ -618,89 +618,6 @@ add_quads(struct om_synth *synth, size_t *n, int c, int r, int lo, int hi)
 	return 0;
 }
 
-/*
- * The first pass of collect_quads: the four quads that share each
- * far-moving vertex, in add_quads(-1, 0)'s order. Room for all of them is
- * made once, and a vertex away from the scan's edges, nearly all, takes
- * the short way with no bounds or wrap tests.
- */
-static int
-collect_first(struct om_synth *synth, size_t *count)
-{
-	const struct om_warp *warp = synth->warp;
-	const uint8_t *quad = warp->quad;
-	uint32_t *stamp = synth->stamp, fno = synth->frame_no;
-	int cols = warp->scan->cols, rows = warp->scan->rows;
-	size_t need = *count + 4 * synth->n_large, n = *count;
-
-	if (need > synth->quads_cap) {
-		uint32_t *p = realloc(synth->quads, need * sizeof(*p));
-
-		if (!p)
-			return -ENOMEM;
-		synth->quads = p;
-		synth->quads_cap = need;
-	}
-	for (size_t k = 0; k < synth->n_large; k++) {
-		size_t v = synth->large[k];
-		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
-
-		if (c < 1 || r < 1 || r + 1 >= rows) {
-			*count = n;
-			if (add_quads(synth, count, c, r, -1, 0) < 0)
-				return -ENOMEM;	/* not reached: room made */
-			n = *count;
-			continue;
-		}
-		for (int dr = -1; dr <= 0; dr++) {
-			size_t q = (size_t)(r + dr) * cols + (c - 1);
-
-			for (int dc = 0; dc < 2; dc++, q++) {
-				if (!quad[q] || stamp[q] == fno)
-					continue;
-				stamp[q] = fno;
-				synth->quads[n++] = (uint32_t)(c - 1 + dc) |
-						    (uint32_t)(r + dr) << 16;
-			}
-		}
-	}
-	*count = n;
-	return 0;
-}
-
-/*
- * The quads to rasterise, each once. First those with a far-moving corner.
- * Then, around each far-moving vertex whose pixel nothing covered, every
- * quad within NEAR_PX: the surface that lands there may come from a quad
- * whose corners all moved less than NEAR_PX, which is not drawn otherwise.
- * `ring` says which pass; new quads are appended at *count.
- */
-static int
-collect_quads(struct om_synth *synth, const struct om_scan *out, bool ring,
-	      size_t *count)
-{
-	const struct om_warp *warp = synth->warp;
-	int ret = 0;
-
-	if (!ring && ++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
-		memset(synth->stamp, 0, (size_t)warp->scan->cols *
-						warp->scan->rows *
-						sizeof(*synth->stamp));
-		synth->frame_no = 1;
-	}
-	if (!ring)
-		return collect_first(synth, count);
-	for (size_t k = 0; k < synth->n_large && ret == 0; k++) {
-		size_t v = synth->large[k];
-		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
-
-		if (!(out->range[warp->region[v]] > 0))
-			ret = add_quads(synth, count, c, r, -NEAR_PX - 1,
-					NEAR_PX);
-	}
-	return ret;
-}
-
 /* Corner at pixel (col mod cols, r) whose unwrapped column is `col`;
  * inv: 1 / s_c, 1 / s_r (a multiply, not a division, per corner). */
 static inline void
@@ -735,6 +652,157 @@ corner(const struct om_synth *synth, const double inv[2], int col, int r,
 	}
 }
 
+/* Quad (qc, qr) joins the first pass: stamped, and its row's span grown. */
+static inline void
+mark_quad(struct om_synth *synth, int qc, int qr, size_t *n)
+{
+	int32_t *sp = synth->span + 2 * qr;
+
+	synth->stamp[(size_t)qr * synth->warp->scan->cols + qc] =
+		synth->frame_no;
+	sp[0] = qc < sp[0] ? qc : sp[0];
+	sp[1] = qc > sp[1] ? qc : sp[1];
+	synth->span_r0 = qr < synth->span_r0 ? qr : synth->span_r0;
+	synth->span_r1 = qr > synth->span_r1 ? qr : synth->span_r1;
+	(*n)++;
+}
+
+/*
+ * The first pass: the four quads that share each far-moving vertex, each
+ * stamped once, and every quad row's span of them. A vertex away from the
+ * scan's edges, nearly all, takes the short way with no bounds or wrap
+ * tests.
+ */
+static void
+mark_first(struct om_synth *synth, size_t *count)
+{
+	const struct om_warp *warp = synth->warp;
+	const uint8_t *quad = warp->quad;
+	uint32_t *stamp = synth->stamp, fno;
+	int cols = warp->scan->cols, rows = warp->scan->rows;
+
+	if (++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
+		memset(stamp, 0, (size_t)cols * rows * sizeof(*stamp));
+		synth->frame_no = 1;
+	}
+	fno = synth->frame_no;
+	for (int r = 0; r < rows; r++) {
+		synth->span[2 * r] = cols;
+		synth->span[2 * r + 1] = -1;
+	}
+	synth->span_r0 = rows;
+	synth->span_r1 = -1;
+	for (size_t k = 0; k < synth->n_large; k++) {
+		size_t v = synth->large[k];
+		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
+		bool edge = c < 1 || r < 1 || r + 1 >= rows;
+
+		for (int dr = -1; dr <= 0; dr++)
+			for (int dc = -1; dc <= 0; dc++) {
+				int qr = r + dr, qc = c + dc;
+				size_t q;
+
+				if (edge) {
+					if (qr < 0 || qr + 1 >= rows)
+						continue;
+					qc = qc < 0 ? qc + cols : qc;
+				}
+				q = (size_t)qr * cols + qc;
+				if (quad[q] && stamp[q] != fno)
+					mark_quad(synth, qc, qr, count);
+			}
+	}
+}
+
+/* The corners of the first pass's quads, from corner(): for corner row
+ * r, the columns of quad rows r - 1 and r. */
+static int
+land_build(struct om_synth *synth)
+{
+	const struct om_warp *warp = synth->warp;
+	const double inv[2] = { 1.0 / warp->s_c, 1.0 / warp->s_r };
+	const int32_t *sp = synth->span;
+	int r0 = synth->span_r0, r1 = synth->span_r1 + 1, c0 = INT32_MAX, c1 = -1;
+	size_t need, cap;
+
+	if (r1 <= r0)
+		return 0;	/* no quads */
+	for (int r = r0; r < r1; r++) {
+		c0 = sp[2 * r] < c0 ? sp[2 * r] : c0;
+		c1 = sp[2 * r + 1] > c1 ? sp[2 * r + 1] : c1;
+	}
+	synth->land_c0 = c0;
+	synth->land_r0 = r0;
+	synth->land_w = c1 + 2 - c0;
+	need = (size_t)synth->land_w * (r1 - r0 + 1);
+	if (need > synth->land_cap) {
+		double *p = realloc(synth->land, need * 3 * sizeof(*p));
+
+		if (!p)
+			return -ENOMEM;
+		synth->land = p;
+		synth->land_cap = need;
+	}
+	cap = synth->land_cap;
+	for (int r = r0; r <= r1; r++) {
+		int a = INT32_MAX, b = -1;
+		double *row = synth->land + (size_t)(r - r0) * synth->land_w - c0;
+
+		for (int qr = r - 1; qr <= r; qr++)
+			if (qr >= r0 && qr < r1 && sp[2 * qr] <= sp[2 * qr + 1]) {
+				a = sp[2 * qr] < a ? sp[2 * qr] : a;
+				b = sp[2 * qr + 1] > b ? sp[2 * qr + 1] : b;
+			}
+		for (int col = a; col <= b + 1; col++) {
+			struct vtx v;
+
+			corner(synth, inv, col, r, &v);
+			row[col] = v.c;
+			row[cap + col] = v.r;
+			row[2 * cap + col] = v.rho;
+		}
+	}
+	return 0;
+}
+
+/* The corner at unwrapped column col, row r, from land. */
+static inline void
+land_vtx(const struct om_synth *synth, int col, int r, struct vtx *v)
+{
+	const struct om_scan *scan = synth->warp->scan;
+	size_t i = (size_t)(r - synth->land_r0) * synth->land_w +
+		   (col - synth->land_c0);
+	int cols = scan->cols, c = col >= cols ? col - cols : col;
+
+	v->c = synth->land[i];
+	v->r = synth->land[synth->land_cap + i];
+	v->rho = synth->land[2 * synth->land_cap + i];
+	v->rgb = scan->rgb + ((size_t)r * cols + c) * 3;
+}
+
+/*
+ * The ring pass: around each far-moving vertex whose pixel the first pass
+ * left uncovered, every quad within NEAR_PX not drawn yet, listed at
+ * synth->quads: the surface that lands there may come from a quad whose
+ * corners all moved less than NEAR_PX, which is not drawn otherwise.
+ */
+static int
+collect_ring(struct om_synth *synth, const struct om_scan *out, size_t *count)
+{
+	const struct om_warp *warp = synth->warp;
+	int ret = 0;
+
+	for (size_t k = 0; k < synth->n_large && ret == 0; k++) {
+		size_t v = synth->large[k];
+		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
+
+		if (!(out->range[warp->region[v]] > 0))
+			ret = add_quads(synth, count, c, r, -NEAR_PX - 1,
+					NEAR_PX);
+	}
+	return ret;
+}
+
 static inline double
 min3(double a, double b, double c)
 {
@@ -751,22 +819,45 @@ max3(double a, double b, double c)
 	return m > c ? m : c;
 }
 
+/* Grid pixel (c, r) of a triangle, at barycentric weights w0 .. w2, takes
+ * its interpolated range and colour when that is outermost. */
+static inline void
+put(struct om_scan *out, const struct vtx *v0, const struct vtx *v1,
+    const struct vtx *v2, double w0, double w1, double w2, int c, int r,
+    struct box *touched)
+{
+	int cols = out->cols, cc = c < 0 ? c + cols : c >= cols ? c - cols : c;
+	size_t px = (size_t)r * cols + cc;
+	float rho = (float)(w0 * v0->rho + w1 * v1->rho + w2 * v2->rho);
+
+	if (!(rho > out->range[px]))
+		return;
+	out->range[px] = rho;
+	for (int k = 0; k < 3; k++)
+		out->rgb[px * 3 + k] = (float)(w0 * v0->rgb[k] + w1 * v1->rgb[k] +
+					       w2 * v2->rgb[k]);
+	box_add(touched, cc, r);
+}
+
+#define TRI_TOL 1e-9	/* of a pixel, and of a barycentric weight */
+
 /*
  * Draws one triangle into out: a grid pixel inside it (edges included)
  * takes the interpolated range and colour when that is outermost. The
  * barycentric weights are affine in (c, r): set up once per triangle.
+ * draw_first_avx2 does the same for four quads at once: keep them alike.
  */
 static inline void
 draw(struct om_scan *out, const struct vtx *v0, const struct vtx *v1,
      const struct vtx *v2, struct box *touched)
 {
 	const struct vtx *v[3] = { v0, v1, v2 };
-	int cols = out->cols, rows = out->rows;
+	int rows = out->rows;
 	double area = (v1->c - v0->c) * (v2->r - v0->r) -
 		      (v1->r - v0->r) * (v2->c - v0->c);
 	double cmin = min3(v0->c, v1->c, v2->c), cmax = max3(v0->c, v1->c, v2->c);
 	double rmin = min3(v0->r, v1->r, v2->r), rmax = max3(v0->r, v1->r, v2->r);
-	const double tol = 1e-9;
+	const double tol = TRI_TOL;
 	double ea[3], eb[3], ec[3], inv;
 	int c0, c1, r0, r1;
 
@@ -795,24 +886,264 @@ draw(struct om_scan *out, const struct vtx *v0, const struct vtx *v1,
 			double w0 = ea[0] * c + eb[0] * r + ec[0];
 			double w1 = ea[1] * c + eb[1] * r + ec[1];
 			double w2 = ea[2] * c + eb[2] * r + ec[2];
-			int cc;
-			size_t px;
-			float rho;
 
 			if (w0 < -tol || w1 < -tol || w2 < -tol)
 				continue;
-			cc = c < 0 ? c + cols : c >= cols ? c - cols : c;
-			px = (size_t)r * cols + cc;
-			rho = (float)(w0 * v0->rho + w1 * v1->rho + w2 * v2->rho);
-			if (!(rho > out->range[px]))
-				continue;
-			out->range[px] = rho;
-			for (int k = 0; k < 3; k++)
-				out->rgb[px * 3 + k] =
-					(float)(w0 * v0->rgb[k] + w1 * v1->rgb[k] +
-						w2 * v2->rgb[k]);
-			box_add(touched, cc, r);
+			put(out, v0, v1, v2, w0, w1, w2, c, r, touched);
 		}
+}
+
+/* The two triangles of quad (qc, qr) of the first pass, flags f. */
+static inline void
+draw_land_quad(const struct om_synth *synth, struct om_scan *out, int qc,
+	       int qr, uint8_t f, struct box *touched)
+{
+	struct vtx a, b, d, e;
+
+	land_vtx(synth, qc, qr, &a);
+	land_vtx(synth, qc + 1, qr, &b);
+	land_vtx(synth, qc, qr + 1, &d);
+	land_vtx(synth, qc + 1, qr + 1, &e);
+	if (f & QUAD_TRI1)
+		draw(out, &a, &e, &b, touched);
+	if (f & QUAD_TRI2)
+		draw(out, &a, &d, &e, touched);
+}
+
+/* The first pass, row by row: the portable reference. */
+static void
+draw_first(const struct om_synth *synth, struct om_scan *out,
+	   struct box *touched)
+{
+	const struct om_warp *warp = synth->warp;
+	size_t cols = (size_t)warp->scan->cols;
+
+	for (int qr = synth->span_r0; qr <= synth->span_r1; qr++) {
+		const uint32_t *st = synth->stamp + qr * cols;
+		const uint8_t *fl = warp->quad + qr * cols;
+
+		for (int qc = synth->span[2 * qr]; qc <= synth->span[2 * qr + 1];
+		     qc++)
+			if (st[qc] == synth->frame_no)
+				draw_land_quad(synth, out, qc, qr, fl[qc],
+					       touched);
+	}
+}
+
+/* Per triangle of four quads (lanes): the barycentric weights of its
+ * candidate grid points, w[j][k] for point j, vertex k, and where the
+ * points start. */
+struct tri4 {
+	double w[4][3][4];
+	double c0[4], r0[4];
+};
+
+/*
+ * draw()'s set-up and pixel test for one triangle of four quads at once,
+ * the same double operations in the same order (no FMA), so the frame is
+ * the portable one bit for bit. A quad of the far field is about a pixel
+ * across, so a triangle's bounds hold at most 2 x 2 grid points; in[j]
+ * gets the lanes where candidate point j (row-major from (c0, r0)) lies
+ * inside, and *big the lanes whose bounds hold more, left to draw().
+ */
+__attribute__((target("avx2"), always_inline)) static inline void
+tri4_test(const __m256d v[3][3], double rows, struct tri4 *t, int in[4],
+	  int *big)
+{
+	const __m256d tol = _mm256_set1_pd(TRI_TOL), one = _mm256_set1_pd(1.0);
+	const __m256d sign = _mm256_set1_pd(-0.0);
+	const __m256d ntol = _mm256_xor_pd(tol, sign);
+	__m256d area = _mm256_sub_pd(
+		_mm256_mul_pd(_mm256_sub_pd(v[1][0], v[0][0]),
+			      _mm256_sub_pd(v[2][1], v[0][1])),
+		_mm256_mul_pd(_mm256_sub_pd(v[1][1], v[0][1]),
+			      _mm256_sub_pd(v[2][0], v[0][0])));
+	__m256d cmin = _mm256_min_pd(_mm256_min_pd(v[0][0], v[1][0]), v[2][0]);
+	__m256d cmax = _mm256_max_pd(_mm256_max_pd(v[0][0], v[1][0]), v[2][0]);
+	__m256d rmin = _mm256_min_pd(_mm256_min_pd(v[0][1], v[1][1]), v[2][1]);
+	__m256d rmax = _mm256_max_pd(_mm256_max_pd(v[0][1], v[1][1]), v[2][1]);
+	__m256d span = _mm256_set1_pd(MAX_TRI_SPAN);
+	__m256d ok = _mm256_and_pd(
+		_mm256_cmp_pd(_mm256_andnot_pd(sign, area),
+			      _mm256_set1_pd(1e-12), _CMP_NLT_UQ),
+		_mm256_and_pd(_mm256_cmp_pd(_mm256_sub_pd(cmax, cmin), span,
+					    _CMP_NGT_UQ),
+			      _mm256_cmp_pd(_mm256_sub_pd(rmax, rmin), span,
+					    _CMP_NGT_UQ)));
+	__m256d c0 = _mm256_ceil_pd(_mm256_sub_pd(cmin, tol));
+	__m256d c1 = _mm256_floor_pd(_mm256_add_pd(cmax, tol));
+	__m256d r0 = _mm256_max_pd(_mm256_ceil_pd(_mm256_sub_pd(rmin, tol)),
+				   _mm256_setzero_pd());
+	__m256d r1 = _mm256_min_pd(_mm256_floor_pd(_mm256_add_pd(rmax, tol)),
+				   _mm256_set1_pd(rows - 1));
+	__m256d c0p = _mm256_add_pd(c0, one), r0p = _mm256_add_pd(r0, one);
+	__m256d any = _mm256_and_pd(ok, _mm256_and_pd(
+		_mm256_cmp_pd(c0, c1, _CMP_LE_OQ),
+		_mm256_cmp_pd(r0, r1, _CMP_LE_OQ)));
+	__m256d two_c = _mm256_cmp_pd(c0p, c1, _CMP_LE_OQ);
+	__m256d two_r = _mm256_cmp_pd(r0p, r1, _CMP_LE_OQ);
+	__m256d large = _mm256_and_pd(any, _mm256_or_pd(
+		_mm256_cmp_pd(c0p, c1, _CMP_LT_OQ),
+		_mm256_cmp_pd(r0p, r1, _CMP_LT_OQ)));
+	__m256d small = _mm256_andnot_pd(large, any);
+	__m256d inv, ea[3], eb[3], ec[3];
+
+	*big = _mm256_movemask_pd(large);
+	in[0] = in[1] = in[2] = in[3] = 0;
+	if (!_mm256_movemask_pd(small))
+		return;
+	inv = _mm256_div_pd(one, area);
+	for (int k = 0; k < 3; k++) {
+		const __m256d *a = v[(k + 1) % 3], *b = v[(k + 2) % 3];
+		__m256d dr = _mm256_sub_pd(b[1], a[1]), dc = _mm256_sub_pd(b[0], a[0]);
+
+		ea[k] = _mm256_mul_pd(_mm256_xor_pd(dr, sign), inv);
+		eb[k] = _mm256_mul_pd(dc, inv);
+		ec[k] = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(dr, a[0]),
+						    _mm256_mul_pd(dc, a[1])),
+				      inv);
+	}
+	for (int j = 0; j < 4; j++) {
+		__m256d c = j & 1 ? c0p : c0, r = j & 2 ? r0p : r0, m = small;
+
+		if (j & 1)
+			m = _mm256_and_pd(m, two_c);
+		if (j & 2)
+			m = _mm256_and_pd(m, two_r);
+		if (!_mm256_movemask_pd(m))
+			continue;	/* no lane has this point */
+		for (int k = 0; k < 3; k++) {
+			__m256d w = _mm256_add_pd(
+				_mm256_add_pd(_mm256_mul_pd(ea[k], c),
+					      _mm256_mul_pd(eb[k], r)),
+				ec[k]);
+
+			_mm256_storeu_pd(t->w[j][k], w);
+			m = _mm256_and_pd(m, _mm256_cmp_pd(w, ntol, _CMP_NLT_UQ));
+		}
+		in[j] = _mm256_movemask_pd(m);
+	}
+	_mm256_storeu_pd(t->c0, c0);
+	_mm256_storeu_pd(t->r0, r0);
+}
+
+/* Lane l's inside points of a triangle tri4_test found, in draw()'s
+ * order. */
+static inline void
+tri4_put(struct om_scan *out, const struct tri4 *t, const int in[4], int l,
+	 const struct vtx *v0, const struct vtx *v1, const struct vtx *v2,
+	 struct box *touched)
+{
+	for (int j = 0; j < 4; j++)
+		if (in[j] >> l & 1)
+			put(out, v0, v1, v2, t->w[j][0][l], t->w[j][1][l],
+			    t->w[j][2][l], (int)t->c0[l] + (j & 1),
+			    (int)t->r0[l] + (j >> 1), touched);
+}
+
+/* Corner k (a, b, d, e) of lane l, from the block's vectors. */
+static inline void
+lane_vtx(const struct om_scan *scan, const double (*p)[3][4], int k, int l,
+	 int col, int r, struct vtx *v)
+{
+	int cols = scan->cols, c = col >= cols ? col - cols : col;
+
+	v->c = p[k][0][l];
+	v->r = p[k][1][l];
+	v->rho = p[k][2][l];
+	v->rgb = scan->rgb + ((size_t)r * cols + c) * 3;
+}
+
+/* draw_first, four quads of a row at a time. */
+__attribute__((target("avx2"))) static void
+draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
+		struct box *touched)
+{
+	const struct om_warp *warp = synth->warp;
+	const struct om_scan *scan = warp->scan;
+	size_t cols = (size_t)scan->cols, cap = synth->land_cap;
+	const __m128i fno = _mm_set1_epi32((int)synth->frame_no);
+	double rows = scan->rows;
+
+	for (int qr = synth->span_r0; qr <= synth->span_r1; qr++) {
+		const uint32_t *st = synth->stamp + qr * cols;
+		const uint8_t *fl = warp->quad + qr * cols;
+		int a = synth->span[2 * qr], b = synth->span[2 * qr + 1];
+
+		for (int qc = a; qc <= b; qc += 4) {
+			size_t i = (size_t)(qr - synth->land_r0) * synth->land_w +
+				   (qc - synth->land_c0);
+			const double *p = synth->land + i;
+			int lanes, big[2], in[2][4], hits[2];
+			__m256d cv[4][3];
+			double cs[4][3][4];
+			struct tri4 t[2];
+
+			if (b - qc < 3) {	/* the row's last quads: one by one */
+				for (; qc <= b; qc++)
+					if (st[qc] == synth->frame_no)
+						draw_land_quad(synth, out, qc, qr,
+							       fl[qc], touched);
+				break;
+			}
+			lanes = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(
+				_mm_loadu_si128((const __m128i *)(st + qc)), fno)));
+			if (!lanes)
+				continue;
+			for (int k = 0; k < 3; k++) {	/* corners a, b, d, e */
+				const double *q = p + k * cap;
+
+				cv[0][k] = _mm256_loadu_pd(q);
+				cv[1][k] = _mm256_loadu_pd(q + 1);
+				cv[2][k] = _mm256_loadu_pd(q + synth->land_w);
+				cv[3][k] = _mm256_loadu_pd(q + synth->land_w + 1);
+			}
+			{
+				const __m256d t1[3][3] = {
+					{ cv[0][0], cv[0][1], cv[0][2] },
+					{ cv[3][0], cv[3][1], cv[3][2] },
+					{ cv[1][0], cv[1][1], cv[1][2] },
+				};
+				const __m256d t2[3][3] = {
+					{ cv[0][0], cv[0][1], cv[0][2] },
+					{ cv[2][0], cv[2][1], cv[2][2] },
+					{ cv[3][0], cv[3][1], cv[3][2] },
+				};
+
+				tri4_test(t1, rows, &t[0], in[0], &big[0]);
+				tri4_test(t2, rows, &t[1], in[1], &big[1]);
+			}
+			for (int u = 0; u < 2; u++)
+				hits[u] = big[u] | in[u][0] | in[u][1] | in[u][2] |
+					  in[u][3];
+			lanes &= hits[0] | hits[1];
+			if (!lanes)
+				continue;
+			for (int c = 0; c < 4; c++)
+				for (int k = 0; k < 3; k++)
+					_mm256_storeu_pd(cs[c][k], cv[c][k]);
+			for (int m = lanes; m; m &= m - 1) {
+				int l = __builtin_ctz(m), c = qc + l;
+				uint8_t f = fl[c];
+				struct vtx va, vb, vd, ve;
+
+				lane_vtx(scan, cs, 0, l, c, qr, &va);
+				lane_vtx(scan, cs, 1, l, c + 1, qr, &vb);
+				lane_vtx(scan, cs, 2, l, c, qr + 1, &vd);
+				lane_vtx(scan, cs, 3, l, c + 1, qr + 1, &ve);
+				if ((f & QUAD_TRI1) && (big[0] >> l & 1))
+					draw(out, &va, &ve, &vb, touched);
+				else if (f & QUAD_TRI1)
+					tri4_put(out, &t[0], in[0], l, &va, &ve,
+						 &vb, touched);
+				if ((f & QUAD_TRI2) && (big[1] >> l & 1))
+					draw(out, &va, &vd, &ve, touched);
+				else if (f & QUAD_TRI2)
+					tri4_put(out, &t[1], in[1], l, &va, &vd,
+						 &ve, touched);
+			}
+		}
+	}
 }
 
 /* The opened mouth: the target slit points in pixel coordinates, in order
@@ -969,17 +1300,23 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	 * outside it. */
 	place_vertices(synth, out, &touched);
 	t2 = now_s();
+	/* the quads of the far-moving vertices, row by row (with AVX2, four
+	 * at a time), then the ring their uncovered pixels need */
+	n1 = 0;
+	mark_first(synth, &n1);
+	ret = land_build(synth);
+	if (ret < 0)
+		return ret;
+	if (raster_simd(synth))
+		draw_first_avx2(synth, out, &touched);
+	else
+		draw_first(synth, out, &touched);
 	nq = 0;
-	ret = collect_quads(synth, out, false, &nq);
+	ret = collect_ring(synth, out, &nq);
 	if (ret < 0)
 		return ret;
 	draw_quads(synth, out, 0, nq, &touched);
-	n1 = nq;
-	ret = collect_quads(synth, out, true, &nq);
-	if (ret < 0)
-		return ret;
-	draw_quads(synth, out, n1, nq, &touched);
-	synth->stats.quads = nq;
+	synth->stats.quads = n1 + nq;
 	synth->stats.cavity = synth->stats.uncovered = 0;
 	fill_holes(synth, out, &touched);
 	if (rect)

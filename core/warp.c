@@ -1306,8 +1306,10 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	/* Only the raster uses the per-pixel stamps: a subset warp cannot
 	 * draw (0.9 MB saved per view synth of a 512 x 450 scan). */
 	synth->stamp = calloc(warp->subset ? 1 : npx, sizeof(*synth->stamp));
+	synth->span = calloc(warp->subset ? 2 : (size_t)warp->scan->rows * 2,
+			     sizeof(*synth->span));
 	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->moving ||
-	    !synth->large || !synth->stamp) {
+	    !synth->large || !synth->stamp || !synth->span) {
 		om_synth_destroy(synth);
 		return -ENOMEM;
 	}
@@ -1327,6 +1329,8 @@ om_synth_destroy(struct om_synth *synth)
 	free(synth->large);
 	free(synth->stamp);
 	free(synth->quads);
+	free(synth->span);
+	free(synth->land);
 	free(synth);
 }
 

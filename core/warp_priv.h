@@ -122,8 +122,19 @@ struct om_synth {
 	uint32_t *stamp;		/* rows * cols: quad seen in frame # */
 	uint32_t frame_no;
 	struct om_synth_stats stats;	/* of the last frame */
-	uint32_t *quads;		/* moving quads of this frame */
+	uint32_t *quads;		/* the ring pass's quads (raster.c) */
 	size_t quads_cap;
+	/* The first pass's quads, drawn row by row: quad row r's columns
+	 * span[2r] .. span[2r + 1] (empty when first > last) hold them, and
+	 * their corners, each computed once (a vertex is a corner of four
+	 * quads), sit in land: three planes of land_cap (column, row,
+	 * range), rows land_r0 .., unwrapped columns land_c0 .. land_c0 +
+	 * land_w - 1. */
+	int32_t *span;
+	int span_r0, span_r1;
+	double *land;
+	size_t land_cap;
+	int land_c0, land_r0, land_w;
 };
 
 /* psi_half.c: Psi in half precision. make converts warp->psi (freed) to

@@ -174,7 +174,8 @@ xyz_displacements(void)
 
 /* The AVX2 rasteriser gives the portable one's frame bit for bit, over
  * blends that open the mouth and move most vertices by a fraction of a
- * pixel to a few pixels; both rasterise the same displacements. */
+ * pixel to a few pixels; both rasterise the same displacements, so this
+ * covers the per-vertex pass and the triangles of the far field. */
 static void
 simd_matches_portable(void)
 {
@@ -184,7 +185,7 @@ simd_matches_portable(void)
 		{ 0, 0, 0, 0, 0, 1.75 },
 		{ 0.3, 0.6, 0.2, 0.1, 0.9, 0.4 },
 	};
-	size_t npx = (size_t)COLS * ROWS, bad = 0, near = 0;
+	size_t npx = (size_t)COLS * ROWS, bad = 0, near = 0, quads = 0;
 	struct om_scan *ref;
 	struct om_synth_stats sa, sb;
 	int ra[4], rb[4];
@@ -211,9 +212,11 @@ simd_matches_portable(void)
 		CHECK_INT_EQ(sa.quads, sb.quads);
 		CHECK_INT_EQ(sa.cavity, sb.cavity);
 		near += sb.near;
+		quads += sb.quads;
 	}
 	CHECK_INT_EQ(bad, 0);
 	CHECK(near > 0);	/* the colour path ran */
+	CHECK(quads > 1000);	/* and the triangles' (four quads at a time) */
 	CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_AUTO), 0);
 	om_scan_destroy(ref);
 }

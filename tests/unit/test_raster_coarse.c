@@ -38,7 +38,7 @@ static void
 compare(const struct om_scan *scan, const struct om_landmarks *lm,
 	const struct om_model *model, struct om_warp_params params,
 	double *mm, double *px, size_t *node_diff, size_t *frame_bad,
-	double *bytes_ratio)
+	size_t *simd_bad, double *bytes_ratio)
 {
 	struct om_warp *we = NULL, *wc = NULL;
 	struct om_synth *se = NULL, *sc = NULL;
@@ -47,7 +47,7 @@ compare(const struct om_scan *scan, const struct om_landmarks *lm,
 	double s_c, s_r;
 
 	*mm = *px = 0;
-	*node_diff = *frame_bad = 0;
+	*node_diff = *frame_bad = *simd_bad = 0;
 	params.coarse = false;
 	CHECK_INT_EQ(om_warp_create(scan, lm, model, &params, &we, NULL), 0);
 	params.coarse = true;
@@ -95,6 +95,15 @@ compare(const struct om_scan *scan, const struct om_landmarks *lm,
 		for (size_t i = 0; i < npx; i++)
 			*frame_bad += fabsf(fe->range[i] - fc->range[i]) >
 				      0.05f;
+		/* on a real avatar's far field too, the AVX2 rasteriser is
+		 * the portable one bit for bit (test_raster: the head) */
+		if (om_synth_set_kernel(sc, OM_KERNEL_PORTABLE) == 0 &&
+		    om_synth_frame(sc, fe, NULL) == 0)
+			*simd_bad += memcmp(fe->range, fc->range,
+					    npx * sizeof(float)) != 0 ||
+				     memcmp(fe->rgb, fc->rgb,
+					    npx * 3 * sizeof(float)) != 0;
+		CHECK_INT_EQ(om_synth_set_kernel(sc, OM_KERNEL_AUTO), 0);
 	}
 out:
 	om_scan_destroy(fe);
@@ -110,10 +119,11 @@ check_avatar(const char *what, const struct om_scan *scan,
 	     const struct om_landmarks *lm, const struct om_model *model,
 	     const struct om_warp_params *params)
 {
-	size_t npx = (size_t)scan->cols * scan->rows, nodes, bad;
+	size_t npx = (size_t)scan->cols * scan->rows, nodes, bad, simd_bad;
 	double mm, px, ratio = 1;
 
-	compare(scan, lm, model, *params, &mm, &px, &nodes, &bad, &ratio);
+	compare(scan, lm, model, *params, &mm, &px, &nodes, &bad, &simd_bad,
+		&ratio);
 	printf("# %s: Psi %.2f of exact, max error %.3g mm, %.3g px, "
 	       "%zu node(s) differ, %zu of %zu frame pixels off > 0.05 mm "
 	       "over %zu blends\n", what, ratio, mm, px, nodes, bad, npx,
@@ -124,6 +134,7 @@ check_avatar(const char *what, const struct om_scan *scan,
 	CHECK(px < 0.05);
 	CHECK_INT_EQ(nodes, 0);
 	CHECK(bad * 10000 < npx * NBLENDS);	/* under 0.01 % */
+	CHECK_INT_EQ(simd_bad, 0);
 }
 
 static void
