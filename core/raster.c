@@ -652,33 +652,20 @@ corner(const struct om_synth *synth, const double inv[2], int col, int r,
 	}
 }
 
-/* Quad (qc, qr) joins the first pass: stamped, and its row's span grown. */
-static inline void
-mark_quad(struct om_synth *synth, int qc, int qr, size_t *n)
-{
-	int32_t *sp = synth->span + 2 * qr;
-
-	synth->stamp[(size_t)qr * synth->warp->scan->cols + qc] =
-		synth->frame_no;
-	sp[0] = qc < sp[0] ? qc : sp[0];
-	sp[1] = qc > sp[1] ? qc : sp[1];
-	synth->span_r0 = qr < synth->span_r0 ? qr : synth->span_r0;
-	synth->span_r1 = qr > synth->span_r1 ? qr : synth->span_r1;
-	(*n)++;
-}
-
 /*
- * The first pass: the four quads that share each far-moving vertex, each
- * stamped once, and every quad row's span of them. A vertex away from the
- * scan's edges, nearly all, takes the short way with no bounds or wrap
- * tests.
+ * The first pass: the four quads that share each far-moving vertex are
+ * stamped (those with a usable triangle), and every quad row's span holds
+ * them. A vertex away from the scan's edges, nearly all, takes the short
+ * way with no bounds or wrap tests; stamping twice does no harm, so there
+ * is no test for it either.
  */
 static void
-mark_first(struct om_synth *synth, size_t *count)
+mark_first(struct om_synth *synth)
 {
 	const struct om_warp *warp = synth->warp;
 	const uint8_t *quad = warp->quad;
 	uint32_t *stamp = synth->stamp, fno;
+	int32_t *span = synth->span;
 	int cols = warp->scan->cols, rows = warp->scan->rows;
 
 	if (++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
@@ -687,30 +674,48 @@ mark_first(struct om_synth *synth, size_t *count)
 	}
 	fno = synth->frame_no;
 	for (int r = 0; r < rows; r++) {
-		synth->span[2 * r] = cols;
-		synth->span[2 * r + 1] = -1;
+		span[2 * r] = cols;
+		span[2 * r + 1] = -1;
 	}
 	synth->span_r0 = rows;
 	synth->span_r1 = -1;
+	if (!synth->n_large)
+		return;
+	/* large[] ascends in region order, so in rows */
+	synth->span_r0 = warp->region_cr[synth->large[0] * 2 + 1] - 1;
+	synth->span_r0 = synth->span_r0 < 0 ? 0 : synth->span_r0;
+	synth->span_r1 = warp->region_cr[synth->large[synth->n_large - 1] * 2 +
+					 1];
+	synth->span_r1 = synth->span_r1 > rows - 2 ? rows - 2 : synth->span_r1;
 	for (size_t k = 0; k < synth->n_large; k++) {
-		size_t v = synth->large[k];
+		size_t v = synth->large[k], q;
 		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
-		bool edge = c < 1 || r < 1 || r + 1 >= rows;
+		int32_t *sp = span + 2 * (r - 1);
 
-		for (int dr = -1; dr <= 0; dr++)
-			for (int dc = -1; dc <= 0; dc++) {
-				int qr = r + dr, qc = c + dc;
-				size_t q;
+		if (c < 1 || r < 1 || r + 1 >= rows) {
+			for (int qr = r - 1; qr <= r; qr++)
+				for (int qc = c - 1; qc <= c; qc++) {
+					int wc = qc < 0 ? qc + cols : qc;
 
-				if (edge) {
-					if (qr < 0 || qr + 1 >= rows)
+					if (qr < 0 || qr + 1 >= rows ||
+					    !quad[(size_t)qr * cols + wc])
 						continue;
-					qc = qc < 0 ? qc + cols : qc;
+					stamp[(size_t)qr * cols + wc] = fno;
+					sp = span + 2 * qr;
+					sp[0] = wc < sp[0] ? wc : sp[0];
+					sp[1] = wc > sp[1] ? wc : sp[1];
 				}
-				q = (size_t)qr * cols + qc;
-				if (quad[q] && stamp[q] != fno)
-					mark_quad(synth, qc, qr, count);
-			}
+			continue;
+		}
+		q = (size_t)(r - 1) * cols + (c - 1);
+		stamp[q] = quad[q] ? fno : stamp[q];
+		stamp[q + 1] = quad[q + 1] ? fno : stamp[q + 1];
+		stamp[q + cols] = quad[q + cols] ? fno : stamp[q + cols];
+		stamp[q + cols + 1] = quad[q + cols + 1] ? fno : stamp[q + cols + 1];
+		for (int i = 0; i < 4; i += 2) {
+			sp[i] = c - 1 < sp[i] ? c - 1 : sp[i];
+			sp[i + 1] = c > sp[i + 1] ? c : sp[i + 1];
+		}
 	}
 }
 
@@ -910,13 +915,14 @@ draw_land_quad(const struct om_synth *synth, struct om_scan *out, int qc,
 		draw(out, &a, &d, &e, touched);
 }
 
-/* The first pass, row by row: the portable reference. */
-static void
+/* The first pass, row by row: the portable reference. Returns the
+ * number of quads. */
+static size_t
 draw_first(const struct om_synth *synth, struct om_scan *out,
 	   struct box *touched)
 {
 	const struct om_warp *warp = synth->warp;
-	size_t cols = (size_t)warp->scan->cols;
+	size_t cols = (size_t)warp->scan->cols, n = 0;
 
 	for (int qr = synth->span_r0; qr <= synth->span_r1; qr++) {
 		const uint32_t *st = synth->stamp + qr * cols;
@@ -924,10 +930,13 @@ draw_first(const struct om_synth *synth, struct om_scan *out,
 
 		for (int qc = synth->span[2 * qr]; qc <= synth->span[2 * qr + 1];
 		     qc++)
-			if (st[qc] == synth->frame_no)
+			if (st[qc] == synth->frame_no) {
 				draw_land_quad(synth, out, qc, qr, fl[qc],
 					       touched);
+				n++;
+			}
 	}
+	return n;
 }
 
 /* Per triangle of four quads (lanes): the barycentric weights of its
@@ -1055,13 +1064,13 @@ lane_vtx(const struct om_scan *scan, const double (*p)[3][4], int k, int l,
 }
 
 /* draw_first, four quads of a row at a time. */
-__attribute__((target("avx2"))) static void
+__attribute__((target("avx2"))) static size_t
 draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 		struct box *touched)
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
-	size_t cols = (size_t)scan->cols, cap = synth->land_cap;
+	size_t cols = (size_t)scan->cols, cap = synth->land_cap, n = 0;
 	const __m128i fno = _mm_set1_epi32((int)synth->frame_no);
 	double rows = scan->rows;
 
@@ -1081,15 +1090,18 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 
 			if (b - qc < 3) {	/* the row's last quads: one by one */
 				for (; qc <= b; qc++)
-					if (st[qc] == synth->frame_no)
+					if (st[qc] == synth->frame_no) {
 						draw_land_quad(synth, out, qc, qr,
 							       fl[qc], touched);
+						n++;
+					}
 				break;
 			}
 			lanes = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(
 				_mm_loadu_si128((const __m128i *)(st + qc)), fno)));
 			if (!lanes)
 				continue;
+			n += __builtin_popcount(lanes);
 			for (int k = 0; k < 3; k++) {	/* corners a, b, d, e */
 				const double *q = p + k * cap;
 
@@ -1144,6 +1156,7 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 			}
 		}
 	}
+	return n;
 }
 
 /* The opened mouth: the target slit points in pixel coordinates, in order
@@ -1302,15 +1315,12 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	t2 = now_s();
 	/* the quads of the far-moving vertices, row by row (with AVX2, four
 	 * at a time), then the ring their uncovered pixels need */
-	n1 = 0;
-	mark_first(synth, &n1);
+	mark_first(synth);
 	ret = land_build(synth);
 	if (ret < 0)
 		return ret;
-	if (raster_simd(synth))
-		draw_first_avx2(synth, out, &touched);
-	else
-		draw_first(synth, out, &touched);
+	n1 = raster_simd(synth) ? draw_first_avx2(synth, out, &touched) :
+				  draw_first(synth, out, &touched);
 	nq = 0;
 	ret = collect_ring(synth, out, &nq);
 	if (ret < 0)
