@@ -720,54 +720,59 @@ mark_first(struct om_synth *synth)
 }
 
 /* The corners of the first pass's quads, from corner(): for corner row
- * r, the columns of quad rows r - 1 and r. */
+ * r, the columns of quad rows r - 1 and r, packed row after row. */
 static int
 land_build(struct om_synth *synth)
 {
 	const struct om_warp *warp = synth->warp;
 	const double inv[2] = { 1.0 / warp->s_c, 1.0 / warp->s_r };
 	const int32_t *sp = synth->span;
-	int r0 = synth->span_r0, r1 = synth->span_r1 + 1, c0 = INT32_MAX, c1 = -1;
-	size_t need, cap;
+	int32_t *at = synth->land_at;
+	int r0 = synth->span_r0, r1 = synth->span_r1 + 1;
+	size_t n = 0, cap;
 
-	if (r1 <= r0)
-		return 0;	/* no quads */
-	for (int r = r0; r < r1; r++) {
-		c0 = sp[2 * r] < c0 ? sp[2 * r] : c0;
-		c1 = sp[2 * r + 1] > c1 ? sp[2 * r + 1] : c1;
-	}
-	synth->land_c0 = c0;
-	synth->land_r0 = r0;
-	synth->land_w = c1 + 2 - c0;
-	need = (size_t)synth->land_w * (r1 - r0 + 1);
-	if (need > synth->land_cap) {
-		double *p = realloc(synth->land, need * 3 * sizeof(*p));
-
-		if (!p)
-			return -ENOMEM;
-		synth->land = p;
-		synth->land_cap = need;
-	}
-	cap = synth->land_cap;
-	for (int r = r0; r <= r1; r++) {
+	for (int r = r0; r <= r1 && r0 < r1; r++) {
 		int a = INT32_MAX, b = -1;
-		double *row = synth->land + (size_t)(r - r0) * synth->land_w - c0;
 
 		for (int qr = r - 1; qr <= r; qr++)
 			if (qr >= r0 && qr < r1 && sp[2 * qr] <= sp[2 * qr + 1]) {
 				a = sp[2 * qr] < a ? sp[2 * qr] : a;
 				b = sp[2 * qr + 1] > b ? sp[2 * qr + 1] : b;
 			}
-		for (int col = a; col <= b + 1; col++) {
+		at[2 * r] = (int32_t)n;
+		at[2 * r + 1] = a;	/* corner (col, r) at n + col - a */
+		n += b >= a ? (size_t)(b + 2 - a) : 0;
+	}
+	if (n > synth->land_cap) {
+		double *p = realloc(synth->land, n * 3 * sizeof(*p));
+
+		if (!p)
+			return -ENOMEM;
+		synth->land = p;
+		synth->land_cap = n;
+	}
+	cap = synth->land_cap;
+	for (int r = r0; r <= r1 && r0 < r1; r++) {
+		int w = (r < r1 ? at[2 * r + 2] : (int32_t)n) - at[2 * r];
+		double *row = synth->land + at[2 * r];
+
+		for (int k = 0; k < w; k++) {
 			struct vtx v;
 
-			corner(synth, inv, col, r, &v);
-			row[col] = v.c;
-			row[cap + col] = v.r;
-			row[2 * cap + col] = v.rho;
+			corner(synth, inv, at[2 * r + 1] + k, r, &v);
+			row[k] = v.c;
+			row[cap + k] = v.r;
+			row[2 * cap + k] = v.rho;
 		}
 	}
 	return 0;
+}
+
+/* Where corner (col, r) is in each plane of land. */
+static inline size_t
+land_index(const struct om_synth *synth, int col, int r)
+{
+	return (size_t)(synth->land_at[2 * r] + (col - synth->land_at[2 * r + 1]));
 }
 
 /* The corner at unwrapped column col, row r, from land. */
@@ -775,8 +780,7 @@ static inline void
 land_vtx(const struct om_synth *synth, int col, int r, struct vtx *v)
 {
 	const struct om_scan *scan = synth->warp->scan;
-	size_t i = (size_t)(r - synth->land_r0) * synth->land_w +
-		   (col - synth->land_c0);
+	size_t i = land_index(synth, col, r);
 	int cols = scan->cols, c = col >= cols ? col - cols : col;
 
 	v->c = synth->land[i];
@@ -1080,9 +1084,8 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 		int a = synth->span[2 * qr], b = synth->span[2 * qr + 1];
 
 		for (int qc = a; qc <= b; qc += 4) {
-			size_t i = (size_t)(qr - synth->land_r0) * synth->land_w +
-				   (qc - synth->land_c0);
-			const double *p = synth->land + i;
+			const double *p = synth->land + land_index(synth, qc, qr);
+			const double *p2 = synth->land + land_index(synth, qc, qr + 1);
 			int lanes, big[2], in[2][4], hits[2];
 			__m256d cv[4][3];
 			double cs[4][3][4];
@@ -1103,12 +1106,12 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 				continue;
 			n += __builtin_popcount(lanes);
 			for (int k = 0; k < 3; k++) {	/* corners a, b, d, e */
-				const double *q = p + k * cap;
+				const double *q = p + k * cap, *q2 = p2 + k * cap;
 
 				cv[0][k] = _mm256_loadu_pd(q);
 				cv[1][k] = _mm256_loadu_pd(q + 1);
-				cv[2][k] = _mm256_loadu_pd(q + synth->land_w);
-				cv[3][k] = _mm256_loadu_pd(q + synth->land_w + 1);
+				cv[2][k] = _mm256_loadu_pd(q2);
+				cv[3][k] = _mm256_loadu_pd(q2 + 1);
 			}
 			{
 				const __m256d t1[3][3] = {

@@ -1338,8 +1338,10 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	synth->stamp = calloc(warp->subset ? 1 : npx, sizeof(*synth->stamp));
 	synth->span = calloc(warp->subset ? 2 : (size_t)warp->scan->rows * 2,
 			     sizeof(*synth->span));
+	synth->land_at = calloc(warp->subset ? 2 : (size_t)warp->scan->rows * 2,
+				sizeof(*synth->land_at));
 	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->moving ||
-	    !synth->large || !synth->stamp || !synth->span) {
+	    !synth->large || !synth->stamp || !synth->span || !synth->land_at) {
 		om_synth_destroy(synth);
 		return -ENOMEM;
 	}
@@ -1360,6 +1362,7 @@ om_synth_destroy(struct om_synth *synth)
 	free(synth->stamp);
 	free(synth->quads);
 	free(synth->span);
+	free(synth->land_at);
 	free(synth->land);
 	free(synth);
 }

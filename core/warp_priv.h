@@ -128,13 +128,12 @@ struct om_synth {
 	 * span[2r] .. span[2r + 1] (empty when first > last) hold them, and
 	 * their corners, each computed once (a vertex is a corner of four
 	 * quads), sit in land: three planes of land_cap (column, row,
-	 * range), rows land_r0 .., unwrapped columns land_c0 .. land_c0 +
-	 * land_w - 1. */
-	int32_t *span;
+	 * range), corner row r's from index land_at[2r] on, starting at
+	 * unwrapped column land_at[2r + 1]. */
+	int32_t *span, *land_at;
 	int span_r0, span_r1;
 	double *land;
 	size_t land_cap;
-	int land_c0, land_r0, land_w;
 };
 
 /* psi_half.c: Psi in half precision. make converts warp->psi (freed) to
