@@ -96,8 +96,11 @@ compare(const struct om_scan *scan, const struct om_landmarks *lm,
 			*frame_bad += fabsf(fe->range[i] - fc->range[i]) >
 				      0.05f;
 		/* on a real avatar's far field too, the AVX2 rasteriser is
-		 * the portable one bit for bit (test_raster: the head) */
-		if (om_synth_set_kernel(sc, OM_KERNEL_PORTABLE) == 0 &&
+		 * the portable one bit for bit (test_raster: the head); one
+		 * blend, the one that moves furthest, as the portable
+		 * rasteriser is slow under valgrind */
+		if (b == NBLENDS - 1 &&
+		    om_synth_set_kernel(sc, OM_KERNEL_PORTABLE) == 0 &&
 		    om_synth_frame(sc, fe, NULL) == 0)
 			*simd_bad += memcmp(fe->range, fc->range,
 					    npx * sizeof(float)) != 0 ||
