@@ -39,6 +39,7 @@ struct peer {
 	struct wsc_conn *conn;
 	int avatar;
 	bool publisher, welcomed, failed;
+	bool down;		/* closed since it last opened */
 	bool primed;		/* viewer: has what it needs to show frames */
 	uint64_t last_seq;	/* viewer: newest seq shown; publisher: sent */
 	uint64_t setup_bytes;	/* viewer: received up to its MeshInit */
@@ -46,6 +47,7 @@ struct peer {
 	struct wsc_timer start;	/* ramp: when to connect */
 	struct wsc_timer send;	/* publisher: next emotion */
 	uint64_t send_at;	/* publisher: when it is due (absolute) */
+	uint64_t first_sent;	/* publisher: its first emotion (absolute) */
 };
 
 struct avatar {
@@ -61,7 +63,7 @@ struct load {
 	enum wire_mode mode;
 	long n_avatars, viewers_per;
 	double rate, duration, ramp, max_p99_ms;
-	bool enroll, keep, tty, deflate, raw_frames;
+	bool enroll, keep, tty, deflate, raw_frames, spread;
 	long server_pid;		/* 0: not sampled */
 	/* state */
 	struct wsc *ws;
@@ -104,7 +106,7 @@ usage(FILE *out)
 "usage: omote load --url URL --avatars N --viewers M --mode frame|mesh|basis\n"
 "                  --rate HZ --duration SEC [--ramp SEC] [--json REPORT.json]\n"
 "                  [--max-p99-ms X] [--deflate] [--server-pid PID]\n"
-"                  [--raw-frames]\n"
+"                  [--raw-frames] [--spread]\n"
 "                  (--tokens FILE | --enroll SCAN.exr --landmarks L.tsv\n"
 "                   [--prefix P] [--keep [--save-tokens FILE]]\n"
 "                   [--admin-token-file F])\n"
@@ -123,6 +125,8 @@ usage(FILE *out)
 "  --max-p99-ms X    exit status 1 when the p99 latency is above X ms\n"
 "  --deflate         offer permessage-deflate on every connection\n"
 "  --raw-frames      FRAME viewers ask for FRAME_RAW (default FRAME_PACKED)\n"
+"  --spread          start publisher k of N k/N of a period after the first\n"
+"                    (default: all at once, the worst case for the server)\n"
 "  --server-pid PID  sample the server's RSS and CPU from /proc/PID\n"
 "Bounds: N <= %d, N*(M+1) <= %d connections, rate <= 1000 Hz, duration\n"
 "<= 3600 s, loopback targets only. Exit status 1 also when no output\n"
@@ -154,6 +158,8 @@ send_fire(struct wsc_timer *t)
 	 * surprise swing against each other, a little sadness drifts */
 	m.u.emotion.seq = ++p->last_seq;
 	m.u.emotion.client_time_us = wsc_now_us();
+	if (!p->first_sent)
+		p->first_sent = m.u.emotion.client_time_us;
 	m.u.emotion.weights[3] = (float)(0.6 + 0.6 * sin(2.1 * s + p->phase));
 	m.u.emotion.weights[5] = (float)(0.6 + 0.6 * cos(1.3 * s + p->phase));
 	m.u.emotion.weights[4] = (float)(0.2 + 0.2 * sin(0.7 * s));
@@ -185,6 +191,7 @@ on_open(struct wsc_conn *c, void *user)
 	struct load *L = p->L;
 
 	L->conns_made++;
+	p->down = false;
 	net_send_hello_codec(c, p->publisher ? WIRE_PUBLISHER : WIRE_VIEWER,
 			     L->avatars[p->avatar].token,
 			     p->publisher ? WIRE_MODE_UNSPECIFIED : L->mode, 0,
@@ -300,6 +307,7 @@ on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
 				  "viewer", L->avatars[p->avatar].id, why);
 	}
 	p->welcomed = false;	/* the conn stays, for its byte counters */
+	p->down = true;
 }
 
 /* A MeshInit is megabytes per viewer; that it came is all a load test
@@ -332,6 +340,7 @@ start_fire(struct wsc_timer *t)
 	if (wsc_open(L->ws, &co, &peer_ops, p, &p->conn) < 0) {
 		L->conns_failed++;
 		p->conn = NULL;
+		p->down = true;
 	}
 }
 
@@ -540,7 +549,10 @@ ramp_done(struct wsc_timer *t)
 	for (size_t i = 0; i < L->n_peers; i++) {
 		const struct peer *p = &L->peers[i];
 
-		if (!p->failed && p->conn && wsc_is_open(p->conn) &&
+		/* still connecting counts: a publisher that opened after
+		 * the ramp would otherwise start late and publish for less
+		 * than --duration */
+		if (!p->failed && !p->down &&
 		    (p->publisher ? !p->welcomed : !p->primed))
 			waiting++;
 	}
@@ -555,9 +567,28 @@ ramp_done(struct wsc_timer *t)
 	L->publishing = true;
 	mark_cpu(L, false);
 	L->t_end = wsc_now_us() + (uint64_t)(L->duration * 1e6);
-	for (size_t i = 0; i < L->n_peers; i++)
-		if (L->peers[i].publisher && L->peers[i].welcomed)
-			send_fire(&L->peers[i].send);
+	/* All at once: every avatar's emotion lands in the same instant, the
+	 * worst case for the server's pool. --spread: publisher k of n starts
+	 * k / n of a period later, as independent users would. */
+	{
+		size_t n = 0, k = 0;
+		uint64_t period = (uint64_t)(1e6 / L->rate);
+
+		for (size_t i = 0; i < L->n_peers; i++)
+			n += L->peers[i].publisher && L->peers[i].welcomed;
+		for (size_t i = 0; i < L->n_peers; i++) {
+			struct peer *p = &L->peers[i];
+
+			if (!p->publisher || !p->welcomed)
+				continue;
+			if (L->spread && k > 0)
+				wsc_timer_start(L->ws, &p->send, period * k / n,
+						send_fire);
+			else
+				send_fire(&p->send);
+			k++;
+		}
+	}
 	wsc_timer_start(L->ws, &L->phase_timer, (uint64_t)(L->duration * 1e6),
 			phase_fire);
 }
@@ -839,6 +870,33 @@ cost_report(struct load *L)
 	return j;
 }
 
+/*
+ * When each publisher sent its first emotion, in ms after the first of
+ * them (index order; -1: never sent), printed as their span.
+ */
+static json_t *
+start_report(const struct load *L)
+{
+	json_t *a = json_array();
+	uint64_t t0 = UINT64_MAX, t1 = 0;
+
+	for (size_t i = 0; i < L->n_peers; i++)
+		if (L->peers[i].publisher && L->peers[i].first_sent) {
+			t0 = L->peers[i].first_sent < t0 ? L->peers[i].first_sent : t0;
+			t1 = L->peers[i].first_sent > t1 ? L->peers[i].first_sent : t1;
+		}
+	for (size_t i = 0; i < L->n_peers && a; i++)
+		if (L->peers[i].publisher)
+			json_array_append_new(a, json_real(
+				L->peers[i].first_sent ?
+				(double)(L->peers[i].first_sent - t0) / 1e3 : -1.0));
+	if (t1 >= t0 && t0 != UINT64_MAX)
+		printf("publishers started %s, over %.3f ms\n",
+		       L->spread ? "spread over a period" : "together",
+		       (double)(t1 - t0) / 1e3);
+	return a;
+}
+
 static int
 report(struct load *L, double secs)
 {
@@ -848,7 +906,7 @@ report(struct load *L, double secs)
 	       max = (double)L->lat.max_us / 1e3;
 	bool p99_ok = L->max_p99_ms <= 0 || p99 <= L->max_p99_ms;
 	bool got = L->lat.count > 0;
-	json_t *j, *errs, *cost, *rss;
+	json_t *j, *errs, *cost, *rss, *starts;
 	uint64_t nerr = 0;
 
 	if (L->tty)
@@ -865,6 +923,7 @@ report(struct load *L, double secs)
 	       (unsigned long long)L->stale, (unsigned long long)L->skipped);
 	printf("latency ms: p50 %.3f  p90 %.3f  p99 %.3f  max %.3f  "
 	       "mean %.3f\n", p50, p90, p99, max, latency_mean(&L->lat) / 1e3);
+	starts = start_report(L);
 	printf("bytes/s: sent %.0f  received %.0f  over %.2f s (ramp, "
 	       "publishing and drain)\n",
 	       (double)bytes_out_total / secs, (double)bytes_in_total / secs,
@@ -918,12 +977,15 @@ report(struct load *L, double secs)
 			      "passed", p99_ok && got);
 		if (j) {
 			json_object_update(j, cost);
+			json_object_set_new(j, "spread", json_boolean(L->spread));
+			json_object_set(j, "publisher_start_ms", starts);
 			if (rss)
 				json_object_set(j, "server_rss_kb", rss);
 		}
 		if (!j || json_dump_file(j, L->json_path, JSON_INDENT(2)) < 0) {
 			cli_error("%s: cannot write the report", L->json_path);
 			json_decref(j);
+			json_decref(starts);
 			json_decref(cost);
 			json_decref(rss);
 			return 1;
@@ -932,6 +994,7 @@ report(struct load *L, double secs)
 	} else {
 		json_decref(errs);
 	}
+	json_decref(starts);
 	json_decref(cost);
 	json_decref(rss);
 	return p99_ok && got ? 0 : 1;
@@ -952,6 +1015,7 @@ cmd_load(int argc, char **argv)
 		{ "max-p99-ms", required_argument, NULL, 'p' },
 		{ "deflate", no_argument, NULL, 'D' },
 		{ "raw-frames", no_argument, NULL, 'W' },
+		{ "spread", no_argument, NULL, 'A' },
 		{ "server-pid", required_argument, NULL, 'S' },
 		{ "tokens", required_argument, NULL, 't' },
 		{ "enroll", required_argument, NULL, 'e' },
@@ -1028,6 +1092,7 @@ cmd_load(int argc, char **argv)
 			break;
 		case 'D': L.deflate = true; break;
 		case 'W': L.raw_frames = true; break;
+		case 'A': L.spread = true; break;
 		case 'S':
 			if (cli_parse_int("--server-pid", optarg, 1, 1 << 30,
 					  &L.server_pid) < 0)

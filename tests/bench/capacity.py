@@ -21,6 +21,7 @@ raw `omote load` reports) and OUT/capacity.svg.
 
 usage: capacity.py BUILD_DIR OUT_DIR [--duration S] [--knee-duration S]
                    [--sweep-duration S] [--only a,b,c,d,knee,sweep,deflate]
+                   (c-spread: (c) with omote load --spread, not in the default)
                    [--knee-range PASSING,FAILING]
        capacity.py --replot OUT_DIR   (the SVG again from OUT_DIR/capacity.json)
 """
@@ -43,7 +44,11 @@ SCENARIOS = {  # avatars, viewers per avatar, mode, rate, p99 target (ms)
     "b": (1, 500, "mesh", 30, 100),
     "c": (8, 2, "frame", 30, 60),
     "d": (1, 2000, "basis", 60, 50),
+    # (c) with the publishers spread over the period, as independent users
+    # would be, instead of all at once (opt-in: --only c-spread)
+    "c-spread": (8, 2, "frame", 30, 60),
 }
+EXTRA = {"c-spread": ("--spread",)}
 SWEEP = [1, 10, 100, 250, 500, 1000]
 RSS_FLAT = 0.05
 
@@ -381,8 +386,10 @@ def main():
             # c last: its avatars' full-grid FRAME warps are dropped
             # --frame-idle (60 s) after it, which would fall into the RSS
             # window of the next run
-            for name in [s for s in "abdc" if s in only]:
-                res["runs"].append(bench.run(srv, name, *SCENARIOS[name], dur))
+            for name in [s for s in ("a", "b", "d", "c", "c-spread")
+                         if s in only]:
+                res["runs"].append(bench.run(srv, name, *SCENARIOS[name], dur,
+                                             EXTRA.get(name, ())))
             if "knee" in only:
                 knee(bench, srv, res, dur, kdur, bounds)
             if "sweep" in only:

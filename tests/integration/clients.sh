@@ -268,6 +268,21 @@ print('cost', cost, 'rss', rss_ok)
 sys.exit(0 if good and cost and rss_ok else 1)
 PY
 ok $? "load report is sane (frames > 0, latency > 0, bytes per output and set-up, server RSS and CPU)" "$(cat "$tmp/load.check")"
+# --spread: publisher k of 3 starts k/3 of the 100 ms period after the
+# first (timers never fire early: a lower bound only); by default together
+"$omote" load --url "$url" --avatars 3 --viewers 1 --mode basis --rate 10 --duration 1 \
+	--ramp 0.3 --enroll "$scan" --landmarks "$lm" --prefix spread- --spread \
+	--json "$tmp/spread.json" >"$tmp/load.out" 2>"$tmp/load.err" &&
+	/usr/bin/python3 - "$tmp/spread.json" "$tmp/load.json" >"$tmp/load.check" 2>&1 <<'PY'
+import json, sys
+r, together = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+s = r['publisher_start_ms']
+print(s, r['spread'], together['spread'], together['publisher_start_ms'])
+sys.exit(0 if r['spread'] and not together['spread'] and len(s) == 3 and
+         s[0] == 0 and s[0] < s[1] < s[2] and s[1] >= 33.0 and s[2] >= 66.0 and
+         together['publisher_start_ms'] == [0] and r['passed'] else 1)
+PY
+ok $? "load --spread starts publisher k of 3 k/3 of a period after the first" "$(cat "$tmp/load.out" "$tmp/load.err" "$tmp/load.check")"
 echo "demo $demo_token" >"$tmp/tokens"
 "$omote" load --url "$url" --avatars 1 --viewers 1 --mode basis --rate 20 --duration 1 \
 	--ramp 0.2 --tokens "$tmp/tokens" --max-p99-ms 0.001 >"$tmp/load.out" 2>&1
