@@ -2,7 +2,9 @@
  * Per-frame synthesis of a real avatar (default: the demo avatar with the
  * default model) on one core, as JSON for tests/bench/side_by_side.py and
  * the benchmark table: precompute, region, Psi bytes, displacement and full
- * frame medians, read bandwidth and the Psi / bandwidth bound.
+ * frame medians, read bandwidth, the Psi / bandwidth bound of the
+ * displacement and the bytes a frame must move / bandwidth bound of the
+ * frame.
  *   bench_synth [--scan S.exr --landmarks L.tsv --model M.tsv]
  *               [--no-slit] [--half] [--coarse] [--r-fixed R] [--threshold MM]
  *               [--kernel auto|portable|avx2] [--frames N] [--creates N]
@@ -163,9 +165,9 @@ main(int argc, char **argv)
 	struct om_synth_stats st;
 	int frames = 101, creates = 3, rect[4];
 	double *ts[3];
-	size_t valid = 0, mismatch = 0;
+	size_t valid = 0, mismatch = 0, npx;
 	double half_err = 0, coarse_err[4] = { 0, 0, 0, 0 };
-	double tp[3], *td, *tf, pre, disp_t, frame_t, bw;
+	double tp[3], *td, *tf, pre, disp_t, frame_t, bw, frame_bytes;
 
 	om_warp_params_default(&params);
 	for (int i = 1; i < argc; i++) {
@@ -299,6 +301,14 @@ main(int argc, char **argv)
 			return 1;
 		}
 	}
+	/* What a frame must move at the least: Psi and the lattice's lists
+	 * read, the displacements written and read back, the neutral scan
+	 * read and the frame written (range and colour, 16 bytes a pixel) */
+	npx = (size_t)scan->cols * scan->rows;
+	frame_bytes = (double)om_warp_psi_bytes(warp) +
+		      (double)om_warp_lattice_bytes(warp) +
+		      2.0 * om_warp_region_size(warp) * 3 * sizeof(float) +
+		      2.0 * npx * 4 * sizeof(float);
 	printf("{\"scan\": \"%s\", \"cols\": %d, \"rows\": %d, "
 	       "\"threshold_mm\": %g, \"slit\": %s, \"half\": %s, \"pixels_with_data\": %zu,\n"
 	       " \"precompute_ms\": %.2f, \"region\": %zu, \"psi_bytes\": %zu,\n"
@@ -311,6 +321,8 @@ main(int argc, char **argv)
 	       " \"still\": %zu, \"resampled\": %zu, \"rasterised\": %zu, "
 	       "\"near\": %zu, \"quads\": %zu, \"half_max_error_mm\": %.3g,\n"
 	       " \"raster_portable_mismatch_px\": %zu,\n"
+	       " \"frame_bytes\": %.0f, \"frame_bound_ms\": %.4f, "
+	       "\"frame_over_bound\": %.3f,\n"
 	       " \"coarse\": %s, \"coarse_max_mm\": %.3g, "
 	       "\"coarse_p99_mm\": %.3g, \"coarse_max_px\": %.3g, "
 	       "\"coarse_p99_px\": %.3g}\n",
@@ -325,7 +337,10 @@ main(int argc, char **argv)
 	       bw / 1e9, bw > 0 ? om_warp_psi_bytes(warp) / bw * 1e3 : 0,
 	       bw > 0 ? disp_t / (om_warp_psi_bytes(warp) / bw) : 0,
 	       st.still, st.resampled, st.rasterised, st.near, st.quads,
-	       half_err, mismatch, params.coarse ? "true" : "false",
+	       half_err, mismatch, frame_bytes,
+	       bw > 0 ? frame_bytes / bw * 1e3 : 0,
+	       bw > 0 ? frame_t / (frame_bytes / bw) : 0,
+	       params.coarse ? "true" : "false",
 	       coarse_err[0], coarse_err[1], coarse_err[2], coarse_err[3]);
 	for (int k = 0; k < 3; k++)
 		free(ts[k]);
