@@ -955,9 +955,10 @@ struct tri4 {
  * draw()'s set-up and pixel test for one triangle of four quads at once,
  * the same double operations in the same order (no FMA), so the frame is
  * the portable one bit for bit. A quad of the far field is about a pixel
- * across, so a triangle's bounds hold at most 2 x 2 grid points; in[j]
- * gets the lanes where candidate point j (row-major from (c0, r0)) lies
- * inside, and *big the lanes whose bounds hold more, left to draw().
+ * across, so a triangle's bounds nearly always hold at most 2 x 2 grid
+ * points (on the demo, 132 triangles of 55,000 hold more); in[j] gets the
+ * lanes where candidate point j (row-major from (c0, r0)) lies inside,
+ * and *big the lanes whose bounds hold more, left to draw().
  */
 __attribute__((target("avx2"), always_inline)) static inline void
 tri4_test(const __m256d v[3][3], double rows, struct tri4 *t, int in[4],
