@@ -11,6 +11,7 @@
 #include <errno.h>
 #include <immintrin.h>
 #include <math.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
@@ -20,8 +21,8 @@
 #define N WARP_N
 #define P WARP_PANEL
 
-bool
-psi_half_supported(void)
+static bool
+probe(void)
 {
 	unsigned int a, b, c, d;
 
@@ -29,6 +30,22 @@ psi_half_supported(void)
 	if (!__get_cpuid(1, &a, &b, &c, &d) || !(c & bit_F16C))
 		return false;
 	return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+
+bool
+psi_half_supported(void)
+{
+	/* asked once: in a VM cpuid traps to the hypervisor (18 us a call
+	 * here, measured; it was asked every frame); the answer cannot
+	 * change, so racing first callers store the same value */
+	static _Atomic int known = -1;
+	int v = atomic_load_explicit(&known, memory_order_relaxed);
+
+	if (v < 0) {
+		v = probe();
+		atomic_store_explicit(&known, v, memory_order_relaxed);
+	}
+	return v;
 }
 
 /* binary16 -> float, for the portable kernel (subnormals included). */
