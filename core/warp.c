@@ -1404,8 +1404,10 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	for (int d = 0; d < 3; d++)
 		for (int i = 0; i < N; i++)
 			b[i + d * N] = synth->q[i][d] - warp->src[i][d];
-	info = LAPACKE_dgetrs(LAPACK_COL_MAJOR, 'N', N, 3, warp->lu, N,
-			      warp->ipiv, b, N);
+	/* _work: no NaN scan of the 59 x 59 factors every frame; dgetrf's
+	 * input was scanned when they were made, and the weights above */
+	info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'N', N, 3, warp->lu, N,
+				   warp->ipiv, b, N);
 	if (info != 0) {
 		om_log_error(log, "warp: dgetrs failed (%d)", (int)info);
 		return -EDOM;
