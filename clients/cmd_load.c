@@ -70,7 +70,7 @@ struct load {
 	struct avatar *avatars;
 	struct peer *peers;
 	size_t n_peers;
-	uint64_t t0, t_end;	/* test start, publishing end */
+	uint64_t t0;		/* test start */
 	uint64_t t_close;	/* when everything was closed */
 	bool publishing, draining, finished;
 	struct wsc_timer tick, phase_timer;
@@ -142,6 +142,13 @@ elapsed_us(const struct load *L)
 
 /* ---- publishers and viewers ---- */
 
+/* A publisher's interval between emotions, microseconds. */
+static uint64_t
+period_us(const struct load *L)
+{
+	return (uint64_t)(1e6 / L->rate);
+}
+
 static void
 send_fire(struct wsc_timer *t)
 {
@@ -174,7 +181,7 @@ send_fire(struct wsc_timer *t)
 	 * lateness every time. More than a period behind: start afresh.
 	 */
 	{
-		uint64_t now = wsc_now_us(), period = (uint64_t)(1e6 / L->rate);
+		uint64_t now = wsc_now_us(), period = period_us(L);
 
 		p->send_at = p->send_at && p->send_at + 2 * period > now ?
 			     p->send_at + period : now + period;
@@ -566,13 +573,12 @@ ramp_done(struct wsc_timer *t)
 			  waiting);
 	L->publishing = true;
 	mark_cpu(L, false);
-	L->t_end = wsc_now_us() + (uint64_t)(L->duration * 1e6);
 	/* All at once: every avatar's emotion lands in the same instant, the
 	 * worst case for the server's pool. --spread: publisher k of n starts
 	 * k / n of a period later, as independent users would. */
 	{
 		size_t n = 0, k = 0;
-		uint64_t period = (uint64_t)(1e6 / L->rate);
+		uint64_t period = period_us(L);
 
 		for (size_t i = 0; i < L->n_peers; i++)
 			n += L->peers[i].publisher && L->peers[i].welcomed;
@@ -890,7 +896,7 @@ start_report(const struct load *L)
 			json_array_append_new(a, json_real(
 				L->peers[i].first_sent ?
 				(double)(L->peers[i].first_sent - t0) / 1e3 : -1.0));
-	if (t1 >= t0 && t0 != UINT64_MAX)
+	if (t0 != UINT64_MAX)
 		printf("publishers started %s, over %.3f ms\n",
 		       L->spread ? "spread over a period" : "together",
 		       (double)(t1 - t0) / 1e3);

@@ -690,7 +690,7 @@ mark_first(struct om_synth *synth)
 	for (size_t k = 0; k < synth->n_large; k++) {
 		size_t v = synth->large[k], q;
 		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
-		int32_t *sp = span + 2 * (r - 1);
+		int32_t *sp;
 
 		if (c < 1 || r < 1 || r + 1 >= rows) {
 			for (int qr = r - 1; qr <= r; qr++)
@@ -707,6 +707,7 @@ mark_first(struct om_synth *synth)
 				}
 			continue;
 		}
+		sp = span + 2 * (r - 1);
 		q = (size_t)(r - 1) * cols + (c - 1);
 		stamp[q] = quad[q] ? fno : stamp[q];
 		stamp[q + 1] = quad[q + 1] ? fno : stamp[q + 1];
@@ -731,7 +732,7 @@ land_build(struct om_synth *synth)
 	int r0 = synth->span_r0, r1 = synth->span_r1 + 1;
 	size_t n = 0, cap;
 
-	for (int r = r0; r <= r1 && r0 < r1; r++) {
+	for (int r = r0; r <= r1; r++) {
 		int a = INT32_MAX, b = -1;
 
 		for (int qr = r - 1; qr <= r; qr++)
@@ -752,7 +753,7 @@ land_build(struct om_synth *synth)
 		synth->land_cap = n;
 	}
 	cap = synth->land_cap;
-	for (int r = r0; r <= r1 && r0 < r1; r++) {
+	for (int r = r0; r <= r1; r++) {
 		int w = (r < r1 ? at[2 * r + 2] : (int32_t)n) - at[2 * r];
 		double *row = synth->land + at[2 * r];
 
@@ -902,6 +903,19 @@ draw(struct om_scan *out, const struct vtx *v0, const struct vtx *v1,
 		}
 }
 
+/* The usable triangles (flags f) of the quad with corners a, b, d, e,
+ * in warp_priv.h's order: 1 = (a, e, b), 2 = (a, d, e). */
+static inline void
+draw_quad(struct om_scan *out, uint8_t f, const struct vtx *a,
+	  const struct vtx *b, const struct vtx *d, const struct vtx *e,
+	  struct box *touched)
+{
+	if (f & QUAD_TRI1)
+		draw(out, a, e, b, touched);
+	if (f & QUAD_TRI2)
+		draw(out, a, d, e, touched);
+}
+
 /* The two triangles of quad (qc, qr) of the first pass, flags f. */
 static inline void
 draw_land_quad(const struct om_synth *synth, struct om_scan *out, int qc,
@@ -913,10 +927,7 @@ draw_land_quad(const struct om_synth *synth, struct om_scan *out, int qc,
 	land_vtx(synth, qc + 1, qr, &b);
 	land_vtx(synth, qc, qr + 1, &d);
 	land_vtx(synth, qc + 1, qr + 1, &e);
-	if (f & QUAD_TRI1)
-		draw(out, &a, &e, &b, touched);
-	if (f & QUAD_TRI2)
-		draw(out, &a, &d, &e, touched);
+	draw_quad(out, f, &a, &b, &d, &e, touched);
 }
 
 /* The first pass, row by row: the portable reference. Returns the
@@ -1287,10 +1298,7 @@ draw_quads(const struct om_synth *synth, struct om_scan *out, size_t from,
 		corner(synth, inv, c + 1, r, &b);
 		corner(synth, inv, c, r + 1, &d);
 		corner(synth, inv, c + 1, r + 1, &e);
-		if (f & QUAD_TRI1)
-			draw(out, &a, &e, &b, touched);
-		if (f & QUAD_TRI2)
-			draw(out, &a, &d, &e, touched);
+		draw_quad(out, f, &a, &b, &d, &e, touched);
 	}
 }
 

@@ -950,7 +950,6 @@ err:
  * index lookups per vertex, and disp read as a stream (a pass per kind of
  * mean read it three times).
  */
-#ifdef __SSE2__
 /* The x, y, z at p as the first three lanes; the fourth is the next
  * vertex's x (disp has a spare panel at its end), unused. */
 static inline __m128
@@ -965,7 +964,6 @@ xyz_store(float *p, __m128 v)
 	_mm_storel_pi((__m64 *)p, v);
 	_mm_store_ss(p + 2, _mm_movehl_ps(v, v));
 }
-#endif
 
 static void
 lattice_expand(const struct om_warp *warp, float *disp)
@@ -980,26 +978,17 @@ lattice_expand(const struct om_warp *warp, float *disp)
 		if (it[0] & LAT_CELL_TAG) {
 			const float *c = disp + (size_t)it[3] * 3;
 			const float *f = disp + (size_t)it[4] * 3;
-#ifdef __SSE2__
-			/* the same float operations per lane as below */
+			/* o = ((a + b) + (c + f)) / 4, per coordinate */
 			xyz_store(o, _mm_mul_ps(_mm_add_ps(
 				_mm_add_ps(xyz_load(a), xyz_load(b)),
 				_mm_add_ps(xyz_load(c), xyz_load(f))),
 				_mm_set1_ps(0.25f)));
-#else
-			for (int d = 0; d < 3; d++)
-				o[d] = ((a[d] + b[d]) + (c[d] + f[d])) * 0.25f;
-#endif
 			it += 5;
 		} else {
-#ifdef __SSE2__
+			/* o = (a + b) / 2 */
 			xyz_store(o, _mm_mul_ps(_mm_add_ps(xyz_load(a),
 							   xyz_load(b)),
 						_mm_set1_ps(0.5f)));
-#else
-			for (int d = 0; d < 3; d++)
-				o[d] = (a[d] + b[d]) * 0.5f;
-#endif
 			it += 3;
 		}
 	}
