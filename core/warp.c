@@ -833,6 +833,46 @@ lattice_level_rows(struct om_warp *warp, const uint8_t *lat)
 	}
 }
 
+/* Whether vertex v, the mean of its m nodes, is the next of run `r`:
+ * the same neighbours' offsets, and one step on (the first step fixes
+ * it, under 256). */
+static bool
+run_extends(const struct lat_run *r, size_t v, const long node[4], int m)
+{
+	if (!r || r->m != m || r->n == UINT16_MAX)
+		return false;
+	if (r->n == 1 ? v - r->v0 > 255 :
+			v != r->v0 + (size_t)r->n * r->step)
+		return false;
+	for (int i = 0; i < m; i++)
+		if ((long)v + r->off[i] != node[i])
+			return false;
+	return true;
+}
+
+/* Appends a run that starts at vertex v to warp->runs (cap entries). */
+static int
+run_push(struct om_warp *warp, size_t *cap, size_t v, const long node[4],
+	 int m)
+{
+	struct lat_run *r;
+
+	if (warp->runs_n == *cap) {
+		size_t nc = *cap ? *cap * 2 : 1024;
+		struct lat_run *p = realloc(warp->runs, nc * sizeof(*p));
+
+		if (!p)
+			return -ENOMEM;
+		warp->runs = p;
+		*cap = nc;
+	}
+	r = &warp->runs[warp->runs_n++];
+	*r = (struct lat_run){ .v0 = (uint32_t)v, .n = 1, .m = (uint8_t)m };
+	for (int i = 0; i < m; i++)
+		r->off[i] = (int32_t)(node[i] - (long)v);
+	return 0;
+}
+
 /*
  * Chooses each region vertex's LAT_* and keeps in Psi only the LAT_EXACT
  * ones. A vertex is interpolated when the bound of bound_setup, applied to
@@ -846,7 +886,7 @@ lattice_level_rows(struct om_warp *warp, const uint8_t *lat)
 static int
 build_lattice(struct om_warp *warp)
 {
-	size_t n = warp->region_n, k = 0, nb = 0;
+	size_t n = warp->region_n, k = 0, nb = 0, cap = 0;
 	double *lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin)), beta[N];
 	double *rows = malloc(BATCH * N * sizeof(*rows));
 	double *prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
@@ -857,8 +897,7 @@ build_lattice(struct om_warp *warp)
 	int ret = -ENOMEM;
 
 	warp->exact = malloc((n + P) * sizeof(*warp->exact));
-	warp->interp = malloc((n ? n : 1) * 5 * sizeof(*warp->interp));
-	if (!lin || !rows || !prod || !lat || !warp->exact || !warp->interp)
+	if (!lin || !rows || !prod || !lat || !warp->exact)
 		goto err;
 	/* With `all` (the image domain's remainder has no bound: a point
 	 * could reach the axis at the extreme weights) beta stays 0 and the
@@ -896,28 +935,42 @@ build_lattice(struct om_warp *warp)
 			nb = 0;
 		}
 	}
-	/* the list, level 1 then level 0, each in region order: entries of
-	 * 3 (row, column) or 5 (cell) vertices, the first tagged
-	 * LAT_CELL_TAG for a cell */
-	for (int level = 1; level >= 0; level--)
+	/* the runs: level 1 then level 0 (whose neighbours are level 1 or
+	 * nodes), each in the region order of their first vertices. The row,
+	 * column and cell vertices alternate along a row, so each kind has
+	 * its own run open; the means within a level do not depend on each
+	 * other, and this order keeps a row's reads together. */
+	for (int level = 1; level >= 0; level--) {
+		size_t last[LAT_CELL + 1] = { SIZE_MAX, SIZE_MAX, SIZE_MAX,
+					      SIZE_MAX };
+
 		for (size_t v = 0; v < n; v++) {
 			long node[4];
 			int m = lat[v] == LAT_EXACT ? 0 :
 				lattice_nodes(warp, v, level, node);
+			struct lat_run *r;
 
 			if (m <= 0)
 				continue;	/* exact, or another level */
-			warp->interp[warp->interp_n++] = (uint32_t)v |
-				(lat[v] == LAT_CELL ? LAT_CELL_TAG : 0);
-			for (int i = 0; i < m; i++)
-				warp->interp[warp->interp_n++] =
-					(uint32_t)node[i];
+			r = last[lat[v]] == SIZE_MAX ? NULL :
+			    &warp->runs[last[lat[v]]];
+			if (run_extends(r, v, node, m)) {
+				r->step = r->n == 1 ? (uint8_t)(v - r->v0) :
+						      r->step;
+				r->n++;
+				continue;
+			}
+			ret = run_push(warp, &cap, v, node, m);
+			if (ret < 0)
+				goto err;
+			last[lat[v]] = warp->runs_n - 1;
 		}
-	if (warp->interp_n) {	/* keep what the list uses */
-		size_t used = warp->interp_n * sizeof(uint32_t);
-		uint32_t *fit = realloc(warp->interp, used);
+	}
+	if (warp->runs_n) {	/* keep what the runs use */
+		struct lat_run *fit = realloc(warp->runs, warp->runs_n *
+						  sizeof(*warp->runs));
 
-		warp->interp = fit ? fit : warp->interp;
+		warp->runs = fit ? fit : warp->runs;
 	}
 	/* Compact Psi to the exact vertices in place: vertex v's elements
 	 * move to slot k <= v, never onto an element not yet moved. */
@@ -945,10 +998,10 @@ err:
 /*
  * Coarse warp, per frame, after Psi alpha has stored the exact vertices:
  * each interpolated one gets the mean of its neighbours, level 1 first
- * (from nodes, all exact), then level 0 (from nodes and level 1). One pass
- * per level in region order over a list that names the neighbours: no
- * index lookups per vertex, and disp read as a stream (a pass per kind of
- * mean read it three times).
+ * (from nodes, all exact), then level 0 (from nodes and level 1), run
+ * after run (struct lat_run): a run's vertices are a fixed step apart and
+ * their neighbours at fixed offsets, so nothing but disp is read per
+ * vertex.
  */
 /* The x, y, z at p as the first three lanes; the fourth is the next
  * vertex's x (disp has a spare panel at its end), unused. */
@@ -968,28 +1021,31 @@ xyz_store(float *p, __m128 v)
 static void
 lattice_expand(const struct om_warp *warp, float *disp)
 {
-	const uint32_t *it = warp->interp, *end = it + warp->interp_n;
+	const struct lat_run *run = warp->runs, *end = run + warp->runs_n;
+	const __m128 quarter = _mm_set1_ps(0.25f), half = _mm_set1_ps(0.5f);
 
-	while (it < end) {
-		float *o = disp + (size_t)(it[0] & ~LAT_CELL_TAG) * 3;
-		const float *a = disp + (size_t)it[1] * 3;
-		const float *b = disp + (size_t)it[2] * 3;
+	for (; run < end; run++) {
+		float *o = disp + (size_t)run->v0 * 3;
+		const ptrdiff_t st = (ptrdiff_t)run->step * 3;
+		const ptrdiff_t a = (ptrdiff_t)run->off[0] * 3;
+		const ptrdiff_t b = (ptrdiff_t)run->off[1] * 3;
 
-		if (it[0] & LAT_CELL_TAG) {
-			const float *c = disp + (size_t)it[3] * 3;
-			const float *f = disp + (size_t)it[4] * 3;
+		if (run->m == 4) {
+			const ptrdiff_t c = (ptrdiff_t)run->off[2] * 3;
+			const ptrdiff_t f = (ptrdiff_t)run->off[3] * 3;
+
 			/* o = ((a + b) + (c + f)) / 4, per coordinate */
-			xyz_store(o, _mm_mul_ps(_mm_add_ps(
-				_mm_add_ps(xyz_load(a), xyz_load(b)),
-				_mm_add_ps(xyz_load(c), xyz_load(f))),
-				_mm_set1_ps(0.25f)));
-			it += 5;
+			for (int k = 0; k < run->n; k++, o += st)
+				xyz_store(o, _mm_mul_ps(_mm_add_ps(
+					_mm_add_ps(xyz_load(o + a), xyz_load(o + b)),
+					_mm_add_ps(xyz_load(o + c), xyz_load(o + f))),
+					quarter));
 		} else {
 			/* o = (a + b) / 2 */
-			xyz_store(o, _mm_mul_ps(_mm_add_ps(xyz_load(a),
-							   xyz_load(b)),
-						_mm_set1_ps(0.5f)));
-			it += 3;
+			for (int k = 0; k < run->n; k++, o += st)
+				xyz_store(o, _mm_mul_ps(_mm_add_ps(xyz_load(o + a),
+								   xyz_load(o + b)),
+							half));
 		}
 	}
 }
@@ -1196,7 +1252,7 @@ om_warp_destroy(struct om_warp *warp)
 	free(warp->grad);
 	free(warp->interior);
 	free(warp->exact);
-	free(warp->interp);
+	free(warp->runs);
 	free(warp);
 }
 
@@ -1255,10 +1311,10 @@ om_warp_psi_bytes(const struct om_warp *warp)
 size_t
 om_warp_lattice_bytes(const struct om_warp *warp)
 {
-	if (!warp->interp)
+	if (!warp->exact)
 		return 0;
 	return (warp->region_n + P) * sizeof(*warp->exact) +
-	       warp->interp_n * sizeof(*warp->interp);
+	       warp->runs_n * sizeof(*warp->runs);
 }
 
 void

@@ -78,20 +78,29 @@ struct om_warp {
 					   (mm per pixel; not across the slit) */
 	/* params.coarse (else NULL, Psi in region order): the LAT_EXACT
 	 * region vertices, those Psi holds, in its order, padded to whole
-	 * panels with region_n (a spare slot of om_synth.disp); the others
-	 * level 1 then level 0, each in region order, each entry the vertex
-	 * (| LAT_CELL_TAG for a cell's) and its 2 or 4 neighbours, interp_n
-	 * words in all */
+	 * panels with region_n (a spare slot of om_synth.disp); and the
+	 * others as runs (struct lat_run), level 1 then level 0 */
 	uint32_t *exact;
 	size_t exact_n;
-	uint32_t *interp;
-	size_t interp_n;
+	struct lat_run *runs;
+	size_t runs_n;
 	uint8_t *interior;		/* region_n: its neighbours up to
 					   WARP_NEAR_PX away have data, none
 					   across the slit */
 };
 
-#define LAT_CELL_TAG 0x80000000u	/* in om_warp.interp */
+/*
+ * n interpolated vertices v0, v0 + step, ..., each the mean of the m (2 or
+ * 4) vertices at region offsets off[0 .. m) from it: the far field's rows
+ * of one kind need a few of these, where a list naming every vertex's
+ * neighbours took 12 or 20 bytes a vertex to read each frame.
+ */
+struct lat_run {
+	uint32_t v0;
+	uint16_t n;
+	uint8_t m, step;
+	int32_t off[4];
+};
 
 /* How a region vertex moves in one frame (om_synth.moving). */
 enum {
