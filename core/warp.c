@@ -986,6 +986,12 @@ build_lattice(struct om_warp *warp)
 	psi_finish(warp, k, warp->panels + 1);
 	for (; k < warp->panels * P; k++)
 		warp->exact[k] = (uint32_t)n;
+	{	/* the compaction needed n + P slots; Psi alpha reads these */
+		uint32_t *fit = realloc(warp->exact, warp->panels * P *
+						     sizeof(*fit));
+
+		warp->exact = fit ? fit : warp->exact;
+	}
 	ret = 0;
 err:
 	free(lin);
@@ -1313,7 +1319,7 @@ om_warp_lattice_bytes(const struct om_warp *warp)
 {
 	if (!warp->exact)
 		return 0;
-	return (warp->region_n + P) * sizeof(*warp->exact) +
+	return warp->panels * P * sizeof(*warp->exact) +
 	       warp->runs_n * sizeof(*warp->runs);
 }
 

@@ -57,9 +57,11 @@ compare(const struct om_scan *scan, const struct om_landmarks *lm,
 	CHECK_INT_EQ(om_warp_region_size(wc), om_warp_region_size(we));
 	*bytes_ratio = (double)om_warp_psi_bytes(wc) / om_warp_psi_bytes(we);
 	/* the lists are memory too (server/engine.c counts them): at least
-	 * a word per region vertex for where Psi's rows go */
+	 * a word per row of Psi for where its displacement goes (a float
+	 * row is 59 words), and less than the region's own words */
 	CHECK_INT_EQ(om_warp_lattice_bytes(we), 0);
-	CHECK(om_warp_lattice_bytes(wc) >= om_warp_region_size(wc) * 4);
+	CHECK(om_warp_lattice_bytes(wc) >= om_warp_psi_bytes(wc) / OM_LANDMARK_COUNT);
+	CHECK(om_warp_lattice_bytes(wc) < om_warp_region_size(wc) * 4);
 	om_warp_scales(we, &s_c, &s_r);
 	CHECK_INT_EQ(om_synth_create(we, &se), 0);
 	CHECK_INT_EQ(om_synth_create(wc, &sc), 0);
