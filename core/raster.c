@@ -13,7 +13,6 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "warp_priv.h"
 
@@ -24,17 +23,6 @@ static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
 
 /* A triangle larger than this (pixels) is a vertex gone astray, not skin. */
 #define MAX_TRI_SPAN 256.0
-
-/* Monotonic clock, seconds, for the phase split in om_synth_stats: the
- * vDSO makes it a few tens of nanoseconds, negligible against a frame. */
-static double
-now_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
 
 /* floor and ceil of values well inside int range; libm's are calls on
  * x86-64 without SSE4.1, and these run several times per triangle. */

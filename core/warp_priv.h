@@ -9,6 +9,7 @@
 #include <lapacke.h>
 #include <stdbool.h>
 #include <stdint.h>
+#include <time.h>
 
 #include "core/warp.h"
 
@@ -101,6 +102,17 @@ struct lat_run {
 	uint8_t m, step;
 	int32_t off[4];
 };
+
+/* Monotonic clock, seconds, for the phase split in om_synth_stats: the
+ * vDSO makes it a few tens of nanoseconds, negligible against a frame. */
+static inline double
+now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
 
 /* How a region vertex moves in one frame (om_synth.moving). */
 enum {

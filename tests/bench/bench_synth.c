@@ -1,7 +1,8 @@
 /*
  * Per-frame synthesis of a real avatar (default: the demo avatar with the
  * default model) on one core, as JSON for tests/bench/side_by_side.py and
- * the benchmark table: precompute, region, Psi bytes, displacement and full
+ * the benchmark table: precompute, region, Psi bytes, displacement (and its
+ * split: Psi alpha, the lattice's means) and full
  * frame medians, read bandwidth, the Psi / bandwidth bound of the
  * displacement and the bytes a frame must move / bandwidth bound of the
  * frame.
@@ -164,7 +165,7 @@ main(int argc, char **argv)
 	struct om_synth *synth = NULL;
 	struct om_synth_stats st;
 	int frames = 101, creates = 3, rect[4];
-	double *ts[3];
+	double *ts[5];	/* copy, resample, triangles, Psi alpha, means */
 	size_t valid = 0, mismatch = 0, npx;
 	double half_err = 0, coarse_err[4] = { 0, 0, 0, 0 };
 	double tp[3], *td, *tf, pre, disp_t, frame_t, bw, frame_bytes;
@@ -225,9 +226,10 @@ main(int argc, char **argv)
 	pre = bench_median(tp, creates);
 	td = calloc(frames, sizeof(*td));
 	tf = calloc(frames, sizeof(*tf));
-	for (int k = 0; k < 3; k++)
+	for (int k = 0; k < 5; k++)
 		ts[k] = calloc(frames, sizeof(*ts[k]));
-	if (!td || !tf || !ts[0] || !ts[1] || !ts[2] || om_synth_create(warp, &synth) < 0 ||
+	if (!td || !tf || !ts[0] || !ts[1] || !ts[2] || !ts[3] || !ts[4] ||
+	    om_synth_create(warp, &synth) < 0 ||
 	    om_synth_set_kernel(synth, kernel) < 0 ||
 	    om_scan_create(scan->cols, scan->rows, &out) < 0)
 		return 1;
@@ -246,6 +248,8 @@ main(int argc, char **argv)
 		ts[0][f] = st.copy_s;
 		ts[1][f] = st.resample_s;
 		ts[2][f] = st.triangles_s;
+		ts[3][f] = st.psi_s;
+		ts[4][f] = st.means_s;
 	}
 	om_synth_stats(synth, &st);
 	/* the last frame again with the portable rasteriser: pixels that
@@ -315,7 +319,7 @@ main(int argc, char **argv)
 	       " \"displacement_ms\": %.4f, \"frame_ms\": %.4f, "
 	       "\"raster_ms\": %.4f, \"frames\": %d,\n"
 	       " \"copy_ms\": %.4f, \"resample_ms\": %.4f, "
-	       "\"triangles_ms\": %.4f,\n"
+	       "\"triangles_ms\": %.4f, \"psi_ms\": %.4f, \"means_ms\": %.4f,\n"
 	       " \"bandwidth_gbs\": %.3f, \"bound_ms\": %.4f, "
 	       "\"displacement_over_bound\": %.3f,\n"
 	       " \"still\": %zu, \"resampled\": %zu, \"rasterised\": %zu, "
@@ -334,6 +338,8 @@ main(int argc, char **argv)
 	       bench_median(ts[0], frames) * 1e3,
 	       bench_median(ts[1], frames) * 1e3,
 	       bench_median(ts[2], frames) * 1e3,
+	       bench_median(ts[3], frames) * 1e3,
+	       bench_median(ts[4], frames) * 1e3,
 	       bw / 1e9, bw > 0 ? om_warp_psi_bytes(warp) / bw * 1e3 : 0,
 	       bw > 0 ? disp_t / (om_warp_psi_bytes(warp) / bw) : 0,
 	       st.still, st.resampled, st.rasterised, st.near, st.quads,
@@ -342,7 +348,7 @@ main(int argc, char **argv)
 	       bw > 0 ? frame_t / (frame_bytes / bw) : 0,
 	       params.coarse ? "true" : "false",
 	       coarse_err[0], coarse_err[1], coarse_err[2], coarse_err[3]);
-	for (int k = 0; k < 3; k++)
+	for (int k = 0; k < 5; k++)
 		free(ts[k]);
 	free(td);
 	free(tf);

@@ -218,6 +218,9 @@ struct om_synth_stats {
 	 * neutral copies, the per-vertex pass (resampling), and the
 	 * triangles with the hole filling */
 	double copy_s, resample_s, triangles_s;
+	/* and of the last om_synth_run's: Psi alpha, and a coarse warp's
+	 * means (0 without params.coarse) */
+	double psi_s, means_s;
 };
 
 void om_synth_stats(const struct om_synth *synth, struct om_synth_stats *out);
