@@ -873,6 +873,67 @@ run_push(struct om_warp *warp, size_t *cap, size_t v, const long node[4],
 	return 0;
 }
 
+/* A run's place in om_warp.runs: a level-0 run of row r reads rows
+ * r - 1 .. r + 1, so the level-1 runs of rows up to r + 1 go before it
+ * (key row: r for the level-0 run, its row - 1 for a level-1 run). */
+struct run_key {
+	int row, level;
+	uint32_t v0;
+	size_t at;
+};
+
+static int
+run_key_cmp(const void *pa, const void *pb)
+{
+	const struct run_key *a = pa, *b = pb;
+
+	if (a->row != b->row)
+		return a->row < b->row ? -1 : 1;
+	if (a->level != b->level)
+		return a->level > b->level ? -1 : 1;	/* level 1 first */
+	return (a->v0 > b->v0) - (a->v0 < b->v0);
+}
+
+/*
+ * Orders the runs (built level 1 then level 0) so that the means go down
+ * the grid once, not once per level: each level-1 run as late as the
+ * level-0 runs that read it allow. A level-1 run reads only exact vertices
+ * (from Psi), and no run reads a level-0 vertex, so the frame is the same.
+ * A level-1 run goes by its first row, a level-0 run by its last (runs
+ * keep to one row in practice: a step is under 256 vertices).
+ */
+static int
+runs_interleave(struct om_warp *warp)
+{
+	size_t n = warp->runs_n;
+	struct run_key *key = malloc((n ? n : 1) * sizeof(*key));
+	struct lat_run *sorted = malloc((n ? n : 1) * sizeof(*sorted));
+
+	if (!key || !sorted) {
+		free(key);
+		free(sorted);
+		return -ENOMEM;
+	}
+	for (size_t k = 0; k < n; k++) {
+		const struct lat_run *r = &warp->runs[k];
+		size_t last = r->v0 + (size_t)(r->n - 1) * r->step;
+		int c = warp->region_cr[(size_t)r->v0 * 2];
+		int row = warp->region_cr[(size_t)r->v0 * 2 + 1];
+		int level = c % 2 == 0 && row % 2 == 0;
+
+		key[k] = (struct run_key){
+			level ? row - 1 : warp->region_cr[last * 2 + 1], level,
+			r->v0, k };
+	}
+	qsort(key, n, sizeof(*key), run_key_cmp);
+	for (size_t k = 0; k < n; k++)
+		sorted[k] = warp->runs[key[k].at];
+	free(warp->runs);
+	warp->runs = sorted;
+	free(key);
+	return 0;
+}
+
 /*
  * Chooses each region vertex's LAT_* and keeps in Psi only the LAT_EXACT
  * ones. A vertex is interpolated when the bound of bound_setup, applied to
@@ -966,6 +1027,9 @@ build_lattice(struct om_warp *warp)
 			last[lat[v]] = warp->runs_n - 1;
 		}
 	}
+	ret = runs_interleave(warp);
+	if (ret < 0)
+		goto err;
 	if (warp->runs_n) {	/* keep what the runs use */
 		struct lat_run *fit = realloc(warp->runs, warp->runs_n *
 						  sizeof(*warp->runs));
@@ -1547,6 +1611,7 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	     const struct om_log *log)
 {
 	const struct om_warp *warp = synth->warp;
+	double t0, t1;
 	bool simd;
 	int ret = solve_alpha(synth, w, log);
 
@@ -1554,6 +1619,7 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		return ret;
 	simd = synth->kernel == OM_KERNEL_AVX2 ||
 	       (synth->kernel == OM_KERNEL_AUTO && have_avx2());
+	t0 = now_s();
 	if (warp->psi_h)
 		psi_half_apply(warp, synth->alpha_f, synth->disp,
 			       synth->kernel);
@@ -1563,8 +1629,11 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	else
 		psi_apply_portable(warp->psi, warp->panels, synth->alpha_f,
 				   warp->exact, synth->disp);
+	t1 = now_s();
 	if (warp->exact)
 		lattice_expand(warp, synth->disp);
+	synth->stats.psi_s = t1 - t0;
+	synth->stats.means_s = now_s() - t1;
 	/* om_synth_frame rasterises only after a run of a full warp: a
 	 * subset warp's displacements leave holes in the grid. */
 	synth->ran = !warp->subset;
