@@ -38,9 +38,16 @@ core_src += files('psi_half.c')
 core_src += files('fcodec.c')
 core_deps += [zlib_dep, jpeg_dep]
 
+# The hot loops (Psi alpha, the lattice's means, the rasteriser) gain from
+# -O3's inlining and unrolling: the far field's triangles took 0.85 x the
+# time of -O2 in alternated runs, the frames are the same bytes. Only where
+# the build optimises anyway (debugoptimized: -O2; release is -O3 already),
+# so that debug builds stay debuggable.
+core_opt = get_option('optimization') == '2' ? ['optimization=3'] : []
 core_lib = static_library('omote-core', core_src,
 	include_directories: include_directories('include'),
 	dependencies: core_deps,
+	override_options: core_opt,
 	install: false)
 
 core_dep = declare_dependency(
