@@ -39,7 +39,7 @@ core_src += files('fcodec.c')
 core_deps += [zlib_dep, jpeg_dep]
 
 # The hot loops (Psi alpha, the lattice's means, the rasteriser) gain from
-# -O3's inlining and unrolling: the far field's triangles took 0.85 x the
+# -O3's inlining and unrolling: the far field's triangles took 0.88 x the
 # time of -O2 in alternated runs, the frames are the same bytes. Only where
 # the build optimises anyway (debugoptimized: -O2; release is -O3 already),
 # so that debug builds stay debuggable.

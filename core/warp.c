@@ -996,11 +996,11 @@ build_lattice(struct om_warp *warp)
 			nb = 0;
 		}
 	}
-	/* the runs: level 1 then level 0 (whose neighbours are level 1 or
-	 * nodes), each in the region order of their first vertices. The row,
-	 * column and cell vertices alternate along a row, so each kind has
-	 * its own run open; the means within a level do not depend on each
-	 * other, and this order keeps a row's reads together. */
+	/* the runs, level by level in region order (runs_interleave then
+	 * puts them in the order the means run). The row, column and cell
+	 * vertices alternate along a row, so each kind has a run of its own
+	 * open (last[kind]); a vertex that does not continue it starts a new
+	 * one. */
 	for (int level = 1; level >= 0; level--) {
 		size_t last[LAT_CELL + 1] = { SIZE_MAX, SIZE_MAX, SIZE_MAX,
 					      SIZE_MAX };
@@ -1068,8 +1068,9 @@ err:
 /*
  * Coarse warp, per frame, after Psi alpha has stored the exact vertices:
  * each interpolated one gets the mean of its neighbours, level 1 first
- * (from nodes, all exact), then level 0 (from nodes and level 1), run
- * after run (struct lat_run): a run's vertices are a fixed step apart and
+ * (from nodes, all exact) before the level 0 (from nodes and level 1)
+ * that read it, run after run (struct lat_run, in runs_interleave's order:
+ * one sweep down the grid): a run's vertices are a fixed step apart and
  * their neighbours at fixed offsets, so nothing but disp is read per
  * vertex.
  */
