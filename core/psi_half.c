@@ -135,8 +135,12 @@ apply_f16c(const uint16_t *psi, size_t panels, const float *alpha,
 		float t[3][P] __attribute__((aligned(32)));
 
 		for (int i = 0; i < N; i++) {
-			__m256i h = _mm256_load_si256(
-				(const __m256i *)(blk + i * P));
+			__m256i h;
+
+			if (!(i & 1))	/* a 64-byte line is two points' rows */
+				_mm_prefetch((const char *)(blk + i * P) +
+						     PSI_PREFETCH, _MM_HINT_T0);
+			h = _mm256_load_si256((const __m256i *)(blk + i * P));
 			__m256 lo = _mm256_cvtph_ps(_mm256_castsi256_si128(h));
 			__m256 hi = _mm256_cvtph_ps(
 				_mm256_extracti128_si256(h, 1));

@@ -1578,8 +1578,13 @@ psi_apply_avx2(const float *psi, size_t panels, const float *alpha,
 		float t[3][P] __attribute__((aligned(32)));
 
 		for (int i = 0; i < N; i++) {
-			__m256 lo = _mm256_load_ps(blk + i * P);
-			__m256 hi = _mm256_load_ps(blk + i * P + 8);
+			__m256 lo, hi;
+
+			/* a point's row is one 64-byte line */
+			_mm_prefetch((const char *)(blk + i * P) + PSI_PREFETCH,
+				     _MM_HINT_T0);
+			lo = _mm256_load_ps(blk + i * P);
+			hi = _mm256_load_ps(blk + i * P + 8);
 			__m256 ax = _mm256_broadcast_ss(alpha + i * 3);
 			__m256 ay = _mm256_broadcast_ss(alpha + i * 3 + 1);
 			__m256 az = _mm256_broadcast_ss(alpha + i * 3 + 2);

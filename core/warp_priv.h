@@ -15,6 +15,11 @@
 
 #define WARP_N OM_LANDMARK_COUNT
 #define WARP_PANEL 16		/* rows of Psi per panel */
+/* How far ahead the AVX2 kernels of Psi alpha prefetch, bytes: on this
+ * machine the hardware left Psi alpha at half the speed it reached with a
+ * software prefetch 4-8 KB ahead (BENCHMARKS.md); a prefetch past the end
+ * of Psi is only a hint, it does not fault. */
+#define PSI_PREFETCH 8192
 #define SLIT_VERTS 6		/* 43, four lip midpoints, 44 */
 #define WARP_NEAR_PX 2		/* backward resampling's reach, pixels */
 
