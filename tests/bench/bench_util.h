@@ -44,6 +44,10 @@ bench_sum_avx2(const float *buf, size_t n)
 	float t[8];
 
 	for (size_t i = 0; i + 32 <= n; i += 32) {
+		/* as Psi alpha does (PSI_PREFETCH): the bound is then what one
+		 * core reads at best, not what the hardware prefetcher gives */
+		_mm_prefetch((const char *)(buf + i) + 8192, _MM_HINT_T0);
+		_mm_prefetch((const char *)(buf + i) + 8192 + 64, _MM_HINT_T0);
 		a = _mm256_add_ps(a, _mm256_load_ps(buf + i));
 		b = _mm256_add_ps(b, _mm256_load_ps(buf + i + 8));
 		c = _mm256_add_ps(c, _mm256_load_ps(buf + i + 16));
