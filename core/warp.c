@@ -1027,15 +1027,9 @@ build_lattice(struct om_warp *warp)
 			last[lat[v]] = warp->runs_n - 1;
 		}
 	}
-	ret = runs_interleave(warp);
+	ret = runs_interleave(warp);	/* also leaves them exactly sized */
 	if (ret < 0)
 		goto err;
-	if (warp->runs_n) {	/* keep what the runs use */
-		struct lat_run *fit = realloc(warp->runs, warp->runs_n *
-						  sizeof(*warp->runs));
-
-		warp->runs = fit ? fit : warp->runs;
-	}
 	/* Compact Psi to the exact vertices in place: vertex v's elements
 	 * move to slot k <= v, never onto an element not yet moved. */
 	for (size_t v = 0; v < n; v++) {

@@ -2,10 +2,9 @@
  * Per-frame synthesis of a real avatar (default: the demo avatar with the
  * default model) on one core, as JSON for tests/bench/side_by_side.py and
  * the benchmark table: precompute, region, Psi bytes, displacement (and its
- * split: Psi alpha, the lattice's means) and full
- * frame medians, read bandwidth, the Psi / bandwidth bound of the
- * displacement and the bytes a frame must move / bandwidth bound of the
- * frame.
+ * split: Psi alpha, the lattice's means) and full frame medians, read
+ * bandwidth, the Psi / bandwidth bound of the displacement and the bytes a
+ * frame must move / bandwidth bound of the frame.
  *   bench_synth [--scan S.exr --landmarks L.tsv --model M.tsv]
  *               [--no-slit] [--half] [--coarse] [--r-fixed R] [--threshold MM]
  *               [--kernel auto|portable|avx2] [--frames N] [--creates N]
@@ -305,8 +304,8 @@ main(int argc, char **argv)
 			return 1;
 		}
 	}
-	/* What a frame must move at the least: Psi and the lattice's lists
-	 * read, the displacements written and read back, the neutral scan
+	/* What a frame must move at the least: Psi and the lattice's runs
+	 * and exact list read, the displacements written and read back, the neutral scan
 	 * read and the frame written (range and colour, 16 bytes a pixel) */
 	npx = (size_t)scan->cols * scan->rows;
 	frame_bytes = (double)om_warp_psi_bytes(warp) +
