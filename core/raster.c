@@ -191,18 +191,30 @@ struct place_acc {
 	int cmin, cmax;
 };
 
-/* Records vertex v (column ic) in tier `tier`. */
+/* Notes a far-moving vertex in column c of its pixel row's bounds. */
+static inline void
+lrow_add(struct om_synth *synth, int r, int c0, int c1)
+{
+	int32_t *b = synth->lrow + 2 * r;
+
+	b[0] = c0 < b[0] ? c0 : b[0];
+	b[1] = c1 > b[1] ? c1 : b[1];
+}
+
+/* Records vertex v (column ic, row ir), moving, in tier `tier`. */
 static inline void
 place_note(struct om_synth *synth, struct place_acc *acc, size_t v, int ic,
-	   uint8_t tier)
+	   int ir, uint8_t tier)
 {
 	acc->first = acc->first == SIZE_MAX ? v : acc->first;
 	acc->last = v;
 	acc->cmin = ic < acc->cmin ? ic : acc->cmin;
 	acc->cmax = ic > acc->cmax ? ic : acc->cmax;
-	synth->moving[v] = tier;
-	if (tier == MOVE_LARGE)
+	synth->tier[(size_t)ir * synth->tier_stride + ic] = tier;
+	if (tier == MOVE_LARGE) {
 		synth->large[acc->count[MOVE_LARGE]] = (uint32_t)v;
+		lrow_add(synth, ir, ic, ic);
+	}
 	acc->count[tier]++;
 }
 
@@ -220,7 +232,7 @@ place_scalar(struct om_synth *synth, struct om_scan *out, size_t v,
 	float dc, dr, drho;
 
 	if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > eps * eps)) {
-		synth->moving[v] = MOVE_NONE;
+		synth->tier[(size_t)ir * synth->tier_stride + ic] = MOVE_NONE;
 		return;
 	}
 	if (warp->params.domain == OM_DOMAIN_IMAGE) {
@@ -243,7 +255,7 @@ place_scalar(struct om_synth *synth, struct om_scan *out, size_t v,
 		dr = (float)(tr - ir);
 		drho = (float)(trho - rho);
 	}
-	place_note(synth, acc, v, ic,
+	place_note(synth, acc, v, ic, ir,
 		   place_one(warp, out, v, px, ic, ir, dc, dr, drho));
 }
 
@@ -314,9 +326,16 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 	const size_t px0 = warp->region[v];
 	const int c0i = warp->region_cr[v * 2], ri = warp->region_cr[v * 2 + 1];
 	const int cols = scan->cols;
+	uint8_t *tmap = synth->tier + (size_t)ri * synth->tier_stride + c0i;
 	__m256 dx, dy, dz, n2, moved;
 	int mmask;
 
+	if (warp->region[v + 7] - px0 != 7 || c0i < 2 || c0i + 9 > cols - 1 ||
+	    ri < 1 || ri + 1 >= scan->rows) {
+		for (int l = 0; l < 8; l++)
+			place_scalar(synth, out, v + l, eps, inv_c, inv_r, acc);
+		return;
+	}
 	deint3(synth->disp + v * 3, &dx, &dy, &dz);
 	n2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx),
 					 _mm256_mul_ps(dy, dy)),
@@ -324,13 +343,7 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 	moved = _mm256_cmp_ps(n2, _mm256_set1_ps(eps * eps), _CMP_GT_OQ);
 	mmask = _mm256_movemask_ps(moved);
 	if (!mmask) {
-		memset(synth->moving + v, MOVE_NONE, 8);
-		return;
-	}
-	if (warp->region[v + 7] - px0 != 7 || c0i < 2 || c0i + 9 > cols - 1 ||
-	    ri < 1 || ri + 1 >= scan->rows) {
-		for (int l = 0; l < 8; l++)
-			place_scalar(synth, out, v + l, eps, inv_c, inv_r, acc);
+		memset(tmap, MOVE_NONE, 8);
 		return;
 	}
 
@@ -467,8 +480,7 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 				  _mm256_castps_si256(t_near));
 	t16 = _mm_packs_epi32(_mm256_castsi256_si128(tier),
 			      _mm256_extracti128_si256(tier, 1));
-	_mm_storel_epi64((__m128i *)(synth->moving + v),
-			 _mm_packus_epi16(t16, t16));
+	_mm_storel_epi64((__m128i *)tmap, _mm_packus_epi16(t16, t16));
 	acc->first = acc->first == SIZE_MAX ? v + __builtin_ctz(mmask) :
 					      acc->first;
 	acc->last = v + 31 - __builtin_clz(mmask);
@@ -481,6 +493,9 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 	for (int m = lmask; m; m &= m - 1)
 		synth->large[acc->count[MOVE_LARGE]++] =
 			(uint32_t)(v + __builtin_ctz(m));
+	if (lmask)
+		lrow_add(synth, ri, c0i + __builtin_ctz(lmask),
+			 c0i + 31 - __builtin_clz(lmask));
 }
 
 __attribute__((target("avx2"))) static size_t
@@ -534,6 +549,10 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 	size_t cols = (size_t)scan->cols, v = 0;
 	double copy = 0;
 
+	for (int r = 0; r < scan->rows; r++) {
+		synth->lrow[2 * r] = scan->cols;
+		synth->lrow[2 * r + 1] = -1;
+	}
 	for (int r0 = 0; r0 < scan->rows; r0 += BAND_ROWS) {
 		int r1 = r0 + BAND_ROWS < scan->rows ? r0 + BAND_ROWS : scan->rows;
 		size_t p0 = r0 * cols, n = (r1 - r0) * cols;
@@ -561,6 +580,19 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 		box_add(touched, acc.cmin, warp->region_cr[acc.first * 2 + 1]);
 		box_add(touched, acc.cmax, warp->region_cr[acc.last * 2 + 1]);
 	}
+}
+
+/* Whether quad (qc, qr) has a far-moving corner: the first pass draws it
+ * (when it has a usable triangle). mark_first copied column 0 after the
+ * last, so qc + 1 needs no wrap. */
+static inline bool
+quad_first(const struct om_synth *synth, int qc, int qr)
+{
+	const uint8_t *t = synth->tier + (size_t)qr * synth->tier_stride + qc;
+	const uint8_t *u = t + synth->tier_stride;
+
+	return (t[0] == MOVE_LARGE) | (t[1] == MOVE_LARGE) |
+	       (u[0] == MOVE_LARGE) | (u[1] == MOVE_LARGE);
 }
 
 static int
@@ -596,7 +628,8 @@ add_quads(struct om_synth *synth, size_t *n, int c, int r, int lo, int hi)
 				continue;
 			qc = qc < 0 ? qc + cols : qc >= cols ? qc - cols : qc;
 			q = (size_t)qr * cols + qc;
-			if (!warp->quad[q] || synth->stamp[q] == synth->frame_no)
+			if (!warp->quad[q] || quad_first(synth, qc, qr) ||
+			    synth->stamp[q] == synth->frame_no)
 				continue;
 			synth->stamp[q] = synth->frame_no;
 			/* packed column | row << 16 (both < 8192) */
@@ -617,17 +650,17 @@ corner(const struct om_synth *synth, const double inv[2], int col, int r,
 	/* col < 2 cols: no division, which costs more than the rest here */
 	int cols = scan->cols, c = col >= cols ? col - cols : col;
 	size_t px = (size_t)r * cols + c;
-	int32_t v = warp->region_of[px];
+	bool moved = synth->tier[(size_t)r * synth->tier_stride + c] != MOVE_NONE;
+	int32_t v = moved ? warp->region_of[px] : -1;
 
 	out->rgb = scan->rgb + px * 3;
-	if (v >= 0 && synth->moving[v] != MOVE_NONE &&
-	    warp->params.domain == OM_DOMAIN_IMAGE) {
+	if (moved && warp->params.domain == OM_DOMAIN_IMAGE) {
 		const float *d = synth->disp + (size_t)v * 3;
 
 		out->c = col + d[0] * inv[0];
 		out->r = r + d[1] * inv[1];
 		out->rho = scan->range[px] + d[2];
-	} else if (v >= 0 && synth->moving[v] != MOVE_NONE) {
+	} else if (moved) {
 		const float *t = synth->tgt + (size_t)v * 3;
 
 		out->c = t[0] + (col - c);
@@ -641,27 +674,28 @@ corner(const struct om_synth *synth, const double inv[2], int col, int r,
 }
 
 /*
- * The first pass: the four quads that share each far-moving vertex are
- * stamped (those with a usable triangle), and every quad row's span holds
- * them. A vertex away from the scan's edges, nearly all, takes the short
- * way with no bounds or wrap tests; stamping twice does no harm, so there
- * is no test for it either.
+ * The first pass draws the quads that have a far-moving corner (and a
+ * usable triangle); each quad row's span bounds them: the columns of the
+ * far-moving vertices of pixel rows qr and qr + 1, and one to the left.
+ * A far-moving vertex in column 0 is a corner of quad cols - 1 too, so its
+ * rows span them all. The ring's stamps start a new frame here.
  */
 static void
 mark_first(struct om_synth *synth)
 {
 	const struct om_warp *warp = synth->warp;
-	const uint8_t *quad = warp->quad;
-	uint32_t *stamp = synth->stamp, fno;
+	const int32_t *lr = synth->lrow;
 	int32_t *span = synth->span;
 	int cols = warp->scan->cols, rows = warp->scan->rows;
 
 	if (++synth->frame_no == 0) {	/* stamps wrapped: start afresh */
-		memset(stamp, 0, (size_t)cols * rows * sizeof(*stamp));
+		memset(synth->stamp, 0, (size_t)cols * rows * sizeof(*synth->stamp));
 		synth->frame_no = 1;
 	}
-	fno = synth->frame_no;
 	for (int r = 0; r < rows; r++) {
+		uint8_t *t = synth->tier + (size_t)r * synth->tier_stride;
+
+		t[cols] = t[0];
 		span[2 * r] = cols;
 		span[2 * r + 1] = -1;
 	}
@@ -675,36 +709,14 @@ mark_first(struct om_synth *synth)
 	synth->span_r1 = warp->region_cr[synth->large[synth->n_large - 1] * 2 +
 					 1];
 	synth->span_r1 = synth->span_r1 > rows - 2 ? rows - 2 : synth->span_r1;
-	for (size_t k = 0; k < synth->n_large; k++) {
-		size_t v = synth->large[k], q;
-		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
-		int32_t *sp;
+	for (int qr = synth->span_r0; qr <= synth->span_r1; qr++) {
+		const int32_t *b = lr + 2 * qr;	/* rows qr and qr + 1 */
+		int lo = b[0] < b[2] ? b[0] : b[2], hi = b[1] > b[3] ? b[1] : b[3];
 
-		if (c < 1 || r < 1 || r + 1 >= rows) {
-			for (int qr = r - 1; qr <= r; qr++)
-				for (int qc = c - 1; qc <= c; qc++) {
-					int wc = qc < 0 ? qc + cols : qc;
-
-					if (qr < 0 || qr + 1 >= rows ||
-					    !quad[(size_t)qr * cols + wc])
-						continue;
-					stamp[(size_t)qr * cols + wc] = fno;
-					sp = span + 2 * qr;
-					sp[0] = wc < sp[0] ? wc : sp[0];
-					sp[1] = wc > sp[1] ? wc : sp[1];
-				}
+		if (hi < 0)
 			continue;
-		}
-		sp = span + 2 * (r - 1);
-		q = (size_t)(r - 1) * cols + (c - 1);
-		stamp[q] = quad[q] ? fno : stamp[q];
-		stamp[q + 1] = quad[q + 1] ? fno : stamp[q + 1];
-		stamp[q + cols] = quad[q + cols] ? fno : stamp[q + cols];
-		stamp[q + cols + 1] = quad[q + cols + 1] ? fno : stamp[q + cols + 1];
-		for (int i = 0; i < 4; i += 2) {
-			sp[i] = c - 1 < sp[i] ? c - 1 : sp[i];
-			sp[i + 1] = c > sp[i + 1] ? c : sp[i + 1];
-		}
+		span[2 * qr] = lo >= 1 ? lo - 1 : 0;
+		span[2 * qr + 1] = lo >= 1 ? hi : cols - 1;
 	}
 }
 
@@ -928,12 +940,11 @@ draw_first(const struct om_synth *synth, struct om_scan *out,
 	size_t cols = (size_t)warp->scan->cols, n = 0;
 
 	for (int qr = synth->span_r0; qr <= synth->span_r1; qr++) {
-		const uint32_t *st = synth->stamp + qr * cols;
 		const uint8_t *fl = warp->quad + qr * cols;
 
 		for (int qc = synth->span[2 * qr]; qc <= synth->span[2 * qr + 1];
 		     qc++)
-			if (st[qc] == synth->frame_no) {
+			if (fl[qc] && quad_first(synth, qc, qr)) {
 				draw_land_quad(synth, out, qc, qr, fl[qc],
 					       touched);
 				n++;
@@ -1067,6 +1078,16 @@ lane_vtx(const struct om_scan *scan, const double (*p)[3][4], int k, int l,
 	v->rgb = scan->rgb + ((size_t)r * cols + c) * 3;
 }
 
+/* Four bytes at p in the low lanes. */
+__attribute__((target("avx2"))) static inline __m128i
+load4(const uint8_t *p)
+{
+	int32_t x;
+
+	memcpy(&x, p, sizeof(x));
+	return _mm_cvtsi32_si128(x);
+}
+
 /* draw_first, four quads of a row at a time. */
 __attribute__((target("avx2"))) static size_t
 draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
@@ -1075,11 +1096,12 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	size_t cols = (size_t)scan->cols, cap = synth->land_cap, n = 0;
-	const __m128i fno = _mm_set1_epi32((int)synth->frame_no);
+	const __m128i large = _mm_set1_epi8(MOVE_LARGE);
 	double rows = scan->rows;
 
 	for (int qr = synth->span_r0; qr <= synth->span_r1; qr++) {
-		const uint32_t *st = synth->stamp + qr * cols;
+		const uint8_t *ta = synth->tier + qr * synth->tier_stride;
+		const uint8_t *tb = ta + synth->tier_stride;
 		const uint8_t *fl = warp->quad + qr * cols;
 		int a = synth->span[2 * qr], b = synth->span[2 * qr + 1];
 
@@ -1093,15 +1115,24 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 
 			if (b - qc < 3) {	/* the row's last quads: one by one */
 				for (; qc <= b; qc++)
-					if (st[qc] == synth->frame_no) {
+					if (fl[qc] && quad_first(synth, qc, qr)) {
 						draw_land_quad(synth, out, qc, qr,
 							       fl[qc], touched);
 						n++;
 					}
 				break;
 			}
-			lanes = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(
-				_mm_loadu_si128((const __m128i *)(st + qc)), fno)));
+			/* quad_first of the four, and a usable triangle */
+			lanes = _mm_movemask_epi8(_mm_andnot_si128(
+				_mm_cmpeq_epi8(load4(fl + qc), _mm_setzero_si128()),
+				_mm_or_si128(
+					_mm_or_si128(_mm_cmpeq_epi8(load4(ta + qc), large),
+						     _mm_cmpeq_epi8(load4(ta + qc + 1),
+								    large)),
+					_mm_or_si128(_mm_cmpeq_epi8(load4(tb + qc), large),
+						     _mm_cmpeq_epi8(load4(tb + qc + 1),
+								    large))))) &
+				0xf;
 			if (!lanes)
 				continue;
 			n += __builtin_popcount(lanes);

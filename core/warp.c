@@ -1441,17 +1441,21 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 			     sizeof(float));
 	synth->xyz = calloc(nr * 3, sizeof(float));
 	synth->tgt = calloc(nr * 3, sizeof(float));
-	synth->moving = calloc(nr, 1);
 	synth->large = calloc(nr, sizeof(*synth->large));
-	/* Only the raster uses the per-pixel stamps: a subset warp cannot
-	 * draw (0.9 MB saved per view synth of a 512 x 450 scan). */
+	/* Only the raster uses the per-pixel tiers and stamps: a subset warp
+	 * cannot draw (1.1 MB saved per view synth of a 512 x 450 scan). */
+	synth->tier_stride = (size_t)warp->scan->cols + 8;
+	synth->tier = calloc(warp->subset ? 1 : synth->tier_stride *
+						    warp->scan->rows, 1);
+	synth->lrow = calloc(warp->subset ? 2 : (size_t)warp->scan->rows * 2,
+			     sizeof(*synth->lrow));
 	synth->stamp = calloc(warp->subset ? 1 : npx, sizeof(*synth->stamp));
 	synth->span = calloc(warp->subset ? 2 : (size_t)warp->scan->rows * 2,
 			     sizeof(*synth->span));
 	synth->land_at = calloc(warp->subset ? 2 : (size_t)warp->scan->rows * 2,
 				sizeof(*synth->land_at));
-	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->moving ||
-	    !synth->large || !synth->stamp || !synth->span || !synth->land_at) {
+	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->tier ||
+	    !synth->lrow || !synth->large || !synth->stamp || !synth->span || !synth->land_at) {
 		om_synth_destroy(synth);
 		return -ENOMEM;
 	}
@@ -1467,7 +1471,8 @@ om_synth_destroy(struct om_synth *synth)
 	free(synth->disp);
 	free(synth->xyz);
 	free(synth->tgt);
-	free(synth->moving);
+	free(synth->tier);
+	free(synth->lrow);
 	free(synth->large);
 	free(synth->stamp);
 	free(synth->quads);

@@ -142,10 +142,19 @@ struct om_synth {
 	/* rasteriser scratch */
 	float *tgt;			/* region_n x 3: col, row, range of a
 					   moved vertex (cartesian domain) */
-	uint8_t *moving;		/* region_n MOVE_* */
+	/* MOVE_* of every pixel this frame (MOVE_NONE outside the region),
+	 * rows tier_stride apart: cols, then a copy of column 0 (a quad's
+	 * right corners need no wrap test) and room for 4-byte reads. Per
+	 * pixel, not per region vertex, so that the quads of the far-moving
+	 * vertices are found from two rows of bytes. */
+	uint8_t *tier;
+	size_t tier_stride;
+	int32_t *lrow;			/* per pixel row: first and last column
+					   of a MOVE_LARGE vertex */
 	uint32_t *large;		/* the MOVE_LARGE vertices of the frame */
 	size_t n_large;
-	uint32_t *stamp;		/* rows * cols: quad seen in frame # */
+	uint32_t *stamp;		/* rows * cols: ring quad listed in
+					   frame # */
 	uint32_t frame_no;
 	struct om_synth_stats stats;	/* of the last frame */
 	uint32_t *quads;		/* the ring pass's quads (raster.c) */
