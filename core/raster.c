@@ -583,32 +583,41 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 }
 
 /* Whether quad (qc, qr) has a far-moving corner: the first pass draws it
- * (when it has a usable triangle). mark_first copied column 0 after the
- * last, so qc + 1 needs no wrap. */
+ * (when it has a usable triangle). The right corners of quad cols - 1 are
+ * in column 0: wrapped here, where draw_first_avx2 reads mark_first's copy
+ * of column 0 instead, so comparing the two checks the copy. */
 static inline bool
 quad_first(const struct om_synth *synth, int qc, int qr)
 {
-	const uint8_t *t = synth->tier + (size_t)qr * synth->tier_stride + qc;
+	const uint8_t *t = synth->tier + (size_t)qr * synth->tier_stride;
 	const uint8_t *u = t + synth->tier_stride;
+	int qc1 = qc + 1 == synth->warp->scan->cols ? 0 : qc + 1;
 
-	return (t[0] == MOVE_LARGE) | (t[1] == MOVE_LARGE) |
-	       (u[0] == MOVE_LARGE) | (u[1] == MOVE_LARGE);
+	return (t[qc] == MOVE_LARGE) | (t[qc1] == MOVE_LARGE) |
+	       (u[qc] == MOVE_LARGE) | (u[qc1] == MOVE_LARGE);
+}
+
+/* Appends x to the growing list *a of *n (room for *cap). */
+static int
+push_u32(uint32_t **a, size_t *cap, size_t *n, uint32_t x)
+{
+	if (*n == *cap) {
+		size_t c = *cap ? *cap * 2 : 1024;
+		uint32_t *p = realloc(*a, c * sizeof(*p));
+
+		if (!p)
+			return -ENOMEM;
+		*a = p;
+		*cap = c;
+	}
+	(*a)[(*n)++] = x;
+	return 0;
 }
 
 static int
 push_quad(struct om_synth *synth, size_t *n, uint32_t q)
 {
-	if (*n == synth->quads_cap) {
-		size_t cap = synth->quads_cap ? synth->quads_cap * 2 : 4096;
-		uint32_t *p = realloc(synth->quads, cap * sizeof(*p));
-
-		if (!p)
-			return -ENOMEM;
-		synth->quads = p;
-		synth->quads_cap = cap;
-	}
-	synth->quads[(*n)++] = q;
-	return 0;
+	return push_u32(&synth->quads, &synth->quads_cap, n, q);
 }
 
 /* Adds the quads with top-left corner (c + dc, r + dr), lo <= dc, dr <= hi,
@@ -791,24 +800,88 @@ land_vtx(const struct om_synth *synth, int col, int r, struct vtx *v)
 }
 
 /*
+ * The pixels of the far-moving vertices that no triangle covers yet (their
+ * range is still place_vertices' 0), in region order, at synth->open.
+ * The portable path walks large[]; the AVX2 one the tier rows, eight
+ * pixels at a time, without the region's indirection.
+ */
+static int
+open_push(struct om_synth *synth, size_t *n, uint32_t px)
+{
+	return push_u32(&synth->open, &synth->open_cap, n, px);
+}
+
+static int
+find_open(struct om_synth *synth, const struct om_scan *out, size_t *n)
+{
+	const struct om_warp *warp = synth->warp;
+	int ret = 0;
+
+	*n = 0;
+	for (size_t k = 0; k < synth->n_large && ret == 0; k++) {
+		size_t px = warp->region[synth->large[k]];
+
+		if (!(out->range[px] > 0))
+			ret = open_push(synth, n, (uint32_t)px);
+	}
+	return ret;
+}
+
+__attribute__((target("avx2"))) static int
+find_open_avx2(struct om_synth *synth, const struct om_scan *out, size_t *n)
+{
+	const struct om_warp *warp = synth->warp;
+	size_t cols = (size_t)warp->scan->cols;
+	const __m128i large = _mm_set1_epi8(MOVE_LARGE);
+	int r0, r1, ret = 0;
+
+	*n = 0;
+	if (!synth->n_large)
+		return 0;
+	r0 = warp->region_cr[synth->large[0] * 2 + 1];
+	r1 = warp->region_cr[synth->large[synth->n_large - 1] * 2 + 1];
+	for (int r = r0; r <= r1 && ret == 0; r++) {
+		const uint8_t *t = synth->tier + r * synth->tier_stride;
+		const float *g = out->range + r * cols;
+		int c = synth->lrow[2 * r], hi = synth->lrow[2 * r + 1];
+
+		for (; c <= hi && ret == 0; c += 8) {
+			int m = _mm_movemask_epi8(_mm_cmpeq_epi8(
+				_mm_loadl_epi64((const __m128i *)(t + c)), large));
+
+			m &= hi - c >= 7 ? 0xff : (1 << (hi - c + 1)) - 1;
+			if (m && (size_t)c + 8 <= cols)	/* covered: range > 0 */
+				m &= ~_mm256_movemask_ps(_mm256_cmp_ps(
+					_mm256_loadu_ps(g + c), _mm256_setzero_ps(),
+					_CMP_GT_OQ));
+			for (; m && ret == 0; m &= m - 1) {
+				int l = __builtin_ctz(m);
+
+				if (!(g[c + l] > 0))
+					ret = open_push(synth, n,
+							(uint32_t)(r * cols + c + l));
+			}
+		}
+	}
+	return ret;
+}
+
+/*
  * The ring pass: around each far-moving vertex whose pixel the first pass
  * left uncovered, every quad within NEAR_PX not drawn yet, listed at
  * synth->quads: the surface that lands there may come from a quad whose
  * corners all moved less than NEAR_PX, which is not drawn otherwise.
  */
 static int
-collect_ring(struct om_synth *synth, const struct om_scan *out, size_t *count)
+collect_ring(struct om_synth *synth, size_t n_open, size_t *count)
 {
-	const struct om_warp *warp = synth->warp;
-	int ret = 0;
+	int cols = synth->warp->scan->cols, ret = 0;
 
-	for (size_t k = 0; k < synth->n_large && ret == 0; k++) {
-		size_t v = synth->large[k];
-		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
+	for (size_t k = 0; k < n_open && ret == 0; k++) {
+		uint32_t px = synth->open[k];
 
-		if (!(out->range[warp->region[v]] > 0))
-			ret = add_quads(synth, count, c, r, -NEAR_PX - 1,
-					NEAR_PX);
+		ret = add_quads(synth, count, (int)(px % cols), (int)(px / cols),
+				-NEAR_PX - 1, NEAR_PX);
 	}
 	return ret;
 }
@@ -1238,19 +1311,18 @@ inside(const double poly[10][2], double c, double r)
  * backward resampling of place_vertices, or stay neutral when that falls
  * off the scan. */
 static void
-fill_holes(struct om_synth *synth, struct om_scan *out, struct box *touched)
+fill_holes(struct om_synth *synth, struct om_scan *out, size_t n_open,
+	   struct box *touched)
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	double poly[10][2];
 
 	mouth_polygon(synth, poly);
-	for (size_t k = 0; k < synth->n_large; k++) {
-		size_t v = synth->large[k], px = warp->region[v];
+	for (size_t k = 0; k < n_open; k++) {
+		size_t px = synth->open[k], v = (size_t)warp->region_of[px];
 		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
-		if (out->range[px] > 0)
-			continue;
 		if (warp->slit_on && inside(poly, c, r)) {
 			out->range[px] = scan->range[px] - CAVITY_RECESS_MM;
 			memcpy(out->rgb + px * 3, cavity_rgb, sizeof(cavity_rgb));
@@ -1327,8 +1399,10 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	int cols = scan->cols;
-	size_t nq, n1;
+	size_t nq, n1, n_open;
 	struct box touched = { cols, scan->rows, -1, -1 };
+	int (*find)(struct om_synth *, const struct om_scan *, size_t *) =
+		raster_simd(synth) ? find_open_avx2 : find_open;
 	double t0, t2;
 	int ret;
 
@@ -1353,13 +1427,19 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	n1 = raster_simd(synth) ? draw_first_avx2(synth, out, &touched) :
 				  draw_first(synth, out, &touched);
 	nq = 0;
-	ret = collect_ring(synth, out, &nq);
+	ret = find(synth, out, &n_open);
+	if (ret == 0)
+		ret = collect_ring(synth, n_open, &nq);
 	if (ret < 0)
 		return ret;
 	draw_quads(synth, out, 0, nq, &touched);
 	synth->stats.quads = n1 + nq;
 	synth->stats.cavity = synth->stats.uncovered = 0;
-	fill_holes(synth, out, &touched);
+	/* the pixels the ring left open too */
+	ret = find(synth, out, &n_open);
+	if (ret < 0)
+		return ret;
+	fill_holes(synth, out, n_open, &touched);
 	if (rect)
 		changed_rect(&touched, rect);
 	synth->stats.resample_s = t2 - t0 - synth->stats.copy_s;

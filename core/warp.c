@@ -1476,6 +1476,7 @@ om_synth_destroy(struct om_synth *synth)
 	free(synth->large);
 	free(synth->stamp);
 	free(synth->quads);
+	free(synth->open);
 	free(synth->span);
 	free(synth->land_at);
 	free(synth->land);

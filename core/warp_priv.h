@@ -159,6 +159,9 @@ struct om_synth {
 	struct om_synth_stats stats;	/* of the last frame */
 	uint32_t *quads;		/* the ring pass's quads (raster.c) */
 	size_t quads_cap;
+	uint32_t *open;			/* far-moving vertices' pixels no
+					   triangle covers yet (raster.c) */
+	size_t open_cap;
 	/* The first pass's quads, drawn row by row: quad row r's columns
 	 * span[2r] .. span[2r + 1] (empty when first > last) hold them, and
 	 * their corners, each computed once (a vertex is a corner of four

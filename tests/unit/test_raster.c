@@ -172,6 +172,35 @@ xyz_displacements(void)
 	CHECK(om_synth_displacement_xyz(synth) == x);
 }
 
+/* The last run's frame with the portable rasteriser into ref and with
+ * the AVX2 one into o (its stats at *sb): how many of range, colour and
+ * changed rectangle differ; the stats must not. */
+static size_t
+both_kernels(struct om_synth *s, struct om_scan *ref, struct om_scan *o,
+	     struct om_synth_stats *sb)
+{
+	size_t npx = (size_t)ref->cols * ref->rows, bad = 0;
+	struct om_synth_stats sa;
+	int ra[4], rb[4];
+
+	CHECK_INT_EQ(om_synth_set_kernel(s, OM_KERNEL_PORTABLE), 0);
+	CHECK_INT_EQ(om_synth_frame(s, ref, ra), 0);
+	om_synth_stats(s, &sa);
+	CHECK_INT_EQ(om_synth_set_kernel(s, OM_KERNEL_AVX2), 0);
+	CHECK_INT_EQ(om_synth_frame(s, o, rb), 0);
+	om_synth_stats(s, sb);
+	bad += memcmp(ref->range, o->range, npx * sizeof(float)) != 0;
+	bad += memcmp(ref->rgb, o->rgb, npx * 3 * sizeof(float)) != 0;
+	bad += memcmp(ra, rb, sizeof(ra)) != 0;
+	CHECK_INT_EQ(sa.resampled, sb->resampled);
+	CHECK_INT_EQ(sa.near, sb->near);
+	CHECK_INT_EQ(sa.rasterised, sb->rasterised);
+	CHECK_INT_EQ(sa.quads, sb->quads);
+	CHECK_INT_EQ(sa.cavity, sb->cavity);
+	CHECK_INT_EQ(sa.uncovered, sb->uncovered);
+	return bad;
+}
+
 /* The AVX2 rasteriser gives the portable one's frame bit for bit, over
  * blends that open the mouth and move most vertices by a fraction of a
  * pixel to a few pixels; both rasterise the same displacements, so this
@@ -185,10 +214,9 @@ simd_matches_portable(void)
 		{ 0, 0, 0, 0, 0, 1.75 },
 		{ 0.3, 0.6, 0.2, 0.1, 0.9, 0.4 },
 	};
-	size_t npx = (size_t)COLS * ROWS, bad = 0, near = 0, quads = 0;
+	size_t bad = 0, near = 0, quads = 0;
 	struct om_scan *ref;
-	struct om_synth_stats sa, sb;
-	int ra[4], rb[4];
+	struct om_synth_stats sb;
 
 	if (om_synth_set_kernel(synth, OM_KERNEL_AVX2) == -ENOTSUP) {
 		printf("# skipped: no AVX2\n");
@@ -197,20 +225,7 @@ simd_matches_portable(void)
 	CHECK_INT_EQ(om_scan_create(COLS, ROWS, &ref), 0);
 	for (size_t k = 0; k < sizeof(ws) / sizeof(ws[0]); k++) {
 		CHECK_INT_EQ(om_synth_run(synth, ws[k], NULL), 0);
-		CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_PORTABLE), 0);
-		CHECK_INT_EQ(om_synth_frame(synth, ref, ra), 0);
-		om_synth_stats(synth, &sa);
-		CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_AVX2), 0);
-		CHECK_INT_EQ(om_synth_frame(synth, out, rb), 0);
-		om_synth_stats(synth, &sb);
-		bad += memcmp(ref->range, out->range, npx * sizeof(float)) != 0;
-		bad += memcmp(ref->rgb, out->rgb, npx * 3 * sizeof(float)) != 0;
-		bad += memcmp(ra, rb, sizeof(ra)) != 0;
-		CHECK_INT_EQ(sa.resampled, sb.resampled);
-		CHECK_INT_EQ(sa.near, sb.near);
-		CHECK_INT_EQ(sa.rasterised, sb.rasterised);
-		CHECK_INT_EQ(sa.quads, sb.quads);
-		CHECK_INT_EQ(sa.cavity, sb.cavity);
+		bad += both_kernels(synth, ref, out, &sb);
 		near += sb.near;
 		quads += sb.quads;
 	}
@@ -219,6 +234,82 @@ simd_matches_portable(void)
 	CHECK(quads > 1000);	/* and the triangles' (four quads at a time) */
 	CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_AUTO), 0);
 	om_scan_destroy(ref);
+}
+
+/*
+ * The cylinder's seam: the head turned so that the face is near column 0.
+ * Vertices of columns 0 and 1 move 2 px or more, so quad cols - 1, whose
+ * right corners wrap, is drawn in the first pass; the AVX2 paths read a
+ * copy of column 0 past the last one where the portable ones wrap, and
+ * must give the same frame.
+ */
+static void
+seam_simd_matches_portable(void)
+{
+	const double ws[][OM_EXPR_COUNT] = {
+		{ 0.5, 0, 0, 1.0, 0, 1.0 },
+		{ 0, 0, 0, 1.75, 0, 0.5 },
+	};
+	size_t bad = 0, at_seam = 0;
+	struct om_scan *turned, *ref, *frame_out;
+	struct om_warp *w;
+	struct om_synth *s;
+	struct om_landmarks lm;
+	struct om_model model;
+	struct om_warp_params params;
+	struct om_synth_stats sb;
+	/* columns move by -shift: the face's centre to column 12, a mouth corner
+	 * at column 3 */
+	int shift = (int)lround(om_scan_column(scan, 0.0)) - 12;
+	double s_c, s_r;
+
+	if (om_synth_set_kernel(synth, OM_KERNEL_AVX2) == -ENOTSUP) {
+		printf("# skipped: no AVX2\n");
+		return;
+	}
+	CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_AUTO), 0);
+	CHECK_INT_EQ(om_scan_create(COLS, ROWS, &turned), 0);
+	turned->pitch = scan->pitch;
+	turned->top_y = scan->top_y;
+	for (int r = 0; r < ROWS; r++)
+		for (int c = 0; c < COLS; c++) {
+			size_t to = (size_t)r * COLS + c;
+			size_t from = (size_t)r * COLS + (c + shift) % COLS;
+
+			turned->range[to] = scan->range[from];
+			memcpy(turned->rgb + to * 3, scan->rgb + from * 3,
+			       3 * sizeof(float));
+		}
+	head_landmarks(scan, &lm, false);
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+		if (lm.present[i])
+			lm.p[i][0] = fmod(lm.p[i][0] - shift + COLS, COLS);
+	head_model(scan, &model);
+	om_warp_params_default(&params);
+	CHECK_INT_EQ(om_warp_create(turned, &lm, &model, &params, &w, NULL), 0);
+	CHECK_INT_EQ(om_synth_create(w, &s), 0);
+	CHECK_INT_EQ(om_scan_create(COLS, ROWS, &ref), 0);
+	CHECK_INT_EQ(om_scan_create(COLS, ROWS, &frame_out), 0);
+	om_warp_scales(w, &s_c, &s_r);
+	for (size_t k = 0; k < sizeof(ws) / sizeof(ws[0]); k++) {
+		const float *d;
+
+		CHECK_INT_EQ(om_synth_run(s, ws[k], NULL), 0);
+		d = om_synth_displacement(s);
+		for (size_t v = 0; v < om_warp_region_size(w); v++)
+			at_seam += om_warp_region(w)[v] % COLS <= 1 &&
+				   (fabs(d[v * 3] / s_c) >= 2 ||
+				    fabs(d[v * 3 + 1] / s_r) >= 2);
+		bad += both_kernels(s, ref, frame_out, &sb);
+	}
+	printf("# %zu far-moving vertices in columns 0 and 1\n", at_seam);
+	CHECK(at_seam > 10);
+	CHECK_INT_EQ(bad, 0);
+	om_scan_destroy(frame_out);
+	om_scan_destroy(ref);
+	om_synth_destroy(s);
+	om_warp_destroy(w);
+	om_scan_destroy(turned);
 }
 
 static void
@@ -259,6 +350,7 @@ main(void)
 	RUN(surface_follows_points);
 	RUN(xyz_displacements);
 	RUN(simd_matches_portable);
+	RUN(seam_simd_matches_portable);
 	RUN(bad_calls_refused);
 	om_synth_destroy(synth);
 	om_warp_destroy(warp);
