@@ -308,19 +308,23 @@ int3_store(float *p, __m256 x, __m256 y, __m256 z, __m256i mask)
 }
 
 /*
- * Eight image-domain vertices v .. v + 7 on consecutive pixels of one row,
- * two or more pixels from the row's ends: the same float operations as
- * place_scalar in the same order (no FMA contraction), so the frame is
- * identical. Gathers are slow here (~4 ns each, even from L1), so there
- * are none: a resampled vertex's bilinear cell starts at an offset of
- * -2 .. 1 pixels in column and row from its own pixel, the field is smooth,
- * so a block holds one or a few offsets, and each is a set of unaligned
- * row loads shared by the lanes that use it.
+ * The image-domain vertices v .. v + k - 1 (k <= 8, lanes = the low k
+ * bits) on consecutive pixels of one row, at columns 2 .. cols - 3: the
+ * same float operations as place_scalar in the same order (no FMA
+ * contraction), so the frame is identical. Gathers are slow here (~4 ns
+ * each, even from L1), so there are none: a resampled vertex's bilinear
+ * cell starts at an offset of -2 .. 1 pixels in column and row from its
+ * own pixel, the field is smooth, so a block holds one or a few offsets,
+ * and each is a set of unaligned row loads shared by the lanes that use
+ * it. The lanes past k read pixels and vertices that are not theirs,
+ * within the buffers (place_avx2 sees to that), and are masked off.
  */
 __attribute__((target("avx2"))) static void
 place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
-		 float eps, float inv_c, float inv_r, struct place_acc *acc)
+		 int lanes, float eps, float inv_c, float inv_r,
+		 struct place_acc *acc)
 {
+	static const int32_t lane_bits[8] = { 1, 2, 4, 8, 16, 32, 64, 128 };
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	const size_t px0 = warp->region[v];
@@ -330,17 +334,17 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 	__m256 dx, dy, dz, n2, moved;
 	int mmask;
 
-	if (warp->region[v + 7] - px0 != 7 || c0i < 2 || c0i + 9 > cols - 1 ||
-	    ri < 1 || ri + 1 >= scan->rows) {
-		for (int l = 0; l < 8; l++)
-			place_scalar(synth, out, v + l, eps, inv_c, inv_r, acc);
-		return;
-	}
 	deint3(synth->disp + v * 3, &dx, &dy, &dz);
 	n2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx),
 					 _mm256_mul_ps(dy, dy)),
 			   _mm256_mul_ps(dz, dz));
-	moved = _mm256_cmp_ps(n2, _mm256_set1_ps(eps * eps), _CMP_GT_OQ);
+	moved = _mm256_and_ps(
+		_mm256_cmp_ps(n2, _mm256_set1_ps(eps * eps), _CMP_GT_OQ),
+		_mm256_castsi256_ps(_mm256_cmpeq_epi32(
+			_mm256_and_si256(_mm256_set1_epi32(lanes),
+					 _mm256_loadu_si256((const __m256i *)
+							    lane_bits)),
+			_mm256_loadu_si256((const __m256i *)lane_bits))));
 	mmask = _mm256_movemask_ps(moved);
 	if (!mmask) {
 		memset(tmap, MOVE_NONE, 8);
@@ -379,26 +383,25 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 		__m256 sc = _mm256_sub_ps(cv, dc), sr = _mm256_sub_ps(rv, dr);
 		__m256 flc = _mm256_floor_ps(sc), flr = _mm256_floor_ps(sr);
 		__m256 fc = _mm256_sub_ps(sc, flc), fr = _mm256_sub_ps(sr, flr);
-		/* the cell's offset class, (row + 2) * 4 + column + 2, from
-		 * offsets in -2 .. 1 */
+		/* the cell's offset from the lane's own pixel, row * cols +
+		 * column (each in -2 .. 1): the lanes that share it share
+		 * the loads; a lane's offset is read with a permute, not
+		 * through memory, which would wait on the store */
 		__m256i oc = _mm256_cvtps_epi32(_mm256_sub_ps(flc, cv));
 		__m256i orow = _mm256_cvtps_epi32(_mm256_sub_ps(flr, rv));
 		__m256i cls = _mm256_add_epi32(
-			_mm256_slli_epi32(_mm256_add_epi32(orow,
-							   _mm256_set1_epi32(2)), 2),
-			_mm256_add_epi32(oc, _mm256_set1_epi32(2)));
+			_mm256_mullo_epi32(orow, _mm256_set1_epi32(cols)), oc);
 		__m256 r00 = one, r01 = one, r10 = one, r11 = one;
 		__m256 t00[3], t01[3], t10[3], t11[3];
-		int32_t cl[8];
 
 		for (int k = 0; k < 3; k++)
 			t00[k] = t01[k] = t10[k] = t11[k] = one;
-		_mm256_storeu_si256((__m256i *)cl, cls);
 		for (int m = bmask; m;) {
-			int c = cl[__builtin_ctz(m)];
+			__m256i oo = _mm256_permutevar8x32_epi32(
+				cls, _mm256_set1_epi32(__builtin_ctz(m)));
 			__m256 in = _mm256_and_ps(bil, _mm256_castsi256_ps(
-				_mm256_cmpeq_epi32(cls, _mm256_set1_epi32(c))));
-			ptrdiff_t o = (ptrdiff_t)(c / 4 - 2) * cols + (c % 4 - 2);
+				_mm256_cmpeq_epi32(cls, oo)));
+			ptrdiff_t o = _mm_cvtsi128_si32(_mm256_castsi256_si128(oo));
 			const float *b = g + o;
 
 			r00 = _mm256_blendv_ps(r00, _mm256_loadu_ps(b), in);
@@ -498,13 +501,44 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 			 c0i + 31 - __builtin_clz(lmask));
 }
 
-__attribute__((target("avx2"))) static size_t
+/* Vertices v .. end - 1 of the image domain, in blocks of up to eight
+ * along a row; place_scalar takes the two columns at each end of a row
+ * (their cells wrap around the cylinder), the first and last rows, and a
+ * short block whose lanes past its end would read past the scan's. */
+__attribute__((target("avx2"))) static void
 place_avx2(struct om_synth *synth, struct om_scan *out, size_t v, size_t end,
 	   float eps, float inv_c, float inv_r, struct place_acc *acc)
 {
-	for (; v + 8 <= end; v += 8)
-		place_avx2_block(synth, out, v, eps, inv_c, inv_r, acc);
-	return v;
+	const struct om_warp *warp = synth->warp;
+	const int cols = warp->scan->cols, rows = warp->scan->rows;
+	const size_t far = (size_t)(rows - 2) * cols - 10;
+
+	while (v < end) {
+		size_t px0 = warp->region[v];
+		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
+		int k = 1;
+
+		if (c < 2 || c > cols - 3 || r < 1 || r + 1 >= rows) {
+			place_scalar(synth, out, v++, eps, inv_c, inv_r, acc);
+			continue;
+		}
+		if (v + 8 <= end && warp->region[v + 7] - px0 == 7 &&
+		    c + 7 <= cols - 3)
+			k = 8;
+		else
+			while (k < 8 && v + k < end &&
+			       warp->region[v + k] == px0 + k && c + k <= cols - 3)
+				k++;
+		if (k < 8 && px0 >= far) {	/* lanes past k: off the scan */
+			for (int l = 0; l < k; l++)
+				place_scalar(synth, out, v + l, eps, inv_c,
+					     inv_r, acc);
+		} else {
+			place_avx2_block(synth, out, v, (1 << k) - 1, eps, inv_c,
+					 inv_r, acc);
+		}
+		v += k;
+	}
 }
 
 /* First region vertex at pixel >= px, searched in [lo, region_n). */
@@ -564,10 +598,12 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 		       n * 3 * sizeof(float));
 		copy += now_s() - t;
 		if (simd)
-			v = place_avx2(synth, out, v, end, eps, inv_c, inv_r,
-				       &acc);
-		for (; v < end; v++)
-			place_scalar(synth, out, v, eps, inv_c, inv_r, &acc);
+			place_avx2(synth, out, v, end, eps, inv_c, inv_r, &acc);
+		else
+			for (size_t u = v; u < end; u++)
+				place_scalar(synth, out, u, eps, inv_c, inv_r,
+					     &acc);
+		v = end;
 	}
 	synth->stats.copy_s = copy;
 	synth->n_large = acc.count[MOVE_LARGE];

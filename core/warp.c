@@ -1163,9 +1163,10 @@ build_grad(struct om_warp *warp)
 	const struct om_scan *scan = warp->scan;
 	int cols = scan->cols, rows = scan->rows;
 
-	warp->grad = calloc((warp->region_n ? warp->region_n : 1) * 2,
-			    sizeof(*warp->grad));
-	warp->interior = calloc(warp->region_n ? warp->region_n : 1, 1);
+	/* 8 spare vertices: raster.c's AVX2 pass reads a block of 8 from
+	 * any vertex on (and ignores the lanes past the region's end) */
+	warp->grad = calloc((warp->region_n + 8) * 2, sizeof(*warp->grad));
+	warp->interior = calloc(warp->region_n + 8, 1);
 	if (!warp->grad || !warp->interior)
 		return -ENOMEM;
 	for (size_t v = 0; v < warp->region_n; v++) {
