@@ -1160,18 +1160,53 @@ tri4_test(const __m256d v[3][3], double rows, struct tri4 *t, int in[4],
 	_mm256_storeu_pd(t->r0, r0);
 }
 
+/* A corner as one vector: its colour and range, (r, g, b, rho). */
+__attribute__((target("avx2"))) static inline __m256d
+corner4(const struct om_scan *scan, const double (*p)[3][4], int k, int l,
+	int col, int r)
+{
+	int cols = scan->cols, c = col >= cols ? col - cols : col;
+	const float *t = scan->rgb + ((size_t)r * cols + c) * 3;
+	__m128 x = _mm_movelh_ps(
+		_mm_loadl_pi(_mm_setzero_ps(), (const __m64 *)t), _mm_load_ss(t + 2));
+
+	return _mm256_blend_pd(_mm256_cvtps_pd(x), _mm256_set1_pd(p[k][2][l]), 8);
+}
+
+/* put() with the corners as corner4's vectors: range and colour in one
+ * chain of the same double operations, so the same floats. */
+__attribute__((target("avx2"))) static inline void
+put4(struct om_scan *out, __m256d v0, __m256d v1, __m256d v2, double w0,
+     double w1, double w2, int c, int r, struct box *touched)
+{
+	int cols = out->cols, cc = c < 0 ? c + cols : c >= cols ? c - cols : c;
+	size_t px = (size_t)r * cols + cc;
+	__m128 f = _mm256_cvtpd_ps(_mm256_add_pd(
+		_mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(w0), v0),
+			      _mm256_mul_pd(_mm256_set1_pd(w1), v1)),
+		_mm256_mul_pd(_mm256_set1_pd(w2), v2)));
+	float rho = _mm_cvtss_f32(_mm_shuffle_ps(f, f, 3));
+	float *o = out->rgb + px * 3;
+
+	if (!(rho > out->range[px]))
+		return;
+	out->range[px] = rho;
+	_mm_storel_pi((__m64 *)o, f);
+	_mm_store_ss(o + 2, _mm_movehl_ps(f, f));
+	box_add(touched, cc, r);
+}
+
 /* Lane l's inside points of a triangle tri4_test found, in draw()'s
  * order. */
-static inline void
+__attribute__((target("avx2"))) static inline void
 tri4_put(struct om_scan *out, const struct tri4 *t, const int in[4], int l,
-	 const struct vtx *v0, const struct vtx *v1, const struct vtx *v2,
-	 struct box *touched)
+	 __m256d v0, __m256d v1, __m256d v2, struct box *touched)
 {
 	for (int j = 0; j < 4; j++)
 		if (in[j] >> l & 1)
-			put(out, v0, v1, v2, t->w[j][0][l], t->w[j][1][l],
-			    t->w[j][2][l], (int)t->c0[l] + (j & 1),
-			    (int)t->r0[l] + (j >> 1), touched);
+			put4(out, v0, v1, v2, t->w[j][0][l], t->w[j][1][l],
+			     t->w[j][2][l], (int)t->c0[l] + (j & 1),
+			     (int)t->r0[l] + (j >> 1), touched);
 }
 
 /* Corner k (a, b, d, e) of lane l, from the block's vectors. */
@@ -1280,22 +1315,30 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 			for (int m = lanes; m; m &= m - 1) {
 				int l = __builtin_ctz(m), c = qc + l;
 				uint8_t f = fl[c];
-				struct vtx va, vb, vd, ve;
+				__m256d ca = corner4(scan, cs, 0, l, c, qr);
+				__m256d cb = corner4(scan, cs, 1, l, c + 1, qr);
+				__m256d cd = corner4(scan, cs, 2, l, c, qr + 1);
+				__m256d ce = corner4(scan, cs, 3, l, c + 1, qr + 1);
 
-				lane_vtx(scan, cs, 0, l, c, qr, &va);
-				lane_vtx(scan, cs, 1, l, c + 1, qr, &vb);
-				lane_vtx(scan, cs, 2, l, c, qr + 1, &vd);
-				lane_vtx(scan, cs, 3, l, c + 1, qr + 1, &ve);
-				if ((f & QUAD_TRI1) && (big[0] >> l & 1))
-					draw(out, &va, &ve, &vb, touched);
-				else if (f & QUAD_TRI1)
-					tri4_put(out, &t[0], in[0], l, &va, &ve,
-						 &vb, touched);
-				if ((f & QUAD_TRI2) && (big[1] >> l & 1))
-					draw(out, &va, &vd, &ve, touched);
-				else if (f & QUAD_TRI2)
-					tri4_put(out, &t[1], in[1], l, &va, &vd,
-						 &ve, touched);
+				if ((big[0] | big[1]) >> l & 1) {
+					/* a large triangle: draw() it, and the
+					 * other as well, in order */
+					struct vtx va, vb, vd, ve;
+
+					lane_vtx(scan, cs, 0, l, c, qr, &va);
+					lane_vtx(scan, cs, 1, l, c + 1, qr, &vb);
+					lane_vtx(scan, cs, 2, l, c, qr + 1, &vd);
+					lane_vtx(scan, cs, 3, l, c + 1, qr + 1, &ve);
+					draw_quad(out, f, &va, &vb, &vd, &ve,
+						  touched);
+					continue;
+				}
+				if (f & QUAD_TRI1)
+					tri4_put(out, &t[0], in[0], l, ca, ce, cb,
+						 touched);
+				if (f & QUAD_TRI2)
+					tri4_put(out, &t[1], in[1], l, ca, cd, ce,
+						 touched);
 			}
 		}
 	}
