@@ -308,50 +308,59 @@ int3_store(float *p, __m256 x, __m256 y, __m256 z, __m256i mask)
 }
 
 /*
- * The image-domain vertices v .. v + k - 1 (k <= 8, lanes = the low k
- * bits) on consecutive pixels of one row, at columns 2 .. cols - 3: the
- * same float operations as place_scalar in the same order (no FMA
- * contraction), so the frame is identical. Gathers are slow here (~4 ns
- * each, even from L1), so there are none: a resampled vertex's bilinear
- * cell starts at an offset of -2 .. 1 pixels in column and row from its
- * own pixel, the field is smooth, so a block holds one or a few offsets,
- * and each is a set of unaligned row loads shared by the lanes that use
- * it. The lanes past k read pixels and vertices that are not theirs,
- * within the buffers (place_avx2 sees to that), and are masked off.
+ * A block: the image-domain vertices v .. v + k - 1 (k <= 8, lanes = the
+ * low k bits) on consecutive pixels of one row, at columns 2 .. cols - 3.
+ * place_prep and place_finish do the same float operations as
+ * place_scalar in the same order (no FMA contraction), so the frame is
+ * identical. Gathers are slow here (~4 ns each, even from L1), so there
+ * are none: a resampled vertex's bilinear cell starts at an offset of
+ * -2 .. 1 pixels in column and row from its own pixel, the field is
+ * smooth, so a block holds one or a few offsets, and each is a set of
+ * unaligned row loads shared by the lanes that use it. The lanes past k
+ * read pixels and vertices that are not theirs, within the buffers
+ * (place_avx2 sees to that), and are masked off.
  */
-__attribute__((target("avx2"))) static void
-place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
-		 int lanes, float eps, float inv_c, float inv_r,
-		 struct place_acc *acc)
+
+/* What place_prep finds of a block for place_finish: its tiers as lane
+ * masks and, for the resampled lanes, the bilinear cells. */
+struct place_blk {
+	size_t v, px0;
+	int c0i, ri, mmask, smask, nmask, bmask, lmask;
+	__m256 dc, dr, dz, moved, t_small, t_near, bil, first, fc, fr;
+	__m256i cls;	/* cell offsets, row * cols + column */
+};
+
+/* The first half of a block: everything that only reads. place_avx2
+ * runs it for the next block before it finishes this one, so that the
+ * next block's chain of latencies (disp, scale, floor, offset) overlaps
+ * this one's loads and stores. */
+__attribute__((target("avx2"), always_inline)) static inline void
+place_prep(const struct om_synth *synth, size_t v, int lanes, float eps,
+	   float inv_c, float inv_r, struct place_blk *b)
 {
 	static const int32_t lane_bits[8] = { 1, 2, 4, 8, 16, 32, 64, 128 };
 	const struct om_warp *warp = synth->warp;
-	const struct om_scan *scan = warp->scan;
-	const size_t px0 = warp->region[v];
-	const int c0i = warp->region_cr[v * 2], ri = warp->region_cr[v * 2 + 1];
-	const int cols = scan->cols;
-	uint8_t *tmap = synth->tier + (size_t)ri * synth->tier_stride + c0i;
-	__m256 dx, dy, dz, n2, moved;
-	int mmask;
+	const int cols = warp->scan->cols;
+	const __m256i bits = _mm256_loadu_si256((const __m256i *)lane_bits);
+	__m256 dx, dy, n2;
 
-	deint3(synth->disp + v * 3, &dx, &dy, &dz);
+	b->v = v;
+	b->px0 = warp->region[v];
+	b->c0i = warp->region_cr[v * 2];
+	b->ri = warp->region_cr[v * 2 + 1];
+	deint3(synth->disp + v * 3, &dx, &dy, &b->dz);
 	n2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx),
 					 _mm256_mul_ps(dy, dy)),
-			   _mm256_mul_ps(dz, dz));
-	moved = _mm256_and_ps(
+			   _mm256_mul_ps(b->dz, b->dz));
+	b->moved = _mm256_and_ps(
 		_mm256_cmp_ps(n2, _mm256_set1_ps(eps * eps), _CMP_GT_OQ),
 		_mm256_castsi256_ps(_mm256_cmpeq_epi32(
-			_mm256_and_si256(_mm256_set1_epi32(lanes),
-					 _mm256_loadu_si256((const __m256i *)
-							    lane_bits)),
-			_mm256_loadu_si256((const __m256i *)lane_bits))));
-	mmask = _mm256_movemask_ps(moved);
-	if (!mmask) {
-		memset(tmap, MOVE_NONE, 8);
+			_mm256_and_si256(_mm256_set1_epi32(lanes), bits), bits)));
+	b->mmask = _mm256_movemask_ps(b->moved);
+	if (!b->mmask)
 		return;
-	}
 
-	const __m256 one = _mm256_set1_ps(1.0f), sign = _mm256_set1_ps(-0.0f);
+	const __m256 sign = _mm256_set1_ps(-0.0f);
 	__m256 dc = _mm256_mul_ps(dx, _mm256_set1_ps(inv_c));
 	__m256 dr = _mm256_mul_ps(dy, _mm256_set1_ps(inv_r));
 	__m256 adc = _mm256_andnot_ps(sign, dc), adr = _mm256_andnot_ps(sign, dr);
@@ -364,52 +373,74 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 	__m128i in8 = _mm_loadl_epi64((const __m128i *)(warp->interior + v));
 	__m256 inner = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
 		_mm256_cvtepu8_epi32(in8), _mm256_setzero_si256()));
-	__m256 t_small = _mm256_and_ps(moved, small);
-	__m256 t_near = _mm256_andnot_ps(small, _mm256_and_ps(
-		moved, _mm256_and_ps(nearby, inner)));
-	__m256 bil = _mm256_or_ps(t_near, _mm256_and_ps(t_small, inner));
-	__m256 first = _mm256_andnot_ps(inner, t_small);
-	int smask = _mm256_movemask_ps(t_small);
-	int nmask = _mm256_movemask_ps(t_near);
-	int bmask = _mm256_movemask_ps(bil);
-	int lmask = mmask & ~(smask | nmask);
+	__m256 cv = _mm256_add_ps(_mm256_set1_ps((float)b->c0i),
+				  _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
+	__m256 rv = _mm256_set1_ps((float)b->ri);
+	__m256 sc = _mm256_sub_ps(cv, dc), sr = _mm256_sub_ps(rv, dr);
+	__m256 flc = _mm256_floor_ps(sc), flr = _mm256_floor_ps(sr);
+
+	b->dc = dc;
+	b->dr = dr;
+	b->t_small = _mm256_and_ps(b->moved, small);
+	b->t_near = _mm256_andnot_ps(small, _mm256_and_ps(
+		b->moved, _mm256_and_ps(nearby, inner)));
+	b->bil = _mm256_or_ps(b->t_near, _mm256_and_ps(b->t_small, inner));
+	b->first = _mm256_andnot_ps(inner, b->t_small);
+	b->smask = _mm256_movemask_ps(b->t_small);
+	b->nmask = _mm256_movemask_ps(b->t_near);
+	b->bmask = _mm256_movemask_ps(b->bil);
+	b->lmask = b->mmask & ~(b->smask | b->nmask);
+	b->fc = _mm256_sub_ps(sc, flc);
+	b->fr = _mm256_sub_ps(sr, flr);
+	/* the cell's offset from the lane's own pixel, row * cols + column
+	 * (each in -2 .. 1): the lanes that share it share the loads */
+	b->cls = _mm256_add_epi32(
+		_mm256_mullo_epi32(_mm256_cvtps_epi32(_mm256_sub_ps(flr, rv)),
+				   _mm256_set1_epi32(cols)),
+		_mm256_cvtps_epi32(_mm256_sub_ps(flc, cv)));
+}
+
+/* The second half: the resampled range and colour, the first-order range,
+ * the stores and the bookkeeping of place_note. */
+__attribute__((target("avx2"), always_inline)) static inline void
+place_finish(struct om_synth *synth, struct om_scan *out,
+	     const struct place_blk *b, struct place_acc *acc)
+{
+	const struct om_warp *warp = synth->warp;
+	const struct om_scan *scan = warp->scan;
+	const size_t v = b->v, px0 = b->px0;
+	const int c0i = b->c0i, cols = scan->cols;
+	uint8_t *tmap = synth->tier + (size_t)b->ri * synth->tier_stride + c0i;
+	const __m256 one = _mm256_set1_ps(1.0f);
 	const float *g = scan->range + px0;
 	__m256 res = _mm256_setzero_ps();	/* MOVE_LARGE lanes: 0 */
 
-	if (bmask) {
-		__m256 cv = _mm256_add_ps(_mm256_set1_ps((float)c0i),
-					  _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
-		__m256 rv = _mm256_set1_ps((float)ri);
-		__m256 sc = _mm256_sub_ps(cv, dc), sr = _mm256_sub_ps(rv, dr);
-		__m256 flc = _mm256_floor_ps(sc), flr = _mm256_floor_ps(sr);
-		__m256 fc = _mm256_sub_ps(sc, flc), fr = _mm256_sub_ps(sr, flr);
-		/* the cell's offset from the lane's own pixel, row * cols +
-		 * column (each in -2 .. 1): the lanes that share it share
-		 * the loads; a lane's offset is read with a permute, not
-		 * through memory, which would wait on the store */
-		__m256i oc = _mm256_cvtps_epi32(_mm256_sub_ps(flc, cv));
-		__m256i orow = _mm256_cvtps_epi32(_mm256_sub_ps(flr, rv));
-		__m256i cls = _mm256_add_epi32(
-			_mm256_mullo_epi32(orow, _mm256_set1_epi32(cols)), oc);
+	if (!b->mmask) {
+		memset(tmap, MOVE_NONE, 8);
+		return;
+	}
+	if (b->bmask) {
 		__m256 r00 = one, r01 = one, r10 = one, r11 = one;
 		__m256 t00[3], t01[3], t10[3], t11[3];
 
 		for (int k = 0; k < 3; k++)
 			t00[k] = t01[k] = t10[k] = t11[k] = one;
-		for (int m = bmask; m;) {
+		for (int m = b->bmask; m;) {
+			/* a lane's offset by a permute, not through memory,
+			 * which would wait on the store */
 			__m256i oo = _mm256_permutevar8x32_epi32(
-				cls, _mm256_set1_epi32(__builtin_ctz(m)));
-			__m256 in = _mm256_and_ps(bil, _mm256_castsi256_ps(
-				_mm256_cmpeq_epi32(cls, oo)));
+				b->cls, _mm256_set1_epi32(__builtin_ctz(m)));
+			__m256 in = _mm256_and_ps(b->bil, _mm256_castsi256_ps(
+				_mm256_cmpeq_epi32(b->cls, oo)));
 			ptrdiff_t o = _mm_cvtsi128_si32(_mm256_castsi256_si128(oo));
-			const float *b = g + o;
+			const float *c = g + o;
 
-			r00 = _mm256_blendv_ps(r00, _mm256_loadu_ps(b), in);
-			r01 = _mm256_blendv_ps(r01, _mm256_loadu_ps(b + 1), in);
-			r10 = _mm256_blendv_ps(r10, _mm256_loadu_ps(b + cols), in);
-			r11 = _mm256_blendv_ps(r11, _mm256_loadu_ps(b + cols + 1),
+			r00 = _mm256_blendv_ps(r00, _mm256_loadu_ps(c), in);
+			r01 = _mm256_blendv_ps(r01, _mm256_loadu_ps(c + 1), in);
+			r10 = _mm256_blendv_ps(r10, _mm256_loadu_ps(c + cols), in);
+			r11 = _mm256_blendv_ps(r11, _mm256_loadu_ps(c + cols + 1),
 					       in);
-			if (_mm256_movemask_ps(_mm256_and_ps(in, t_near))) {
+			if (_mm256_movemask_ps(_mm256_and_ps(in, b->t_near))) {
 				const float *t = scan->rgb + (px0 + o) * 3;
 				__m256 x[3];
 
@@ -428,18 +459,18 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 			}
 			m &= ~_mm256_movemask_ps(in);
 		}
-		__m256 w0 = _mm256_mul_ps(_mm256_sub_ps(one, fc),
-					  _mm256_sub_ps(one, fr));
-		__m256 w1 = _mm256_mul_ps(fc, _mm256_sub_ps(one, fr));
-		__m256 w2 = _mm256_mul_ps(_mm256_sub_ps(one, fc), fr);
-		__m256 w3 = _mm256_mul_ps(fc, fr);
+		__m256 w0 = _mm256_mul_ps(_mm256_sub_ps(one, b->fc),
+					  _mm256_sub_ps(one, b->fr));
+		__m256 w1 = _mm256_mul_ps(b->fc, _mm256_sub_ps(one, b->fr));
+		__m256 w2 = _mm256_mul_ps(_mm256_sub_ps(one, b->fc), b->fr);
+		__m256 w3 = _mm256_mul_ps(b->fc, b->fr);
 		__m256 s = _mm256_mul_ps(w0, r00);
 
 		s = _mm256_add_ps(s, _mm256_mul_ps(w1, r01));
 		s = _mm256_add_ps(s, _mm256_mul_ps(w2, r10));
 		s = _mm256_add_ps(s, _mm256_mul_ps(w3, r11));
-		res = _mm256_blendv_ps(res, _mm256_add_ps(s, dz), bil);
-		if (nmask) {
+		res = _mm256_blendv_ps(res, _mm256_add_ps(s, b->dz), b->bil);
+		if (b->nmask) {
 			__m256 rgb[3];
 
 			for (int k = 0; k < 3; k++) {
@@ -450,10 +481,10 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 				rgb[k] = _mm256_add_ps(a, _mm256_mul_ps(w3, t11[k]));
 			}
 			int3_store(out->rgb + px0 * 3, rgb[0], rgb[1], rgb[2],
-				   _mm256_castps_si256(t_near));
+				   _mm256_castps_si256(b->t_near));
 		}
 	}
-	if (_mm256_movemask_ps(first)) {
+	if (_mm256_movemask_ps(b->first)) {
 		/* next to a hole or the slit: first-order range */
 		const float *gr = warp->grad + v * 2;
 		__m256 ga = _mm256_loadu_ps(gr), gb = _mm256_loadu_ps(gr + 8);
@@ -464,23 +495,24 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 			_mm256_castps_pd(ev), _MM_SHUFFLE(3, 1, 2, 0)));
 		__m256 g1 = _mm256_castpd_ps(_mm256_permute4x64_pd(
 			_mm256_castps_pd(od), _MM_SHUFFLE(3, 1, 2, 0)));
-		__m256 f = _mm256_add_ps(_mm256_loadu_ps(g), dz);
+		__m256 f = _mm256_add_ps(_mm256_loadu_ps(g), b->dz);
 
-		f = _mm256_sub_ps(f, _mm256_mul_ps(g0, dc));
-		f = _mm256_sub_ps(f, _mm256_mul_ps(g1, dr));
-		res = _mm256_blendv_ps(res, f, first);
+		f = _mm256_sub_ps(f, _mm256_mul_ps(g0, b->dc));
+		f = _mm256_sub_ps(f, _mm256_mul_ps(g1, b->dr));
+		res = _mm256_blendv_ps(res, f, b->first);
 	}
-	_mm256_maskstore_ps(out->range + px0, _mm256_castps_si256(moved), res);
+	_mm256_maskstore_ps(out->range + px0, _mm256_castps_si256(b->moved), res);
 
 	/* the bookkeeping of place_note for the block: columns ascend */
-	__m256i tier = _mm256_and_si256(_mm256_castps_si256(moved),
+	__m256i tier = _mm256_and_si256(_mm256_castps_si256(b->moved),
 					_mm256_set1_epi32(MOVE_LARGE));
 	__m128i t16;
+	int mmask = b->mmask, lmask = b->lmask;
 
 	tier = _mm256_blendv_epi8(tier, _mm256_set1_epi32(MOVE_SMALL),
-				  _mm256_castps_si256(t_small));
+				  _mm256_castps_si256(b->t_small));
 	tier = _mm256_blendv_epi8(tier, _mm256_set1_epi32(MOVE_NEAR),
-				  _mm256_castps_si256(t_near));
+				  _mm256_castps_si256(b->t_near));
 	t16 = _mm_packs_epi32(_mm256_castsi256_si128(tier),
 			      _mm256_extracti128_si256(tier, 1));
 	_mm_storel_epi64((__m128i *)tmap, _mm_packus_epi16(t16, t16));
@@ -491,20 +523,21 @@ place_avx2_block(struct om_synth *synth, struct om_scan *out, size_t v,
 			    c0i + __builtin_ctz(mmask) : acc->cmin;
 	acc->cmax = c0i + 31 - __builtin_clz(mmask) > acc->cmax ?
 			    c0i + 31 - __builtin_clz(mmask) : acc->cmax;
-	acc->count[MOVE_SMALL] += __builtin_popcount(smask);
-	acc->count[MOVE_NEAR] += __builtin_popcount(nmask);
+	acc->count[MOVE_SMALL] += __builtin_popcount(b->smask);
+	acc->count[MOVE_NEAR] += __builtin_popcount(b->nmask);
 	for (int m = lmask; m; m &= m - 1)
 		synth->large[acc->count[MOVE_LARGE]++] =
 			(uint32_t)(v + __builtin_ctz(m));
 	if (lmask)
-		lrow_add(synth, ri, c0i + __builtin_ctz(lmask),
+		lrow_add(synth, b->ri, c0i + __builtin_ctz(lmask),
 			 c0i + 31 - __builtin_clz(lmask));
 }
 
 /* Vertices v .. end - 1 of the image domain, in blocks of up to eight
- * along a row; place_scalar takes the two columns at each end of a row
- * (their cells wrap around the cylinder), the first and last rows, and a
- * short block whose lanes past its end would read past the scan's. */
+ * along a row, each prepared one block ahead; place_scalar takes the two
+ * columns at each end of a row (their cells wrap around the cylinder), the
+ * first and last rows, and a short block whose lanes past its end would
+ * read past the scan's, after the pending block (large[] ascends). */
 __attribute__((target("avx2"))) static void
 place_avx2(struct om_synth *synth, struct om_scan *out, size_t v, size_t end,
 	   float eps, float inv_c, float inv_r, struct place_acc *acc)
@@ -512,6 +545,9 @@ place_avx2(struct om_synth *synth, struct om_scan *out, size_t v, size_t end,
 	const struct om_warp *warp = synth->warp;
 	const int cols = warp->scan->cols, rows = warp->scan->rows;
 	const size_t far = (size_t)(rows - 2) * cols - 10;
+	struct place_blk blk[2];
+	int cur = 0;
+	bool pending = false;
 
 	while (v < end) {
 		size_t px0 = warp->region[v];
@@ -519,6 +555,9 @@ place_avx2(struct om_synth *synth, struct om_scan *out, size_t v, size_t end,
 		int k = 1;
 
 		if (c < 2 || c > cols - 3 || r < 1 || r + 1 >= rows) {
+			if (pending)
+				place_finish(synth, out, &blk[cur], acc);
+			pending = false;
 			place_scalar(synth, out, v++, eps, inv_c, inv_r, acc);
 			continue;
 		}
@@ -530,15 +569,24 @@ place_avx2(struct om_synth *synth, struct om_scan *out, size_t v, size_t end,
 			       warp->region[v + k] == px0 + k && c + k <= cols - 3)
 				k++;
 		if (k < 8 && px0 >= far) {	/* lanes past k: off the scan */
+			if (pending)
+				place_finish(synth, out, &blk[cur], acc);
+			pending = false;
 			for (int l = 0; l < k; l++)
 				place_scalar(synth, out, v + l, eps, inv_c,
 					     inv_r, acc);
 		} else {
-			place_avx2_block(synth, out, v, (1 << k) - 1, eps, inv_c,
-					 inv_r, acc);
+			place_prep(synth, v, (1 << k) - 1, eps, inv_c, inv_r,
+				   &blk[cur ^ 1]);
+			if (pending)
+				place_finish(synth, out, &blk[cur], acc);
+			cur ^= 1;
+			pending = true;
 		}
 		v += k;
 	}
+	if (pending)
+		place_finish(synth, out, &blk[cur], acc);
 }
 
 /* First region vertex at pixel >= px, searched in [lo, region_n). */
