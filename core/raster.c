@@ -259,6 +259,16 @@ place_scalar(struct om_synth *synth, struct om_scan *out, size_t v,
 		   place_one(warp, out, v, px, ic, ir, dc, dr, drho));
 }
 
+/* Four bytes at p in the low lanes. */
+__attribute__((target("avx2"))) static inline __m128i
+load4(const uint8_t *p)
+{
+	int32_t x;
+
+	memcpy(&x, p, sizeof(x));
+	return _mm_cvtsi32_si128(x);
+}
+
 /* x, y, z of eight interleaved triples at p (24 floats). */
 __attribute__((target("avx2"))) static inline void
 deint3(const float *p, __m256 *x, __m256 *y, __m256 *z)
@@ -813,6 +823,70 @@ mark_first(struct om_synth *synth)
 	}
 }
 
+/* corner() of the image domain for corners (a + k, r), 0 <= k < w, four
+ * at a time into row's three planes, where all four are region vertices
+ * side by side (else the four go one by one through corner()); the same
+ * operations, so the same doubles. Returns how far it got: the caller
+ * does the rest. */
+__attribute__((target("avx2"))) static int
+land_row_avx2(const struct om_synth *synth, const double inv[2], int a, int r,
+	      int w, double *row)
+{
+	const struct om_warp *warp = synth->warp;
+	const struct om_scan *scan = warp->scan;
+	const int cols = scan->cols;
+	const size_t cap = synth->land_cap;
+	const uint8_t *t = synth->tier + (size_t)r * synth->tier_stride;
+	const __m256d ic = _mm256_set1_pd(inv[0]), ir = _mm256_set1_pd(inv[1]);
+	const __m256d rv = _mm256_set1_pd(r);
+	int k = 0;
+
+	for (; k + 4 <= w && a + k + 3 < cols; k += 4) {
+		int col = a + k;
+		size_t px = (size_t)r * cols + col;
+		int32_t v = warp->region_of[px];
+		__m256d cv = _mm256_add_pd(_mm256_set1_pd(col),
+					   _mm256_setr_pd(0, 1, 2, 3));
+		__m128 g = _mm_loadu_ps(scan->range + px);
+		__m256d c = cv, rr = rv, rho = _mm256_cvtps_pd(g);
+
+		if (v < 0 || warp->region_of[px + 3] != v + 3) {
+			for (int j = 0; j < 4; j++) {
+				struct vtx x;
+
+				corner(synth, inv, col + j, r, &x);
+				row[k + j] = x.c;
+				row[cap + k + j] = x.r;
+				row[2 * cap + k + j] = x.rho;
+			}
+			continue;
+		}
+		/* lanes whose tier is not MOVE_NONE move */
+		__m256d moved = _mm256_castsi256_pd(_mm256_cvtepi8_epi64(
+			_mm_xor_si128(_mm_cmpeq_epi8(load4(t + col),
+						     _mm_setzero_si128()),
+				      _mm_set1_epi8(-1))));
+
+		if (_mm256_movemask_pd(moved)) {
+			__m256 dx, dy, dz;
+
+			deint3(synth->disp + (size_t)v * 3, &dx, &dy, &dz);
+			c = _mm256_blendv_pd(c, _mm256_add_pd(cv, _mm256_mul_pd(
+				_mm256_cvtps_pd(_mm256_castps256_ps128(dx)), ic)),
+				moved);
+			rr = _mm256_blendv_pd(rr, _mm256_add_pd(rv, _mm256_mul_pd(
+				_mm256_cvtps_pd(_mm256_castps256_ps128(dy)), ir)),
+				moved);
+			rho = _mm256_blendv_pd(rho, _mm256_cvtps_pd(_mm_add_ps(
+				g, _mm256_castps256_ps128(dz))), moved);
+		}
+		_mm256_storeu_pd(row + k, c);
+		_mm256_storeu_pd(row + cap + k, rr);
+		_mm256_storeu_pd(row + 2 * cap + k, rho);
+	}
+	return k;
+}
+
 /* The corners of the first pass's quads, from corner(): for corner row
  * r, the columns of quad rows r - 1 and r, packed row after row. */
 static int
@@ -824,6 +898,7 @@ land_build(struct om_synth *synth)
 	int32_t *at = synth->land_at;
 	int r0 = synth->span_r0, r1 = synth->span_r1 + 1;
 	size_t n = 0, cap;
+	bool simd = warp->params.domain == OM_DOMAIN_IMAGE && raster_simd(synth);
 
 	for (int r = r0; r <= r1; r++) {
 		int a = INT32_MAX, b = -1;
@@ -849,8 +924,10 @@ land_build(struct om_synth *synth)
 	for (int r = r0; r <= r1; r++) {
 		int w = (r < r1 ? at[2 * r + 2] : (int32_t)n) - at[2 * r];
 		double *row = synth->land + at[2 * r];
+		int k = simd ? land_row_avx2(synth, inv, at[2 * r + 1], r, w, row) :
+			       0;
 
-		for (int k = 0; k < w; k++) {
+		for (; k < w; k++) {
 			struct vtx v;
 
 			corner(synth, inv, at[2 * r + 1] + k, r, &v);
@@ -1268,16 +1345,6 @@ lane_vtx(const struct om_scan *scan, const double (*p)[3][4], int k, int l,
 	v->r = p[k][1][l];
 	v->rho = p[k][2][l];
 	v->rgb = scan->rgb + ((size_t)r * cols + c) * 3;
-}
-
-/* Four bytes at p in the low lanes. */
-__attribute__((target("avx2"))) static inline __m128i
-load4(const uint8_t *p)
-{
-	int32_t x;
-
-	memcpy(&x, p, sizeof(x));
-	return _mm_cvtsi32_si128(x);
 }
 
 /* draw_first, four quads of a row at a time. */
