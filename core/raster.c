@@ -721,7 +721,32 @@ add_quads(struct om_synth *synth, size_t *n, int c, int r, int lo, int hi)
 {
 	const struct om_warp *warp = synth->warp;
 	int cols = warp->scan->cols, rows = warp->scan->rows;
+	uint32_t fno = synth->frame_no;
 
+	if (raster_simd(synth) && r + lo >= 0 && r + hi + 1 < rows &&
+	    c + lo >= 0 && c + hi + 1 < cols) {
+		/* nearly always: no row off the scan, no column wraps (the
+		 * portable path keeps the general loop, the reference that
+		 * the tests compare this with) */
+		for (int qr = r + lo; qr <= r + hi; qr++) {
+			const uint8_t *fl = warp->quad + (size_t)qr * cols;
+			const uint8_t *t = synth->tier + (size_t)qr * synth->tier_stride;
+			const uint8_t *u = t + synth->tier_stride;
+			uint32_t *st = synth->stamp + (size_t)qr * cols;
+
+			for (int qc = c + lo; qc <= c + hi; qc++) {
+				if (!fl[qc] || st[qc] == fno ||
+				    ((t[qc] == MOVE_LARGE) | (t[qc + 1] == MOVE_LARGE) |
+				     (u[qc] == MOVE_LARGE) | (u[qc + 1] == MOVE_LARGE)))
+					continue;
+				st[qc] = fno;
+				if (push_quad(synth, n, (uint32_t)qc |
+							 (uint32_t)qr << 16) < 0)
+					return -ENOMEM;
+			}
+		}
+		return 0;
+	}
 	for (int dr = lo; dr <= hi; dr++)
 		for (int dc = lo; dc <= hi; dc++) {
 			int qr = r + dr, qc = c + dc;
@@ -732,9 +757,9 @@ add_quads(struct om_synth *synth, size_t *n, int c, int r, int lo, int hi)
 			qc = qc < 0 ? qc + cols : qc >= cols ? qc - cols : qc;
 			q = (size_t)qr * cols + qc;
 			if (!warp->quad[q] || quad_first(synth, qc, qr) ||
-			    synth->stamp[q] == synth->frame_no)
+			    synth->stamp[q] == fno)
 				continue;
-			synth->stamp[q] = synth->frame_no;
+			synth->stamp[q] = fno;
 			/* packed column | row << 16 (both < 8192) */
 			if (push_quad(synth, n, (uint32_t)qc | (uint32_t)qr << 16) < 0)
 				return -ENOMEM;
