@@ -1310,17 +1310,22 @@ tri4_test(const __m256d v[3][3], double rows, struct tri4 *t, int in[4],
 	_mm256_storeu_pd(t->r0, r0);
 }
 
-/* A corner as one vector: its colour and range, (r, g, b, rho). */
+/* Corner (col, r) as one vector: its colour and range, (r, g, b, rho). */
 __attribute__((target("avx2"))) static inline __m256d
-corner4(const struct om_scan *scan, const double (*p)[3][4], int k, int l,
-	int col, int r)
+corner4(const struct om_scan *scan, double rho, int col, int r)
 {
 	int cols = scan->cols, c = col >= cols ? col - cols : col;
-	const float *t = scan->rgb + ((size_t)r * cols + c) * 3;
-	__m128 x = _mm_movelh_ps(
-		_mm_loadl_pi(_mm_setzero_ps(), (const __m64 *)t), _mm_load_ss(t + 2));
+	size_t px = (size_t)r * cols + c;
+	const float *t = scan->rgb + px * 3;
+	/* four floats, the fourth the next pixel's red, replaced by rho;
+	 * the scan's last pixel has no next */
+	__m128 x = px + 1 < (size_t)cols * scan->rows ?
+			   _mm_loadu_ps(t) :
+			   _mm_movelh_ps(_mm_loadl_pi(_mm_setzero_ps(),
+						      (const __m64 *)t),
+					 _mm_load_ss(t + 2));
 
-	return _mm256_blend_pd(_mm256_cvtps_pd(x), _mm256_set1_pd(p[k][2][l]), 8);
+	return _mm256_blend_pd(_mm256_cvtps_pd(x), _mm256_set1_pd(rho), 8);
 }
 
 /* put() with the corners as corner4's vectors: range and colour in one
@@ -1393,7 +1398,7 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 			const double *p = synth->land + land_index(synth, qc, qr);
 			const double *p2 = synth->land + land_index(synth, qc, qr + 1);
 			int lanes, big[2], in[2][4], hits[2];
-			__m256d cv[4][3];
+			__m256d cv[4][3], c0[5], c1[5];
 			double cs[4][3][4];
 			struct tri4 t[2];
 
@@ -1452,13 +1457,20 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 			for (int c = 0; c < 4; c++)
 				for (int k = 0; k < 3; k++)
 					_mm256_storeu_pd(cs[c][k], cv[c][k]);
+			/* the five corners of each row, shared by the lanes:
+			 * corner j's range is corner a's of lane j (b's of
+			 * lane 3 for the fifth) */
+			for (int j = 0; j < 5; j++) {
+				int k = j < 4 ? 0 : 1, l = j < 4 ? j : 3;
+
+				c0[j] = corner4(scan, cs[k][2][l], qc + j, qr);
+				c1[j] = corner4(scan, cs[k + 2][2][l], qc + j, qr + 1);
+			}
 			for (int m = lanes; m; m &= m - 1) {
 				int l = __builtin_ctz(m), c = qc + l;
 				uint8_t f = fl[c];
-				__m256d ca = corner4(scan, cs, 0, l, c, qr);
-				__m256d cb = corner4(scan, cs, 1, l, c + 1, qr);
-				__m256d cd = corner4(scan, cs, 2, l, c, qr + 1);
-				__m256d ce = corner4(scan, cs, 3, l, c + 1, qr + 1);
+				__m256d ca = c0[l], cb = c0[l + 1];
+				__m256d cd = c1[l], ce = c1[l + 1];
 
 				if ((big[0] | big[1]) >> l & 1) {
 					/* a large triangle: draw() it, and the
