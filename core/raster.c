@@ -1328,6 +1328,28 @@ corner4(const struct om_scan *scan, double rho, int col, int r)
 	return _mm256_blend_pd(_mm256_cvtps_pd(x), _mm256_set1_pd(rho), 8);
 }
 
+/* The five corners (qc + j, r) of four quads as corner4's vectors, their
+ * ranges rho[0 .. 3] and rho4: where no column wraps and the scan does
+ * not end, from one address. */
+__attribute__((target("avx2"))) static inline void
+corner_row(const struct om_scan *scan, const double rho[4], double rho4,
+	   int qc, int r, __m256d c[5])
+{
+	size_t px = (size_t)r * scan->cols + qc;
+
+	if (qc + 4 < scan->cols && px + 5 < (size_t)scan->cols * scan->rows) {
+		const float *t = scan->rgb + px * 3;
+
+		for (int j = 0; j < 5; j++)
+			c[j] = _mm256_blend_pd(
+				_mm256_cvtps_pd(_mm_loadu_ps(t + 3 * j)),
+				_mm256_set1_pd(j < 4 ? rho[j] : rho4), 8);
+		return;
+	}
+	for (int j = 0; j < 5; j++)
+		c[j] = corner4(scan, j < 4 ? rho[j] : rho4, qc + j, r);
+}
+
 /* put() with the corners as corner4's vectors: range and colour in one
  * chain of the same double operations, so the same floats. */
 __attribute__((target("avx2"))) static inline void
@@ -1460,12 +1482,8 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 			/* the five corners of each row, shared by the lanes:
 			 * corner j's range is corner a's of lane j (b's of
 			 * lane 3 for the fifth) */
-			for (int j = 0; j < 5; j++) {
-				int k = j < 4 ? 0 : 1, l = j < 4 ? j : 3;
-
-				c0[j] = corner4(scan, cs[k][2][l], qc + j, qr);
-				c1[j] = corner4(scan, cs[k + 2][2][l], qc + j, qr + 1);
-			}
+			corner_row(scan, cs[0][2], cs[1][2][3], qc, qr, c0);
+			corner_row(scan, cs[2][2], cs[3][2][3], qc, qr + 1, c1);
 			for (int m = lanes; m; m &= m - 1) {
 				int l = __builtin_ctz(m), c = qc + l;
 				uint8_t f = fl[c];
