@@ -946,6 +946,7 @@ land_build(struct om_synth *synth)
 		synth->land_cap = n;
 	}
 	cap = synth->land_cap;
+	synth->land_n = n;
 	for (int r = r0; r <= r1; r++) {
 		int w = (r < r1 ? at[2 * r + 2] : (int32_t)n) - at[2 * r];
 		double *row = synth->land + at[2 * r];
@@ -1050,6 +1051,18 @@ find_open_avx2(struct om_synth *synth, const struct om_scan *out, size_t *n)
 		}
 	}
 	return ret;
+}
+
+/* Keeps those of the n open pixels that are still uncovered; their count. */
+static size_t
+still_open(struct om_synth *synth, const struct om_scan *out, size_t n)
+{
+	size_t m = 0;
+
+	for (size_t k = 0; k < n; k++)
+		if (!(out->range[synth->open[k]] > 0))
+			synth->open[m++] = synth->open[k];
+	return m;
 }
 
 /*
@@ -1620,6 +1633,25 @@ changed_rect(const struct box *b, int rect[4])
 	rect[3] = b->r1 + 1;
 }
 
+/* A ring quad's corner: from land when the first pass made it (most:
+ * the ring is around the far-moving vertices), else from corner(). */
+static inline void
+ring_vtx(const struct om_synth *synth, const double inv[2], int col, int r,
+	 struct vtx *v)
+{
+	if (r >= synth->span_r0 && r <= synth->span_r1 + 1) {
+		const int32_t *at = synth->land_at + 2 * r;
+		int32_t w = (r <= synth->span_r1 ? at[2] : (int32_t)synth->land_n) -
+			    at[0];
+
+		if (col >= at[1] && col - at[1] < w) {
+			land_vtx(synth, col, r, v);
+			return;
+		}
+	}
+	corner(synth, inv, col, r, v);
+}
+
 static void
 draw_quads(const struct om_synth *synth, struct om_scan *out, size_t from,
 	   size_t to, struct box *touched)
@@ -1634,10 +1666,10 @@ draw_quads(const struct om_synth *synth, struct om_scan *out, size_t from,
 		uint8_t f = warp->quad[(size_t)r * cols + c];
 		struct vtx a, b, d, e;
 
-		corner(synth, inv, c, r, &a);
-		corner(synth, inv, c + 1, r, &b);
-		corner(synth, inv, c, r + 1, &d);
-		corner(synth, inv, c + 1, r + 1, &e);
+		ring_vtx(synth, inv, c, r, &a);
+		ring_vtx(synth, inv, c + 1, r, &b);
+		ring_vtx(synth, inv, c, r + 1, &d);
+		ring_vtx(synth, inv, c + 1, r + 1, &e);
 		draw_quad(out, f, &a, &b, &d, &e, touched);
 	}
 }
@@ -1684,10 +1716,9 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	draw_quads(synth, out, 0, nq, &touched);
 	synth->stats.quads = n1 + nq;
 	synth->stats.cavity = synth->stats.uncovered = 0;
-	/* the pixels the ring left open too */
-	ret = find(synth, out, &n_open);
-	if (ret < 0)
-		return ret;
+	/* the pixels the ring left open: of those open before it, since a
+	 * triangle only ever raises a pixel's range */
+	n_open = still_open(synth, out, n_open);
 	fill_holes(synth, out, n_open, &touched);
 	if (rect)
 		changed_rect(&touched, rect);

@@ -171,7 +171,7 @@ struct om_synth {
 	int32_t *span, *land_at;
 	int span_r0, span_r1;
 	double *land;
-	size_t land_cap;
+	size_t land_cap, land_n;	/* room, and corners this frame */
 };
 
 /* psi_half.c: Psi in half precision. make converts warp->psi (freed) to
