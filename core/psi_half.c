@@ -122,6 +122,18 @@ apply_portable(const uint16_t *psi, size_t panels, const float *alpha,
 	}
 }
 
+/* Point i's 16 halves of a panel's row, converted, into PSI_FMA6. */
+#define F16C_POINT(row, i, acc)						\
+	do {								\
+		__m256i h_ = _mm256_load_si256((const __m256i *)(row));	\
+		__m256 lo_ = _mm256_cvtph_ps(_mm256_castsi256_si128(h_)); \
+		__m256 hi_ = _mm256_cvtph_ps(				\
+			_mm256_extracti128_si256(h_, 1));		\
+									\
+		PSI_FMA6(lo_, hi_, alpha, i, acc[0], acc[1], acc[2],	\
+			 acc[3], acc[4], acc[5]);			\
+	} while (0)
+
 /* As psi_apply_avx2 of warp.c, converting 16 halves per point with F16C:
  * 32 bytes read per point and panel instead of 64. */
 __attribute__((target("avx2,fma,f16c"))) static void
@@ -130,43 +142,21 @@ apply_f16c(const uint16_t *psi, size_t panels, const float *alpha,
 {
 	for (size_t p = 0; p < panels; p++) {
 		const uint16_t *blk = psi + p * N * P;
-		__m256 x0 = _mm256_setzero_ps(), x1 = x0, y0 = x0, y1 = x0;
-		__m256 z0 = x0, z1 = x0;
-		float t[3][P] __attribute__((aligned(32)));
+		__m256 acc[12];
+		int i = 0;
 
-		for (int i = 0; i < N; i++) {
-			__m256i h;
-
-			if (!(i & 1))	/* a 64-byte line is two points' rows */
-				_mm_prefetch((const char *)(blk + i * P) +
-						     PSI_PREFETCH, _MM_HINT_T0);
-			h = _mm256_load_si256((const __m256i *)(blk + i * P));
-			__m256 lo = _mm256_cvtph_ps(_mm256_castsi256_si128(h));
-			__m256 hi = _mm256_cvtph_ps(
-				_mm256_extracti128_si256(h, 1));
-			__m256 ax = _mm256_broadcast_ss(alpha + i * 3);
-			__m256 ay = _mm256_broadcast_ss(alpha + i * 3 + 1);
-			__m256 az = _mm256_broadcast_ss(alpha + i * 3 + 2);
-
-			x0 = _mm256_fmadd_ps(lo, ax, x0);
-			x1 = _mm256_fmadd_ps(hi, ax, x1);
-			y0 = _mm256_fmadd_ps(lo, ay, y0);
-			y1 = _mm256_fmadd_ps(hi, ay, y1);
-			z0 = _mm256_fmadd_ps(lo, az, z0);
-			z1 = _mm256_fmadd_ps(hi, az, z1);
+		for (int k = 0; k < 12; k++)
+			acc[k] = _mm256_setzero_ps();
+		for (; i + 1 < N; i += 2) {
+			/* a 64-byte line is two points' rows */
+			_mm_prefetch((const char *)(blk + i * P) + PSI_PREFETCH,
+				     _MM_HINT_T0);
+			F16C_POINT(blk + i * P, i, acc);
+			F16C_POINT(blk + (i + 1) * P, i + 1, (acc + 6));
 		}
-		_mm256_store_ps(t[0], x0);
-		_mm256_store_ps(t[0] + 8, x1);
-		_mm256_store_ps(t[1], y0);
-		_mm256_store_ps(t[1] + 8, y1);
-		_mm256_store_ps(t[2], z0);
-		_mm256_store_ps(t[2] + 8, z1);
-		for (int j = 0; j < P; j++) {
-			float *o = disp + PSI_TO(to, p * P + j) * 3;
-
-			for (int d = 0; d < 3; d++)
-				o[d] = t[d][j];
-		}
+		if (i < N)
+			F16C_POINT(blk + i * P, i, acc);
+		PSI_PANEL_OUT(acc, disp, to, p);
 	}
 }
 
