@@ -122,50 +122,8 @@ apply_portable(const uint16_t *psi, size_t panels, const float *alpha,
 	}
 }
 
-/*
- * The F16C kernel works a panel at a time: point i's 16 values lo, hi
- * times alpha's row i into accumulators x, y, z (8 lanes each, two
- * halves). The even and odd points go to two sets, added at the end: with
- * one set each of the six chains is 59 FMAs long, and a panel waited on
- * their latency (236 cycles) where its loads and FMAs take about half
- * that (Psi is 7.1 MB, in the cache). warp.c's float kernel keeps one set:
- * it waits on memory (53 MB), and its sums are the ones warp_scipy_check
- * compares with scipy at float's precision.
- */
-#define PSI_FMA6(lo, hi, alpha, i, x0, x1, y0, y1, z0, z1)		\
-	do {								\
-		__m256 a_ = _mm256_broadcast_ss((alpha) + (i) * 3);	\
-									\
-		x0 = _mm256_fmadd_ps(lo, a_, x0);			\
-		x1 = _mm256_fmadd_ps(hi, a_, x1);			\
-		a_ = _mm256_broadcast_ss((alpha) + (i) * 3 + 1);	\
-		y0 = _mm256_fmadd_ps(lo, a_, y0);			\
-		y1 = _mm256_fmadd_ps(hi, a_, y1);			\
-		a_ = _mm256_broadcast_ss((alpha) + (i) * 3 + 2);	\
-		z0 = _mm256_fmadd_ps(lo, a_, z0);			\
-		z1 = _mm256_fmadd_ps(hi, a_, z1);			\
-	} while (0)
-
-/* The panel's sums, acc[0..5] (x0 x1 y0 y1 z0 z1) plus acc[6..11], to
- * its vertices' places in disp (PSI_TO, warp_priv.h). */
-#define PSI_PANEL_OUT(acc, disp, to, p)					\
-	do {								\
-		float t_[3][WARP_PANEL] __attribute__((aligned(32)));	\
-									\
-		for (int k_ = 0; k_ < 6; k_++)				\
-			_mm256_store_ps(t_[k_ / 2] + (k_ % 2) * 8,	\
-					_mm256_add_ps(acc[k_], acc[k_ + 6])); \
-		for (int j_ = 0; j_ < WARP_PANEL; j_++) {		\
-			float *o_ = (disp) +				\
-				    PSI_TO(to, (p) * WARP_PANEL + j_) * 3; \
-									\
-			o_[0] = t_[0][j_];				\
-			o_[1] = t_[1][j_];				\
-			o_[2] = t_[2][j_];				\
-		}							\
-	} while (0)
-
-/* Point i's 16 halves of a panel's row, converted, into PSI_FMA6. */
+/* Point i's 16 halves of a panel's row, converted, times alpha's row i
+ * into the six accumulators acc[0 .. 5] (x, y, z; two halves each). */
 #define F16C_POINT(row, i, acc)						\
 	do {								\
 		__m256i h_ = _mm256_load_si256((const __m256i *)(row));	\
@@ -173,19 +131,31 @@ apply_portable(const uint16_t *psi, size_t panels, const float *alpha,
 		__m256 hi_ = _mm256_cvtph_ps(				\
 			_mm256_extracti128_si256(h_, 1));		\
 									\
-		PSI_FMA6(lo_, hi_, alpha, i, acc[0], acc[1], acc[2],	\
-			 acc[3], acc[4], acc[5]);			\
+		for (int d_ = 0; d_ < 3; d_++) {			\
+			__m256 a_ = _mm256_broadcast_ss(alpha + (i) * 3 + d_); \
+									\
+			acc[2 * d_] = _mm256_fmadd_ps(lo_, a_, acc[2 * d_]); \
+			acc[2 * d_ + 1] = _mm256_fmadd_ps(hi_, a_,	\
+							  acc[2 * d_ + 1]); \
+		}							\
 	} while (0)
 
 /* As psi_apply_avx2 of warp.c, converting 16 halves per point with F16C:
- * 32 bytes read per point and panel instead of 64. */
+ * 32 bytes read per point and panel instead of 64. The even and odd
+ * points go to two sets of accumulators, added at the end: with one set
+ * each of the six chains is 59 FMAs long, and a panel waited on their
+ * latency (236 cycles) where its loads and FMAs take about half that (Psi
+ * is 7.1 MB, in the cache). warp.c's float kernel keeps one set: it waits
+ * on memory (53 MB), and its sums are the ones warp_scipy_check compares
+ * with scipy at float's precision. */
 __attribute__((target("avx2,fma,f16c"))) static void
 apply_f16c(const uint16_t *psi, size_t panels, const float *alpha,
 	   const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const uint16_t *blk = psi + p * N * P;
-		__m256 acc[12];
+		__m256 acc[12];	/* even points' six, odd points' six */
+		float t[3][P] __attribute__((aligned(32)));
 		int i = 0;
 
 		for (int k = 0; k < 12; k++)
@@ -199,7 +169,15 @@ apply_f16c(const uint16_t *psi, size_t panels, const float *alpha,
 		}
 		if (i < N)
 			F16C_POINT(blk + i * P, i, acc);
-		PSI_PANEL_OUT(acc, disp, to, p);
+		for (int k = 0; k < 6; k++)
+			_mm256_store_ps(t[k / 2] + (k % 2) * 8,
+					_mm256_add_ps(acc[k], acc[k + 6]));
+		for (int j = 0; j < P; j++) {
+			float *o = disp + PSI_TO(to, p * P + j) * 3;
+
+			for (int d = 0; d < 3; d++)
+				o[d] = t[d][j];
+		}
 	}
 }
 

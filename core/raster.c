@@ -191,7 +191,7 @@ struct place_acc {
 	int cmin, cmax;
 };
 
-/* Notes a far-moving vertex in column c of its pixel row's bounds. */
+/* Widens pixel row r's bounds of far-moving columns to c0 .. c1. */
 static inline void
 lrow_add(struct om_synth *synth, int r, int c0, int c1)
 {
@@ -328,11 +328,10 @@ int3_store(float *p, __m256 x, __m256 y, __m256 z, __m256i mask)
  * smooth, so a block holds one or a few offsets, and each is a set of
  * unaligned row loads shared by the lanes that use it. The lanes past k
  * read pixels and vertices that are not theirs, within the buffers
- * (place_avx2 sees to that), and are masked off.
+ * (place_avx2 sees to that), and are masked off. What place_prep finds
+ * of a block for place_finish: its tiers as lane masks and, for the
+ * resampled lanes, the bilinear cells.
  */
-
-/* What place_prep finds of a block for place_finish: its tiers as lane
- * masks and, for the resampled lanes, the bilinear cells. */
 struct place_blk {
 	size_t v, px0;
 	int c0i, ri, mmask, smask, nmask, bmask, lmask;
@@ -554,7 +553,7 @@ place_avx2(struct om_synth *synth, struct om_scan *out, size_t v, size_t end,
 {
 	const struct om_warp *warp = synth->warp;
 	const int cols = warp->scan->cols, rows = warp->scan->rows;
-	const size_t far = (size_t)(rows - 2) * cols - 10;
+	const size_t npx = (size_t)cols * rows;
 	struct place_blk blk[2];
 	int cur = 0;
 	bool pending = false;
@@ -578,7 +577,8 @@ place_avx2(struct om_synth *synth, struct om_scan *out, size_t v, size_t end,
 			while (k < 8 && v + k < end &&
 			       warp->region[v + k] == px0 + k && c + k <= cols - 3)
 				k++;
-		if (k < 8 && px0 >= far) {	/* lanes past k: off the scan */
+		/* a short block's lanes read up to two rows and 9 pixels on */
+		if (k < 8 && px0 + 2 * (size_t)cols + 10 > npx) {
 			if (pending)
 				place_finish(synth, out, &blk[cur], acc);
 			pending = false;
@@ -806,7 +806,9 @@ corner(const struct om_synth *synth, const double inv[2], int col, int r,
  * usable triangle); each quad row's span bounds them: the columns of the
  * far-moving vertices of pixel rows qr and qr + 1, and one to the left.
  * A far-moving vertex in column 0 is a corner of quad cols - 1 too, so its
- * rows span them all. The ring's stamps start a new frame here.
+ * rows span them all. Each row's tiers get their copy of column 0 after
+ * the last (quad_first's wrap, for 4-byte reads), and the ring's stamps
+ * start a new frame here.
  */
 static void
 mark_first(struct om_synth *synth)
@@ -1682,8 +1684,6 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	int cols = scan->cols;
 	size_t nq, n1, n_open;
 	struct box touched = { cols, scan->rows, -1, -1 };
-	int (*find)(struct om_synth *, const struct om_scan *, size_t *) =
-		raster_simd(synth) ? find_open_avx2 : find_open;
 	double t0, t2;
 	int ret;
 
@@ -1708,7 +1708,8 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	n1 = raster_simd(synth) ? draw_first_avx2(synth, out, &touched) :
 				  draw_first(synth, out, &touched);
 	nq = 0;
-	ret = find(synth, out, &n_open);
+	ret = raster_simd(synth) ? find_open_avx2(synth, out, &n_open) :
+				   find_open(synth, out, &n_open);
 	if (ret == 0)
 		ret = collect_ring(synth, n_open, &nq);
 	if (ret < 0)

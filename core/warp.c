@@ -1456,7 +1456,8 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	synth->land_at = calloc(warp->subset ? 2 : (size_t)warp->scan->rows * 2,
 				sizeof(*synth->land_at));
 	if (!synth->disp || !synth->xyz || !synth->tgt || !synth->tier ||
-	    !synth->lrow || !synth->large || !synth->stamp || !synth->span || !synth->land_at) {
+	    !synth->lrow || !synth->large || !synth->stamp || !synth->span ||
+	    !synth->land_at) {
 		om_synth_destroy(synth);
 		return -ENOMEM;
 	}
