@@ -1491,10 +1491,21 @@ have_avx2(void)
 	return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
 }
 
+bool
+om_cpu_avx512(void)
+{
+	return have_avx2() && __builtin_cpu_supports("avx512f") &&
+	       __builtin_cpu_supports("avx512bw") &&
+	       __builtin_cpu_supports("avx512dq") &&
+	       __builtin_cpu_supports("avx512vl") &&
+	       __builtin_cpu_supports("bmi2");
+}
+
 int
 om_synth_set_kernel(struct om_synth *synth, enum om_kernel kernel)
 {
-	if (kernel == OM_KERNEL_AVX2 && !have_avx2())
+	if ((kernel == OM_KERNEL_AVX2 && !have_avx2()) ||
+	    (kernel == OM_KERNEL_AVX512 && !om_cpu_avx512()))
 		return -ENOTSUP;
 	synth->kernel = kernel;
 	return 0;
@@ -1626,6 +1637,7 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	if (ret < 0)
 		return ret;
 	simd = synth->kernel == OM_KERNEL_AVX2 ||
+	       synth->kernel == OM_KERNEL_AVX512 ||
 	       (synth->kernel == OM_KERNEL_AUTO && have_avx2());
 	t0 = now_s();
 	if (warp->psi_h)

@@ -184,6 +184,8 @@ void psi_half_apply(const struct om_warp *warp, const float *alpha,
 		    float *disp, enum om_kernel kernel);
 /* Where Psi's vertex k goes in om_synth.disp: through warp->exact, or k. */
 #define PSI_TO(to, k) ((to) ? (size_t)(to)[k] : (size_t)(k))
+/* Whether the CPU runs OM_KERNEL_AVX512's code (warp.c). */
+bool om_cpu_avx512(void);
 /* True when the segment p-q (scan columns and rows) properly crosses the
  * slit polyline; for core modules that build their own grids (basis.c). */
 bool om_warp_across(const struct om_warp *warp, const double p[2],

@@ -201,10 +201,14 @@ main(int argc, char **argv)
 			creates = atoi(v) > 0 && atoi(v) <= 3 ? atoi(v) : 3;
 		else if (!strcmp(a, "--dump"))
 			dump_dir = v;
-		else if (!strcmp(a, "--kernel"))
-			kernel = !strcmp(v, "portable") ? OM_KERNEL_PORTABLE :
-				 !strcmp(v, "avx2") ? OM_KERNEL_AVX2 :
-				 OM_KERNEL_AUTO;
+		else if (!strcmp(a, "--kernel") && !strcmp(v, "portable"))
+			kernel = OM_KERNEL_PORTABLE;
+		else if (!strcmp(a, "--kernel") && !strcmp(v, "avx2"))
+			kernel = OM_KERNEL_AVX2;
+		else if (!strcmp(a, "--kernel") && !strcmp(v, "avx512"))
+			kernel = OM_KERNEL_AVX512;
+		else if (!strcmp(a, "--kernel") && !strcmp(v, "auto"))
+			kernel = OM_KERNEL_AUTO;
 		else
 			goto usage;
 	}
@@ -359,7 +363,7 @@ main(int argc, char **argv)
 usage:
 	fprintf(stderr, "usage: bench_synth [--scan S --landmarks L --model M]"
 		" [--no-slit] [--half] [--coarse] [--r-fixed R] [--threshold MM]"
-		" [--kernel K]"
+		" [--kernel auto|portable|avx2|avx512]"
 		" [--frames N] [--creates N] [--dump DIR]\n");
 	return 2;
 }

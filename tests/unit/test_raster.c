@@ -13,6 +13,7 @@
 
 #include "core/warp.h"
 #include "test.h"
+#include "log_capture.h"
 #include "unit/head_fixture.h"
 
 #define COLS 192
@@ -173,11 +174,11 @@ xyz_displacements(void)
 }
 
 /* The last run's frame with the portable rasteriser into ref and with
- * the AVX2 one into o (its stats at *sb): how many of range, colour and
+ * kernel k into o (its stats at *sb): how many of range, colour and
  * changed rectangle differ; the stats must not. */
 static size_t
-both_kernels(struct om_synth *s, struct om_scan *ref, struct om_scan *o,
-	     struct om_synth_stats *sb)
+both_kernels(struct om_synth *s, enum om_kernel k, struct om_scan *ref,
+	     struct om_scan *o, struct om_synth_stats *sb)
 {
 	size_t npx = (size_t)ref->cols * ref->rows, bad = 0;
 	struct om_synth_stats sa;
@@ -186,7 +187,7 @@ both_kernels(struct om_synth *s, struct om_scan *ref, struct om_scan *o,
 	CHECK_INT_EQ(om_synth_set_kernel(s, OM_KERNEL_PORTABLE), 0);
 	CHECK_INT_EQ(om_synth_frame(s, ref, ra), 0);
 	om_synth_stats(s, &sa);
-	CHECK_INT_EQ(om_synth_set_kernel(s, OM_KERNEL_AVX2), 0);
+	CHECK_INT_EQ(om_synth_set_kernel(s, k), 0);
 	CHECK_INT_EQ(om_synth_frame(s, o, rb), 0);
 	om_synth_stats(s, sb);
 	bad += memcmp(ref->range, o->range, npx * sizeof(float)) != 0;
@@ -201,12 +202,13 @@ both_kernels(struct om_synth *s, struct om_scan *ref, struct om_scan *o,
 	return bad;
 }
 
-/* The AVX2 rasteriser gives the portable one's frame bit for bit, over
- * blends that open the mouth and move most vertices by a fraction of a
- * pixel to a few pixels; both rasterise the same displacements, so this
- * covers the per-vertex pass and the triangles of the far field. */
+/* The SIMD rasterisers (AVX2; AVX2 with the AVX-512 per-vertex pass)
+ * give the portable one's frame bit for bit, over blends that open the
+ * mouth and move most vertices by a fraction of a pixel to a few pixels;
+ * all rasterise the same displacements, so this covers the per-vertex
+ * pass and the triangles of the far field. */
 static void
-simd_matches_portable(void)
+simd_matches_portable(enum om_kernel kernel, const char *name)
 {
 	const double ws[][OM_EXPR_COUNT] = {
 		{ 0, 0, 0, 1.0, 0, 0 },
@@ -218,14 +220,14 @@ simd_matches_portable(void)
 	struct om_scan *ref;
 	struct om_synth_stats sb;
 
-	if (om_synth_set_kernel(synth, OM_KERNEL_AVX2) == -ENOTSUP) {
-		printf("# skipped: no AVX2\n");
+	if (om_synth_set_kernel(synth, kernel) == -ENOTSUP) {
+		printf("# skipped: no %s\n", name);
 		return;
 	}
 	CHECK_INT_EQ(om_scan_create(COLS, ROWS, &ref), 0);
 	for (size_t k = 0; k < sizeof(ws) / sizeof(ws[0]); k++) {
 		CHECK_INT_EQ(om_synth_run(synth, ws[k], NULL), 0);
-		bad += both_kernels(synth, ref, out, &sb);
+		bad += both_kernels(synth, kernel, ref, out, &sb);
 		near += sb.near;
 		quads += sb.quads;
 	}
@@ -244,7 +246,7 @@ simd_matches_portable(void)
  * must give the same frame.
  */
 static void
-seam_simd_matches_portable(void)
+seam_simd_matches_portable(enum om_kernel kernel, const char *name)
 {
 	const double ws[][OM_EXPR_COUNT] = {
 		{ 0.5, 0, 0, 1.0, 0, 1.0 },
@@ -263,8 +265,8 @@ seam_simd_matches_portable(void)
 	int shift = (int)lround(om_scan_column(scan, 0.0)) - 12;
 	double s_c, s_r;
 
-	if (om_synth_set_kernel(synth, OM_KERNEL_AVX2) == -ENOTSUP) {
-		printf("# skipped: no AVX2\n");
+	if (om_synth_set_kernel(synth, kernel) == -ENOTSUP) {
+		printf("# skipped: no %s\n", name);
 		return;
 	}
 	CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_AUTO), 0);
@@ -300,7 +302,7 @@ seam_simd_matches_portable(void)
 			at_seam += om_warp_region(w)[v] % COLS <= 1 &&
 				   (fabs(d[v * 3] / s_c) >= 2 ||
 				    fabs(d[v * 3 + 1] / s_r) >= 2);
-		bad += both_kernels(s, ref, frame_out, &sb);
+		bad += both_kernels(s, kernel, ref, frame_out, &sb);
 	}
 	printf("# %zu far-moving vertices in columns 0 and 1\n", at_seam);
 	CHECK(at_seam > 10);
@@ -310,6 +312,132 @@ seam_simd_matches_portable(void)
 	om_synth_destroy(s);
 	om_warp_destroy(w);
 	om_scan_destroy(turned);
+}
+
+/*
+ * Holes: one pixel in about 23 has no data, so the region's runs along a
+ * row end everywhere, and the SIMD paths' blocks come in every length,
+ * short ones included; where a block wrongly spans a gap, the frames
+ * differ.
+ */
+static void
+holes_simd_matches_portable(enum om_kernel kernel, const char *name)
+{
+	const double ws[][OM_EXPR_COUNT] = {
+		{ 0.5, 0, 0, 1.0, 0, 1.0 },
+		{ 0.3, 0.6, 0.2, 0.1, 0.9, 0.4 },
+	};
+	size_t bad = 0, lengths = 0, holes = 0;
+	struct om_scan *holed, *ref, *frame_out;
+	struct om_warp *w = NULL;
+	struct om_synth *s;
+	struct om_landmarks lm, all;
+	struct om_model model;
+	struct om_warp_params params;
+	struct om_synth_stats sb;
+	const uint32_t *region;
+	size_t n, run = 1;
+	bool seen[16] = { false };
+	LOG_CAPTURE(log);
+
+	if (om_synth_set_kernel(synth, kernel) == -ENOTSUP) {
+		printf("# skipped: no %s\n", name);
+		return;
+	}
+	CHECK_INT_EQ(om_synth_set_kernel(synth, OM_KERNEL_AUTO), 0);
+	CHECK_INT_EQ(om_scan_create(COLS, ROWS, &holed), 0);
+	holed->pitch = scan->pitch;
+	holed->top_y = scan->top_y;
+	memcpy(holed->range, scan->range, (size_t)COLS * ROWS * sizeof(float));
+	memcpy(holed->rgb, scan->rgb, (size_t)COLS * ROWS * 3 * sizeof(float));
+	head_landmarks(scan, &all, true);
+	for (size_t px = 0; px < (size_t)COLS * ROWS; px++) {
+		bool by_point = false;	/* points need data around them */
+
+		for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+			by_point |= fabs((double)(px % COLS) - all.p[i][0]) < 4 &&
+				    fabs((double)(px / COLS) - all.p[i][1]) < 4;
+		/* a multiplicative hash: holes without a period */
+		if (!by_point && (px * 0x9e3779b97f4a7c15ull >> 40) % 23 == 0) {
+			holed->range[px] = 0.0f;
+			holes++;
+		}
+	}
+	head_landmarks(scan, &lm, false);
+	head_model(scan, &model);
+	om_warp_params_default(&params);
+	CHECK_INT_EQ(om_warp_create(holed, &lm, &model, &params, &w, &log), 0);
+	if (!w) {
+		printf("# %s\n", log_cap.last);
+		goto out_scan;
+	}
+	CHECK_INT_EQ(om_synth_create(w, &s), 0);
+	CHECK_INT_EQ(om_scan_create(COLS, ROWS, &ref), 0);
+	CHECK_INT_EQ(om_scan_create(COLS, ROWS, &frame_out), 0);
+	/* the lengths of the region's runs along a row, modulo 16 */
+	region = om_warp_region(w);
+	n = om_warp_region_size(w);
+	for (size_t v = 1; v <= n; v++) {
+		if (v < n && region[v] == region[v - 1] + 1 &&
+		    region[v] % COLS != 0) {
+			run++;
+			continue;
+		}
+		seen[run % 16] = true;
+		run = 1;
+	}
+	for (int k = 0; k < 16; k++)
+		lengths += seen[k];
+	printf("# %zu holes; %zu of 16 run lengths modulo 16\n", holes, lengths);
+	CHECK_INT_EQ(lengths, 16);
+	for (size_t k = 0; k < sizeof(ws) / sizeof(ws[0]); k++) {
+		CHECK_INT_EQ(om_synth_run(s, ws[k], NULL), 0);
+		bad += both_kernels(s, kernel, ref, frame_out, &sb);
+	}
+	CHECK(sb.near > 0);
+	CHECK_INT_EQ(bad, 0);
+	om_scan_destroy(frame_out);
+	om_scan_destroy(ref);
+	om_synth_destroy(s);
+	om_warp_destroy(w);
+out_scan:
+	om_scan_destroy(holed);
+}
+
+static void
+avx2_matches_portable(void)
+{
+	simd_matches_portable(OM_KERNEL_AVX2, "AVX2");
+}
+
+static void
+avx512_matches_portable(void)
+{
+	simd_matches_portable(OM_KERNEL_AVX512, "AVX-512");
+}
+
+static void
+seam_avx2_matches_portable(void)
+{
+	seam_simd_matches_portable(OM_KERNEL_AVX2, "AVX2");
+}
+
+static void
+seam_avx512_matches_portable(void)
+{
+	seam_simd_matches_portable(OM_KERNEL_AVX512, "AVX-512");
+}
+
+static void
+holes_avx2_matches_portable(void)
+{
+	holes_simd_matches_portable(OM_KERNEL_AVX2, "AVX2");
+}
+
+static void
+holes_avx512_matches_portable(void)
+{
+	holes_simd_matches_portable(OM_KERNEL_AVX512, "AVX-512");
 }
 
 static void
@@ -349,8 +477,12 @@ main(void)
 	RUN(opened_mouth_is_a_cavity);
 	RUN(surface_follows_points);
 	RUN(xyz_displacements);
-	RUN(simd_matches_portable);
-	RUN(seam_simd_matches_portable);
+	RUN(avx2_matches_portable);
+	RUN(avx512_matches_portable);
+	RUN(seam_avx2_matches_portable);
+	RUN(seam_avx512_matches_portable);
+	RUN(holes_avx2_matches_portable);
+	RUN(holes_avx512_matches_portable);
 	RUN(bad_calls_refused);
 	om_synth_destroy(synth);
 	om_warp_destroy(warp);
