@@ -184,6 +184,15 @@ raster_simd(const struct om_synth *synth)
 		__builtin_cpu_supports("avx2"));
 }
 
+/* The AVX-512 paths (the per-vertex pass, the first pass), the AVX2 ones'
+ * otherwise. */
+static bool
+raster_wide(const struct om_synth *synth)
+{
+	return synth->kernel == OM_KERNEL_AVX512 ||
+	       (synth->kernel == OM_KERNEL_AUTO && om_cpu_avx512());
+}
+
 /* What place_vertices gathers while it goes: the moving vertices' rows
  * (region rows ascend, so the first and last bound them), their columns,
  * and the count of each tier. */
@@ -953,9 +962,7 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 	float inv_c = (float)(1.0 / warp->s_c), inv_r = (float)(1.0 / warp->s_r);
 	struct place_acc acc = { SIZE_MAX, 0, { 0 }, scan->cols, -1 };
 	bool simd = warp->params.domain == OM_DOMAIN_IMAGE && raster_simd(synth);
-	bool wide = simd && (synth->kernel == OM_KERNEL_AVX512 ||
-			     (synth->kernel == OM_KERNEL_AUTO &&
-			      om_cpu_avx512()));
+	bool wide = simd && raster_wide(synth);
 	size_t cols = (size_t)scan->cols, v = 0;
 	double copy = 0;
 
@@ -1548,12 +1555,12 @@ draw_first(const struct om_synth *synth, struct om_scan *out,
 	return n;
 }
 
-/* Per triangle of four quads (lanes): the barycentric weights of its
- * candidate grid points, w[j][k] for point j, vertex k, and where the
- * points start. */
-struct tri4 {
-	double w[4][3][4];
-	double c0[4], r0[4];
+/* Per triangle of four or eight quads (lanes): the barycentric weights
+ * of its candidate grid points, w[j][k] for point j, vertex k, and where
+ * the points start. */
+struct tri {
+	double w[4][3][8];
+	double c0[8], r0[8];
 };
 
 /*
@@ -1566,8 +1573,8 @@ struct tri4 {
  * and *big the lanes whose bounds hold more, left to draw().
  */
 __attribute__((target("avx2"), always_inline)) static inline void
-tri4_test(const __m256d v[3][3], double rows, struct tri4 *t, int in[4],
-	  int *big)
+tri4_test(const __m256d v[3][3], double rows, struct tri *t,
+	  uint32_t in[4], uint32_t *big)
 {
 	const __m256d tol = _mm256_set1_pd(TRI_TOL), one = _mm256_set1_pd(1.0);
 	const __m256d sign = _mm256_set1_pd(-0.0);
@@ -1664,26 +1671,27 @@ corner4(const struct om_scan *scan, double rho, int col, int r)
 	return _mm256_blend_pd(_mm256_cvtps_pd(x), _mm256_set1_pd(rho), 8);
 }
 
-/* The five corners (qc + j, r) of four quads as corner4's vectors, their
- * ranges rho[0 .. 3] and rho4: where no column wraps and the scan does
- * not end, from one address. */
-__attribute__((target("avx2"))) static inline void
-corner_row(const struct om_scan *scan, const double rho[4], double rho4,
-	   int qc, int r, __m256d c[5])
+/* The n corners (qc + j, r) of n - 1 quads as corner4's vectors, their
+ * ranges rho0 and rho_b[0 .. n - 2] (the quads' right corners): where no
+ * column wraps and the scan does not end, from one address. */
+__attribute__((target("avx2"), always_inline)) static inline void
+corner_row(const struct om_scan *scan, double rho0, const double *rho_b,
+	   int qc, int r, int n, __m256d *c)
 {
 	size_t px = (size_t)r * scan->cols + qc;
 
-	if (qc + 4 < scan->cols && px + 5 < (size_t)scan->cols * scan->rows) {
+	if (qc + n - 1 < scan->cols &&
+	    px + n < (size_t)scan->cols * scan->rows) {
 		const float *t = scan->rgb + px * 3;
 
-		for (int j = 0; j < 5; j++)
+		for (int j = 0; j < n; j++)
 			c[j] = _mm256_blend_pd(
 				_mm256_cvtps_pd(_mm_loadu_ps(t + 3 * j)),
-				_mm256_set1_pd(j < 4 ? rho[j] : rho4), 8);
+				_mm256_set1_pd(j ? rho_b[j - 1] : rho0), 8);
 		return;
 	}
-	for (int j = 0; j < 5; j++)
-		c[j] = corner4(scan, j < 4 ? rho[j] : rho4, qc + j, r);
+	for (int j = 0; j < n; j++)
+		c[j] = corner4(scan, j ? rho_b[j - 1] : rho0, qc + j, r);
 }
 
 /* put() with the corners as corner4's vectors: range and colour in one
@@ -1709,11 +1717,11 @@ put4(struct om_scan *out, __m256d v0, __m256d v1, __m256d v2, double w0,
 	box_add(touched, cc, r);
 }
 
-/* Lane l's inside points of a triangle tri4_test found, in draw()'s
- * order. */
+/* Lane l's inside points of a triangle tri4_test or tri8_test found, in
+ * draw()'s order. */
 __attribute__((target("avx2"))) static inline void
-tri4_put(struct om_scan *out, const struct tri4 *t, const int in[4], int l,
-	 __m256d v0, __m256d v1, __m256d v2, struct box *touched)
+tri_put(struct om_scan *out, const struct tri *t, const uint32_t in[4], int l,
+	__m256d v0, __m256d v1, __m256d v2, struct box *touched)
 {
 	for (int j = 0; j < 4; j++)
 		if (in[j] >> l & 1)
@@ -1722,17 +1730,57 @@ tri4_put(struct om_scan *out, const struct tri4 *t, const int in[4], int l,
 			     (int)t->r0[l] + (j >> 1), touched);
 }
 
-/* Corner k (a, b, d, e) of lane l, from the block's vectors. */
+/* A corner of lane l, from the group's stored vectors p[coordinate]. */
 static inline void
-lane_vtx(const struct om_scan *scan, const double (*p)[3][4], int k, int l,
-	 int col, int r, struct vtx *v)
+lane_vtx(const struct om_scan *scan, const double p[3][8], int l, int col,
+	 int r, struct vtx *v)
 {
 	int cols = scan->cols, c = col >= cols ? col - cols : col;
 
-	v->c = p[k][0][l];
-	v->r = p[k][1][l];
-	v->rho = p[k][2][l];
+	v->c = p[0][l];
+	v->r = p[1][l];
+	v->rho = p[2][l];
 	v->rgb = scan->rgb + ((size_t)r * cols + c) * 3;
+}
+
+/* The lanes that draw of a group of `width` quads from (qc, qr): corners
+ * cs[a, b, d, e][c, r, rho][lane], the two triangles' tests in t, in and
+ * big. The five or nine corners of each row are made once for the lanes:
+ * corner j's range is corner b's of lane j - 1. */
+__attribute__((target("avx2"), always_inline)) static inline void
+first_group(const struct om_scan *scan, struct om_scan *out,
+	    const uint8_t *fl, int qc, int qr, int width, uint32_t lanes,
+	    const double cs[4][3][8], const struct tri t[2],
+	    const uint32_t in[2][4], const uint32_t big[2],
+	    struct box *touched)
+{
+	__m256d c0[9], c1[9];
+
+	corner_row(scan, cs[0][2][0], cs[1][2], qc, qr, width + 1, c0);
+	corner_row(scan, cs[2][2][0], cs[3][2], qc, qr + 1, width + 1, c1);
+	for (uint32_t m = lanes; m; m &= m - 1) {
+		int l = __builtin_ctz(m), c = qc + l;
+		uint8_t f = fl[c];
+
+		if ((big[0] | big[1]) >> l & 1) {
+			/* a large triangle: draw() it, and the other as
+			 * well, in order */
+			struct vtx va, vb, vd, ve;
+
+			lane_vtx(scan, cs[0], l, c, qr, &va);
+			lane_vtx(scan, cs[1], l, c + 1, qr, &vb);
+			lane_vtx(scan, cs[2], l, c, qr + 1, &vd);
+			lane_vtx(scan, cs[3], l, c + 1, qr + 1, &ve);
+			draw_quad(out, f, &va, &vb, &vd, &ve, touched);
+			continue;
+		}
+		if (f & QUAD_TRI1)	/* (a, e, b) */
+			tri_put(out, &t[0], in[0], l, c0[l], c1[l + 1],
+				c0[l + 1], touched);
+		if (f & QUAD_TRI2)	/* (a, d, e) */
+			tri_put(out, &t[1], in[1], l, c0[l], c1[l], c1[l + 1],
+				touched);
+	}
 }
 
 /* draw_first, four quads of a row at a time. */
@@ -1755,10 +1803,10 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 		for (int qc = a; qc <= b; qc += 4) {
 			const double *p = synth->land + land_index(synth, qc, qr);
 			const double *p2 = synth->land + land_index(synth, qc, qr + 1);
-			int lanes, big[2], in[2][4], hits[2];
-			__m256d cv[4][3], c0[5], c1[5];
-			double cs[4][3][4];
-			struct tri4 t[2];
+			uint32_t lanes, big[2], in[2][4], hits[2];
+			__m256d cv[4][3];
+			double cs[4][3][8];
+			struct tri t[2];
 
 			if (b - qc < 3) {	/* the row's last quads: one by one */
 				for (; qc <= b; qc++)
@@ -1815,37 +1863,174 @@ draw_first_avx2(const struct om_synth *synth, struct om_scan *out,
 			for (int c = 0; c < 4; c++)
 				for (int k = 0; k < 3; k++)
 					_mm256_storeu_pd(cs[c][k], cv[c][k]);
-			/* the five corners of each row, shared by the lanes:
-			 * corner j's range is corner a's of lane j (b's of
-			 * lane 3 for the fifth) */
-			corner_row(scan, cs[0][2], cs[1][2][3], qc, qr, c0);
-			corner_row(scan, cs[2][2], cs[3][2][3], qc, qr + 1, c1);
-			for (int m = lanes; m; m &= m - 1) {
-				int l = __builtin_ctz(m), c = qc + l;
-				uint8_t f = fl[c];
-				__m256d ca = c0[l], cb = c0[l + 1];
-				__m256d cd = c1[l], ce = c1[l + 1];
+			first_group(scan, out, fl, qc, qr, 4, lanes, cs, t, in, big,
+				    touched);
+		}
+	}
+	return n;
+}
 
-				if ((big[0] | big[1]) >> l & 1) {
-					/* a large triangle: draw() it, and the
-					 * other as well, in order */
-					struct vtx va, vb, vd, ve;
+/* tri4_test for eight quads, lanes `lanes`: the same double operations in
+ * the same order, so the same weights; the masks as bits. */
+__attribute__((target(AVX512_TARGET), always_inline)) static inline void
+tri8_test(const __m512d v[3][3], double rows, uint32_t lanes, struct tri *t,
+	  uint32_t in[4], uint32_t *big)
+{
+	const __m512d tol = _mm512_set1_pd(TRI_TOL), one = _mm512_set1_pd(1.0);
+	const __m512d ntol = _mm512_set1_pd(-TRI_TOL);
+	__m512d area = _mm512_sub_pd(
+		_mm512_mul_pd(_mm512_sub_pd(v[1][0], v[0][0]),
+			      _mm512_sub_pd(v[2][1], v[0][1])),
+		_mm512_mul_pd(_mm512_sub_pd(v[1][1], v[0][1]),
+			      _mm512_sub_pd(v[2][0], v[0][0])));
+	__m512d cmin = _mm512_min_pd(_mm512_min_pd(v[0][0], v[1][0]), v[2][0]);
+	__m512d cmax = _mm512_max_pd(_mm512_max_pd(v[0][0], v[1][0]), v[2][0]);
+	__m512d rmin = _mm512_min_pd(_mm512_min_pd(v[0][1], v[1][1]), v[2][1]);
+	__m512d rmax = _mm512_max_pd(_mm512_max_pd(v[0][1], v[1][1]), v[2][1]);
+	__m512d span = _mm512_set1_pd(MAX_TRI_SPAN);
+	uint32_t ok = lanes &
+		      _mm512_cmp_pd_mask(_mm512_abs_pd(area),
+					 _mm512_set1_pd(1e-12), _CMP_NLT_UQ) &
+		      _mm512_cmp_pd_mask(_mm512_sub_pd(cmax, cmin), span,
+					 _CMP_NGT_UQ) &
+		      _mm512_cmp_pd_mask(_mm512_sub_pd(rmax, rmin), span,
+					 _CMP_NGT_UQ);
+	__m512d c0 = _mm512_roundscale_pd(_mm512_sub_pd(cmin, tol),
+					  _MM_FROUND_CEIL);
+	__m512d c1 = _mm512_roundscale_pd(_mm512_add_pd(cmax, tol),
+					  _MM_FROUND_FLOOR);
+	__m512d r0 = _mm512_max_pd(
+		_mm512_roundscale_pd(_mm512_sub_pd(rmin, tol), _MM_FROUND_CEIL),
+		_mm512_setzero_pd());
+	__m512d r1 = _mm512_min_pd(
+		_mm512_roundscale_pd(_mm512_add_pd(rmax, tol), _MM_FROUND_FLOOR),
+		_mm512_set1_pd(rows - 1));
+	__m512d c0p = _mm512_add_pd(c0, one), r0p = _mm512_add_pd(r0, one);
+	uint32_t any = ok & _mm512_cmp_pd_mask(c0, c1, _CMP_LE_OQ) &
+		       _mm512_cmp_pd_mask(r0, r1, _CMP_LE_OQ);
+	uint32_t two_c = _mm512_cmp_pd_mask(c0p, c1, _CMP_LE_OQ);
+	uint32_t two_r = _mm512_cmp_pd_mask(r0p, r1, _CMP_LE_OQ);
+	uint32_t large = any & (_mm512_cmp_pd_mask(c0p, c1, _CMP_LT_OQ) |
+				_mm512_cmp_pd_mask(r0p, r1, _CMP_LT_OQ));
+	uint32_t small = any & ~large;
+	__m512d inv, ea[3], eb[3], ec[3];
 
-					lane_vtx(scan, cs, 0, l, c, qr, &va);
-					lane_vtx(scan, cs, 1, l, c + 1, qr, &vb);
-					lane_vtx(scan, cs, 2, l, c, qr + 1, &vd);
-					lane_vtx(scan, cs, 3, l, c + 1, qr + 1, &ve);
-					draw_quad(out, f, &va, &vb, &vd, &ve,
-						  touched);
-					continue;
-				}
-				if (f & QUAD_TRI1)
-					tri4_put(out, &t[0], in[0], l, ca, ce, cb,
-						 touched);
-				if (f & QUAD_TRI2)
-					tri4_put(out, &t[1], in[1], l, ca, cd, ce,
-						 touched);
+	*big = large;
+	in[0] = in[1] = in[2] = in[3] = 0;
+	if (!small)
+		return;
+	inv = _mm512_div_pd(one, area);
+	for (int k = 0; k < 3; k++) {
+		const __m512d *a = v[(k + 1) % 3], *b = v[(k + 2) % 3];
+		__m512d dr = _mm512_sub_pd(b[1], a[1]), dc = _mm512_sub_pd(b[0], a[0]);
+
+		ea[k] = _mm512_mul_pd(_mm512_xor_pd(dr, _mm512_set1_pd(-0.0)),
+				      inv);
+		eb[k] = _mm512_mul_pd(dc, inv);
+		ec[k] = _mm512_mul_pd(_mm512_sub_pd(_mm512_mul_pd(dr, a[0]),
+						    _mm512_mul_pd(dc, a[1])),
+				      inv);
+	}
+	for (int j = 0; j < 4; j++) {
+		__m512d c = j & 1 ? c0p : c0, r = j & 2 ? r0p : r0;
+		uint32_t m = small & (j & 1 ? two_c : 0xff) & (j & 2 ? two_r : 0xff);
+
+		if (!m)
+			continue;	/* no lane has this point */
+		for (int k = 0; k < 3; k++) {
+			__m512d w = _mm512_add_pd(
+				_mm512_add_pd(_mm512_mul_pd(ea[k], c),
+					      _mm512_mul_pd(eb[k], r)),
+				ec[k]);
+
+			_mm512_storeu_pd(t->w[j][k], w);
+			m &= _mm512_cmp_pd_mask(w, ntol, _CMP_NLT_UQ);
+		}
+		in[j] = m;
+	}
+	_mm512_storeu_pd(t->c0, c0);
+	_mm512_storeu_pd(t->r0, r0);
+}
+
+/* draw_first, eight quads of a row at a time; a row's last ones are a
+ * group with its lanes past the span off (the loads are masked). */
+__attribute__((target(AVX512_TARGET))) static size_t
+draw_first_avx512(const struct om_synth *synth, struct om_scan *out,
+		  struct box *touched)
+{
+	const struct om_warp *warp = synth->warp;
+	const struct om_scan *scan = warp->scan;
+	size_t cols = (size_t)scan->cols, cap = synth->land_cap, n = 0;
+	const __m128i large = _mm_set1_epi8(MOVE_LARGE);
+	double rows = scan->rows;
+
+	for (int qr = synth->span_r0; qr <= synth->span_r1; qr++) {
+		const uint8_t *ta = synth->tier + qr * synth->tier_stride;
+		const uint8_t *tb = ta + synth->tier_stride;
+		const uint8_t *fl = warp->quad + qr * cols;
+		int a = synth->span[2 * qr], b = synth->span[2 * qr + 1];
+
+		for (int qc = a; qc <= b; qc += 8) {
+			const double *p = synth->land + land_index(synth, qc, qr);
+			const double *p2 = synth->land + land_index(synth, qc, qr + 1);
+			__mmask8 span = b - qc >= 7 ? 0xff : (1u << (b - qc + 1)) - 1;
+			uint32_t lanes, big[2], in[2][4], hits[2];
+			__m512d cv[4][3];
+			double cs[4][3][8];
+			struct tri t[2];
+
+			/* quad_first of the eight, and a usable triangle; the
+			 * tier rows hold a copy of column 0 past the last and
+			 * eight spare bytes, the quad flags do not */
+			lanes = span & _mm_movemask_epi8(_mm_andnot_si128(
+				_mm_cmpeq_epi8(_mm_maskz_loadu_epi8(span, fl + qc),
+					       _mm_setzero_si128()),
+				_mm_or_si128(
+					_mm_or_si128(_mm_cmpeq_epi8(_mm_loadl_epi64(
+							(const __m128i *)(ta + qc)), large),
+						     _mm_cmpeq_epi8(_mm_loadl_epi64(
+							(const __m128i *)(ta + qc + 1)), large)),
+					_mm_or_si128(_mm_cmpeq_epi8(_mm_loadl_epi64(
+							(const __m128i *)(tb + qc)), large),
+						     _mm_cmpeq_epi8(_mm_loadl_epi64(
+							(const __m128i *)(tb + qc + 1)), large)))));
+			if (!lanes)
+				continue;
+			n += __builtin_popcount(lanes);
+			for (int k = 0; k < 3; k++) {	/* corners a, b, d, e */
+				const double *q = p + k * cap, *q2 = p2 + k * cap;
+
+				cv[0][k] = _mm512_maskz_loadu_pd(span, q);
+				cv[1][k] = _mm512_maskz_loadu_pd(span, q + 1);
+				cv[2][k] = _mm512_maskz_loadu_pd(span, q2);
+				cv[3][k] = _mm512_maskz_loadu_pd(span, q2 + 1);
 			}
+			{
+				const __m512d t1[3][3] = {
+					{ cv[0][0], cv[0][1], cv[0][2] },
+					{ cv[3][0], cv[3][1], cv[3][2] },
+					{ cv[1][0], cv[1][1], cv[1][2] },
+				};
+				const __m512d t2[3][3] = {
+					{ cv[0][0], cv[0][1], cv[0][2] },
+					{ cv[2][0], cv[2][1], cv[2][2] },
+					{ cv[3][0], cv[3][1], cv[3][2] },
+				};
+
+				tri8_test(t1, rows, lanes, &t[0], in[0], &big[0]);
+				tri8_test(t2, rows, lanes, &t[1], in[1], &big[1]);
+			}
+			for (int u = 0; u < 2; u++)
+				hits[u] = big[u] | in[u][0] | in[u][1] | in[u][2] |
+					  in[u][3];
+			lanes &= hits[0] | hits[1];
+			if (!lanes)
+				continue;
+			for (int c = 0; c < 4; c++)
+				for (int k = 0; k < 3; k++)
+					_mm512_storeu_pd(cs[c][k], cv[c][k]);
+			first_group(scan, out, fl, qc, qr, 8, lanes, cs, t, in, big,
+				    touched);
 		}
 	}
 	return n;
@@ -2026,7 +2211,8 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	ret = land_build(synth);
 	if (ret < 0)
 		return ret;
-	n1 = raster_simd(synth) ? draw_first_avx2(synth, out, &touched) :
+	n1 = raster_wide(synth) ? draw_first_avx512(synth, out, &touched) :
+	     raster_simd(synth) ? draw_first_avx2(synth, out, &touched) :
 				  draw_first(synth, out, &touched);
 	nq = 0;
 	ret = raster_simd(synth) ? find_open_avx2(synth, out, &n_open) :
