@@ -173,8 +173,8 @@ place_one(const struct om_warp *warp, struct om_scan *out, size_t v,
 	return MOVE_LARGE;
 }
 
-/* The AVX2 paths follow om_synth_set_kernel, like Psi alpha: the portable
- * ones stay the reference, and tests compare the two. */
+/* The SIMD paths follow om_synth_set_kernel, like Psi alpha: the portable
+ * ones stay the reference, and tests compare each with it. */
 static bool
 raster_simd(const struct om_synth *synth)
 {
@@ -184,8 +184,8 @@ raster_simd(const struct om_synth *synth)
 		__builtin_cpu_supports("avx2"));
 }
 
-/* The AVX-512 paths (the per-vertex pass, the first pass), the AVX2 ones'
- * otherwise. */
+/* Whether the per-vertex pass and the first pass take their AVX-512 paths;
+ * the rest of the raster keeps its AVX2 ones. */
 static bool
 raster_wide(const struct om_synth *synth)
 {
@@ -1457,7 +1457,8 @@ put(struct om_scan *out, const struct vtx *v0, const struct vtx *v1,
  * Draws one triangle into out: a grid pixel inside it (edges included)
  * takes the interpolated range and colour when that is outermost. The
  * barycentric weights are affine in (c, r): set up once per triangle.
- * draw_first_avx2 does the same for four quads at once: keep them alike.
+ * draw_first_avx2 and draw_first_avx512 do the same for four and eight quads
+ * at once: keep them alike.
  */
 static inline void
 draw(struct om_scan *out, const struct vtx *v0, const struct vtx *v1,
@@ -2205,8 +2206,9 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	 * outside it. */
 	place_vertices(synth, out, &touched);
 	t2 = now_s();
-	/* the quads of the far-moving vertices, row by row (with AVX2, four
-	 * at a time), then the ring their uncovered pixels need */
+	/* the quads of the far-moving vertices, row by row (with AVX2 four
+	 * at a time, with AVX-512 eight), then the ring their uncovered
+	 * pixels need */
 	mark_first(synth);
 	ret = land_build(synth);
 	if (ret < 0)
