@@ -252,8 +252,8 @@ place_count(struct om_synth *synth, struct place_acc *acc, size_t v, int c0i,
 			 c0i + 31 - __builtin_clz(large));
 }
 
-/* One region vertex, any domain: the reference the AVX2 kernel matches
- * bit for bit. */
+/* One region vertex, any domain: the reference the AVX2 and AVX-512
+ * kernels match bit for bit. */
 static inline void
 place_scalar(struct om_synth *synth, struct om_scan *out, size_t v,
 	     float eps, float inv_c, float inv_r, struct place_acc *acc)
