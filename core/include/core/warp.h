@@ -168,7 +168,8 @@ enum om_kernel {
 	OM_KERNEL_PORTABLE,
 	OM_KERNEL_AVX2,		/* AVX2+FMA */
 	OM_KERNEL_AVX512,	/* AVX2's, with AVX-512 (F, BW, DQ, VL) and
-				   BMI2 in the raster's per-vertex pass */
+				   BMI2 in the raster's per-vertex pass
+				   and first pass of triangles */
 };
 
 /* Selects the kernel; -ENOTSUP when the CPU lacks what it needs. */
