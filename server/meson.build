@@ -18,6 +18,7 @@ server_src = files(
 	'store.c',
 	'worker.c',
 	'ws.c',
+	'ws_write.c',
 )
 server_inc = include_directories('.')
 server_lib_deps = [config_dep, core_dep, proto_dep, uring_dep, crypto_dep,

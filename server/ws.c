@@ -24,6 +24,7 @@
 #include "share.h"
 #include "worker.h"
 #include "ws.h"
+#include "ws_write.h"
 
 #define SWEEP_US (250 * LWS_US_PER_MS)
 
@@ -81,17 +82,6 @@ srv_ws_shutdown(struct srv *s)
 				  true, "the server is shutting down");
 }
 
-static void
-pace(lws_sorted_usec_list_t *sul)
-{
-	struct srv_session *ss = lws_container_of(sul, struct srv_session,
-						  pace);
-
-	lws_callback_on_writable(ss->wsi);
-}
-
-static void kick(struct srv_session *ss);
-
 /* A room published an output (pubsub.h): a viewer's newest may be it. */
 static void
 output_ready(struct srv_sub *sub, void *output)
@@ -101,7 +91,7 @@ output_ready(struct srv_sub *sub, void *output)
 
 	(void)output;	/* latest-wins: the viewer takes the newest */
 	if (ss->state == SRV_SESSION_ACTIVE)
-		kick(ss);
+		srv_ws_kick(ss);
 }
 
 /* --- set-up -------------------------------------------------------------- */
@@ -353,7 +343,7 @@ hello(struct srv_session *ss, const Omote__V1__Hello *h)
 		 mode == 3 ? "BASIS" : "COEFFS");
 	if (!pub) {
 		srv_avatar_want(a, ss->packed ? SRV_MODE_PACKED : mode);
-		kick(ss);
+		srv_ws_kick(ss);
 	}
 }
 
@@ -470,7 +460,7 @@ message(struct srv_session *ss, const uint8_t *buf, size_t len)
 		   OMOTE__V1__ENVELOPE__MSG_KEY_FRAME_REQUEST &&
 		   ss->role == OMOTE__V1__ROLE__VIEWER) {
 		ss->want_key = ss->force = true;
-		kick(ss);
+		srv_ws_kick(ss);
 	} else {
 		srv_session_error(ss, OMOTE__V1__ERROR_CODE__UNEXPECTED_MESSAGE,
 				  true, "%s is not expected from a %s after "
@@ -702,250 +692,6 @@ receive(struct srv_session *ss, struct lws *wsi, const void *in, size_t len)
 		rx_free(ss);
 }
 
-/* --- writing -------------------------------------------------------------- */
-
-/*
- * Big messages are written SRV_WRITE_CHUNK at a time, one fragment per
- * WRITEABLE, copied from the shared message into this buffer: lws_write()
- * puts each fragment's header in the LWS_PRE bytes before it, which in the
- * shared buffer would be another session's payload. Handing lws a whole
- * multi-megabyte message instead makes it copy what the socket does not take
- * into a private buffer per session (a 27 MB MeshInit times every viewer
- * joining), and the one service thread stalls on those copies while
- * handshakes time out. Only the service thread writes: one buffer.
- */
-static uint8_t chunk_buf[LWS_PRE + SRV_WRITE_CHUNK];
-
-static void
-sent(struct srv_session *ss, size_t n)
-{
-	ss->bytes_sent += n;
-	ss->srv->metrics.bytes_sent += n;
-}
-
-/* The next fragment of ss->out. 0: written (maybe more to come), -1: lost. */
-static int
-write_fragment(struct srv_session *ss)
-{
-	struct srv_msg *m = ss->out;
-	size_t n = m->len - ss->out_done;
-	int flags;
-
-	if (n > SRV_WRITE_CHUNK)
-		n = SRV_WRITE_CHUNK;
-	flags = ss->out_done ? LWS_WRITE_CONTINUATION : LWS_WRITE_BINARY;
-	if (ss->out_done + n < m->len)
-		flags |= LWS_WRITE_NO_FIN;
-	memcpy(chunk_buf + LWS_PRE, srv_msg_payload(m) + ss->out_done, n);
-	if (lws_write(ss->wsi, chunk_buf + LWS_PRE, n,
-		      (enum lws_write_protocol)flags) < (int)n)
-		return -1;
-	sent(ss, n);
-	ss->out_done += n;
-	if (ss->out_done == m->len) {
-		srv_msg_unref(m);
-		ss->out = NULL;
-		ss->out_done = 0;
-	} else if (!ss->want_since) {
-		/* a viewer that stops reading mid-message is a slow one */
-		ss->want_since = lws_now_usecs();
-	}
-	return 0;
-}
-
-/* Writes m (borrowed) whole, or its first fragment when it is big. */
-static int
-write_msg(struct srv_session *ss, struct srv_msg *m)
-{
-	int n;
-
-	if (m->len > SRV_WRITE_CHUNK) {
-		ss->out = srv_msg_ref(m);
-		ss->out_done = 0;
-		return write_fragment(ss);
-	}
-	/* Small: straight from the shared buffer. Its LWS_PRE bytes get the
-	 * same header for every session, so sharing them is harmless. */
-	n = lws_write(ss->wsi, srv_msg_payload(m), m->len, LWS_WRITE_BINARY);
-	if (n < (int)m->len)
-		return -1;
-	sent(ss, m->len);
-	return 0;
-}
-
-/* Writes the newest output, if this viewer lacks it. 1: wrote, 0: nothing. */
-static int
-viewer_write(struct srv_session *ss)
-{
-	struct srv_avatar *a = ss->avatar;
-	struct srv_view v = {
-		.mode = ss->packed ? SRV_MODE_PACKED : ss->mode,
-		.have = ss->have,
-		.want_key = ss->want_key,
-		.paced = ss->max_fps > 0,
-	};
-	struct srv_output *o;
-	struct srv_msg *m;
-	lws_usec_t now;
-	bool behind;
-
-	if (ss->need_init) {
-		m = ss->mode == OMOTE__V1__MODE__MESH ? a->mesh_init :
-			ss->mode == OMOTE__V1__MODE__COEFFS ? a->coeffs_init :
-			a->basis_init;
-		ss->need_init = false;
-		return write_msg(ss, m) < 0 ? -1 : 1;
-	}
-	o = srv_avatar_latest(a, &v, &behind);
-	if (!o || (o->frame_no == ss->have && !ss->force))
-		return 0;
-	now = lws_now_usecs();
-	if (ss->max_fps) {
-		if (now < ss->next_send) {
-			lws_sul_schedule(ss->srv->ctx, 0, &ss->pace, pace,
-					 ss->next_send - now);
-			return 0;
-		}
-		ss->next_send = now + LWS_US_PER_SEC / ss->max_fps;
-	}
-	m = srv_avatar_message(a, o, &v);
-	if (!m)
-		return -1;
-	if (write_msg(ss, m) < 0)
-		return -1;
-	if (ss->have && o->frame_no > ss->have + 1) {
-		ss->frames_skipped += o->frame_no - ss->have - 1;
-		ss->srv->metrics.frames_skipped += o->frame_no - ss->have - 1;
-	}
-	ss->have = o->frame_no;
-	ss->want_key = ss->force = false;
-	ss->frames_sent++;
-	ss->srv->metrics.frames_sent++;
-	if (behind)	/* the newest is due now, not at the next output */
-		lws_callback_on_writable(ss->wsi);
-	return 1;
-}
-
-/*
- * One write per WRITEABLE, in this order: the rest of a fragmented message
- * (nothing may come between its fragments), a control message, the close,
- * the viewer's newest output.
- */
-static int
-writeable(struct srv_session *ss)
-{
-	bool init;
-	int rc;
-
-	ss->want_since = 0;
-	if (ss->out) {
-		if (write_fragment(ss) < 0)
-			return -1;
-		if (ss->out || ss->ctl_n || ss->close_status ||
-		    ss->state == SRV_SESSION_ACTIVE)
-			lws_callback_on_writable(ss->wsi);
-		return 0;
-	}
-	if (ss->ctl_n) {
-		struct srv_msg *m = ss->ctl[0];
-
-		memmove(&ss->ctl[0], &ss->ctl[1],
-			(size_t)--ss->ctl_n * sizeof(ss->ctl[0]));
-		rc = write_msg(ss, m);
-		srv_msg_unref(m);
-		if (rc < 0)
-			return -1;
-		if (ss->out || ss->ctl_n || ss->close_status ||
-		    ss->state == SRV_SESSION_ACTIVE)
-			lws_callback_on_writable(ss->wsi);
-		return 0;
-	}
-	if (ss->close_status) {
-		lws_close_reason(ss->wsi, ss->close_status,
-				 (unsigned char *)ss->close_reason,
-				 strlen(ss->close_reason));
-		return -1;
-	}
-	if (ss->state != SRV_SESSION_ACTIVE || !ss->avatar ||
-	    ss->role != OMOTE__V1__ROLE__VIEWER)
-		return 0;
-	init = ss->need_init;
-	rc = viewer_write(ss);
-	if (rc < 0)
-		return -1;
-	/*
-	 * After the set-up (or its first fragment) the newest output is due.
-	 * After an output nothing is: the next one kicks this session itself,
-	 * and asking anyway cost every viewer a second, empty WRITEABLE per
-	 * output (a poll() over all descriptors to find it).
-	 */
-	if (rc > 0 && (init || ss->out))
-		lws_callback_on_writable(ss->wsi);
-	return 0;
-}
-
-/*
- * Each output goes to every viewer of the avatar: 2,000 BASIS viewers at
- * 60 Hz are 120,000 messages a second of 40 bytes, and the round trip
- * through lws_callback_on_writable(), poll() or epoll_ctl() and a WRITEABLE
- * callback cost more than the send. So the fan-out writes at once when
- * nothing can be ahead of the output on this connection: no set-up, control
- * message or fragment pending, no close, no WRITEABLE already asked for,
- * and nothing lws buffered from an earlier write (a partial send).
- * lws_write() from the service thread outside WRITEABLE is safe then: the
- * frame is whole, and what the socket does not take (at most one fragment,
- * SRV_WRITE_CHUNK) lws keeps and flushes before anything else, asking for
- * WRITEABLE itself. A viewer whose socket is full thus drops back to the
- * WRITEABLE path (latest-wins, the slow-consumer sweep) until lws has
- * flushed it. Not with permessage-deflate, whose state lws keeps per
- * message. Returns true if handled (written, paced, or failed and closing).
- */
-static bool
-write_now(struct srv_session *ss)
-{
-	int rc;
-
-	if (ss->role != OMOTE__V1__ROLE__VIEWER ||
-	    ss->state != SRV_SESSION_ACTIVE || ss->need_init || ss->out ||
-	    ss->ctl_n || ss->close_status || ss->want_since ||
-	    ss->srv->opt.deflate || lws_partial_buffered(ss->wsi))
-		return false;
-	/*
-	 * A MESH or FRAME output is kilobytes: written only if the socket
-	 * would report POLLOUT now (one poll() of this descriptor), as in
-	 * WRITEABLE; otherwise a socket filled past that mark would keep the
-	 * viewer's writes waiting for lws's flush, not for its reads, and a
-	 * slow reader would be taken for a stuck one. Not worth a system call
-	 * for a BASIS output's 40 bytes or a COEFFS one's 760.
-	 */
-	if (ss->mode != OMOTE__V1__MODE__BASIS &&
-	    ss->mode != OMOTE__V1__MODE__COEFFS &&
-	    lws_send_pipe_choked(ss->wsi))
-		return false;
-	rc = viewer_write(ss);
-	if (rc < 0) {
-		/* As a failed write in WRITEABLE would: close it. */
-		ss->state = SRV_SESSION_CLOSING;
-		lws_set_timeout(ss->wsi, PENDING_TIMEOUT_USER_OK,
-				LWS_TO_KILL_ASYNC);
-	} else if (rc > 0 && ss->out) {
-		lws_callback_on_writable(ss->wsi);	/* next fragment */
-	}
-	return true;
-}
-
-/* A viewer's newest output may have changed: write it now or ask for
- * WRITEABLE. */
-static void
-kick(struct srv_session *ss)
-{
-	if (write_now(ss))
-		return;
-	if (!ss->want_since)
-		ss->want_since = lws_now_usecs();
-	lws_callback_on_writable(ss->wsi);
-}
-
 int
 srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 		void *user, void *in, size_t len)
@@ -965,7 +711,7 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 	case LWS_CALLBACK_SERVER_WRITEABLE:
 		if (!ss || !ss->srv)
 			return -1;
-		return writeable(ss);
+		return srv_ws_writeable(ss);
 	case LWS_CALLBACK_CLOSED:
 		if (ss)
 			closed(srv_of(wsi), ss);
