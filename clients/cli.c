@@ -154,21 +154,3 @@ cli_data_path(const char *name)
 	snprintf(path, sizeof(path), "%s/%s", OMOTE_DATADIR, name);
 	return path;
 }
-
-int
-cli_parse_axis(const char *opt, const char *text, double axis[2])
-{
-	char *end;
-
-	axis[0] = strtod(text, &end);
-	if (end != text && *end == ',') {
-		const char *z = end + 1;
-
-		axis[1] = strtod(z, &end);
-		if (end != z && !*end && isfinite(axis[0]) &&
-		    isfinite(axis[1]))
-			return 0;
-	}
-	cli_error("%s: '%s' is not X,Z", opt, text);
-	return -EINVAL;
-}

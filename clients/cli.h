@@ -54,8 +54,4 @@ bool cli_stderr_is_tty(void);
  */
 const char *cli_data_path(const char *name);
 
-/* "X,Z": two finite numbers, e.g. a vertical axis; else -EINVAL with a
- * message naming opt. */
-int cli_parse_axis(const char *opt, const char *text, double axis[2]);
-
 #endif

@@ -9,7 +9,6 @@
 #include <dirent.h>
 #include <errno.h>
 #include <ftw.h>
-#include <getopt.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,6 +24,7 @@
 #include "core/landmarks.h"
 #include "core/model.h"
 #include "demo_dataset.h"
+#include "opts.h"
 
 static void
 usage(FILE *f)
@@ -474,59 +474,33 @@ out:
 	return status;
 }
 
+static int
+analysis_frame(const char *value, void *frame)
+{
+	return om_analysis_frame_parse(value, frame);
+}
+
 int
 cmd_analyze(int argc, char **argv)
 {
-	static const struct option opts[] = {
-		{ "output", required_argument, NULL, 'o' },
-		{ "plots", required_argument, NULL, 'p' },
-		{ "skip-bad", no_argument, NULL, 's' },
-		{ "demo", optional_argument, NULL, 'd' },
-		{ "frame", required_argument, NULL, 'f' },
-		{ "no-ear-scale", no_argument, NULL, 'e' },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	const char *output = NULL, *plots = NULL, *demo_dir = NULL;
 	bool skip_bad = false, is_demo = false;
 	struct frame_opts fo = { OM_ANALYSIS_FRAME_RIGID, true };
 	char source[PATH_MAX];
-	int c;
+	int status;
+	const struct opt opts[] = {
+		OPT_OUTPUT(&output),
+		OPT_STR("plots", &plots),
+		OPT_YES("skip-bad", &skip_bad),
+		{ .name = "demo", .kind = OPT_MAYBE, .dest = &demo_dir,
+		  .seen = &is_demo },
+		OPT_FN("frame", analysis_frame, &fo.frame,
+		       "is not rigid or thesis"),
+		OPT_NO("no-ear-scale", &fo.ear_scale),
+	};
 
-	optind = 1;
-	while ((c = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
-		switch (c) {
-		case 'o':
-			output = optarg;
-			break;
-		case 'p':
-			plots = optarg;
-			break;
-		case 's':
-			skip_bad = true;
-			break;
-		case 'd':
-			is_demo = true;
-			demo_dir = optarg;
-			break;
-		case 'f':
-			if (om_analysis_frame_parse(optarg, &fo.frame) < 0) {
-				cli_error("--frame: %s is not rigid or thesis",
-					  optarg);
-				return 2;
-			}
-			break;
-		case 'e':
-			fo.ear_scale = false;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
-		default:
-			usage(stderr);
-			return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (!output || (is_demo ? optind != argc : optind != argc - 1)) {
 		cli_error(!output ? "-o MODEL.tsv is required" :
 			  is_demo ? "--demo takes no DATASET" :

@@ -10,7 +10,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,6 +26,7 @@
 #include "face_template.h"
 #include "image_io.h"
 #include "netutil.h"
+#include "opts.h"
 #include "preview.h"
 
 #define MAX_UPLOAD (32u << 20)	/* the server's enrolment limit */
@@ -349,27 +349,6 @@ out:
 int
 cmd_enroll(int argc, char **argv)
 {
-	static const struct option longopts[] = {
-		{ "url", required_argument, NULL, 'u' },
-		{ "avatar", required_argument, NULL, 'a' },
-		{ "scan", required_argument, NULL, 's' },
-		{ "landmarks", required_argument, NULL, 'l' },
-		{ "domain", required_argument, NULL, 'd' },
-		{ "model", required_argument, NULL, 'm' },
-		{ "admin-token-file", required_argument, NULL, 'A' },
-		{ "timeout", required_argument, NULL, 'w' },
-		{ "mesh", required_argument, NULL, 'M' },
-		{ "texture", required_argument, NULL, 'T' },
-		{ "flip-v", no_argument, NULL, 'F' },
-		{ "units", required_argument, NULL, 'U' },
-		{ "axis", required_argument, NULL, 'X' },
-		{ "yaw", required_argument, NULL, 'Y' },
-		{ "preview", required_argument, NULL, 'P' },
-		{ "scan-out", required_argument, NULL, 'S' },
-		{ "landmarks-out", required_argument, NULL, 'L' },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	const char *url = NULL, *avatar = NULL, *scan_path = NULL,
 		   *lm_path = NULL, *domain = "image", *model_path = NULL,
 		   *admin_file = NULL, *mesh_path = NULL, *texture = NULL,
@@ -384,54 +363,30 @@ cmd_enroll(int argc, char **argv)
 				   .timed_out = timed_out } };
 	struct om_scan *check;
 	double timeout = 300;
-	int c, status = 1;
+	int status = 1;
+	const struct opt opts[] = {
+		OPT_STR("url", &url),
+		OPT_STR("avatar", &avatar),
+		OPT_AVATAR_FILES(&scan_path, &lm_path, &model_path),
+		OPT_STR("domain", &domain),
+		OPT_STR("admin-token-file", &admin_file),
+		OPT_POSITIVE("timeout", &timeout, "must be positive"),
+		OPT_STR("mesh", &mesh_path),
+		OPT_STR("texture", &texture),
+		OPT_YES("flip-v", &ip.flip_v),
+		OPT_POSITIVE("units", &ip.mm_per_unit,
+			     "must be a positive number"),
+		OPT_AXIS(&ip),
+		OPT_YAW(&ip),
+		OPT_STR("preview", &preview),
+		OPT_STR("scan-out", &scan_out),
+		OPT_STR("landmarks-out", &lm_out),
+	};
 
 	om_import_params_init(&ip);
 	ip.mm_per_unit = 0;	/* guessed unless given */
-	optind = 1;
-	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-		switch (c) {
-		case 'u': url = optarg; break;
-		case 'a': avatar = optarg; break;
-		case 's': scan_path = optarg; break;
-		case 'l': lm_path = optarg; break;
-		case 'd': domain = optarg; break;
-		case 'm': model_path = optarg; break;
-		case 'A': admin_file = optarg; break;
-		case 'w':
-			if (cli_parse_double("--timeout", optarg, &timeout) < 0
-			    || timeout <= 0)
-				return 2;
-			break;
-		case 'M': mesh_path = optarg; break;
-		case 'T': texture = optarg; break;
-		case 'F': ip.flip_v = true; break;
-		case 'U':
-			if (cli_parse_double("--units", optarg,
-					     &ip.mm_per_unit) < 0 ||
-			    !(ip.mm_per_unit > 0)) {
-				cli_error("--units: must be a positive number");
-				return 2;
-			}
-			break;
-		case 'X':
-			if (cli_parse_axis("--axis", optarg, ip.axis) < 0)
-				return 2;
-			ip.axis_given = true;
-			break;
-		case 'Y':
-			if (cli_parse_double("--yaw", optarg, &ip.yaw) < 0)
-				return 2;
-			ip.yaw *= M_PI / 180;
-			ip.yaw_given = true;
-			break;
-		case 'P': preview = optarg; break;
-		case 'S': scan_out = optarg; break;
-		case 'L': lm_out = optarg; break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind < argc || !url || !avatar || !!scan_path == !!mesh_path ||
 	    (scan_path && !lm_path)) {
 		usage(stderr);

@@ -7,7 +7,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,6 +20,7 @@
 #include "core/landmarks.h"
 #include "core/model.h"
 #include "core/warp.h"
+#include "opts.h"
 #include "png_io.h"
 
 static void
@@ -83,25 +83,14 @@ model_provenance(const char *path)
 	return out;
 }
 
-enum { O_SCAN = 256, O_LANDMARKS, O_MODEL, O_MEASURED, O_DECIMATE, O_DOMAIN };
 
 int
 cmd_export(int argc, char **argv)
 {
-	static const struct option opts[] = {
-		{ "scan", required_argument, NULL, O_SCAN },
-		{ "landmarks", required_argument, NULL, O_LANDMARKS },
-		{ "model", required_argument, NULL, O_MODEL },
-		{ "measured", no_argument, NULL, O_MEASURED },
-		{ "output", required_argument, NULL, 'o' },
-		{ "decimate", required_argument, NULL, O_DECIMATE },
-		{ "domain", required_argument, NULL, O_DOMAIN },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	char *scan_path = NULL, *lm_path = NULL, *model_path = NULL;
 	char *exr = NULL, *credit = NULL, *provenance = NULL;
-	const char *output = NULL;
+	const char *output = NULL, *scan_arg = NULL, *lm_arg = NULL,
+		   *model_arg = NULL;
 	long budget = 0;
 	bool measured = false;
 	enum om_domain domain = OM_DOMAIN_CARTESIAN;
@@ -115,52 +104,17 @@ cmd_export(int argc, char **argv)
 	uint8_t *rgb8 = NULL;
 	void *png = NULL;
 	size_t exr_len, png_len = 0;
-	int opt, step, status = 1;
+	int step, status = 1;
+	const struct opt opts[] = {
+		OPT_AVATAR_FILES(&scan_arg, &lm_arg, &model_arg),
+		OPT_YES("measured", &measured),
+		OPT_OUTPUT(&output),
+		OPT_WHOLE("decimate", OPT_LONG, &budget, 1, 1L << 31),
+		OPT_FN("domain", opts_domain, &domain, "is not cartesian"),
+	};
 
-	while ((opt = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
-		switch (opt) {
-		case O_SCAN:
-			free(scan_path);
-			scan_path = strdup(optarg);
-			break;
-		case O_LANDMARKS:
-			free(lm_path);
-			lm_path = strdup(optarg);
-			break;
-		case O_MODEL:
-			free(model_path);
-			model_path = strdup(optarg);
-			break;
-		case O_MEASURED:
-			measured = true;
-			break;
-		case 'o':
-			output = optarg;
-			break;
-		case O_DECIMATE:
-			if (cli_parse_int("--decimate", optarg, 1, 1L << 31,
-					  &budget) < 0) {
-				status = 2;
-				goto out;
-			}
-			break;
-		case O_DOMAIN:
-			if (om_domain_parse(optarg, &domain) < 0) {
-				cli_error("--domain: '%s' is not cartesian", optarg);
-				status = 2;
-				goto out;
-			}
-			break;
-		case 'h':
-			usage(stdout);
-			status = 0;
-			goto out;
-		default:
-			usage(stderr);
-			status = 2;
-			goto out;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind < argc || !output) {
 		if (optind < argc)
 			cli_error("unexpected argument '%s'", argv[optind]);
@@ -180,18 +134,17 @@ cmd_export(int argc, char **argv)
 		status = 2;
 		goto out;
 	}
-	if (!scan_path != !lm_path) {
+	if (!scan_arg != !lm_arg) {
 		cli_error("--scan and --landmarks go together (both omitted: "
 			  "the demo avatar)");
 		status = 2;
 		goto out;
 	}
-	if (!scan_path) {
-		scan_path = strdup(cli_data_path("demo/scan.exr"));
-		lm_path = strdup(cli_data_path("demo/landmarks.tsv"));
-	}
-	if (!model_path)
-		model_path = strdup(cli_data_path("default-model.tsv"));
+	scan_path = strdup(scan_arg ? scan_arg :
+			   cli_data_path("demo/scan.exr"));
+	lm_path = strdup(lm_arg ? lm_arg : cli_data_path("demo/landmarks.tsv"));
+	model_path = strdup(model_arg ? model_arg :
+			    cli_data_path("default-model.tsv"));
 	if (!scan_path || !lm_path || !model_path)
 		goto oom;
 

@@ -6,7 +6,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -23,6 +22,7 @@
 #include "core/landmarks.h"
 #include "core/scan.h"
 #include "image_io.h"
+#include "opts.h"
 #include "png_io.h"
 #include "preview.h"
 
@@ -134,26 +134,6 @@ carry_landmarks(const struct om_landmarks *in, const struct om_scan *scan,
 int
 cmd_import(int argc, char **argv)
 {
-	enum { O_TEXTURE = 256, O_AXIS, O_YAW, O_COLS, O_ROWS, O_UNITS,
-	       O_CREDIT, O_LM_IN, O_LM_OUT, O_PREVIEW, O_FLIP_V, O_HOLES, O_MASK };
-	static const struct option opts[] = {
-		{ "output", required_argument, NULL, 'o' },
-		{ "texture", required_argument, NULL, O_TEXTURE },
-		{ "axis", required_argument, NULL, O_AXIS },
-		{ "yaw", required_argument, NULL, O_YAW },
-		{ "cols", required_argument, NULL, O_COLS },
-		{ "rows", required_argument, NULL, O_ROWS },
-		{ "units", required_argument, NULL, O_UNITS },
-		{ "credit", required_argument, NULL, O_CREDIT },
-		{ "landmarks-in", required_argument, NULL, O_LM_IN },
-		{ "landmarks-out", required_argument, NULL, O_LM_OUT },
-		{ "preview", required_argument, NULL, O_PREVIEW },
-		{ "flip-v", no_argument, NULL, O_FLIP_V },
-		{ "holes", required_argument, NULL, O_HOLES },
-		{ "holes-mask", required_argument, NULL, O_MASK },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	const char *output = NULL, *texture = NULL, *credit = NULL,
 		   *lm_in = NULL, *lm_out = NULL, *preview = NULL;
 	struct om_import_params params;
@@ -170,81 +150,28 @@ cmd_import(int argc, char **argv)
 	uint8_t *mask = NULL;
 	char *buf = NULL, comment[1024];
 	size_t len = 0;
-	long v;
-	int opt, status = 1;
+	int status = 1;
+	const struct opt opts[] = {
+		OPT_OUTPUT(&output),
+		OPT_STR("texture", &texture),
+		OPT_AXIS(&params),
+		OPT_YAW(&params),
+		OPT_WHOLE("cols", OPT_INT, &params.cols, 3, OM_SCAN_MAX_COLS),
+		OPT_WHOLE("rows", OPT_INT, &params.rows, 2, OM_SCAN_MAX_COLS),
+		OPT_POSITIVE("units", &params.mm_per_unit, "must be positive"),
+		OPT_STR("credit", &credit),
+		OPT_STR("landmarks-in", &lm_in),
+		OPT_STR("landmarks-out", &lm_out),
+		OPT_STR("preview", &preview),
+		OPT_YES("flip-v", &params.flip_v),
+		OPT_NUM_IN("holes", &holes_mm, 0, INFINITY, 0,
+			   "must be 0 or more"),
+		OPT_STR("holes-mask", &mask_path),
+	};
 
 	om_import_params_init(&params);
-	optind = 1;
-	while ((opt = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
-		switch (opt) {
-		case 'o':
-			output = optarg;
-			break;
-		case O_TEXTURE:
-			texture = optarg;
-			break;
-		case O_AXIS:
-			if (cli_parse_axis("--axis", optarg, params.axis) < 0)
-				return 2;
-			params.axis_given = true;
-			break;
-		case O_YAW:
-			if (cli_parse_double("--yaw", optarg, &params.yaw) < 0)
-				return 2;
-			params.yaw *= M_PI / 180;
-			params.yaw_given = true;
-			break;
-		case O_COLS:
-		case O_ROWS:
-			if (cli_parse_int(opt == O_COLS ? "--cols" : "--rows",
-					  optarg, opt == O_COLS ? 3 : 2,
-					  OM_SCAN_MAX_COLS, &v) < 0)
-				return 2;
-			*(opt == O_COLS ? &params.cols : &params.rows) = (int)v;
-			break;
-		case O_UNITS:
-			if (cli_parse_double("--units", optarg,
-					     &params.mm_per_unit) < 0)
-				return 2;
-			if (params.mm_per_unit <= 0) {
-				cli_error("--units: must be positive");
-				return 2;
-			}
-			break;
-		case O_CREDIT:
-			credit = optarg;
-			break;
-		case O_LM_IN:
-			lm_in = optarg;
-			break;
-		case O_LM_OUT:
-			lm_out = optarg;
-			break;
-		case O_PREVIEW:
-			preview = optarg;
-			break;
-		case O_FLIP_V:
-			params.flip_v = true;
-			break;
-		case O_MASK:
-			mask_path = optarg;
-			break;
-		case O_HOLES:
-			if (cli_parse_double("--holes", optarg, &holes_mm) < 0)
-				return 2;
-			if (holes_mm < 0) {
-				cli_error("--holes: must be 0 or more");
-				return 2;
-			}
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
-		default:
-			usage(stderr);
-			return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind != argc - 1 || (!output && !preview)) {
 		cli_error("need one MESH and -o SCAN.exr (see --help)");
 		return 2;

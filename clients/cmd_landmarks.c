@@ -6,7 +6,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,6 +18,7 @@
 #include "core/holes.h"
 #include "core/landmarks.h"
 #include "face_template.h"
+#include "opts.h"
 #include "preview.h"
 
 static void
@@ -96,15 +96,6 @@ measure(const struct om_scan *scan, const struct om_autolandmarks *a,
 int
 cmd_landmarks(int argc, char **argv)
 {
-	enum { O_PREVIEW = 256, O_TRUTH, O_MODEL };
-	static const struct option opts[] = {
-		{ "output", required_argument, NULL, 'o' },
-		{ "preview", required_argument, NULL, O_PREVIEW },
-		{ "truth", required_argument, NULL, O_TRUTH },
-		{ "face-model", required_argument, NULL, O_MODEL },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	const char *output = NULL, *preview = NULL, *truth_path = NULL,
 		   *model_dir = NULL;
 	struct face_template ft = { 0 };
@@ -112,19 +103,16 @@ cmd_landmarks(int argc, char **argv)
 	struct om_landmarks truth;
 	struct om_scan *scan = NULL;
 	char comment[512];
-	int opt, status = 1;
+	int status = 1;
+	const struct opt opts[] = {
+		OPT_OUTPUT(&output),
+		OPT_STR("preview", &preview),
+		OPT_STR("truth", &truth_path),
+		OPT_STR("face-model", &model_dir),
+	};
 
-	optind = 1;
-	while ((opt = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
-		switch (opt) {
-		case 'o': output = optarg; break;
-		case O_PREVIEW: preview = optarg; break;
-		case O_TRUTH: truth_path = optarg; break;
-		case O_MODEL: model_dir = optarg; break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind != argc - 1 || (!output && !truth_path && !preview)) {
 		cli_error("need one SCAN.exr and -o L.tsv (see --help)");
 		return 2;

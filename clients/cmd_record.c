@@ -6,7 +6,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +13,7 @@
 #include "cli.h"
 #include "commands.h"
 #include "jsonl.h"
+#include "opts.h"
 #include "wsclient.h"
 
 static void
@@ -57,28 +57,19 @@ good_line(void *user, struct jsonl_emotion *e, unsigned line)
 int
 cmd_record(int argc, char **argv)
 {
-	static const struct option longopts[] = {
-		{ "output", required_argument, NULL, 'o' },
-		{ "strict", no_argument, NULL, 'S' },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	const char *path = NULL;
 	bool strict = false;
 	struct recorder r = { .start = wsc_now_us() };
 	struct cli_lines lines = { "stdin", false };
 	FILE *f = stdout;
-	int c, status = 0;
+	int status = 0;
+	const struct opt opts[] = {
+		OPT_OUTPUT(&path),
+		OPT_YES("strict", &strict),
+	};
 
-	optind = 1;
-	while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
-		switch (c) {
-		case 'o': path = optarg; break;
-		case 'S': strict = true; break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind < argc) {
 		usage(stderr);
 		return 2;

@@ -7,7 +7,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -20,6 +19,7 @@
 #include "core/exr.h"
 #include "core/landmarks.h"
 #include "core/scan.h"
+#include "opts.h"
 #include "png_io.h"
 
 static void
@@ -360,17 +360,6 @@ rotation(double yaw_deg, double pitch_deg, double r[3][3])
 int
 cmd_render(int argc, char **argv)
 {
-	static const struct option opts[] = {
-		{ "output", required_argument, NULL, 'o' },
-		{ "yaw", required_argument, NULL, 'y' },
-		{ "pitch", required_argument, NULL, 'p' },
-		{ "size", required_argument, NULL, 's' },
-		{ "ortho", no_argument, NULL, 'O' },
-		{ "landmarks", required_argument, NULL, 'l' },
-		{ "labels", no_argument, NULL, 'L' },
-		{ "help", no_argument, NULL, 'h' },
-		{ 0 },
-	};
 	const char *out_path = NULL, *lm_path = NULL;
 	double yaw = 0, pitch = 0;
 	long size = 512;
@@ -379,31 +368,19 @@ cmd_render(int argc, char **argv)
 	struct om_scan *scan = NULL;
 	struct om_landmarks lm;
 	uint8_t *img = NULL;
-	int c, status = 1;
+	int status = 1;
+	const struct opt opts[] = {
+		OPT_OUTPUT(&out_path),
+		OPT_NUM("yaw", &yaw),
+		OPT_NUM("pitch", &pitch),
+		OPT_WHOLE("size", OPT_LONG, &size, 16, 8192),
+		OPT_YES("ortho", &v.ortho),
+		OPT_STR("landmarks", &lm_path),
+		OPT_YES("labels", &labels),
+	};
 
-	optind = 1;
-	while ((c = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
-		switch (c) {
-		case 'o': out_path = optarg; break;
-		case 'l': lm_path = optarg; break;
-		case 'L': labels = true; break;
-		case 'O': v.ortho = true; break;
-		case 'y':
-			if (cli_parse_double("--yaw", optarg, &yaw) < 0)
-				return 2;
-			break;
-		case 'p':
-			if (cli_parse_double("--pitch", optarg, &pitch) < 0)
-				return 2;
-			break;
-		case 's':
-			if (cli_parse_int("--size", optarg, 16, 8192, &size) < 0)
-				return 2;
-			break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind + 1 != argc || !out_path) {
 		cli_error("need one SCAN.exr and -o VIEW.png (see --help)");
 		return 2;

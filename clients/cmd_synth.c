@@ -6,7 +6,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +19,7 @@
 #include "core/landmarks.h"
 #include "core/model.h"
 #include "core/warp.h"
+#include "opts.h"
 
 static void
 usage(FILE *out)
@@ -126,24 +126,6 @@ err:
 int
 cmd_synth(int argc, char **argv)
 {
-	static const struct option opts[] = {
-		{ "scan", required_argument, NULL, 's' },
-		{ "landmarks", required_argument, NULL, 'l' },
-		{ "model", required_argument, NULL, 'm' },
-		{ "weights", required_argument, NULL, 'w' },
-		{ "output", required_argument, NULL, 'o' },
-		{ "displacement", required_argument, NULL, 'D' },
-		{ "points", required_argument, NULL, 'P' },
-		{ "domain", required_argument, NULL, 'd' },
-		{ "no-slit", no_argument, NULL, 'n' },
-		{ "measured", no_argument, NULL, 'M' },
-		{ "threshold", required_argument, NULL, 't' },
-		{ "r-fixed", required_argument, NULL, 'r' },
-		{ "slit-fade", required_argument, NULL, 'f' },
-		{ "no-folds", no_argument, NULL, 'F' },
-		{ "help", no_argument, NULL, 'h' },
-		{ 0 },
-	};
 	const char *scan_path = NULL, *lm_path = NULL, *model_path = NULL;
 	const char *weights = NULL, *out_path = NULL, *disp_path = NULL;
 	const char *points_path = NULL;
@@ -157,52 +139,25 @@ cmd_synth(int argc, char **argv)
 	struct om_folds_params fp;
 	struct om_folds *folds = NULL;
 	bool want_folds = true;
-	int c, status = 1;
+	int status = 1;
+	const struct opt opts[] = {
+		OPT_AVATAR_FILES(&scan_path, &lm_path, &model_path),
+		OPT_STR("weights", &weights),
+		OPT_OUTPUT(&out_path),
+		OPT_STR("displacement", &disp_path),
+		OPT_STR("points", &points_path),
+		OPT_DOMAIN(&params.domain),
+		OPT_NO("no-slit", &params.slit),
+		OPT_YES("measured", &params.measured),
+		OPT_NUM("threshold", &params.threshold_mm),
+		OPT_POSITIVE("r-fixed", &params.r_fixed, "must be positive"),
+		OPT_NUM("slit-fade", &params.slit_fade),
+		OPT_NO("no-folds", &want_folds),
+	};
 
 	om_warp_params_default(&params);
-	optind = 1;
-	while ((c = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
-		switch (c) {
-		case 's': scan_path = optarg; break;
-		case 'l': lm_path = optarg; break;
-		case 'm': model_path = optarg; break;
-		case 'w': weights = optarg; break;
-		case 'o': out_path = optarg; break;
-		case 'D': disp_path = optarg; break;
-		case 'P': points_path = optarg; break;
-		case 'n': params.slit = false; break;
-		case 'F': want_folds = false; break;
-		case 'M': params.measured = true; break;
-		case 'd':
-			if (om_domain_parse(optarg, &params.domain) < 0) {
-				cli_error("--domain: '%s' is not image or "
-					  "cartesian", optarg);
-				return 2;
-			}
-			break;
-		case 't':
-			if (cli_parse_double("--threshold", optarg,
-					     &params.threshold_mm) < 0)
-				return 2;
-			break;
-		case 'r':
-			if (cli_parse_double("--r-fixed", optarg,
-					     &params.r_fixed) < 0)
-				return 2;
-			if (!(params.r_fixed > 0)) {
-				cli_error("--r-fixed: must be positive");
-				return 2;
-			}
-			break;
-		case 'f':
-			if (cli_parse_double("--slit-fade", optarg,
-					     &params.slit_fade) < 0)
-				return 2;
-			break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind < argc) {
 		cli_error("unexpected argument '%s'", argv[optind]);
 		return 2;

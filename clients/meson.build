@@ -1,7 +1,7 @@
 # omote, the command line: one subcommand per cmd_*.c file.
 omote_src = files(
 	'omote.c',
-	'cli.c',
+	'cli.c', 'opts.c',
 	'cmd_analyze.c',
 	'cmd_synth.c',
 	'cmd_render.c',
