@@ -9,7 +9,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,6 +19,7 @@
 #include "commands.h"
 #include "core/file.h"
 #include "load.h"
+#include "opts.h"
 
 static volatile sig_atomic_t interrupted;
 
@@ -477,35 +477,36 @@ load_begin_test(struct load *L)
 int
 cmd_load(int argc, char **argv)
 {
-	static const struct option longopts[] = {
-		{ "url", required_argument, NULL, 'u' },
-		{ "avatars", required_argument, NULL, 'N' },
-		{ "viewers", required_argument, NULL, 'M' },
-		{ "mode", required_argument, NULL, 'm' },
-		{ "rate", required_argument, NULL, 'r' },
-		{ "duration", required_argument, NULL, 'd' },
-		{ "ramp", required_argument, NULL, 'R' },
-		{ "json", required_argument, NULL, 'j' },
-		{ "max-p99-ms", required_argument, NULL, 'p' },
-		{ "deflate", no_argument, NULL, 'D' },
-		{ "raw-frames", no_argument, NULL, 'W' },
-		{ "spread", no_argument, NULL, 'A' },
-		{ "server-pid", required_argument, NULL, 'S' },
-		{ "tokens", required_argument, NULL, 't' },
-		{ "enroll", required_argument, NULL, 'e' },
-		{ "landmarks", required_argument, NULL, 'l' },
-		{ "prefix", required_argument, NULL, 'P' },
-		{ "keep", no_argument, NULL, 'k' },
-		{ "save-tokens", required_argument, NULL, 'T' },
-		{ "admin-token-file", required_argument, NULL, 'a' },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	static struct load L;	/* the histogram is big: not on the stack */
 	const char *tokens = NULL, *admin_file = NULL;
 	struct wsc_opts wo = { 0 };
 	char why[256];
-	int c, status = 1;
+	int status = 1;
+	const struct opt opts[] = {
+		OPT_STR("url", &L.url),
+		OPT_WHOLE("avatars", OPT_LONG, &L.n_avatars, 1, MAX_AVATARS),
+		OPT_WHOLE("viewers", OPT_LONG, &L.viewers_per, 0, MAX_CONNS),
+		OPT_MODE(&L.mode),
+		OPT_NUM_IN("rate", &L.rate, 0, 1000, OPT_OPEN_LO,
+			   "in (0, 1000] Hz"),
+		OPT_NUM_IN("duration", &L.duration, 0, 3600, OPT_OPEN_LO,
+			   "in (0, 3600] s"),
+		OPT_NUM_IN("ramp", &L.ramp, 0, 600, 0, "in [0, 600] s"),
+		OPT_STR("json", &L.json_path),
+		OPT_POSITIVE("max-p99-ms", &L.max_p99_ms, "a positive number"),
+		OPT_YES("deflate", &L.deflate),
+		OPT_YES("raw-frames", &L.raw_frames),
+		OPT_YES("spread", &L.spread),
+		OPT_WHOLE("server-pid", OPT_LONG, &L.server_pid, 1, 1 << 30),
+		OPT_STR("tokens", &tokens),
+		{ .name = "enroll", .kind = OPT_STRING, .dest = &L.scan_path,
+		  .seen = &L.enroll },
+		OPT_STR("landmarks", &L.lm_path),
+		OPT_STR("prefix", &L.prefix),
+		OPT_YES("keep", &L.keep),
+		OPT_STR("save-tokens", &L.tokens_out),
+		OPT_STR("admin-token-file", &admin_file),
+	};
 
 	memset(&L, 0, sizeof(L));
 	L.mode = OMOTE__V1__MODE__MESH;
@@ -513,81 +514,12 @@ cmd_load(int argc, char **argv)
 	L.prefix = "load-";
 	L.n_avatars = -1;
 	L.viewers_per = -1;
-	optind = 1;
-	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-		switch (c) {
-		case 'u': L.url = optarg; break;
-		case 'N':
-			if (cli_parse_int("--avatars", optarg, 1, MAX_AVATARS,
-					  &L.n_avatars) < 0)
-				return 2;
-			break;
-		case 'M':
-			if (cli_parse_int("--viewers", optarg, 0, MAX_CONNS,
-					  &L.viewers_per) < 0)
-				return 2;
-			break;
-		case 'm':
-			if (om_mode_parse(optarg, &L.mode) < 0) {
-				cli_error("--mode: '%s' is not frame, mesh, "
-					  "basis or coeffs", optarg);
-				return 2;
-			}
-			break;
-		case 'r':
-			if (cli_parse_double("--rate", optarg, &L.rate) < 0 ||
-			    L.rate <= 0 || L.rate > 1000) {
-				cli_error("--rate: in (0, 1000] Hz");
-				return 2;
-			}
-			break;
-		case 'd':
-			if (cli_parse_double("--duration", optarg, &L.duration)
-			    < 0 || L.duration <= 0 || L.duration > 3600) {
-				cli_error("--duration: in (0, 3600] s");
-				return 2;
-			}
-			break;
-		case 'R':
-			if (cli_parse_double("--ramp", optarg, &L.ramp) < 0 ||
-			    L.ramp < 0 || L.ramp > 600) {
-				cli_error("--ramp: in [0, 600] s");
-				return 2;
-			}
-			break;
-		case 'j': L.json_path = optarg; break;
-		case 'p':
-			if (cli_parse_double("--max-p99-ms", optarg,
-					     &L.max_p99_ms) < 0 ||
-			    L.max_p99_ms <= 0) {
-				cli_error("--max-p99-ms: a positive number");
-				return 2;
-			}
-			break;
-		case 'D': L.deflate = true; break;
-		case 'W': L.raw_frames = true; break;
-		case 'A': L.spread = true; break;
-		case 'S':
-			if (cli_parse_int("--server-pid", optarg, 1, 1 << 30,
-					  &L.server_pid) < 0)
-				return 2;
-			if (load_proc_rss_kb(L.server_pid) < 0) {
-				cli_error("--server-pid %ld: no such process "
-					  "(/proc/%ld/status)", L.server_pid,
-					  L.server_pid);
-				return 2;
-			}
-			break;
-		case 't': tokens = optarg; break;
-		case 'e': L.scan_path = optarg; L.enroll = true; break;
-		case 'l': L.lm_path = optarg; break;
-		case 'P': L.prefix = optarg; break;
-		case 'k': L.keep = true; break;
-		case 'T': L.tokens_out = optarg; break;
-		case 'a': admin_file = optarg; break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
-		}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
+	if (L.server_pid && load_proc_rss_kb(L.server_pid) < 0) {
+		cli_error("--server-pid %ld: no such process (/proc/%ld/status)",
+			  L.server_pid, L.server_pid);
+		return 2;
 	}
 	if (optind < argc || !L.url || L.n_avatars < 0 || L.viewers_per < 0 ||
 	    L.rate <= 0 || L.duration <= 0) {

@@ -5,7 +5,6 @@
  */
 #include "config.h"
 
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +13,7 @@
 #include "commands.h"
 #include "jsonl.h"
 #include "netutil.h"
+#include "opts.h"
 #include "publish.h"
 
 static void
@@ -51,13 +51,6 @@ good_line(void *user, struct jsonl_emotion *e, unsigned line)
 int
 cmd_replay(int argc, char **argv)
 {
-	static const struct option longopts[] = {
-		NET_CONN_OPTIONS,
-		PUB_OPTIONS,
-		{ "strict", no_argument, NULL, 'S' },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	struct pub_opts po = { .default_transition_ms = -1, .reconnect = true };
 	struct net_conn_args a = { 0 };
 	const char *path;
@@ -66,28 +59,22 @@ cmd_replay(int argc, char **argv)
 	struct loader l = { 0 };
 	struct pub *pub = NULL;
 	FILE *f;
-	int c, status;
+	int status;
+	const struct opt opts[] = {
+		NET_CONN_OPTS(&a),
+		PUB_OPTS(&po),
+		OPT_YES("strict", &strict),
+	};
 
-	optind = 1;
-	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-		if (net_conn_arg(&a, c, optarg) || pub_opts_arg(&po, c))
-			continue;
-		switch (c) {
-		case 'S': strict = true; break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind != argc - 1 || !a.url || !a.avatar) {
 		usage(stderr);
 		return 2;
 	}
 	path = argv[optind];
-	if (net_token(a.token, a.token_file, tok, sizeof(tok)) < 0)
+	if (pub_opts_connect(&po, &a, tok, sizeof(tok)) < 0)
 		return 2;
-	po.url = a.url;
-	po.avatar = a.avatar;
-	po.token = tok;
 	if (!(f = fopen(path, "r"))) {
 		cli_error("%s: %s", path, strerror(errno));
 		return 1;

@@ -6,7 +6,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,6 +15,7 @@
 #include "commands.h"
 #include "jsonl.h"
 #include "netutil.h"
+#include "opts.h"
 #include "publish.h"
 
 static void
@@ -75,16 +75,6 @@ read_stdin(void *arg)
 int
 cmd_stream(int argc, char **argv)
 {
-	static const struct option longopts[] = {
-		NET_CONN_OPTIONS,
-		PUB_OPTIONS,
-		{ "weights", required_argument, NULL, 'w' },
-		{ "transition", required_argument, NULL, 'm' },
-		{ "stdin", no_argument, NULL, 's' },
-		{ "strict", no_argument, NULL, 'S' },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	struct net_conn_args a = { 0 };
 	const char *weights = NULL;
 	struct pub_opts po = { .default_transition_ms = -1, .reconnect = true };
@@ -92,27 +82,19 @@ cmd_stream(int argc, char **argv)
 	bool use_stdin = false, strict = false;
 	struct pub *pub = NULL;
 	pthread_t thread;
-	long ms;
-	int c, status;
+	int status;
+	const struct opt opts[] = {
+		NET_CONN_OPTS(&a),
+		PUB_OPTS(&po),
+		OPT_STR("weights", &weights),
+		OPT_WHOLE("transition", OPT_INT, &po.default_transition_ms, 0,
+			  10000),
+		OPT_YES("stdin", &use_stdin),
+		OPT_YES("strict", &strict),
+	};
 
-	optind = 1;
-	while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-		if (net_conn_arg(&a, c, optarg) || pub_opts_arg(&po, c))
-			continue;
-		switch (c) {
-		case 'w': weights = optarg; break;
-		case 'm':
-			if (cli_parse_int("--transition", optarg, 0, 10000,
-					  &ms) < 0)
-				return 2;
-			po.default_transition_ms = (int)ms;
-			break;
-		case 's': use_stdin = true; break;
-		case 'S': strict = true; break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind < argc || !a.url || !a.avatar ||
 	    (!weights && !use_stdin) || (weights && use_stdin)) {
 		if (!weights && !use_stdin && a.url && a.avatar)
@@ -122,11 +104,8 @@ cmd_stream(int argc, char **argv)
 		usage(stderr);
 		return 2;
 	}
-	if (net_token(a.token, a.token_file, tok, sizeof(tok)) < 0)
+	if (pub_opts_connect(&po, &a, tok, sizeof(tok)) < 0)
 		return 2;
-	po.url = a.url;
-	po.avatar = a.avatar;
-	po.token = tok;
 	if (pub_create(&po, &pub) < 0)
 		return 2;
 	if (weights) {

@@ -7,7 +7,6 @@
 #include "config.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,6 +20,7 @@
 #include "core/scan.h"
 #include "fcodec.h"
 #include "netutil.h"
+#include "opts.h"
 #include "png_io.h"
 
 struct view {
@@ -663,62 +663,28 @@ make_dirs(const char *dir)
 int
 cmd_view(int argc, char **argv)
 {
-	static const struct option longopts[] = {
-		NET_CONN_OPTIONS,
-		{ "mode", required_argument, NULL, 'm' },
-		{ "count", required_argument, NULL, 'c' },
-		{ "png", no_argument, NULL, 'p' },
-		{ "max-fps", required_argument, NULL, 'f' },
-		{ "timeout", required_argument, NULL, 'w' },
-		{ "no-reconnect", no_argument, NULL, 'n' },
-		{ "raw", no_argument, NULL, 'r' },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 },
-	};
 	struct view v = { .mode = OMOTE__V1__MODE__MESH,
 			  .s = { .tick_ms = 100, .timed_out = timed_out } };
 	struct wsc_conn_opts co = { .reconnect = true };
 	struct net_conn_args a = { 0 };
 	char path[128];
 	double timeout = 0;
-	long n;
-	int c, status;
+	int status;
+	const struct opt opts[] = {
+		NET_CONN_OPTS(&a),
+		OPT_MODE(&v.mode),
+		OPT_OUTPUT(&v.dir),
+		OPT_WHOLE("count", OPT_LONG, &v.count, 1, 1000000),
+		OPT_YES("png", &v.png),
+		OPT_WHOLE("max-fps", OPT_UINT, &v.max_fps, 0, 1000),
+		OPT_NUM_IN("timeout", &timeout, 0, INFINITY, 0,
+			   "must be 0 or more"),
+		OPT_NO("no-reconnect", &co.reconnect),
+		OPT_YES("raw", &v.raw),
+	};
 
-	optind = 1;
-	while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
-		if (net_conn_arg(&a, c, optarg))
-			continue;
-		switch (c) {
-		case 'm':
-			if (om_mode_parse(optarg, &v.mode) < 0) {
-				cli_error("--mode: '%s' is not frame, mesh, "
-					  "basis or coeffs", optarg);
-				return 2;
-			}
-			break;
-		case 'o': v.dir = optarg; break;
-		case 'c':
-			if (cli_parse_int("--count", optarg, 1, 1000000,
-					  &v.count) < 0)
-				return 2;
-			break;
-		case 'p': v.png = true; break;
-		case 'f':
-			if (cli_parse_int("--max-fps", optarg, 0, 1000, &n) < 0)
-				return 2;
-			v.max_fps = (unsigned)n;
-			break;
-		case 'w':
-			if (cli_parse_double("--timeout", optarg, &timeout) < 0
-			    || timeout < 0)
-				return 2;
-			break;
-		case 'n': co.reconnect = false; break;
-		case 'r': v.raw = true; break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
-		}
-	}
+	if (OPTS_PARSE(argc, argv, opts, usage, &status))
+		return status;
 	if (optind < argc || !a.url || !a.avatar || !v.dir) {
 		usage(stderr);
 		return 2;

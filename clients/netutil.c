@@ -292,18 +292,6 @@ net_catch_signals(volatile sig_atomic_t *flag)
 	signal(SIGPIPE, SIG_IGN);
 }
 
-bool
-net_conn_arg(struct net_conn_args *a, int c, const char *arg)
-{
-	switch (c) {
-	case 'u': a->url = arg; return true;
-	case 'a': a->avatar = arg; return true;
-	case 't': a->token = arg; return true;
-	case 'T': a->token_file = arg; return true;
-	default: return false;
-	}
-}
-
 /* ---- a command's session ---- */
 
 static volatile sig_atomic_t interrupted;

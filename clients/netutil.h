@@ -14,6 +14,7 @@
 
 #include "envelope.h"
 #include "id.h"
+#include "opts.h"
 #include "wsclient.h"
 
 #define NET_TOKEN_MAX 128
@@ -117,23 +118,15 @@ int net_raise_nofile(size_t need, char *why, size_t why_len);
 /* Installs SIGINT/SIGTERM handlers that set *flag (and ignores SIGPIPE). */
 void net_catch_signals(volatile sig_atomic_t *flag);
 
-/*
- * The connection flags of view, stream and replay, for their longopts[]:
- * --url, --avatar, --token, --token-file ('u', 'a', 't', 'T').
- */
-#define NET_CONN_OPTIONS \
-	{ "url", required_argument, NULL, 'u' }, \
-	{ "avatar", required_argument, NULL, 'a' }, \
-	{ "token", required_argument, NULL, 't' }, \
-	{ "token-file", required_argument, NULL, 'T' }
-
 struct net_conn_args {
 	const char *url, *avatar, *token, *token_file;
 };
 
-/* Keeps getopt's answer `c` with its argument when it is one of
- * NET_CONN_OPTIONS: true, else false (the command's own option). */
-bool net_conn_arg(struct net_conn_args *a, int c, const char *arg);
+/* The connection flags of view, stream and replay, for their option
+ * tables (opts.h): --url, --avatar, --token, --token-file into *a. */
+#define NET_CONN_OPTS(a) OPT_STR("url", &(a)->url), \
+	OPT_STR("avatar", &(a)->avatar), OPT_STR("token", &(a)->token), \
+	OPT_STR("token-file", &(a)->token_file)
 
 /*
  * One command's connection, from wsc_open to its exit status: the Ctrl-C

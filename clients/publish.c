@@ -282,14 +282,16 @@ wake(void *arg)
 	pump(arg);
 }
 
-bool
-pub_opts_arg(struct pub_opts *o, int c)
+int
+pub_opts_connect(struct pub_opts *o, const struct net_conn_args *a,
+		 char *tok, size_t cap)
 {
-	switch (c) {
-	case 'n': o->reconnect = false; return true;
-	case 'l': o->log_sends = true; return true;
-	default: return false;
-	}
+	if (net_token(a->token, a->token_file, tok, cap) < 0)
+		return -EINVAL;
+	o->url = a->url;
+	o->avatar = a->avatar;
+	o->token = tok;
+	return 0;
 }
 
 int

@@ -8,8 +8,10 @@
 #define OM_PUBLISH_H
 
 #include <stdbool.h>
+#include <stddef.h>
 
 #include "jsonl.h"
+#include "opts.h"
 
 struct pub_opts {
 	const char *url, *avatar, *token;
@@ -18,15 +20,20 @@ struct pub_opts {
 	bool reconnect;
 };
 
-/* The publisher flags of stream and replay, for their longopts[]:
- * --no-reconnect, --log-sends ('n', 'l'). */
-#define PUB_OPTIONS \
-	{ "no-reconnect", no_argument, NULL, 'n' }, \
-	{ "log-sends", no_argument, NULL, 'l' }
+/* The publisher flags of stream and replay, for their option tables
+ * (opts.h): --no-reconnect, --log-sends into *o. */
+#define PUB_OPTS(o) OPT_NO("no-reconnect", &(o)->reconnect), \
+	OPT_YES("log-sends", &(o)->log_sends)
 
-/* Keeps getopt's answer `c` in *o when it is one of PUB_OPTIONS: true,
- * else false. */
-bool pub_opts_arg(struct pub_opts *o, int c);
+struct net_conn_args;
+
+/*
+ * The connection flags into *o, with the token (--token, --token-file or
+ * the environment, net_token) read into tok[cap]. Returns 0 or -EINVAL
+ * (message on stderr).
+ */
+int pub_opts_connect(struct pub_opts *o, const struct net_conn_args *a,
+		     char *tok, size_t cap);
 
 struct pub;
 
