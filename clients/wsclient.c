@@ -20,6 +20,7 @@
 
 #include <ev.h>
 
+#include "core/mem.h"
 #include "wsclient_priv.h"
 
 #define CHUNK (64 * 1024)
@@ -389,12 +390,7 @@ wsc_destroy(struct wsc *ws)
 	for (c = ws->conns; c; c = next) {
 		next = c->next;
 		wsc__queue_clear(c);
-		free(c->rx);
-		free(c->url);
-		free(c->path);
-		free(c->host);
-		free(c->hostport);
-		free(c);
+		OM_FREE_ALL(c->rx, c->url, c->path, c->host, c->hostport, c);
 	}
 	free(ws);
 }

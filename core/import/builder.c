@@ -2,6 +2,7 @@
  * The mesh under construction (builder.h) that the parsers fill, and
  * the mesh's destructor: the one owner of struct om_import_mesh's memory.
  */
+#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
@@ -118,12 +119,8 @@ om_import_mesh_destroy(struct om_import_mesh *mesh)
 {
 	if (!mesh)
 		return;
-	free(mesh->position);
-	free(mesh->uv);
-	free(mesh->index);
-	free(mesh->uv_index);
-	free(mesh->color);
-	free(mesh);
+	OM_FREE_ALL(mesh->position, mesh->uv, mesh->index, mesh->uv_index,
+		    mesh->color, mesh);
 }
 
 int

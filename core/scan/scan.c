@@ -3,6 +3,7 @@
  * Everything that turns a pixel into a point goes through here so that the
  * importer, the warp, the renderer and the exporter cannot disagree.
  */
+#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
@@ -62,9 +63,7 @@ om_scan_destroy(struct om_scan *scan)
 {
 	if (!scan)
 		return;
-	free(scan->range);
-	free(scan->rgb);
-	free(scan);
+	OM_FREE_ALL(scan->range, scan->rgb, scan);
 }
 
 double

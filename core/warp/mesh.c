@@ -3,6 +3,7 @@
  * data and the usable triangles of each grid quad, as decided once by the
  * warp (corners with data, no edge across the mouth slit).
  */
+#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
@@ -92,12 +93,8 @@ om_mesh_destroy(struct om_mesh *mesh)
 {
 	if (!mesh)
 		return;
-	free(mesh->pixel);
-	free(mesh->position);
-	free(mesh->uv);
-	free(mesh->index);
-	free(mesh->vertex_of);
-	free(mesh);
+	OM_FREE_ALL(mesh->pixel, mesh->position, mesh->uv, mesh->index,
+		    mesh->vertex_of, mesh);
 }
 
 long

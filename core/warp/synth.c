@@ -3,6 +3,7 @@
  * precomputed factors) -> Psi alpha with the kernel ops.c chose, and the
  * displacements that come of it. The frame's raster is raster.c.
  */
+#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
@@ -63,19 +64,10 @@ om_synth_destroy(struct om_synth *synth)
 {
 	if (!synth)
 		return;
-	free(synth->disp);
-	free(synth->xyz);
-	free(synth->tgt);
-	free(synth->tier);
-	free(synth->lrow);
-	free(synth->large);
-	free(synth->stamp);
-	free(synth->quads);
-	free(synth->open);
-	free(synth->span);
-	free(synth->land_at);
-	free(synth->land);
-	free(synth);
+	OM_FREE_ALL(synth->disp, synth->xyz, synth->tgt, synth->tier,
+		    synth->lrow, synth->large, synth->stamp, synth->quads,
+		    synth->open, synth->span, synth->land_at, synth->land,
+		    synth);
 }
 
 int

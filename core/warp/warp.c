@@ -6,6 +6,7 @@
  * kernel. This file has the warp's parameters, its destructor and its
  * accessors; create.c makes it, each step in its section's file.
  */
+#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
@@ -67,17 +68,9 @@ om_warp_destroy(struct om_warp *warp)
 	if (!warp)
 		return;
 	om_scan_destroy(warp->scan);
-	free(warp->region);
-	free(warp->region_of);
-	free(warp->region_cr);
-	free(warp->psi);
-	free(warp->psi_h);
-	free(warp->quad);
-	free(warp->grad);
-	free(warp->interior);
-	free(warp->exact);
-	free(warp->runs);
-	free(warp);
+	OM_FREE_ALL(warp->region, warp->region_of, warp->region_cr, warp->psi,
+		    warp->psi_h, warp->quad, warp->grad, warp->interior,
+		    warp->exact, warp->runs, warp);
 }
 
 bool
