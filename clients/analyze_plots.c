@@ -16,6 +16,7 @@
 
 #include "analyze_plots.h"
 #include "cli.h"
+#include "core/mem.h"
 #include "plot_svg.h"
 
 #define NP OM_LANDMARK_COUNT
@@ -52,11 +53,7 @@ lines_init(struct lines *l, int n, bool bands)
 static void
 lines_fini(struct lines *l)
 {
-	free(l->y);
-	free(l->band);
-	free(l->label);
-	free(l->emphasis);
-	free(l->color);
+	OM_FREE_ALL(l->y, l->band, l->label, l->emphasis, l->color);
 }
 
 /* Series s from a 59 x 3 array. */

@@ -17,6 +17,7 @@
 #include "commands.h"
 #include "core/color.h"
 #include "core/exr.h"
+#include "core/mem.h"
 #include "core/scan.h"
 #include "fcodec.h"
 #include "netutil.h"
@@ -84,17 +85,8 @@ usage(FILE *out)
 static void
 reset(struct view *v)
 {
-	free(v->range);
-	free(v->rgb);
-	free(v->pos);
-	free(v->uv);
-	free(v->basis);
-	free(v->idx);
-	free(v->disp);
-	free(v->tex);
-	free(v->psi);
-	free(v->cpos);
-	free(v->pix);
+	OM_FREE_ALL(v->range, v->rgb, v->pos, v->uv, v->basis, v->idx, v->disp,
+		    v->tex, v->psi, v->cpos, v->pix);
 	v->psi = v->cpos = NULL;
 	v->pix = NULL;
 	v->range = NULL;

@@ -16,6 +16,7 @@
 #include "core/color.h"
 #include "core/file.h"
 #include "core/gltf.h"
+#include "core/mem.h"
 
 /* glTF enumerations (spec, 5.1 and 5.26) */
 #define GL_UNSIGNED_SHORT 5123
@@ -408,11 +409,7 @@ err:
 static void
 verts_fini(struct verts *v)
 {
-	free(v->src);
-	free(v->index);
-	free(v->uv);
-	free(v->cav_pos);
-	free(v->cav_nrm);
+	OM_FREE_ALL(v->src, v->index, v->uv, v->cav_pos, v->cav_nrm);
 }
 
 /* Gathers n x 3 floats: the grid's from `from` (mesh vertices) through

@@ -2,7 +2,6 @@
  * The mesh under construction (builder.h) that the parsers fill, and
  * the mesh's destructor: the one owner of struct om_import_mesh's memory.
  */
-#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
@@ -10,6 +9,7 @@
 #include <string.h>
 
 #include "core/import.h"
+#include "core/mem.h"
 #include "builder.h"
 
 static int

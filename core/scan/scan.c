@@ -3,7 +3,6 @@
  * Everything that turns a pixel into a point goes through here so that the
  * importer, the warp, the renderer and the exporter cannot disagree.
  */
-#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
@@ -11,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/mem.h"
 #include "core/scan.h"
 
 int

@@ -3,13 +3,13 @@
  * data and the usable triangles of each grid quad, as decided once by the
  * warp (corners with data, no edge across the mouth slit).
  */
-#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/mem.h"
 #include "core/mesh.h"
 #include "state.h"
 

@@ -3,7 +3,6 @@
  * precomputed factors) -> Psi alpha with the kernel ops.c chose, and the
  * displacements that come of it. The frame's raster is raster.c.
  */
-#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
@@ -11,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/mem.h"
 #include "state.h"
 #include "lattice.h"
 #include "ops.h"

@@ -6,7 +6,6 @@
  * kernel. This file has the warp's parameters, its destructor and its
  * accessors; create.c makes it, each step in its section's file.
  */
-#include "core/mem.h"
 #include "config.h"
 
 #include <errno.h>
@@ -14,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/mem.h"
 #include "state.h"
 
 #define N WARP_N

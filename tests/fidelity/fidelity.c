@@ -37,6 +37,7 @@
 #include "core/exr.h"
 #include "core/frame.h"
 #include "core/landmarks.h"
+#include "core/mem.h"
 #include "core/model.h"
 #include "core/scan.h"
 #include "core/warp.h"
@@ -81,9 +82,7 @@ static void
 person_free(struct person *p)
 {
 	om_scan_destroy(p->scan);
-	free(p->xyz);
-	free(p->img);
-	free(p->truth);
+	OM_FREE_ALL(p->xyz, p->img, p->truth);
 }
 
 /* Reads DIR/truth.tsv, keeping the vertices the scan sees. */
