@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/mem.h"
 #include "fcodec.h"
 
 #include "codec.h"
@@ -64,10 +65,7 @@ srv_output_unref(struct srv_output *o)
 {
 	if (!o || --o->refs > 0)
 		return;
-	free(o->range);
-	free(o->rgb);
-	free(o->mesh);
-	free(o->alpha);
+	OM_FREE_ALL(o->range, o->rgb, o->mesh, o->alpha);
 	srv_msg_unref(o->coeffs);
 	srv_msg_unref(o->frame_key);
 	srv_msg_unref(o->mesh_key);

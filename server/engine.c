@@ -20,6 +20,7 @@
 #include "core/folds.h"
 #include "core/holes.h"
 #include "core/landmarks.h"
+#include "core/mem.h"
 #include "core/mesh.h"
 #include "core/model.h"
 #include "core/warp.h"
@@ -438,11 +439,7 @@ srv_engine_destroy(struct srv_engine *e)
 	om_warp_destroy(e->warp);
 	om_warp_destroy(e->full);
 	om_scan_destroy(e->scan);
-	free(e->region_vertex);
-	free(e->texture);
-	free(e->basis);
-	free(e->psi);
-	free(e);
+	OM_FREE_ALL(e->region_vertex, e->texture, e->basis, e->psi, e);
 }
 
 void

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "core/folds.h"
+#include "core/mem.h"
 #include "state.h"
 
 /* The lattice: every LAT-th column and row (4.8 mm on the demo). The
@@ -139,14 +140,8 @@ om_folds_destroy(struct om_folds *f)
 {
 	if (!f)
 		return;
-	free(f->node);
-	free(f->comp);
-	free(f->dir);
-	free(f->stretch);
-	free(f->shade);
-	free(f->shift);
-	free(f->tile);
-	free(f);
+	OM_FREE_ALL(f->node, f->comp, f->dir, f->stretch, f->shade, f->shift,
+		    f->tile, f);
 }
 
 /* Pixel `step` away from (c, r) in direction k, or -1 off the grid (the
