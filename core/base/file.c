@@ -100,13 +100,3 @@ om_file_write(const char *path, const void *buf, size_t len,
 	free(tmp);
 	return ret;
 }
-
-int
-om_file_write_formatted(const char *path, char *text, size_t len, int status,
-			const struct om_log *log)
-{
-	if (status == 0)
-		status = om_file_write(path, text, len, log);
-	free(text);
-	return status;
-}

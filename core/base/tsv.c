@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/file.h"
 #include "tsv.h"
 
 void
@@ -186,16 +187,38 @@ om_tsv_put_number(FILE *f, double v)
 }
 
 int
-om_tsv_close(FILE *f, char **buf)
+om_tsv_format(const char *comment, om_tsv_put_fn put, const void *data,
+	      char **text, size_t *len)
 {
-	bool failed = ferror(f) != 0;
+	char *buf = NULL;
+	size_t n = 0;
+	FILE *f = open_memstream(&buf, &n);
+	bool failed;
 
-	if (fclose(f) != 0)
-		failed = true;
-	if (failed) {
-		free(*buf);
-		*buf = NULL;
+	if (!f)
+		return -ENOMEM;
+	om_tsv_put_comment(f, comment);
+	put(f, data);
+	failed = ferror(f) != 0;
+	if (fclose(f) != 0 || failed) {
+		free(buf);
 		return -ENOMEM;
 	}
+	*text = buf;
+	*len = n;
 	return 0;
+}
+
+int
+om_tsv_write_file(const char *path, const char *comment, om_tsv_put_fn put,
+		  const void *data, const struct om_log *log)
+{
+	char *text = NULL;
+	size_t len = 0;
+	int ret = om_tsv_format(comment, put, data, &text, &len);
+
+	if (ret == 0)
+		ret = om_file_write(path, text, len, log);
+	free(text);
+	return ret;
 }

@@ -65,10 +65,19 @@ void om_tsv_put_comment(FILE *f, const char *comment);
  * reads back as exactly v. */
 void om_tsv_put_number(FILE *f, double v);
 
+/* What a TSV writer puts after the comment: its header row and rows. */
+typedef void (*om_tsv_put_fn)(FILE *f, const void *data);
+
 /*
- * Closes an open_memstream() stream; on any write error frees *buf.
- * Returns 0 or -ENOMEM.
+ * The text of a TSV file: `comment` (may be NULL, may be several lines) as
+ * '#' lines, then what put(f, data) writes; *text malloc'd and
+ * NUL-terminated. Returns 0 or -ENOMEM.
  */
-int om_tsv_close(FILE *f, char **buf);
+int om_tsv_format(const char *comment, om_tsv_put_fn put, const void *data,
+		  char **text, size_t *len);
+
+/* The same text written to path as om_file_write does. */
+int om_tsv_write_file(const char *path, const char *comment, om_tsv_put_fn put,
+		      const void *data, const struct om_log *log);
 
 #endif

@@ -219,21 +219,14 @@ om_model_read_file(const char *path, struct om_model *out,
 	return ret;
 }
 
-int
-om_model_format(const struct om_model *model, const char *comment,
-		char **text, size_t *len)
+static void
+put_model(FILE *f, const void *data)
 {
+	const struct om_model *model = data;
 	int ncols = model->has_sd ? NCOLS : NCOLS_REQUIRED;
 	char names[NCOLS][24];
-	char *buf = NULL;
-	size_t n = 0;
-	FILE *f;
 
 	column_names(names);
-	f = open_memstream(&buf, &n);
-	if (!f)
-		return -ENOMEM;
-	om_tsv_put_comment(f, comment);
 	for (int k = 0; k < ncols; k++)
 		fprintf(f, "%s%c", names[k], k + 1 < ncols ? '\t' : '\n');
 	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
@@ -248,20 +241,18 @@ om_model_format(const struct om_model *model, const char *comment,
 		}
 		fputc('\n', f);
 	}
-	if (om_tsv_close(f, &buf) < 0)
-		return -ENOMEM;
-	*text = buf;
-	*len = n;
-	return 0;
+}
+
+int
+om_model_format(const struct om_model *model, const char *comment,
+		char **text, size_t *len)
+{
+	return om_tsv_format(comment, put_model, model, text, len);
 }
 
 int
 om_model_write_file(const char *path, const struct om_model *model,
 		    const char *comment, const struct om_log *log)
 {
-	char *text = NULL;
-	size_t len = 0;
-	int ret = om_model_format(model, comment, &text, &len);
-
-	return om_file_write_formatted(path, text, len, ret, log);
+	return om_tsv_write_file(path, comment, put_model, model, log);
 }

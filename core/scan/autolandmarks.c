@@ -577,17 +577,11 @@ out:
 	return ret;
 }
 
-int
-om_autolandmarks_format(const struct om_autolandmarks *a, const char *comment,
-			char **text, size_t *len)
+static void
+put_autolandmarks(FILE *f, const void *data)
 {
-	char *buf = NULL;
-	size_t n = 0;
-	FILE *f = open_memstream(&buf, &n);
+	const struct om_autolandmarks *a = data;
 
-	if (!f)
-		return -ENOMEM;
-	om_tsv_put_comment(f, comment);
 	fputs("index\tname\tcol\trow\tconfidence\n", f);
 	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
 		if (!a->lm.present[id] || !om_landmark_is_enrolled(id))
@@ -598,20 +592,18 @@ om_autolandmarks_format(const struct om_autolandmarks *a, const char *comment,
 		om_tsv_put_number(f, a->lm.p[id][1]);
 		fprintf(f, "\t%.2f\n", a->confidence[id]);
 	}
-	if (om_tsv_close(f, &buf) < 0)
-		return -ENOMEM;
-	*text = buf;
-	*len = n;
-	return 0;
+}
+
+int
+om_autolandmarks_format(const struct om_autolandmarks *a, const char *comment,
+			char **text, size_t *len)
+{
+	return om_tsv_format(comment, put_autolandmarks, a, text, len);
 }
 
 int
 om_autolandmarks_write_file(const char *path, const struct om_autolandmarks *a,
 			    const char *comment, const struct om_log *log)
 {
-	char *text = NULL;
-	size_t len = 0;
-	int ret = om_autolandmarks_format(a, comment, &text, &len);
-
-	return om_file_write_formatted(path, text, len, ret, log);
+	return om_tsv_write_file(path, comment, put_autolandmarks, a, log);
 }

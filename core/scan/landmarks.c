@@ -266,19 +266,12 @@ om_landmarks_read_file(const char *path, enum om_landmarks_need need,
 	return ret;
 }
 
-int
-om_landmarks_format(const struct om_landmarks *lm, const char *comment,
-		    char **text, size_t *len)
+static void
+put_landmarks(FILE *f, const void *data)
 {
+	const struct om_landmarks *lm = data;
 	bool is3d = lm->kind == OM_LANDMARKS_3D;
-	char *buf = NULL;
-	size_t n = 0;
-	FILE *f;
 
-	f = open_memstream(&buf, &n);
-	if (!f)
-		return -ENOMEM;
-	om_tsv_put_comment(f, comment);
 	fputs(is3d ? "index\tname\tx\ty\tz\n" : "index\tname\tcol\trow\n", f);
 	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
 		const struct om_landmark_info *info = om_landmark_info(id);
@@ -292,20 +285,18 @@ om_landmarks_format(const struct om_landmarks *lm, const char *comment,
 		}
 		fputc('\n', f);
 	}
-	if (om_tsv_close(f, &buf) < 0)
-		return -ENOMEM;
-	*text = buf;
-	*len = n;
-	return 0;
+}
+
+int
+om_landmarks_format(const struct om_landmarks *lm, const char *comment,
+		    char **text, size_t *len)
+{
+	return om_tsv_format(comment, put_landmarks, lm, text, len);
 }
 
 int
 om_landmarks_write_file(const char *path, const struct om_landmarks *lm,
 			const char *comment, const struct om_log *log)
 {
-	char *text = NULL;
-	size_t len = 0;
-	int ret = om_landmarks_format(lm, comment, &text, &len);
-
-	return om_file_write_formatted(path, text, len, ret, log);
+	return om_tsv_write_file(path, comment, put_landmarks, lm, log);
 }

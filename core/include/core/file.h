@@ -27,12 +27,4 @@ int om_file_read(const char *path, size_t max, char **buf, size_t *len,
 int om_file_write(const char *path, const void *buf, size_t len,
 		  const struct om_log *log);
 
-/*
- * The end of every format-then-write helper: when `status` (the format
- * call's result) is 0, writes text as om_file_write does. Frees text
- * either way. Returns status or the write's result.
- */
-int om_file_write_formatted(const char *path, char *text, size_t len,
-			    int status, const struct om_log *log);
-
 #endif
