@@ -101,13 +101,10 @@ on_open(struct wsc_conn *c, void *user)
 }
 
 static void
-on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+on_envelope(struct wsc_conn *c, Omote__V1__Envelope *m, void *user)
 {
 	struct enroll *e = user;
-	Omote__V1__Envelope *m;
 
-	if (net_decode(buf, len, &m) < 0)
-		return;
 	switch (m->msg_case) {
 	case OMOTE__V1__ENVELOPE__MSG_PROGRESS:
 		snprintf(e->stage, sizeof(e->stage), "%s", m->progress->stage);
@@ -140,21 +137,11 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 	default:
 		break;
 	}
-	omote__v1__envelope__free_unpacked(m, NULL);
 }
 
-static void
-on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
-{
-	struct enroll *e = user;
-
-	net_session_closed(&e->s, why, retrying);
-}
-
-static const struct wsc_ops ops = {
+static const struct net_ops ops = {
 	.open = on_open,
-	.message = on_message,
-	.closed = on_closed,
+	.envelope = on_envelope,
 };
 
 static void
@@ -264,14 +251,8 @@ from_mesh(const char *mesh_path, const char *texture,
 			"head's width; --units to say)\n", mesh_path,
 			ip->mm_per_unit);
 	}
-	if (texture) {
-		if (cli_image_read(texture, &img) < 0)
-			goto out;
-		tex.width = img.width;
-		tex.height = img.height;
-		tex.rgb = img.rgb;
-		ip->texture = &tex;
-	}
+	if (texture && cli_texture_read(texture, &img, &tex, ip) < 0)
+		goto out;
 	if (cast(mesh, ip, &s, &geo, &holes) < 0)
 		goto out;
 	if (*lm) {

@@ -195,14 +195,8 @@ cmd_import(int argc, char **argv)
 	if (om_import_parse(buf, len, argv[optind], OM_IMPORT_AUTO, &mesh,
 			    &cli_log) < 0)
 		goto out;
-	if (texture) {
-		if (cli_image_read(texture, &img) < 0)
-			goto out;
-		tex.width = img.width;
-		tex.height = img.height;
-		tex.rgb = img.rgb;
-		params.texture = &tex;
-	}
+	if (texture && cli_texture_read(texture, &img, &tex, &params) < 0)
+		goto out;
 	clock_gettime(CLOCK_MONOTONIC, &t0);
 	if (om_import_cast(mesh, &params, &scan, &geo, &cli_log) < 0)
 		goto out;

@@ -529,16 +529,13 @@ on_welcome(struct view *v, struct wsc_conn *c, const Omote__V1__Welcome *w)
 }
 
 static void
-on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+on_envelope(struct wsc_conn *c, Omote__V1__Envelope *m, void *user)
 {
 	struct view *v = user;
-	Omote__V1__Envelope *m;
 	char path[4096];
 	int ret = 0;
 
 	if (v->s.ending)
-		return;
-	if (net_decode(buf, len, &m) < 0)
 		return;
 	switch (m->msg_case) {
 	case OMOTE__V1__ENVELOPE__MSG_WELCOME:
@@ -607,21 +604,11 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		else
 			net_send_key_frame_request(c);
 	}
-	omote__v1__envelope__free_unpacked(m, NULL);
 }
 
-static void
-on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
-{
-	struct view *v = user;
-
-	net_session_closed(&v->s, why, retrying);
-}
-
-static const struct wsc_ops ops = {
+static const struct net_ops ops = {
 	.open = on_open,
-	.message = on_message,
-	.closed = on_closed,
+	.envelope = on_envelope,
 };
 
 static void

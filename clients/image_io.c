@@ -14,6 +14,7 @@
 #include <png.h>
 
 #include "cli.h"
+#include "core/import.h"
 #include "image_io.h"
 
 #define MAX_SIDE 16384
@@ -143,4 +144,19 @@ cli_image_read(const char *path, struct cli_image *img)
 	}
 	fclose(fp);
 	return ret;
+}
+
+int
+cli_texture_read(const char *path, struct cli_image *img,
+		 struct om_import_texture *tex, struct om_import_params *params)
+{
+	int ret = cli_image_read(path, img);
+
+	if (ret < 0)
+		return ret;
+	tex->width = img->width;
+	tex->height = img->height;
+	tex->rgb = img->rgb;
+	params->texture = tex;
+	return 0;
 }

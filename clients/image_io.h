@@ -16,4 +16,13 @@ struct cli_image {
  * Returns 0 or -errno / -EINVAL with a message on stderr. */
 int cli_image_read(const char *path, struct cli_image *img);
 
+struct om_import_params;
+struct om_import_texture;
+
+/* An import's --texture: reads path into *img (as above) and points
+ * params->texture at *tex, which describes img. 0 or -errno. */
+int cli_texture_read(const char *path, struct cli_image *img,
+		     struct om_import_texture *tex,
+		     struct om_import_params *params);
+
 #endif

@@ -15,13 +15,10 @@
 /* ---- enrolment and deletion of the test avatars ---- */
 
 static void
-admin_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+admin_envelope(struct wsc_conn *c, Omote__V1__Envelope *m, void *user)
 {
 	struct load *L = user;
-	Omote__V1__Envelope *m;
 
-	if (net_decode(buf, len, &m) < 0)
-		return;
 	if (m->msg_case == OMOTE__V1__ENVELOPE__MSG_ENROLLED) {
 		snprintf(L->avatars[L->admin_i].token,
 			 sizeof(L->avatars[L->admin_i].token), "%s",
@@ -37,7 +34,6 @@ admin_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		L->admin_failed = true;
 		wsc_close(c);
 	}
-	omote__v1__envelope__free_unpacked(m, NULL);
 }
 
 static void
@@ -106,6 +102,12 @@ admin_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
 		}
 		load_begin_test(L);
 	}
+}
+
+static void
+admin_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+{
+	net_dispatch(c, buf, len, user, admin_envelope);
 }
 
 static const struct wsc_ops admin_ops = {

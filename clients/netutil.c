@@ -325,12 +325,60 @@ session_deadline(struct wsc_timer *t)
 	wsc_stop(s->ws);	/* even if the close handshake hangs */
 }
 
+void
+net_dispatch(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user,
+	     net_envelope_fn fn)
+{
+	Omote__V1__Envelope *m;
+
+	if (net_decode(buf, len, &m) < 0)
+		return;
+	fn(c, m, user);
+	omote__v1__envelope__free_unpacked(m, NULL);
+}
+
+static void
+session_open(struct wsc_conn *c, void *session)
+{
+	struct net_session *s = session;
+
+	s->ops->open(c, s->user);
+}
+
+static void
+session_message(struct wsc_conn *c, const uint8_t *buf, size_t len,
+		void *session)
+{
+	struct net_session *s = session;
+
+	net_dispatch(c, buf, len, s->user, s->ops->envelope);
+}
+
+static void
+session_closed(struct wsc_conn *c, const char *why, bool retrying,
+	       void *session)
+{
+	struct net_session *s = session;
+
+	if (s->ops->closed)
+		s->ops->closed(s->user);
+	net_session_closed(s, why, retrying);
+}
+
+static const struct wsc_ops session_ops = {
+	.open = session_open,
+	.message = session_message,
+	.closed = session_closed,
+};
+
 int
 net_session_run(struct net_session *s, const struct wsc_conn_opts *co,
-		const struct wsc_ops *ops, void *user, double timeout_s)
+		const struct net_ops *ops, void *user, double timeout_s)
 {
 	net_catch_signals(&interrupted);
-	if (wsc_open(s->ws, co, ops, user, &s->conn) < 0)
+	s->ops = ops;
+	s->user = user;
+	if (wsc_open(s->ws, co, &session_ops, s, &s->conn) < 0)
 		return 2;
 	wsc_timer_start(s->ws, &s->tick, (uint64_t)s->tick_ms * 1000,
 			session_tick);

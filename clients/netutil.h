@@ -128,6 +128,26 @@ struct net_conn_args {
 	OPT_STR("avatar", &(a)->avatar), OPT_STR("token", &(a)->token), \
 	OPT_STR("token-file", &(a)->token_file)
 
+/* A decoded message for the command, borrowed for the call. */
+typedef void (*net_envelope_fn)(struct wsc_conn *c, Omote__V1__Envelope *m,
+				void *user);
+
+/*
+ * A wsc_ops.message: decodes buf (net_decode: a refusal is said on stderr
+ * and the message dropped), hands it to fn and frees it.
+ */
+void net_dispatch(struct wsc_conn *c, const uint8_t *buf, size_t len,
+		  void *user, net_envelope_fn fn);
+
+/* What a command's session does with its connection (user: the
+ * command's, given to net_session_run). */
+struct net_ops {
+	void (*open)(struct wsc_conn *c, void *user);	/* send Hello */
+	net_envelope_fn envelope;
+	/* the connection closed, before net_session_closed (may be NULL) */
+	void (*closed)(void *user);
+};
+
 /*
  * One command's connection, from wsc_open to its exit status: the Ctrl-C
  * tick, the --timeout deadline and what a close means (a drop that is
@@ -153,22 +173,23 @@ struct net_session {
 	 * when net_session_run gets a timeout */
 	void (*timed_out)(struct net_session *s);
 	struct wsc_timer tick, deadline;
+	const struct net_ops *ops;	/* net_session_run's */
+	void *user;
 };
 
 /*
  * Installs the signal handlers, opens the connection (`user` goes to the
- * ops), arms the tick and, when timeout_s > 0, the deadline, and runs the
+ * ops; each close is reported with net_session_closed), arms the tick and, when timeout_s > 0, the deadline, and runs the
  * loop until the session is over. Returns 2 when wsc_open fails (its
  * message is on stderr), else the session's status.
  */
 int net_session_run(struct net_session *s, const struct wsc_conn_opts *co,
-		    const struct wsc_ops *ops, void *user, double timeout_s);
+		    const struct net_ops *ops, void *user, double timeout_s);
 
 /* The command is done (status: the exit status, 0: unchanged): closes. */
 void net_session_end(struct net_session *s, int status);
 
-/* For the command's ops->closed: reports the close as above and, unless
- * it is retried, stops the loop. */
+/* Reports a close as above and, unless it is retried, stops the loop. */
 void net_session_closed(struct net_session *s, const char *why,
 			bool retrying);
 

@@ -215,13 +215,10 @@ on_open(struct wsc_conn *c, void *user)
 }
 
 static void
-on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
+on_envelope(struct wsc_conn *c, Omote__V1__Envelope *m, void *user)
 {
 	struct pub *p = user;
-	Omote__V1__Envelope *m;
 
-	if (net_decode(buf, len, &m) < 0)
-		return;
 	switch (m->msg_case) {
 	case OMOTE__V1__ENVELOPE__MSG_WELCOME:
 		if (!p->started) {
@@ -258,21 +255,19 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 	default:
 		break;	/* Stats and the like: nothing to do */
 	}
-	omote__v1__envelope__free_unpacked(m, NULL);
 }
 
 static void
-on_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
+on_closed(void *user)
 {
 	struct pub *p = user;
 
 	p->ready = false;
-	net_session_closed(&p->s, why, retrying);
 }
 
-static const struct wsc_ops ops = {
+static const struct net_ops ops = {
 	.open = on_open,
-	.message = on_message,
+	.envelope = on_envelope,
 	.closed = on_closed,
 };
 
