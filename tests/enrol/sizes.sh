@@ -13,6 +13,7 @@ tmp=$(mktemp -d)
 trap 'kill "$pid" 2>/dev/null || true; rm -rf "$tmp"' EXIT
 pid=
 lps=$src/core/data/third_party/leeperrysmith
+. "$src/tests/integration/lib.sh"
 export OMOTE_ADMIN_TOKEN=sizes-admin-token-0123456789abcdef
 printf 'scan\tEXR MB\tview vertices\tenrol ms\tRSS before MB\tpeak MB\tafter MB\n'
 for size; do
@@ -25,11 +26,7 @@ for size; do
 	"$server" --port 0 --store "$tmp/store-$size" --no-demo \
 		>"$tmp/out" 2>"$tmp/err" &
 	pid=$!
-	for _ in $(seq 100); do
-		grep -q 'listening on' "$tmp/out" 2>/dev/null && break
-		sleep 0.1
-	done
-	port=$(sed -n 's|.*listening on http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$tmp/out" | head -1)
+	port=$(server_port "$tmp/out")
 	before=$(awk '/VmRSS/ {print $2}' /proc/$pid/status)
 	"$omote" enroll --url "ws://127.0.0.1:$port" --avatar "s$cols" \
 		--scan "$tmp/scan.exr" --landmarks "$tmp/lm.tsv" >/dev/null

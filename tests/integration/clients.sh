@@ -8,16 +8,8 @@ omote=$1 server=$2 src=$3
 scan=$src/core/data/demo/scan.exr
 lm=$src/core/data/demo/landmarks.tsv
 tmp=$(mktemp -d)
-n=0 failed=0
 srv_pid=
-
-ok() {	# ok COND-STATUS NAME [DETAIL]
-	n=$((n + 1))
-	if [ "$1" -eq 0 ]; then echo "ok $n - $2"; else
-		failed=$((failed + 1)); echo "not ok $n - $2"
-		[ $# -gt 2 ] && printf '%s\n' "$3" | sed 's/^/# /'
-	fi
-}
+. "$src/tests/integration/lib.sh"
 
 cleanup() {
 	[ -n "$srv_pid" ] && kill "$srv_pid" 2>/dev/null && wait "$srv_pid" 2>/dev/null
@@ -33,11 +25,7 @@ start_server() {
 	# 7>&-: the fifo of the reconnection test must reach EOF when we close it
 	"$server" --port "$p" --store "$st" "$@" >"$out" 2>"$out.err" 7>&- &
 	srv_pid=$!
-	for _ in $(seq 100); do
-		grep -q 'listening on' "$out" 2>/dev/null && break
-		sleep 0.1
-	done
-	port=$(sed -n 's|.*listening on http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$out" | head -1)
+	port=$(server_port "$out")
 	demo_token=$(sed -n 's|.*token=\([0-9a-f]*\).*|\1|p' "$out" | head -1)
 	[ -n "$port" ]
 }
@@ -336,8 +324,7 @@ ok $? "load --deflate runs through libwebsockets' framing" "$(cat "$tmp/load.out
 "$server" --port 0 --store "$tmp/idle-store" --no-demo --idle-timeout 1 \
 	>"$tmp/idle.out" 2>&1 7>&- &
 idle_pid=$!
-for _ in $(seq 100); do grep -q 'listening on' "$tmp/idle.out" && break; sleep 0.1; done
-idle_port=$(sed -n 's|.*listening on http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$tmp/idle.out")
+idle_port=$(server_port "$tmp/idle.out")
 "$omote" load --url "ws://127.0.0.1:$idle_port" --avatars 1 --viewers 2 --mode basis \
 	--rate 2 --duration 4 --ramp 0.2 --enroll "$scan" --landmarks "$lm" \
 	>"$tmp/load.out" 2>&1

@@ -10,16 +10,8 @@
 set -u
 omote=$1 server=$2 src=$3
 tmp=$(mktemp -d)
-n=0 failed=0
 srv_pid=
-
-ok() {	# ok STATUS NAME [DETAIL]
-	n=$((n + 1))
-	if [ "$1" -eq 0 ]; then echo "ok $n - $2"; else
-		failed=$((failed + 1)); echo "not ok $n - $2"
-		[ $# -gt 2 ] && printf '%s\n' "$3" | sed 's/^/# /'
-	fi
-}
+. "$src/tests/integration/lib.sh"
 
 cleanup() {
 	[ -n "$srv_pid" ] && kill "$srv_pid" 2>/dev/null && wait "$srv_pid" 2>/dev/null
@@ -32,11 +24,7 @@ OMOTE_ADMIN_TOKEN=$(od -An -tx1 -N16 /dev/urandom | tr -d ' \n')
 "$server" --port 0 --store "$tmp/store" --no-demo >"$tmp/server.out" \
 	2>"$tmp/server.err" &
 srv_pid=$!
-for _ in $(seq 100); do
-	grep -q 'listening on' "$tmp/server.out" 2>/dev/null && break
-	sleep 0.1
-done
-port=$(sed -n 's|.*listening on http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$tmp/server.out" | head -1)
+port=$(server_port "$tmp/server.out")
 [ -n "$port" ]
 ok $? "server starts" "$(tail -5 "$tmp/server.err")"
 url=ws://127.0.0.1:$port
