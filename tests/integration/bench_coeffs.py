@@ -12,7 +12,7 @@ import tempfile
 import numpy as np
 
 from omote_test import (ADMIN_TOKEN, Server, cleanup, enroll, envelope,
-                        hello, pb, recv)
+                        hello, pb, recv, until_output)
 from test_coeffs import coeffs_positions
 
 root = os.environ.get("OMOTE_SOURCE_ROOT", ".")
@@ -21,16 +21,6 @@ SWEEP = [[0, 0, 0, 1, 0, 0], [0, 0, 0, 0, 0, 1], [1, 0, 0, 0, 0, 0],
          [0, 1, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], [0, 0, 0, 0, 1, 0],
          [0.3, 0, 0.2, 1, 0, 0.5], [2, 2, 2, 2, 2, 2],
          [-0.5, -0.5, -0.5, -0.5, -0.5, -0.5]]
-
-
-async def until(ws, kind, seq):
-    while True:
-        env = await recv(ws, 60)
-        k = env.WhichOneof("msg")
-        if k == "error":
-            raise AssertionError(str(env.error))
-        if k == kind and getattr(env, k).seq == seq:
-            return getattr(env, k), env.ByteSize()
 
 
 async def measure(srv, avatar, ptok, vtok, label):
@@ -52,8 +42,8 @@ async def measure(srv, avatar, ptok, vtok, label):
         seq = 100 + i
         await p.send(envelope(emotion=pb.Emotion(seq=seq, weights=w,
                                                  client_time_us=seq)))
-        md, msz = await until(mv, "mesh_delta", seq)
-        c, csz = await until(cv, "coeffs", seq)
+        md, msz = await until_output(mv, "mesh_delta", seq, timeout=60)
+        c, csz = await until_output(cv, "coeffs", seq, timeout=60)
         if md.key:
             q[:] = 0
         idx = np.frombuffer(md.vertices, "<u4")

@@ -69,6 +69,20 @@ def run(tests):
 
 # ---------------------------------------------------------------- server -----
 
+def end_process(proc, timeout):
+    """SIGTERM (unless it has exited), and SIGKILL when it has not exited
+    `timeout` seconds later; returns its exit status, -9 when killed."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+            return -9
+    return proc.returncode
+
+
 class Server:
     """One omote-server process; stop() checks it exits cleanly."""
 
@@ -131,17 +145,9 @@ class Server:
 
     def stop(self):
         """SIGTERM; returns the exit status (0 = clean, leak-free under ASan)."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(30)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-                self.log.close()
-                return -9
+        status = end_process(self.proc, 30)
         self.log.close()
-        return self.proc.returncode
+        return status
 
     def fds(self):
         return len(os.listdir(f"/proc/{self.proc.pid}/fd"))
@@ -193,6 +199,26 @@ async def recv(ws, timeout=10):
     env = pb.Envelope()
     env.ParseFromString(data)
     return env
+
+
+async def until_output(ws, kinds, seq, handle=None, timeout=30):
+    """Reads a viewer's messages until an output of `kinds` (a message name
+    or a tuple of them) shows Emotion `seq`; each such output goes to
+    handle(output) first. An Error raises. Returns (output, the size of its
+    envelope)."""
+    if isinstance(kinds, str):
+        kinds = (kinds,)
+    while True:
+        env = await recv(ws, timeout)
+        k = env.WhichOneof("msg")
+        if k == "error":
+            raise AssertionError(str(env.error))
+        if k in kinds:
+            m = getattr(env, k)
+            if handle:
+                handle(m)
+            if m.seq == seq:
+                return m, env.ByteSize()
 
 
 async def expect_error(ws, code, close=None, contains=None, timeout=10):
@@ -478,12 +504,7 @@ async def wait_until(cond, timeout=30.0):
 
 async def wait_metric(server, name, value, timeout=10.0):
     """Polls a metric until it equals value; False if timeout passes."""
-    deadline = time.monotonic() + timeout
-    while server.metric(name) != value:
-        if time.monotonic() > deadline:
-            return False
-        await asyncio.sleep(0.01)
-    return True
+    return await wait_until(lambda: server.metric(name) == value, timeout)
 
 
 async def wait_metric_above(server, name, value, timeout=4.0):

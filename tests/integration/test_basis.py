@@ -16,7 +16,7 @@ from omote_test import (Server, cleanup, connect, diag, enroll,
                         enroll_fixture, envelope,
                         head_fixture, hello, ok, pb, recv, run, skip,
                         small_socket,
-                        wait_metric_above)
+                        wait_metric_above, until_output)
 
 tmp = tempfile.mkdtemp(prefix="omote-basis-")
 # A small kernel send buffer, so that a viewer that stops reading fills its
@@ -60,15 +60,8 @@ async def first_output(ws):
 
 async def read_to(ws, last, got):
     """Appends each output's seq to got until the one of `last`."""
-    while True:
-        env = await recv(ws, 30)
-        kind = env.WhichOneof("msg")
-        if kind == OUTPUT:
-            got.append(env.basis_weights.seq)
-            if env.basis_weights.seq == last:
-                return got
-        elif kind == "error":
-            raise AssertionError(str(env.error))
+    await until_output(ws, OUTPUT, last, lambda m: got.append(m.seq))
+    return got
 
 
 def ordered(got):

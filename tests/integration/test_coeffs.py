@@ -15,7 +15,7 @@ import zlib
 import numpy as np
 
 from omote_test import (Server, cleanup, diag, enroll, envelope, head_fixture,
-                        hello, ok, pb, recv, run, skip)
+                        hello, ok, pb, recv, run, skip, until_output)
 
 tmp = tempfile.mkdtemp(prefix="omote-coeffs-")
 srv = Server(tmp=tmp)
@@ -87,20 +87,6 @@ async def test_enroll():
         tok[name] = (r.enrolled.publish_token, r.enrolled.view_token)
 
 
-async def until_seq(ws, kind, seq, handle=None, timeout=30):
-    while True:
-        env = await recv(ws, timeout)
-        k = env.WhichOneof("msg")
-        if k == "error":
-            raise AssertionError(str(env.error))
-        if k == kind:
-            m = getattr(env, k)
-            if handle:
-                handle(m)
-            if m.seq == seq:
-                return m, env.ByteSize()
-
-
 def coeffs_positions(init, c, half=False):
     """A COEFFS viewer's vertex positions (V x 3, mm) and displacements in
     domain units, by the proto's formulas: the P(c', r', rho') form and the
@@ -170,8 +156,8 @@ async def coeffs_check(avatar, domain, seq):
     await recv(p)
     await p.send(envelope(emotion=pb.Emotion(
         seq=seq, client_time_us=seq * 1000, weights=W)))
-    await until_seq(mv, "mesh_delta", seq, mesh_apply)
-    c, size = await until_seq(cv, "coeffs", seq)
+    await until_output(mv, "mesh_delta", seq, mesh_apply)
+    c, size = await until_output(cv, "coeffs", seq)
     ok(list(c.weights) == [np.float32(x) for x in W] and
        c.client_time_us == seq * 1000 and c.frame_no > 0 and
        len(c.alpha) == 59 * 12,
@@ -257,7 +243,7 @@ async def test_coeffs_only():
         await p.send(envelope(emotion=pb.Emotion(
             seq=s, client_time_us=s, weights=[0, 0, 0, 0.2 * (s - 19), 0,
                                               0])))
-    c, _ = await until_seq(cv, "coeffs", 24)
+    c, _ = await until_output(cv, "coeffs", 24)
     ok(abs(c.weights[3] - 1.0) < 1e-6, "COEFFS-only avatar streams the "
        "newest weights")
     await p.close()

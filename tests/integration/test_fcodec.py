@@ -18,7 +18,7 @@ import numpy as np
 from omote_test import (Server, cleanup, connect, diag, enroll,
                         enroll_fixture, envelope,
                         expect_error, head_fixture, ok, pb, recv, reference,
-                        run, skip, srgb8)
+                        run, skip, srgb8, until_output)
 
 JPEG_DECODE = sys.argv[1]
 tmp = tempfile.mkdtemp(prefix="omote-fc-")
@@ -124,15 +124,9 @@ async def emotions(p, steps, *views):
 
 
 async def until_seq(ws, pic, seq):
-    while True:
-        env = await recv(ws, 20)
-        kind = env.WhichOneof("msg")
-        if kind == "error":
-            raise AssertionError(str(env.error))
-        if kind == "frame":
-            pic.apply(env.frame)
-            if env.frame.seq == seq:
-                return env.frame
+    """Applies each Frame to pic until one shows Emotion `seq`."""
+    f, _ = await until_output(ws, "frame", seq, pic.apply, 20)
+    return f
 
 
 async def test_fixture_enrols():

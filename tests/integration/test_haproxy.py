@@ -15,9 +15,9 @@ import urllib.request
 
 import websockets
 
-from omote_test import (ADMIN_TOKEN, Server, cleanup, connect, diag, enroll,
-                        envelope, head_fixture, hello, ok, pb, recv, run,
-                        skip, web_root)
+from omote_test import (ADMIN_TOKEN, Server, cleanup, connect, diag,
+                        end_process, enroll, envelope, head_fixture, hello, ok,
+                        pb, recv, run, skip, web_root)
 
 HAPROXY = os.environ.get("OMOTE_HAPROXY", "/usr/sbin/haproxy")
 CFG = os.path.join(os.environ.get("OMOTE_SOURCE_ROOT", "."), "deploy",
@@ -82,12 +82,7 @@ class Balancer:
         return False
 
     def stop(self):
-        self.proc.terminate()
-        try:
-            self.proc.wait(10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
+        end_process(self.proc, 10)
         self.log.close()
 
     def log_text(self):

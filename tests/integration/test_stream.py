@@ -12,7 +12,7 @@ import websockets
 from omote_test import (Server, cleanup, diag, enroll,
                         enroll_fixture, envelope, head_fixture,
                         hello, ok, pb, recv, reference, run, skip, srgb8,
-                        wait_metric)
+                        wait_metric, until_output)
 
 tmp = tempfile.mkdtemp(prefix="omote-it-")
 srv = Server(tmp=tmp, args=["--write-timeout", "1500", "--frame-idle", "1"])
@@ -60,16 +60,9 @@ class MeshView:
 
 async def until_seq(ws, seq, handle, timeout=20):
     """Reads outputs, applying each, until one shows Emotion `seq`."""
-    while True:
-        env = await recv(ws, timeout)
-        kind = env.WhichOneof("msg")
-        if kind in ("frame", "mesh_delta", "basis_weights"):
-            m = getattr(env, kind)
-            handle(m)
-            if m.seq == seq:
-                return m
-        elif kind == "error":
-            raise AssertionError(str(env.error))
+    m, _ = await until_output(ws, ("frame", "mesh_delta", "basis_weights"),
+                              seq, handle, timeout)
+    return m
 
 
 async def test_fixture_enrols_in_both_domains():
