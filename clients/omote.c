@@ -15,18 +15,9 @@ static const struct {
 	int (*fn)(int argc, char **argv);
 	const char *summary;
 } commands[] = {
-	{ "analyze", cmd_analyze, "measure the six expressions: dataset -> model" },
-	{ "synth", cmd_synth, "warp a neutral scan into an expression blend" },
-	{ "render", cmd_render, "draw a shaded 3-D view of a scan as PNG" },
-	{ "import", cmd_import, "turn a mesh (glb, obj, ply, vtk) into a cylindrical scan" },
-	{ "landmarks", cmd_landmarks, "propose a scan's 11 enrolment points" },
-	{ "export", cmd_export, "write glTF 2.0 with six personal morph targets" },
-	{ "enroll", cmd_enroll, "enrol an avatar on a server" },
-	{ "stream", cmd_stream, "publish emotion weights to a server" },
-	{ "view", cmd_view, "receive and save an avatar's frames" },
-	{ "record", cmd_record, "record a timed emotion stream (JSON lines)" },
-	{ "replay", cmd_replay, "replay a recorded emotion stream" },
-	{ "load", cmd_load, "load-test a server on loopback" },
+#define OMOTE_ENTRY(name, summary) { #name, cmd_##name, summary },
+	OMOTE_COMMANDS(OMOTE_ENTRY)
+#undef OMOTE_ENTRY
 };
 
 static void
