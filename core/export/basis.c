@@ -139,8 +139,7 @@ grid_mesh(const struct om_warp *warp, const struct grid *g,
 	  struct om_mesh **out, const struct om_log *log)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
-	int cols = scan->cols, rows = scan->rows;
-	size_t npx = (size_t)cols * rows, nv = 0, nt = 0;
+	size_t npx = (size_t)scan->cols * scan->rows, nt = 0;
 	uint8_t *used = NULL;
 	uint32_t *tri = NULL;
 	struct om_mesh *mesh = NULL;
@@ -154,33 +153,9 @@ grid_mesh(const struct om_warp *warp, const struct grid *g,
 	ret = coarse_triangles(warp, g, used, &tri, &nt);
 	if (ret < 0)
 		goto err;
-	ret = -ENOMEM;
-	for (size_t px = 0; px < npx; px++)
-		nv += used[px];
-	mesh->pixel_count = npx;
-	mesh->vertex_of = malloc(npx * sizeof(*mesh->vertex_of));
-	mesh->pixel = malloc((nv ? nv : 1) * sizeof(*mesh->pixel));
-	mesh->position = malloc((nv ? nv : 1) * 3 * sizeof(*mesh->position));
-	mesh->uv = malloc((nv ? nv : 1) * 2 * sizeof(*mesh->uv));
-	if (!mesh->vertex_of || !mesh->pixel || !mesh->position || !mesh->uv)
+	ret = om_mesh_set_vertices(mesh, scan, used);
+	if (ret < 0)
 		goto err;
-	for (size_t px = 0; px < npx; px++) {
-		int c = (int)(px % cols), r = (int)(px / cols);
-		size_t v = mesh->vertex_count;
-		double x[3];
-
-		mesh->vertex_of[px] = -1;
-		if (!used[px])
-			continue;
-		om_scan_point(scan, c, r, scan->range[px], x);
-		mesh->vertex_of[px] = (int32_t)v;
-		mesh->pixel[v] = (uint32_t)px;
-		for (int k = 0; k < 3; k++)
-			mesh->position[v * 3 + k] = (float)x[k];
-		mesh->uv[v * 2] = (float)((c + 0.5) / cols);
-		mesh->uv[v * 2 + 1] = (float)((r + 0.5) / rows);
-		mesh->vertex_count++;
-	}
 	for (size_t k = 0; k < nt * 3; k++)
 		tri[k] = (uint32_t)mesh->vertex_of[tri[k]];
 	mesh->index = tri;

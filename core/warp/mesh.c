@@ -14,39 +14,30 @@
 #include "state.h"
 
 int
-om_mesh_create(const struct om_warp *warp, struct om_mesh **out,
-	       const struct om_log *log)
+om_mesh_set_vertices(struct om_mesh *mesh, const struct om_scan *scan,
+		     const uint8_t *keep)
 {
-	const struct om_scan *scan = warp->scan;
 	int cols = scan->cols, rows = scan->rows;
-	size_t npx = (size_t)cols * rows, nv = 0, nt = 0, t = 0;
-	struct om_mesh *mesh = calloc(1, sizeof(*mesh));
+	size_t npx = (size_t)cols * rows, nv = 0;
 
-	if (!mesh)
-		goto err;
-	for (size_t px = 0; px < npx; px++) {
-		nv += om_range_valid(scan->range[px]);
-		nt += (warp->quad[px] & QUAD_TRI1) != 0;
-		nt += (warp->quad[px] & QUAD_TRI2) != 0;
-	}
+	for (size_t px = 0; px < npx; px++)
+		nv += keep ? keep[px] != 0 : om_range_valid(scan->range[px]);
 	mesh->pixel_count = npx;
+	mesh->vertex_count = 0;
 	mesh->vertex_of = malloc(npx * sizeof(*mesh->vertex_of));
 	mesh->pixel = malloc((nv ? nv : 1) * sizeof(*mesh->pixel));
 	mesh->position = malloc((nv ? nv : 1) * 3 * sizeof(*mesh->position));
 	mesh->uv = malloc((nv ? nv : 1) * 2 * sizeof(*mesh->uv));
-	mesh->index = malloc((nt ? nt : 1) * 3 * sizeof(*mesh->index));
-	if (!mesh->vertex_of || !mesh->pixel || !mesh->position || !mesh->uv ||
-	    !mesh->index)
-		goto err;
+	if (!mesh->vertex_of || !mesh->pixel || !mesh->position || !mesh->uv)
+		return -ENOMEM;
 	for (size_t px = 0; px < npx; px++) {
 		int c = (int)(px % cols), r = (int)(px / cols);
 		double x[3];
 		size_t v = mesh->vertex_count;
 
-		if (!om_range_valid(scan->range[px])) {
-			mesh->vertex_of[px] = -1;
+		mesh->vertex_of[px] = -1;
+		if (keep ? !keep[px] : !om_range_valid(scan->range[px]))
 			continue;
-		}
 		om_scan_point(scan, c, r, scan->range[px], x);
 		mesh->vertex_of[px] = (int32_t)v;
 		mesh->pixel[v] = (uint32_t)px;
@@ -56,6 +47,27 @@ om_mesh_create(const struct om_warp *warp, struct om_mesh **out,
 		mesh->uv[v * 2 + 1] = (float)((r + 0.5) / rows);
 		mesh->vertex_count++;
 	}
+	return 0;
+}
+
+int
+om_mesh_create(const struct om_warp *warp, struct om_mesh **out,
+	       const struct om_log *log)
+{
+	const struct om_scan *scan = warp->scan;
+	int cols = scan->cols, rows = scan->rows;
+	size_t npx = (size_t)cols * rows, nt = 0, t = 0;
+	struct om_mesh *mesh = calloc(1, sizeof(*mesh));
+
+	if (!mesh)
+		goto err;
+	for (size_t px = 0; px < npx; px++) {
+		nt += (warp->quad[px] & QUAD_TRI1) != 0;
+		nt += (warp->quad[px] & QUAD_TRI2) != 0;
+	}
+	mesh->index = malloc((nt ? nt : 1) * 3 * sizeof(*mesh->index));
+	if (!mesh->index || om_mesh_set_vertices(mesh, scan, NULL) < 0)
+		goto err;
 	for (size_t px = 0; px < npx; px++) {
 		int c = (int)(px % cols), r = (int)(px / cols), c1 = (c + 1) % cols;
 		uint8_t f = warp->quad[px];

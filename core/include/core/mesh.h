@@ -31,6 +31,15 @@ int om_mesh_create(const struct om_warp *warp, struct om_mesh **out,
 
 void om_mesh_destroy(struct om_mesh *mesh);
 
+/*
+ * The vertices of a grid mesh: one per pixel where keep[px] (NULL: where the
+ * scan has data), in pixel order, with their neutral positions, uv and both
+ * index maps (vertex_of -1 elsewhere); allocates those four arrays. Returns
+ * 0 or -ENOMEM (the mesh is then for om_mesh_destroy).
+ */
+int om_mesh_set_vertices(struct om_mesh *mesh, const struct om_scan *scan,
+			 const uint8_t *keep);
+
 /* Mesh vertex of a pixel index r * cols + c, or -1 when it has no data. */
 long om_mesh_vertex_of_pixel(const struct om_mesh *mesh, size_t pixel);
 
