@@ -127,12 +127,10 @@ def main():
             write_ply(os.path.join(d, "head.ply"), head, tri, k)
         if "glb" in fm:
             write_glb(os.path.join(d, "head.glb"), head, tri)
-        with open(os.path.join(d, "lm3d.tsv"), "w") as f:
-            f.write(f"# the 59 points of held-out person {k} (ICT vertices of ict_dataset.py), cm\n")
-            f.write("index\tname\tx\ty\tz\n")
-            for i, n in enumerate(order):
-                p = head[pts[n]]
-                f.write(f"{i + 1}\t{n}\t{p[0]:.6f}\t{p[1]:.6f}\t{p[2]:.6f}\n")
+        ict.write_landmarks_3d(
+            os.path.join(d, "lm3d.tsv"), f"the 59 points of held-out person "
+            f"{k} (ICT vertices of ict_dataset.py), cm", order,
+            [head[pts[n]] for n in order])
         print(d)
 
 

@@ -88,12 +88,10 @@ def write_person(out, k, data, faces, omote, cols, rows, seed=HELD_OUT_SEED):
             f.write(f"v {p[0]:.6f} {p[1]:.6f} {p[2]:.6f}\n")
             for a, b in zip(loop, loop[1:] + loop[:1]):
                 f.write(f"f {a + 1} {b + 1} {len(head) + j + 1}\n")
-    with open(os.path.join(d, "lm3d.tsv"), "w") as f:
-        f.write(f"# the 59 points of held-out person {k} (ICT vertices of ict_dataset.py), cm\n")
-        f.write("index\tname\tx\ty\tz\n")
-        for i, n in enumerate(order):
-            p = head[pts[n]]
-            f.write(f"{i + 1}\t{n}\t{p[0]:.6f}\t{p[1]:.6f}\t{p[2]:.6f}\n")
+    ict.write_landmarks_3d(
+        os.path.join(d, "lm3d.tsv"), f"the 59 points of held-out person {k} "
+        "(ICT vertices of ict_dataset.py), cm", order,
+        [head[pts[n]] for n in order])
     ax, az = axis_of(head)
     subprocess.run([omote, "import", os.path.join(d, "head.obj"), "-o", os.path.join(d, "scan.exr"),
                     f"--axis={ax:.6f},{az:.6f}", "--yaw", "0", "--units", "10",

@@ -18,6 +18,7 @@
 #include <Imath/half.h>
 
 #include "core/exr.h"
+#include "core/file.h"
 #include "core/landmarks.h"
 #include "core/model.h"
 #include "core/scan.h"
@@ -25,17 +26,21 @@
 static int failures;
 
 static void
+log_stderr(void *user, enum om_log_level level, const char *msg)
+{
+	fprintf(stderr, "make_seeds: %s\n", msg);
+}
+
+static const struct om_log logger = { log_stderr, NULL };
+
+static void
 put(const char *dir, const char *name, const void *buf, size_t len)
 {
 	char path[512];
-	FILE *f;
 
 	snprintf(path, sizeof(path), "%s/%s", dir, name);
-	f = fopen(path, "wb");
-	if (!f || fwrite(buf, 1, len, f) != len || fclose(f) != 0) {
-		fprintf(stderr, "make_seeds: %s: %s\n", path, strerror(errno));
+	if (om_file_write(path, buf, len, &logger) < 0)
 		failures++;
-	}
 }
 
 /* A head-like patch: range falls off from the centre, one hole. */

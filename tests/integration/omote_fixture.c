@@ -21,6 +21,7 @@
 
 #include "core/basis.h"
 #include "core/exr.h"
+#include "core/file.h"
 #include "core/folds.h"
 #include "core/landmarks.h"
 #include "core/mesh.h"
@@ -40,15 +41,9 @@ static int
 write_raw(const char *prefix, const char *ext, const float *v, size_t n)
 {
 	char path[4096];
-	FILE *f;
 
 	snprintf(path, sizeof(path), "%s.%s", prefix, ext);
-	f = fopen(path, "wb");
-	if (!f || fwrite(v, sizeof(float), n, f) != n || fclose(f) != 0) {
-		perror(path);
-		return 1;
-	}
-	return 0;
+	return om_file_write(path, v, n * sizeof(float), &logger) < 0;
 }
 
 static int

@@ -122,6 +122,17 @@ def landmark_order():
     return [l.split("\t")[1] for l in LANDMARKS.strip().splitlines()]
 
 
+def write_landmarks_3d(path, comment, names, points, digits=6):
+    """An omote 3-D landmark file: '# comment', the header, and one row per
+    name (index from 1) with its point's x y z."""
+    with open(path, "w") as f:
+        f.write(f"# {comment}\n")
+        f.write("index\tname\tx\ty\tz\n")
+        for i, (n, p) in enumerate(zip(names, points)):
+            f.write(f"{i + 1}\t{n}\t{p[0]:.{digits}f}\t{p[1]:.{digits}f}\t"
+                    f"{p[2]:.{digits}f}\n")
+
+
 def choose_vertices(v, expr, lm68):
     """One ICT vertex per point (0-based ids into the neutral mesh)."""
     L = v[lm68]
