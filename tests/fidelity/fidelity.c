@@ -41,6 +41,7 @@
 #include "core/model.h"
 #include "core/scan.h"
 #include "core/warp.h"
+#include "log_stderr.h"
 
 #define NE OM_EXPR_COUNT
 #define NV_MAX 20000
@@ -66,17 +67,7 @@ struct figures {
 	double scale, raw, shape;
 };
 
-static void
-log_stderr(void *user, enum om_log_level level, const char *msg)
-{
-	(void)user;
-	if (level > OM_LOG_WARN)
-		return;
-	fprintf(stderr, "fidelity: %s%s\n", level == OM_LOG_ERROR ? "" :
-		"warning: ", msg);
-}
-
-static const struct om_log logger = { log_stderr, NULL };
+LOG_STDERR(logger, "fidelity");
 
 static void
 person_free(struct person *p)

@@ -22,16 +22,11 @@
 #include "core/landmarks.h"
 #include "core/model.h"
 #include "core/scan.h"
+#include "log_stderr.h"
 
 static int failures;
 
-static void
-log_stderr(void *user, enum om_log_level level, const char *msg)
-{
-	fprintf(stderr, "make_seeds: %s\n", msg);
-}
-
-static const struct om_log logger = { log_stderr, NULL };
+LOG_STDERR(logger, "make_seeds");
 
 static void
 put(const char *dir, const char *name, const void *buf, size_t len)

@@ -52,7 +52,7 @@ endforeach
 
 # Seed writers (run by hand; see their opening comments).
 executable('make_seeds', 'make_seeds.c',
-	dependencies: [core_dep, config_dep])
+	dependencies: [core_dep, config_dep, test_dep])
 executable('make_fcodec_seeds', 'make_fcodec_seeds.c',
 	dependencies: [proto_dep, config_dep, m_dep])
 if is_variable('server_fuzz_dep')

@@ -27,15 +27,10 @@
 #include "core/mesh.h"
 #include "core/model.h"
 #include "core/warp.h"
+#include "log_stderr.h"
 #include "unit/head_fixture.h"
 
-static void
-log_stderr(void *user, enum om_log_level level, const char *msg)
-{
-	fprintf(stderr, "omote_fixture: %s\n", msg);
-}
-
-static const struct om_log logger = { log_stderr, NULL };
+LOG_STDERR(logger, "omote_fixture");
 
 static int
 write_raw(const char *prefix, const char *ext, const float *v, size_t n)
