@@ -22,6 +22,7 @@
 #include "commands.h"
 #include "core/analysis.h"
 #include "core/landmarks.h"
+#include "core/mem.h"
 #include "core/model.h"
 #include "demo_dataset.h"
 #include "opts.h"
@@ -75,7 +76,8 @@ struct job {
 
 struct scan {
 	struct job *jobs;
-	int n, cap;
+	int n;
+	size_t cap;
 	int bad;		/* problems found while listing */
 };
 
@@ -92,22 +94,16 @@ list_dir(const char *path, char ***names, int *count)
 	DIR *d = opendir(path);
 	struct dirent *de;
 	char **v = NULL;
-	int n = 0, cap = 0;
+	size_t cap = 0;
+	int n = 0;
 
 	if (!d)
 		return -errno;
 	while ((de = readdir(d))) {
 		if (de->d_name[0] == '.')
 			continue;
-		if (n == cap) {
-			char **p;
-
-			cap = cap ? cap * 2 : 32;
-			p = realloc(v, (size_t)cap * sizeof(*p));
-			if (!p)
-				goto nomem;
-			v = p;
-		}
+		if (om_grow(&v, &cap, (size_t)n + 1, sizeof(*v), 32) < 0)
+			goto nomem;
 		if (!(v[n] = strdup(de->d_name)))
 			goto nomem;
 		n++;
@@ -161,15 +157,9 @@ add_job(struct scan *sc, const char *path, const char *subject,
 {
 	struct job *j;
 
-	if (sc->n == sc->cap) {
-		int cap = sc->cap ? sc->cap * 2 : 256;
-		struct job *p = realloc(sc->jobs, (size_t)cap * sizeof(*p));
-
-		if (!p)
-			return -ENOMEM;
-		sc->jobs = p;
-		sc->cap = cap;
-	}
+	if (om_grow(&sc->jobs, &sc->cap, (size_t)sc->n + 1, sizeof(*sc->jobs),
+		    256) < 0)
+		return -ENOMEM;
 	j = &sc->jobs[sc->n];
 	j->path = strdup(path);
 	j->subject = strdup(subject);

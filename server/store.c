@@ -20,6 +20,7 @@
 
 #include <liburing.h>
 
+#include "core/mem.h"
 #include "log.h"
 #include "store.h"
 
@@ -823,17 +824,10 @@ srv_store_list(struct srv_store *s, struct srv_profile **out, size_t *count)
 		if (!om_avatar_id_valid(e->d_name, strlen(e->d_name)) ||
 		    srv_store_peek(s, e->d_name, &p) < 0)
 			continue;
-		if (n == cap) {
-			struct srv_profile *nr;
-
-			cap = cap ? 2 * cap : 16;
-			nr = realloc(res, cap * sizeof(*res));
-			if (!nr) {
-				closedir(d);
-				free(res);
-				return -ENOMEM;
-			}
-			res = nr;
+		if (om_grow(&res, &cap, n + 1, sizeof(*res), 16) < 0) {
+			closedir(d);
+			free(res);
+			return -ENOMEM;
 		}
 		res[n++] = p;
 	}

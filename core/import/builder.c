@@ -12,24 +12,6 @@
 #include "core/mem.h"
 #include "builder.h"
 
-static int
-grow(void **p, size_t *cap, size_t need, size_t elem)
-{
-	size_t n = *cap ? *cap : 256;
-	void *q;
-
-	if (need <= *cap)
-		return 0;
-	while (n < need)
-		n *= 2;
-	q = realloc(*p, n * elem);
-	if (!q)
-		return -ENOMEM;
-	*p = q;
-	*cap = n;
-	return 0;
-}
-
 int
 om__import_builder_init(struct import_builder *b, int with_uv)
 {
@@ -64,8 +46,8 @@ om__import_builder_vertex(struct import_builder *b, double x, double y,
 
 	if (m->vertex_count >= OM_IMPORT_MAX_VERTICES)
 		return -EINVAL;
-	if (grow((void **)&m->position, &b->vertex_cap, m->vertex_count + 1,
-		 3 * sizeof(double)) < 0)
+	if (om_grow(&m->position, &b->vertex_cap, m->vertex_count + 1,
+		    3 * sizeof(double), 256) < 0)
 		return -ENOMEM;
 	p = m->position + 3 * m->vertex_count++;
 	p[0] = x;
@@ -81,8 +63,8 @@ om__import_builder_uv(struct import_builder *b, double u, double v)
 
 	if (m->uv_count >= OM_IMPORT_MAX_VERTICES)
 		return -EINVAL;
-	if (grow((void **)&m->uv, &b->uv_cap, m->uv_count + 1,
-		 2 * sizeof(double)) < 0)
+	if (om_grow(&m->uv, &b->uv_cap, m->uv_count + 1, 2 * sizeof(double),
+		    256) < 0)
 		return -ENOMEM;
 	m->uv[2 * m->uv_count] = u;
 	m->uv[2 * m->uv_count + 1] = v;
@@ -98,12 +80,12 @@ om__import_builder_triangle(struct import_builder *b, const uint32_t v[3],
 
 	if (m->triangle_count >= OM_IMPORT_MAX_TRIANGLES)
 		return -EINVAL;
-	if (grow((void **)&m->index, &b->triangle_cap, m->triangle_count + 1,
-		 3 * sizeof(uint32_t)) < 0)
+	if (om_grow(&m->index, &b->triangle_cap, m->triangle_count + 1,
+		    3 * sizeof(uint32_t), 256) < 0)
 		return -ENOMEM;
 	if (b->with_uv) {
-		if (grow((void **)&m->uv_index, &b->uv_index_cap,
-			 m->triangle_count + 1, 3 * sizeof(uint32_t)) < 0)
+		if (om_grow(&m->uv_index, &b->uv_index_cap,
+			    m->triangle_count + 1, 3 * sizeof(uint32_t), 256) < 0)
 			return -ENOMEM;
 		for (int k = 0; k < 3; k++)
 			m->uv_index[3 * m->triangle_count + k] =

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "core/holes.h"
+#include "core/mem.h"
 
 void
 om_holes_where(const struct om_scan *scan, double c, double r, char *buf,
@@ -174,16 +175,9 @@ om_holes_fill(struct om_scan *s, double max_mm, uint8_t *mask,
 
 		if (label[seed] != -1)
 			continue;
-		if (ncomp == cap) {
-			struct comp *q;
-
-			cap = cap ? 2 * cap : 64;
-			q = realloc(comp, cap * sizeof(*comp));
-			if (!q) {
-				ret = -ENOMEM;
-				goto out;
-			}
-			comp = q;
+		if (om_grow(&comp, &cap, ncomp + 1, sizeof(*comp), 64) < 0) {
+			ret = -ENOMEM;
+			goto out;
 		}
 		k = &comp[ncomp++];
 		memset(k, 0, sizeof(*k));
