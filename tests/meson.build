@@ -114,31 +114,19 @@ if server_python.found() and server_protoc.found()
 		server_env.set('OMOTE_FIXTURE', fixture_exe.full_path())
 		server_deps += fixture_exe
 	endif
-	foreach t : ['protocol', 'stream', 'store', 'cycles', 'demo']
-		test('server-' + t, server_python,
-			args: [files('integration/test_' + t + '.py')],
+	# [name, timeout]: scale is connection scalability (a thousand viewers,
+	# fd limit, deflate); queue, that a job takes the weights as it starts,
+	# not as it was queued; basis, the fan-out's direct writes (ordering,
+	# closes, full sockets)
+	foreach t : [['protocol', 180], ['stream', 180], ['store', 180],
+		     ['cycles', 180], ['demo', 180], ['scale', 180],
+		     ['queue', 120], ['basis', 180]]
+		test('server-' + t[0], server_python,
+			args: [files('integration/test_' + t[0] + '.py')],
 			depends: server_deps, env: server_env,
 			suite: 'integration', protocol: 'tap',
-			is_parallel: false, timeout: 180)
+			is_parallel: false, timeout: t[1])
 	endforeach
-	# load: connection scalability (a thousand viewers, fd limit, deflate)
-	test('server-scale', server_python,
-		args: [files('integration/test_scale.py')],
-		depends: server_deps, env: server_env,
-		suite: 'integration', protocol: 'tap',
-		is_parallel: false, timeout: 180)
-	# queue: a job takes the weights as it starts, not as it was queued
-	test('server-queue', server_python,
-		args: [files('integration/test_queue.py')],
-		depends: server_deps, env: server_env,
-		suite: 'integration', protocol: 'tap',
-		is_parallel: false, timeout: 120)
-	# basis: the fan-out's direct writes (ordering, closes, full sockets)
-	test('server-basis', server_python,
-		args: [files('integration/test_basis.py')],
-		depends: server_deps, env: server_env,
-		suite: 'integration', protocol: 'tap',
-		is_parallel: false, timeout: 180)
 	# coeffs: a COEFFS viewer's positions equal MESH's and omote synth's
 	coeffs_env = environment()
 	coeffs_env.set('PYTHONPATH', meson.current_build_dir() + ':' +
@@ -284,18 +272,16 @@ if is_variable('server_env')
 	if is_variable('fixture_exe')
 		faults_deps += fixture_exe
 	endif
-	test('server-faults', server_python,
-		args: [files('integration/test_faults.py')],
-		depends: faults_deps, env: server_env,
-		suite: 'integration', protocol: 'tap',
-		is_parallel: false, timeout: 300)
-	# issue 23: bombs, NULs, store modes, implausible input, retried
-	# enrolments, then the server's own edges (connections, HTTP, protocol)
-	test('server-hardening', server_python,
-		args: [files('integration/test_hardening.py')],
-		depends: faults_deps, env: server_env,
-		suite: 'integration', protocol: 'tap',
-		is_parallel: false, timeout: 300)
+	# faults; hardening (issue 23): bombs, NULs, store modes, implausible
+	# input, retried enrolments, then the server's own edges (connections,
+	# HTTP, protocol)
+	foreach t : ['faults', 'hardening']
+		test('server-' + t, server_python,
+			args: [files('integration/test_' + t + '.py')],
+			depends: faults_deps, env: server_env,
+			suite: 'integration', protocol: 'tap',
+			is_parallel: false, timeout: 300)
+	endforeach
 endif
 
 # hardening: libFuzzer targets and their short runs (suite 'fuzz')
