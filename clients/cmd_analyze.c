@@ -151,6 +151,25 @@ is_dir(const char *path)
 	return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
 }
 
+/* parent/name into out when it is a directory ("WHAT directory"); else
+ * false, counting a name too long as bad and saying that others are
+ * ignored. */
+static bool
+subdir(struct scan *sc, char out[PATH_MAX], const char *parent,
+       const char *name, const char *what)
+{
+	if (!join(out, parent, name)) {
+		sc->bad++;
+		return false;
+	}
+	if (!is_dir(out)) {
+		om_log_warn(&cli_log, "%s: ignored (not %s directory)", out,
+			    what);
+		return false;
+	}
+	return true;
+}
+
 static int
 add_job(struct scan *sc, const char *path, const char *subject,
 	const char *file, int expr)
@@ -224,15 +243,8 @@ scan_dataset(const char *root, struct scan *sc)
 		return ret;
 	}
 	for (int s = 0; s < ns && ret == 0; s++) {
-		if (!join(dir, root, subjects[s])) {
-			sc->bad++;
+		if (!subdir(sc, dir, root, subjects[s], "a subject"))
 			continue;
-		}
-		if (!is_dir(dir)) {
-			om_log_warn(&cli_log, "%s: ignored (not a subject "
-				    "directory)", dir);
-			continue;
-		}
 		if ((ret = list_dir(dir, &exprs, &ne)) < 0) {
 			cli_error("%s: %s", dir, strerror(-ret));
 			sc->bad++;
@@ -243,15 +255,8 @@ scan_dataset(const char *root, struct scan *sc)
 			int expr = strcmp(exprs[e], "neutral") ?
 				   om_expr_find(exprs[e]) : OM_ANALYSIS_NEUTRAL;
 
-			if (!join(edir, dir, exprs[e])) {
-				sc->bad++;
+			if (!subdir(sc, edir, dir, exprs[e], "an expression"))
 				continue;
-			}
-			if (!is_dir(edir)) {
-				om_log_warn(&cli_log, "%s: ignored (not an "
-					    "expression directory)", edir);
-				continue;
-			}
 			if (expr == -ENOENT) {
 				om_log_error(&cli_log, "%s: '%s' is not an "
 					     "expression (expected neutral, "
