@@ -301,10 +301,15 @@ out:
 	return ret;
 }
 
+/* Saves output frame_no (a Frame's picture, else the mesh) and says so. */
 static void
-saved(struct view *v, uint64_t frame_no, uint64_t seq, int ret,
-      const char *path)
+save(struct view *v, uint64_t frame_no, uint64_t seq, bool picture)
 {
+	char path[4096];
+	int ret = picture ?
+		  save_frame(v, frame_no, path, sizeof(path)) :
+		  save_mesh(v, frame_no, path, sizeof(path));
+
 	if (ret < 0) {
 		net_session_end(&v->s, 1);
 		return;
@@ -532,7 +537,6 @@ static void
 on_envelope(struct wsc_conn *c, Omote__V1__Envelope *m, void *user)
 {
 	struct view *v = user;
-	char path[4096];
 	int ret = 0;
 
 	if (v->s.ending)
@@ -553,16 +557,13 @@ on_envelope(struct wsc_conn *c, Omote__V1__Envelope *m, void *user)
 	case OMOTE__V1__ENVELOPE__MSG_FRAME:
 		ret = on_frame(v, m->frame);
 		if (ret == 0 && v->have_key)
-			saved(v, m->frame->frame_no, m->frame->seq,
-			      save_frame(v, m->frame->frame_no, path,
-					 sizeof(path)), path);
+			save(v, m->frame->frame_no, m->frame->seq, true);
 		break;
 	case OMOTE__V1__ENVELOPE__MSG_MESH_DELTA:
 		ret = on_delta(v, m->mesh_delta);
 		if (ret == 0)
-			saved(v, m->mesh_delta->frame_no, m->mesh_delta->seq,
-			      save_mesh(v, m->mesh_delta->frame_no, path,
-					sizeof(path)), path);
+			save(v, m->mesh_delta->frame_no, m->mesh_delta->seq,
+			     false);
 		break;
 	case OMOTE__V1__ENVELOPE__MSG_BASIS_WEIGHTS:
 		if (!v->basis) {
@@ -573,16 +574,13 @@ on_envelope(struct wsc_conn *c, Omote__V1__Envelope *m, void *user)
 		/* six of them: om_envelope_check_output */
 		memcpy(v->weights, m->basis_weights->weights,
 		       sizeof(v->weights));
-		saved(v, m->basis_weights->frame_no, m->basis_weights->seq,
-		      save_mesh(v, m->basis_weights->frame_no, path,
-				sizeof(path)), path);
+		save(v, m->basis_weights->frame_no, m->basis_weights->seq,
+		     false);
 		break;
 	case OMOTE__V1__ENVELOPE__MSG_COEFFS:
 		ret = on_coeffs(v, m->coeffs);
 		if (ret == 0)
-			saved(v, m->coeffs->frame_no, m->coeffs->seq,
-			      save_mesh(v, m->coeffs->frame_no, path,
-					sizeof(path)), path);
+			save(v, m->coeffs->frame_no, m->coeffs->seq, false);
 		break;
 	case OMOTE__V1__ENVELOPE__MSG_ERROR:
 		cli_error("server: %s: %s", om_error_code_name(m->error->code),
