@@ -46,14 +46,8 @@ main(void)
 	if (om_synth_create(warp, &synth) < 0)
 		return 1;
 	for (int f = 0; f < FRAMES; f++) {
-		double w[OM_EXPR_COUNT] = { 0 }, t0;
+		double t0 = bench_animate(synth, out, rect, f, FRAMES, &td[f]);
 
-		w[OM_EXPR_HAPPINESS] = 0.25 + 1.5 * f / FRAMES;
-		w[OM_EXPR_SURPRISE] = 1.0 - 0.5 * f / FRAMES;
-		t0 = bench_now();
-		om_synth_run(synth, w, NULL);
-		td[f] = bench_now() - t0;
-		om_synth_frame(synth, out, rect);
 		tf[f] = bench_now() - t0;
 	}
 	struct om_synth_stats st;

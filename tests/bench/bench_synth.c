@@ -253,16 +253,9 @@ main(int argc, char **argv)
 	    om_synth_set_kernel(synth, kernel) < 0 ||
 	    om_scan_create(scan->cols, scan->rows, &out) < 0)
 		return 1;
-	/* a blend changing every frame, as in steady animation */
 	for (int f = 0; f < frames; f++) {
-		double w[OM_EXPR_COUNT] = { 0 }, t0;
+		double t0 = bench_animate(synth, out, rect, f, frames, &td[f]);
 
-		w[OM_EXPR_HAPPINESS] = 0.25 + 1.5 * f / frames;
-		w[OM_EXPR_SURPRISE] = 1.0 - 0.5 * f / frames;
-		t0 = bench_now();
-		om_synth_run(synth, w, NULL);
-		td[f] = bench_now() - t0;
-		om_synth_frame(synth, out, rect);
 		ts[5][f] = bench_now();
 		if (folds)
 			om_folds_apply(folds, synth, out, rect);

@@ -10,6 +10,8 @@
 #include <stdlib.h>
 #include <time.h>
 
+#include "core/warp.h"
+
 /* CPU time of this thread: the machine is shared, and time spent waiting
  * for a core is not ours. OPENBLAS_NUM_THREADS=1 keeps BLAS here. */
 static inline double
@@ -35,6 +37,27 @@ bench_median(double *t, int n)
 {
 	qsort(t, n, sizeof(*t), bench_cmp);
 	return t[n / 2];
+}
+
+/*
+ * Frame f of the benchmarks' animation of `frames` (a blend changing every
+ * frame, as in steady animation: happiness rising, surprise falling): the
+ * per-frame solve, then the frame into out. Returns the time it started,
+ * with the solve's seconds in *solve.
+ */
+static inline double
+bench_animate(struct om_synth *synth, struct om_scan *out, int rect[4], int f,
+	      int frames, double *solve)
+{
+	double w[OM_EXPR_COUNT] = { 0 }, t0;
+
+	w[OM_EXPR_HAPPINESS] = 0.25 + 1.5 * f / frames;
+	w[OM_EXPR_SURPRISE] = 1.0 - 0.5 * f / frames;
+	t0 = bench_now();
+	om_synth_run(synth, w, NULL);
+	*solve = bench_now() - t0;
+	om_synth_frame(synth, out, rect);
+	return t0;
 }
 
 __attribute__((target("avx2"))) static inline float
