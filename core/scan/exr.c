@@ -289,13 +289,15 @@ get_float_attr(exr_const_context_t ctx, const char *name, bool required,
 	return 0;
 }
 
-/* Starts a read context on `len` bytes, after checking the magic number. */
+/* Starts a read context on `len` bytes, after checking the magic number;
+ * a NULL *name (the file's, for messages) becomes "<exr>". */
 static int
-open_read(const void *buf, size_t len, const char *source, struct mem_io *io,
+open_read(const void *buf, size_t len, const char **name, struct mem_io *io,
 	  exr_context_t *ctx, const struct om_log *log)
 {
 	static const uint8_t magic[4] = { 0x76, 0x2f, 0x31, 0x01 };
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+	const char *source = *name ? *name : (*name = "<exr>");
 	exr_result_t rv;
 
 	*io = (struct mem_io){ .rbuf = buf, .rlen = len };
@@ -331,9 +333,7 @@ om_exr_decode_credit(const void *buf, size_t len, const char *source,
 	char *s = NULL;
 	int ret;
 
-	if (!source)
-		source = "<exr>";
-	ret = open_read(buf, len, source, &io, &ctx, log);
+	ret = open_read(buf, len, &source, &io, &ctx, log);
 	if (ret < 0)
 		return ret;
 	if (exr_get_attribute_by_name(ctx, 0, ATTR_CREDIT, &attr) ==
@@ -369,9 +369,7 @@ om_exr_decode(const void *buf, size_t len, const char *source,
 	int parts, ret;
 	size_t n;
 
-	if (!source)
-		source = "<exr>";
-	ret = open_read(buf, len, source, &io, &ctx, log);
+	ret = open_read(buf, len, &source, &io, &ctx, log);
 	if (ret < 0)
 		return ret;
 	ret = -EINVAL;
