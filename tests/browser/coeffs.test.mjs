@@ -13,17 +13,11 @@ import { mkdtempSync, rmSync, writeFileSync, mkdirSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
+import { done, installPixels, ok } from './lib.mjs';
 
 const [outDir, src, serverExe] = process.argv.slice(2);
 const store = mkdtempSync(join(tmpdir(), 'omote-coeffs-store-'));
 const serverArgs = ['--port', '0', '--store', store, '--web-root', join(src, 'clients/web')];
-let n = 0, failed = 0;
-function ok(cond, name, detail = '') {
-  n++;
-  if (!cond) failed++;
-  console.log(`${cond ? '' : 'not '}ok ${n} - ${name}${detail ? ' # ' + detail : ''}`);
-  return cond;
-}
 
 function startServer() {
   return new Promise((resolve, reject) => {
@@ -47,19 +41,10 @@ const until = async (page, fn, arg, ms = 120000) => page.waitForFunction(fn, arg
 // by more than 32 (of 255) in any channel, where either picture is not the
 // background, decoded in the page.
 async function diff(page, a, b, maxX) {
+  await installPixels(page);
   return page.evaluate(async ({ a64, b64, maxX }) => {
-    async function px(src) {
-      const img = new Image();
-      img.src = 'data:image/png;base64,' + src;
-      await img.decode();
-      const c = document.createElement('canvas');
-      c.width = img.width; c.height = img.height;
-      const ctx = c.getContext('2d');
-      ctx.drawImage(img, 0, 0);
-      return ctx.getImageData(0, 0, c.width, c.height);
-    }
-    const ia = await px(a64), ib = await px(b64), w = ia.width;
-    const A = ia.data, B = ib.data, bg = [A[0], A[1], A[2]];
+    const ia = await window.omotePixels(a64), ib = await window.omotePixels(b64), w = ia.w;
+    const A = ia.d, B = ib.d, bg = [A[0], A[1], A[2]];
     let sum = 0, cnt = 0, far = 0;
     for (let i = 0; i < A.length; i += 4) {
       if ((i / 4) % w >= maxX) continue;   // the panel
@@ -160,5 +145,4 @@ try {
   rmSync(profile, { recursive: true, force: true });
   rmSync(store, { recursive: true, force: true });
 }
-console.log(`1..${n}`);
-process.exit(failed ? 1 : 0);
+done();

@@ -19,24 +19,13 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { cameraCase } from './camera.mjs';
+import { bail, done, installPixels, ok } from './lib.mjs';
 
 const [outDir, src, serverExe, cliExe] = process.argv.slice(2);
 const landmarks = join(src, 'core/data/demo/landmarks.tsv');
-let n = 0, failed = 0;
-function ok(cond, name, detail = '') {
-  n++;
-  if (!cond) failed++;
-  console.log(`${cond ? '' : 'not '}ok ${n} - ${name}${detail ? ' # ' + String(detail).replace(/\n/g, ' ') : ''}`);
-  return cond;
-}
 function note(text) { console.log(`# ${text}`); }
 const figures = [];
 function figure(text) { figures.push(text); note(text); }
-function bail(msg) {
-  console.log(`not ok ${++n} - ${msg}`);
-  console.log(`1..${n}`);
-  process.exit(1);
-}
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 const tmp = mkdtempSync(join(tmpdir(), 'omote-browser-'));
@@ -83,18 +72,9 @@ function stopServer(s) {
 // difference to `b`, and how many pixels are bright (luma > 190) or dark
 // (luma < 60); `fg` counts non-background pixels left of maxX.
 async function stats(page, a, b, regions, maxX = 0) {
+  await installPixels(page);
   return page.evaluate(async ({ a64, b64, regions, maxX }) => {
-    async function pixels(src) {
-      const img = new Image();
-      img.src = 'data:image/png;base64,' + src;
-      await img.decode();
-      const c = document.createElement('canvas');
-      c.width = img.width; c.height = img.height;
-      const ctx = c.getContext('2d');
-      ctx.drawImage(img, 0, 0);
-      return { w: c.width, h: c.height, d: ctx.getImageData(0, 0, c.width, c.height).data };
-    }
-    const A = await pixels(a64), B = b64 ? await pixels(b64) : null;
+    const A = await window.omotePixels(a64), B = b64 ? await window.omotePixels(b64) : null;
     const bg = [A.d[(A.w * (A.h - 1)) * 4], A.d[(A.w * (A.h - 1)) * 4 + 1], A.d[(A.w * (A.h - 1)) * 4 + 2]];
     let fg = 0;
     for (let y = 0; y < A.h; y++) {
@@ -126,16 +106,10 @@ async function stats(page, a, b, regions, maxX = 0) {
 // rightmost non-background x; the mean absolute second difference of those
 // along the rows (a staircase scores high, a smooth curve near 0).
 async function roughness(page, png, y0, y1, x0, x1) {
+  await installPixels(page);
   return page.evaluate(async ({ b64, y0, y1, x0, x1 }) => {
-    const img = new Image();
-    img.src = 'data:image/png;base64,' + b64;
-    await img.decode();
-    const c = document.createElement('canvas');
-    c.width = img.width; c.height = img.height;
-    const ctx = c.getContext('2d');
-    ctx.drawImage(img, 0, 0);
-    const d = ctx.getImageData(0, 0, c.width, c.height).data, w = c.width;
-    const bgi = (w * (c.height - 1)) * 4, bg = [d[bgi], d[bgi + 1], d[bgi + 2]];
+    const { w, h, d } = await window.omotePixels(b64);
+    const bgi = (w * (h - 1)) * 4, bg = [d[bgi], d[bgi + 1], d[bgi + 2]];
     const fgAt = (x, y) => { const i = (y * w + x) * 4; return Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 30; };
     const L = [], R = [];
     for (let y = Math.round(y0); y <= Math.round(y1); y++) {
@@ -550,5 +524,4 @@ try {
   if (server) server.proc.kill('SIGTERM');
   rmSync(tmp, { recursive: true, force: true });
 }
-console.log(`1..${n}`);
-process.exit(failed ? 1 : 0);
+done();
