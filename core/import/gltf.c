@@ -377,9 +377,10 @@ chunks(struct glb *g, const unsigned char *buf, size_t len)
 }
 
 int
-om__import_parse_glb(const unsigned char *buf, size_t len, const char *source,
+om__import_parse_glb(const void *data, size_t len, const char *source,
 		     struct om_import_mesh **out, const struct om_log *log)
 {
+	const unsigned char *buf = data;
 	struct glb g = { .source = source, .log = log };
 	struct import_builder b = { 0 };
 	json_t *prims;

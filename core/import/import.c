@@ -27,6 +27,13 @@ sniff(const unsigned char *buf, size_t len)
 	return OM_IMPORT_OBJ;
 }
 
+static om__import_parse_fn *const parsers[] = {
+	[OM_IMPORT_GLB] = om__import_parse_glb,
+	[OM_IMPORT_OBJ] = om__import_parse_obj,
+	[OM_IMPORT_VTK] = om__import_parse_vtk,
+	[OM_IMPORT_PLY] = om__import_parse_ply,
+};
+
 int
 om_import_parse(const void *buf, size_t len, const char *source,
 		enum om_import_format format, struct om_import_mesh **out,
@@ -39,22 +46,10 @@ om_import_parse(const void *buf, size_t len, const char *source,
 		return -EINVAL;
 	if (format == OM_IMPORT_AUTO)
 		format = sniff(buf, len);
-	switch (format) {
-	case OM_IMPORT_GLB:
-		ret = om__import_parse_glb(buf, len, source, &mesh, log);
-		break;
-	case OM_IMPORT_VTK:
-		ret = om__import_parse_vtk(buf, len, source, &mesh, log);
-		break;
-	case OM_IMPORT_OBJ:
-		ret = om__import_parse_obj(buf, len, source, &mesh, log);
-		break;
-	case OM_IMPORT_PLY:
-		ret = om__import_parse_ply(buf, len, source, &mesh, log);
-		break;
-	default:
+	if ((size_t)format >= sizeof(parsers) / sizeof(parsers[0]) ||
+	    !parsers[format])
 		return -EINVAL;
-	}
+	ret = parsers[format](buf, len, source, &mesh, log);
 	if (ret < 0)
 		return ret;
 	if (mesh->triangle_count == 0) {

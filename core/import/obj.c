@@ -171,9 +171,10 @@ record(struct obj_reader *r, char *line)
 }
 
 int
-om__import_parse_obj(const char *buf, size_t len, const char *source,
+om__import_parse_obj(const void *data, size_t len, const char *source,
 		     struct om_import_mesh **out, const struct om_log *log)
 {
+	const char *buf = data;
 	struct obj_reader r = { .source = source, .log = log };
 	char *text, *p, *end;
 	int ret;

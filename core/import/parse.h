@@ -11,15 +11,12 @@
 #include "core/import.h"
 #include "core/log.h"
 
-int om__import_parse_glb(const unsigned char *buf, size_t len,
-			 const char *source, struct om_import_mesh **out,
-			 const struct om_log *log);
-int om__import_parse_obj(const char *buf, size_t len, const char *source,
-			 struct om_import_mesh **out, const struct om_log *log);
-int om__import_parse_ply(const unsigned char *buf, size_t len,
-			 const char *source, struct om_import_mesh **out,
-			 const struct om_log *log);
-int om__import_parse_vtk(const char *buf, size_t len, const char *source,
-			 struct om_import_mesh **out, const struct om_log *log);
+typedef int om__import_parse_fn(const void *buf, size_t len,
+				const char *source,
+				struct om_import_mesh **out,
+				const struct om_log *log);
+
+om__import_parse_fn om__import_parse_glb, om__import_parse_obj,
+	om__import_parse_ply, om__import_parse_vtk;
 
 #endif

@@ -512,10 +512,10 @@ read_face(struct ply *p, const struct ply_elem *e, struct import_builder *b,
 }
 
 int
-om__import_parse_ply(const unsigned char *buf, size_t len,
-		     const char *source, struct om_import_mesh **out,
-		     const struct om_log *log)
+om__import_parse_ply(const void *data, size_t len, const char *source,
+		     struct om_import_mesh **out, const struct om_log *log)
 {
+	const unsigned char *buf = data;
 	struct ply *p = calloc(1, sizeof(*p));
 	struct import_builder b = { 0 };
 	const struct ply_elem *ve = NULL;

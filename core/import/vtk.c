@@ -321,9 +321,10 @@ body(struct vtk_reader *r)
 }
 
 int
-om__import_parse_vtk(const char *buf, size_t len, const char *source,
+om__import_parse_vtk(const void *data, size_t len, const char *source,
 		     struct om_import_mesh **out, const struct om_log *log)
 {
+	const char *buf = data;
 	struct vtk_reader r = { .source = source, .log = log, .line = 1,
 				  .tok_line = 1 };
 	char *text, *t;
