@@ -7,27 +7,17 @@
 
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <jansson.h>
 
+#include "core/log.h"
 #include "jsonl.h"
 
-static int
-fail(char *why, size_t why_len, const char *fmt, ...)
-{
-	va_list ap;
-
-	if (why && why_len) {
-		va_start(ap, fmt);
-		vsnprintf(why, why_len, fmt, ap);
-		va_end(ap);
-	}
-	return -EINVAL;
-}
+/* A bad line: its reason into why, -EINVAL. */
+#define fail(why, why_len, ...) om_why(-EINVAL, why, why_len, __VA_ARGS__)
 
 static bool
 blank(const char *s, size_t len)

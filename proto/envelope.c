@@ -8,12 +8,12 @@
 
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/log.h"
 #include "envelope.h"
 
 /* The message of the oneof, as a generic protobuf-c message, or NULL. */
@@ -195,18 +195,8 @@ om_envelope_case_name(const Omote__V1__Envelope *env)
 	return f ? f->name : "none";
 }
 
-static int __attribute__((format(printf, 3, 4)))
-bad(char *why, size_t why_len, const char *fmt, ...)
-{
-	va_list ap;
-
-	if (why && why_len) {
-		va_start(ap, fmt);
-		vsnprintf(why, why_len, fmt, ap);
-		va_end(ap);
-	}
-	return -EBADMSG;
-}
+/* A malformed message: its reason into why, -EBADMSG. */
+#define bad(why, why_len, ...) om_why(-EBADMSG, why, why_len, __VA_ARGS__)
 
 /* Six weights; with `none_ok`, none too. */
 static int

@@ -7,6 +7,8 @@
 #define OM_LOG_H
 
 #include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
 
 enum om_log_level {
 	OM_LOG_ERROR,
@@ -37,5 +39,22 @@ void om_logv(const struct om_log *log, enum om_log_level level,
 #define om_log_error(log, ...) om_log((log), OM_LOG_ERROR, __VA_ARGS__)
 #define om_log_warn(log, ...) om_log((log), OM_LOG_WARN, __VA_ARGS__)
 #define om_log_info(log, ...) om_log((log), OM_LOG_INFO, __VA_ARGS__)
+
+/*
+ * For checks that hand their reason to the caller instead of a log: formats
+ * it into why[why_len] (unless why is NULL or why_len 0) and returns code.
+ */
+static inline int __attribute__((format(printf, 4, 5)))
+om_why(int code, char *why, size_t why_len, const char *fmt, ...)
+{
+	va_list ap;
+
+	if (why && why_len) {
+		va_start(ap, fmt);
+		vsnprintf(why, why_len, fmt, ap);
+		va_end(ap);
+	}
+	return code;
+}
 
 #endif
