@@ -19,7 +19,7 @@
 #include "core/mem.h"
 #include "plot_svg.h"
 
-#define NP OM_LANDMARK_COUNT
+#define NP OM_LANDMARK_COUNT	/* the thesis's points are plotted, not extras */
 #define XLABEL "feature point (spec/landmarks.tsv: 1-9 brows, forehead; " \
 	       "10-17 eyes; 18-28 nose, cheeks; 29-54 jaw, mouth; " \
 	       "55-59 reference)"
@@ -117,7 +117,7 @@ per_subject(const char *dir, const struct om_analysis *an,
 	    const struct om_model *model, int expr)
 {
 	int ns = om_analysis_subject_count(an), n = 0, ret;
-	double v[NP][3];
+	double v[OM_POINT_MAX][3];
 	struct lines l;
 	char path[4096], title[160];
 
@@ -166,7 +166,7 @@ per_trial(const char *dir, const struct om_analysis *an, int s)
 {
 	int nt = om_analysis_trial_count(an, s, OM_ANALYSIS_NEUTRAL), ret;
 	const char *subject = om_analysis_subject_name(an, s);
-	double v[NP][3];
+	double v[OM_POINT_MAX][3];
 	struct lines l;
 	char path[4096], title[160];
 

@@ -110,7 +110,7 @@ carry_landmarks(const struct om_landmarks *in, const struct om_scan *scan,
 {
 	memset(out, 0, sizeof(*out));
 	out->kind = OM_LANDMARKS_IMAGE;
-	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
+	for (int id = 0; id < OM_POINT_MAX; id++) {
 		double q[3], c, r, rho, have;
 
 		if (!in->present[id])

@@ -205,7 +205,7 @@ draw_landmarks(struct view *v, const struct om_scan *scan,
 	int rad = v->size / 170 > 2 ? v->size / 170 : 2;
 	int font = v->size / 400 > 1 ? v->size / 400 : 1;
 
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
+	for (int i = 0; i < OM_POINT_MAX; i++) {
 		const struct om_landmark_info *info = om_landmark_info(i);
 		double x[3], p[3], sx, sy, z, rho;
 		const float *col;

@@ -66,8 +66,8 @@ static int
 write_points(const char *path, const struct om_warp *warp,
 	     const double w[OM_EXPR_COUNT])
 {
-	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3];
-	double s_c, s_r, r[OM_LANDMARK_COUNT];
+	double src[OM_POINT_MAX][3], dst[OM_POINT_MAX][3];
+	double s_c, s_r, r[OM_POINT_MAX];
 	FILE *f;
 
 	if (om_warp_points(warp, w, src, dst, &cli_log) < 0)
@@ -83,7 +83,7 @@ write_points(const char *path, const struct om_warp *warp,
 		   "column, row)\n",
 		om_domain_name(om_warp_params(warp)->domain), s_c, s_r);
 	fprintf(f, "index\tname\tsx\tsy\tsz\ttx\tty\ttz\tr\n");
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+	for (int i = 0; i < om_warp_point_count(warp); i++)
 		fprintf(f, "%d\t%s\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\n",
 			i + 1, om_landmark_info(i)->name, src[i][0], src[i][1],
 			src[i][2], dst[i][0], dst[i][1], dst[i][2], r[i]);

@@ -28,7 +28,7 @@ draw_landmarks(struct cli_image *img, const struct om_scan *scan,
 
 	for (size_t i = 0; i < 3 * n; i++)
 		img->rgb[i] = om_srgb8(scan->rgb[i]);
-	for (int id = 0; lm && id < OM_LANDMARK_COUNT; id++) {
+	for (int id = 0; lm && id < OM_POINT_MAX; id++) {
 		int c = (int)lrint(lm->p[id][0]), r = (int)lrint(lm->p[id][1]);
 		bool yes = om_landmark_is_enrolled(id);
 

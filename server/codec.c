@@ -407,7 +407,7 @@ srv_codec_coeffs(const struct srv_output *o)
 	c.frame_no = o->frame_no;
 	c.n_weights = OM_EXPR_COUNT;
 	c.weights = weights;
-	c.alpha = bytes(o->alpha, SRV_ALPHA_LEN * sizeof(*o->alpha));
+	c.alpha = bytes(o->alpha, o->alpha_len * sizeof(*o->alpha));
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_COEFFS;
 	env.coeffs = &c;
 	return pack(&env);

@@ -40,8 +40,6 @@ void srv_msg_unref(struct srv_msg *m);
  * messages encoded from it, made on demand and shared by every viewer.
  */
 #define SRV_DELTA_CACHE 4
-/* Floats of a COEFFS frame's alpha: 59 points x 3. */
-#define SRV_ALPHA_LEN (OM_LANDMARK_COUNT * 3)
 
 struct srv_output {
 	int refs;			/* service thread */
@@ -52,7 +50,8 @@ struct srv_output {
 	uint8_t *rgb;			/* cols x rows x 3 */
 	size_t nv;
 	int16_t *mesh;			/* nv x 3, or NULL */
-	float *alpha;			/* SRV_ALPHA_LEN, or NULL (COEFFS) */
+	float *alpha;			/* alpha_len, or NULL (COEFFS) */
+	size_t alpha_len;		/* the model's points x 3 */
 	struct srv_msg *frame_key, *mesh_key, *basis, *coeffs;
 	/* FRAME_PACKED, made by the worker with the output: the key frame
 	 * (only when a viewer needs one, else NULL) and the delta against

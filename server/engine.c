@@ -48,7 +48,7 @@ struct srv_engine {
 	int32_t *region_vertex;		/* region i -> mesh vertex, -1 none */
 	uint8_t *texture;		/* cols x rows x 3 sRGB */
 	float *basis;			/* 6 x V x 3 */
-	float *psi;			/* V x OM_LANDMARK_COUNT, COEFFS */
+	float *psi;			/* V x points, COEFFS */
 	double s_c, s_r;
 };
 
@@ -243,7 +243,7 @@ copy_core_mesh(struct srv_engine *e)
 static int
 copy_psi(struct srv_engine *e)
 {
-	const size_t n = OM_LANDMARK_COUNT;
+	const size_t n = (size_t)om_warp_point_count(e->warp);
 	float *reg = malloc(e->region_n * n * sizeof(*reg) + 1);
 	int rc;
 
@@ -471,7 +471,7 @@ srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m)
 	m->texture = e->texture;
 	m->basis = e->basis;
 	m->psi = e->psi;
-	m->points = OM_LANDMARK_COUNT;
+	m->points = (size_t)om_warp_point_count(e->warp);
 	m->pixel = e->pixel;
 	m->s_c = e->s_c;
 	m->s_r = e->s_r;
@@ -541,7 +541,7 @@ srv_engine_bytes(const struct srv_engine *e, bool with_full)
 		om_warp_region_size(e->warp) * 25;
 	b += npx * sizeof(int32_t) + e->nv * (4 + 12 + 8) + e->nt * 12;
 	b += e->region_n * 4 + OM_EXPR_COUNT * e->nv * 12;
-	b += e->nv * OM_LANDMARK_COUNT * sizeof(*e->psi);
+	b += e->nv * (size_t)om_warp_point_count(e->warp) * sizeof(*e->psi);
 	if (with_full && e->full)
 		b += warp_px + om_warp_psi_bytes(e->full) +
 			om_warp_lattice_bytes(e->full) +
@@ -651,10 +651,16 @@ srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 }
 
 int
+srv_engine_points(const struct srv_engine *e)
+{
+	return om_warp_point_count(e->warp);
+}
+
+int
 srv_synth_alpha(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 		bool solve, float *alpha)
 {
-	const int n = OM_LANDMARK_COUNT;
+	const int n = om_warp_point_count(s->e->warp);
 	struct srv_core_log cl;
 	const double *a;
 	int rc;

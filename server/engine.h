@@ -121,11 +121,14 @@ void srv_synth_set_folds(struct srv_synth *s, bool on);
 int srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 		  uint16_t *range, uint8_t *rgb, int16_t *mesh);
 
+/* The model's point count n: a COEFFS frame's alpha is n x 3 floats. */
+int srv_engine_points(const struct srv_engine *e);
+
 /*
- * COEFFS: the RBF coefficients of weights w (59 x 3 float, point-major:
- * alpha[i * 3 + k]). With `solve`, only targets and one dgetrs (no Psi
- * alpha); without, those of the last srv_synth_run of the view mesh, which
- * must have had the same w. Returns 0 or -errno.
+ * COEFFS: the RBF coefficients of weights w (n x 3 float, n the model's
+ * points, point-major: alpha[i * 3 + k]). With `solve`, only targets and
+ * one dgetrs (no Psi alpha); without, those of the last srv_synth_run of
+ * the view mesh, which must have had the same w. Returns 0 or -errno.
  */
 int srv_synth_alpha(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 		    bool solve, float *alpha);

@@ -249,7 +249,8 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 		return;
 	srv_synth_set_folds(a->synth, a->srv->opt.folds);
 	if (j->coeffs) {
-		o->alpha = malloc(SRV_ALPHA_LEN * sizeof(*o->alpha));
+		o->alpha_len = (size_t)srv_engine_points(a->engine) * 3;
+		o->alpha = malloc(o->alpha_len * sizeof(*o->alpha));
 		if (!o->alpha) {
 			j->rc = -ENOMEM;
 			return;

@@ -187,7 +187,8 @@ om_basis_mesh_create(const struct om_warp *warp, int step,
 }
 
 /*
- * The face box of the view mesh: the bounding box of the 59 points but the
+ * The face box of the view mesh: the bounding box of the thesis's 59 points
+ * (a denser model's extras lie within it) but the
  * two beside the ears (which would widen it to half the head), with a
  * margin of a quarter of its size on each side (forehead, cheeks, under
  * the chin), clamped to the grid.
@@ -197,7 +198,7 @@ face_box(const struct om_warp *warp, int box[4])
 {
 	const struct om_scan *scan = om_warp_scan(warp);
 	double lo[2] = { 1e30, 1e30 }, hi[2] = { -1e30, -1e30 };
-	double img[OM_LANDMARK_COUNT][2];
+	double img[OM_POINT_MAX][2];
 	int lim[2] = { scan->cols - 1, scan->rows - 1 };
 
 	om_warp_source_pixels(warp, img);

@@ -21,9 +21,9 @@ struct meas {
 	int subject;
 	int slot;
 	char *trial;
-	double abc[OM_LANDMARK_COUNT][3];
-	double own[OM_LANDMARK_COUNT][3];	/* abc in its own frame */
-	double xyz[OM_LANDMARK_COUNT][3];	/* as measured, mm */
+	double abc[OM_POINT_MAX][3];
+	double own[OM_POINT_MAX][3];	/* abc in its own frame */
+	double xyz[OM_POINT_MAX][3];	/* as measured, mm */
 };
 
 struct om_analysis {
@@ -34,6 +34,9 @@ struct om_analysis {
 	enum om_analysis_frame frame;
 	bool ear_scale;
 	bool registered;	/* abc are in the rigid frame */
+	int points;		/* of every measurement: the first one's (0
+				   before it), the thesis's 59 and the extra
+				   points it carries (core/layout.h) */
 };
 
 void
@@ -146,7 +149,7 @@ om_analysis_add(struct om_analysis *an, const char *subject, int expr,
 {
 	struct om_frame frame;
 	struct meas *m;
-	int slot, s, ret, missing = 0, first = -1;
+	int slot, s, ret, missing = 0, first = -1, points = 0;
 
 	if (!source)
 		source = trial;
@@ -160,16 +163,34 @@ om_analysis_add(struct om_analysis *an, const char *subject, int expr,
 			     "needs measured 3-D points (x y z)", source);
 		return -EINVAL;
 	}
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
-		if (!lm->present[i]) {
+	/* the thesis's 59 and the extras from point 60 on, in order */
+	while (points < OM_POINT_MAX && lm->present[points])
+		points++;
+	if (points < OM_LANDMARK_COUNT)
+		points = OM_LANDMARK_COUNT;
+	for (int i = 0; i < OM_POINT_MAX; i++)
+		if (!lm->present[i] != (i >= points)) {
 			missing++;
 			if (first < 0)
 				first = i;
 		}
-	if (missing) {
+	if (missing && first < OM_LANDMARK_COUNT) {
 		om_log_error(log, "%s: %d of the 59 points missing (first: "
 			     "%d %s); the analysis needs all of them", source,
 			     missing, first + 1, om_landmark_info(first)->name);
+		return -EINVAL;
+	}
+	if (missing) {
+		om_log_error(log, "%s: extra point %d %s without point %d %s "
+			     "before it: the extra points come in order",
+			     source, first + 1, om_landmark_info(first)->name,
+			     points, om_landmark_info(points - 1)->name);
+		return -EINVAL;
+	}
+	if (an->n && points != an->points) {
+		om_log_error(log, "%s: %d points, where the measurements "
+			     "before have %d: every measurement needs the "
+			     "same points", source, points, an->points);
 		return -EINVAL;
 	}
 	if (find(an, subject, slot, trial)) {
@@ -196,15 +217,17 @@ om_analysis_add(struct om_analysis *an, const char *subject, int expr,
 	if (s < 0)
 		return s;
 	m = &an->m[an->n];
+	memset(m, 0, sizeof(*m));
 	m->trial = strdup(trial);
 	if (!m->trial)
 		return -ENOMEM;
 	m->subject = s;
 	m->slot = slot;
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+	for (int i = 0; i < points; i++)
 		om_frame_encode(&frame, lm->p[i], m->abc[i]);
 	memcpy(m->own, m->abc, sizeof(m->own));
 	memcpy(m->xyz, lm->p, sizeof(m->xyz));
+	an->points = points;
 	an->n++;
 	an->registered = false;
 	return 0;
@@ -260,7 +283,7 @@ om_analysis_trial_count(const struct om_analysis *an, int s, int expr)
 
 int
 om_analysis_trial(const struct om_analysis *an, int s, int expr, int t,
-		  const char **name, double abc[OM_LANDMARK_COUNT][3])
+		  const char **name, double abc[OM_POINT_MAX][3])
 {
 	const struct meas *m;
 	int slot;
@@ -276,22 +299,22 @@ om_analysis_trial(const struct om_analysis *an, int s, int expr, int t,
 
 static int
 mean_of(const struct om_analysis *an, int s, int slot,
-	double abc[OM_LANDMARK_COUNT][3])
+	double abc[OM_POINT_MAX][3])
 {
-	double sum[OM_LANDMARK_COUNT][3] = { { 0 } };
+	double sum[OM_POINT_MAX][3] = { { 0 } };
 	int k = 0;
 
 	for (int i = 0; i < an->n; i++) {
 		if (an->m[i].subject != s || an->m[i].slot != slot)
 			continue;
-		for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+		for (int p = 0; p < OM_POINT_MAX; p++)
 			for (int j = 0; j < 3; j++)
 				sum[p][j] += an->m[i].abc[p][j];
 		k++;
 	}
 	if (!k)
 		return -ENOENT;
-	for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+	for (int p = 0; p < OM_POINT_MAX; p++)
 		for (int j = 0; j < 3; j++)
 			abc[p][j] = sum[p][j] / k;
 	return 0;
@@ -299,7 +322,7 @@ mean_of(const struct om_analysis *an, int s, int slot,
 
 int
 om_analysis_subject_mean(const struct om_analysis *an, int s, int expr,
-			 double abc[OM_LANDMARK_COUNT][3])
+			 double abc[OM_POINT_MAX][3])
 {
 	int slot;
 
@@ -310,14 +333,14 @@ om_analysis_subject_mean(const struct om_analysis *an, int s, int expr,
 
 int
 om_analysis_subject_change(const struct om_analysis *an, int s, int expr,
-			   double d[OM_LANDMARK_COUNT][3])
+			   double d[OM_POINT_MAX][3])
 {
-	double neutral[OM_LANDMARK_COUNT][3], e[OM_LANDMARK_COUNT][3];
+	double neutral[OM_POINT_MAX][3], e[OM_POINT_MAX][3];
 
 	if (expr < 0 || expr >= OM_EXPR_COUNT ||
 	    mean_of(an, s, 0, neutral) < 0 || mean_of(an, s, expr + 1, e) < 0)
 		return -ENOENT;
-	for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+	for (int p = 0; p < OM_POINT_MAX; p++)
 		for (int j = 0; j < 3; j++)
 			d[p][j] = e[p][j] - neutral[p][j];
 	return 0;
@@ -325,10 +348,10 @@ om_analysis_subject_change(const struct om_analysis *an, int s, int expr,
 
 int
 om_analysis_trial_sd(const struct om_analysis *an, int expr,
-		     double sd[OM_LANDMARK_COUNT][3])
+		     double sd[OM_POINT_MAX][3])
 {
-	double ss[OM_LANDMARK_COUNT][3] = { { 0 } };
-	double mean[OM_LANDMARK_COUNT][3];
+	double ss[OM_POINT_MAX][3] = { { 0 } };
+	double mean[OM_POINT_MAX][3];
 	int slot, dof = 0;
 
 	if (!slot_of(expr, &slot))
@@ -346,7 +369,7 @@ om_analysis_trial_sd(const struct om_analysis *an, int expr,
 
 			if (m->subject != s || m->slot != slot)
 				continue;
-			for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+			for (int p = 0; p < OM_POINT_MAX; p++)
 				for (int j = 0; j < 3; j++) {
 					double dv = m->abc[p][j] - mean[p][j];
 
@@ -357,7 +380,7 @@ om_analysis_trial_sd(const struct om_analysis *an, int expr,
 	}
 	if (!dof)
 		return -ENOENT;
-	for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+	for (int p = 0; p < OM_POINT_MAX; p++)
 		for (int j = 0; j < 3; j++)
 			sd[p][j] = sqrt(ss[p][j] / dof);
 	return 0;
@@ -368,14 +391,14 @@ om_analysis_trial_sd(const struct om_analysis *an, int expr,
  * subjects with use[s] of v[s] (59 x 3 each).
  */
 static void
-mean_sd(double (*v)[OM_LANDMARK_COUNT][3], const bool *use, int nsubj,
-	double mean[OM_LANDMARK_COUNT][3], double sd[OM_LANDMARK_COUNT][3])
+mean_sd(double (*v)[OM_POINT_MAX][3], const bool *use, int nsubj,
+	double mean[OM_POINT_MAX][3], double sd[OM_POINT_MAX][3])
 {
 	int n = 0;
 
 	for (int s = 0; s < nsubj; s++)
 		n += use[s];
-	for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+	for (int p = 0; p < OM_POINT_MAX; p++)
 		for (int j = 0; j < 3; j++) {
 			double sum = 0, ss = 0, mu;
 
@@ -404,48 +427,48 @@ ear_distance(const double (*x)[3])
 }
 
 /*
- * Trial x brought onto `ref` (59 points each): scaled about its centroid to
+ * Trial x brought onto `ref` (n points each): scaled about its centroid to
  * ref's ear distance when `scale` is given, then rigidly (om_rigid_fit).
  */
 static int
-register_onto(const double (*x)[3], const double (*ref)[3], bool scale,
-	      const double *init, double width_mm,
-	      double out[OM_LANDMARK_COUNT][3], double *residual)
+register_onto(const double (*x)[3], const double (*ref)[3], int n,
+	      bool scale, const double *init, double width_mm,
+	      double out[OM_POINT_MAX][3], double *residual)
 {
-	double y[OM_LANDMARK_COUNT][3], c[3] = { 0 }, s = 1;
+	double y[OM_POINT_MAX][3], c[3] = { 0 }, s = 1;
 	struct om_rigid fit;
 	int ret;
 
 	if (scale)
 		s = ear_distance(ref) / ear_distance(x);
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+	for (int i = 0; i < n; i++)
 		for (int k = 0; k < 3; k++)
-			c[k] += x[i][k] / OM_LANDMARK_COUNT;
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+			c[k] += x[i][k] / n;
+	for (int i = 0; i < n; i++)
 		for (int k = 0; k < 3; k++)
 			y[i][k] = c[k] + s * (x[i][k] - c[k]);
 	if (!init) {
 		ret = om_rigid_fit((const double (*)[3])y, ref,
-				   OM_LANDMARK_COUNT, NULL, width_mm, &fit,
+				   n, NULL, width_mm, &fit,
 				   NULL);
 	} else {
 		/* from the points of init, and from each set of them with
 		 * one left out (any one of them may be the one that moved):
 		 * the fit with the least cost; when every start loses all
 		 * but two points, again twice as wide */
-		double start[OM_LANDMARK_COUNT];
+		double start[OM_POINT_MAX];
 		struct om_rigid best = { .cost = INFINITY };
 
 		ret = -EDOM;
 		for (int tries = 0; tries < 4 && ret < 0; tries++) {
-			for (int drop = -1; drop < OM_LANDMARK_COUNT; drop++) {
+			for (int drop = -1; drop < n; drop++) {
 				if (drop >= 0 && !(init[drop] > 0))
 					continue;
 				memcpy(start, init, sizeof(start));
 				if (drop >= 0)
 					start[drop] = 0;
 				if (om_rigid_fit((const double (*)[3])y, ref,
-						 OM_LANDMARK_COUNT, start,
+						 n, start,
 						 width_mm, &fit, NULL) == 0 &&
 				    fit.cost < best.cost) {
 					best = fit;
@@ -460,7 +483,7 @@ register_onto(const double (*x)[3], const double (*ref)[3], bool scale,
 		return ret;
 	if (residual)
 		*residual = fit.residual_mm;
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+	for (int i = 0; i < n; i++)
 		om_rigid_apply(&fit, y[i], out[i]);
 	return 0;
 }
@@ -483,8 +506,8 @@ register_onto(const double (*x)[3], const double (*ref)[3], bool scale,
 static int
 register_rigid(struct om_analysis *an, const struct om_log *log)
 {
-	double ref[OM_LANDMARK_COUNT][3], sum[OM_LANDMARK_COUNT][3];
-	double y[OM_LANDMARK_COUNT][3], init[OM_LANDMARK_COUNT] = { 0 };
+	double ref[OM_POINT_MAX][3], sum[OM_POINT_MAX][3];
+	double y[OM_POINT_MAX][3], init[OM_POINT_MAX] = { 0 };
 	struct om_frame frame;
 	int ret;
 
@@ -509,17 +532,17 @@ register_rigid(struct om_analysis *an, const struct om_log *log)
 					continue;
 				ret = register_onto((const double (*)[3])m->xyz,
 						    (const double (*)[3])ref,
-						    an->ear_scale, NULL, 0, y,
+						    an->points, an->ear_scale, NULL, 0, y,
 						    &r);
 				if (ret < 0)
 					goto degenerate;
 				resid += r;
-				for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+				for (int p = 0; p < OM_POINT_MAX; p++)
 					for (int j = 0; j < 3; j++)
 						sum[p][j] += y[p][j];
 				k++;
 			}
-			for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+			for (int p = 0; p < OM_POINT_MAX; p++)
 				for (int j = 0; j < 3; j++)
 					ref[p][j] = sum[p][j] / k;
 		}
@@ -541,12 +564,12 @@ register_rigid(struct om_analysis *an, const struct om_log *log)
 				continue;
 			ret = register_onto((const double (*)[3])m->xyz,
 					    (const double (*)[3])ref,
-					    an->ear_scale,
+					    an->points, an->ear_scale,
 					    m->slot == 0 ? NULL : init,
 					    m->slot == 0 ? 0 : width, y, NULL);
 			if (ret < 0)
 				goto degenerate;
-			for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+			for (int p = 0; p < OM_POINT_MAX; p++)
 				om_frame_encode(&frame, y[p], m->abc[p]);
 		}
 		continue;
@@ -565,7 +588,7 @@ om_analysis_compute(struct om_analysis *an, bool allow_incomplete,
 		    struct om_model *out, const struct om_log *log)
 {
 	enum om_log_level level = allow_incomplete ? OM_LOG_WARN : OM_LOG_ERROR;
-	double (*v)[OM_LANDMARK_COUNT][3] = NULL, (*per)[OM_LANDMARK_COUNT][3];
+	double (*v)[OM_POINT_MAX][3] = NULL, (*per)[OM_POINT_MAX][3];
 	bool *has = NULL, *use = NULL;
 	struct om_model *m = NULL;
 	int nsubj = an->nsubj, gaps = 0, ret = -ENOMEM;
@@ -618,7 +641,7 @@ om_analysis_compute(struct om_analysis *an, bool allow_incomplete,
 
 			use[s] = has[s * NSLOT] && has[s * NSLOT + slot];
 			n += use[s];
-			for (int p = 0; p < OM_LANDMARK_COUNT; p++)
+			for (int p = 0; p < OM_POINT_MAX; p++)
 				for (int j = 0; j < 3; j++)
 					per[s][p][j] = slot == 0 ? e[p][j] :
 						e[p][j] - neutral[p][j];
@@ -635,6 +658,7 @@ om_analysis_compute(struct om_analysis *an, bool allow_incomplete,
 				m->sd_change[slot - 1]);
 	}
 	m->has_sd = true;
+	m->points = an->points;
 	*out = *m;
 	ret = 0;
 out:

@@ -1,5 +1,6 @@
 /*
- * Expression model files (core/model.h): 59 TSV rows in index order.
+ * Expression model files (core/model.h): 59 TSV rows in index order, then
+ * optionally rows of the extra standard points (core/layout.h), in order.
  *
  * Columns, in this order:
  *   index name a b c                     standard neutral parameters
@@ -113,7 +114,7 @@ parse_row(const struct tsv *t, int id, char names[NCOLS][24], bool has_sd,
 	long index;
 	int ret;
 
-	ret = om_tsv_int(t, 0, "index", 1, OM_LANDMARK_COUNT, &index);
+	ret = om_tsv_int(t, 0, "index", 1, OM_POINT_MAX, &index);
 	if (ret < 0)
 		return ret;
 	if (index != info->index) {
@@ -176,9 +177,9 @@ om_model_parse(const char *text, size_t len, const char *source,
 	if (ret < 0)
 		goto out;
 	while ((ret = om_tsv_next(t)) > 0) {
-		if (id == OM_LANDMARK_COUNT) {
+		if (id == OM_POINT_MAX) {
 			om_tsv_error(t, "line", "a row after point %d, the "
-				     "last", OM_LANDMARK_COUNT);
+				     "last there can be", OM_POINT_MAX);
 			ret = -EINVAL;
 			goto out;
 		}
@@ -196,6 +197,7 @@ om_model_parse(const char *text, size_t len, const char *source,
 		ret = -EINVAL;
 		goto out;
 	}
+	m->points = id;
 	*out = *m;
 out:
 	free(m);
@@ -229,7 +231,7 @@ put_model(FILE *f, const void *data)
 	column_names(names);
 	for (int k = 0; k < ncols; k++)
 		fprintf(f, "%s%c", names[k], k + 1 < ncols ? '\t' : '\n');
-	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
+	for (int id = 0; id < om_model_points(model); id++) {
 		const struct om_landmark_info *info = om_landmark_info(id);
 
 		fprintf(f, "%d\t%s", info->index, info->name);

@@ -24,7 +24,7 @@ required(enum om_landmarks_need need, int id)
 {
 	switch (need) {
 	case OM_NEED_ALL:
-		return true;
+		return id < OM_LANDMARK_COUNT;
 	case OM_NEED_ENROLLED:
 		return om_landmark_is_enrolled(id);
 	default:
@@ -35,14 +35,14 @@ required(enum om_landmarks_need need, int id)
 /* Names the required points that are absent, e.g. "55 N, 56 M_r". */
 static int
 check_required(const struct tsv *t, enum om_landmarks_need need,
-	       const bool present[OM_LANDMARK_COUNT])
+	       const bool present[OM_POINT_MAX])
 {
 	char list[640];
 	size_t used = 0;
 	int missing = 0, listed = 0;
 
 	list[0] = '\0';
-	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
+	for (int id = 0; id < OM_POINT_MAX; id++) {
 		const struct om_landmark_info *info = om_landmark_info(id);
 
 		if (!required(need, id) || present[id])
@@ -103,7 +103,7 @@ static int
 check_sides(const struct tsv *t, const struct om_landmarks *lm)
 {
 	for (int id = 0; lm->kind == OM_LANDMARKS_IMAGE &&
-	     id < OM_LANDMARK_COUNT; id++) {
+	     id < OM_POINT_MAX; id++) {
 		const struct om_landmark_info *info = om_landmark_info(id);
 		size_t n = strlen(info->name);
 		char partner[64];
@@ -132,7 +132,7 @@ om_landmarks_check_grid(const struct om_landmarks *lm, int cols, int rows,
 {
 	if (lm->kind != OM_LANDMARKS_IMAGE)
 		return 0;
-	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
+	for (int id = 0; id < OM_POINT_MAX; id++) {
 		const double *p = lm->p[id];
 
 		if (!lm->present[id] ||
@@ -156,7 +156,7 @@ om_landmarks_parse(const char *text, size_t len, const char *source,
 		   const struct om_log *log)
 {
 	struct om_landmarks lm = { 0 };
-	int first_line[OM_LANDMARK_COUNT] = { 0 };
+	int first_line[OM_POINT_MAX] = { 0 };
 	const char *const *cols;
 	struct tsv *t;
 	int ncols, ret;
@@ -196,7 +196,7 @@ om_landmarks_parse(const char *text, size_t len, const char *source,
 		long index;
 		int id;
 
-		ret = om_tsv_int(t, 0, "index", 1, OM_LANDMARK_COUNT, &index);
+		ret = om_tsv_int(t, 0, "index", 1, OM_POINT_MAX, &index);
 		if (ret < 0)
 			goto out;
 		if (t->nfields < 2) {
@@ -273,7 +273,7 @@ put_landmarks(FILE *f, const void *data)
 	bool is3d = lm->kind == OM_LANDMARKS_3D;
 
 	fputs(is3d ? "index\tname\tx\ty\tz\n" : "index\tname\tcol\trow\n", f);
-	for (int id = 0; id < OM_LANDMARK_COUNT; id++) {
+	for (int id = 0; id < OM_POINT_MAX; id++) {
 		const struct om_landmark_info *info = om_landmark_info(id);
 
 		if (!lm->present[id])

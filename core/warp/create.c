@@ -18,7 +18,7 @@
 #include "rbf.h"
 #include "slit.h"
 
-#define N WARP_N
+#define N (warp->n)
 #define P WARP_PANEL
 
 /* Psi in half precision (om_warp_params.half), converted by the widest
@@ -65,6 +65,13 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 			     params->slit_fade);
 		return -EINVAL;
 	}
+	if (om_model_points(model) < OM_LANDMARK_COUNT ||
+	    om_model_points(model) > OM_POINT_MAX) {
+		om_log_error(log, "warp: the model has %d points, not %d .. %d",
+			     om_model_points(model), OM_LANDMARK_COUNT,
+			     OM_POINT_MAX);
+		return -EINVAL;
+	}
 	if (params->pixels) {
 		size_t npx = (size_t)scan->cols * scan->rows;
 
@@ -85,6 +92,7 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	warp->params = *params;
 	warp->params.pixels = NULL;	/* borrowed for this call only */
 	warp->subset = params->pixels != NULL;
+	warp->n = om_model_points(model);
 	ret = om_scan_dup(scan, &warp->scan);
 	if (ret < 0)
 		goto err;
@@ -118,10 +126,12 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 			    om_domain_name(params->domain),
 			    warp->slit_on ? "on" : "off");
 	else
-		om_log_info(log, "warp: %s domain, slit %s, %zu of %d x %d "
-				 "pixels can move (bound %g mm), Psi %.1f MB",
+		om_log_info(log, "warp: %s domain, slit %s, %d points, %zu of "
+				 "%d x %d pixels can move (bound %g mm), Psi "
+				 "%.1f MB",
 			    om_domain_name(params->domain),
-			    warp->slit_on ? "on" : "off", warp->region_n,
+			    warp->slit_on ? "on" : "off", warp->n,
+			    warp->region_n,
 			    scan->cols, scan->rows, params->threshold_mm,
 			    om_warp_psi_bytes(warp) / 1e6);
 	*out = warp;

@@ -23,12 +23,12 @@ struct box;
 struct place_acc;
 
 /* disp (Psi's vertex k at PSI_TO(to, k), 3 floats each) = Psi alpha,
- * Psi in panels (state.h), alpha 59 x 3 row by row. */
-typedef void (*om__psi_fn)(const float *psi, size_t panels,
+ * Psi in panels of n points (state.h), alpha n x 3 row by row. */
+typedef void (*om__psi_fn)(const float *psi, size_t panels, int n,
 			   const float *alpha, const uint32_t *to,
 			   float *disp);
 /* The same with Psi in binary16, alpha already divided by its scale. */
-typedef void (*om__psi_half_fn)(const uint16_t *psi, size_t panels,
+typedef void (*om__psi_half_fn)(const uint16_t *psi, size_t panels, int n,
 				const float *alpha, const uint32_t *to,
 				float *disp);
 /* dst = binary16 of src * scale, n a multiple of 16, both 32-byte

@@ -14,7 +14,7 @@
 #include "lattice.h"
 #include "rbf.h"
 
-#define N WARP_N
+#define N (warp->n)
 #define P WARP_PANEL
 #define BATCH WARP_BATCH
 
@@ -68,7 +68,7 @@ lattice_nodes(const struct om_warp *warp, size_t v, int level, long node[4])
 	return n;
 }
 
-/* Row b of the batch `rows` (BATCH x 59, column-major): v's Psi row minus
+/* Row b of the batch `rows` (BATCH x n, column-major): v's Psi row minus
  * the mean of its m neighbours' rows. */
 static void
 lattice_diff(const struct om_warp *warp, size_t v, const long node[4], int m,
@@ -229,7 +229,7 @@ int
 om__lattice_build(struct om_warp *warp)
 {
 	size_t n = warp->region_n, k = 0, nb = 0, cap = 0;
-	double *lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin)), beta[N];
+	double *lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin)), beta[WARP_MAX];
 	double *rows = malloc(BATCH * N * sizeof(*rows));
 	double *prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
 	size_t batch[BATCH];
@@ -249,7 +249,7 @@ om__lattice_build(struct om_warp *warp)
 	if (ret < 0)
 		goto err;
 	/* Level 1, then level 0 against the rows level 1 leaves: batches
-	 * of difference rows (BATCH x 59, column-major), one dgemm for their
+	 * of difference rows (BATCH x n, column-major), one dgemm for their
 	 * linear parts, as om__rbf_region's bound. */
 	for (int level = 1; level >= 0; level--) {
 		if (level == 0)
@@ -269,7 +269,7 @@ om__lattice_build(struct om_warp *warp)
 				continue;
 			if (nb == 0)
 				continue;
-			om__rbf_batch_bounds(rows, nb, lin, all ? NULL : beta,
+			om__rbf_batch_bounds(warp, rows, nb, lin, all ? NULL : beta,
 					     prod, bound);
 			for (size_t b = 0; b < nb; b++)
 				if (bound[b] < OM_WARP_COARSE_TOL_MM)

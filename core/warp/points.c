@@ -1,7 +1,8 @@
 /*
- * The warp's points: the 59 source points on the scan (the enrolled ones
- * as picked, the others from the model's neutral face moved onto the
- * surface), their domain coordinates, and each frame's targets.
+ * The warp's points: the model's n source points on the scan (the enrolled
+ * ones as picked, the others, the thesis's standard points and any extra
+ * ones, from the model's neutral face moved onto the surface), their
+ * domain coordinates, and each frame's targets.
  */
 #include "config.h"
 
@@ -14,7 +15,7 @@
 #include "state.h"
 #include "points.h"
 
-#define N WARP_N
+#define N (warp->n)
 
 /* "point 15 (...)", for messages (rbf.c too). */
 void
@@ -44,7 +45,7 @@ read_range(const struct om_scan *scan, int id, double c, double r,
 }
 
 static int
-check_landmarks(const struct om_landmarks *lm, bool measured,
+check_landmarks(const struct om_landmarks *lm, bool measured, int n,
 		const struct om_log *log)
 {
 	char missing[512] = "";
@@ -54,7 +55,7 @@ check_landmarks(const struct om_landmarks *lm, bool measured,
 				  "not 3-D points");
 		return -EINVAL;
 	}
-	for (int i = 0; i < N; i++) {
+	for (int i = 0; i < n; i++) {
 		bool need = measured || om_landmark_is_enrolled(i);
 
 		if (!need || (lm->present[i] && isfinite(lm->p[i][0]) &&
@@ -65,8 +66,13 @@ check_landmarks(const struct om_landmarks *lm, bool measured,
 			 om_landmark_info(i)->index, om_landmark_info(i)->name);
 	}
 	if (missing[0]) {
-		om_log_error(log, "landmarks: missing points:%s%s", missing,
-			     measured ? " (--measured needs all 59)" : "");
+		if (measured)
+			om_log_error(log, "landmarks: missing points:%s "
+				     "(--measured needs all %d of the "
+				     "model's)", missing, n);
+		else
+			om_log_error(log, "landmarks: missing points:%s",
+				     missing);
 		return -EINVAL;
 	}
 	return 0;
@@ -105,12 +111,12 @@ om__points_place(struct om_warp *warp, const struct om_landmarks *lm,
 				      OM_LM_SLIT_LOWER_60, OM_LM_SLIT_LOWER_80 };
 	const struct om_scan *scan = warp->scan;
 	bool measured = warp->params.measured;
-	double rho[N];
-	bool placed[N] = { false };
+	double rho[WARP_MAX];
+	bool placed[WARP_MAX] = { false };
 	struct om_frame frame;
 	int ret;
 
-	ret = check_landmarks(lm, measured, log);
+	ret = check_landmarks(lm, measured, N, log);
 	if (ret < 0)
 		return ret;
 	/* Points picked on the scan, and the lower lip one row below. */
@@ -180,7 +186,7 @@ om__points_place(struct om_warp *warp, const struct om_landmarks *lm,
 /* Targets q_i = source + sum_k w_k (da A + db B + dc C), domain coords. */
 void
 om__points_targets(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
-		   double q[N][3])
+		   double q[WARP_MAX][3])
 {
 	for (int i = 0; i < N; i++) {
 		double x[3], c, r, rho;
@@ -201,8 +207,8 @@ om__points_targets(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
 
 int
 om_warp_points(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
-	       double src[OM_LANDMARK_COUNT][3],
-	       double dst[OM_LANDMARK_COUNT][3], const struct om_log *log)
+	       double src[OM_POINT_MAX][3], double dst[OM_POINT_MAX][3],
+	       const struct om_log *log)
 {
 	int ret = om_weights_check(w, log);
 
@@ -214,7 +220,7 @@ om_warp_points(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
 }
 
 void
-om_warp_source_pixels(const struct om_warp *warp, double img[N][2])
+om_warp_source_pixels(const struct om_warp *warp, double img[WARP_MAX][2])
 {
 	memcpy(img, warp->src_img, sizeof(warp->src_img));
 }

@@ -18,6 +18,6 @@ void om__points_name(int id, char *buf, size_t len);
 void om__points_to_domain(const struct om_warp *warp, double c, double r,
 			  double rho, double out[3]);
 void om__points_targets(const struct om_warp *warp,
-			const double w[OM_EXPR_COUNT], double q[WARP_N][3]);
+			const double w[OM_EXPR_COUNT], double q[WARP_MAX][3]);
 
 #endif

@@ -15,13 +15,13 @@
 
 #include "psi.h"
 
-#define N OM_LANDMARK_COUNT
+#define N n
 #define P PSI_PANEL
 
 /* disp (16 x 3 per panel, interleaved) = Psi alpha, plain C. */
 void
-om__psi_portable(const float *psi, size_t panels, const float *alpha,
-		 const uint32_t *to, float *disp)
+om__psi_portable(const float *psi, size_t panels, int n,
+		 const float *alpha, const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const float *blk = psi + p * N * P;
@@ -85,8 +85,8 @@ om__psi_half_make(const float *psi, size_t n,
 }
 
 void
-om__psi_half_portable(const uint16_t *psi, size_t panels, const float *alpha,
-		      const uint32_t *to, float *disp)
+om__psi_half_portable(const uint16_t *psi, size_t panels, int n,
+		      const float *alpha, const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const uint16_t *blk = psi + p * N * P;

@@ -1,6 +1,6 @@
 /*
  * Psi's layout and kernels, shared by psi*.c, the warp (state.h) and
- * ops.c's table: element (vertex v, point i) at ((v / PSI_PANEL) * 59 + i)
+ * ops.c's table: element (vertex v, point i of n) at ((v / PSI_PANEL) * n + i)
  * * PSI_PANEL + v % PSI_PANEL. Private to core/warp/.
  */
 #ifndef OM_WARP_PSI_H
@@ -31,14 +31,14 @@ int om__psi_half_make(const float *psi, size_t n,
 
 /* Psi alpha's variants (kernels.h's om__psi_fn, om__psi_half_fn and
  * om__psi_convert_fn), by file: psi.c, psi_avx2.c, psi_f16c.c. */
-void om__psi_portable(const float *psi, size_t panels, const float *alpha,
-		      const uint32_t *to, float *disp);
-void om__psi_avx2(const float *psi, size_t panels, const float *alpha,
-		  const uint32_t *to, float *disp);
-void om__psi_half_portable(const uint16_t *psi, size_t panels,
+void om__psi_portable(const float *psi, size_t panels, int n,
+		      const float *alpha, const uint32_t *to, float *disp);
+void om__psi_avx2(const float *psi, size_t panels, int n,
+		  const float *alpha, const uint32_t *to, float *disp);
+void om__psi_half_portable(const uint16_t *psi, size_t panels, int n,
 			   const float *alpha, const uint32_t *to,
 			   float *disp);
-void om__psi_half_f16c(const uint16_t *psi, size_t panels,
+void om__psi_half_f16c(const uint16_t *psi, size_t panels, int n,
 		       const float *alpha, const uint32_t *to, float *disp);
 void om__psi_convert_f16c(const float *src, uint16_t *dst, size_t n,
 			  float scale);

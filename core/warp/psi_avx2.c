@@ -9,15 +9,15 @@
 
 #include "psi.h"
 
-#define N OM_LANDMARK_COUNT
+#define N n
 #define P PSI_PANEL
 
 /* om__psi_portable with AVX2 + FMA: six accumulators of 8 lanes per
  * panel, Psi read once, in order, 64-byte aligned. Memory-bound by
  * design. */
 void
-om__psi_avx2(const float *psi, size_t panels, const float *alpha,
-	     const uint32_t *to, float *disp)
+om__psi_avx2(const float *psi, size_t panels, int n,
+	     const float *alpha, const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const float *blk = psi + p * N * P;

@@ -9,7 +9,7 @@
 
 #include "psi.h"
 
-#define N OM_LANDMARK_COUNT
+#define N n
 #define P PSI_PANEL
 
 void
@@ -54,8 +54,8 @@ om__psi_convert_f16c(const float *src, uint16_t *dst, size_t n, float scale)
  * on memory (53 MB), and its sums are the ones warp_scipy_check compares
  * with scipy at float's precision. */
 void
-om__psi_half_f16c(const uint16_t *psi, size_t panels, const float *alpha,
-		  const uint32_t *to, float *disp)
+om__psi_half_f16c(const uint16_t *psi, size_t panels, int n,
+		  const float *alpha, const uint32_t *to, float *disp)
 {
 	for (size_t p = 0; p < panels; p++) {
 		const uint16_t *blk = psi + p * N * P;

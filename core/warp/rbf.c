@@ -17,7 +17,7 @@
 #include "rbf.h"
 #include "slit.h"
 
-#define N WARP_N
+#define N (warp->n)
 #define P WARP_PANEL
 #define BATCH WARP_BATCH
 
@@ -123,15 +123,15 @@ image_jacobian(const struct om_warp *warp, const double x[3], double j[3][3])
  * the Hessian norms of R0 atan2 (R0 / rho^2) and hypot (1 / rho).
  * With alpha = Phi^-1 u, the move of vertex v is
  *   |psi(v) alpha| <= wmax sum_k |psi(v) A_k| + sum_j |psi_j(v)| beta_j,
- * A_k = Phi^-1 L_k (59 x 3), beta = |Phi^-1| |R|. lin (59 x 18, column-
+ * A_k = Phi^-1 L_k (n x 3), beta = |Phi^-1| |R|. lin (n x 18, column-
  * major: column 3k + d) receives the A_k, beta the beta_j; *all is set when
  * no bound exists (a point could reach the axis) and every vertex moves.
  */
 int
-om__rbf_bound_setup(const struct om_warp *warp, double *lin, double beta[N],
+om__rbf_bound_setup(const struct om_warp *warp, double *lin, double beta[WARP_MAX],
 		    bool *all)
 {
-	double *inv = NULL, rem[N];
+	double *inv = NULL, rem[WARP_MAX];
 	lapack_int info;
 	bool image = warp->params.domain == OM_DOMAIN_IMAGE;
 
@@ -194,14 +194,15 @@ om__rbf_bound_setup(const struct om_warp *warp, double *lin, double beta[N],
 }
 
 /*
- * The bound of om__rbf_bound_setup for nb rows psi (BATCH x 59, column-major,
+ * The bound of om__rbf_bound_setup for nb rows psi (BATCH x n, column-major,
  * in rows): one dgemm for their linear parts (prod, BATCH x 18), then bound[b]
  * = wmax sum_k |psi_b A_k| + sum_j |psi_bj| beta_j (no second term when beta is
  * NULL).
  */
 void
-om__rbf_batch_bounds(const double *rows, size_t nb, const double *lin,
-		     const double beta[N], double *prod, double bound[BATCH])
+om__rbf_batch_bounds(const struct om_warp *warp, const double *rows,
+		     size_t nb, const double *lin, const double beta[WARP_MAX],
+		     double *prod, double bound[BATCH])
 {
 	cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)nb,
 		    3 * OM_EXPR_COUNT, N, 1.0, rows, BATCH, lin, N, 0.0, prod,
@@ -267,7 +268,7 @@ region_add(struct om_warp *warp, size_t px, const double *row, size_t stride)
  * compaction when the machine was busy: not done.)
  */
 static float *
-psi_alloc(size_t panels)
+psi_alloc(const struct om_warp *warp, size_t panels)
 {
 	return aligned_alloc(64, panels * N * P * sizeof(float));
 }
@@ -289,7 +290,7 @@ om__rbf_psi_finish(struct om_warp *warp, size_t n, size_t allocated)
 			warp->psi[((v / P) * N + j) * P + v % P] = 0.0f;
 	if (warp->panels + 1 >= allocated)
 		return;
-	tight = psi_alloc(warp->panels + 1);
+	tight = psi_alloc(warp, warp->panels + 1);
 	if (tight) {
 		memcpy(tight, warp->psi,
 		       (warp->panels + 1) * N * P * sizeof(float));
@@ -310,7 +311,7 @@ om__rbf_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 	const struct om_scan *scan = warp->scan;
 	size_t npx = (size_t)scan->cols * scan->rows, ndata = 0, nb = 0;
 	size_t end = subset ? n : npx;
-	double *lin = NULL, *rows = NULL, *prod = NULL, beta[N], bound[BATCH];
+	double *lin = NULL, *rows = NULL, *prod = NULL, beta[WARP_MAX], bound[BATCH];
 	size_t batch[BATCH];
 	bool all;
 	double thr = warp->params.threshold_mm;
@@ -322,7 +323,7 @@ om__rbf_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 	warp->region = malloc((ndata ? ndata : 1) * sizeof(*warp->region));
 	warp->region_cr = malloc((ndata ? ndata : 1) * 2 *
 				 sizeof(*warp->region_cr));
-	warp->psi = psi_alloc((ndata + P - 1) / P + 1);
+	warp->psi = psi_alloc(warp, (ndata + P - 1) / P + 1);
 	lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin));
 	rows = malloc(BATCH * N * sizeof(*rows));
 	prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
@@ -335,7 +336,7 @@ om__rbf_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 	if (ret < 0)
 		goto err;
 
-	/* Batches of pixels: basis rows (BATCH x 59, column-major), then one
+	/* Batches of pixels: basis rows (BATCH x n, column-major), then one
 	 * dgemm for the linear part of every pixel's bound. */
 	for (size_t i = 0; i <= end; i++) {
 		size_t px = i < end ? (subset ? subset[i] : i) : npx;
@@ -355,7 +356,7 @@ om__rbf_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 			break;
 		/* with no bound or no threshold every pixel is in */
 		if (!all && thr > 0)
-			om__rbf_batch_bounds(rows, nb, lin, beta, prod, bound);
+			om__rbf_batch_bounds(warp, rows, nb, lin, beta, prod, bound);
 		for (size_t b = 0; b < nb; b++)
 			if (all || thr <= 0 || bound[b] > thr)
 				region_add(warp, batch[b], rows + b, BATCH);
@@ -376,7 +377,7 @@ void
 om_warp_eval(const struct om_warp *warp, const double *alpha,
 	     const double img[2], const double p[3], double out[3])
 {
-	double row[N];
+	double row[WARP_MAX];
 
 	basis_row(warp, img[0], img[1], p, row, 1);
 	out[0] = out[1] = out[2] = 0;
@@ -386,7 +387,7 @@ om_warp_eval(const struct om_warp *warp, const double *alpha,
 }
 
 void
-om_warp_radii(const struct om_warp *warp, double r[OM_LANDMARK_COUNT])
+om_warp_radii(const struct om_warp *warp, double r[OM_POINT_MAX])
 {
 	memcpy(r, warp->radius, sizeof(warp->radius));
 }

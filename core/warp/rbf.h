@@ -17,9 +17,10 @@
  * Psi. */
 int om__rbf_factor(struct om_warp *warp, const struct om_log *log);
 int om__rbf_bound_setup(const struct om_warp *warp, double *lin,
-			double beta[WARP_N], bool *all);
-void om__rbf_batch_bounds(const double *rows, size_t nb, const double *lin,
-			  const double beta[WARP_N], double *prod,
+			double beta[WARP_MAX], bool *all);
+void om__rbf_batch_bounds(const struct om_warp *warp, const double *rows,
+			  size_t nb, const double *lin,
+			  const double beta[WARP_MAX], double *prod,
 			  double bound[WARP_BATCH]);
 void om__rbf_pixel_domain(const struct om_warp *warp, size_t px,
 			  double p[3]);

@@ -16,7 +16,7 @@
 #include "kernels.h"
 #include "psi.h"
 
-#define WARP_N OM_LANDMARK_COUNT
+#define WARP_MAX OM_POINT_MAX	/* room for points; a warp has n of them */
 #define WARP_PANEL PSI_PANEL
 #define WARP_BATCH 256		/* pixels per dgemm of the region bound */
 #define SLIT_VERTS 6		/* 43, four lip midpoints, 44 */
@@ -52,29 +52,31 @@ struct om_warp {
 	bool subset;			/* made with params.pixels */
 	double s_c, s_r;		/* image-domain scales, mm per pixel */
 	double r0;			/* mean range of N, M_r, M_l, mm */
+	int n;				/* points: the model's (om_model_points) */
 
-	double src[WARP_N][3];		/* source points, domain coordinates */
-	double src_xyz[WARP_N][3];	/* the same as 3-D points, mm */
-	double src_img[WARP_N][2];	/* (col, row) on the scan */
-	double vec[OM_EXPR_COUNT][WARP_N][3];	/* 3-D move per unit weight */
-	double radius[WARP_N];		/* r_i, domain units */
-	bool across[WARP_N][WARP_N];	/* pair separated by the slit */
+	double src[WARP_MAX][3];		/* source points, domain coordinates */
+	double src_xyz[WARP_MAX][3];	/* the same as 3-D points, mm */
+	double src_img[WARP_MAX][2];	/* (col, row) on the scan */
+	double vec[OM_EXPR_COUNT][WARP_MAX][3];	/* 3-D move per unit weight */
+	double radius[WARP_MAX];		/* r_i, domain units */
+	bool across[WARP_MAX][WARP_MAX];	/* pair separated by the slit */
 
 	bool slit_on;
 	double slit[SLIT_VERTS][2];	/* polyline, (col, row) */
 	double slit_box[4];		/* its bounding box c0 r0 c1 r1 */
 	double slit_at[SLIT_VERTS];	/* arc length to each vertex / total */
-	double mask[WARP_N][WARP_N];	/* weight of pair i, j (1: not across) */
+	double mask[WARP_MAX][WARP_MAX];	/* weight of pair i, j (1: not across) */
 
-	double lu[WARP_N * WARP_N];	/* dgetrf factors, column-major */
-	lapack_int ipiv[WARP_N];
+	double lu[WARP_MAX * WARP_MAX];	/* dgetrf factors, column-major,
+					   n x n, leading dimension n */
+	lapack_int ipiv[WARP_MAX];
 
 	size_t region_n, panels;	/* panels = ceil(region_n / 16) */
 	uint32_t *region;		/* region vertex -> pixel, ascending */
 	int32_t *region_of;		/* pixel -> region vertex, or -1 */
 	uint16_t *region_cr;		/* region_n x 2: column, row */
 	/* Psi in panels: element (vertex v, point i) at
-	 * psi[((v / 16) * WARP_N + i) * 16 + v % 16]; rows past region_n 0 */
+	 * psi[((v / 16) * n + i) * 16 + v % 16]; rows past region_n 0 */
 	float *psi;			/* NULL when params.half */
 	uint16_t *psi_h;		/* params.half: Psi * psi_scale, binary16 */
 	float psi_scale;
@@ -132,9 +134,9 @@ struct om_synth {
 	bool ran;			/* a run om_synth_frame can draw: false
 					   for a subset warp (raster.c) */
 	bool xyz_valid;
-	double q[WARP_N][3];		/* targets of the last run, domain */
-	double alpha[WARP_N * 3];	/* column-major WARP_N x 3 */
-	float alpha_f[WARP_N * 3];	/* alpha[i][d] at i * 3 + d */
+	double q[WARP_MAX][3];		/* targets of the last run, domain */
+	double alpha[WARP_MAX * 3];	/* column-major n x 3 */
+	float alpha_f[WARP_MAX * 3];	/* alpha[i][d] at i * 3 + d */
 	float *disp;			/* region_n (padded to 16) x 3 */
 	float *xyz;			/* region_n x 3 */
 

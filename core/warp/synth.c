@@ -17,7 +17,7 @@
 #include "points.h"
 #include "rbf.h"
 
-#define N WARP_N
+#define N (warp->n)
 #define P WARP_PANEL
 
 int
@@ -88,7 +88,7 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	    const struct om_log *log)
 {
 	const struct om_warp *warp = synth->warp;
-	double b[N * 3];
+	double b[WARP_MAX * 3];
 	lapack_int info;
 	int ret = om_weights_check(w, log);
 
@@ -98,7 +98,7 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	for (int d = 0; d < 3; d++)
 		for (int i = 0; i < N; i++)
 			b[i + d * N] = synth->q[i][d] - warp->src[i][d];
-	/* _work: no NaN scan of the 59 x 59 factors every frame; dgetrf's
+	/* _work: no NaN scan of the n x n factors every frame; dgetrf's
 	 * input was scanned when they were made, and the weights above */
 	info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'N', N, 3, warp->lu, N,
 				   warp->ipiv, b, N);
@@ -106,7 +106,7 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		om_log_error(log, "warp: dgetrs failed (%d)", (int)info);
 		return -EDOM;
 	}
-	memcpy(synth->alpha, b, sizeof(b));
+	memcpy(synth->alpha, b, N * 3 * sizeof(*b));
 	for (int i = 0; i < N; i++)
 		for (int d = 0; d < 3; d++)
 			synth->alpha_f[i * 3 + d] = (float)b[i + d * N];
@@ -136,16 +136,16 @@ om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		return ret;
 	t0 = now_s();
 	if (warp->psi_h) {
-		float a[N * 3];
+		float a[WARP_MAX * 3];
 
-		/* undo the scale on the 177 coefficients, not the 13 M
+		/* undo the scale on the n x 3 coefficients, not the 13 M
 		 * products */
 		for (int i = 0; i < N * 3; i++)
 			a[i] = synth->alpha_f[i] / warp->psi_scale;
-		synth->ops.psi_half(warp->psi_h, warp->panels, a, warp->exact,
-				    synth->disp);
+		synth->ops.psi_half(warp->psi_h, warp->panels, N, a,
+				    warp->exact, synth->disp);
 	} else {
-		synth->ops.psi(warp->psi, warp->panels, synth->alpha_f,
+		synth->ops.psi(warp->psi, warp->panels, N, synth->alpha_f,
 			       warp->exact, synth->disp);
 	}
 	t1 = now_s();

@@ -16,7 +16,7 @@
 #include "core/mem.h"
 #include "state.h"
 
-#define N WARP_N
+#define N (warp->n)
 #define P WARP_PANEL
 
 void
@@ -116,6 +116,12 @@ om_warp_region_index(const struct om_warp *warp, size_t pixel)
 	if (pixel >= (size_t)warp->scan->cols * warp->scan->rows)
 		return -1;
 	return warp->region_of[pixel];
+}
+
+int
+om_warp_point_count(const struct om_warp *warp)
+{
+	return warp->n;
 }
 
 size_t

@@ -34,8 +34,8 @@ dump(const char *dir, struct om_warp *warp, struct om_synth *synth,
 	const struct om_scan *scan = om_warp_scan(warp);
 	const uint32_t *reg = om_warp_region(warp);
 	size_t n = om_warp_region_size(warp);
-	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3];
-	double r[OM_LANDMARK_COUNT], s_c, s_r;
+	double src[OM_POINT_MAX][3], dst[OM_POINT_MAX][3];
+	double r[OM_POINT_MAX], s_c, s_r;
 	char path[4096];
 	float *p = malloc(n * 3 * sizeof(*p));
 	FILE *f;
@@ -48,7 +48,7 @@ dump(const char *dir, struct om_warp *warp, struct om_synth *synth,
 	if (!(f = fopen(path, "w")))
 		return -1;
 	fprintf(f, "sx\tsy\tsz\ttx\tty\ttz\tr\n");
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+	for (int i = 0; i < om_warp_point_count(warp); i++)
 		fprintf(f, "%.17g\t%.17g\t%.17g\t%.17g\t%.17g\t%.17g\t%.17g\n",
 			src[i][0], src[i][1], src[i][2], dst[i][0], dst[i][1],
 			dst[i][2], r[i]);

@@ -127,7 +127,7 @@ exact_without_noise(void)
 {
 	struct demo_config cfg;
 	struct run *r;
-	double sub[OM_LANDMARK_COUNT][3], worst = 0, sd_err = 0;
+	double sub[OM_POINT_MAX][3], worst = 0, sd_err = 0;
 
 	demo_config_default(&cfg);
 	cfg.noise_mm = 0;
@@ -206,7 +206,7 @@ within_noise(void)
 {
 	struct demo_config cfg;
 	struct run *r;
-	double sd_n[OM_LANDMARK_COUNT][3], sd[OM_LANDMARK_COUNT][3];
+	double sd_n[OM_POINT_MAX][3], sd[OM_POINT_MAX][3];
 	double worst = 0, biggest = 0, sigma;
 	const char *name;
 
@@ -312,7 +312,7 @@ missing_expression_is_reported(void)
 	struct demo_config cfg;
 	struct feed f = { .skip_subject = "s03", .skip_expr = OM_EXPR_FEAR };
 	struct om_model *m = calloc(1, sizeof(*m));
-	double d[OM_LANDMARK_COUNT][3];
+	double d[OM_POINT_MAX][3];
 
 	demo_config_default(&cfg);
 	cfg.subjects = 4;

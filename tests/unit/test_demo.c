@@ -111,7 +111,7 @@ demo_synthesis_at_zero_is_neutral(void)
 	struct om_warp_params params;
 	struct om_warp *warp = NULL;
 	struct om_synth *synth = NULL;
-	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3], worst = 0;
+	double src[OM_POINT_MAX][3], dst[OM_POINT_MAX][3], worst = 0;
 	size_t n;
 
 	CHECK_INT_EQ(om_exr_read_file(DEMO "scan.exr", &scan, &log), 0);

@@ -80,7 +80,7 @@ run_init(struct run *r, enum om_domain domain, const double w[OM_EXPR_COUNT])
 static double
 ratio_at(const struct run *r, int index, int mirror)
 {
-	double img[OM_LANDMARK_COUNT][2], a = 0, b = 0;
+	double img[OM_POINT_MAX][2], a = 0, b = 0;
 
 	om_warp_source_pixels(r->warp, img);
 	for (int k = 0; k < 2; k++) {

@@ -95,20 +95,20 @@ file_round_trip(void)
 	rmdir(dir);
 }
 
-/* The built-in table is the spec file, row for row. */
-static void
-layout_matches_spec(void)
+/* Rows of a spec file (index name group enroll ...) that om_landmark_info
+ * does not hold as they are; *rows gets how many there were. */
+static int
+spec_mismatches(const char *file, int *rows)
 {
 	char path[512], line[512];
 	FILE *f;
-	int rows = 0, bad = 0;
+	int bad = 0;
 
-	snprintf(path, sizeof(path), "%s/spec/landmarks.tsv",
-		 OMOTE_SRC_DATADIR);
+	*rows = 0;
+	snprintf(path, sizeof(path), "%s/spec/%s", OMOTE_SRC_DATADIR, file);
 	f = fopen(path, "r");
-	CHECK(f != NULL);
 	if (!f)
-		return;
+		return -1;
 	while (fgets(line, sizeof(line), f)) {
 		const struct om_landmark_info *info;
 		int index;
@@ -121,7 +121,7 @@ layout_matches_spec(void)
 			bad++;
 			continue;
 		}
-		rows++;
+		(*rows)++;
 		info = om_landmark_info(index - 1);
 		if (!info || strcmp(info->name, name) ||
 		    strcmp(info->group, group) || info->index != index ||
@@ -130,9 +130,24 @@ layout_matches_spec(void)
 			bad++;
 	}
 	fclose(f);
+	return bad;
+}
+
+/* The built-in table is the spec files, row for row. */
+static void
+layout_matches_spec(void)
+{
+	int rows;
+
+	/* the thesis's 59, then the extra standard points */
+	CHECK_INT_EQ(spec_mismatches("landmarks.tsv", &rows), 0);
 	CHECK_INT_EQ(rows, OM_LANDMARK_COUNT);
-	CHECK_INT_EQ(bad, 0);
-	CHECK(om_landmark_info(-1) == NULL && om_landmark_info(59) == NULL);
+	CHECK_INT_EQ(spec_mismatches("extra-points.tsv", &rows), 0);
+	CHECK_INT_EQ(rows, OM_POINT_MAX - OM_LANDMARK_COUNT);
+	for (int i = OM_LANDMARK_COUNT; i < OM_POINT_MAX; i++)
+		CHECK(!om_landmark_is_enrolled(i));
+	CHECK(om_landmark_info(-1) == NULL &&
+	      om_landmark_info(OM_POINT_MAX) == NULL);
 	CHECK_INT_EQ(om_landmark_find("nope"), -ENOENT);
 }
 
@@ -182,8 +197,8 @@ bad_files_are_refused(void)
 		"f.tsv:2: index: 21 does not match name 'nose_tip' (point 20)");
 	refused(H3 "x\tnose_tip\t1\t2\t3\n", OM_NEED_NONE,
 		"f.tsv:2: index: 'x' is not a whole number");
-	refused(H3 "60\tnose_tip\t1\t2\t3\n", OM_NEED_NONE,
-		"f.tsv:2: index: 60 is outside 1 .. 59");
+	refused(H3 "161\tnose_tip\t1\t2\t3\n", OM_NEED_NONE,
+		"f.tsv:2: index: 161 is outside 1 .. 160");
 	refused(H3 "20\tnose_tip\t1\t2\t3\n# c\n20\tnose_tip\t1\t2\t3\n",
 		OM_NEED_NONE,
 		"f.tsv:4: name: nose_tip: duplicate (first on line 2)");

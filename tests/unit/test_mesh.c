@@ -116,7 +116,7 @@ lip_bridges(bool slit)
 {
 	struct om_warp *warp = make_warp(slit);
 	struct om_mesh *mesh;
-	double img[OM_LANDMARK_COUNT][2];
+	double img[OM_POINT_MAX][2];
 	int ru, c0, c1;
 	size_t n = 0;
 

@@ -14,13 +14,15 @@
 #include "test.h"
 #include "log_capture.h"
 
+/* A model of n points (0: the thesis's 59, points left 0). */
 static struct om_model *
-make_model(bool sd)
+make_model_n(bool sd, int n)
 {
 	struct om_model *m = calloc(1, sizeof(*m));
 
 	m->has_sd = sd;
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+	m->points = n;
+	for (int i = 0; i < om_model_points(m); i++)
 		for (int j = 0; j < 3; j++) {
 			m->neutral[i][j] = 0.1 * (i + 1) / (j + 3);
 			m->sd_neutral[i][j] = sd ? 0.01 / (i + j + 1) : 0;
@@ -31,6 +33,12 @@ make_model(bool sd)
 			}
 		}
 	return m;
+}
+
+static struct om_model *
+make_model(bool sd)
+{
+	return make_model_n(sd, 0);
 }
 
 static void
@@ -214,11 +222,48 @@ row_after_the_last_is_refused(void)
 	CHECK_INT_EQ(om_model_parse(more, strlen(more), "m.tsv", back, &log),
 		     -EINVAL);
 	CHECK_STR_CONTAINS(log_cap.last,
-			   "m.tsv:62: line: a row after point 59, the last");
+			   "m.tsv:62: index: 1, expected 60 (rows are in index "
+			   "order");
 	free(more);
 	free(text);
 	free(m);
 	free(back);
+}
+
+/* Denser models: the 59 rows, then extra points' rows; beyond the last
+ * there can be, refused. */
+static void
+extra_points_round_trip(void)
+{
+	LOG_CAPTURE(log);
+	static const int counts[] = { 60, 100, OM_POINT_MAX };
+
+	for (size_t k = 0; k < sizeof(counts) / sizeof(counts[0]); k++) {
+		struct om_model *m = make_model_n(true, counts[k]);
+		struct om_model *back = calloc(1, sizeof(*back));
+		char *text = NULL, *more;
+		size_t len = 0;
+
+		CHECK_INT_EQ(om_model_format(m, NULL, &text, &len), 0);
+		CHECK_INT_EQ(om_model_parse(text, len, "m.tsv", back, &log), 0);
+		CHECK_INT_EQ(back->points, counts[k]);
+		CHECK(memcmp(m->change, back->change, sizeof(m->change)) == 0);
+		CHECK(memcmp(m->sd_change, back->sd_change,
+			     sizeof(m->sd_change)) == 0);
+		CHECK(strstr(text, "\n60\tforehead_1\t") != NULL);
+		if (counts[k] == OM_POINT_MAX) {
+			more = malloc(len + 32);
+			snprintf(more, len + 32, "%s161\tx\n", text);
+			CHECK_INT_EQ(om_model_parse(more, strlen(more), "m.tsv",
+						    back, &log), -EINVAL);
+			CHECK_STR_CONTAINS(log_cap.last, "a row after point "
+					   "160, the last there can be");
+			free(more);
+		}
+		free(text);
+		free(m);
+		free(back);
+	}
 }
 
 static void
@@ -263,6 +308,7 @@ main(void)
 	RUN(bad_models_are_refused);
 	RUN(missing_and_extra_rows_are_refused);
 	RUN(row_after_the_last_is_refused);
+	RUN(extra_points_round_trip);
 	RUN(negative_sd_is_refused);
 	RUN(empty_and_missing_file);
 	return test_done();

@@ -60,7 +60,7 @@ outside_is_neutral(void)
 {
 	const double w[OM_EXPR_COUNT] = { 0.5, 0, 0, 1.0, 0, 1.0 };
 	int rect[4];
-	double img[OM_LANDMARK_COUNT][2];
+	double img[OM_POINT_MAX][2];
 	size_t bad = 0;
 
 	CHECK_INT_EQ(frame(w, rect), 0);
@@ -90,7 +90,7 @@ static void
 opened_mouth_is_a_cavity(void)
 {
 	const double w[OM_EXPR_COUNT] = { 0, 0, 0, 0, 0, 1.0 };
-	double img[OM_LANDMARK_COUNT][2];
+	double img[OM_POINT_MAX][2];
 	int c, r, dark = 0, total = 0;
 
 	CHECK_INT_EQ(frame(w, NULL), 0);
@@ -131,7 +131,7 @@ static void
 surface_follows_points(void)
 {
 	const double w[OM_EXPR_COUNT] = { 0, 0, 0, 1.0, 0, 0 };
-	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3];
+	double src[OM_POINT_MAX][3], dst[OM_POINT_MAX][3];
 	double s_c, s_r, worst = 0;
 
 	CHECK_INT_EQ(frame(w, NULL), 0);

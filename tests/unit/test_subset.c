@@ -184,7 +184,7 @@ view_mesh_budget(void)
 	static const uint32_t none[1];
 	struct om_warp *w = make_warp(OM_DOMAIN_IMAGE, none, 0, NULL);
 	struct om_mesh *m = NULL, *fine = NULL;
-	double img[OM_LANDMARK_COUNT][2];
+	double img[OM_POINT_MAX][2];
 	int face_r;
 
 	if (!w)

@@ -49,8 +49,8 @@ check_interpolates(enum om_domain domain, bool slit)
 {
 	struct om_warp *warp = make_warp(domain, slit, 0.02);
 	struct om_synth *synth;
-	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3];
-	double img[OM_LANDMARK_COUNT][2], worst = 0;
+	double src[OM_POINT_MAX][3], dst[OM_POINT_MAX][3];
+	double img[OM_POINT_MAX][2], worst = 0;
 
 	if (!warp)
 		return;
@@ -201,7 +201,7 @@ lower_lip_move(bool slit, double *upper)
 	struct om_warp *warp;
 	struct om_synth *synth;
 	const double w[OM_EXPR_COUNT] = { 0, 0, 0, 0, 0, 1 };
-	double img[OM_LANDMARK_COUNT][2], worst = 0;
+	double img[OM_POINT_MAX][2], worst = 0;
 	const float *disp;
 
 	head_model_with(scan, &model, upper_lip_only);
@@ -383,7 +383,7 @@ bad_weights_refused(void)
 	struct om_warp *warp = make_warp(OM_DOMAIN_IMAGE, true, 0.02);
 	struct om_synth *synth;
 	double w[OM_EXPR_COUNT] = { 0 };
-	double src[OM_LANDMARK_COUNT][3], dst[OM_LANDMARK_COUNT][3];
+	double src[OM_POINT_MAX][3], dst[OM_POINT_MAX][3];
 	LOG_CAPTURE(log);
 
 	if (!warp)
@@ -471,7 +471,7 @@ measured_points_used_as_given(void)
 	struct om_landmarks l;
 	struct om_warp_params params;
 	struct om_warp *warp = NULL;
-	double img[OM_LANDMARK_COUNT][2];
+	double img[OM_POINT_MAX][2];
 
 	head_landmarks(scan, &l, true);
 	l.p[19][0] += 1.5;	/* nose tip not where the model puts it */

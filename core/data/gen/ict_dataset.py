@@ -2,12 +2,14 @@
 """Generates the analysis dataset of the default expression model from the ICT Face Model.
 
 Writes DATASET/<subject>/<expression>/<trial>.tsv: 3-D landmark files (index
-name x y z, mm) of the 59 points, the layout `omote analyze` reads. Every
+name x y z, mm) of the 59 points, and with --points N of the first N - 59
+extra standard points after them too, the layout `omote analyze` reads. Every
 choice (which ICT vertex is which point, what each expression is made of,
 the variation, the noise, the seed) is here and in README.md next to it.
 
-Usage: ict_dataset.py OUT_DIR [--ict DIR] [--subjects N] [--seed S]
-       ict_dataset.py --print-vertices [--ict DIR]
+Usage: ict_dataset.py OUT_DIR [--ict DIR] [--subjects N] [--seed S] [--points N]
+       ict_dataset.py --print-vertices [--points N] [--ict DIR]
+       ict_dataset.py --print-extra [--ict DIR]
 """
 import argparse
 import io
@@ -219,6 +221,131 @@ def choose_vertices(v, expr, lm68):
     return pts
 
 
+# The extra standard points (issue 20, item 4): beyond the thesis's 59, over
+# the brows, forehead, nose, cheeks, around the mouth, chin and jaw. Chosen
+# by farthest-point sampling on the generic head, so that every prefix of
+# the list is spread evenly: the first N of them (N = POINT_SETS[k] - 59)
+# make a denser model. Pairs (..._r then its mirror ..._l) are never split.
+EXTRA_MAX = 101                  # 59 + 101 = 160 = OM_POINT_MAX
+POINT_SETS = (59, 100, 160)      # the sets measured (tests/fidelity/README.md)
+
+
+def _inside(poly, xy):
+    """Even-odd rule: which of xy (n x 2) lie inside polygon poly (m x 2)."""
+    x, y = xy[:, 0], xy[:, 1]
+    res = np.zeros(len(xy), bool)
+    for a, b in zip(poly, np.roll(poly, -1, 0)):
+        cross = (a[1] > y) != (b[1] > y)
+        t = (y - a[1]) / np.where(b[1] == a[1], 1e-12, b[1] - a[1])
+        res ^= cross & (x < a[0] + t * (b[0] - a[0]))
+    return res
+
+
+def _poly_dist(poly, xy):
+    """Distance of each of xy to the closed polygon's edges."""
+    d = np.full(len(xy), 1e9)
+    for a, b in zip(poly, np.roll(poly, -1, 0)):
+        ab = b - a
+        t = np.clip(((xy - a) @ ab) / max(ab @ ab, 1e-12), 0, 1)
+        d = np.minimum(d, np.linalg.norm(xy - (a + t[:, None] * ab), axis=1))
+    return d
+
+
+def extra_pool(v, lm68):
+    """Face vertices an extra point may take: frontmost (a cylinder scan
+    sees them; nothing within 3 mm across is 2 mm in front), above the chin
+    tip and at most 4 cm above the brows, inside the jaw contour (0.6 cm in)
+    or the brows' span, and at least 4.5 mm from the eyes' and 3 mm from the
+    lips' outlines (the lids and the red of the lips are the thesis's
+    points' and the slit's)."""
+    L = v[lm68]
+    face = v[:FACE]
+    xy = face[:, :2]
+    front = np.ones(len(face), bool)
+    for s in range(0, len(face), 500):
+        d2 = ((xy[s:s + 500, None, :] - xy[None, :, :]) ** 2).sum(2)
+        zmax = np.where(d2 < 0.09, face[None, :, 2], -1e9).max(1)
+        front[s:s + 500] = face[s:s + 500, 2] > zmax - 0.2
+    contour = L[0:17]
+    ok = front & (face[:, 1] > L[8, 1] + 0.5) & (face[:, 1] < L[17:27, 1].max() + 4.0)
+    cx = np.interp(face[:, 1], contour[8::-1, 1], -contour[8::-1, 0])
+    ok &= np.abs(face[:, 0]) < np.where(face[:, 1] < contour[0, 1], cx - 0.6,
+                                        abs(L[17, 0]) + 0.2)
+    for idx, margin in ((range(36, 42), 0.45), (range(42, 48), 0.45), (range(48, 60), 0.3)):
+        poly = L[list(idx)][:, :2]
+        ok &= ~(_inside(poly, xy) | (_poly_dist(poly, xy) < margin))
+    return ok
+
+
+def _region(p, L):
+    """The group of an extra point at p (cm) on the generic head."""
+    x, y = abs(p[0]), p[1]
+    brow = np.array([[abs(q[0]), q[1]] for q in L[17:22]])
+    brow_y = np.interp(x, brow[::-1, 0], brow[::-1, 1])
+    lips = L[48:60][:, :2]
+    if y > brow_y + 0.7:
+        return "forehead"
+    if y > brow_y - 0.7 and x < abs(L[17, 0]) + 0.3:
+        return "brow"
+    if x < abs(L[31, 0]) + 0.25 and L[33, 1] - 0.1 < y < L[27, 1] + 0.3:
+        return "nose"
+    if y > L[36, 1]:                    # between the eye and the brow
+        return "nose" if x < abs(L[39, 0]) - 0.3 else "eye"
+    if y > L[57, 1] - 0.6 and (_inside(lips, p[None, :2])[0] or
+                               _poly_dist(lips, p[None, :2])[0] < 1.3):
+        return "mouth"
+    if y < L[57, 1] - 0.3 and x < abs(L[48, 0]) + 0.8:
+        return "chin"
+    if y < L[48, 1] - 0.3:
+        return "jaw"
+    return "cheek"
+
+
+def extra_points(v, lm68, pts):
+    """[(name, group, vertex)] of the EXTRA_MAX extra points, in order."""
+    face = v[:FACE]
+    L = v[lm68]
+    chosen = [pts[n] for n in landmark_order()]
+    cand = np.where(extra_pool(v, lm68) & (face[:, 0] <= 0.05))[0]
+    mind = np.min(np.linalg.norm(face[cand][:, None] - v[chosen][None], axis=2), 1)
+    out, count = [], {}
+    while len(out) < EXTRA_MAX:
+        i = int(cand[int(np.argmax(mind))])
+        group = _region(face[i], L)
+        count[group] = count.get(group, 0) + 1
+        k = count[group]
+        if face[i, 0] < -0.25:
+            m = face[i] * (-1, 1, 1)
+            j = int(np.argmin(((face - m) ** 2).sum(1)))
+            assert np.linalg.norm(face[j] - m) < 0.01, (i, j)
+            new = [(f"{group}_{k}_r", group, i), (f"{group}_{k}_l", group, j)]
+        else:
+            new = [(f"{group}_{k}", group, i)]
+        if len(out) + len(new) > EXTRA_MAX:
+            break
+        out += new
+        for _, _, n in new:
+            mind = np.minimum(mind, np.linalg.norm(face[cand] - face[n], axis=1))
+    assert len(out) == EXTRA_MAX, len(out)
+    return out
+
+
+def point_set(v, lm68, pts, count):
+    """(names, vertex ids) of the first `count` points: the 59, then extras."""
+    order = landmark_order()
+    if count == len(order):
+        return order, [pts[n] for n in order]
+    extra = extra_points(v, lm68, pts)
+    if not len(order) <= count <= len(order) + len(extra):
+        sys.exit(f"ict_dataset: --points {count}: 59 .. {len(order) + len(extra)}")
+    last = extra[count - len(order) - 1][0]
+    if last.endswith("_r"):
+        sys.exit(f"ict_dataset: --points {count} splits the pair {last} / "
+                 f"{last[:-1]}l: take {count - 1} or {count + 1}")
+    extra = extra[:count - len(order)]
+    return order + [n for n, _, _ in extra], [pts[n] for n in order] + [i for _, _, i in extra]
+
+
 def rotation(yaw, pitch, roll):
     cy, sy = math.cos(yaw), math.sin(yaw)
     cp, sp = math.cos(pitch), math.sin(pitch)
@@ -250,17 +377,33 @@ def main():
     ap.add_argument("--subjects", type=int, default=36)
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("--print-vertices", action="store_true")
+    ap.add_argument("--points", type=int, default=59,
+                    help="points per file: the thesis's 59, then extra standard "
+                         "points (59 .. 160, a pair never split; 100 and 160 measured)")
+    ap.add_argument("--print-extra", action="store_true",
+                    help="print the extra points as core/data/spec/extra-points.tsv")
     a = ap.parse_args()
     neutral, ids, expr, lm68 = load(a.ict)
     pts = choose_vertices(neutral, expr, lm68)
     names = list(pts)
     order = landmark_order()
     assert sorted(order) == sorted(names), set(order) ^ set(names)
-    vid = np.array([pts[n] for n in order])
+    if a.print_extra:
+        print("# The extra standard points after the thesis's 59 (issue 20): core/data/gen/ict_dataset.py --print-extra.")
+        print("# Farthest-point order on the ICT generic head (every prefix is spread over the face); a model of n points")
+        print("# has the 59 and the first n - 59 of these. std: placed from the standard neutral parameters, never enrolled.")
+        print("# vertex: the ICT vertex (0-based) of generic_neutral_mesh.obj; x y z its position there, cm.")
+        print("index\tname\tgroup\tenroll\tvertex\tx\ty\tz")
+        for i, (n, g, k) in enumerate(extra_points(neutral, lm68, pts), len(order) + 1):
+            p = neutral[k]
+            print(f"{i}\t{n}\t{g}\tstd\t{k}\t{p[0]:.2f}\t{p[1]:.2f}\t{p[2]:.2f}")
+        return
+    order, vid = point_set(neutral, lm68, pts, a.points)
+    vid = np.array(vid)
     if a.print_vertices:
-        for i, n in enumerate(order, 1):
-            p = neutral[pts[n]]
-            print(f"{i}\t{n}\t{pts[n]}\t{p[0]:.2f}\t{p[1]:.2f}\t{p[2]:.2f}")
+        for i, (n, k) in enumerate(zip(order, vid), 1):
+            p = neutral[k]
+            print(f"{i}\t{n}\t{k}\t{p[0]:.2f}\t{p[1]:.2f}\t{p[2]:.2f}")
         return
     if not a.out:
         ap.error("OUT_DIR is required")

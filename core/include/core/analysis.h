@@ -2,7 +2,9 @@
  * The quantitative analysis of the six expressions (thesis 4.1). Measured
  * 3-D landmark sets go in one at a time, each tagged with its subject,
  * expression and trial; each is turned into head-frame parameters (a, b, c)
- * of all 59 points by its own head frame, so pose and head size drop out.
+ * of all its points (the thesis's 59 and any extra standard points after
+ * them, core/layout.h) by its own head frame, so pose and head size drop
+ * out.
  * om_analysis_compute() then averages:
  *
  *   subject mean     m[s][e]  = mean over s's trials of expression e
@@ -43,7 +45,7 @@ int om_analysis_create(struct om_analysis **out);
  * OM_ANALYSIS_FRAME_RIGID (issue 20): each subject's neutral trials are
  * registered onto each other and averaged (the mean neutral); every trial
  * of the subject is brought onto that mean neutral by a robust rigid fit of
- * all 59 points (om_rigid_fit: the points that moved get no weight) and
+ * all the points (om_rigid_fit: the points that moved get no weight) and
  * written in the mean neutral's head frame, so a change is a motion in one
  * fixed frame per subject, scaled to the standard head as before. With
  * `ear_scale`, each trial is first scaled about its centroid so that its
@@ -69,8 +71,10 @@ int om_analysis_frame_parse(const char *name, enum om_analysis_frame *out);
 void om_analysis_destroy(struct om_analysis *an);
 
 /*
- * Adds one measurement: `lm` must be a 3-D set with all 59 points. `subject`
- * and `trial` are copied; `source` (may be NULL) names the input in
+ * Adds one measurement: `lm` must be a 3-D set with all 59 points, and
+ * optionally extra points 60, 61, ... in order; every measurement must have
+ * the same points, and the model om_analysis_compute() makes has them.
+ * `subject` and `trial` are copied; `source` (may be NULL) names the input in
  * messages. Returns 0; -EINVAL (with a message) for an image set, missing
  * points, a bad expression or a (subject, expression, trial) already added;
  * -EDOM when the reference points make a degenerate head frame; -ENOMEM.
@@ -107,16 +111,16 @@ int om_analysis_trial_count(const struct om_analysis *an, int s, int expr);
  * -ENOENT. Outputs are written only on success.
  */
 int om_analysis_trial(const struct om_analysis *an, int s, int expr, int t,
-		      const char **name, double abc[OM_LANDMARK_COUNT][3]);
+		      const char **name, double abc[OM_POINT_MAX][3]);
 
 /* Trial-averaged parameters m[s][expr]. Returns 0 or -ENOENT. */
 int om_analysis_subject_mean(const struct om_analysis *an, int s, int expr,
-			     double abc[OM_LANDMARK_COUNT][3]);
+			     double abc[OM_POINT_MAX][3]);
 
 /* Change d[s][expr] (expr is OM_EXPR_*). Returns 0 or -ENOENT when s lacks
  * expr or neutral. */
 int om_analysis_subject_change(const struct om_analysis *an, int s, int expr,
-			       double d[OM_LANDMARK_COUNT][3]);
+			       double d[OM_POINT_MAX][3]);
 
 /*
  * Spread across trials: the pooled within-subject standard deviation of
@@ -125,6 +129,6 @@ int om_analysis_subject_change(const struct om_analysis *an, int s, int expr,
  * subjects with at least two trials. Returns 0 or -ENOENT when none has.
  */
 int om_analysis_trial_sd(const struct om_analysis *an, int expr,
-			 double sd[OM_LANDMARK_COUNT][3]);
+			 double sd[OM_POINT_MAX][3]);
 
 #endif

@@ -1,6 +1,7 @@
 /*
- * The 59 facial feature points (spec/landmarks.tsv; thesis figure 11) and the
- * landmark files that carry them. Indices in files are 1-based as in the
+ * The 59 facial feature points (spec/landmarks.tsv; thesis figure 11), the
+ * extra standard points after them (core/layout.h), and the landmark files
+ * that carry them. Indices in files are 1-based as in the
  * thesis; arrays in memory are 0-based: point k of the file is p[k - 1], and
  * the OM_LM_* constants are 0-based.
  *
@@ -27,13 +28,13 @@ enum om_landmarks_kind {
 enum om_landmarks_need {
 	OM_NEED_NONE,		/* any subset */
 	OM_NEED_ENROLLED,	/* at least the 11 enrolled points */
-	OM_NEED_ALL,		/* all 59 */
+	OM_NEED_ALL,		/* all 59 of the thesis (extras optional) */
 };
 
 struct om_landmarks {
 	enum om_landmarks_kind kind;
-	bool present[OM_LANDMARK_COUNT];
-	double p[OM_LANDMARK_COUNT][3];	/* image: [0] col, [1] row, [2] 0 */
+	bool present[OM_POINT_MAX];
+	double p[OM_POINT_MAX][3];	/* image: [0] col, [1] row, [2] 0 */
 };
 
 /*

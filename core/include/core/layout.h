@@ -2,13 +2,22 @@
  * The 59 facial feature points of core/data/spec/landmarks.tsv (thesis
  * figure 11): their 0-based ids, names, groups and which are enrolled. A
  * file's 1-based index k is id k - 1.
+ *
+ * After them, the extra standard points of issue 20 (ids 59 ..
+ * OM_POINT_MAX - 1, core/data/spec/extra-points.tsv): over the forehead,
+ * brows, nose, cheeks, around the mouth, chin and jaw, every one placed
+ * from the model's neutral like the thesis's standard points, none
+ * enrolled. A model uses the thesis's 59 and the first n - 59 of them
+ * (struct om_model.n): their order is a farthest-point order, so that
+ * every prefix is spread over the face.
  */
 #ifndef OM_LAYOUT_H
 #define OM_LAYOUT_H
 
 #include <stdbool.h>
 
-#define OM_LANDMARK_COUNT 59
+#define OM_LANDMARK_COUNT 59	/* the thesis's points */
+#define OM_POINT_MAX 160	/* and the extra standard points after them */
 
 enum om_landmark_id {
 	OM_LM_MOUTH_CORNER_R = 42,	/* 43 */
@@ -42,7 +51,7 @@ struct om_landmark_info {
 	const char *note;
 };
 
-/* Info for 0-based id 0 .. 58, or NULL. Static storage. */
+/* Info for 0-based id 0 .. OM_POINT_MAX - 1, or NULL. Static storage. */
 const struct om_landmark_info *om_landmark_info(int id);
 
 /* 0-based id of a point name, or -ENOENT. */

@@ -5,6 +5,10 @@
  *
  * File (TSV): '#' comment lines, a header row, then 59 rows in index order:
  *   index name a b c  anger_da anger_db anger_dc  disgust_da ... surprise_dc
+ * and optionally rows of the extra standard points (core/layout.h) after
+ * them, in index order from point 60 on: a model of n points has the
+ * thesis's 59 and the first n - 59 extras (a 59-row file is the thesis's
+ * model).
  * optionally followed by the standard deviations across subjects, a block
  * that starts with sd_a and must then be complete:
  *   sd_a sd_b sd_c  anger_sd_da anger_sd_db anger_sd_dc ... surprise_sd_dc
@@ -30,16 +34,27 @@
 #define OM_MODEL_MAX_CHANGE 2.0
 
 struct om_model {
-	double neutral[OM_LANDMARK_COUNT][3];		/* (a, b, c) */
-	double change[OM_EXPR_COUNT][OM_LANDMARK_COUNT][3];	/* (da, db, dc) */
+	int points;		/* OM_LANDMARK_COUNT .. OM_POINT_MAX: the rows
+				   below that hold points; 0 stands for
+				   OM_LANDMARK_COUNT (a zeroed model filled
+				   by hand is the thesis's) */
+	double neutral[OM_POINT_MAX][3];		/* (a, b, c) */
+	double change[OM_EXPR_COUNT][OM_POINT_MAX][3];	/* (da, db, dc) */
 	bool has_sd;
-	double sd_neutral[OM_LANDMARK_COUNT][3];	/* across subjects */
-	double sd_change[OM_EXPR_COUNT][OM_LANDMARK_COUNT][3]; /* across subjects */
+	double sd_neutral[OM_POINT_MAX][3];		/* across subjects */
+	double sd_change[OM_EXPR_COUNT][OM_POINT_MAX][3]; /* across subjects */
 };
 
+/* The model's point count (its `points`, 0 read as OM_LANDMARK_COUNT). */
+static inline int
+om_model_points(const struct om_model *model)
+{
+	return model->points > 0 ? model->points : OM_LANDMARK_COUNT;
+}
+
 /*
- * Parses a model file from memory. Wrong header, rows out of order, names
- * that do not match the index, missing rows, non-numbers, values beyond
+ * Parses a model file from memory (points = its rows). Wrong header, rows
+ * out of order, names that do not match the index, fewer than 59 rows, non-numbers, values beyond
  * OM_MODEL_MAX_NEUTRAL / OM_MODEL_MAX_CHANGE: -EINVAL with
  * "source:line: field: what". *out is written only on success.
  */

@@ -29,7 +29,8 @@ struct om_warp_params {
 	enum om_domain domain;
 	double mu;		/* kernel exponent, default -1 */
 	bool slit;		/* mouth discontinuity, default true */
-	bool measured;		/* landmarks hold all 59 points: use as given */
+	bool measured;		/* landmarks hold all the model's points:
+				   use them as given */
 	double threshold_mm;	/* a vertex whose bound stays below it is fixed;
 				   <= 0: every pixel with data is in the region */
 	double r_fixed;		/* > 0: every r_i is this (domain units), for
@@ -88,7 +89,7 @@ struct om_warp;
 
 /*
  * Precomputes the warp of `scan` with image landmarks `lm` (at least the 11
- * enrolled points, or all 59 with params->measured) and `model`. The warp
+ * enrolled points, or all the model's with params->measured) and `model`. The warp
  * keeps its own copy of the scan. Errors (-EINVAL, -EDOM, -ENOMEM) name the
  * point or the reason: a reference point without range data, a degenerate
  * head frame, a singular RBF matrix.
@@ -114,13 +115,18 @@ void om_warp_scales(const struct om_warp *warp, double *s_c, double *s_r);
 size_t om_warp_region_size(const struct om_warp *warp);
 const uint32_t *om_warp_region(const struct om_warp *warp);
 
+/* Its points n: the model's (om_model_points): the thesis's 59 and the
+ * model's extra standard points. Arrays of points below have room for
+ * OM_POINT_MAX, n of them are used. */
+int om_warp_point_count(const struct om_warp *warp);
+
 /* Bytes of Psi read per frame. */
 size_t om_warp_psi_bytes(const struct om_warp *warp);
 
 /*
  * Psi of every region vertex, for a viewer that evaluates Psi alpha itself
- * (the wire's COEFFS mode): out (region-size x 59 floats, vertex-major:
- * element (v, i) at v * 59 + i), so that out[v] . alpha is
+ * (the wire's COEFFS mode): out (region-size x n floats, n the point count,
+ * vertex-major: element (v, i) at v * n + i), so that out[v] . alpha is
  * om_synth_displacement's vertex v. Returns 0, or -EINVAL for a warp made
  * with params.half (its Psi is rounded) or params.coarse (Psi holds only
  * some of its vertices).
@@ -136,18 +142,18 @@ size_t om_warp_lattice_bytes(const struct om_warp *warp);
  * Returns 0 or -EINVAL (bad weights, with a message).
  */
 int om_warp_points(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
-		   double src[OM_LANDMARK_COUNT][3],
-		   double dst[OM_LANDMARK_COUNT][3], const struct om_log *log);
+		   double src[OM_POINT_MAX][3], double dst[OM_POINT_MAX][3],
+		   const struct om_log *log);
 
 /* The kernel width r_i of each point (domain units), for tests and tools. */
-void om_warp_radii(const struct om_warp *warp, double r[OM_LANDMARK_COUNT]);
+void om_warp_radii(const struct om_warp *warp, double r[OM_POINT_MAX]);
 
 /* The (col, row) of each source point on the scan. */
 void om_warp_source_pixels(const struct om_warp *warp,
-			   double img[OM_LANDMARK_COUNT][2]);
+			   double img[OM_POINT_MAX][2]);
 
 /*
- * f(p) - p of eq. 4 for coefficients alpha (column-major 59 x 3, e.g. from
+ * f(p) - p of eq. 4 for coefficients alpha (column-major n x 3, e.g. from
  * om_synth_alpha) at the point with scan position img (col, row) and domain
  * coordinates p; points across the slit from img are left out.
  */
@@ -200,7 +206,7 @@ int om_synth_set_kernel(struct om_synth *synth, enum om_kernel kernel);
 int om_synth_solve(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		   const struct om_log *log);
 
-/* RBF coefficients of the last run: column-major 59 x 3, domain units. */
+/* RBF coefficients of the last run: column-major n x 3, domain units. */
 const double *om_synth_alpha(const struct om_synth *synth);
 
 /*
