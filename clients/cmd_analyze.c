@@ -1,6 +1,7 @@
 /*
  * omote analyze: thesis 4.1 from the command line. Reads DATASET/<subject>/
- * <expression>/<trial>.tsv (3-D landmark files of all 59 points, any pose
+ * <expression>/<trial>.tsv (3-D landmark files of all 59 points, and any
+ * extra standard points after them, any pose
  * and scale), writes the expression model every later step reads, and
  * optionally the thesis-style plots. --demo analyses a generated dataset.
  */
@@ -42,7 +43,8 @@ usage(FILE *f)
 "\n"
 "DATASET layout: DATASET/<subject>/<expression>/<trial>.tsv with\n"
 "<expression> one of neutral anger disgust fear happiness sadness surprise;\n"
-"each file a 3-D landmark file (index name x y z) of all 59 points.\n"
+"each file a 3-D landmark file (index name x y z) of all 59 points (and\n"
+"optionally extra standard points 60, 61, ...: then the model has them).\n"
 "\n"
 "  -o, --output FILE  the model (TSV: index name a b c anger_da ... and the\n"
 "                     standard deviations across subjects)\n"
@@ -408,8 +410,8 @@ analyze(const char *dataset, const char *source, const char *output,
 	if (!comment || om_model_write_file(output, model, comment,
 					    &cli_log) < 0)
 		goto out;
-	printf("wrote %s: 59 points, %d subjects, %d measurements\n", output,
-	       om_analysis_subject_count(an),
+	printf("wrote %s: %d points, %d subjects, %d measurements\n", output,
+	       om_model_points(model), om_analysis_subject_count(an),
 	       om_analysis_measurement_count(an));
 	if (plots) {
 		ret = analyze_write_plots(plots, an, model);

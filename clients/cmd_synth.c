@@ -49,7 +49,7 @@ usage(FILE *out)
 		"  --domain          image (thesis: column, row, range in mm; default)\n"
 		"                    or cartesian (x, y, z)\n"
 		"  --no-slit         no mouth discontinuity\n"
-		"  --measured        L holds all 59 points: use them as given\n"
+		"  --measured        L holds all the model's points: use them as given\n"
 		"  --threshold MM    region threshold (default 0.02 mm)\n"
 		"  --r-fixed R       every kernel width r_i = R (cross-checks)\n"
 		"  --slit-fade F     let the slit's mask fade out over the fraction F\n"

@@ -7,6 +7,9 @@
 #   core/data/plots). Needs a built omote (OMOTE=path, default build/clients/omote)
 #   and the fidelity evaluator built beside it (FIDELITY=path, default
 #   build/tests/fidelity), which sizes each expression's motion.
+#   POINTS=N (default 59): the model's points, the thesis's 59 and the first
+#   N - 59 extra standard points (core/data/spec/extra-points.tsv; 100 and
+#   160 measured, tests/fidelity/README.md).
 # Same seed, same numpy: same bytes (tests/data/model-determinism.sh checks it).
 set -eu
 top=$(cd "$(dirname "$0")/../.." && pwd)
@@ -16,13 +19,14 @@ plots=${3:-$top/core/data/plots}
 omote=${OMOTE:-$top/build/clients/omote}
 case $omote in /*) ;; *) omote=$(pwd)/$omote ;; esac
 fidelity=${FIDELITY:-$(dirname "$omote")/../tests/fidelity}
+points=${POINTS:-59}
 case $fidelity in /*) ;; *) fidelity=$(pwd)/$fidelity ;; esac
 [ -x "$fidelity" ] || { echo "make-model: no fidelity evaluator at $fidelity (ninja -C build tests/fidelity)" >&2; exit 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT INT TERM
 
 /usr/bin/python3 "$top/core/data/gen/ict_dataset.py" "$tmp/ict" \
-	--ict "$ict"
+	--ict "$ict" --points "$points"
 cd "$tmp"
 "$omote" analyze ict -o model.tsv --plots plots --frame rigid
 # analyze records where and when it ran; the product file records how it

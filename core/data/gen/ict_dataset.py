@@ -408,6 +408,10 @@ def main():
     if not a.out:
         ap.error("OUT_DIR is required")
     rng = np.random.default_rng(a.seed)
+    # the extra points' noise from a stream of its own: the thesis's 59
+    # get the same bytes whatever --points is
+    rng_extra = np.random.default_rng([a.seed, 1])
+    n59 = len(landmark_order())
     for s in range(a.subjects):
         c = rng.normal(0, 1, len(ids))
         head = neutral + np.tensordot(c, ids, 1)            # cm
@@ -423,7 +427,8 @@ def main():
                 r = rotation(*np.radians(rng.normal(0, POSE_DEG_SD)))
                 shift = rng.normal(0, POSE_SHIFT_SD_MM, 3)
                 mm = (p * 10.0) @ r.T + shift
-                mm += rng.normal(0, NOISE_SD_MM, mm.shape)
+                mm[:n59] += rng.normal(0, NOISE_SD_MM, (n59, 3))
+                mm[n59:] += rng_extra.normal(0, NOISE_SD_MM, (len(mm) - n59, 3))
                 d = os.path.join(a.out, subject, e)
                 os.makedirs(d, exist_ok=True)
                 with open(os.path.join(d, f"{t}.tsv"), "w") as f:
