@@ -6,16 +6,19 @@
  *                 [--max-shape X] [--max-ceiling-ratio Y] DIR...
  *
  * Each DIR is one person made by tests/fidelity/people.py: scan.exr (the
- * imported head), lm.tsv (its 59 image landmarks), truth.tsv (every face
- * vertex in the scan's frame and its true displacement per expression).
- * For each person and expression at intensity 1.0 three warps of eq. 4-6:
+ * imported head), lm.tsv (its image landmarks: the 59 and the extra
+ * standard points), truth.tsv (every face vertex in the scan's frame, the
+ * point it is, and its true displacement per expression). The model's n
+ * points are used (om_model_points: 59, or the denser sets with extra
+ * points). For each person and expression at intensity 1.0 three warps of
+ * eq. 4-6:
  *
- *   omote     the product: the 11 enrolled points, the others placed from
- *             the model's neutral, targets from the model (omote synth)
- *   omote-59  the same model with all 59 points where they truly are
- *   ceiling   all 59 points where they are, moved by their true motion
+ *   omote      the product: the 11 enrolled points, the others placed from
+ *              the model's neutral, targets from the model (omote synth)
+ *   omote-all  the same model with all n points where they truly are
+ *   ceiling    all n points where they are, moved by their true motion
  *
- * and, as "points", the model's motion at the 59 points themselves (in the
+ * and, as "points", the model's motion at its n points themselves (in the
  * scan's head frame) against theirs: the model's error without the warp's.
  *
  * Each is evaluated with om_warp_eval at every face vertex the scan sees
@@ -47,8 +50,8 @@
 #define NV_MAX 20000
 #define VISIBLE_MM 1.0
 
-enum { W_OMOTE, W_OMOTE59, W_CEILING, W_POINTS, NW };
-static const char *const wname[NW] = { "omote", "omote-59", "ceiling",
+enum { W_OMOTE, W_OMOTE_ALL, W_CEILING, W_POINTS, NW };
+static const char *const wname[NW] = { "omote", "omote-all", "ceiling",
 				       "points" };
 
 struct person {
@@ -58,8 +61,8 @@ struct person {
 	double (*xyz)[3];	/* n: scan frame, mm */
 	double (*img)[3];	/* n: column, row, range of the vertex */
 	double (*truth)[NE][3];	/* n: true displacement, mm */
-	double point_truth[OM_LANDMARK_COUNT][NE][3];
-	bool has_point[OM_LANDMARK_COUNT];
+	double point_truth[OM_POINT_MAX][NE][3];
+	bool has_point[OM_POINT_MAX];
 	int total;		/* face vertices in truth.tsv */
 };
 
@@ -78,7 +81,7 @@ person_free(struct person *p)
 
 /* Reads DIR/truth.tsv, keeping the vertices the scan sees. */
 static int
-read_truth(const char *dir, struct person *p)
+read_truth(const char *dir, int points, struct person *p)
 {
 	char path[4096], line[4096];
 	FILE *f;
@@ -116,7 +119,7 @@ read_truth(const char *dir, struct person *p)
 			goto bad;
 		s = end;
 		point = strtol(s, &end, 10);
-		if (end == s || point < 0 || point > OM_LANDMARK_COUNT)
+		if (end == s || point < 0 || point > OM_POINT_MAX)
 			goto bad;
 		s = end;
 		for (int k = 0; k < 3 + 3 * NE; k++) {
@@ -150,10 +153,11 @@ read_truth(const char *dir, struct person *p)
 		p->n++;
 	}
 	fclose(f);
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
-		if (!p->has_point[i]) {
-			fprintf(stderr, "fidelity: %s: no vertex of point %d "
-				"%s\n", path, i + 1, om_landmark_info(i)->name);
+	for (int i = 0; i < points; i++)
+		if (!p->has_point[i] || !p->lm.present[i]) {
+			fprintf(stderr, "fidelity: %s: no vertex or landmark of "
+				"point %d %s (the model has %d points)\n", path,
+				i + 1, om_landmark_info(i)->name, points);
 			return -1;
 		}
 	if (p->n < 100) {
@@ -170,7 +174,7 @@ bad:
 }
 
 static int
-person_read(const char *dir, struct person *p)
+person_read(const char *dir, int points, struct person *p)
 {
 	char path[4096];
 
@@ -181,7 +185,7 @@ person_read(const char *dir, struct person *p)
 	snprintf(path, sizeof(path), "%s/lm.tsv", dir);
 	if (om_landmarks_read_file(path, OM_NEED_ALL, &p->lm, &logger) < 0)
 		return -1;
-	return read_truth(dir, p);
+	return read_truth(dir, points, p);
 }
 
 /*
@@ -218,7 +222,7 @@ oracle_model(const struct person *p, const struct om_model *base,
 		return -1;
 	*out = *base;
 	for (int e = 0; e < NE; e++)
-		for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
+		for (int i = 0; i < om_model_points(base); i++) {
 			double zero[3] = { 0, 0, 0 }, a0[3], a1[3];
 
 			om_frame_encode(&frame, zero, a0);
@@ -258,7 +262,7 @@ sums_figures(const struct sums *s)
 	return f;
 }
 
-/* The model's motion at the 59 points (decoded in the scan's head frame,
+/* The model's motion at its points (decoded in the scan's head frame,
  * as the warp does) against their true motion. */
 static int
 points(const struct person *p, const struct om_model *model,
@@ -271,7 +275,7 @@ points(const struct person *p, const struct om_model *model,
 	for (int e = 0; e < NE; e++) {
 		struct sums s = { 0 };
 
-		for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
+		for (int i = 0; i < om_model_points(model); i++) {
 			double m[3];
 
 			om_frame_vector(&frame, model->change[e][i], m);
@@ -431,7 +435,8 @@ main(int argc, char **argv)
 	for (int k = 0; k < np; k++) {
 		struct person p;
 		struct figures fig[NE];
-		bool ok = person_read(argv[optind + k], &p) == 0 &&
+		bool ok = person_read(argv[optind + k],
+				      om_model_points(&model), &p) == 0 &&
 			  oracle_model(&p, &model, &oracle) == 0;
 
 		for (int w = 0; ok && w < NW; w++) {
@@ -456,9 +461,10 @@ main(int argc, char **argv)
 	/* the table: means over the people */
 	double mean[NW][3] = { { 0 } };
 
-	printf("fidelity: %d held-out people, %s domain, model %s; %d of %d "
-	       "face vertices seen by the scans\n", np, om_domain_name(domain),
-	       model_path, seen, total);
+	printf("fidelity: %d held-out people, %s domain, model %s (%d points); "
+	       "%d of %d face vertices seen by the scans\n", np,
+	       om_domain_name(domain), model_path, om_model_points(&model),
+	       seen, total);
 	printf("%-28s", "");
 	for (int e = 0; e < NE; e++)
 		printf(" %9s", om_expr_name(e));
@@ -494,9 +500,10 @@ main(int argc, char **argv)
 			return 2;
 		}
 		fprintf(f, "{\n  \"people\": %d,\n  \"domain\": \"%s\",\n"
-			"  \"model\": \"%s\",\n  \"vertices_seen\": %d,\n"
-			"  \"vertices\": %d,\n", np, om_domain_name(domain),
-			model_path, seen, total);
+			"  \"model\": \"%s\",\n  \"points\": %d,\n"
+			"  \"vertices_seen\": %d,\n  \"vertices\": %d,\n", np,
+			om_domain_name(domain), model_path,
+			om_model_points(&model), seen, total);
 		for (int w = 0; w < NW; w++) {
 			fprintf(f, "  \"%s\": {\n", wname[w]);
 			for (int e = 0; e < NE; e++)

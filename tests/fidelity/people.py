@@ -6,10 +6,11 @@ seeded with [HELD_OUT_SEED, k], a seed core/data/gen/ict_dataset.py never
 uses for the default model) writes into OUT/pK/:
 
   head.obj    the person's face, head and neck (ICT vertices 0..11247), cm
-  lm3d.tsv    the 59 points on it (the vertices of ict_dataset.py), cm
+  lm3d.tsv    the 59 points on it and the 101 extra standard points after
+              them (the vertices of ict_dataset.py), cm
   scan.exr    `omote import head.obj` (axis and yaw given, 10 mm per cm)
-  lm.tsv      the 59 points as image landmarks of the scan
-  truth.tsv   every face vertex (0..9408), the point it is (1..59, else 0),
+  lm.tsv      the 160 points as image landmarks of the scan
+  truth.tsv   every face vertex (0..9408), the point it is (1..160, else 0),
               its position in the scan's frame (mm) and its
               true displacement (mm) in each of the six FACS prototypes at
               intensity 1.0 (the recipes of ict_dataset.py, both sides alike)
@@ -73,7 +74,8 @@ def write_person(out, k, data, faces, omote, cols, rows, seed=HELD_OUT_SEED):
     rng = np.random.default_rng([seed, k])
     head = neutral + np.tensordot(rng.normal(0, 1, len(ids)), ids, 1)
     pts = ict.choose_vertices(neutral, expr, lm68)
-    order = ict.landmark_order()
+    # all the points: a model of fewer uses the first of them
+    order, vid = ict.point_set(neutral, lm68, pts, len(ict.landmark_order()) + ict.EXTRA_MAX)
     d = os.path.join(out, f"p{k}")
     os.makedirs(d, exist_ok=True)
     with open(os.path.join(d, "head.obj"), "w") as f:
@@ -89,9 +91,9 @@ def write_person(out, k, data, faces, omote, cols, rows, seed=HELD_OUT_SEED):
             for a, b in zip(loop, loop[1:] + loop[:1]):
                 f.write(f"f {a + 1} {b + 1} {len(head) + j + 1}\n")
     ict.write_landmarks_3d(
-        os.path.join(d, "lm3d.tsv"), f"the 59 points of held-out person {k} "
-        "(ICT vertices of ict_dataset.py), cm", order,
-        [head[pts[n]] for n in order])
+        os.path.join(d, "lm3d.tsv"), f"the {len(order)} points of held-out "
+        f"person {k} (ICT vertices of ict_dataset.py), cm", order,
+        [head[v] for v in vid])
     ax, az = axis_of(head)
     subprocess.run([omote, "import", os.path.join(d, "head.obj"), "-o", os.path.join(d, "scan.exr"),
                     f"--axis={ax:.6f},{az:.6f}", "--yaw", "0", "--units", "10",
@@ -106,7 +108,7 @@ def write_person(out, k, data, faces, omote, cols, rows, seed=HELD_OUT_SEED):
     # yaw 0: the scan's frame is the mesh's, shifted to the axis, in mm
     xyz = (head[:ict.FACE] - (ax, 0, az)) * 10.0
     disp = [ict.prototype_displacement(e, expr)[:ict.FACE] * 10.0 for e in EXPRESSIONS]
-    point = {pts[n]: i + 1 for i, n in enumerate(order)}   # vertex -> point index
+    point = {v: i + 1 for i, v in enumerate(vid)}   # vertex -> point index
     with open(os.path.join(d, "truth.tsv"), "w") as f:
         f.write(f"# face vertices of held-out person {k} in the scan's frame and their true "
                 f"displacement at intensity 1.0, mm (tests/fidelity/people.py)\n")
