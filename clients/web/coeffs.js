@@ -1,6 +1,7 @@
 // COEFFS in the browser (proto/omote.proto, MeshInit fields 10-19 and
 // Coeffs): the viewer holds the view mesh's masked Psi and rebuilds every
-// vertex from the 59 x 3 RBF coefficients alpha of each frame.
+// vertex from the n x 3 RBF coefficients alpha of each frame (n = MeshInit
+// point_count: the model's points, 59 in the thesis's set).
 //   GPU (WebGL2): Psi in an RGBA32F texture (four points a texel), alpha as
 //     uniforms, Psi alpha and the domain's mapping in the vertex shader
 //     (gl_VertexID picks the vertex's texels); normals as three.js's

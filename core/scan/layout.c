@@ -1,7 +1,8 @@
 /*
  * The built-in layout: the thesis's 59 points (spec/landmarks.tsv) and the
  * extra standard points (spec/extra-points.tsv, made by
- * core/data/gen/ict_dataset.py --print-extra), as a table, plus lookups.
+ * core/data/gen/ict_dataset.py --print-extra; --print-extra-c prints the
+ * rows below), as a table, plus lookups.
  * Indices and names are part of every file format and the wire protocol.
  */
 #include "config.h"

@@ -4,7 +4,9 @@ computes, with the formulas of proto/omote.proto, the same vertex positions
 as the MESH stream (within 0.01 mm at every vertex) and the same
 displacement as `omote synth --displacement` (core's direct evaluation of
 eq. 4), in the image and the cartesian domain; a Coeffs message is at most
-800 bytes."""
+800 bytes. The demo avatar with the denser 100-point model
+(core/data/dense-model.tsv) streams 100 points' Psi and alpha and matches
+MESH too."""
 import math
 import os
 import struct
@@ -121,7 +123,12 @@ def coeffs_positions(init, c, half=False):
     return a, b, d
 
 
-async def coeffs_check(avatar, domain, seq):
+async def coeffs_check(avatar, domain, seq, points=59, files=None):
+    """files: the avatar's scan, landmarks and model paths for omote synth
+    (default: the head fixture's)."""
+    files = files or {k: os.path.join(fx["dir"], f) for k, f in
+                      (("scan", "scan.exr"), ("landmarks", "landmarks.tsv"),
+                       ("model", "model.tsv"))}
     mv = await hello(srv, avatar, tok[avatar][1], mode=pb.MESH)
     mw = (await recv(mv)).welcome
     minit = (await recv(mv)).mesh_init
@@ -135,7 +142,8 @@ async def coeffs_check(avatar, domain, seq):
        n == minit.vertex_count == cw.vertex_count and
        cinit.positions == minit.positions and
        cinit.indices == minit.indices and
-       cinit.point_count == 59 and len(cinit.psi) == 4 * 59 * n and
+       cinit.point_count == points and
+       len(cinit.psi) == 4 * points * n and
        len(cinit.pixels) == 4 * n and cinit.cols == mw.cols and
        cinit.pitch_mm == mw.pitch_mm and
        not cinit.basis,
@@ -160,9 +168,11 @@ async def coeffs_check(avatar, domain, seq):
     c, size = await until_output(cv, "coeffs", seq)
     ok(list(c.weights) == [np.float32(x) for x in W] and
        c.client_time_us == seq * 1000 and c.frame_no > 0 and
-       len(c.alpha) == 59 * 12,
+       len(c.alpha) == points * 12,
        f"{domain}: Coeffs carries seq, time, frame number, weights, alpha")
-    ok(size <= 800, f"{domain}: a Coeffs message is <= 800 bytes",
+    # 12 bytes a point and 45 of the rest: 753 with 59 points
+    ok(size <= 800 + 12 * (points - 59),
+       f"{domain}: a Coeffs message is <= {800 + 12 * (points - 59)} bytes",
        f"{size} bytes")
 
     a, b, d = coeffs_positions(cinit, c)
@@ -175,21 +185,19 @@ async def coeffs_check(avatar, domain, seq):
     rot = np.abs(a - b).max()
     ok(rot < 1e-4, f"{domain}: the proto's two mappings agree",
        f"max {rot:.2e} mm")
-    moving = np.frombuffer(cinit.psi, "<u4").reshape(n, 59).any(axis=1)
+    moving = np.frombuffer(cinit.psi, "<u4").reshape(n, points).any(axis=1)
     ok(moving.sum() > 0 and np.abs(d[~moving]).max(initial=0) == 0,
        f"{domain}: vertices with a zero Psi row stay at neutral",
        f"{moving.sum()} of {n} move")
 
     # omote synth --displacement: core's direct eq. 4 at every pixel.
     if CLI:
-        out = os.path.join(fx["dir"], f"{avatar}-out.exr")
-        dpath = os.path.join(fx["dir"], f"{avatar}-disp.exr")
+        out = os.path.join(tmp, f"{avatar}-out.exr")
+        dpath = os.path.join(tmp, f"{avatar}-disp.exr")
         wt = ",".join(f"{k}={v}" for k, v in zip(NAMES, W) if v)
-        r = subprocess.run([CLI, "synth", "--scan",
-                            os.path.join(fx["dir"], "scan.exr"),
-                            "--landmarks",
-                            os.path.join(fx["dir"], "landmarks.tsv"),
-                            "--model", os.path.join(fx["dir"], "model.tsv"),
+        r = subprocess.run([CLI, "synth", "--scan", files["scan"],
+                            "--landmarks", files["landmarks"],
+                            "--model", files["model"],
                             "--weights", wt, "--domain", domain, "-o", out,
                             "--displacement", dpath],
                            capture_output=True, text=True)
@@ -229,6 +237,31 @@ async def test_coeffs_cartesian():
         await coeffs_check("cart", "cartesian", 6)
 
 
+async def test_coeffs_dense():
+    """The demo avatar enrolled with the 100-point model (issue 20 item 4):
+    MeshInit's point_count and Psi, Coeffs' alpha follow the model."""
+    root = os.environ.get("OMOTE_SOURCE_ROOT")
+    if not root:
+        skip("dense model", "OMOTE_SOURCE_ROOT not set")
+        return
+    demo = os.path.join(root, "core", "data", "demo")
+    files = {"scan": os.path.join(demo, "scan.exr"),
+             "landmarks": os.path.join(demo, "landmarks.tsv"),
+             "model": os.path.join(root, "core", "data", "dense-model.tsv")}
+    with open(files["scan"], "rb") as f:
+        scan = f.read()
+    with open(files["landmarks"]) as f:
+        lm = f.read()
+    with open(files["model"]) as f:
+        model = f.read()
+    r = await enroll(srv, "dense", scan, lm, domain="image", model=model)
+    ok(r.WhichOneof("msg") == "enrolled", "the demo enrols with the "
+       "100-point model", str(r))
+    if r.WhichOneof("msg") == "enrolled":
+        tok["dense"] = (r.enrolled.publish_token, r.enrolled.view_token)
+        await coeffs_check("dense", "image", 7, points=100, files=files)
+
+
 async def test_coeffs_only():
     """An avatar with only COEFFS viewers (its jobs are a solve, no Psi
     alpha): outputs keep coming and show the newest weights."""
@@ -253,7 +286,7 @@ async def test_coeffs_only():
 if __name__ == "__main__":
     try:
         run([test_enroll, test_coeffs_image, test_coeffs_cartesian,
-             test_coeffs_only])
+             test_coeffs_dense, test_coeffs_only])
     finally:
         srv.stop()
         cleanup(tmp)

@@ -382,12 +382,22 @@ def main():
                          "points (59 .. 160, a pair never split; 100 and 160 measured)")
     ap.add_argument("--print-extra", action="store_true",
                     help="print the extra points as core/data/spec/extra-points.tsv")
+    ap.add_argument("--print-extra-c", action="store_true",
+                    help="print them as the rows of core/scan/layout.c's table")
     a = ap.parse_args()
     neutral, ids, expr, lm68 = load(a.ict)
     pts = choose_vertices(neutral, expr, lm68)
     names = list(pts)
     order = landmark_order()
     assert sorted(order) == sorted(names), set(order) ^ set(names)
+    if a.print_extra_c:
+        where = {"forehead": "forehead", "brow": "brow", "eye": "between eye and brow",
+                 "nose": "nose", "cheek": "cheek", "mouth": "around the mouth",
+                 "chin": "chin", "jaw": "jaw"}
+        for i, (n, g, k) in enumerate(extra_points(neutral, lm68, pts), len(order) + 1):
+            side = " right" if n.endswith("_r") else " left" if n.endswith("_l") else ", midline"
+            print(f'\t{{ {i}, "{n}", "{g}", OM_ENROLL_STD,\n\t  "extra: {where[g]}{side} (ICT vertex {k})" }},')
+        return
     if a.print_extra:
         print("# The extra standard points after the thesis's 59 (issue 20): core/data/gen/ict_dataset.py --print-extra.")
         print("# Farthest-point order on the ICT generic head (every prefix is spread over the face); a model of n points")
