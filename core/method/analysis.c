@@ -184,7 +184,7 @@ om_analysis_add(struct om_analysis *an, const char *subject, int expr,
 		om_log_error(log, "%s: extra point %d %s without point %d %s "
 			     "before it: the extra points come in order",
 			     source, first + 1, om_landmark_info(first)->name,
-			     points, om_landmark_info(points - 1)->name);
+			     points + 1, om_landmark_info(points)->name);
 		return -EINVAL;
 	}
 	if (an->n && points != an->points) {

@@ -21,6 +21,8 @@ struct feed {
 	const char *skip_subject;	/* with skip_expr: left out */
 	int skip_expr;
 	double lift_n_mm;	/* expression trials: N moved towards M */
+	int extra;		/* extra points 60 .. 59 + extra: point 59 + k
+				   the midpoint of points k - 1 and k */
 	int added;
 };
 
@@ -34,6 +36,20 @@ add_one(void *user, const char *subject, int expr, const char *trial,
 	    expr == f->skip_expr)
 		return 0;
 	f->added++;
+	if (f->extra) {
+		struct om_landmarks more = *lm;
+
+		for (int k = 1; k <= f->extra; k++) {
+			int id = OM_LANDMARK_COUNT + k - 1;
+
+			more.present[id] = true;
+			for (int d = 0; d < 3; d++)
+				more.p[id][d] = (lm->p[k - 1][d] +
+						 lm->p[k][d]) / 2;
+		}
+		return om_analysis_add(f->an, subject, expr, trial, &more,
+				       NULL, NULL);
+	}
 	if (f->lift_n_mm != 0 && expr >= 0) {
 		struct om_landmarks moved = *lm;
 		double d[3], n = 0;
@@ -355,6 +371,51 @@ face_points(void)
 	return lm;
 }
 
+/* A dataset with extra points makes a model with them: in the thesis
+ * frame (affine) a midpoint's change is the mean of its two points'. And
+ * the extras come in order, the same in every measurement. */
+static void
+extra_points_are_analysed(void)
+{
+	LOG_CAPTURE(log);
+	struct demo_config cfg;
+	struct run *r = calloc(1, sizeof(*r));
+	struct om_landmarks lm = { .kind = OM_LANDMARKS_3D };
+	double worst = 0;
+
+	demo_config_default(&cfg);
+	cfg.noise_mm = 0;
+	r->f.extra = 41;
+	CHECK_INT_EQ(om_analysis_create(&r->f.an), 0);
+	CHECK_INT_EQ(demo_generate(&cfg, &r->truth, add_one, &r->f), 0);
+	CHECK_INT_EQ(om_analysis_compute(r->f.an, false, &r->m, NULL), 0);
+	CHECK_INT_EQ(r->m.points, 100);
+	for (int e = 0; e < OM_EXPR_COUNT; e++)
+		for (int k = 1; k <= 41; k++)
+			for (int d = 0; d < 3; d++)
+				worst = fmax(worst, fabs(
+					r->m.change[e][58 + k][d] -
+					(r->m.change[e][k - 1][d] +
+					 r->m.change[e][k][d]) / 2));
+	CHECK_NEAR(worst, 0, 1e-9);
+	/* a gap before an extra point, and another count of them */
+	for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
+		lm.present[i] = true;
+		memcpy(lm.p[i], r->truth.neutral[i], sizeof(lm.p[i]));
+	}
+	lm.present[61] = true;
+	CHECK_INT_EQ(om_analysis_add(r->f.an, "x", OM_ANALYSIS_NEUTRAL, "1",
+				     &lm, "gap.tsv", &log), -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "gap.tsv: extra point 62 "
+			   "forehead_2_l without point 60 forehead_1");
+	lm.present[61] = false;
+	CHECK_INT_EQ(om_analysis_add(r->f.an, "x", OM_ANALYSIS_NEUTRAL, "1",
+				     &lm, "few.tsv", &log), -EINVAL);
+	CHECK_STR_CONTAINS(log_cap.last, "few.tsv: 59 points, where the "
+			   "measurements before have 100");
+	run_free(r);
+}
+
 static void
 bad_measurements_are_refused(void)
 {
@@ -406,5 +467,6 @@ main(void)
 	RUN(rigid_frame_where_reference_points_move);
 	RUN(missing_expression_is_reported);
 	RUN(bad_measurements_are_refused);
+	RUN(extra_points_are_analysed);
 	return test_done();
 }
