@@ -26,7 +26,7 @@ round_trip(const struct om_landmarks *lm, enum om_landmarks_need need)
 				      NULL) == 0);
 	FUZZ_CHECK(back.kind == lm->kind);
 	FUZZ_CHECK(!memcmp(back.present, lm->present, sizeof(lm->present)));
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
+	for (int i = 0; i < OM_POINT_MAX; i++)
 		FUZZ_CHECK(!lm->present[i] ||
 			   !memcmp(back.p[i], lm->p[i], sizeof(lm->p[i])));
 	free(text);
@@ -47,7 +47,7 @@ bounds_hold(const struct om_landmarks *lm, uint8_t pick)
 	FUZZ_LOG(log);
 	int ret;
 
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
+	for (int i = 0; i < OM_POINT_MAX; i++) {
 		const struct om_landmark_info *info = om_landmark_info(i);
 		size_t n = strlen(info->name);
 		char partner[64];
@@ -102,8 +102,8 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		return 0;
 	}
 	FUZZ_CHECK(lm.kind == OM_LANDMARKS_3D || lm.kind == OM_LANDMARKS_IMAGE);
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++) {
-		if (need == OM_NEED_ALL ||
+	for (int i = 0; i < OM_POINT_MAX; i++) {
+		if ((need == OM_NEED_ALL && i < OM_LANDMARK_COUNT) ||
 		    (need == OM_NEED_ENROLLED && om_landmark_is_enrolled(i)))
 			FUZZ_CHECK(lm.present[i]);
 		if (lm.present[i] && lm.kind == OM_LANDMARKS_IMAGE)
