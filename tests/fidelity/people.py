@@ -69,13 +69,19 @@ def holes(faces, v):
     return loops[1:]
 
 
-def write_person(out, k, data, faces, omote, cols, rows, seed=HELD_OUT_SEED):
+def all_points(data):
+    """(names, ICT vertices) of all the points, the 59 and every extra one:
+    a model of fewer uses the first of them."""
+    neutral, _, expr, lm68 = data
+    pts = ict.choose_vertices(neutral, expr, lm68)
+    return ict.point_set(neutral, lm68, pts, len(ict.landmark_order()) + ict.EXTRA_MAX)
+
+
+def write_person(out, k, data, points, faces, omote, cols, rows, seed=HELD_OUT_SEED):
     neutral, ids, expr, lm68 = data
     rng = np.random.default_rng([seed, k])
     head = neutral + np.tensordot(rng.normal(0, 1, len(ids)), ids, 1)
-    pts = ict.choose_vertices(neutral, expr, lm68)
-    # all the points: a model of fewer uses the first of them
-    order, vid = ict.point_set(neutral, lm68, pts, len(ict.landmark_order()) + ict.EXTRA_MAX)
+    order, vid = points
     d = os.path.join(out, f"p{k}")
     os.makedirs(d, exist_ok=True)
     with open(os.path.join(d, "head.obj"), "w") as f:
@@ -136,8 +142,9 @@ def main():
     data = ict.load(a.ict)
     _, faces = ict.load_obj(a.ict)
     faces = [f for f in faces if max(f) < ict.NV]
+    points = all_points(data)
     for k in range(a.first, a.first + a.people):
-        print(write_person(a.out, k, data, faces, a.omote, a.cols, a.rows,
+        print(write_person(a.out, k, data, points, faces, a.omote, a.cols, a.rows,
                            CALIBRATION_SEED if a.calibration else HELD_OUT_SEED))
 
 

@@ -262,10 +262,16 @@ def extra_pool(v, lm68):
     face = v[:FACE]
     xy = face[:, :2]
     front = np.ones(len(face), bool)
+    by_x = np.argsort(face[:, 0], kind="stable")
+    xs = face[by_x, 0]
     for s in range(0, len(face), 500):
-        d2 = ((xy[s:s + 500, None, :] - xy[None, :, :]) ** 2).sum(2)
-        zmax = np.where(d2 < 0.09, face[None, :, 2], -1e9).max(1)
-        front[s:s + 500] = face[s:s + 500, 2] > zmax - 0.2
+        rows = by_x[s:s + 500]
+        # only vertices within 3 mm in x can be within 3 mm across
+        lo, hi = np.searchsorted(xs, [xs[s] - 0.3, xs[rows.size + s - 1] + 0.3])
+        near = by_x[lo:hi]
+        d2 = ((xy[rows, None, :] - xy[None, near, :]) ** 2).sum(2)
+        zmax = np.where(d2 < 0.09, face[None, near, 2], -1e9).max(1)
+        front[rows] = face[rows, 2] > zmax - 0.2
     contour = L[0:17]
     ok = front & (face[:, 1] > L[8, 1] + 0.5) & (face[:, 1] < L[17:27, 1].max() + 4.0)
     cx = np.interp(face[:, 1], contour[8::-1, 1], -contour[8::-1, 0])
