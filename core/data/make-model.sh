@@ -10,8 +10,12 @@
 #   POINTS=N (default 59): the model's points, the thesis's 59 and the first
 #   N - 59 extra standard points (core/data/spec/extra-points.tsv; 100 and
 #   160 measured, tests/fidelity/README.md).
+# Without arguments (the product's data) it also re-makes the denser
+# core/data/dense-model.tsv (POINTS=100; its plots are not kept), so that one
+# run keeps both models on the same recipes; DENSE=0 leaves it out.
 # Same seed, same numpy: same bytes (tests/data/model-determinism.sh checks it).
 set -eu
+nargs=$#
 top=$(cd "$(dirname "$0")/../.." && pwd)
 ict=${1:-$top/core/data/third_party/ict-facekit}
 model=${2:-$top/core/data/default-model.tsv}
@@ -47,3 +51,8 @@ for f in plots/change_*.svg plots/mean_*.svg plots/neutral_subjects.svg \
 	 plots/neutral_trials_ict01.svg; do
 	sed -e "s|$tmp/||g" "$f" >"$plots/${f#plots/}"
 done
+if [ "$nargs" -eq 0 ] && [ "$points" = 59 ] && [ "${DENSE:-1}" != 0 ]; then
+	cd "$top"
+	POINTS=100 sh "$top/core/data/make-model.sh" "$ict" \
+		"$top/core/data/dense-model.tsv" "$tmp/dense-plots"
+fi
