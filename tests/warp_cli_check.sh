@@ -4,6 +4,7 @@
 # usage: warp_cli_check.sh OMOTE WARP_FIXTURE    (TAP on stdout)
 set -u
 omote=$1 fixture=$2
+src=$(cd "$(dirname "$0")/.." && pwd)
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 n=0 failed=0
@@ -59,6 +60,17 @@ refuses "missing model" "none.tsv: No such file" \
 	--model "$dir/none.tsv" --weights fear=1 -o "$dir/x.exr"
 refuses "measured needs 59 points" "required points missing" \
 	"$omote" synth "${s[@]}" --measured --weights fear=1 -o "$dir/x.exr"
+# the demo with the denser 100-point model: its extra points are placed
+# from the model like the thesis's standard points
+demo=(--scan "$src/core/data/demo/scan.exr" --landmarks "$src/core/data/demo/landmarks.tsv"
+      --model "$src/core/data/dense-model.tsv")
+check "synth with the 100-point model: 100 point rows" bash -c \
+	"'$omote' synth ${demo[*]} --weights happiness=1 -o '$dir/dense.exr' \
+	 --points '$dir/dp.tsv' && test \$(grep -vc '^#' '$dir/dp.tsv') -eq 101 &&
+	 grep -q '^100	cheek_8_l	' '$dir/dp.tsv'"
+refuses "measured with the 100-point model needs its 100 points" \
+	"(--measured needs all 100 of the model's)" \
+	"$omote" synth "${demo[@]}" --measured --weights fear=1 -o "$dir/x.exr"
 refuses "required flags" "are required" "$omote" synth --scan "$dir/scan.exr"
 refuses "render needs -o" "need one SCAN.exr" "$omote" render "$dir/scan.exr"
 echo "1..$n"
