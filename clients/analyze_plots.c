@@ -19,7 +19,8 @@
 #include "core/mem.h"
 #include "plot_svg.h"
 
-#define NP OM_LANDMARK_COUNT	/* the thesis's points are plotted, not extras */
+/* the thesis's points are plotted, not a denser model's extra points */
+#define NP OM_LANDMARK_COUNT
 #define XLABEL "feature point (spec/landmarks.tsv: 1-9 brows, forehead; " \
 	       "10-17 eyes; 18-28 nose, cheeks; 29-54 jaw, mouth; " \
 	       "55-59 reference)"

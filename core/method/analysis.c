@@ -532,8 +532,8 @@ register_rigid(struct om_analysis *an, const struct om_log *log)
 					continue;
 				ret = register_onto((const double (*)[3])m->xyz,
 						    (const double (*)[3])ref,
-						    an->points, an->ear_scale, NULL, 0, y,
-						    &r);
+						    an->points, an->ear_scale,
+						    NULL, 0, y, &r);
 				if (ret < 0)
 					goto degenerate;
 				resid += r;

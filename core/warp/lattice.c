@@ -229,7 +229,8 @@ int
 om__lattice_build(struct om_warp *warp)
 {
 	size_t n = warp->region_n, k = 0, nb = 0, cap = 0;
-	double *lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin)), beta[WARP_MAX];
+	double *lin = malloc(N * 3 * OM_EXPR_COUNT * sizeof(*lin));
+	double beta[WARP_MAX];
 	double *rows = malloc(BATCH * N * sizeof(*rows));
 	double *prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
 	size_t batch[BATCH];
@@ -269,8 +270,8 @@ om__lattice_build(struct om_warp *warp)
 				continue;
 			if (nb == 0)
 				continue;
-			om__rbf_batch_bounds(warp, rows, nb, lin, all ? NULL : beta,
-					     prod, bound);
+			om__rbf_batch_bounds(warp, rows, nb, lin,
+					     all ? NULL : beta, prod, bound);
 			for (size_t b = 0; b < nb; b++)
 				if (bound[b] < OM_WARP_COARSE_TOL_MM)
 					lat[batch[b]] = kind[b];

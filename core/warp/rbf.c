@@ -128,8 +128,8 @@ image_jacobian(const struct om_warp *warp, const double x[3], double j[3][3])
  * no bound exists (a point could reach the axis) and every vertex moves.
  */
 int
-om__rbf_bound_setup(const struct om_warp *warp, double *lin, double beta[WARP_MAX],
-		    bool *all)
+om__rbf_bound_setup(const struct om_warp *warp, double *lin,
+		    double beta[WARP_MAX], bool *all)
 {
 	double *inv = NULL, rem[WARP_MAX];
 	lapack_int info;
@@ -311,7 +311,8 @@ om__rbf_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 	const struct om_scan *scan = warp->scan;
 	size_t npx = (size_t)scan->cols * scan->rows, ndata = 0, nb = 0;
 	size_t end = subset ? n : npx;
-	double *lin = NULL, *rows = NULL, *prod = NULL, beta[WARP_MAX], bound[BATCH];
+	double *lin = NULL, *rows = NULL, *prod = NULL;
+	double beta[WARP_MAX], bound[BATCH];
 	size_t batch[BATCH];
 	bool all;
 	double thr = warp->params.threshold_mm;
@@ -356,7 +357,8 @@ om__rbf_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 			break;
 		/* with no bound or no threshold every pixel is in */
 		if (!all && thr > 0)
-			om__rbf_batch_bounds(warp, rows, nb, lin, beta, prod, bound);
+			om__rbf_batch_bounds(warp, rows, nb, lin, beta, prod,
+					     bound);
 		for (size_t b = 0; b < nb; b++)
 			if (all || thr <= 0 || bound[b] > thr)
 				region_add(warp, batch[b], rows + b, BATCH);

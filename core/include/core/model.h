@@ -54,8 +54,9 @@ om_model_points(const struct om_model *model)
 
 /*
  * Parses a model file from memory (points = its rows). Wrong header, rows
- * out of order, names that do not match the index, fewer than 59 rows, non-numbers, values beyond
- * OM_MODEL_MAX_NEUTRAL / OM_MODEL_MAX_CHANGE: -EINVAL with
+ * out of order, names that do not match the index, fewer than 59 rows,
+ * non-numbers, values beyond OM_MODEL_MAX_NEUTRAL / OM_MODEL_MAX_CHANGE:
+ * -EINVAL with
  * "source:line: field: what". *out is written only on success.
  */
 int om_model_parse(const char *text, size_t len, const char *source,

@@ -89,10 +89,10 @@ struct om_warp;
 
 /*
  * Precomputes the warp of `scan` with image landmarks `lm` (at least the 11
- * enrolled points, or all the model's with params->measured) and `model`. The warp
- * keeps its own copy of the scan. Errors (-EINVAL, -EDOM, -ENOMEM) name the
- * point or the reason: a reference point without range data, a degenerate
- * head frame, a singular RBF matrix.
+ * enrolled points, or all the model's with params->measured) and `model`.
+ * The warp keeps its own copy of the scan. Errors (-EINVAL, -EDOM,
+ * -ENOMEM) name the point or the reason: a reference point without range
+ * data, a degenerate head frame, a singular RBF matrix.
  */
 int om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 		   const struct om_model *model,
