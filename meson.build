@@ -33,6 +33,7 @@ png_dep = dependency('libpng')
 jpeg_dep = dependency('libjpeg')
 jansson_dep = dependency('jansson')
 crypto_dep = dependency('libcrypto')
+ssl_dep = dependency('libssl')	# server/front_tls.c
 # fcodec: FRAME_PACKED range
 zlib_dep = dependency('zlib')
 protoc_c = find_program('protoc-c')

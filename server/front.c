@@ -20,6 +20,7 @@
 #include <libwebsockets.h>
 
 #include "front.h"
+#include "front_tls.h"
 #include "log.h"
 
 #define TICK_S 0.25
@@ -36,6 +37,7 @@ struct pend {
 	ev_io io;
 	int fd;
 	bool draining;		/* answered; discarding until EOF */
+	struct srv_tls_conn *tls;	/* with --tls-cert: its session */
 	ev_tstamp since;
 	size_t len, cap;
 	char *buf;		/* cap bytes, grown to SRV_FRONT_HEAD_MAX */
@@ -45,6 +47,7 @@ struct srv_front {
 	struct srv_front_options opt;
 	struct ev_loop *loop;
 	struct lws_vhost *vh;
+	struct srv_tls *tls;	/* NULL: plain HTTP */
 	int fd, port;
 	long fd_budget;		/* a socket numbered above this: nearly out */
 	ev_io accept_io;
@@ -61,6 +64,7 @@ pend_free(struct srv_front *f, int i, bool close_fd)
 	struct pend *p = f->pend[i];
 
 	ev_io_stop(f->loop, &p->io);
+	srv_tls_conn_destroy(p->tls);
 	if (close_fd)
 		close(p->fd);
 	free(p->buf);
@@ -88,6 +92,36 @@ oldest(const struct srv_front *f)
 	return best;
 }
 
+/* recv(2) and send(2), through TLS with --tls-cert */
+static ssize_t
+pend_recv(struct pend *p, char *buf, size_t n)
+{
+	return p->tls ? srv_tls_conn_read(p->tls, buf, n) :
+		recv(p->fd, buf, n, 0);
+}
+
+static ssize_t
+pend_send(struct pend *p, const char *buf, size_t n)
+{
+	return p->tls ? srv_tls_conn_write(p->tls, buf, n) :
+		send(p->fd, buf, n, MSG_NOSIGNAL);
+}
+
+/* Watches for what the connection waits for (a TLS handshake may wait for
+ * a writable socket). */
+static void
+pend_watch(struct srv_front *f, struct pend *p)
+{
+	int ev = EV_READ | (!p->draining && p->tls &&
+			    srv_tls_conn_wants_write(p->tls) ? EV_WRITE : 0);
+
+	if ((p->io.events & (EV_READ | EV_WRITE)) == ev)
+		return;
+	ev_io_stop(f->loop, &p->io);
+	ev_io_set(&p->io, p->fd, ev);
+	ev_io_start(f->loop, &p->io);
+}
+
 /* Answers with a status and closes after the client read it (DRAIN_S). */
 static void
 answer(struct srv_front *f, int i, const char *status, const char *reason,
@@ -106,14 +140,18 @@ answer(struct srv_front *f, int i, const char *status, const char *reason,
 		n = snprintf(out, sizeof(out), "HTTP/1.1 %s\r\nContent-Type: "
 			     "text/plain\r\nContent-Length: %zu\r\nConnection: "
 			     "close\r\n\r\n", status, strlen(reason) + 1);
-	/* a few hundred bytes into an empty socket buffer: one send */
-	if (send(p->fd, out, (size_t)n, MSG_NOSIGNAL) != n) {
+	/* a few hundred bytes into an empty socket buffer: one send (with
+	 * TLS, one record) */
+	if (pend_send(p, out, (size_t)n) != n) {
 		pend_free(f, i, true);
 		return;
 	}
+	if (p->tls)
+		srv_tls_conn_close_notify(p->tls);
 	shutdown(p->fd, SHUT_WR);
 	p->draining = true;
 	p->since = ev_now(f->loop);
+	pend_watch(f, p);	/* draining reads the raw socket */
 }
 
 static void
@@ -177,8 +215,10 @@ judge(struct srv_front *f, int i)
 	struct pend *p = f->pend[i];
 	const char *h = p->buf, *v;
 	int lines = 0;
-	size_t vlen;
+	size_t vlen, len;
 	struct lws *wsi;
+	char *head;
+	int fd;
 
 	for (const char *l = strchr(h, '\n'); l && l[1] && l[1] != '\r' &&
 	     l[1] != '\n'; l = strchr(l + 1, '\n'))
@@ -210,13 +250,30 @@ judge(struct srv_front *f, int i)
 			return;
 		}
 	}
-	/* lws takes the socket and reads these bytes first */
+	/* lws takes the socket and reads these bytes first; with TLS, the
+	 * socketpair end of a relay */
 	ev_io_stop(f->loop, &p->io);
-	wsi = lws_adopt_socket_vhost_readbuf(f->vh, p->fd, p->buf, p->len);
+	fd = p->fd;
+	if (p->tls) {
+		fd = srv_tls_relay_take(f->tls, p->tls, p->fd);
+		p->tls = NULL;	/* the relay's, or closed */
+		if (fd < 0) {
+			srv_warn("front: no relay for a TLS connection: %s",
+				 strerror(-fd));
+			pend_free(f, i, false);
+			return;
+		}
+	}
+	/* no longer pending: lws serves the head inside the adoption */
+	head = p->buf;
+	len = p->len;
+	p->buf = NULL;
+	pend_free(f, i, false);	/* lws owns (or closes) the fd */
+	wsi = lws_adopt_socket_vhost_readbuf(f->vh, fd, head, len);
+	free(head);
 	f->st.adopted++;
 	if (!wsi)
 		srv_debug("front: lws did not adopt a connection");
-	pend_free(f, i, false);	/* lws owns (or closed) the fd */
 }
 
 static void
@@ -239,39 +296,48 @@ pend_cb(struct ev_loop *loop, ev_io *w, int revents)
 			pend_free(f, i, true);
 		return;
 	}
-	if (p->len + 1 == p->cap && p->cap < SRV_FRONT_HEAD_MAX) {
-		size_t cap = p->cap * 2 < SRV_FRONT_HEAD_MAX ? p->cap * 2 :
-			SRV_FRONT_HEAD_MAX;
-		char *b = realloc(p->buf, cap);
+	/* once for plain HTTP; with TLS, until what is decrypted is read:
+	 * the socket need not be readable again for it */
+	do {
+		if (p->len + 1 == p->cap && p->cap < SRV_FRONT_HEAD_MAX) {
+			size_t cap = p->cap * 2 < SRV_FRONT_HEAD_MAX ?
+				p->cap * 2 : SRV_FRONT_HEAD_MAX;
+			char *b = realloc(p->buf, cap);
 
-		if (!b) {
+			if (!b) {
+				pend_free(f, i, true);
+				return;
+			}
+			p->buf = b;
+			p->cap = cap;
+		}
+		n = pend_recv(p, p->buf + p->len, p->cap - 1 - p->len);
+		if (n < 0 && (errno == EAGAIN || errno == EINTR)) {
+			pend_watch(f, p);
+			return;
+		}
+		if (n <= 0) {
 			pend_free(f, i, true);
 			return;
 		}
-		p->buf = b;
-		p->cap = cap;
-	}
-	n = recv(p->fd, p->buf + p->len, p->cap - 1 - p->len, 0);
-	if (n < 0 && (errno == EAGAIN || errno == EINTR))
-		return;
-	if (n <= 0) {
-		pend_free(f, i, true);
-		return;
-	}
-	p->len += (size_t)n;
-	p->buf[p->len] = '\0';
-	if (strstr(p->buf, "\r\n\r\n") || strstr(p->buf, "\n\n")) {
-		judge(f, i);
-		return;
-	}
-	if (p->len == SRV_FRONT_HEAD_MAX - 1) {
-		if (!strchr(p->buf, '\n'))
-			refuse(f, i, "414 URI Too Long", "the request line is "
-			       "longer than 8 KiB");
-		else
-			refuse(f, i, "431 Request Header Fields Too Large",
-			       "the request head is longer than 8 KiB");
-	}
+		p->len += (size_t)n;
+		p->buf[p->len] = '\0';
+		if (strstr(p->buf, "\r\n\r\n") || strstr(p->buf, "\n\n")) {
+			judge(f, i);
+			return;
+		}
+		if (p->len == SRV_FRONT_HEAD_MAX - 1) {
+			if (!strchr(p->buf, '\n'))
+				refuse(f, i, "414 URI Too Long", "the request "
+				       "line is longer than 8 KiB");
+			else
+				refuse(f, i, "431 Request Header Fields Too "
+				       "Large", "the request head is longer "
+				       "than 8 KiB");
+			return;
+		}
+	} while (p->tls && srv_tls_conn_pending(p->tls));
+	pend_watch(f, p);
 }
 
 static void
@@ -281,11 +347,6 @@ take(struct srv_front *f, int fd)
 	int i, old;
 
 	f->st.accepted++;
-	if (f->opt.tls) {
-		f->st.adopted++;
-		lws_adopt_socket_vhost(f->vh, fd);
-		return;
-	}
 	/* the pending limit, or nearly out of descriptors: the oldest
 	 * pending connection goes, so that a flood of idle connections
 	 * cannot lock the door (a health check still gets in) */
@@ -305,7 +366,11 @@ take(struct srv_front *f, int fd)
 	p = calloc(1, sizeof(*p));
 	if (p)
 		p->buf = malloc(HEAD_START);
-	if (!p || !p->buf) {
+	if (p && p->buf && f->tls)
+		p->tls = srv_tls_conn_create(f->tls, fd);
+	if (!p || !p->buf || (f->tls && !p->tls)) {
+		if (p)
+			free(p->buf);
 		free(p);
 		close(fd);
 		return;
@@ -417,6 +482,14 @@ srv_front_create(const struct srv_front_options *opt, struct ev_loop *loop,
 		free(f);
 		return -ENOMEM;
 	}
+	if (opt->tls_cert) {
+		rc = srv_tls_create(opt->tls_cert, opt->tls_key, loop,
+				    opt->send_buffer, &f->tls);
+		if (rc < 0) {
+			srv_front_destroy(f);
+			return rc;
+		}
+	}
 	snprintf(port, sizeof(port), "%d", opt->port);
 	rc = getaddrinfo(opt->listen, port, &hints, &ai);
 	if (rc) {
@@ -471,12 +544,17 @@ srv_front_start(struct srv_front *f, struct lws_vhost *vh)
 void
 srv_front_stats(const struct srv_front *f, struct srv_front_stats *st)
 {
+	if (!f) {
+		memset(st, 0, sizeof(*st));
+		return;
+	}
 	*st = f->st;
 	st->pending = f->npend;
+	st->relays = srv_tls_relays(f->tls);
 }
 
 void
-srv_front_destroy(struct srv_front *f)
+srv_front_stop(struct srv_front *f)
 {
 	if (!f)
 		return;
@@ -490,6 +568,16 @@ srv_front_destroy(struct srv_front *f)
 			pend_free(f, i, true);
 	if (f->fd >= 0)
 		close(f->fd);
+	f->fd = -1;
+}
+
+void
+srv_front_destroy(struct srv_front *f)
+{
+	if (!f)
+		return;
+	srv_front_stop(f);
+	srv_tls_destroy(f->tls);
 	free(f->pend);
 	free(f);
 }

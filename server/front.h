@@ -8,8 +8,9 @@
  * max_pending of them, each for at most handshake_timeout_s; a newcomer
  * beyond the limit, or beyond the open-file budget, closes the oldest. When
  * accept() fails for want of descriptors, accepting pauses (100 ms, doubling
- * to 1.6 s) instead of spinning. TLS connections are handed over at once:
- * their head is inside TLS, which lws decodes. Service thread only.
+ * to 1.6 s) instead of spinning. With a certificate, front.c terminates
+ * TLS itself (front_tls.h) and all of the above holds inside TLS; lws then
+ * speaks plain HTTP to a relay. Service thread only.
  */
 #ifndef SRV_FRONT_H
 #define SRV_FRONT_H
@@ -28,7 +29,8 @@ struct lws_vhost;
 struct srv_front_options {
 	const char *listen;	/* address, e.g. "127.0.0.1" or "::" */
 	int port;		/* 0: any free port */
-	bool tls;		/* hand connections over at once */
+	const char *tls_cert, *tls_key;	/* PEM files; NULL: plain HTTP */
+	int send_buffer;	/* SO_SNDBUF of a relayed TLS socket; 0: kernel */
 	int max_pending;	/* connections without a complete head */
 	int handshake_timeout_s;	/* a pending connection's life */
 };
@@ -37,6 +39,7 @@ struct srv_front_stats {
 	uint64_t accepted, adopted, refused, evicted, timed_out;
 	uint64_t accept_pauses;	/* EMFILE, ENFILE, ENOBUFS, ENOMEM */
 	int pending;
+	int relays;		/* TLS connections relayed to lws */
 };
 
 struct srv_front;
@@ -56,7 +59,13 @@ void srv_front_start(struct srv_front *f, struct lws_vhost *vh);
 
 void srv_front_stats(const struct srv_front *f, struct srv_front_stats *st);
 
-/* Stops accepting and closes every pending connection and the listener. */
+/*
+ * Stops accepting and closes every pending connection and the listener;
+ * TLS relays go on carrying what lws says until srv_front_destroy().
+ */
+void srv_front_stop(struct srv_front *f);
+
+/* srv_front_stop(), then closes the relays (lws sees their ends close). */
 void srv_front_destroy(struct srv_front *f);
 
 #endif

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "front.h"
 #include "http.h"
 #include "log.h"
 #include "metrics.h"
@@ -67,8 +68,15 @@ request(struct lws *wsi, struct srv_http *h)
 			       "text/plain", body, strlen(body));
 	}
 	if (!strcmp(uri, "/metrics")) {
+		struct srv_front_stats fs;
+
 		srv_avatar_memory(s, &s->metrics.avatar_bytes,
 				  &s->metrics.full_warps);
+		srv_front_stats(s->front, &fs);
+		s->metrics.front_pending = (uint64_t)fs.pending;
+		s->metrics.front_timed_out = fs.timed_out;
+		s->metrics.front_evicted = fs.evicted;
+		s->metrics.tls_relays = (uint64_t)fs.relays;
 		if (srv_metrics_format(&s->metrics, &body, &len) < 0)
 			return 1;
 		return respond(wsi, h, 200, "text/plain; version=0.0.4", body,

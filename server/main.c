@@ -500,12 +500,14 @@ raise_nofile(struct srv_options *o)
 	/* the store, the listener, workers' wake-ups, log files: 64 spare */
 	room = rl.rlim_cur == RLIM_INFINITY || rl.rlim_cur > (1u << 20) ?
 	       1 << 20 : (long)rl.rlim_cur - 64;
+	if (o->tls_cert)
+		room /= 3;	/* TLS: the socket and a relay's socketpair */
 	if (room < 1)
 		room = 1;
 	if (o->max_connections > room) {
-		srv_warn("--max-connections %d: the open-file limit is %ld; "
+		srv_warn("--max-connections %d: the open-file limit is %ld%s; "
 			 "using %ld", o->max_connections, (long)rl.rlim_cur,
-			 room);
+			 o->tls_cert ? " (3 a TLS connection)" : "", room);
 		o->max_connections = (int)room;
 	}
 }
@@ -722,11 +724,8 @@ main(int argc, char **argv)
 	info.count_threads = 1;
 	if (o->deflate)
 		info.extensions = extensions;
-	if (o->tls_cert) {
-		info.options |= LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
-		info.ssl_cert_filepath = o->tls_cert;
-		info.ssl_private_key_filepath = o->tls_key;
-	}
+	/* no TLS in lws: front.c terminates it (front_tls.h), so that the
+	 * request head is read and judged there with TLS too */
 	/*
 	 * lws on a libev epoll loop, not its poll(): with thousands of
 	 * viewers every wake-up of poll() scanned all their descriptors.
@@ -740,7 +739,8 @@ main(int argc, char **argv)
 	}
 	fo = (struct srv_front_options){
 		.listen = o->listen, .port = o->port,
-		.tls = o->tls_cert != NULL, .max_pending = o->max_pending,
+		.tls_cert = o->tls_cert, .tls_key = o->tls_key,
+		.send_buffer = o->send_buffer, .max_pending = o->max_pending,
 		.handshake_timeout_s = o->handshake_timeout_s,
 	};
 	if (srv_front_create(&fo, loop, &s->front) < 0)
@@ -794,8 +794,8 @@ main(int argc, char **argv)
 		ev_run(loop, EVRUN_ONCE);
 
 	srv_info("shutting down (signal %d)", (int)stop);
-	srv_front_destroy(s->front);	/* no new connections */
-	s->front = NULL;
+	srv_front_stop(s->front);	/* no new connections; TLS relays
+					 * carry the goodbyes below */
 	srv_ws_shutdown(s);
 	deadline = lws_now_usecs() + 500 * LWS_US_PER_MS;
 	/* A tick, so that the deadline is seen with no traffic either. */

@@ -8,6 +8,7 @@ server_src = files(
 	'conffile.c',
 	'engine.c',
 	'front.c',
+	'front_tls.c',
 	'http.c',
 	'log.c',
 	'metrics.c',
@@ -22,7 +23,7 @@ server_src = files(
 )
 server_inc = include_directories('.')
 server_lib_deps = [config_dep, core_dep, proto_dep, uring_dep, crypto_dep,
-		   thread_dep, m_dep, ev_dep]
+		   ssl_dep, thread_dep, m_dep, ev_dep]
 server_lib = static_library('omote-server', server_src,
 	include_directories: server_inc,
 	dependencies: server_lib_deps + [lws_dep])

@@ -5,6 +5,7 @@
 #include "config.h"
 
 #include <errno.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -39,6 +40,23 @@ srv_metrics_synth_quantile_ms(const struct srv_metrics *m, double q)
 }
 
 
+/* front.c's counters: its door, before a request becomes a session */
+static const struct {
+	const char *name, *type, *help;
+	size_t at;
+} door[] = {
+	{ "omote_front_pending", "gauge", "connections whose request head "
+	  "has not arrived", offsetof(struct srv_metrics, front_pending) },
+	{ "omote_front_timed_out_total", "counter", "connections closed "
+	  "without a head at --handshake-timeout",
+	  offsetof(struct srv_metrics, front_timed_out) },
+	{ "omote_front_evicted_total", "counter", "connections without a "
+	  "head closed for a newcomer",
+	  offsetof(struct srv_metrics, front_evicted) },
+	{ "omote_tls_relays", "gauge", "TLS connections relayed to the "
+	  "WebSocket and HTTP layer", offsetof(struct srv_metrics, tls_relays) },
+};
+
 static void
 metric(FILE *f, const char *name, const char *type, const char *help,
        uint64_t v)
@@ -59,6 +77,9 @@ srv_metrics_format(const struct srv_metrics *m, char **text, size_t *len)
 		return -ENOMEM;
 	metric(f, "omote_connections", "gauge",
 	       "WebSocket sessions open", m->connections);
+	for (size_t i = 0; i < sizeof(door) / sizeof(door[0]); i++)
+		metric(f, door[i].name, door[i].type, door[i].help,
+		       *(const uint64_t *)((const char *)m + door[i].at));
 	metric(f, "omote_connections_total", "counter",
 	       "WebSocket sessions accepted", m->connections_total);
 	metric(f, "omote_http_requests_total", "counter",

@@ -39,6 +39,11 @@ struct srv_metrics {
 	uint64_t frames_packed;		/* outputs coded as FRAME_PACKED */
 	uint64_t packed_keys;		/* of them with a key frame */
 	double packed_sum_s;		/* worker time coding them */
+	/* front.c's, set when /metrics is formatted */
+	uint64_t front_pending;		/* connections without a head yet */
+	uint64_t front_timed_out;	/* closed at --handshake-timeout */
+	uint64_t front_evicted;		/* closed for a newcomer */
+	uint64_t tls_relays;		/* TLS connections relayed to lws */
 };
 
 /* Records one synthesis duration (seconds). */

@@ -282,6 +282,12 @@ if is_variable('server_env')
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 300)
 	endforeach
+	# the same answers and bounds with --tls-cert (front_tls.c's relay)
+	test('server-hardening-tls', server_python,
+		args: [files('integration/test_hardening_tls.py')],
+		depends: faults_deps, env: server_env,
+		suite: 'integration', protocol: 'tap',
+		is_parallel: false, timeout: 300)
 endif
 
 # hardening: libFuzzer targets and their short runs (suite 'fuzz')

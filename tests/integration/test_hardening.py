@@ -18,6 +18,7 @@ import websockets
 
 import omote_test
 
+from http_answers import check_http_answers
 from omote_test import (ADMIN_TOKEN, Server, connect, diag, enroll, envelope,
                         expect_error, exr_bytes, exr_header, head_fixture, hello,
                         make_head, ok, pb, recv, run, skip, wait_until)
@@ -420,61 +421,9 @@ async def enroll_rid(avatar, rid):
         await ws.close()
 
 
-def raw_http(server, request, timeout=20):
-    """Sends raw bytes; returns the whole answer (until the server closes)."""
-    s = socket.create_connection(("127.0.0.1", server.port), timeout=timeout)
-    try:
-        try:
-            s.sendall(request)
-        except (BrokenPipeError, ConnectionResetError):
-            pass        # it answered and closed while we were still sending
-        got = b""
-        while True:
-            try:
-                b = s.recv(65536)
-            except (ConnectionResetError, socket.timeout):
-                break
-            if not b:
-                break
-            got += b
-        return got
-    finally:
-        s.close()
-
-
-def status(answer):
-    line = answer.split(b"\r\n", 1)[0].decode("latin-1")
-    parts = line.split(" ", 2)
-    return int(parts[1]) if len(parts) > 1 and parts[1].isdigit() else None
-
-
-UPGRADE = (b"GET /v1/avatars/fx HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\n"
-           b"Connection: Upgrade\r\nSec-WebSocket-Version: 13\r\n"
-           b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n")
-
-
 async def test_http_answers():
     """Finding 7: what lws dropped without a word gets a status."""
-    a = raw_http(srv, b"GET /" + b"a" * 100000 + b" HTTP/1.1\r\nHost: x\r\n\r\n")
-    ok(status(a) == 414, "a 100 kB URL is 414 URI Too Long", a[:120])
-    a = raw_http(srv, b"GET /healthz HTTP/1.1\r\nHost: x\r\n" +
-                 b"".join(b"X-H%d: v\r\n" % i for i in range(1000)) + b"\r\n")
-    ok(status(a) == 431, "1,000 headers are 431 Request Header Fields "
-       "Too Large", a[:120])
-    a = raw_http(srv, b"GET /healthz HTTP/1.1\r\nHost: x\r\n" +
-                 b"".join(b"X-H%d: v\r\n" % i for i in range(70)) + b"\r\n")
-    ok(status(a) == 431, "70 headers (over 64) are 431 too", a[:120])
-    a = raw_http(srv, b"HEAD /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
-    ok(status(a) == 200 and b"Content-Length: 3" in a and
-       a.endswith(b"\r\n\r\n"), "HEAD /healthz is 200 with no body", a)
-    a = raw_http(srv, UPGRADE + b"Sec-WebSocket-Protocol: chat, mqtt\r\n\r\n")
-    ok(status(a) == 400 and b"subprotocol 'chat, mqtt' is unknown" in a,
-       "an upgrade with an unknown subprotocol is 400 with the reason", a)
-    a = raw_http(srv, UPGRADE + b"\r\n")
-    ok(status(a) == 400 and b"needs Sec-WebSocket-Protocol: omote.v1" in a,
-       "an upgrade with no subprotocol is 400", a)
-    st, body = srv.http("/healthz")
-    ok(st == 200, "GET /healthz still 200 (lws)", f"{st} {body}")
+    check_http_answers(srv)
 
 
 def cpu_s(pid):
