@@ -5,7 +5,10 @@
  * With --mesh it first makes the scan and its landmarks itself: imports the
  * mesh (holes filled), proposes the landmarks (omote landmarks) unless
  * --landmarks gives them, and can write a preview of both and of the six
- * expressions.
+ * expressions. Each run sends its own random Enroll.request_id, and the
+ * same one again when it reconnects after losing the connection (the server
+ * restarted, say, before its reply came): the server then answers the
+ * retry with the tokens of the first, so that what is printed works.
  */
 #include "config.h"
 
@@ -14,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/random.h>
 
 #include "cli.h"
 #include "commands.h"
@@ -36,6 +40,7 @@ struct enroll {
 	struct net_enroll msg;
 	size_t total;
 	bool tty, got;
+	char request_id[40];
 	char stage[64];
 	float fraction;
 };
@@ -83,6 +88,23 @@ progress(struct enroll *e)
 	else if (wsc_is_open(e->s.conn))
 		fprintf(stderr, "\romote enroll: uploaded, waiting for the "
 			"server ");
+}
+
+/* "cli-" and 32 random hex digits: one per run, Enroll.request_id. */
+static int
+request_id(char *out, size_t size)
+{
+	unsigned char r[16];
+
+	if (getrandom(r, sizeof(r), 0) != (ssize_t)sizeof(r)) {
+		cli_error("no random bytes for the request id: %s",
+			  strerror(errno));
+		return -EIO;
+	}
+	snprintf(out, size, "cli-");
+	for (size_t i = 0; i < sizeof(r); i++)
+		snprintf(out + 4 + 2 * i, size - 4 - 2 * i, "%02x", r[i]);
+	return 0;
 }
 
 static void
@@ -340,6 +362,7 @@ cmd_enroll(int argc, char **argv)
 	size_t scan_len = 0, lm_len = 0, model_len = 0;
 	/* Ctrl-C stops at once: closing would wait out the upload */
 	struct enroll e = { .s = { .tick_ms = 200, .interrupt_status = 1,
+				   .retry_after_open = true,
 				   .interrupt_stops = true, .tick_fn = tick,
 				   .timed_out = timed_out } };
 	struct om_scan *check;
@@ -407,11 +430,15 @@ cmd_enroll(int argc, char **argv)
 		om_scan_destroy(check);
 	}
 
+	if (request_id(e.request_id, sizeof(e.request_id)) < 0)
+		goto out;
 	e.msg = (struct net_enroll){ admin, avatar, scan, scan_len, lm, domain,
-				     model };
+				     model, e.request_id };
 	e.tty = cli_stderr_is_tty();
 	co.url = url;
 	co.max_queue = 4;
+	co.reconnect = true;	/* within --timeout; the request id makes a
+				 * retried Enroll safe */
 	if (wsc_create(&e.s.ws) < 0)
 		goto out;
 	status = net_session_run(&e.s, &co, &ops, &e, timeout);

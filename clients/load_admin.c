@@ -42,7 +42,7 @@ admin_open(struct wsc_conn *c, void *user)
 	struct load *L = user;
 	const char *id = L->avatars[L->admin_i].id;
 	struct net_enroll e = { L->admin, id, L->scan, L->scan_len, L->lm,
-				"image", NULL };
+				"image", NULL, NULL };
 	uint8_t *buf;
 	size_t len;
 

@@ -215,6 +215,7 @@ net_pack_enroll(const struct net_enroll *e, uint8_t **buf, size_t *len)
 	m.landmarks = (char *)e->landmarks;
 	m.domain = (char *)(e->domain ? e->domain : "");
 	m.model = (char *)(e->model ? e->model : "");
+	m.request_id = (char *)(e->request_id ? e->request_id : "");
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_ENROLL;
 	env.enroll = &m;
 	return om_envelope_pack(&env, WSC_PRE, buf, len);
@@ -362,6 +363,9 @@ session_closed(struct wsc_conn *c, const char *why, bool retrying,
 
 	if (s->ops->closed)
 		s->ops->closed(s->user);
+	/* (a retry then scheduled never fires: the loop stops) */
+	if (s->retry_after_open && !wsc_counters(c)->connects)
+		retrying = false;
 	net_session_closed(s, why, retrying);
 }
 

@@ -85,6 +85,7 @@ struct net_enroll {
 	const char *landmarks;	/* the TSV's text */
 	const char *domain;	/* "image", "cartesian" or NULL: the default */
 	const char *model;	/* the TSV's text or NULL: the default */
+	const char *request_id;	/* the same for a retry; NULL: none */
 };
 
 /*
@@ -172,6 +173,9 @@ struct net_session {
 	/* --timeout ran out: says so on stderr (status 1 follows); needed
 	 * when net_session_run gets a timeout */
 	void (*timed_out)(struct net_session *s);
+	/* reconnect only once a connection opened: a refused or wrong
+	 * address is one message at once (enroll, whose retries resend) */
+	bool retry_after_open;
 	struct wsc_timer tick, deadline;
 	const struct net_ops *ops;	/* net_session_run's */
 	void *user;

@@ -282,6 +282,13 @@ if is_variable('server_env')
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 300)
 	endforeach
+	# omote enroll's retry after a lost reply (coeffs_env: server_env
+	# and OMOTE_CLI)
+	test('server-enroll-retry', server_python,
+		args: [files('integration/test_enroll_retry.py')],
+		depends: faults_deps + [omote_exe], env: coeffs_env,
+		suite: 'integration', protocol: 'tap',
+		is_parallel: false, timeout: 300)
 	# the same answers and bounds with --tls-cert (front_tls.c's relay)
 	test('server-hardening-tls', server_python,
 		args: [files('integration/test_hardening_tls.py')],
