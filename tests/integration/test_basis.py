@@ -139,15 +139,18 @@ async def test_full_socket():
             if env.WhichOneof("msg") == "stats":
                 return got, env.stats
 
+    fast_reads = [asyncio.ensure_future(read_to(v, 2600, [])) for v in fast]
+
     async def run_pub():
         await pub()
-        await asyncio.sleep(0.3)
+        # the state: the last output is made and fanned out (the fast
+        # ones have it), so the paused one's is queued or skipped
+        await asyncio.gather(*fast_reads)
         paused.set()
 
-    res = await asyncio.gather(run_pub(), slowly(),
-                               *[read_to(v, 2600, []) for v in fast])
+    res = await asyncio.gather(run_pub(), slowly())
     slow_got, stats = res[1]
-    fast_got = res[2:]
+    fast_got = [f.result() for f in fast_reads]
     ok(all(g[-1] == 2600 and ordered(g) for g in fast_got),
        "fast viewers end on the last output, in order")
     ok(slow_got[-1] == 2600 and ordered(slow_got),

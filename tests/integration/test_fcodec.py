@@ -19,6 +19,7 @@ from omote_test import (Server, cleanup, connect, diag, enroll,
                         enroll_fixture, envelope,
                         expect_error, head_fixture, ok, pb, recv, reference,
                         run, skip, srgb8, until_output)
+from omote_test import wait_metric
 
 JPEG_DECODE = sys.argv[1]
 tmp = tempfile.mkdtemp(prefix="omote-fc-")
@@ -256,7 +257,9 @@ async def test_keys_coded_only_on_demand():
     vc, pp, _ = await viewer(pb.FRAME_PACKED, max_fps=5)
     for _ in range(12):
         await step((va, pa))
-    await asyncio.sleep(0.3)
+    # (it got the first of these at once and, unless the host is slow,
+    # skipped most of the rest; the next step's output reaches it once
+    # its 200 ms have passed, however long that takes)
     await step((va, pa), (vc, pp))
     ok(chained(pp) and len(pp.kinds) >= 2 and
        np.array_equal(pp.range, pa.range),
@@ -281,10 +284,7 @@ async def test_key_request_holds_only_its_viewer():
     # The key counter is the server's: the previous test's paced viewer,
     # closed but perhaps not yet gone on the server's side, would take a
     # key of its own from the outputs below.
-    for _ in range(100):
-        if srv.metric("omote_viewers") == 0:
-            break
-        await asyncio.sleep(0.05)
+    await wait_metric(srv, "omote_viewers", 0, 60)
     va, pa, w = await viewer(pb.FRAME_PACKED)
     vb, pb_, _ = await viewer(pb.FRAME_PACKED)
     p = await publisher()

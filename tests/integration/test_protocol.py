@@ -281,9 +281,11 @@ async def test_takeover_and_limits():
     extra = await hello(srv, "fixture", fix["view"], mode=pb.BASIS)
     good, what = await expect_error(extra, pb.TOO_MANY_VIEWERS, 1008)
     ok(good, "viewer above --max-viewers is TOO_MANY_VIEWERS", what)
+    n = srv.metric("omote_viewers")
     for v in viewers:
         await v.close()
-    await asyncio.sleep(0.2)
+    # the state: the server has seen the three go (a generous bound)
+    await wait_until(lambda: srv.metric("omote_viewers") <= n - 3, 30)
     await still_serves("limits")
 
 

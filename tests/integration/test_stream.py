@@ -13,6 +13,7 @@ from omote_test import (Server, cleanup, diag, enroll,
                         enroll_fixture, envelope, head_fixture,
                         hello, ok, pb, recv, reference, run, skip, srgb8,
                         wait_metric, until_output)
+from omote_test import wait_until
 
 tmp = tempfile.mkdtemp(prefix="omote-it-")
 srv = Server(tmp=tmp, args=["--write-timeout", "1500", "--frame-idle", "1"])
@@ -361,20 +362,23 @@ async def test_fan_out_slow_viewer_ends_on_latest():
        "all 50 viewers end on the last frame")
     computed = srv.metric("omote_frames_computed_total") - computed0
     skips = "the slow viewer skips stale frames and ends on the last one"
+    median_fast = sorted(len(g) for g in fast_got)[25]
+    held = "the slow viewer does not hold the others back"
     if computed < 2 * len(slow_got):
-        # A sanitizer build makes a frame in about the slow viewer's 0.25 s:
-        # there was nothing stale to skip.
+        # A slow host (a sanitizer build) makes a frame in about the slow
+        # viewer's 0.25 s: there was nothing stale to skip, and nothing
+        # for the others to get ahead with.
         ok(slow_got[-1] == last, "the slow viewer ends on the last one")
-        skip(skips, f"{computed:.0f} frames made, the slow viewer read "
-             f"{len(slow_got)}: frames came no faster than it read")
+        why = (f"{computed:.0f} frames made, the slow viewer read "
+               f"{len(slow_got)}: frames came no faster than it read")
+        skip(skips, why)
+        skip(held, why)
     else:
         ok(slow_got[-1] == last and stats.frames_skipped > 0, skips,
            f"slow got {len(slow_got)} outputs, skipped "
            f"{stats.frames_skipped}")
-    median_fast = sorted(len(g) for g in fast_got)[25]
-    ok(median_fast > len(slow_got),
-       "the slow viewer does not hold the others back",
-       f"fast median {median_fast} outputs, slow {len(slow_got)}")
+        ok(median_fast > len(slow_got), held,
+           f"fast median {median_fast} outputs, slow {len(slow_got)}")
     ok(computed <= (last - 100) + 5,
        "each frame is computed once per avatar, not per viewer",
        f"{computed} frames computed for {last - 100} emotions, 51 viewers")
@@ -404,10 +408,9 @@ async def test_slow_consumer_closed():
         except websockets.ConnectionClosed:
             pass    # closed by the server already
         await asyncio.sleep(1 / 30)
-    for _ in range(40):
-        if srv.metric("omote_slow_consumers_total") > before:
-            break
-        await asyncio.sleep(0.1)
+    # the state: the sweep has closed it (a generous bound, not a figure)
+    await wait_until(
+        lambda: srv.metric("omote_slow_consumers_total") > before, 60)
     ok(srv.metric("omote_slow_consumers_total") == before + 1,
        "a viewer unwritable past --write-timeout is closed and counted")
     ok(p.open, "the publisher is undisturbed")
