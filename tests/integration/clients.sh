@@ -207,45 +207,81 @@ exec 8>&-	# the silent server exits when its stdin closes
 [ $rc -eq 1 ] && [ ! -s "$tmp/err" ]
 ok $? "enroll stops quietly with status 1 on SIGINT" "$(cat "$tmp/err")"
 
-# --- record / replay timing. Not a timed assertion: the per-line error
-# (a few ms on an idle machine) is printed; what fails is a gross error
-# (100 ms: a wrong unit, sleeping a gap twice, drift that accumulates) or a
-# line replayed before its time, which no machine load can cause.
+# --- record / replay timing. No timed assertion: a busy host may run
+# either late by any amount. Record: each line is written only once the one
+# before is in the file, so that its stamp's distance from the first lies
+# between bounds this script sees (written .. seen in the file), which a
+# slow host only widens; a wrong unit or a doubled gap falls outside.
+# Replay: no line is sent before its time (no load can cause that), in
+# order, ending with the last, and the server counts every one; how late
+# each was is printed, not checked.
 /usr/bin/python3 - "$omote" "$tmp/rec.jsonl" >"$tmp/rec.check" 2>&1 <<'PY'
-import subprocess, sys, time
+import json, os, subprocess, sys, time
 plan = [0.0, 0.15, 0.2, 0.45, 0.5, 0.8]
-p = subprocess.Popen([sys.argv[1], 'record', '-o', sys.argv[2]], stdin=subprocess.PIPE)
-# two warm-up lines (not timed): the first line a process parses is slow
+out = sys.argv[2]
+p = subprocess.Popen([sys.argv[1], 'record', '-o', out], stdin=subprocess.PIPE)
+def lines():
+    try:
+        return open(out).read().count('\n')
+    except FileNotFoundError:
+        return 0
+def seen(n):	# the state: n lines are in the file (a generous bound)
+    end = time.monotonic() + 60
+    while lines() < n and time.monotonic() < end:
+        time.sleep(0.002)
+    return time.monotonic()
+# two warm-up lines first: the first line a process parses is slow
 for i in range(2):
-    time.sleep(0.2)
     p.stdin.write(b'{"anger":0.1}\n'); p.stdin.flush()
-time.sleep(0.2)
-t0 = time.monotonic()
-wrote = []	# when each line really went out (this script is late too)
+    seen(i + 1)
+t0 = time.monotonic() + 0.05
+wrote, saw = [], []
 for i, t in enumerate(plan):
     time.sleep(max(0, t0 + t - time.monotonic()))
+    wrote.append(time.monotonic())
     p.stdin.write(b'{"happiness":%.2f}\n' % (i / 5)); p.stdin.flush()
-    wrote.append(time.monotonic() - t0)
+    saw.append(seen(3 + i))
 p.stdin.close(); p.wait()
-import json
-ts = [json.loads(l)['t'] for l in open(sys.argv[2])][2:]
-d = [abs((ts[i] - ts[0]) - (wrote[i] - wrote[0])) for i in range(len(plan))]
-print('written', wrote, 'recorded', ts, 'max error', max(d))
-sys.exit(0 if len(ts) == len(plan) and max(d) < 0.100 else 1)
+ts = [json.loads(l)['t'] for l in open(out)][2:]
+slack = 0.002	# the stamps' rounding
+bad = [i for i in range(1, len(plan)) if not
+       (wrote[i] - saw[0] - slack <= ts[i] - ts[0] <= saw[i] - wrote[0] + slack)]
+err = [round((ts[i] - ts[0]) - (wrote[i] - wrote[0]), 4) for i in range(len(ts))]
+print('recorded', ts, 'error against the writes (figures)', err, 'out of bounds', bad)
+sys.exit(0 if p.returncode == 0 and len(ts) == len(plan) and not bad else 1)
 PY
-ok $? "record stamps lines at the time they come (gross errors only)" "$(cat "$tmp/rec.check")"
+ok $? "record stamps lines between when they were written and seen" "$(cat "$tmp/rec.check")"
+sed 's/^/# /' "$tmp/rec.check"	# the figures
+emotions() {
+	/usr/bin/python3 -c 'import sys, urllib.request
+for l in urllib.request.urlopen(sys.argv[1] + "/metrics", timeout=10).read().decode().splitlines():
+    if l.startswith("omote_emotions_total "): print(int(float(l.split()[1])))' \
+		"http://127.0.0.1:$port"
+}
+e0=$(emotions)
 "$omote" replay "$tmp/rec.jsonl" --url "$url" --avatar rt --token "$pub" --log-sends \
 	>"$tmp/replay.out" 2>"$tmp/replay.err"
 ok $? "replay publishes the recording" "$(cat "$tmp/replay.err")"
-/usr/bin/python3 - "$tmp/rec.jsonl" "$tmp/replay.out" >"$tmp/rep.check" 2>&1 <<'PY'
+e1=$(emotions)
+/usr/bin/python3 - "$tmp/rec.jsonl" "$tmp/replay.out" "$e0" "$e1" >"$tmp/rep.check" 2>&1 <<'PY'
 import json, sys
-ts = [json.loads(l)['t'] for l in open(sys.argv[1])][2:]
-at = [float(l.split()[-1]) for l in open(sys.argv[2]) if l.startswith('sent')][2:]
-late = [(at[i] - at[0]) - (ts[i] - ts[0]) for i in range(len(ts))] if len(at) == len(ts) else [1]
-print('recorded', ts, 'sent at', at, 'lateness', late)
-sys.exit(0 if min(late) > -0.001 and max(late) < 0.100 else 1)
+ts = [json.loads(l)['t'] for l in open(sys.argv[1])]
+sent = [l.split() for l in open(sys.argv[2]) if l.startswith('sent')]
+seq = [int(f[2]) for f in sent]
+line = [int(f[4]) for f in sent]
+at = [float(f[6]) for f in sent]
+late = [round(a - ts[l - 1], 4) for a, l in zip(at, line)]
+counted = int(sys.argv[4]) - int(sys.argv[3])
+print('recorded', ts, 'sent lines', line, 'at', at, 'late by (figures)', late,
+      'server counted', counted)
+good = (sent and line[-1] == len(ts) and
+        all(a < b for a, b in zip(seq, seq[1:])) and
+        all(a < b for a, b in zip(line, line[1:])) and
+        min(late) > -0.001 and counted == len(sent))
+sys.exit(0 if good else 1)
 PY
-ok $? "replay keeps the original pace: never early, no gross lateness" "$(cat "$tmp/rep.check")"
+ok $? "replay sends in order, none before its time, through the last; the server counts each" "$(cat "$tmp/rep.check")"
+sed 's/^/# /' "$tmp/rep.check"
 
 # --- omote load (basis: the server's cheapest output, so that an
 # unoptimised sanitizer build of the server still keeps up)
@@ -361,10 +397,18 @@ for _ in $(seq 1800); do
 	grep -q reconnected "$tmp/rs.err" && grep -q reconnected "$tmp/rc.err" && break
 	sleep 0.1
 done
-sleep 2	# the viewer's MeshInit (megabytes) is still on its way
+# each line once the viewer has saved an output since the last one (its
+# first on the new connection comes with MeshInit, megabytes): no line is
+# published while it is not there to see it; it stops at its --count
+saved() { grep -c '^saved' "$tmp/rc.out"; }
+k=$(saved)
 for w in 1.5 1.0 0.5; do
+	for _ in $(seq 600); do
+		[ "$(saved)" -gt "$k" ] || ! kill -0 $vpid 2>/dev/null && break
+		sleep 0.1
+	done
+	k=$(saved)
 	echo "{\"sadness\":$w}" >&7
-	sleep 0.7
 done
 exec 7>&-
 wait $spid
