@@ -162,93 +162,25 @@ refuse(struct srv_front *f, int i, const char *status, const char *reason)
 	answer(f, i, status, reason, true);
 }
 
-/* Case-insensitive search for a header line "Name:"; its value or NULL. */
-static const char *
-header(const char *head, const char *name, size_t *len)
-{
-	size_t n = strlen(name);
-
-	for (const char *l = strchr(head, '\n'); l; l = strchr(l, '\n')) {
-		const char *v, *e;
-
-		l++;
-		if (strncasecmp(l, name, n) || l[n] != ':')
-			continue;
-		v = l + n + 1;
-		while (*v == ' ' || *v == '\t')
-			v++;
-		e = v + strcspn(v, "\r\n");
-		*len = (size_t)(e - v);
-		return v;
-	}
-	return NULL;
-}
-
-/* Whether the comma-separated list [v, v + len) holds `token`. */
-static bool
-has_token(const char *v, size_t len, const char *token)
-{
-	size_t n = strlen(token);
-
-	while (len) {
-		size_t k = 0, t;
-
-		while (k < len && (v[k] == ' ' || v[k] == ','))
-			k++;
-		v += k;
-		len -= k;
-		t = 0;
-		while (t < len && v[t] != ',' && v[t] != ' ')
-			t++;
-		if (t == n && !strncasecmp(v, token, n))
-			return true;
-		v += t;
-		len -= t;
-	}
-	return false;
-}
-
 /* A complete head in p->buf (NUL-terminated at p->len): answer or adopt. */
 static void
 judge(struct srv_front *f, int i)
 {
 	struct pend *p = f->pend[i];
-	const char *h = p->buf, *v;
-	int lines = 0;
-	size_t vlen, len;
+	struct srv_front_verdict v;
+	size_t len;
 	struct lws *wsi;
 	char *head;
 	int fd;
 
-	for (const char *l = strchr(h, '\n'); l && l[1] && l[1] != '\r' &&
-	     l[1] != '\n'; l = strchr(l + 1, '\n'))
-		lines++;
-	if (lines > SRV_FRONT_MAX_HEADERS) {
-		refuse(f, i, "431 Request Header Fields Too Large",
-		       "more than 64 header lines");
+	srv_front_judge(p->buf, &v);
+	if (v.status && v.head_only) {
+		answer(f, i, v.status, v.reason, false);
 		return;
 	}
-	if (!strncmp(h, "HEAD /healthz ", 14)) {
-		answer(f, i, "200 OK", "ok", false);
+	if (v.status) {
+		refuse(f, i, v.status, v.reason);
 		return;
-	}
-	v = header(h, "Upgrade", &vlen);
-	if (v && has_token(v, vlen, "websocket")) {
-		char want[80];
-
-		v = header(h, "Sec-WebSocket-Protocol", &vlen);
-		if (!v) {
-			refuse(f, i, "400 Bad Request", "a WebSocket upgrade "
-			       "needs Sec-WebSocket-Protocol: omote.v1");
-			return;
-		}
-		if (!has_token(v, vlen, "omote.v1")) {
-			snprintf(want, sizeof(want), "subprotocol '%.*s' is "
-				 "unknown: this server speaks omote.v1",
-				 (int)(vlen > 40 ? 40 : vlen), v);
-			refuse(f, i, "400 Bad Request", want);
-			return;
-		}
 	}
 	/* lws takes the socket and reads these bytes first; with TLS, the
 	 * socketpair end of a relay */

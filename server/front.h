@@ -26,6 +26,21 @@ struct lws_vhost;
 #define SRV_FRONT_HEAD_MAX 8192
 #define SRV_FRONT_MAX_HEADERS 64
 
+/*
+ * What a complete request head (NUL-terminated) gets: status NULL, lws
+ * takes it; else front.c answers "status" itself, with `reason` as the
+ * body (head_only: HEAD, no body), and closes.
+ */
+struct srv_front_verdict {
+	const char *status;	/* "431 ...", "400 Bad Request", "200 OK" */
+	bool head_only;
+	char reason[96];
+};
+
+/* Judges a head: at most SRV_FRONT_MAX_HEADERS lines; HEAD /healthz; an
+ * upgrade to WebSocket names omote.v1 among its subprotocols. */
+void srv_front_judge(const char *head, struct srv_front_verdict *v);
+
 struct srv_front_options {
 	const char *listen;	/* address, e.g. "127.0.0.1" or "::" */
 	int port;		/* 0: any free port */

@@ -8,6 +8,7 @@ server_src = files(
 	'conffile.c',
 	'engine.c',
 	'front.c',
+	'front_head.c',
 	'front_tls.c',
 	'http.c',
 	'log.c',

@@ -263,6 +263,13 @@ if is_variable('server_fuzz_dep')
 		args: [meson.current_source_dir() / 'fuzz' / 'regress' / 'envelope',
 		       meson.current_source_dir() / 'fuzz' / 'corpus' / 'envelope'],
 		suite: ['unit', 'threads'], protocol: 'tap', timeout: 120)
+	# and the request heads front.c judges (fuzz_front's seeds)
+	test('front_regress', executable('test_front_regress',
+			'fuzz/fuzz_front.c', 'fuzz/regress_main.c',
+			dependencies: [server_fuzz_dep, test_dep]),
+		args: [meson.current_source_dir() / 'fuzz' / 'regress' / 'front',
+		       meson.current_source_dir() / 'fuzz' / 'corpus' / 'front'],
+		suite: 'unit', protocol: 'tap', timeout: 60)
 endif
 
 # hardening: fault tests against the real server (integration/test_faults.py;

@@ -38,6 +38,8 @@ endif
 if is_variable('server_fuzz_dep')
 	fuzz_targets += { 'envelope': [['fuzz_envelope.c', 'lws_fake.c'],
 		[server_fuzz_dep, test_dep], []] }
+	# front: every request head server/front.c judges (plain and TLS)
+	fuzz_targets += { 'front': ['fuzz_front.c', [server_fuzz_dep], []] }
 endif
 
 foreach name, t : fuzz_targets
