@@ -6,6 +6,7 @@ enrolment (10). Figures (time, RSS) go to TAP diagnostics; no assertion
 depends on the host's speed."""
 import asyncio
 import os
+import signal
 import socket
 import stat
 import struct
@@ -762,6 +763,23 @@ async def test_protocol_edges():
 
 
 async def test_stop():
+    """And finding 8's last close status: at SIGTERM a viewer gets
+    SHUTTING_DOWN, fatal, then close 1001 (going away), as omote.proto
+    says (the others are checked where each error is made)."""
+    v = None
+    if "view" in tok:
+        v = await hello(srv, "fx", tok["view"])
+        w = await recv(v)
+        ok(w.WhichOneof("msg") == "welcome", "a viewer before SIGTERM", w)
+    srv.proc.send_signal(signal.SIGTERM)
+    if v:
+        env = await recv(v, 30)
+        while env.WhichOneof("msg") != "error":
+            env = await recv(v, 30)
+        await asyncio.wait_for(v.wait_closed(), 30)
+        ok(env.error.code == pb.SHUTTING_DOWN and env.error.fatal and
+           v.close_code == 1001, "SIGTERM: SHUTTING_DOWN, fatal, close "
+           "1001", f"{env.error} close {v.close_code}")
     ok(srv.stop() == 0, "server exits cleanly (0)")
 
 
