@@ -225,11 +225,18 @@ relay_close(struct relay *r)
 	free(r);
 }
 
-/* The four ends: like recv(2) and send(2). */
+/*
+ * The four ends: like recv(2) and send(2); a read also says whether its
+ * source is drained for now (what is left wakes epoll again: libev watches
+ * levels), so that a message costs no read that finds nothing.
+ */
 static ssize_t
-net_read(struct relay *r, void *b, size_t n)
+net_read(struct relay *r, void *b, size_t n, bool *drained)
 {
-	return srv_tls_conn_read(r->c, b, n);
+	ssize_t got = srv_tls_conn_read(r->c, b, n);
+
+	*drained = !srv_tls_conn_pending(r->c);
+	return got;
 }
 
 static ssize_t
@@ -239,9 +246,12 @@ net_write(struct relay *r, const void *b, size_t n)
 }
 
 static ssize_t
-app_read(struct relay *r, void *b, size_t n)
+app_read(struct relay *r, void *b, size_t n, bool *drained)
 {
-	return recv(r->app, b, n, 0);
+	ssize_t got = recv(r->app, b, n, 0);
+
+	*drained = got < (ssize_t)n;
+	return got;
 }
 
 static ssize_t
@@ -250,67 +260,83 @@ app_write(struct relay *r, const void *b, size_t n)
 	return send(r->app, b, n, MSG_NOSIGNAL);
 }
 
+enum { GONE = -1, STILL, MOVED, DONE };
+
 /*
  * One direction, once: what is held to `wr`, or else a read from `rd`
- * (whatever `wr` does not take of it held). 1: bytes moved; 0: none (the
- * ends would block); -1: an end closed or failed.
+ * (whatever `wr` does not take of it held). MOVED: go on; DONE: bytes
+ * moved, and the source is drained or the sink full; STILL: nothing moved
+ * (an end would block); GONE: an end closed or failed.
  */
 static int
 move(struct relay *r, struct held *h,
-     ssize_t (*rd)(struct relay *, void *, size_t),
+     ssize_t (*rd)(struct relay *, void *, size_t, bool *),
      ssize_t (*wr)(struct relay *, const void *, size_t))
 {
 	const char *from = h->b + h->off;
 	ssize_t n = (ssize_t)h->len, w;
+	bool drained = false;
 
 	if (!h->len) {
-		n = rd(r, r->t->scratch, CHUNK);
+		n = rd(r, r->t->scratch, CHUNK, &drained);
 		if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR))
-			return -1;
+			return GONE;
 		if (n < 0)
-			return 0;
+			return STILL;
 		from = r->t->scratch;
 	}
 	w = wr(r, from, (size_t)n);
 	if (w < 0 && errno != EAGAIN && errno != EINTR)
-		return -1;
+		return GONE;
 	if (w < 0)
 		w = 0;
 	if (h->len) {
 		h->off += (size_t)w;
 		h->len -= (size_t)w;
-		if (!h->len) {
-			free(h->b);
-			h->b = NULL;
-			h->off = 0;
-		}
-		return w > 0;
+		if (h->len)
+			return w > 0 ? DONE : STILL;
+		free(h->b);
+		h->b = NULL;
+		h->off = 0;
+		return MOVED;	/* all out: read the source again */
 	}
 	if (w < n) {
 		h->b = malloc((size_t)(n - w));
 		if (!h->b)
-			return -1;
+			return GONE;
 		memcpy(h->b, from + w, (size_t)(n - w));
 		h->off = 0;
 		h->len = (size_t)(n - w);
+		return DONE;
 	}
-	return 1;
+	return drained ? DONE : MOVED;
 }
 
 /*
- * Moves bytes both ways until neither moves; false when the relay is over
- * (one side closed or failed: lws sees its end close and ends the session).
+ * Moves bytes the ways asked until they stop moving; false when the relay
+ * is over (one side closed or failed: lws sees its end close and ends the
+ * session).
  */
 static bool
-pump(struct relay *r)
+pump(struct relay *r, bool in, bool out)
 {
-	int in, out;
+	while (in || out) {
+		int k;
 
-	do {
-		in = move(r, &r->in, net_read, app_write);
-		out = in < 0 ? -1 : move(r, &r->out, app_read, net_write);
-	} while (in > 0 || out > 0);
-	return in == 0 && out == 0;
+		if (in) {
+			k = move(r, &r->in, net_read, app_write);
+			if (k == GONE)
+				return false;
+			in = k == MOVED;
+		}
+		if (out) {
+			k = move(r, &r->out, app_read, net_write);
+			if (k == GONE)
+				return false;
+			out = k == MOVED;
+		}
+	}
+	return true;
 }
 
 /* What each socket is to be watched for now that nothing moves. */
@@ -339,8 +365,14 @@ static void
 relay_cb(struct ev_loop *loop, ev_io *w, int revents)
 {
 	struct relay *r = w->data;
+	bool net = w == &r->net_io;
 
-	if (!pump(r)) {
+	/* the client's socket readable: client to lws; lws's, the other
+	 * way; a socket writable: what is held for it (TLS may want the
+	 * client's socket writable to go on either way) */
+	if (!pump(r, net ? revents & (EV_READ | EV_WRITE) :
+		  revents & EV_WRITE,
+		  net ? revents & EV_WRITE : revents & EV_READ)) {
 		relay_close(r);
 		return;
 	}
