@@ -459,6 +459,12 @@ srv_front_create(const struct srv_front_options *opt, struct ev_loop *loop,
 	return 0;
 }
 
+struct srv_tls *
+srv_front_tls(const struct srv_front *f)
+{
+	return f->tls;
+}
+
 int
 srv_front_port(const struct srv_front *f)
 {

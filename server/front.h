@@ -18,28 +18,10 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "front_head.h"
+
 struct ev_loop;
 struct lws_vhost;
-
-/* The longest request head read here (request line and headers), and
- * the most header lines: larger is 414 (request line) or 431. */
-#define SRV_FRONT_HEAD_MAX 8192
-#define SRV_FRONT_MAX_HEADERS 64
-
-/*
- * What a complete request head (NUL-terminated) gets: status NULL, lws
- * takes it; else front.c answers "status" itself, with `reason` as the
- * body (head_only: HEAD, no body), and closes.
- */
-struct srv_front_verdict {
-	const char *status;	/* "431 ...", "400 Bad Request", "200 OK" */
-	bool head_only;
-	char reason[96];
-};
-
-/* Judges a head: at most SRV_FRONT_MAX_HEADERS lines; HEAD /healthz; an
- * upgrade to WebSocket names omote.v1 among its subprotocols. */
-void srv_front_judge(const char *head, struct srv_front_verdict *v);
 
 struct srv_front_options {
 	const char *listen;	/* address, e.g. "127.0.0.1" or "::" */
@@ -65,6 +47,9 @@ struct srv_front;
  */
 int srv_front_create(const struct srv_front_options *opt,
 		     struct ev_loop *loop, struct srv_front **out);
+
+/* Its TLS (front_tls.h), NULL without --tls-cert. */
+struct srv_tls *srv_front_tls(const struct srv_front *f);
 
 /* The port bound (the one asked, or the one the kernel chose for 0). */
 int srv_front_port(const struct srv_front *f);

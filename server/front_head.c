@@ -1,14 +1,11 @@
-/*
- * The request head's judgment (see front.h): pure, so that a fuzz target
- * (tests/fuzz/fuzz_front.c) can take it alone.
- */
+/* The request head's judgment (see front_head.h). */
 #include "config.h"
 
 #include <stdio.h>
 #include <string.h>
 #include <strings.h>
 
-#include "front.h"
+#include "front_head.h"
 
 /* Case-insensitive search for a header line "Name:" (before the blank
  * line that ends the head); its value or NULL. */

@@ -8,7 +8,10 @@
  */
 #include "config.h"
 
+#include <arpa/inet.h>
 #include <errno.h>
+#include <netdb.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/queue.h>
@@ -204,6 +207,8 @@ struct relay {
 	struct srv_tls *t;
 	struct srv_tls_conn *c;
 	int net, app;		/* the client's socket; our socketpair end */
+	int lws_fd;		/* the socketpair end lws has */
+	char peer[64];		/* the client's address, for lws's logs */
 	ev_io net_io, app_io;
 	struct held in;		/* from the client, for lws */
 	struct held out;	/* from lws, for the client */
@@ -379,6 +384,24 @@ relay_cb(struct ev_loop *loop, ev_io *w, int revents)
 	rearm(r);
 }
 
+/* "ip:port" of the peer of socket fd (numeric; IPv6 in brackets). */
+static void
+peer_name(int fd, char *buf, size_t n)
+{
+	struct sockaddr_storage sa;
+	socklen_t len = sizeof(sa);
+	char host[INET6_ADDRSTRLEN], port[8];
+
+	if (getpeername(fd, (struct sockaddr *)&sa, &len) < 0 ||
+	    getnameinfo((struct sockaddr *)&sa, len, host, sizeof(host), port,
+			sizeof(port), NI_NUMERICHOST | NI_NUMERICSERV)) {
+		snprintf(buf, n, "?");
+		return;
+	}
+	snprintf(buf, n, sa.ss_family == AF_INET6 ? "[%s]:%s" : "%s:%s",
+		 host, port);
+}
+
 int
 srv_tls_relay_take(struct srv_tls *t, struct srv_tls_conn *c, int fd)
 {
@@ -403,6 +426,8 @@ srv_tls_relay_take(struct srv_tls *t, struct srv_tls_conn *c, int fd)
 	r->c = c;
 	r->net = fd;
 	r->app = sv[0];
+	r->lws_fd = sv[1];
+	peer_name(fd, r->peer, sizeof(r->peer));
 	LIST_INSERT_HEAD(&t->relays, r, link);
 	t->nrelays++;
 	ev_io_init(&r->net_io, relay_cb, fd, EV_READ);
@@ -416,6 +441,21 @@ srv_tls_relay_take(struct srv_tls *t, struct srv_tls_conn *c, int fd)
 	if (srv_tls_conn_pending(c))
 		ev_feed_event(t->loop, &r->net_io, EV_READ);
 	return sv[1];
+}
+
+bool
+srv_tls_peer(const struct srv_tls *t, int fd, char *buf, size_t n)
+{
+	const struct relay *r;
+
+	if (!t)
+		return false;
+	LIST_FOREACH(r, &t->relays, link)
+		if (r->lws_fd == fd) {
+			snprintf(buf, n, "%s", r->peer);
+			return true;
+		}
+	return false;
 }
 
 int

@@ -61,6 +61,12 @@ void srv_tls_conn_close_notify(struct srv_tls_conn *c);
  */
 int srv_tls_relay_take(struct srv_tls *t, struct srv_tls_conn *c, int fd);
 
+/*
+ * The client's address ("ip:port") of the relay whose lws end is `fd`, in
+ * buf; false if `fd` is no relay's (then it is a plain connection).
+ */
+bool srv_tls_peer(const struct srv_tls *t, int fd, char *buf, size_t n);
+
 /* Connections being relayed now. */
 int srv_tls_relays(const struct srv_tls *t);
 

@@ -758,6 +758,7 @@ main(int argc, char **argv)
 	}
 	s->vhost = lws_get_vhost_by_name(s->ctx, "default");
 	port = srv_front_port(s->front);
+	s->tls = srv_front_tls(s->front);
 	if (srv_pool_create(o->workers, s->ctx, &s->pool) < 0)
 		goto out;
 	if (o->demo) {

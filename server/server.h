@@ -74,6 +74,7 @@ struct srv {
 	lws_sorted_usec_list_t unload;	/* periodic: idle avatars (share.c) */
 	bool shutting_down;
 	struct srv_front *front;	/* the listening socket (front.c) */
+	struct srv_tls *tls;		/* its TLS and relays, or NULL */
 	char demo_publish[SRV_TOKEN_LEN + 1], demo_view[SRV_TOKEN_LEN + 1];
 	char ict_publish[SRV_TOKEN_LEN + 1], ict_view[SRV_TOKEN_LEN + 1];
 };

@@ -16,6 +16,7 @@
 #include "admin.h"
 #include "auth.h"
 #include "envelope.h"
+#include "front_tls.h"
 #include "id.h"
 #include "http.h"
 #include "log.h"
@@ -114,7 +115,10 @@ established(struct srv *s, struct srv_session *ss, struct lws *wsi)
 	s->metrics.connections++;
 	s->metrics.connections_total++;
 	ss->since = lws_now_usecs();
-	lws_get_peer_simple(wsi, ss->peer, sizeof(ss->peer));
+	/* behind front.c's TLS relay, lws's peer is the socketpair */
+	if (!srv_tls_peer(s->tls, lws_get_socket_fd(wsi), ss->peer,
+			  sizeof(ss->peer)))
+		lws_get_peer_simple(wsi, ss->peer, sizeof(ss->peer));
 	/*
 	 * A fixed, small kernel send buffer: loopback autotuning would queue
 	 * megabytes of stale frames for a slow viewer before latest-wins had

@@ -14,7 +14,7 @@
 #include <stdbool.h>
 #include <strings.h>
 
-#include "front.h"
+#include "front_head.h"
 #include "fuzz.h"
 
 /* Lines after the request line up to the blank one, as HTTP counts them. */

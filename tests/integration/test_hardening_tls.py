@@ -114,6 +114,11 @@ async def test_sessions_through_the_relay():
             f.mesh_delta.client_time_us != 7000:
         f = await recv(v, 60)
     ok(True, "wss: a viewer gets MeshInit, then the emotion's MeshDelta")
+    # the log names the client's address, not the relay's socketpair
+    port = v.transport.get_extra_info("sockname")[1]
+    ok(f"(127.0.0.1:{port}): viewer of 'fx'" in srv.log_text(),
+       "the session's log line names the client's address and port",
+       [l for l in srv.log_text().splitlines() if "viewer of 'fx'" in l])
     await p.close()
     await v.close()
     # the one left is /metrics' own request
