@@ -4,6 +4,7 @@ bounds without TLS holds inside TLS too, and WebSocket sessions work
 through its relay to lws. The certificate is made here (openssl) for
 127.0.0.1 and trusted through SSL_CERT_FILE, so that the clients verify it
 as a real one. No assertion depends on the host's speed."""
+import asyncio
 import http.client
 import os
 import shutil
@@ -12,6 +13,8 @@ import ssl
 import subprocess
 import tempfile
 import time
+
+import websockets
 
 import omote_test
 
@@ -127,6 +130,63 @@ async def test_sessions_through_the_relay():
        srv.metric("omote_tls_relays"))
 
 
+async def test_stuck_viewer_closed_through_the_relay():
+    """Back-pressure through the relay: a wss viewer that stops reading
+    fills its TLS socket, the relay stops reading lws's end, lws finds the
+    session unwritable, and the viewer is closed as a slow consumer after
+    --write-timeout, as without TLS; another viewer is served meanwhile."""
+    if not srv:
+        return
+    fx = head_fixture(tmp, 64, 56)
+    s = TlsServer(tmp=tempfile.mkdtemp(prefix="omote-tls-slow-"),
+                  args=["--write-timeout", "1000", "--send-buffer", "16384"])
+    try:
+        toks = await enroll_fixture(s, fx, "fx", "the fixture enrols")
+        if not toks:
+            return
+        pub, view = toks
+        raw = small_socket(s.port)
+        raw.setblocking(True)
+        stuck = await websockets.connect(
+            s.url("/v1/avatars/fx"), sock=raw,
+            ssl=ssl.create_default_context(), server_hostname="127.0.0.1",
+            subprotocols=["omote.v1"], max_size=None, compression=None,
+            ping_interval=None, max_queue=1, read_limit=4096,
+            write_limit=4096)
+        await stuck.send(envelope(hello=pb.Hello(
+            version=1, role=pb.VIEWER, token=view, mode=pb.FRAME)))
+        other = await hello(s, "fx", view, mode=pb.FRAME)
+        p = await hello(s, "fx", pub, role=pb.PUBLISHER)
+        await recv(p)
+        before = s.metric("omote_slow_consumers_total")
+        got, seq = 0, 1
+
+        def closed():
+            return s.metric("omote_slow_consumers_total") > before
+        # publish (and ask the stuck one for key frames, the whole grid)
+        # until the server has closed it: a state, with a generous bound
+        deadline = time.monotonic() + 60
+        while not closed() and time.monotonic() < deadline:
+            seq += 1
+            await p.send(envelope(emotion=pb.Emotion(
+                seq=seq, weights=[(seq % 20) / 10, 0, 0, 0, 0, 0])))
+            try:
+                await asyncio.wait_for(stuck.send(envelope(
+                    key_frame_request=pb.KeyFrameRequest())), 0.01)
+            except (asyncio.TimeoutError, websockets.ConnectionClosed):
+                pass
+            env = await recv(other, 30)
+            got += env.WhichOneof("msg") == "frame"
+        ok(closed(), "wss: a viewer that stops reading is closed as a slow "
+           "consumer through the relay", f"after {seq - 1} emotions")
+        ok(got > 0, "the other wss viewer is served meanwhile", got)
+        stuck.transport.abort()
+        await other.close()
+        await p.close()
+    finally:
+        ok(s.stop() == 0, "TLS server with --write-timeout 1000 exits cleanly")
+
+
 async def test_big_download_through_the_relay():
     """A 2 MiB static file over https to a client with a 4 kB receive
     buffer: the relay keeps what TLS did not take yet and stops reading
@@ -225,7 +285,8 @@ async def test_stop():
 
 
 run([test_certificate, test_http_answers_inside_tls,
-     test_sessions_through_the_relay, test_big_download_through_the_relay,
+     test_sessions_through_the_relay, test_stuck_viewer_closed_through_the_relay,
+     test_big_download_through_the_relay,
      test_pending_bounded_inside_tls,
      test_stop])
 omote_test.cleanup(tmp)
