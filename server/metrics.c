@@ -54,7 +54,8 @@ static const struct {
 	  "head closed for a newcomer",
 	  offsetof(struct srv_metrics, front_evicted) },
 	{ "omote_tls_relays", "gauge", "TLS connections relayed to the "
-	  "WebSocket and HTTP layer", offsetof(struct srv_metrics, tls_relays) },
+	  "WebSocket and HTTP layer",
+	  offsetof(struct srv_metrics, tls_relays) },
 };
 
 static void
