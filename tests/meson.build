@@ -281,27 +281,19 @@ if is_variable('server_env')
 	endif
 	# faults; hardening (issue 23): bombs, NULs, store modes, implausible
 	# input, retried enrolments, then the server's own edges (connections,
-	# HTTP, protocol)
-	foreach t : ['faults', 'hardening']
+	# HTTP, protocol); the same answers and bounds with --tls-cert
+	# (front_tls.c's relay); omote enroll's retry after a lost reply
+	# (coeffs_env: server_env and OMOTE_CLI)
+	foreach t, py : {'faults': 'test_faults.py',
+			 'hardening': 'test_hardening.py',
+			 'hardening-tls': 'test_hardening_tls.py',
+			 'enroll-retry': 'test_enroll_retry.py'}
 		test('server-' + t, server_python,
-			args: [files('integration/test_' + t + '.py')],
-			depends: faults_deps, env: server_env,
+			args: [files('integration' / py)],
+			depends: faults_deps + [omote_exe], env: coeffs_env,
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 300)
 	endforeach
-	# omote enroll's retry after a lost reply (coeffs_env: server_env
-	# and OMOTE_CLI)
-	test('server-enroll-retry', server_python,
-		args: [files('integration/test_enroll_retry.py')],
-		depends: faults_deps + [omote_exe], env: coeffs_env,
-		suite: 'integration', protocol: 'tap',
-		is_parallel: false, timeout: 300)
-	# the same answers and bounds with --tls-cert (front_tls.c's relay)
-	test('server-hardening-tls', server_python,
-		args: [files('integration/test_hardening_tls.py')],
-		depends: faults_deps, env: server_env,
-		suite: 'integration', protocol: 'tap',
-		is_parallel: false, timeout: 300)
 endif
 
 # hardening: libFuzzer targets and their short runs (suite 'fuzz')
