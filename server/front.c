@@ -37,6 +37,7 @@ struct pend {
 	int fd;
 	bool draining;		/* answered; discarding until EOF */
 	struct srv_tls_conn *tls;	/* with --tls-cert: its session */
+	bool peeked;		/* its first byte seen: TLS, not plain HTTP */
 	ev_tstamp since;
 	size_t len, cap;
 	char *buf;		/* cap bytes, grown to SRV_FRONT_HEAD_MAX */
@@ -226,6 +227,27 @@ pend_cb(struct ev_loop *loop, ev_io *w, int revents)
 		if (n == 0 || (errno != EAGAIN && errno != EINTR))
 			pend_free(f, i, true);
 		return;
+	}
+	if (p->tls && !p->peeked) {
+		unsigned char b;
+
+		n = recv(p->fd, &b, 1, MSG_PEEK);
+		if (n < 0 && (errno == EAGAIN || errno == EINTR))
+			return;
+		if (n <= 0) {
+			pend_free(f, i, true);
+			return;
+		}
+		p->peeked = true;
+		/* a TLS handshake record starts with 22; anything else is
+		 * plain HTTP (or junk): told so in plain HTTP */
+		if (b != 0x16) {
+			srv_tls_conn_destroy(p->tls);
+			p->tls = NULL;
+			refuse(f, i, "400 Bad Request", "this port speaks TLS: "
+			       "use https:// or wss://");
+			return;
+		}
 	}
 	/* once for plain HTTP; with TLS, until what is decrypted is read:
 	 * the socket need not be readable again for it */

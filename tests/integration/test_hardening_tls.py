@@ -18,7 +18,7 @@ import websockets
 
 import omote_test
 
-from http_answers import check_http_answers, status, tls_socket
+from http_answers import check_http_answers, raw_http, status, tls_socket
 from omote_test import (Server, diag, enroll_fixture, envelope, expect_error,
                         head_fixture, hello, ok, pb, recv, run, skip,
                         small_socket, wait_until)
@@ -76,6 +76,9 @@ async def test_http_answers_inside_tls():
     if not srv:
         return
     check_http_answers(srv, tls=True)
+    a = raw_http(srv, b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+    ok(status(a) == 400 and b"this port speaks TLS" in a,
+       "plain HTTP to the TLS port is 400, saying so in plain HTTP", a)
     # a head split over many TLS records, one byte each: still judged
     s = tls_socket(srv.port)
     try:
