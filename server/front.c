@@ -11,7 +11,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -20,6 +19,7 @@
 #include <libwebsockets.h>
 
 #include "front.h"
+#include "front_tls.h"
 #include "log.h"
 
 #define TICK_S 0.25
@@ -36,6 +36,8 @@ struct pend {
 	ev_io io;
 	int fd;
 	bool draining;		/* answered; discarding until EOF */
+	struct srv_tls_conn *tls;	/* with --tls-cert: its session */
+	bool peeked;		/* its first byte seen: TLS, not plain HTTP */
 	ev_tstamp since;
 	size_t len, cap;
 	char *buf;		/* cap bytes, grown to SRV_FRONT_HEAD_MAX */
@@ -45,6 +47,7 @@ struct srv_front {
 	struct srv_front_options opt;
 	struct ev_loop *loop;
 	struct lws_vhost *vh;
+	struct srv_tls *tls;	/* NULL: plain HTTP */
 	int fd, port;
 	long fd_budget;		/* a socket numbered above this: nearly out */
 	ev_io accept_io;
@@ -61,6 +64,7 @@ pend_free(struct srv_front *f, int i, bool close_fd)
 	struct pend *p = f->pend[i];
 
 	ev_io_stop(f->loop, &p->io);
+	srv_tls_conn_destroy(p->tls);
 	if (close_fd)
 		close(p->fd);
 	free(p->buf);
@@ -88,6 +92,36 @@ oldest(const struct srv_front *f)
 	return best;
 }
 
+/* recv(2) and send(2), through TLS with --tls-cert */
+static ssize_t
+pend_recv(struct pend *p, char *buf, size_t n)
+{
+	return p->tls ? srv_tls_conn_read(p->tls, buf, n) :
+		recv(p->fd, buf, n, 0);
+}
+
+static ssize_t
+pend_send(struct pend *p, const char *buf, size_t n)
+{
+	return p->tls ? srv_tls_conn_write(p->tls, buf, n) :
+		send(p->fd, buf, n, MSG_NOSIGNAL);
+}
+
+/* Watches for what the connection waits for (a TLS handshake may wait for
+ * a writable socket). */
+static void
+pend_watch(struct srv_front *f, struct pend *p)
+{
+	int ev = EV_READ | (!p->draining && p->tls &&
+			    srv_tls_conn_wants_write(p->tls) ? EV_WRITE : 0);
+
+	if ((p->io.events & (EV_READ | EV_WRITE)) == ev)
+		return;
+	ev_io_stop(f->loop, &p->io);
+	ev_io_set(&p->io, p->fd, ev);
+	ev_io_start(f->loop, &p->io);
+}
+
 /* Answers with a status and closes after the client read it (DRAIN_S). */
 static void
 answer(struct srv_front *f, int i, const char *status, const char *reason,
@@ -106,14 +140,18 @@ answer(struct srv_front *f, int i, const char *status, const char *reason,
 		n = snprintf(out, sizeof(out), "HTTP/1.1 %s\r\nContent-Type: "
 			     "text/plain\r\nContent-Length: %zu\r\nConnection: "
 			     "close\r\n\r\n", status, strlen(reason) + 1);
-	/* a few hundred bytes into an empty socket buffer: one send */
-	if (send(p->fd, out, (size_t)n, MSG_NOSIGNAL) != n) {
+	/* a few hundred bytes into an empty socket buffer: one send (with
+	 * TLS, one record) */
+	if (pend_send(p, out, (size_t)n) != n) {
 		pend_free(f, i, true);
 		return;
 	}
+	if (p->tls)
+		srv_tls_conn_close_notify(p->tls);
 	shutdown(p->fd, SHUT_WR);
 	p->draining = true;
 	p->since = ev_now(f->loop);
+	pend_watch(f, p);	/* draining reads the raw socket */
 }
 
 static void
@@ -124,99 +162,50 @@ refuse(struct srv_front *f, int i, const char *status, const char *reason)
 	answer(f, i, status, reason, true);
 }
 
-/* Case-insensitive search for a header line "Name:"; its value or NULL. */
-static const char *
-header(const char *head, const char *name, size_t *len)
-{
-	size_t n = strlen(name);
-
-	for (const char *l = strchr(head, '\n'); l; l = strchr(l, '\n')) {
-		const char *v, *e;
-
-		l++;
-		if (strncasecmp(l, name, n) || l[n] != ':')
-			continue;
-		v = l + n + 1;
-		while (*v == ' ' || *v == '\t')
-			v++;
-		e = v + strcspn(v, "\r\n");
-		*len = (size_t)(e - v);
-		return v;
-	}
-	return NULL;
-}
-
-/* Whether the comma-separated list [v, v + len) holds `token`. */
-static bool
-has_token(const char *v, size_t len, const char *token)
-{
-	size_t n = strlen(token);
-
-	while (len) {
-		size_t k = 0, t;
-
-		while (k < len && (v[k] == ' ' || v[k] == ','))
-			k++;
-		v += k;
-		len -= k;
-		t = 0;
-		while (t < len && v[t] != ',' && v[t] != ' ')
-			t++;
-		if (t == n && !strncasecmp(v, token, n))
-			return true;
-		v += t;
-		len -= t;
-	}
-	return false;
-}
-
 /* A complete head in p->buf (NUL-terminated at p->len): answer or adopt. */
 static void
 judge(struct srv_front *f, int i)
 {
 	struct pend *p = f->pend[i];
-	const char *h = p->buf, *v;
-	int lines = 0;
-	size_t vlen;
+	struct srv_front_verdict v;
+	size_t len;
 	struct lws *wsi;
+	char *head;
+	int fd;
 
-	for (const char *l = strchr(h, '\n'); l && l[1] && l[1] != '\r' &&
-	     l[1] != '\n'; l = strchr(l + 1, '\n'))
-		lines++;
-	if (lines > SRV_FRONT_MAX_HEADERS) {
-		refuse(f, i, "431 Request Header Fields Too Large",
-		       "more than 64 header lines");
+	srv_front_judge(p->buf, &v);
+	if (v.status && v.head_only) {
+		answer(f, i, v.status, v.reason, false);
 		return;
 	}
-	if (!strncmp(h, "HEAD /healthz ", 14)) {
-		answer(f, i, "200 OK", "ok", false);
+	if (v.status) {
+		refuse(f, i, v.status, v.reason);
 		return;
 	}
-	v = header(h, "Upgrade", &vlen);
-	if (v && has_token(v, vlen, "websocket")) {
-		char want[80];
-
-		v = header(h, "Sec-WebSocket-Protocol", &vlen);
-		if (!v) {
-			refuse(f, i, "400 Bad Request", "a WebSocket upgrade "
-			       "needs Sec-WebSocket-Protocol: omote.v1");
-			return;
-		}
-		if (!has_token(v, vlen, "omote.v1")) {
-			snprintf(want, sizeof(want), "subprotocol '%.*s' is "
-				 "unknown: this server speaks omote.v1",
-				 (int)(vlen > 40 ? 40 : vlen), v);
-			refuse(f, i, "400 Bad Request", want);
-			return;
-		}
-	}
-	/* lws takes the socket and reads these bytes first */
+	/* lws takes the socket and reads these bytes first; with TLS, the
+	 * socketpair end of a relay */
 	ev_io_stop(f->loop, &p->io);
-	wsi = lws_adopt_socket_vhost_readbuf(f->vh, p->fd, p->buf, p->len);
+	fd = p->fd;
+	if (p->tls) {
+		fd = srv_tls_relay_take(f->tls, p->tls, p->fd);
+		p->tls = NULL;	/* the relay's, or closed */
+		if (fd < 0) {
+			srv_warn("front: no relay for a TLS connection: %s",
+				 strerror(-fd));
+			pend_free(f, i, false);
+			return;
+		}
+	}
+	/* no longer pending: lws serves the head inside the adoption */
+	head = p->buf;
+	len = p->len;
+	p->buf = NULL;
+	pend_free(f, i, false);	/* lws owns (or closes) the fd */
+	wsi = lws_adopt_socket_vhost_readbuf(f->vh, fd, head, len);
+	free(head);
 	f->st.adopted++;
 	if (!wsi)
 		srv_debug("front: lws did not adopt a connection");
-	pend_free(f, i, false);	/* lws owns (or closed) the fd */
 }
 
 static void
@@ -239,39 +228,69 @@ pend_cb(struct ev_loop *loop, ev_io *w, int revents)
 			pend_free(f, i, true);
 		return;
 	}
-	if (p->len + 1 == p->cap && p->cap < SRV_FRONT_HEAD_MAX) {
-		size_t cap = p->cap * 2 < SRV_FRONT_HEAD_MAX ? p->cap * 2 :
-			SRV_FRONT_HEAD_MAX;
-		char *b = realloc(p->buf, cap);
+	if (p->tls && !p->peeked) {
+		unsigned char b;
 
-		if (!b) {
+		n = recv(p->fd, &b, 1, MSG_PEEK);
+		if (n < 0 && (errno == EAGAIN || errno == EINTR))
+			return;
+		if (n <= 0) {
 			pend_free(f, i, true);
 			return;
 		}
-		p->buf = b;
-		p->cap = cap;
+		p->peeked = true;
+		/* a TLS handshake record starts with 22; anything else is
+		 * plain HTTP (or junk): told so in plain HTTP */
+		if (b != 0x16) {
+			srv_tls_conn_destroy(p->tls);
+			p->tls = NULL;
+			refuse(f, i, "400 Bad Request", "this port speaks TLS: "
+			       "use https:// or wss://");
+			return;
+		}
 	}
-	n = recv(p->fd, p->buf + p->len, p->cap - 1 - p->len, 0);
-	if (n < 0 && (errno == EAGAIN || errno == EINTR))
-		return;
-	if (n <= 0) {
-		pend_free(f, i, true);
-		return;
-	}
-	p->len += (size_t)n;
-	p->buf[p->len] = '\0';
-	if (strstr(p->buf, "\r\n\r\n") || strstr(p->buf, "\n\n")) {
-		judge(f, i);
-		return;
-	}
-	if (p->len == SRV_FRONT_HEAD_MAX - 1) {
-		if (!strchr(p->buf, '\n'))
-			refuse(f, i, "414 URI Too Long", "the request line is "
-			       "longer than 8 KiB");
-		else
-			refuse(f, i, "431 Request Header Fields Too Large",
-			       "the request head is longer than 8 KiB");
-	}
+	/* once for plain HTTP; with TLS, until what is decrypted is read:
+	 * the socket need not be readable again for it */
+	do {
+		if (p->len + 1 == p->cap && p->cap < SRV_FRONT_HEAD_MAX) {
+			size_t cap = p->cap * 2 < SRV_FRONT_HEAD_MAX ?
+				p->cap * 2 : SRV_FRONT_HEAD_MAX;
+			char *b = realloc(p->buf, cap);
+
+			if (!b) {
+				pend_free(f, i, true);
+				return;
+			}
+			p->buf = b;
+			p->cap = cap;
+		}
+		n = pend_recv(p, p->buf + p->len, p->cap - 1 - p->len);
+		if (n < 0 && (errno == EAGAIN || errno == EINTR)) {
+			pend_watch(f, p);
+			return;
+		}
+		if (n <= 0) {
+			pend_free(f, i, true);
+			return;
+		}
+		p->len += (size_t)n;
+		p->buf[p->len] = '\0';
+		if (strstr(p->buf, "\r\n\r\n") || strstr(p->buf, "\n\n")) {
+			judge(f, i);
+			return;
+		}
+		if (p->len == SRV_FRONT_HEAD_MAX - 1) {
+			if (!strchr(p->buf, '\n'))
+				refuse(f, i, "414 URI Too Long", "the request "
+				       "line is longer than 8 KiB");
+			else
+				refuse(f, i, "431 Request Header Fields Too "
+				       "Large", "the request head is longer "
+				       "than 8 KiB");
+			return;
+		}
+	} while (p->tls && srv_tls_conn_pending(p->tls));
+	pend_watch(f, p);
 }
 
 static void
@@ -281,11 +300,6 @@ take(struct srv_front *f, int fd)
 	int i, old;
 
 	f->st.accepted++;
-	if (f->opt.tls) {
-		f->st.adopted++;
-		lws_adopt_socket_vhost(f->vh, fd);
-		return;
-	}
 	/* the pending limit, or nearly out of descriptors: the oldest
 	 * pending connection goes, so that a flood of idle connections
 	 * cannot lock the door (a health check still gets in) */
@@ -305,7 +319,11 @@ take(struct srv_front *f, int fd)
 	p = calloc(1, sizeof(*p));
 	if (p)
 		p->buf = malloc(HEAD_START);
-	if (!p || !p->buf) {
+	if (p && p->buf && f->tls)
+		p->tls = srv_tls_conn_create(f->tls, fd);
+	if (!p || !p->buf || (f->tls && !p->tls)) {
+		if (p)
+			free(p->buf);
 		free(p);
 		close(fd);
 		return;
@@ -417,6 +435,14 @@ srv_front_create(const struct srv_front_options *opt, struct ev_loop *loop,
 		free(f);
 		return -ENOMEM;
 	}
+	if (opt->tls_cert) {
+		rc = srv_tls_create(opt->tls_cert, opt->tls_key, loop,
+				    opt->send_buffer, &f->tls);
+		if (rc < 0) {
+			srv_front_destroy(f);
+			return rc;
+		}
+	}
 	snprintf(port, sizeof(port), "%d", opt->port);
 	rc = getaddrinfo(opt->listen, port, &hints, &ai);
 	if (rc) {
@@ -454,6 +480,12 @@ srv_front_create(const struct srv_front_options *opt, struct ev_loop *loop,
 	return 0;
 }
 
+struct srv_tls *
+srv_front_tls(const struct srv_front *f)
+{
+	return f->tls;
+}
+
 int
 srv_front_port(const struct srv_front *f)
 {
@@ -471,12 +503,17 @@ srv_front_start(struct srv_front *f, struct lws_vhost *vh)
 void
 srv_front_stats(const struct srv_front *f, struct srv_front_stats *st)
 {
+	if (!f) {
+		memset(st, 0, sizeof(*st));
+		return;
+	}
 	*st = f->st;
 	st->pending = f->npend;
+	st->relays = srv_tls_relays(f->tls);
 }
 
 void
-srv_front_destroy(struct srv_front *f)
+srv_front_stop(struct srv_front *f)
 {
 	if (!f)
 		return;
@@ -490,6 +527,16 @@ srv_front_destroy(struct srv_front *f)
 			pend_free(f, i, true);
 	if (f->fd >= 0)
 		close(f->fd);
+	f->fd = -1;
+}
+
+void
+srv_front_destroy(struct srv_front *f)
+{
+	if (!f)
+		return;
+	srv_front_stop(f);
+	srv_tls_destroy(f->tls);
 	free(f->pend);
 	free(f);
 }

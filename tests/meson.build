@@ -263,6 +263,13 @@ if is_variable('server_fuzz_dep')
 		args: [meson.current_source_dir() / 'fuzz' / 'regress' / 'envelope',
 		       meson.current_source_dir() / 'fuzz' / 'corpus' / 'envelope'],
 		suite: ['unit', 'threads'], protocol: 'tap', timeout: 120)
+	# and the request heads front.c judges (fuzz_front's seeds)
+	test('front_regress', executable('test_front_regress',
+			'fuzz/fuzz_front.c', 'fuzz/regress_main.c',
+			dependencies: [server_fuzz_dep, test_dep]),
+		args: [meson.current_source_dir() / 'fuzz' / 'regress' / 'front',
+		       meson.current_source_dir() / 'fuzz' / 'corpus' / 'front'],
+		suite: 'unit', protocol: 'tap', timeout: 60)
 endif
 
 # hardening: fault tests against the real server (integration/test_faults.py;
@@ -274,11 +281,16 @@ if is_variable('server_env')
 	endif
 	# faults; hardening (issue 23): bombs, NULs, store modes, implausible
 	# input, retried enrolments, then the server's own edges (connections,
-	# HTTP, protocol)
-	foreach t : ['faults', 'hardening']
+	# HTTP, protocol); the same answers and bounds with --tls-cert
+	# (front_tls.c's relay); omote enroll's retry after a lost reply
+	# (coeffs_env: server_env and OMOTE_CLI)
+	foreach t, py : {'faults': 'test_faults.py',
+			 'hardening': 'test_hardening.py',
+			 'hardening-tls': 'test_hardening_tls.py',
+			 'enroll-retry': 'test_enroll_retry.py'}
 		test('server-' + t, server_python,
-			args: [files('integration/test_' + t + '.py')],
-			depends: faults_deps, env: server_env,
+			args: [files('integration' / py)],
+			depends: faults_deps + [omote_exe], env: coeffs_env,
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 300)
 	endforeach
