@@ -618,6 +618,23 @@ synth_submit(struct srv_avatar *a)
 	a->busy = true;
 	a->dirty = a->redo = false;
 	srv_avatar_ref(a);
+	if (!j->frame && !j->mesh) {
+		/*
+		 * COEFFS and BASIS only: the targets and one dgetrs at most,
+		 * about 10 us, less than the hand-off to a worker and back
+		 * cost (a futex wake, lws_cancel_service()'s eventfd, two
+		 * context switches, the cache lines crossing cores: 36 us an
+		 * avatar frame with them). Done here, on the service thread;
+		 * synth_done() may submit the next frame, never this one
+		 * again (nothing changes meanwhile).
+		 */
+		double t0 = now_s();
+
+		synth_run(&j->job, NULL);
+		j->job.seconds = now_s() - t0;
+		synth_done(&j->job);
+		return;
+	}
 	srv_pool_submit(a->srv->pool, &j->job);
 }
 
