@@ -67,7 +67,7 @@ om_synth_destroy(struct om_synth *synth)
 	OM_FREE_ALL(synth->disp, synth->xyz, synth->tgt, synth->tier,
 		    synth->lrow, synth->large, synth->stamp, synth->quads,
 		    synth->open, synth->span, synth->land_at, synth->land,
-		    synth);
+		    synth->inv, synth);
 }
 
 int
@@ -82,14 +82,13 @@ om_synth_alpha(const struct om_synth *synth)
 	return synth->alpha;
 }
 
-/* Weights -> targets -> alpha (dgetrs on the precomputed factors). */
+/* Weights -> targets -> the system's right-hand side b (column-major
+ * n x 3): target minus source at each point. */
 static int
-solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
-	    const struct om_log *log)
+rhs(struct om_synth *synth, const double w[OM_EXPR_COUNT], double *b,
+    const struct om_log *log)
 {
 	const struct om_warp *warp = synth->warp;
-	double b[WARP_MAX * 3];
-	lapack_int info;
 	int ret = om_weights_check(w, log);
 
 	if (ret < 0)
@@ -98,6 +97,32 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	for (int d = 0; d < 3; d++)
 		for (int i = 0; i < N; i++)
 			b[i + d * N] = synth->q[i][d] - warp->src[i][d];
+	return 0;
+}
+
+static void
+set_alpha(struct om_synth *synth, const double *b)
+{
+	const struct om_warp *warp = synth->warp;
+
+	memcpy(synth->alpha, b, N * 3 * sizeof(*b));
+	for (int i = 0; i < N; i++)
+		for (int d = 0; d < 3; d++)
+			synth->alpha_f[i * 3 + d] = (float)b[i + d * N];
+}
+
+/* Weights -> targets -> alpha (dgetrs on the precomputed factors). */
+static int
+solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
+	    const struct om_log *log)
+{
+	const struct om_warp *warp = synth->warp;
+	double b[WARP_MAX * 3];
+	lapack_int info;
+	int ret = rhs(synth, w, b, log);
+
+	if (ret < 0)
+		return ret;
 	/* _work: no NaN scan of the n x n factors every frame; dgetrf's
 	 * input was scanned when they were made, and the weights above */
 	info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'N', N, 3, warp->lu, N,
@@ -106,22 +131,66 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		om_log_error(log, "warp: dgetrs failed (%d)", (int)info);
 		return -EDOM;
 	}
-	memcpy(synth->alpha, b, N * 3 * sizeof(*b));
-	for (int i = 0; i < N; i++)
-		for (int d = 0; d < 3; d++)
-			synth->alpha_f[i * 3 + d] = (float)b[i + d * N];
+	set_alpha(synth, b);
 	return 0;
 }
 
+/*
+ * om_synth_solve's alpha: the inverse of the system (dgetrs on the identity
+ * once per synth) times b, a plain n x n by n x 3 product. For a 59 x 59
+ * system with three right-hand sides OpenBLAS's dgetrs spends most of its
+ * time packing the factors for its blocked kernels, every frame: the
+ * product is several times faster. Not om_synth_run's way, whose frames
+ * are the reference (and hashed by test_frames_golden): the two alphas
+ * differ in rounding only (the inverse's error is the factors' times the
+ * condition number, as dgetrs's).
+ */
 int
 om_synth_solve(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	       const struct om_log *log)
 {
-	int ret = solve_alpha(synth, w, log);
+	const struct om_warp *warp = synth->warp;
+	double b[WARP_MAX * 3], x[WARP_MAX * 3];
+	int ret;
 
-	if (ret == 0)
-		synth->ran = false;	/* no displacement of these weights */
-	return ret;
+	if (!synth->inv) {
+		lapack_int info;
+
+		synth->inv = calloc((size_t)N * N, sizeof(*synth->inv));
+		if (!synth->inv)
+			return -ENOMEM;
+		for (int i = 0; i < N; i++)
+			synth->inv[i + i * N] = 1;
+		info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'N', N, N,
+					   warp->lu, N, warp->ipiv,
+					   synth->inv, N);
+		if (info != 0) {
+			free(synth->inv);
+			synth->inv = NULL;
+			om_log_error(log, "warp: dgetrs failed (%d)",
+				     (int)info);
+			return -EDOM;
+		}
+	}
+	ret = rhs(synth, w, b, log);
+	if (ret < 0)
+		return ret;
+	/* x = inv b, column by column of inv: unit-stride inner loops */
+	memset(x, 0, N * 3 * sizeof(*x));
+	for (int j = 0; j < N; j++) {
+		const double *col = synth->inv + (size_t)j * N;
+
+		for (int d = 0; d < 3; d++) {
+			double bj = b[j + d * N];
+			double *xd = x + d * N;
+
+			for (int i = 0; i < N; i++)
+				xd[i] += col[i] * bj;
+		}
+	}
+	set_alpha(synth, x);
+	synth->ran = false;	/* no displacement of these weights */
+	return 0;
 }
 
 int

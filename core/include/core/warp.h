@@ -198,10 +198,12 @@ int om_synth_run(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 int om_synth_set_kernel(struct om_synth *synth, enum om_kernel kernel);
 
 /*
- * Only the per-frame solve of om_synth_run: targets and alpha (one dgetrs),
- * no Psi alpha; om_synth_alpha then holds them, the displacements are left
- * as they were (and om_synth_frame refuses until the next om_synth_run).
- * Returns as om_synth_run.
+ * Only the per-frame solve of om_synth_run: targets and alpha, no Psi
+ * alpha; om_synth_alpha then holds them, the displacements are left as they
+ * were (and om_synth_frame refuses until the next om_synth_run). alpha is
+ * the system's inverse (made at the first call) times the right-hand side:
+ * om_synth_run's dgetrs within rounding, several times faster. Returns as
+ * om_synth_run.
  */
 int om_synth_solve(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		   const struct om_log *log);
