@@ -179,9 +179,16 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 	Omote__V1__Envelope *m;
 	const Omote__V1__Error *e;
 	char why[256];
+	uint64_t seq, t_us;
+	int msg;
 
 	if (len && buf[0] == ENVELOPE_MESH_INIT) {
 		primed(p);	/* only its head was kept (assemble) */
+		return;
+	}
+	/* the outputs, thousands a second: not unpacked (load_wire.c) */
+	if (load_peek_output(buf, len, &msg, &seq, &t_us)) {
+		output(p, seq, t_us, len);
 		return;
 	}
 	if (net_unpack(buf, len, &m, why, sizeof(why)) < 0) {

@@ -99,6 +99,12 @@ void load_start_admin(struct load *L);
 /* --tokens: the first L->n_avatars lines 'ID PUBLISH_TOKEN' of path. */
 int load_read_tokens(struct load *L, const char *path);
 
+/* load_wire.c: the Envelope field (*msg: COEFFS, BASIS_WEIGHTS or
+ * MESH_DELTA) and its seq and client time, read from the wire bytes
+ * without unpacking; false for any other message or bad bytes. */
+bool load_peek_output(const uint8_t *buf, size_t len, int *msg,
+		      uint64_t *seq, uint64_t *client_time_us);
+
 /* load_report.c */
 /* VmRSS of pid in kB, or -1. */
 long load_proc_rss_kb(long pid);

@@ -13,6 +13,7 @@ omote_src = files(
 	'cmd_record.c',
 	'cmd_replay.c',
 	'cmd_load.c', 'load_admin.c', 'load_report.c',
+	'load_wire.c',
 	'cmd_landmarks.c',
 )
 

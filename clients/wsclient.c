@@ -559,6 +559,12 @@ wsc_send(struct wsc_conn *c, uint8_t *buf, size_t len)
 		free(buf);
 		return -ENOTCONN;
 	}
+	if (c->opts.raw) {
+		int rc = wsc__raw_send_now(c, buf, len);
+
+		if (rc)
+			return rc > 0 ? 0 : -EIO;
+	}
 	if (c->queued >= c->opts.max_queue) {
 		free(buf);
 		return -ENOBUFS;

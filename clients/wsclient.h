@@ -96,8 +96,9 @@ int wsc_open(struct wsc *ws, const struct wsc_conn_opts *opts,
  * Queues one binary message. Takes ownership of `buf`, which holds WSC_PRE
  * bytes of headroom followed by `len` bytes (om_envelope_pack with headroom WSC_PRE).
  * Messages above 64 KiB go out as fragments, one per writeable callback.
- * Returns 0, -ENOTCONN (not open; buf freed) or -ENOBUFS (queue full; buf
- * freed).
+ * With opts.raw a message nothing is ahead of is written at once. Returns
+ * 0, -ENOTCONN (not open; buf freed), -ENOBUFS (queue full; buf freed) or
+ * -EIO (that immediate write failed: the connection is going; buf freed).
  */
 int wsc_send(struct wsc_conn *c, uint8_t *buf, size_t len);
 

@@ -74,6 +74,16 @@ int wsc__rx_append(struct wsc_conn *c, const void *in, size_t len);
 void wsc__deliver(struct wsc_conn *c);
 /* After a write: drop the head message if it is done, ask for more. */
 void wsc__written(struct wsc_conn *c, struct lws *wsi, bool head_done);
+/*
+ * wsc_send on an opts.raw connection with nothing ahead of `buf` (no queue,
+ * no control frame or close due, nothing lws buffered) and no drained
+ * callback: written at once, as one frame, instead of queued for a
+ * WRITEABLE (whose epoll_ctl() to add POLLOUT and then drop it, and the
+ * wake-up between, cost a publisher at 30 Hz more than its send). Takes
+ * buf unless it returns 0 (queue it). 1: written, -1: the write failed.
+ */
+#define WSC_RAW_NOW_MAX 65536
+int wsc__raw_send_now(struct wsc_conn *c, uint8_t *buf, size_t len);
 /* The "omote.v1" protocol's lws callback; the raw one's, for the rest. */
 int wsc__callback(struct lws *wsi, enum lws_callback_reasons reason,
 		  void *user, void *in, size_t len);

@@ -162,6 +162,28 @@ raw_writeable(struct wsc_conn *c, struct lws *wsi)
 	return 0;
 }
 
+int
+wsc__raw_send_now(struct wsc_conn *c, uint8_t *buf, size_t len)
+{
+	uint8_t *h;
+	size_t total;
+
+	if (!c->hs_done || c->head || c->pong_due || c->close_due ||
+	    c->closing || c->ops->drained || len > WSC_RAW_NOW_MAX ||
+	    lws_partial_buffered(c->wsi))
+		return 0;
+	h = raw_frame(2, buf + WSC_PRE, len, &total);
+	if (lws_write(c->wsi, h, total, LWS_WRITE_RAW) < (int)total) {
+		free(buf);
+		raw_fail(c, "write failed");
+		return -1;
+	}
+	c->counters.bytes_out += len;
+	c->counters.messages_out++;
+	free(buf);
+	return 1;
+}
+
 /* A whole frame has arrived (its payload delivered or in c->ctl). */
 static int
 raw_frame_end(struct wsc_conn *c, struct lws *wsi)
