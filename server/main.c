@@ -790,9 +790,12 @@ main(int argc, char **argv)
 	srv_info("omote-server %s listening on %s:%d (%d workers)",
 		 OMOTE_VERSION, o->listen, port, o->workers);
 
-	/* A signal interrupts epoll_wait(): one iteration, then `stop`. */
-	while (!stop)
+	/* A signal interrupts epoll_wait(): one iteration, then `stop`.
+	 * After each iteration the COEFFS and BASIS frames it made due. */
+	while (!stop) {
 		ev_run(loop, EVRUN_ONCE);
+		srv_avatar_flush(s);
+	}
 
 	srv_info("shutting down (signal %d)", (int)stop);
 	srv_front_stop(s->front);	/* no new connections; TLS relays
@@ -802,8 +805,10 @@ main(int argc, char **argv)
 	/* A tick, so that the deadline is seen with no traffic either. */
 	ev_timer_init(&tick, tick_cb, 0.01, 0.01);
 	ev_timer_start(loop, &tick);
-	while (s->sessions && lws_now_usecs() < deadline)
+	while (s->sessions && lws_now_usecs() < deadline) {
 		ev_run(loop, EVRUN_ONCE);
+		srv_avatar_flush(s);
+	}
 	ev_timer_stop(loop, &tick);
 	rc = 0;
 out:

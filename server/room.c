@@ -5,7 +5,9 @@
  * the newest weights. So a publisher faster than synthesis is coalesced and
  * nothing queues up, whatever the message rate. A job takes the weights
  * when a worker starts it (srv_live), not when it is queued: behind other
- * avatars' jobs on a busy server it still shows the newest emotion.
+ * avatars' jobs on a busy server it still shows the newest emotion. A
+ * frame for COEFFS and BASIS viewers only is microseconds and runs at once
+ * on the service thread instead (synth_submit).
  */
 #include "config.h"
 
@@ -567,6 +569,7 @@ want_key(struct srv_avatar *a, struct srv_output *o)
 static void
 synth_submit(struct srv_avatar *a)
 {
+	struct srv *s = a->srv;
 	struct synth_job *j;
 	struct srv_output *o;
 	bool frame;
@@ -578,6 +581,15 @@ synth_submit(struct srv_avatar *a)
 		return;
 	}
 	frame = a->viewers[OMOTE__V1__MODE__FRAME] > 0;
+	if (!frame && !a->viewers[OMOTE__V1__MODE__MESH] && !s->flushing) {
+		/* due at the end of this iteration: the emotions still to be
+		 * read in it only update a->live (busy), as for a queued job */
+		a->busy = true;
+		a->due_next = s->due;
+		s->due = a;
+		srv_avatar_ref(a);
+		return;
+	}
 	if (frame && !srv_engine_has_full(a->engine)) {
 		/* Built in a worker; its completion requests the frame.
 		 * Until then the other modes go on without it. */
@@ -620,11 +632,12 @@ synth_submit(struct srv_avatar *a)
 	srv_avatar_ref(a);
 	if (!j->frame && !j->mesh) {
 		/*
-		 * COEFFS and BASIS only: the targets and one dgetrs at most,
-		 * about 10 us, less than the hand-off to a worker and back
+		 * COEFFS and BASIS only: the targets and one solve at most,
+		 * a few us, less than the hand-off to a worker and back
 		 * cost (a futex wake, lws_cancel_service()'s eventfd, two
 		 * context switches, the cache lines crossing cores: 36 us an
-		 * avatar frame with them). Done here, on the service thread;
+		 * avatar frame with them). Done on the service thread, at
+		 * the end of this iteration of the loop (srv_avatar_flush);
 		 * synth_done() may submit the next frame, never this one
 		 * again (nothing changes meanwhile).
 		 */
@@ -636,6 +649,22 @@ synth_submit(struct srv_avatar *a)
 		return;
 	}
 	srv_pool_submit(a->srv->pool, &j->job);
+}
+
+void
+srv_avatar_flush(struct srv *s)
+{
+	while (s->due) {
+		struct srv_avatar *a = s->due;
+
+		s->due = a->due_next;
+		a->due_next = NULL;
+		a->busy = false;
+		s->flushing = true;
+		synth_submit(a);	/* may run it, or queue it for a worker */
+		s->flushing = false;
+		srv_avatar_unref(a);
+	}
 }
 
 /* Another synthesis, whatever the weights: a viewer's mode, a warp. */

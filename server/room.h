@@ -87,7 +87,9 @@ struct srv_avatar {
 		uint64_t version;	/* counts the changes */
 	} live;
 
-	bool busy;			/* a synthesis job is in flight */
+	bool busy;			/* a synthesis job is in flight, or
+					 * the frame is due (srv.due) */
+	struct srv_avatar *due_next;	/* srv.due, while due */
 	bool dirty;			/* a change or a need since that job */
 	bool redo;			/* a need its start cannot cover: a
 					 * viewer's mode, a warp installed */
@@ -109,6 +111,14 @@ void srv_avatar_unlist(struct srv_avatar *a);
 /* Submits the precompute of `p` (taken over) for avatar `a`; a `p` with
  * only the meta (srv_store_list) has its data read by the job. */
 void srv_avatar_load(struct srv_avatar *a, struct srv_profile *p);
+
+/*
+ * The frames of COEFFS- and BASIS-only avatars that became due in this
+ * iteration of the event loop, computed on the service thread: called by
+ * the loop after each iteration, so that the emotions one wake-up read
+ * give one frame per avatar (the newest), as a worker's queue would.
+ */
+void srv_avatar_flush(struct srv *s);
 
 /* New emotion (weights checked); transition_ms 0 jumps. */
 void srv_avatar_emotion(struct srv_avatar *a, const double w[OM_EXPR_COUNT],

@@ -64,6 +64,9 @@ struct srv {
 	char admin_hash[SRV_HASH_LEN + 1];
 	char server_id[64];
 	struct srv_avatar *avatars;	/* srv.avatars, by srv_avatar.next */
+	struct srv_avatar *due;		/* frames for srv_avatar_flush, by
+					 * srv_avatar.due_next, referenced */
+	bool flushing;			/* in srv_avatar_flush */
 	struct srv_session *sessions;	/* srv.sessions, doubly linked */
 	uint64_t next_session_id;
 	int ws_sessions;
