@@ -20,6 +20,10 @@ avatars (copies of the demo scan) are enrolled once and reused by every run.
   (the COEFFS ones are not in the default --only; b-coeffs raises the
   server's --max-viewers and --max-connections)
 
+--copies: enrol one avatar through the server and make the others copies
+of its stored profile (loaded by restarting the server on its store), as
+1,000 enrolments would take minutes of both cores.
+
 A run passes with zero errors and failed connections, p99 within its target
 and server RSS within +-5 % after warm-up. Every figure records the load
 average before and after. Writes OUT/capacity.json, OUT/load-NAME.json (the
@@ -29,7 +33,7 @@ usage: capacity.py BUILD_DIR OUT_DIR [--duration S] [--knee-duration S]
                    [--sweep-duration S] [--only a,b,c,d,knee,sweep,deflate]
                    (a-coeffs, knee-coeffs, b-coeffs: COEFFS, opt-in)
                    (c-spread: (c) with omote load --spread, not in the default)
-                   [--knee-range PASSING,FAILING]
+                   [--knee-range PASSING,FAILING] [--copies]
        capacity.py --replot OUT_DIR   (the SVG again from OUT_DIR/capacity.json)
 """
 import json
@@ -78,12 +82,16 @@ class Server:
     def __init__(self, build, tmp, admin, args=()):
         self.port = free_port()
         self.url = f"ws://127.0.0.1:{self.port}"
+        self.store = f"{tmp}/store-{self.port}"
         self.log = open(f"{tmp}/server-{self.port}.log", "w")
+        self.cmd = [f"{build}/server/omote-server", "--port", str(self.port),
+                    "--store", self.store, "--admin-token-file", admin,
+                    "--no-demo", *args]
+        self.start()
+
+    def start(self):
         self.p = subprocess.Popen(
-            [f"{build}/server/omote-server", "--port", str(self.port),
-             "--store", f"{tmp}/store-{self.port}", "--admin-token-file",
-             admin, "--no-demo", *args],
-            stdout=self.log, stderr=subprocess.STDOUT,
+            self.cmd, stdout=self.log, stderr=subprocess.STDOUT,
             env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
         self.pid = self.p.pid
         t0 = time.monotonic()
@@ -107,17 +115,32 @@ class Server:
                 vals[k] = float(v)
         return [vals.get(n) for n in names]
 
-    def stop(self):
+    def stop(self, keep_log=False):
         self.p.terminate()
         self.p.wait(timeout=30)
-        self.log.close()
+        if not keep_log:
+            self.log.close()
+
+    def restart(self, avatars):
+        """Again on the same store and port; returns once `avatars` are
+        loaded (each stored avatar is read and precomputed on a worker)."""
+        self.stop(keep_log=True)
+        self.start()
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 600:
+            n, = self.metrics("omote_avatars")
+            if n is not None and n >= avatars:
+                return
+            time.sleep(0.2)
+        raise RuntimeError(f"{avatars} stored avatars not loaded")
 
 
 class Bench:
-    def __init__(self, build, out, tmp, admin):
+    def __init__(self, build, out, tmp, admin, copies=False):
         self.build, self.out, self.tmp, self.admin = build, out, tmp, admin
         self.tokens = f"{tmp}/tokens"
         self.enrolled = 0
+        self.copies = copies
 
     def omote_load(self, srv, args, report):
         cmd = [f"{self.build}/clients/omote", "load", "--url", srv.url,
@@ -130,9 +153,28 @@ class Bench:
             return None, r
 
     def enrol(self, srv, n):
-        """At least n avatars enrolled on srv (tokens in self.tokens)."""
+        """At least n avatars enrolled on srv (tokens in self.tokens).
+        --copies: one enrolled through the server, the others copies of
+        its store directory (same scan and tokens), loaded by a restart:
+        1,000 enrolments would be minutes of both cores."""
         if n <= self.enrolled:
             return
+        if self.copies and self.enrolled:
+            t0 = time.monotonic()
+            with open(self.tokens) as f:
+                first = f.readline().split()
+            d = f"{srv.store}/avatars"
+            with open(self.tokens, "a") as t:
+                for i in range(self.enrolled, n):
+                    shutil.copytree(f"{d}/{first[0]}", f"{d}/copy{i}")
+                    t.write(f"copy{i} {first[1]}\n")
+            srv.restart(n)
+            print(f"# {n - self.enrolled} copies of avatar {first[0]} "
+                  f"loaded in {time.monotonic() - t0:.1f} s", flush=True)
+            self.enrolled = n
+            return
+        if self.copies:
+            n_first, n = n, 1
         extra = f"{self.tmp}/tokens-{n}"
         t0 = time.monotonic()
         _, r = self.omote_load(
@@ -149,6 +191,8 @@ class Bench:
         print(f"# enrolled {n - self.enrolled} avatars in "
               f"{time.monotonic() - t0:.1f} s", flush=True)
         self.enrolled = n
+        if self.copies and n_first > n:
+            self.enrol(srv, n_first)
 
     def run(self, srv, name, avatars, viewers, mode, rate, target, duration,
             extra=()):
@@ -396,8 +440,10 @@ def main():
         big = ("--max-viewers", "10000", "--max-connections", "10100") \
             if "b-coeffs" in only else ()
         srv = Server(build, tmp, admin, big)
-        bench = Bench(build, out, tmp, admin)
+        bench = Bench(build, out, tmp, admin, "--copies" in argv)
         try:
+            if bench.copies and ("knee" in only or "knee-coeffs" in only):
+                bench.enrol(srv, 1000)	# the bisection's whole range
             # c last: its avatars' full-grid FRAME warps are dropped
             # --frame-idle (60 s) after it, which would fall into the RSS
             # window of the next run
