@@ -512,7 +512,7 @@ raise_nofile(struct srv_options *o)
 	}
 }
 
-/* Idle sessions are pinged; silence for as long again closes them. */
+/* All zero: lws's validity timers off (srv_ws_keepalive pings instead). */
 static lws_retry_bo_t retry;
 
 static void
@@ -717,8 +717,8 @@ main(int argc, char **argv)
 	if (!is_dir(o->web_root))
 		srv_warn("web root %s: not a directory; / is not served",
 			 o->web_root);
-	retry.secs_since_valid_ping = (uint16_t)o->idle_timeout_s;
-	retry.secs_since_valid_hangup = (uint16_t)(2 * o->idle_timeout_s);
+	/* No validity timers of lws's (0, 0): the sweep pings idle peers
+	 * (srv_ws_keepalive says why) */
 	info.retry_and_idle_policy = &retry;
 	info.user = s;
 	info.count_threads = 1;

@@ -82,6 +82,9 @@ struct srv_session {
 	uint64_t have;			/* frame_no it last got, 0: none */
 	lws_usec_t next_send;		/* max_fps pacing */
 	lws_usec_t want_since;		/* asked for WRITEABLE, not served */
+	lws_usec_t heard;		/* last frame from the peer (0: none
+					 * since the upgrade), srv_ws_heard */
+	bool ping_due, pinged;		/* srv_ws_keepalive */
 	lws_sorted_usec_list_t pace;
 	struct srv_sub sub;		/* srv_avatar.outputs, a viewer's */
 

@@ -39,6 +39,7 @@ sweep(lws_sorted_usec_list_t *sul)
 	lws_usec_t hello = (lws_usec_t)s->opt.hello_timeout_s * LWS_US_PER_SEC;
 
 	for (struct srv_session *ss = s->sessions; ss; ss = ss->next) {
+		srv_ws_keepalive(ss, now);
 		/* a session that never says who it is keeps no slot */
 		if (ss->pending && now - ss->since > hello) {
 			srv_session_authenticated(ss);	/* counted once */
@@ -710,7 +711,12 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 	case LWS_CALLBACK_RECEIVE:
 		if (!ss || !ss->srv)
 			return -1;
+		srv_ws_heard(ss);
 		receive(ss, wsi, in, len);
+		return 0;
+	case LWS_CALLBACK_RECEIVE_PONG:
+		if (ss && ss->srv)
+			srv_ws_heard(ss);
 		return 0;
 	case LWS_CALLBACK_SERVER_WRITEABLE:
 		if (!ss || !ss->srv)

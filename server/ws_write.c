@@ -7,6 +7,7 @@
 
 #include <string.h>
 
+#include "log.h"
 #include "room.h"
 #include "session.h"
 #include "ws_write.h"
@@ -154,6 +155,16 @@ srv_ws_writeable(struct srv_session *ss)
 	int rc;
 
 	ss->want_since = 0;
+	if (ss->ping_due && !ss->out) {
+		/* with a payload: lws hands an empty PONG to nobody */
+		uint8_t ping[LWS_PRE + 4] = { [LWS_PRE] = 'o', 'm', 'o', 't' };
+
+		ss->ping_due = false;
+		if (lws_write(ss->wsi, ping + LWS_PRE, 4, LWS_WRITE_PING) < 4)
+			return -1;
+		lws_callback_on_writable(ss->wsi);	/* what it delayed */
+		return 0;
+	}
 	if (ss->out) {
 		if (write_fragment(ss) < 0)
 			return -1;
@@ -223,7 +234,7 @@ write_now(struct srv_session *ss)
 
 	if (ss->role != OMOTE__V1__ROLE__VIEWER ||
 	    ss->state != SRV_SESSION_ACTIVE || ss->need_init || ss->out ||
-	    ss->ctl_n || ss->close_status || ss->want_since ||
+	    ss->ctl_n || ss->close_status || ss->want_since || ss->ping_due ||
 	    ss->srv->opt.deflate || lws_partial_buffered(ss->wsi))
 		return false;
 	/*
@@ -259,5 +270,35 @@ srv_ws_kick(struct srv_session *ss)
 		return;
 	if (!ss->want_since)
 		ss->want_since = lws_now_usecs();
+	lws_callback_on_writable(ss->wsi);
+}
+
+void
+srv_ws_heard(struct srv_session *ss)
+{
+	ss->heard = lws_now_usecs();
+	ss->pinged = false;
+}
+
+void
+srv_ws_keepalive(struct srv_session *ss, lws_usec_t now)
+{
+	lws_usec_t idle = (lws_usec_t)ss->srv->opt.idle_timeout_s *
+		LWS_US_PER_SEC;
+	lws_usec_t heard = ss->heard ? ss->heard : ss->since;
+
+	if (!idle || now - heard <= idle || ss->state == SRV_SESSION_CLOSING)
+		return;
+	if (ss->pinged) {	/* silent since the ping as long again */
+		srv_info("session %llu (%s): no answer to a ping within %d s: "
+			 "closed", (unsigned long long)ss->id, ss->peer,
+			 ss->srv->opt.idle_timeout_s);
+		ss->state = SRV_SESSION_CLOSING;
+		lws_set_timeout(ss->wsi, PENDING_TIMEOUT_USER_OK,
+				LWS_TO_KILL_ASYNC);
+		return;
+	}
+	ss->pinged = ss->ping_due = true;
+	ss->heard = now;
 	lws_callback_on_writable(ss->wsi);
 }

@@ -14,4 +14,15 @@ int srv_ws_writeable(struct srv_session *ss);
  * WRITEABLE. */
 void srv_ws_kick(struct srv_session *ss);
 
+/*
+ * The idle policy (--idle-timeout), lws's connection validity done here:
+ * a peer silent for idle_timeout_s is pinged, and dropped when it stays
+ * silent as long again. srv_ws_heard: a frame (a message or a PONG) came.
+ * srv_ws_keepalive: from the sweep, each session. lws's own keeps one timer
+ * per connection in a sorted list, an O(n) insertion each time one is
+ * re-armed: with 10,000 viewers that was 75 % of the server's CPU.
+ */
+void srv_ws_heard(struct srv_session *ss);
+void srv_ws_keepalive(struct srv_session *ss, lws_usec_t now);
+
 #endif
