@@ -15,6 +15,7 @@ server_src = files(
 	'metrics.c',
 	'pubsub.c',
 	'room.c',
+	'room_msg.c',
 	'session.c',
 	'share.c',
 	'store.c',

@@ -742,8 +742,8 @@ srv_avatar_emotion(struct srv_avatar *a, const double w[OM_EXPR_COUNT],
 			 LWS_US_PER_SEC / a->srv->opt.fps);
 }
 
-static bool
-has_mode(const struct srv_output *o, int mode)
+bool
+srv_output_has_mode(const struct srv_output *o, int mode)
 {
 	switch (mode) {
 	case OMOTE__V1__MODE__FRAME:
@@ -798,7 +798,7 @@ srv_avatar_latest(struct srv_avatar *a, const struct srv_view *v,
 	if (v->mode == SRV_MODE_PACKED)
 		return latest_packed(a, v, behind);
 	for (int i = 0; i < SRV_OUTPUT_RING; i++)
-		if (a->out[i] && has_mode(a->out[i], v->mode))
+		if (a->out[i] && srv_output_has_mode(a->out[i], v->mode))
 			return a->out[i];
 	return NULL;
 }
@@ -828,80 +828,8 @@ srv_avatar_want(struct srv_avatar *a, int mode)
 		request(a);
 		return;
 	}
-	if (!o || !has_mode(o, mode) || a->dirty)
+	if (!o || !srv_output_has_mode(o, mode) || a->dirty)
 		request(a);
-}
-
-struct srv_msg *
-srv_avatar_message(struct srv_avatar *a, struct srv_output *o,
-		   const struct srv_view *v)
-{
-	int mode = v->mode;
-	uint64_t have = v->have;
-	bool key = v->want_key || !v->have;
-	struct srv_output *base = NULL;
-	int slot = -1;
-
-	if (mode == OMOTE__V1__MODE__BASIS) {
-		if (!o->basis)
-			o->basis = srv_codec_basis_weights(o);
-		return o->basis;
-	}
-	if (mode == OMOTE__V1__MODE__COEFFS) {	/* one message for all */
-		if (!o->coeffs)
-			o->coeffs = srv_codec_coeffs(o);
-		return o->coeffs;
-	}
-	if (mode == SRV_MODE_PACKED)	/* srv_avatar_latest checked it */
-		return !key && have && have == o->packed_base &&
-			o->packed_delta ? o->packed_delta : o->packed_key;
-	if (!key && have)
-		for (int i = 0; i < SRV_OUTPUT_RING; i++)
-			if (a->out[i] && a->out[i]->frame_no == have &&
-			    has_mode(a->out[i], mode))
-				base = a->out[i];
-	if (!base) {
-		struct srv_msg **k = mode == OMOTE__V1__MODE__FRAME ?
-			&o->frame_key : &o->mesh_key;
-
-		if (!*k)
-			*k = mode == OMOTE__V1__MODE__FRAME ?
-				srv_codec_frame(o, NULL) :
-				srv_codec_mesh_delta(o, NULL);
-		return *k;
-	}
-	for (int i = 0; i < SRV_DELTA_CACHE; i++) {
-		if (o->delta[i].base == base->frame_no) {
-			slot = i;
-			break;
-		}
-		if (slot < 0 && !o->delta[i].base)
-			slot = i;
-	}
-	if (slot < 0)
-		slot = 0;	/* more bases than slots: the ring prevents it */
-	if (o->delta[slot].base != base->frame_no) {
-		srv_msg_unref(o->delta[slot].frame);
-		srv_msg_unref(o->delta[slot].mesh);
-		o->delta[slot].frame = o->delta[slot].mesh = NULL;
-		o->delta[slot].base = base->frame_no;
-	}
-	if (mode == OMOTE__V1__MODE__FRAME) {
-		if (!o->delta[slot].frame)
-			o->delta[slot].frame = srv_codec_frame(o, base);
-		return o->delta[slot].frame;
-	}
-	if (!o->delta[slot].mesh)
-		o->delta[slot].mesh = srv_codec_mesh_delta(o, base);
-	return o->delta[slot].mesh;
-}
-
-struct srv_msg *
-srv_avatar_coeffs_init(struct srv_avatar *a)
-{
-	if (!a->coeffs_init)
-		a->coeffs_init = srv_codec_coeffs_init(a->engine);
-	return a->coeffs_init;
 }
 
 int

@@ -147,10 +147,15 @@ struct srv_view {
 struct srv_output *srv_avatar_latest(struct srv_avatar *a,
 				     const struct srv_view *v, bool *behind);
 
+/* Whether output `o` carries what a viewer of `mode` (or SRV_MODE_PACKED)
+ * is sent. */
+bool srv_output_has_mode(const struct srv_output *o, int mode);
+
 /*
- * The message taking viewer `v` from the frame it has to output `o` (a
- * key if it has none or asked for one); cached on `o` so that every viewer
- * with the same frame gets the same bytes. Borrowed. NULL on OOM.
+ * (room_msg.c) The message taking viewer `v` from the frame it has to
+ * output `o` (a key if it has none or asked for one); cached on `o` so that
+ * every viewer with the same frame gets the same bytes. Borrowed. NULL on
+ * OOM.
  */
 struct srv_msg *srv_avatar_message(struct srv_avatar *a,
 				   struct srv_output *o,
