@@ -186,7 +186,8 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		primed(p);	/* only its head was kept (assemble) */
 		return;
 	}
-	/* the outputs, thousands a second: not unpacked (load_wire.c) */
+	/* MESH, BASIS and COEFFS outputs, thousands a second: not unpacked
+	 * (load_wire.c); a FRAME is unpacked below */
 	if (load_peek_output(buf, len, &msg, &seq, &t_us)) {
 		output(p, seq, t_us, len);
 		return;
@@ -210,17 +211,6 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 	case OMOTE__V1__ENVELOPE__MSG_FRAME:
 		primed(p);
 		output(p, m->frame->seq, m->frame->client_time_us, len);
-		break;
-	case OMOTE__V1__ENVELOPE__MSG_MESH_DELTA:
-		output(p, m->mesh_delta->seq, m->mesh_delta->client_time_us,
-		       len);
-		break;
-	case OMOTE__V1__ENVELOPE__MSG_BASIS_WEIGHTS:
-		output(p, m->basis_weights->seq,
-		       m->basis_weights->client_time_us, len);
-		break;
-	case OMOTE__V1__ENVELOPE__MSG_COEFFS:
-		output(p, m->coeffs->seq, m->coeffs->client_time_us, len);
 		break;
 	case OMOTE__V1__ENVELOPE__MSG_ERROR:
 		e = m->error;
