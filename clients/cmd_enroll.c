@@ -24,10 +24,8 @@
 #include "core/autolandmarks.h"
 #include "core/exr.h"
 #include "core/file.h"
-#include "core/holes.h"
 #include "core/import.h"
 #include "core/model.h"
-#include "face_template.h"
 #include "image_io.h"
 #include "netutil.h"
 #include "opts.h"
@@ -189,51 +187,6 @@ lowest_confidence(const struct om_autolandmarks *a)
 	return m;
 }
 
-/* Millimetres per unit of a head mesh: of 1 (mm), 10 (cm), 25.4 (inch)
- * and 1000 (m), the one that makes the upper half's width nearest 160 mm. */
-static double
-guess_units(const struct om_import_mesh *m)
-{
-	static const double units[] = { 1, 10, 25.4, 1000 };
-	double ylo = INFINITY, yhi = -INFINITY, xlo = INFINITY,
-	       xhi = -INFINITY, best = 1, err = INFINITY;
-
-	for (size_t i = 0; i < m->vertex_count; i++) {
-		ylo = fmin(ylo, m->position[3 * i + 1]);
-		yhi = fmax(yhi, m->position[3 * i + 1]);
-	}
-	for (size_t i = 0; i < m->vertex_count; i++)
-		if (m->position[3 * i + 1] >= 0.5 * (ylo + yhi)) {
-			xlo = fmin(xlo, m->position[3 * i]);
-			xhi = fmax(xhi, m->position[3 * i]);
-		}
-	for (size_t k = 0; k < sizeof(units) / sizeof(units[0]); k++) {
-		double e = fabs(log((xhi - xlo) * units[k] / 160.0));
-
-		if (e < err) {
-			err = e;
-			best = units[k];
-		}
-	}
-	return best;
-}
-
-/* The cast with holes filled, as omote import makes it. */
-static int
-cast(const struct om_import_mesh *mesh, const struct om_import_params *ip,
-     struct om_scan **s, struct om_import_geometry *geo,
-     struct om_holes *holes)
-{
-	if (om_import_cast(mesh, ip, s, geo, &cli_log) < 0 ||
-	    om_holes_fill(*s, 0, NULL, holes, &cli_log) < 0)
-		return -EINVAL;
-	fprintf(stderr, "omote enroll: cast into %d x %d (coverage %.1f %%), "
-		"%zu hole%s filled\n", (*s)->cols, (*s)->rows,
-		100 * geo->coverage, holes->filled,
-		holes->filled == 1 ? "" : "s");
-	return 0;
-}
-
 /*
  * --mesh: the scan (EXR bytes in *scan) and its landmarks (*lm: given, or
  * proposed) made from a mesh, the preview and the copies written.
@@ -245,20 +198,16 @@ from_mesh(const char *mesh_path, const char *texture,
 	  char **scan, size_t *scan_len, char **lm, size_t *lm_len)
 {
 	struct om_import_mesh *mesh = NULL;
-	struct om_import_geometry geo;
 	struct om_import_texture tex;
 	struct cli_image img = { 0, 0, NULL };
-	struct om_scan *s = NULL;
+	struct om_head h = { 0 };
 	struct om_landmarks given;
-	struct om_autolandmarks a;
-	struct face_template ft = { 0 };
+	struct om_ict_model ft = { 0 };
 	struct om_model *model = NULL;
-	struct om_holes holes = { 0 };
 	const struct om_landmarks *use;
 	char *buf = NULL, comment[512];
 	size_t len = 0;
 	void *exr = NULL;
-	bool guessed = false;
 	int ret = -EINVAL;
 
 	if (om_file_read(mesh_path, (size_t)1 << 30, &buf, &len,
@@ -266,16 +215,12 @@ from_mesh(const char *mesh_path, const char *texture,
 	    om_import_parse(buf, len, mesh_path, OM_IMPORT_AUTO, &mesh,
 			    &cli_log) < 0)
 		goto out;
-	if (!(ip->mm_per_unit > 0)) {
-		guessed = true;
-		ip->mm_per_unit = guess_units(mesh);
-		fprintf(stderr, "omote enroll: %s: %g mm per unit (from the "
-			"head's width; --units to say)\n", mesh_path,
-			ip->mm_per_unit);
-	}
 	if (texture && cli_texture_read(texture, &img, &tex, ip) < 0)
 		goto out;
-	if (cast(mesh, ip, &s, &geo, &holes) < 0)
+	if (!*lm && om_ict_model_load(cli_data_path("third_party/ict-facekit"),
+				      &ft, &cli_log) < 0)
+		goto out;
+	if (om_import_head(mesh, ip, *lm ? NULL : &ft.t, &h, &cli_log) < 0)
 		goto out;
 	if (*lm) {
 		if (om_landmarks_parse(*lm, *lm_len, "--landmarks",
@@ -283,34 +228,16 @@ from_mesh(const char *mesh_path, const char *texture,
 			goto out;
 		use = &given;
 	} else {
-		if (face_template_load(NULL, &ft) < 0 ||
-		    om_autolandmarks_propose(s, &ft.t, &a, &cli_log) < 0)
-			goto out;
-		/* A guessed unit is set right by the face model's size (a
-		 * mesh without units, as LeePerrySmith.glb): cast again. */
-		if (guessed && fabs(a.scale / ft.t.mm_per_unit - 1) > 0.1) {
-			ip->mm_per_unit *= ft.t.mm_per_unit / a.scale;
-			fprintf(stderr, "omote enroll: the face is %.0f %% of "
-				"an average one at that unit: %.3g mm per "
-				"unit instead\n", 100 * a.scale /
-				ft.t.mm_per_unit, ip->mm_per_unit);
-			om_scan_destroy(s);
-			s = NULL;
-			om_holes_fini(&holes);
-			if (cast(mesh, ip, &s, &geo, &holes) < 0 ||
-			    om_autolandmarks_propose(s, &ft.t, &a,
-						     &cli_log) < 0)
-				goto out;
-		}
 		fprintf(stderr, "omote enroll: landmarks proposed (face model "
 			"residual %.2f mm; lowest confidence %.2f)\n",
-			a.rms_mm, lowest_confidence(&a));
+			h.proposal.rms_mm, lowest_confidence(&h.proposal));
 		snprintf(comment, sizeof(comment), "proposed by omote enroll "
 			 "--mesh %s (face model residual %.2f mm)", mesh_path,
-			 a.rms_mm);
-		if (om_autolandmarks_format(&a, comment, lm, lm_len) < 0)
+			 h.proposal.rms_mm);
+		if (om_autolandmarks_format(&h.proposal, comment, lm,
+					    lm_len) < 0)
 			goto out;
-		use = &a.lm;
+		use = &h.proposal.lm;
 	}
 	if (preview) {
 		if (!model_path)
@@ -318,20 +245,21 @@ from_mesh(const char *mesh_path, const char *texture,
 		model = malloc(sizeof(*model));
 		if (!model || om_model_read_file(model_path, model,
 						 &cli_log) < 0 ||
-		    cli_preview_enrolment(preview, s, use, model,
+		    cli_preview_enrolment(preview, h.scan, use, model,
 					  &cli_log) < 0) {
 			cli_error("%s: the preview could not be made", preview);
 			goto out;
 		}
 	}
-	if (om_exr_encode(s, NULL, &exr, scan_len, &cli_log) < 0)
+	if (om_exr_encode(h.scan, NULL, &exr, scan_len, &cli_log) < 0)
 		goto out;
 	if (*scan_len > MAX_UPLOAD) {
 		cli_error("%s: the scan is %zu bytes, above the server's %u",
 			  mesh_path, *scan_len, MAX_UPLOAD);
 		goto out;
 	}
-	if ((scan_out && om_exr_write_file(scan_out, s, NULL, &cli_log) < 0) ||
+	if ((scan_out && om_exr_write_file(scan_out, h.scan, NULL,
+					   &cli_log) < 0) ||
 	    (lm_out && om_file_write(lm_out, *lm, *lm_len, &cli_log) < 0))
 		goto out;
 	*scan = exr;
@@ -342,10 +270,9 @@ out:
 	free(buf);
 	free(img.rgb);
 	free(model);
-	om_holes_fini(&holes);
-	face_template_fini(&ft);
+	om_head_fini(&h);
+	om_ict_model_fini(&ft);
 	om_import_mesh_destroy(mesh);
-	om_scan_destroy(s);
 	return ret;
 }
 

@@ -17,7 +17,6 @@
 #include "core/exr.h"
 #include "core/holes.h"
 #include "core/landmarks.h"
-#include "face_template.h"
 #include "opts.h"
 #include "preview.h"
 
@@ -98,7 +97,7 @@ cmd_landmarks(int argc, char **argv)
 {
 	const char *output = NULL, *preview = NULL, *truth_path = NULL,
 		   *model_dir = NULL;
-	struct face_template ft = { 0 };
+	struct om_ict_model ft = { 0 };
 	struct om_autolandmarks a;
 	struct om_landmarks truth;
 	struct om_scan *scan = NULL;
@@ -122,7 +121,9 @@ cmd_landmarks(int argc, char **argv)
 		return 1;
 	if (om_exr_read_file(argv[optind], &scan, &cli_log) < 0 ||
 	    om_holes_fill(scan, 0, NULL, NULL, &cli_log) < 0 ||
-	    face_template_load(model_dir, &ft) < 0)
+	    om_ict_model_load(model_dir ? model_dir :
+			      cli_data_path("third_party/ict-facekit"), &ft,
+			      &cli_log) < 0)
 		goto out;
 	if (om_autolandmarks_propose(scan, &ft.t, &a, &cli_log) < 0)
 		goto out;
@@ -144,7 +145,7 @@ cmd_landmarks(int argc, char **argv)
 		goto out;
 	status = 0;
 out:
-	face_template_fini(&ft);
+	om_ict_model_fini(&ft);
 	om_scan_destroy(scan);
 	return status;
 }

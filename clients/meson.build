@@ -26,9 +26,8 @@ demo_dataset_dep = declare_dependency(sources: files('demo_dataset.c'),
 omote_src += files('png_io.c')
 # data
 omote_src += files('image_io.c')
-# enrolment (issue 21): previews, the face model of omote landmarks
-omote_src += files('preview.c', 'face_template.c')
-lzma_dep = dependency('liblzma')
+# enrolment (issue 21): previews
+omote_src += files('preview.c')
 # clients (network)
 clients_net_src = files('jsonl.c', 'latency.c', 'wsclient.c', 'wsclient_raw.c')
 omote_src += clients_net_src
@@ -43,6 +42,5 @@ clients_net_dep = declare_dependency(link_with: clients_net_lib,
 
 omote_exe = executable('omote', omote_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, png_dep,
-		       jpeg_dep, jansson_dep, crypto_dep, m_dep, ev_dep,
-		       lzma_dep],
+		       jpeg_dep, jansson_dep, crypto_dep, m_dep, ev_dep],
 	install: true)

@@ -3,8 +3,9 @@
 # see only include/core/; the folders of core include each other's private
 # headers by path from here ("base/tsv.h"), so a dependency shows where it is.
 core_src = []
+lzma_dep = dependency('liblzma')
 core_deps = [config_dep, m_dep, openexr_dep, lapacke_dep, blas_dep,
-	jansson_dep]
+	jansson_dep, lzma_dep]
 core_inc = include_directories('include')
 core_priv_inc = include_directories('.')
 
@@ -44,4 +45,4 @@ core_lib = static_library('omote-core', core_src,
 core_dep = declare_dependency(
 	link_with: core_lib,
 	include_directories: core_inc,
-	dependencies: [m_dep, openexr_dep, lapacke_dep, blas_dep])
+	dependencies: [m_dep, openexr_dep, lapacke_dep, blas_dep, lzma_dep])

@@ -1,3 +1,3 @@
 # import: meshes (OBJ, VTK, glTF, PLY) cast onto the cylinder
 core_src += files('import.c', 'builder.c', 'obj.c', 'vtk.c', 'gltf.c', 'cast.c',
-	'ply.c')
+	'ply.c', 'head.c')

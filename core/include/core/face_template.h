@@ -1,7 +1,7 @@
 /*
  * A statistical face model as the automatic landmarks fit it (a template
- * mesh with identity modes, e.g. the ICT Face Model's 20; loaded by
- * clients/face_template.c). Types only: the model's arrays are borrowed.
+ * mesh with identity modes, e.g. the ICT Face Model's 20, which
+ * om_ict_model_load reads). The template's arrays are borrowed.
  */
 #ifndef OM_FACE_TEMPLATE_H
 #define OM_FACE_TEMPLATE_H
@@ -10,6 +10,7 @@
 #include <stdint.h>
 
 #include "core/layout.h"
+#include "core/log.h"
 
 #define OM_TEMPLATE_NO_VERTEX UINT32_MAX
 
@@ -29,5 +30,26 @@ struct om_face_template {
 };
 
 #define OM_TEMPLATE_MAX_MODES 40
+
+/*
+ * The ICT Face Model as a template (core/scan/ict_model.c): its generic
+ * neutral head (the first 11248 vertices of generic_neutral_mesh.obj, cm)
+ * and its 20 identity modes, read from `dir` (the data directory's
+ * third_party/ict-facekit; the .xz copies are read as they are), with the
+ * ICT vertex of each of the 59 points (core/data/gen/README.md). `t`
+ * borrows the arrays below.
+ */
+struct om_ict_model {
+	struct om_face_template t;
+	float *mean, *mode;
+	uint8_t *fit;
+};
+
+/* Returns 0, -ENOENT (a file missing), -EINVAL (a bad file) or -ENOMEM,
+ * with a message naming the file. */
+int om_ict_model_load(const char *dir, struct om_ict_model *m,
+		      const struct om_log *log);
+
+void om_ict_model_fini(struct om_ict_model *m);
 
 #endif

@@ -11,6 +11,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "core/autolandmarks.h"
+#include "core/holes.h"
 #include "core/log.h"
 #include "core/scan.h"
 
@@ -122,5 +124,33 @@ void om_import_to_scan(const struct om_import_geometry *geo,
 /* The inverse of om_import_to_scan. */
 void om_import_from_scan(const struct om_import_geometry *geo,
 			 const double scan_xyz[3], double mesh_xyz[3]);
+
+/* A head made ready to enrol from a mesh (om_import_head). */
+struct om_head {
+	struct om_scan *scan;		/* the cast, small holes filled */
+	struct om_import_geometry geo;
+	struct om_holes holes;		/* what was filled */
+	double mm_per_unit;		/* used: given, guessed or refitted */
+	bool units_guessed;		/* params->mm_per_unit was <= 0 */
+	bool proposed;			/* a face model was given */
+	struct om_autolandmarks proposal;	/* when proposed */
+};
+
+/*
+ * omote enroll --mesh in one call: casts `mesh` (om_import_cast with
+ * `params`; mm_per_unit <= 0 is guessed from the head's width: mm, cm,
+ * inch or m), fills the small holes (om_holes_fill, default size) and,
+ * when `t` is given, proposes the landmarks (om_autolandmarks_propose).
+ * When the unit was guessed and the fitted face is more than 10 % off the
+ * model's size (a mesh without units), the mesh is cast again at the
+ * unit the face gives and proposed again. Progress goes to `log` as info.
+ * Refusals as those calls'; *out (om_head_fini) is written only on success.
+ */
+int om_import_head(const struct om_import_mesh *mesh,
+		   const struct om_import_params *params,
+		   const struct om_face_template *t, struct om_head *out,
+		   const struct om_log *log);
+
+void om_head_fini(struct om_head *h);
 
 #endif

@@ -1,5 +1,5 @@
 /*
- * The ICT Face Model as a face template (face_template.h).
+ * The ICT Face Model as a face template (core/face_template.h).
  */
 #include "config.h"
 
@@ -9,8 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli.h"
-#include "face_template.h"
+#include "core/face_template.h"
 
 #define ICT_VERTICES 11248	/* face, head and neck: what the modes cover */
 #define ICT_MODES 20
@@ -29,7 +28,7 @@ static const uint32_t ict_point[OM_LANDMARK_COUNT] = {
 /* A whole file, or NAME.xz decompressed. */
 static int
 read_ict(const char *dir, const char *name, size_t max, char **out,
-	 size_t *len)
+	 size_t *len, const struct om_log *log)
 {
 	char path[4096];
 	FILE *f;
@@ -45,8 +44,8 @@ read_ict(const char *dir, const char *name, size_t max, char **out,
 		f = fopen(path, "rb");
 	}
 	if (!f) {
-		cli_error("face model: %s/%s(.xz): %s", dir, name,
-			  strerror(errno));
+		om_log_error(log, "face model: %s/%s(.xz): %s", dir, name,
+			     strerror(errno));
 		return -ENOENT;
 	}
 	buf = malloc(cap + 1);
@@ -108,7 +107,8 @@ read_ict(const char *dir, const char *name, size_t max, char **out,
 		n = cap - s.avail_out;
 		lzma_end(&s);
 		if (r != LZMA_STREAM_END) {
-			cli_error("face model: %s: not a whole xz file", path);
+			om_log_error(log, "face model: %s: not a whole xz "
+				     "file", path);
 			free(buf);
 			fclose(f);
 			return -EINVAL;
@@ -120,7 +120,8 @@ read_ict(const char *dir, const char *name, size_t max, char **out,
 	*len = n;
 	return 0;
 big:
-	cli_error("face model: %s: larger than %zu bytes", path, max);
+	om_log_error(log, "face model: %s: larger than %zu bytes", path,
+		     max);
 	free(buf);
 	fclose(f);
 	return -EINVAL;
@@ -131,26 +132,25 @@ oom:
 }
 
 int
-face_template_load(const char *dir, struct face_template *ft)
+om_ict_model_load(const char *dir, struct om_ict_model *ft,
+		  const struct om_log *log)
 {
 	char *obj = NULL, *ids = NULL, *p;
 	size_t obj_len, ids_len, nv = 0;
 	int ret;
 
 	memset(ft, 0, sizeof(*ft));
-	if (!dir)
-		dir = cli_data_path("third_party/ict-facekit");
 	ret = read_ict(dir, "generic_neutral_mesh.obj", 64u << 20, &obj,
-		       &obj_len);
+		       &obj_len, log);
 	if (ret == 0)
 		ret = read_ict(dir, "identity_deltas_20x11248x3_f32le.bin",
-			       8u << 20, &ids, &ids_len);
+			       8u << 20, &ids, &ids_len, log);
 	if (ret < 0)
 		goto out;
 	ret = -EINVAL;
 	if (ids_len != (size_t)ICT_MODES * ICT_VERTICES * 3 * 4) {
-		cli_error("face model: %s: identity deltas of %zu bytes, not "
-			  "20 x 11248 x 3 floats", dir, ids_len);
+		om_log_error(log, "face model: %s: identity deltas of %zu "
+			     "bytes, not 20 x 11248 x 3 floats", dir, ids_len);
 		goto out;
 	}
 	ft->mean = malloc(ICT_VERTICES * 3 * sizeof(float));
@@ -168,7 +168,8 @@ face_template_load(const char *dir, struct face_template *ft)
 		if (p[0] != 'v' || p[1] != ' ')
 			continue;
 		if (sscanf(p + 2, "%f %f %f", &x, &y, &z) != 3) {
-			cli_error("face model: %s: a bad vertex line", dir);
+			om_log_error(log, "face model: %s: a bad vertex "
+				     "line", dir);
 			goto out;
 		}
 		ft->mean[3 * nv] = x;
@@ -177,8 +178,8 @@ face_template_load(const char *dir, struct face_template *ft)
 		nv++;
 	}
 	if (nv != ICT_VERTICES) {
-		cli_error("face model: %s: %zu vertices, not %d", dir, nv,
-			  ICT_VERTICES);
+		om_log_error(log, "face model: %s: %zu vertices, not %d", dir,
+			     nv, ICT_VERTICES);
 		goto out;
 	}
 	/* little-endian floats, the host's order on x86-64 and aarch64 */
@@ -199,12 +200,12 @@ out:
 	free(obj);
 	free(ids);
 	if (ret < 0)
-		face_template_fini(ft);
+		om_ict_model_fini(ft);
 	return ret;
 }
 
 void
-face_template_fini(struct face_template *ft)
+om_ict_model_fini(struct om_ict_model *ft)
 {
 	free(ft->mean);
 	free(ft->mode);
