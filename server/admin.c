@@ -17,6 +17,7 @@
 #include "envelope.h"
 #include "id.h"
 #include "log.h"
+#include "propose.h"
 #include "room.h"
 #include "store.h"
 #include "worker.h"
@@ -204,8 +205,8 @@ admin_done(struct srv_job *job)
 	free(j);
 }
 
-static bool
-admin_ok(struct srv_session *ss, const char *token)
+bool
+srv_admin_token_ok(struct srv_session *ss, const char *token)
 {
 	if (srv_token_matches(token, ss->srv->admin_hash)) {
 		srv_session_authenticated(ss);
@@ -258,7 +259,7 @@ enroll(struct srv_session *ss, const Omote__V1__Enroll *m)
 {
 	struct admin_job *j;
 
-	if (!admin_ok(ss, m->admin_token) || !id_ok(ss, m->avatar))
+	if (!srv_admin_token_ok(ss, m->admin_token) || !id_ok(ss, m->avatar))
 		return;
 	if (!m->scan.len) {
 		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_SCAN, false,
@@ -331,7 +332,7 @@ delete(struct srv_session *ss, const Omote__V1__Delete *m)
 {
 	struct admin_job *j;
 
-	if (!admin_ok(ss, m->admin_token) || !id_ok(ss, m->avatar))
+	if (!srv_admin_token_ok(ss, m->admin_token) || !id_ok(ss, m->avatar))
 		return;
 	j = calloc(1, sizeof(*j));
 	if (!j)
@@ -358,9 +359,12 @@ srv_admin_message(struct srv_session *ss, const Omote__V1__Envelope *env)
 	case OMOTE__V1__ENVELOPE__MSG_DELETE:
 		delete(ss, env->delete_);
 		break;
+	case OMOTE__V1__ENVELOPE__MSG_PROPOSE:
+		srv_propose(ss, env->propose);
+		break;
 	default:
 		srv_session_error(ss, OMOTE__V1__ERROR_CODE__UNEXPECTED_MESSAGE,
-				  true, "%s on /v1/admin: expected Enroll or "
-				  "Delete", om_envelope_case_name(env));
+				  true, "%s on /v1/admin: expected Enroll, "
+				  "Delete or Propose", om_envelope_case_name(env));
 	}
 }

@@ -1,5 +1,5 @@
 /*
- * /v1/admin: Enroll and Delete with the admin token. Validation,
+ * /v1/admin: Enroll, Delete and Propose (propose.h) with the admin token. Validation,
  * precomputation and the durable store write run on a worker; the service
  * thread then swaps the avatar in the registry and answers.
  */
@@ -8,6 +8,11 @@
 
 #include "omote.pb-c.h"
 #include "session.h"
+
+/* The admin token check of every admin command: true when `token` is
+ * the server's (the session is then authenticated), else a fatal
+ * BAD_TOKEN Error and false. */
+bool srv_admin_token_ok(struct srv_session *ss, const char *token);
 
 /* Handles one decoded message on an admin session. */
 void srv_admin_message(struct srv_session *ss, const Omote__V1__Envelope *env);

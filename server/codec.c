@@ -38,8 +38,8 @@ srv_msg_unref(struct srv_msg *m)
 	free(m);
 }
 
-static struct srv_msg *
-pack(const Omote__V1__Envelope *env)
+struct srv_msg *
+srv_codec_pack(const Omote__V1__Envelope *env)
 {
 	struct srv_msg *m = calloc(1, sizeof(*m));
 
@@ -95,7 +95,7 @@ srv_codec_error(int code, bool fatal, const char *fmt, ...)
 	e.fatal = fatal;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_ERROR;
 	env.error = &e;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 struct srv_msg *
@@ -122,7 +122,7 @@ srv_codec_welcome(const struct srv_welcome *w)
 	m.basis_exact = w->geo->basis_exact;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_WELCOME;
 	env.welcome = &m;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 static ProtobufCBinaryData
@@ -176,7 +176,7 @@ mesh_init(const struct srv_engine *e, bool basis, bool coeffs)
 	}
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_INIT;
 	env.mesh_init = &m;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 struct srv_msg *
@@ -227,7 +227,7 @@ frame_msg(const struct srv_output *o, const struct srv_output *base,
 	f.weights = weights;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_FRAME;
 	env.frame = &f;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 struct srv_msg *
@@ -369,7 +369,7 @@ srv_codec_mesh_delta(const struct srv_output *o,
 	d.weights = weights;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_DELTA;
 	env.mesh_delta = &d;
-	m = pack(&env);
+	m = srv_codec_pack(&env);
 out:
 	free(idx);
 	free(val);
@@ -391,7 +391,7 @@ srv_codec_basis_weights(const struct srv_output *o)
 	b.weights = weights;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_BASIS_WEIGHTS;
 	env.basis_weights = &b;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 struct srv_msg *
@@ -410,7 +410,7 @@ srv_codec_coeffs(const struct srv_output *o)
 	c.alpha = bytes(o->alpha, o->alpha_len * sizeof(*o->alpha));
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_COEFFS;
 	env.coeffs = &c;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 struct srv_msg *
@@ -428,7 +428,7 @@ srv_codec_stats(const struct srv_stats *s)
 	m.synth_ms_p99 = s->p99_ms;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_STATS;
 	env.stats = &m;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 struct srv_msg *
@@ -446,7 +446,7 @@ srv_codec_enrolled(const char *avatar, const char *publish, const char *view,
 	m.precompute_ms = ms;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_ENROLLED;
 	env.enrolled = &m;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 struct srv_msg *
@@ -458,7 +458,7 @@ srv_codec_deleted(const char *avatar)
 	m.avatar = (char *)avatar;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_DELETED;
 	env.deleted = &m;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 struct srv_msg *
@@ -471,7 +471,7 @@ srv_codec_progress(const char *stage, float fraction)
 	m.fraction = fraction;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_PROGRESS;
 	env.progress = &m;
-	return pack(&env);
+	return srv_codec_pack(&env);
 }
 
 int

@@ -67,6 +67,10 @@ struct srv_output {
 struct srv_output *srv_output_ref(struct srv_output *o);
 void srv_output_unref(struct srv_output *o);
 
+/* Any Envelope, packed with LWS_PRE bytes of headroom. NULL on OOM. */
+struct Omote__V1__Envelope;
+struct srv_msg *srv_codec_pack(const struct Omote__V1__Envelope *env);
+
 /* Error; the message is formatted printf-style. NULL only on OOM. */
 struct srv_msg *srv_codec_error(int code, bool fatal, const char *fmt, ...)
 	__attribute__((format(printf, 3, 4)));

@@ -13,6 +13,7 @@ server_src = files(
 	'http.c',
 	'log.c',
 	'metrics.c',
+	'propose.c',
 	'pubsub.c',
 	'room.c',
 	'room_msg.c',

@@ -493,7 +493,7 @@ prefix_varint(const uint8_t *p, size_t n, size_t *i, uint64_t *v)
 
 /*
  * An admin message's token, read from its first bytes (issue 23, finding
- * 1): Enroll and Delete carry admin_token as field 1, which protobuf
+ * 1): Enroll, Delete and Propose carry admin_token as field 1, which protobuf
  * encoders write first, so a wrong token is refused before the 32 MiB
  * behind it is buffered. Returns 1 (it matches), 0 (not all here yet), -1
  * (it does not match), -2 (the message does not start so: it must then fit
@@ -509,9 +509,17 @@ admin_prefix(const struct srv *s, const uint8_t *p, size_t n)
 
 	if (n < 1)
 		return 0;
-	/* Envelope field 12 (enroll) or 14 (delete), length-delimited */
-	if (p[0] != (12 << 3 | 2) && p[0] != (14 << 3 | 2))
+	/* Envelope field 12 (enroll), 14 (delete) or 18 (propose, whose tag
+	 * 18 << 3 | 2 is the varint 0x92 0x01), length-delimited */
+	if (p[0] == 0x92) {
+		if (n < 2)
+			return 0;
+		if (p[1] != 0x01)
+			return -2;
+		i = 2;
+	} else if (p[0] != (12 << 3 | 2) && p[0] != (14 << 3 | 2)) {
 		return -2;
+	}
 	rc = prefix_varint(p, n, &i, &v);
 	if (rc <= 0)
 		return rc < 0 ? -2 : 0;

@@ -120,7 +120,7 @@ if server_python.found() and server_protoc.found()
 	# closes, full sockets)
 	foreach t : [['protocol', 180], ['stream', 180], ['store', 180],
 		     ['cycles', 180], ['demo', 180], ['scale', 180],
-		     ['queue', 120], ['basis', 180]]
+		     ['queue', 120], ['basis', 180], ['propose', 300]]
 		test('server-' + t[0], server_python,
 			args: [files('integration/test_' + t[0] + '.py')],
 			depends: server_deps, env: server_env,
