@@ -176,13 +176,20 @@ test('web-client', clients_bash,
 	       meson.current_build_dir() / 'browser-out', omote_exe],
 	depends: [server_exe, omote_exe],
 	suite: 'browser', protocol: 'tap', is_parallel: false, timeout: 900)
-# COEFFS in the browser: GPU and CPU pages draw the MESH page's face
-test('web-coeffs', clients_bash,
-	args: [files('browser/run.sh'), server_exe, meson.project_source_root(),
-	       meson.current_build_dir() / 'browser-out', omote_exe],
-	env: {'OMOTE_BROWSER_TEST': 'coeffs.test.mjs'},
-	depends: [server_exe, omote_exe],
-	suite: 'browser', protocol: 'tap', is_parallel: false, timeout: 600)
+# Other tests of tests/browser with run.sh's arguments:
+# web-coeffs: COEFFS in the browser, GPU and CPU pages draw the MESH
+# page's face; web-enrol: the enrolment page (issue 21), drop the demo's
+# glb, drag a point, enrol, the new avatar streams
+foreach t : [['web-coeffs', 'coeffs.test.mjs'], ['web-enrol', 'enrol.test.mjs']]
+	test(t[0], clients_bash,
+		args: [files('browser/run.sh'), server_exe,
+		       meson.project_source_root(),
+		       meson.current_build_dir() / 'browser-out', omote_exe],
+		env: {'OMOTE_BROWSER_TEST': t[1]},
+		depends: [server_exe, omote_exe],
+		suite: 'browser', protocol: 'tap', is_parallel: false,
+		timeout: 600)
+endforeach
 # classifier: every expression the default model must keep recognisable
 # (classifier/expected.tsv), judged by open-source classifiers in chromium
 test('expressions', clients_bash,
