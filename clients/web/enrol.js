@@ -8,8 +8,8 @@
 // them can be dragged on the image (the mouth corners and the upper slit
 // points snap to the lip line: the row of the sharpest inward bend of the
 // range, the crease between the lips, within 3 mm of where they are let
-// go). Each move asks the server for new previews (Propose with the scan
-// and the points). Enrol sends Enroll with the scan and the points, shows
+// go). The previews come from a second Propose with the scan and the
+// points, and again after each move. Enrol sends Enroll with the scan and the points, shows
 // the server's Progress and ends with the publish and view links.
 // State for tests and the curious: window.enrol.
 import * as THREE from 'three';
@@ -118,7 +118,8 @@ async function propose() {
   state.state = 'proposing';
   $('enrol').disabled = true;
   status(`${state.file.name}: uploading and proposing the points (a few seconds)…`, 'warn');
-  const m = { adminToken: f.admin, file: state.file.bytes, name: state.file.name, previews: true,
+  // the points first, the previews (seconds more) in a second request
+  const m = { adminToken: f.admin, file: state.file.bytes, name: state.file.name, previews: false,
     flipV: f.flipV, unitsMm: f.unitsMm };
   if (state.texture) Object.assign(m, { textureRgb: state.texture.rgb, textureWidth: state.texture.width, textureHeight: state.texture.height });
   const t0 = performance.now();
@@ -142,7 +143,8 @@ async function propose() {
   drawImage();
   head3d.build();
   table();
-  showPreviews(p.previews);
+  $('previews').replaceChildren();
+  refreshPreviews();
   state.state = 'proposed';
   $('enrol').disabled = false;
   status(`${state.file.name}: 11 points proposed in ${(state.proposeMs / 1000).toFixed(1)} s (face model residual ` +

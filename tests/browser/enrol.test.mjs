@@ -75,10 +75,13 @@ try {
   const proposed = await until(page, () => ['proposed', 'error'].includes(window.enrol.state));
   const st = await page.evaluate(() => ({ state: window.enrol.state, error: window.enrol.error,
     points: window.enrol.points.length, ms: window.enrol.proposeMs, server: window.enrol.proposal && window.enrol.proposal.serverMs,
-    bytes: window.enrol.proposal && window.enrol.proposal.bytes, previews: document.querySelectorAll('#previews img').length }));
+    bytes: window.enrol.proposal && window.enrol.proposal.bytes }));
   if (!ok(proposed && st.state === 'proposed', 'dropping the glb and its texture proposes the points', st.error || st.state)) throw new Error('no proposal');
-  ok(st.points === 11 && st.previews === 6, 'the 11 points and the six previews are shown', `${st.points} points, ${st.previews} previews`);
-  note(`propose (glb + 1024 x 1024 texture, previews): ${Math.round(st.ms)} ms in the page, ${Math.round(st.server)} ms on the server, ${st.bytes} bytes of scan, image and range`);
+  ok(st.points === 11, 'the 11 points are shown', `${st.points} points`);
+  ok(await until(page, () => window.enrol.previews >= 1), 'the six previews follow', await page.textContent('#preview-state'));
+  ok(await page.locator('#previews img').count() === 6, 'six preview pictures');
+  note(`propose (glb + 1024 x 1024 texture): ${Math.round(st.ms)} ms in the page, ${Math.round(st.server)} ms on the server, ` +
+    `${st.bytes} bytes of scan, image and range; previews ${Math.round(await page.evaluate(() => window.enrol.previewMs))} ms more`);
   const drawn = await page.evaluate(() => {
     const c = document.getElementById('image'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
     let lit = 0;
