@@ -205,8 +205,8 @@ admin_done(struct srv_job *job)
 	free(j);
 }
 
-bool
-srv_admin_token_ok(struct srv_session *ss, const char *token)
+static bool
+admin_ok(struct srv_session *ss, const char *token)
 {
 	if (srv_token_matches(token, ss->srv->admin_hash)) {
 		srv_session_authenticated(ss);
@@ -259,7 +259,7 @@ enroll(struct srv_session *ss, const Omote__V1__Enroll *m)
 {
 	struct admin_job *j;
 
-	if (!srv_admin_token_ok(ss, m->admin_token) || !id_ok(ss, m->avatar))
+	if (!admin_ok(ss, m->admin_token) || !id_ok(ss, m->avatar))
 		return;
 	if (!m->scan.len) {
 		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_SCAN, false,
@@ -332,7 +332,7 @@ delete(struct srv_session *ss, const Omote__V1__Delete *m)
 {
 	struct admin_job *j;
 
-	if (!srv_admin_token_ok(ss, m->admin_token) || !id_ok(ss, m->avatar))
+	if (!admin_ok(ss, m->admin_token) || !id_ok(ss, m->avatar))
 		return;
 	j = calloc(1, sizeof(*j));
 	if (!j)
@@ -360,7 +360,8 @@ srv_admin_message(struct srv_session *ss, const Omote__V1__Envelope *env)
 		delete(ss, env->delete_);
 		break;
 	case OMOTE__V1__ENVELOPE__MSG_PROPOSE:
-		srv_propose(ss, env->propose);
+		if (admin_ok(ss, env->propose->admin_token))
+			srv_propose(ss, env->propose);
 		break;
 	default:
 		srv_session_error(ss, OMOTE__V1__ERROR_CODE__UNEXPECTED_MESSAGE,

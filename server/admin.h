@@ -9,11 +9,6 @@
 #include "omote.pb-c.h"
 #include "session.h"
 
-/* The admin token check of every admin command: true when `token` is
- * the server's (the session is then authenticated), else a fatal
- * BAD_TOKEN Error and false. */
-bool srv_admin_token_ok(struct srv_session *ss, const char *token);
-
 /* Handles one decoded message on an admin session. */
 void srv_admin_message(struct srv_session *ss, const Omote__V1__Envelope *env);
 

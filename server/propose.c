@@ -17,11 +17,11 @@
 #include <string.h>
 #include <time.h>
 
-#include "admin.h"
 #include "core/color.h"
 #include "core/exr.h"
 #include "core/import.h"
 #include "core/layout.h"
+#include "core/mem.h"
 #include "core/preview.h"
 #include "envelope.h"
 #include "fcodec.h"
@@ -336,9 +336,7 @@ propose_run(struct srv_job *job, struct srv_ring *ring)
 	om_preview_fini(&pv);
 	if (p.landmarks != protobuf_c_empty_string)
 		free(p.landmarks);
-	free(p.scan.data);
-	free(p.image.data);
-	free(p.range.data);
+	OM_FREE_ALL(p.scan.data, p.image.data, p.range.data);
 	for (size_t e = 0; e < p.n_previews; e++)
 		free(p.previews[e].data);
 	free(p.previews);
@@ -349,9 +347,7 @@ static void
 job_free(struct propose_job *j)
 {
 	srv_msg_unref(j->reply);
-	free(j->file);
-	free(j->landmarks);
-	free(j);
+	OM_FREE_ALL(j->file, j->landmarks, j);
 }
 
 static void
@@ -427,7 +423,7 @@ srv_propose(struct srv_session *ss, const Omote__V1__Propose *m)
 	struct srv *s = ss->srv;
 	struct propose_job *j;
 
-	if (!srv_admin_token_ok(ss, m->admin_token) || !fields_ok(ss, m))
+	if (!fields_ok(ss, m))
 		return;
 	j = calloc(1, sizeof(*j));
 	if (!j)
