@@ -117,7 +117,8 @@ async def test_message_out_of_state_refused():
                   "Hello.role")
     await refused("Hello on /v1/admin is UNEXPECTED_MESSAGE", "/v1/admin",
                   envelope(hello=pb.Hello(version=1, role=pb.VIEWER)),
-                  pb.UNEXPECTED_MESSAGE, 1002, "expected Enroll or Delete")
+                  pb.UNEXPECTED_MESSAGE, 1002,
+                  "expected Enroll, Delete or Propose")
     await still_serves("bad state")
 
 
