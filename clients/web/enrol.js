@@ -51,11 +51,13 @@ function errorName(code) {
 function command(msg, onProgress = () => {}) {
   return new Promise((resolve, reject) => {
     const scheme = location.protocol === 'https:' ? 'wss:' : 'ws:';
+    // coded before the socket opens: the server wants the admin token
+    // within its --hello-timeout of the upgrade
+    const bytes = encode(msg);
     const ws = new WebSocket(`${scheme}//${location.host}/v1/admin`, 'omote.v1');
     let answered = false, timer = 0;
     ws.binaryType = 'arraybuffer';
     ws.onopen = () => {
-      const bytes = encode(msg);
       ws.send(bytes);
       timer = setInterval(() => onProgress('upload', 1 - ws.bufferedAmount / bytes.length), 200);
     };
@@ -144,8 +146,9 @@ async function propose() {
   head3d.build();
   table();
   $('previews').replaceChildren();
-  refreshPreviews();
   state.state = 'proposed';
+  // once the page with its 3-D head is painted
+  requestAnimationFrame(() => requestAnimationFrame(refreshPreviews));
   $('enrol').disabled = false;
   status(`${state.file.name}: 11 points proposed in ${(state.proposeMs / 1000).toFixed(1)} s (face model residual ` +
     `${p.rmsMm.toFixed(2)} mm${p.mmPerUnit ? `, ${p.mmPerUnit.toPrecision(3)} mm per unit` : ''}). Check them, drag any that is off, then enrol.`, 'ok');
@@ -228,6 +231,13 @@ function drawImage() {
     ctx.stroke();
     ctx.fillStyle = q === dragging ? '#fff' : shade(q.confidence);
     ctx.fill();
+    if (q === selected) {
+      ctx.beginPath();
+      ctx.arc(x, y, 8 * SCALE, 0, 2 * Math.PI);
+      ctx.strokeStyle = '#fff';
+      ctx.lineWidth = SCALE;
+      ctx.stroke();
+    }
     if (!q.name.startsWith('slit')) {
       ctx.fillStyle = '#fff';
       ctx.fillText(q.name.replace('mouth_corner_', 'corner '), x + 7 * SCALE, y - 5 * SCALE);
@@ -260,7 +270,7 @@ function creaseRow(c, r) {
   return best;
 }
 
-let dragging = null;
+let dragging = null, selected = null;	// the point held, the last one touched
 function pointerAt(ev) {
   const cv = $('image'), r = cv.getBoundingClientRect();
   return [(ev.clientX - r.left) * cv.width / r.width, (ev.clientY - r.top) * cv.height / r.height];
@@ -274,7 +284,7 @@ function onDown(ev) {
     if (d < d2) { d2 = d; best = q; }
   }
   if (!best) return;
-  dragging = best;
+  dragging = selected = best;
   $('image').setPointerCapture(ev.pointerId);
   onMove(ev);
 }
@@ -290,12 +300,40 @@ function onUp() {
   if (!dragging) return;
   const q = dragging;
   dragging = null;
+  placed(q);
+}
+// A point let go: snapped if it is on the lips, counted, previewed.
+function placed(q) {
   if (LIP.has(q.name)) q.row = lipRow(q.col, q.row);
-  if (q.col !== q.col0 || q.row !== q.row0) state.moved++;
+  state.moved = state.points.filter((p) => p.col !== p.col0 || p.row !== p.row0).length;
   drawImage();
   head3d.update();
   table();
   refreshPreviews();
+}
+
+// The keyboard: n / p pick the next / previous point, the arrows move it a
+// pixel (with Shift five); it is placed when no arrow was pressed for 0.4 s.
+let keyTimer = 0;
+function onKey(ev) {
+  if (!state.proposal || state.state === 'enrolling') return;
+  const k = state.points.indexOf(selected), P = state.proposal;
+  if (ev.key === 'n' || ev.key === 'p') {
+    selected = state.points[(Math.max(k, 0) + (ev.key === 'n' ? 1 : state.points.length - 1)) % state.points.length];
+  } else if (ev.key.startsWith('Arrow')) {
+    if (!selected) selected = state.points[0];
+    const d = ev.shiftKey ? 5 : 1, q = selected;
+    if (ev.key === 'ArrowLeft') q.col = Math.max(0, q.col - d);
+    if (ev.key === 'ArrowRight') q.col = Math.min(P.cols - 1, q.col + d);
+    if (ev.key === 'ArrowUp') q.row = Math.max(0, q.row - d);
+    if (ev.key === 'ArrowDown') q.row = Math.min(P.rows - 1, q.row + d);
+    clearTimeout(keyTimer);
+    keyTimer = setTimeout(() => placed(q), 400);
+  } else return;
+  ev.preventDefault();
+  $('selected').textContent = `${selected.name}: column ${selected.col.toFixed(1)}, row ${selected.row.toFixed(1)}`;
+  drawImage();
+  head3d.update();
 }
 
 function table() {
@@ -451,6 +489,12 @@ $('image').addEventListener('pointerdown', onDown);
 $('image').addEventListener('pointermove', onMove);
 $('image').addEventListener('pointerup', onUp);
 $('image').addEventListener('pointercancel', onUp);
+$('image').addEventListener('keydown', onKey);
+// a changed token, unit or flip proposes the dropped file again
+for (const id of ['admin', 'units', 'flip']) {
+  $(id).addEventListener('change', () => { if (state.file && !['proposing', 'enrolling'].includes(state.state)) propose(); });
+}
+$('form').addEventListener('submit', (ev) => ev.preventDefault());
 $('enrol').addEventListener('click', enrol);
 addEventListener('resize', () => { if (state.proposal) { viewBox(); drawImage(); } });
 // for tests: where a point is on the screen (CSS px, the viewport's)

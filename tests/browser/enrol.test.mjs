@@ -122,6 +122,16 @@ try {
     'a mouth corner dragged off the lips snaps back to the lip line',
     `row ${corner.row.toFixed(1)}, dragged to ${off.toFixed(1)}, snapped to ${snapped.row}`);
   await until(page, () => !document.getElementById('previews').classList.contains('stale'));
+
+  // the keyboard: p picks the previous point until E_l, three ArrowLeft move it
+  const el = await page.evaluate(() => ({ col: window.enrol.points.find((q) => q.name === 'E_l').col, previews: window.enrol.previews }));
+  await page.focus('#image');
+  for (let i = 0; i < 11 && !/^E_l:/.test(await page.textContent('#selected')); i++) await page.keyboard.press('p');
+  for (let i = 0; i < 3; i++) await page.keyboard.press('ArrowLeft');
+  ok(await until(page, (p) => window.enrol.previews > p && !document.getElementById('previews').classList.contains('stale'), el.previews) &&
+    await page.evaluate((c) => Math.abs(window.enrol.points.find((q) => q.name === 'E_l').col - (c - 3)) < 1e-9, el.col) &&
+    await page.evaluate(() => window.enrol.moved) === 3,
+  'the keyboard moves a point (p to E_l, then ArrowLeft three times) and previews it', await page.textContent('#selected'));
   await shot(page, 'enrol-dragged');
 
   // enrol, watch the progress, get the links

@@ -94,6 +94,17 @@ async def test_propose_glb():
          f"previews {sum(len(b) for b in p.previews)}); residual "
          f"{p.rms_mm:.2f} mm, {p.mm_per_unit:.1f} mm per unit")
     state["p"] = p
+    t0 = time.monotonic()
+    r = await propose(file=glb, name="LeePerrySmith.glb")
+    wall = time.monotonic() - t0
+    ok(r.WhichOneof("msg") == "proposal" and not r.proposal.previews and
+       [(q.col, q.row) for q in r.proposal.points] ==
+       [(q.col, q.row) for q in p.points],
+       "a second Propose without previews proposes the same points, no "
+       "previews", error_of(r))
+    diag(f"propose LeePerrySmith.glb again (face model loaded), no "
+         f"previews: {r.proposal.propose_ms:.0f} ms on the server, "
+         f"{wall * 1e3:.0f} ms round trip")
 
 
 async def test_preview_moved():
