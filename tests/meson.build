@@ -117,7 +117,8 @@ if server_python.found() and server_protoc.found()
 	# [name, timeout]: scale is connection scalability (a thousand viewers,
 	# fd limit, deflate); queue, that a job takes the weights as it starts,
 	# not as it was queued; basis, the fan-out's direct writes (ordering,
-	# closes, full sockets)
+	# closes, full sockets); propose, the enrolment page's admin message
+	# (issue 21)
 	foreach t : [['protocol', 180], ['stream', 180], ['store', 180],
 		     ['cycles', 180], ['demo', 180], ['scale', 180],
 		     ['queue', 120], ['basis', 180], ['propose', 300]]
