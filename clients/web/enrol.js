@@ -369,6 +369,7 @@ const head3d = {
       this.controls = new OrbitControls(this.camera, this.renderer.domElement);
       this.controls.addEventListener('change', () => this.render());
       new ResizeObserver(() => this.resize()).observe(el);
+      this.drag3d();
     }
     if (this.mesh) { this.scene.remove(this.mesh); this.mesh.geometry.dispose(); this.mesh.material.map.dispose(); this.mesh.material.dispose(); }
     const nc = Math.floor((P.cols - 1) / step) + 1, nr = Math.floor((P.rows - 1) / step) + 1;
@@ -417,6 +418,45 @@ const head3d = {
       this.markers[k].material.color.set(q === dragging ? '#ffffff' : shade(q.confidence));
     });
     this.render();
+  },
+  // A marker dragged over the head: the point follows the surface under the
+  // pointer (the turning waits until it is let go).
+  ray: new THREE.Raycaster(),
+  pick(ev, objects) {
+    const r = this.renderer.domElement.getBoundingClientRect();
+    this.ray.setFromCamera(new THREE.Vector2((ev.clientX - r.left) / r.width * 2 - 1, 1 - (ev.clientY - r.top) / r.height * 2), this.camera);
+    return this.ray.intersectObjects(objects, false)[0] || null;
+  },
+  drag3d() {
+    const cv = this.renderer.domElement;
+    let held = null;
+    cv.addEventListener('pointerdown', (ev) => {
+      if (!state.proposal || state.state === 'enrolling') return;
+      const hit = this.pick(ev, [this.mesh, ...this.markers]);	// not one behind the head
+      if (!hit || hit.object === this.mesh) return;
+      held = dragging = selected = state.points[this.markers.indexOf(hit.object)];
+      this.controls.enabled = false;
+      cv.setPointerCapture(ev.pointerId);
+    }, { capture: true });
+    cv.addEventListener('pointermove', (ev) => {
+      if (!held) return;
+      const hit = this.pick(ev, [this.mesh]);
+      if (!hit) return;
+      const P = state.proposal, p = hit.point;
+      held.col = Math.min(P.cols - 1, Math.max(0, Math.atan2(p.x, p.z) * P.cols / (2 * Math.PI) + P.cols / 2));
+      held.row = Math.min(P.rows - 1, Math.max(0, (P.topY - p.y) / P.pitch));
+      drawImage();
+      this.update();
+    });
+    const up = () => {
+      if (!held) return;
+      const q = held;
+      held = dragging = null;
+      this.controls.enabled = true;
+      placed(q);
+    };
+    cv.addEventListener('pointerup', up);
+    cv.addEventListener('pointercancel', up);
   },
   resize() {
     const el = $('head3d'), w = el.clientWidth || 512, h = Math.round(w * 450 / 512);
@@ -497,7 +537,13 @@ for (const id of ['admin', 'units', 'flip']) {
 $('form').addEventListener('submit', (ev) => ev.preventDefault());
 $('enrol').addEventListener('click', enrol);
 addEventListener('resize', () => { if (state.proposal) { viewBox(); drawImage(); } });
-// for tests: where a point is on the screen (CSS px, the viewport's)
+// for tests: where a point is on the screen (CSS px, the viewport's), on
+// the colour image and on the 3-D head
+state.markerOf = (name) => {
+  const k = state.points.findIndex((p) => p.name === name), v = head3d.markers[k].position.clone().project(head3d.camera);
+  const r = head3d.renderer.domElement.getBoundingClientRect();
+  return { x: r.left + (v.x + 1) / 2 * r.width, y: r.top + (1 - v.y) / 2 * r.height };
+};
 state.screenOf = (name) => {
   const q = state.points.find((p) => p.name === name), cv = $('image'), r = cv.getBoundingClientRect();
   const [x, y] = toCanvas(q.col, q.row);

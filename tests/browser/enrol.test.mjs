@@ -3,7 +3,8 @@
 // chromium driven by playwright-core: the demo's glb (LeePerrySmith.glb)
 // and its texture dropped on the page, the 11 proposed points and six
 // previews shown, one point dragged (new previews come), a mouth corner
-// dragged off the lip line and snapped back onto it, Enrol pressed, the
+// dragged off the lip line and snapped back onto it, one moved from the
+// keyboard and one dragged on the 3-D head, Enrol pressed, the
 // server's progress shown, and the view link opened: the new avatar
 // streams, and follows an expression sent from the publish link. Screenshots (look at them) and figures go to OUTDIR.
 //   node enrol.test.mjs OUTDIR SOURCE-ROOT OMOTE-SERVER
@@ -92,15 +93,15 @@ try {
   ok(drawn.lit > 0.5 && drawn.gl, 'the colour image and the 3-D head are drawn', JSON.stringify(drawn));
   await shot(page, 'enrol-proposed');
 
-  // drag one point (M_l, the left eye's inner corner) 12 px right, 6 down
+  // drag one point (M_l, the left eye's inner corner) 6 px right, 3 down
   const before = await page.evaluate(() => ({ ...window.enrol.points.find((q) => q.name === 'M_l'), previews: window.enrol.previews }));
   let at = await page.evaluate(() => window.enrol.screenOf('M_l'));
   await page.mouse.move(at.x, at.y);
   await page.mouse.down();
-  await page.mouse.move(at.x + 12, at.y + 6, { steps: 6 });
+  await page.mouse.move(at.x + 6, at.y + 3, { steps: 6 });
   await page.mouse.up();
   const after = await page.evaluate(() => window.enrol.points.find((q) => q.name === 'M_l'));
-  ok(after.col > before.col + 1 && after.row > before.row + 0.5 && await page.evaluate(() => window.enrol.moved) === 1,
+  ok(after.col > before.col + 1 && after.row > before.row + 0.3 && await page.evaluate(() => window.enrol.moved) === 1,
     'dragging M_l moves it', `col ${before.col.toFixed(1)} -> ${after.col.toFixed(1)}, row ${before.row.toFixed(1)} -> ${after.row.toFixed(1)}`);
   ok(await until(page, (p) => window.enrol.previews > p && !document.getElementById('previews').classList.contains('stale'), before.previews),
     'new previews come for the moved point', await page.textContent('#preview-state'));
@@ -132,6 +133,29 @@ try {
     await page.evaluate((c) => Math.abs(window.enrol.points.find((q) => q.name === 'E_l').col - (c - 3)) < 1e-9, el.col) &&
     await page.evaluate(() => window.enrol.moved) === 3,
   'the keyboard moves a point (p to E_l, then ArrowLeft three times) and previews it', await page.textContent('#selected'));
+
+  // on the 3-D head: N's marker dragged 12 px down follows the surface
+  const n0 = await page.evaluate(() => ({ ...window.enrol.points.find((q) => q.name === 'N'), previews: window.enrol.previews }));
+  at = await page.evaluate(() => window.enrol.markerOf('N'));
+  await page.mouse.move(at.x, at.y);
+  await page.mouse.down();
+  await page.mouse.move(at.x, at.y + 12, { steps: 6 });
+  await page.mouse.up();
+  const n1 = await page.evaluate(() => window.enrol.points.find((q) => q.name === 'N'));
+  ok(n1.row > n0.row + 2 && Math.abs(n1.col - n0.col) < 6 &&
+    await until(page, (p) => window.enrol.previews > p && !document.getElementById('previews').classList.contains('stale'), n0.previews),
+  'dragging N on the 3-D head moves it down the face and previews it',
+  `col ${n0.col.toFixed(1)} -> ${n1.col.toFixed(1)}, row ${n0.row.toFixed(1)} -> ${n1.row.toFixed(1)}`);
+  // and back up, where it was proposed
+  at = await page.evaluate(() => window.enrol.markerOf('N'));
+  await page.mouse.move(at.x, at.y);
+  await page.mouse.down();
+  await page.mouse.move(at.x, at.y - 12, { steps: 6 });
+  await page.mouse.up();
+  const n2 = await page.evaluate(() => window.enrol.points.find((q) => q.name === 'N'));
+  ok(Math.abs(n2.row - n0.row) < 2.5 && Math.abs(n2.col - n0.col) < 2.5, 'and back up to about where it was',
+    `col ${n2.col.toFixed(1)}, row ${n2.row.toFixed(1)}`);
+  await until(page, () => !document.getElementById('previews').classList.contains('stale'));
   await shot(page, 'enrol-dragged');
 
   // enrol, watch the progress, get the links
