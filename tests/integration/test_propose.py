@@ -1,12 +1,13 @@
 """Propose on /v1/admin (issue 21, the web client's enrolment page) against
 the real omote-server on loopback: the demo's glb (LeePerrySmith.glb) made
 ready to enrol, its 11 points proposed with confidences, the scan, colour
-image, range and six previews returned; one point moved and previewed again
-from the returned scan; enrolled with it and streamed to a viewer. Refusals:
-a wrong admin token judged before the body (on a message above
---max-enroll), a message above --max-enroll, not a head (a sphere, bytes
-that are no mesh), bad fields (texture size, units), bad landmarks. Figures
-(time to propose, bytes) go to TAP diagnostics."""
+image, range and six previews returned; the demo's OpenEXR scan proposed;
+one point moved and previewed again from the returned scan; enrolled with
+it and streamed to a viewer. Refusals: a wrong admin token judged before
+the body (on a message above --max-enroll), a message above --max-enroll,
+two above --max-enroll-total together, not a head (a sphere, bytes that are
+no mesh), bad fields (texture size, units), bad landmarks. Figures (time to
+propose, bytes) go to TAP diagnostics."""
 import asyncio
 import math
 import os
@@ -14,16 +15,19 @@ import tempfile
 import time
 
 from omote_test import (ADMIN_TOKEN, Server, connect, diag, enroll, envelope,
-                        expect_error, hello, ok, pb, recv, run)
+                        expect_error, hello, ok, pb, recv, run, wait_until)
 
 SRC = os.environ.get("OMOTE_SOURCE_ROOT",
                      os.path.join(os.path.dirname(__file__), "..", ".."))
 GLB = os.path.join(SRC, "core", "data", "third_party", "leeperrysmith",
                    "LeePerrySmith.glb")
 MAX_ENROLL = 4 << 20
+MAX_TOTAL = 6 << 20
+DEMO = os.path.join(SRC, "core", "data", "demo")
 
 tmp = tempfile.mkdtemp(prefix="omote-propose-")
-srv = Server(tmp=tmp, args=["--max-enroll", str(MAX_ENROLL)])
+srv = Server(tmp=tmp, args=["--max-enroll", str(MAX_ENROLL),
+                           "--max-enroll-total", str(MAX_TOTAL)])
 state = {}
 
 
@@ -153,6 +157,67 @@ async def test_enrol_and_stream():
         await ws.close()
 
 
+async def test_propose_exr():
+    """The demo's OpenEXR scan: the points proposed near its hand-placed
+    ones (the accuracy itself is autolandmarks-accuracy's)."""
+    with open(os.path.join(DEMO, "scan.exr"), "rb") as f:
+        exr = f.read()
+    truth = {}
+    with open(os.path.join(DEMO, "landmarks.tsv")) as f:
+        for line in f:
+            c = line.split("\t")
+            if len(c) >= 4 and c[0].isdigit():
+                truth[c[1]] = (float(c[2]), float(c[3]))
+    r = await propose(file=exr, name="scan.exr")
+    if not ok(r.WhichOneof("msg") == "proposal", "Propose of the demo's "
+              "OpenEXR scan answers a Proposal", error_of(r)):
+        return
+    far = [(q.name, round(q.col - truth[q.name][0], 1),
+            round(q.row - truth[q.name][1], 1)) for q in r.proposal.points
+           if math.hypot(q.col - truth[q.name][0],
+                         q.row - truth[q.name][1]) > 8]
+    ok(len(r.proposal.points) == 11 and not far and
+       r.proposal.scan[:4] == b"\x76\x2f\x31\x01",
+       "its 11 points are within 8 pixels of the demo's own, the scan "
+       "comes back", far)
+    r = await propose(file=exr, texture_rgb=bytes(12), texture_width=2,
+                      texture_height=2)
+    ok(r.WhichOneof("msg") == "error" and r.error.code == pb.BAD_MESSAGE and
+       "goes with a mesh" in r.error.message,
+       "a texture with an OpenEXR scan is refused", error_of(r))
+
+
+async def test_total():
+    """--max-enroll-total bounds Propose as it does Enroll: one Propose of
+    3.5 MiB is held half-sent (its buffer counts), a second is refused."""
+    body = envelope(propose=pb.Propose(admin_token=ADMIN_TOKEN,
+                                       file=bytes(7 << 19), name="big"))
+    release = asyncio.Event()
+
+    async def parts():
+        yield body[:3 << 20]
+        await release.wait()
+        yield body[3 << 20:]
+    first = await connect(srv, "/v1/admin")
+    b0 = srv.metric("omote_bytes_received_total")
+    sending = asyncio.create_task(first.send(parts()))
+    held = await wait_until(lambda: srv.metric("omote_bytes_received_total")
+                            >= b0 + (3 << 20), 30)
+    second = await connect(srv, "/v1/admin")
+    await second.send(body)
+    good, what = await expect_error(second, pb.TOO_LARGE, close=1009,
+                                    contains="--max-enroll-total")
+    ok(held and good, "a second Propose while the first is received, above "
+       "--max-enroll-total together, is TOO_LARGE", what)
+    release.set()
+    await sending
+    r = await recv(first, 60)
+    ok(r.WhichOneof("msg") == "error" and r.error.code == pb.BAD_SCAN and
+       "big" in r.error.message, "the first, whole, is then judged (zeros "
+       "are no mesh: BAD_SCAN naming it)", error_of(r))
+    await first.close()
+
+
 async def test_bad_token_first():
     """A wrong token on a message above --max-enroll: BAD_TOKEN, not
     TOO_LARGE, so the token was judged from the first bytes."""
@@ -257,5 +322,5 @@ async def test_stop():
 
 
 run([test_propose_glb, test_preview_moved, test_enrol_and_stream,
-     test_bad_token_first, test_too_large, test_refusals,
-     test_session_goes_on, test_stop])
+     test_propose_exr, test_total, test_bad_token_first, test_too_large,
+     test_refusals, test_session_goes_on, test_stop])
