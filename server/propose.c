@@ -232,12 +232,12 @@ work(struct propose_job *j, Omote__V1__Proposal *p,
 			rc = om_import_head(mesh, &ip, t, &h, &cl.log);
 		om_import_mesh_destroy(mesh);
 	}
-	if (rc == -ENOMEM)
-		return refuse(j, OMOTE__V1__ERROR_CODE__INTERNAL,
-			      "out of memory");
-	if (rc < 0)
-		return refuse(j, OMOTE__V1__ERROR_CODE__BAD_SCAN,
-			      cl.first_error);
+	if (rc < 0) {
+		rc = refuse(j, rc == -ENOMEM ? OMOTE__V1__ERROR_CODE__INTERNAL :
+			    OMOTE__V1__ERROR_CODE__BAD_SCAN, rc == -ENOMEM ?
+			    "out of memory" : cl.first_error);
+		goto out;
+	}
 	if (j->landmarks) {
 		rc = om_landmarks_parse(j->landmarks, strlen(j->landmarks),
 					"Propose.landmarks", OM_NEED_ENROLLED,
