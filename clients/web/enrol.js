@@ -100,6 +100,7 @@ async function rgbOf(file) {
 
 async function takeFiles(list) {
   const files = [...list];
+  if (['proposing', 'enrolling'].includes(state.state)) { status(`busy ${state.state}: drop the files again when it is done`, 'warn'); return; }
   const mesh = files.find((f) => MESH_EXT.test(f.name));
   const tex = files.find((f) => f !== mesh && (/^image\//.test(f.type) || /\.(jpe?g|png|webp)$/i.test(f.name)));
   if (!mesh) { fail('no mesh or scan', new Error(`expected a .glb, .obj, .ply, .vtk or .exr among: ${files.map((f) => f.name).join(', ')}`)); return; }
@@ -133,6 +134,7 @@ async function propose() {
     });
   } catch (e) { fail(`${state.file.name} refused`, e); return; }
   state.proposeMs = performance.now() - t0;
+  state.generation = (state.generation || 0) + 1;	// previews of an older one are dropped
   // Proposal.range: float32, copied to an aligned buffer
   const range = new Float32Array(p.range.slice().buffer);
   state.proposal = { scan: p.scan, cols: p.cols, rows: p.rows, pitch: p.pitchMm, topY: p.topYMm, range,
@@ -165,10 +167,11 @@ async function refreshPreviews() {
   previewBusy = true;
   $('previews').classList.add('stale');
   $('preview-state').textContent = 'updating…';
-  const t0 = performance.now();
+  const t0 = performance.now(), gen = state.generation;
   try {
     const [, p] = await command({ propose: { adminToken: form().admin, file: state.proposal.scan, name: 'scan.exr',
       landmarks: tsv(), previews: true } });
+    if (gen !== state.generation) throw new Error('a newer file was proposed meanwhile');
     state.previewMs = performance.now() - t0;
     showPreviews(p.previews);
     $('preview-state').textContent = `for the points as they are (${(state.previewMs / 1000).toFixed(1)} s)`;
