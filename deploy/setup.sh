@@ -15,11 +15,13 @@ python3 python3-numpy python3-scipy python3-websockets python3-protobuf
 protobuf-compiler chromium haproxy curl python3-yaml ffmpeg"
 
 # The shared libraries omote-server links (Debian 12 names; checked against
-# the binary by tests/integration/test_manifests.py), lws's libev plugin
-# (dlopened: the server's loop is libev's epoll), and curl for the
-# container's health check.
+# the binary by tests/integration/test_manifests.py; libjansson and liblzma
+# for Propose's mesh import and face model), lws's libev plugin (dlopened:
+# the server's loop is libev's epoll), and curl for the container's health
+# check.
 RUNTIME_PKGS="libwebsockets17 libprotobuf-c1 libopenexr-3-1-30 libimath-3-1-29
 liblapacke libopenblas0-pthread liburing2 libssl3 zlib1g libjpeg62-turbo
+libjansson4 liblzma5
 libev4 libwebsockets-evlib-ev
 ca-certificates curl"
 
