@@ -3,6 +3,8 @@
  * face vertex of a held-out person is to the true FACS displacement.
  *
  * usage: fidelity --model M.tsv [--domain image|cartesian] [--json OUT]
+ *                 [--mu MU] [--r-fixed R] [--no-slit] [--slit-fade F]
+ *                 [--dump OUT.tsv]
  *                 [--max-shape X] [--max-ceiling-ratio Y] DIR...
  *
  * Each DIR is one person made by tests/fidelity/people.py: scan.exr (the
@@ -61,6 +63,7 @@ struct person {
 	double (*xyz)[3];	/* n: scan frame, mm */
 	double (*img)[3];	/* n: column, row, range of the vertex */
 	double (*truth)[NE][3];	/* n: true displacement, mm */
+	int *vertex;		/* n: its ICT vertex */
 	double point_truth[OM_POINT_MAX][NE][3];
 	bool has_point[OM_POINT_MAX];
 	int total;		/* face vertices in truth.tsv */
@@ -76,7 +79,7 @@ static void
 person_free(struct person *p)
 {
 	om_scan_destroy(p->scan);
-	OM_FREE_ALL(p->xyz, p->img, p->truth);
+	OM_FREE_ALL(p->xyz, p->img, p->truth, p->vertex);
 }
 
 /* Reads DIR/truth.tsv, keeping the vertices the scan sees. */
@@ -96,7 +99,8 @@ read_truth(const char *dir, int points, struct person *p)
 	p->xyz = calloc(NV_MAX, sizeof(*p->xyz));
 	p->img = calloc(NV_MAX, sizeof(*p->img));
 	p->truth = calloc(NV_MAX, sizeof(*p->truth));
-	if (!p->xyz || !p->img || !p->truth) {
+	p->vertex = calloc(NV_MAX, sizeof(*p->vertex));
+	if (!p->xyz || !p->img || !p->truth || !p->vertex) {
 		fclose(f);
 		return -1;
 	}
@@ -128,7 +132,6 @@ read_truth(const char *dir, int points, struct person *p)
 				goto bad;
 			s = end;
 		}
-		(void)id;
 		p->total++;
 		if (point > 0) {
 			p->has_point[point - 1] = true;
@@ -145,6 +148,7 @@ read_truth(const char *dir, int points, struct person *p)
 			fclose(f);
 			return -1;
 		}
+		p->vertex[p->n] = (int)id;
 		memcpy(p->xyz[p->n], v, sizeof(p->xyz[0]));
 		p->img[p->n][0] = c;
 		p->img[p->n][1] = r;
@@ -287,9 +291,44 @@ points(const struct person *p, const struct om_model *model,
 }
 
 /* The figures of one warp on one person, per expression. */
+/* The warp's options the command line can change (--mu, --r-fixed,
+ * --no-slit), and where --dump writes every vertex's motion. */
+static struct om_warp_params base_params;
+static FILE *dump;
+
+/*
+ * One --dump row: person, warp, expression, vertex, its position (mm), the
+ * truth t and the warp's motion m (mm), and both as domain moves (the
+ * image domain: column and row times s_c, s_r, and range; cm).
+ */
+static void
+dump_row(const struct person *p, int person, int w, int e, int i,
+	 const double m[3], const double d[3], double s_c, double s_r)
+{
+	double y[3], c, r, rho;
+
+	for (int k = 0; k < 3; k++)
+		y[k] = p->xyz[i][k] + p->truth[i][e][k];
+	om_scan_cylinder(p->scan, y, &c, &r, &rho);
+	fprintf(dump, "%d\t%s\t%s\t%d", person, wname[w], om_expr_name(e),
+		p->vertex[i]);
+	for (int k = 0; k < 3; k++)
+		fprintf(dump, "\t%.4f", p->xyz[i][k]);
+	for (int k = 0; k < 3; k++)
+		fprintf(dump, "\t%.4f", p->truth[i][e][k]);
+	for (int k = 0; k < 3; k++)
+		fprintf(dump, "\t%.4f", m[k]);
+	fprintf(dump, "\t%.5f\t%.5f\t%.5f", (c - p->img[i][0]) * s_c,
+		(r - p->img[i][1]) * s_r, rho - p->img[i][2]);
+	for (int k = 0; k < 3; k++)
+		fprintf(dump, "\t%.5f", d[k]);
+	fputc('\n', dump);
+}
+
 static int
-evaluate(const struct person *p, const struct om_model *model, bool measured,
-	 enum om_domain domain, struct figures fig[NE])
+evaluate(const struct person *p, int person, int which,
+	 const struct om_model *model, bool measured, enum om_domain domain,
+	 struct figures fig[NE])
 {
 	struct om_warp_params params;
 	struct om_warp *warp = NULL;
@@ -298,7 +337,7 @@ evaluate(const struct person *p, const struct om_model *model, bool measured,
 	uint32_t px;
 	int ret = -1;
 
-	om_warp_params_default(&params);
+	params = base_params;
 	params.domain = domain;
 	params.measured = measured;
 	/* a subset warp of one pixel: Psi is not needed, only alpha */
@@ -342,6 +381,9 @@ evaluate(const struct person *p, const struct om_model *model, bool measured,
 				memcpy(m, d, sizeof(m));
 			}
 			sums_add(&sum, m, p->truth[i][e]);
+			if (dump)
+				dump_row(p, person, which, e, i, m, d,
+					 s_c, s_r);
 		}
 		fig[e] = sums_figures(&sum);
 	}
@@ -352,13 +394,35 @@ out:
 	return ret;
 }
 
+/* fopen(path, "w"), or NULL with a message naming it. */
+static FILE *
+open_out(const char *path)
+{
+	FILE *f = fopen(path, "w");
+
+	if (!f)
+		fprintf(stderr, "fidelity: %s: %s\n", path, strerror(errno));
+	return f;
+}
+
 static void
 usage(FILE *out)
 {
 	fprintf(out, "usage: fidelity --model M.tsv [--domain image|cartesian] "
 		"[--json OUT]\n"
 		"                [--max-shape X] [--max-ceiling-ratio Y] "
-		"[--scale-range LO,HI] DIR...\n");
+		"[--scale-range LO,HI]\n"
+		"                [--mu MU] [--r-fixed R] [--no-slit] "
+		"[--slit-fade F]\n                [--dump OUT.tsv] DIR...\n"
+		"  --mu, --r-fixed, --no-slit: the warp's kernel exponent "
+		"(default -1),\n"
+		"      one kernel width for every point (domain units, mm; "
+		"default the rule\n"
+		"      of core/warp/rbf.c), no mouth slit, its fade "
+		"(om_warp_params)\n"
+		"  --dump: every vertex's truth and motion per warp and "
+		"expression (header\n"
+		"      in the file), for finding where the error lies\n");
 }
 
 int
@@ -371,6 +435,11 @@ main(int argc, char **argv)
 		{ "max-shape", required_argument, NULL, 's' },
 		{ "max-ceiling-ratio", required_argument, NULL, 'c' },
 		{ "scale-range", required_argument, NULL, 'r' },
+		{ "mu", required_argument, NULL, 'u' },
+		{ "r-fixed", required_argument, NULL, 'f' },
+		{ "no-slit", no_argument, NULL, 'n' },
+		{ "slit-fade", required_argument, NULL, 'F' },
+		{ "dump", required_argument, NULL, 'D' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
@@ -381,8 +450,10 @@ main(int argc, char **argv)
 	struct figures sum[NW][NE] = { { { 0 } } };
 	struct om_model model, oracle;
 	int opt, np, status = 0, seen = 0, total = 0;
+	const char *dump_path = NULL;
 	char *end;
 
+	om_warp_params_default(&base_params);
 	while ((opt = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (opt) {
 		case 'm':
@@ -409,6 +480,36 @@ main(int argc, char **argv)
 				return 2;
 			}
 			break;
+		case 'u':
+		case 'f':
+			*(opt == 'u' ? &base_params.mu :
+				       &base_params.r_fixed) =
+				strtod(optarg, &end);
+			if (end == optarg || *end ||
+			    (opt == 'f' && !(base_params.r_fixed > 0))) {
+				fprintf(stderr, "fidelity: --%s: %s is not %s\n",
+					opt == 'u' ? "mu" : "r-fixed", optarg,
+					opt == 'u' ? "a number" :
+						     "a positive number");
+				return 2;
+			}
+			break;
+		case 'n':
+			base_params.slit = false;
+			break;
+		case 'F':
+			base_params.slit_fade = strtod(optarg, &end);
+			if (end == optarg || *end ||
+			    !(base_params.slit_fade >= 0 &&
+			      base_params.slit_fade <= 0.5)) {
+				fprintf(stderr, "fidelity: --slit-fade: %s is "
+					"not in 0 .. 0.5\n", optarg);
+				return 2;
+			}
+			break;
+		case 'D':
+			dump_path = optarg;
+			break;
 		case 'r':
 			if (sscanf(optarg, "%lf,%lf", &scale_lo,
 				   &scale_hi) != 2 || !(scale_lo < scale_hi)) {
@@ -432,6 +533,14 @@ main(int argc, char **argv)
 	}
 	if (om_model_read_file(model_path, &model, &logger) < 0)
 		return 2;
+	if (dump_path) {
+		dump = open_out(dump_path);
+		if (!dump)
+			return 2;
+		fprintf(dump, "person\twarp\texpr\tvertex\tx\ty\tz\t"
+			"tx\tty\ttz\tmx\tmy\tmz\t"
+			"dtc\tdtr\tdtrho\tdmc\tdmr\tdmrho\n");
+	}
 	for (int k = 0; k < np; k++) {
 		struct person p;
 		struct figures fig[NE];
@@ -441,7 +550,8 @@ main(int argc, char **argv)
 
 		for (int w = 0; ok && w < NW; w++) {
 			ok = (w == W_POINTS ? points(&p, &model, fig) :
-			      evaluate(&p, w == W_CEILING ? &oracle : &model,
+			      evaluate(&p, k + 1, w,
+				       w == W_CEILING ? &oracle : &model,
 				       w != W_OMOTE, domain, fig)) == 0;
 			for (int e = 0; ok && e < NE; e++) {
 				sum[w][e].scale += fig[e].scale;
@@ -457,6 +567,10 @@ main(int argc, char **argv)
 				argv[optind + k]);
 			return 2;
 		}
+	}
+	if (dump && fclose(dump) != 0) {
+		fprintf(stderr, "fidelity: %s: write failed\n", dump_path);
+		return 2;
 	}
 	/* the table: means over the people */
 	double mean[NW][3] = { { 0 } };
@@ -492,13 +606,10 @@ main(int argc, char **argv)
 	printf("omote / ceiling (shape)     %9.3f\n",
 	       mean[W_OMOTE][0] / mean[W_CEILING][0]);
 	if (json) {
-		FILE *f = fopen(json, "w");
+		FILE *f = open_out(json);
 
-		if (!f) {
-			fprintf(stderr, "fidelity: %s: %s\n", json,
-				strerror(errno));
+		if (!f)
 			return 2;
-		}
 		fprintf(f, "{\n  \"people\": %d,\n  \"domain\": \"%s\",\n"
 			"  \"model\": \"%s\",\n  \"points\": %d,\n"
 			"  \"vertices_seen\": %d,\n  \"vertices\": %d,\n", np,
