@@ -47,6 +47,7 @@ struct srv_session {
 	enum srv_session_state state;
 	char path_id[OM_AVATAR_ID_MAX + 1];
 	char peer[64];
+	char client[65];		/* Hello.client */
 	lws_usec_t since;		/* the upgrade */
 	bool pending;			/* counted in srv.pending_sessions */
 

@@ -303,17 +303,30 @@ hello(struct srv_session *ss, const Omote__V1__Hello *h)
 				  "out of memory for the COEFFS set-up");
 		return;
 	}
+	if (pub && a->publisher && h->ask_first) {
+		const struct srv_session *p = a->publisher;
+
+		srv_session_error(ss, OMOTE__V1__ERROR_CODE__PUBLISHER_EXISTS,
+				  true, "'%s' has a publisher ('%s' from %s, "
+				  "for %lld s); a Hello without ask_first "
+				  "takes over", a->id, p->client, p->peer,
+				  (long long)((lws_now_usecs() - p->since) /
+					      LWS_US_PER_SEC));
+		return;
+	}
 	ss->avatar = a;
 	srv_avatar_ref(a);
 	ss->role = h->role;
 	ss->state = SRV_SESSION_ACTIVE;
+	snprintf(ss->client, sizeof(ss->client), "%s", h->client);
 	srv_session_authenticated(ss);
 	if (pub) {
 		if (a->publisher) {
 			srv_session_error(a->publisher,
 					  OMOTE__V1__ERROR_CODE__TAKEN_OVER,
-					  true, "another publisher with this "
-					  "avatar's token took over");
+					  true, "taken over by another publisher "
+					  "('%s' from %s)", ss->client,
+					  ss->peer);
 			a->publisher = NULL;
 		} else {
 			s->metrics.publishers++;

@@ -72,7 +72,7 @@ function addTile(t) {
     if (tile.own && me && me.publisher && tile.link.state === 'open') {
       const p = me.publisher.state;
       text = p === 'publishing' ? 'you (publishing)' : p === 'taken' ? 'you: taken over elsewhere' :
-        p === 'standby' ? 'you: another tab publishes' : `you: publisher ${p}`;
+        p === 'standby' ? `you: ${me.publisher.other} publishes` : `you: publisher ${p}`;
       if (p !== 'publishing') level = 'warn';
     }
     statusEl.textContent = text;

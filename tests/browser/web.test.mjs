@@ -4,8 +4,9 @@
 //   node web.test.mjs OUTDIR SOURCE-ROOT OMOTE-SERVER OMOTE-CLI
 // What it checks, in order: the demo page draws and publishes; the Share
 // link carries the view token only and opens a read-only viewer whose
-// sliders follow; a second publisher tab asks before taking over and sends
-// nothing by itself; mode switches keep the camera and go into the URL; the
+// sliders follow; a second publisher (another browser, then another tab)
+// is told by the server that one is active, asks before taking over and
+// sends nothing by itself; mode switches keep the camera and go into the URL; the
 // mesh mode's mouth is dark when open and has no bright sliver when closed,
 // its outline is no rougher than FRAME's; FRAME_PACKED decodes as
 // FRAME_RAW with sub-rectangle texture updates; a restart under the open
@@ -174,6 +175,10 @@ if (process.env.OMOTE_WEB_DIR) {
   ok(r.status === 0, 'clients/web/vendor matches package-lock.json', (r.stderr || '').trim());
 }
 
+// --enable-unsafe-swiftshader: with --disable-gpu, WebGL needs Chromium's
+// software GL, which recent versions enable only with this flag.
+const chromiumArgs = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
+  '--disable-component-update', '--no-first-run', '--enable-unsafe-swiftshader', '--use-angle=swiftshader'];
 let server = null, browser = null;
 try {
   try {
@@ -183,12 +188,9 @@ try {
   }
   ok(server.pub && server.view && server.pub !== server.view && server.viewUrl.includes(`view=${server.view}`) &&
     !server.viewUrl.includes(server.pub), 'the server prints the publish link and a view-only link', `${server.url} ${server.viewUrl}`);
-  // --enable-unsafe-swiftshader: with --disable-gpu, WebGL needs Chromium's
-  // software GL, which recent versions enable only with this flag.
   browser = await chromium.launchPersistentContext(profile, {
     executablePath: '/usr/bin/chromium', headless: true, viewport: { width: 1000, height: 700 },
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-      '--disable-component-update', '--no-first-run', '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
+    args: chromiumArgs,
   });
   await browser.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: server.origin }).catch(() => {});
   const page = watch(browser.pages()[0] || await browser.newPage(), 'main');
@@ -255,32 +257,43 @@ try {
   ok(/\d+ ms/.test(vlat) && vfresh !== '–', 'the viewer shows a latency (or interval) and the age of what it shows', `${vlat}, ${vfresh}`);
   await shot(viewer, 'viewer');
 
-  // ---- a second publisher tab: asks first, sends nothing it did not set ----
-  const tab2 = watch(await browser.newPage(), 'tab2');
+  // ---- a second publisher on another device (its own browser): the
+  // server says one is active, it asks before taking over, sends nothing
+  // it did not set; then a tab of the same browser, told the same way ----
+  const device2 = await chromium.launchPersistentContext(join(tmp, 'device2'), {
+    executablePath: '/usr/bin/chromium', headless: true, viewport: { width: 1000, height: 700 }, args: chromiumArgs });
+  const tab2 = watch(device2.pages()[0] || await device2.newPage(), 'device2');
   await tab2.goto(server.url);
-  ok(await wait(tab2, () => window.omote.publisher === 'standby', null, 10000), 'a second publisher tab waits (another tab publishes)',
+  const otherRe = /another publisher drives it \(omote-web\/[\d.]+ from 127\.0\.0\.1\)/;
+  ok(await wait(tab2, () => window.omote.publisher === 'standby', null, 10000), 'a publisher on a second device waits: the server says one is active',
     await om(tab2, () => window.omote.status));
-  ok(/another tab is publishing/.test(await om(tab2, () => window.omote.status)) && await tab2.locator('#take-over').isVisible(),
-    'it says so and offers to take over', await om(tab2, () => window.omote.status));
+  ok(otherRe.test(await om(tab2, () => window.omote.status)) && await tab2.locator('#take-over').isVisible(),
+    'it says which (client, address) and offers to take over', await om(tab2, () => window.omote.status));
   await sleep(1000);
-  ok(await om(page, () => window.omote.canPublish), 'the first tab keeps publishing');
-  await shot(tab2, 'tab2-standby');
+  ok(await om(page, () => window.omote.canPublish), 'the first device keeps publishing');
+  await shot(tab2, 'device2-standby');
   await tab2.click('#take-over');
-  ok(await wait(tab2, () => window.omote.canPublish, null, 10000), 'take over: the second tab publishes');
+  ok(await wait(tab2, () => window.omote.canPublish, null, 10000), 'take over: the second device publishes');
   ok(await wait(page, () => window.omote.publisher === 'taken', null, 10000) &&
-    /^taken over/.test(await om(page, () => window.omote.status)), 'the first tab says it was taken over',
-  await om(page, () => window.omote.status));
+    /^taken over by another publisher \(omote-web\/[\d.]+ from 127\.0\.0\.1\)/.test(await om(page, () => window.omote.status)),
+  'the first device says it was taken over, and by whom', await om(page, () => window.omote.status));
   ok(await page.locator('#w-happiness').isDisabled() && await page.locator('#take-over').isVisible(),
-    'the first tab is read-only and offers to take back');
+    'the first device is read-only and offers to take back');
   await sleep(1500);
   ok(await om(tab2, () => window.omote.sentSeq) === 0 && await viewer.locator('#w-happiness').inputValue() === '1.2' &&
     await tab2.locator('#w-happiness').inputValue() === '1.2',
-  'taking over resets nothing: no emotion sent, the face keeps its weights, the new tab shows them',
-  `tab2 sent ${await om(tab2, () => window.omote.sentSeq)}, viewer happiness ${await viewer.locator('#w-happiness').inputValue()}`);
+  'taking over resets nothing: no emotion sent, the face keeps its weights, the new device shows them',
+  `device2 sent ${await om(tab2, () => window.omote.sentSeq)}, viewer happiness ${await viewer.locator('#w-happiness').inputValue()}`);
   await shot(page, 'tab1-taken-over');
-  await tab2.close();
+  await device2.close();
   await page.click('#take-over');
-  ok(await wait(page, () => window.omote.canPublish, null, 10000), 'the first tab takes back');
+  ok(await wait(page, () => window.omote.canPublish, null, 10000), 'the first device takes back');
+  const tab3 = watch(await browser.newPage(), 'tab3');
+  await tab3.goto(server.url);
+  ok(await wait(tab3, () => window.omote.publisher === 'standby', null, 10000) && otherRe.test(await om(tab3, () => window.omote.status)) &&
+    await om(page, () => window.omote.canPublish), 'a second tab of the same browser is told the same way; the first keeps publishing',
+  await om(tab3, () => window.omote.status));
+  await tab3.close();
 
   // ---- modes: camera kept, mode in the URL, dark mouth in every mode ----
   const box = await page.locator('#view canvas').boundingBox();

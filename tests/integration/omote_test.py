@@ -249,11 +249,12 @@ async def expect_error(ws, code, close=None, contains=None, timeout=10):
 
 
 async def hello(server, avatar, token, role=pb.VIEWER, mode=pb.MESH,
-                max_fps=0):
+                max_fps=0, ask_first=False, client="omote_test.py"):
     ws = await connect(server, f"/v1/avatars/{avatar}")
     await ws.send(envelope(hello=pb.Hello(version=1, role=role, token=token,
                                           mode=mode, max_fps=max_fps,
-                                          client="omote_test.py")))
+                                          client=client,
+                                          ask_first=ask_first)))
     return ws
 
 

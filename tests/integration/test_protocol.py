@@ -265,14 +265,50 @@ async def test_bad_weights_refused_publisher_still_served():
 async def test_takeover_and_limits():
     if "pub" not in fix:
         return
-    p1 = await hello(srv, "fixture", fix["pub"], role=pb.PUBLISHER)
+    alone = await hello(srv, "fixture", fix["pub"], role=pb.PUBLISHER,
+                        ask_first=True)
+    w = await recv(alone)
+    ok(w.WhichOneof("msg") == "welcome",
+       "ask_first with no publisher connected is a normal Hello",
+       w.WhichOneof("msg"))
+    await alone.close()
+    await wait_until(lambda: srv.metric("omote_publishers") == 0)
+    p1 = await hello(srv, "fixture", fix["pub"], role=pb.PUBLISHER,
+                     client="device-one")
     await recv(p1)
-    p2 = await hello(srv, "fixture", fix["pub"], role=pb.PUBLISHER)
+    # another device asks first: refused, naming the publisher; p1 stays
+    ask = await hello(srv, "fixture", fix["pub"], role=pb.PUBLISHER,
+                      ask_first=True, client="device-two")
+    good, what = await expect_error(ask, pb.PUBLISHER_EXISTS, 1008,
+                                    "has a publisher ('device-one' from "
+                                    "127.0.0.1, for ")
+    ok(good, "a publisher that asks first is told that one is active "
+       "(PUBLISHER_EXISTS, its client and address), fatal", what)
+    v = await hello(srv, "fixture", fix["view"], mode=pb.BASIS)
+    await recv(v)   # Welcome
+    await p1.send(envelope(emotion=pb.Emotion(
+        seq=7, weights=[0, 0, 0, 0.5, 0, 0])))
+    seen = False
+    try:
+        while not seen:
+            e = await recv(v, 10)
+            seen = e.WhichOneof("msg") == "basis_weights" and \
+                e.basis_weights.seq == 7
+    except asyncio.TimeoutError:
+        pass
+    ok(seen, "the asking one changed nothing: the first publisher still "
+       "drives the avatar")
+    await v.close()
+    # then it takes over explicitly
+    p2 = await hello(srv, "fixture", fix["pub"], role=pb.PUBLISHER,
+                     client="device-two")
     w = await recv(p2)
-    good, what = await expect_error(p1, pb.TAKEN_OVER, 1008)
+    good, what = await expect_error(p1, pb.TAKEN_OVER, 1008,
+                                    "taken over by another publisher "
+                                    "('device-two' from 127.0.0.1)")
     ok(good and w.WhichOneof("msg") == "welcome",
-       "a publisher with the same token takes over; the old one gets "
-       "TAKEN_OVER", what)
+       "a publisher without ask_first takes over; the old one gets "
+       "TAKEN_OVER naming the new one", what)
     await p2.close()
     viewers = []
     for _ in range(3):

@@ -1,9 +1,12 @@
 // Publishing: the expression sliders and presets, and Publisher, the
 // connection that sends them. A page with the publish token does not take
-// over blindly: it first asks the other tabs of this browser (a
-// BroadcastChannel per avatar) and, if one publishes, waits for the user's
-// "take over". It never sends weights the user did not set here: until a
-// slider or preset is used the sliders follow what the outputs show.
+// over blindly: its first Hello asks (Hello.ask_first), and if a publisher
+// is connected anywhere (another tab, another device) the server refuses
+// with PUBLISHER_EXISTS, naming it; the page waits for the user's "take
+// over" (a Hello without ask_first). A page that was publishing takes back
+// by itself after a dropped connection or a restart (it was not taken
+// over). It never sends weights the user did not set here: until a slider
+// or preset is used the sliders follow what the outputs show.
 import { Link, ROLE, ERR, CLIENT, nowUs } from './wire.js';
 
 export const EXPRESSIONS = ['anger', 'disgust', 'fear', 'happiness', 'sadness', 'surprise'];
@@ -22,10 +25,11 @@ export const PRESETS = {
   'broad smile': [0, 0, 0, 1.6, 0, 0],
 };
 
-// Publisher states: 'asking' (other tabs?), 'standby' (another tab
-// publishes; takeOver() to publish), 'connecting', 'publishing', 'retry'
-// (link.state.nextAt), 'taken' (taken over by another publisher),
-// 'refused' (the token is not the publish token), 'off'.
+// Publisher states: 'asking' (first Hello, ask_first), 'standby' (a
+// publisher is connected: `other` says which; takeOver() to publish),
+// 'connecting', 'publishing', 'retry' (link.state.nextAt), 'taken' (taken
+// over: `other` says by whom), 'refused' (the token is not the publish
+// token), 'failed', 'off'.
 export class Publisher {
   constructor({ avatar, token, onState }) {
     Object.assign(this, { avatar, token, onState });
@@ -36,11 +40,13 @@ export class Publisher {
     this.sentAt = new Map(); // seq -> client_time_us, the last 256
     this.sentSeq = 0;
     this.pending = null;
-    this.id = Math.random().toString(36).slice(2);
+    this.other = '';         // the server's words on the other publisher
+    this.ask = true;         // the next Hello asks first
     this.link = new Link({
-      avatar, hello: () => ({ version: 1, role: ROLE.PUBLISHER, token: this.token, client: CLIENT }),
+      avatar, hello: () => ({ version: 1, role: ROLE.PUBLISHER, token: this.token, client: CLIENT, askFirst: this.ask }),
       onMessage: (kind, m) => {
         if (kind === 'welcome') {
+          this.ask = false;   // ours now: a reconnect takes it back
           this.seq = Math.max(this.seq, Number(m.lastSeq || 0));
           this.set('publishing');
           if (this.touched) this.publish(0);   // ours: put them back (a restart forgot them)
@@ -50,40 +56,29 @@ export class Publisher {
       },
       onState: (st) => {
         if (st.state === 'open') return;
-        if (st.state === 'connecting') this.set('connecting');
+        if (st.state === 'connecting') this.set(this.ask ? 'asking' : 'connecting');
         else if (st.state === 'retry') this.set('retry');
-        else if (st.code === ERR.TAKEN_OVER) this.set('taken');
+        else if (st.code === ERR.PUBLISHER_EXISTS) { this.other = otherPublisher(st.message); this.set('standby'); }
+        else if (st.code === ERR.TAKEN_OVER) { this.other = otherPublisher(st.message); this.ask = true; this.set('taken'); }
         else if (st.code === ERR.BAD_TOKEN) this.set('refused');
         else if (st.code) this.set('failed');
       },
     });
-    if (typeof BroadcastChannel !== 'undefined') {
-      this.channel = new BroadcastChannel('omote-publisher:' + avatar);
-      this.channel.onmessage = (ev) => {
-        const m = ev.data || {};
-        if (m.kind === 'who' && this.state === 'publishing') this.channel.postMessage({ kind: 'me', id: this.id });
-        if (m.kind === 'me' && this.state === 'asking') { clearTimeout(this.askTimer); this.set('standby'); }
-      };
-    }
   }
   set(state) {
     this.state = state;
     this.onState(state, this.link.state);
   }
   start() {
-    if (!this.channel) { this.takeOver(); return; }
-    this.set('asking');
-    this.channel.postMessage({ kind: 'who', id: this.id });
-    this.askTimer = setTimeout(() => { if (this.state === 'asking') this.takeOver(); }, 400);
+    this.ask = true;
+    this.link.start();
   }
   takeOver() {
-    clearTimeout(this.askTimer);
+    this.ask = false;
     this.link.start();
   }
   stop() {
-    clearTimeout(this.askTimer);
     this.link.stop('left');
-    if (this.channel) this.channel.close();
     this.set('off');
   }
   get publishing() { return this.state === 'publishing'; }
@@ -169,4 +164,12 @@ export function buildControls(box, onSet, idPrefix = 'w-') {
 export function nextTry(at) {
   const s = Math.max(0, Math.ceil((at - Date.now()) / 1000));
   return `next try in ${s} s (${new Date(at).toLocaleTimeString([], { hour12: false })})`;
+}
+
+// "omote-web/0.2 from 10.0.0.7" from the server's PUBLISHER_EXISTS or
+// TAKEN_OVER message (the client in quotes, the address after "from");
+// the whole message when it has neither.
+export function otherPublisher(message) {
+  const m = /'([^']*)' from ([^,)\s]+)/.exec(message || '');
+  return m ? `${m[1] || 'a client'} from ${m[2]}` : String(message || '');
 }
