@@ -654,7 +654,7 @@ main(int argc, char **argv)
 		.max_viewers = 4096, .idle_timeout_s = 30,
 		.write_timeout_ms = 10000, .send_buffer = 1 << 20,
 		.fps = 30, .demo = true,
-		/* 2,640 vertices on the demo avatar: 26 KB per MeshDelta
+		/* 2,776 vertices on the demo avatar: 28 KB per MeshDelta
 		 * when every vertex moves (10 bytes each). */
 		.view_vertices = 2900, .frame_idle_s = 60,
 		.max_pending = 1024, .handshake_timeout_s = 10,

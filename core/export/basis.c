@@ -15,8 +15,10 @@
 
 /*
  * Which grid lines of one axis (n of them) a coarse grid keeps: every
- * fine-th line from lo within [lo, hi], every coarse-th one (from 0)
- * outside it, line 0 always (the column that closes the cylinder), and
+ * fine-th line from lo within [lo, hi], every band_step-th from band_lo[j]
+ * within each of the nband bands [band_lo[j], band_hi[j]], every
+ * coarse-th one (from 0)
+ * outside them, line 0 always (the column that closes the cylinder), and
  * every line in [keep_lo, keep_hi] (the rows the mouth slit's bounding
  * box touches, so that the lips keep their full-grid edges and the closed
  * mouth shows a one-row gap, not a step-high one). Returns the count; out
@@ -25,6 +27,7 @@
 struct axis {
 	int fine, coarse, lo, hi;
 	double keep_lo, keep_hi;
+	int nband, band_step, band_lo[2], band_hi[2];
 };
 
 static int
@@ -33,18 +36,28 @@ kept_lines(int n, const struct axis *a, int *out)
 	int k = 0;
 
 	for (int x = 0; x < n; x++) {
-		bool in = x >= a->lo && x <= a->hi;
+		int from = -1, step = a->fine;
 
+		if (x >= a->lo && x <= a->hi)
+			from = a->lo;
+		for (int j = 0; j < a->nband; j++)
+			if (x >= a->band_lo[j] && x <= a->band_hi[j]) {
+				from = a->band_lo[j];
+				step = a->band_step;
+			}
 		if (x == 0 || (x >= a->keep_lo && x <= a->keep_hi) ||
-		    (in ? (x - a->lo) % a->fine == 0 : x % a->coarse == 0))
+		    (from >= 0 ? (x - from) % step == 0 :
+				 x % a->coarse == 0))
 			out[k++] = x;
 	}
 	return k;
 }
 
-/* A grid's kept columns and rows (both axes as struct axis). */
+/* A grid's kept rows and, per row, its kept columns: those of `col`, or
+ * of `ear_col` in the rows [ear_lo, ear_hi] (finer around the ears). */
 struct grid {
-	struct axis col, row;
+	struct axis col, row, ear_col;
+	int ear_lo, ear_hi;
 };
 
 /* The uniform grid of om_basis_mesh_create: every step-th line. */
@@ -54,82 +67,136 @@ uniform_grid(const struct om_warp *warp, int step, struct grid *g)
 	const struct om_scan *scan = om_warp_scan(warp);
 	double box[4];
 
-	g->col = (struct axis){ step, step, 0, scan->cols - 1, 1, 0 };
-	g->row = (struct axis){ step, step, 0, scan->rows - 1, 1, 0 };
+	g->col = (struct axis){ step, step, 0, scan->cols - 1, 1, 0, 0, 0,
+				{ 0 }, { 0 } };
+	g->row = (struct axis){ step, step, 0, scan->rows - 1, 1, 0, 0, 0,
+				{ 0 }, { 0 } };
+	g->ear_col = g->col;
+	g->ear_lo = 1;
+	g->ear_hi = 0;
 	if (om_warp_slit_box(warp, box)) {
 		g->row.keep_lo = floor(box[1]);
 		g->row.keep_hi = ceil(box[3]);
 	}
 }
 
+/* One triangle of pixels (unwrapped columns c[k], rows r[k]) if all
+ * three have data and no edge crosses the mouth slit: the rule of the
+ * full grid (core/warp/grid.c). */
+static size_t
+triangle(const struct om_warp *warp, const int c[3], const int r[3],
+	 uint32_t *t, size_t n)
+{
+	const struct om_scan *scan = om_warp_scan(warp);
+	int cols = scan->cols;
+	size_t px[3];
+
+	for (int k = 0; k < 3; k++) {
+		px[k] = (size_t)r[k] * cols + c[k] % cols;
+		if (!om_range_valid(scan->range[px[k]]))
+			return n;
+	}
+	for (int k = 0; k < 3; k++) {
+		double p[2] = { c[k], r[k] };
+		double q[2] = { c[(k + 1) % 3], r[(k + 1) % 3] };
+
+		if (om_warp_across(warp, p, q))
+			return n;
+	}
+	for (int k = 0; k < 3; k++)
+		t[n++] = (uint32_t)px[k];
+	return n;
+}
+
+/*
+ * Triangles between kept rows r (columns ca, na of them) and r2 (cb, nb),
+ * both from column 0 and closed around the cylinder (the slit test sees
+ * the closing columns unwrapped, as cols, since the slit never reaches the
+ * back of the head): a zip along both rows, each triangle advancing the
+ * row whose next column comes first. Where both rows have the next column
+ * the two make a quad, split a = (c, r), e = (c2, r2) into (a, e, b) and
+ * (a, d, e) as on a uniform grid.
+ */
+static size_t
+zip_rows(const struct om_warp *warp, int r, const int *ca, int na, int r2,
+	 const int *cb, int nb, uint32_t *t, size_t n)
+{
+	int cols = om_warp_scan(warp)->cols, i = 0, j = 0;
+
+	if (cols < 2)
+		return n;	/* a one-column scan has no quads */
+	while (i < na || j < nb) {
+		int a = i < na ? ca[i] : cols, na1 = i + 1 < na ? ca[i + 1] : cols;
+		int d = j < nb ? cb[j] : cols, nb1 = j + 1 < nb ? cb[j + 1] : cols;
+
+		if (i < na && j < nb && na1 == nb1) {
+			n = triangle(warp, (int[3]){ a, nb1, na1 },
+				     (int[3]){ r, r2, r }, t, n);
+			n = triangle(warp, (int[3]){ a, d, nb1 },
+				     (int[3]){ r, r2, r2 }, t, n);
+			i++;
+			j++;
+		} else if (j < nb && (i == na || nb1 < na1)) {
+			n = triangle(warp, (int[3]){ a, d, nb1 },
+				     (int[3]){ r, r2, r2 }, t, n);
+			j++;
+		} else {
+			n = triangle(warp, (int[3]){ a, d, na1 },
+				     (int[3]){ r, r2, r }, t, n);
+			i++;
+		}
+	}
+	return n;
+}
+
 /*
  * Triangles of the coarse grid as pixel-index triples in *tri (malloc'd),
- * with used[px] set for their corners. The rule is the warp's own
- * (core/warp/grid.c) on coarse quads: corners a = (c, r), b = (c2, r), d = (c, r2),
- * e = (c2, r2), r2 the next kept row, c2 the next kept column (column 0
- * after the last one; the slit test sees it unwrapped, as cols, since the
- * slit never reaches the back of the head).
+ * with used[px] set for their corners: zip_rows between each kept row and
+ * the next.
  */
 static int
 coarse_triangles(const struct om_warp *warp, const struct grid *g,
 		 uint8_t *used, uint32_t **tri, size_t *ntri)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
-	int cols = scan->cols, nrow, ncol;
+	int cols = scan->cols, nrow, ncol, near;
 	size_t n = 0;
 	int *rowlist = malloc((size_t)scan->rows * sizeof(*rowlist));
 	int *collist = malloc((size_t)cols * sizeof(*collist));
+	int *earlist = malloc((size_t)cols * sizeof(*earlist));
 	uint32_t *t = NULL;
 
-	if (!rowlist || !collist)
+	if (!rowlist || !collist || !earlist)
 		goto oom;
 	nrow = kept_lines(scan->rows, &g->row, rowlist);
 	ncol = kept_lines(cols, &g->col, collist);
-	t = malloc(((size_t)ncol * (size_t)nrow * 2 + 1) * 3 * sizeof(*t));
+	near = kept_lines(cols, &g->ear_col, earlist);
+	/* at most two triangles per column of either row of a strip */
+	t = malloc(((size_t)(ncol > near ? ncol : near) * 2 * (size_t)nrow *
+			    2 + 1) * 3 * sizeof(*t));
 	if (!t)
 		goto oom;
-	for (int i = 0; i + 1 < nrow; i++)
-		for (int ci = 0; ci < ncol; ci++) {
-			int r = rowlist[i], r2 = rowlist[i + 1];
-			int c = collist[ci];
-			int cu = ci + 1 < ncol ? collist[ci + 1] : cols;
-			int c2 = cu % cols;
-			size_t pa = (size_t)r * cols + c, pb = (size_t)r * cols + c2;
-			size_t pd = (size_t)r2 * cols + c;
-			size_t pe = (size_t)r2 * cols + c2;
-			bool a = om_range_valid(scan->range[pa]);
-			bool b = om_range_valid(scan->range[pb]);
-			bool d = om_range_valid(scan->range[pd]);
-			bool e = om_range_valid(scan->range[pe]);
-			double ia[2] = { c, r }, ib[2] = { cu, r };
-			double id[2] = { c, r2 }, ie[2] = { cu, r2 };
-			bool diag = om_warp_across(warp, ia, ie);
+	for (int i = 0; i + 1 < nrow; i++) {
+		int r = rowlist[i], r2 = rowlist[i + 1];
+		bool ea = r >= g->ear_lo && r <= g->ear_hi;
+		bool eb = r2 >= g->ear_lo && r2 <= g->ear_hi;
 
-			if (c2 == c)
-				continue;	/* a one-column scan has no quads */
-			if (a && e && b && !diag && !om_warp_across(warp, ie, ib) &&
-			    !om_warp_across(warp, ib, ia)) {
-				t[n++] = (uint32_t)pa;
-				t[n++] = (uint32_t)pe;
-				t[n++] = (uint32_t)pb;
-			}
-			if (a && d && e && !diag && !om_warp_across(warp, ia, id) &&
-			    !om_warp_across(warp, id, ie)) {
-				t[n++] = (uint32_t)pa;
-				t[n++] = (uint32_t)pd;
-				t[n++] = (uint32_t)pe;
-			}
-		}
+		n = zip_rows(warp, r, ea ? earlist : collist, ea ? near : ncol,
+			     r2, eb ? earlist : collist, eb ? near : ncol, t,
+			     n);
+	}
 	for (size_t k = 0; k < n; k++)
 		used[t[k]] = 1;
 	free(rowlist);
 	free(collist);
+	free(earlist);
 	*tri = t;
 	*ntri = n / 3;
 	return 0;
 oom:
 	free(rowlist);
 	free(collist);
+	free(earlist);
 	return -ENOMEM;
 }
 
@@ -216,6 +283,48 @@ face_box(const struct om_warp *warp, int box[4])
 	}
 }
 
+/*
+ * The view mesh's ear bands: the columns within EAR_BAND of a 512-column
+ * scan's width (scaled) either side of the points beside the ears, E_r and
+ * E_l. Seen from the front the outline of the head, the ears, the neck and
+ * the shoulders lies there (a quarter turn from the face): sampled at the
+ * back's coarse step it is a staircase, so the bands keep the face's step.
+ * In the rows within EAR_ROWS of those points (a 450-row scan's, scaled)
+ * the bands are sampled every EAR_STEP columns: the ear's rim turns within
+ * a few columns, and a coarser step misses where it is outermost row by
+ * row (saw-teeth along the ear's outline).
+ */
+#define EAR_BAND 20
+#define EAR_ROWS 40
+#define EAR_STEP 2
+
+static void
+ear_bands(const struct om_warp *warp, double sc, double sr, struct grid *g)
+{
+	const struct om_scan *scan = om_warp_scan(warp);
+	double img[OM_LANDMARK_COUNT][2];
+	int w = (int)lrint(EAR_BAND * sc), h = (int)lrint(EAR_ROWS * sr);
+	double lo = 1e30, hi = -1e30;
+
+	om_warp_source_pixels(warp, img);
+	g->col.nband = 2;
+	g->col.band_step = g->col.fine;
+	for (int j = 0; j < 2; j++) {
+		const double *e = img[j ? OM_LM_E_L : OM_LM_E_R];
+		int c = (int)lrint(e[0]);
+
+		g->col.band_lo[j] = c - w < 0 ? 0 : c - w;
+		g->col.band_hi[j] = c + w > scan->cols - 1 ? scan->cols - 1 :
+							     c + w;
+		lo = fmin(lo, e[1]);
+		hi = fmax(hi, e[1]);
+	}
+	g->ear_col = g->col;
+	g->ear_col.band_step = (int)fmax(1, lrint(EAR_STEP * sc));
+	g->ear_lo = (int)floor(lo) - h;
+	g->ear_hi = (int)ceil(hi) + h;
+}
+
 int
 om_basis_view_mesh_create(const struct om_warp *warp, size_t max_vertices,
 			  struct om_mesh **out, const struct om_log *log)
@@ -251,6 +360,7 @@ om_basis_view_mesh_create(const struct om_warp *warp, size_t max_vertices,
 			g.col.hi = box[2];
 			g.row.lo = box[1];
 			g.row.hi = box[3];
+			ear_bands(warp, sc, sr, &g);
 			ret = grid_mesh(warp, &g, &mesh, log);
 			if (ret < 0)
 				return ret;

@@ -8,7 +8,7 @@
 // is told by the server that one is active, asks before taking over and
 // sends nothing by itself; mode switches keep the camera and go into the URL; the
 // mesh mode's mouth is dark when open and has no bright sliver when closed,
-// its outline is no rougher than FRAME's; FRAME_PACKED decodes as
+// its ears' outline follows FRAME's without saw-teeth; FRAME_PACKED decodes as
 // FRAME_RAW with sub-rectangle texture updates; a restart under the open
 // page (it reconnects, says when it tries next, and its weights come back);
 // NOT_READY is retried (--load-on-demand); the phone layout and keyboard;
@@ -21,6 +21,7 @@ import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { cameraCase } from './camera.mjs';
 import { bail, done, installPixels, ok } from './lib.mjs';
+import { placeCamera, ears, reversals, distance } from './silhouette.mjs';
 
 const [outDir, src, serverExe, cliExe] = process.argv.slice(2);
 const landmarks = join(src, 'core/data/demo/landmarks.tsv');
@@ -101,26 +102,6 @@ async function stats(page, a, b, regions, maxX = 0) {
     });
     return { fg, regions: out };
   }, { a64: a.toString('base64'), b64: b ? b.toString('base64') : null, regions, maxX });
-}
-
-// The outline's roughness in a band of rows: per row the leftmost and
-// rightmost non-background x; the mean absolute second difference of those
-// along the rows (a staircase scores high, a smooth curve near 0).
-async function roughness(page, png, y0, y1, x0, x1) {
-  await installPixels(page);
-  return page.evaluate(async ({ b64, y0, y1, x0, x1 }) => {
-    const { w, h, d } = await window.omotePixels(b64);
-    const bgi = (w * (h - 1)) * 4, bg = [d[bgi], d[bgi + 1], d[bgi + 2]];
-    const fgAt = (x, y) => { const i = (y * w + x) * 4; return Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 30; };
-    const L = [], R = [];
-    for (let y = Math.round(y0); y <= Math.round(y1); y++) {
-      let l = -1, r = -1;
-      for (let x = Math.round(x0); x <= Math.round(x1); x++) if (fgAt(x, y)) { if (l < 0) l = x; r = x; }
-      if (l >= 0) { L.push(l); R.push(r); }
-    }
-    const rough = (a) => { let s = 0; for (let i = 1; i + 1 < a.length; i++) s += Math.abs(a[i + 1] - 2 * a[i] + a[i - 1]); return a.length > 2 ? s / (a.length - 2) : 0; };
-    return { rows: L.length, left: rough(L), right: rough(R) };
-  }, { b64: png.toString('base64'), y0, y1, x0, x1 });
 }
 
 // Screen boxes of the mouth (points 43-52), the cheeks (16, 17) and the
@@ -330,19 +311,32 @@ try {
   R = await regions(page);
   const fOpen = await shot(page, 'frame-mouth-open');
   const fo = (await stats(page, fOpen, null, [R.mouthMid])).regions[0];
-  const fr = await roughness(page, fOpen, R.forehead[1], R.mouth[3] + 60, 0, 699);
   await page.selectOption('#mode', 'mesh');
   await wait(page, () => window.omote.view.geo && !window.omote.view.grid && window.omote.frames > 0, null, 30000);
   await sleep(2000);
   R = await regions(page);
   const mOpen = await shot(page, 'mesh-mouth-open');
   const mo = (await stats(page, mOpen, null, [R.mouthMid])).regions[0];
-  const mr = await roughness(page, mOpen, R.forehead[1], R.mouth[3] + 60, 0, 699);
   ok(fo.dark > 0.15 * fo.n && mo.dark > 0.5 * fo.dark, 'mouth open: mesh mode shows the dark cavity FRAME shows',
     `dark pixels in the mouth's middle: frame ${fo.dark}/${fo.n}, mesh ${mo.dark}/${mo.n}`);
-  figure(`outline roughness (mean |2nd difference| px, rows forehead..chin, left/right): frame ${fr.left.toFixed(2)}/${fr.right.toFixed(2)}, mesh ${mr.left.toFixed(2)}/${mr.right.toFixed(2)}`);
-  ok(mr.rows > 50 && mr.left + mr.right < 3 * (fr.left + fr.right) + 1, 'mesh outline (ears, jaw) without saw-teeth: no more than 3x FRAME roughness + 1 px',
-    `mesh ${(mr.left + mr.right).toFixed(2)}, frame ${(fr.left + fr.right).toFixed(2)}`);
+  // the ears' outline from the front, MESH against FRAME (silhouette.mjs)
+  await placeCamera(page);
+  await sleep(1000);
+  const mEars = await shot(page, 'mesh-ears');
+  await page.selectOption('#mode', 'frame');
+  await wait(page, () => window.omote.view.grid && window.omote.view.grid.framed && window.omote.frames > 0, null, 30000);
+  await placeCamera(page);
+  await sleep(2000);
+  const fEars = await shot(page, 'frame-ears');
+  const eScr = await om(page, (p) => p.map(([c, r]) => window.omote.gridToScreen(c, r)), [lmPts[58], lmPts[59]]);
+  const panelX = (await page.locator('#panel').boundingBox()).x - 2;
+  const fe = await ears(page, fEars, eScr[0], eScr[1], panelX), me = await ears(page, mEars, eScr[0], eScr[1], panelX);
+  const rev = (e) => [reversals(e.left), reversals(e.right)], far = [distance(me.left, fe.left), distance(me.right, fe.right)];
+  figure(`ear outlines from the front (rows E_r/E_l +- 75 px, reversals of 2 px or more, left/right): frame ${rev(fe).join('/')}, mesh ${rev(me).join('/')}; mesh outline to frame's ${far.map((v) => v.toFixed(1)).join('/')} px`);
+  ok(fe.left.filter((x) => x >= 0).length > 100 && rev(me).every((v, i) => v <= rev(fe)[i] + 2) && far.every((v) => v < 5),
+    "mesh mode's ears without saw-teeth: their outline turns back at most twice more than FRAME's and stays within 5 px of it",
+    `reversals mesh ${rev(me)}, frame ${rev(fe)}; distance ${far.map((v) => v.toFixed(1))}`);
+  await page.click('#reset-view');
   await page.selectOption('#mode', 'basis');
   await wait(page, () => window.omote.view.basis && window.omote.frames > 0, null, 30000);
   await sleep(2000);

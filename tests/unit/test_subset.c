@@ -158,6 +158,14 @@ empty_subset(void)
 	om_warp_destroy(w);
 }
 
+static int
+cmp_u64(const void *a, const void *b)
+{
+	uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+
+	return x < y ? -1 : x > y;
+}
+
 /* Mean column spacing of the mesh's vertices on row r inside [c0, c1]. */
 static double
 spacing(const struct om_mesh *m, int r, int c0, int c1)
@@ -206,6 +214,39 @@ view_mesh_budget(void)
 			      spacing(m, r, 0, COLS / 8));
 			break;
 		}
+	/* Beside the ears (the front view's outline) every 2nd column in
+	 * the ears' rows, finer even than the face (column cols / 2). */
+	{
+		int ec = (int)lround(img[OM_LM_E_R][0]);
+		int er = (int)lround(img[OM_LM_E_R][1]);
+		int r_ear = -1;
+
+		for (int r = er; r < ROWS && r_ear < 0; r++)
+			if (spacing(m, r, ec - 8, ec + 8) < 1e9)
+				r_ear = r;
+		CHECK(r_ear >= 0 && spacing(m, r_ear, ec - 8, ec + 8) <= 2.0 &&
+		      spacing(m, r_ear, ec - 8, ec + 8) <
+			      spacing(m, r_ear, COLS / 2 - 4, COLS / 2 + 4));
+	}
+	/* Rows of different columns zip without flipping a triangle: every
+	 * directed edge at most once (each inner edge once each way). */
+	{
+		size_t ne = m->triangle_count * 3, dup = 0;
+		uint64_t *e = malloc(ne * sizeof(*e));
+
+		for (size_t t = 0; e && t < m->triangle_count; t++)
+			for (int k = 0; k < 3; k++)
+				e[t * 3 + k] = (uint64_t)m->index[t * 3 + k]
+					       << 32 |
+					       m->index[t * 3 + (k + 1) % 3];
+		if (e)
+			qsort(e, ne, sizeof(*e), cmp_u64);
+		for (size_t i = 1; e && i < ne; i++)
+			dup += e[i] == e[i - 1];
+		CHECK(e != NULL);
+		CHECK_INT_EQ(dup, 0);
+		free(e);
+	}
 	CHECK_INT_EQ(om_basis_view_mesh_create(w, 10, &fine, &log), -EINVAL);
 	CHECK(strstr(log_cap.last, "a budget of 10 vertices is below the "
 		     "coarsest view mesh"));

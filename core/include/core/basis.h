@@ -41,7 +41,11 @@ int om_basis_mesh_create(const struct om_warp *warp, int step,
  * and back step 2): om_basis_mesh_create's rules on a grid that is finer
  * on the face (every f-th column and row inside the box of the 59 points
  * but E_r and E_l, widened by a quarter on each side) than on the back of
- * the head (every 2f-th, 3f-th or 4f-th line there, at most 32). The
+ * the head (every 2f-th, 3f-th or 4f-th line there, at most 32), except in
+ * the bands of columns around E_r and E_l, where the front view's outline
+ * lies (every f-th column, every 2nd in the rows of the ears, so that
+ * their outline has no saw-teeth). Rows with different columns are joined
+ * by triangles that zip along both, so the mesh has no T-junctions. The
  * finest f (1 .. OM_BASIS_MAX_STEP) with a back step that fits the budget
  * wins, then the finest back step. The steps are those of a 512 x 450 scan:
  * on a larger one they scale by cols / 512 and rows / 450 (rounded), so

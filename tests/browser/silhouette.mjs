@@ -1,0 +1,73 @@
+// The ear outline of a mesh-like mode against FRAME's (the full range
+// image, every pixel: the true silhouette), both drawn from one fixed
+// front camera. Per screen row around each ear the outermost foreground x;
+// a staircase or saw-teeth show as reversals (the outline turning back by
+// 2 px or more: a smooth ear turns about twice) and as distance to FRAME's
+// outline. Used by web.test.mjs; screenshots go to OUTDIR.
+import { installPixels } from './lib.mjs';
+
+// The camera both pictures are taken from (mm; Welcome's frame): the head's
+// front, 800 mm away, looking at its middle.
+export const FRONT = { pos: [0, 40, 800], target: [0, 40, 0] };
+
+// Places the page's camera (kept across mode switches) and redraws.
+export async function placeCamera(page, cam = FRONT) {
+  await page.evaluate((c) => {
+    const v = window.omote.view, V = v.camera.position.constructor;
+    v.savedCamera = { pos: new V(...c.pos), target: new V(...c.target), zoom: 1 };
+    v.frameCamera();
+  }, cam);
+}
+
+// Per row y0..y1 the outermost foreground x of a PNG in [x0, x1], from the
+// left (side -1: the leftmost) or the right (side 1), -1 where the row has
+// none; decoded in the page.
+export async function outline(page, png, y0, y1, x0, x1, side) {
+  await installPixels(page);
+  return page.evaluate(async ({ b64, y0, y1, x0, x1, side }) => {
+    const { w, h, d } = await window.omotePixels(b64);
+    const bgi = (w * (h - 1)) * 4, bg = [d[bgi], d[bgi + 1], d[bgi + 2]];
+    const fg = (x, y) => { const i = (y * w + x) * 4; return Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 30; };
+    const xs = [];
+    for (let y = y0; y <= y1; y++) {
+      let found = -1;
+      if (side < 0) { for (let x = x0; x <= x1 && found < 0; x++) if (fg(x, y)) found = x; }
+      else { for (let x = x1; x >= x0 && found < 0; x--) if (fg(x, y)) found = x; }
+      xs.push(found);
+    }
+    return xs;
+  }, { b64: png.toString('base64'), y0: Math.round(y0), y1: Math.round(y1), x0: Math.round(x0), x1: Math.round(x1), side });
+}
+
+// Times the outline turns back by `hyst` px or more (a hysteresis, so
+// that one-pixel rounding on a smooth curve does not count).
+export function reversals(xs, hyst = 2) {
+  let dir = 0, ext = null, n = 0;
+  for (const x of xs) {
+    if (x < 0) continue;
+    if (ext === null) { ext = x; continue; }
+    if (dir === 0) { if (Math.abs(x - ext) >= hyst) { dir = Math.sign(x - ext); ext = x; } continue; }
+    if (dir * (x - ext) > 0) ext = x;
+    else if (Math.abs(x - ext) >= hyst) { n++; dir = -dir; ext = x; }
+  }
+  return n;
+}
+
+// Mean |a - b| over rows where both have an outline, px.
+export function distance(a, b) {
+  let s = 0, n = 0;
+  for (let i = 0; i < a.length; i++) if (a[i] >= 0 && b[i] >= 0) { s += Math.abs(a[i] - b[i]); n++; }
+  return n ? s / n : Infinity;
+}
+
+// The two ears' outlines of a screenshot: rows around the screen height of
+// the points beside the ears (E_r, E_l, given as screen points), outermost
+// x outwards from each (side -1 for the one on the left of the screen).
+export async function ears(page, png, er, el, maxX, half = 75) {
+  const [left, right] = er.x < el.x ? [er, el] : [el, er];
+  const mid = (left.x + right.x) / 2;
+  return {
+    left: await outline(page, png, left.y - half, left.y + half, 0, mid, -1),
+    right: await outline(page, png, right.y - half, right.y + half, mid, maxX, 1),
+  };
+}
