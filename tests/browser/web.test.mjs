@@ -22,6 +22,7 @@ import { chromium } from 'playwright-core';
 import { cameraCase } from './camera.mjs';
 import { bail, done, installPixels, ok } from './lib.mjs';
 import { placeCamera, ears, reversals, distance } from './silhouette.mjs';
+import { dragFigures } from './drag.mjs';
 
 const [outDir, src, serverExe, cliExe] = process.argv.slice(2);
 const landmarks = join(src, 'core/data/demo/landmarks.tsv');
@@ -374,27 +375,23 @@ try {
   const perFrame = (v) => `${(v / frames / whole * 100).toFixed(1)} %`;
   figure(`FRAME texture updates: ${frames} frames (${pk.pic.keys} key), rectangles of ${perFrame(pk.pic.rectPixels)} of the grid per frame, uploaded ${perFrame(pk.pic.updatedPixels)}`);
   ok(pk.pic.keys === 1 && frames > 1 && pk.pic.updatedPixels - whole <= pk.pic.rectPixels - whole && pk.pic.updatedPixels < frames * whole,
-    'FRAME uploads the whole textures only for the key frame, then only changed texels of each rectangle',
+    'FRAME uploads the whole textures only for the key frame, then only the box of changed texels of each rectangle (one sub-image per texture)',
     `${pk.pic.updatedPixels} texels uploaded, ${pk.pic.rectPixels} in rectangles, ${frames} frames`);
   for (const p of fpages) await p.close();
-  // a 3 s drag of the happiness slider on the publishing page, in FRAME
-  // mode: how many of the pointer moves the page handled
-  await page.selectOption('#mode', 'frame');
-  await wait(page, () => window.omote.view.grid && window.omote.view.grid.framed, null, 30000);
-  await om(page, () => { window.inputs = 0; document.getElementById('w-happiness').addEventListener('input', () => window.inputs++); });
-  const tb = await page.locator('#w-happiness').boundingBox(), steps = 30;
-  const r0d = await om(page, () => window.omote.renders), dragStart = Date.now();
-  await page.mouse.move(tb.x + 2, tb.y + tb.height / 2);
-  await page.mouse.down();
-  for (let i = 1; i <= steps; i++) {
-    await page.mouse.move(tb.x + 2 + (tb.width - 4) * i / steps, tb.y + tb.height / 2);
-    await sleep(Math.max(0, dragStart + i * 100 - Date.now()));
+  // a 3 s drag of the happiness slider on the publishing page in FRAME and
+  // in MESH mode: pointer moves the page handled, its renders per second
+  // (drag.mjs; figures, not assertions: the host's load decides them)
+  for (const mode of ['frame', 'mesh']) {
+    await page.selectOption('#mode', mode);
+    await wait(page, (m) => window.omote.frames > 0 && (m === 'frame' ? window.omote.view.grid && window.omote.view.grid.framed : window.omote.view.geo && !window.omote.view.grid), mode, 30000);
+    await sleep(1500);
+    const d = await dragFigures(page);
+    const pic = mode === 'frame' ? await om(page, () => window.omote.picture()) : null;
+    figure(`${mode.toUpperCase()} mode, a ${d.seconds.toFixed(1)} s slider drag: ${d.sent} pointer moves taken, ${d.moves} handled, ${d.inputs} slider inputs, ${d.fps.toFixed(1)} renders/s, ${d.outputs} outputs` +
+      (pic ? ` (${pic.skipped} of ${pic.frames} frames skipped by the worker, covered by a later one)` : '') +
+      `; host load average ${readFileSync('/proc/loadavg', 'utf8').split(' ').slice(0, 3).join(' ')}`);
+    ok(d.inputs > 0, `the slider drag is handled in ${mode.toUpperCase()} mode`, `${d.inputs} inputs`);
   }
-  await page.mouse.up();
-  const dragS = (Date.now() - dragStart) / 1000;
-  const handled = await om(page, () => window.inputs), rd = await om(page, () => window.omote.renders) - r0d;
-  figure(`FRAME mode, a ${dragS.toFixed(1)} s slider drag of ${steps} pointer moves: ${handled} handled, ${rd} renders (${(rd / dragS).toFixed(1)}/s); host load average ${readFileSync('/proc/loadavg', 'utf8').split(' ').slice(0, 3).join(' ')}`);
-  ok(handled > 0, 'the slider drag is handled in FRAME mode', `${handled} of ${steps}`);
   await page.selectOption('#mode', 'mesh');
 
   // ---- restart under the open pages ----

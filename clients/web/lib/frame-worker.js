@@ -1,11 +1,18 @@
 // Decodes FRAME rectangles off the main thread: the page posts each Frame
-// in order ({ frame, cols, rows }, or { reset: true } when a viewer
-// starts), this worker keeps the viewer's range image (the base of the next
-// FRAME_PACKED delta) and answers each Frame with the rectangle's range
-// (Uint16Array) and colour (RGBA Uint8Array), or with the error that makes
-// the page ask for a key frame. Every length is checked before writing.
+// in order ({ id, frame, cols, rows }, or { reset: true } when a viewer
+// starts). This worker keeps the range image every FRAME_PACKED delta is
+// coded against and the picture as the page shows it (range and colour),
+// and answers each Frame with the box of texels that really changed in it
+// (a rectangle's rows are mostly as before) as the two textures' bytes,
+// ready for one texSubImage2D each: range as RGBA with R = high byte, G =
+// low byte, and colour as RGBA; plus the box's range (Uint16Array) for the
+// page's own copy. A Frame whose rectangle a later queued one covers (the
+// decoding fell behind: a busy host) only advances the range image and is
+// answered { skipped: true }: its colour is not decoded, and the next one
+// shows its changes. Errors are answered { error } (the page then asks for
+// a key frame). Every length is checked before writing.
 const FRAME_RAW = 0, FRAME_PACKED = 1;
-let grid = null;    // { cols, rows, range: Uint16Array, frameNo }
+let grid = null;    // { cols, rows, range (the deltas' base), shown, rgba (as the page has them), frameNo }
 
 async function inflate(bytes) {
   const s = new Blob([bytes]).stream().pipeThrough(new DecompressionStream('deflate'));
@@ -37,7 +44,7 @@ async function unpackRgb(bytes, w, h) {
   const bmp = await createImageBitmap(new Blob([bytes], { type: 'image/jpeg' }),
     { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
   if (bmp.width !== w || bmp.height !== h) throw new Error(`Frame.rgb: JPEG ${bmp.width}x${bmp.height}, rectangle ${w}x${h}`);
-  const c = new OffscreenCanvas(w, h), ctx = c.getContext('2d');
+  const c = new OffscreenCanvas(w, h), ctx = c.getContext('2d', { willReadFrequently: true });
   ctx.drawImage(bmp, 0, 0);
   bmp.close();
   return new Uint8Array(ctx.getImageData(0, 0, w, h).data.buffer);
@@ -51,15 +58,18 @@ function rawRgba(rgb, n) {
   return out;
 }
 
-async function decodeFrame(f, cols, rows) {
-  if (!grid || grid.cols !== cols || grid.rows !== rows) grid = { cols, rows, range: new Uint16Array(cols * rows), frameNo: 0 };
+async function decodeFrame(f, cols, rows, skip) {
+  if (!grid || grid.cols !== cols || grid.rows !== rows) {
+    const n = cols * rows, rgba = new Uint8Array(n * 4);
+    grid = { cols, rows, range: new Uint16Array(n), shown: new Uint16Array(n), rgba, rgba32: new Uint32Array(rgba.buffer), frameNo: 0 };
+  }
   const w = f.width, h = f.height, n = w * h, codec = f.codec || FRAME_RAW;
   if (f.x + w > cols || f.y + h > rows) throw new Error(`Frame rectangle ${w}x${h} at (${f.x}, ${f.y}) is outside the ${cols}x${rows} grid`);
-  let range, rgba;
+  let range, rgba = null;
   if (codec === FRAME_RAW) {
     if (f.range.length !== 2 * n || f.rgb.length !== 3 * n) throw new Error(`Frame ${w}x${h}: range ${f.range.length} bytes, rgb ${f.rgb.length}`);
     range = new Uint16Array(f.range.slice().buffer);
-    rgba = rawRgba(f.rgb, n);
+    if (!skip) rgba = rawRgba(f.rgb, n);
   } else if (codec === FRAME_PACKED) {
     if (!n) {
       if (f.range.length || f.rgb.length) throw new Error('an empty FRAME_PACKED rectangle carries no bytes');
@@ -68,28 +78,77 @@ async function decodeFrame(f, cols, rows) {
       if (!f.key && f.baseFrameNo !== grid.frameNo) throw new Error(`Frame ${f.frameNo}: delta against ${f.baseFrameNo}, this viewer has ${grid.frameNo}`);
       const base = new Uint16Array(n);
       for (let r = 0; r < h && !f.key; r++) base.set(grid.range.subarray((f.y + r) * cols + f.x, (f.y + r) * cols + f.x + w), r * w);
-      [range, rgba] = await Promise.all([unpackRange(f.range, w, h, base), unpackRgb(f.rgb, w, h)]);
+      [range, rgba] = await Promise.all([unpackRange(f.range, w, h, base), skip ? null : unpackRgb(f.rgb, w, h)]);
     }
   } else {
     throw new Error(`Frame.codec ${codec}: expected FRAME_RAW (0) or FRAME_PACKED (1)`);
   }
-  if (f.key) grid.range.fill(0);
-  for (let r = 0; r < h; r++) grid.range.set(range.subarray(r * w, (r + 1) * w), (f.y + r) * cols + f.x);
+  const G = grid.range;
+  if (f.key) G.fill(0);
+  for (let r = 0; r < h; r++) G.set(range.subarray(r * w, (r + 1) * w), (f.y + r) * cols + f.x);
   grid.frameNo = f.frameNo;
-  return { range, rgba };
+  if (skip) return null;
+  // the box of texels that differ from what the page shows (all of a key's)
+  const S = grid.shown, C = grid.rgba32, D = new Uint32Array(rgba.buffer, rgba.byteOffset, n);
+  if (f.key) { S.fill(0); C.fill(0); }
+  let x0 = w, x1 = -1, y0 = h, y1 = -1;
+  for (let r = 0; r < h; r++) {
+    const row = (f.y + r) * cols + f.x, src = r * w;
+    for (let c = 0; c < w; c++) {
+      if (!f.key && S[row + c] === G[row + c] && C[row + c] === D[src + c]) continue;
+      if (c < x0) x0 = c;
+      if (c > x1) x1 = c;
+      if (r < y0) y0 = r;
+      y1 = r;
+    }
+    S.set(G.subarray(row, row + w), row);
+    C.set(D.subarray(src, src + w), row);
+  }
+  const bw = Math.max(0, x1 - x0 + 1), bh = Math.max(0, y1 - y0 + 1), nb = bw * bh;
+  const boxRange = new Uint16Array(nb), rangeTexels = new Uint8Array(nb * 4), colorTexels = new Uint32Array(nb);
+  for (let r = 0; r < bh; r++) {
+    const i0 = (f.y + y0 + r) * cols + f.x + x0;
+    boxRange.set(S.subarray(i0, i0 + bw), r * bw);
+    colorTexels.set(C.subarray(i0, i0 + bw), r * bw);
+  }
+  for (let k = 0; k < nb; k++) {
+    rangeTexels[k * 4] = boxRange[k] >> 8;
+    rangeTexels[k * 4 + 1] = boxRange[k] & 255;
+  }
+  return { box: { x: f.x + x0, y: f.y + y0, width: bw, height: bh }, boxRange, rangeTexels,
+    colorTexels: new Uint8Array(colorTexels.buffer) };
 }
 
-let chain = Promise.resolve();
-self.onmessage = (ev) => {
-  const m = ev.data;
-  if (m.reset) { chain = chain.then(() => { grid = null; }); return; }
-  chain = chain.then(async () => {
+// a covers b: a key frame, or a rectangle holding b's (a later one of the
+// same viewer, no reset between)
+function covers(a, b) {
+  return a.key || (a.x <= b.x && a.y <= b.y && a.x + a.width >= b.x + b.width && a.y + a.height >= b.y + b.height);
+}
+
+const queue = [];
+let busy = false;
+async function pump() {
+  busy = true;
+  while (queue.length) {
+    const m = queue.shift();
+    if (m.reset) { grid = null; continue; }
+    let skip = false;
+    for (const q of queue) {
+      if (q.reset) break;
+      if (!m.frame.key && covers(q.frame, m.frame)) { skip = true; break; }
+    }
     try {
-      const { range, rgba } = await decodeFrame(m.frame, m.cols, m.rows);
-      self.postMessage({ id: m.id, range, rgba }, [range.buffer, rgba.buffer]);
+      const r = await decodeFrame(m.frame, m.cols, m.rows, skip);
+      if (!r) self.postMessage({ id: m.id, skipped: true });
+      else self.postMessage({ id: m.id, ...r }, [r.boxRange.buffer, r.rangeTexels.buffer, r.colorTexels.buffer]);
     } catch (e) {
       grid = null;   // the next must be a key frame
       self.postMessage({ id: m.id, error: e.message });
     }
-  });
+  }
+  busy = false;
+}
+self.onmessage = (ev) => {
+  queue.push(ev.data);
+  if (!busy) pump();
 };

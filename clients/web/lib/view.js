@@ -417,50 +417,60 @@ export class AvatarView {
       if (!g.askedKey) { g.askedKey = true; this.link.send({ keyFrameRequest: {} }); }
       return;
     }
+    g.frameNo = f.frameNo;
+    g.decoded = (g.decoded || 0) + 1;
+    g.rectPixels = (g.rectPixels || 0) + f.width * f.height;
+    g.packedDeltas = (g.packedDeltas || 0) + (f.codec === FRAME_PACKED && !f.key ? 1 : 0);
+    if (res.skipped) {   // a later frame covers it: only counted
+      g.skipped = (g.skipped || 0) + 1;
+      this.output(q.m);
+      return;
+    }
     if (f.key) {
       g.askedKey = false;
       g.range.fill(0); g.rangeBytes.fill(0); g.rgba.fill(0);
     }
-    // per row of the rectangle, only the span that really changed goes to
-    // the GPU (a rectangle's rows are mostly the same as before)
-    const cols = g.cols, rr = res.range, rc = res.rgba;
-    let uploaded = 0;
-    for (let r = 0; r < f.height; r++) {
-      const row = (f.y + r) * cols + f.x, src = r * f.width;
-      let lo = -1, hi = -1;
-      for (let c = 0; c < f.width; c++) {
-        const i = row + c, j = src + c, v = rr[j];
-        if (g.range[i] === v && g.rgba[i * 4] === rc[j * 4] && g.rgba[i * 4 + 1] === rc[j * 4 + 1] &&
-          g.rgba[i * 4 + 2] === rc[j * 4 + 2]) continue;
-        if (lo < 0) lo = c;
-        hi = c;
-        g.range[i] = v;
-        g.rangeBytes[i * 4] = v >> 8;
-        g.rangeBytes[i * 4 + 1] = v & 255;
-        g.rgba[i * 4] = rc[j * 4]; g.rgba[i * 4 + 1] = rc[j * 4 + 1]; g.rgba[i * 4 + 2] = rc[j * 4 + 2]; g.rgba[i * 4 + 3] = 255;
-      }
-      if (lo < 0 || f.key) continue;
-      g.rangeTex.addUpdateRange((row + lo) * 4, (hi - lo + 1) * 4);
-      g.colorTex.addUpdateRange((row + lo) * 4, (hi - lo + 1) * 4);
-      uploaded += hi - lo + 1;
+    // the box of texels that changed (the worker found it): into the
+    // page's copies, and to the GPU as one sub-image per texture
+    const cols = g.cols, bx = res.box, bw = bx.width, bh = bx.height;
+    for (let r = 0; r < bh; r++) {
+      const i0 = (bx.y + r) * cols + bx.x, j0 = r * bw;
+      g.range.set(res.boxRange.subarray(j0, j0 + bw), i0);
+      g.rangeBytes.set(res.rangeTexels.subarray(j0 * 4, (j0 + bw) * 4), i0 * 4);
+      g.rgba.set(res.colorTexels.subarray(j0 * 4, (j0 + bw) * 4), i0 * 4);
     }
-    if (f.key) {
-      g.rangeTex.clearUpdateRanges();
-      g.colorTex.clearUpdateRanges();
+    let uploaded = bw * bh;
+    if (f.key || !this.subImage(g.rangeTex, bx, res.rangeTexels) || !this.subImage(g.colorTex, bx, res.colorTexels)) {
+      g.rangeTex.needsUpdate = g.colorTex.needsUpdate = true;   // the whole textures, at the next render
       uploaded = cols * g.rows;
-      g.keys = (g.keys || 0) + 1;
+      if (f.key) g.keys = (g.keys || 0) + 1;
     }
-    if (uploaded) g.rangeTex.needsUpdate = g.colorTex.needsUpdate = true;
     if (f.key || !g.lattice.at) this.frameIndex();
     else g.lattice.stale = true;
-    g.frameNo = f.frameNo;
-    g.packedDeltas = (g.packedDeltas || 0) + (f.codec === FRAME_PACKED && !f.key ? 1 : 0);
-    g.rectPixels = (g.rectPixels || 0) + f.width * f.height;
-    g.decoded = (g.decoded || 0) + 1;
     g.updatedPixels = (g.updatedPixels || 0) + uploaded;
     this.redraw = true;
     if (!g.framed) this.frameFit();
     this.output(q.m);
+  }
+
+  // Writes a box of texels into a texture the GPU already has (one
+  // texSubImage2D, three.js's state re-synchronised after it); false when
+  // it has none yet (the next render uploads the whole texture).
+  subImage(tex, box, data) {
+    if (!box.width || !box.height) return true;
+    const props = this.renderer.properties.get(tex);
+    if (!props.__webglTexture || tex.version !== props.__version) return false;
+    const gl = this.renderer.getContext();
+    gl.bindTexture(gl.TEXTURE_2D, props.__webglTexture);
+    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 4);
+    gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_ROW_LENGTH, 0);
+    gl.pixelStorei(gl.UNPACK_SKIP_PIXELS, 0);
+    gl.pixelStorei(gl.UNPACK_SKIP_ROWS, 0);
+    gl.texSubImage2D(gl.TEXTURE_2D, 0, box.x, box.y, box.width, box.height, gl.RGBA, gl.UNSIGNED_BYTE, data);
+    this.renderer.resetState();
+    return true;
   }
 
   // FRAME's triangles: only quads with data at a corner or next to one
@@ -522,7 +532,7 @@ export class AvatarView {
     let rs = 0, cs = 0;
     for (let i = 0; i < g.range.length; i++) rs += g.range[i];
     for (let i = 0; i < g.rgba.length; i++) if ((i & 3) !== 3 && g.range[i >> 2]) cs += g.rgba[i];
-    return { frameNo: g.frameNo, packedDeltas: g.packedDeltas || 0, rangeSum: rs, rgbSum: cs, updatedPixels: g.updatedPixels, rectPixels: g.rectPixels, keys: g.keys || 0, frames: g.decoded };
+    return { frameNo: g.frameNo, packedDeltas: g.packedDeltas || 0, rangeSum: rs, rgbSum: cs, updatedPixels: g.updatedPixels || 0, rectPixels: g.rectPixels, keys: g.keys || 0, frames: g.decoded, skipped: g.skipped || 0 };
   }
 
   // Screen position (CSS px) of cylinder-grid pixel (col, row) as drawn.

@@ -1,0 +1,28 @@
+// A benchmark, not an assertion: a 3 s drag of the happiness slider on a
+// publishing page, as fast as the page takes pointer moves (each move
+// waits until the page has handled it, so a busy main thread handles
+// fewer), and what the page did meanwhile: pointer moves and slider inputs
+// handled, renders (frames drawn per second) and outputs received.
+export async function dragFigures(page, seconds = 3) {
+  await page.evaluate(() => {
+    const c = window.dragCount = { moves: 0, inputs: 0 };
+    document.addEventListener('pointermove', () => c.moves++, { capture: true });
+    document.getElementById('w-happiness').addEventListener('input', () => c.inputs++);
+  });
+  const tb = await page.locator('#w-happiness').boundingBox(), y = tb.y + tb.height / 2;
+  const before = await page.evaluate(() => ({ ...window.dragCount, renders: window.omote.renders, outputs: window.omote.frames }));
+  await page.mouse.move(tb.x + 2, y);
+  await page.mouse.down();
+  const t0 = Date.now();
+  let sent = 0;
+  while (Date.now() - t0 < seconds * 1000) {
+    const k = sent % 40, f = k < 20 ? k / 20 : (40 - k) / 20;   // there and back
+    await page.mouse.move(tb.x + 2 + (tb.width - 4) * f, y);
+    sent++;
+  }
+  const s = (Date.now() - t0) / 1000;
+  await page.mouse.up();
+  const after = await page.evaluate(() => ({ ...window.dragCount, renders: window.omote.renders, outputs: window.omote.frames }));
+  return { seconds: s, sent, moves: after.moves - before.moves, inputs: after.inputs - before.inputs,
+    fps: (after.renders - before.renders) / s, outputs: after.outputs - before.outputs };
+}
