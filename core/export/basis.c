@@ -292,20 +292,24 @@ face_box(const struct om_warp *warp, int box[4])
  * In the rows within EAR_ROWS of those points (a 450-row scan's, scaled)
  * the bands are sampled every EAR_STEP columns: the ear's rim turns within
  * a few columns, and a coarser step misses where it is outermost row by
- * row (saw-teeth along the ear's outline).
+ * row (saw-teeth along the ear's outline). Level 2 is all of it, 1 the
+ * bands only, 0 none (what a tight budget falls back to).
  */
 #define EAR_BAND 20
 #define EAR_ROWS 40
 #define EAR_STEP 2
 
 static void
-ear_bands(const struct om_warp *warp, double sc, double sr, struct grid *g)
+ear_bands(const struct om_warp *warp, double sc, double sr, int level,
+	  struct grid *g)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
 	double img[OM_LANDMARK_COUNT][2];
 	int w = (int)lrint(EAR_BAND * sc), h = (int)lrint(EAR_ROWS * sr);
 	double lo = 1e30, hi = -1e30;
 
+	if (level == 0)
+		return;
 	om_warp_source_pixels(warp, img);
 	g->col.nband = 2;
 	g->col.band_step = g->col.fine;
@@ -320,6 +324,8 @@ ear_bands(const struct om_warp *warp, double sc, double sr, struct grid *g)
 		hi = fmax(hi, e[1]);
 	}
 	g->ear_col = g->col;
+	if (level < 2)
+		return;
 	g->ear_col.band_step = (int)fmax(1, lrint(EAR_STEP * sc));
 	g->ear_lo = (int)floor(lo) - h;
 	g->ear_hi = (int)ceil(hi) + h;
@@ -339,10 +345,13 @@ om_basis_view_mesh_create(const struct om_warp *warp, size_t max_vertices,
 	double sr = fmax(1.0, scan->rows / (double)OM_SCAN_DEFAULT_ROWS);
 
 	face_box(warp, box);
-	/* Finest face first; for each, the back of the head at 2, 3, 4
-	 * times the face's step (at most 32 pixels of a 512 x 450 scan: a
-	 * coarser back would cut through the silhouette's curve visibly). */
-	for (int fine = 1; fine <= OM_BASIS_MAX_STEP; fine++)
+	/* The ears' outline first (ear_bands' levels 2, 1, 0: the saw-teeth
+	 * are what a viewer sees first); for each level the finest face, and
+	 * for each the back of the head at 2, 3, 4 times the face's step (at
+	 * most 32 pixels of a 512 x 450 scan: a coarser back would cut
+	 * through the silhouette's curve visibly). */
+	for (int ears = 2; ears >= 0; ears--)
+		for (int fine = 1; fine <= OM_BASIS_MAX_STEP; fine++)
 		for (int m = 2; m <= 4; m++) {
 			int fc = (int)lrint(fine * sc), fr = (int)lrint(fine * sr);
 			struct grid g;
@@ -360,7 +369,7 @@ om_basis_view_mesh_create(const struct om_warp *warp, size_t max_vertices,
 			g.col.hi = box[2];
 			g.row.lo = box[1];
 			g.row.hi = box[3];
-			ear_bands(warp, sc, sr, &g);
+			ear_bands(warp, sc, sr, ears, &g);
 			ret = grid_mesh(warp, &g, &mesh, log);
 			if (ret < 0)
 				return ret;
@@ -369,9 +378,11 @@ om_basis_view_mesh_create(const struct om_warp *warp, size_t max_vertices,
 				om_log_info(log, "view mesh: %zu vertices, "
 					    "face step %d x %d in columns "
 					    "%d..%d, rows %d..%d, back step "
-					    "%d x %d", last, fc, fr, box[0],
-					    box[2], box[1], box[3], fc * m,
-					    fr * m);
+					    "%d x %d, ears %s", last, fc, fr,
+					    box[0], box[2], box[1], box[3],
+					    fc * m, fr * m, ears == 2 ?
+					    "and their rows" : ears ?
+					    "columns only" : "at the back's step");
 				*out = mesh;
 				return 0;
 			}

@@ -250,6 +250,19 @@ view_mesh_budget(void)
 	CHECK_INT_EQ(om_basis_view_mesh_create(w, 10, &fine, &log), -EINVAL);
 	CHECK(strstr(log_cap.last, "a budget of 10 vertices is below the "
 		     "coarsest view mesh"));
+	/* The coarsest count it names is a budget that works: the ears'
+	 * finer columns are dropped before the budget is refused. */
+	{
+		const char *at = strstr(log_cap.last, "view mesh (");
+		unsigned long coarsest = at ? strtoul(at + 11, NULL, 10) : 0;
+		struct om_mesh *c = NULL;
+
+		CHECK(coarsest > 10);
+		CHECK_INT_EQ(om_basis_view_mesh_create(w, coarsest, &c, NULL),
+			     0);
+		CHECK(c && c->vertex_count == coarsest);
+		om_mesh_destroy(c);
+	}
 out:
 	om_mesh_destroy(m);
 	om_mesh_destroy(fine);

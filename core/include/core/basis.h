@@ -44,12 +44,14 @@ int om_basis_mesh_create(const struct om_warp *warp, int step,
  * the head (every 2f-th, 3f-th or 4f-th line there, at most 32), except in
  * the bands of columns around E_r and E_l, where the front view's outline
  * lies (every f-th column, every 2nd in the rows of the ears, so that
- * their outline has no saw-teeth). Rows with different columns are joined
- * by triangles that zip along both, so the mesh has no T-junctions. The
- * finest f (1 .. OM_BASIS_MAX_STEP) with a back step that fits the budget
- * wins, then the finest back step. The steps are those of a 512 x 450 scan:
- * on a larger one they scale by cols / 512 and rows / 450 (rounded), so
- * the same budget fits a scan of any size. Returns 0, -ENOMEM, or -EINVAL with a
+ * their outline has no saw-teeth; a tight budget drops the ears' rows,
+ * then the bands). Rows with different columns are joined by triangles
+ * that zip along both, so the mesh has no T-junctions. The
+ * most of the ears' outline that fits the budget wins, then the finest f
+ * (1 .. OM_BASIS_MAX_STEP), then the finest back step. The steps are those
+ * of a 512 x 450 scan: on a larger one they scale by cols / 512 and
+ * rows / 450 (rounded), so the same budget fits a scan of any size.
+ * Returns 0, -ENOMEM, or -EINVAL with a
  * message giving the coarsest count.
  */
 int om_basis_view_mesh_create(const struct om_warp *warp, size_t max_vertices,
