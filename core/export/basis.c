@@ -304,7 +304,7 @@ ear_bands(const struct om_warp *warp, double sc, double sr, int level,
 	  struct grid *g)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
-	double img[OM_LANDMARK_COUNT][2];
+	double img[OM_POINT_MAX][2];
 	int w = (int)lrint(EAR_BAND * sc), h = (int)lrint(EAR_ROWS * sr);
 	double lo = 1e30, hi = -1e30;
 
