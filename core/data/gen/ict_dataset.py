@@ -33,7 +33,8 @@ AU = {
     5: [("eyeWide", 1.0)], 6: [("cheekSquint", 1.0)], 7: [("eyeSquint", 1.0)],
     9: [("noseSneer", 1.0)], 10: [("mouthShrugUpper", 1.0)],
     12: [("mouthSmile", 1.0)], 15: [("mouthFrown", 1.0)],
-    16: [("mouthLowerDown", 1.0)], 20: [("mouthStretch", 1.0)],
+    16: [("mouthLowerDown", 1.0)], 17: [("mouthShrugLower", 1.0)],
+    20: [("mouthStretch", 1.0)],
     # lip tightener: ICT has no AU23 shape; the pressor (AU24) plus a little
     # inward roll of both lips narrows the red of the lips as AU23 does
     23: [("mouthPress", 1.0), ("mouthRollUpper", 0.3), ("mouthRollLower", 0.3)],
@@ -41,7 +42,7 @@ AU = {
 }
 PROTOTYPE = {
     "happiness": {6: 0.8, 12: 1.0},
-    "sadness": {1: 1.0, 4: 0.5, 15: 1.0},
+    "sadness": {1: 1.0, 4: 1.0, 15: 1.0, 17: 1.0},
     "surprise": {1: 1.0, 2: 1.0, 5: 0.8, 26: 0.45},
     "fear": {1: 1.0, 2: 0.6, 4: 0.6, 5: 1.0, 7: 0.3, 20: 1.0, 26: 0.2},
     "anger": {4: 1.0, 5: 0.5, 7: 0.6, 23: 0.8},
