@@ -103,7 +103,7 @@ struct om_folds {
 void
 om_folds_params_default(struct om_folds_params *p)
 {
-	p->dark = 0.25;
+	p->dark = 0.4;
 	p->line = 0.85;
 	p->onset = 0.03;
 	p->full = 0.15;

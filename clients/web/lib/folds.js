@@ -8,7 +8,7 @@
 // neighbours (about a fold's half width apart on the face of the view mesh).
 import * as THREE from 'three';
 
-export const FOLDS_DEFAULTS = { dark: 0.25, line: 0.85, onset: 0.03, full: 0.15, light: 0.05 };
+export const FOLDS_DEFAULTS = { dark: 0.4, line: 0.85, onset: 0.03, full: 0.15, light: 0.05 };
 
 // ?folds=0 turns them off.
 export function foldsWanted(search = location.search) {

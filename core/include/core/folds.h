@@ -22,7 +22,7 @@ struct om_folds_params {
 	 * (1 - dark) at c >= `full`. The darkening is strongest along the
 	 * ridge of the compression, the line a fold forms along (its
 	 * `line` share, 0 .. 1; the rest shades the compressed band). */
-	double dark;		/* 0 .. 0.9, default 0.25 */
+	double dark;		/* 0 .. 0.9, default 0.4 */
 	double line;		/* 0 .. 1, default 0.85 */
 	double onset;		/* default 0.03 */
 	double full;		/* > onset, default 0.15 */
