@@ -412,7 +412,10 @@ def svg(res, path):
 
 def main():
     argv = sys.argv[1:]
-    if argv and argv[0] == "--replot":
+    if not argv or argv[0] in ("-h", "--help"):
+        print(__doc__)
+        return 0 if argv else 2
+    if argv[0] == "--replot":
         with open(f"{argv[1]}/capacity.json") as f:
             svg(json.load(f), f"{argv[1]}/capacity.svg")
         return 0
@@ -420,6 +423,10 @@ def main():
     def opt(name, default):
         return type(default)(argv[argv.index(name) + 1]) if name in argv else default
 
+    if len(argv) < 2 or argv[1].startswith("--"):
+        print("capacity.py: BUILD_DIR and OUT_DIR come first (--help)",
+              file=sys.stderr)
+        return 2
     build, out = argv[0], argv[1]
     dur = opt("--duration", 60)
     kdur = opt("--knee-duration", 20)
