@@ -290,7 +290,8 @@ face_box(const struct om_warp *warp, int box[4])
  * the shoulders lies there (a quarter turn from the face): sampled at the
  * back's coarse step it is a staircase, so the bands keep the face's step.
  * In the rows within EAR_ROWS of those points (a 450-row scan's, scaled)
- * the bands are sampled every EAR_STEP columns: the ear's rim turns within
+ * the bands are sampled every EAR_STEP columns (or the face's step, if
+ * finer): the ear's rim turns within
  * a few columns, and a coarser step misses where it is outermost row by
  * row (saw-teeth along the ear's outline). Level 2 is all of it, 1 the
  * bands only, 0 none (what a tight budget falls back to).
@@ -326,7 +327,10 @@ ear_bands(const struct om_warp *warp, double sc, double sr, int level,
 	g->ear_col = g->col;
 	if (level < 2)
 		return;
-	g->ear_col.band_step = (int)fmax(1, lrint(EAR_STEP * sc));
+	/* never coarser than the face's own step (a small scan's finest mesh
+	 * has step 1, and its bands may cover most of the head) */
+	g->ear_col.band_step = (int)fmax(1, fmin(g->col.fine,
+						 lrint(EAR_STEP * sc)));
 	g->ear_lo = (int)floor(lo) - h;
 	g->ear_hi = (int)ceil(hi) + h;
 }

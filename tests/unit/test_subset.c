@@ -227,6 +227,14 @@ view_mesh_budget(void)
 		CHECK(r_ear >= 0 && spacing(m, r_ear, ec - 8, ec + 8) <= 2.0 &&
 		      spacing(m, r_ear, ec - 8, ec + 8) <
 			      spacing(m, r_ear, COLS / 2 - 4, COLS / 2 + 4));
+
+		/* ... but never coarser than the face's step: the finest mesh
+		 * (step 1) keeps every column there too. */
+		r_ear = -1;
+		for (int r = er; r < ROWS && r_ear < 0; r++)
+			if (spacing(fine, r, ec - 8, ec + 8) < 1e9)
+				r_ear = r;
+		CHECK(r_ear >= 0 && spacing(fine, r_ear, ec - 8, ec + 8) <= 1.0);
 	}
 	/* Rows of different columns zip without flipping a triangle: every
 	 * directed edge at most once (each inner edge once each way). */
