@@ -89,7 +89,9 @@ async def test_thousand_viewers():
     ~26 KB under ASan)."""
     if not fx:
         return skip("thousand viewers", "omote_fixture not built")
-    srv = low_nofile_server(256, 8192)
+    # The finest view mesh, so that the MeshInit is several SRV_WRITE_CHUNKs
+    # whatever the default budget makes of the fixture's small head.
+    srv = low_nofile_server(256, 8192, ("--view-vertices", "0"))
     try:
         en = await enrol_fixture(srv, "many")
         hwm0 = status_kb(srv.proc.pid, "VmHWM")
