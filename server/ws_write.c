@@ -162,6 +162,9 @@ srv_ws_writeable(struct srv_session *ss)
 		ss->ping_due = false;
 		if (lws_write(ss->wsi, ping + LWS_PRE, 4, LWS_WRITE_PING) < 4)
 			return -1;
+		/* the answer is due a timeout after the ping went out, not
+		 * after it was asked for (a set-up in fragments delays it) */
+		ss->heard = lws_now_usecs();
 		lws_callback_on_writable(ss->wsi);	/* what it delayed */
 		return 0;
 	}
@@ -289,6 +292,8 @@ srv_ws_keepalive(struct srv_session *ss, lws_usec_t now)
 
 	if (!idle || now - heard <= idle || ss->state == SRV_SESSION_CLOSING)
 		return;
+	if (ss->pinged && ss->ping_due)
+		return;	/* not sent yet: a stuck writer is the sweep's to judge */
 	if (ss->pinged) {	/* silent since the ping as long again */
 		srv_info("session %llu (%s): no answer to a ping within %d s: "
 			 "closed", (unsigned long long)ss->id, ss->peer,
