@@ -388,17 +388,21 @@ om_analysis_trial_sd(const struct om_analysis *an, int expr,
 
 /*
  * Mean and sample standard deviation (n - 1; 0 for one value) over the
- * subjects with use[s] of v[s] (59 x 3 each).
+ * subjects with use[s] of v[s] (npts x 3 each); the rows past npts, which
+ * no measurement has, are zero.
  */
 static void
-mean_sd(double (*v)[OM_POINT_MAX][3], const bool *use, int nsubj,
+mean_sd(double (*v)[OM_POINT_MAX][3], const bool *use, int nsubj, int npts,
 	double mean[OM_POINT_MAX][3], double sd[OM_POINT_MAX][3])
 {
 	int n = 0;
 
 	for (int s = 0; s < nsubj; s++)
 		n += use[s];
-	for (int p = 0; p < OM_POINT_MAX; p++)
+	for (int p = npts; p < OM_POINT_MAX; p++)
+		for (int j = 0; j < 3; j++)
+			mean[p][j] = sd[p][j] = 0.0;
+	for (int p = 0; p < npts; p++)
 		for (int j = 0; j < 3; j++) {
 			double sum = 0, ss = 0, mu;
 
@@ -652,9 +656,10 @@ om_analysis_compute(struct om_analysis *an, bool allow_incomplete,
 			goto out;
 		}
 		if (slot == 0)
-			mean_sd(per, use, nsubj, m->neutral, m->sd_neutral);
+			mean_sd(per, use, nsubj, an->points, m->neutral,
+				m->sd_neutral);
 		else
-			mean_sd(per, use, nsubj, m->change[slot - 1],
+			mean_sd(per, use, nsubj, an->points, m->change[slot - 1],
 				m->sd_change[slot - 1]);
 	}
 	m->has_sd = true;
