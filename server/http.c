@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fanout.h"
 #include "front.h"
 #include "http.h"
 #include "log.h"
@@ -69,6 +70,7 @@ request(struct lws *wsi, struct srv_http *h)
 	}
 	if (!strcmp(uri, "/metrics")) {
 		struct srv_front_stats fs;
+		struct srv_fanout_stats fo;
 
 		srv_avatar_memory(s, &s->metrics.avatar_bytes,
 				  &s->metrics.full_warps);
@@ -77,6 +79,10 @@ request(struct lws *wsi, struct srv_http *h)
 		s->metrics.front_timed_out = fs.timed_out;
 		s->metrics.front_evicted = fs.evicted;
 		s->metrics.tls_relays = (uint64_t)fs.relays;
+		srv_fanout_stats(s->fanout, &fo);
+		s->metrics.fanout_sends = fo.sends;
+		s->metrics.fanout_enters = fo.enters;
+		s->metrics.fanout_short = fo.partial + fo.again;
 		if (srv_metrics_format(&s->metrics, &body, &len) < 0)
 			return 1;
 		return respond(wsi, h, 200, "text/plain; version=0.0.4", body,

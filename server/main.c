@@ -25,6 +25,7 @@
 #include "core/file.h"
 #include "core/model.h"
 #include "envelope.h"
+#include "fanout.h"
 #include "log.h"
 #include "room.h"
 #include "server.h"
@@ -33,6 +34,7 @@
 #include "store.h"
 #include "worker.h"
 #include "ws.h"
+#include "ws_write.h"
 
 static volatile sig_atomic_t stop;
 
@@ -761,6 +763,7 @@ main(int argc, char **argv)
 	s->tls = srv_front_tls(s->front);
 	if (srv_pool_create(o->workers, s->ctx, &s->pool) < 0)
 		goto out;
+	s->fanout = srv_fanout_new(srv_ws_fanout_done);	/* this thread's */
 	if (o->demo) {
 		load_builtin(s, "demo", s->demo_publish, s->demo_view);
 		load_builtin(s, "ict", s->ict_publish, s->ict_view);
@@ -819,6 +822,7 @@ out:
 	srv_front_destroy(s->front);
 	if (s->ctx)
 		lws_context_destroy(s->ctx);
+	srv_fanout_free(s->fanout);
 	if (loop)
 		ev_loop_destroy(loop);
 	srv_store_close(s->store);

@@ -7,6 +7,7 @@ server_src = files(
 	'codec.c',
 	'conffile.c',
 	'engine.c',
+	'fanout.c',
 	'front.c',
 	'front_head.c',
 	'front_tls.c',

@@ -56,6 +56,14 @@ static const struct {
 	{ "omote_tls_relays", "gauge", "TLS connections relayed to the "
 	  "WebSocket and HTTP layer",
 	  offsetof(struct srv_metrics, tls_relays) },
+	{ "omote_fanout_sends_total", "counter", "outputs sent in the "
+	  "fan-out's io_uring batches",
+	  offsetof(struct srv_metrics, fanout_sends) },
+	{ "omote_fanout_enters_total", "counter", "io_uring_enter calls of "
+	  "those batches", offsetof(struct srv_metrics, fanout_enters) },
+	{ "omote_fanout_short_total", "counter", "batched sends the socket "
+	  "did not take whole (the rest handed to lws)",
+	  offsetof(struct srv_metrics, fanout_short) },
 };
 
 static void

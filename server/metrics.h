@@ -44,6 +44,9 @@ struct srv_metrics {
 	uint64_t front_timed_out;	/* closed at --handshake-timeout */
 	uint64_t front_evicted;		/* closed for a newcomer */
 	uint64_t tls_relays;		/* TLS connections relayed to lws */
+	/* fanout.c's, likewise: batched sends, io_uring_enter()s, sends that
+	 * left bytes to lws (the socket took part, or nothing) */
+	uint64_t fanout_sends, fanout_enters, fanout_short;
 };
 
 /* Records one synthesis duration (seconds). */

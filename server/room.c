@@ -18,6 +18,7 @@
 
 #include "core/warp.h"
 
+#include "fanout.h"
 #include "log.h"
 #include "omote.pb-c.h"
 #include "room.h"
@@ -446,7 +447,10 @@ synth_done(struct srv_job *job)
 		memmove(&a->out[1], &a->out[0],
 			(SRV_OUTPUT_RING - 1) * sizeof(a->out[0]));
 		a->out[0] = j->out;
+		/* the viewers' small frames go out in io_uring batches */
+		srv_fanout_begin(s->fanout);
 		srv_topic_publish(&a->outputs, j->out);
+		srv_fanout_end(s->fanout);
 		/* Changes made while the job waited in the queue are in its
 		 * output already (srv_live): no second job for them. */
 		if (!a->redo && j->version == a->live.version)
@@ -654,6 +658,11 @@ synth_submit(struct srv_avatar *a)
 void
 srv_avatar_flush(struct srv *s)
 {
+	if (!s->due)
+		return;
+	/* every avatar's outputs of this iteration in one batch: with two
+	 * viewers an avatar that is one io_uring_enter() for all of them */
+	srv_fanout_begin(s->fanout);
 	while (s->due) {
 		struct srv_avatar *a = s->due;
 
@@ -665,6 +674,7 @@ srv_avatar_flush(struct srv *s)
 		s->flushing = false;
 		srv_avatar_unref(a);
 	}
+	srv_fanout_end(s->fanout);
 }
 
 /* Another synthesis, whatever the weights: a viewer's mode, a warp. */

@@ -52,6 +52,7 @@ struct srv_avatar;
 struct srv_session;
 struct srv_pool;
 struct srv_store;
+struct srv_fanout;
 
 struct srv {
 	struct srv_options opt;
@@ -67,6 +68,7 @@ struct srv {
 	struct srv_avatar *due;		/* frames for srv_avatar_flush, by
 					 * srv_avatar.due_next, referenced */
 	bool flushing;			/* in srv_avatar_flush */
+	struct srv_fanout *fanout;	/* batched sends, or NULL (fanout.h) */
 	struct srv_session *sessions;	/* srv.sessions, doubly linked */
 	uint64_t next_session_id;
 	int ws_sessions;

@@ -86,6 +86,7 @@ struct srv_session {
 	lws_usec_t heard;		/* last frame from the peer (0: none
 					 * since the upgrade), srv_ws_heard */
 	bool ping_due, pinged;		/* srv_ws_keepalive */
+	bool in_batch;			/* a frame queued in srv.fanout */
 	lws_sorted_usec_list_t pace;
 	struct srv_sub sub;		/* srv_avatar.outputs, a viewer's */
 

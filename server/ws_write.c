@@ -5,8 +5,10 @@
  */
 #include "config.h"
 
+#include <errno.h>
 #include <string.h>
 
+#include "fanout.h"
 #include "log.h"
 #include "room.h"
 #include "session.h"
@@ -70,7 +72,88 @@ write_fragment(struct srv_session *ss)
 	return 0;
 }
 
-/* Writes m (borrowed) whole, or its first fragment when it is big. */
+/*
+ * A whole binary frame of m (FIN, unmasked: a server's) put in the LWS_PRE
+ * bytes before its payload, as lws_write() would put it: the same bytes for
+ * every session. Returns the frame's start; *total its length.
+ */
+static uint8_t *
+frame_of(struct srv_msg *m, size_t *total)
+{
+	uint8_t *p = srv_msg_payload(m), *h;
+	size_t len = m->len, hl = len < 126 ? 2 : len < 65536 ? 4 : 10;
+
+	h = p - hl;
+	h[0] = 0x82;
+	if (hl == 2) {
+		h[1] = (uint8_t)len;
+	} else if (hl == 4) {
+		h[1] = 126;
+		h[2] = (uint8_t)(len >> 8);
+		h[3] = (uint8_t)len;
+	} else {
+		h[1] = 127;
+		for (int i = 0; i < 8; i++)
+			h[2 + i] = (uint8_t)((uint64_t)len >> (56 - 8 * i));
+	}
+	*total = hl + len;
+	return h;
+}
+
+/* In a fan-out batch (fanout.h): m's frame queued for this socket. */
+static bool
+batch_msg(struct srv_session *ss, struct srv_msg *m)
+{
+	const uint8_t *h;
+	size_t total;
+
+	if (!ss->srv->fanout || ss->in_batch)
+		return false;
+	h = frame_of(m, &total);
+	if (!srv_fanout_add(ss->srv->fanout, lws_get_socket_fd(ss->wsi), h,
+			    total, ss, srv_msg_ref(m))) {
+		srv_msg_unref(m);
+		return false;
+	}
+	ss->in_batch = true;
+	return true;
+}
+
+static void
+write_failed(struct srv_session *ss)
+{
+	/* As a failed write in WRITEABLE would: close it. */
+	ss->state = SRV_SESSION_CLOSING;
+	lws_set_timeout(ss->wsi, PENDING_TIMEOUT_USER_OK, LWS_TO_KILL_ASYNC);
+}
+
+/*
+ * A batched send's completion (srv_fanout_done_fn). What the socket did not
+ * take goes to lws as raw bytes of the frame already begun: lws sends or
+ * keeps it (lws_partial_buffered()) and writes it before anything else on
+ * the connection, exactly as after a partial lws_write(). So from here on
+ * the viewer is on lws's path (WRITEABLE, latest-wins, the slow-consumer
+ * sweep) until lws has flushed it.
+ */
+void
+srv_ws_fanout_done(void *user, void *keep, const uint8_t *buf, size_t len,
+		   int res)
+{
+	struct srv_session *ss = user;
+	size_t done = res > 0 ? (size_t)res : 0;
+
+	ss->in_batch = false;
+	if (res < 0 && res != -EAGAIN)
+		write_failed(ss);
+	else if (done < len &&
+		 lws_write(ss->wsi, (uint8_t *)buf + done, len - done,
+			   LWS_WRITE_HTTP) < (int)(len - done))
+		write_failed(ss);
+	srv_msg_unref(keep);	/* lws copied what it kept */
+}
+
+/* Writes m (borrowed) whole, or its first fragment when it is big. In a
+ * fan-out batch a small one is queued there (sent at the batch's end). */
 static int
 write_msg(struct srv_session *ss, struct srv_msg *m)
 {
@@ -80,6 +163,10 @@ write_msg(struct srv_session *ss, struct srv_msg *m)
 		ss->out = srv_msg_ref(m);
 		ss->out_done = 0;
 		return write_fragment(ss);
+	}
+	if (batch_msg(ss, m)) {
+		sent(ss, m->len);
+		return 0;
 	}
 	/* Small: straight from the shared buffer. Its LWS_PRE bytes get the
 	 * same header for every session, so sharing them is harmless. */
@@ -238,7 +325,8 @@ write_now(struct srv_session *ss)
 	if (ss->role != OMOTE__V1__ROLE__VIEWER ||
 	    ss->state != SRV_SESSION_ACTIVE || ss->need_init || ss->out ||
 	    ss->ctl_n || ss->close_status || ss->want_since || ss->ping_due ||
-	    ss->srv->opt.deflate || lws_partial_buffered(ss->wsi))
+	    ss->in_batch || ss->srv->opt.deflate ||
+	    lws_partial_buffered(ss->wsi))
 		return false;
 	/*
 	 * A MESH or FRAME output is kilobytes: written only if the socket
@@ -254,10 +342,7 @@ write_now(struct srv_session *ss)
 		return false;
 	rc = viewer_write(ss);
 	if (rc < 0) {
-		/* As a failed write in WRITEABLE would: close it. */
-		ss->state = SRV_SESSION_CLOSING;
-		lws_set_timeout(ss->wsi, PENDING_TIMEOUT_USER_OK,
-				LWS_TO_KILL_ASYNC);
+		write_failed(ss);
 	} else if (rc > 0 && ss->out) {
 		lws_callback_on_writable(ss->wsi);	/* next fragment */
 	}

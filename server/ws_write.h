@@ -14,6 +14,11 @@ int srv_ws_writeable(struct srv_session *ss);
  * WRITEABLE. */
 void srv_ws_kick(struct srv_session *ss);
 
+/* The fan-out's completion of a batched send (fanout.h's srv_fanout_done_fn):
+ * the rest of a partial one handed to lws, a failed one's session closed. */
+void srv_ws_fanout_done(void *user, void *keep, const uint8_t *buf,
+			size_t len, int res);
+
 /*
  * The idle policy (--idle-timeout), lws's connection validity done here:
  * a peer silent for idle_timeout_s is pinged, and dropped when it stays

@@ -128,6 +128,15 @@ if server_python.found() and server_protoc.found()
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: t[1])
 	endforeach
+	# basis again on the fan-out's plain path: one lws_write() per viewer
+	# instead of the io_uring batches (server/fanout.h)
+	plain_env = server_env
+	plain_env.set('OMOTE_IO_URING', '0')
+	test('server-basis-plain', server_python,
+		args: [files('integration/test_basis.py')],
+		depends: server_deps, env: plain_env,
+		suite: 'integration', protocol: 'tap',
+		is_parallel: false, timeout: 180)
 	# coeffs: a COEFFS viewer's positions equal MESH's and omote synth's
 	coeffs_env = environment()
 	coeffs_env.set('PYTHONPATH', meson.current_build_dir() + ':' +

@@ -5,6 +5,7 @@ socket is full drops back to WRITEABLE, skips stale outputs and still reads
 whole, ordered messages; one that stops reading is closed as a slow
 consumer."""
 import asyncio
+import os
 import signal
 import subprocess
 import tempfile
@@ -27,6 +28,8 @@ srv = Server(tmp=tmp, args=["--send-buffer", "4608", "--max-publish-rate",
 fx = head_fixture(tmp)
 tok = {}
 OUTPUT = "basis_weights"
+# the fan-out's plain path (server/fanout.h): one lws_write() per viewer
+PLAIN = os.environ.get("OMOTE_IO_URING") == "0"
 
 
 async def test_fixture_enrols():
@@ -126,6 +129,7 @@ async def test_full_socket():
     fast = [await viewer() for _ in range(5)]
     slow = await viewer(small_socket(srv.port))
     await asyncio.gather(*[first_output(v) for v in fast + [slow]])
+    short0 = srv.metric("omote_fanout_short_total")
     p, pub = await publisher(2001, 2600, 1000)
     paused = asyncio.Event()
 
@@ -159,6 +163,17 @@ async def test_full_socket():
     ok(stats.frames_skipped > 0 and len(slow_got) < 600,
        "the paused viewer skipped stale outputs (latest-wins)",
        f"got {len(slow_got)}, skipped {stats.frames_skipped}")
+    short = srv.metric("omote_fanout_short_total") - short0
+    sends = srv.metric("omote_fanout_sends_total")
+    if PLAIN:
+        ok(sends == 0 and short == 0, "OMOTE_IO_URING=0: no batched sends")
+    else:
+        # the frame that filled the paused socket went in a batch: the
+        # socket took part of it or none, lws got the rest, and the
+        # whole, ordered messages above show that it wrote it first
+        ok(sends > 0 and short > 0,
+           "the batch's send the full socket did not take went to lws",
+           f"{sends:.0f} batched sends, {short:.0f} short")
     diag(f"full socket: paused viewer got {len(slow_got)} of 600, skipped "
          f"{stats.frames_skipped}; fast got "
          f"{sorted(len(g) for g in fast_got)}")
