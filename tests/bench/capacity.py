@@ -74,6 +74,17 @@ def free_port():
     return p
 
 
+def workdir(out, prefix):
+    """OUT_DIR made, a temporary directory and an admin token file in it."""
+    os.makedirs(out, exist_ok=True)
+    tmp = tempfile.mkdtemp(prefix=prefix)
+    admin = f"{tmp}/admin-token"
+    with open(admin, "w") as f:
+        f.write(os.urandom(16).hex() + "\n")
+    os.chmod(admin, 0o600)
+    return tmp, admin
+
+
 def loadavg():
     return round(os.getloadavg()[0], 2)
 
@@ -434,12 +445,7 @@ def main():
     only = opt("--only", "a,b,c,d,knee,sweep,deflate").split(",")
     kr = opt("--knee-range", "")
     bounds = tuple(int(x) for x in kr.split(",")) if kr else None
-    os.makedirs(out, exist_ok=True)
-    tmp = tempfile.mkdtemp(prefix="omote-capacity-")
-    admin = f"{tmp}/admin-token"
-    with open(admin, "w") as f:
-        f.write(os.urandom(16).hex() + "\n")
-    os.chmod(admin, 0o600)
+    tmp, admin = workdir(out, "omote-capacity-")
     res = {"cores": os.cpu_count(), "duration_s": dur,
            "knee_duration_s": kdur, "sweep_duration_s": sdur, "runs": [],
            "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
