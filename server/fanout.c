@@ -80,23 +80,14 @@ static void
 flush(struct srv_fanout *f)
 {
 	unsigned n = f->n, seen = 0;
-	int rc;
 
 	if (!n)
 		return;
 	f->n = 0;
-	rc = io_uring_submit_and_wait(&f->ring, n);
-	f->st.enters++;
-	if (rc < 0 && rc != -EINTR) {
-		/* nothing went: each is reported failed, and closed */
-		srv_warn("fan-out: io_uring_submit: %s", strerror(-rc));
-		for (unsigned i = 0; i < n; i++)
-			f->slots[i].res = rc;
-		seen = n;
-	}
-	while (seen < n) {
+	for (;;) {
 		struct io_uring_cqe *cqe;
 		unsigned head, k = 0;
+		int rc;
 
 		io_uring_for_each_cqe(&f->ring, head, cqe) {
 			f->slots[cqe->user_data].res = cqe->res;
@@ -104,10 +95,17 @@ flush(struct srv_fanout *f)
 		}
 		io_uring_cq_advance(&f->ring, k);
 		seen += k;
-		if (seen < n) {
-			rc = io_uring_wait_cqe(&f->ring, &cqe);
-			if (rc < 0 && rc != -EINTR && rc != -EAGAIN)
-				abort();	/* the ring itself broke */
+		if (seen == n)
+			break;
+		/* Submits what is still in the SQ (all of it, the first time)
+		 * and waits. A send in the ring reads its frame until it
+		 * completes, so nothing is reported before it has: an
+		 * interrupted wait is waited again, a broken ring ends us. */
+		rc = io_uring_submit_and_wait(&f->ring, n - seen);
+		f->st.enters++;
+		if (rc < 0 && rc != -EINTR && rc != -EAGAIN && rc != -EBUSY) {
+			srv_err("fan-out: io_uring_enter: %s", strerror(-rc));
+			abort();
 		}
 	}
 	for (unsigned i = 0; i < n; i++) {
