@@ -28,7 +28,8 @@ usage(FILE *out)
 		"usage: omote synth --scan S.exr --landmarks L.tsv [--model M.tsv]\n"
 		"                   --weights anger=0.5,happiness=1 -o OUT.exr\n"
 		"                   [--displacement D.exr] [--points P.tsv]\n"
-		"                   [--domain image|cartesian] [--no-slit] [--measured]\n"
+		"                   [--domain image|cartesian] [--no-slit] [--no-eyes]\n"
+		"                   [--measured]\n"
 		"                   [--threshold MM] [--r-fixed R] [--slit-fade F]\n"
 		"                   [--no-folds]\n"
 		"\n"
@@ -49,6 +50,9 @@ usage(FILE *out)
 		"  --domain          image (thesis: column, row, range in mm; default)\n"
 		"                    or cartesian (x, y, z)\n"
 		"  --no-slit         no mouth discontinuity\n"
+		"  --no-eyes         open eyes' eyeballs move with the lids\n"
+		"                    (by default they stay still and the lids\n"
+		"                    slide over them: core/warp/eyes.c)\n"
 		"  --measured        L holds all the model's points: use them as given\n"
 		"  --threshold MM    region threshold (default 0.02 mm)\n"
 		"  --r-fixed R       every kernel width r_i = R (cross-checks)\n"
@@ -148,6 +152,7 @@ cmd_synth(int argc, char **argv)
 		OPT_STR("points", &points_path),
 		OPT_DOMAIN(&params.domain),
 		OPT_NO("no-slit", &params.slit),
+		OPT_NO("no-eyes", &params.eyes),
 		OPT_YES("measured", &params.measured),
 		OPT_NUM("threshold", &params.threshold_mm),
 		OPT_POSITIVE("r-fixed", &params.r_fixed, "must be positive"),

@@ -366,6 +366,12 @@ test('fidelity', find_program('sh'),
 	       '--max-shape', '0.40', '--max-ceiling-ratio', '1.25',
 	       '--scale-range', '0.9,1.1'],
 	env: fidelity_env, suite: 'data', protocol: 'tap', timeout: 120)
+# eyes: the lids move over a still eyeball on the open-eyed avatar, and the
+# brow's rise reaches the demo's lid skin (tests/fidelity/eyes.py)
+test('eyes', find_program('/usr/bin/python3'),
+	args: [files('fidelity/eyes.py'), '--check', '--omote', omote_exe,
+	       '--out', meson.current_build_dir() / 'eyes-out'],
+	depends: [omote_exe], suite: 'data', protocol: 'tap', timeout: 180)
 benchmark('fidelity', find_program('sh'),
 	args: [files('fidelity/run.sh'), omote_exe, fidelity_exe,
 	       meson.current_build_dir() / 'fidelity-bench', '8', '512', '450',

@@ -17,6 +17,7 @@
 #include "psi.h"
 #include "rbf.h"
 #include "slit.h"
+#include "eyes.h"
 
 #define N (warp->n)
 #define P WARP_PANEL
@@ -100,6 +101,7 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	if (ret < 0)
 		goto err;
 	om__slit_build(warp);
+	om__eyes_build(warp, lm);
 	ret = om__rbf_factor(warp, log);
 	if (ret < 0)
 		goto err;

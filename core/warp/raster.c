@@ -15,6 +15,7 @@
 #include "pass.h"
 #include "raster_first.h"
 #include "raster_holes.h"
+#include "eyes.h"
 #include "raster_place.h"
 #include "raster_ring.h"
 
@@ -152,6 +153,7 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	 * triangle only ever raises a pixel's range */
 	n_open = om__raster_still_open(synth, out, n_open);
 	om__raster_fill_holes(synth, out, n_open, &touched);
+	om__eyes_reveal(synth, out, &touched);
 	if (rect)
 		changed_rect(&touched, rect);
 	synth->stats.resample_s = t2 - t0 - synth->stats.copy_s;

@@ -17,29 +17,35 @@
 #define CAVITY_RECESS_MM 6.0f
 static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
 
+/* Point i's target of the last run in pixel coordinates (column, row). */
+void
+om__raster_target_px(const struct om_synth *synth, int i, double px[2])
+{
+	const struct om_warp *warp = synth->warp;
+	const double *q = synth->q[i];
+	double c, r, rho;
+
+	if (warp->params.domain == OM_DOMAIN_IMAGE) {
+		px[0] = q[0] / warp->s_c;
+		px[1] = q[1] / warp->s_r;
+		return;
+	}
+	om_scan_cylinder(warp->scan, q, &c, &r, &rho);
+	c += warp->scan->cols *
+	     round((warp->src_img[i][0] - c) / warp->scan->cols);
+	px[0] = c;
+	px[1] = r;
+}
+
 /* The opened mouth: the target slit points in pixel coordinates, in order
  * around the opening (43, upper lip 45..51, 44, lower lip 52..46). */
 static void
 mouth_polygon(const struct om_synth *synth, double poly[10][2])
 {
 	static const int order[10] = { 42, 44, 46, 48, 50, 43, 51, 49, 47, 45 };
-	const struct om_warp *warp = synth->warp;
 
-	for (int k = 0; k < 10; k++) {
-		const double *q = synth->q[order[k]];
-		double c, r, rho;
-
-		if (warp->params.domain == OM_DOMAIN_IMAGE) {
-			poly[k][0] = q[0] / warp->s_c;
-			poly[k][1] = q[1] / warp->s_r;
-			continue;
-		}
-		om_scan_cylinder(warp->scan, q, &c, &r, &rho);
-		c += warp->scan->cols *
-		     round((warp->src_img[order[k]][0] - c) / warp->scan->cols);
-		poly[k][0] = c;
-		poly[k][1] = r;
-	}
+	for (int k = 0; k < 10; k++)
+		om__raster_target_px(synth, order[k], poly[k]);
 }
 
 static bool

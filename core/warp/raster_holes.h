@@ -9,7 +9,9 @@
 
 #include "pass.h"
 
-/* raster_holes.c: the pixels no triangle covered. */
+/* raster_holes.c: point i's target of the last run in pixel coordinates;
+ * the pixels no triangle covered. */
+void om__raster_target_px(const struct om_synth *synth, int i, double px[2]);
 void om__raster_fill_holes(struct om_synth *synth, struct om_scan *out,
 			   size_t n_open, struct box *touched);
 

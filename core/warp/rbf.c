@@ -16,6 +16,7 @@
 #include "points.h"
 #include "rbf.h"
 #include "slit.h"
+#include "eyes.h"
 
 #define N (warp->n)
 #define P WARP_PANEL
@@ -221,16 +222,18 @@ om__rbf_batch_bounds(const struct om_warp *warp, const double *rows,
 	}
 }
 
-/* Masked basis row psi_j(p) of pixel (c, r) at domain point p. */
+/* Masked basis row psi_j(p) of pixel (c, r) at domain point p, weighted
+ * down on an open eye's eyeball (eyes.c). */
 static void
 basis_row(const struct om_warp *warp, double c, double r, const double p[3],
 	  double *row, size_t stride)
 {
 	double img[2] = { c, r }, mu = warp->params.mu;
+	double eye = om__eyes_weight(warp, c, r);
 
 	for (int j = 0; j < N; j++) {
 		double rj = warp->radius[j];
-		double m = om__slit_mask(warp, img, warp->src_img[j]);
+		double m = eye * om__slit_mask(warp, img, warp->src_img[j]);
 
 		row[j * stride] = m == 0.0 ? 0.0 :
 			m * kernel(dist2(p, warp->src[j]), rj * rj, mu);

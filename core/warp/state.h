@@ -46,6 +46,15 @@ enum {
 	LAT_CELL,	/* off both: of the four diagonal neighbours */
 };
 
+/* An open eye's opening (eyes.c): corner line from a (inner corner, mm in
+ * the image domain) along unit u for len mm; the upper and lower lids'
+ * arcs are offsets ku t (1 - t) and kl t (1 - t) across it. */
+struct om_warp_eye {
+	bool open;
+	double a[2], u[2], len, ku, kl;
+	float sclera[3];	/* the opening's brightest colour, linear */
+};
+
 struct om_warp {
 	struct om_scan *scan;		/* own copy of the neutral scan */
 	struct om_warp_params params;
@@ -66,6 +75,7 @@ struct om_warp {
 	double slit_box[4];		/* its bounding box c0 r0 c1 r1 */
 	double slit_at[SLIT_VERTS];	/* arc length to each vertex / total */
 	double mask[WARP_MAX][WARP_MAX];	/* weight of pair i, j (1: not across) */
+	struct om_warp_eye eyes[2];	/* right, left: open ones (eyes.c) */
 
 	double lu[WARP_MAX * WARP_MAX];	/* dgetrf factors, column-major,
 					   n x n, leading dimension n */

@@ -40,6 +40,9 @@ om_warp_params_default(struct om_warp_params *params)
 	 * point through 43 or 44 (seen on the demo avatar at happiness 1).
 	 * 0 gives the thesis's hard mask (--slit-fade 0). */
 	params->slit_fade = 0.25;
+	/* A fourth (issue 20 item 6): an open eye's eyeball does not move
+	 * with its lids (core/warp/eyes.c). */
+	params->eyes = true;
 	params->pixels = NULL;
 	params->pixel_count = 0;
 }

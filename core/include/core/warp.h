@@ -61,6 +61,11 @@ struct om_warp_params {
 				   f of the slit's length next to each corner,
 				   so the surface has no crease along the rays
 				   through points 43 and 44; default 0.25 */
+	bool eyes;		/* the eyeballs of open eyes stay still
+				   while the lids move over them
+				   (core/warp/eyes.c; only when the
+				   landmarks give lid points apart); default
+				   true */
 	const uint32_t *pixels;	/* NULL: every pixel; else a subset warp:
 				   the region is the bound's within these
 				   pixel indices (r * cols + c, strictly
