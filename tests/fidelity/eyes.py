@@ -224,6 +224,26 @@ def check(rows):
     return bad
 
 
+def picture(args, tmp):
+    """ict's eyes, front views cropped to the brows and eyes: the warp
+    without core/warp/eyes.c (top) and with it (bottom)."""
+    rows = []
+    for no_eyes in (True, False):
+        args.no_eyes = no_eyes
+        d = os.path.join(tmp, "before" if no_eyes else "after")
+        os.makedirs(d, exist_ok=True)
+        measure(args, d, "ict")
+        if not rows:
+            b = eye_boxes(png.read(os.path.join(d, "ict-neutral.png")))
+            y0, y1 = b[0][0] - 80, b[0][1] + 12
+            x0, x1 = b[0][2] - 25, b[1][3] + 25
+        rows.append(np.concatenate(
+            [png.read(os.path.join(d, f"ict-{e}.png"))[y0:y1, x0:x1]
+             for e in ["neutral"] + EXPR], 1))
+    gap = np.full((4, rows[0].shape[1], 3), 255, np.uint8)
+    png.write(args.picture, np.concatenate([rows[0], gap, rows[1]], 0))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--omote", default=os.path.join(TOP, "build", "clients",
@@ -235,9 +255,14 @@ def main():
     ap.add_argument("--out", help="keep the scans and renders here")
     ap.add_argument("--json")
     ap.add_argument("--check", action="store_true")
+    ap.add_argument("--picture", help="write ict's eyes with --no-eyes (top "
+                    "row) and without (bottom) as PNG: neutral and EXPR")
     args = ap.parse_args()
     tmp = args.out or tempfile.mkdtemp(prefix="omote-eyes-")
     os.makedirs(tmp, exist_ok=True)
+    if args.picture:
+        picture(args, tmp)
+        return
     rows = measure(args, tmp, "demo") + measure(args, tmp, "ict")
     if args.json:
         with open(args.json, "w") as f:
