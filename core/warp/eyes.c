@@ -35,6 +35,9 @@
 #define EYE_INSET 0.15
 #define EYE_RAMP 0.15
 #define EYE_SCLERA_GAIN 1.25
+/* The uncovered sclera fades in from 4 t (1 - t) = REVEAL_FADE (t 0.1 or
+ * 0.9 along the corner line) to full at twice that. */
+#define REVEAL_FADE 0.35
 
 static const int eye_ids[2][4] = {	/* inner, outer corner, upper, lower lid */
 	{ OM_LM_M_R, OM_LM_EYE_OUTER_R, OM_LM_LID_UPPER_R, OM_LM_LID_LOWER_R },
@@ -73,12 +76,14 @@ eye_coords(const struct om_warp *warp, const struct om_warp_eye *e, double c,
  * corners' span. */
 static double
 across(const struct om_warp *warp, const struct om_warp_eye *e, double ku,
-       double kl, double c, double r)
+       double kl, double c, double r, double *f_out)
 {
 	double t, n, f;
 
 	eye_coords(warp, e, c, r, &t, &n);
 	f = t * (1 - t);
+	if (f_out)
+		*f_out = f;
 	if (!(t > 0 && t < 1))
 		return NAN;
 	return (n - ku * f) / ((kl - ku) * f);
@@ -131,7 +136,7 @@ sclera(const struct om_warp *warp, struct om_warp_eye *e)
 			for (int c = box[0]; c <= box[2]; c++) {
 				size_t px = (size_t)r * scan->cols + c;
 				const float *rgb = scan->rgb + px * 3;
-				double s = across(warp, e, e->ku, e->kl, c, r);
+				double s = across(warp, e, e->ku, e->kl, c, r, NULL);
 				double lum = 0.2126 * rgb[0] + 0.7152 * rgb[1] +
 					     0.0722 * rgb[2];
 
@@ -199,7 +204,7 @@ om__eyes_weight(const struct om_warp *warp, double c, double r)
 
 		if (!e->open)
 			continue;
-		s = across(warp, e, e->ku, e->kl, c, r);
+		s = across(warp, e, e->ku, e->kl, c, r, NULL);
 		if (!(s > 0 && s < 1))
 			continue;
 		x = (fmin(s, 1 - s) - EYE_INSET) / EYE_RAMP;
@@ -252,8 +257,12 @@ om__eyes_reveal(const struct om_synth *synth, struct om_scan *out,
 		for (int r = box[1]; r <= box[3]; r++)
 			for (int c = box[0]; c <= box[2]; c++) {
 				size_t px = (size_t)r * out->cols + c;
-				double s0 = across(warp, e, arc[0], arc[1], c, r);
-				double s1 = across(warp, e, arc[2], arc[3], c, r);
+				double f, a;
+				double s0 = across(warp, e, arc[0], arc[1], c, r,
+						   NULL);
+				double s1 = across(warp, e, arc[2], arc[3], c, r,
+						   &f);
+				float *rgb = out->rgb + px * 3;
 
 				/* above the neutral upper lid only: the
 				 * lower lid's arc is rougher at the outer
@@ -261,8 +270,14 @@ om__eyes_reveal(const struct om_synth *synth, struct om_scan *out,
 				if (!(s1 > 0 && s1 < 1) || !(s0 < 0) ||
 				    !om_range_valid(out->range[px]))
 					continue;
-				memcpy(out->rgb + px * 3, e->sclera,
-				       sizeof(e->sclera));
+				/* faded out towards the corners, where
+				 * the arcs leave the lids' real outline */
+				a = (4 * f - REVEAL_FADE) / REVEAL_FADE;
+				if (!(a > 0))
+					continue;
+				a = a >= 1 ? 1.0 : a * a * (3 - 2 * a);
+				for (int d = 0; d < 3; d++)
+					rgb[d] += (float)a * (e->sclera[d] - rgb[d]);
 				box_add(touched, c, r);
 			}
 	}
