@@ -212,6 +212,10 @@ def check(rows):
         ("ict: the eyeball moves less than half the upper lid in surprise",
          abs(by["ict", "surprise"]["field"]["eyeball"]) <
          0.5 * by["ict", "surprise"]["field"]["upper"]),
+        ("ict: the upper lid still moves as its points do in surprise "
+         "(field within 0.05 mm)",
+         abs(by["ict", "surprise"]["field"]["upper"] -
+             by["ict", "surprise"]["lid_upper"]) < 0.05),
         ("demo: the lid fold carries a third of the brow's rise in surprise",
          by["demo", "surprise"]["field"]["fold"] >=
          by["demo", "surprise"]["brow"] / 3),
