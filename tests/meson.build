@@ -363,7 +363,7 @@ test('fidelity', find_program('sh'),
 	       # the denser 100-point model (issue 20 item 4) on the same people
 	       '--then',
 	       '--model', meson.project_source_root() / 'core/data/dense-model.tsv',
-	       '--max-shape', '0.40', '--max-ceiling-ratio', '1.25',
+	       '--max-shape', '0.40', '--max-ceiling-ratio', '1.20',
 	       '--scale-range', '0.9,1.1'],
 	env: fidelity_env, suite: 'data', protocol: 'tap', timeout: 120)
 # eyes: the lids move over a still eyeball on the open-eyed avatar, and the

@@ -67,7 +67,7 @@ demo=(--scan "$src/core/data/demo/scan.exr" --landmarks "$src/core/data/demo/lan
 check "synth with the 100-point model: 100 point rows" bash -c \
 	"'$omote' synth ${demo[*]} --weights happiness=1 -o '$dir/dense.exr' \
 	 --points '$dir/dp.tsv' && test \$(grep -vc '^#' '$dir/dp.tsv') -eq 101 &&
-	 grep -q '^100	cheek_8_l	' '$dir/dp.tsv'"
+	 grep -q '^100	cheek_6_l	' '$dir/dp.tsv'"
 refuses "measured with the 100-point model needs its 100 points" \
 	"(--measured needs all 100 of the model's)" \
 	"$omote" synth "${demo[@]}" --measured --weights fear=1 -o "$dir/x.exr"

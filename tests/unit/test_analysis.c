@@ -407,7 +407,7 @@ extra_points_are_analysed(void)
 	CHECK_INT_EQ(om_analysis_add(r->f.an, "x", OM_ANALYSIS_NEUTRAL, "1",
 				     &lm, "gap.tsv", &log), -EINVAL);
 	CHECK_STR_CONTAINS(log_cap.last, "gap.tsv: extra point 62 "
-			   "forehead_2_l without point 60 forehead_1");
+			   "forehead_1 without point 60 chin_1_r");
 	lm.present[61] = false;
 	CHECK_INT_EQ(om_analysis_add(r->f.an, "x", OM_ANALYSIS_NEUTRAL, "1",
 				     &lm, "few.tsv", &log), -EINVAL);

@@ -250,7 +250,7 @@ extra_points_round_trip(void)
 		CHECK(memcmp(m->change, back->change, sizeof(m->change)) == 0);
 		CHECK(memcmp(m->sd_change, back->sd_change,
 			     sizeof(m->sd_change)) == 0);
-		CHECK(strstr(text, "\n60\tforehead_1\t") != NULL);
+		CHECK(strstr(text, "\n60\tchin_1_r\t") != NULL);
 		if (counts[k] == OM_POINT_MAX) {
 			more = malloc(len + 32);
 			snprintf(more, len + 32, "%s161\tx\n", text);

@@ -252,13 +252,25 @@ def _poly_dist(poly, xy):
     return d
 
 
+# How far below the chin tip an extra point may go (cm), and the half-width
+# of the skin under the chin and the jaw it may take there: the jaw drop of
+# surprise and fear moves the skin under the chin and the throat, which the
+# scan sees and no thesis point reaches (tests/fidelity/README.md, "Where
+# the extra points go"); deeper, a point placed from the model's neutral can
+# fall off a scan's data.
+UNDER_CHIN = 3.0
+UNDER_CHIN_HALF_WIDTH = 4.5
+
+
 def extra_pool(v, lm68):
     """Face vertices an extra point may take: frontmost (a cylinder scan
-    sees them; nothing within 3 mm across is 2 mm in front), above the chin
-    tip and at most 4 cm above the brows, inside the jaw contour (0.6 cm in)
-    or the brows' span, and at least 4.5 mm from the eyes' and 3 mm from the
-    lips' outlines (the lids and the red of the lips are the thesis's
-    points' and the slit's)."""
+    sees them; nothing within 3 mm across is 2 mm in front), at most
+    UNDER_CHIN below the chin tip and 4 cm above the brows, inside the jaw
+    contour (0.6 cm in; under the chin, where the contour narrows, within
+    UNDER_CHIN_HALF_WIDTH of the midline less the same 0.6) or the brows'
+    span, and at least 4.5 mm from the eyes' and 3 mm from the lips'
+    outlines (the lids and the red of the lips are the thesis's points' and
+    the slit's)."""
     L = v[lm68]
     face = v[:FACE]
     xy = face[:, :2]
@@ -274,8 +286,9 @@ def extra_pool(v, lm68):
         zmax = np.where(d2 < 0.09, face[None, near, 2], -1e9).max(1)
         front[rows] = face[rows, 2] > zmax - 0.2
     contour = L[0:17]
-    ok = front & (face[:, 1] > L[8, 1] + 0.5) & (face[:, 1] < L[17:27, 1].max() + 4.0)
-    cx = np.interp(face[:, 1], contour[8::-1, 1], -contour[8::-1, 0])
+    ok = front & (face[:, 1] > L[8, 1] - UNDER_CHIN) & (face[:, 1] < L[17:27, 1].max() + 4.0)
+    cx = np.maximum(np.interp(face[:, 1], contour[8::-1, 1], -contour[8::-1, 0]),
+                    UNDER_CHIN_HALF_WIDTH)
     ok &= np.abs(face[:, 0]) < np.where(face[:, 1] < contour[0, 1], cx - 0.6,
                                         abs(L[17, 0]) + 0.2)
     for idx, margin in ((range(36, 42), 0.45), (range(42, 48), 0.45), (range(48, 60), 0.3)):
@@ -329,7 +342,10 @@ def extra_points(v, lm68, pts):
         else:
             new = [(f"{group}_{k}", group, i)]
         if len(out) + len(new) > EXTRA_MAX:
-            break
+            # the last place takes a midline point, not half a pair
+            count[group] -= 1
+            mind[cand == i] = 0
+            continue
         out += new
         for _, _, n in new:
             mind = np.minimum(mind, np.linalg.norm(face[cand] - face[n], axis=1))
