@@ -58,7 +58,7 @@ usage(FILE *out)
 		"  --r-fixed R       every kernel width r_i = R (cross-checks)\n"
 		"  --slit-fade F     let the slit's mask fade out over the fraction F\n"
 		"                    (0 .. 0.5) of its length next to each mouth\n"
-		"                    corner (default 0.25; 0 is the thesis's hard mask,\n"
+		"                    corner (default 0.5; 0 is the thesis's hard mask,\n"
 		"                    which creases the skin along rays through them)\n"
 		"  --no-folds        no fold shading: by default the colour darkens\n"
 		"                    where the warp compresses the skin (folds and\n"

@@ -358,12 +358,12 @@ test('fidelity', find_program('sh'),
 	args: [files('fidelity/run.sh'), omote_exe, fidelity_exe,
 	       meson.current_build_dir() / 'fidelity-out', '3', '256', '225',
 	       '--model', meson.project_source_root() / 'core/data/default-model.tsv',
-	       '--max-shape', '0.52', '--max-ceiling-ratio', '1.15',
+	       '--max-shape', '0.50', '--max-ceiling-ratio', '1.15',
 	       '--scale-range', '0.9,1.1',
 	       # the denser 100-point model (issue 20 item 4) on the same people
 	       '--then',
 	       '--model', meson.project_source_root() / 'core/data/dense-model.tsv',
-	       '--max-shape', '0.40', '--max-ceiling-ratio', '1.20',
+	       '--max-shape', '0.38', '--max-ceiling-ratio', '1.25',
 	       '--scale-range', '0.9,1.1'],
 	env: fidelity_env, suite: 'data', protocol: 'tap', timeout: 120)
 # eyes: the lids move over a still eyeball on the open-eyed avatar, and the

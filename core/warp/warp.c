@@ -34,12 +34,16 @@ om_warp_params_default(struct om_warp_params *params)
 	params->half = false;
 	params->coarse = false;
 	/* A third deliberate refinement of the thesis (after r_i and the
-	 * radial placement): the mask fades out over the quarter of the slit
-	 * next to each corner. The lips still part along the middle half,
-	 * but the surface no longer creases along every ray from a feature
-	 * point through 43 or 44 (seen on the demo avatar at happiness 1).
-	 * 0 gives the thesis's hard mask (--slit-fade 0). */
-	params->slit_fade = 0.25;
+	 * radial placement): the mask fades out from the middle of the slit
+	 * to each corner (f = 0.5; it was 0.25, the quarter next to each).
+	 * The lips still part (the mask is 0 at the middle and below a half
+	 * over the middle half), the surface no longer creases along every
+	 * ray from a feature point through 43 or 44 (seen on the demo avatar
+	 * at happiness 1), and the cheeks beside the corners are no longer
+	 * cut off from the other lip's points, which lowers the held-out
+	 * shape error (tests/fidelity/README.md). 0 gives
+	 * the thesis's hard mask (--slit-fade 0). */
+	params->slit_fade = 0.5;
 	/* A fourth (issue 20 item 6): an open eye's eyeball does not move
 	 * with its lids (core/warp/eyes.c). */
 	params->eyes = true;

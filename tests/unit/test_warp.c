@@ -497,14 +497,17 @@ faded_slit(void)
 	struct om_warp *warp = NULL;
 	LOG_CAPTURE(log);
 
-	fade = 0.25;
-	check_interpolates(OM_DOMAIN_IMAGE, true);
-	check_precomputed_is_direct(OM_DOMAIN_IMAGE);
-	low = lower_lip_move(true, &up);
-	printf("# faded: upper lip >= %.3g mm, lower lip <= %.3g mm\n", -up,
-	       low);
-	CHECK(-up > 3.0);
-	CHECK(low < 0.1 * -up);
+	/* the earlier default and the default (the widest fade) */
+	for (int k = 0; k < 2; k++) {
+		fade = k == 0 ? 0.25 : 0.5;
+		check_interpolates(OM_DOMAIN_IMAGE, true);
+		check_precomputed_is_direct(OM_DOMAIN_IMAGE);
+		low = lower_lip_move(true, &up);
+		printf("# faded %.2g: upper lip >= %.3g mm, lower lip <= "
+		       "%.3g mm\n", fade, -up, low);
+		CHECK(-up > 3.0);
+		CHECK(low < 0.1 * -up);
+	}
 	fade = 0;
 	om_warp_params_default(&params);
 	params.slit_fade = 0.6;

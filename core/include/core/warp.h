@@ -60,7 +60,7 @@ struct om_warp_params {
 				   its weight fades back to 1 over the fraction
 				   f of the slit's length next to each corner,
 				   so the surface has no crease along the rays
-				   through points 43 and 44; default 0.25 */
+				   through points 43 and 44; default 0.5 */
 	bool eyes;		/* the eyeballs of open eyes stay still
 				   while the lids move over them
 				   (core/warp/eyes.c; only when the
