@@ -6,6 +6,7 @@
 # renders/*.png, renders.tsv, results.json, table.md and sheet.png.
 #   run.sh [--model M.tsv] [--intensity X] [--out DIR] [--omote EXE]
 #          [--avatars A.tsv] [--yaw DEG] [--no-human] [--expect E.tsv]
+#          [--expressions LIST]
 # --model      expression model (default: omote synth's default model)
 # --intensity  weight of each expression (default 1.0)
 # --out        output folder (default: a new one under /tmp, kept)
@@ -13,6 +14,9 @@
 # --yaw        the side views' yaw (default 20: views -20, 0, +20)
 # --avatars    the avatars (default avatars.tsv here: name, scan, landmarks)
 # --no-human   face-api alone (about half the time)
+# --expressions  comma-separated expressions to judge (default all six:
+#              anger,disgust,fear,happiness,sadness,surprise); neutral is
+#              always rendered (it frames the views and is human's base)
 # --expect     TAP test instead of the table: each line of E.tsv (see
 #              expected.tsv) must be recognised; the table is '#' comments
 set -u
@@ -20,7 +24,9 @@ here=$(cd "$(dirname "$0")" && pwd)
 src=$(cd "$here/../.." && pwd)
 model= intensity=1.0 out= omote=$src/build/clients/omote avatars=$here/avatars.tsv
 yaw=20 expect= human=
-usage() { sed -n '2,20s/^# \{0,1\}//p' "$0" >&2; exit 2; }
+all_expressions="anger disgust fear happiness sadness surprise"
+expressions=$all_expressions
+usage() { sed -n '2,23s/^# \{0,1\}//p' "$0" >&2; exit 2; }
 while [ $# -gt 0 ]; do
 	case $1 in
 	--model) model=${2:?--model needs a file}; shift 2 ;;
@@ -31,6 +37,7 @@ while [ $# -gt 0 ]; do
 	--yaw) yaw=${2:?--yaw needs degrees}; shift 2 ;;
 	--no-human) human=--no-human; shift ;;
 	--expect) expect=${2:?--expect needs a file}; shift 2 ;;
+	--expressions) expressions=$(echo "${2:?--expressions needs a list}" | tr , ' '); shift 2 ;;
 	-h|--help) usage ;;
 	*) echo "run.sh: unknown option '$1'" >&2; usage ;;
 	esac
@@ -49,6 +56,11 @@ skip() {	# skip MESSAGE: the test cannot run on this machine
 [ -z "$model" ] || [ -r "$model" ] || fail "cannot read the model $model"
 [ -r "$avatars" ] || fail "cannot read the avatar list $avatars"
 [ -z "$expect" ] || [ -r "$expect" ] || fail "cannot read the expectations $expect"
+[ -n "$expressions" ] || fail "--expressions: no expression given"
+for e in $expressions; do
+	case " $all_expressions " in *" $e "*) ;;
+	*) fail "--expressions: unknown expression '$e' (one of: $all_expressions)" ;; esac
+done
 command -v node >/dev/null && [ -x /usr/bin/chromium ] ||
 	skip "node or /usr/bin/chromium missing (deploy/setup.sh installs them)"
 if [ ! -d "$here/node_modules/@vladmandic/face-api" ] ||
@@ -62,7 +74,6 @@ mkdir -p "$out/renders" || fail "cannot make $out/renders"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-expressions="anger disgust fear happiness sadness surprise"
 : >"$out/renders.tsv"
 lineno=0
 while IFS=$'\t' read -r name scan landmarks rest; do
