@@ -55,8 +55,8 @@ function render() {
   } else {
     const what = `${avatar} (${mode})`;
     if (p === 'publishing') text = `publishing ${what}`;
-    else if (p === 'standby') { text = `watching ${what}: another publisher drives it (${publisher.other})`; level = 'warn'; }
-    else if (p === 'taken') { text = `taken over by another publisher (${publisher.other}); watching ${what}`; level = 'warn'; }
+    else if (p === 'standby') { text = `watching ${what}: another publisher drives it (${publisher.other}); this page publishes once it leaves`; level = 'warn'; }
+    else if (p === 'taken') { text = `taken over by another publisher (${publisher.other}); watching ${what} until it leaves`; level = 'warn'; }
     else if (p === 'retry') { text = `watching ${what}; publisher reconnecting, ${nextTry(publisher.link.state.nextAt)}`; level = 'warn'; }
     else if (p === 'connecting' || p === 'asking') { text = `watching ${what}; connecting the publisher…`; level = 'warn'; }
     else if (p === 'failed') { text = `watching ${what}; publishing refused: ${publisher.link.state.message}`; level = 'warn'; }

@@ -6,7 +6,8 @@
 // link carries the view token only and opens a read-only viewer whose
 // sliders follow; a second publisher (another browser, then another tab)
 // is told by the server that one is active, asks before taking over and
-// sends nothing by itself; mode switches keep the camera and go into the URL; the
+// sends nothing by itself, and a waiting or taken-over page publishes once
+// the other leaves; mode switches keep the camera and go into the URL; the
 // mesh mode's mouth is dark when open and has no bright sliver when closed,
 // its ears' outline follows FRAME's without saw-teeth; FRAME_PACKED decodes as
 // FRAME_RAW with sub-rectangle texture updates; a restart under the open
@@ -267,14 +268,37 @@ try {
   'taking over resets nothing: no emotion sent, the face keeps its weights, the new device shows them',
   `device2 sent ${await om(tab2, () => window.omote.sentSeq)}, viewer happiness ${await viewer.locator('#w-happiness').inputValue()}`);
   await shot(page, 'tab1-taken-over');
+  // the second device leaves: the page taken over notices (it asks again
+  // every few seconds) and publishes again by itself, sending nothing
+  const seqTaken = await om(page, () => window.omote.sentSeq);
   await device2.close();
-  await page.click('#take-over');
-  ok(await wait(page, () => window.omote.canPublish, null, 10000), 'the first device takes back');
+  ok(await wait(page, () => window.omote.canPublish && /^publishing demo/.test(window.omote.status), null, 20000),
+    'the taker leaves: the first device notices and publishes again by itself', await om(page, () => window.omote.status));
+  await sleep(1000);
+  ok(await om(page, () => window.omote.sentSeq) === seqTaken && await viewer.locator('#w-happiness').inputValue() === '1.2',
+    'and sends nothing by itself (the face keeps its weights)', `sent ${seqTaken} -> ${await om(page, () => window.omote.sentSeq)}`);
   const tab3 = watch(await browser.newPage(), 'tab3');
   await tab3.goto(server.url);
   ok(await wait(tab3, () => window.omote.publisher === 'standby', null, 10000) && otherRe.test(await om(tab3, () => window.omote.status)) &&
     await om(page, () => window.omote.canPublish), 'a second tab of the same browser is told the same way; the first keeps publishing',
   await om(tab3, () => window.omote.status));
+  // the waiting tab asks again while the first publishes (refused, still
+  // waiting), and publishes once the first leaves
+  const asked = await om(tab3, () => window.omote.publisherObj.rechecks || 0);
+  ok(await wait(tab3, (n) => window.omote.publisherObj.rechecks > n && window.omote.publisher === 'standby' &&
+    window.omote.publisherObj.link.state.state === 'stopped', asked, 15000) && await om(page, () => window.omote.canPublish),
+  'the waiting tab asks again, is refused and keeps waiting; the first keeps publishing', await om(tab3, () => window.omote.status));
+  await shot(tab3, 'tab3-waiting');
+  await om(page, () => window.omote.publisherObj.stop());
+  ok(await wait(tab3, () => window.omote.canPublish && /^publishing demo/.test(window.omote.status), null, 20000),
+    'the first tab stops publishing: the waiting tab notices and publishes', await om(tab3, () => window.omote.status));
+  await sleep(1000);
+  ok(await om(tab3, () => window.omote.sentSeq) === 0 && await viewer.locator('#w-happiness').inputValue() === '1.2',
+    'the tab that took over sends nothing by itself', `sent ${await om(tab3, () => window.omote.sentSeq)}`);
+  await shot(tab3, 'tab3-took-over');
+  await om(page, () => window.omote.publisherObj.takeOver());
+  ok(await wait(page, () => window.omote.canPublish, null, 10000) && await wait(tab3, () => window.omote.publisher === 'taken', null, 10000),
+    'the first tab takes over again; the second says so', await om(tab3, () => window.omote.status));
   await tab3.close();
 
   // ---- modes: camera kept, mode in the URL, dark mouth in every mode ----

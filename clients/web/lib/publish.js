@@ -5,8 +5,11 @@
 // with PUBLISHER_EXISTS, naming it; the page waits for the user's "take
 // over" (a Hello without ask_first). A page that was publishing takes back
 // by itself after a dropped connection or a restart (it was not taken
-// over). It never sends weights the user did not set here: until a slider
-// or preset is used the sliders follow what the outputs show.
+// over). A page that waits (refused, or taken over) asks again every few
+// seconds (a refused Hello costs the server nothing) and publishes as soon
+// as the other publisher is gone. It never sends weights the user did not
+// set here: until a slider or preset is used the sliders follow what the
+// outputs show (and a page taken over forgets what it had set).
 import { Link, ROLE, ERR, CLIENT, nowUs } from './wire.js';
 
 export const EXPRESSIONS = ['anger', 'disgust', 'fear', 'happiness', 'sadness', 'surprise'];
@@ -29,7 +32,9 @@ export const PRESETS = {
 // publisher is connected: `other` says which; takeOver() to publish),
 // 'connecting', 'publishing', 'retry' (link.state.nextAt), 'taken' (taken
 // over: `other` says by whom), 'refused' (the token is not the publish
-// token), 'failed', 'off'.
+// token), 'failed', 'off'. In 'standby' and 'taken' it asks again every
+// RECHECK_MS (Hello.ask_first, the state kept meanwhile).
+export const RECHECK_MS = 3000;
 export class Publisher {
   constructor({ avatar, token, onState }) {
     Object.assign(this, { avatar, token, onState });
@@ -46,6 +51,7 @@ export class Publisher {
       avatar, hello: () => ({ version: 1, role: ROLE.PUBLISHER, token: this.token, client: CLIENT, askFirst: this.ask }),
       onMessage: (kind, m) => {
         if (kind === 'welcome') {
+          this.rechecking = false;
           this.ask = false;   // ours now: a reconnect takes it back
           this.seq = Math.max(this.seq, Number(m.lastSeq || 0));
           this.set('publishing');
@@ -56,10 +62,18 @@ export class Publisher {
       },
       onState: (st) => {
         if (st.state === 'open') return;
+        if (st.state === 'connecting' && this.rechecking) return;   // still waiting, as far as anyone can tell
+        this.rechecking = false;
         if (st.state === 'connecting') this.set(this.ask ? 'asking' : 'connecting');
         else if (st.state === 'retry') this.set('retry');
-        else if (st.code === ERR.PUBLISHER_EXISTS) { this.other = otherPublisher(st.message); this.set('standby'); }
-        else if (st.code === ERR.TAKEN_OVER) { this.other = otherPublisher(st.message); this.ask = true; this.set('taken'); }
+        else if (st.code === ERR.PUBLISHER_EXISTS) { this.other = otherPublisher(st.message); this.wait(); }
+        else if (st.code === ERR.TAKEN_OVER) {
+          this.other = otherPublisher(st.message);
+          this.ask = true;
+          this.touched = false;   // what it set is the past: coming back sends nothing
+          this.set('taken');
+          this.recheckLater();
+        }
         else if (st.code === ERR.BAD_TOKEN) this.set('refused');
         else if (st.code) this.set('failed');
       },
@@ -73,11 +87,34 @@ export class Publisher {
     this.ask = true;
     this.link.start();
   }
+  // refused with PUBLISHER_EXISTS: 'standby' (a 'taken' page stays taken)
+  wait() {
+    if (this.state !== 'taken') this.set('standby');
+    else this.set('taken');
+    this.recheckLater();
+  }
+  // Asks again in RECHECK_MS (0.8-1.2 of it), unless the user acts first.
+  recheckLater() {
+    clearTimeout(this.recheckTimer);
+    this.recheckAt = Date.now() + Math.round(RECHECK_MS * (0.8 + 0.4 * Math.random()));
+    this.recheckTimer = setTimeout(() => {
+      if (this.state !== 'standby' && this.state !== 'taken') return;
+      this.rechecks = (this.rechecks || 0) + 1;
+      this.ask = true;
+      this.rechecking = true;
+      this.link.start();
+    }, this.recheckAt - Date.now());
+  }
   takeOver() {
+    clearTimeout(this.recheckTimer);
+    this.rechecking = false;
+    if (this.link.ws) this.link.stop('taking over');   // an ask in flight
     this.ask = false;
     this.link.start();
   }
   stop() {
+    clearTimeout(this.recheckTimer);
+    this.rechecking = false;
     this.link.stop('left');
     this.set('off');
   }
