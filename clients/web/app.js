@@ -6,7 +6,9 @@
 //   token=TOKEN or publish=TOKEN  its publish token (a view token in
 //               `token` works too: the page is then view-only)
 //   mode=mesh|frame|basis|coeffs (default coeffs where WebGL2 is, else
-//   mesh), codec=packed|raw (FRAME), coeffs=cpu (COEFFS without the GPU)
+//   mesh), codec=packed|raw (FRAME), coeffs=cpu (COEFFS without the GPU),
+//   decode=main (FRAME's Envelopes parsed on the main thread, as before the
+//   worker took them: for comparison)
 import { AvatarView } from './lib/view.js';
 import { Publisher, buildControls, nextTry } from './lib/publish.js';
 import { ERR } from './lib/wire.js';
@@ -133,7 +135,7 @@ function main() {
   view = new AvatarView($('view'), {
     avatar, token: viewToken || publishToken, mode, codec: q.get('codec') === 'raw' ? 'raw' : 'packed',
     coeffs: q.get('coeffs') === 'cpu' ? 'cpu' : 'gpu',
-    frameStep: q.get('detail') === '1' ? 1 : 2,
+    frameStep: q.get('detail') === '1' ? 1 : 2, decode: q.get('decode') === 'main' ? 'main' : 'worker',
     onLink: (st) => {
       linkState = st;
       state.link = st;

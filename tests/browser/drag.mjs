@@ -26,3 +26,21 @@ export async function dragFigures(page, seconds = 3) {
   return { seconds: s, sent, moves: after.moves - before.moves, inputs: after.inputs - before.inputs,
     fps: (after.renders - before.renders) / s, outputs: after.outputs - before.outputs };
 }
+
+// What one render of the page's view costs, ms (median of 5, each made to
+// finish by a one-pixel readPixels), and its triangles: on a software
+// renderer this, not the page's scripts, is what paces pointer moves
+// (Chromium hands them over once per animation frame).
+export async function renderCost(page) {
+  return page.evaluate(() => {
+    const v = window.omote.view, gl = v.renderer.getContext(), px = new Uint8Array(4), ms = [];
+    for (let i = 0; i < 5; i++) {
+      const t0 = performance.now();
+      v.renderer.render(v.scene, v.camera);
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+      ms.push(performance.now() - t0);
+    }
+    ms.sort((a, b) => a - b);
+    return { ms: ms[2], triangles: v.grid ? v.grid.triangles : v.geo.index.count / 3 };
+  });
+}

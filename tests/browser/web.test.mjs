@@ -23,7 +23,7 @@ import { chromium } from 'playwright-core';
 import { cameraCase } from './camera.mjs';
 import { bail, done, installPixels, ok } from './lib.mjs';
 import { placeCamera, ears, reversals, distance } from './silhouette.mjs';
-import { dragFigures } from './drag.mjs';
+import { dragFigures, renderCost } from './drag.mjs';
 
 const [outDir, src, serverExe, cliExe] = process.argv.slice(2);
 const landmarks = join(src, 'core/data/demo/landmarks.tsv');
@@ -402,20 +402,47 @@ try {
     'FRAME uploads the whole textures only for the key frame, then only the box of changed texels of each rectangle (one sub-image per texture)',
     `${pk.pic.updatedPixels} texels uploaded, ${pk.pic.rectPixels} in rectangles, ${frames} frames`);
   for (const p of fpages) await p.close();
-  // a 3 s drag of the happiness slider on the publishing page in FRAME and
-  // in MESH mode: pointer moves the page handled, its renders per second
-  // (drag.mjs; figures, not assertions: the host's load decides them)
-  for (const mode of ['frame', 'mesh']) {
+  // a 3 s drag of the happiness slider on the publishing page in FRAME
+  // (Envelopes parsed on the main thread as before, ?decode=main, then in
+  // the worker) and in MESH mode: pointer moves the page handled, its
+  // renders per second (drag.mjs; figures, not assertions: the host's load
+  // decides them); what can be checked: the worker parsed every Frame of
+  // the worker run and none of the other, and the picture is right after
+  for (const [mode, decode] of [['frame', 'main'], ['frame', 'worker'], ['mesh', 'worker']]) {
+    await om(page, (d) => { window.omote.view.opts.decode = d; }, decode);
     await page.selectOption('#mode', mode);
     await wait(page, (m) => window.omote.frames > 0 && (m === 'frame' ? window.omote.view.grid && window.omote.view.grid.framed : window.omote.view.geo && !window.omote.view.grid), mode, 30000);
     await sleep(1500);
-    const d = await dragFigures(page);
+    const d = await dragFigures(page), rc = await renderCost(page);
     const pic = mode === 'frame' ? await om(page, () => window.omote.picture()) : null;
-    figure(`${mode.toUpperCase()} mode, a ${d.seconds.toFixed(1)} s slider drag: ${d.sent} pointer moves taken, ${d.moves} handled, ${d.inputs} slider inputs, ${d.fps.toFixed(1)} renders/s, ${d.outputs} outputs` +
+    const name = mode === 'frame' ? `FRAME mode (Envelopes parsed ${decode === 'main' ? 'on the main thread' : 'in the worker'})` : 'MESH mode';
+    figure(`${name}, a ${d.seconds.toFixed(1)} s slider drag: ${d.sent} pointer moves taken, ${d.moves} handled, ${d.inputs} slider inputs, ${d.fps.toFixed(1)} renders/s, ${d.outputs} outputs; one render ${rc.ms.toFixed(0)} ms (${rc.triangles} triangles)` +
       (pic ? ` (${pic.skipped} of ${pic.frames} frames skipped by the worker, covered by a later one)` : '') +
       `; host load average ${readFileSync('/proc/loadavg', 'utf8').split(' ').slice(0, 3).join(' ')}`);
-    ok(d.inputs > 0, `the slider drag is handled in ${mode.toUpperCase()} mode`, `${d.inputs} inputs`);
+    ok(d.inputs > 0, `the slider drag is handled in ${name}`, `${d.inputs} inputs`);
+    if (pic) {
+      ok(pic.frames > 1 && pic.parsedInWorker === (decode === 'worker' ? pic.frames : 0),
+        `${name}: ${decode === 'worker' ? 'the worker parsed every Frame (the page none)' : 'the page parsed every Frame'}`, JSON.stringify(pic));
+    }
+    if (pic && decode === 'worker') {
+      // the picture after the drag: the page's FRAME equals a fresh
+      // viewer's key frame of the same frame (range exact, colour within 1 %)
+      const fresh = watch(await browser.newPage(), 'frame-check');
+      await fresh.goto(`${server.viewUrl}&mode=frame`);
+      let same = false, a = null, b = null;
+      for (let i = 0; i < 60 && !same; i++) {
+        await sleep(500);
+        a = await om(page, () => window.omote.picture());
+        b = await om(fresh, () => window.omote.picture && window.omote.picture());
+        same = b && a.frameNo === b.frameNo && a.rangeSum === b.rangeSum && Math.abs(a.rgbSum - b.rgbSum) < 0.01 * b.rgbSum;
+      }
+      ok(same && (await om(page, () => window.omote.errors.length)) === 0,
+        'after the drag the picture the worker built is a fresh viewer\'s (range exact, colour within 1 %)', JSON.stringify([a, b]));
+      await shot(page, 'frame-after-drag');
+      await fresh.close();
+    }
   }
+  await om(page, () => { window.omote.view.opts.decode = 'worker'; });
   await page.selectOption('#mode', 'mesh');
 
   // ---- restart under the open pages ----

@@ -1,17 +1,24 @@
-// Decodes FRAME rectangles off the main thread: the page posts each Frame
-// in order ({ id, frame, cols, rows }, or { reset: true } when a viewer
-// starts). This worker keeps the range image every FRAME_PACKED delta is
-// coded against and the picture as the page shows it (range and colour),
-// and answers each Frame with the box of texels that really changed in it
-// (a rectangle's rows are mostly as before) as the two textures' bytes,
-// ready for one texSubImage2D each: range as RGBA with R = high byte, G =
-// low byte, and colour as RGBA; plus the box's range (Uint16Array) for the
-// page's own copy. A Frame whose rectangle a later queued one covers (the
-// decoding fell behind: a busy host) only advances the range image and is
-// answered { skipped: true }: its colour is not decoded, and the next one
-// shows its changes. Errors are answered { error } (the page then asks for
-// a key frame). Every length is checked before writing.
+// Decodes FRAME off the main thread. The page hands this worker each
+// FRAME Envelope as it came off the socket ({ id, buf, cols, rows }, the
+// ArrayBuffer transferred, not copied: the page never parses it), or an
+// already parsed Frame ({ id, frame, cols, rows }, ?decode=main), or
+// { reset: true } when a viewer starts; { proto } first, the schema's text.
+// This worker parses the Envelope (protobufjs), keeps the range image every
+// FRAME_PACKED delta is coded against and the picture as the page shows it
+// (range and colour), and answers each Frame with what the page needs of it
+// (meta: seq, times, frame numbers, rectangle, weights) and the box of
+// texels that really changed in it (a rectangle's rows are mostly as
+// before) as the two textures' bytes, ready for one texSubImage2D each:
+// range as RGBA with R = high byte, G = low byte, and colour as RGBA; plus
+// the box's range (Uint16Array) for the page's own copy. A Frame whose
+// rectangle a later queued one covers (the decoding fell behind: a busy
+// host) only advances the range image and is answered { skipped: true }:
+// its colour is not decoded, and the next one shows its changes. Errors are
+// answered { error } (the page then asks for a key frame). Every length is
+// checked before writing.
+importScripts('../vendor/protobuf.min.js');
 const FRAME_RAW = 0, FRAME_PACKED = 1;
+let Envelope = null;
 let grid = null;    // { cols, rows, range (the deltas' base), shown, rgba (as the page has them), frameNo }
 
 async function inflate(bytes) {
@@ -125,6 +132,31 @@ function covers(a, b) {
   return a.key || (a.x <= b.x && a.y <= b.y && a.x + a.width >= b.x + b.width && a.y + a.height >= b.y + b.height);
 }
 
+// What the page keeps of a Frame (uint64s as numbers: the schema's
+// counters stay far below 2^53).
+const num = (v) => (v && typeof v === 'object' ? Number(v.toString()) : Number(v || 0));
+function meta(f) {
+  return { seq: num(f.seq), clientTimeUs: num(f.clientTimeUs), frameNo: num(f.frameNo), baseFrameNo: num(f.baseFrameNo),
+    key: !!f.key, codec: f.codec || 0, x: f.x || 0, y: f.y || 0, width: f.width || 0, height: f.height || 0,
+    weights: f.weights && f.weights.length ? Array.from(f.weights) : null };
+}
+
+// A queued Frame: { id, frame (meta and the range and rgb bytes), cols,
+// rows, parsed (true: this worker parsed its Envelope) }, or an error.
+function parse(m) {
+  if (!m.buf) return { ...m, frame: { ...m.frame, ...meta(m.frame) }, parsed: false };
+  if (!Envelope) return { id: m.id, error: 'frame worker: a Frame before the schema' };
+  let env;
+  try {
+    env = Envelope.decode(new Uint8Array(m.buf));
+  } catch (e) {
+    return { id: m.id, error: `Frame: undecodable Envelope (${e.message})` };
+  }
+  if (env.msg !== 'frame') return { id: m.id, error: `frame worker: a ${env.msg} Envelope, not a Frame` };
+  const f = env.frame;
+  return { id: m.id, cols: m.cols, rows: m.rows, parsed: true, frame: { ...meta(f), range: f.range, rgb: f.rgb } };
+}
+
 const queue = [];
 let busy = false;
 async function pump() {
@@ -132,23 +164,31 @@ async function pump() {
   while (queue.length) {
     const m = queue.shift();
     if (m.reset) { grid = null; continue; }
+    if (m.error) { grid = null; self.postMessage({ id: m.id, error: m.error }); continue; }
     let skip = false;
     for (const q of queue) {
       if (q.reset) break;
+      if (q.error) continue;
       if (!m.frame.key && covers(q.frame, m.frame)) { skip = true; break; }
     }
+    const info = { id: m.id, meta: meta(m.frame), parsed: m.parsed };
     try {
       const r = await decodeFrame(m.frame, m.cols, m.rows, skip);
-      if (!r) self.postMessage({ id: m.id, skipped: true });
-      else self.postMessage({ id: m.id, ...r }, [r.boxRange.buffer, r.rangeTexels.buffer, r.colorTexels.buffer]);
+      if (!r) self.postMessage({ ...info, skipped: true });
+      else self.postMessage({ ...info, ...r }, [r.boxRange.buffer, r.rangeTexels.buffer, r.colorTexels.buffer]);
     } catch (e) {
       grid = null;   // the next must be a key frame
-      self.postMessage({ id: m.id, error: e.message });
+      self.postMessage({ ...info, error: e.message });
     }
   }
   busy = false;
 }
 self.onmessage = (ev) => {
-  queue.push(ev.data);
+  const m = ev.data;
+  if (m.proto) {
+    Envelope = protobuf.parse(m.proto).root.lookupType('omote.v1.Envelope');
+    return;
+  }
+  queue.push(m.reset ? m : parse(m));
   if (!busy) pump();
 };

@@ -6,14 +6,18 @@
 //          evaluated here, in the vertex shader (WebGL2) or on the CPU
 //          (coeffs.js; opts.coeffs 'cpu' forces the CPU)
 //   FRAME  the range + colour image on the GPU: two textures updated only
-//          in the changed rectangle (decoded in a worker), drawn as the
-//          cylinder grid displaced in the vertex shader
+//          in the box of texels that changed, drawn as the cylinder grid
+//          displaced in the vertex shader. The page never parses a Frame:
+//          its Envelope goes to a worker as it came (transferred), which
+//          parses and decodes it (lib/frame-worker.js); opts.decode 'main'
+//          parses it here first (the old way, for comparison)
 // The opened mouth shows the same dark cavity as FRAME in every mode: the
 // mesh's inner side is drawn in the cavity colour, so the slit shows the
 // dark inside of the head instead of its lit back.
 import * as THREE from 'three';
 import { OrbitControls } from '../vendor/OrbitControls.js';
 import { Link, ROLE, MODE, FRAME_RAW, FRAME_PACKED, CLIENT, nowUs } from './wire.js';
+import { OMOTE_PROTO } from '../vendor/omote-proto.js';
 import { Folds, foldsWanted } from './folds.js';
 import { coeffsSetup, coeffsPositions, coeffsGpuOk, coeffsGpu } from '../coeffs.js';
 
@@ -83,6 +87,7 @@ export class AvatarView {
         maxFps: opts.maxFps || 0, frameCodec: opts.codec === 'raw' ? FRAME_RAW : FRAME_PACKED }),
       onMessage: (kind, m) => this.message(kind, m),
       onState: (st) => opts.onLink && opts.onLink(st),
+      route: (buf) => this.routeFrame(buf),
     });
     views.add(this);
     this.link.start();
@@ -390,18 +395,35 @@ export class AvatarView {
     if (!this.worker) {
       this.worker = new Worker(new URL('./frame-worker.js', import.meta.url));
       this.worker.onmessage = (ev) => this.frameDecoded(ev.data);
+      this.worker.postMessage({ proto: OMOTE_PROTO });
       this.frameQueue = new Map();
       this.frameId = 0;
     }
   }
 
+  // A FRAME Envelope off the socket (field 4, Envelope.frame, is its first
+  // and only field: tag byte 0x22) goes to the worker unparsed, the
+  // ArrayBuffer transferred; true when taken.
+  routeFrame(buf) {
+    if (this.mode !== 'frame' || this.opts.decode === 'main' || !this.welcome || !(buf instanceof ArrayBuffer) ||
+        buf.byteLength < 2 || new Uint8Array(buf, 0, 1)[0] !== 0x22) return false;
+    if (!this.grid) this.frameGrid();
+    const id = ++this.frameId;
+    this.frameQueue.set(id, { grid: this.grid });
+    this.grid.pending++;
+    this.worker.postMessage({ id, buf, cols: this.grid.cols, rows: this.grid.rows }, [buf]);
+    return true;
+  }
+
+  // ?decode=main: a Frame the page parsed (its bytes copied to the worker).
   frame(m) {
     if (!this.welcome) return;
     if (!this.grid) this.frameGrid();
     const id = ++this.frameId;
     const f = { x: m.x, y: m.y, width: m.width, height: m.height, key: !!m.key, codec: m.codec || 0,
-      frameNo: Number(m.frameNo), baseFrameNo: Number(m.baseFrameNo), range: m.range, rgb: m.rgb };
-    this.frameQueue.set(id, { m, f, grid: this.grid });
+      frameNo: Number(m.frameNo), baseFrameNo: Number(m.baseFrameNo), seq: Number(m.seq),
+      clientTimeUs: Number(m.clientTimeUs), weights: m.weights ? Array.from(m.weights) : null, range: m.range, rgb: m.rgb };
+    this.frameQueue.set(id, { grid: this.grid });
     this.grid.pending++;
     this.worker.postMessage({ id, frame: f, cols: this.grid.cols, rows: this.grid.rows });
   }
@@ -410,20 +432,21 @@ export class AvatarView {
     const q = this.frameQueue.get(res.id);
     this.frameQueue.delete(res.id);
     if (!q || q.grid !== this.grid) return;   // from before a reconnect
-    const g = this.grid, f = q.f;
+    const g = this.grid, f = res.meta;
     g.pending--;
-    if (res.error) {
-      this.errors.push(res.error);
+    if (res.error || !f) {
+      this.errors.push(res.error || 'frame worker: an answer without a Frame');
       if (!g.askedKey) { g.askedKey = true; this.link.send({ keyFrameRequest: {} }); }
       return;
     }
     g.frameNo = f.frameNo;
     g.decoded = (g.decoded || 0) + 1;
+    if (res.parsed) g.parsedInWorker = (g.parsedInWorker || 0) + 1;
     g.rectPixels = (g.rectPixels || 0) + f.width * f.height;
     g.packedDeltas = (g.packedDeltas || 0) + (f.codec === FRAME_PACKED && !f.key ? 1 : 0);
     if (res.skipped) {   // a later frame covers it: only counted
       g.skipped = (g.skipped || 0) + 1;
-      this.output(q.m);
+      this.output(f);
       return;
     }
     if (f.key) {
@@ -450,7 +473,7 @@ export class AvatarView {
     g.updatedPixels = (g.updatedPixels || 0) + uploaded;
     this.redraw = true;
     if (!g.framed) this.frameFit();
-    this.output(q.m);
+    this.output(f);
   }
 
   // Writes a box of texels into a texture the GPU already has (one
@@ -473,16 +496,34 @@ export class AvatarView {
     return true;
   }
 
+  // Where the camera looks at the head from: azimuth about the vertical
+  // axis (0 = front, the grid's middle column) and elevation, radians.
+  viewAngles() {
+    const d = this.camera.position.clone().sub(this.controls.target);
+    return { az: Math.atan2(d.x, d.z), el: Math.atan2(d.y, Math.hypot(d.x, d.z)) };
+  }
+
   // FRAME's triangles: only quads with data at a corner or next to one
-  // (the margin covers what the next frames move). Rebuilt after a key
-  // frame and every 2 s while frames arrive.
+  // (the margin covers what the next frames move), and only the columns
+  // that can face the camera: within 110 degrees of its azimuth (the far
+  // side of the head is back faces, which a software renderer would still
+  // transform: half the work); all of them when the camera looks from
+  // more than 50 degrees above or below. Rebuilt after a key frame, every
+  // 2 s while frames arrive and when the camera has turned 15 degrees.
   frameIndex() {
     const g = this.grid, L = g.lattice, { cs, rs, nc, nr, idx } = L;
     const valid = new Uint8Array(nc * nr);
     for (let j = 0; j < nr; j++) for (let i = 0; i < nc; i++) valid[j * nc + i] = g.range[rs[j] * g.cols + cs[i]] ? 1 : 0;
+    const { az, el } = this.viewAngles(), all = Math.abs(el) > 50 * Math.PI / 180;
+    const faces = new Uint8Array(nc);
+    for (let i = 0; i + 1 < nc; i++) {
+      const th = ((cs[i] + cs[i + 1]) / 2 - g.cols / 2) * 2 * Math.PI / g.cols;
+      faces[i] = all || Math.cos(th - az) > Math.cos(110 * Math.PI / 180) ? 1 : 0;
+    }
     let k = 0;
     for (let j = 0; j + 1 < nr; j++) {
       for (let i = 0; i + 1 < nc; i++) {
+        if (!faces[i]) continue;
         let any = 0;
         for (let dj = -1; dj <= 2 && !any; dj++) {
           const jj = j + dj;
@@ -503,7 +544,17 @@ export class AvatarView {
     this.geo.setDrawRange(0, k);
     L.at = performance.now();
     L.stale = false;
+    L.view = { az, el, all };
     g.triangles = k / 3;
+  }
+
+  // The camera turned far enough from where FRAME's index was made for.
+  frameIndexTurned() {
+    const L = this.grid && this.grid.lattice;
+    if (!L || !L.view) return false;
+    const { az, el } = this.viewAngles(), lim = 15 * Math.PI / 180;
+    const daz = Math.abs(Math.atan2(Math.sin(az - L.view.az), Math.cos(az - L.view.az)));
+    return (Math.abs(el) > 50 * Math.PI / 180) !== L.view.all || (!L.view.all && daz > lim);
   }
 
   // The first picture with data: fit the camera to its points.
@@ -532,7 +583,7 @@ export class AvatarView {
     let rs = 0, cs = 0;
     for (let i = 0; i < g.range.length; i++) rs += g.range[i];
     for (let i = 0; i < g.rgba.length; i++) if ((i & 3) !== 3 && g.range[i >> 2]) cs += g.rgba[i];
-    return { frameNo: g.frameNo, packedDeltas: g.packedDeltas || 0, rangeSum: rs, rgbSum: cs, updatedPixels: g.updatedPixels || 0, rectPixels: g.rectPixels, keys: g.keys || 0, frames: g.decoded, skipped: g.skipped || 0 };
+    return { frameNo: g.frameNo, packedDeltas: g.packedDeltas || 0, rangeSum: rs, rgbSum: cs, updatedPixels: g.updatedPixels || 0, rectPixels: g.rectPixels, keys: g.keys || 0, frames: g.decoded, skipped: g.skipped || 0, parsedInWorker: g.parsedInWorker || 0 };
   }
 
   // Screen position (CSS px) of cylinder-grid pixel (col, row) as drawn.
@@ -565,7 +616,10 @@ export class AvatarView {
     }
     this.controls.update();
     const L = this.grid && this.grid.lattice;
-    if (L && L.stale && performance.now() - L.at > 2000) { this.frameIndex(); this.redraw = true; }
+    if (L && L.at && ((L.stale && performance.now() - L.at > 2000) || (this.redraw && this.frameIndexTurned()))) {
+      this.frameIndex();
+      this.redraw = true;
+    }
     if (this.redraw) {
       this.renderer.render(this.scene, this.camera);
       this.redraw = false;

@@ -46,9 +46,12 @@ export const BACKOFF_MAX_MS = 15000;
 //   open        Welcome received
 //   retry       closed or refused; the next try is at nextAt (ms, Date.now())
 //   stopped     refused for good (code says why) or closed by us
+//
+// route(ArrayBuffer), optional: sees each binary message first and returns
+// true when it took it (FRAME views hand their Frames to a worker unparsed).
 export class Link {
-  constructor({ avatar, hello, onMessage, onState }) {
-    Object.assign(this, { avatar, hello, onMessage, onState });
+  constructor({ avatar, hello, onMessage, onState, route }) {
+    Object.assign(this, { avatar, hello, onMessage, onState, route });
     this.ws = null;
     this.timer = 0;
     this.backoff = 0;
@@ -74,6 +77,7 @@ export class Link {
     ws.onopen = () => ws.send(encode({ hello: this.hello() }));
     ws.onmessage = (ev) => {
       if (this.ws !== ws || typeof ev.data === 'string') return;
+      if (this.route && this.route(ev.data)) return;
       let kind, msg;
       try {
         [kind, msg] = decode(ev.data);
