@@ -8,7 +8,7 @@ export const ROLE = { PUBLISHER: 1, VIEWER: 2 };
 export const MODE = { frame: 1, mesh: 2, basis: 3, coeffs: 4 };
 export const FRAME_RAW = 0, FRAME_PACKED = 1;
 export const ERR = {
-  BAD_MESSAGE: 1, BAD_VERSION: 3, BAD_AVATAR_ID: 4, UNKNOWN_AVATAR: 5, BAD_TOKEN: 6,
+  BAD_MESSAGE: 1, UNEXPECTED_MESSAGE: 2, BAD_VERSION: 3, BAD_AVATAR_ID: 4, UNKNOWN_AVATAR: 5, BAD_TOKEN: 6,
   RATE_LIMITED: 9, NOT_READY: 10, PUBLISHER_EXISTS: 11, TOO_MANY_VIEWERS: 12, TOO_MANY_CONNECTIONS: 13,
   TAKEN_OVER: 18, SLOW_CONSUMER: 19, SHUTTING_DOWN: 20, INTERNAL: 21, BAD_MODE: 22,
 };
@@ -40,6 +40,10 @@ const RETRY_FIRST = {
   [ERR.UNKNOWN_AVATAR]: 10000,
 };
 export const BACKOFF_MAX_MS = 15000;
+// UNEXPECTED_MESSAGE before the Welcome: the server's --hello-timeout ran
+// out before this page's Hello came (its first message: a page starved by
+// a busy host, a laptop waking up); retried as a dropped connection.
+const LATE_HELLO_MS = 1000;
 
 // States a Link reports (onState({ state, code, message, nextAt })):
 //   connecting  the socket is opening / Hello sent
@@ -73,6 +77,7 @@ export class Link {
     const ws = this.ws = new WebSocket(wsUrl(this.avatar), 'omote.v1');
     ws.binaryType = 'arraybuffer';
     this.refusal = null;
+    let welcomed = false;
     this.set({ state: 'connecting', code: 0, message: '' });
     ws.onopen = () => ws.send(encode({ hello: this.hello() }));
     ws.onmessage = (ev) => {
@@ -90,6 +95,7 @@ export class Link {
         return;
       }
       if (kind === 'welcome') {
+        welcomed = true;
         this.backoff = 0;
         this.set({ state: 'open', code: 0, message: '' });
       }
@@ -100,12 +106,13 @@ export class Link {
       this.ws = null;
       const r = this.refusal;
       if (this.stopped) return;
-      if (r && !(r.code in RETRY_FIRST)) {
+      const late = r && r.code === ERR.UNEXPECTED_MESSAGE && !welcomed;
+      if (r && !(r.code in RETRY_FIRST) && !late) {
         this.stopped = true;
         this.set({ state: 'stopped', code: r.code, message: r.message });
         return;
       }
-      const first = r ? RETRY_FIRST[r.code] : 500;
+      const first = late ? LATE_HELLO_MS : r ? RETRY_FIRST[r.code] : 500;
       this.backoff = this.backoff ? Math.min(this.backoff * 2, BACKOFF_MAX_MS) : first;
       const d = Math.round(this.backoff * (0.8 + 0.4 * Math.random()));
       this.timer = setTimeout(() => this.connect(), d);
