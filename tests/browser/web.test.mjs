@@ -413,15 +413,18 @@ try {
     await page.selectOption('#mode', mode);
     await wait(page, (m) => window.omote.frames > 0 && (m === 'frame' ? window.omote.view.grid && window.omote.view.grid.framed : window.omote.view.geo && !window.omote.view.grid), mode, 30000);
     await sleep(1500);
+    const pic0 = mode === 'frame' ? await om(page, () => window.omote.picture()) : null;
     const d = await dragFigures(page), rc = await renderCost(page);
-    const pic = mode === 'frame' ? await om(page, () => window.omote.picture()) : null;
+    // this drag's frames (the same FRAME connection may have had the other's)
+    const pic1 = mode === 'frame' ? await wait(page, (f) => window.omote.picture().frames > f, pic0.frames, 20000) && await om(page, () => window.omote.picture()) : null;
+    const pic = pic1 && { ...pic1, frames: pic1.frames - pic0.frames, skipped: pic1.skipped - pic0.skipped, parsedInWorker: pic1.parsedInWorker - pic0.parsedInWorker };
     const name = mode === 'frame' ? `FRAME mode (Envelopes parsed ${decode === 'main' ? 'on the main thread' : 'in the worker'})` : 'MESH mode';
     figure(`${name}, a ${d.seconds.toFixed(1)} s slider drag: ${d.sent} pointer moves taken, ${d.moves} handled, ${d.inputs} slider inputs, ${d.fps.toFixed(1)} renders/s, ${d.outputs} outputs; one render ${rc.ms.toFixed(0)} ms (${rc.triangles} triangles)` +
       (pic ? ` (${pic.skipped} of ${pic.frames} frames skipped by the worker, covered by a later one)` : '') +
       `; host load average ${readFileSync('/proc/loadavg', 'utf8').split(' ').slice(0, 3).join(' ')}`);
     ok(d.inputs > 0, `the slider drag is handled in ${name}`, `${d.inputs} inputs`);
-    if (pic) {
-      ok(pic.frames > 1 && pic.parsedInWorker === (decode === 'worker' ? pic.frames : 0),
+    if (mode === 'frame') {
+      ok(pic && pic.frames > 0 && pic.parsedInWorker === (decode === 'worker' ? pic.frames : 0),
         `${name}: ${decode === 'worker' ? 'the worker parsed every Frame (the page none)' : 'the page parsed every Frame'}`, JSON.stringify(pic));
     }
     if (pic && decode === 'worker') {
