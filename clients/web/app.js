@@ -8,7 +8,8 @@
 //   mode=mesh|frame|basis|coeffs (default coeffs where WebGL2 is, else
 //   mesh), codec=packed|raw (FRAME), coeffs=cpu (COEFFS without the GPU),
 //   decode=main (FRAME's Envelopes parsed on the main thread, as before the
-//   worker took them: for comparison)
+//   worker took them: for comparison), refine=0 (MESH, BASIS, COEFFS: the
+//   view mesh as sent, its coarse parts not refined)
 import { AvatarView } from './lib/view.js';
 import { Publisher, buildControls, nextTry } from './lib/publish.js';
 import { ERR } from './lib/wire.js';
@@ -136,6 +137,7 @@ function main() {
     avatar, token: viewToken || publishToken, mode, codec: q.get('codec') === 'raw' ? 'raw' : 'packed',
     coeffs: q.get('coeffs') === 'cpu' ? 'cpu' : 'gpu',
     frameStep: q.get('detail') === '1' ? 1 : 2, decode: q.get('decode') === 'main' ? 'main' : 'worker',
+    refine: q.get('refine') !== '0',
     onLink: (st) => {
       linkState = st;
       state.link = st;

@@ -3,7 +3,8 @@
 // front camera. Per screen row around each ear the outermost foreground x;
 // a staircase or saw-teeth show as reversals (the outline turning back by
 // 2 px or more: a smooth ear turns about twice) and as distance to FRAME's
-// outline. Used by web.test.mjs; screenshots go to OUTDIR.
+// outline; the shoulders' top outline the same way, per column.
+// Used by web.test.mjs; screenshots go to OUTDIR.
 import { installPixels } from './lib.mjs';
 
 // The camera both pictures are taken from (mm; Welcome's frame): the head's
@@ -21,14 +22,23 @@ export async function placeCamera(page, cam = FRONT) {
 
 // Per row y0..y1 the outermost foreground x of a PNG in [x0, x1], from the
 // left (side -1: the leftmost) or the right (side 1), -1 where the row has
-// none; decoded in the page.
-export async function outline(page, png, y0, y1, x0, x1, side) {
+// none; decoded in the page. columns: the same per column x0..x1, the
+// topmost foreground y in [y0, y1] (side ignored).
+export async function outline(page, png, y0, y1, x0, x1, side, columns = false) {
   await installPixels(page);
-  return page.evaluate(async ({ b64, y0, y1, x0, x1, side }) => {
+  return page.evaluate(async ({ b64, y0, y1, x0, x1, side, columns }) => {
     const { w, h, d } = await window.omotePixels(b64);
     const bgi = (w * (h - 1)) * 4, bg = [d[bgi], d[bgi + 1], d[bgi + 2]];
     const fg = (x, y) => { const i = (y * w + x) * 4; return Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 30; };
     const xs = [];
+    if (columns) {
+      for (let x = x0; x <= x1; x++) {
+        let found = -1;
+        for (let y = y0; y <= y1 && found < 0; y++) if (fg(x, y)) found = y;
+        xs.push(found);
+      }
+      return xs;
+    }
     for (let y = y0; y <= y1; y++) {
       let found = -1;
       if (side < 0) { for (let x = x0; x <= x1 && found < 0; x++) if (fg(x, y)) found = x; }
@@ -36,7 +46,7 @@ export async function outline(page, png, y0, y1, x0, x1, side) {
       xs.push(found);
     }
     return xs;
-  }, { b64: png.toString('base64'), y0: Math.round(y0), y1: Math.round(y1), x0: Math.round(x0), x1: Math.round(x1), side });
+  }, { b64: png.toString('base64'), y0: Math.round(y0), y1: Math.round(y1), x0: Math.round(x0), x1: Math.round(x1), side, columns });
 }
 
 // Times the outline turns back by `hyst` px or more (a hysteresis, so
@@ -70,4 +80,14 @@ export async function ears(page, png, er, el, maxX, half = 75) {
     left: await outline(page, png, left.y - half, left.y + half, 0, mid, -1),
     right: await outline(page, png, right.y - half, right.y + half, mid, maxX, 1),
   };
+}
+
+// The top outline of the shoulder on the left of the screen (the other
+// lies under the page's panel): per screen column, the topmost foreground
+// y below the ears (from 40 px under the rows of E_r and E_l down to maxY),
+// in the columns from `from` + `width` px to `from` px left of the ear
+// point there. Polygons show as distance to FRAME's curve.
+export function shoulder(page, png, er, el, maxY, from = 60, width = 180) {
+  const left = er.x < el.x ? er : el, y0 = Math.max(er.y, el.y) + 40;
+  return outline(page, png, y0, maxY, Math.max(0, left.x - from - width), left.x - from, 0, true);
 }

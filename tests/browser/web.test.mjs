@@ -22,7 +22,7 @@ import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { cameraCase } from './camera.mjs';
 import { bail, done, installPixels, ok } from './lib.mjs';
-import { placeCamera, ears, reversals, distance } from './silhouette.mjs';
+import { placeCamera, ears, reversals, distance, shoulder } from './silhouette.mjs';
 import { dragFigures, renderCost } from './drag.mjs';
 
 const [outDir, src, serverExe, cliExe] = process.argv.slice(2);
@@ -361,6 +361,15 @@ try {
   ok(fe.left.filter((x) => x >= 0).length > 100 && rev(me).every((v, i) => v <= rev(fe)[i] + 2) && far.every((v) => v < 5),
     "mesh mode's ears without saw-teeth: their outline turns back at most twice more than FRAME's and stays within 5 px of it",
     `reversals mesh ${rev(me)}, frame ${rev(fe)}; distance ${far.map((v) => v.toFixed(1))}`);
+  // the shoulder's top outline, MESH (its coarse parts refined in the page)
+  // against FRAME: a polygon of the back's 28-pixel step lies 6.6 px from
+  // FRAME's curve on the demo, the refined curve 5.0
+  const fSh = await shoulder(page, fEars, eScr[0], eScr[1], 699), mSh = await shoulder(page, mEars, eScr[0], eScr[1], 699);
+  const shFar = distance(mSh, fSh), shTris = await om(page, () => window.omote.view.refined && window.omote.view.refined.idx.length / 3);
+  figure(`shoulder outline from the front (the left one on the screen, ${fSh.filter((y) => y >= 0).length} columns): mesh to frame's ${shFar.toFixed(1)} px, reversals mesh ${reversals(mSh)}, frame ${reversals(fSh)}; the refined view mesh has ${shTris} triangles`);
+  ok(fSh.filter((y) => y >= 0).length > 100 && shFar < 5.6 && reversals(mSh) <= reversals(fSh) + 1,
+    "mesh mode's shoulders follow FRAME's curve (refined in the page: within 5.6 px, no more turns than FRAME's + 1)",
+    `distance ${shFar.toFixed(2)}, reversals ${reversals(mSh)} / ${reversals(fSh)}`);
   await page.click('#reset-view');
   await page.selectOption('#mode', 'basis');
   await wait(page, () => window.omote.view.basis && window.omote.frames > 0, null, 30000);

@@ -11,6 +11,10 @@
 //          its Envelope goes to a worker as it came (transferred), which
 //          parses and decodes it (lib/frame-worker.js); opts.decode 'main'
 //          parses it here first (the old way, for comparison)
+// MESH, BASIS and COEFFS draw the view mesh with its coarse curved parts
+// refined in the page (lib/refine.js: smooth shoulders, head and neck
+// outlines instead of polygons), every per-vertex input carried onto the
+// new vertices as the mean of two parents.
 // The opened mouth shows the same dark cavity as FRAME in every mode: the
 // mesh's inner side is drawn in the cavity colour, so the slit shows the
 // dark inside of the head instead of its lit back.
@@ -20,6 +24,7 @@ import { Link, ROLE, MODE, FRAME_RAW, FRAME_PACKED, CLIENT, nowUs } from './wire
 import { OMOTE_PROTO } from '../vendor/omote-proto.js';
 import { Folds, foldsWanted } from './folds.js';
 import { coeffsSetup, coeffsPositions, coeffsGpuOk, coeffsGpu } from '../coeffs.js';
+import { refineMesh, edgeLength, extend, spread } from './refine.js';
 
 // core/raster.c's cavity colour (linear light), as FRAME draws it
 const CAVITY = new THREE.Color().setRGB(0.035, 0.008, 0.006, THREE.LinearSRGBColorSpace);
@@ -152,7 +157,7 @@ export class AvatarView {
         }
       });
     }
-    this.group = this.geo = this.base = this.basis = this.grid = this.folds = this.coeffs = null;
+    this.group = this.geo = this.base = this.basis = this.grid = this.folds = this.coeffs = this.refined = null;
   }
 
   // Fits the camera to the head, unless the user placed it (then kept).
@@ -235,12 +240,22 @@ export class AvatarView {
     this.clear();
     const unit = m.meshUnitMm || (this.welcome && this.welcome.meshUnitMm) || 0.01;
     this.meshUnit = unit;
-    this.base = f32(m.positions);
-    smoothOutline(this.base, u32(m.indices));
+    let base = f32(m.positions), uvs = f32(m.uvs), indices = u32(m.indices);
+    smoothOutline(base, indices);
+    // the coarse parts' curved edges (over 1.6 times the median edge, the
+    // midpoint moved by over 3 % of the length) split twice at curved
+    // midpoints (lib/refine.js): the demo's 5,636 triangles -> 8,860; a
+    // tile, or ?refine=0: as sent
+    this.refined = null;
+    if (this.opts.refine !== false && !this.opts.light) {
+      const r = this.refined = refineMesh(base, uvs, indices, 1.6 * edgeLength(base, indices, 0.5), 2, 0.03);
+      base = r.pos; uvs = r.uv; indices = r.idx;
+    }
+    this.base = base;
     const geo = this.geo = new THREE.BufferGeometry();
     geo.setAttribute('position', new THREE.BufferAttribute(this.base.slice(), 3));
-    geo.setAttribute('uv', new THREE.BufferAttribute(f32(m.uvs), 2));
-    geo.setIndex(new THREE.BufferAttribute(u32(m.indices), 1));
+    geo.setAttribute('uv', new THREE.BufferAttribute(uvs, 2));
+    geo.setIndex(new THREE.BufferAttribute(indices, 1));
     geo.computeVertexNormals();
     const tw = m.textureWidth, th = m.textureHeight, rgb = m.texture;
     const rgba = new Uint8Array(tw * th * 4);
@@ -253,11 +268,19 @@ export class AvatarView {
     tex.magFilter = tex.minFilter = THREE.LinearFilter;
     tex.needsUpdate = true;
     this.disp = new Float32Array(this.base.length);
-    if (m.basis && m.basis.length === 6) this.basis = m.basis.map(f32);
+    const R = this.refined, more = (data, per) => (R ? extend(data, R.n0, R.parents, per) : data);
+    if (m.basis && m.basis.length === 6) this.basis = m.basis.map((b) => more(f32(b), 3));
     const skin = new THREE.MeshLambertMaterial({ map: tex, side: THREE.FrontSide });
     this.show(geo, skin);
     if (m.pointCount) {
       const c = this.coeffs = coeffsSetup(m);
+      if (R) {
+        c.psi = more(c.psi, c.np);
+        const px = new Uint32Array(c.n + R.parents.length / 2);   // the new ones unused: the mapping needs none
+        px.set(c.pixels);
+        c.pixels = px;
+        c.n = px.length;
+      }
       if (this.opts.coeffs !== 'cpu' && coeffsGpuOk(this.renderer, c)) {
         c.gpu = coeffsGpu(c, geo, this.group.children.map((o) => o.material));
       }
@@ -311,6 +334,11 @@ export class AvatarView {
         disp[v + k] = vals[i * 3 + k] * unit;
         pos[v + k] = base[v + k] + disp[v + k];
       }
+    }
+    const R = this.refined;
+    if (R) {
+      spread(disp, R.n0, R.parents, 3);
+      for (let v = R.n0 * 3; v < pos.length; v++) pos[v] = base[v] + disp[v];
     }
     this.dirty = true;
   }

@@ -1,0 +1,113 @@
+// The view mesh's coarse parts, refined in the page: the server's view
+// mesh keeps the face's step only in the face and beside the ears, and
+// seen from the front the shoulders, the top of the head and the ears'
+// tops are outlines across its coarse triangles: polygons. refineMesh
+// splits every curved edge longer than `maxLen` at a curved midpoint (the cubic
+// Hermite curve between its ends, tangent to both ends' surfaces: the
+// midpoint of the chord moved by ((d.nb) nb - (d.na) na) / 8 for d = b - a),
+// a triangle into 2, 3 or 4 by how many of its edges split (every edge
+// split once for all the triangles beside it: no T-junctions, orientation
+// kept), in `rounds` rounds. The face (short edges) stays as it came.
+// Every new vertex is the mean of two parents (`parents`, in order: a
+// parent may be an earlier new vertex), which is how the page carries
+// what comes per vertex (displacements, BASIS fields, COEFFS' Psi rows)
+// onto it: extend() and spread().
+
+// Area-weighted vertex normals of (pos, idx).
+function normals(pos, idx) {
+  const n = new Float64Array(pos.length);
+  for (let t = 0; t < idx.length; t += 3) {
+    const a = idx[t] * 3, b = idx[t + 1] * 3, c = idx[t + 2] * 3;
+    const ux = pos[b] - pos[a], uy = pos[b + 1] - pos[a + 1], uz = pos[b + 2] - pos[a + 2];
+    const vx = pos[c] - pos[a], vy = pos[c + 1] - pos[a + 1], vz = pos[c + 2] - pos[a + 2];
+    const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+    for (const v of [a, b, c]) { n[v] += nx; n[v + 1] += ny; n[v + 2] += nz; }
+  }
+  for (let v = 0; v < n.length; v += 3) {
+    const l = Math.hypot(n[v], n[v + 1], n[v + 2]) || 1;
+    n[v] /= l; n[v + 1] /= l; n[v + 2] /= l;
+  }
+  return n;
+}
+
+// The edge length below which `share` of the mesh's edges lie.
+export function edgeLength(pos, idx, share) {
+  const ls = [];
+  for (let t = 0; t < idx.length; t += 3) {
+    for (let k = 0; k < 3; k++) {
+      const a = idx[t + k] * 3, b = idx[t + (k + 1) % 3] * 3;
+      ls.push(Math.hypot(pos[b] - pos[a], pos[b + 1] - pos[a + 1], pos[b + 2] - pos[a + 2]));
+    }
+  }
+  ls.sort((x, y) => x - y);
+  return ls.length ? ls[Math.min(ls.length - 1, Math.floor(share * ls.length))] : 0;
+}
+
+// Only edges whose midpoint moves by more than `bent` times their length
+// split (flat parts, where the curve is the chord, stay as they are).
+// Returns { pos (Float32Array), uv, idx (Uint32Array), n0 (vertices as
+// given), parents (Uint32Array, two per new vertex) }.
+export function refineMesh(pos0, uv0, idx0, maxLen, rounds = 2, bent = 0) {
+  let pos = Array.from(pos0), uv = Array.from(uv0), idx = Array.from(idx0);
+  const n0 = pos0.length / 3, parents = [];
+  for (let r = 0; r < rounds; r++) {
+    const nrm = normals(pos, idx), mids = new Map(), out = [];
+    const KEY = 2 ** 24;
+    const mid = (a, b) => {
+      const key = a < b ? a * KEY + b : b * KEY + a;
+      if (mids.has(key)) return mids.get(key);
+      const pa = a * 3, pb = b * 3;
+      const dx = pos[pb] - pos[pa], dy = pos[pb + 1] - pos[pa + 1], dz = pos[pb + 2] - pos[pa + 2];
+      let m = -1;
+      const len = Math.hypot(dx, dy, dz);
+      const da = dx * nrm[pa] + dy * nrm[pa + 1] + dz * nrm[pa + 2];
+      const db = dx * nrm[pb] + dy * nrm[pb + 1] + dz * nrm[pb + 2];
+      const bend = [0, 1, 2].map((k) => (db * nrm[pb + k] - da * nrm[pa + k]) / 8);
+      if (len > maxLen && Math.hypot(...bend) > bent * len) {
+        m = pos.length / 3;
+        for (let k = 0; k < 3; k++) pos.push(0.5 * (pos[pa + k] + pos[pb + k]) + bend[k]);
+        uv.push(0.5 * (uv[a * 2] + uv[b * 2]), 0.5 * (uv[a * 2 + 1] + uv[b * 2 + 1]));
+        parents.push(a, b);
+      }
+      mids.set(key, m);
+      return m;
+    };
+    for (let t = 0; t < idx.length; t += 3) {
+      const v = [idx[t], idx[t + 1], idx[t + 2]];
+      const m = [mid(v[0], v[1]), mid(v[1], v[2]), mid(v[2], v[0])];   // m[k]: edge v[k] v[k+1]
+      const split = m.filter((x) => x >= 0).length;
+      if (split === 0) { out.push(v[0], v[1], v[2]); continue; }
+      if (split === 3) {
+        out.push(v[0], m[0], m[2], m[0], v[1], m[1], m[2], m[1], v[2], m[0], m[1], m[2]);
+        continue;
+      }
+      // rotate: with one split, edge a-b is it; with two, c-a is the one left
+      let k = 0;
+      if (split === 1) while (m[k] < 0) k++;
+      else while (m[(k + 2) % 3] >= 0) k++;
+      const a = v[k], b = v[(k + 1) % 3], c = v[(k + 2) % 3], mab = m[k], mbc = m[(k + 1) % 3];
+      if (split === 1) out.push(a, mab, c, mab, b, c);
+      else out.push(mab, b, mbc, a, mab, mbc, a, mbc, c);
+    }
+    idx = out;
+  }
+  return { pos: new Float32Array(pos), uv: new Float32Array(uv), idx: new Uint32Array(idx), n0, parents: new Uint32Array(parents) };
+}
+
+// Per-vertex data of the mesh as given (`per` values a vertex) extended
+// to the refined mesh: each new vertex the mean of its parents.
+export function extend(data, n0, parents, per) {
+  const n = n0 + parents.length / 2, out = new Float32Array(n * per);
+  out.set(data.subarray(0, n0 * per));
+  spread(out, n0, parents, per);
+  return out;
+}
+
+// Fills the new vertices' values of `data` (refined layout) from their
+// parents' (the vertices as given already set).
+export function spread(data, n0, parents, per) {
+  for (let j = 0; j < parents.length / 2; j++) {
+    const v = (n0 + j) * per, a = parents[j * 2] * per, b = parents[j * 2 + 1] * per;
+    for (let k = 0; k < per; k++) data[v + k] = 0.5 * (data[a + k] + data[b + k]);
+  }
+}
