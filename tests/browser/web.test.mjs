@@ -197,7 +197,7 @@ try {
   const face = a.regions[0];
   ok(face.r > 90 && face.r > face.g && face.g > face.b && face.r - face.b > 25, 'face region has skin colour',
     `mean rgb ${face.r.toFixed(0)} ${face.g.toFixed(0)} ${face.b.toFixed(0)}`);
-  ok(a.regions[1].bright === 0, 'mesh mode, mouth closed: no bright sliver between the lips',
+  ok(a.regions[1].bright === 0, 'the default mode (COEFFS, the MESH surface: coeffs.test.mjs), mouth closed: no bright sliver between the lips',
     `${a.regions[1].bright} bright pixels of ${a.regions[1].n} in the mouth box ${R.mouth.map(Math.round)}`);
   const rendersIdle = await om(page, () => window.omote.renders);
 
@@ -235,7 +235,13 @@ try {
     `happiness ${await viewer.locator('#w-happiness').inputValue()}`);
   await page.locator('#w-surprise').fill('0.5');
   ok(await wait(viewer, () => document.getElementById('w-surprise').value === '0.5', null, 10000), "the viewer's sliders follow");
-  await sleep(1200);
+  // a second move: two outputs on the viewer's connection give it an
+  // interval at least (a busy host may have made it reconnect meanwhile)
+  await page.locator('#w-surprise').fill('0.45');
+  await wait(viewer, () => document.getElementById('w-surprise').value === '0.45', null, 10000);
+  await page.locator('#w-surprise').fill('0.5');
+  await wait(viewer, () => document.getElementById('w-surprise').value === '0.5', null, 10000);
+  await wait(viewer, () => /\d+ ms/.test(document.getElementById('latency').textContent) && document.getElementById('fresh').textContent !== '–', null, 5000);
   const vlat = (await viewer.locator('#latency').textContent()).trim(), vfresh = (await viewer.locator('#fresh').textContent()).trim();
   ok(/\d+ ms/.test(vlat) && vfresh !== '–', 'the viewer shows a latency (or interval) and the age of what it shows', `${vlat}, ${vfresh}`);
   await shot(viewer, 'viewer');
@@ -348,6 +354,7 @@ try {
   await placeCamera(page);
   await sleep(1000);
   const mEars = await shot(page, 'mesh-ears');
+  const meshTris = await om(page, () => (window.omote.view.refined ? window.omote.view.refined.idx.length / 3 : 0));
   await page.selectOption('#mode', 'frame');
   await wait(page, () => window.omote.view.grid && window.omote.view.grid.framed && window.omote.frames > 0, null, 30000);
   await placeCamera(page);
@@ -365,8 +372,8 @@ try {
   // against FRAME: a polygon of the back's 28-pixel step lies 6.6 px from
   // FRAME's curve on the demo, the refined curve 5.0
   const fSh = await shoulder(page, fEars, eScr[0], eScr[1], 699), mSh = await shoulder(page, mEars, eScr[0], eScr[1], 699);
-  const shFar = distance(mSh, fSh), shTris = await om(page, () => window.omote.view.refined && window.omote.view.refined.idx.length / 3);
-  figure(`shoulder outline from the front (the left one on the screen, ${fSh.filter((y) => y >= 0).length} columns): mesh to frame's ${shFar.toFixed(1)} px, reversals mesh ${reversals(mSh)}, frame ${reversals(fSh)}; the refined view mesh has ${shTris} triangles`);
+  const shFar = distance(mSh, fSh);
+  figure(`shoulder outline from the front (the left one on the screen, ${fSh.filter((y) => y >= 0).length} columns): mesh to frame's ${shFar.toFixed(1)} px, reversals mesh ${reversals(mSh)}, frame ${reversals(fSh)}; the refined view mesh has ${meshTris} triangles`);
   ok(fSh.filter((y) => y >= 0).length > 100 && shFar < 5.6 && reversals(mSh) <= reversals(fSh) + 1,
     "mesh mode's shoulders follow FRAME's curve (refined in the page: within 5.6 px, no more turns than FRAME's + 1)",
     `distance ${shFar.toFixed(2)}, reversals ${reversals(mSh)} / ${reversals(fSh)}`);
@@ -460,6 +467,9 @@ try {
   // ---- restart under the open pages ----
   await page.locator('#w-happiness').fill('1.5');
   await sleep(1500);
+  // a camera of the user's (kept across the reconnect)
+  await placeCamera(page, { pos: [260, 90, 640], target: [0, 30, 0] });
+  const camBefore = await om(page, () => window.omote.view.camera.position.toArray().map((v) => Math.round(v)));
   const port = server.port;
   await stopServer(server);
   ok(await wait(page, () => /^reconnecting .*next try in \d+ s/.test(window.omote.status), null, 10000),
@@ -471,6 +481,10 @@ try {
   ok(await wait(page, () => window.omote.canPublish && window.omote.ready, null, 30000) &&
     await om(page, () => window.omote.status) === 'publishing demo (mesh)', 'the open page reconnects by itself and publishes again',
   await om(page, () => window.omote.status));
+  await wait(page, () => window.omote.frames > 0 && window.omote.view.geo, null, 30000);
+  await sleep(800);
+  const camAfter = await om(page, () => window.omote.view.camera.position.toArray().map((v) => Math.round(v)));
+  ok(JSON.stringify(camBefore) === JSON.stringify(camAfter), 'the camera is kept across the reconnect', `${camBefore} -> ${camAfter}`);
   ok(await wait(viewer, () => window.omote.ready && document.getElementById('w-happiness').value === '1.5', null, 30000),
     "the viewer reconnects and the page's weights come back", await viewer.locator('#w-happiness').inputValue());
   const s2 = await om(page, () => window.omote.sentSeq);
@@ -494,6 +508,13 @@ try {
   ok(await wait(nr, () => window.omote.canPublish && window.omote.frames > 0, null, 60000), 'NOT_READY is retried until it works',
     await om(nr, () => window.omote.status));
   await nr.close();
+  // an avatar the server does not have: 'gone', and when it tries next
+  const gone = watch(await browser.newPage(), 'gone');
+  await gone.goto(`${server.origin}/?avatar=nobody&view=${'0'.repeat(32)}`);
+  ok(await wait(gone, () => /^gone: the server has no avatar 'nobody'; next try in \d+ s/.test(window.omote.status), null, 20000) &&
+    await om(gone, () => window.omote.statusLevel) === 'error', "an avatar the server does not have: the page says it is gone and when it tries next",
+  await om(gone, () => window.omote.status));
+  await gone.close();
 
   // ---- phone layout, folding, keyboard ----
   const phone = watch(await browser.newPage({ viewport: { width: 390, height: 844 } }), 'phone');
@@ -558,6 +579,10 @@ try {
   figure(`meeting: main thread ${(ls.ms / ls.frames).toFixed(1)} ms per animation frame drawing all tiles (${ls.frames} frames); host load average ${load}`);
   figure(`meeting, 9 tiles (MESH, 1280x800, SwiftShader, ${secs.toFixed(1)} s, publisher at 10 Hz): renders/s per tile ${fps.map((v) => v.toFixed(1)).join(' ')}; outputs/s ${outs.map((v) => v.toFixed(1)).join(' ')}; chromium CPU ${cpu.toFixed(0)} % of one core in all, ${(cpu / 9).toFixed(1)} % per tile`);
   ok(fps.slice(0, 8).every((v) => v > 0), 'with 9 tiles every live tile keeps rendering', fps.map((v) => v.toFixed(1)).join(' '));
+  const bars = await om(meet, () => [...document.querySelectorAll('.tile')].map((t) => [t.querySelector('.name').textContent,
+    t.querySelector('.tstatus').textContent, t.querySelector('.fresh').textContent]));
+  ok(bars.length === 9 && bars.every(([n, st, fr]) => n && st && /now|s ago/.test(fr)) && bars[0][0] === 'me' && bars[8][0] === 'Ada',
+    'every tile shows its name, its status and the age of what it shows', JSON.stringify(bars));
   await shot(meet, 'meeting-9');
   await meet.locator('.tile').nth(3).locator('.leave').click();
   ok(await om(meet, () => window.omote.tiles.length === 8 && document.querySelectorAll('.tile').length === 8), 'a tile leaves without a reload');
