@@ -370,7 +370,7 @@ try {
     `reversals mesh ${rev(me)}, frame ${rev(fe)}; distance ${far.map((v) => v.toFixed(1))}`);
   // the shoulder's top outline, MESH (its coarse parts refined in the page)
   // against FRAME: a polygon of the back's 28-pixel step lies 6.6 px from
-  // FRAME's curve on the demo, the refined curve 5.0
+  // FRAME's curve on the demo, the refined curve 5.1
   const fSh = await shoulder(page, fEars, eScr[0], eScr[1], 699), mSh = await shoulder(page, mEars, eScr[0], eScr[1], 699);
   const shFar = distance(mSh, fSh);
   figure(`shoulder outline from the front (the left one on the screen, ${fSh.filter((y) => y >= 0).length} columns): mesh to frame's ${shFar.toFixed(1)} px, reversals mesh ${reversals(mSh)}, frame ${reversals(fSh)}; the refined view mesh has ${meshTris} triangles`);
