@@ -417,6 +417,15 @@ try {
   ok(pk.pic.keys === 1 && frames > 1 && pk.pic.updatedPixels - whole <= pk.pic.rectPixels - whole && pk.pic.updatedPixels < frames * whole,
     'FRAME uploads the whole textures only for the key frame, then only the box of changed texels of each rectangle (one sub-image per texture)',
     `${pk.pic.updatedPixels} texels uploaded, ${pk.pic.rectPixels} in rectangles, ${frames} frames`);
+  // from behind: the quads across the cylinder grid's seam are drawn (no
+  // dark line down the back of the head)
+  const fb = fpages[0];
+  await placeCamera(fb, { pos: [0, 40, -800], target: [0, 40, 0] });
+  await sleep(1500);
+  const seam = await om(fb, () => [60, 300].map((r) => window.omote.gridToScreen(0, r)));
+  const backShot = await shot(fb, 'frame-back');
+  const sb = (await stats(fb, backShot, null, [[Math.min(seam[0].x, seam[1].x) - 2, seam[0].y, Math.max(seam[0].x, seam[1].x) + 2, seam[1].y]])).regions[0];
+  ok(sb.n > 100 && sb.dark < 0.05 * sb.n, 'FRAME from behind: no dark line along the grid\'s seam', `${sb.dark} dark of ${sb.n} pixels in the strip`);
   for (const p of fpages) await p.close();
   // a 3 s drag of the happiness slider on the publishing page in FRAME
   // (Envelopes parsed on the main thread as before, ?decode=main, then in

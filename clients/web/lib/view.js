@@ -371,6 +371,7 @@ export class AvatarView {
     };
     g.rangeTex = tex(g.rangeBytes, false);
     g.colorTex = tex(g.rgba, true);
+    g.colorTex.wrapS = THREE.RepeatWrapping;
     // a vertex every `step` pixels at (col, row), every quad between them;
     // the shader places them, the colour texture keeps every pixel. Step 2
     // draws a quarter of the triangles (a software renderer takes some
@@ -379,6 +380,10 @@ export class AvatarView {
     const cs = [], rs = [];
     for (let c = 0; c < cols; c += step) cs.push(c);
     if (cs[cs.length - 1] !== cols - 1) cs.push(cols - 1);
+    // and column 0 again as column `cols`: the quads across the cylinder's
+    // seam (at the back of the head), which would be a dark line; the
+    // shader takes the column mod cols, the colour texture repeats
+    cs.push(cols);
     for (let r = 0; r < rows; r += step) rs.push(r);
     if (rs[rs.length - 1] !== rows - 1) rs.push(rows - 1);
     const nc = cs.length, nr = rs.length;
@@ -541,7 +546,7 @@ export class AvatarView {
   frameIndex() {
     const g = this.grid, L = g.lattice, { cs, rs, nc, nr, idx } = L;
     const valid = new Uint8Array(nc * nr);
-    for (let j = 0; j < nr; j++) for (let i = 0; i < nc; i++) valid[j * nc + i] = g.range[rs[j] * g.cols + cs[i]] ? 1 : 0;
+    for (let j = 0; j < nr; j++) for (let i = 0; i < nc; i++) valid[j * nc + i] = g.range[rs[j] * g.cols + cs[i] % g.cols] ? 1 : 0;
     const { az, el } = this.viewAngles(), all = Math.abs(el) > 50 * Math.PI / 180;
     const faces = new Uint8Array(nc);
     for (let i = 0; i + 1 < nc; i++) {
@@ -699,7 +704,7 @@ uniform vec2 gridSize;
 uniform float rangeUnit, pitch, topY;
 varying float vValid;
 float gridRange(vec2 cell) {
-	vec2 c = clamp(cell, vec2(0.0), gridSize - 1.0);
+	vec2 c = vec2(mod(cell.x, gridSize.x), clamp(cell.y, 0.0, gridSize.y - 1.0));
 	vec4 t = texelFetch(rangeTex, ivec2(c), 0);
 	return (t.r * 65280.0 + t.g * 255.0) * rangeUnit;
 }
