@@ -46,7 +46,7 @@ PROTOTYPE = {
     "surprise": {1: 1.0, 2: 1.0, 5: 0.8, 26: 0.45},
     "fear": {1: 1.0, 2: 0.0, 4: 0.8, 5: 1.0, 20: 1.2, 16: 0.5, 26: 0.1},
     "anger": {4: 1.0, 7: 1.0, 9: 0.5, 23: 1.0},
-    "disgust": {9: 1.0, 10: 0.3, 15: 0.7, 16: 0.1},
+    "disgust": {9: 1.0, 15: 1.0, 17: 0.7, 7: 0.8},
 }
 SUBJECT_INTENSITY_SD = 0.15     # per subject and expression: overall scale
 TRIAL_JITTER_SD = 0.08          # per trial and shape: relative weight jitter
