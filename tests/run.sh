@@ -86,11 +86,13 @@ CC=clang job fuzz --buildtype=debugoptimized -Dfuzz=true \
 python3 - "${logs[@]}" <<'PY'
 import json, sys
 passed = failed = skipped = 0
+bad = []
 for path in sys.argv[1:]:
     try:
         lines = open(path).read().splitlines()
     except OSError:
         failed += 1
+        bad.append(f"{path}: no log")
         continue
     for line in lines:
         r = json.loads(line).get("result")
@@ -100,6 +102,11 @@ for path in sys.argv[1:]:
             skipped += 1
         else:
             failed += 1
+            bad.append(f"{path.split('/')[0]}: {json.loads(line).get('name')} ({r})")
+# the failures' names come last, beside the summary, where a truncated log
+# still shows them
+for b in bad:
+    print("FAILED", b)
 print(f"{passed} passed, {failed} failed, {skipped} skipped")
 sys.exit(1 if failed else 0)
 PY
