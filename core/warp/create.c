@@ -18,6 +18,7 @@
 #include "rbf.h"
 #include "slit.h"
 #include "eyes.h"
+#include "eyeball.h"
 
 #define N (warp->n)
 #define P WARP_PANEL
@@ -102,6 +103,7 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 		goto err;
 	om__slit_build(warp);
 	om__eyes_build(warp, lm);
+	om__eyeball_build(warp, lm);
 	ret = om__rbf_factor(warp, log);
 	if (ret < 0)
 		goto err;
@@ -136,6 +138,8 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 			    warp->region_n,
 			    scan->cols, scan->rows, params->threshold_mm,
 			    om_warp_psi_bytes(warp) / 1e6);
+	om_log_info(log, "warp: right eye %s; left eye %s",
+		    om__eyes_state(warp, 0), om__eyes_state(warp, 1));
 	*out = warp;
 	return 0;
 err:

@@ -21,7 +21,8 @@
  * landmarks only say whether the eye is open: its lid points given and at
  * least EYE_OPEN_MM apart. A scan whose eyes are closed (the demo: its
  * lid points coincide on the lash line) or landmarks with only the
- * enrolled points have no opening, and their warp is the thesis's.
+ * enrolled points have no opening, and their warp is the thesis's; a
+ * closed eye's lid line opens in the frame instead (eyeball.c).
  */
 #include "config.h"
 
@@ -193,6 +194,18 @@ om__eyes_build(struct om_warp *warp, const struct om_landmarks *lm)
 		e->kl = nl / (tl * (1 - tl));
 		e->open = sclera(warp, e);
 	}
+}
+
+const char *
+om__eyes_state(const struct om_warp *warp, int k)
+{
+	const struct om_warp_eye *e = &warp->eyes[k];
+
+	if (!warp->params.eyes)
+		return "as the warp takes them (--no-eyes)";
+	return e->open ? "open (a still eyeball under the lids)" :
+	       e->closed ? "closed (a lid slit: a rising lid shows an eyeball)" :
+			   "not given (no lid points)";
 }
 
 double

@@ -3,7 +3,7 @@
 # grid/view mesh and the folds' shading of a frame. The portable kernels
 # build with core's flags only.
 core_src += files(
-	'warp.c', 'create.c', 'points.c', 'slit.c', 'eyes.c', 'rbf.c', 'lattice.c', 'grid.c',
+	'warp.c', 'create.c', 'points.c', 'slit.c', 'eyes.c', 'eyeball.c', 'rbf.c', 'lattice.c', 'grid.c',
 	'synth.c', 'ops.c', 'psi.c', 'mesh.c',
 	'raster.c', 'raster_place.c', 'raster_first.c', 'raster_tri.c',
 	'raster_ring.c', 'raster_holes.c', 'folds.c', 'preview.c')

@@ -16,6 +16,7 @@
 #include "raster_first.h"
 #include "raster_holes.h"
 #include "eyes.h"
+#include "eyeball.h"
 #include "raster_place.h"
 #include "raster_ring.h"
 
@@ -154,6 +155,7 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 	n_open = om__raster_still_open(synth, out, n_open);
 	om__raster_fill_holes(synth, out, n_open, &touched);
 	om__eyes_reveal(synth, out, &touched);
+	om__eyeball_paint(synth, out, &touched);
 	if (rect)
 		changed_rect(&touched, rect);
 	synth->stats.resample_s = t2 - t0 - synth->stats.copy_s;

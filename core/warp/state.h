@@ -53,6 +53,10 @@ struct om_warp_eye {
 	bool open;
 	double a[2], u[2], len, ku, kl;
 	float sclera[3];	/* the opening's brightest colour, linear */
+	/* A closed eye (eyeball.c): its lid line's offset kc t (1 - t) from
+	 * the corners' line (mm, up positive) and the iris's radius (mm). */
+	bool closed;
+	double kc, iris_r;
 };
 
 struct om_warp {

@@ -15,18 +15,28 @@ default model and measures against neutral:
   iris does: when it follows the upper lid, the eye does not open, it moves;
 * ict only, on a front render (`omote render`, 1024 px): the eye's
   aperture (the height of the non-skin run through the iris's centre
-  column, px) and the visible sclera and iris (px), means of both eyes.
+  column, px) and the visible sclera and iris (px), means of both eyes;
+* demo only (closed eyes: core/warp/eyeball.c opens them), on the synth's
+  own scan: the aperture (the longest run of eyeball pixels down the
+  column halfway between the eye's corners, scan rows, and in mm) and the
+  eyeball's sclera and iris/pupil pixels within 10 mm of the lid line,
+  means of both eyes; the neutral's too (weights 0), and whether the
+  neutral is the scan's own colour, byte for byte.
 
 Prints a table (and --json FILE writes it); --check makes it a test
 (TAP): on ict the aperture must widen in surprise and fear and narrow in
 happiness by at least MIN_PX, surprise must show MIN_SCLERA more sclera,
 the eyeball must move less than half the upper lid in surprise, and on the
 demo the lid fold must carry at least a third of the brow's rise in
-surprise. With --no-eyes (the warp before core/warp/eyes.c) the aperture,
-sclera and eyeball checks fail.
+surprise; the demo's closed eyes must open by DEMO_MIN_ROWS in surprise and
+fear and show sclera and iris there, none at neutral (whose colour is the
+scan's) nor in anger and happiness (their lids come down). With --no-eyes
+(the warp before core/warp/eyes.c) the aperture, sclera and eyeball checks
+fail.
 
 Usage: eyes.py [--omote build/clients/omote] [--out DIR] [--json FILE]
                [--check] [--model M.tsv] [--no-eyes]
+               [--picture OUT.png [--avatar ict|demo]]
 """
 import argparse
 import contextlib
@@ -52,6 +62,9 @@ BROW, LID_UP, LID_LO = (2, 5), (11, 14), (12, 15)
 SIZE = 1024
 MIN_PX = 6.0          # aperture change, px of the 1024 px front view
 MIN_SCLERA = 0.8      # surprise's sclera gain, of the neutral's
+DEMO_MIN_ROWS = 2     # the demo's aperture in surprise, fear: scan rows
+DEMO_MIN_PX = 8       # and its sclera, iris pixels per eye
+EYE_IDS = ((56, 10), (57, 13))   # inner corner (M_r, M_l), outer corner
 
 
 def omote(args, *argv):
@@ -144,6 +157,54 @@ def aperture(img, boxes):
     return float(np.mean(ap)), float(np.mean(sa)), float(np.mean(ia))
 
 
+def landmarks(path):
+    """index -> (col, row) of an image landmark TSV."""
+    out = {}
+    with open(path) as f:
+        for line in f:
+            w = line.rstrip("\n").split("\t")
+            if line.startswith("#") or w[0] == "index":
+                continue
+            out[int(w[0])] = np.array([float(w[2]), float(w[3])])
+    return out
+
+
+def scan_rgb(path):
+    d = read_exr_float(path)
+    return np.stack([d["R"], d["G"], d["B"]], 2)
+
+
+def eyeball(rgb):
+    """Masks of the synthesised eyeball's sclera (bright, grey) and iris
+    or pupil (dark, not red) pixels on a scan's linear colour."""
+    mx, mn = rgb.max(2), rgb.min(2)
+    sclera = (mn > 0.12) & (mx - mn < 0.25 * mx)
+    iris = (mx < 0.14) & (rgb[..., 0] < 2.2 * rgb[..., 2] + 0.02)
+    return sclera, iris
+
+
+def demo_eyes(rgb, lm, sc):
+    """Mean over the eyes: aperture (scan rows), sclera and iris pixels."""
+    sclera, iris = eyeball(rgb)
+    ap, sa, ia = [], [], []
+    for inner, outer in EYE_IDS:
+        a, b = lm[inner], lm[outer]
+        c0, c1 = int(np.floor(min(a[0], b[0]))), int(np.ceil(max(a[0], b[0])))
+        rmid = (a[1] + b[1]) / 2
+        r0 = int(np.floor(rmid - 10 / sc[1]))
+        r1 = int(np.ceil(rmid + 10 / sc[1]))
+        box = np.s_[r0:r1 + 1, c0:c1 + 1]
+        col = int(round((a[0] + b[0]) / 2))
+        best = run = 0
+        for e in (sclera | iris)[r0:r1 + 1, col - 1:col + 2].any(1):
+            run = run + 1 if e else 0
+            best = max(best, run)
+        ap.append(best)
+        sa.append(int(sclera[box].sum()))
+        ia.append(int(iris[box].sum()))
+    return float(np.mean(ap)), float(np.mean(sa)), float(np.mean(ia))
+
+
 def measure(args, tmp, avatar):
     scan = os.path.join(DATA, avatar, "scan.exr")
     lm = os.path.join(DATA, avatar, "landmarks.tsv")
@@ -153,12 +214,23 @@ def measure(args, tmp, avatar):
     nimg = png.read(neutral)
     boxes = eye_boxes(nimg) if avatar == "ict" else None
     base = aperture(nimg, boxes) if boxes else None
+    no_eyes = ["--no-eyes"] if args.no_eyes else []
+    if avatar == "demo":
+        lms = landmarks(lm)
+        out = os.path.join(tmp, "demo-neutral")
+        omote(args, "synth", "--scan", scan, "--landmarks", lm, "--model",
+              args.model, "--weights", "surprise=0", "-o", out + ".exr",
+              "--points", out + ".tsv", *no_eyes)
+        sc = points(out + ".tsv")[1]
+        n_rgb = scan_rgb(out + ".exr")
+        dbase = demo_eyes(n_rgb, lms, sc)
+        same = bool(np.array_equal(n_rgb, scan_rgb(scan)))
     for e in EXPR:
         out = os.path.join(tmp, f"{avatar}-{e}")
         omote(args, "synth", "--scan", scan, "--landmarks", lm,
               "--model", args.model, "--weights", f"{e}=1", "-o",
               out + ".exr", "--displacement", out + "-d.exr",
-              "--points", out + ".tsv", *(["--no-eyes"] if args.no_eyes else []))
+              "--points", out + ".tsv", *no_eyes)
         pts, sc = points(out + ".tsv")
         row = {"avatar": avatar, "expression": e,
                "brow": up(pts, BROW), "lid_upper": up(pts, LID_UP),
@@ -174,6 +246,12 @@ def measure(args, tmp, avatar):
             row["iris_px"] = a[2] - base[2]
             row["neutral"] = {"aperture_px": base[0], "sclera_px": base[1],
                               "iris_px": base[2]}
+        if avatar == "demo":
+            a = demo_eyes(scan_rgb(out + ".exr"), lms, sc)
+            row["eye_rows"], row["eye_mm"] = a[0], a[0] * sc[1]
+            row["sclera_px"], row["iris_px"] = a[1], a[2]
+            row["neutral"] = {"eye_rows": dbase[0], "sclera_px": dbase[1],
+                              "iris_px": dbase[2], "scan_colour": same}
         rows.append(row)
     return rows
 
@@ -191,8 +269,17 @@ def table(rows):
         if "aperture_px" in r:
             s += (f" | {r['aperture_px']:+5.1f} {r['sclera_px']:+6.0f} "
                   f"{r['iris_px']:+6.0f}")
+        if "eye_rows" in r:
+            s += (f" | scan: aperture {r['eye_rows']:.1f} rows "
+                  f"({r['eye_mm']:.1f} mm), sclera {r['sclera_px']:.0f}, "
+                  f"iris {r['iris_px']:.0f} px")
         print(s)
-    n = [r["neutral"] for r in rows if "neutral" in r]
+    d = [r["neutral"] for r in rows if "eye_rows" in r]
+    if d:
+        print(f"demo neutral: aperture {d[0]['eye_rows']:.0f} rows, sclera "
+              f"{d[0]['sclera_px']:.0f} px, iris {d[0]['iris_px']:.0f} px, "
+              f"the scan's colour: {d[0]['scan_colour']}")
+    n = [r["neutral"] for r in rows if "aperture_px" in r]
     if n:
         print(f"ict neutral: aperture {n[0]['aperture_px']:.0f} px, sclera "
               f"{n[0]['sclera_px']:.0f} px, iris {n[0]['iris_px']:.0f} px")
@@ -220,6 +307,24 @@ def check(rows):
          by["demo", "surprise"]["field"]["fold"] >=
          by["demo", "surprise"]["brow"] / 3),
     ]
+    dn = by["demo", "surprise"]["neutral"]
+    tests.append(("demo: neutral shows no eyeball and is the scan's colour",
+                  dn["eye_rows"] == 0 and dn["sclera_px"] == 0 and
+                  dn["iris_px"] == 0 and dn["scan_colour"]))
+    for e in ("surprise", "fear"):
+        r = by["demo", e]
+        tests.append((f"demo: {e} opens the closed eyes "
+                      f"(>= {DEMO_MIN_ROWS} rows of eyeball)",
+                      r["eye_rows"] >= DEMO_MIN_ROWS))
+        tests.append((f"demo: {e} shows sclera and iris "
+                      f"(>= {DEMO_MIN_PX} px each)",
+                      r["sclera_px"] >= DEMO_MIN_PX and
+                      r["iris_px"] >= DEMO_MIN_PX))
+    for e in ("anger", "happiness"):
+        r = by["demo", e]
+        tests.append((f"demo: {e} (lids down) shows no eyeball",
+                      r["eye_rows"] == 0 and r["sclera_px"] == 0 and
+                      r["iris_px"] == 0))
     print(f"1..{len(tests)}")
     bad = 0
     for k, (name, good) in enumerate(tests, 1):
@@ -229,20 +334,36 @@ def check(rows):
 
 
 def picture(args, tmp):
-    """ict's eyes, front views cropped to the brows and eyes: the warp
-    without core/warp/eyes.c (top) and with it (bottom)."""
-    rows = []
+    """An avatar's eyes, front views cropped to the brows and eyes: the
+    warp without core/warp/eyes.c and eyeball.c (top) and with them
+    (bottom); ict's box from its neutral sclera, the demo's (closed eyes)
+    from where its surprise changed between the two."""
+    rows, renders = [], {}
     for no_eyes in (True, False):
         args.no_eyes = no_eyes
         d = os.path.join(tmp, "before" if no_eyes else "after")
         os.makedirs(d, exist_ok=True)
-        measure(args, d, "ict")
-        if not rows:
-            b = eye_boxes(png.read(os.path.join(d, "ict-neutral.png")))
-            y0, y1 = b[0][0] - 80, b[0][1] + 12
-            x0, x1 = b[0][2] - 25, b[1][3] + 25
+        measure(args, d, args.avatar)
+        if args.avatar == "demo":
+            for e in EXPR:
+                out = os.path.join(d, f"demo-{e}")
+                omote(args, "render", out + ".exr", "-o", out + ".png",
+                      "--size", str(SIZE))
+        renders[no_eyes] = d
+    if args.avatar == "ict":
+        b = eye_boxes(png.read(os.path.join(renders[True], "ict-neutral.png")))
+        y0, y1 = b[0][0] - 80, b[0][1] + 12
+        x0, x1 = b[0][2] - 25, b[1][3] + 25
+    else:
+        a, b = (png.read(os.path.join(renders[k], "demo-surprise.png"))
+                .astype(int) for k in (True, False))
+        ys, xs = np.nonzero(np.abs(a - b).max(2) > 24)
+        y0, y1 = ys.min() - 90, ys.max() + 30
+        x0, x1 = xs.min() - 40, xs.max() + 40
+    for no_eyes in (True, False):
+        d = renders[no_eyes]
         rows.append(np.concatenate(
-            [png.read(os.path.join(d, f"ict-{e}.png"))[y0:y1, x0:x1]
+            [png.read(os.path.join(d, f"{args.avatar}-{e}.png"))[y0:y1, x0:x1]
              for e in ["neutral"] + EXPR], 1))
     gap = np.full((4, rows[0].shape[1], 3), 255, np.uint8)
     png.write(args.picture, np.concatenate([rows[0], gap, rows[1]], 0))
@@ -259,7 +380,9 @@ def main():
     ap.add_argument("--out", help="keep the scans and renders here")
     ap.add_argument("--json")
     ap.add_argument("--check", action="store_true")
-    ap.add_argument("--picture", help="write ict's eyes with --no-eyes (top "
+    ap.add_argument("--avatar", choices=["ict", "demo"], default="ict",
+                    help="--picture's avatar (default ict)")
+    ap.add_argument("--picture", help="write an avatar's eyes with --no-eyes (top "
                     "row) and without (bottom) as PNG: neutral and EXPR")
     args = ap.parse_args()
     tmp = args.out or tempfile.mkdtemp(prefix="omote-eyes-")

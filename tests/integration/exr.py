@@ -7,8 +7,9 @@ import numpy as np
 
 
 def read_exr_float(path):
-    """The float channels of a one-part scanline OpenEXR file as written by
-    core (ZIP or uncompressed chunks): dict name -> rows x cols float32."""
+    """The float (or half) channels of a one-part scanline OpenEXR file as
+    written by core (ZIP or uncompressed chunks): dict name -> rows x cols
+    float32."""
     data = open(path, "rb").read()
     assert data[:4] == b"\x76\x2f\x31\x01", "not an OpenEXR file"
     pos, attrs = 8, {}
@@ -20,12 +21,13 @@ def read_exr_float(path):
         attrs[name] = data[tend + 5:tend + 5 + size]
         pos = tend + 5 + size
     pos += 1
-    chans, p, ch = [], 0, attrs["channels"]
+    chans, types, p, ch = [], [], 0, attrs["channels"]
     while ch[p] != 0:
         end = ch.index(b"\0", p)
         ptype = struct.unpack_from("<i", ch, end + 1)[0]
-        assert ptype == 2, "float channels only"
+        assert ptype in (1, 2), "half or float channels only"
         chans.append(ch[p:end].decode())
+        types.append("<f2" if ptype == 1 else "<f4")
         p = end + 17
     x0, y0, x1, y1 = struct.unpack("<4i", attrs["dataWindow"])
     cols, rows = x1 - x0 + 1, y1 - y0 + 1
@@ -38,7 +40,8 @@ def read_exr_float(path):
         y, size = struct.unpack_from("<ii", data, off)
         raw = data[off + 8:off + 8 + size]
         n = min(lines, rows - (y - y0))
-        want = n * cols * 4 * len(chans)
+        line = sum(cols * (2 if t == "<f2" else 4) for t in types)
+        want = n * line
         if comp != 0 and size < want:
             t = np.frombuffer(zlib.decompress(raw), np.uint8).astype(np.int32)
             t = np.cumsum(np.concatenate([t[:1], t[1:] - 128])) & 0xff
@@ -48,7 +51,11 @@ def read_exr_float(path):
             u[0::2] = t[:half]
             u[1::2] = t[half:]
             raw = u.tobytes()
-        a = np.frombuffer(raw, "<f4").reshape(n, len(chans), cols)
-        for k, c in enumerate(chans):
-            out[c][y - y0:y - y0 + n] = a[:, k]
+        raw = np.frombuffer(raw, np.uint8).reshape(n, line)
+        at = 0
+        for c, t in zip(chans, types):
+            w = cols * (2 if t == "<f2" else 4)
+            out[c][y - y0:y - y0 + n] = \
+                raw[:, at:at + w].copy().view(t).astype(np.float32)
+            at += w
     return out

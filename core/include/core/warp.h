@@ -64,8 +64,11 @@ struct om_warp_params {
 	bool eyes;		/* the eyeballs of open eyes stay still
 				   while the lids move over them
 				   (core/warp/eyes.c; only when the
-				   landmarks give lid points apart); default
-				   true */
+				   landmarks give lid points apart), and
+				   closed eyes (lid points together) open
+				   on a synthesised eyeball when the upper
+				   lid rises (core/warp/eyeball.c; image
+				   domain); default true */
 	const uint32_t *pixels;	/* NULL: every pixel; else a subset warp:
 				   the region is the bound's within these
 				   pixel indices (r * cols + c, strictly

@@ -1,0 +1,320 @@
+/*
+ * The closed eyes (issue 20 item 6): a scan whose eyes are shut (the demo:
+ * its upper and lower lid landmarks are one point on the lash line) has no
+ * eyeball to show, so when the model raises the upper lid (surprise, fear:
+ * AU5) the lid skin could only stretch. Here, like the mouth's slit lets
+ * the mouth open, the closed lid line is a slit: when the upper lid point
+ * rises above the lower one, the frame shows the band between the lash
+ * line, where the warp takes the lower lid, and the upper lid's new edge,
+ * that rise above it (tapering to the corners as t (1 - t), an almond), and
+ * paints into it a synthesised eyeball that stays still: sclera shaded
+ * darker towards the corners, an iris 11.7 mm wide on a 30 mm eye (sized
+ * from this eye's corner distance) with a darker limbal ring and radial
+ * fibres, a pupil, a small specular highlight, the upper lid's lash line
+ * and its shadow on the eyeball. The iris is centred between the corners,
+ * looking forward. Where the lid does not rise (neutral, anger, happiness)
+ * nothing is painted, so those frames are the warp's own bytes.
+ *
+ * The lid line is the arc from the inner corner (M_r, M_l) through the
+ * lid landmark to the outer one (eye_outer): the corners' line's offset
+ * times t (1 - t), in millimetres (s_c, s_r), as eyes.c's openings.
+ */
+#include "config.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "eyeball.h"
+#include "raster_holes.h"
+
+#define CLOSED_MM 1.0		/* lid landmarks nearer: a closed eye */
+#define OPEN_MIN_MM 0.05	/* smaller rises paint nothing */
+#define IRIS_OF_WIDTH (11.7 / 30.0)	/* iris diameter / eye width */
+#define PUPIL_OF_IRIS 0.32
+#define LIMBUS_OF_IRIS 0.18	/* the darker ring's width */
+#define LASH_MM 0.7		/* the upper lid's lash line */
+#define SHADOW_MM 1.2		/* the lid's shadow on the eyeball */
+#define RECESS_MM 0.6		/* the eyeball behind the lid margin */
+#define SAMPLES 5		/* lash line moves evaluated along it */
+
+/* Linear RGB: a slightly warm white, a medium brown iris, the pupil, the
+ * lashes. */
+static const float sclera_rgb[3] = { 0.52f, 0.48f, 0.45f };
+static const float corner_rgb[3] = { 0.42f, 0.25f, 0.22f };
+static const float iris_rgb[3] = { 0.105f, 0.055f, 0.026f };
+static const float pupil_rgb[3] = { 0.008f, 0.007f, 0.007f };
+static const float lash_rgb[3] = { 0.025f, 0.018f, 0.015f };
+
+/* The eye's "up" (towards the brow) unit, across its corner line u. */
+static void
+up_unit(const double u[2], double w[2])
+{
+	w[0] = -u[1];
+	w[1] = u[0];
+	if (w[1] > 0) {		/* rows grow downwards */
+		w[0] = -w[0];
+		w[1] = -w[1];
+	}
+}
+
+/* Along (t, 0 .. 1 from the inner corner) and up (h, mm) of the point
+ * (x, y) (mm) in closed eye e's frame. */
+static void
+eye_th(const struct om_warp_eye *e, double x, double y, double *t, double *h)
+{
+	double w[2];
+
+	up_unit(e->u, w);
+	x -= e->a[0];
+	y -= e->a[1];
+	*t = (x * e->u[0] + y * e->u[1]) / e->len;
+	*h = x * w[0] + y * w[1];
+}
+
+static const int eye_ids[2][4] = {	/* inner, outer corner, upper, lower lid */
+	{ OM_LM_M_R, OM_LM_EYE_OUTER_R, OM_LM_LID_UPPER_R, OM_LM_LID_LOWER_R },
+	{ OM_LM_M_L, OM_LM_EYE_OUTER_L, OM_LM_LID_UPPER_L, OM_LM_LID_LOWER_L },
+};
+
+/* Whether the lid landmarks id say the eye is closed, and then its lid
+ * line into e. */
+static bool
+closed_build(const struct om_warp *warp, const struct om_landmarks *lm,
+	     const int id[4], struct om_warp_eye *e)
+{
+	double p[3][2], t, h;
+
+	memset(e, 0, sizeof(*e));
+	if (lm->kind != OM_LANDMARKS_IMAGE)
+		return false;
+	for (int k = 0; k < 4; k++)
+		if (!lm->present[id[k]] || !isfinite(lm->p[id[k]][0]) ||
+		    !isfinite(lm->p[id[k]][1]))
+			return false;
+	if (hypot((lm->p[id[2]][0] - lm->p[id[3]][0]) * warp->s_c,
+		  (lm->p[id[2]][1] - lm->p[id[3]][1]) * warp->s_r) >= CLOSED_MM)
+		return false;
+	for (int k = 0; k < 2; k++) {
+		p[k][0] = lm->p[id[k]][0] * warp->s_c;
+		p[k][1] = lm->p[id[k]][1] * warp->s_r;
+	}
+	p[2][0] = (lm->p[id[2]][0] + lm->p[id[3]][0]) / 2 * warp->s_c;
+	p[2][1] = (lm->p[id[2]][1] + lm->p[id[3]][1]) / 2 * warp->s_r;
+	memcpy(e->a, p[0], sizeof(e->a));
+	e->len = hypot(p[1][0] - p[0][0], p[1][1] - p[0][1]);
+	if (!(e->len > 4 * CLOSED_MM))
+		return false;
+	e->u[0] = (p[1][0] - p[0][0]) / e->len;
+	e->u[1] = (p[1][1] - p[0][1]) / e->len;
+	eye_th(e, p[2][0], p[2][1], &t, &h);
+	if (!(t > 0.1 && t < 0.9))
+		return false;
+	e->kc = h / (t * (1 - t));
+	e->iris_r = IRIS_OF_WIDTH * e->len / 2;
+	e->closed = true;
+	return true;
+}
+
+void
+om__eyeball_build(struct om_warp *warp, const struct om_landmarks *lm)
+{
+	for (int k = 0; k < 2; k++)
+		if (warp->params.eyes && !warp->eyes[k].open &&
+		    warp->n > OM_LM_M_L)
+			closed_build(warp, lm, eye_ids[k], &warp->eyes[k]);
+}
+
+/* Upward move (mm) of warp point i in the last run. */
+static double
+point_rise(const struct om_synth *synth, const struct om_warp_eye *e, int i)
+{
+	const struct om_warp *warp = synth->warp;
+	double px[2], w[2];
+
+	om__raster_target_px(synth, i, px);
+	up_unit(e->u, w);
+	return (px[0] - warp->src_img[i][0]) * warp->s_c * w[0] +
+	       (px[1] - warp->src_img[i][1]) * warp->s_r * w[1];
+}
+
+/* The upward move (mm) of the lash line at SAMPLES places along it, from
+ * the warp's own field (image domain: the closed lid's skin, the lower
+ * lid's edge, goes where the warp takes it). */
+static bool
+lash_moves(const struct om_synth *synth, const struct om_warp_eye *e,
+	   double m[SAMPLES])
+{
+	const struct om_warp *warp = synth->warp;
+	const struct om_scan *scan = warp->scan;
+	double w[2];
+
+	if (warp->params.domain != OM_DOMAIN_IMAGE)
+		return false;
+	up_unit(e->u, w);
+	for (int k = 0; k < SAMPLES; k++) {
+		double t = (k + 1.0) / (SAMPLES + 1), hl = e->kc * t * (1 - t);
+		double x = e->a[0] + t * e->len * e->u[0] + hl * w[0];
+		double y = e->a[1] + t * e->len * e->u[1] + hl * w[1];
+		double img[2] = { x / warp->s_c, y / warp->s_r }, p[3], d[3];
+		int c = (int)lround(img[0]), r = (int)lround(img[1]);
+
+		if (c < 0 || r < 0 || c >= scan->cols || r >= scan->rows)
+			return false;
+		p[0] = x;
+		p[1] = y;
+		p[2] = scan->range[(size_t)r * scan->cols + c];
+		if (!om_range_valid((float)p[2]))
+			return false;
+		om_warp_eval(warp, synth->alpha, img, p, d);
+		m[k] = d[0] * w[0] + d[1] * w[1];
+	}
+	return true;
+}
+
+/* m at t, linear between the samples, flat beyond the end ones. */
+static double
+lash_at(const double m[SAMPLES], double t)
+{
+	double s = t * (SAMPLES + 1) - 1;
+	int k = (int)floor(s);
+
+	if (k < 0)
+		return m[0];
+	if (k >= SAMPLES - 1)
+		return m[SAMPLES - 1];
+	return m[k] + (s - k) * (m[k + 1] - m[k]);
+}
+
+static double
+smooth(double e0, double e1, double x)
+{
+	double s = (x - e0) / (e1 - e0);
+
+	s = s < 0 ? 0 : s > 1 ? 1 : s;
+	return s * s * (3 - 2 * s);
+}
+
+static void
+mix3(float *dst, const float *src, double a)
+{
+	for (int d = 0; d < 3; d++)
+		dst[d] += (float)a * (src[d] - dst[d]);
+}
+
+/* The eyeball's colour at x (mm along the eye from its middle, towards the
+ * outer corner) and y (mm up from the iris's centre); t along the eye. */
+static void
+eyeball_rgb(const struct om_warp_eye *e, double x, double y, double t,
+	    float rgb[3])
+{
+	double half = e->len / 2, R = e->iris_r, rr = hypot(x, y);
+	double shade = 1 - 0.6 * pow(fmin(fabs(x) / half, 1), 1.5);
+	double ang = atan2(y, x), fib, lim, a;
+	/* the highlight: up and towards the nose of the iris's centre */
+	double hx = x + 0.3 * R * (e->u[0] < 0 ? -1 : 1), hy = y - 0.35 * R;
+
+	for (int d = 0; d < 3; d++)
+		rgb[d] = (float)(sclera_rgb[d] * shade);
+	/* the pink inner corner (caruncle) and the reddish outer one */
+	mix3(rgb, corner_rgb, 0.8 * (1 - smooth(0.0, 0.16, t)));
+	mix3(rgb, corner_rgb, 0.35 * smooth(0.88, 1.0, t));
+	if (rr < R + 0.3) {
+		float iris[3];
+
+		/* radial fibres, a lighter collarette, the limbal ring */
+		fib = 0.82 + 0.18 * sin(ang * 19 + 1.3 * sin(ang * 7)) *
+				     (0.6 + 0.4 * sin(rr * 5.1));
+		fib *= 1 + 0.45 * exp(-pow((rr / R - 0.48) / 0.1, 2));
+		lim = 1 - 0.6 * smooth(1 - 2 * LIMBUS_OF_IRIS, 1.0, rr / R);
+		for (int d = 0; d < 3; d++)
+			iris[d] = (float)(iris_rgb[d] * fib * lim);
+		mix3(rgb, iris, 1 - smooth(R - 0.3, R + 0.3, rr));
+		mix3(rgb, pupil_rgb,
+		     1 - smooth(PUPIL_OF_IRIS * R - 0.25, PUPIL_OF_IRIS * R + 0.25, rr));
+		a = 0.85 * exp(-(hx * hx + hy * hy) / (2 * 0.45 * 0.45));
+		for (int d = 0; d < 3; d++)
+			rgb[d] += (float)a * (0.95f - rgb[d]);
+	}
+}
+
+/*
+ * Where a closed eye's upper lid rose (its point's rise above the lower
+ * lid point's), the frame shows the eyeball: the band from the moved lash
+ * line up to the lid's new edge takes the eyeball's colour (the edges
+ * antialiased over a pixel), its range RECESS_MM behind the lid's, and
+ * the skin over the new edge the lash line; touched grows to hold them.
+ */
+void
+om__eyeball_paint(const struct om_synth *synth, struct om_scan *out,
+		  struct box *touched)
+{
+	const struct om_warp *warp = synth->warp;
+
+	for (int k = 0; k < 2; k++) {
+		const struct om_warp_eye *e = &warp->eyes[k];
+		double m[SAMPLES], rise, w[2], cy, aa = 1.5 * fmax(warp->s_c, warp->s_r);
+		double x0, x1, y0, y1, bx, by;
+		int c0, c1, r0, r1;
+
+		if (!e->closed)
+			continue;
+		rise = point_rise(synth, e, eye_ids[k][2]) -
+		       point_rise(synth, e, eye_ids[k][3]);
+		if (!(rise > OPEN_MIN_MM) || !lash_moves(synth, e, m))
+			continue;
+		up_unit(e->u, w);
+		cy = 0;		/* the iris's centre: on the corners' line */
+		/* the box: the corners, and the lid's edge's top */
+		bx = e->a[0] + e->len * e->u[0];
+		by = e->a[1] + e->len * e->u[1];
+		x0 = fmin(e->a[0], bx);
+		x1 = fmax(e->a[0], bx);
+		y0 = fmin(e->a[1], by) - fabs(e->kc) / 4 - rise - 3 * LASH_MM -
+		     fabs(m[SAMPLES / 2]) - 2;
+		y1 = fmax(e->a[1], by) + fabs(e->kc) / 4 + fabs(m[SAMPLES / 2]) + 2;
+		c0 = (int)fmax(floor(x0 / warp->s_c) - 1, 0);
+		c1 = (int)fmin(ceil(x1 / warp->s_c) + 1, out->cols - 1);
+		r0 = (int)fmax(floor(y0 / warp->s_r) - 1, 0);
+		r1 = (int)fmin(ceil(y1 / warp->s_r) + 1, out->rows - 1);
+		for (int r = r0; r <= r1; r++)
+			for (int c = c0; c <= c1; c++) {
+				size_t px = (size_t)r * out->cols + c;
+				double t, h, lo, hi, cov, x, y;
+				float *rgb = out->rgb + px * 3, ball[3];
+
+				if (!om_range_valid(out->range[px]))
+					continue;
+				eye_th(e, c * warp->s_c, r * warp->s_r, &t, &h);
+				if (!(t > 0 && t < 1))
+					continue;
+				lo = e->kc * t * (1 - t) + lash_at(m, t);
+				hi = lo + rise * 4 * t * (1 - t);
+				if (h > hi && h < hi + LASH_MM + aa) {
+					/* the upper lid's margin: its lashes */
+					double a = (1 - smooth(0, LASH_MM + aa, h - hi)) *
+						   smooth(0, 0.08, t * (1 - t)) * 0.85 *
+						   fmin(1, rise / 0.8);
+
+					mix3(rgb, lash_rgb, a);
+					box_add(touched, c, r);
+					continue;
+				}
+				cov = smooth(-aa / 2, aa / 2, h - lo) *
+				      smooth(-aa / 2, aa / 2, hi - h);
+				if (!(cov > 0))
+					continue;
+				x = (t - 0.5) * e->len;
+				y = h - cy;
+				eyeball_rgb(e, x, y, t, ball);
+				/* the lid's shadow from above, a softer one
+				 * from the lower lid */
+				for (int d = 0; d < 3; d++)
+					ball[d] *= (float)((0.45 + 0.55 * smooth(0, SHADOW_MM, hi - h)) *
+							   (0.8 + 0.2 * smooth(0, 0.5, h - lo)));
+				mix3(rgb, ball, cov);
+				out->range[px] -= (float)(RECESS_MM * cov);
+				box_add(touched, c, r);
+			}
+		(void)bx;
+	}
+}
