@@ -241,80 +241,81 @@ eyeball_rgb(const struct om_warp_eye *e, double x, double y, double t,
  * Where a closed eye's upper lid rose (its point's rise above the lower
  * lid point's), the frame shows the eyeball: the band from the moved lash
  * line up to the lid's new edge takes the eyeball's colour (the edges
- * antialiased over a pixel), its range RECESS_MM behind the lid's, and
+ * antialiased over 1.5 pixels), its range RECESS_MM behind the lid's, and
  * the skin over the new edge the lash line; touched grows to hold them.
  */
+static void
+paint(const struct om_synth *synth, const struct om_warp_eye *e,
+      const int id[4], struct om_scan *out, struct box *touched)
+{
+	const struct om_warp *warp = synth->warp;
+	double m[SAMPLES], rise, cy, aa = 1.5 * fmax(warp->s_c, warp->s_r);
+	double x0, x1, y0, y1, bx, by;
+	int c0, c1, r0, r1;
+
+	rise = point_rise(synth, e, id[2]) - point_rise(synth, e, id[3]);
+	if (!(rise > OPEN_MIN_MM) || !lash_moves(synth, e, m))
+		return;
+	cy = 0;		/* the iris's centre: on the corners' line */
+	/* the box: the corners, and the lid's edge's top */
+	bx = e->a[0] + e->len * e->u[0];
+	by = e->a[1] + e->len * e->u[1];
+	x0 = fmin(e->a[0], bx);
+	x1 = fmax(e->a[0], bx);
+	y0 = fmin(e->a[1], by) - fabs(e->kc) / 4 - rise - 3 * LASH_MM -
+	     fabs(m[SAMPLES / 2]) - 2;
+	y1 = fmax(e->a[1], by) + fabs(e->kc) / 4 + fabs(m[SAMPLES / 2]) + 2;
+	c0 = (int)fmax(floor(x0 / warp->s_c) - 1, 0);
+	c1 = (int)fmin(ceil(x1 / warp->s_c) + 1, out->cols - 1);
+	r0 = (int)fmax(floor(y0 / warp->s_r) - 1, 0);
+	r1 = (int)fmin(ceil(y1 / warp->s_r) + 1, out->rows - 1);
+	for (int r = r0; r <= r1; r++)
+		for (int c = c0; c <= c1; c++) {
+			size_t px = (size_t)r * out->cols + c;
+			double t, h, lo, hi, cov, x, y;
+			float *rgb = out->rgb + px * 3, ball[3];
+
+			if (!om_range_valid(out->range[px]))
+				continue;
+			eye_th(e, c * warp->s_c, r * warp->s_r, &t, &h);
+			if (!(t > 0 && t < 1))
+				continue;
+			lo = e->kc * t * (1 - t) + lash_at(m, t);
+			hi = lo + rise * 4 * t * (1 - t);
+			if (h > hi && h < hi + LASH_MM + aa) {
+				/* the upper lid's margin: its lashes */
+				double a = (1 - smooth(0, LASH_MM + aa, h - hi)) *
+					   smooth(0, 0.08, t * (1 - t)) * 0.85 *
+					   fmin(1, rise / 0.8);
+
+				mix3(rgb, lash_rgb, a);
+				box_add(touched, c, r);
+				continue;
+			}
+			cov = smooth(-aa / 2, aa / 2, h - lo) *
+			      smooth(-aa / 2, aa / 2, hi - h);
+			if (!(cov > 0))
+				continue;
+			x = (t - 0.5) * e->len;
+			y = h - cy;
+			eyeball_rgb(e, x, y, t, ball);
+			/* the lid's shadow from above, a softer one
+			 * from the lower lid */
+			for (int d = 0; d < 3; d++)
+				ball[d] *= (float)((0.45 + 0.55 * smooth(0, SHADOW_MM, hi - h)) *
+						   (0.8 + 0.2 * smooth(0, 0.5, h - lo)));
+			mix3(rgb, ball, cov);
+			out->range[px] -= (float)(RECESS_MM * cov);
+			box_add(touched, c, r);
+		}
+}
+
 void
 om__eyeball_paint(const struct om_synth *synth, struct om_scan *out,
 		  struct box *touched)
 {
-	const struct om_warp *warp = synth->warp;
-
-	for (int k = 0; k < 2; k++) {
-		const struct om_warp_eye *e = &warp->eyes[k];
-		double m[SAMPLES], rise, w[2], cy, aa = 1.5 * fmax(warp->s_c, warp->s_r);
-		double x0, x1, y0, y1, bx, by;
-		int c0, c1, r0, r1;
-
-		if (!e->closed)
-			continue;
-		rise = point_rise(synth, e, eye_ids[k][2]) -
-		       point_rise(synth, e, eye_ids[k][3]);
-		if (!(rise > OPEN_MIN_MM) || !lash_moves(synth, e, m))
-			continue;
-		up_unit(e->u, w);
-		cy = 0;		/* the iris's centre: on the corners' line */
-		/* the box: the corners, and the lid's edge's top */
-		bx = e->a[0] + e->len * e->u[0];
-		by = e->a[1] + e->len * e->u[1];
-		x0 = fmin(e->a[0], bx);
-		x1 = fmax(e->a[0], bx);
-		y0 = fmin(e->a[1], by) - fabs(e->kc) / 4 - rise - 3 * LASH_MM -
-		     fabs(m[SAMPLES / 2]) - 2;
-		y1 = fmax(e->a[1], by) + fabs(e->kc) / 4 + fabs(m[SAMPLES / 2]) + 2;
-		c0 = (int)fmax(floor(x0 / warp->s_c) - 1, 0);
-		c1 = (int)fmin(ceil(x1 / warp->s_c) + 1, out->cols - 1);
-		r0 = (int)fmax(floor(y0 / warp->s_r) - 1, 0);
-		r1 = (int)fmin(ceil(y1 / warp->s_r) + 1, out->rows - 1);
-		for (int r = r0; r <= r1; r++)
-			for (int c = c0; c <= c1; c++) {
-				size_t px = (size_t)r * out->cols + c;
-				double t, h, lo, hi, cov, x, y;
-				float *rgb = out->rgb + px * 3, ball[3];
-
-				if (!om_range_valid(out->range[px]))
-					continue;
-				eye_th(e, c * warp->s_c, r * warp->s_r, &t, &h);
-				if (!(t > 0 && t < 1))
-					continue;
-				lo = e->kc * t * (1 - t) + lash_at(m, t);
-				hi = lo + rise * 4 * t * (1 - t);
-				if (h > hi && h < hi + LASH_MM + aa) {
-					/* the upper lid's margin: its lashes */
-					double a = (1 - smooth(0, LASH_MM + aa, h - hi)) *
-						   smooth(0, 0.08, t * (1 - t)) * 0.85 *
-						   fmin(1, rise / 0.8);
-
-					mix3(rgb, lash_rgb, a);
-					box_add(touched, c, r);
-					continue;
-				}
-				cov = smooth(-aa / 2, aa / 2, h - lo) *
-				      smooth(-aa / 2, aa / 2, hi - h);
-				if (!(cov > 0))
-					continue;
-				x = (t - 0.5) * e->len;
-				y = h - cy;
-				eyeball_rgb(e, x, y, t, ball);
-				/* the lid's shadow from above, a softer one
-				 * from the lower lid */
-				for (int d = 0; d < 3; d++)
-					ball[d] *= (float)((0.45 + 0.55 * smooth(0, SHADOW_MM, hi - h)) *
-							   (0.8 + 0.2 * smooth(0, 0.5, h - lo)));
-				mix3(rgb, ball, cov);
-				out->range[px] -= (float)(RECESS_MM * cov);
-				box_add(touched, c, r);
-			}
-		(void)bx;
-	}
+	for (int k = 0; k < 2; k++)
+		if (synth->warp->eyes[k].closed)
+			paint(synth, &synth->warp->eyes[k], eye_ids[k], out,
+			      touched);
 }
