@@ -366,8 +366,10 @@ test('fidelity', find_program('sh'),
 	       '--max-shape', '0.38', '--max-ceiling-ratio', '1.25',
 	       '--scale-range', '0.9,1.1'],
 	env: fidelity_env, suite: 'data', protocol: 'tap', timeout: 120)
-# eyes: the lids move over a still eyeball on the open-eyed avatar, and the
-# brow's rise reaches the demo's lid skin (tests/fidelity/eyes.py)
+# eyes: the lids move over a still eyeball on the open-eyed avatar, the
+# brow's rise reaches the demo's lid skin, and the demo's closed eyes open
+# on a synthesised eyeball in surprise and fear, not at neutral
+# (tests/fidelity/eyes.py)
 test('eyes', find_program('/usr/bin/python3'),
 	args: [files('fidelity/eyes.py'), '--check', '--omote', omote_exe,
 	       '--out', meson.current_build_dir() / 'eyes-out'],
