@@ -5,15 +5,30 @@
  * AU5) the lid skin could only stretch. Here, like the mouth's slit lets
  * the mouth open, the closed lid line is a slit: when the upper lid point
  * rises above the lower one, the frame shows the band between the lash
- * line, where the warp takes the lower lid, and the upper lid's new edge,
- * that rise above it (tapering to the corners as t (1 - t), an almond), and
- * paints into it a synthesised eyeball that stays still: sclera shaded
- * darker towards the corners, an iris 11.7 mm wide on a 30 mm eye (sized
- * from this eye's corner distance) with a darker limbal ring and radial
- * fibres, a pupil, a small specular highlight, the upper lid's lash line
- * and its shadow on the eyeball. The iris is centred between the corners,
- * looking forward. Where the lid does not rise (neutral, anger, happiness)
- * nothing is painted, so those frames are the warp's own bytes.
+ * line, where the warp takes the lower lid, and the upper lid's new edge
+ * (tapering to the corners as t (1 - t), an almond), and paints into it a
+ * synthesised eyeball that stays still: sclera shaded darker towards the
+ * corners, an iris 11.7 mm wide on a 30 mm eye (sized from this eye's
+ * corner distance) with a darker limbal ring and radial fibres, a pupil, a
+ * small specular highlight, the upper lid's lash line and its shadow on
+ * the eyeball. The iris is centred between the corners as seen from the
+ * front (their 3-D points' x: the face turns away towards the outer
+ * corner, so the lid line's middle is further out), looking forward, its
+ * bottom IRIS_UNDER_MM under the lower lid (as in an open eye looking
+ * ahead).
+ *
+ * How far the eye opens: where the model's own lids are. The model's
+ * neutral has open eyes (its lid points a0 apart: 10.8 mm on the demo) and
+ * an expression raises the upper lid by `rise` over the lower one (the
+ * demo's surprise 2.6 mm, fear 2.7 mm). A closed scan starts at 0, so the
+ * first OPEN_RAMP_MM of rise lift the lid to the model's neutral opening
+ * (AU5 opens a closed eye: the levator acts on the lid, not on a gap) and
+ * from there the lid is where the model puts it, a0 + rise: 13.4 mm in
+ * the demo's surprise, a wide eye's size, never more. Opening only by the
+ * rise (a 2.6 mm slit) read as downcast, half-shut eyes: face-api called
+ * the demo's fear sad (core/data/README.md). Where the lid does not rise
+ * (neutral, anger, happiness) nothing is painted, so those frames are the
+ * warp's own bytes.
  *
  * The lid line is the arc from the inner corner (M_r, M_l) through the
  * lid landmark to the outer one (eye_outer): the corners' line's offset
@@ -33,13 +48,15 @@
 #define PUPIL_OF_IRIS 0.32
 #define LIMBUS_OF_IRIS 0.18	/* the darker ring's width */
 #define LASH_MM 0.7		/* the upper lid's lash line */
-#define SHADOW_MM 1.2		/* the lid's shadow on the eyeball */
+#define SHADOW_MM 1.8		/* the lid's shadow on the eyeball */
 #define RECESS_MM 0.6		/* the eyeball behind the lid margin */
 #define SAMPLES 5		/* lash line moves evaluated along it */
+#define OPEN_RAMP_MM 2.0	/* the rise that opens a closed eye to a0 */
+#define IRIS_UNDER_MM 0.5	/* the iris's bottom under the lower lid */
 
 /* Linear RGB: a slightly warm white, a medium brown iris, the pupil, the
  * lashes. */
-static const float sclera_rgb[3] = { 0.52f, 0.48f, 0.45f };
+static const float sclera_rgb[3] = { 0.47f, 0.43f, 0.40f };
 static const float corner_rgb[3] = { 0.42f, 0.25f, 0.22f };
 static const float iris_rgb[3] = { 0.105f, 0.055f, 0.026f };
 static const float pupil_rgb[3] = { 0.008f, 0.007f, 0.007f };
@@ -69,6 +86,40 @@ eye_th(const struct om_warp_eye *e, double x, double y, double *t, double *h)
 	y -= e->a[1];
 	*t = (x * e->u[0] + y * e->u[1]) / e->len;
 	*h = x * w[0] + y * w[1];
+}
+
+/* The 3-D x (mm, across the face) of the lid line at t, or NAN. */
+static double
+line_x(const struct om_warp *warp, const struct om_warp_eye *e, double t)
+{
+	double w[2], hl = e->kc * t * (1 - t), c, r, rho, xyz[3];
+
+	up_unit(e->u, w);
+	c = (e->a[0] + t * e->len * e->u[0] + hl * w[0]) / warp->s_c;
+	r = (e->a[1] + t * e->len * e->u[1] + hl * w[1]) / warp->s_r;
+	if (om_scan_range_at(warp->scan, c, r, &rho) < 0)
+		return NAN;
+	om_scan_point(warp->scan, c, r, rho, xyz);
+	return xyz[0];
+}
+
+/* Where along the lid line (t) the front view's middle of the corners
+ * is; 1/2 when the scan has no range there. */
+static double
+front_middle(const struct om_warp *warp, const struct om_warp_eye *e)
+{
+	double mid = (line_x(warp, e, 0) + line_x(warp, e, 1)) / 2, best = 0.5;
+	double err = INFINITY;
+
+	for (int k = 20; k <= 80 && isfinite(mid); k++) {
+		double x = line_x(warp, e, k / 100.0);
+
+		if (isfinite(x) && fabs(x - mid) < err) {
+			err = fabs(x - mid);
+			best = k / 100.0;
+		}
+	}
+	return best;
 }
 
 static const int eye_ids[2][4] = {	/* inner, outer corner, upper, lower lid */
@@ -111,6 +162,17 @@ closed_build(const struct om_warp *warp, const struct om_landmarks *lm,
 		return false;
 	e->kc = h / (t * (1 - t));
 	e->iris_r = IRIS_OF_WIDTH * e->len / 2;
+	/* the model's neutral opening: its lid points' distance, up */
+	{
+		double w[2];
+
+		up_unit(e->u, w);
+		e->a0 = fmax(0, (warp->src_img[id[2]][0] - warp->src_img[id[3]][0]) *
+					warp->s_c * w[0] +
+				(warp->src_img[id[2]][1] - warp->src_img[id[3]][1]) *
+					warp->s_r * w[1]);
+	}
+	e->tc = front_middle(warp, e);
 	e->closed = true;
 	return true;
 }
@@ -208,7 +270,10 @@ eyeball_rgb(const struct om_warp_eye *e, double x, double y, double t,
 	    float rgb[3])
 {
 	double half = e->len / 2, R = e->iris_r, rr = hypot(x, y);
-	double shade = 1 - 0.6 * pow(fmin(fabs(x) / half, 1), 1.5);
+	/* a sphere lit from the front: darker away from the iris, most
+	 * towards the corners */
+	double shade = 1 - 0.6 * pow(fmin(fabs(x) / half, 1), 1.5) -
+		       0.12 * fmin(y * y / (R * R), 1);
 	double ang = atan2(y, x), fib, lim, a;
 	/* the highlight: up and towards the nose of the iris's centre */
 	double hx = x + 0.3 * R * (e->u[0] < 0 ? -1 : 1), hy = y - 0.35 * R;
@@ -249,20 +314,23 @@ paint(const struct om_synth *synth, const struct om_warp_eye *e,
       const int id[4], struct om_scan *out, struct box *touched)
 {
 	const struct om_warp *warp = synth->warp;
-	double m[SAMPLES], rise, cy, aa = 1.5 * fmax(warp->s_c, warp->s_r);
+	double m[SAMPLES], rise, open, cy, aa = 1.5 * fmax(warp->s_c, warp->s_r);
 	double x0, x1, y0, y1, bx, by;
 	int c0, c1, r0, r1;
 
 	rise = point_rise(synth, e, id[2]) - point_rise(synth, e, id[3]);
 	if (!(rise > OPEN_MIN_MM) || !lash_moves(synth, e, m))
 		return;
-	cy = 0;		/* the iris's centre: on the corners' line */
+	open = rise + e->a0 * fmin(1, rise / OPEN_RAMP_MM);
+	/* the iris's centre, up from the corners' line: its bottom under the
+	 * neutral lash line in the middle */
+	cy = e->kc / 4 + e->iris_r - IRIS_UNDER_MM;
 	/* the box: the corners, and the lid's edge's top */
 	bx = e->a[0] + e->len * e->u[0];
 	by = e->a[1] + e->len * e->u[1];
 	x0 = fmin(e->a[0], bx);
 	x1 = fmax(e->a[0], bx);
-	y0 = fmin(e->a[1], by) - fabs(e->kc) / 4 - rise - 3 * LASH_MM -
+	y0 = fmin(e->a[1], by) - fabs(e->kc) / 4 - open - 3 * LASH_MM -
 	     fabs(m[SAMPLES / 2]) - 2;
 	y1 = fmax(e->a[1], by) + fabs(e->kc) / 4 + fabs(m[SAMPLES / 2]) + 2;
 	c0 = (int)fmax(floor(x0 / warp->s_c) - 1, 0);
@@ -281,12 +349,12 @@ paint(const struct om_synth *synth, const struct om_warp_eye *e,
 			if (!(t > 0 && t < 1))
 				continue;
 			lo = e->kc * t * (1 - t) + lash_at(m, t);
-			hi = lo + rise * 4 * t * (1 - t);
+			hi = lo + open * 4 * t * (1 - t);
 			if (h > hi && h < hi + LASH_MM + aa) {
 				/* the upper lid's margin: its lashes */
 				double a = (1 - smooth(0, LASH_MM + aa, h - hi)) *
 					   smooth(0, 0.08, t * (1 - t)) * 0.85 *
-					   fmin(1, rise / 0.8);
+					   fmin(1, open / 0.8);
 
 				mix3(rgb, lash_rgb, a);
 				box_add(touched, c, r);
@@ -296,14 +364,14 @@ paint(const struct om_synth *synth, const struct om_warp_eye *e,
 			      smooth(-aa / 2, aa / 2, hi - h);
 			if (!(cov > 0))
 				continue;
-			x = (t - 0.5) * e->len;
+			x = (t - e->tc) * e->len;
 			y = h - cy;
 			eyeball_rgb(e, x, y, t, ball);
 			/* the lid's shadow from above, a softer one
 			 * from the lower lid */
 			for (int d = 0; d < 3; d++)
-				ball[d] *= (float)((0.45 + 0.55 * smooth(0, SHADOW_MM, hi - h)) *
-						   (0.8 + 0.2 * smooth(0, 0.5, h - lo)));
+				ball[d] *= (float)((0.4 + 0.6 * smooth(0, SHADOW_MM, hi - h)) *
+						   (0.7 + 0.3 * smooth(0, 0.8, h - lo)));
 			mix3(rgb, ball, cov);
 			out->range[px] -= (float)(RECESS_MM * cov);
 			box_add(touched, c, r);

@@ -54,9 +54,11 @@ struct om_warp_eye {
 	double a[2], u[2], len, ku, kl;
 	float sclera[3];	/* the opening's brightest colour, linear */
 	/* A closed eye (eyeball.c): its lid line's offset kc t (1 - t) from
-	 * the corners' line (mm, up positive) and the iris's radius (mm). */
+	 * the corners' line (mm, up positive), the iris's radius and the
+	 * model's neutral opening there (its lid points' distance, mm); tc
+	 * the iris's place along the line (eyeball.c). */
 	bool closed;
-	double kc, iris_r;
+	double kc, iris_r, a0, tc;
 };
 
 struct om_warp {

@@ -29,8 +29,9 @@ happiness by at least MIN_PX, surprise must show MIN_SCLERA more sclera,
 the eyeball must move less than half the upper lid in surprise, and on the
 demo the lid fold must carry at least a third of the brow's rise in
 surprise; the demo's closed eyes must open by DEMO_MIN_ROWS in surprise and
-fear and show sclera and iris there, none at neutral (whose colour is the
-scan's) nor in anger and happiness (their lids come down). With --no-eyes
+fear, no wider than the model's own lids (its neutral opening plus the
+rise, + 0.5 mm), and show sclera and iris there, none at neutral (whose
+colour is the scan's) nor in anger and happiness (their lids come down). With --no-eyes
 (the warp before core/warp/eyes.c) the aperture, sclera and eyeball checks
 fail.
 
@@ -62,8 +63,8 @@ BROW, LID_UP, LID_LO = (2, 5), (11, 14), (12, 15)
 SIZE = 1024
 MIN_PX = 6.0          # aperture change, px of the 1024 px front view
 MIN_SCLERA = 0.8      # surprise's sclera gain, of the neutral's
-DEMO_MIN_ROWS = 2     # the demo's aperture in surprise, fear: scan rows
-DEMO_MIN_PX = 8       # and its sclera, iris pixels per eye
+DEMO_MIN_ROWS = 10    # the demo's aperture in surprise, fear: scan rows
+DEMO_MIN_PX = 40      # and its sclera, iris pixels per eye
 EYE_IDS = ((56, 10), (57, 13))   # inner corner (M_r, M_l), outer corner
 
 
@@ -176,10 +177,11 @@ def scan_rgb(path):
 
 def eyeball(rgb):
     """Masks of the synthesised eyeball's sclera (bright, grey) and iris
-    or pupil (dark, not red) pixels on a scan's linear colour."""
+    (dark brown, greener than the lashes' and the skin's shadows: green
+    over half the red) or pupil (black) pixels on a scan's linear colour."""
     mx, mn = rgb.max(2), rgb.min(2)
     sclera = (mn > 0.12) & (mx - mn < 0.25 * mx)
-    iris = (mx < 0.14) & (rgb[..., 0] < 2.2 * rgb[..., 2] + 0.02)
+    iris = (mx < 0.16) & ((rgb[..., 1] > 0.48 * rgb[..., 0]) | (mx < 0.03))
     return sclera, iris
 
 
@@ -249,6 +251,10 @@ def measure(args, tmp, avatar):
         if avatar == "demo":
             a = demo_eyes(scan_rgb(out + ".exr"), lms, sc)
             row["eye_rows"], row["eye_mm"] = a[0], a[0] * sc[1]
+            # the model's own lids: its neutral opening plus the rise
+            row["model_mm"] = float(np.mean(
+                [pts[lo][0][1] - pts[u][0][1] for u, lo in zip(LID_UP, LID_LO)]
+            )) + row["opening"]
             row["sclera_px"], row["iris_px"] = a[1], a[2]
             row["neutral"] = {"eye_rows": dbase[0], "sclera_px": dbase[1],
                               "iris_px": dbase[2], "scan_colour": same}
@@ -316,6 +322,9 @@ def check(rows):
         tests.append((f"demo: {e} opens the closed eyes "
                       f"(>= {DEMO_MIN_ROWS} rows of eyeball)",
                       r["eye_rows"] >= DEMO_MIN_ROWS))
+        tests.append((f"demo: {e} opens no wider than the model's lids "
+                      f"({r['model_mm']:.1f} mm)",
+                      r["eye_mm"] <= r["model_mm"] + 0.5))
         tests.append((f"demo: {e} shows sclera and iris "
                       f"(>= {DEMO_MIN_PX} px each)",
                       r["sclera_px"] >= DEMO_MIN_PX and
