@@ -53,6 +53,9 @@ struct wsc_conn {
 	uint64_t f_left;	/* payload bytes of this frame still to come */
 	uint8_t ctl[125];	/* control frame payload (ping, close) */
 	size_t ctl_len;
+	uint8_t pong[125];	/* the ping's payload, for the pong due: a
+				 * frame read before WRITEABLE reuses ctl */
+	size_t pong_len;
 };
 
 struct wsc {

@@ -138,8 +138,8 @@ raw_writeable(struct wsc_conn *c, struct lws *wsi)
 		return 0;
 	if (c->pong_due) {
 		c->pong_due = false;
-		memcpy(ctl + WSC_PRE, c->ctl, c->ctl_len);
-		h = raw_frame(10, ctl + WSC_PRE, c->ctl_len, &total);
+		memcpy(ctl + WSC_PRE, c->pong, c->pong_len);
+		h = raw_frame(10, ctl + WSC_PRE, c->pong_len, &total);
 		if (lws_write(wsi, h, total, LWS_WRITE_RAW) < (int)total)
 			return raw_fail(c, "write failed");
 		lws_callback_on_writable(wsi);
@@ -207,6 +207,16 @@ raw_frame_end(struct wsc_conn *c, struct lws *wsi)
 		return 0;
 	}
 	case 9:
+		/*
+		 * Kept apart: the next frame's header resets ctl, and when
+		 * that frame is read before WRITEABLE (an output the server
+		 * wrote just after its ping, both in one read) the pong went
+		 * out empty, which lws's server drops unseen ("PONG &&
+		 * !len"): the viewer was closed a timeout later for a pong it
+		 * had sent (tests/integration/clients.sh, under CPU load).
+		 */
+		memcpy(c->pong, c->ctl, c->ctl_len);
+		c->pong_len = c->ctl_len;
 		c->pong_due = true;
 		lws_callback_on_writable(wsi);
 		return 0;

@@ -370,11 +370,11 @@ ok $? "load refuses a handshake whose Sec-WebSocket-Accept is not the key's" "$(
 	/usr/bin/python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); sys.exit(0 if r["deflate_offered"] and r["latency_ms"]["count"] > 0 else 1)' "$tmp/deflate.json"
 ok $? "load --deflate runs through libwebsockets' framing" "$(cat "$tmp/load.out")"
 # the server pings viewers idle for --idle-timeout and drops them a timeout
-# later without a pong: load's own framing must answer pings. 2 s, not 1:
-# on a starved machine (CI's other jobs) a pong now and then took over a
-# second, on the plain and the io_uring fan-out alike; a viewer that never
-# answered is still closed 4 s after its Hello, within the 5.7 s it stays
-"$server" --port 0 --store "$tmp/idle-store" --no-demo --idle-timeout 2 \
+# later without a pong: load's own framing must answer pings, each of the
+# ~5 a viewer gets in its 5.7 s. An output read with its ping before the
+# pong went out used to empty the pong (lws drops an empty one): 1 run in
+# 4-17 failed here, more often on a busy machine (wsclient_raw.c)
+"$server" --port 0 --store "$tmp/idle-store" --no-demo --idle-timeout 1 \
 	>"$tmp/idle.out" 2>&1 7>&- &
 idle_pid=$!
 idle_port=$(server_port "$tmp/idle.out")
@@ -382,7 +382,7 @@ idle_port=$(server_port "$tmp/idle.out")
 	--rate 2 --duration 4 --ramp 0.2 --enroll "$scan" --landmarks "$lm" \
 	>"$tmp/load.out" 2>&1
 grep -q 'connections: 3 made, 0 failed' "$tmp/load.out"
-ok $? "load answers the server's pings (idle timeout 2 s, 4 s run)" "$(cat "$tmp/load.out")"
+ok $? "load answers the server's pings (idle timeout 1 s, 4 s run)" "$(cat "$tmp/load.out")"
 kill "$idle_pid"; wait "$idle_pid" 2>/dev/null
 
 # --- reconnection after the server restarts (same port, same store)
