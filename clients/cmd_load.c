@@ -31,7 +31,7 @@ usage(FILE *out)
 "                  --mode frame|mesh|basis|coeffs --rate HZ --duration SEC\n"
 "                  [--ramp SEC] [--json REPORT.json]\n"
 "                  [--max-p99-ms X] [--deflate] [--server-pid PID]\n"
-"                  [--raw-frames] [--spread]\n"
+"                  [--raw-frames] [--spread] [--recv uring|plain]\n"
 "                  (--tokens FILE | --enroll SCAN.exr --landmarks L.tsv\n"
 "                   [--prefix P] [--keep [--save-tokens FILE]]\n"
 "                   [--admin-token-file F])\n"
@@ -53,6 +53,11 @@ usage(FILE *out)
 "  --spread          start publisher k of N k/N of a period after the first\n"
 "                    (default: all at once, the worst case for the server)\n"
 "  --server-pid PID  sample the server's RSS and CPU from /proc/PID\n"
+"  --recv uring      viewers receive over io_uring once set up: one multishot\n"
+"                    recv each, the receives of all sockets in one system\n"
+"                    call a wake-up (default; plain where the kernel lacks\n"
+"                    it, and with --deflate); plain: epoll and a recv() per\n"
+"                    arrival, as before\n"
 "Bounds: N <= %d, N*(M+1) <= %d connections, rate <= 1000 Hz, duration\n"
 "<= 3600 s, loopback targets only. Exit status 1 also when no output\n"
 "arrived at all. Progress on stderr; the report on stdout (and --json).\n",
@@ -142,6 +147,10 @@ primed(struct peer *p)
 	if (p->primed)
 		return;
 	p->primed = true;
+	/* its megabyte set-up is in: the small outputs from here on over
+	 * io_uring (--recv uring) */
+	if (p->L->uring && !p->publisher && wsc_fast_rx(p->conn) == 0)
+		p->L->fast_rx++;
 	p->setup_bytes = wsc_counters(p->conn)->bytes_in;
 	p->L->setup_bytes += p->setup_bytes;
 	p->L->setup_count++;
@@ -475,7 +484,7 @@ int
 cmd_load(int argc, char **argv)
 {
 	static struct load L;	/* the histogram is big: not on the stack */
-	const char *tokens = NULL, *admin_file = NULL;
+	const char *tokens = NULL, *admin_file = NULL, *recv = "uring";
 	struct wsc_opts wo = { 0 };
 	char why[256];
 	int status = 1;
@@ -503,6 +512,7 @@ cmd_load(int argc, char **argv)
 		OPT_YES("keep", &L.keep),
 		OPT_STR("save-tokens", &L.tokens_out),
 		OPT_STR("admin-token-file", &admin_file),
+		OPT_STR("recv", &recv),
 	};
 
 	memset(&L, 0, sizeof(L));
@@ -527,6 +537,10 @@ cmd_load(int argc, char **argv)
 	}
 	if (!tokens == !L.enroll) {
 		cli_error("give --tokens FILE or --enroll SCAN --landmarks L");
+		return 2;
+	}
+	if (strcmp(recv, "uring") && strcmp(recv, "plain")) {
+		cli_error("--recv %s: uring or plain", recv);
 		return 2;
 	}
 	if (L.tokens_out && !(L.enroll && L.keep)) {
@@ -591,8 +605,10 @@ cmd_load(int argc, char **argv)
 	}
 	wo.deflate = L.deflate;
 	wo.epoll = true;	/* 2,000 sockets: poll() over all per wake-up */
+	wo.uring = !strcmp(recv, "uring") && !L.deflate;
 	if (wsc_create_opts(&wo, &L.ws) < 0)
 		goto out;
+	L.uring = wsc_uring_stats(L.ws, &L.ur0);
 	net_catch_signals(&interrupted);
 	wsc_timer_start(L.ws, &L.tick, 1000000, tick_fire);
 	if (L.enroll)

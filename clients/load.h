@@ -56,6 +56,7 @@ struct load {
 	long n_avatars, viewers_per;
 	double rate, duration, ramp, max_p99_ms;
 	bool enroll, keep, tty, deflate, raw_frames, spread;
+	bool uring;		/* --recv uring: viewers on wsc_fast_rx */
 	long server_pid;		/* 0: not sampled */
 	/* state */
 	struct wsc *ws;
@@ -88,6 +89,8 @@ struct load {
 	uint64_t frames0, frames1;		/* frames at those times */
 	uint64_t wire0, wire1;			/* viewers' TCP bytes in */
 	uint64_t t_pub;				/* publishing start */
+	struct wsc_uring_stats ur0, ur1;	/* io_uring's, those times */
+	uint64_t fast_rx;			/* viewers switched to it */
 };
 
 /* cmd_load.c: open every connection over the ramp, then publish. */

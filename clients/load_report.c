@@ -90,6 +90,7 @@ load_mark_cpu(struct load *L, bool end)
 	uint64_t wire = viewer_wire_in(L);
 
 	if (end) {
+		wsc_uring_stats(L->ws, &L->ur1);
 		L->srv_cpu1 = srv;
 		L->cpu1 = self_cpu_s();
 		L->frames1 = L->frames;
@@ -100,6 +101,7 @@ load_mark_cpu(struct load *L, bool end)
 		L->frames0 = L->frames;
 		L->wire0 = wire;
 		L->t_pub = wsc_now_us();
+		wsc_uring_stats(L->ws, &L->ur0);
 	}
 }
 
@@ -140,6 +142,27 @@ rss_report(const struct load *L)
 	return j;
 }
 
+/* --recv uring: how the viewers' receives went while publishing. */
+static void
+ur_report(const struct load *L)
+{
+	uint64_t w = L->ur1.ticks - L->ur0.ticks +
+		     L->ur1.wakeups - L->ur0.wakeups,
+		 e = L->ur1.enters - L->ur0.enters,
+		 q = L->ur1.cqes - L->ur0.cqes;
+
+	if (!L->uring) {
+		printf("receives: plain (epoll and a recv() per arrival)\n");
+		return;
+	}
+	printf("receives: io_uring, %llu viewers; while publishing %llu "
+	       "completions in %llu runs (%.1f each), %llu io_uring_enter"
+	       "(), %llu re-armed\n", (unsigned long long)L->fast_rx,
+	       (unsigned long long)q, (unsigned long long)w,
+	       w ? (double)q / (double)w : 0.0, (unsigned long long)e,
+	       (unsigned long long)(L->ur1.rearms - L->ur0.rearms));
+}
+
 /* Bytes and CPU per output: the figures that compare modes and deflate. */
 static json_t *
 cost_report(struct load *L)
@@ -171,6 +194,7 @@ cost_report(struct load *L)
 		printf(", server %.2f s (%.3f ms per output)", srv,
 		       frames ? 1e3 * srv / (double)frames : 0);
 	printf("\n");
+	ur_report(L);
 	j = json_pack("{s:f, s:f, s:I, s:f, s:I, s:b, s:f, s:f}",
 		      "bytes_per_output", per_out,
 		      "wire_bytes_per_output", wire,
@@ -181,6 +205,18 @@ cost_report(struct load *L)
 		      "client_cpu_s", cli,
 		      "client_cpu_ms_per_output",
 		      frames ? 1e3 * cli / (double)frames : 0.0);
+	json_object_set_new(j, "recv", json_string(L->uring ? "uring" :
+						       "plain"));
+	if (L->uring)
+		json_object_set_new(j, "uring", json_pack(
+			"{s:I, s:I, s:I, s:I, s:I, s:I, s:I}",
+			"viewers", (json_int_t)L->fast_rx,
+			"ticks", (json_int_t)(L->ur1.ticks - L->ur0.ticks),
+			"wakeups", (json_int_t)(L->ur1.wakeups - L->ur0.wakeups),
+			"enters", (json_int_t)(L->ur1.enters - L->ur0.enters),
+			"cqes", (json_int_t)(L->ur1.cqes - L->ur0.cqes),
+			"bytes", (json_int_t)(L->ur1.bytes - L->ur0.bytes),
+			"rearms", (json_int_t)(L->ur1.rearms - L->ur0.rearms)));
 	if (srv >= 0) {
 		json_object_set_new(j, "server_cpu_s", json_real(srv));
 		json_object_set_new(j, "server_cpu_ms_per_output",

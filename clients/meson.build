@@ -29,18 +29,19 @@ omote_src += files('image_io.c')
 # enrolment (issue 21): previews
 omote_src += files('preview.c')
 # clients (network)
-clients_net_src = files('jsonl.c', 'latency.c', 'wsclient.c', 'wsclient_raw.c')
+clients_net_src = files('jsonl.c', 'latency.c', 'wsclient.c', 'wsclient_raw.c',
+	'wsclient_uring.c')
 omote_src += clients_net_src
 omote_src += files('netutil.c', 'publish.c')
 clients_net_lib = static_library('omote-clients-net', clients_net_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep,
-		       crypto_dep, m_dep, ev_dep])
+		       crypto_dep, m_dep, ev_dep, uring_dep])
 clients_net_dep = declare_dependency(link_with: clients_net_lib,
 	include_directories: include_directories('.'),
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, jansson_dep,
-		       crypto_dep, ev_dep])
+		       crypto_dep, ev_dep, uring_dep])
 
 omote_exe = executable('omote', omote_src,
 	dependencies: [config_dep, core_dep, proto_dep, lws_dep, png_dep,
-		       jpeg_dep, jansson_dep, crypto_dep, m_dep, ev_dep],
+		       jpeg_dep, jansson_dep, crypto_dep, m_dep, ev_dep, uring_dep],
 	install: true)

@@ -141,6 +141,20 @@ wsc__rx_append(struct wsc_conn *c, const void *in, size_t len)
 	return 0;
 }
 
+int
+wsc__deliver_whole(struct wsc_conn *c, const uint8_t *buf, size_t len)
+{
+	if (len > c->opts.max_message)
+		return -1;
+	if (len > WSC_HEAD && c->ops->assemble &&
+	    !c->ops->assemble(c, buf, len, c->user))
+		len = WSC_HEAD;
+	c->counters.messages_in++;
+	if (c->ops->message && !c->closing)
+		c->ops->message(c, buf, len, c->user);
+	return 0;
+}
+
 void
 wsc__deliver(struct wsc_conn *c)
 {
@@ -366,6 +380,14 @@ wsc_create_opts(const struct wsc_opts *opts, struct wsc **out)
 		free(ws);
 		return -EIO;
 	}
+	if (ws->loop && opts->uring) {
+		int rc = wsc__uring_new(ws, &ws->uring);
+
+		if (rc < 0)
+			fprintf(stderr, "io_uring receives unavailable (%s): "
+				"epoll and a recv() per arrival\n",
+				strerror(-rc));
+	}
 	*out = ws;
 	return 0;
 }
@@ -385,6 +407,7 @@ wsc_destroy(struct wsc *ws)
 		wsc_timer_stop(&c->retry);
 	}
 	lws_context_destroy(ws->ctx);
+	wsc__uring_free(ws->uring);
 	if (ws->loop)
 		ev_loop_destroy(ws->loop);
 	for (c = ws->conns; c; c = next) {

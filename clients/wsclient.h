@@ -48,6 +48,9 @@ struct wsc_ops {
 struct wsc_opts {
 	bool deflate;		/* offer permessage-deflate (RFC 7692) */
 	bool epoll;		/* lws on a libev epoll loop, not poll() */
+	bool uring;		/* with epoll: wsc_fast_rx() receives over
+				 * io_uring (wsclient_uring.c); unavailable
+				 * (old kernel): a note, and the plain path */
 };
 
 struct wsc_conn_opts {
@@ -121,6 +124,27 @@ const struct wsc_counters *wsc_counters(const struct wsc_conn *c);
 /* Bytes on the wire (TCP_INFO: received, and sent and acknowledged) of the
  * open socket: frames, headers and compression included. 0 or -ENOTCONN. */
 int wsc_tcp_bytes(const struct wsc_conn *c, uint64_t *in, uint64_t *out);
+
+/*
+ * From now on receive this open opts.raw connection through the context's
+ * io_uring (opts.uring): one multishot recv instead of an epoll report and
+ * a recv() per arrival; lws still writes and closes it. Call it once the
+ * big messages are in (a MeshInit: megabytes in 4 KiB buffers would cost
+ * more than lws's 256 KiB reads). 0, or -ENOTSUP (no ring, not raw, not
+ * open), -ENOMEM, -EBUSY (no submission entry): it stays on lws's reads.
+ */
+int wsc_fast_rx(struct wsc_conn *c);
+
+/* opts.uring's counters since wsc_create_opts. */
+struct wsc_uring_stats {
+	uint64_t wakeups;	/* the eventfd woke the loop */
+	uint64_t ticks;		/* the 1 ms timer ran the receives due */
+	uint64_t enters;	/* io_uring_enter() calls */
+	uint64_t cqes, bytes;	/* completions, bytes they received */
+	uint64_t rearms;	/* multishots armed again (buffers ran out) */
+};
+/* False (and *st untouched) when the context has no ring. */
+bool wsc_uring_stats(const struct wsc *ws, struct wsc_uring_stats *st);
 
 /* Runs the loop until wsc_stop(). Returns 0. */
 int wsc_run(struct wsc *ws);

@@ -19,6 +19,9 @@ struct msg {
 	size_t len, done;	/* done: bytes written so far */
 };
 
+struct wsc_arm;
+struct wsc_uring;
+
 struct wsc_conn {
 	struct wsc_conn *next;	/* wsc.conns */
 	struct wsc *ws;
@@ -56,6 +59,8 @@ struct wsc_conn {
 	uint8_t pong[125];	/* the ping's payload, for the pong due: a
 				 * frame read before WRITEABLE reuses ctl */
 	size_t pong_len;
+	struct wsc_arm *arm;	/* wsc_fast_rx: its multishot recv */
+	bool rx_failed;		/* that receive failed: close at WRITEABLE */
 };
 
 struct wsc {
@@ -64,6 +69,7 @@ struct wsc {
 	bool stop, destroying;
 	struct ev_loop *loop;	/* opts.epoll: lws runs on it */
 	void *loops[1];		/* info.foreign_loops */
+	struct wsc_uring *uring;	/* opts.uring (wsclient_uring.c) */
 	void (*wake_fn)(void *arg);
 	void *wake_arg;
 };
@@ -75,6 +81,19 @@ void wsc__lost(struct wsc_conn *c, const char *why);
 int wsc__rx_append(struct wsc_conn *c, const void *in, size_t len);
 /* A whole message is in c->rx: hand it over, reset for the next. */
 void wsc__deliver(struct wsc_conn *c);
+/* A whole message still in the bytes read (one unfragmented frame):
+ * handed over from there, not copied. -1: above opts.max_message. */
+int wsc__deliver_whole(struct wsc_conn *c, const uint8_t *buf, size_t len);
+/* Bytes received for an open opts.raw connection outside lws's reads
+ * (wsclient_uring.c): its frames parsed. -1: close it (c->close_why). */
+int wsc__raw_rx(struct wsc_conn *c, const uint8_t *in, size_t len);
+/* opts.uring: the context's ring on ws->loop; a negative errno when the
+ * kernel lacks what it needs. */
+int wsc__uring_new(struct wsc *ws, struct wsc_uring **out);
+void wsc__uring_free(struct wsc_uring *u);
+/* The connection's wsi is going: its multishot is cancelled, the data
+ * still to come dropped. */
+void wsc__uring_disarm(struct wsc_conn *c);
 /* After a write: drop the head message if it is done, ask for more. */
 void wsc__written(struct wsc_conn *c, struct lws *wsi, bool head_done);
 /*

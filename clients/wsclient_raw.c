@@ -132,6 +132,8 @@ raw_writeable(struct wsc_conn *c, struct lws *wsi)
 	uint8_t *h, ctl[WSC_PRE + 125];
 	size_t total;
 
+	if (c->rx_failed)
+		return -1;	/* wsclient_uring.c: its receive failed */
 	if (!c->hs_sent)
 		return raw_handshake_send(c, wsi);
 	if (!c->hs_done)
@@ -231,11 +233,46 @@ raw_frame_end(struct wsc_conn *c, struct lws *wsi)
 	}
 }
 
-/* Frame headers byte by byte (2-10 of them), payload in one piece. */
+/* p starts a frame: true, with its header's and payload's lengths, when
+ * all of it is in [p, p + n) and it is a whole message (FIN, BINARY, no
+ * RSV bits, unmasked, under 64 KiB). */
+static bool
+whole_frame(const uint8_t *p, size_t n, size_t *hl, size_t *len)
+{
+	unsigned l7;
+
+	if (n < 2 || p[0] != 0x82 || (p[1] & 0x80))
+		return false;
+	l7 = p[1] & 0x7f;
+	if (l7 == 127 || (l7 == 126 && n < 4))
+		return false;
+	*hl = l7 == 126 ? 4 : 2;
+	*len = l7 == 126 ? (size_t)p[2] << 8 | p[3] : l7;
+	return n - *hl >= *len;
+}
+
+/* Frame headers byte by byte (2-10 of them), payload in one piece; a whole
+ * message in one frame that is all in the buffer is not copied (omote
+ * load's outputs: thousands a second). */
 static int
 raw_frames(struct wsc_conn *c, struct lws *wsi, const uint8_t *p, size_t n)
 {
+	size_t hl, len;
+
 	while (n) {
+		if (!c->in_payload && !c->fh_len && !c->in_msg &&
+		    whole_frame(p, n, &hl, &len)) {
+			c->counters.bytes_in += len;
+			if (wsc__deliver_whole(c, p + hl, len) < 0) {
+				snprintf(c->close_why, sizeof(c->close_why),
+					 "message above %zu bytes",
+					 c->opts.max_message);
+				return -1;
+			}
+			p += hl + len;
+			n -= hl + len;
+			continue;
+		}
 		if (!c->in_payload) {
 			size_t need;
 			unsigned l7;
@@ -295,6 +332,12 @@ raw_frames(struct wsc_conn *c, struct lws *wsi, const uint8_t *p, size_t n)
 			return -1;
 	}
 	return 0;
+}
+
+int
+wsc__raw_rx(struct wsc_conn *c, const uint8_t *in, size_t len)
+{
+	return raw_frames(c, c->wsi, in, len);
 }
 
 /* The handshake response, then frames. */
@@ -365,6 +408,8 @@ wsc__raw_callback(struct lws *wsi, enum lws_callback_reasons reason,
 			return -1;
 		return raw_writeable(c, wsi);
 	case LWS_CALLBACK_RAW_CLOSE:
+		if (c)
+			wsc__uring_disarm(c);
 		if (c)
 			wsc__lost(c, c->close_why[0] ? c->close_why :
 				"connection closed");

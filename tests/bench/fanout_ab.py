@@ -3,6 +3,7 @@
 
   fanout_ab.py BUILD_DIR OUT_DIR [--rounds N] [--duration S]
                [--b-viewers V] [--a-avatars N,N,...] [--only b,a]
+               [--vary server|client]
 
 One server (capacity.py's Server and Bench), restarted on the same store
 with OMOTE_IO_URING=0 (the plain path: one lws_write() per viewer) and
@@ -12,6 +13,10 @@ avatar and V COEFFS viewers at 30 Hz (capacity.py's b-coeffs); a, for each
 N, N avatars x (30 Hz + 2 COEFFS viewers) (a-coeffs), on copies of one
 enrolled avatar. Prints one line per run and writes OUT_DIR/fanout_ab.json
 (each run's capacity.py result, with its path and round).
+
+--vary client: the server stays on its io_uring fan-out (started once) and
+`omote load` alternates instead: --recv plain (epoll, a recv() per
+arrival) and --recv uring (multishot receives, clients/wsclient_uring.c).
 """
 import json
 import os
@@ -36,7 +41,8 @@ def summary(res):
           f"{lat.get('p50', 0):.1f} p99 {lat.get('p99', 0):.1f} ms; server "
           f"{us['server']:.2f} us/output ({res.get('server_cpu_s')} s), load "
           f"client {us['client']:.2f} us/output ({res.get('client_cpu_s')}"
-          f" s); RSS {rss.get('last')} kB; fan-out {res['fanout']}; load "
+          f" s); RSS {rss.get('last')} kB; fan-out {res['fanout']}; "
+          f"receives {res.get('recv')} {res.get('uring') or ''}; load "
           f"average {res['load_average']}", flush=True)
 
 
@@ -59,6 +65,10 @@ def main():
     bv = opt("--b-viewers", 10000)
     aa = [int(x) for x in opt("--a-avatars", "128,256,512").split(",")]
     only = opt("--only", "b,a").split(",")
+    vary = opt("--vary", "server")
+    if vary not in ("server", "client"):
+        print("fanout_ab.py: --vary server or client", file=sys.stderr)
+        return 2
     tmp, admin = capacity.workdir(out, "omote-fanout-ab-")
     runs = []
     env0 = os.environ.get("OMOTE_IO_URING")
@@ -71,11 +81,15 @@ def main():
             bench.enrol(srv, max(aa) if "a" in only else 1)
             for r in range(rounds):
                 for path in ("plain", "uring"):
-                    if path == "plain":
+                    extra = ()
+                    if vary == "client":
+                        extra = ("--recv", path)
+                    elif path == "plain":
                         os.environ["OMOTE_IO_URING"] = "0"
                     else:
                         os.environ.pop("OMOTE_IO_URING", None)
-                    srv.restart(bench.enrolled)
+                    if vary == "server" or (r == 0 and path == "plain"):
+                        srv.restart(bench.enrolled)
                     todo = []
                     if "b" in only:
                         todo.append((f"b-{path}-{r}", 1, bv))
@@ -84,9 +98,16 @@ def main():
                     for name, av, vp in todo:
                         m0 = srv.metrics(*FANOUT)
                         res = bench.run(srv, name, av, vp, "coeffs", 30,
-                                        100 if av == 1 else 40, dur)
+                                        100 if av == 1 else 40, dur, extra)
                         m1 = srv.metrics(*FANOUT)
-                        res.update(path=path, round=r, fanout={
+                        try:
+                            with open(f"{out}/load-{name}.json") as f:
+                                d = json.load(f)
+                        except (OSError, ValueError):
+                            d = {}
+                        res.update(path=path, round=r, varied=vary,
+                                   recv=d.get("recv"), uring=d.get("uring"),
+                                   fanout={
                             k[len("omote_fanout_"):-len("_total")]: b - a
                             for k, a, b in zip(FANOUT, m0, m1)})
                         runs.append(res)

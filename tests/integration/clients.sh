@@ -343,6 +343,23 @@ sys.exit(0 if lat['count'] > 10 and 0 < lat['p50'] <= lat['max'] and
          r['viewers_set_up'] == 2 and r['passed'] else 1)
 PY
 ok $? "load --mode coeffs measures COEFFS outputs (seq and time from the wire)" "$(cat "$tmp/load.out" "$tmp/load.check")"
+# both receive paths measure the same outputs: io_uring's multishot
+# receives (the default, once a viewer has its MeshInit) and epoll's
+for recv in uring plain; do
+	"$omote" load --url "$url" --avatars 1 --viewers 2 --mode coeffs --rate 20 \
+		--duration 1 --ramp 0.2 --tokens "$tmp/tokens" --recv $recv \
+		--json "$tmp/recv.json" >"$tmp/load.out" 2>&1 &&
+		/usr/bin/python3 - "$tmp/recv.json" $recv >"$tmp/load.check" 2>&1 <<'PY'
+import json, sys
+r, recv = json.load(open(sys.argv[1])), sys.argv[2]
+u = r.get('uring')
+print(r['recv'], u, r['latency_ms'], r['errors'])
+sys.exit(0 if r['recv'] == recv and r['latency_ms']['count'] > 10 and
+         r['errors'] == {} and r['connections']['failed'] == 0 and
+         (recv == 'plain' or (u['viewers'] == 2 and u['cqes'] > 10)) else 1)
+PY
+	ok $? "load --recv $recv receives every viewer's outputs" "$(cat "$tmp/load.out" "$tmp/load.check")"
+done
 "$omote" load --url ws://192.0.2.1:80 --avatars 1 --viewers 1 --mode mesh --rate 1 \
 	--duration 1 --tokens "$tmp/tokens" >/dev/null 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q 'not a loopback address' "$tmp/err"
