@@ -52,6 +52,7 @@ struct wsc_uring {
 	size_t br_size;
 	uint8_t *bufs;
 	int efd;
+	bool taskrun_flag;	/* the kernel flags queued task work */
 	ev_io wake;
 	ev_timer tick;
 	ev_prepare flush;
@@ -227,10 +228,19 @@ on_tick(struct ev_loop *loop, ev_timer *w, int revents)
 {
 	struct wsc_uring *u = w->data;
 
+	if (!u->n_arms) {
+		ev_timer_stop(loop, w);
+		return;
+	}
+	/* nothing queued (TASKRUN_FLAG: the kernel says so in the shared
+	 * flags, at once): no system call */
+	if (u->taskrun_flag && !io_uring_cq_ready(&u->ring) &&
+	    !io_uring_sq_ready(&u->ring) &&
+	    !(IO_URING_READ_ONCE(*u->ring.sq.kflags) &
+	      (IORING_SQ_TASKRUN | IORING_SQ_CQ_OVERFLOW)))
+		return;
 	u->st.ticks++;
 	run_due(u);
-	if (!u->n_arms)
-		ev_timer_stop(loop, w);
 }
 
 /* Before the loop sleeps: submit what was queued (arms, cancels), and
@@ -251,7 +261,7 @@ wsc__uring_new(struct wsc *ws, struct wsc_uring **out)
 {
 	struct io_uring_params p = {
 		.flags = IORING_SETUP_CQSIZE | IORING_SETUP_SINGLE_ISSUER |
-			 IORING_SETUP_DEFER_TASKRUN,
+			 IORING_SETUP_DEFER_TASKRUN | IORING_SETUP_TASKRUN_FLAG,
 		.cq_entries = UR_CQ,
 	};
 	struct io_uring_buf_reg reg = { 0 };
@@ -273,6 +283,7 @@ wsc__uring_new(struct wsc *ws, struct wsc_uring **out)
 		free(u);
 		return rc;
 	}
+	u->taskrun_flag = p.flags & IORING_SETUP_TASKRUN_FLAG;
 	u->br_size = UR_BUFS * sizeof(struct io_uring_buf);
 	u->br = mmap(NULL, u->br_size, PROT_READ | PROT_WRITE,
 		     MAP_ANONYMOUS | MAP_PRIVATE, -1, 0);
