@@ -88,7 +88,7 @@ def main():
                         os.environ["OMOTE_IO_URING"] = "0"
                     else:
                         os.environ.pop("OMOTE_IO_URING", None)
-                    if vary == "server" or (r == 0 and path == "plain"):
+                    if vary == "server":	# the client's: one server
                         srv.restart(bench.enrolled)
                     todo = []
                     if "b" in only:
