@@ -23,6 +23,12 @@
 
 static volatile sig_atomic_t interrupted;
 
+/* --recv auto: io_uring receives from this many viewers. At 10,000 they
+ * cost 0.62 x the plain path's CPU; at 500 the same CPU and a longer tail
+ * (p90 29 ms against 10), at 256-1,024 (2 an avatar) no difference beyond
+ * the machine's noise (deploy/docs/BENCHMARKS.md). */
+#define URING_FROM 2000
+
 static void
 usage(FILE *out)
 {
@@ -31,7 +37,7 @@ usage(FILE *out)
 "                  --mode frame|mesh|basis|coeffs --rate HZ --duration SEC\n"
 "                  [--ramp SEC] [--json REPORT.json]\n"
 "                  [--max-p99-ms X] [--deflate] [--server-pid PID]\n"
-"                  [--raw-frames] [--spread] [--recv uring|plain]\n"
+"                  [--raw-frames] [--spread] [--recv auto|uring|plain]\n"
 "                  (--tokens FILE | --enroll SCAN.exr --landmarks L.tsv\n"
 "                   [--prefix P] [--keep [--save-tokens FILE]]\n"
 "                   [--admin-token-file F])\n"
@@ -55,13 +61,14 @@ usage(FILE *out)
 "  --server-pid PID  sample the server's RSS and CPU from /proc/PID\n"
 "  --recv uring      viewers receive over io_uring once set up: one multishot\n"
 "                    recv each, the receives of all sockets in one system\n"
-"                    call a wake-up (default; plain where the kernel lacks\n"
-"                    it, and with --deflate); plain: epoll and a recv() per\n"
-"                    arrival, as before\n"
+"                    call a 1 ms tick (plain where the kernel lacks it, and\n"
+"                    with --deflate); plain: epoll and a recv() per arrival;\n"
+"                    auto (default): uring from %d viewers, where it was\n"
+"                    measured cheaper, plain below (its latency tail)\n"
 "Bounds: N <= %d, N*(M+1) <= %d connections, rate <= 1000 Hz, duration\n"
 "<= 3600 s, loopback targets only. Exit status 1 also when no output\n"
 "arrived at all. Progress on stderr; the report on stdout (and --json).\n",
-		MAX_AVATARS, MAX_CONNS);
+		URING_FROM, MAX_AVATARS, MAX_CONNS);
 }
 
 static uint64_t
@@ -484,7 +491,7 @@ int
 cmd_load(int argc, char **argv)
 {
 	static struct load L;	/* the histogram is big: not on the stack */
-	const char *tokens = NULL, *admin_file = NULL, *recv = "uring";
+	const char *tokens = NULL, *admin_file = NULL, *recv = "auto";
 	struct wsc_opts wo = { 0 };
 	char why[256];
 	int status = 1;
@@ -539,8 +546,9 @@ cmd_load(int argc, char **argv)
 		cli_error("give --tokens FILE or --enroll SCAN --landmarks L");
 		return 2;
 	}
-	if (strcmp(recv, "uring") && strcmp(recv, "plain")) {
-		cli_error("--recv %s: uring or plain", recv);
+	if (strcmp(recv, "auto") && strcmp(recv, "uring") &&
+	    strcmp(recv, "plain")) {
+		cli_error("--recv %s: auto, uring or plain", recv);
 		return 2;
 	}
 	if (L.tokens_out && !(L.enroll && L.keep)) {
@@ -605,7 +613,9 @@ cmd_load(int argc, char **argv)
 	}
 	wo.deflate = L.deflate;
 	wo.epoll = true;	/* 2,000 sockets: poll() over all per wake-up */
-	wo.uring = !strcmp(recv, "uring") && !L.deflate;
+	wo.uring = !L.deflate && (!strcmp(recv, "uring") ||
+				  (!strcmp(recv, "auto") &&
+				   L.n_avatars * L.viewers_per >= URING_FROM));
 	if (wsc_create_opts(&wo, &L.ws) < 0)
 		goto out;
 	L.uring = wsc_uring_stats(L.ws, &L.ur0);
