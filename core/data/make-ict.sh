@@ -8,6 +8,10 @@
 #   (defaults: core/data/third_party/ict-facekit; OUT = core/data)
 # Needs a built omote (OMOTE=path, default build/clients/omote) and python3
 # with numpy (PYTHON, default /usr/bin/python3).
+# TRUTH=EXPRESSION bakes that expression's prototype (the recipe of
+# core/data/gen/ict_dataset.py) into the head: the ICT truth, e.g.
+#   TRUTH=anger core/data/make-ict.sh core/data/third_party/ict-facekit /tmp/t
+# then omote render /tmp/t/ict/scan.exr beside a warp of the neutral avatar.
 #
 # The mesh, palette and 3-D points come from core/data/gen/ict_avatar.py;
 # 10 mm per cm (the model's unit), yaw 0 (it looks along +z), the axis the
@@ -23,7 +27,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 cd "$top"
-axis=$("$py" core/data/gen/ict_avatar.py "$tmp" --ict "$ict")
+axis=$("$py" core/data/gen/ict_avatar.py "$tmp" --ict "$ict" ${TRUTH:+--truth "$TRUTH"})
 mkdir -p "$out/ict" "$out/pictures"
 "$omote" import "$tmp/head.obj" --texture "$tmp/palette.png" \
 	--axis="$axis" --yaw 0 --units 10 \

@@ -16,7 +16,14 @@ Writes into OUT/:
 and prints the mesh's axis as "X,Z" (the centre of the upper half's x/z box,
 as tests/fidelity/people.py gives it) for omote import's --axis.
 
-Usage: ict_avatar.py OUT [--ict DIR]
+With --truth EXPRESSION the head (and its points) wear that expression's
+FACS prototype as ict_dataset.py's recipe makes it (prototype_displacement:
+both sides alike, no jitter), the colours staying on the same faces: the
+ICT *truth* that the warp of the neutral `ict` avatar approximates, to be
+imported as make-ict.sh does and rendered and classified beside it (does
+the recipe itself read as the expression, or does the warp lose it?).
+
+Usage: ict_avatar.py OUT [--ict DIR] [--truth EXPRESSION]
 """
 import argparse
 import io
@@ -86,6 +93,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out")
     ap.add_argument("--ict", default=ict.default_ict())
+    ap.add_argument("--truth", choices=ict.EXPRESSIONS[1:],
+                    help="bake this expression's prototype into the head")
     a = ap.parse_args()
     v, faces = read_mesh(a.ict)
     neutral, _, expr, lm68 = ict.load(a.ict)
@@ -130,6 +139,9 @@ def main():
             c = "brows"
         colour.append(index[c])
 
+    if a.truth:     # the head's own vertices; eyeballs and teeth stay
+        v = v.copy()
+        v[:ict.NV] += ict.prototype_displacement(a.truth, expr)
     os.makedirs(a.out, exist_ok=True)
     img = np.zeros((CELL, CELL * len(PALETTE), 3), np.uint8)
     for i, (_, rgb) in enumerate(PALETTE):
@@ -151,7 +163,7 @@ def main():
         for i, n in enumerate(ict.landmark_order()):
             p = v[pts[n]]
             f.write(f"{i + 1}\t{n}\t{p[0]:.6f}\t{p[1]:.6f}\t{p[2]:.6f}\n")
-    head = v[:ict.NV]
+    head = neutral      # the neutral's axis: the truth is imported alike
     up = head[head[:, 1] > np.median(head[:, 1])]
     print(f"{(up[:, 0].min() + up[:, 0].max()) / 2:.6f},{(up[:, 2].min() + up[:, 2].max()) / 2:.6f}")
 
