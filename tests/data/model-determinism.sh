@@ -3,13 +3,15 @@
 # seed gives the same bytes twice, core/data/make-model.sh then gives the same
 # model and plots twice, and that model is the committed
 # core/data/default-model.tsv; and core/data/make-demo.sh rebuilds the
-# committed demo avatar (the same EXR bytes, the same landmarks).
+# committed demo avatar (the same EXR bytes, the same landmarks), and
+# core/data/make-ict.sh the committed ict avatar, while its TRUTH=anger (the
+# recipe's prototype baked into the head) moves the face.
 # Usage: model-determinism.sh OMOTE SRCDIR   (TAP output)
 set -u
 omote=$(cd "$(dirname "$1")" && pwd)/$(basename "$1") src=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT INT TERM
-echo "1..4"
+echo "1..6"
 for k in 1 2; do
 	/usr/bin/python3 "$src/core/data/gen/ict_dataset.py" "$tmp/ds$k" \
 		>/dev/null
@@ -33,12 +35,29 @@ if cmp -s "$tmp/model1.tsv" "$src/core/data/default-model.tsv"; then
 else
 	echo "not ok 3 - committed default-model.tsv is what make-model.sh builds"
 fi
-OMOTE=$omote sh "$src/core/data/make-demo.sh" "" "$tmp/demo" \
+# same AVATAR OUT: the avatar built into OUT is the committed one (the
+# EXR's bytes, the landmarks' rows)
+same() {
+	grep -v '^#' "$2/$1/landmarks.tsv" >"$tmp/a" 2>/dev/null &&
+	grep -v '^#' "$src/core/data/$1/landmarks.tsv" >"$tmp/b" &&
+	cmp -s "$2/$1/scan.exr" "$src/core/data/$1/scan.exr" &&
+	cmp -s "$tmp/a" "$tmp/b"
+}
+n=4
+for av in demo ict; do
+	OMOTE=$omote sh "$src/core/data/make-$av.sh" "" "$tmp/$av" \
+		>/dev/null 2>"$tmp/err" || sed 's/^/# /' "$tmp/err"
+	if same $av "$tmp/$av"; then r=ok; else r="not ok"; fi
+	echo "$r $n - make-$av.sh rebuilds the committed $av avatar"
+	n=$((n + 1))
+done
+# the truth's face moves, and with it the mouth's enrolled points
+TRUTH=anger OMOTE=$omote sh "$src/core/data/make-ict.sh" "" "$tmp/truth" \
 	>/dev/null 2>"$tmp/err" || sed 's/^/# /' "$tmp/err"
-if cmp -s "$tmp/demo/demo/scan.exr" "$src/core/data/demo/scan.exr" &&
-   grep -v '^#' "$tmp/demo/demo/landmarks.tsv" >"$tmp/a" &&
-   grep -v '^#' "$src/core/data/demo/landmarks.tsv" | cmp -s "$tmp/a" -; then
-	echo "ok 4 - make-demo.sh rebuilds the committed demo avatar"
+if [ -s "$tmp/truth/ict/scan.exr" ] &&
+   ! cmp -s "$tmp/truth/ict/scan.exr" "$src/core/data/ict/scan.exr" &&
+   ! { same ict "$tmp/truth" || cmp -s "$tmp/a" "$tmp/b"; }; then
+	echo "ok 6 - TRUTH=anger make-ict.sh bakes the prototype into the head"
 else
-	echo "not ok 4 - make-demo.sh rebuilds the committed demo avatar"
+	echo "not ok 6 - TRUTH=anger make-ict.sh bakes the prototype into the head"
 fi
