@@ -15,6 +15,8 @@
 
 #include "core/folds.h"
 #include "core/mem.h"
+#include "folds_strain.h"
+#include "ops.h"
 #include "state.h"
 
 /* The lattice: every LAT-th column and row (4.8 mm on the demo). The
@@ -91,13 +93,20 @@ struct om_folds {
 					   a row */
 	bool cartesian;		/* cartesian domain: node.a and the
 					   displacements are 3-D */
+	struct om__strain st;		/* the nodes' strain, in columns */
+	float *cols;			/* st's arrays */
+	om__strain_fn strain;		/* ops.c's variant */
 	float *comp;			/* lattice: compression */
-	float *dir;			/* lattice x 2: its direction */
-	float *stretch;			/* lattice: larger stretch - 1 */
 	float *shade;			/* lattice: colour factor, 1 off it */
 	float *shift;			/* lattice x 2: (column, row) move */
 	uint8_t *tile;			/* output tiles to visit */
 	int tw, th;
+	/* The inverse map's shade at every OUT_STEP-th pixel of the output
+	 * (tiles share their edges' samples): samp_at[k] == frame when
+	 * samp[k] is this frame's. */
+	float *samp;
+	uint32_t *samp_at, frame;
+	int sw, sh;
 };
 
 void
@@ -140,8 +149,8 @@ om_folds_destroy(struct om_folds *f)
 {
 	if (!f)
 		return;
-	OM_FREE_ALL(f->node, f->comp, f->dir, f->stretch, f->shade, f->shift,
-		    f->tile, f);
+	OM_FREE_ALL(f->node, f->cols, f->comp, f->shade, f->shift, f->tile,
+		    f->samp, f->samp_at, f);
 }
 
 /* Pixel `step` away from (c, r) in direction k, or -1 off the grid (the
@@ -184,16 +193,13 @@ rel(const struct om_folds *f, const struct node *nd, int k, const float *dv,
 }
 
 /* The tangents of a node along columns and rows (mm per pixel): central
- * differences where both sides are there, else one side. disp: the run's
- * displacements (NULL: the neutral). Returns false when a direction has
- * no neighbour. */
-static bool
-tangents(const struct om_folds *f, const struct node *nd, const float *disp,
-	 float tc[3], float tr[3])
+ * differences where both sides are there, else one side. dv: the node's
+ * displacement, dn[k] neighbour k's (NULL for a still one; unused for
+ * NB_NONE). Returns false when a direction has no neighbour. */
+static inline bool
+tangents(const struct om_folds *f, const struct node *nd, const float *dv,
+	 const float *const dn[4], float tc[3], float tr[3])
 {
-	static const float zero[3] = { 0, 0, 0 };
-	const float *dv = disp ? disp + (size_t)nd->v * 3 : zero;
-
 	for (int axis = 0; axis < 2; axis++) {
 		float *t = axis ? tr : tc, a[3] = { 0 }, b[3] = { 0 };
 		int lo = axis ? NB_U : NB_L, hi = axis ? NB_D : NB_R;
@@ -202,11 +208,9 @@ tangents(const struct om_folds *f, const struct node *nd, const float *disp,
 		if (nl == NB_NONE && nh == NB_NONE)
 			return false;
 		if (nl != NB_NONE)
-			rel(f, nd, lo, dv, disp && nl >= 0 ?
-			    disp + (size_t)nl * 3 : NULL, a);
+			rel(f, nd, lo, dv, dn[lo], a);
 		if (nh != NB_NONE)
-			rel(f, nd, hi, dv, disp && nh >= 0 ?
-			    disp + (size_t)nh * 3 : NULL, b);
+			rel(f, nd, hi, dv, dn[hi], b);
 		for (int k = 0; k < 3; k++)
 			t[k] = (b[k] - a[k]) * nd->inv[axis];
 	}
@@ -232,6 +236,8 @@ node_init(struct om_folds *f, struct node *nd, size_t v)
 	int c = (int)(px % s->cols), r = (int)(px / s->cols);
 	double p[2] = { c, r }, det;
 	float tc[3], tr[3], g[3];
+	static const float zero[3] = { 0, 0, 0 };
+	const float *const none[4] = { NULL, NULL, NULL, NULL };
 
 	int span[2] = { 0, 0 };
 
@@ -289,7 +295,7 @@ node_init(struct om_folds *f, struct node *nd, size_t v)
 		nd->tocr[1] = (float)(-sin(theta) / (rho * f->dtheta));
 		nd->tocr[2] = (float)(-1.0 / s->pitch);
 	}
-	if (!tangents(f, nd, NULL, tc, tr))
+	if (!tangents(f, nd, zero, none, tc, tr))
 		return false;
 	metric(tc, tr, g);
 	det = (double)g[0] * g[2] - (double)g[1] * g[1];
@@ -299,6 +305,61 @@ node_init(struct om_folds *f, struct node *nd, size_t v)
 	nd->ginv[1] = (float)(-g[1] / det);
 	nd->ginv[2] = (float)(g[0] / det);
 	return true;
+}
+
+/* The strain's columns (folds_strain.h) from the nodes: 44 arrays of
+ * f->n rounded up, the padding's nodes all 0 (no neighbours: no strain). */
+static int
+columns_init(struct om_folds *f)
+{
+	struct om__strain *st = &f->st;
+	size_t n = (f->n + OM__STRAIN_PAD - 1) / OM__STRAIN_PAD * OM__STRAIN_PAD;
+	float *p;
+
+	n = n ? n : OM__STRAIN_PAD;
+	f->cols = aligned_alloc(64, 44 * n * sizeof(*f->cols));
+	if (!f->cols)
+		return -ENOMEM;
+	memset(f->cols, 0, 44 * n * sizeof(*f->cols));
+	*st = (struct om__strain){ .n = f->n, .cartesian = f->cartesian,
+				   .dtheta = f->dtheta_f, .inv_sc = f->inv_sc_f,
+				   .inv_sr = f->inv_sr_f, .pitch = f->pitch_f };
+	p = f->cols;
+	for (int i = 0; i < 4; i++) {
+		for (int e = 0; e < 3; e++) {
+			st->a[i][e] = p, p += n;
+			st->dn[i][e] = p, p += n;
+		}
+		st->has[i] = p, p += n;
+	}
+	for (int e = 0; e < 3; e++) {
+		st->gi[e] = p, p += n;
+		st->dv[e] = p, p += n;
+	}
+	st->rho = p, p += n;
+	st->still = p, p += n;
+	st->inv[0] = p, p += n;
+	st->inv[1] = p, p += n;
+	st->comp = p, p += n;
+	st->stretch = p, p += n;
+	st->dir[0] = p, p += n;
+	st->dir[1] = p;
+	for (size_t k = 0; k < f->n; k++) {
+		const struct node *nd = &f->node[k];
+
+		for (int i = 0; i < 4; i++) {
+			for (int e = 0; e < 3; e++)
+				st->a[i][e][k] = nd->a[i][e];
+			st->has[i][k] = nd->nb[i] != NB_NONE;
+		}
+		for (int e = 0; e < 3; e++)
+			st->gi[e][k] = nd->ginv[e];
+		st->rho[k] = nd->rho;
+		st->still[k] = nd->still;
+		st->inv[0][k] = nd->inv[0];
+		st->inv[1][k] = nd->inv[1];
+	}
+	return 0;
 }
 
 int
@@ -355,14 +416,15 @@ om_folds_create(const struct om_warp *warp,
 	f->th = (s->rows + TILE - 1) / TILE;
 	f->node = malloc((nodes + 1) * sizeof(*f->node));
 	f->comp = calloc(lat, sizeof(*f->comp));
-	f->dir = calloc(lat, 2 * sizeof(*f->dir));
-	f->stretch = calloc(lat, sizeof(*f->stretch));
 	f->shade = malloc(lat * sizeof(*f->shade));
 	f->shift = calloc(lat, 2 * sizeof(*f->shift));
 	f->tile = calloc((size_t)f->tw * f->th, 1);
+	f->sw = f->tw * (TILE / OUT_STEP) + 1;
+	f->sh = f->th * (TILE / OUT_STEP) + 1;
+	f->samp = malloc((size_t)f->sw * f->sh * sizeof(*f->samp));
+	f->samp_at = calloc((size_t)f->sw * f->sh, sizeof(*f->samp_at));
 	f->cartesian = warp->params.domain == OM_DOMAIN_CARTESIAN;
-	if (!f->node || !f->comp || !f->dir || !f->stretch ||
-	    !f->shade || !f->shift || !f->tile) {
+	if (!f->node || !f->comp || !f->shade || !f->shift || !f->tile || !f->samp || !f->samp_at) {
 		om_folds_destroy(f);
 		return -ENOMEM;
 	}
@@ -377,7 +439,23 @@ om_folds_create(const struct om_warp *warp,
 		if (node_init(f, &f->node[f->n], v))
 			f->n++;
 	}
+	if (columns_init(f) < 0 || om_folds_set_kernel(f, OM_KERNEL_AUTO) < 0) {
+		om_folds_destroy(f);
+		return -ENOMEM;
+	}
 	*out = f;
+	return 0;
+}
+
+int
+om_folds_set_kernel(struct om_folds *f, enum om_kernel kernel)
+{
+	struct om__warp_ops ops;
+	int ret = om__warp_ops_select(kernel, &ops);
+
+	if (ret < 0)
+		return ret;
+	f->strain = ops.strain;
 	return 0;
 }
 
@@ -434,64 +512,33 @@ lat_at2(const struct om_folds *f, const float *plane, double x, double y,
 			 (b[k] * (1 - fx) + b[2 + k] * fx) * fy;
 }
 
-/* Pass 1: each node's principal stretches: compression and its
- * direction, and stretch, into the lattice planes. */
+/* Pass 1: each node's principal stretches (folds_strain.h): the node's
+ * and its neighbours' displacements gathered into st's columns, the
+ * kernel, then the compression into its lattice plane (the ridge test
+ * samples it). */
 static void
 strain(struct om_folds *f, const float *disp)
 {
+	static const float zero[3] = { 0, 0, 0 };
+	struct om__strain *st = &f->st;
+
 	for (size_t k = 0; k < f->n; k++) {
 		const struct node *nd = &f->node[k];
-		const float *gi = nd->ginv;
-		float tc[3], tr[3], g[3], m[4], tr_m, det, disc, lmin, lmax;
-		float dc, dr, len;
 		const float *dv = disp + (size_t)nd->v * 3;
-		float most = 0;
 
+		for (int e = 0; e < 3; e++)
+			st->dv[e][k] = dv[e];
 		for (int i = 0; i < 4; i++) {
 			const float *dn = nd->nb[i] >= 0 ?
-				disp + (size_t)nd->nb[i] * 3 : NULL;
+				disp + (size_t)nd->nb[i] * 3 : zero;
 
-			if (nd->nb[i] == NB_NONE)
-				continue;
-			for (int d = 0; d < 3; d++)
-				most = fmaxf(most, fabsf((dn ? dn[d] : 0) - dv[d]));
+			for (int e = 0; e < 3; e++)
+				st->dn[i][e][k] = dn[e];
 		}
-		if (most < nd->still) {
-			f->comp[nd->at] = 0;
-			f->stretch[nd->at] = 0;
-			continue;
-		}
-		tangents(f, nd, disp, tc, tr);
-		metric(tc, tr, g);
-		/* M = G^-1 g: its eigenvalues are the squared principal
-		 * stretches, its eigenvectors their directions over
-		 * (column, row) */
-		m[0] = gi[0] * g[0] + gi[1] * g[1];
-		m[1] = gi[0] * g[1] + gi[1] * g[2];
-		m[2] = gi[1] * g[0] + gi[2] * g[1];
-		m[3] = gi[1] * g[1] + gi[2] * g[2];
-		tr_m = m[0] + m[3];
-		det = m[0] * m[3] - m[1] * m[2];
-		disc = 0.25f * tr_m * tr_m - det;
-		disc = disc > 0 ? sqrtf(disc) : 0;
-		lmin = 0.5f * tr_m - disc;
-		lmax = 0.5f * tr_m + disc;
-		f->comp[nd->at] = 1 - (lmin > 0 ? sqrtf(lmin) : 0);
-		f->stretch[nd->at] = sqrtf(lmax > 0 ? lmax : 0) - 1;
-		if (f->comp[nd->at] <= f->p.onset)
-			continue;	/* no fold: its direction is not used */
-		/* (M - lmin I) d = 0 */
-		if (fabsf(m[1]) > fabsf(m[2])) {
-			dc = m[1];
-			dr = lmin - m[0];
-		} else {
-			dc = lmin - m[3];
-			dr = m[2];
-		}
-		len = sqrtf(dc * dc + dr * dr);
-		f->dir[nd->at * 2] = len > 0 ? dc / len : 1.0f;
-		f->dir[nd->at * 2 + 1] = len > 0 ? dr / len : 0.0f;
 	}
+	f->strain(st);
+	for (size_t k = 0; k < f->n; k++)
+		f->comp[f->node[k].at] = st->comp[k];
 }
 
 /* Pass 2: each node's shade and shift; marks the output tiles its skin
@@ -508,12 +555,12 @@ shade(struct om_folds *f, const float *disp)
 		const struct node *nd = &f->node[k];
 		const float *u = disp + (size_t)nd->v * 3;
 		int i = (int)(nd->at % f->nw), j = (int)(nd->at / f->nw);
-		double c = f->comp[nd->at], e = f->stretch[nd->at], s = 1;
+		double c = f->st.comp[k], e = f->st.stretch[k], s = 1;
 		double sh[2];
 
 		if (c > p->onset) {
-			double hx = f->dir[nd->at * 2] * f->ridge[0];
-			double hy = f->dir[nd->at * 2 + 1] * f->ridge[1];
+			double hx = f->st.dir[0][k] * f->ridge[0];
+			double hy = f->st.dir[1][k] * f->ridge[1];
 			double side = 0.5 * (lat_at(f, f->comp, 1, 0, i + hx,
 						    j + hy) +
 					     lat_at(f, f->comp, 1, 0, i - hx,
@@ -565,70 +612,87 @@ shade(struct om_folds *f, const float *disp)
 	return shaded;
 }
 
+/* The shade of the skin the inverse map finds under output pixel
+ * (OUT_STEP i, OUT_STEP j), once a frame: the tiles around it share it. */
+static float
+sample(struct om_folds *f, int i, int j)
+{
+	size_t k = (size_t)j * f->sw + i;
+
+	if (f->samp_at[k] != f->frame) {
+		const double inv = 1.0 / LAT;
+		int c = i * OUT_STEP, r = j * OUT_STEP;
+		double x = (c - f->c0) * inv, y = (r - f->r0) * inv;
+
+		for (int it = 0; it < INVERSE_STEPS; it++) {
+			float d[2];
+
+			lat_at2(f, f->shift, x, y, d);
+			x = (c - d[0] - f->c0) * inv;
+			y = (r - d[1] - f->r0) * inv;
+		}
+		f->samp[k] = lat_at(f, f->shade, 1, 0, x, y);
+		f->samp_at[k] = f->frame;
+	}
+	return f->samp[k];
+}
+
 /* The pixels of one output tile: each takes the shade of the skin the
- * inverse map finds under it, computed at every OUT_STEP-th pixel of the
- * tile (and its far edges) and interpolated between: the shade's own
- * scale is the lattice's. Grows box (c0, r0, c1, r1) over the pixels it
- * changes. */
+ * inverse map finds under it, sampled at every OUT_STEP-th pixel (sample)
+ * and interpolated between: the shade's own scale is the lattice's. A
+ * block between four samples of 1 is all 1 (its weights are multiples of
+ * 1 / OUT_STEP: the blend is exact) and is not visited. Grows box (c0,
+ * r0, c1, r1) over the pixels it changes. */
 static void
-shade_tile(const struct om_folds *f, struct om_scan *out, int tx, int ty,
+shade_tile(struct om_folds *f, struct om_scan *out, int tx, int ty,
 	   int box[4])
 {
 	const struct om_warp *w = f->warp;
+	enum { NS = TILE / OUT_STEP };
 	int cols = out->cols;
-	int c1 = (tx + 1) * TILE, r1 = (ty + 1) * TILE;
-	const double inv = 1.0 / LAT;
-	float at[TILE / OUT_STEP + 1][TILE / OUT_STEP + 1];
-	bool any = false;
+	float at[NS + 1][NS + 1];
 
-	for (int j = 0; j <= TILE / OUT_STEP; j++)
-		for (int i = 0; i <= TILE / OUT_STEP; i++) {
-			int c = tx * TILE + i * OUT_STEP;
-			int r = ty * TILE + j * OUT_STEP;
-			double x = (c - f->c0) * inv, y = (r - f->r0) * inv;
+	for (int j = 0; j <= NS; j++)
+		for (int i = 0; i <= NS; i++)
+			at[j][i] = sample(f, tx * NS + i, ty * NS + j);
+	for (int bj = 0; bj < NS; bj++)
+		for (int bi = 0; bi < NS; bi++) {
+			float a = at[bj][bi], b = at[bj][bi + 1];
+			float e = at[bj + 1][bi], g = at[bj + 1][bi + 1];
+			int c0 = tx * TILE + bi * OUT_STEP;
+			int r0 = ty * TILE + bj * OUT_STEP;
+			int c1 = c0 + OUT_STEP, r1 = r0 + OUT_STEP;
 
-			for (int it = 0; it < INVERSE_STEPS; it++) {
-				float d[2];
-
-				lat_at2(f, f->shift, x, y, d);
-				x = (c - d[0] - f->c0) * inv;
-				y = (r - d[1] - f->r0) * inv;
-			}
-			at[j][i] = lat_at(f, f->shade, 1, 0, x, y);
-			any |= at[j][i] != 1.0f;
-		}
-	if (!any)
-		return;
-	c1 = c1 > out->cols ? out->cols : c1;
-	r1 = r1 > out->rows ? out->rows : r1;
-	for (int r = ty * TILE; r < r1; r++)
-		for (int c = tx * TILE; c < c1; c++) {
-			size_t px = (size_t)r * cols + c;
-			int i = (c - tx * TILE) / OUT_STEP;
-			int j = (r - ty * TILE) / OUT_STEP;
-			float fx = (float)((c - tx * TILE) % OUT_STEP) / OUT_STEP;
-			float fy = (float)((r - ty * TILE) % OUT_STEP) / OUT_STEP;
-			float s, *rgb = out->rgb + px * 3;
-
-			/* off the region the frame is the neutral scan */
-			if (w->region_of[px] < 0 ||
-			    !om_range_valid(out->range[px]))
+			if (a == 1.0f && b == 1.0f && e == 1.0f && g == 1.0f)
 				continue;
-			s = (at[j][i] * (1 - fx) + at[j][i + 1] * fx) *
-				    (1 - fy) +
-			    (at[j + 1][i] * (1 - fx) + at[j + 1][i + 1] * fx) *
-				    fy;
-			if (s == 1.0f)
-				continue;
-			for (int k = 0; k < 3; k++) {
-				float v = rgb[k] * s;
+			c1 = c1 > out->cols ? out->cols : c1;
+			r1 = r1 > out->rows ? out->rows : r1;
+			for (int r = r0; r < r1; r++)
+				for (int c = c0; c < c1; c++) {
+					size_t px = (size_t)r * cols + c;
+					float fx = (float)(c - c0) / OUT_STEP;
+					float fy = (float)(r - r0) / OUT_STEP;
+					float s, *rgb = out->rgb + px * 3;
 
-				rgb[k] = v > 1.0f ? 1.0f : v;
-			}
-			box[0] = c < box[0] ? c : box[0];
-			box[1] = r < box[1] ? r : box[1];
-			box[2] = c > box[2] ? c : box[2];
-			box[3] = r > box[3] ? r : box[3];
+					/* off the region the frame is the
+					 * neutral scan */
+					if (w->region_of[px] < 0 ||
+					    !om_range_valid(out->range[px]))
+						continue;
+					s = (a * (1 - fx) + b * fx) * (1 - fy) +
+					    (e * (1 - fx) + g * fx) * fy;
+					if (s == 1.0f)
+						continue;
+					for (int k = 0; k < 3; k++) {
+						float v = rgb[k] * s;
+
+						rgb[k] = v > 1.0f ? 1.0f : v;
+					}
+					box[0] = c < box[0] ? c : box[0];
+					box[1] = r < box[1] ? r : box[1];
+					box[2] = c > box[2] ? c : box[2];
+					box[3] = r > box[3] ? r : box[3];
+				}
 		}
 }
 
@@ -643,6 +707,11 @@ om_folds_apply(struct om_folds *f, struct om_synth *synth,
 	    out->rows != s->rows)
 		return -EINVAL;
 	memset(f->tile, 0, (size_t)f->tw * f->th);
+	if (++f->frame == 0) {	/* wrapped: no sample is this frame's */
+		memset(f->samp_at, 0, (size_t)f->sw * f->sh *
+				      sizeof(*f->samp_at));
+		f->frame = 1;
+	}
 	strain(f, om_synth_displacement(synth));
 	if (!shade(f, om_synth_displacement(synth)))
 		return 0;

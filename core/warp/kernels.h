@@ -16,6 +16,7 @@
 #include <stdint.h>
 
 #include "core/warp.h"
+#include "folds_strain.h"
 
 struct om_synth;
 struct om_scan;
@@ -62,6 +63,7 @@ struct om__warp_ops {
 	om__land_row_fn land_row;
 	om__first_fn first;
 	om__open_fn open;
+	om__strain_fn strain;	/* the folds' strain (folds_strain.h) */
 	bool simd;		/* the raster's plain-C shortcuts that go with
 				   the SIMD kernels (raster_ring.c) */
 };

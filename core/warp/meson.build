@@ -1,12 +1,13 @@
 # warp: the RBF warp (eq. 3-6) by section (warp, create, points, slit,
 # rbf, lattice, grid, synth), Psi's kernels, the rasteriser by pass, the
-# grid/view mesh and the folds' shading of a frame. The portable kernels
+# grid/view mesh and the folds' shading of a frame (its strain: folds_strain.c). The portable kernels
 # build with core's flags only.
 core_src += files(
 	'warp.c', 'create.c', 'points.c', 'slit.c', 'eyes.c', 'eyeball.c', 'rbf.c', 'lattice.c', 'grid.c',
 	'synth.c', 'ops.c', 'psi.c', 'mesh.c',
 	'raster.c', 'raster_place.c', 'raster_first.c', 'raster_tri.c',
-	'raster_ring.c', 'raster_holes.c', 'folds.c', 'preview.c')
+	'raster_ring.c', 'raster_holes.c', 'folds.c', 'folds_strain.c',
+	'preview.c')
 
 # SIMD: one static library per instruction set, with its own flags, beside
 # the portable reference; ops.c's table picks them at run time
@@ -28,6 +29,21 @@ warp_simd = {
 		'src': ['raster_place_avx512.c', 'raster_first_avx512.c'],
 		'args': ['-mavx2', '-mfma', '-mavx512f', '-mavx512bw',
 			'-mavx512dq', '-mavx512vl', '-mbmi2'],
+	},
+	# The folds' strain, vectorised by the compiler from the portable
+	# source (folds_strain.h). It vectorises only when sqrt need not set
+	# errno and floating point need not trap (its choices are if-converted):
+	# neither changes a value, and test_folds compares the bytes with the
+	# portable build's.
+	'folds-avx2': {
+		'src': ['folds_strain_avx2.c'],
+		'args': ['-mavx2', '-fno-math-errno', '-fno-trapping-math'],
+	},
+	'folds-avx512': {
+		'src': ['folds_strain_avx512.c'],
+		'args': ['-mavx2', '-mavx512f', '-mavx512bw', '-mavx512dq',
+			'-mavx512vl', '-mprefer-vector-width=512',
+			'-fno-math-errno', '-fno-trapping-math'],
 	},
 }
 warp_simd_libs = []

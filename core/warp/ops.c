@@ -79,6 +79,7 @@ static const struct row {
 	{ OM_KERNEL_AVX512, CPU_AVX2 | CPU_FMA | CPU_AVX512, {
 		.place = om__raster_place_avx512,
 		.first = om__raster_first_avx512,
+		.strain = om__folds_strain_avx512,
 	} },
 	{ OM_KERNEL_AVX2, CPU_AVX2 | CPU_FMA | CPU_F16C, {
 		.psi_half = om__psi_half_f16c,
@@ -90,6 +91,7 @@ static const struct row {
 		.land_row = om__raster_land_row_avx2,
 		.first = om__raster_first_avx2,
 		.open = om__raster_open_avx2,
+		.strain = om__folds_strain_avx2,
 		.simd = true,
 	} },
 #endif
@@ -99,6 +101,7 @@ static const struct row {
 		.place = om__raster_place_portable,
 		.first = om__raster_first_portable,
 		.open = om__raster_open_portable,
+		.strain = om__folds_strain_portable,
 	} },
 };
 
@@ -143,6 +146,7 @@ om__warp_ops_select(enum om_kernel kernel, struct om__warp_ops *out)
 		TAKE(land_row);
 		TAKE(first);
 		TAKE(open);
+		TAKE(strain);
 #undef TAKE
 		ops.simd = ops.simd || r->ops.simd;
 	}

@@ -244,7 +244,8 @@ main(int argc, char **argv)
 		struct om_folds_params fp;
 
 		om_folds_params_default(&fp);
-		if (om_folds_create(warp, &fp, &folds, NULL) < 0)
+		if (om_folds_create(warp, &fp, &folds, NULL) < 0 ||
+		    om_folds_set_kernel(folds, kernel) < 0)
 			return 1;
 	}
 	if (!td || !tf || !ts[0] || !ts[1] || !ts[2] || !ts[3] || !ts[4] ||
@@ -269,17 +270,22 @@ main(int argc, char **argv)
 		ts[4][f] = st.means_s;
 	}
 	om_synth_stats(synth, &st);
-	/* the last frame again with the portable rasteriser: pixels that
-	 * differ from the SIMD one (0: it is bit for bit the same) */
+	/* the last frame again with the portable rasteriser (and strain,
+	 * with --folds): pixels that differ from the SIMD one (0: it is bit
+	 * for bit the same) */
 	if (om_scan_create(scan->cols, scan->rows, &ref) == 0 &&
 	    om_synth_set_kernel(synth, OM_KERNEL_PORTABLE) == 0 &&
-	    om_synth_frame(synth, ref, NULL) == 0) {
+	    om_synth_frame(synth, ref, NULL) == 0 &&
+	    (!folds || (om_folds_set_kernel(folds, OM_KERNEL_PORTABLE) == 0 &&
+			om_folds_apply(folds, synth, ref, NULL) == 0))) {
 		for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)
 			mismatch += ref->range[i] != out->range[i] ||
 				    memcmp(ref->rgb + i * 3, out->rgb + i * 3,
 					   3 * sizeof(float)) != 0;
 		om_synth_set_kernel(synth, kernel);
 		om_synth_frame(synth, out, rect);
+		if (folds)
+			om_folds_set_kernel(folds, kernel);
 	}
 	om_scan_destroy(ref);
 	for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)

@@ -202,6 +202,88 @@ surprise_forehead(void)
 	run_fini(&r);
 }
 
+/* The frame of w folded by f (its kernel set) into a fresh copy of
+ * `plain`'s synth frame: rgb and the grown rectangle. */
+static int
+folded(struct run *r, struct om_folds *f, struct om_scan *out, int rect[4])
+{
+	if (om_synth_frame(r->synth, out, rect) < 0)
+		return -1;
+	return om_folds_apply(f, r->synth, out, rect);
+}
+
+/* Every strain kernel (folds_strain.h) shades the same bytes as the
+ * portable one, in both domains, and a folds that shaded another frame
+ * before shades this one as a fresh one does (its samples are the
+ * frame's own). */
+static void
+kernels_same(void)
+{
+	static const double ws[3][OM_EXPR_COUNT] = {
+		{ 0, 0, 0, 1, 0, 0 }, { 0.5, 0.25, 0.75, 1.0, 0.3, 1.25 },
+		{ 2, 0, 1.5, -0.5, 0, 0.8 },
+	};
+	static const enum om_kernel kernels[] = {
+		OM_KERNEL_AVX2, OM_KERNEL_AVX512, OM_KERNEL_AUTO,
+	};
+	size_t n = (size_t)scan->cols * scan->rows;
+
+	for (int d = 0; d < 2; d++)
+		for (int k = 0; k < 3; k++) {
+			struct run r;
+			struct om_folds_params fp;
+			struct om_folds *f = NULL;
+			struct om_scan *ref = NULL, *out = NULL;
+			int ra[4], rb[4];
+
+			om_folds_params_default(&fp);
+			CHECK_INT_EQ(run_init(&r, d ? OM_DOMAIN_CARTESIAN :
+					      OM_DOMAIN_IMAGE, ws[k]), 0);
+			if (!r.warp)
+				return;
+			CHECK_INT_EQ(om_scan_create(scan->cols, scan->rows,
+						    &ref), 0);
+			CHECK_INT_EQ(om_scan_create(scan->cols, scan->rows,
+						    &out), 0);
+			CHECK_INT_EQ(om_folds_set_kernel(r.folds,
+							 OM_KERNEL_PORTABLE), 0);
+			CHECK_INT_EQ(folded(&r, r.folds, ref, ra), 0);
+			for (size_t i = 0; i < sizeof(kernels) /
+					       sizeof(kernels[0]); i++) {
+				int ret;
+
+				/* a folds made for another frame first */
+				om_folds_destroy(f);
+				f = NULL;
+				CHECK_INT_EQ(om_folds_create(r.warp, &fp, &f,
+							     NULL), 0);
+				ret = om_folds_set_kernel(f, kernels[i]);
+				if (ret == -ENOTSUP) {
+					printf("# kernel %d: not on this CPU\n",
+					       (int)kernels[i]);
+					continue;
+				}
+				CHECK_INT_EQ(ret, 0);
+				CHECK_INT_EQ(om_synth_run(r.synth, ws[(k + 1) % 3],
+							  NULL), 0);
+				CHECK_INT_EQ(folded(&r, f, out, rb), 0);
+				CHECK_INT_EQ(om_synth_run(r.synth, ws[k], NULL),
+					     0);
+				CHECK_INT_EQ(folded(&r, f, out, rb), 0);
+				CHECK(!memcmp(ref->rgb, out->rgb,
+					      n * 3 * sizeof(float)));
+				CHECK(!memcmp(ra, rb, sizeof(ra)));
+			}
+			/* the one that shaded before any other is the same */
+			CHECK(!memcmp(ref->rgb, r.shaded->rgb,
+				      n * 3 * sizeof(float)));
+			om_folds_destroy(f);
+			om_scan_destroy(ref);
+			om_scan_destroy(out);
+			run_fini(&r);
+		}
+}
+
 static void
 refuses(void)
 {
@@ -250,6 +332,7 @@ main(void)
 	RUN(neutral_unchanged);
 	RUN(happiness_nasolabial);
 	RUN(surprise_forehead);
+	RUN(kernels_same);
 	RUN(refuses);
 	om_warp_destroy(image);
 	om_scan_destroy(scan);

@@ -12,6 +12,7 @@
 #ifndef OM_FOLDS_H
 #define OM_FOLDS_H
 
+#include "core/kernel.h"
 #include "core/scan.h"
 #include "core/warp.h"
 
@@ -48,6 +49,11 @@ int om_folds_create(const struct om_warp *warp,
 		    const struct om_folds_params *params,
 		    struct om_folds **out, const struct om_log *log);
 void om_folds_destroy(struct om_folds *folds);
+
+/* Which implementation computes the strain (core/kernel.h; made with the
+ * widest): all give the same bytes. Returns 0 or -ENOTSUP when the CPU
+ * lacks the kernel asked for. */
+int om_folds_set_kernel(struct om_folds *folds, enum om_kernel kernel);
 
 /*
  * Shades `out`, the frame om_synth_frame just drew from `synth` (a synth of
