@@ -323,7 +323,8 @@ om__lattice_build(struct om_warp *warp)
 		warp->exact[k++] = (uint32_t)v;
 	}
 	warp->exact_n = k;
-	om__rbf_psi_finish(warp, k, warp->panels + 1);
+	/* (kept where it is when half precision replaces it next) */
+	om__rbf_psi_finish(warp, k, warp->params.half ? 0 : warp->panels + 1);
 	for (; k < warp->panels * P; k++)
 		warp->exact[k] = (uint32_t)n;
 	{	/* the compaction needed n + P slots; Psi alpha reads these */

@@ -11,6 +11,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 
 #include "state.h"
 #include "points.h"
@@ -233,7 +234,10 @@ basis_row(const struct om_warp *warp, double c, double r, const double p[3],
 
 	for (int j = 0; j < N; j++) {
 		double rj = warp->radius[j];
-		double m = eye * om__slit_mask(warp, img, warp->src_img[j]);
+		/* om__slit_mask is 1 when the two are apart: not called */
+		double m = !warp->slit_on ||
+			   om__slit_apart(warp, img, warp->src_img[j]) ? eye :
+			   eye * om__slit_mask(warp, img, warp->src_img[j]);
 
 		row[j * stride] = m == 0.0 ? 0.0 :
 			m * kernel(dist2(p, warp->src[j]), rj * rj, mu);
@@ -266,14 +270,29 @@ region_add(struct om_warp *warp, size_t px, const double *row, size_t stride)
 
 /*
  * Psi's storage: tens of megabytes written once and streamed every frame,
- * 64-byte aligned for the kernel's aligned loads. (Advising huge pages made
- * filling it faster alone, but stalled the server's precompute in direct
- * compaction when the machine was busy: not done.)
+ * 64-byte aligned for the kernel's aligned loads, its pages made at once
+ * (MADV_POPULATE_WRITE, Linux 5.14; elsewhere it fails and each page is
+ * made as it is first written): one system call instead of a page fault
+ * per 4 KB, which on a paravirtualised guest costs more than the page
+ * (the 100-point model's 90 MB: 0.64 -> 0.57 s of precompute). (Advising
+ * huge pages made filling it faster still, 0.44 s, but stalled the
+ * server's precompute in direct compaction when the machine was busy: not
+ * done.)
  */
 static float *
 psi_alloc(const struct om_warp *warp, size_t panels)
 {
-	return aligned_alloc(64, panels * N * P * sizeof(float));
+	size_t bytes = panels * N * P * sizeof(float);
+	float *psi = aligned_alloc(64, bytes);
+#ifdef MADV_POPULATE_WRITE
+	const uintptr_t page = 4096;
+	uintptr_t a = ((uintptr_t)psi + page - 1) & ~(page - 1);
+	uintptr_t b = ((uintptr_t)psi + bytes) & ~(page - 1);
+
+	if (psi && b > a)
+		(void)madvise((void *)a, b - a, MADV_POPULATE_WRITE);
+#endif
+	return psi;
 }
 
 /*

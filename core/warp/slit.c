@@ -32,9 +32,7 @@ slit_box_misses(const struct om_warp *warp, const double p[2],
 	const double *box = warp->slit_box;
 	double t0, t1, c0, c1;
 
-	if ((p[1] < box[1] && q[1] < box[1]) || (p[1] > box[3] && q[1] > box[3]))
-		return true;
-	if ((p[0] < box[0] && q[0] < box[0]) || (p[0] > box[2] && q[0] > box[2]))
+	if (om__slit_apart(warp, p, q))
 		return true;
 	if (p[1] == q[1])
 		return false;

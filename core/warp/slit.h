@@ -17,4 +17,19 @@ double om__slit_mask(const struct om_warp *warp, const double p[2],
 		     const double q[2]);
 bool om__slit_far(const struct om_warp *warp, int c, int r, int reach);
 
+/* True when p and q are both above, below, left or right of the slit's
+ * bounding box: p-q cannot cross it (om__slit_mask is 1). Inline: the
+ * precompute asks it for every pixel and point. */
+static inline bool
+om__slit_apart(const struct om_warp *warp, const double p[2],
+	       const double q[2])
+{
+	const double *box = warp->slit_box;
+
+	return (p[1] < box[1] && q[1] < box[1]) ||
+	       (p[1] > box[3] && q[1] > box[3]) ||
+	       (p[0] < box[0] && q[0] < box[0]) ||
+	       (p[0] > box[2] && q[0] > box[2]);
+}
+
 #endif
