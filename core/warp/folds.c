@@ -78,10 +78,20 @@ struct node {
 					   + t1 uz, dr = t2 uy */
 };
 
+/* What a frame reads of a node (the rest is in the strain's columns):
+ * a third of struct node, so that the passes over all nodes read less. */
+struct vnode {
+	uint32_t v, at;
+	int32_t nb[4];
+	float tocr[3];
+};
+
 struct om_folds {
 	const struct om_warp *warp;
 	struct om_folds_params p;
-	struct node *node;		/* lattice nodes that can strain */
+	struct node *node;		/* lattice nodes that can strain (while
+					   made) */
+	struct vnode *vn;		/* the same, as frames read them */
 	size_t n;
 	int c0, r0, nw, nh;		/* node (i, j) is pixel (c0 + LAT i,
 					   r0 + LAT j) */
@@ -149,7 +159,7 @@ om_folds_destroy(struct om_folds *f)
 {
 	if (!f)
 		return;
-	OM_FREE_ALL(f->node, f->cols, f->comp, f->shade, f->shift, f->tile,
+	OM_FREE_ALL(f->node, f->vn, f->cols, f->comp, f->shade, f->shift, f->tile,
 		    f->samp, f->samp_at, f);
 }
 
@@ -439,10 +449,22 @@ om_folds_create(const struct om_warp *warp,
 		if (node_init(f, &f->node[f->n], v))
 			f->n++;
 	}
-	if (columns_init(f) < 0 || om_folds_set_kernel(f, OM_KERNEL_AUTO) < 0) {
+	f->vn = malloc((f->n + 1) * sizeof(*f->vn));
+	if (!f->vn || columns_init(f) < 0 ||
+	    om_folds_set_kernel(f, OM_KERNEL_AUTO) < 0) {
 		om_folds_destroy(f);
 		return -ENOMEM;
 	}
+	for (size_t k = 0; k < f->n; k++) {
+		const struct node *nd = &f->node[k];
+
+		f->vn[k].v = nd->v;
+		f->vn[k].at = nd->at;
+		memcpy(f->vn[k].nb, nd->nb, sizeof(nd->nb));
+		memcpy(f->vn[k].tocr, nd->tocr, sizeof(nd->tocr));
+	}
+	free(f->node);
+	f->node = NULL;
 	*out = f;
 	return 0;
 }
@@ -523,7 +545,7 @@ strain(struct om_folds *f, const float *disp)
 	struct om__strain *st = &f->st;
 
 	for (size_t k = 0; k < f->n; k++) {
-		const struct node *nd = &f->node[k];
+		const struct vnode *nd = &f->vn[k];
 		const float *dv = disp + (size_t)nd->v * 3;
 
 		for (int e = 0; e < 3; e++)
@@ -538,7 +560,7 @@ strain(struct om_folds *f, const float *disp)
 	}
 	f->strain(st);
 	for (size_t k = 0; k < f->n; k++)
-		f->comp[f->node[k].at] = st->comp[k];
+		f->comp[f->vn[k].at] = st->comp[k];
 }
 
 /* Pass 2: each node's shade and shift; marks the output tiles its skin
@@ -552,7 +574,7 @@ shade(struct om_folds *f, const float *disp)
 	size_t shaded = 0;
 
 	for (size_t k = 0; k < f->n; k++) {
-		const struct node *nd = &f->node[k];
+		const struct vnode *nd = &f->vn[k];
 		const float *u = disp + (size_t)nd->v * 3;
 		int i = (int)(nd->at % f->nw), j = (int)(nd->at / f->nw);
 		double c = f->st.comp[k], e = f->st.stretch[k], s = 1;
