@@ -65,6 +65,14 @@ void om__folds_strain_avx512(const struct om__strain *s);
 	o2 = h_ != 0 ? o2 : 0.0f;					\
 } while (0)
 
+/* No dependence between a loop's iterations (GCC's pragma; clang
+ * vectorises these loops without it). */
+#if defined(__GNUC__) && !defined(__clang__)
+#define OM__IVDEP _Pragma("GCC ivdep")
+#else
+#define OM__IVDEP
+#endif
+
 /* Node k's principal stretches (folds.c's strain, one node). */
 static inline __attribute__((always_inline)) void
 om__strain_node(const struct om__strain *s, size_t k, bool cart)
@@ -134,11 +142,11 @@ om__strain_all(const struct om__strain *in)
 	const struct om__strain s = *in;
 
 	if (s.cartesian) {
-#pragma GCC ivdep
+		OM__IVDEP
 		for (size_t k = 0; k < s.n; k++)
 			om__strain_node(&s, k, true);
 	} else {
-#pragma GCC ivdep
+		OM__IVDEP
 		for (size_t k = 0; k < s.n; k++)
 			om__strain_node(&s, k, false);
 	}

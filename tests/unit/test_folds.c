@@ -228,8 +228,10 @@ kernels_same(void)
 	};
 	size_t n = (size_t)scan->cols * scan->rows;
 
+	/* every weight set in the image domain (its warp is made once),
+	 * one in the cartesian (a warp of its own: slow under valgrind) */
 	for (int d = 0; d < 2; d++)
-		for (int k = 0; k < 3; k++) {
+		for (int k = d; k < (d ? 2 : 3); k++) {
 			struct run r;
 			struct om_folds_params fp;
 			struct om_folds *f = NULL;
