@@ -30,17 +30,40 @@ export async function dragFigures(page, seconds = 3) {
 // What one render of the page's view costs, ms (median of 5, each made to
 // finish by a one-pixel readPixels), and its triangles: on a software
 // renderer this, not the page's scripts, is what paces pointer moves
-// (Chromium hands them over once per animation frame).
+// (Chromium hands them over once per animation frame). vertexMs: the same
+// render into a viewport a tenth as wide and high (the fragments' share
+// gone: what the triangles cost). FRAME also gives coarse: its picture
+// while moving (view.js frameDetail), the same figures.
 export async function renderCost(page) {
   return page.evaluate(() => {
-    const v = window.omote.view, gl = v.renderer.getContext(), px = new Uint8Array(4), ms = [];
-    for (let i = 0; i < 5; i++) {
-      const t0 = performance.now();
-      v.renderer.render(v.scene, v.camera);
-      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
-      ms.push(performance.now() - t0);
-    }
-    ms.sort((a, b) => a - b);
-    return { ms: ms[2], triangles: v.grid ? v.grid.triangles : v.geo.index.count / 3 };
+    const v = window.omote.view, gl = v.renderer.getContext(), px = new Uint8Array(4);
+    const time = () => {
+      const ms = [];
+      for (let i = 0; i < 5; i++) {
+        const t0 = performance.now();
+        v.renderer.render(v.scene, v.camera);
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+        ms.push(performance.now() - t0);
+      }
+      ms.sort((a, b) => a - b);
+      return ms[2];
+    };
+    const figures = (triangles) => {
+      const ms = time(), w = gl.drawingBufferWidth, h = gl.drawingBufferHeight;
+      v.renderer.setViewport(0, 0, w / 10 / v.renderer.getPixelRatio(), h / 10 / v.renderer.getPixelRatio());
+      const vertexMs = time();
+      v.renderer.setViewport(0, 0, w / v.renderer.getPixelRatio(), h / v.renderer.getPixelRatio());
+      return { ms, vertexMs, triangles, pixels: w * h };
+    };
+    const g = v.grid;
+    if (!g || !g.meshes) return figures(v.geo.index.count / 3);
+    const { front, coarse } = g.meshes, was = coarse.visible;
+    const set = (c) => { coarse.visible = c; front.visible = !c; v.renderer.setPixelRatio(c ? v.pixelRatio / 2 : v.pixelRatio); };
+    set(false);
+    const full = figures(g.triangles);
+    set(true);
+    full.coarse = figures(g.coarseTriangles);
+    set(was);
+    return full;
   });
 }

@@ -442,13 +442,21 @@ try {
     const d = await dragFigures(page), rc = await renderCost(page);
     // this drag's frames (the same FRAME connection may have had the other's)
     const pic1 = mode === 'frame' ? await wait(page, (f) => window.omote.picture().frames > f, pic0.frames, 20000) && await om(page, () => window.omote.picture()) : null;
-    const pic = pic1 && { ...pic1, frames: pic1.frames - pic0.frames, skipped: pic1.skipped - pic0.skipped, parsedInWorker: pic1.parsedInWorker - pic0.parsedInWorker };
+    const pic = pic1 && { ...pic1, frames: pic1.frames - pic0.frames, skipped: pic1.skipped - pic0.skipped, parsedInWorker: pic1.parsedInWorker - pic0.parsedInWorker,
+      uploadMs: pic1.uploadMs - pic0.uploadMs, indexMs: pic1.indexMs - pic0.indexMs, indexBuilds: pic1.indexBuilds - pic0.indexBuilds, coarseRenders: pic1.coarseRenders - pic0.coarseRenders };
+    const cost = (c) => `${c.ms.toFixed(0)} ms (${c.vertexMs.toFixed(0)} of it the ${c.triangles} triangles, the rest ${(c.pixels / 1e3).toFixed(0)} k pixels' fragments)`;
     const name = mode === 'frame' ? `FRAME mode (Envelopes parsed ${decode === 'main' ? 'on the main thread' : 'in the worker'})` : 'MESH mode';
-    figure(`${name}, a ${d.seconds.toFixed(1)} s slider drag: ${d.sent} pointer moves taken, ${d.moves} handled, ${d.inputs} slider inputs, ${d.fps.toFixed(1)} renders/s, ${d.outputs} outputs; one render ${rc.ms.toFixed(0)} ms (${rc.triangles} triangles)` +
-      (pic ? ` (${pic.skipped} of ${pic.frames} frames skipped by the worker, covered by a later one)` : '') +
+    figure(`${name}, a ${d.seconds.toFixed(1)} s slider drag: ${d.sent} pointer moves taken, ${d.moves} handled, ${d.inputs} slider inputs, ${d.fps.toFixed(1)} renders/s, ${d.outputs} outputs; one render ${cost(rc)}` +
+      (rc.coarse ? `, while moving ${cost(rc.coarse)}` : '') +
+      (pic ? ` (${pic.skipped} of ${pic.frames} frames skipped by the worker, covered by a later one; ${pic.coarseRenders} of the renders coarse;` +
+        ` per frame ${(pic.uploadMs / Math.max(1, pic.frames - pic.skipped)).toFixed(1)} ms copying and uploading the changed box, ${pic.indexBuilds} index rebuilds of ${(pic.indexMs / Math.max(1, pic.indexBuilds)).toFixed(0)} ms)` : '') +
       `; host load average ${readFileSync('/proc/loadavg', 'utf8').split(' ').slice(0, 3).join(' ')}`);
     ok(d.inputs > 0, `the slider drag is handled in ${name}`, `${d.inputs} inputs`);
     if (mode === 'frame') {
+      // moving: the coarse picture; once still, the full detail again
+      ok(pic && pic.coarseRenders > 0 && await wait(page, () => !window.omote.view.grid.moving && window.omote.view.grid.meshes.front.visible &&
+        window.omote.view.renderer.getPixelRatio() === window.omote.view.pixelRatio, null, 10000),
+      `${name}: the drag drew the coarse picture, the full one once still`, JSON.stringify(pic));
       ok(pic && pic.frames > 0 && pic.parsedInWorker === (decode === 'worker' ? pic.frames : 0),
         `${name}: ${decode === 'worker' ? 'the worker parsed every Frame (the page none)' : 'the page parsed every Frame'}`, JSON.stringify(pic));
     }

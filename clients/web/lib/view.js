@@ -44,6 +44,12 @@ function loop() {
   loopStats.ms += performance.now() - t;
 }
 requestAnimationFrame(loop);
+// A pointer held down anywhere on the page (a slider or the camera being
+// dragged): FRAME draws its coarse picture meanwhile (frameDetail).
+let pointerHeld = false;
+for (const [type, held] of [['pointerdown', true], ['pointerup', false], ['pointercancel', false]]) {
+  window.addEventListener(type, () => { pointerHeld = held; }, true);
+}
 
 export class AvatarView {
   // opts: { avatar, token, mode, codec ('packed' | 'raw'), maxFps, light,
@@ -59,11 +65,12 @@ export class AvatarView {
     // a tile (opts.light) draws without multisampling at one pixel per
     // CSS pixel: nine of them must stay fluid on a software renderer
     this.renderer = new THREE.WebGLRenderer({ antialias: !opts.light, preserveDrawingBuffer: !opts.light });
-    this.renderer.setPixelRatio(opts.light ? 1 : Math.min(window.devicePixelRatio || 1, 2));
+    this.pixelRatio = opts.light ? 1 : Math.min(window.devicePixelRatio || 1, 2);
+    this.renderer.setPixelRatio(this.pixelRatio);
     container.appendChild(this.renderer.domElement);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = true;
-    this.controls.addEventListener('change', () => { this.redraw = true; this.userCamera = true; });
+    this.controls.addEventListener('change', () => { this.redraw = true; this.userCamera = true; this.frameMoved(); });
     this.scene.add(new THREE.AmbientLight(0xffffff, 1.6));
     const sun = new THREE.DirectionalLight(0xffffff, 1.4);
     sun.position.set(200, 300, 600);
@@ -157,7 +164,8 @@ export class AvatarView {
         }
       });
     }
-    this.group = this.geo = this.base = this.basis = this.grid = this.folds = this.coeffs = this.refined = null;
+    if (this.grid && this.grid.moving) this.renderer.setPixelRatio(this.pixelRatio);
+    this.group = this.geo = this.geoCoarse = this.base = this.basis = this.grid = this.folds = this.coeffs = this.refined = null;
   }
 
   // Fits the camera to the head, unless the user placed it (then kept).
@@ -395,7 +403,8 @@ export class AvatarView {
         uv[k * 2] = (cs[i] + 0.5) / cols; uv[k * 2 + 1] = (rs[j] + 0.5) / rows;
       }
     }
-    g.lattice = { cs, rs, nc, nr, idx: new Uint32Array((nc - 1) * (nr - 1) * 6) };
+    g.lattice = { cs, rs, nc, nr, idx: new Uint32Array((nc - 1) * (nr - 1) * 6),
+      coarseIdx: new Uint32Array(Math.ceil((nc - 1) / 2) * Math.ceil((nr - 1) / 2) * 6) };
     const geo = this.geo = new THREE.BufferGeometry();
     geo.setAttribute('position', new THREE.BufferAttribute(cell, 3));
     geo.setAttribute('uv', new THREE.BufferAttribute(uv, 2));
@@ -423,7 +432,19 @@ export class AvatarView {
     const front = new THREE.Mesh(geo, place(new THREE.MeshLambertMaterial({ map: g.colorTex, side: THREE.FrontSide, flatShading: true })));
     front.frustumCulled = false;
     front.material.rangeTex = g.rangeTex;
-    this.group.add(front);
+    // while the picture moves (a pointer held, or frames or the camera
+    // changing within a second of each other): every other lattice vertex
+    // (a quarter of the triangles) at half the pixel ratio (a quarter of
+    // the fragments), the full detail a second after the last change
+    // (frameDetail)
+    const coarse = new THREE.Mesh(this.geoCoarse = new THREE.BufferGeometry(), front.material);
+    for (const k of ['position', 'uv']) this.geoCoarse.setAttribute(k, geo.attributes[k]);
+    this.geoCoarse.setIndex(new THREE.BufferAttribute(g.lattice.coarseIdx, 1));
+    this.geoCoarse.setDrawRange(0, 0);
+    coarse.frustumCulled = false;
+    coarse.visible = false;
+    g.meshes = { front, coarse };
+    this.group.add(front, coarse);
     this.scene.add(this.group);
     if (!this.worker) {
       this.worker = new Worker(new URL('./frame-worker.js', import.meta.url));
@@ -488,7 +509,7 @@ export class AvatarView {
     }
     // the box of texels that changed (the worker found it): into the
     // page's copies, and to the GPU as one sub-image per texture
-    const cols = g.cols, bx = res.box, bw = bx.width, bh = bx.height;
+    const cols = g.cols, bx = res.box, bw = bx.width, bh = bx.height, t0 = performance.now();
     for (let r = 0; r < bh; r++) {
       const i0 = (bx.y + r) * cols + bx.x, j0 = r * bw;
       g.range.set(res.boxRange.subarray(j0, j0 + bw), i0);
@@ -501,9 +522,11 @@ export class AvatarView {
       uploaded = cols * g.rows;
       if (f.key) g.keys = (g.keys || 0) + 1;
     }
+    g.uploadMs = (g.uploadMs || 0) + performance.now() - t0;
     if (f.key || !g.lattice.at) this.frameIndex();
     else g.lattice.stale = true;
     g.updatedPixels = (g.updatedPixels || 0) + uploaded;
+    this.frameMoved();
     this.redraw = true;
     if (!g.framed) this.frameFit();
     this.output(f);
@@ -544,7 +567,7 @@ export class AvatarView {
   // more than 50 degrees above or below. Rebuilt after a key frame, every
   // 2 s while frames arrive and when the camera has turned 15 degrees.
   frameIndex() {
-    const g = this.grid, L = g.lattice, { cs, rs, nc, nr, idx } = L;
+    const g = this.grid, L = g.lattice, { cs, rs, nc, nr, idx } = L, t0 = performance.now();
     const valid = new Uint8Array(nc * nr);
     for (let j = 0; j < nr; j++) for (let i = 0; i < nc; i++) valid[j * nc + i] = g.range[rs[j] * g.cols + cs[i] % g.cols] ? 1 : 0;
     const { az, el } = this.viewAngles(), all = Math.abs(el) > 50 * Math.PI / 180;
@@ -554,6 +577,8 @@ export class AvatarView {
       faces[i] = all || Math.cos(th - az) > Math.cos(110 * Math.PI / 180) ? 1 : 0;
     }
     let k = 0;
+    const used = L.used || (L.used = new Uint8Array((nc - 1) * (nr - 1)));
+    used.fill(0);
     for (let j = 0; j + 1 < nr; j++) {
       for (let i = 0; i + 1 < nc; i++) {
         if (!faces[i]) continue;
@@ -567,14 +592,34 @@ export class AvatarView {
           }
         }
         if (!any) continue;
+        used[j * (nc - 1) + i] = 1;
         const a = j * nc + i, b = a + 1, d = a + nc, e = d + 1;
         idx[k++] = a; idx[k++] = d; idx[k++] = b; idx[k++] = b; idx[k++] = d; idx[k++] = e;
       }
     }
-    this.geo.index.needsUpdate = true;
-    this.geo.index.clearUpdateRanges();
-    this.geo.index.addUpdateRange(0, k);
-    this.geo.setDrawRange(0, k);
+    // the coarse lattice: quads of 2 x 2 of those, any of them used
+    const cidx = L.coarseIdx;
+    let kc = 0;
+    for (let j = 0; j + 1 < nr; j += 2) {
+      const j2 = Math.min(j + 2, nr - 1);
+      for (let i = 0; i + 1 < nc; i += 2) {
+        const i2 = Math.min(i + 2, nc - 1);
+        let any = 0;
+        for (let jj = j; jj < j2 && !any; jj++) for (let ii = i; ii < i2; ii++) if (used[jj * (nc - 1) + ii]) { any = 1; break; }
+        if (!any) continue;
+        const a = j * nc + i, b = j * nc + i2, d = j2 * nc + i, e = j2 * nc + i2;
+        cidx[kc++] = a; cidx[kc++] = d; cidx[kc++] = b; cidx[kc++] = b; cidx[kc++] = d; cidx[kc++] = e;
+      }
+    }
+    for (const [geo, n] of [[this.geo, k], [this.geoCoarse, kc]]) {
+      geo.index.needsUpdate = true;
+      geo.index.clearUpdateRanges();
+      geo.index.addUpdateRange(0, n);
+      geo.setDrawRange(0, n);
+    }
+    g.coarseTriangles = kc / 3;
+    g.indexMs = (g.indexMs || 0) + performance.now() - t0;
+    g.indexBuilds = (g.indexBuilds || 0) + 1;
     L.at = performance.now();
     L.stale = false;
     L.view = { az, el, all };
@@ -588,6 +633,30 @@ export class AvatarView {
     const { az, el } = this.viewAngles(), lim = 15 * Math.PI / 180;
     const daz = Math.abs(Math.atan2(Math.sin(az - L.view.az), Math.cos(az - L.view.az)));
     return (Math.abs(el) > 50 * Math.PI / 180) !== L.view.all || (!L.view.all && daz > lim);
+  }
+
+  // FRAME's picture changed (a frame, the camera): it is moving while a
+  // pointer is held or within a second of the previous change.
+  frameMoved() {
+    const g = this.grid, t = performance.now();
+    if (!g) return;
+    if (pointerHeld || t - (g.changedAt || -1e9) < 1000) g.moving = true;
+    g.changedAt = t;
+  }
+
+  // Coarse while moving, full detail (one more render) once no pointer is
+  // held and nothing changed for a second; the pixel ratio with it.
+  frameDetail() {
+    const g = this.grid, { front, coarse } = g.meshes;
+    if (g.moving && !pointerHeld && performance.now() - g.changedAt > 1000) {
+      g.moving = false;
+      this.redraw = true;
+    }
+    if (coarse.visible === !!g.moving) return;
+    coarse.visible = !!g.moving;
+    front.visible = !g.moving;
+    this.renderer.setPixelRatio(g.moving ? this.pixelRatio / 2 : this.pixelRatio);
+    this.redraw = true;
   }
 
   // The first picture with data: fit the camera to its points.
@@ -616,7 +685,8 @@ export class AvatarView {
     let rs = 0, cs = 0;
     for (let i = 0; i < g.range.length; i++) rs += g.range[i];
     for (let i = 0; i < g.rgba.length; i++) if ((i & 3) !== 3 && g.range[i >> 2]) cs += g.rgba[i];
-    return { frameNo: g.frameNo, packedDeltas: g.packedDeltas || 0, rangeSum: rs, rgbSum: cs, updatedPixels: g.updatedPixels || 0, rectPixels: g.rectPixels, keys: g.keys || 0, frames: g.decoded, skipped: g.skipped || 0, parsedInWorker: g.parsedInWorker || 0 };
+    return { frameNo: g.frameNo, packedDeltas: g.packedDeltas || 0, rangeSum: rs, rgbSum: cs, updatedPixels: g.updatedPixels || 0, rectPixels: g.rectPixels, keys: g.keys || 0, frames: g.decoded, skipped: g.skipped || 0, parsedInWorker: g.parsedInWorker || 0,
+      uploadMs: g.uploadMs || 0, indexMs: g.indexMs || 0, indexBuilds: g.indexBuilds || 0, coarseRenders: g.coarseRenders || 0 };
   }
 
   // Screen position (CSS px) of cylinder-grid pixel (col, row) as drawn.
@@ -653,10 +723,12 @@ export class AvatarView {
       this.frameIndex();
       this.redraw = true;
     }
+    if (this.grid && this.grid.meshes) this.frameDetail();
     if (this.redraw) {
       this.renderer.render(this.scene, this.camera);
       this.redraw = false;
       this.renders++;
+      if (this.grid && this.grid.moving) this.grid.coarseRenders = (this.grid.coarseRenders || 0) + 1;
       if (this.opts.onRender) this.opts.onRender();
     }
   }
