@@ -6,32 +6,17 @@
 #include "config.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "core/basis.h"
+#include "grid.h"
 
-/*
- * Which grid lines of one axis (n of them) a coarse grid keeps: every
- * fine-th line from lo within [lo, hi], every band_step-th from band_lo[j]
- * within each of the nband bands [band_lo[j], band_hi[j]], every
- * coarse-th one (from 0)
- * outside them, line 0 always (the column that closes the cylinder), and
- * every line in [keep_lo, keep_hi] (the rows the mouth slit's bounding
- * box touches, so that the lips keep their full-grid edges and the closed
- * mouth shows a one-row gap, not a step-high one). Returns the count; out
- * (caller's, n entries) gets them ascending.
- */
-struct axis {
-	int fine, coarse, lo, hi;
-	double keep_lo, keep_hi;
-	int nband, band_step, band_lo[2], band_hi[2];
-};
-
-static int
-kept_lines(int n, const struct axis *a, int *out)
+int
+om__kept_lines(int n, const struct axis *a, int *out)
 {
 	int k = 0;
 
@@ -53,16 +38,35 @@ kept_lines(int n, const struct axis *a, int *out)
 	return k;
 }
 
-/* A grid's kept rows and, per row, its kept columns: those of `col`, or
- * of `ear_col` in the rows [ear_lo, ear_hi] (finer around the ears). */
-struct grid {
-	struct axis col, row, ear_col;
-	int ear_lo, ear_hi;
+/* A growing list of triangles (pixel-index triples). */
+struct tris {
+	uint32_t *t;
+	size_t n, cap;	/* in indices */
+	bool oom;
 };
 
-/* The uniform grid of om_basis_mesh_create: every step-th line. */
 static void
-uniform_grid(const struct om_warp *warp, int step, struct grid *g)
+push_triangle(struct tris *T, uint32_t a, uint32_t b, uint32_t c)
+{
+	if (T->n + 3 > T->cap) {
+		size_t cap = T->cap ? T->cap * 2 : 3 * 4096;
+		uint32_t *t = realloc(T->t, cap * sizeof(*t));
+
+		if (!t) {
+			T->oom = true;
+			return;
+		}
+		T->t = t;
+		T->cap = cap;
+	}
+	T->t[T->n++] = a;
+	T->t[T->n++] = b;
+	T->t[T->n++] = c;
+}
+
+/* The uniform grid of om_basis_mesh_create: every step-th line. */
+void
+om__uniform_grid(const struct om_warp *warp, int step, struct grid *g)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
 	double box[4];
@@ -71,9 +75,10 @@ uniform_grid(const struct om_warp *warp, int step, struct grid *g)
 				{ 0 }, { 0 } };
 	g->row = (struct axis){ step, step, 0, scan->rows - 1, 1, 0, 0, 0,
 				{ 0 }, { 0 } };
-	g->ear_col = g->col;
-	g->ear_lo = 1;
-	g->ear_hi = 0;
+	g->ear_col = g->slit_col = g->col;
+	g->ear_lo = g->slit_lo = 1;
+	g->ear_hi = g->slit_hi = 0;
+	g->nseg = 0;
 	if (om_warp_slit_box(warp, box)) {
 		g->row.keep_lo = floor(box[1]);
 		g->row.keep_hi = ceil(box[3]);
@@ -83,9 +88,9 @@ uniform_grid(const struct om_warp *warp, int step, struct grid *g)
 /* One triangle of pixels (unwrapped columns c[k], rows r[k]) if all
  * three have data and no edge crosses the mouth slit: the rule of the
  * full grid (core/warp/grid.c). */
-static size_t
+static void
 triangle(const struct om_warp *warp, const int c[3], const int r[3],
-	 uint32_t *t, size_t n)
+	 struct tris *T)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
 	int cols = scan->cols;
@@ -94,115 +99,226 @@ triangle(const struct om_warp *warp, const int c[3], const int r[3],
 	for (int k = 0; k < 3; k++) {
 		px[k] = (size_t)r[k] * cols + c[k] % cols;
 		if (!om_range_valid(scan->range[px[k]]))
-			return n;
+			return;
 	}
 	for (int k = 0; k < 3; k++) {
 		double p[2] = { c[k], r[k] };
 		double q[2] = { c[(k + 1) % 3], r[(k + 1) % 3] };
 
 		if (om_warp_across(warp, p, q))
-			return n;
+			return;
 	}
-	for (int k = 0; k < 3; k++)
-		t[n++] = (uint32_t)px[k];
-	return n;
+	push_triangle(T, (uint32_t)px[0], (uint32_t)px[1], (uint32_t)px[2]);
 }
 
 /*
  * Triangles between kept rows r (columns ca, na of them) and r2 (cb, nb),
- * both from column 0 and closed around the cylinder (the slit test sees
- * the closing columns unwrapped, as cols, since the slit never reaches the
- * back of the head): a zip along both rows, each triangle advancing the
- * row whose next column comes first. Where both rows have the next column
- * the two make a quad, split a = (c, r), e = (c2, r2) into (a, e, b) and
- * (a, d, e) as on a uniform grid.
+ * both lists from one column to one column (a segment's ends; cols for
+ * column 0 again: the slit test sees the closing columns unwrapped, since
+ * the slit never reaches the back of the head): a zip along both rows,
+ * each triangle advancing the row whose next column comes first. Where
+ * both rows have the next column the two make a quad, split a = (c, r),
+ * e = (c2, r2) into (a, e, b) and (a, d, e) as on a uniform grid.
  */
-static size_t
+static void
 zip_rows(const struct om_warp *warp, int r, const int *ca, int na, int r2,
-	 const int *cb, int nb, uint32_t *t, size_t n)
+	 const int *cb, int nb, struct tris *T)
 {
-	int cols = om_warp_scan(warp)->cols, i = 0, j = 0;
+	int i = 0, j = 0;
 
-	if (cols < 2)
-		return n;	/* a one-column scan has no quads */
-	while (i < na || j < nb) {
-		int a = i < na ? ca[i] : cols, na1 = i + 1 < na ? ca[i + 1] : cols;
-		int d = j < nb ? cb[j] : cols, nb1 = j + 1 < nb ? cb[j + 1] : cols;
+	if (na < 1 || nb < 1)
+		return;
+	while (i + 1 < na || j + 1 < nb) {
+		int a = ca[i], d = cb[j];
+		int na1 = i + 1 < na ? ca[i + 1] : INT_MAX;
+		int nb1 = j + 1 < nb ? cb[j + 1] : INT_MAX;
 
-		if (i < na && j < nb && na1 == nb1) {
-			n = triangle(warp, (int[3]){ a, nb1, na1 },
-				     (int[3]){ r, r2, r }, t, n);
-			n = triangle(warp, (int[3]){ a, d, nb1 },
-				     (int[3]){ r, r2, r2 }, t, n);
+		if (na1 == nb1) {
+			triangle(warp, (int[3]){ a, nb1, na1 },
+				 (int[3]){ r, r2, r }, T);
+			triangle(warp, (int[3]){ a, d, nb1 },
+				 (int[3]){ r, r2, r2 }, T);
 			i++;
 			j++;
-		} else if (j < nb && (i == na || nb1 < na1)) {
-			n = triangle(warp, (int[3]){ a, d, nb1 },
-				     (int[3]){ r, r2, r2 }, t, n);
+		} else if (nb1 < na1) {
+			triangle(warp, (int[3]){ a, d, nb1 },
+				 (int[3]){ r, r2, r2 }, T);
 			j++;
 		} else {
-			n = triangle(warp, (int[3]){ a, d, na1 },
-				     (int[3]){ r, r2, r }, t, n);
+			triangle(warp, (int[3]){ a, d, na1 },
+				 (int[3]){ r, r2, r }, T);
 			i++;
 		}
 	}
-	return n;
+}
+
+/* Row r's columns (of `all`, n of them) within segment [lo, hi], both
+ * ends included, into out; returns the count. */
+static int
+seg_columns(const int *all, int n, int lo, int hi, int *out)
+{
+	int k = 0;
+
+	out[k++] = lo;
+	for (int i = 0; i < n; i++)
+		if (all[i] > lo && all[i] < hi)
+			out[k++] = all[i];
+	out[k++] = hi;
+	return k;
+}
+
+/*
+ * Where segments with rows of their own meet, a triangle's edge along a
+ * boundary column may span rows that the other side keeps: a T-junction
+ * (a crack when the surface bends there). Every vertical edge with used
+ * pixels strictly between its ends is split at them, the triangle into a
+ * fan from its third corner (orientation kept). Meshes without segments
+ * have none.
+ */
+static void
+split_t_junctions(int cols, const uint8_t *used, struct tris *T)
+{
+	size_t n = T->n;
+
+	for (size_t k = 0; k < n && !T->oom; k += 3) {
+		for (int e = 0; e < 3; e++) {
+			uint32_t p = T->t[k + e], q = T->t[k + (e + 1) % 3];
+			uint32_t x = T->t[k + (e + 2) % 3];
+			long rp = p / cols, rq = q / cols, c = p % cols, step;
+			bool any = false;
+
+			if ((long)(q % cols) != c || labs(rq - rp) < 2)
+				continue;
+			step = rq > rp ? 1 : -1;
+			for (long r = rp + step; r != rq && !any; r += step)
+				any = used[r * cols + c];
+			if (!any)
+				continue;
+			/* this triangle becomes the fan's first one */
+			for (long r = rp + step, prev = p; ; r += step) {
+				uint32_t m = (uint32_t)(r * cols + c);
+
+				if (r != rq && !used[m])
+					continue;
+				if (prev == p) {
+					T->t[k + e] = p;
+					T->t[k + (e + 1) % 3] = m;
+				} else {
+					/* same winding as (p, q, x) */
+					if (e == 0)
+						push_triangle(T, (uint32_t)prev, m, x);
+					else if (e == 1)
+						push_triangle(T, x, (uint32_t)prev, m);
+					else
+						push_triangle(T, m, x, (uint32_t)prev);
+				}
+				prev = m;
+				if (r == rq)
+					break;
+			}
+			break;
+		}
+	}
 }
 
 /*
  * Triangles of the coarse grid as pixel-index triples in *tri (malloc'd),
- * with used[px] set for their corners: zip_rows between each kept row and
- * the next.
+ * with used[px] set for their corners: per segment, zip_rows between each
+ * of its kept rows and the next; then the segments' T-junctions split.
  */
 static int
 coarse_triangles(const struct om_warp *warp, const struct grid *g,
 		 uint8_t *used, uint32_t **tri, size_t *ntri)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
-	int cols = scan->cols, nrow, ncol, near;
-	size_t n = 0;
-	int *rowlist = malloc((size_t)scan->rows * sizeof(*rowlist));
+	int cols = scan->cols, rows = scan->rows, nrow, ncol, near, nslit;
+	int *rowlist = malloc((size_t)rows * sizeof(*rowlist));
 	int *collist = malloc((size_t)cols * sizeof(*collist));
 	int *earlist = malloc((size_t)cols * sizeof(*earlist));
-	uint32_t *t = NULL;
+	int *slitlist = malloc((size_t)cols * sizeof(*slitlist));
+	int *sa = malloc(((size_t)cols + 2) * sizeof(*sa));
+	int *sb = malloc(((size_t)cols + 2) * sizeof(*sb));
+	uint8_t *rowmask = malloc((size_t)rows);
+	struct tris T = { 0 };
+	struct seg one = { 0, cols, rowmask, true, false };
+	const struct seg *segs = g->nseg ? g->seg : &one;
+	int nseg = g->nseg ? g->nseg : 1;
 
-	if (!rowlist || !collist || !earlist)
+	if (!rowlist || !collist || !earlist || !slitlist || !sa || !sb ||
+	    !rowmask)
 		goto oom;
-	nrow = kept_lines(scan->rows, &g->row, rowlist);
-	ncol = kept_lines(cols, &g->col, collist);
-	near = kept_lines(cols, &g->ear_col, earlist);
-	/* at most two triangles per column of either row of a strip */
-	t = malloc(((size_t)(ncol > near ? ncol : near) * 2 * (size_t)nrow *
-			    2 + 1) * 3 * sizeof(*t));
-	if (!t)
-		goto oom;
-	for (int i = 0; i + 1 < nrow; i++) {
-		int r = rowlist[i], r2 = rowlist[i + 1];
-		bool ea = r >= g->ear_lo && r <= g->ear_hi;
-		bool eb = r2 >= g->ear_lo && r2 <= g->ear_hi;
+	if (cols < 2)
+		goto done;	/* a one-column scan has no quads */
+	nrow = om__kept_lines(rows, &g->row, rowlist);
+	memset(rowmask, 0, (size_t)rows);
+	for (int i = 0; i < nrow; i++)
+		rowmask[rowlist[i]] = 1;
+	ncol = om__kept_lines(cols, &g->col, collist);
+	near = om__kept_lines(cols, &g->ear_col, earlist);
+	nslit = om__kept_lines(cols, &g->slit_col, slitlist);
+	for (int s = 0; s < nseg; s++) {
+		const struct seg *sg = &segs[s];
+		int prev = -1, np = 0;
 
-		n = zip_rows(warp, r, ea ? earlist : collist, ea ? near : ncol,
-			     r2, eb ? earlist : collist, eb ? near : ncol, t,
-			     n);
+		for (int r = 0; r < rows; r++) {
+			const int *all = collist;
+			int n = ncol, nr;
+
+			if (!sg->rows[r])
+				continue;
+			if (sg->slit && r >= g->slit_lo && r <= g->slit_hi) {
+				all = slitlist;
+				n = nslit;
+			} else if (r >= g->ear_lo && r <= g->ear_hi) {
+				all = earlist;
+				n = near;
+			}
+			nr = seg_columns(all, n, sg->lo, sg->hi, sb);
+			if (prev >= 0)
+				zip_rows(warp, prev, sa, np, r, sb, nr, &T);
+			memcpy(sa, sb, (size_t)nr * sizeof(*sa));
+			np = nr;
+			prev = r;
+		}
 	}
-	for (size_t k = 0; k < n; k++)
-		used[t[k]] = 1;
+	if (T.oom)
+		goto oom;
+	for (size_t k = 0; k < T.n; k++)
+		used[T.t[k]] = 1;
+	if (g->nseg)
+		split_t_junctions(cols, used, &T);
+	if (T.oom)
+		goto oom;
+done:
 	free(rowlist);
 	free(collist);
 	free(earlist);
-	*tri = t;
-	*ntri = n / 3;
+	free(slitlist);
+	free(sa);
+	free(sb);
+	free(rowmask);
+	if (!T.t)
+		T.t = malloc(3 * sizeof(*T.t));
+	if (!T.t)
+		return -ENOMEM;
+	*tri = T.t;
+	*ntri = T.n / 3;
 	return 0;
 oom:
 	free(rowlist);
 	free(collist);
 	free(earlist);
+	free(slitlist);
+	free(sa);
+	free(sb);
+	free(rowmask);
+	free(T.t);
 	return -ENOMEM;
 }
 
 /* The mesh of grid g (om_basis_mesh_create's rules). */
-static int
-grid_mesh(const struct om_warp *warp, const struct grid *g,
+int
+om__grid_mesh(const struct om_warp *warp, const struct grid *g,
 	  struct om_mesh **out, const struct om_log *log)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
@@ -249,152 +365,8 @@ om_basis_mesh_create(const struct om_warp *warp, int step,
 			     OM_BASIS_MAX_STEP);
 		return -EINVAL;
 	}
-	uniform_grid(warp, step, &g);
-	return grid_mesh(warp, &g, out, log);
-}
-
-/*
- * The face box of the view mesh: the bounding box of the thesis's 59 points
- * (a denser model's extras lie within it) but the
- * two beside the ears (which would widen it to half the head), with a
- * margin of a quarter of its size on each side (forehead, cheeks, under
- * the chin), clamped to the grid.
- */
-static void
-face_box(const struct om_warp *warp, int box[4])
-{
-	const struct om_scan *scan = om_warp_scan(warp);
-	double lo[2] = { 1e30, 1e30 }, hi[2] = { -1e30, -1e30 };
-	double img[OM_POINT_MAX][2];
-	int lim[2] = { scan->cols - 1, scan->rows - 1 };
-
-	om_warp_source_pixels(warp, img);
-	for (int i = 0; i < OM_LANDMARK_COUNT; i++)
-		for (int k = 0; i != OM_LM_E_R && i != OM_LM_E_L && k < 2;
-		     k++) {
-			lo[k] = fmin(lo[k], img[i][k]);
-			hi[k] = fmax(hi[k], img[i][k]);
-		}
-	for (int k = 0; k < 2; k++) {
-		double m = 0.25 * (hi[k] - lo[k]);
-
-		box[k] = (int)fmax(0, floor(lo[k] - m));
-		box[k + 2] = (int)fmin(lim[k], ceil(hi[k] + m));
-	}
-}
-
-/*
- * The view mesh's ear bands: the columns within EAR_BAND of a 512-column
- * scan's width (scaled) either side of the points beside the ears, E_r and
- * E_l. Seen from the front the outline of the head, the ears, the neck and
- * the shoulders lies there (a quarter turn from the face): sampled at the
- * back's coarse step it is a staircase, so the bands keep the face's step.
- * In the rows within EAR_ROWS of those points (a 450-row scan's, scaled)
- * the bands are sampled every EAR_STEP columns (or the face's step, if
- * finer): the ear's rim turns within
- * a few columns, and a coarser step misses where it is outermost row by
- * row (saw-teeth along the ear's outline). Level 2 is all of it, 1 the
- * bands only, 0 none (what a tight budget falls back to).
- */
-#define EAR_BAND 20
-#define EAR_ROWS 40
-#define EAR_STEP 2
-
-static void
-ear_bands(const struct om_warp *warp, double sc, double sr, int level,
-	  struct grid *g)
-{
-	const struct om_scan *scan = om_warp_scan(warp);
-	double img[OM_POINT_MAX][2];
-	int w = (int)lrint(EAR_BAND * sc), h = (int)lrint(EAR_ROWS * sr);
-	double lo = 1e30, hi = -1e30;
-
-	if (level == 0)
-		return;
-	om_warp_source_pixels(warp, img);
-	g->col.nband = 2;
-	g->col.band_step = g->col.fine;
-	for (int j = 0; j < 2; j++) {
-		const double *e = img[j ? OM_LM_E_L : OM_LM_E_R];
-		int c = (int)lrint(e[0]);
-
-		g->col.band_lo[j] = c - w < 0 ? 0 : c - w;
-		g->col.band_hi[j] = c + w > scan->cols - 1 ? scan->cols - 1 :
-							     c + w;
-		lo = fmin(lo, e[1]);
-		hi = fmax(hi, e[1]);
-	}
-	g->ear_col = g->col;
-	if (level < 2)
-		return;
-	/* never coarser than the face's own step (a small scan's finest mesh
-	 * has step 1, and its bands may cover most of the head) */
-	g->ear_col.band_step = (int)fmax(1, fmin(g->col.fine,
-						 lrint(EAR_STEP * sc)));
-	g->ear_lo = (int)floor(lo) - h;
-	g->ear_hi = (int)ceil(hi) + h;
-}
-
-int
-om_basis_view_mesh_create(const struct om_warp *warp, size_t max_vertices,
-			  struct om_mesh **out, const struct om_log *log)
-{
-	size_t last = 0;
-	int box[4];
-	/* Steps are counted on a 512 x 450 scan and scaled with a larger one,
-	 * so the same budget is met at any scan size (the slit keeps about
-	 * the same share of the columns, the face of the rows). */
-	const struct om_scan *scan = om_warp_scan(warp);
-	double sc = fmax(1.0, scan->cols / (double)OM_SCAN_DEFAULT_COLS);
-	double sr = fmax(1.0, scan->rows / (double)OM_SCAN_DEFAULT_ROWS);
-
-	face_box(warp, box);
-	/* The ears' outline first (ear_bands' levels 2, 1, 0: the saw-teeth
-	 * are what a viewer sees first); for each level the finest face, and
-	 * for each the back of the head at 2, 3, 4 times the face's step (at
-	 * most 32 pixels of a 512 x 450 scan: a coarser back would cut
-	 * through the silhouette's curve visibly). */
-	for (int ears = 2; ears >= 0; ears--)
-		for (int fine = 1; fine <= OM_BASIS_MAX_STEP; fine++)
-		for (int m = 2; m <= 4; m++) {
-			int fc = (int)lrint(fine * sc), fr = (int)lrint(fine * sr);
-			struct grid g;
-			struct om_mesh *mesh;
-			int ret;
-
-			if (fine * m > 32)
-				continue;
-			uniform_grid(warp, fine, &g);
-			g.col.fine = fc;
-			g.row.fine = fr;
-			g.col.coarse = fc * m;
-			g.row.coarse = fr * m;
-			g.col.lo = box[0];
-			g.col.hi = box[2];
-			g.row.lo = box[1];
-			g.row.hi = box[3];
-			ear_bands(warp, sc, sr, ears, &g);
-			ret = grid_mesh(warp, &g, &mesh, log);
-			if (ret < 0)
-				return ret;
-			last = mesh->vertex_count;
-			if (last <= max_vertices || max_vertices == 0) {
-				om_log_info(log, "view mesh: %zu vertices, "
-					    "face step %d x %d in columns "
-					    "%d..%d, rows %d..%d, back step "
-					    "%d x %d, ears %s", last, fc, fr,
-					    box[0], box[2], box[1], box[3],
-					    fc * m, fr * m, ears == 2 ?
-					    "and their rows" : ears ?
-					    "columns only" : "at the back's step");
-				*out = mesh;
-				return 0;
-			}
-			om_mesh_destroy(mesh);
-		}
-	om_log_error(log, "view mesh: a budget of %zu vertices is below the "
-		     "coarsest view mesh (%zu vertices)", max_vertices, last);
-	return -EINVAL;
+	om__uniform_grid(warp, step, &g);
+	return om__grid_mesh(warp, &g, out, log);
 }
 
 int

@@ -91,3 +91,49 @@ export function shoulder(page, png, er, el, maxY, from = 60, width = 180) {
   const left = er.x < el.x ? er : el, y0 = Math.max(er.y, el.y) + 40;
   return outline(page, png, y0, maxY, Math.max(0, left.x - from - width), left.x - from, 0, true);
 }
+
+// The open mouth's dark cavity of two screenshots (a mesh-like mode's, a,
+// against FRAME's, b, from one camera) in a box (CSS px): per column of
+// the box the top and bottom of its dark pixels (luma < 60); their count
+// in each, the overlap of the two dark sets over their union (IoU), the
+// mean distance of a's top and bottom edges to b's (columns both have) and
+// each edge's roughness: the mean |second difference| along the columns
+// (a staircase of 7-px steps has large ones where a smooth lip has few).
+export async function cavity(page, a, b, box) {
+  await installPixels(page);
+  return page.evaluate(async ({ a64, b64, box }) => {
+    const A = await window.omotePixels(a64), B = await window.omotePixels(b64);
+    const [x0, y0, x1, y1] = box.map(Math.round);
+    const dark = (P, x, y) => { const i = (y * P.w + x) * 4; return 0.3 * P.d[i] + 0.59 * P.d[i + 1] + 0.11 * P.d[i + 2] < 60; };
+    const edges = (P) => {
+      const top = [], bot = [];
+      let n = 0;
+      for (let x = x0; x <= x1; x++) {
+        let t = -1, bo = -1;
+        for (let y = y0; y <= y1; y++) if (dark(P, x, y)) { if (t < 0) t = y; bo = y; n++; }
+        top.push(t); bot.push(bo);
+      }
+      return { top, bot, n };
+    };
+    let inter = 0, union = 0;
+    for (let y = y0; y <= y1; y++) for (let x = x0; x <= x1; x++) {
+      const p = dark(A, x, y), q = dark(B, x, y);
+      inter += p && q; union += p || q;
+    }
+    const ea = edges(A), eb = edges(B);
+    const dist = (u, v) => { let s = 0, k = 0; for (let i = 0; i < u.length; i++) if (u[i] >= 0 && v[i] >= 0) { s += Math.abs(u[i] - v[i]); k++; } return k ? s / k : Infinity; };
+    const rough = (u) => { let s = 0, k = 0; for (let i = 1; i + 1 < u.length; i++) if (u[i - 1] >= 0 && u[i] >= 0 && u[i + 1] >= 0) { s += Math.abs(u[i - 1] - 2 * u[i] + u[i + 1]); k++; } return k ? s / k : Infinity; };
+    return { darkA: ea.n, darkB: eb.n, iou: union ? inter / union : 0, top: dist(ea.top, eb.top), bottom: dist(ea.bot, eb.bot),
+      roughA: [rough(ea.top), rough(ea.bot)], roughB: [rough(eb.top), rough(eb.bot)] };
+  }, { a64: a.toString('base64'), b64: b.toString('base64'), box });
+}
+
+// Outline roughness: the mean |second difference| of an outline (-1s
+// skipped): a staircase's corners count, a smooth curve's barely.
+export function roughness(xs) {
+  let s = 0, k = 0;
+  for (let i = 1; i + 1 < xs.length; i++) {
+    if (xs[i - 1] >= 0 && xs[i] >= 0 && xs[i + 1] >= 0) { s += Math.abs(xs[i - 1] - 2 * xs[i] + xs[i + 1]); k++; }
+  }
+  return k ? s / k : Infinity;
+}

@@ -22,7 +22,7 @@ import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { cameraCase } from './camera.mjs';
 import { bail, done, installPixels, ok } from './lib.mjs';
-import { placeCamera, ears, reversals, distance, shoulder } from './silhouette.mjs';
+import { placeCamera, ears, reversals, distance, shoulder, cavity, roughness } from './silhouette.mjs';
 import { dragFigures, renderCost } from './drag.mjs';
 
 const [outDir, src, serverExe, cliExe] = process.argv.slice(2);
@@ -364,10 +364,25 @@ try {
   const panelX = (await page.locator('#panel').boundingBox()).x - 2;
   const fe = await ears(page, fEars, eScr[0], eScr[1], panelX), me = await ears(page, mEars, eScr[0], eScr[1], panelX);
   const rev = (e) => [reversals(e.left), reversals(e.right)], far = [distance(me.left, fe.left), distance(me.right, fe.right)];
-  figure(`ear outlines from the front (rows E_r/E_l +- 75 px, reversals of 2 px or more, left/right): frame ${rev(fe).join('/')}, mesh ${rev(me).join('/')}; mesh outline to frame's ${far.map((v) => v.toFixed(1)).join('/')} px`);
-  ok(fe.left.filter((x) => x >= 0).length > 100 && rev(me).every((v, i) => v <= rev(fe)[i] + 2) && far.every((v) => v < 5),
-    "mesh mode's ears without saw-teeth: their outline turns back at most twice more than FRAME's and stays within 5 px of it",
-    `reversals mesh ${rev(me)}, frame ${rev(fe)}; distance ${far.map((v) => v.toFixed(1))}`);
+  const rgh = (e) => [roughness(e.left), roughness(e.right)].map((v) => v.toFixed(2)).join('/');
+  figure(`ear outlines from the front (rows E_r/E_l +- 75 px, reversals of 2 px or more, left/right): frame ${rev(fe).join('/')}, mesh ${rev(me).join('/')}; mesh outline to frame's ${far.map((v) => v.toFixed(2)).join('/')} px; roughness (mean |second difference|, px) frame ${rgh(fe)}, mesh ${rgh(me)}`);
+  // the view mesh's ears rows where their outline jumps (core/export/
+  // basis.c ear_rows): every 7th row only, the tops were spikes 2.9 and
+  // 3.3 px from FRAME's outline, turning back 3 times a side
+  ok(fe.left.filter((x) => x >= 0).length > 100 && rev(me).every((v, i) => v <= rev(fe)[i] + 1) && far.every((v) => v < 1.5),
+    "mesh mode's ears without saw-teeth: their outline turns back at most once more than FRAME's and stays within 1.5 px of it",
+    `reversals mesh ${rev(me)}, frame ${rev(fe)}; distance ${far.map((v) => v.toFixed(2))}`);
+  // the open mouth's cavity from the same camera (surprise 1, happiness
+  // 0.8): the lips' rows keep every column around the slit, so the dark
+  // edge follows the lips (7-px steps before: IoU 0.88, edges 1.4 and
+  // 1.8 px from FRAME's)
+  const mPts = await om(page, (p) => p.map(([c, r]) => window.omote.gridToScreen(c, r)), [43, 44, 51, 52].map((k) => lmPts[k]));
+  const mx = mPts.map((p) => p.x), my = mPts.map((p) => p.y);
+  const mBox = [Math.min(...mx) - 8, Math.min(...my) - 12, Math.max(...mx) + 8, Math.max(...my) + 30];
+  const cav = await cavity(page, mEars, fEars, mBox);
+  figure(`open mouth's cavity from the front (box ${mBox.map(Math.round)}): dark pixels mesh ${cav.darkA}, frame ${cav.darkB}, overlap/union ${cav.iou.toFixed(3)}; mesh edges to frame's: top ${cav.top.toFixed(2)} px, bottom ${cav.bottom.toFixed(2)} px; roughness top/bottom mesh ${cav.roughA.map((v) => v.toFixed(2)).join('/')}, frame ${cav.roughB.map((v) => v.toFixed(2)).join('/')}`);
+  ok(cav.darkB > 500 && cav.iou >= 0.9 && cav.top < 1.2 && cav.bottom < 1.2,
+    "mouth open: mesh mode's cavity has FRAME's outline (overlap/union >= 0.9, both edges within 1.2 px of FRAME's)", JSON.stringify(cav));
   // the shoulder's top outline, MESH (its coarse parts refined in the page)
   // against FRAME: a polygon of the back's 28-pixel step lies 6.6 px from
   // FRAME's curve on the demo, the refined curve 5.1

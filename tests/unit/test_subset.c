@@ -206,14 +206,21 @@ view_mesh_budget(void)
 	CHECK(m->vertex_count <= 1500 && m->vertex_count > 500);
 	CHECK(fine->vertex_count > m->vertex_count);
 	/* The face (around the nose's column) is sampled finer than the back
-	 * of the head (the first eighth of the columns). Pick a kept row. */
-	for (int r = face_r; r < ROWS; r++)
-		if (spacing(m, r, 0, COLS - 1) < 1e9) {
-			CHECK(spacing(m, r, (int)img[OM_LM_N][0] - 10,
-				      (int)img[OM_LM_N][0] + 10) <
-			      spacing(m, r, 0, COLS / 8));
-			break;
+	 * of the head (the first eighth of the columns). Pick a kept row of
+	 * each (the back keeps rows of its own, every m-th of the face's). */
+	{
+		int n0 = (int)img[OM_LM_N][0], rf = -1, rb = -1;
+
+		for (int r = face_r; r < ROWS && (rf < 0 || rb < 0); r++) {
+			if (rf < 0 && spacing(m, r, n0 - 10, n0 + 10) < 1e9)
+				rf = r;
+			if (rb < 0 && spacing(m, r, 0, COLS / 8) < 1e9)
+				rb = r;
 		}
+		CHECK(rf >= 0 && rb >= 0 &&
+		      spacing(m, rf, n0 - 10, n0 + 10) <
+			      spacing(m, rb, 0, COLS / 8));
+	}
 	/* Beside the ears (the front view's outline) every 2nd column in
 	 * the ears' rows, finer even than the face (column cols / 2). */
 	{
