@@ -9,7 +9,8 @@
 // sends nothing by itself, and a waiting or taken-over page publishes once
 // the other leaves; mode switches keep the camera and go into the URL; the
 // mesh mode's mouth is dark when open and has no bright sliver when closed,
-// its ears' outline follows FRAME's without saw-teeth; FRAME_PACKED decodes as
+// its ears' outline follows FRAME's without saw-teeth and its open cavity
+// FRAME's outline; a FRAME drag draws coarse, then full detail; FRAME_PACKED decodes as
 // FRAME_RAW with sub-rectangle texture updates; a restart under the open
 // page (it reconnects, says when it tries next, and its weights come back);
 // NOT_READY is retried (--load-on-demand); the phone layout and keyboard;
