@@ -27,11 +27,16 @@ EXPRESSIONS = ["neutral", "anger", "disgust", "fear", "happiness", "sadness", "s
 
 # FACS prototypes (AU -> ICT shapes with a factor, from ICT's README
 # mapping; a shape with _L/_R versions is applied to both sides), with each
-# AU's weight at full intensity.
+# AU's weight at full intensity. AU10 departs from that mapping: ICT's
+# mouthShrugUpper lifts only the middle of the upper lip (5.7 mm, no
+# furrow), mouthUpperUp (ARKit's upper lip raiser) lifts it at the sides
+# too (7 mm) and deepens the nasolabial furrow, FACS's AU10; baked into
+# the ICT head, disgust with it reads disgusted 0.95 to face-api, with
+# mouthFrown (AU15) instead sad 0.41 (core/data/gen/README.md).
 AU = {
     1: [("browInnerUp", 1.0)], 2: [("browOuterUp", 1.0)], 4: [("browDown", 1.0)],
     5: [("eyeWide", 1.0)], 6: [("cheekSquint", 1.0)], 7: [("eyeSquint", 1.0)],
-    9: [("noseSneer", 1.0)], 10: [("mouthShrugUpper", 1.0)],
+    9: [("noseSneer", 1.0)], 10: [("mouthUpperUp", 1.0)],
     12: [("mouthSmile", 1.0)], 15: [("mouthFrown", 1.0)],
     16: [("mouthLowerDown", 1.0)], 17: [("mouthShrugLower", 1.0)],
     20: [("mouthStretch", 1.0)],
@@ -46,7 +51,7 @@ PROTOTYPE = {
     "surprise": {1: 1.0, 2: 1.0, 5: 0.8, 26: 0.45},
     "fear": {1: 1.0, 2: 0.0, 4: 0.8, 5: 1.0, 20: 1.2, 16: 0.5, 26: 0.1},
     "anger": {4: 1.0, 7: 1.0, 9: 0.5, 23: 1.0},
-    "disgust": {9: 1.0, 15: 1.0, 17: 0.7, 7: 0.8},
+    "disgust": {9: 1.0, 10: 0.5, 17: 0.7, 7: 0.8},
 }
 SUBJECT_INTENSITY_SD = 0.15     # per subject and expression: overall scale
 TRIAL_JITTER_SD = 0.08          # per trial and shape: relative weight jitter
