@@ -4,7 +4,7 @@
  *
  * usage: fidelity --model M.tsv [--domain image|cartesian] [--json OUT]
  *                 [--mu MU] [--r-fixed R] [--no-slit] [--slit-fade F]
- *                 [--dump OUT.tsv]
+ *                 [--dump OUT.tsv] [--oracle-out OUT.tsv]
  *                 [--max-shape X] [--max-ceiling-ratio Y] DIR...
  *
  * Each DIR is one person made by tests/fidelity/people.py: scan.exr (the
@@ -22,6 +22,11 @@
  *
  * and, as "points", the model's motion at its n points themselves (in the
  * scan's head frame) against theirs: the model's error without the warp's.
+ *
+ * --oracle-out writes the model a faithful analysis would give: the
+ * people's mean true motion at the points in their scan frames (the
+ * model's neutral kept); evaluated like any model it says what is left
+ * when the analysis loses nothing.
  *
  * Each is evaluated with om_warp_eval at every face vertex the scan sees
  * (the cast's range within 1 mm of the vertex), and compared with the truth
@@ -422,7 +427,10 @@ usage(FILE *out)
 		"(om_warp_params)\n"
 		"  --dump: every vertex's truth and motion per warp and "
 		"expression (header\n"
-		"      in the file), for finding where the error lies\n");
+		"      in the file), for finding where the error lies\n"
+		"  --oracle-out: the people's mean true motion at the points "
+		"as a model\n"
+		"      (what a faithful analysis would give)\n");
 }
 
 int
@@ -440,6 +448,7 @@ main(int argc, char **argv)
 		{ "no-slit", no_argument, NULL, 'n' },
 		{ "slit-fade", required_argument, NULL, 'F' },
 		{ "dump", required_argument, NULL, 'D' },
+		{ "oracle-out", required_argument, NULL, 'O' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
@@ -450,7 +459,8 @@ main(int argc, char **argv)
 	struct figures sum[NW][NE] = { { { 0 } } };
 	struct om_model model, oracle;
 	int opt, np, status = 0, seen = 0, total = 0;
-	const char *dump_path = NULL;
+	const char *dump_path = NULL, *oracle_path = NULL;
+	static double oracle_sum[NE][OM_POINT_MAX][3];
 	char *end;
 
 	om_warp_params_default(&base_params);
@@ -510,6 +520,9 @@ main(int argc, char **argv)
 		case 'D':
 			dump_path = optarg;
 			break;
+		case 'O':
+			oracle_path = optarg;
+			break;
 		case 'r':
 			if (sscanf(optarg, "%lf,%lf", &scale_lo,
 				   &scale_hi) != 2 || !(scale_lo < scale_hi)) {
@@ -548,6 +561,12 @@ main(int argc, char **argv)
 				      om_model_points(&model), &p) == 0 &&
 			  oracle_model(&p, &model, &oracle) == 0;
 
+		for (int e = 0; ok && e < NE; e++)
+			for (int i = 0; i < om_model_points(&model); i++)
+				for (int d = 0; d < 3; d++)
+					oracle_sum[e][i][d] +=
+						oracle.change[e][i][d] / np;
+
 		for (int w = 0; ok && w < NW; w++) {
 			ok = (w == W_POINTS ? points(&p, &model, fig) :
 			      evaluate(&p, k + 1, w,
@@ -571,6 +590,18 @@ main(int argc, char **argv)
 	if (dump && fclose(dump) != 0) {
 		fprintf(stderr, "fidelity: %s: write failed\n", dump_path);
 		return 2;
+	}
+	if (oracle_path) {
+		/* the model a faithful analysis would give: the people's mean
+		 * true motion at the points, in their scan frames */
+		static struct om_model om;
+
+		om = model;
+		memcpy(om.change, oracle_sum, sizeof(om.change));
+		if (om_model_write_file(oracle_path, &om, "the held-out "
+					"people's mean true motion (fidelity "
+					"--oracle-out)", &logger) < 0)
+			return 2;
 	}
 	/* the table: means over the people */
 	double mean[NW][3] = { { 0 } };
