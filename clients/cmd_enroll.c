@@ -241,7 +241,7 @@ from_mesh(const char *mesh_path, const char *texture,
 	}
 	if (preview) {
 		if (!model_path)
-			model_path = cli_data_path("default-model.tsv");
+			model_path = cli_data_path(OM_MODEL_DEFAULT_FILE);
 		model = malloc(sizeof(*model));
 		if (!model || om_model_read_file(model_path, model,
 						 &cli_log) < 0 ||

@@ -144,7 +144,7 @@ cmd_export(int argc, char **argv)
 			   cli_data_path("demo/scan.exr"));
 	lm_path = strdup(lm_arg ? lm_arg : cli_data_path("demo/landmarks.tsv"));
 	model_path = strdup(model_arg ? model_arg :
-			    cli_data_path("default-model.tsv"));
+			    cli_data_path(OM_MODEL_DEFAULT_FILE));
 	if (!scan_path || !lm_path || !model_path)
 		goto oom;
 

@@ -41,7 +41,7 @@ usage(FILE *out)
 		"  --landmarks L     image landmarks (col row) with the 11 enrolled\n"
 		"                    points (5 reference + 43, 44, 45, 47, 49, 51)\n"
 		"  --model M         expression model (default: the project's\n"
-		"                    default-model.tsv)\n"
+		"                    " OM_MODEL_DEFAULT_FILE ")\n"
 		"  --displacement D  EXR with float channels dx dy dz = f(p) - p of\n"
 		"                    eq. 4 at every pixel, domain coordinates\n"
 		"                    (0 where there is no data)\n"
@@ -178,7 +178,7 @@ cmd_synth(int argc, char **argv)
 	if (cli_parse_weights(weights, w) < 0)
 		return 2;
 	if (!model_path) {
-		model_path = cli_data_path("default-model.tsv");
+		model_path = cli_data_path(OM_MODEL_DEFAULT_FILE);
 		if (access(model_path, R_OK) != 0) {
 			cli_error("no --model given, and the default model %s "
 				  "is missing (it is built by the data work); "

@@ -23,12 +23,13 @@ subdir('warp')
 subdir('import')
 subdir('export')
 
-# The demo avatar and default model, found by cli_data_path().
+# The demo avatar and the models (OM_MODEL_DEFAULT_FILE the default), found
+# by cli_data_path().
 install_data('data/demo/scan.exr', 'data/demo/landmarks.tsv',
 	install_dir: get_option('datadir') / 'omote' / 'demo')
 install_data('data/ict/scan.exr', 'data/ict/landmarks.tsv',
 	install_dir: get_option('datadir') / 'omote' / 'ict')
-install_data('data/default-model.tsv',
+install_data('data/default-model.tsv', 'data/dense-model.tsv',
 	install_dir: get_option('datadir') / 'omote')
 # The ICT Face Model that `omote landmarks` and `omote enroll --mesh` fit to
 # a scan (MIT; its licence and credits go with it).

@@ -283,7 +283,7 @@ admin_token(struct srv *s)
 static void
 load_model(struct srv *s)
 {
-	char *path = join(s->opt.data_dir, "default-model.tsv");
+	char *path = join(s->opt.data_dir, OM_MODEL_DEFAULT_FILE);
 	struct srv_core_log cl;
 
 	srv_core_log_init(&cl, "default model");

@@ -18,6 +18,7 @@
 
 #include <zlib.h>
 
+#include "core/model.h"
 #include "fcodec.h"
 #include "codec.h"
 #include "engine.h"
@@ -158,7 +159,7 @@ main(int argc, char **argv)
 	p.scan = slurp(OMOTE_SRC_DATADIR "/demo/scan.exr", &p.scan_len);
 	p.landmarks = slurp(OMOTE_SRC_DATADIR "/demo/landmarks.tsv",
 			    &p.landmarks_len);
-	p.model = slurp(OMOTE_SRC_DATADIR "/default-model.tsv", &p.model_len);
+	p.model = slurp(OMOTE_SRC_DATADIR "/" OM_MODEL_DEFAULT_FILE, &p.model_len);
 	if (!p.scan || !p.landmarks || !p.model ||
 	    srv_engine_create(&p, NULL, 0, NULL, NULL, &e, &code, msg,
 			      sizeof(msg)) < 0 ||

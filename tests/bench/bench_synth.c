@@ -156,7 +156,7 @@ main(int argc, char **argv)
 {
 	const char *scan_path = OMOTE_SRC_DATADIR "/demo/scan.exr";
 	const char *lm_path = OMOTE_SRC_DATADIR "/demo/landmarks.tsv";
-	const char *model_path = OMOTE_SRC_DATADIR "/default-model.tsv";
+	const char *model_path = OMOTE_SRC_DATADIR "/" OM_MODEL_DEFAULT_FILE;
 	const char *dump_dir = NULL;
 	enum om_kernel kernel = OM_KERNEL_AUTO;
 	struct om_warp_params params;

@@ -117,7 +117,7 @@ demo_synthesis_at_zero_is_neutral(void)
 	CHECK_INT_EQ(om_exr_read_file(DEMO "scan.exr", &scan, &log), 0);
 	CHECK_INT_EQ(om_landmarks_read_file(DEMO "landmarks.tsv",
 					    OM_NEED_ENROLLED, &lm, &log), 0);
-	CHECK_INT_EQ(om_model_read_file(OMOTE_SRC_DATADIR "/default-model.tsv",
+	CHECK_INT_EQ(om_model_read_file(OMOTE_SRC_DATADIR "/" OM_MODEL_DEFAULT_FILE,
 					&model, &log), 0);
 	if (!scan)
 		return;
@@ -185,7 +185,7 @@ fran_warp_refused(void)
 	CHECK_INT_EQ(om_landmarks_read_file(OMOTE_SRC_DATADIR
 		"/../../tests/data/fran-landmarks.tsv", OM_NEED_NONE, &lm, &log),
 		0);
-	CHECK_INT_EQ(om_model_read_file(OMOTE_SRC_DATADIR "/default-model.tsv",
+	CHECK_INT_EQ(om_model_read_file(OMOTE_SRC_DATADIR "/" OM_MODEL_DEFAULT_FILE,
 					&model, &log), 0);
 	om_warp_params_default(&params);
 	if (scan) {

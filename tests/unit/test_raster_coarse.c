@@ -226,7 +226,7 @@ demo_half(void)
 	CHECK_INT_EQ(om_landmarks_read_file(OMOTE_SRC_DATADIR
 					    "/demo/landmarks.tsv",
 					    OM_NEED_ENROLLED, &lm, NULL), 0);
-	CHECK_INT_EQ(om_model_read_file(OMOTE_SRC_DATADIR "/default-model.tsv",
+	CHECK_INT_EQ(om_model_read_file(OMOTE_SRC_DATADIR "/" OM_MODEL_DEFAULT_FILE,
 					&model, NULL), 0);
 	if (!scan)
 		return;

@@ -66,6 +66,14 @@ int om_model_read_file(const char *path, struct om_model *out,
 		       const struct om_log *log);
 
 /*
+ * The data directory's file of the model the product uses when none is
+ * given (the server, omote synth, enrol and export, the demo's tests and
+ * benchmarks): the thesis's 59 points (default-model.tsv; the denser
+ * 100-point dense-model.tsv beside it, tests/fidelity/README.md).
+ */
+#define OM_MODEL_DEFAULT_FILE "default-model.tsv"
+
+/*
  * Formats a model file; `comment` (may be NULL, may be several lines)
  * becomes '#' lines. *text is malloc'd and NUL-terminated.
  */
