@@ -5,6 +5,7 @@
  * usage: fidelity --model M.tsv [--domain image|cartesian] [--json OUT]
  *                 [--mu MU] [--r-fixed R] [--no-slit] [--slit-fade F]
  *                 [--dump OUT.tsv] [--oracle-out OUT.tsv]
+ *                 [--gauge-out OUT.tsv]
  *                 [--max-shape X] [--max-ceiling-ratio Y] DIR...
  *
  * Each DIR is one person made by tests/fidelity/people.py: scan.exr (the
@@ -26,7 +27,10 @@
  * --oracle-out writes the model a faithful analysis would give: the
  * people's mean true motion at the points in their scan frames (the
  * model's neutral kept); evaluated like any model it says what is left
- * when the analysis loses nothing.
+ * when the analysis loses nothing. --gauge-out writes the model with each
+ * expression's change moved by the rigid motion that brings it closest to
+ * these people's true motion at the points (core/data/make-model.sh, on
+ * calibration people).
  *
  * Each is evaluated with om_warp_eval at every face vertex the scan sees
  * (the cast's range within 1 mm of the vertex), and compared with the truth
@@ -43,6 +47,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <lapacke.h>
 
 #include "core/exr.h"
 #include "core/frame.h"
@@ -295,6 +301,74 @@ points(const struct person *p, const struct om_model *model,
 	return 0;
 }
 
+/*
+ * --gauge-out: per expression, the rigid motion (a small rotation about
+ * the points' centroid and a translation, mm, least squares) that brings
+ * the model's motion at its points, decoded in this person's head frame,
+ * closest to their true motion; added to sum[e][i] (abc) divided by
+ * `share`. It is the head frame's gauge that the analysis's registration
+ * cannot know (tests/fidelity/README.md).
+ */
+static int
+gauge(const struct person *p, const struct om_model *model, double share,
+      double (*sum)[OM_POINT_MAX][3])
+{
+	int n = om_model_points(model);
+	double x[OM_POINT_MAX][3], c[3] = { 0 };
+	struct om_frame frame;
+
+	if (scan_frame(p, &frame) < 0)
+		return -1;
+	for (int i = 0; i < n; i++) {
+		double rho;
+
+		if (om_scan_range_at(p->scan, p->lm.p[i][0], p->lm.p[i][1],
+				     &rho) < 0)
+			return -1;
+		om_scan_point(p->scan, p->lm.p[i][0], p->lm.p[i][1], rho,
+			      x[i]);
+		for (int k = 0; k < 3; k++)
+			c[k] += x[i][k] / n;
+	}
+	for (int e = 0; e < NE; e++) {
+		/* rows 3i + k: (w x (x_i - c))_k + t_k = (truth - model)_k */
+		double a[3 * OM_POINT_MAX][6] = { { 0 } }, b[3 * OM_POINT_MAX];
+
+		for (int i = 0; i < n; i++) {
+			double m[3], u[3];
+
+			om_frame_vector(&frame, model->change[e][i], m);
+			for (int k = 0; k < 3; k++)
+				u[k] = x[i][k] - c[k];
+			a[3 * i][1] = u[2], a[3 * i][2] = -u[1];
+			a[3 * i + 1][2] = u[0], a[3 * i + 1][0] = -u[2];
+			a[3 * i + 2][0] = u[1], a[3 * i + 2][1] = -u[0];
+			for (int k = 0; k < 3; k++) {
+				a[3 * i + k][3 + k] = 1;
+				b[3 * i + k] = p->point_truth[i][e][k] - m[k];
+			}
+		}
+		if (LAPACKE_dgels(LAPACK_ROW_MAJOR, 'N', 3 * n, 6, 1, &a[0][0],
+				  6, b, 1) != 0)
+			return -1;
+		for (int i = 0; i < n; i++) {
+			const double *w = b, *t = b + 3;
+			double u[3], d[3], zero[3] = { 0, 0, 0 }, a0[3], a1[3];
+
+			for (int k = 0; k < 3; k++)
+				u[k] = x[i][k] - c[k];
+			d[0] = w[1] * u[2] - w[2] * u[1] + t[0];
+			d[1] = w[2] * u[0] - w[0] * u[2] + t[1];
+			d[2] = w[0] * u[1] - w[1] * u[0] + t[2];
+			om_frame_encode(&frame, zero, a0);
+			om_frame_encode(&frame, d, a1);
+			for (int k = 0; k < 3; k++)
+				sum[e][i][k] += (a1[k] - a0[k]) / share;
+		}
+	}
+	return 0;
+}
+
 /* The figures of one warp on one person, per expression. */
 /* The warp's options the command line can change (--mu, --r-fixed,
  * --no-slit), and where --dump writes every vertex's motion. */
@@ -430,7 +504,10 @@ usage(FILE *out)
 		"      in the file), for finding where the error lies\n"
 		"  --oracle-out: the people's mean true motion at the points "
 		"as a model\n"
-		"      (what a faithful analysis would give)\n");
+		"      (what a faithful analysis would give)\n"
+		"  --gauge-out: the model, each expression's change moved by "
+		"the mean rigid\n"
+		"      motion that brings it onto these people's true motion\n");
 }
 
 int
@@ -449,6 +526,7 @@ main(int argc, char **argv)
 		{ "slit-fade", required_argument, NULL, 'F' },
 		{ "dump", required_argument, NULL, 'D' },
 		{ "oracle-out", required_argument, NULL, 'O' },
+		{ "gauge-out", required_argument, NULL, 'G' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
@@ -459,7 +537,8 @@ main(int argc, char **argv)
 	struct figures sum[NW][NE] = { { { 0 } } };
 	struct om_model model, oracle;
 	int opt, np, status = 0, seen = 0, total = 0;
-	const char *dump_path = NULL, *oracle_path = NULL;
+	const char *dump_path = NULL, *oracle_path = NULL, *gauge_path = NULL;
+	static double gauge_sum[NE][OM_POINT_MAX][3];
 	static double oracle_sum[NE][OM_POINT_MAX][3];
 	char *end;
 
@@ -523,6 +602,9 @@ main(int argc, char **argv)
 		case 'O':
 			oracle_path = optarg;
 			break;
+		case 'G':
+			gauge_path = optarg;
+			break;
 		case 'r':
 			if (sscanf(optarg, "%lf,%lf", &scale_lo,
 				   &scale_hi) != 2 || !(scale_lo < scale_hi)) {
@@ -561,6 +643,8 @@ main(int argc, char **argv)
 				      om_model_points(&model), &p) == 0 &&
 			  oracle_model(&p, &model, &oracle) == 0;
 
+		if (ok && gauge_path)
+			ok = gauge(&p, &model, np, gauge_sum) == 0;
 		for (int e = 0; ok && e < NE; e++)
 			for (int i = 0; i < om_model_points(&model); i++)
 				for (int d = 0; d < 3; d++)
@@ -601,6 +685,21 @@ main(int argc, char **argv)
 		if (om_model_write_file(oracle_path, &om, "the held-out "
 					"people's mean true motion (fidelity "
 					"--oracle-out)", &logger) < 0)
+			return 2;
+	}
+	if (gauge_path) {
+		static struct om_model gm;
+
+		gm = model;
+		for (int e = 0; e < NE; e++)
+			for (int i = 0; i < om_model_points(&model); i++)
+				for (int d = 0; d < 3; d++)
+					gm.change[e][i][d] += gauge_sum[e][i][d];
+		if (om_model_write_file(gauge_path, &gm, "each expression's "
+					"change moved by the mean rigid motion "
+					"that brings it onto these people's "
+					"true motion (fidelity --gauge-out)",
+					&logger) < 0)
 			return 2;
 	}
 	/* the table: means over the people */
