@@ -363,8 +363,8 @@ test('fidelity', find_program('sh'),
 	       # the denser 100-point model (issue 20 item 4) on the same people
 	       '--then',
 	       '--model', meson.project_source_root() / 'core/data/dense-model.tsv',
-	       '--max-shape', '0.38', '--max-ceiling-ratio', '1.25',
-	       '--scale-range', '0.9,1.1'],
+	       '--max-shape', '0.30', '--max-mean', '0.25',
+	       '--max-ceiling-ratio', '1.15', '--scale-range', '0.9,1.1'],
 	env: fidelity_env, suite: 'data', protocol: 'tap', timeout: 120)
 # eyes: the lids move over a still eyeball on the open-eyed avatar, the
 # brow's rise reaches the demo's lid skin, and the demo's closed eyes open
@@ -377,9 +377,15 @@ test('eyes', find_program('/usr/bin/python3'),
 benchmark('fidelity', find_program('sh'),
 	args: [files('fidelity/run.sh'), omote_exe, fidelity_exe,
 	       meson.current_build_dir() / 'fidelity-bench', '8', '512', '450',
+	       # issue 20's "done when": the thesis's 59 within 1.15 x their
+	       # ceiling, the dense set at most 0.25 on the mean and 0.35 for
+	       # any expression; every fitted scale 0.9-1.1
 	       '--model', meson.project_source_root() / 'core/data/default-model.tsv',
 	       '--json', meson.current_build_dir() / 'fidelity-bench' / 'fidelity.json',
+	       '--max-ceiling-ratio', '1.15', '--scale-range', '0.9,1.1',
 	       '--then',
 	       '--model', meson.project_source_root() / 'core/data/dense-model.tsv',
-	       '--json', meson.current_build_dir() / 'fidelity-bench' / 'fidelity-dense.json'],
+	       '--json', meson.current_build_dir() / 'fidelity-bench' / 'fidelity-dense.json',
+	       '--max-shape', '0.35', '--max-mean', '0.25',
+	       '--scale-range', '0.9,1.1'],
 	env: fidelity_env, timeout: 300)

@@ -6,7 +6,8 @@
  *                 [--mu MU] [--r-fixed R] [--no-slit] [--slit-fade F]
  *                 [--dump OUT.tsv] [--oracle-out OUT.tsv]
  *                 [--gauge-out OUT.tsv]
- *                 [--max-shape X] [--max-ceiling-ratio Y] DIR...
+ *                 [--max-shape X] [--max-mean Z]
+ *                 [--max-ceiling-ratio Y] DIR...
  *
  * Each DIR is one person made by tests/fidelity/people.py: scan.exr (the
  * imported head), lm.tsv (its image landmarks: the 59 and the extra
@@ -489,8 +490,9 @@ usage(FILE *out)
 {
 	fprintf(out, "usage: fidelity --model M.tsv [--domain image|cartesian] "
 		"[--json OUT]\n"
-		"                [--max-shape X] [--max-ceiling-ratio Y] "
-		"[--scale-range LO,HI]\n"
+		"                [--max-shape X] [--max-mean Z] "
+		"[--max-ceiling-ratio Y]\n"
+		"                [--scale-range LO,HI]\n"
 		"                [--mu MU] [--r-fixed R] [--no-slit] "
 		"[--slit-fade F]\n                [--dump OUT.tsv] "
 		"[--oracle-out OUT.tsv] [--gauge-out OUT.tsv] DIR...\n"
@@ -520,6 +522,7 @@ main(int argc, char **argv)
 		{ "json", required_argument, NULL, 'j' },
 		{ "max-shape", required_argument, NULL, 's' },
 		{ "max-ceiling-ratio", required_argument, NULL, 'c' },
+		{ "max-mean", required_argument, NULL, 'M' },
 		{ "scale-range", required_argument, NULL, 'r' },
 		{ "mu", required_argument, NULL, 'u' },
 		{ "r-fixed", required_argument, NULL, 'f' },
@@ -533,7 +536,7 @@ main(int argc, char **argv)
 	};
 	const char *model_path = NULL, *json = NULL;
 	enum om_domain domain = OM_DOMAIN_IMAGE;
-	double max_shape = INFINITY, max_ratio = INFINITY;
+	double max_shape = INFINITY, max_ratio = INFINITY, max_mean = INFINITY;
 	double scale_lo = -INFINITY, scale_hi = INFINITY;
 	struct figures sum[NW][NE] = { { { 0 } } };
 	struct om_model model, oracle;
@@ -561,12 +564,14 @@ main(int argc, char **argv)
 			break;
 		case 's':
 		case 'c':
-			*(opt == 's' ? &max_shape : &max_ratio) =
-				strtod(optarg, &end);
+		case 'M':
+			*(opt == 's' ? &max_shape : opt == 'c' ? &max_ratio :
+				       &max_mean) = strtod(optarg, &end);
 			if (end == optarg || *end) {
 				fprintf(stderr, "fidelity: --%s: %s is not a "
 					"number\n", opt == 's' ? "max-shape" :
-					"max-ceiling-ratio", optarg);
+					opt == 'c' ? "max-ceiling-ratio" :
+					"max-mean", optarg);
 				return 2;
 			}
 			break;
@@ -781,6 +786,11 @@ main(int argc, char **argv)
 			       scale_hi);
 			status = 1;
 		}
+	}
+	if (mean[W_OMOTE][0] > max_mean) {
+		printf("FAIL: mean shape error %.3f > %.3f\n",
+		       mean[W_OMOTE][0], max_mean);
+		status = 1;
 	}
 	if (mean[W_OMOTE][0] > max_ratio * mean[W_CEILING][0]) {
 		printf("FAIL: mean shape error %.3f > %.2f x the ceiling's "
