@@ -14,7 +14,7 @@ default model and measures against neutral:
   and of the lower lid, means of both eyes. The eyeball's move is what the
   iris does: when it follows the upper lid, the eye does not open, it moves;
 * ict only, on a front render (`omote render`, 1024 px): the eye's
-  aperture (the height of the non-skin run through the iris's centre
+  aperture (the extent of the eye pixels down the iris's centre
   column, px) and the visible sclera and iris (px), means of both eyes;
 * demo only (closed eyes: core/warp/eyeball.c opens them), on the synth's
   own scan: the aperture (the longest run of eyeball pixels down the
@@ -147,12 +147,12 @@ def aperture(img, boxes):
     ap, sa, ia = [], [], []
     for y0, y1, x0, x1, cx in boxes:
         eye = (sclera | iris)[y0 - 20:y1 + 20, cx - 1:cx + 2].any(1)
-        # the longest run of eye pixels in the iris's column
-        best = run = 0
-        for e in eye:
-            run = run + 1 if e else 0
-            best = max(best, run)
-        ap.append(best)
+        # the eye pixels' extent in the iris's column, top to bottom (the
+        # longest run alone broke where a lash's or the pupil's pixel
+        # fell outside both classes: a widened eye measured 3.5 px
+        # narrower than neutral)
+        rows = np.nonzero(eye)[0]
+        ap.append(int(rows[-1] - rows[0] + 1) if len(rows) else 0)
         sa.append(int(sclera[y0:y1, x0:x1].sum()))
         ia.append(int(iris[y0:y1, x0:x1].sum()))
     return float(np.mean(ap)), float(np.mean(sa)), float(np.mean(ia))
