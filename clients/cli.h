@@ -49,7 +49,7 @@ bool cli_stderr_is_tty(void);
 
 /*
  * Path of an installed or in-tree data file (e.g. "demo/scan.exr",
- * "default-model.tsv"): the source tree's core/data when running from a
+ * OM_MODEL_DEFAULT_FILE): the source tree's core/data when running from a
  * build directory, else the installed data directory. Static buffer.
  */
 const char *cli_data_path(const char *name);

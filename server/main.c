@@ -67,7 +67,7 @@ usage(FILE *f)
 "                         else ~/.local/state/omote, else ./omote-store)\n"
 "  --web-root DIR         web client files served at / (default: the\n"
 "                         source tree's clients/web, else the installed copy)\n"
-"  --data-dir DIR         default-model.tsv, demo/ and ict/ (default: core/data)\n"
+"  --data-dir DIR         " OM_MODEL_DEFAULT_FILE ", demo/ and ict/ (default: core/data)\n"
 "  --admin-token-file F   admin token (else $OMOTE_ADMIN_TOKEN, else one is\n"
 "                         generated into STORE/admin-token); never on argv\n"
 "  --tls-cert F --tls-key F   serve https/wss\n"

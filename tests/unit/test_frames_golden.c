@@ -1,7 +1,9 @@
 /*
  * The frames are the same bytes from one refactoring to the next: the demo
- * avatar, a fixed model (tests/data/golden-model.tsv, the default model as
- * it was when the hashes were taken) and a few blends, synthesised by every
+ * avatar, fixed models (tests/data/golden-model.tsv, the 59-point model as
+ * it was when the hashes were taken, and golden-dense-model.tsv, the
+ * 100-point default's, for the configurations named "-dense") and a few
+ * blends, synthesised by every
  * warp configuration the product uses and every kernel this CPU runs; the
  * SHA-256 of each frame's range, colour and displacement must equal the
  * line of tests/data/frames-golden.tsv. A change that means to move pixels
@@ -25,17 +27,21 @@
 
 #define GOLDEN OMOTE_SRC_DATADIR "/../../tests/data/frames-golden.tsv"
 #define MODEL OMOTE_SRC_DATADIR "/../../tests/data/golden-model.tsv"
+#define DENSE_MODEL OMOTE_SRC_DATADIR "/../../tests/data/golden-dense-model.tsv"
 
 struct config {
 	const char *name;
 	enum om_domain domain;
-	bool half, coarse;
+	bool half, coarse, dense;
 };
 
 static const struct config configs[] = {
-	{ "image", OM_DOMAIN_IMAGE, false, false },	/* omote synth */
-	{ "frame", OM_DOMAIN_IMAGE, true, true },	/* the server's FRAME */
-	{ "cartesian", OM_DOMAIN_CARTESIAN, false, false },
+	{ "image", OM_DOMAIN_IMAGE, false, false, false },  /* omote synth */
+	{ "frame", OM_DOMAIN_IMAGE, true, true, false },    /* the server's FRAME */
+	{ "cartesian", OM_DOMAIN_CARTESIAN, false, false, false },
+	/* the same with the 100-point default model */
+	{ "image-dense", OM_DOMAIN_IMAGE, false, false, true },
+	{ "frame-dense", OM_DOMAIN_IMAGE, true, true, true },
 };
 
 static const double blends[][OM_EXPR_COUNT] = {
@@ -55,7 +61,7 @@ static const struct {
 
 static struct om_scan *scan;
 static struct om_landmarks lm;
-static struct om_model model;
+static struct om_model model, dense_model;
 static char lines[64][160];
 static int nlines;
 
@@ -96,8 +102,9 @@ frames(void)
 		p.domain = configs[c].domain;
 		p.half = configs[c].half;
 		p.coarse = configs[c].coarse;
-		CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &p, &warp, NULL),
-			     0);
+		CHECK_INT_EQ(om_warp_create(scan, &lm, configs[c].dense ?
+					    &dense_model : &model, &p, &warp,
+					    NULL), 0);
 		CHECK_INT_EQ(om_synth_create(warp, &synth), 0);
 		CHECK_INT_EQ(om_scan_create(scan->cols, scan->rows, &out), 0);
 		for (size_t k = 0; synth && out &&
@@ -169,7 +176,8 @@ main(int argc, char **argv)
 	if (om_exr_read_file(OMOTE_SRC_DATADIR "/demo/scan.exr", &scan, NULL) < 0 ||
 	    om_landmarks_read_file(OMOTE_SRC_DATADIR "/demo/landmarks.tsv",
 				   OM_NEED_ENROLLED, &lm, NULL) < 0 ||
-	    om_model_read_file(MODEL, &model, NULL) < 0) {
+	    om_model_read_file(MODEL, &model, NULL) < 0 ||
+	    om_model_read_file(DENSE_MODEL, &dense_model, NULL) < 0) {
 		printf("Bail out! cannot read the demo avatar\n");
 		return 1;
 	}

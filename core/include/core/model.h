@@ -68,10 +68,13 @@ int om_model_read_file(const char *path, struct om_model *out,
 /*
  * The data directory's file of the model the product uses when none is
  * given (the server, omote synth, enrol and export, the demo's tests and
- * benchmarks): the thesis's 59 points (default-model.tsv; the denser
- * 100-point dense-model.tsv beside it, tests/fidelity/README.md).
+ * benchmarks): the 100-point dense-model.tsv, the thesis's 59 and 41 extra
+ * standard points (issue 20: held-out mean shape error 0.230 against the
+ * 59's 0.318, tests/fidelity/README.md; its cost in
+ * deploy/docs/BENCHMARKS.md, "Point count"). The thesis's own 59-point
+ * model is default-model.tsv beside it (`--model`).
  */
-#define OM_MODEL_DEFAULT_FILE "default-model.tsv"
+#define OM_MODEL_DEFAULT_FILE "dense-model.tsv"
 
 /*
  * Formats a model file; `comment` (may be NULL, may be several lines)
