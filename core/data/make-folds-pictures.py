@@ -30,7 +30,6 @@ def view(tmp, expr, folds):
     scan = os.path.join(tmp, name + ".exr")
     mp.run("synth", "--scan", os.path.join(mp.DATA, "demo/scan.exr"),
            "--landmarks", os.path.join(mp.DATA, "demo/landmarks.tsv"),
-           "--model", os.path.join(mp.DATA, "default-model.tsv"),
            "--weights", f"{expr}=1", "-o", scan,
            *([] if folds else ["--no-folds"]))
     out = os.path.join(tmp, name + ".png")

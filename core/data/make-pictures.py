@@ -58,7 +58,6 @@ def view(tmp, weights, yaw, name, size=None):
     if weights:
         run("synth", "--scan", os.path.join(DATA, AVATAR, "scan.exr"),
             "--landmarks", os.path.join(DATA, AVATAR, "landmarks.tsv"),
-            "--model", os.path.join(DATA, "default-model.tsv"),
             "--weights", weights, "-o", scan)
     out = os.path.join(tmp, f"{name}_{yaw}.png")
     run("render", scan, "-o", out, "--size", str(size or SIZE), "--yaw", str(yaw))
