@@ -95,14 +95,15 @@ for path in sys.argv[1:]:
         bad.append(f"{path}: no log")
         continue
     for line in lines:
-        r = json.loads(line).get("result")
+        t = json.loads(line)
+        r = t.get("result")
         if r in ("OK", "EXPECTEDFAIL"):
             passed += 1
         elif r == "SKIP":
             skipped += 1
         else:
             failed += 1
-            bad.append(f"{path.split('/')[0]}: {json.loads(line).get('name')} ({r})")
+            bad.append(f"{path.split('/')[0]}: {t.get('name')} ({r})")
 # the failures' names come last, beside the summary, where a truncated log
 # still shows them
 for b in bad:
