@@ -361,6 +361,10 @@ sys.exit(0 if r['recv'] == recv and r['latency_ms']['count'] > 10 and
 PY
 	ok $? "load --recv $recv receives every viewer's outputs" "$(cat "$tmp/load.out" "$tmp/load.check")"
 done
+"$omote" load --url "$url" --avatars 1 --viewers 1 --mode coeffs --rate 1 \
+	--duration 1 --tokens "$tmp/tokens" --recv epoll >/dev/null 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q -- '--recv epoll: auto, uring or plain' "$tmp/err"
+ok $? "load --recv rejects a path it does not know, naming it" "$(cat "$tmp/err")"
 "$omote" load --url ws://192.0.2.1:80 --avatars 1 --viewers 1 --mode mesh --rate 1 \
 	--duration 1 --tokens "$tmp/tokens" >/dev/null 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q 'not a loopback address' "$tmp/err"
