@@ -68,23 +68,36 @@ lattice_nodes(const struct om_warp *warp, size_t v, int level, long node[4])
 	return n;
 }
 
-/* Row b of the batch `rows` (BATCH x n, column-major): v's Psi row minus
- * the mean of its m neighbours' rows. */
+/* Rows 0 .. nb of the batch `rows` (BATCH x n, column-major): vertex
+ * v[b]'s Psi row minus the mean of its m[b] neighbours' rows node[b].
+ * Point by point over the batch, so that Psi's panels and the batch are
+ * read and written in order (vertex by vertex, each row's points are a
+ * cache line apart: most of the lattice's precompute). */
 static void
-lattice_diff(const struct om_warp *warp, size_t v, const long node[4], int m,
-	     double *row)
+lattice_diff(const struct om_warp *warp, const size_t *v, long node[][4],
+	     const int *m, size_t nb, double *rows)
 {
-	const float *at_v = warp->psi + (v / P) * N * P + v % P;
-	const float *at_n[4];
+	size_t at[BATCH][5];	/* each row's place in Psi: v, then nodes */
+	double inv[BATCH];
 
-	for (int i = 0; i < m; i++)
-		at_n[i] = warp->psi + (node[i] / P) * N * P + node[i] % P;
+	for (size_t b = 0; b < nb; b++) {
+		at[b][0] = (v[b] / P) * N * P + v[b] % P;
+		for (int i = 0; i < m[b]; i++)
+			at[b][i + 1] = (node[b][i] / P) * N * P + node[b][i] % P;
+		/* m is 2 or 4: times 1 / m is the same double as over m */
+		inv[b] = 1.0 / m[b];
+	}
 	for (int j = 0; j < N; j++) {
-		double mean = 0;
+		const float *psi = warp->psi + (size_t)j * P;
+		double *row = rows + (size_t)j * BATCH;
 
-		for (int i = 0; i < m; i++)
-			mean += at_n[i][j * P];
-		row[j * BATCH] = at_v[j * P] - mean / m;
+		for (size_t b = 0; b < nb; b++) {
+			double mean = 0;
+
+			for (int i = 0; i < m[b]; i++)
+				mean += psi[at[b][i + 1]];
+			row[b] = psi[at[b][0]] - mean * inv[b];
+		}
 	}
 }
 
@@ -234,6 +247,8 @@ om__lattice_build(struct om_warp *warp)
 	double *rows = malloc(BATCH * N * sizeof(*rows));
 	double *prod = malloc(BATCH * 3 * OM_EXPR_COUNT * sizeof(*prod));
 	size_t batch[BATCH];
+	long nodes[BATCH][4];
+	int ms[BATCH];
 	double bound[BATCH];
 	uint8_t kind[BATCH], *lat = calloc(n ? n : 1, 1);
 	bool all;
@@ -260,7 +275,8 @@ om__lattice_build(struct om_warp *warp)
 			int m = v < n ? lattice_nodes(warp, v, level, node) : 0;
 
 			if (m > 0) {
-				lattice_diff(warp, v, node, m, rows + nb);
+				memcpy(nodes[nb], node, sizeof(node));
+				ms[nb] = m;
 				kind[nb] = m == 4 ? LAT_CELL :
 					   warp->region_cr[v * 2] >> level & 1 ?
 					   LAT_ROW : LAT_COL;
@@ -270,6 +286,7 @@ om__lattice_build(struct om_warp *warp)
 				continue;
 			if (nb == 0)
 				continue;
+			lattice_diff(warp, batch, nodes, ms, nb, rows);
 			om__rbf_batch_bounds(warp, rows, nb, lin,
 					     all ? NULL : beta, prod, bound);
 			for (size_t b = 0; b < nb; b++)

@@ -253,19 +253,37 @@ om__rbf_pixel_domain(const struct om_warp *warp, size_t px, double p[3])
 			     warp->scan->range[px], p);
 }
 
-/* Appends region vertex `px` with basis row `row` to the panels. */
+/* Appends the batch's pixels keep[0 .. nk) (indices into px[] and the
+ * batch `rows`, BATCH x n, column-major, ascending) to the region and
+ * their basis rows to the panels. Point by point: a batch row of the
+ * batch is read in order and a panel's row is written in order (vertex by
+ * vertex, the batch's rows BATCH doubles apart missed the L1 on every
+ * point: 0.2 s of the 100-point precompute). */
 static void
-region_add(struct om_warp *warp, size_t px, const double *row, size_t stride)
+region_add(struct om_warp *warp, const size_t *px, const uint16_t *keep,
+	   size_t nk, const double *rows)
 {
-	size_t v = warp->region_n++;
-	float *blk = warp->psi + (v / P) * N * P;
+	size_t v0 = warp->region_n;
 
-	warp->region[v] = (uint32_t)px;
-	warp->region_of[px] = (int32_t)v;
-	warp->region_cr[v * 2] = (uint16_t)(px % warp->scan->cols);
-	warp->region_cr[v * 2 + 1] = (uint16_t)(px / warp->scan->cols);
-	for (int j = 0; j < N; j++)
-		blk[j * P + v % P] = (float)row[j * stride];
+	for (size_t k = 0; k < nk; k++) {
+		size_t v = v0 + k, p = px[keep[k]];
+
+		warp->region[v] = (uint32_t)p;
+		warp->region_of[p] = (int32_t)v;
+		warp->region_cr[v * 2] = (uint16_t)(p % warp->scan->cols);
+		warp->region_cr[v * 2 + 1] = (uint16_t)(p / warp->scan->cols);
+	}
+	for (int j = 0; j < N; j++) {
+		const double *row = rows + (size_t)j * BATCH;
+
+		for (size_t k = 0; k < nk; k++) {
+			size_t v = v0 + k;
+
+			warp->psi[(v / P) * N * P + (size_t)j * P + v % P] =
+				(float)row[keep[k]];
+		}
+	}
+	warp->region_n += nk;
 }
 
 /*
@@ -335,7 +353,8 @@ om__rbf_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 	size_t end = subset ? n : npx;
 	double *lin = NULL, *rows = NULL, *prod = NULL;
 	double beta[WARP_MAX], bound[BATCH];
-	size_t batch[BATCH];
+	size_t batch[BATCH], nk;
+	uint16_t keep[BATCH];
 	bool all;
 	double thr = warp->params.threshold_mm;
 	int ret;
@@ -381,9 +400,11 @@ om__rbf_region(struct om_warp *warp, const uint32_t *subset, size_t n)
 		if (!all && thr > 0)
 			om__rbf_batch_bounds(warp, rows, nb, lin, beta, prod,
 					     bound);
+		nk = 0;
 		for (size_t b = 0; b < nb; b++)
 			if (all || thr <= 0 || bound[b] > thr)
-				region_add(warp, batch[b], rows + b, BATCH);
+				keep[nk++] = (uint16_t)b;
+		region_add(warp, batch, keep, nk, rows);
 		nb = 0;
 	}
 	/* the worst case assumed every pixel with data (kept when the

@@ -38,8 +38,9 @@ slit_box_misses(const struct om_warp *warp, const double p[2],
 		return false;
 	t0 = (box[1] - p[1]) / (q[1] - p[1]);
 	t1 = (box[3] - p[1]) / (q[1] - p[1]);
-	t0 = fmin(fmax(t0, 0.0), 1.0);
-	t1 = fmin(fmax(t1, 0.0), 1.0);
+	/* fmin(fmax(t, 0), 1) for finite t, without libm's calls */
+	t0 = t0 < 0.0 ? 0.0 : t0 > 1.0 ? 1.0 : t0;
+	t1 = t1 < 0.0 ? 0.0 : t1 > 1.0 ? 1.0 : t1;
 	c0 = p[0] + t0 * (q[0] - p[0]);
 	c1 = p[0] + t1 * (q[0] - p[0]);
 	return (c0 < box[0] && c1 < box[0]) || (c0 > box[2] && c1 > box[2]);
@@ -56,13 +57,17 @@ crossing(const struct om_warp *warp, const double p[2], const double q[2])
 	const double (*s)[2] = warp->slit;
 
 	for (int k = 0; k + 1 < SLIT_VERTS; k++) {
-		double oa = orient(p, q, s[k]), ob = orient(p, q, s[k + 1]);
-		int a = sgn(oa), b = sgn(ob);
 		int c = sgn(orient(s[k], s[k + 1], p));
 		int d = sgn(orient(s[k], s[k + 1], q));
+		double oa, ob;
+		int a, b;
 
 		if (c * d >= 0)
 			continue;	/* p, q not strictly either side */
+		oa = orient(p, q, s[k]);
+		ob = orient(p, q, s[k + 1]);
+		a = sgn(oa);
+		b = sgn(ob);
 		if (a * b < 0)
 			return warp->slit_at[k] + oa / (oa - ob) *
 				(warp->slit_at[k + 1] - warp->slit_at[k]);
