@@ -231,13 +231,16 @@ basis_row(const struct om_warp *warp, double c, double r, const double p[3],
 {
 	double img[2] = { c, r }, mu = warp->params.mu;
 	double eye = om__eyes_weight(warp, c, r);
+	int8_t side[SLIT_VERTS - 1];
 
+	if (warp->slit_on)
+		om__slit_sides(warp, img, side);
 	for (int j = 0; j < N; j++) {
 		double rj = warp->radius[j];
 		/* om__slit_mask is 1 when the two are apart: not called */
 		double m = !warp->slit_on ||
 			   om__slit_apart(warp, img, warp->src_img[j]) ? eye :
-			   eye * om__slit_mask(warp, img, warp->src_img[j]);
+			   eye * om__slit_mask_point(warp, img, side, j);
 
 		row[j * stride] = m == 0.0 ? 0.0 :
 			m * kernel(dist2(p, warp->src[j]), rj * rj, mu);

@@ -46,23 +46,34 @@ slit_box_misses(const struct om_warp *warp, const double p[2],
 	return (c0 < box[0] && c1 < box[0]) || (c0 > box[2] && c1 > box[2]);
 }
 
+/* pass.h's slit.h: the side of each slit segment p is on. */
+void
+om__slit_sides(const struct om_warp *warp, const double p[2],
+	       int8_t side[SLIT_VERTS - 1])
+{
+	const double (*s)[2] = warp->slit;
+
+	for (int k = 0; k + 1 < SLIT_VERTS; k++)
+		side[k] = (int8_t)sgn(orient(s[k], s[k + 1], p));
+}
+
 /*
  * The full test, once the bounding box could not rule a crossing out:
  * where along the slit (0 at point 43, 1 at point 44, by arc length) the
- * segment p-q first properly crosses it, or -1.
+ * segment p-q first properly crosses it, or -1; ps, qs: the sides of p
+ * and q (om__slit_sides).
  */
 static double
-crossing(const struct om_warp *warp, const double p[2], const double q[2])
+crossing(const struct om_warp *warp, const double p[2], const int8_t *ps,
+	 const double q[2], const int8_t *qs)
 {
 	const double (*s)[2] = warp->slit;
 
 	for (int k = 0; k + 1 < SLIT_VERTS; k++) {
-		int c = sgn(orient(s[k], s[k + 1], p));
-		int d = sgn(orient(s[k], s[k + 1], q));
 		double oa, ob;
 		int a, b;
 
-		if (c * d >= 0)
+		if (ps[k] * qs[k] >= 0)
 			continue;	/* p, q not strictly either side */
 		oa = orient(p, q, s[k]);
 		ob = orient(p, q, s[k + 1]);
@@ -82,10 +93,46 @@ crossing(const struct om_warp *warp, const double p[2], const double q[2])
 	return -1.0;
 }
 
+/* Whether some segment has p and q strictly on its two sides: without
+ * one, p-q cannot cross the slit (crossing is -1). */
+static inline bool
+sides_differ(const int8_t *ps, const int8_t *qs)
+{
+	int any = 0;
+
+	for (int k = 0; k + 1 < SLIT_VERTS; k++)
+		any |= ps[k] * qs[k] < 0;
+	return any;
+}
+
+static double
+crossing_of(const struct om_warp *warp, const double p[2], const double q[2])
+{
+	int8_t ps[SLIT_VERTS - 1], qs[SLIT_VERTS - 1];
+
+	om__slit_sides(warp, p, ps);
+	om__slit_sides(warp, q, qs);
+	return crossing(warp, p, ps, q, qs);
+}
+
 static bool
 crosses(const struct om_warp *warp, const double p[2], const double q[2])
 {
-	return crossing(warp, p, q) >= 0;
+	return crossing_of(warp, p, q) >= 0;
+}
+
+/* The mask from the crossing at u along the slit (or -1). */
+static double
+mask_at(const struct om_warp *warp, double u)
+{
+	double x, fade = warp->params.slit_fade;
+
+	if (u < 0)
+		return 1.0;
+	if (!(fade > 0))
+		return 0.0;
+	x = fmin(u, 1.0 - u) / fade;
+	return x >= 1.0 ? 0.0 : 1.0 - x * x * (3.0 - 2.0 * x);
 }
 
 /* Weight of the kernel of a point at q seen from p: 1 when the segment
@@ -96,17 +143,23 @@ crosses(const struct om_warp *warp, const double p[2], const double q[2])
 double
 om__slit_mask(const struct om_warp *warp, const double p[2], const double q[2])
 {
-	double u, x, fade = warp->params.slit_fade;
-
 	if (!warp->slit_on || slit_box_misses(warp, p, q))
 		return 1.0;
-	u = crossing(warp, p, q);
-	if (u < 0)
+	return mask_at(warp, crossing_of(warp, p, q));
+}
+
+/* om__slit_mask of p and source point j, with p's sides ps
+ * (om__slit_sides): the same value, the sides of the two made once. */
+double
+om__slit_mask_point(const struct om_warp *warp, const double p[2],
+		    const int8_t *ps, int j)
+{
+	const double *q = warp->src_img[j];
+
+	if (!warp->slit_on || !sides_differ(ps, warp->slit_side[j]) ||
+	    slit_box_misses(warp, p, q))
 		return 1.0;
-	if (!(fade > 0))
-		return 0.0;
-	x = fmin(u, 1.0 - u) / fade;
-	return x >= 1.0 ? 0.0 : 1.0 - x * x * (3.0 - 2.0 * x);
+	return mask_at(warp, crossing(warp, p, ps, q, warp->slit_side[j]));
 }
 
 /* True when the segment p-q (scan columns and rows) properly crosses the
@@ -160,6 +213,8 @@ om__slit_build(struct om_warp *warp)
 		warp->slit_box[3] = fmax(warp->slit_box[3], s[k][1]);
 	}
 	warp->slit_on = warp->params.slit;
+	for (int j = 0; j < warp->n; j++)
+		om__slit_sides(warp, warp->src_img[j], warp->slit_side[j]);
 	warp->slit_at[0] = 0.0;
 	for (int k = 1; k < SLIT_VERTS; k++)
 		warp->slit_at[k] = warp->slit_at[k - 1] +

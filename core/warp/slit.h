@@ -6,6 +6,7 @@
 #define OM_WARP_SLIT_H
 
 #include <stdbool.h>
+#include <stdint.h>
 
 #include "state.h"
 
@@ -16,6 +17,12 @@ void om__slit_build(struct om_warp *warp);
 double om__slit_mask(const struct om_warp *warp, const double p[2],
 		     const double q[2]);
 bool om__slit_far(const struct om_warp *warp, int c, int r, int reach);
+/* The side (-1, 0, 1) of each slit segment p is on; om__slit_mask of p and
+ * source point j from p's sides (the precompute's: once per pixel). */
+void om__slit_sides(const struct om_warp *warp, const double p[2],
+		    int8_t side[SLIT_VERTS - 1]);
+double om__slit_mask_point(const struct om_warp *warp, const double p[2],
+			   const int8_t *ps, int j);
 
 /* True when p and q are both above, below, left or right of the slit's
  * bounding box: p-q cannot cross it (om__slit_mask is 1). Inline: the

@@ -80,6 +80,7 @@ struct om_warp {
 	double slit[SLIT_VERTS][2];	/* polyline, (col, row) */
 	double slit_box[4];		/* its bounding box c0 r0 c1 r1 */
 	double slit_at[SLIT_VERTS];	/* arc length to each vertex / total */
+	int8_t slit_side[WARP_MAX][SLIT_VERTS - 1]; /* om__slit_sides of src_img */
 	double mask[WARP_MAX][WARP_MAX];	/* weight of pair i, j (1: not across) */
 	struct om_warp_eye eyes[2];	/* right, left: open ones (eyes.c) */
 
