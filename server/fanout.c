@@ -1,9 +1,16 @@
 /*
  * The fan-out's batched sends over io_uring (see fanout.h).
+ *
+ * A batch goes service thread (filling f->cur) → {lock} todo → one fan-out
+ * thread (its own ring: preps, submits, waits) → {lock} fin → service
+ * thread (srv_fanout_reap: the completions) → f->spare. Only the thread
+ * holding a batch touches its slots; the lists and counters between them
+ * are under f->lock.
  */
 #include "config.h"
 
 #include <errno.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -17,45 +24,259 @@ struct slot {
 	const uint8_t *buf;
 	size_t len;
 	void *user, *keep;
-	int res;
+	int fd, res;
+};
+
+struct batch {
+	struct batch *next;
+	unsigned n;
+	uint64_t enters;		/* set by the thread that submitted it */
+	struct slot slots[SRV_FANOUT_DEPTH];
+};
+
+struct thread {
+	struct srv_fanout *f;
+	pthread_t t;
+	int init_rc;			/* {f->lock} */
+	bool ready;			/* {f->lock} */
 };
 
 struct srv_fanout {
-	struct io_uring ring;
 	srv_fanout_done_fn done;
+	srv_fanout_wake_fn wake;
+	void *wake_arg;
 	int depth;			/* begins not yet ended */
-	unsigned n;			/* queued, not submitted */
-	struct slot slots[SRV_FANOUT_DEPTH];
-	struct srv_fanout_stats st;
+	struct batch *cur;		/* being filled, or NULL */
+	struct batch *spare;		/* reported, to fill again */
+	int nthreads;			/* 0: f->ring, on the service thread */
+	bool ring_up;
+	struct io_uring ring;
+	struct thread th[SRV_FANOUT_THREADS_MAX];
+
+	pthread_mutex_t lock;
+	pthread_cond_t work;		/* {lock} todo gained one, or stop */
+	pthread_cond_t idle;		/* {lock} busy fell, or a thread ready */
+	struct batch *todo, **todo_tail;	/* {lock} */
+	struct batch *fin, **fin_tail;		/* {lock} */
+	unsigned busy;			/* {lock} handed over, not in fin */
+	bool stop;			/* {lock} */
+
+	struct srv_fanout_stats st;	/* service thread's */
 };
 
+/* One thread submits to a ring, and takes its completions itself. */
+static int
+ring_init(struct io_uring *ring)
+{
+	int rc = io_uring_queue_init(SRV_FANOUT_DEPTH, ring,
+				     IORING_SETUP_SUBMIT_ALL |
+				     IORING_SETUP_SINGLE_ISSUER |
+				     IORING_SETUP_DEFER_TASKRUN);
+
+	if (rc == -EINVAL)	/* an older kernel */
+		rc = io_uring_queue_init(SRV_FANOUT_DEPTH, ring, 0);
+	return rc;
+}
+
+/*
+ * Preps, submits and waits for every send of b (each completes at once:
+ * MSG_DONTWAIT), its results in b's slots. A send in the ring reads its
+ * frame until it completes, so nothing returns before all have: an
+ * interrupted wait is waited again, a broken ring ends us.
+ */
+static void
+send_all(struct io_uring *ring, struct batch *b)
+{
+	unsigned n = b->n, seen = 0;
+
+	b->enters = 0;
+	for (unsigned i = 0; i < n; i++) {
+		struct io_uring_sqe *sqe = io_uring_get_sqe(ring);
+		struct slot *s = &b->slots[i];
+
+		if (!sqe) {	/* n <= the ring's entries, all free */
+			srv_err("fan-out: io_uring ring full");
+			abort();
+		}
+		io_uring_prep_send(sqe, s->fd, s->buf, s->len,
+				   MSG_DONTWAIT | MSG_NOSIGNAL);
+		io_uring_sqe_set_data64(sqe, i);
+	}
+	while (seen < n) {
+		struct io_uring_cqe *cqe;
+		unsigned head, k = 0;
+		int rc = io_uring_submit_and_wait(ring, n - seen);
+
+		b->enters++;
+		if (rc < 0 && rc != -EINTR && rc != -EAGAIN && rc != -EBUSY) {
+			srv_err("fan-out: io_uring_enter: %s", strerror(-rc));
+			abort();
+		}
+		io_uring_for_each_cqe(ring, head, cqe) {
+			b->slots[cqe->user_data].res = cqe->res;
+			k++;
+		}
+		io_uring_cq_advance(ring, k);
+		seen += k;
+	}
+}
+
+static void *
+thread_main(void *arg)
+{
+	struct thread *t = arg;
+	struct srv_fanout *f = t->f;
+	struct io_uring ring;
+	int rc = ring_init(&ring);	/* here: its submitter is this thread */
+
+	pthread_setname_np(pthread_self(), "omote-fanout");
+
+	pthread_mutex_lock(&f->lock);
+	t->init_rc = rc;
+	t->ready = true;
+	pthread_cond_broadcast(&f->idle);
+	while (rc >= 0 && !f->stop) {
+		struct batch *b = f->todo;
+
+		if (!b) {
+			pthread_cond_wait(&f->work, &f->lock);
+			continue;
+		}
+		f->todo = b->next;
+		if (!f->todo)
+			f->todo_tail = &f->todo;
+		pthread_mutex_unlock(&f->lock);
+		send_all(&ring, b);
+		pthread_mutex_lock(&f->lock);
+		b->next = NULL;
+		*f->fin_tail = b;
+		f->fin_tail = &b->next;
+		f->busy--;
+		pthread_cond_broadcast(&f->idle);
+		/* under the lock: srv_fanout_free() waits for it, so the wake
+		 * never outlives what it wakes; one per list not yet reaped */
+		if (f->fin == b)
+			f->wake(f->wake_arg);
+	}
+	pthread_mutex_unlock(&f->lock);
+	if (rc >= 0)
+		io_uring_queue_exit(&ring);
+	return NULL;
+}
+
+/* Ends the threads (after what is in flight) and forgets their batches. */
+static void
+stop_threads(struct srv_fanout *f)
+{
+	pthread_mutex_lock(&f->lock);
+	while (f->busy)
+		pthread_cond_wait(&f->idle, &f->lock);
+	f->stop = true;
+	pthread_cond_broadcast(&f->work);
+	pthread_mutex_unlock(&f->lock);
+	for (int i = 0; i < f->nthreads; i++)
+		pthread_join(f->th[i].t, NULL);
+	f->nthreads = 0;
+	f->stop = false;
+}
+
+static int
+threads_wanted(int threads)
+{
+	const char *e = getenv("OMOTE_FANOUT_THREADS");
+	char *end;
+	long v;
+
+	if (threads >= 0)
+		return threads < SRV_FANOUT_THREADS_MAX ? threads :
+			SRV_FANOUT_THREADS_MAX;
+	if (!e || !*e)
+		return 1;
+	v = strtol(e, &end, 10);
+	if (*end || v < 0 || v > SRV_FANOUT_THREADS_MAX) {
+		srv_warn("OMOTE_FANOUT_THREADS=%s: not a number from 0 to %d; "
+			 "1 fan-out thread", e, SRV_FANOUT_THREADS_MAX);
+		return 1;
+	}
+	return (int)v;
+}
+
+/* Starts n threads, each with its ring; false (none left) if one fails. */
+static bool
+start_threads(struct srv_fanout *f, int n)
+{
+	int rc = 0;
+
+	for (int i = 0; i < n; i++) {
+		f->th[i].f = f;
+		if (pthread_create(&f->th[i].t, NULL, thread_main, &f->th[i])) {
+			rc = -EAGAIN;
+			break;
+		}
+		f->nthreads++;
+	}
+	pthread_mutex_lock(&f->lock);
+	for (int i = 0; i < f->nthreads; i++) {
+		while (!f->th[i].ready)
+			pthread_cond_wait(&f->idle, &f->lock);
+		if (f->th[i].init_rc < 0)
+			rc = f->th[i].init_rc;
+	}
+	pthread_mutex_unlock(&f->lock);
+	if (rc < 0) {
+		srv_warn("fan-out: no fan-out threads (%s); the sends stay on "
+			 "the service thread", strerror(-rc));
+		stop_threads(f);
+		return false;
+	}
+	return true;
+}
+
 struct srv_fanout *
-srv_fanout_new(srv_fanout_done_fn done)
+srv_fanout_new(srv_fanout_done_fn done, int threads, srv_fanout_wake_fn wake,
+	       void *wake_arg)
 {
 	struct srv_fanout *f;
 	const char *e = getenv("OMOTE_IO_URING");
-	int rc;
+	int n = threads_wanted(threads), rc;
 
 	if (e && !strcmp(e, "0"))
 		return NULL;
 	f = calloc(1, sizeof(*f));
 	if (!f)
 		return NULL;
-	/* One thread submits, and takes its completions itself. */
-	rc = io_uring_queue_init(SRV_FANOUT_DEPTH, &f->ring,
-				 IORING_SETUP_SUBMIT_ALL |
-				 IORING_SETUP_SINGLE_ISSUER |
-				 IORING_SETUP_DEFER_TASKRUN);
-	if (rc == -EINVAL)	/* an older kernel */
-		rc = io_uring_queue_init(SRV_FANOUT_DEPTH, &f->ring, 0);
+	f->done = done;
+	f->wake = wake;
+	f->wake_arg = wake_arg;
+	f->todo_tail = &f->todo;
+	f->fin_tail = &f->fin;
+	pthread_mutex_init(&f->lock, NULL);
+	pthread_cond_init(&f->work, NULL);
+	pthread_cond_init(&f->idle, NULL);
+	if (n && wake && start_threads(f, n))
+		goto out;
+	rc = ring_init(&f->ring);
 	if (rc < 0) {
 		srv_warn("fan-out: io_uring unavailable (%s); one send() per "
 			 "viewer", strerror(-rc));
-		free(f);
+		srv_fanout_free(f);
 		return NULL;
 	}
-	f->done = done;
+	f->ring_up = true;
+out:
+	f->st.threads = f->nthreads;
 	return f;
+}
+
+static void
+free_list(struct batch *b)
+{
+	while (b) {
+		struct batch *next = b->next;
+
+		free(b);
+		b = next;
+	}
 }
 
 void
@@ -63,7 +284,17 @@ srv_fanout_free(struct srv_fanout *f)
 {
 	if (!f)
 		return;
-	io_uring_queue_exit(&f->ring);
+	if (f->nthreads)
+		stop_threads(f);
+	else if (f->ring_up)
+		io_uring_queue_exit(&f->ring);
+	free_list(f->cur);
+	free_list(f->spare);
+	free_list(f->todo);
+	free_list(f->fin);
+	pthread_cond_destroy(&f->idle);
+	pthread_cond_destroy(&f->work);
+	pthread_mutex_destroy(&f->lock);
 	free(f);
 }
 
@@ -74,42 +305,13 @@ srv_fanout_begin(struct srv_fanout *f)
 		f->depth++;
 }
 
-/* Submits the queued sends, waits for all of them (each completes at once:
- * MSG_DONTWAIT), reports them in queue order. */
+/* b's completions, in queue order; b back to the spares. */
 static void
-flush(struct srv_fanout *f)
+report(struct srv_fanout *f, struct batch *b)
 {
-	unsigned n = f->n, seen = 0;
-
-	if (!n)
-		return;
-	f->n = 0;
-	for (;;) {
-		struct io_uring_cqe *cqe;
-		unsigned head, k = 0;
-		int rc;
-
-		io_uring_for_each_cqe(&f->ring, head, cqe) {
-			f->slots[cqe->user_data].res = cqe->res;
-			k++;
-		}
-		io_uring_cq_advance(&f->ring, k);
-		seen += k;
-		if (seen == n)
-			break;
-		/* Submits what is still in the SQ (all of it, the first time)
-		 * and waits. A send in the ring reads its frame until it
-		 * completes, so nothing is reported before it has: an
-		 * interrupted wait is waited again, a broken ring ends us. */
-		rc = io_uring_submit_and_wait(&f->ring, n - seen);
-		f->st.enters++;
-		if (rc < 0 && rc != -EINTR && rc != -EAGAIN && rc != -EBUSY) {
-			srv_err("fan-out: io_uring_enter: %s", strerror(-rc));
-			abort();
-		}
-	}
-	for (unsigned i = 0; i < n; i++) {
-		struct slot *s = &f->slots[i];
+	f->st.enters += b->enters;
+	for (unsigned i = 0; i < b->n; i++) {
+		struct slot *s = &b->slots[i];
 
 		if (s->res == -EAGAIN)
 			f->st.again++;
@@ -117,35 +319,66 @@ flush(struct srv_fanout *f)
 			f->st.partial++;
 		f->done(s->user, s->keep, s->buf, s->len, s->res);
 	}
+	b->n = 0;
+	b->next = f->spare;
+	f->spare = b;
+}
+
+/* The batch being filled goes out: to a fan-out thread, or submitted here
+ * and reported. */
+static void
+submit(struct srv_fanout *f)
+{
+	struct batch *b = f->cur;
+
+	if (!b || !b->n)
+		return;
+	f->cur = NULL;		/* what the completions queue: a new one */
+	if (!f->nthreads) {
+		send_all(&f->ring, b);
+		report(f, b);
+		return;
+	}
+	f->st.handed++;
+	b->next = NULL;
+	pthread_mutex_lock(&f->lock);
+	*f->todo_tail = b;
+	f->todo_tail = &b->next;
+	f->busy++;
+	pthread_cond_signal(&f->work);
+	pthread_mutex_unlock(&f->lock);
 }
 
 bool
 srv_fanout_add(struct srv_fanout *f, int fd, const uint8_t *buf, size_t len,
 	       void *user, void *keep)
 {
-	struct io_uring_sqe *sqe;
+	struct batch *b;
 	struct slot *s;
 
 	if (!f || !f->depth)
 		return false;
-	if (f->n == SRV_FANOUT_DEPTH)
-		flush(f);
-	sqe = io_uring_get_sqe(&f->ring);
-	if (!sqe) {		/* cannot happen after flush(); be safe */
-		flush(f);
-		sqe = io_uring_get_sqe(&f->ring);
-		if (!sqe)
+	if (f->cur && f->cur->n == SRV_FANOUT_DEPTH)
+		submit(f);
+	if (!f->cur) {
+		f->cur = f->spare;
+		if (f->cur)
+			f->spare = f->cur->next;
+		else
+			f->cur = malloc(sizeof(*f->cur));
+		if (!f->cur)
 			return false;
+		f->cur->n = 0;
+		f->cur->next = NULL;
 	}
-	s = &f->slots[f->n];
+	b = f->cur;
+	s = &b->slots[b->n++];
 	s->buf = buf;
 	s->len = len;
 	s->user = user;
 	s->keep = keep;
+	s->fd = fd;
 	s->res = 0;
-	io_uring_prep_send(sqe, fd, buf, len, MSG_DONTWAIT | MSG_NOSIGNAL);
-	io_uring_sqe_set_data64(sqe, f->n);
-	f->n++;
 	f->st.sends++;
 	return true;
 }
@@ -155,7 +388,50 @@ srv_fanout_end(struct srv_fanout *f)
 {
 	if (!f || !f->depth || --f->depth)
 		return;
-	flush(f);
+	submit(f);
+}
+
+void
+srv_fanout_reap(struct srv_fanout *f)
+{
+	if (!f || !f->nthreads)
+		return;
+	srv_fanout_begin(f);
+	for (;;) {
+		struct batch *b;
+
+		/* one at a time: a completion may reap (a session closing
+		 * syncs), and each batch is reported once */
+		pthread_mutex_lock(&f->lock);
+		b = f->fin;
+		if (b) {
+			f->fin = b->next;
+			if (!f->fin)
+				f->fin_tail = &f->fin;
+		}
+		pthread_mutex_unlock(&f->lock);
+		if (!b)
+			break;
+		report(f, b);
+	}
+	srv_fanout_end(f);
+}
+
+void
+srv_fanout_sync(struct srv_fanout *f)
+{
+	if (!f)
+		return;
+	submit(f);
+	if (!f->nthreads)
+		return;
+	pthread_mutex_lock(&f->lock);
+	while (f->busy)
+		pthread_cond_wait(&f->idle, &f->lock);
+	pthread_mutex_unlock(&f->lock);
+	/* its own batch's completions go out after; they hold no fd of
+	 * the caller's (the caller queues none for what it closes) */
+	srv_fanout_reap(f);
 }
 
 void

@@ -763,7 +763,9 @@ main(int argc, char **argv)
 	s->tls = srv_front_tls(s->front);
 	if (srv_pool_create(o->workers, s->ctx, &s->pool) < 0)
 		goto out;
-	s->fanout = srv_fanout_new(srv_ws_fanout_done);	/* this thread's */
+	/* the sends on fan-out threads (OMOTE_FANOUT_THREADS) */
+	s->fanout = srv_fanout_new(srv_ws_fanout_done, -1, srv_ws_fanout_wake,
+				   s);
 	if (o->demo) {
 		load_builtin(s, "demo", s->demo_publish, s->demo_view);
 		load_builtin(s, "ict", s->ict_publish, s->ict_view);

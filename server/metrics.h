@@ -46,7 +46,7 @@ struct srv_metrics {
 	uint64_t tls_relays;		/* TLS connections relayed to lws */
 	/* fanout.c's, likewise: batched sends, io_uring_enter()s, sends that
 	 * left bytes to lws (the socket took part, or nothing) */
-	uint64_t fanout_sends, fanout_enters, fanout_short;
+	uint64_t fanout_sends, fanout_enters, fanout_short, fanout_threads;
 };
 
 /* Records one synthesis duration (seconds). */

@@ -86,7 +86,10 @@ struct srv_session {
 	lws_usec_t heard;		/* last frame from the peer (0: none
 					 * since the upgrade), srv_ws_heard */
 	bool ping_due, pinged;		/* srv_ws_keepalive */
-	bool in_batch;			/* a frame queued in srv.fanout */
+	bool in_batch;			/* a frame queued in srv.fanout, or in
+					 * flight on a fan-out thread */
+	bool wake_after;		/* kicked meanwhile: at its completion */
+	bool gone;			/* closed: completion only drops it */
 	lws_sorted_usec_list_t pace;
 	struct srv_sub sub;		/* srv_avatar.outputs, a viewer's */
 

@@ -16,6 +16,7 @@
 #include "admin.h"
 #include "auth.h"
 #include "envelope.h"
+#include "fanout.h"
 #include "front_tls.h"
 #include "id.h"
 #include "http.h"
@@ -744,6 +745,8 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 			return -1;
 		return srv_ws_writeable(ss);
 	case LWS_CALLBACK_CLOSED:
+		if (ss && ss->srv)
+			srv_ws_closing(ss);
 		if (ss)
 			closed(srv_of(wsi), ss);
 		return 0;
@@ -751,6 +754,8 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 		s = lws_context_user(lws_get_context(wsi));
 		if (s && s->pool)
 			srv_pool_collect(s->pool);
+		if (s)
+			srv_fanout_reap(s->fanout);
 		return 0;
 	default:
 		return srv_http_callback(wsi, reason, user, in, len);

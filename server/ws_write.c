@@ -1,7 +1,10 @@
 /*
  * The write path of an omote.v1 session: the WRITEABLE handler, the only
  * place a queued message is written, and the fan-out's direct write of a
- * viewer's newest output (write_now). Service thread only.
+ * viewer's newest output (write_now). Service thread only; while a viewer's
+ * frame is in a fan-out batch (in_batch, maybe on a fan-out thread) nothing
+ * else is written to it: what comes due waits for the completion
+ * (wake_after), which writes the newest then.
  */
 #include "config.h"
 
@@ -143,6 +146,10 @@ srv_ws_fanout_done(void *user, void *keep, const uint8_t *buf, size_t len,
 	size_t done = res > 0 ? (size_t)res : 0;
 
 	ss->in_batch = false;
+	if (ss->gone) {		/* closing: its socket takes nothing more */
+		srv_msg_unref(keep);
+		return;
+	}
 	if (res < 0 && res != -EAGAIN)
 		write_failed(ss);
 	else if (done < len &&
@@ -150,6 +157,26 @@ srv_ws_fanout_done(void *user, void *keep, const uint8_t *buf, size_t len,
 			   LWS_WRITE_HTTP) < (int)(len - done))
 		write_failed(ss);
 	srv_msg_unref(keep);	/* lws copied what it kept */
+	/* what was due while its bytes were in flight: now, the newest */
+	if (ss->wake_after && ss->state != SRV_SESSION_CLOSING) {
+		ss->wake_after = false;
+		srv_ws_kick(ss);
+	}
+}
+
+void
+srv_ws_fanout_wake(void *s)
+{
+	lws_cancel_service(((struct srv *)s)->ctx);
+}
+
+void
+srv_ws_closing(struct srv_session *ss)
+{
+	if (!ss->in_batch)
+		return;
+	ss->gone = true;
+	srv_fanout_sync(ss->srv->fanout);
 }
 
 /* Writes m (borrowed) whole, or its first fragment when it is big. In a
@@ -241,6 +268,10 @@ srv_ws_writeable(struct srv_session *ss)
 	bool init;
 	int rc;
 
+	if (ss->in_batch) {	/* a fan-out thread is sending to it */
+		ss->wake_after = true;
+		return 0;
+	}
 	ss->want_since = 0;
 	if (ss->ping_due && !ss->out) {
 		/* with a payload: lws hands an empty PONG to nobody */
@@ -354,6 +385,10 @@ write_now(struct srv_session *ss)
 void
 srv_ws_kick(struct srv_session *ss)
 {
+	if (ss->in_batch) {	/* its completion kicks it again */
+		ss->wake_after = true;
+		return;
+	}
 	if (write_now(ss))
 		return;
 	if (!ss->want_since)

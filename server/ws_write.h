@@ -18,6 +18,12 @@ void srv_ws_kick(struct srv_session *ss);
  * the rest of a partial one handed to lws, a failed one's session closed. */
 void srv_ws_fanout_done(void *user, void *keep, const uint8_t *buf,
 			size_t len, int res);
+/* fanout.h's srv_fanout_wake_fn: lws_cancel_service() of the srv at s
+ * (thread-safe); the loop's LWS_CALLBACK_EVENT_WAIT_CANCELLED reaps. */
+void srv_ws_fanout_wake(void *s);
+/* LWS_CALLBACK_CLOSED, before lws closes the socket: waits for a frame of
+ * ss's still in flight on a fan-out thread (its fd must not be reused). */
+void srv_ws_closing(struct srv_session *ss);
 
 /*
  * The idle policy (--idle-timeout), lws's connection validity done here:

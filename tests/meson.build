@@ -128,15 +128,20 @@ if server_python.found() and server_protoc.found()
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: t[1])
 	endforeach
-	# basis again on the fan-out's plain path: one lws_write() per viewer
-	# instead of the io_uring batches (server/fanout.h)
-	plain_env = server_env
-	plain_env.set('OMOTE_IO_URING', '0')
-	test('server-basis-plain', server_python,
-		args: [files('integration/test_basis.py')],
-		depends: server_deps, env: plain_env,
-		suite: 'integration', protocol: 'tap',
-		is_parallel: false, timeout: 180)
+	# basis again on the fan-out's other paths (server/fanout.h): plain,
+	# one lws_write() per viewer instead of the io_uring batches; sync,
+	# the batches submitted on the service thread itself, not handed to a
+	# fan-out thread
+	foreach v : [['plain', 'OMOTE_IO_URING'],
+		     ['sync', 'OMOTE_FANOUT_THREADS']]
+		path_env = server_env
+		path_env.set(v[1], '0')
+		test('server-basis-' + v[0], server_python,
+			args: [files('integration/test_basis.py')],
+			depends: server_deps, env: path_env,
+			suite: 'integration', protocol: 'tap',
+			is_parallel: false, timeout: 180)
+	endforeach
 	# coeffs: a COEFFS viewer's positions equal MESH's and omote synth's
 	coeffs_env = environment()
 	coeffs_env.set('PYTHONPATH', meson.current_build_dir() + ':' +

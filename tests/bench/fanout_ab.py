@@ -3,7 +3,7 @@
 
   fanout_ab.py BUILD_DIR OUT_DIR [--rounds N] [--duration S]
                [--b-viewers V] [--a-avatars N,N,...] [--only b,a]
-               [--vary server|client]
+               [--vary server|client|threads] [--threads T]
 
 One server (capacity.py's Server and Bench), restarted on the same store
 with OMOTE_IO_URING=0 (the plain path: one lws_write() per viewer) and
@@ -17,6 +17,15 @@ enrolled avatar. Prints one line per run and writes OUT_DIR/fanout_ab.json
 --vary client: the server stays on its io_uring fan-out (started once) and
 `omote load` alternates instead: --recv plain (epoll, a recv() per
 arrival) and --recv uring (multishot receives, clients/wsclient_uring.c).
+
+--vary threads: both paths batch over io_uring; the server is restarted
+with OMOTE_FANOUT_THREADS=0 (path "service": the batches submitted on the
+lws service thread, as before the fan-out threads) and with
+OMOTE_FANOUT_THREADS=T (--threads T, default 1; path "threads": handed to
+T fan-out threads, each with its own ring). Each run also reports the CPU
+seconds of the service thread and of the fan-out threads
+(/proc/PID/task/*/stat), over the whole run (the viewers' connecting
+included).
 """
 import json
 import os
@@ -31,6 +40,30 @@ FANOUT = ("omote_fanout_sends_total", "omote_fanout_enters_total",
           "omote_fanout_short_total")
 
 
+def thread_cpu(pid):
+    """CPU seconds of the server's threads: the service thread (the main
+    one), the fan-out threads (named omote-fanout), the rest."""
+    tick = os.sysconf("SC_CLK_TCK")
+    cpu = {"service": 0.0, "fanout": 0.0, "other": 0.0}
+    try:
+        tids = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return cpu
+    for tid in tids:
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                st = f.read()
+        except OSError:
+            continue
+        comm = st[st.index("(") + 1:st.rindex(")")]
+        f = st[st.rindex(")") + 2:].split()
+        sec = (int(f[11]) + int(f[12])) / tick
+        key = ("service" if tid == str(pid) else
+               "fanout" if comm.startswith("omote-fanout") else "other")
+        cpu[key] += sec
+    return cpu
+
+
 def summary(res):
     """One line: the ratios' inputs (CPU per output, both processes)."""
     lat = res.get("latency_ms", {})
@@ -42,8 +75,9 @@ def summary(res):
           f"{us['server']:.2f} us/output ({res.get('server_cpu_s')} s), load "
           f"client {us['client']:.2f} us/output ({res.get('client_cpu_s')}"
           f" s); RSS {rss.get('last')} kB; fan-out {res['fanout']}; "
-          f"receives {res.get('recv')} {res.get('uring') or ''}; load "
-          f"average {res['load_average']}", flush=True)
+          f"receives {res.get('recv')} {res.get('uring') or ''}; threads "
+          f"CPU-s {res.get('thread_cpu_s')}; load average "
+          f"{res['load_average']}", flush=True)
 
 
 def main():
@@ -66,12 +100,17 @@ def main():
     aa = [int(x) for x in opt("--a-avatars", "128,256,512").split(",")]
     only = opt("--only", "b,a").split(",")
     vary = opt("--vary", "server")
-    if vary not in ("server", "client"):
-        print("fanout_ab.py: --vary server or client", file=sys.stderr)
+    threads = opt("--threads", 1)
+    if vary not in ("server", "client", "threads"):
+        print("fanout_ab.py: --vary server, client or threads",
+              file=sys.stderr)
         return 2
+    paths = ("service", "threads") if vary == "threads" else \
+        ("plain", "uring")
     tmp, admin = capacity.workdir(out, "omote-fanout-ab-")
     runs = []
-    env0 = os.environ.get("OMOTE_IO_URING")
+    env0 = {k: os.environ.get(k)
+            for k in ("OMOTE_IO_URING", "OMOTE_FANOUT_THREADS")}
     try:
         big = ("--max-viewers", str(bv + 100), "--max-connections",
                str(bv + 200))
@@ -80,15 +119,18 @@ def main():
         try:
             bench.enrol(srv, max(aa) if "a" in only else 1)
             for r in range(rounds):
-                for path in ("plain", "uring"):
+                for path in paths:
                     extra = ()
                     if vary == "client":
                         extra = ("--recv", path)
+                    elif vary == "threads":
+                        os.environ["OMOTE_FANOUT_THREADS"] = \
+                            "0" if path == "service" else str(threads)
                     elif path == "plain":
                         os.environ["OMOTE_IO_URING"] = "0"
                     else:
                         os.environ.pop("OMOTE_IO_URING", None)
-                    if vary == "server":	# the client's: one server
+                    if vary != "client":	# the client's: one server
                         srv.restart(bench.enrolled)
                     todo = []
                     if "b" in only:
@@ -97,8 +139,10 @@ def main():
                         todo += [(f"a{n}-{path}-{r}", n, 2) for n in aa]
                     for name, av, vp in todo:
                         m0 = srv.metrics(*FANOUT)
+                        c0 = thread_cpu(srv.pid)
                         res = bench.run(srv, name, av, vp, "coeffs", 30,
                                         100 if av == 1 else 40, dur, extra)
+                        c1 = thread_cpu(srv.pid)
                         m1 = srv.metrics(*FANOUT)
                         try:
                             with open(f"{out}/load-{name}.json") as f:
@@ -106,6 +150,8 @@ def main():
                         except (OSError, ValueError):
                             d = {}
                         res.update(path=path, round=r, varied=vary,
+                                   thread_cpu_s={
+                            k: round(c1[k] - c0[k], 2) for k in c0},
                                    recv=d.get("recv"), uring=d.get("uring"),
                                    fanout={
                             k[len("omote_fanout_"):-len("_total")]: b - a
@@ -115,10 +161,11 @@ def main():
         finally:
             srv.stop()
     finally:
-        if env0 is None:
-            os.environ.pop("OMOTE_IO_URING", None)
-        else:
-            os.environ["OMOTE_IO_URING"] = env0
+        for k, v in env0.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
         shutil.rmtree(tmp, ignore_errors=True)
         with open(f"{out}/fanout_ab.json", "w") as f:
             json.dump(runs, f, indent=1)

@@ -30,6 +30,9 @@ tok = {}
 OUTPUT = "basis_weights"
 # the fan-out's plain path (server/fanout.h): one lws_write() per viewer
 PLAIN = os.environ.get("OMOTE_IO_URING") == "0"
+# OMOTE_FANOUT_THREADS=0: the batches submitted on the service thread; by
+# default on one fan-out thread
+THREADS = int(os.environ.get("OMOTE_FANOUT_THREADS", "1"))
 
 
 async def test_fixture_enrols():
@@ -174,6 +177,9 @@ async def test_full_socket():
         ok(sends > 0 and short > 0,
            "the batch's send the full socket did not take went to lws",
            f"{sends:.0f} batched sends, {short:.0f} short")
+        threads = srv.metric("omote_fanout_threads")
+        ok(threads == THREADS, "the batches went out on the fan-out "
+           "threads asked for", f"{threads:.0f}, asked {THREADS}")
     diag(f"full socket: paused viewer got {len(slow_got)} of 600, skipped "
          f"{stats.frames_skipped}; fast got "
          f"{sorted(len(g) for g in fast_got)}")
