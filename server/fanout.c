@@ -313,6 +313,10 @@ report(struct srv_fanout *f, struct batch *b)
 	for (unsigned i = 0; i < b->n; i++) {
 		struct slot *s = &b->slots[i];
 
+		/* the sessions were last touched before the hand-over, maybe
+		 * on the other core: ask for the next ones' early */
+		if (i + 8 < b->n)
+			__builtin_prefetch(b->slots[i + 8].user, 1);
 		if (s->res == -EAGAIN)
 			f->st.again++;
 		else if (s->res >= 0 && (size_t)s->res < s->len)

@@ -157,10 +157,14 @@ srv_ws_fanout_done(void *user, void *keep, const uint8_t *buf, size_t len,
 			   LWS_WRITE_HTTP) < (int)(len - done))
 		write_failed(ss);
 	srv_msg_unref(keep);	/* lws copied what it kept */
-	/* what was due while its bytes were in flight: now, the newest */
+	/* what was due while its bytes were in flight: now, the newest (in
+	 * the shutdown, maybe within lws_context_destroy(): only ask) */
 	if (ss->wake_after && ss->state != SRV_SESSION_CLOSING) {
 		ss->wake_after = false;
-		srv_ws_kick(ss);
+		if (ss->srv->shutting_down)
+			lws_callback_on_writable(ss->wsi);
+		else
+			srv_ws_kick(ss);
 	}
 }
 

@@ -31,6 +31,8 @@ import json
 import os
 import shutil
 import sys
+import threading
+import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import capacity  # noqa: E402
@@ -64,6 +66,43 @@ def thread_cpu(pid):
     return cpu
 
 
+class ThreadSampler:
+    """thread_cpu() every 0.2 s while a run goes on; window(d): what each
+    thread used in the last d seconds of it (omote load's measured window
+    ends when it exits; the viewers' connecting comes before)."""
+
+    def __init__(self, pid):
+        self.pid, self.samples = pid, []
+        self.done = threading.Event()
+        self.t = threading.Thread(target=self.loop, daemon=True)
+        self.t.start()
+
+    def loop(self):
+        while True:
+            self.samples.append((time.monotonic(), thread_cpu(self.pid)))
+            if self.done.wait(0.2):
+                return
+
+    def window(self, d):
+        self.done.set()
+        self.t.join()
+        t1, c1 = self.samples[-1]
+        t0, c0 = min(self.samples, key=lambda s: abs(s[0] - (t1 - d)))
+        return round(t1 - t0, 2), {k: round(c1[k] - c0[k], 2) for k in c0}
+
+
+def per_thread(res):
+    """The service and fan-out threads' us per output in the window."""
+    n = res.get("latency_ms", {}).get("count")
+    span, cpu = res.get("thread_cpu_window_s"), res.get("thread_cpu_s")
+    dur = res.get("duration_s")
+    if not (n and span and cpu and dur):
+        return ""
+    rate = n / dur	# outputs a second over the run
+    return (f" (us per output: service {1e6 * cpu['service'] / span / rate:.2f}"
+            f", fan-out {1e6 * cpu['fanout'] / span / rate:.2f})")
+
+
 def summary(res):
     """One line: the ratios' inputs (CPU per output, both processes)."""
     lat = res.get("latency_ms", {})
@@ -76,7 +115,8 @@ def summary(res):
           f"client {us['client']:.2f} us/output ({res.get('client_cpu_s')}"
           f" s); RSS {rss.get('last')} kB; fan-out {res['fanout']}; "
           f"receives {res.get('recv')} {res.get('uring') or ''}; threads "
-          f"CPU-s {res.get('thread_cpu_s')}; load average "
+          f"CPU-s {res.get('thread_cpu_s')} in the last "
+          f"{res.get('thread_cpu_window_s')} s{per_thread(res)}; load average "
           f"{res['load_average']}", flush=True)
 
 
@@ -139,10 +179,10 @@ def main():
                         todo += [(f"a{n}-{path}-{r}", n, 2) for n in aa]
                     for name, av, vp in todo:
                         m0 = srv.metrics(*FANOUT)
-                        c0 = thread_cpu(srv.pid)
+                        ts = ThreadSampler(srv.pid)
                         res = bench.run(srv, name, av, vp, "coeffs", 30,
                                         100 if av == 1 else 40, dur, extra)
-                        c1 = thread_cpu(srv.pid)
+                        span, tcpu = ts.window(dur)
                         m1 = srv.metrics(*FANOUT)
                         try:
                             with open(f"{out}/load-{name}.json") as f:
@@ -150,8 +190,8 @@ def main():
                         except (OSError, ValueError):
                             d = {}
                         res.update(path=path, round=r, varied=vary,
-                                   thread_cpu_s={
-                            k: round(c1[k] - c0[k], 2) for k in c0},
+                                   thread_cpu_s=tcpu,
+                                   thread_cpu_window_s=span,
                                    recv=d.get("recv"), uring=d.get("uring"),
                                    fanout={
                             k[len("omote_fanout_"):-len("_total")]: b - a
