@@ -49,6 +49,7 @@ struct srv_fanout {
 	struct batch *cur;		/* being filled, or NULL */
 	struct batch *spare;		/* reported, to fill again */
 	int nthreads;			/* 0: f->ring, on the service thread */
+	unsigned handoff_min;		/* smaller batches: f->ring */
 	bool ring_up;
 	struct io_uring ring;
 	struct thread th[SRV_FANOUT_THREADS_MAX];
@@ -180,23 +181,21 @@ stop_threads(struct srv_fanout *f)
 	f->stop = false;
 }
 
+/* The environment's name, if a number from 1 or 0 to max, else dflt. */
 static int
-threads_wanted(int threads)
+env_int(const char *name, int min, int max, int dflt)
 {
-	const char *e = getenv("OMOTE_FANOUT_THREADS");
+	const char *e = getenv(name);
 	char *end;
 	long v;
 
-	if (threads >= 0)
-		return threads < SRV_FANOUT_THREADS_MAX ? threads :
-			SRV_FANOUT_THREADS_MAX;
 	if (!e || !*e)
-		return 1;
+		return dflt;
 	v = strtol(e, &end, 10);
-	if (*end || v < 0 || v > SRV_FANOUT_THREADS_MAX) {
-		srv_warn("OMOTE_FANOUT_THREADS=%s: not a number from 0 to %d; "
-			 "1 fan-out thread", e, SRV_FANOUT_THREADS_MAX);
-		return 1;
+	if (*end || v < min || v > max) {
+		srv_warn("%s=%s: not a number from %d to %d; %d", name, e, min,
+			 max, dflt);
+		return dflt;
 	}
 	return (int)v;
 }
@@ -238,13 +237,21 @@ srv_fanout_new(srv_fanout_done_fn done, int threads, srv_fanout_wake_fn wake,
 {
 	struct srv_fanout *f;
 	const char *e = getenv("OMOTE_IO_URING");
-	int n = threads_wanted(threads), rc;
+	int n = threads >= 0 ? threads : env_int("OMOTE_FANOUT_THREADS", 0,
+						  SRV_FANOUT_THREADS_MAX, 1);
+	int rc;
 
 	if (e && !strcmp(e, "0"))
 		return NULL;
 	f = calloc(1, sizeof(*f));
 	if (!f)
 		return NULL;
+	if (n > SRV_FANOUT_THREADS_MAX)
+		n = SRV_FANOUT_THREADS_MAX;
+	/* a test's 1 hands every batch over */
+	f->handoff_min = (unsigned)env_int("OMOTE_FANOUT_HANDOFF_MIN", 1,
+					   SRV_FANOUT_DEPTH,
+					   SRV_FANOUT_HANDOFF_MIN);
 	f->done = done;
 	f->wake = wake;
 	f->wake_arg = wake_arg;
@@ -253,8 +260,7 @@ srv_fanout_new(srv_fanout_done_fn done, int threads, srv_fanout_wake_fn wake,
 	pthread_mutex_init(&f->lock, NULL);
 	pthread_cond_init(&f->work, NULL);
 	pthread_cond_init(&f->idle, NULL);
-	if (n && wake && start_threads(f, n))
-		goto out;
+	/* this thread's, for the small batches (and all without threads) */
 	rc = ring_init(&f->ring);
 	if (rc < 0) {
 		srv_warn("fan-out: io_uring unavailable (%s); one send() per "
@@ -263,7 +269,8 @@ srv_fanout_new(srv_fanout_done_fn done, int threads, srv_fanout_wake_fn wake,
 		return NULL;
 	}
 	f->ring_up = true;
-out:
+	if (n && wake)
+		start_threads(f, n);
 	f->st.threads = f->nthreads;
 	return f;
 }
@@ -286,7 +293,7 @@ srv_fanout_free(struct srv_fanout *f)
 		return;
 	if (f->nthreads)
 		stop_threads(f);
-	else if (f->ring_up)
+	if (f->ring_up)
 		io_uring_queue_exit(&f->ring);
 	free_list(f->cur);
 	free_list(f->spare);
@@ -328,7 +335,9 @@ report(struct srv_fanout *f, struct batch *b)
 	f->spare = b;
 }
 
-/* The batch being filled goes out: to a fan-out thread, or submitted here
+/* The batch being filled goes out: to a fan-out thread, or (a small one,
+ * whose hand-over, wake-up and later reap would cost more than its sends:
+ * a loop iteration's two viewers of each of a few avatars) submitted here
  * and reported. */
 static void
 submit(struct srv_fanout *f)
@@ -338,7 +347,7 @@ submit(struct srv_fanout *f)
 	if (!b || !b->n)
 		return;
 	f->cur = NULL;		/* what the completions queue: a new one */
-	if (!f->nthreads) {
+	if (!f->nthreads || b->n < f->handoff_min) {
 		send_all(&f->ring, b);
 		report(f, b);
 		return;

@@ -13,7 +13,9 @@
  * fan-out threads (OMOTE_FANOUT_THREADS, default 1; 0: none) each full
  * batch is handed to one of them, which owns its own ring and submits it,
  * so the one lws service thread only queues: its CPU per output is the
- * topic's walk and the queueing, the sends run on the other core. Finished
+ * topic's walk and the queueing, the sends run on the other core. A batch
+ * of fewer than SRV_FANOUT_HANDOFF_MIN sends is submitted on the service
+ * thread's own ring, as without threads. Finished
  * batches come back through a mutexed list and wake(wake_arg) (the server's
  * lws_cancel_service()); the service thread reports them with
  * srv_fanout_reap(). Until a send's completion is reported its viewer's
@@ -35,6 +37,8 @@
 
 #define SRV_FANOUT_DEPTH 1024	/* sends per io_uring_enter(), at most */
 #define SRV_FANOUT_THREADS_MAX 8
+/* smaller batches: on the caller's ring (OMOTE_FANOUT_HANDOFF_MIN) */
+#define SRV_FANOUT_HANDOFF_MIN 256
 
 struct srv_fanout;
 

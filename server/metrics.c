@@ -64,6 +64,8 @@ static const struct {
 	{ "omote_fanout_short_total", "counter", "batched sends the socket "
 	  "did not take whole (the rest handed to lws)",
 	  offsetof(struct srv_metrics, fanout_short) },
+	{ "omote_fanout_handed_total", "counter", "batches handed to a "
+	  "fan-out thread", offsetof(struct srv_metrics, fanout_handed) },
 	{ "omote_fanout_threads", "gauge", "fan-out threads submitting "
 	  "those batches (0: the service thread)",
 	  offsetof(struct srv_metrics, fanout_threads) },

@@ -45,8 +45,10 @@ struct srv_metrics {
 	uint64_t front_evicted;		/* closed for a newcomer */
 	uint64_t tls_relays;		/* TLS connections relayed to lws */
 	/* fanout.c's, likewise: batched sends, io_uring_enter()s, sends that
-	 * left bytes to lws (the socket took part, or nothing) */
+	 * left bytes to lws (the socket took part, or nothing); its threads
+	 * and the batches handed to them */
 	uint64_t fanout_sends, fanout_enters, fanout_short, fanout_threads;
+	uint64_t fanout_handed;
 };
 
 /* Records one synthesis duration (seconds). */

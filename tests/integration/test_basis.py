@@ -30,9 +30,9 @@ tok = {}
 OUTPUT = "basis_weights"
 # the fan-out's plain path (server/fanout.h): one lws_write() per viewer
 PLAIN = os.environ.get("OMOTE_IO_URING") == "0"
-# OMOTE_FANOUT_THREADS=0: the batches submitted on the service thread; by
-# default on one fan-out thread
-THREADS = int(os.environ.get("OMOTE_FANOUT_THREADS", "1"))
+# OMOTE_FANOUT_HANDOFF_MIN=1: every batch handed to the fan-out thread (by
+# default a batch of this test's few viewers is sent on the service thread)
+HANDED = os.environ.get("OMOTE_FANOUT_HANDOFF_MIN") == "1"
 
 
 async def test_fixture_enrols():
@@ -178,8 +178,11 @@ async def test_full_socket():
            "the batch's send the full socket did not take went to lws",
            f"{sends:.0f} batched sends, {short:.0f} short")
         threads = srv.metric("omote_fanout_threads")
-        ok(threads == THREADS, "the batches went out on the fan-out "
-           "threads asked for", f"{threads:.0f}, asked {THREADS}")
+        handed = srv.metric("omote_fanout_handed_total")
+        ok(threads == 1 and (handed > 0 if HANDED else handed == 0),
+           "the batches went to the fan-out thread" if HANDED else
+           "the small batches stayed on the service thread",
+           f"{threads:.0f} thread, {handed:.0f} batches handed over")
     diag(f"full socket: paused viewer got {len(slow_got)} of 600, skipped "
          f"{stats.frames_skipped}; fast got "
          f"{sorted(len(g) for g in fast_got)}")
