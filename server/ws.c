@@ -744,6 +744,11 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 		if (!ss || !ss->srv)
 			return -1;
 		return srv_ws_writeable(ss);
+	case LWS_CALLBACK_WS_PEER_INITIATED_CLOSE:
+		/* lws echoes the close next: after a frame in flight */
+		if (ss && ss->srv)
+			srv_ws_settle(ss);
+		return 0;
 	case LWS_CALLBACK_CLOSED:
 		if (ss && ss->srv)
 			srv_ws_closing(ss);

@@ -175,6 +175,15 @@ srv_ws_fanout_wake(void *s)
 }
 
 void
+srv_ws_settle(struct srv_session *ss)
+{
+	if (!ss->in_batch)
+		return;
+	ss->wake_after = false;	/* nothing more of ours before lws's */
+	srv_fanout_sync(ss->srv->fanout);
+}
+
+void
 srv_ws_closing(struct srv_session *ss)
 {
 	if (!ss->in_batch)

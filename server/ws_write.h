@@ -24,6 +24,9 @@ void srv_ws_fanout_wake(void *s);
 /* LWS_CALLBACK_CLOSED, before lws closes the socket: waits for a frame of
  * ss's still in flight on a fan-out thread (its fd must not be reused). */
 void srv_ws_closing(struct srv_session *ss);
+/* Before lws writes to ss itself (the echo of a peer's close): a frame in
+ * flight completes first, the rest of a short one handed to lws. */
+void srv_ws_settle(struct srv_session *ss);
 
 /*
  * The idle policy (--idle-timeout), lws's connection validity done here:
