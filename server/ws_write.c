@@ -157,11 +157,13 @@ srv_ws_fanout_done(void *user, void *keep, const uint8_t *buf, size_t len,
 			   LWS_WRITE_HTTP) < (int)(len - done))
 		write_failed(ss);
 	srv_msg_unref(keep);	/* lws copied what it kept */
-	/* what was due while its bytes were in flight: now, the newest (in
-	 * the shutdown, maybe within lws_context_destroy(): only ask) */
-	if (ss->wake_after && ss->state != SRV_SESSION_CLOSING) {
+	/* what was due while its bytes were in flight: now, the newest; a
+	 * closing one's Error and close, and anything in the shutdown (maybe
+	 * within lws_context_destroy()), from WRITEABLE */
+	if (ss->wake_after) {
 		ss->wake_after = false;
-		if (ss->srv->shutting_down)
+		if (ss->srv->shutting_down ||
+		    ss->state == SRV_SESSION_CLOSING)
 			lws_callback_on_writable(ss->wsi);
 		else
 			srv_ws_kick(ss);
