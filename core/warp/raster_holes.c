@@ -1,6 +1,7 @@
 /*
  * The raster's holes: the pixels of far-moving vertices that no triangle
- * covered, the opened mouth's dark recessed cavity or the backward
+ * covered, the opened mouth's dark recessed cavity (or, where the upper lip
+ * rose off the neutral slit, the lip's own colour) or the backward
  * resampling of the surface that came from there.
  */
 #include "config.h"
@@ -16,6 +17,27 @@
  * (linear RGB: a dark red-brown, the inside of a mouth in shadow). */
 #define CAVITY_RECESS_MM 6.0f
 static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
+
+/*
+ * The gap a raised upper lip opens (issue 20: disgust's AU10, anger's AU9)
+ * is not the mouth's inside: a real upper lip that rises off a closed
+ * mouth curls its red over the gap (ICT's truth shows the lips and a tooth
+ * there), and a dark gap reads as an open mouth (surprise). The thesis
+ * opens the mouth where the jaw drops (4.2.3: anger, surprise, fear,
+ * happiness); here the cavity stays only where the jaw's opening explains
+ * it, below the neutral slit's row (the lower lip moved down off it). Above
+ * that row the pixel is where the upper lip was: it takes the upper lip's
+ * colour at that column, sampled LIP_SAMPLE_MM above the neutral slit (the
+ * lip's own rows, not the slit's dark line), darker by up to LIP_SHADE
+ * over the LIP_SHADE_MM above the neutral slit (the lip's underside, turned
+ * away). The range stays the cavity's: only the colour differs. The web
+ * client's mesh modes draw the same (clients/web/lib/lipgap.js).
+ */
+#define LIP_SAMPLE_MM0 1.5
+#define LIP_SAMPLE_MM1 3.5
+#define LIP_SAMPLES 3
+#define LIP_SHADE 0.35
+#define LIP_SHADE_MM 4.0
 
 /* Point i's target of the last run in pixel coordinates (column, row). */
 void
@@ -61,8 +83,76 @@ inside(const double poly[10][2], double c, double r)
 	return in;
 }
 
+/* Row of the polyline p[0..n-1] (column, row; columns ascending or
+ * descending) at column c, its end rows beyond its ends. */
+static double
+polyline_row(const double (*p)[2], int n, double c)
+{
+	bool up = p[n - 1][0] >= p[0][0];
+
+	if ((c <= p[0][0]) == up)
+		return p[0][1];
+	for (int k = 0; k + 1 < n; k++) {
+		double c0 = p[k][0], c1 = p[k + 1][0];
+
+		if ((c <= c1) == up && c1 != c0)
+			return p[k][1] + (c - c0) / (c1 - c0) *
+					 (p[k + 1][1] - p[k][1]);
+	}
+	return p[n - 1][1];
+}
+
+/* The upper lip's colour at column c, sampled in the neutral scan between
+ * LIP_SAMPLE_MM0 and LIP_SAMPLE_MM1 above the neutral slit row s; false
+ * when none of it has data. */
+static bool
+lip_colour(const struct om_warp *warp, double c, double s, float rgb[3])
+{
+	float sum[3] = { 0 }, rho, px[3];
+	int n = 0;
+
+	for (int k = 0; k < LIP_SAMPLES; k++) {
+		double mm = LIP_SAMPLE_MM0 + (LIP_SAMPLE_MM1 - LIP_SAMPLE_MM0) *
+						     k / (LIP_SAMPLES - 1);
+		double r = s - mm / warp->s_r;
+
+		if (r >= 0 && r < warp->scan->rows - 1 &&
+		    om__raster_sample(warp->scan, c, r, &rho, px)) {
+			for (int d = 0; d < 3; d++)
+				sum[d] += px[d];
+			n++;
+		}
+	}
+	for (int d = 0; d < 3 && n; d++)
+		rgb[d] = sum[d] / n;
+	return n > 0;
+}
+
+/* A pixel of the opened mouth at (c, r): the cavity where the jaw's opening
+ * explains it, else the raised upper lip's colour (see LIP_SHADE). */
+static void
+mouth_pixel(struct om_synth *synth, struct om_scan *out, size_t px, int c,
+	    int r)
+{
+	const struct om_warp *warp = synth->warp;
+	double s = polyline_row(warp->slit, SLIT_VERTS, c);
+	float *rgb = out->rgb + px * 3, f;
+
+	out->range[px] = warp->scan->range[px] - CAVITY_RECESS_MM;
+	if (!(r < s) || !lip_colour(warp, c, s, rgb)) {
+		memcpy(rgb, cavity_rgb, sizeof(cavity_rgb));
+		synth->stats.cavity++;
+		return;
+	}
+	f = (float)(1.0 - LIP_SHADE * fmax(1.0 - (s - r) * warp->s_r /
+						   LIP_SHADE_MM, 0.0));
+	for (int d = 0; d < 3; d++)
+		rgb[d] *= f;
+	synth->stats.lip++;
+}
+
 /* Holes left where vertices moved away: the mouth cavity inside the opened
- * slit. Elsewhere a hole can only come from dropped triangles: the wedges
+ * slit (or the raised upper lip's colour: mouth_pixel). Elsewhere a hole can only come from dropped triangles: the wedges
  * at the mouth corners where the closed slit's triangles are gone, or the
  * edge of the data. These take the surface that came from p - d(p), the
  * backward resampling of place_vertices, or stay neutral when that falls
@@ -81,9 +171,7 @@ om__raster_fill_holes(struct om_synth *synth, struct om_scan *out,
 		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
 		if (warp->slit_on && inside(poly, c, r)) {
-			out->range[px] = scan->range[px] - CAVITY_RECESS_MM;
-			memcpy(out->rgb + px * 3, cavity_rgb, sizeof(cavity_rgb));
-			synth->stats.cavity++;
+			mouth_pixel(synth, out, px, c, r);
 		} else {
 			const float *d = synth->disp + v * 3;
 			double sc = c, sr = r, drho = d[2];

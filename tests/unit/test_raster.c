@@ -1,7 +1,8 @@
 /*
  * core/raster: the warped frame on the scan's grid. Weights 0 give the
  * neutral scan back exactly; pixels that cannot move stay neutral; an opened
- * mouth is filled with the dark recessed cavity; the surface lands where the
+ * mouth is filled with the dark recessed cavity where the jaw dropped and
+ * with the lip's colour where the upper lip rose; the surface lands where the
  * warp sends the feature points; bad calls are refused.
  */
 #include "config.h"
@@ -124,6 +125,98 @@ opened_mouth_is_a_cavity(void)
 	CHECK(st.uncovered <= 16);
 	CHECK(dark >= 2);
 	CHECK(dark < total);	/* the lower lip is further down */
+}
+
+/* Lip moves of their own: disgust raises the upper lip 8 mm off the still
+ * lower one (the corners half as much), surprise drops the lower lip 8 mm
+ * under the still upper one; nothing else moves. */
+static void
+lip_move(int k, int id, double v[3])
+{
+	int i = id + 1;
+	bool upper = i == 45 || i == 47 || i == 49 || i == 51;
+	bool lower = i == 46 || i == 48 || i == 50 || i == 52;
+	bool corner = i == 43 || i == 44;
+
+	v[0] = v[1] = v[2] = 0;
+	if (k == OM_EXPR_DISGUST)
+		v[1] = upper ? 8 : corner ? 4 : 0;
+	else if (k == OM_EXPR_SURPRISE)
+		v[1] = lower ? -8 : corner ? -4 : 0;
+}
+
+/* Pixels of the middle column between the lips' targets in the frame of
+ * weights w: how many are the gap's (the cavity's range) and of those how
+ * many dark (the cavity's colour) and lip-red (red over 0.2, twice green). */
+static void
+gap_pixels(struct om_synth *s, const struct om_warp *wp, int k, int *gap,
+	   int *dark, int *red, struct om_synth_stats *st)
+{
+	double w[OM_EXPR_COUNT] = { 0 }, src[OM_POINT_MAX][3],
+	       dst[OM_POINT_MAX][3], s_c, s_r, top, bottom;
+	int c;
+
+	w[k] = 1.0;
+	*gap = *dark = *red = 0;
+	CHECK_INT_EQ(om_synth_run(s, w, NULL), 0);
+	CHECK_INT_EQ(om_synth_frame(s, out, NULL), 0);
+	om_synth_stats(s, st);
+	CHECK_INT_EQ(om_warp_points(wp, w, src, dst, NULL), 0);
+	om_warp_scales(wp, &s_c, &s_r);
+	c = (int)round((dst[OM_LM_SLIT_UPPER_40][0] +
+			dst[OM_LM_SLIT_UPPER_60][0]) / 2 / s_c);
+	top = fmin(dst[OM_LM_SLIT_UPPER_40][1], dst[OM_LM_SLIT_LOWER_40][1]);
+	bottom = fmax(dst[OM_LM_SLIT_UPPER_40][1], dst[OM_LM_SLIT_LOWER_40][1]);
+	for (int r = (int)floor(top / s_r); r <= (int)ceil(bottom / s_r); r++) {
+		size_t px = (size_t)r * COLS + c;
+		const float *rgb = out->rgb + px * 3;
+
+		if (fabs(out->range[px] - (scan->range[px] - 6.0)) > 1e-4)
+			continue;	/* a lip's own pixel */
+		(*gap)++;
+		*dark += rgb[0] < 0.1f && rgb[1] < 0.1f;
+		*red += rgb[0] > 0.2f && rgb[0] > 2 * rgb[1];
+	}
+}
+
+/* The gap a raised upper lip opens over a still jaw shows the lip's colour
+ * (issue 20: disgust's dark gap read as an open mouth), the gap a dropped
+ * jaw opens stays the dark cavity. */
+static void
+raised_lip_gap_is_lip_coloured(void)
+{
+	struct om_landmarks lm;
+	struct om_model model;
+	struct om_warp_params params;
+	struct om_warp *wp;
+	struct om_synth *s;
+	struct om_synth_stats st;
+	int gap, dark, red;
+
+	head_landmarks(scan, &lm, false);
+	head_model_with(scan, &model, lip_move);
+	om_warp_params_default(&params);
+	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &wp, NULL), 0);
+	CHECK_INT_EQ(om_synth_create(wp, &s), 0);
+
+	gap_pixels(s, wp, OM_EXPR_DISGUST, &gap, &dark, &red, &st);
+	printf("# upper lip raised: %d gap pixels in the middle column, %d "
+	       "dark, %d lip-red; frame: %zu lip, %zu cavity\n", gap, dark,
+	       red, st.lip, st.cavity);
+	CHECK(gap >= 2);
+	CHECK_INT_EQ(dark, 0);
+	CHECK_INT_EQ(red, gap);
+	CHECK(st.lip > st.cavity);
+
+	gap_pixels(s, wp, OM_EXPR_SURPRISE, &gap, &dark, &red, &st);
+	printf("# jaw dropped: %d gap pixels in the middle column, %d dark, "
+	       "%d lip-red; frame: %zu lip, %zu cavity\n", gap, dark, red,
+	       st.lip, st.cavity);
+	CHECK(gap >= 2);
+	CHECK_INT_EQ(dark, gap);
+	CHECK(st.cavity > 4 * st.lip);
+	om_synth_destroy(s);
+	om_warp_destroy(wp);
 }
 
 /* The frame's surface passes near each moved feature point's target. */
@@ -475,6 +568,7 @@ main(void)
 	RUN(zero_weights_give_neutral);
 	RUN(outside_is_neutral);
 	RUN(opened_mouth_is_a_cavity);
+	RUN(raised_lip_gap_is_lip_coloured);
 	RUN(surface_follows_points);
 	RUN(xyz_displacements);
 	RUN(avx2_matches_portable);

@@ -240,7 +240,9 @@ const float *om_synth_displacement_xyz(struct om_synth *synth);
 /*
  * Rasterises the warped grid of the last run into `out`, a scan of the same
  * size (range and colour overwritten; pixels outside the region copied from
- * the neutral scan; the opened mouth filled with a dark recessed cavity).
+ * the neutral scan; the opened mouth filled with a dark recessed cavity
+ * where the lower lip moved down off the neutral slit, with the upper lip's
+ * colour where the upper lip rose off it).
  * If rect is not NULL it receives a rectangle [c0, r0, c1, r1) outside which
  * every pixel equals the neutral scan: the bounding box of the pixels this
  * frame rewrote (empty, c0 == c1, when nothing moved). Returns 0, -EINVAL
@@ -256,6 +258,8 @@ struct om_synth_stats {
 	size_t rasterised;	/* moved further: drawn as triangles */
 	size_t quads;		/* grid quads drawn */
 	size_t cavity;		/* pixels filled as the mouth's cavity */
+	size_t lip;		/* of the opened mouth, above the neutral
+				   slit: the raised upper lip's colour */
 	size_t uncovered;	/* pixels nothing covered outside the mouth,
 				   left neutral */
 	size_t near;		/* of `resampled`: moved over a quarter
