@@ -30,6 +30,28 @@ function normals(pos, idx) {
   return n;
 }
 
+// The outline of (n vertices, idx): each vertex on an edge of one triangle
+// only, with its neighbours along such edges (a Map, vertex -> array).
+export function outlineNeighbours(n, idx) {
+  const edges = new Map();
+  for (let t = 0; t < idx.length; t += 3) {
+    for (let k = 0; k < 3; k++) {
+      const a = idx[t + k], b = idx[t + (k + 1) % 3];
+      const key = a < b ? a * n + b : b * n + a;
+      edges.set(key, (edges.get(key) || 0) + 1);
+    }
+  }
+  const nb = new Map();
+  const add = (a, b) => { if (!nb.has(a)) nb.set(a, []); nb.get(a).push(b); };
+  for (const [key, count] of edges) {
+    if (count !== 1) continue;
+    const a = Math.floor(key / n), b = key % n;
+    add(a, b);
+    add(b, a);
+  }
+  return nb;
+}
+
 // The edge length below which `share` of the mesh's edges lie.
 export function edgeLength(pos, idx, share) {
   const ls = [];

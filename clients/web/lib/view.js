@@ -17,14 +17,16 @@
 // new vertices as the mean of two parents.
 // The opened mouth shows the same dark cavity as FRAME in every mode: the
 // mesh's inner side is drawn in the cavity colour, so the slit shows the
-// dark inside of the head instead of its lit back.
+// dark inside of the head instead of its lit back; where the upper lip rose
+// off the neutral slit, a strip behind it shows the lip (lib/lipgap.js).
 import * as THREE from 'three';
 import { OrbitControls } from '../vendor/OrbitControls.js';
 import { Link, ROLE, MODE, FRAME_RAW, FRAME_PACKED, CLIENT, nowUs } from './wire.js';
 import { OMOTE_PROTO } from '../vendor/omote-proto.js';
 import { Folds, foldsWanted } from './folds.js';
 import { coeffsSetup, coeffsPositions, coeffsGpuOk, coeffsGpu } from '../coeffs.js';
-import { refineMesh, edgeLength, extend, spread } from './refine.js';
+import { refineMesh, edgeLength, extend, spread, outlineNeighbours } from './refine.js';
+import { LipGap } from './lipgap.js';
 
 // core/raster.c's cavity colour (linear light), as FRAME draws it
 const CAVITY = new THREE.Color().setRGB(0.035, 0.008, 0.006, THREE.LinearSRGBColorSpace);
@@ -165,7 +167,7 @@ export class AvatarView {
       });
     }
     if (this.grid && this.grid.moving) this.renderer.setPixelRatio(this.pixelRatio);
-    this.group = this.geo = this.geoCoarse = this.base = this.basis = this.grid = this.folds = this.coeffs = this.refined = null;
+    this.group = this.geo = this.geoCoarse = this.base = this.basis = this.grid = this.folds = this.coeffs = this.refined = this.lipgap = null;
   }
 
   // Fits the camera to the head, unless the user placed it (then kept).
@@ -298,6 +300,14 @@ export class AvatarView {
     if (foldsWanted() && !(this.coeffs && this.coeffs.gpu)) {
       this.folds = new Folds(geo, this.base, skin);
     }
+    // the gap a raised upper lip opens shows the lip, as FRAME draws it
+    // (lib/lipgap.js); added after COEFFS patched the skin's materials
+    const lg = new LipGap(this.base, uvs, indices, m, this.welcome ? this.welcome.pitchMm : m.pitchMm);
+    if (lg.mesh) {
+      this.lipgap = lg;
+      this.group.add(lg.mesh);
+      if (this.coeffs && this.coeffs.gpu) lg.coeffsSetup(this.coeffs, this.base);
+    }
   }
 
   // COEFFS: the shader's uniforms, or the positions on the CPU.
@@ -311,6 +321,7 @@ export class AvatarView {
     }
     if (c.gpu) {
       c.gpu.update(alpha);
+      if (this.lipgap) this.lipgap.coeffs(alpha);
       this.redraw = true;
     } else {
       coeffsPositions(c, this.base, alpha, this.geo.attributes.position.array);
@@ -713,6 +724,7 @@ export class AvatarView {
     if (this.dirty && this.geo) {
       this.geo.attributes.position.needsUpdate = true;
       if (this.folds) this.folds.update();
+      if (this.lipgap) this.lipgap.follow(this.geo.attributes.position.array);
       this.geo.computeVertexNormals();
       this.dirty = false;
       this.redraw = true;
@@ -741,24 +753,7 @@ export class AvatarView {
 // vertices inside the surface and outline corners with more than two
 // outline neighbours stay where they are.
 export function smoothOutline(pos, index, rounds = 3) {
-  const edges = new Map();
-  const n = pos.length / 3;
-  for (let t = 0; t < index.length; t += 3) {
-    for (let k = 0; k < 3; k++) {
-      const a = index[t + k], b = index[t + (k + 1) % 3];
-      const key = a < b ? a * n + b : b * n + a;
-      edges.set(key, (edges.get(key) || 0) + 1);
-    }
-  }
-  const nb = new Map();
-  for (const [key, count] of edges) {
-    if (count !== 1) continue;
-    const a = Math.floor(key / n), b = key % n;
-    if (!nb.has(a)) nb.set(a, []);
-    if (!nb.has(b)) nb.set(b, []);
-    nb.get(a).push(b);
-    nb.get(b).push(a);
-  }
+  const nb = outlineNeighbours(pos.length / 3, index);
   const list = [...nb].filter(([, v]) => v.length === 2);
   const next = new Float32Array(list.length * 3);
   for (let r = 0; r < rounds; r++) {
