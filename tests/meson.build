@@ -331,6 +331,11 @@ benchmark('synth-demo', bench_synth_exe,
 benchmark('side-by-side', find_program('/usr/bin/python3'),
 	args: [files('bench/side_by_side.py'), bench_synth_exe],
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 600)
+# knee: a COEFFS frame's solve (targets + inverse b) per avatar, by kernel
+bench_solve_exe = executable('bench_solve', 'bench/bench_solve.c',
+	dependencies: [core_dep, config_dep])
+benchmark('solve-coeffs', bench_solve_exe,
+	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 
 # fcodec: FRAME bytes per frame, RAW against FRAME_PACKED, and encode time,
 # with the server's own engine and encoders on the demo avatar

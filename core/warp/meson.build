@@ -7,7 +7,7 @@ core_src += files(
 	'synth.c', 'ops.c', 'psi.c', 'mesh.c',
 	'raster.c', 'raster_place.c', 'raster_first.c', 'raster_tri.c',
 	'raster_ring.c', 'raster_holes.c', 'folds.c', 'folds_strain.c',
-	'preview.c')
+	'preview.c', 'solve.c')
 
 # SIMD: one static library per instruction set, with its own flags, beside
 # the portable reference; ops.c's table picks them at run time
@@ -18,7 +18,7 @@ core_src += files(
 warp_simd = {
 	'avx2': {
 		'src': ['psi_avx2.c', 'raster_place_avx2.c', 'raster_first_avx2.c',
-			'raster_ring_avx2.c'],
+			'raster_ring_avx2.c', 'solve_avx2.c'],
 		'args': ['-mavx2', '-mfma'],
 	},
 	'f16c': {

@@ -18,6 +18,7 @@
 #include "raster_first.h"
 #include "raster_place.h"
 #include "raster_ring.h"
+#include "solve.h"
 
 enum {
 	CPU_AVX2 = 1 << 0,
@@ -92,6 +93,7 @@ static const struct row {
 		.first = om__raster_first_avx2,
 		.open = om__raster_open_avx2,
 		.strain = om__folds_strain_avx2,
+		.solve = om__solve_avx2,
 		.simd = true,
 	} },
 #endif
@@ -102,6 +104,7 @@ static const struct row {
 		.first = om__raster_first_portable,
 		.open = om__raster_open_portable,
 		.strain = om__folds_strain_portable,
+		.solve = om__solve_portable,
 	} },
 };
 
@@ -147,6 +150,7 @@ om__warp_ops_select(enum om_kernel kernel, struct om__warp_ops *out)
 		TAKE(first);
 		TAKE(open);
 		TAKE(strain);
+		TAKE(solve);
 #undef TAKE
 		ops.simd = ops.simd || r->ops.simd;
 	}

@@ -115,6 +115,28 @@ image_jacobian(const struct om_warp *warp, const double x[3], double j[3][3])
 	j[2][2] = x[2] / rho;
 }
 
+/* The system's inverse, column-major n x n, into a new *inv (the caller
+ * frees it): dgetrs on the identity. Returns 0, -ENOMEM or -EINVAL. */
+int
+om__rbf_inverse(const struct om_warp *warp, double **inv)
+{
+	lapack_int info;
+
+	*inv = calloc((size_t)N * N, sizeof(**inv));
+	if (!*inv)
+		return -ENOMEM;
+	for (int i = 0; i < N; i++)
+		(*inv)[i + i * N] = 1.0;
+	info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'N', N, N, warp->lu, N,
+				   warp->ipiv, *inv, N);
+	if (info != 0) {
+		free(*inv);
+		*inv = NULL;
+		return -EINVAL;
+	}
+	return 0;
+}
+
 /*
  * The region bound. Over weights with |w_k| <= wmax the domain move of
  * point j is u_j(w) = L_j(w) + R_j(w): L linear in w, R the rest. In the
@@ -136,6 +158,7 @@ om__rbf_bound_setup(const struct om_warp *warp, double *lin,
 	double *inv = NULL, rem[WARP_MAX];
 	lapack_int info;
 	bool image = warp->params.domain == OM_DOMAIN_IMAGE;
+	int ret;
 
 	*all = false;
 	memset(beta, 0, N * sizeof(double));
@@ -177,17 +200,9 @@ om__rbf_bound_setup(const struct om_warp *warp, double *lin,
 		rem[j] = m * m / 2 *
 			 hypot(warp->r0 / (rm * rm), 1.0 / rm);
 	}
-	inv = calloc(N * N, sizeof(*inv));
-	if (!inv)
-		return -ENOMEM;
-	for (int i = 0; i < N; i++)
-		inv[i + i * N] = 1.0;
-	info = LAPACKE_dgetrs(LAPACK_COL_MAJOR, 'N', N, N, warp->lu, N,
-			      warp->ipiv, inv, N);
-	if (info != 0) {
-		free(inv);
-		return -EINVAL;
-	}
+	ret = om__rbf_inverse(warp, &inv);
+	if (ret < 0)
+		return ret;
 	for (int j = 0; j < N; j++)
 		for (int l = 0; l < N; l++)
 			beta[j] += fabs(inv[j + l * N]) * rem[l];

@@ -16,6 +16,7 @@
  * and beta; om__rbf_batch_bounds of WARP_BATCH-row batches), the region and its
  * Psi. */
 int om__rbf_factor(struct om_warp *warp, const struct om_log *log);
+int om__rbf_inverse(const struct om_warp *warp, double **inv);
 int om__rbf_bound_setup(const struct om_warp *warp, double *lin,
 			double beta[WARP_MAX], bool *all);
 void om__rbf_batch_bounds(const struct om_warp *warp, const double *rows,

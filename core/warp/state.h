@@ -154,8 +154,8 @@ struct om_synth {
 	double q[WARP_MAX][3];		/* targets of the last run, domain */
 	double alpha[WARP_MAX * 3];	/* column-major n x 3 */
 	float alpha_f[WARP_MAX * 3];	/* alpha[i][d] at i * 3 + d */
-	double *inv;			/* om_synth_solve: the system's inverse,
-					   column-major n x n, made at its
+	double *inv;			/* om_synth_solve: the system's inverse
+					   in panels (solve.h), made at its
 					   first call */
 	float *disp;			/* region_n (padded to 16) x 3 */
 	float *xyz;			/* region_n x 3 */

@@ -16,6 +16,7 @@
 #include "ops.h"
 #include "points.h"
 #include "rbf.h"
+#include "solve.h"
 
 #define N (warp->n)
 #define P WARP_PANEL
@@ -140,11 +141,33 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
  * once per synth) times b, a plain n x n by n x 3 product. For a 59 x 59
  * system with three right-hand sides OpenBLAS's dgetrs spends most of its
  * time packing the factors for its blocked kernels, every frame: the
- * product is several times faster. Not om_synth_run's way, whose frames
- * are the reference (and hashed by test_frames_golden): the two alphas
- * differ in rounding only (the inverse's error is the factors' times the
- * condition number, as dgetrs's).
+ * product is several times faster, and with the inverse in panels
+ * (solve.h) and the kernel's FMA (ops.solve) 6 x faster again than the
+ * plain loop (100 points). Not om_synth_run's way, whose frames are the
+ * reference (and hashed by test_frames_golden): the two alphas differ in
+ * rounding only (the inverse's error is the factors' times the condition
+ * number, as dgetrs's).
  */
+static int
+make_inverse(struct om_synth *synth, const struct om_log *log)
+{
+	const struct om_warp *warp = synth->warp;
+	double *inv;
+	int ret = om__rbf_inverse(warp, &inv);
+
+	if (ret == -EINVAL) {
+		om_log_error(log, "warp: dgetrs failed on the identity");
+		return -EDOM;
+	}
+	if (ret < 0)
+		return ret;
+	synth->inv = malloc(om__solve_size(N) * sizeof(*synth->inv));
+	if (synth->inv)
+		om__solve_panels(inv, N, synth->inv);
+	free(inv);
+	return synth->inv ? 0 : -ENOMEM;
+}
+
 int
 om_synth_solve(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	       const struct om_log *log)
@@ -153,41 +176,12 @@ om_synth_solve(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	double b[WARP_MAX * 3], x[WARP_MAX * 3];
 	int ret;
 
-	if (!synth->inv) {
-		lapack_int info;
-
-		synth->inv = calloc((size_t)N * N, sizeof(*synth->inv));
-		if (!synth->inv)
-			return -ENOMEM;
-		for (int i = 0; i < N; i++)
-			synth->inv[i + i * N] = 1;
-		info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'N', N, N,
-					   warp->lu, N, warp->ipiv,
-					   synth->inv, N);
-		if (info != 0) {
-			free(synth->inv);
-			synth->inv = NULL;
-			om_log_error(log, "warp: dgetrs failed (%d)",
-				     (int)info);
-			return -EDOM;
-		}
-	}
+	if (!synth->inv && (ret = make_inverse(synth, log)) < 0)
+		return ret;
 	ret = rhs(synth, w, b, log);
 	if (ret < 0)
 		return ret;
-	/* x = inv b, column by column of inv: unit-stride inner loops */
-	memset(x, 0, N * 3 * sizeof(*x));
-	for (int j = 0; j < N; j++) {
-		const double *col = synth->inv + (size_t)j * N;
-
-		for (int d = 0; d < 3; d++) {
-			double bj = b[j + d * N];
-			double *xd = x + d * N;
-
-			for (int i = 0; i < N; i++)
-				xd[i] += col[i] * bj;
-		}
-	}
+	synth->ops.solve(synth->inv, N, b, x);
 	set_alpha(synth, x);
 	synth->ran = false;	/* no displacement of these weights */
 	return 0;
