@@ -18,6 +18,7 @@ server_src = files(
 	'pubsub.c',
 	'room.c',
 	'room_msg.c',
+	'room_full.c',
 	'session.c',
 	'share.c',
 	'store.c',
