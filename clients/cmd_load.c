@@ -86,18 +86,16 @@ period_us(const struct load *L)
 	return (uint64_t)(1e6 / L->rate);
 }
 
+/* Publisher p's emotion, and its next deadline in p->send_at. */
 static void
-send_fire(struct wsc_timer *t)
+send_one(struct peer *p, uint64_t now)
 {
-	struct peer *p = (struct peer *)((char *)t - offsetof(struct peer, send));
 	struct load *L = p->L;
 	float w[OM_PROTO_WEIGHTS] = { 0 };
-	uint64_t sent;
+	uint64_t sent, period = period_us(L);
 	double s;
 	int ret;
 
-	if (!L->publishing || !p->welcomed)
-		return;
 	s = (double)elapsed_us(L) / 1e6;
 	/* a blend that keeps changing, different per avatar: happiness and
 	 * surprise swing against each other, a little sadness drifts */
@@ -112,20 +110,44 @@ send_fire(struct wsc_timer *t)
 		L->emotions_sent++;
 	else
 		L->emotions_dropped++;
-	/*
-	 * Against absolute deadlines: a loop busy with thousands of viewers
+	/* Against absolute deadlines: a loop busy with thousands of viewers
 	 * wakes late, and re-arming from "now" would lower the rate by that
-	 * lateness every time. More than a period behind: start afresh.
-	 */
-	{
-		uint64_t now = wsc_now_us(), period = period_us(L);
+	 * lateness every time. More than a period behind: start afresh. */
+	p->send_at = p->send_at && p->send_at + 2 * period > now ?
+		     p->send_at + period : now + period;
+}
 
-		p->send_at = p->send_at && p->send_at + 2 * period > now ?
-			     p->send_at + period : now + period;
-		wsc_timer_start(L->ws, &p->send,
-				p->send_at > now ? p->send_at - now : 0,
-				send_fire);
+/* Within this of its deadline a publisher sends in the current wake-up. */
+#define PUB_SLACK_US 200
+
+/*
+ * Every publisher's emotions from one timer: those due (within
+ * PUB_SLACK_US) are sent, and the timer wakes at the next deadline. One
+ * timer per publisher cost a sorted insert into lws's timer list per
+ * emotion, a walk of all the others (5 % of omote load's CPU with 300
+ * publishers, perf).
+ */
+static void
+pub_fire(struct wsc_timer *t)
+{
+	struct load *L = (struct load *)((char *)t -
+		offsetof(struct load, pub_timer));
+	uint64_t now = wsc_now_us(), next = now + period_us(L);
+
+	if (!L->publishing)
+		return;
+	for (size_t i = 0; i < L->n_peers; i++) {
+		struct peer *p = &L->peers[i];
+
+		if (!p->publisher || !p->welcomed || !p->send_at)
+			continue;
+		if (p->send_at <= now + PUB_SLACK_US)
+			send_one(p, now);
+		if (p->send_at < next)
+			next = p->send_at;
 	}
+	wsc_timer_start(L->ws, &L->pub_timer, next > now ? next - now : 0,
+			pub_fire);
 }
 
 static void
@@ -218,8 +240,8 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 		if (p->publisher) {
 			if (m->welcome->last_seq > p->last_seq)
 				p->last_seq = m->welcome->last_seq;
-			if (L->publishing)
-				send_fire(&p->send);
+			if (L->publishing)	/* again: at once */
+				send_one(p, wsc_now_us());
 		} else {
 			p->last_seq = 0;
 		}
@@ -321,9 +343,9 @@ close_all(struct load *L)
 	L->finished = true;
 	L->t_close = wsc_now_us();
 	sum_bytes(L, &L->bytes_in_total, &L->bytes_out_total);
+	wsc_timer_stop(&L->pub_timer);
 	for (size_t i = 0; i < L->n_peers; i++) {
 		wsc_timer_stop(&L->peers[i].start);
-		wsc_timer_stop(&L->peers[i].send);
 		if (L->peers[i].conn)
 			wsc_close(L->peers[i].conn);
 	}
@@ -433,7 +455,7 @@ ramp_done(struct wsc_timer *t)
 	 * k / n of a period later, as independent users would. */
 	{
 		size_t n = 0, k = 0;
-		uint64_t period = period_us(L);
+		uint64_t period = period_us(L), now = wsc_now_us();
 
 		for (size_t i = 0; i < L->n_peers; i++)
 			n += L->peers[i].publisher && L->peers[i].welcomed;
@@ -442,13 +464,10 @@ ramp_done(struct wsc_timer *t)
 
 			if (!p->publisher || !p->welcomed)
 				continue;
-			if (L->spread && k > 0)
-				wsc_timer_start(L->ws, &p->send, period * k / n,
-						send_fire);
-			else
-				send_fire(&p->send);
+			p->send_at = L->spread ? now + period * k / n : now;
 			k++;
 		}
+		pub_fire(&L->pub_timer);
 	}
 	wsc_timer_start(L->ws, &L->phase_timer, (uint64_t)(L->duration * 1e6),
 			phase_fire);

@@ -37,8 +37,8 @@ struct peer {
 	uint64_t setup_bytes;	/* viewer: received up to its MeshInit */
 	double phase;
 	struct wsc_timer start;	/* ramp: when to connect */
-	struct wsc_timer send;	/* publisher: next emotion */
-	uint64_t send_at;	/* publisher: when it is due (absolute) */
+	uint64_t send_at;	/* publisher: next emotion due (absolute; 0:
+				   none, pub_fire skips it) */
 	uint64_t first_sent;	/* publisher: its first emotion (absolute) */
 };
 
@@ -67,6 +67,7 @@ struct load {
 	uint64_t t_close;	/* when everything was closed */
 	bool publishing, draining, finished;
 	struct wsc_timer tick, phase_timer;
+	struct wsc_timer pub_timer;	/* every publisher's emotions */
 	/* enrolment / deletion, one avatar at a time */
 	char *scan, *lm;
 	size_t scan_len;
