@@ -205,6 +205,63 @@ om__points_targets(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
 	}
 }
 
+void
+om__points_solve_cols(const struct om_warp *warp, double col[WARP_MAX])
+{
+	for (int i = 0; i < N; i++) {
+		double r, rho;
+
+		to_pixel(warp->scan, warp->src_xyz[i], warp->src_img[i][0],
+			 &col[i], &r, &rho);
+	}
+}
+
+/* atan(t) for |t| <= ATAN_T: its series to t^29, below double's rounding
+ * there (0.25^31 / 31 < 2^-60 of |t|). */
+#define ATAN_T 0.25
+
+static double
+atan_small(double t)
+{
+	double t2 = t * t, s = 0;
+
+	for (int k = 14; k >= 1; k--)
+		s = s * t2 + (k % 2 ? -1.0 : 1.0) / (2 * k + 1);
+	return t + t * t2 * s;
+}
+
+void
+om__points_targets_near(const struct om_warp *warp,
+			const double w[OM_EXPR_COUNT],
+			const double col[WARP_MAX], double q[WARP_MAX][3])
+{
+	const struct om_scan *scan = warp->scan;
+	const double per_rad = scan->cols / (2.0 * M_PI);
+
+	if (warp->params.domain != OM_DOMAIN_IMAGE) {
+		om__points_targets(warp, w, q);
+		return;
+	}
+	for (int i = 0; i < N; i++) {
+		const double *s = warp->src_xyz[i];
+		double x[3], cross, dot, t, dth;
+
+		memcpy(x, s, sizeof(x));
+		for (int k = 0; k < OM_EXPR_COUNT; k++)
+			if (w[k] != 0)
+				for (int d = 0; d < 3; d++)
+					x[d] += w[k] * warp->vec[k][i][d];
+		/* the angle from the source point's, whose column is known */
+		cross = s[2] * x[0] - s[0] * x[2];
+		dot = s[0] * x[0] + s[2] * x[2];
+		t = dot > 0 ? cross / dot : INFINITY;
+		dth = fabs(t) <= ATAN_T ? atan_small(t) : atan2(cross, dot);
+		om__points_to_domain(warp, col[i] + dth * per_rad,
+				     om_scan_row(scan, x[1]),
+				     sqrt(x[0] * x[0] + x[2] * x[2]), q[i]);
+	}
+}
+
 int
 om_warp_points(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
 	       double src[OM_POINT_MAX][3], double dst[OM_POINT_MAX][3],

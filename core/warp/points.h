@@ -19,5 +19,14 @@ void om__points_to_domain(const struct om_warp *warp, double c, double r,
 			  double rho, double out[3]);
 void om__points_targets(const struct om_warp *warp,
 			const double w[OM_EXPR_COUNT], double q[WARP_MAX][3]);
+/* om_synth_solve's targets: om__points_targets's within rounding, the
+ * image domain's column from the source point's (`col`, made once by
+ * om__points_solve_cols) and the small angle between them (a series, no
+ * atan2), the weights that are 0 skipped. */
+void om__points_solve_cols(const struct om_warp *warp, double col[WARP_MAX]);
+void om__points_targets_near(const struct om_warp *warp,
+			     const double w[OM_EXPR_COUNT],
+			     const double col[WARP_MAX],
+			     double q[WARP_MAX][3]);
 
 #endif

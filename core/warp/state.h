@@ -157,6 +157,8 @@ struct om_synth {
 	double *inv;			/* om_synth_solve: the system's inverse
 					   in panels (solve.h), made at its
 					   first call */
+	double src_col[WARP_MAX];	/* om_synth_solve: the source points'
+					   columns (om__points_solve_cols) */
 	float *disp;			/* region_n (padded to 16) x 3 */
 	float *xyz;			/* region_n x 3 */
 

@@ -86,15 +86,18 @@ om_synth_alpha(const struct om_synth *synth)
 /* Weights -> targets -> the system's right-hand side b (column-major
  * n x 3): target minus source at each point. */
 static int
-rhs(struct om_synth *synth, const double w[OM_EXPR_COUNT], double *b,
-    const struct om_log *log)
+rhs(struct om_synth *synth, const double w[OM_EXPR_COUNT], bool solve,
+    double *b, const struct om_log *log)
 {
 	const struct om_warp *warp = synth->warp;
 	int ret = om_weights_check(w, log);
 
 	if (ret < 0)
 		return ret;
-	om__points_targets(warp, w, synth->q);
+	if (solve)	/* om_synth_solve's: within rounding, 3 x faster */
+		om__points_targets_near(warp, w, synth->src_col, synth->q);
+	else
+		om__points_targets(warp, w, synth->q);
 	for (int d = 0; d < 3; d++)
 		for (int i = 0; i < N; i++)
 			b[i + d * N] = synth->q[i][d] - warp->src[i][d];
@@ -120,7 +123,7 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	const struct om_warp *warp = synth->warp;
 	double b[WARP_MAX * 3];
 	lapack_int info;
-	int ret = rhs(synth, w, b, log);
+	int ret = rhs(synth, w, false, b, log);
 
 	if (ret < 0)
 		return ret;
@@ -164,6 +167,7 @@ make_inverse(struct om_synth *synth, const struct om_log *log)
 	synth->inv = malloc(om__solve_size(N) * sizeof(*synth->inv));
 	if (synth->inv)
 		om__solve_panels(inv, N, synth->inv);
+	om__points_solve_cols(warp, synth->src_col);
 	free(inv);
 	return synth->inv ? 0 : -ENOMEM;
 }
@@ -178,7 +182,7 @@ om_synth_solve(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 
 	if (!synth->inv && (ret = make_inverse(synth, log)) < 0)
 		return ret;
-	ret = rhs(synth, w, b, log);
+	ret = rhs(synth, w, true, b, log);
 	if (ret < 0)
 		return ret;
 	synth->ops.solve(synth->inv, N, b, x);
