@@ -547,8 +547,24 @@ synth_submit(struct srv_avatar *a)
  * the service thread keeps only the reading of emotions and the fan-out.
  */
 #define SYNTH_BATCH 128
-/* Fewer due frames than this: on the service thread, as a lone frame. */
+/* Fewer due frames than this: on the service thread, as a lone frame
+ * (OMOTE_SYNTH_BATCH_MIN=1 in the environment: every flush a batch, for
+ * the tests of that path). */
 #define SYNTH_BATCH_MIN 4
+
+static int
+batch_min(void)
+{
+	static int min;		/* service thread only */
+
+	if (!min) {
+		const char *e = getenv("OMOTE_SYNTH_BATCH_MIN");
+
+		min = e && atoi(e) >= 1 && atoi(e) <= SYNTH_BATCH ? atoi(e) :
+			SYNTH_BATCH_MIN;
+	}
+	return min;
+}
 
 struct srv_synth_batch {
 	struct srv_job job;
@@ -630,7 +646,7 @@ srv_avatar_flush(struct srv *s)
 	s->batch = NULL;
 	if (!b->n) {
 		free(b);
-	} else if (b->n < SYNTH_BATCH_MIN) {
+	} else if (b->n < batch_min()) {
 		/* not worth a hand-off: here, at once */
 		batch_run(&b->job, NULL);
 		batch_done(&b->job);
