@@ -452,6 +452,7 @@ want_key(struct srv_avatar *a, struct srv_output *o)
 }
 
 static void batch_add(struct srv *s, struct synth_job *j);
+static int batch_min(void);
 
 static void
 synth_submit(struct srv_avatar *a)
@@ -517,7 +518,7 @@ synth_submit(struct srv_avatar *a)
 	a->busy = true;
 	a->dirty = a->redo = false;
 	srv_avatar_ref(a);
-	if (!j->frame && !j->mesh && s->batch) {
+	if (!j->frame && !j->mesh && s->batch && batch_min()) {
 		batch_add(s, j);	/* srv_avatar_flush's */
 		return;
 	}
@@ -549,18 +550,18 @@ synth_submit(struct srv_avatar *a)
 #define SYNTH_BATCH 128
 /* Fewer due frames than this: on the service thread, as a lone frame
  * (OMOTE_SYNTH_BATCH_MIN=1 in the environment: every flush a batch, for
- * the tests of that path). */
+ * the tests of that path; 0: never, all on the service thread). */
 #define SYNTH_BATCH_MIN 4
 
 static int
 batch_min(void)
 {
-	static int min;		/* service thread only */
+	static int min = -1;	/* service thread only */
 
-	if (!min) {
+	if (min < 0) {
 		const char *e = getenv("OMOTE_SYNTH_BATCH_MIN");
 
-		min = e && atoi(e) >= 1 && atoi(e) <= SYNTH_BATCH ? atoi(e) :
+		min = e && atoi(e) >= 0 && atoi(e) <= SYNTH_BATCH ? atoi(e) :
 			SYNTH_BATCH_MIN;
 	}
 	return min;
