@@ -111,8 +111,8 @@ usage(FILE *f)
 "  --help, --version\n"
 "Environment: OMOTE_ADMIN_TOKEN (admin token), OMOTE_IO_URING=0 (plain\n"
 "syscalls instead of io_uring for the store), OMOTE_SYNTH_BATCH_MIN=N (COEFFS\n"
-"and BASIS frames go to a worker when N or more are due at once; default 4;\n"
-"0: never).\n");
+"and BASIS frames go to a worker when N or more are due at once; default 0:\n"
+"never).\n");
 }
 
 enum {

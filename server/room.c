@@ -548,10 +548,17 @@ synth_submit(struct srv_avatar *a)
  * the service thread keeps only the reading of emotions and the fan-out.
  */
 #define SYNTH_BATCH 128
-/* Fewer due frames than this: on the service thread, as a lone frame
- * (OMOTE_SYNTH_BATCH_MIN=1 in the environment: every flush a batch, for
- * the tests of that path; 0: never, all on the service thread). */
-#define SYNTH_BATCH_MIN 4
+/*
+ * From this many due frames a flush hands them to a worker; 0 (the
+ * default): never, all on the service thread. OMOTE_SYNTH_BATCH_MIN in
+ * the environment sets it (1: every flush a batch, for the tests of that
+ * path). Off by default: on the shared machine (load 8-12, 400 avatars x
+ * 2 COEFFS viewers, 4 interleaved runs) the batches' p99 was 67-160 ms
+ * against 45-100 on the service thread, their server CPU per output
+ * 0.95 x: the worker's extra wake-up waits for a core. On quiet cores,
+ * where the service thread is the limit, they may pay (BENCHMARKS.md).
+ */
+#define SYNTH_BATCH_MIN 0
 
 static int
 batch_min(void)
@@ -631,7 +638,10 @@ srv_avatar_flush(struct srv *s)
 
 	if (!s->due)
 		return;
-	s->batch = batch_new();
+	s->batch = batch_min() ? batch_new() : NULL;
+	/* every avatar's outputs of this iteration in one batch: with two
+	 * viewers an avatar that is one io_uring_enter() for all of them */
+	srv_fanout_begin(s->fanout);
 	while (s->due) {
 		struct srv_avatar *a = s->due;
 
@@ -645,7 +655,9 @@ srv_avatar_flush(struct srv *s)
 	}
 	b = s->batch;
 	s->batch = NULL;
-	if (!b->n) {
+	if (!b) {
+		/* all ran above */
+	} else if (!b->n) {
 		free(b);
 	} else if (b->n < batch_min()) {
 		/* not worth a hand-off: here, at once */
@@ -654,6 +666,7 @@ srv_avatar_flush(struct srv *s)
 	} else {
 		srv_pool_submit(s->pool, &b->job);
 	}
+	srv_fanout_end(s->fanout);
 }
 
 void
