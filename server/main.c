@@ -110,9 +110,7 @@ usage(FILE *f)
 "  --verbose              debug logging\n"
 "  --help, --version\n"
 "Environment: OMOTE_ADMIN_TOKEN (admin token), OMOTE_IO_URING=0 (plain\n"
-"syscalls instead of io_uring for the store), OMOTE_SYNTH_BATCH_MIN=N (COEFFS\n"
-"and BASIS frames go to a worker when N or more are due at once; default 0:\n"
-"never).\n");
+"syscalls instead of io_uring for the store).\n");
 }
 
 enum {

@@ -18,7 +18,6 @@ server_src = files(
 	'pubsub.c',
 	'room.c',
 	'room_msg.c',
-	'room_full.c',
 	'session.c',
 	'share.c',
 	'store.c',

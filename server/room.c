@@ -291,6 +291,125 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 }
 
 static void synth_submit(struct srv_avatar *a);
+static void request(struct srv_avatar *a);
+
+/* --- the full-grid warp for FRAME ---------------------------------------- */
+
+struct full_job {
+	struct srv_job job;
+	struct srv_avatar *a;
+	const struct srv_engine *engine;	/* a's, read-only meanwhile */
+	struct om_warp *warp;
+	int rc;
+	char msg[256];
+};
+
+static void
+full_run(struct srv_job *job, struct srv_ring *ring)
+{
+	struct full_job *j = (struct full_job *)job;
+
+	j->rc = srv_engine_full_build(j->engine, &j->warp, j->msg,
+				      sizeof(j->msg));
+}
+
+/* Period of the drop check: a quarter of the idle time, 0.25 .. 10 s. */
+static lws_usec_t
+full_check_period(const struct srv *s)
+{
+	lws_usec_t us = (lws_usec_t)s->opt.frame_idle_s * LWS_US_PER_SEC / 4;
+
+	return us < LWS_US_PER_SEC / 4 ? LWS_US_PER_SEC / 4 :
+		us > 10 * LWS_US_PER_SEC ? 10 * LWS_US_PER_SEC : us;
+}
+
+static void full_check(lws_sorted_usec_list_t *sul);
+
+/* Installs a built full warp; only between synthesis jobs (engine.h). */
+static void
+full_install(struct srv_avatar *a, struct om_warp *warp)
+{
+	srv_engine_full_set(a->engine, warp);
+	a->frame_gone_since = 0;
+	lws_sul_schedule(a->srv->ctx, 0, &a->full_check, full_check,
+			 full_check_period(a->srv));
+}
+
+static void
+full_check(lws_sorted_usec_list_t *sul)
+{
+	struct srv_avatar *a = lws_container_of(sul, struct srv_avatar,
+						full_check);
+	struct srv *s = a->srv;
+	lws_usec_t now = lws_now_usecs();
+
+	if (!a->engine || !srv_engine_has_full(a->engine))
+		return;
+	if (a->viewers[OMOTE__V1__MODE__FRAME] > 0) {
+		a->frame_gone_since = 0;
+	} else if (!a->frame_gone_since) {
+		a->frame_gone_since = now;
+	} else if (now - a->frame_gone_since >=
+		   (lws_usec_t)s->opt.frame_idle_s * LWS_US_PER_SEC &&
+		   !a->busy) {
+		/* Nothing uses it between jobs: the avatar's synth remakes
+		 * its full synth if the warp comes back. */
+		srv_engine_full_set(a->engine, NULL);
+		srv_info("avatar %s: full-grid warp dropped (no FRAME viewer "
+			 "for %d s)", a->id, s->opt.frame_idle_s);
+		return;
+	}
+	lws_sul_schedule(s->ctx, 0, &a->full_check, full_check,
+			 full_check_period(s));
+}
+
+static void
+full_done(struct srv_job *job)
+{
+	struct full_job *j = (struct full_job *)job;
+	struct srv_avatar *a = j->a;
+
+	a->full_building = false;
+	if (job->cancelled || !a->listed || j->rc < 0) {
+		if (j->rc < 0 && !job->cancelled)
+			srv_err("avatar %s: full-grid warp failed: %s", a->id,
+				j->msg);
+		om_warp_destroy(j->warp);
+	} else {
+		srv_info("avatar %s: full-grid warp for FRAME built (%zu "
+			 "vertices, Psi %.1f MB, %.0f ms)", a->id,
+			 om_warp_region_size(j->warp),
+			 om_warp_psi_bytes(j->warp) / 1e6, job->seconds * 1e3);
+		if (a->busy) {
+			a->full_pending = j->warp;	/* synth_done installs */
+		} else {
+			full_install(a, j->warp);
+			request(a);
+		}
+	}
+	srv_avatar_unref(a);
+	free(j);
+}
+
+/* Starts building the full warp unless it exists or is being built. */
+static void
+full_start(struct srv_avatar *a)
+{
+	struct full_job *j;
+
+	if (a->full_building || a->full_pending)
+		return;
+	j = calloc(1, sizeof(*j));
+	if (!j)
+		abort();
+	j->job.run = full_run;
+	j->job.done = full_done;
+	j->a = a;
+	j->engine = a->engine;
+	a->full_building = true;
+	srv_avatar_ref(a);
+	srv_pool_submit(a->srv->pool, &j->job);
+}
 
 static void
 synth_done(struct srv_job *job)
@@ -302,7 +421,7 @@ synth_done(struct srv_job *job)
 	a->busy = false;
 	a->key_coming = false;
 	if (a->full_pending) {
-		srv_avatar_full_install(a, a->full_pending);
+		full_install(a, a->full_pending);
 		a->full_pending = NULL;
 		a->dirty = a->redo = true;	/* FRAME viewers wait for a key */
 	}
@@ -451,9 +570,6 @@ want_key(struct srv_avatar *a, struct srv_output *o)
 	srv_pool_submit(a->srv->pool, &j->job);
 }
 
-static void batch_add(struct srv *s, struct synth_job *j);
-static int batch_min(void);
-
 static void
 synth_submit(struct srv_avatar *a)
 {
@@ -481,7 +597,7 @@ synth_submit(struct srv_avatar *a)
 	if (frame && !srv_engine_has_full(a->engine)) {
 		/* Built in a worker; its completion requests the frame.
 		 * Until then the other modes go on without it. */
-		srv_avatar_full_start(a);
+		full_start(a);
 		frame = false;
 		if (!a->viewers[OMOTE__V1__MODE__MESH] &&
 		    !a->viewers[OMOTE__V1__MODE__BASIS] &&
@@ -518,18 +634,16 @@ synth_submit(struct srv_avatar *a)
 	a->busy = true;
 	a->dirty = a->redo = false;
 	srv_avatar_ref(a);
-	if (!j->frame && !j->mesh && s->batch && batch_min()) {
-		batch_add(s, j);	/* srv_avatar_flush's */
-		return;
-	}
 	if (!j->frame && !j->mesh) {
 		/*
-		 * COEFFS and BASIS only, outside a flush: the targets and one
-		 * solve at most, a few us, less than the hand-off to a worker
-		 * and back cost (a futex wake, lws_cancel_service()'s
-		 * eventfd, two context switches, the cache lines crossing
-		 * cores: 36 us an avatar frame with them). synth_done() may
-		 * submit the next frame, never this one again.
+		 * COEFFS and BASIS only: the targets and one solve at most,
+		 * a few us, less than the hand-off to a worker and back
+		 * cost (a futex wake, lws_cancel_service()'s eventfd, two
+		 * context switches, the cache lines crossing cores: 36 us an
+		 * avatar frame with them). Done on the service thread, at
+		 * the end of this iteration of the loop (srv_avatar_flush);
+		 * synth_done() may submit the next frame, never this one
+		 * again (nothing changes meanwhile).
 		 */
 		double t0 = now_s();
 
@@ -541,104 +655,11 @@ synth_submit(struct srv_avatar *a)
 	srv_pool_submit(a->srv->pool, &j->job);
 }
 
-/*
- * A flush's COEFFS and BASIS frames, up to SYNTH_BATCH avatars a job: one
- * worker runs them all (a few us each: targets and a solve), one done()
- * publishes them all, so the hand-off's cost is shared by the batch and
- * the service thread keeps only the reading of emotions and the fan-out.
- */
-#define SYNTH_BATCH 128
-/*
- * From this many due frames a flush hands them to a worker; 0 (the
- * default): never, all on the service thread. OMOTE_SYNTH_BATCH_MIN in
- * the environment sets it (1: every flush a batch, for the tests of that
- * path). Off by default: on the shared machine (load 8-12, 400 avatars x
- * 2 COEFFS viewers, 4 interleaved runs) the batches' p99 was 67-160 ms
- * against 45-100 on the service thread, their server CPU per output
- * 0.95 x: the worker's extra wake-up waits for a core. On quiet cores,
- * where the service thread is the limit, they may pay (BENCHMARKS.md).
- */
-#define SYNTH_BATCH_MIN 0
-
-static int
-batch_min(void)
-{
-	static int min = -1;	/* service thread only */
-
-	if (min < 0) {
-		const char *e = getenv("OMOTE_SYNTH_BATCH_MIN");
-
-		min = e && atoi(e) >= 0 && atoi(e) <= SYNTH_BATCH ? atoi(e) :
-			SYNTH_BATCH_MIN;
-	}
-	return min;
-}
-
-struct srv_synth_batch {
-	struct srv_job job;
-	int n;
-	struct synth_job *j[SYNTH_BATCH];
-};
-
-static void
-batch_run(struct srv_job *job, struct srv_ring *ring)
-{
-	struct srv_synth_batch *b = (struct srv_synth_batch *)job;
-
-	for (int i = 0; i < b->n; i++) {
-		double t0 = now_s();
-
-		synth_run(&b->j[i]->job, ring);
-		b->j[i]->job.seconds = now_s() - t0;
-	}
-}
-
-static void
-batch_done(struct srv_job *job)
-{
-	struct srv_synth_batch *b = (struct srv_synth_batch *)job;
-	struct srv *s = b->j[0]->a->srv;
-
-	/* every avatar's outputs of the batch in one io_uring batch */
-	srv_fanout_begin(s->fanout);
-	for (int i = 0; i < b->n; i++) {
-		b->j[i]->job.cancelled = job->cancelled;
-		synth_done(&b->j[i]->job);
-	}
-	srv_fanout_end(s->fanout);
-	free(b);
-}
-
-static struct srv_synth_batch *
-batch_new(void)
-{
-	struct srv_synth_batch *b = calloc(1, sizeof(*b));
-
-	if (!b)
-		abort();
-	b->job.run = batch_run;
-	b->job.done = batch_done;
-	return b;
-}
-
-static void
-batch_add(struct srv *s, struct synth_job *j)
-{
-	if (s->batch->n == SYNTH_BATCH) {
-		srv_pool_submit(s->pool, &s->batch->job);
-		s->batch = batch_new();
-	}
-	s->batch->j[s->batch->n++] = j;
-}
-
 void
 srv_avatar_flush(struct srv *s)
 {
-	struct srv_synth_batch *b;
-
 	if (!s->due)
 		return;
-	s->batch = batch_min() ? batch_new() : NULL;
 	/* every avatar's outputs of this iteration in one batch: with two
 	 * viewers an avatar that is one io_uring_enter() for all of them */
 	srv_fanout_begin(s->fanout);
@@ -649,28 +670,16 @@ srv_avatar_flush(struct srv *s)
 		a->due_next = NULL;
 		a->busy = false;
 		s->flushing = true;
-		synth_submit(a);	/* into the batch, or a worker's job */
+		synth_submit(a);	/* may run it, or queue it for a worker */
 		s->flushing = false;
 		srv_avatar_unref(a);
-	}
-	b = s->batch;
-	s->batch = NULL;
-	if (!b) {
-		/* all ran above */
-	} else if (!b->n) {
-		free(b);
-	} else if (b->n < batch_min()) {
-		/* not worth a hand-off: here, at once */
-		batch_run(&b->job, NULL);
-		batch_done(&b->job);
-	} else {
-		srv_pool_submit(s->pool, &b->job);
 	}
 	srv_fanout_end(s->fanout);
 }
 
-void
-srv_avatar_request(struct srv_avatar *a)
+/* Another synthesis, whatever the weights: a viewer's mode, a warp. */
+static void
+request(struct srv_avatar *a)
 {
 	a->dirty = a->redo = true;
 	if (!a->busy)
@@ -813,7 +822,7 @@ srv_avatar_want(struct srv_avatar *a, int mode)
 	 * its frame: no mesh-only job meanwhile for each one that joins. */
 	if (mode == OMOTE__V1__MODE__FRAME &&
 	    !srv_engine_has_full(a->engine)) {
-		srv_avatar_full_start(a);
+		full_start(a);
 		return;
 	}
 	/* A new viewer must see the current state even if nothing changes;
@@ -826,11 +835,11 @@ srv_avatar_want(struct srv_avatar *a, int mode)
 			return;
 		}
 		a->key_wanted = true;
-		srv_avatar_request(a);
+		request(a);
 		return;
 	}
 	if (!o || !srv_output_has_mode(o, mode) || a->dirty)
-		srv_avatar_request(a);
+		request(a);
 }
 
 int

@@ -120,15 +120,6 @@ void srv_avatar_load(struct srv_avatar *a, struct srv_profile *p);
  */
 void srv_avatar_flush(struct srv *s);
 
-/* Another synthesis, whatever the weights: a viewer's mode, a warp
- * (room.c). */
-void srv_avatar_request(struct srv_avatar *a);
-/* room_full.c: starts building the full warp for FRAME unless it exists
- * or is being built; installs a built one (only between synthesis jobs,
- * engine.h). */
-void srv_avatar_full_start(struct srv_avatar *a);
-void srv_avatar_full_install(struct srv_avatar *a, struct om_warp *warp);
-
 /* New emotion (weights checked); transition_ms 0 jumps. */
 void srv_avatar_emotion(struct srv_avatar *a, const double w[OM_EXPR_COUNT],
 			uint32_t transition_ms, uint64_t seq,

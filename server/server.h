@@ -53,7 +53,6 @@ struct srv_session;
 struct srv_pool;
 struct srv_store;
 struct srv_fanout;
-struct srv_synth_batch;
 
 struct srv {
 	struct srv_options opt;
@@ -69,7 +68,6 @@ struct srv {
 	struct srv_avatar *due;		/* frames for srv_avatar_flush, by
 					 * srv_avatar.due_next, referenced */
 	bool flushing;			/* in srv_avatar_flush */
-	struct srv_synth_batch *batch;	/* srv_avatar_flush's (room.c) */
 	struct srv_fanout *fanout;	/* batched sends, or NULL (fanout.h) */
 	struct srv_session *sessions;	/* srv.sessions, doubly linked */
 	uint64_t next_session_id;

@@ -157,14 +157,6 @@ if server_python.found() and server_protoc.found()
 		depends: server_deps + [omote_exe], env: coeffs_env,
 		suite: 'integration', protocol: 'tap',
 		is_parallel: false, timeout: 180)
-	# the same through the worker pool's batches (every flush one)
-	coeffs_batch_env = coeffs_env
-	coeffs_batch_env.set('OMOTE_SYNTH_BATCH_MIN', '1')
-	test('server-coeffs-batch', server_python,
-		args: [files('integration/test_coeffs.py')],
-		depends: server_deps + [omote_exe], env: coeffs_batch_env,
-		suite: 'integration', protocol: 'tap',
-		is_parallel: false, timeout: 180)
 	# COEFFS figures on the demo avatar: set-up and frame bytes, error
 	benchmark('server-coeffs', server_python,
 		args: [files('integration/bench_coeffs.py')],
