@@ -169,7 +169,7 @@ cmd_export(int argc, char **argv)
 	rgb8 = malloc((size_t)scan->cols * (scan->rows + OM_GLTF_CAVITY_ROWS) * 3);
 	if (!rgb8)
 		goto oom;
-	om_gltf_texture(scan, rgb8);
+	om_gltf_texture(scan, warp, rgb8);
 	if (png_encode_rgb(scan->cols, scan->rows + OM_GLTF_CAVITY_ROWS, rgb8,
 			   &png, &png_len) < 0)
 		goto out;

@@ -296,45 +296,64 @@ err:
 }
 
 /*
- * The mouth cavity: a dark sheet CAVITY_MM behind the skin over the slit
- * and the lips around it (from CAVITY_ABOVE_MM above the slit to
+ * The mouth cavity: a sheet CAVITY_MM behind the skin over the slit and the
+ * lips around it (from CAVITY_ABOVE_MM above the neutral slit to
  * CAVITY_BELOW_MM below it, where the jaw drops to), so that the opened
- * mouth shows a dark inside rather than the back of the head's inner side
- * (the frame output's cavity, core/warp/raster_holes.c, does the same in
- * the image).
- * It is hidden behind the closed lips, does not move, samples the texture's
- * dark rows, and is sampled on the mesh's grid step.
+ * mouth shows its inside rather than the back of the head's inner side.
+ * Its rows follow the slit, split on it as the frame output's
+ * (core/warp/raster_holes.c): below, the texture's dark rows (the cavity);
+ * above, where a raised upper lip opens a gap (disgust, anger), the upper
+ * lip's colour, om_warp_lip_rgb in the texture's lip rows, v placed so that
+ * their blend is om_warp_lip_shade's (om_gltf_texture).
+ * It is hidden behind the closed lips, does not move, and is sampled on the
+ * mesh's grid step.
  */
 #define CAVITY_MM 10.0
 #define CAVITY_ABOVE_MM 8.0
 #define CAVITY_BELOW_MM 25.0
 
+/* Row and texture v of the sheet's node j of column c (j <= above: the
+ * lip's side, j == above on the slit; then the cavity's, from the slit). */
+static double
+cavity_node(const struct om_warp *warp, int step, int above, int c, int j,
+	    float *v)
+{
+	const struct om_scan *scan = om_warp_scan(warp);
+	double s = om_warp_slit_row(warp, c), r, t;
+	float all = (float)(scan->rows + OM_GLTF_CAVITY_ROWS);
+
+	if (j > above) {
+		*v = (scan->rows + 1.0f) / all;
+		return s + (double)(j - above - 1) * step;
+	}
+	r = s - (double)(above - j) * step;
+	t = (om_warp_lip_shade(warp, c, r) - (1.0 - OM_WARP_LIP_SHADE)) /
+	    OM_WARP_LIP_SHADE;
+	*v = (float)((scan->rows + 2.5 + t) / all);
+	return r;
+}
+
 static int
 cavity_add(const struct om_warp *warp, int step, struct verts *v)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
-	int cols = scan->cols, rows = scan->rows;
+	int cols = scan->cols;
 	double box[4];
-	int c0, c1, r0, r1;
-	float vstrip = (rows + OM_GLTF_CAVITY_ROWS / 2.0f) /
-		       (rows + OM_GLTF_CAVITY_ROWS);
+	int c0, c1, above, nc, nr;
 	size_t cells, n = 0, t = 0;
 	int32_t *id = NULL;
-	int nc, nr, ret = -ENOMEM;
+	int ret = -ENOMEM;
 	void *p;
 
 	if (!om_warp_slit_box(warp, box))
 		return 0;
 	c0 = (int)floor(box[0]) - 4;
 	c1 = (int)ceil(box[2]) + 4;
-	r0 = (int)floor(box[1] - CAVITY_ABOVE_MM / scan->pitch);
-	r1 = (int)ceil(box[3] + CAVITY_BELOW_MM / scan->pitch);
 	c0 = c0 < 0 ? 0 : c0;
 	c1 = c1 > cols - 1 ? cols - 1 : c1;
-	r0 = r0 < 0 ? 0 : r0;
-	r1 = r1 > rows - 1 ? rows - 1 : r1;
+	above = (int)ceil(CAVITY_ABOVE_MM / scan->pitch / step);
 	nc = c1 >= c0 ? (c1 - c0) / step + 1 : 0;
-	nr = r1 >= r0 ? (r1 - r0) / step + 1 : 0;
+	nr = above + 2 + (int)ceil(CAVITY_BELOW_MM / scan->pitch / step);
 	cells = (size_t)nc * nr;
 	if (!cells)
 		return 0;
@@ -346,10 +365,12 @@ cavity_add(const struct om_warp *warp, int step, struct verts *v)
 	v->index = p;
 	for (int j = 0; j < nr; j++)
 		for (int i = 0; i < nc; i++) {
-			float rho = scan->range[(size_t)(r0 + j * step) * cols +
-						c0 + i * step];
+			float vv;
+			double r = cavity_node(warp, step, above,
+					       c0 + i * step, j, &vv), rho;
 
-			id[j * nc + i] = om_range_valid(rho) &&
+			id[j * nc + i] = om_scan_range_at(scan, c0 + i * step, r,
+							  &rho) == 0 &&
 						 rho > CAVITY_MM + 1.0 ? -1 : -2;
 		}
 	for (int j = 0; j + 1 < nr; j++)
@@ -362,8 +383,9 @@ cavity_add(const struct om_warp *warp, int step, struct verts *v)
 			static const int order[6] = { 0, 3, 1, 0, 2, 3 };
 			uint32_t *o = v->index + (v->tri_n + t) * 3;
 
-			if (*q[0] == -2 || *q[1] == -2 || *q[2] == -2 || *q[3] == -2)
-				continue;
+			if (j == above || *q[0] == -2 || *q[1] == -2 ||
+			    *q[2] == -2 || *q[3] == -2)
+				continue;	/* (the split: no cell) */
 			for (int k = 0; k < 4; k++)
 				if (*q[k] == -1)
 					*q[k] = (int32_t)(v->n + n++);
@@ -379,16 +401,17 @@ cavity_add(const struct om_warp *warp, int step, struct verts *v)
 	v->uv = p;
 	for (int j = 0; j < nr; j++)
 		for (int i = 0; i < nc; i++) {
-			int c = c0 + i * step, r = r0 + j * step;
+			int c = c0 + i * step;
 			int32_t f = id[j * nc + i];
 			size_t k = (size_t)f - v->n;
-			double x[3], len;
+			double x[3], len, r, rho = 0.0;
+			float vv;
 
 			if (f < 0)
 				continue;
-			om_scan_point(scan, c, r,
-				      scan->range[(size_t)r * cols + c] - CAVITY_MM,
-				      x);
+			r = cavity_node(warp, step, above, c, j, &vv);
+			om_scan_range_at(scan, c, r, &rho);
+			om_scan_point(scan, c, r, rho - CAVITY_MM, x);
 			len = hypot(x[0], x[2]);
 			for (int d = 0; d < 3; d++)
 				v->cav_pos[k * 3 + d] = (float)(x[d] * MM);
@@ -396,7 +419,7 @@ cavity_add(const struct om_warp *warp, int step, struct verts *v)
 			v->cav_nrm[k * 3 + 1] = 0.0f;
 			v->cav_nrm[k * 3 + 2] = (float)(x[2] / len);
 			v->uv[f * 2] = (float)((c + 0.5) / cols);
-			v->uv[f * 2 + 1] = vstrip;
+			v->uv[f * 2 + 1] = vv;
 		}
 	v->n += n;
 	v->tri_n += t;
@@ -683,15 +706,31 @@ om_gltf_write_file(const char *path, const struct om_warp *warp,
 }
 
 void
-om_gltf_texture(const struct om_scan *scan, uint8_t *rgb8)
+om_gltf_texture(const struct om_scan *scan, const struct om_warp *warp,
+		uint8_t *rgb8)
 {
 	size_t n = (size_t)scan->cols * scan->rows * 3;
-	size_t pad = (size_t)scan->cols * OM_GLTF_CAVITY_ROWS;
+	double box[4];
 	/* the inside of a mouth: dark red, in sRGB */
 	static const uint8_t cavity[3] = { 38, 12, 14 };
 
 	for (size_t i = 0; i < n; i++)
 		rgb8[i] = om_srgb8(scan->rgb[i]);
-	for (size_t i = 0; i < pad; i++)
-		memcpy(rgb8 + n + i * 3, cavity, 3);
+	for (int c = 0; c < scan->cols; c++) {
+		uint8_t *px = rgb8 + n + (size_t)c * 3;
+		size_t row = (size_t)scan->cols * 3;
+		float lip[3];
+
+		for (int k = 0; k < OM_GLTF_CAVITY_ROWS; k++)
+			memcpy(px + k * row, cavity, 3);
+		if (!warp || !om_warp_slit_box(warp, box) ||
+		    !om_warp_lip_rgb(warp, c, lip))
+			continue;
+		/* the lip rows: on the slit (shaded), then 4 mm above it */
+		for (int d = 0; d < 3; d++) {
+			px[2 * row + d] = om_srgb8(lip[d] *
+						   (float)(1.0 - OM_WARP_LIP_SHADE));
+			px[3 * row + d] = om_srgb8(lip[d]);
+		}
+	}
 }

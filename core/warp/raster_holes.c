@@ -36,7 +36,7 @@ static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
 #define LIP_SAMPLE_MM0 1.5
 #define LIP_SAMPLE_MM1 3.5
 #define LIP_SAMPLES 3
-#define LIP_SHADE 0.35
+#define LIP_SHADE OM_WARP_LIP_SHADE
 #define LIP_SHADE_MM 4.0
 
 /* Point i's target of the last run in pixel coordinates (column, row). */
@@ -102,13 +102,19 @@ polyline_row(const double (*p)[2], int n, double c)
 	return p[n - 1][1];
 }
 
+double
+om_warp_slit_row(const struct om_warp *warp, double c)
+{
+	return polyline_row(warp->slit, SLIT_VERTS, c);
+}
+
 /* The upper lip's colour at column c, sampled in the neutral scan between
- * LIP_SAMPLE_MM0 and LIP_SAMPLE_MM1 above the neutral slit row s; false
- * when none of it has data. */
-static bool
-lip_colour(const struct om_warp *warp, double c, double s, float rgb[3])
+ * LIP_SAMPLE_MM0 and LIP_SAMPLE_MM1 above the neutral slit: core/warp.h. */
+bool
+om_warp_lip_rgb(const struct om_warp *warp, double c, float rgb[3])
 {
 	float sum[3] = { 0 }, rho, px[3];
+	double s = om_warp_slit_row(warp, c);
 	int n = 0;
 
 	for (int k = 0; k < LIP_SAMPLES; k++) {
@@ -128,6 +134,15 @@ lip_colour(const struct om_warp *warp, double c, double s, float rgb[3])
 	return n > 0;
 }
 
+double
+om_warp_lip_shade(const struct om_warp *warp, double c, double r)
+{
+	double s = om_warp_slit_row(warp, c);
+
+	return 1.0 - LIP_SHADE * fmax(1.0 - (s - r) * warp->s_r / LIP_SHADE_MM,
+				      0.0);
+}
+
 /* A pixel of the opened mouth at (c, r): the cavity where the jaw's opening
  * explains it, else the raised upper lip's colour (see LIP_SHADE). */
 static void
@@ -135,17 +150,16 @@ mouth_pixel(struct om_synth *synth, struct om_scan *out, size_t px, int c,
 	    int r)
 {
 	const struct om_warp *warp = synth->warp;
-	double s = polyline_row(warp->slit, SLIT_VERTS, c);
+	double s = om_warp_slit_row(warp, c);
 	float *rgb = out->rgb + px * 3, f;
 
 	out->range[px] = warp->scan->range[px] - CAVITY_RECESS_MM;
-	if (!(r < s) || !lip_colour(warp, c, s, rgb)) {
+	if (!(r < s) || !om_warp_lip_rgb(warp, c, rgb)) {
 		memcpy(rgb, cavity_rgb, sizeof(cavity_rgb));
 		synth->stats.cavity++;
 		return;
 	}
-	f = (float)(1.0 - LIP_SHADE * fmax(1.0 - (s - r) * warp->s_r /
-						   LIP_SHADE_MM, 0.0));
+	f = (float)om_warp_lip_shade(warp, c, r);
 	for (int d = 0; d < 3; d++)
 		rgb[d] *= f;
 	synth->stats.lip++;

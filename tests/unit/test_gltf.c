@@ -11,6 +11,7 @@
 #include <stdlib.h>
 
 #include "core/basis.h"
+#include "core/color.h"
 #include "core/gltf.h"
 #include "log_capture.h"
 #include "test.h"
@@ -289,7 +290,7 @@ file_holds_the_avatar(void)
 		CHECK(!strcmp(json_string_value(json_object_get(img, "mimeType")) ?: "",
 			      "image/png"));
 	}
-	/* the mouth cavity: vertices sampling the texture's dark rows, 10 mm
+	/* the mouth cavity: vertices sampling the texture's rows below the scan's, 10 mm
 	 * inside the skin, around the mouth, not moving */
 	{
 		size_t ncav = 0, badc = 0, m;
@@ -310,8 +311,9 @@ file_holds_the_avatar(void)
 			for (int j = 0; j < 3; j++)
 				x[j] = pos[v * 3 + j] * 1000.0;
 			om_scan_cylinder(scan, x, &c, &r, &rho);
-			skin = scan->range[(size_t)lround(r) * COLS + lround(c)];
-			badc += fabs(skin - rho - 10.0) > 0.01;
+			/* (its rows follow the slit: the skin between rows) */
+			badc += om_scan_range_at(scan, c, r, &skin) != 0 ||
+				fabs(skin - rho - 10.0) > 0.01;
 			badc += fabs(r - cr[1]) > 30.0 / scan->pitch;
 			badc += dp[v * 3] != 0 || dp[v * 3 + 1] != 0 ||
 				dp[v * 3 + 2] != 0;
@@ -515,6 +517,94 @@ region_fields_are_the_mesh_fields(void)
 	om_mesh_destroy(mesh);
 }
 
+/*
+ * The cavity's sheet is split on the neutral slit as the frame output's
+ * cavity (core/warp/raster_holes.c): above it, where a raised upper lip
+ * opens a gap (disgust), its vertices sample om_gltf_texture's lip rows:
+ * om_warp_lip_rgb's colour (mostly the lip's red: over 0.2 linear, twice
+ * green; skin at the corners, as FRAME), not dark, its v blending them as
+ * om_warp_lip_shade says; below it the dark rows.
+ */
+static void
+cavity_sheet_splits_at_the_slit(void)
+{
+	struct om_gltf_params params;
+	struct om_gltf_info info;
+	struct glb_file glb;
+	void *buf = NULL;
+	uint8_t png[40] = { 0x89, 'P', 'N', 'G' };	/* bytes, not checked */
+	uint8_t *tex = malloc((size_t)COLS * (ROWS + OM_GLTF_CAVITY_ROWS) * 3);
+	double *pos, *uv, vmin = (double)ROWS / (ROWS + OM_GLTF_CAVITY_ROWS);
+	size_t n, k, up = 0, down = 0, bad_up = 0, bad_down = 0, bad_shade = 0;
+	size_t red = 0;
+	json_t *attrs;
+
+	om_gltf_params_default(&params);
+	params.png = png;
+	params.png_len = sizeof(png);
+	CHECK(tex != NULL);
+	if (!tex || encode(cart, &params, &buf, &glb, &info) < 0) {
+		free(tex);
+		return;
+	}
+	om_gltf_texture(scan, cart, tex);
+	attrs = json_object_get(json_array_get(json_object_get(
+			glb_get(&glb, "meshes", 0), "primitives"), 0), "attributes");
+	pos = glb_accessor(&glb, attr(attrs, "POSITION"), &n, &k);
+	uv = glb_accessor(&glb, attr(attrs, "TEXCOORD_0"), &n, &k);
+	CHECK(pos && uv);
+	for (size_t v = 0; pos && uv && v < n; v++) {
+		double x[3], c, r, rho, s, t, f;
+		const uint8_t *px;
+		float lip[3];
+		long row;
+
+		if (uv[v * 2 + 1] <= vmin || uv[v * 2] >= 1.0)
+			continue;	/* not the cavity's */
+		for (int j = 0; j < 3; j++)
+			x[j] = pos[v * 3 + j] * 1000.0;
+		om_scan_cylinder(scan, x, &c, &r, &rho);
+		s = om_warp_slit_row(cart, c);
+		/* the texel (nearest) at the vertex's uv; v of the lip rows:
+		 * t = 0 on the slit's, 1 the unshaded */
+		row = (long)floor(uv[v * 2 + 1] * (ROWS + OM_GLTF_CAVITY_ROWS));
+		row = row > ROWS + OM_GLTF_CAVITY_ROWS - 1 ?
+			      ROWS + OM_GLTF_CAVITY_ROWS - 1 : row;
+		px = tex + ((size_t)row * COLS + (size_t)floor(uv[v * 2] * COLS)) * 3;
+		t = uv[v * 2 + 1] * (ROWS + OM_GLTF_CAVITY_ROWS) - ROWS - 2.5;
+		if (r < s - 0.01) {
+			up++;
+			f = om_warp_lip_shade(cart, c, r);
+			/* FRAME's colour: the lip's at the column, shaded
+			 * in the slit's row; not the cavity's dark */
+			bad_up += row < ROWS + 2 || px[0] <= 60 ||
+				  !om_warp_lip_rgb(cart, floor(uv[v * 2] * COLS), lip);
+			for (int d = 0; d < 3; d++)
+				bad_up += abs(px[d] - om_srgb8(lip[d] * (row == ROWS + 2 ?
+						1.0f - (float)OM_WARP_LIP_SHADE : 1.0f))) > 1;
+			red += px[0] > om_srgb8(0.2f) && px[0] > 2 * px[1];
+			bad_shade += fabs(1.0 - OM_WARP_LIP_SHADE +
+					  OM_WARP_LIP_SHADE * t - f) > 1e-3;
+		} else if (r > s + 0.01) {
+			down++;
+			bad_down += row >= ROWS + 2 || px[0] > 60 || px[1] > 30;
+		}
+	}
+	CHECK(up > 20);
+	CHECK(red > up / 2);	/* the lip's red (the corners: skin) */
+	CHECK(down > 20);
+	CHECK_INT_EQ(bad_up, 0);
+	CHECK_INT_EQ(bad_shade, 0);
+	CHECK_INT_EQ(bad_down, 0);
+	printf("# cavity sheet: %zu vertices above the slit (lip colour, %zu "
+	       "red), %zu below (dark)\n", up, red, down);
+	free(pos);
+	free(uv);
+	glb_close(&glb);
+	free(buf);
+	free(tex);
+}
+
 static void
 texture_is_srgb(void)
 {
@@ -528,7 +618,7 @@ texture_is_srgb(void)
 	s->rgb[3] = 0.002f;	/* the linear toe: 12.92 x */
 	s->rgb[4] = -1.0f;
 	s->rgb[5] = 7.0f;
-	om_gltf_texture(s, rgb);
+	om_gltf_texture(s, NULL, rgb);
 	CHECK_INT_EQ(rgb[0], 0);
 	CHECK_INT_EQ(rgb[1], 255);
 	CHECK_INT_EQ(rgb[2], 188);
@@ -556,6 +646,7 @@ main(void)
 	RUN(file_holds_the_avatar);
 	RUN(blends_equal_synthesis);
 	RUN(region_fields_are_the_mesh_fields);
+	RUN(cavity_sheet_splits_at_the_slit);
 	RUN(texture_is_srgb);
 	om_warp_destroy(cart);
 	om_scan_destroy(scan);

@@ -68,15 +68,23 @@ int om_gltf_write_file(const char *path, const struct om_warp *warp,
 		       const struct om_gltf_params *params,
 		       struct om_gltf_info *info, const struct om_log *log);
 
-/* Rows of the texture below the scan's image: the mouth cavity's colour. */
+/* Rows of the texture below the scan's image: the mouth cavity's sheet's
+ * colours (om_gltf_texture). */
 #define OM_GLTF_CAVITY_ROWS 4
 
 /*
  * The texture: the scan's colour image as 8-bit sRGB (glTF's base colour
  * textures are sRGB; the scan holds linear RGB), row 0 at the top, then
- * OM_GLTF_CAVITY_ROWS rows of the cavity's dark red. rgb8 is the caller's,
- * (rows + OM_GLTF_CAVITY_ROWS) x cols x 3, for the caller to encode as PNG.
+ * OM_GLTF_CAVITY_ROWS rows for the cavity's sheet: two of the cavity's dark
+ * red (below the neutral slit), then per column the raised upper lip's
+ * colour as the frame output shows it above the slit (om_warp_lip_rgb):
+ * shaded by 1 - OM_WARP_LIP_SHADE (on the slit), then unshaded (from 4 mm
+ * above it). warp is the one encoded (its scan is `scan`), or NULL: all four
+ * rows dark, as where the warp has no slit or a column no lip data. rgb8 is
+ * the caller's, (rows + OM_GLTF_CAVITY_ROWS) x cols x 3, for the caller to
+ * encode as PNG.
  */
-void om_gltf_texture(const struct om_scan *scan, uint8_t *rgb8);
+void om_gltf_texture(const struct om_scan *scan, const struct om_warp *warp,
+		     uint8_t *rgb8);
 
 #endif

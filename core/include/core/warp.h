@@ -176,6 +176,26 @@ void om_warp_eval(const struct om_warp *warp, const double *alpha,
 bool om_warp_slit_box(const struct om_warp *warp, double box[4]);
 
 /*
+ * The colour om_synth_frame gives the gap a raised upper lip opens above
+ * the neutral slit (core/warp/raster_holes.c), for callers that draw it
+ * themselves (the glTF export's cavity sheet). The slit needs the warp's
+ * slit (om_warp_slit_box true):
+ * om_warp_slit_row: the neutral slit's row at scan column c (its end rows
+ * beyond its ends); a pixel above it (a smaller row) shows the lip, one on
+ * or below it the dark cavity.
+ * om_warp_lip_rgb: the upper lip's linear colour at column c, sampled in
+ * the neutral scan 1.5-3.5 mm above the slit; false when none has data
+ * (the pixel stays the cavity's).
+ * om_warp_lip_shade: the factor on that colour at row r above the slit, from
+ * 1 - OM_WARP_LIP_SHADE on the slit rising linearly to 1 at 4 mm above it
+ * (the lip's underside, turned away).
+ */
+#define OM_WARP_LIP_SHADE 0.35
+double om_warp_slit_row(const struct om_warp *warp, double c);
+bool om_warp_lip_rgb(const struct om_warp *warp, double c, float rgb[3]);
+double om_warp_lip_shade(const struct om_warp *warp, double c, double r);
+
+/*
  * True when the segment p-q (scan columns and rows) properly crosses the
  * mouth slit (false without one): the rule that keeps the warp's triangles
  * and kernels from spanning the mouth, for callers that build their own
