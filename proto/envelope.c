@@ -229,6 +229,48 @@ check_frame(const Omote__V1__Frame *f, char *why, size_t why_len)
 	return check_weights("Frame", f->n_weights, true, why, why_len);
 }
 
+/* MeshInit.eyes: at most one of each side, finite geometry, three iris
+ * channels, lift_psi 6 rows of the points (COEFFS) or none. */
+static int
+check_eyes(const Omote__V1__MeshInit *m, char *why, size_t why_len)
+{
+	unsigned seen = 0;
+
+	if (m->n_eyes > 2)
+		return bad(why, why_len, "MeshInit: %zu eyes, at most 2",
+			   m->n_eyes);
+	for (size_t k = 0; k < m->n_eyes; k++) {
+		const Omote__V1__MeshEye *e = m->eyes[k];
+		const float f[] = { e->inner_x, e->inner_y, e->u_x, e->u_y,
+				    e->up_x, e->up_y, e->lid_bulge_mm,
+				    e->neutral_gap_mm, e->iris_t };
+		bool ok = e->side < 2 && !(seen & (1u << e->side)) &&
+			  e->length_mm > 0 && e->iris_radius_mm > 0 &&
+			  e->s_c > 0 && e->s_r > 0 && e->n_iris_rgb == 3 &&
+			  isfinite(e->length_mm) && isfinite(e->s_c) &&
+			  isfinite(e->s_r) && isfinite(e->iris_radius_mm);
+
+		for (size_t j = 0; j < sizeof(f) / sizeof(f[0]); j++)
+			ok = ok && isfinite(f[j]);
+		for (size_t j = 0; ok && j < e->n_iris_rgb; j++)
+			ok = isfinite(e->iris_rgb[j]);
+		if (!ok)
+			return bad(why, why_len, "MeshInit: eye %zu (side %u): "
+				   "a side twice or not 0/1, a length, scale "
+				   "or radius not positive, a value not "
+				   "finite, or not 3 iris channels", k,
+				   e->side);
+		seen |= 1u << e->side;
+		if (e->lift_psi.len != (uint64_t)m->point_count * 6 * 4)
+			return bad(why, why_len, "MeshInit: eye %zu has %zu "
+				   "lift_psi bytes, expected %llu (6 rows of "
+				   "%u points)", k, e->lift_psi.len,
+				   (unsigned long long)m->point_count * 24,
+				   m->point_count);
+	}
+	return 0;
+}
+
 static int
 check_mesh_init(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 {
@@ -258,6 +300,8 @@ check_mesh_init(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 				   "MeshInit: basis %zu has %zu bytes, "
 				   "expected %llu", k, m->basis[k].len,
 				   (unsigned long long)(vc * 12));
+	if (check_eyes(m, why, why_len) < 0)
+		return -EBADMSG;
 	/* COEFFS: Psi vertex_count x point_count floats, a pixel a vertex
 	 * on the grid, and the image domain's scales */
 	if (!m->psi.len && !m->point_count && !m->pixels.len)
@@ -310,6 +354,13 @@ check_mesh_delta(const Omote__V1__MeshDelta *d, char *why, size_t why_len)
 			   "MeshDelta: %zu vertex bytes and %zu value bytes "
 			   "do not make n uint32 and n*3 int16",
 			   d->vertices.len, d->values.len);
+	if (d->n_eye_lifts % 6 || d->n_eye_lifts > 12)
+		return bad(why, why_len, "MeshDelta: %zu eye lifts, not 6 "
+			   "per eye for at most 2 eyes", d->n_eye_lifts);
+	for (size_t k = 0; k < d->n_eye_lifts; k++)
+		if (!isfinite(d->eye_lifts[k]))
+			return bad(why, why_len, "MeshDelta: eye lift %zu is "
+				   "not finite", k);
 	return check_weights("MeshDelta", d->n_weights, true, why, why_len);
 }
 

@@ -50,8 +50,11 @@ int om_envelope_pack(const Omote__V1__Envelope *env, size_t headroom,
  * bytes; weights: six (Frame and MeshDelta: or none); MeshInit of COEFFS:
  * psi vertex_count*point_count*4 bytes, pixels vertex_count*4, each in the
  * cols x rows grid, domain "cartesian" or "image" with positive s_c and
- * s_r; Coeffs: alpha of 1 .. OM_PROTO_POINTS_MAX points x 12 bytes and six
- * weights. Other messages pass.
+ * s_r; MeshInit.eyes: at most one per side, finite with positive length,
+ * scales and iris radius, three iris channels, lift_psi point_count*24
+ * bytes; MeshDelta.eye_lifts: 6 per eye, at most 12, finite; Coeffs: alpha
+ * of 1 .. OM_PROTO_POINTS_MAX points x 12 bytes and six weights. Other
+ * messages pass.
  * Returns 0, or -EBADMSG with a one-line reason in `why` (may be NULL).
  */
 int om_envelope_check_output(const Omote__V1__Envelope *env, char *why,

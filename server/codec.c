@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/eyeball.h"
 #include "core/mem.h"
 #include "fcodec.h"
 
@@ -139,9 +140,43 @@ mesh_init(const struct srv_engine *e, bool basis, bool coeffs)
 	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
 	Omote__V1__MeshInit m = OMOTE__V1__MESH_INIT__INIT;
 	ProtobufCBinaryData fields[OM_EXPR_COUNT];
+	Omote__V1__MeshEye eye[2], *eyes[2];
+	float iris[2][3];
 	struct srv_mesh_view v;
 
 	srv_engine_mesh(e, &v);
+	for (int k = 0; !basis && k < v.n_eyes; k++) {
+		const struct om_eye *o = &v.eyes[k];
+
+		omote__v1__mesh_eye__init(&eye[k]);
+		eye[k].side = (uint32_t)o->side;
+		eye[k].inner_x = (float)o->a[0];
+		eye[k].inner_y = (float)o->a[1];
+		eye[k].u_x = (float)o->u[0];
+		eye[k].u_y = (float)o->u[1];
+		eye[k].up_x = (float)o->up[0];
+		eye[k].up_y = (float)o->up[1];
+		eye[k].length_mm = (float)o->len;
+		eye[k].lid_bulge_mm = (float)o->kc;
+		eye[k].neutral_gap_mm = (float)o->a0;
+		eye[k].iris_t = (float)o->tc;
+		eye[k].iris_radius_mm = (float)o->iris_r;
+		eye[k].s_c = (float)o->s_c;
+		eye[k].s_r = (float)o->s_r;
+		eye[k].upper_point = (uint32_t)o->upper;
+		eye[k].lower_point = (uint32_t)o->lower;
+		memcpy(iris[k], o->iris_rgb, sizeof(iris[k]));
+		eye[k].n_iris_rgb = 3;
+		eye[k].iris_rgb = iris[k];
+		if (coeffs)
+			eye[k].lift_psi = bytes(v.eye_rows + (size_t)k *
+						OM_EYE_LIFTS * v.points,
+						OM_EYE_LIFTS * v.points *
+						sizeof(float));
+		eyes[k] = &eye[k];
+		m.n_eyes = (size_t)k + 1;
+		m.eyes = eyes;
+	}
 	m.vertex_count = (uint32_t)v.vertex_count;
 	m.positions = bytes(v.position, v.vertex_count * 3 * sizeof(float));
 	m.uvs = bytes(v.uv, v.vertex_count * 2 * sizeof(float));
@@ -367,6 +402,8 @@ srv_codec_mesh_delta(const struct srv_output *o,
 	d.values = bytes(val, n * 3 * sizeof(*val));
 	d.n_weights = OM_EXPR_COUNT;
 	d.weights = weights;
+	d.n_eye_lifts = (size_t)o->n_eye_lifts;
+	d.eye_lifts = (float *)o->eye_lifts;
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_DELTA;
 	env.mesh_delta = &d;
 	m = srv_codec_pack(&env);

@@ -51,6 +51,9 @@ struct srv_output {
 	size_t nv;
 	int16_t *mesh;			/* nv x 3, or NULL */
 	float *alpha;			/* alpha_len, or NULL (COEFFS) */
+	/* MESH: the closed eyes' lifts (srv_synth_eye_lifts), or none */
+	float eye_lifts[SRV_EYE_LIFTS_MAX];
+	int n_eye_lifts;
 	size_t alpha_len;		/* the model's points x 3 */
 	struct srv_msg *frame_key, *mesh_key, *basis, *coeffs;
 	/* FRAME_PACKED, made by the worker with the output: the key frame

@@ -16,6 +16,7 @@
 
 #include "core/basis.h"
 #include "core/color.h"
+#include "core/eyeball.h"
 #include "core/exr.h"
 #include "core/folds.h"
 #include "core/holes.h"
@@ -50,6 +51,11 @@ struct srv_engine {
 	float *basis;			/* 6 x V x 3 */
 	float *psi;			/* V x points, COEFFS */
 	double s_c, s_r;
+	/* the closed eyes FRAME opens (core/eyeball.h) and their lift rows,
+	 * n_eyes x OM_EYE_LIFTS x points, for COEFFS */
+	struct om_eye eyes[2];
+	int n_eyes;
+	float *eye_rows;
 };
 
 struct srv_synth {
@@ -259,7 +265,24 @@ copy_psi(struct srv_engine *e)
 			       reg + i * n, n * sizeof(*reg));
 	free(reg);
 	om_warp_scales(e->warp, &e->s_c, &e->s_r);
-	return rc;
+	if (rc < 0)
+		return rc;
+	/* the closed eyes: a COEFFS viewer computes their lifts from alpha */
+	e->n_eyes = om_warp_closed_eyes(e->warp, e->eyes);
+	e->eye_rows = calloc((size_t)OM_EYE_LIFTS * 2 * n + 1,
+			     sizeof(*e->eye_rows));
+	if (!e->eye_rows)
+		return -ENOMEM;
+	for (int k = 0; k < e->n_eyes; k++)
+		if (om_eye_lift_rows(e->warp, &e->eyes[k], e->eye_rows +
+				     (size_t)k * OM_EYE_LIFTS * n) < 0) {
+			/* no range at its lash line: FRAME paints none */
+			memmove(&e->eyes[k], &e->eyes[k + 1],
+				(size_t)(e->n_eyes - k - 1) * sizeof(e->eyes[0]));
+			e->n_eyes--;
+			k--;
+		}
+	return 0;
 }
 
 /*
@@ -439,7 +462,8 @@ srv_engine_destroy(struct srv_engine *e)
 	om_warp_destroy(e->warp);
 	om_warp_destroy(e->full);
 	om_scan_destroy(e->scan);
-	OM_FREE_ALL(e->region_vertex, e->texture, e->basis, e->psi, e);
+	OM_FREE_ALL(e->region_vertex, e->texture, e->basis, e->psi,
+		    e->eye_rows, e);
 }
 
 void
@@ -475,6 +499,9 @@ srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m)
 	m->pixel = e->pixel;
 	m->s_c = e->s_c;
 	m->s_r = e->s_r;
+	m->eyes = e->eyes;
+	m->n_eyes = e->n_eyes;
+	m->eye_rows = e->eye_rows;
 }
 
 int
@@ -648,6 +675,23 @@ srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 			mesh[3 * v + k] = quant_mesh(d[3 * i + k]);
 	}
 	return 0;
+}
+
+int
+srv_synth_eye_lifts(const struct srv_synth *s, float *lifts)
+{
+	const struct srv_engine *e = s->e;
+	double l[OM_EYE_LIFTS];
+	bool any = false;
+
+	for (int k = 0; k < e->n_eyes; k++) {
+		if (!om_synth_eye_lifts(s->synth, &e->eyes[k], l))
+			memset(l, 0, sizeof(l));
+		any = any || om_eye_open(&e->eyes[k], l[0]) > 0;
+		for (int j = 0; j < OM_EYE_LIFTS; j++)
+			lifts[k * OM_EYE_LIFTS + j] = (float)l[j];
+	}
+	return any ? e->n_eyes * OM_EYE_LIFTS : 0;
 }
 
 int

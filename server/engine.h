@@ -79,6 +79,8 @@ size_t srv_engine_bytes(const struct srv_engine *e, bool with_full);
 void srv_engine_geometry(const struct srv_engine *e, struct srv_geometry *g);
 
 /* The neutral mesh (borrowed, valid while the engine lives). */
+struct om_eye;
+
 struct srv_mesh_view {
 	size_t vertex_count, triangle_count;
 	const float *position;		/* V x 3, mm */
@@ -94,6 +96,11 @@ struct srv_mesh_view {
 	size_t points;
 	const uint32_t *pixel;		/* V: r * cols + c */
 	double s_c, s_r;
+	/* MESH, COEFFS: the closed eyes (core/eyeball.h) and, for COEFFS,
+	 * their lift rows (n_eyes x OM_EYE_LIFTS x points floats) */
+	const struct om_eye *eyes;
+	int n_eyes;
+	const float *eye_rows;
 };
 
 void srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m);
@@ -120,6 +127,12 @@ void srv_synth_set_folds(struct srv_synth *s, bool on);
  */
 int srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 		  uint16_t *range, uint8_t *rgb, int16_t *mesh);
+
+/* MESH: the lifts of the closed eyes (SRV_EYE_LIFTS_MAX floats, the
+ * eyes of srv_mesh_view in order, core/eyeball.h) after a run with mesh;
+ * returns how many were written, 0 when no eye's lid rose. */
+#define SRV_EYE_LIFTS_MAX 12
+int srv_synth_eye_lifts(const struct srv_synth *s, float *lifts);
 
 /* The model's point count n: a COEFFS frame's alpha is n x 3 floats. */
 int srv_engine_points(const struct srv_engine *e);

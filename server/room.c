@@ -276,6 +276,8 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 		return;
 	}
 	j->rc = srv_synth_run(a->synth, j->w, o->range, o->rgb, o->mesh);
+	if (j->rc == 0 && o->mesh)	/* the closed eyes' lids (MeshDelta) */
+		o->n_eye_lifts = srv_synth_eye_lifts(a->synth, o->eye_lifts);
 	if (j->rc == 0 && j->coeffs)	/* the view mesh's run solved it */
 		j->rc = srv_synth_alpha(a->synth, j->w, !j->mesh, o->alpha);
 	/* Coded here, not on the service thread: milliseconds per frame. */

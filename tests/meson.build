@@ -12,7 +12,7 @@ unit_tests += ['exr', 'landmarks', 'model']
 # reference, and the choice between them) and the raster; test_warp, with
 # threads, is below
 unit_tests += ['raster', 'raster_coarse', 'mesh', 'psi_half', 'subset',
-	'kernel', 'folds']
+	'kernel', 'folds', 'eyeball']
 # data
 unit_tests += ['import', 'demo']
 # enrolment (issue 21)

@@ -36,22 +36,24 @@
  */
 #include "config.h"
 
+#include <errno.h>
 #include <math.h>
 #include <string.h>
 
+#include "core/eyeball.h"
 #include "eyeball.h"
 #include "raster_holes.h"
 
 #define CLOSED_MM 1.0		/* lid landmarks nearer: a closed eye */
-#define OPEN_MIN_MM 0.05	/* smaller rises paint nothing */
+#define OPEN_MIN_MM OM_EYE_OPEN_MIN_MM	/* smaller rises paint nothing */
 #define IRIS_OF_WIDTH (11.7 / 30.0)	/* iris diameter / eye width */
 #define PUPIL_OF_IRIS 0.32
 #define LIMBUS_OF_IRIS 0.18	/* the darker ring's width */
 #define LASH_MM 0.7		/* the upper lid's lash line */
 #define SHADOW_MM 1.8		/* the lid's shadow on the eyeball */
 #define RECESS_MM 0.6		/* the eyeball behind the lid margin */
-#define SAMPLES 5		/* lash line moves evaluated along it */
-#define OPEN_RAMP_MM 2.0	/* the rise that opens a closed eye to a0 */
+#define SAMPLES OM_EYE_SAMPLES	/* lash line moves evaluated along it */
+#define OPEN_RAMP_MM OM_EYE_OPEN_RAMP_MM	/* opens a closed eye to a0 */
 #define IRIS_UNDER_MM 0.5	/* the iris's bottom under the lower lid */
 
 /* Linear RGB: a slightly warm white, a medium brown iris, the pupil, the
@@ -77,7 +79,7 @@ up_unit(const double u[2], double w[2])
 /* Along (t, 0 .. 1 from the inner corner) and up (h, mm) of the point
  * (x, y) (mm) in closed eye e's frame. */
 static void
-eye_th(const struct om_warp_eye *e, double x, double y, double *t, double *h)
+build_th(const struct om_warp_eye *e, double x, double y, double *t, double *h)
 {
 	double w[2];
 
@@ -157,7 +159,7 @@ closed_build(const struct om_warp *warp, const struct om_landmarks *lm,
 		return false;
 	e->u[0] = (p[1][0] - p[0][0]) / e->len;
 	e->u[1] = (p[1][1] - p[0][1]) / e->len;
-	eye_th(e, p[2][0], p[2][1], &t, &h);
+	build_th(e, p[2][0], p[2][1], &t, &h);
 	if (!(t > 0.1 && t < 0.9))
 		return false;
 	e->kc = h / (t * (1 - t));
@@ -186,51 +188,139 @@ om__eyeball_build(struct om_warp *warp, const struct om_landmarks *lm)
 			closed_build(warp, lm, eye_ids[k], &warp->eyes[k]);
 }
 
-/* Upward move (mm) of warp point i in the last run. */
-static double
-point_rise(const struct om_synth *synth, const struct om_warp_eye *e, int i)
+/* The public view of closed eye k. */
+static void
+eye_of(const struct om_warp *warp, int k, struct om_eye *o)
 {
-	const struct om_warp *warp = synth->warp;
-	double px[2], w[2];
+	const struct om_warp_eye *e = &warp->eyes[k];
 
-	om__raster_target_px(synth, i, px);
-	up_unit(e->u, w);
-	return (px[0] - warp->src_img[i][0]) * warp->s_c * w[0] +
-	       (px[1] - warp->src_img[i][1]) * warp->s_r * w[1];
+	*o = (struct om_eye){ .side = k, .len = e->len, .kc = e->kc,
+			      .a0 = e->a0, .tc = e->tc, .iris_r = e->iris_r,
+			      .s_c = warp->s_c, .s_r = warp->s_r,
+			      .upper = eye_ids[k][2], .lower = eye_ids[k][3] };
+	memcpy(o->a, e->a, sizeof(o->a));
+	memcpy(o->u, e->u, sizeof(o->u));
+	up_unit(e->u, o->up);
+	memcpy(o->iris_rgb, iris_rgb, sizeof(o->iris_rgb));
 }
 
-/* The upward move (mm) of the lash line at SAMPLES places along it, from
- * the warp's own field (image domain: the closed lid's skin, the lower
- * lid's edge, goes where the warp takes it). */
+int
+om_warp_closed_eyes(const struct om_warp *warp, struct om_eye eyes[2])
+{
+	int n = 0;
+
+	if (!warp->params.eyes || warp->params.domain != OM_DOMAIN_IMAGE)
+		return 0;
+	for (int k = 0; k < 2; k++)
+		if (warp->eyes[k].closed)
+			eye_of(warp, k, &eyes[n++]);
+	return n;
+}
+
+/* Along (t) and up (h, mm) of (x, y) (mm) in eye e's frame. */
+static void
+eye_th(const struct om_eye *e, double x, double y, double *t, double *h)
+{
+	x -= e->a[0];
+	y -= e->a[1];
+	*t = (x * e->u[0] + y * e->u[1]) / e->len;
+	*h = x * e->up[0] + y * e->up[1];
+}
+
+/* The lash line's sample k (0 .. SAMPLES - 1): its place (mm) and the
+ * pixel it falls on; false off the scan or without range there. */
 static bool
-lash_moves(const struct om_synth *synth, const struct om_warp_eye *e,
-	   double m[SAMPLES])
+lash_sample(const struct om_warp *warp, const struct om_eye *e, int k,
+	    double img[2], double p[3])
+{
+	const struct om_scan *scan = warp->scan;
+	double t = (k + 1.0) / (SAMPLES + 1), hl = e->kc * t * (1 - t);
+	double x = e->a[0] + t * e->len * e->u[0] + hl * e->up[0];
+	double y = e->a[1] + t * e->len * e->u[1] + hl * e->up[1];
+	int c, r;
+
+	img[0] = x / warp->s_c;
+	img[1] = y / warp->s_r;
+	c = (int)lround(img[0]);
+	r = (int)lround(img[1]);
+	if (c < 0 || r < 0 || c >= scan->cols || r >= scan->rows)
+		return false;
+	p[0] = x;
+	p[1] = y;
+	p[2] = scan->range[(size_t)r * scan->cols + c];
+	return om_range_valid((float)p[2]);
+}
+
+/* Upward move (mm) of warp point i in the last run. */
+static double
+point_rise(const struct om_synth *synth, const struct om_eye *e, int i)
 {
 	const struct om_warp *warp = synth->warp;
-	const struct om_scan *scan = warp->scan;
-	double w[2];
+	double px[2];
+
+	om__raster_target_px(synth, i, px);
+	return (px[0] - warp->src_img[i][0]) * warp->s_c * e->up[0] +
+	       (px[1] - warp->src_img[i][1]) * warp->s_r * e->up[1];
+}
+
+/* The rise, then the upward move (mm) of the lash line at SAMPLES places
+ * along it, from the warp's own field (image domain: the closed lid's
+ * skin, the lower lid's edge, goes where the warp takes it). */
+bool
+om_synth_eye_lifts(const struct om_synth *synth, const struct om_eye *e,
+		   double lift[OM_EYE_LIFTS])
+{
+	const struct om_warp *warp = synth->warp;
 
 	if (warp->params.domain != OM_DOMAIN_IMAGE)
 		return false;
-	up_unit(e->u, w);
+	lift[0] = point_rise(synth, e, e->upper) -
+		  point_rise(synth, e, e->lower);
 	for (int k = 0; k < SAMPLES; k++) {
-		double t = (k + 1.0) / (SAMPLES + 1), hl = e->kc * t * (1 - t);
-		double x = e->a[0] + t * e->len * e->u[0] + hl * w[0];
-		double y = e->a[1] + t * e->len * e->u[1] + hl * w[1];
-		double img[2] = { x / warp->s_c, y / warp->s_r }, p[3], d[3];
-		int c = (int)lround(img[0]), r = (int)lround(img[1]);
+		double img[2], p[3], d[3];
 
-		if (c < 0 || r < 0 || c >= scan->cols || r >= scan->rows)
-			return false;
-		p[0] = x;
-		p[1] = y;
-		p[2] = scan->range[(size_t)r * scan->cols + c];
-		if (!om_range_valid((float)p[2]))
+		if (!lash_sample(warp, e, k, img, p))
 			return false;
 		om_warp_eval(warp, synth->alpha, img, p, d);
-		m[k] = d[0] * w[0] + d[1] * w[1];
+		lift[1 + k] = d[0] * e->up[0] + d[1] * e->up[1];
 	}
 	return true;
+}
+
+/* Psi (n floats) at scan position img, domain point p. */
+static void
+psi_row(const struct om_warp *warp, const double img[2], const double p[3],
+	float *row)
+{
+	double alpha[WARP_MAX * 3] = { 0 }, d[3];
+
+	for (int i = 0; i < warp->n; i++) {
+		alpha[i] = 1;
+		om_warp_eval(warp, alpha, img, p, d);
+		row[i] = (float)d[0];
+		alpha[i] = 0;
+	}
+}
+
+int
+om_eye_lift_rows(const struct om_warp *warp, const struct om_eye *e,
+		 float *rows)
+{
+	const int n = warp->n;
+	float *lo = rows + (size_t)n;	/* scratch: row 1, rewritten below */
+
+	psi_row(warp, warp->src_img[e->upper], warp->src[e->upper], rows);
+	psi_row(warp, warp->src_img[e->lower], warp->src[e->lower], lo);
+	for (int i = 0; i < n; i++)
+		rows[i] -= lo[i];
+	for (int k = 0; k < SAMPLES; k++) {
+		double img[2], p[3];
+
+		if (!lash_sample(warp, e, k, img, p))
+			return -EINVAL;
+		psi_row(warp, img, p, rows + (size_t)(1 + k) * n);
+	}
+	return 0;
 }
 
 /* m at t, linear between the samples, flat beyond the end ones. */
@@ -266,7 +356,7 @@ mix3(float *dst, const float *src, double a)
 /* The eyeball's colour at x (mm along the eye from its middle, towards the
  * outer corner) and y (mm up from the iris's centre); t along the eye. */
 static void
-eyeball_rgb(const struct om_warp_eye *e, double x, double y, double t,
+eyeball_rgb(const struct om_eye *e, double x, double y, double t,
 	    float rgb[3])
 {
 	double half = e->len / 2, R = e->iris_r, rr = hypot(x, y);
@@ -292,7 +382,7 @@ eyeball_rgb(const struct om_warp_eye *e, double x, double y, double t,
 		fib *= 1 + 0.45 * exp(-pow((rr / R - 0.48) / 0.1, 2));
 		lim = 1 - 0.6 * smooth(1 - 2 * LIMBUS_OF_IRIS, 1.0, rr / R);
 		for (int d = 0; d < 3; d++)
-			iris[d] = (float)(iris_rgb[d] * fib * lim);
+			iris[d] = (float)(e->iris_rgb[d] * fib * lim);
 		mix3(rgb, iris, 1 - smooth(R - 0.3, R + 0.3, rr));
 		mix3(rgb, pupil_rgb,
 		     1 - smooth(PUPIL_OF_IRIS * R - 0.25, PUPIL_OF_IRIS * R + 0.25, rr));
@@ -302,37 +392,85 @@ eyeball_rgb(const struct om_warp_eye *e, double x, double y, double t,
 	}
 }
 
+double
+om_eye_open(const struct om_eye *e, double rise)
+{
+	if (!(rise > OPEN_MIN_MM))
+		return 0;
+	return rise + e->a0 * fmin(1, rise / OPEN_RAMP_MM);
+}
+
 /*
  * Where a closed eye's upper lid rose (its point's rise above the lower
- * lid point's), the frame shows the eyeball: the band from the moved lash
- * line up to the lid's new edge takes the eyeball's colour (the edges
- * antialiased over 1.5 pixels), its range RECESS_MM behind the lid's, and
- * the skin over the new edge the lash line; touched grows to hold them.
+ * lid point's), the eyeball shows: the band from the moved lash line up
+ * to the lid's new edge takes the eyeball's colour (the edges antialiased
+ * over aa), and the skin over the new edge the lash line.
  */
-static void
-paint(const struct om_synth *synth, const struct om_warp_eye *e,
-      const int id[4], struct om_scan *out, struct box *touched)
+double
+om_eye_shade(const struct om_eye *e, const double lift[OM_EYE_LIFTS],
+	     double x, double y, double aa, float rgb[3])
 {
-	const struct om_warp *warp = synth->warp;
-	double m[SAMPLES], rise, open, cy, aa = 1.5 * fmax(warp->s_c, warp->s_r);
-	double x0, x1, y0, y1, bx, by;
-	int c0, c1, r0, r1;
+	const double *m = lift + 1;
+	double open = om_eye_open(e, lift[0]), t, h, lo, hi, cov, cy;
+	float ball[3];
 
-	rise = point_rise(synth, e, id[2]) - point_rise(synth, e, id[3]);
-	if (!(rise > OPEN_MIN_MM) || !lash_moves(synth, e, m))
-		return;
-	open = rise + e->a0 * fmin(1, rise / OPEN_RAMP_MM);
+	if (!(open > 0))
+		return 0;
+	eye_th(e, x, y, &t, &h);
+	if (!(t > 0 && t < 1))
+		return 0;
+	lo = e->kc * t * (1 - t) + lash_at(m, t);
+	hi = lo + open * 4 * t * (1 - t);
+	if (h > hi && h < hi + LASH_MM + aa) {
+		/* the upper lid's margin: its lashes */
+		double a = (1 - smooth(0, LASH_MM + aa, h - hi)) *
+			   smooth(0, 0.08, t * (1 - t)) * 0.85 *
+			   fmin(1, open / 0.8);
+
+		mix3(rgb, lash_rgb, a);
+		return -1;
+	}
+	cov = smooth(-aa / 2, aa / 2, h - lo) * smooth(-aa / 2, aa / 2, hi - h);
+	if (!(cov > 0))
+		return 0;
 	/* the iris's centre, up from the corners' line: its bottom under the
 	 * neutral lash line in the middle */
 	cy = e->kc / 4 + e->iris_r - IRIS_UNDER_MM;
+	eyeball_rgb(e, (t - e->tc) * e->len, h - cy, t, ball);
+	/* the lid's shadow from above, a softer one from the lower lid */
+	for (int d = 0; d < 3; d++)
+		ball[d] *= (float)((0.4 + 0.6 * smooth(0, SHADOW_MM, hi - h)) *
+				   (0.7 + 0.3 * smooth(0, 0.8, h - lo)));
+	mix3(rgb, ball, cov);
+	return cov;
+}
+
+/* The frame's eyeball of closed eye e: om_eye_shade over the box of the
+ * corners and the lid's edge, the eyeball's range RECESS_MM behind the
+ * lid's; touched grows to hold what changed. */
+static void
+paint(const struct om_synth *synth, const struct om_eye *e,
+      struct om_scan *out, struct box *touched)
+{
+	const struct om_warp *warp = synth->warp;
+	double lift[OM_EYE_LIFTS], open, aa = 1.5 * fmax(warp->s_c, warp->s_r);
+	double x0, x1, y0, y1, bx, by, mid;
+	int c0, c1, r0, r1;
+
+	if (!om_synth_eye_lifts(synth, e, lift))
+		return;
+	open = om_eye_open(e, lift[0]);
+	if (!(open > 0))
+		return;
+	mid = lift[1 + SAMPLES / 2];
 	/* the box: the corners, and the lid's edge's top */
 	bx = e->a[0] + e->len * e->u[0];
 	by = e->a[1] + e->len * e->u[1];
 	x0 = fmin(e->a[0], bx);
 	x1 = fmax(e->a[0], bx);
 	y0 = fmin(e->a[1], by) - fabs(e->kc) / 4 - open - 3 * LASH_MM -
-	     fabs(m[SAMPLES / 2]) - 2;
-	y1 = fmax(e->a[1], by) + fabs(e->kc) / 4 + fabs(m[SAMPLES / 2]) + 2;
+	     fabs(mid) - 2;
+	y1 = fmax(e->a[1], by) + fabs(e->kc) / 4 + fabs(mid) + 2;
 	c0 = (int)fmax(floor(x0 / warp->s_c) - 1, 0);
 	c1 = (int)fmin(ceil(x1 / warp->s_c) + 1, out->cols - 1);
 	r0 = (int)fmax(floor(y0 / warp->s_r) - 1, 0);
@@ -340,40 +478,17 @@ paint(const struct om_synth *synth, const struct om_warp_eye *e,
 	for (int r = r0; r <= r1; r++)
 		for (int c = c0; c <= c1; c++) {
 			size_t px = (size_t)r * out->cols + c;
-			double t, h, lo, hi, cov, x, y;
-			float *rgb = out->rgb + px * 3, ball[3];
+			double cov;
 
 			if (!om_range_valid(out->range[px]))
 				continue;
-			eye_th(e, c * warp->s_c, r * warp->s_r, &t, &h);
-			if (!(t > 0 && t < 1))
+			cov = om_eye_shade(e, lift, c * warp->s_c,
+					   r * warp->s_r, aa,
+					   out->rgb + px * 3);
+			if (cov == 0)
 				continue;
-			lo = e->kc * t * (1 - t) + lash_at(m, t);
-			hi = lo + open * 4 * t * (1 - t);
-			if (h > hi && h < hi + LASH_MM + aa) {
-				/* the upper lid's margin: its lashes */
-				double a = (1 - smooth(0, LASH_MM + aa, h - hi)) *
-					   smooth(0, 0.08, t * (1 - t)) * 0.85 *
-					   fmin(1, open / 0.8);
-
-				mix3(rgb, lash_rgb, a);
-				box_add(touched, c, r);
-				continue;
-			}
-			cov = smooth(-aa / 2, aa / 2, h - lo) *
-			      smooth(-aa / 2, aa / 2, hi - h);
-			if (!(cov > 0))
-				continue;
-			x = (t - e->tc) * e->len;
-			y = h - cy;
-			eyeball_rgb(e, x, y, t, ball);
-			/* the lid's shadow from above, a softer one
-			 * from the lower lid */
-			for (int d = 0; d < 3; d++)
-				ball[d] *= (float)((0.4 + 0.6 * smooth(0, SHADOW_MM, hi - h)) *
-						   (0.7 + 0.3 * smooth(0, 0.8, h - lo)));
-			mix3(rgb, ball, cov);
-			out->range[px] -= (float)(RECESS_MM * cov);
+			if (cov > 0)
+				out->range[px] -= (float)(RECESS_MM * cov);
 			box_add(touched, c, r);
 		}
 }
@@ -382,8 +497,9 @@ void
 om__eyeball_paint(const struct om_synth *synth, struct om_scan *out,
 		  struct box *touched)
 {
-	for (int k = 0; k < 2; k++)
-		if (synth->warp->eyes[k].closed)
-			paint(synth, &synth->warp->eyes[k], eye_ids[k], out,
-			      touched);
+	struct om_eye eyes[2];
+	int n = om_warp_closed_eyes(synth->warp, eyes);
+
+	for (int k = 0; k < n; k++)
+		paint(synth, &eyes[k], out, touched);
 }

@@ -336,6 +336,61 @@ coeffs_lengths_match_the_counts(void)
 	CHECK_STR_CONTAINS(why, "Coeffs: 5 weights");
 }
 
+/* MeshInit.eyes: a side once, finite positive geometry, three iris
+ * channels, lift_psi 6 rows of the points; MeshDelta.eye_lifts 6 an eye. */
+static void
+eyes_checked(void)
+{
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	Omote__V1__MeshInit mi = OMOTE__V1__MESH_INIT__INIT;
+	Omote__V1__MeshDelta md = OMOTE__V1__MESH_DELTA__INIT;
+	Omote__V1__MeshEye e0 = OMOTE__V1__MESH_EYE__INIT, e1;
+	Omote__V1__MeshEye *eyes[3] = { &e0, &e1, &e1 };
+	float iris[3] = { 0.1f, 0.05f, 0.03f }, lifts[13] = { 0 };
+	uint8_t rows[6 * 4 * 2] = { 0 };
+	char why[200] = "";
+
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_INIT;
+	env.mesh_init = &mi;
+	e0.length_mm = 30;
+	e0.iris_radius_mm = 5.8f;
+	e0.s_c = e0.s_r = 0.9f;
+	e0.n_iris_rgb = 3;
+	e0.iris_rgb = iris;
+	e1 = e0;
+	e1.side = 1;
+	mi.n_eyes = 2;
+	mi.eyes = eyes;
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
+	e1.side = 0;
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
+	CHECK_STR_CONTAINS(why, "MeshInit: eye 1 (side 0)");
+	e1.side = 1;
+	e1.inner_x = NAN;
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
+	e1.inner_x = 0;
+	mi.n_eyes = 3;
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
+	CHECK_STR_CONTAINS(why, "MeshInit: 3 eyes, at most 2");
+	mi.n_eyes = 2;
+	e0.lift_psi = (ProtobufCBinaryData){ sizeof(rows), rows };
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
+	CHECK_STR_CONTAINS(why, "eye 0 has 48 lift_psi bytes, expected 0");
+
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_DELTA;
+	env.mesh_delta = &md;
+	md.n_eye_lifts = 12;
+	md.eye_lifts = lifts;
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
+	md.n_eye_lifts = 7;
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
+	CHECK_STR_CONTAINS(why, "MeshDelta: 7 eye lifts");
+	md.n_eye_lifts = 6;
+	lifts[3] = INFINITY;
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
+	CHECK_STR_CONTAINS(why, "eye lift 3 is not finite");
+}
+
 static void
 mode_names(void)
 {
@@ -368,6 +423,7 @@ main(void)
 	RUN(frame_lengths_match_the_rectangle);
 	RUN(mesh_lengths_match_the_counts);
 	RUN(coeffs_lengths_match_the_counts);
+	RUN(eyes_checked);
 	RUN(avatar_ids);
 	RUN(mode_names);
 	return test_done();
