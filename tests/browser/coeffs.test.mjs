@@ -4,7 +4,11 @@
 // COEFFS page evaluating Psi alpha in its vertex shader, and one on the CPU
 // fallback, must draw the same face as the MESH page (pixel check), and the
 // COEFFS page's render rate while the expression moves at 30 Hz is printed
-// (a figure, not an assertion).
+// (a figure, not an assertion). In surprise the demo's closed eyes open:
+// MESH and both COEFFS pages draw the dark iris and pupil and the light
+// sclera where FRAME's picture has them (the overlap of those pixels in
+// each eye's box, from one close camera; coeffs-eyes-*.png), and ?eyes=0
+// (what an old client draws) shows none.
 //   node coeffs.test.mjs OUTDIR SOURCE-ROOT SERVER
 // (web.test.mjs's arguments, so that run.sh runs either:
 // OMOTE_BROWSER_TEST=coeffs.test.mjs)
@@ -14,6 +18,8 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { done, installPixels, ok } from './lib.mjs';
+import { placeCamera } from './silhouette.mjs';
+import { eyeCamera, eyeOutline, screenBox, eyeClasses, iou } from './eyes.mjs';
 
 const [outDir, src, serverExe] = process.argv.slice(2);
 const store = mkdtempSync(join(tmpdir(), 'omote-coeffs-store-'));
@@ -109,6 +115,52 @@ try {
     `mean ${dc.mean.toFixed(3)}, ${(100 * dc.far).toFixed(3)} % of ${dc.pixels} px over 32`);
   ok(dg.pixels > 10000 && dg.mean < 1 && dg.far < 0.001, 'COEFFS on the GPU draws the MESH page\'s face',
     `mean ${dg.mean.toFixed(3)}, ${(100 * dg.far).toFixed(3)} % of ${dg.pixels} px over 32`);
+
+  // surprise opens the demo's closed eyes: FRAME paints an eyeball, and
+  // the mesh pages draw it too (lib/eyes.js); ?eyes=0, as an old client,
+  // shows the closed lid stretched
+  const frame = await browser.newPage();
+  await frame.goto(viewUrl + '&mode=frame');
+  const old = await browser.newPage();
+  await old.goto(viewUrl + '&mode=mesh&eyes=0');
+  for (const p of [frame, old]) await until(p, () => window.omote && window.omote.ready && window.omote.frames > 0);
+  ok(await pub.evaluate(() => window.omote.view.eyes && window.omote.view.eyes.eyes.length) === 2,
+    'MeshInit carries the demo\'s two closed eyes');
+  ok(await old.evaluate(() => window.omote.view.eyes) === null, '?eyes=0 draws none');
+  await pub.getByRole('button', { name: 'surprise', exact: true }).click();
+  await until(pub, (s) => window.omote.sentSeq > s, seq);
+  const seq2 = await pub.evaluate(() => window.omote.sentSeq);
+  const all = [pub, gpu, cpu, frame, old];
+  for (const p of all) await until(p, (s) => window.omote.lastFrameSeq >= s, seq2);
+  await new Promise((r) => setTimeout(r, 1500));   // the ease is over
+  const cam = await eyeCamera(pub);
+  for (const p of all) await placeCamera(p, cam);
+  const eyes = await eyeOutline(pub);
+  const lift = await Promise.all([pub, gpu, cpu].map((p) => p.evaluate(() => window.omote.view.eyes.openings())));
+  ok(eyes.length === 2 && eyes.every((e) => e.open > 8), 'surprise opens both eyes (MESH: MeshDelta.eye_lifts)',
+    `openings ${lift.map((l) => l.map((o) => o.toFixed(2)).join('/')).join(' ')} mm (MESH, COEFFS GPU, CPU)`);
+  ok(lift.every((l) => l.every((o, k) => Math.abs(o - lift[0][k]) < 0.02)),
+    'COEFFS\' openings from alpha and the lift rows are MESH\'s');
+  const sFrame = await shot(frame, 'eyes-frame'), sMesh = await shot(pub, 'eyes-mesh');
+  const sGpu = await shot(gpu, 'eyes-gpu'), sCpu = await shot(cpu, 'eyes-cpu'), sOld = await shot(old, 'eyes-old');
+  for (let k = 0; k < eyes.length; k++) {
+    const box = await screenBox(frame, eyes[k].pts);
+    const F = await eyeClasses(frame, sFrame, box);
+    const side = k ? 'left' : 'right';
+    ok(F.dark.length > 100 && F.sclera.length > 100, `FRAME's ${side} eye shows iris and sclera`,
+      `box ${box.x0}-${box.x1} x ${box.y0}-${box.y1}: ${F.dark.length} dark, ${F.sclera.length} sclera px`);
+    for (const [name, png] of [['MESH', sMesh], ['COEFFS (GPU)', sGpu], ['COEFFS (CPU)', sCpu]]) {
+      const M = await eyeClasses(frame, png, box);
+      const di = iou(F.dark, M.dark), si = iou(F.sclera, M.sclera);
+      ok(di > 0.6 && si > 0.4, `${name}'s ${side} eye: the dark iris and pupil and the light sclera where FRAME's are`,
+        `dark ${M.dark.length} px, overlap ${di.toFixed(2)}; sclera ${M.sclera.length} px, overlap ${si.toFixed(2)}`);
+    }
+    const O = await eyeClasses(frame, sOld, box);
+    ok(O.sclera.length < 0.2 * F.sclera.length, `?eyes=0 (an old client): no sclera in the ${side} eye`,
+      `${O.dark.length} dark, ${O.sclera.length} sclera px`);
+  }
+  await frame.close();
+  await old.close();
 
   // render rate while the expression moves: a COEFFS page that also
   // publishes (in front: background pages' animation frames are

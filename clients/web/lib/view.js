@@ -19,11 +19,14 @@
 // mesh's inner side is drawn in the cavity colour, so the slit shows the
 // dark inside of the head instead of its lit back; where the upper lip rose
 // off the neutral slit, a strip behind it shows the lip (lib/lipgap.js).
+// The demo's closed eyes open on the same synthesised eyeball as FRAME's in
+// MESH and COEFFS (lib/eyes.js: MeshInit.eyes, the lifts of each frame).
 import * as THREE from 'three';
 import { OrbitControls } from '../vendor/OrbitControls.js';
 import { Link, ROLE, MODE, FRAME_RAW, FRAME_PACKED, CLIENT, nowUs } from './wire.js';
 import { OMOTE_PROTO } from '../vendor/omote-proto.js';
 import { Folds, foldsWanted } from './folds.js';
+import { Eyes, eyesWanted } from './eyes.js';
 import { coeffsSetup, coeffsPositions, coeffsGpuOk, coeffsGpu } from '../coeffs.js';
 import { refineMesh, edgeLength, extend, spread, outlineNeighbours } from './refine.js';
 import { LipGap } from './lipgap.js';
@@ -168,6 +171,7 @@ export class AvatarView {
     }
     if (this.grid && this.grid.moving) this.renderer.setPixelRatio(this.pixelRatio);
     this.group = this.geo = this.geoCoarse = this.base = this.basis = this.grid = this.folds = this.coeffs = this.refined = this.lipgap = null;
+    this.eyes = null;
   }
 
   // Fits the camera to the head, unless the user placed it (then kept).
@@ -295,6 +299,9 @@ export class AvatarView {
         c.gpu = coeffsGpu(c, geo, this.group.children.map((o) => o.material));
       }
     }
+    // the closed eyes FRAME opens (lib/eyes.js; ?eyes=0: none), after the
+    // COEFFS patch: their shader reads the displaced positions
+    if (m.eyes && m.eyes.length && this.welcome && eyesWanted()) this.eyes = new Eyes(m, this.welcome, [skin]);
     // ?folds=0: none. The folds are computed from the positions on the CPU,
     // which COEFFS on the GPU never writes: there the skin stays unshaded.
     if (foldsWanted() && !(this.coeffs && this.coeffs.gpu)) {
@@ -319,6 +326,7 @@ export class AvatarView {
       this.errors.push(`Coeffs: ${alpha.length / 3} points, MeshInit has ${c.np}`);
       return;
     }
+    if (this.eyes) this.eyes.fromAlpha(alpha);
     if (c.gpu) {
       c.gpu.update(alpha);
       if (this.lipgap) this.lipgap.coeffs(alpha);
@@ -346,6 +354,7 @@ export class AvatarView {
     if (!this.geo || !this.disp) return;
     const pos = this.geo.attributes.position.array, base = this.base, disp = this.disp, unit = this.meshUnit;
     if (d.key) { disp.fill(0); pos.set(base); }
+    if (this.eyes) this.eyes.setLifts(d.eyeLifts);
     const vs = u32(d.vertices), vals = i16(d.values);
     for (let i = 0; i < vs.length; i++) {
       const v = vs[i] * 3;
