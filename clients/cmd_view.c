@@ -2,7 +2,8 @@
  * omote view: connects to an avatar as a viewer, rebuilds what the server
  * sends (frame rectangles onto the cylinder grid; mesh deltas or basis
  * weights onto the neutral mesh) and saves each output: FRAME as an EXR scan,
- * MESH and BASIS as binary PLY meshes; --png adds a picture of each.
+ * MESH and BASIS as binary PLY meshes; --png adds a picture of each
+ * (MESH and COEFFS: with the closed eyes FRAME opens, MeshInit.eyes).
  */
 #include "config.h"
 
@@ -17,6 +18,7 @@
 #include "commands.h"
 #include "core/color.h"
 #include "core/exr.h"
+#include "core/eyeball.h"
 #include "core/mem.h"
 #include "core/scan.h"
 #include "fcodec.h"
@@ -58,6 +60,12 @@ struct view {
 	double s_c, s_r;
 	uint32_t c_cols;
 	float c_pitch, c_top;
+	/* MESH, COEFFS: MeshInit's closed eyes, their lift rows (COEFFS)
+	 * and the last output's lifts */
+	struct om_eye eyes[2];
+	int n_eyes;
+	float *eye_rows[2];
+	double lifts[2][OM_EYE_LIFTS];
 };
 
 static void
@@ -74,6 +82,7 @@ usage(FILE *out)
 "  mesh, basis, coeffs: mesh-NNNNNN.ply, the displaced mesh (binary PLY;\n"
 "                coeffs: evaluated here from the RBF coefficients, exact)\n"
 "  --png         also NNNNNN.png: the colour image (frame) or a front view\n"
+"                (mesh, coeffs: with the closed eyes the lids open, as frame)\n"
 "  --raw         frame: ask for FRAME_RAW (default FRAME_PACKED: range\n"
 "                lossless, colour JPEG within its error; a fraction of the bytes)\n"
 "  --count N     stop after N outputs (default: until interrupted)\n"
@@ -86,7 +95,11 @@ static void
 reset(struct view *v)
 {
 	OM_FREE_ALL(v->range, v->rgb, v->pos, v->uv, v->basis, v->idx, v->disp,
-		    v->tex, v->psi, v->cpos, v->pix);
+		    v->tex, v->psi, v->cpos, v->pix, v->eye_rows[0],
+		    v->eye_rows[1]);
+	v->eye_rows[0] = v->eye_rows[1] = NULL;
+	v->n_eyes = 0;
+	memset(v->lifts, 0, sizeof(v->lifts));
 	v->psi = v->cpos = NULL;
 	v->pix = NULL;
 	v->range = NULL;
@@ -154,10 +167,30 @@ current_positions(const struct view *v, float *out)
 	}
 }
 
-/* One textured triangle of the front view (screen x, y, depth z, uv in
- * texture pixels per corner), nearest-z wins. */
+/* The closed eyes over texel rgb (sRGB 8-bit, in place) at grid place
+ * (c, r) of the displaced surface, as FRAME paints them. */
 static void
-draw_tri(const struct view *v, const float (*q)[5], int W, int H,
+shade_eyes(const struct view *v, double c, double r, uint8_t *rgb)
+{
+	float lin[3];
+	bool any = false;
+
+	for (int k = 0; k < 3; k++)
+		lin[k] = (float)om_srgb8_decode(rgb[k]);
+	for (int k = 0; k < v->n_eyes; k++) {
+		const struct om_eye *e = &v->eyes[k];
+
+		any |= om_eye_shade(e, v->lifts[k], c * e->s_c, r * e->s_r,
+				    1.5 * fmax(e->s_c, e->s_r), lin) != 0;
+	}
+	for (int k = 0; any && k < 3; k++)
+		rgb[k] = om_srgb8(lin[k]);
+}
+
+/* One textured triangle of the front view (screen x, y, depth z, uv in
+ * texture pixels, grid column and row per corner), nearest-z wins. */
+static void
+draw_tri(const struct view *v, const float (*q)[7], int W, int H,
 	 uint8_t *img, float *z)
 {
 	float x0 = fminf(q[0][0], fminf(q[1][0], q[2][0]));
@@ -173,7 +206,7 @@ draw_tri(const struct view *v, const float (*q)[5], int W, int H,
 		for (int X = (int)fmaxf(0, floorf(x0));
 		     X <= (int)fminf(W - 1, x1); X++) {
 			float px = X + 0.5f, py = Y + 0.5f, b[3], d = 0, u = 0,
-			      t = 0;
+			      t = 0, gc = 0, gr = 0;
 			int tx, ty;
 
 			for (int k = 0; k < 3; k++) {
@@ -188,6 +221,8 @@ draw_tri(const struct view *v, const float (*q)[5], int W, int H,
 				d += b[k] * q[k][2];
 				u += b[k] * q[k][3];
 				t += b[k] * q[k][4];
+				gc += b[k] * q[k][5];
+				gr += b[k] * q[k][6];
 			}
 			if (z[Y * W + X] >= d)
 				continue;
@@ -199,6 +234,8 @@ draw_tri(const struct view *v, const float (*q)[5], int W, int H,
 			z[Y * W + X] = d;
 			memcpy(img + ((size_t)Y * W + X) * 3,
 			       v->tex + ((size_t)ty * v->tw + (size_t)tx) * 3, 3);
+			if (v->n_eyes)
+				shade_eyes(v, gc, gr, img + ((size_t)Y * W + X) * 3);
 		}
 }
 
@@ -229,16 +266,21 @@ render_png(const struct view *v, const float *p, const char *path)
 	}
 	s = 0.9f * W / fmaxf(fmaxf(xmax - xmin, ymax - ymin), 1e-3f);
 	for (uint32_t t = 0; v->tw && t + 2 < v->nidx; t += 3) {
-		float q[3][5];
+		float q[3][7];
 
 		for (int k = 0; k < 3; k++) {
 			uint32_t i = v->idx[t + k];
+			const float *P = p + i * 3;
 
 			q[k][0] = W / 2 + (p[i * 3] - (xmin + xmax) / 2) * s;
 			q[k][1] = H / 2 - (p[i * 3 + 1] - (ymin + ymax) / 2) * s;
 			q[k][2] = p[i * 3 + 2];
 			q[k][3] = v->uv[i * 2] * (float)(v->tw - 1);
 			q[k][4] = v->uv[i * 2 + 1] * (float)(v->th - 1);
+			/* the surface's place on the cylinder grid */
+			q[k][5] = (float)(v->wel.cols / 2.0 + atan2(P[0], P[2]) *
+					  v->wel.cols / (2 * M_PI));
+			q[k][6] = (P[1] - v->wel.top_y_mm) / -v->wel.pitch_mm;
 		}
 		draw_tri(v, q, W, H, img, z);
 	}
@@ -377,6 +419,24 @@ on_mesh_init(struct view *v, const Omote__V1__MeshInit *m)
 		if (!v->psi || !v->pix)
 			return -ENOMEM;
 	}
+	for (size_t k = 0; v->mode != OMOTE__V1__MODE__BASIS &&
+			   k < m->n_eyes && v->wel.pitch_mm > 0; k++) {
+		const Omote__V1__MeshEye *e = m->eyes[k];	/* checked */
+
+		v->eyes[k] = (struct om_eye){
+			.side = (int)e->side, .a = { e->inner_x, e->inner_y },
+			.u = { e->u_x, e->u_y }, .up = { e->up_x, e->up_y },
+			.len = e->length_mm, .kc = e->lid_bulge_mm,
+			.a0 = e->neutral_gap_mm, .tc = e->iris_t,
+			.iris_r = e->iris_radius_mm, .s_c = e->s_c,
+			.s_r = e->s_r, .upper = (int)e->upper_point,
+			.lower = (int)e->lower_point,
+			.iris_rgb = { e->iris_rgb[0], e->iris_rgb[1],
+				      e->iris_rgb[2] } };
+		if (e->lift_psi.len && !(v->eye_rows[k] = dup_bytes(e->lift_psi)))
+			return -ENOMEM;
+		v->n_eyes = (int)k + 1;
+	}
 	for (uint32_t i = 0; v->idx && i < v->nidx; i++)
 		if (v->idx[i] >= v->vc) {
 			cli_error("MeshInit: index %u out of range", v->idx[i]);
@@ -410,6 +470,17 @@ on_coeffs(struct view *v, const Omote__V1__Coeffs *c)
 	}
 	if (!v->cpos && !(v->cpos = malloc((size_t)v->vc * 3 * sizeof(float))))
 		return -ENOMEM;
+	/* the closed eyes' lifts: omote.proto's MeshEye */
+	for (int k = 0; k < v->n_eyes; k++)
+		for (int j = 0; v->eye_rows[k] && j < OM_EYE_LIFTS; j++) {
+			const float *row = v->eye_rows[k] + (size_t)j * np;
+			const double *up = v->eyes[k].up;
+
+			v->lifts[k][j] = 0;
+			for (size_t i = 0; i < np; i++)
+				v->lifts[k][j] += (double)row[i] *
+					(up[0] * alpha[i * 3] + up[1] * alpha[i * 3 + 1]);
+		}
 	for (size_t i = 0; i < v->vc; i++) {
 		const float *row = v->psi + i * np, *x = v->pos + i * 3;
 		double d[3] = { 0, 0, 0 }, cc, rr, rho, t;
@@ -488,6 +559,11 @@ on_delta(struct view *v, const Omote__V1__MeshDelta *d)
 	}
 	if (d->key)
 		memset(v->disp, 0, (size_t)v->vc * 3 * sizeof(int16_t));
+	/* the closed eyes' lifts (none: no lid rose) */
+	memset(v->lifts, 0, sizeof(v->lifts));
+	for (size_t k = 0; d->n_eye_lifts == (size_t)v->n_eyes * OM_EYE_LIFTS &&
+			   k < d->n_eye_lifts; k++)
+		v->lifts[k / OM_EYE_LIFTS][k % OM_EYE_LIFTS] = d->eye_lifts[k];
 	for (size_t i = 0; i < d->vertices.len / 4; i++) {
 		const uint8_t *q = d->vertices.data + i * 4;
 		uint32_t vi = (uint32_t)q[0] | (uint32_t)q[1] << 8 |

@@ -73,19 +73,30 @@ echo "not an exr" >"$tmp/bad.exr"
 ok $? "enroll refuses a broken scan before uploading" "$(cat "$tmp/err")"
 
 # --- stream -> view round trip, each output mode
-for mode in mesh frame basis coeffs; do
-	"$omote" view --url "$url" --avatar rt --token "$view" --mode $mode \
-		-o "$tmp/view-$mode" --count 2 --timeout 30 >"$tmp/view-$mode.out" \
-		2>"$tmp/view-$mode.err" &
+# view_streamed MODE NAME WEIGHTS [VIEW-ARGS]: a viewer saves 2 outputs in
+# $tmp/NAME, the second one of WEIGHTS streamed once it is in; st and vst
+# are the stream's and the viewer's exit statuses
+view_streamed() {
+	local mode=$1 name=$2 weights=$3 vpid
+	shift 3
+	"$omote" view --url "$url" --avatar rt --token "$view" --mode "$mode" "$@" \
+		-o "$tmp/$name" --count 2 --timeout 30 >"$tmp/$name.out" \
+		2>"$tmp/$name.err" &
 	vpid=$!
 	for _ in $(seq 100); do	# the key frame first: the viewer is in
-		[ -s "$tmp/view-$mode.out" ] && break
+		[ -s "$tmp/$name.out" ] && break
 		sleep 0.1
 	done
 	"$omote" stream --url "$url" --avatar rt --token "$pub" \
-		--weights happiness=1,surprise=0.5 2>"$tmp/stream.err"
-	ok $? "stream --weights ($mode)" "$(cat "$tmp/stream.err")"
+		--weights "$weights" 2>"$tmp/stream.err"
+	st=$?
 	wait $vpid
+	vst=$?
+}
+for mode in mesh frame basis coeffs; do
+	view_streamed $mode view-$mode happiness=1,surprise=0.5
+	ok $st "stream --weights ($mode)" "$(cat "$tmp/stream.err")"
+	[ $vst -eq 0 ]
 	ok $? "view --mode $mode saves 2 outputs" \
 		"$(cat "$tmp/view-$mode.out" "$tmp/view-$mode.err")"
 	last=$(tail -1 "$tmp/view-$mode.out")
@@ -113,6 +124,48 @@ sys.exit(0 if m.shape == c.shape and e <= 0.01 and
          np.array_equal(m[:, 3:], c[:, 3:]) else 1)
 PY
 ok $? "view --mode coeffs writes MESH's mesh within 0.01 mm" "$(cat "$tmp/ply.out")"
+# --png's front view draws the closed eyes FRAME opens (MeshInit.eyes): the
+# light grey sclera (luma > 100, channels within 30; skin is redder) in a
+# streamed surprise, none in the state before it (happiness 1, surprise 0.5:
+# the lids do not rise), COEFFS as MESH
+for mode in mesh coeffs; do
+	view_streamed $mode eyes-$mode surprise=1 --png
+done
+/usr/bin/python3 - "$tmp/eyes-mesh" "$tmp/eyes-coeffs" >"$tmp/png.out" 2>&1 <<'PY'
+import sys, os, zlib, numpy as np
+def png(path):
+    b = open(path, "rb").read()
+    w, h = int.from_bytes(b[16:20], "big"), int.from_bytes(b[20:24], "big")
+    data, i = b"", 8
+    while i < len(b):
+        n = int.from_bytes(b[i:i + 4], "big")
+        if b[i + 4:i + 8] == b"IDAT":
+            data += b[i + 8:i + 8 + n]
+        i += 12 + n
+    raw, out, prev = zlib.decompress(data), np.zeros((h, w * 3), int), np.zeros(w * 3, int)
+    for y in range(h):
+        f, row = raw[y * (w * 3 + 1)], np.frombuffer(raw, np.uint8, w * 3, y * (w * 3 + 1) + 1).astype(int)
+        cur = row.copy()
+        for x in range(w * 3):
+            a = cur[x - 3] if x >= 3 else 0
+            c = prev[x - 3] if x >= 3 else 0
+            p = [0, a, prev[x], (a + prev[x]) // 2][f] if f < 4 else \
+                min((a, prev[x], c), key=lambda q: abs(a + prev[x] - c - q))
+            cur[x] = (row[x] + p) & 255
+        out[y], prev = cur, cur
+    return out.reshape(h, w, 3)
+def sclera(img):
+    l = img @ [0.2126, 0.7152, 0.0722]
+    return int(((l > 100) & (img.max(2) - img.min(2) < 30)).sum())
+pics = {d: sorted(f for f in os.listdir(d) if f.endswith(".png")) for d in sys.argv[1:]}
+m0, m1 = (png(os.path.join(sys.argv[1], f)) for f in pics[sys.argv[1]])
+c1 = png(os.path.join(sys.argv[2], pics[sys.argv[2]][-1]))
+n0, n1, nc = sclera(m0), sclera(m1), sclera(c1)
+print(f"sclera px: MESH before {n0}, in surprise {n1}, COEFFS {nc}")
+sys.exit(0 if n0 < 5 and n1 > 30 and abs(nc - n1) <= 0.2 * n1 else 1)
+PY
+ok $? "view --png draws the eyes FRAME opens (MESH, COEFFS)" \
+	"$(cat "$tmp/png.out" "$tmp"/eyes-*.out "$tmp"/eyes-*.err)"
 
 "$omote" stream --url "$url" --avatar rt --token "$view" --weights happiness=1 \
 	2>"$tmp/err"
