@@ -235,7 +235,8 @@ draw_tri(const struct view *v, const float (*q)[7], int W, int H,
 			memcpy(img + ((size_t)Y * W + X) * 3,
 			       v->tex + ((size_t)ty * v->tw + (size_t)tx) * 3, 3);
 			if (v->n_eyes)
-				shade_eyes(v, gc, gr, img + ((size_t)Y * W + X) * 3);
+				shade_eyes(v, gc, gr,
+					   img + ((size_t)Y * W + X) * 3);
 		}
 }
 
@@ -433,7 +434,8 @@ on_mesh_init(struct view *v, const Omote__V1__MeshInit *m)
 			.lower = (int)e->lower_point,
 			.iris_rgb = { e->iris_rgb[0], e->iris_rgb[1],
 				      e->iris_rgb[2] } };
-		if (e->lift_psi.len && !(v->eye_rows[k] = dup_bytes(e->lift_psi)))
+		if (e->lift_psi.len &&
+		    !(v->eye_rows[k] = dup_bytes(e->lift_psi)))
 			return -ENOMEM;
 		v->n_eyes = (int)k + 1;
 	}
@@ -479,7 +481,8 @@ on_coeffs(struct view *v, const Omote__V1__Coeffs *c)
 			v->lifts[k][j] = 0;
 			for (size_t i = 0; i < np; i++)
 				v->lifts[k][j] += (double)row[i] *
-					(up[0] * alpha[i * 3] + up[1] * alpha[i * 3 + 1]);
+					(up[0] * alpha[i * 3] +
+					 up[1] * alpha[i * 3 + 1]);
 		}
 	for (size_t i = 0; i < v->vc; i++) {
 		const float *row = v->psi + i * np, *x = v->pos + i * 3;

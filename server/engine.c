@@ -278,7 +278,8 @@ copy_psi(struct srv_engine *e)
 				     (size_t)k * OM_EYE_LIFTS * n) < 0) {
 			/* no range at its lash line: FRAME paints none */
 			memmove(&e->eyes[k], &e->eyes[k + 1],
-				(size_t)(e->n_eyes - k - 1) * sizeof(e->eyes[0]));
+				(size_t)(e->n_eyes - k - 1) *
+					sizeof(e->eyes[0]));
 			e->n_eyes--;
 			k--;
 		}

@@ -63,7 +63,8 @@ luma(const float rgb[3])
 static void
 demo_eyes(void)
 {
-	double w[OM_EXPR_COUNT] = { 0 }, lift[OM_EYE_LIFTS], sub_lift[OM_EYE_LIFTS];
+	double w[OM_EXPR_COUNT] = { 0 }, lift[OM_EYE_LIFTS];
+	double sub_lift[OM_EYE_LIFTS];
 	struct om_eye eyes[2], sub_eyes[2];
 	struct om_warp *full = make(OM_DOMAIN_IMAGE, NULL, 0), *sub, *cart;
 	struct om_synth *fs = NULL, *ss = NULL;
@@ -108,7 +109,8 @@ demo_eyes(void)
 				   lift[j], 2e-3);
 		}
 		open = om_eye_open(e, lift[0]);
-		CHECK_NEAR(open, lift[0] + e->a0, 1e-9);	/* past the ramp */
+		/* past the ramp */
+		CHECK_NEAR(open, lift[0] + e->a0, 1e-9);
 		CHECK(om_eye_open(e, 0.0) == 0);
 		/* the iris's centre: dark; sclera a fifth of the way from
 		 * the inner corner, halfway up the opening: light */
