@@ -336,6 +336,16 @@ coeffs_lengths_match_the_counts(void)
 	CHECK_STR_CONTAINS(why, "Coeffs: 5 weights");
 }
 
+/* env is refused with a reason containing text. */
+static void
+refused_with(const Omote__V1__Envelope *env, const char *text)
+{
+	char why[200] = "";
+
+	CHECK_INT_EQ(check_output(env, why, sizeof(why)), -EBADMSG);
+	CHECK_STR_CONTAINS(why, text);
+}
+
 /* MeshInit.eyes: a side once, finite positive geometry, three iris
  * channels, lift_psi 6 rows of the points; MeshDelta.eye_lifts 6 an eye. */
 static void
@@ -363,32 +373,28 @@ eyes_checked(void)
 	mi.eyes = eyes;
 	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
 	e1.side = 0;
-	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
-	CHECK_STR_CONTAINS(why, "MeshInit: eye 1 (side 0)");
+	refused_with(&env, "MeshInit: eye 1 (side 0)");
 	e1.side = 1;
 	e1.inner_x = NAN;
-	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
+	refused_with(&env, "MeshInit: eye 1");
 	e1.inner_x = 0;
 	mi.n_eyes = 3;
-	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
-	CHECK_STR_CONTAINS(why, "MeshInit: 3 eyes, at most 2");
+	refused_with(&env, "MeshInit: 3 eyes, at most 2");
 	mi.n_eyes = 2;
 	e0.lift_psi = (ProtobufCBinaryData){ sizeof(rows), rows };
-	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
-	CHECK_STR_CONTAINS(why, "eye 0 has 48 lift_psi bytes, expected 0");
+	refused_with(&env, "eye 0 has 48 lift_psi bytes, expected 0");
 
 	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_DELTA;
 	env.mesh_delta = &md;
-	md.n_eye_lifts = 12;
 	md.eye_lifts = lifts;
-	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
-	md.n_eye_lifts = 7;
-	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
-	CHECK_STR_CONTAINS(why, "MeshDelta: 7 eye lifts");
-	md.n_eye_lifts = 6;
 	lifts[3] = INFINITY;
-	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), -EBADMSG);
-	CHECK_STR_CONTAINS(why, "eye lift 3 is not finite");
+	md.n_eye_lifts = 7;
+	refused_with(&env, "MeshDelta: 7 eye lifts");
+	md.n_eye_lifts = 6;
+	refused_with(&env, "eye lift 3 is not finite");
+	lifts[3] = 1;
+	md.n_eye_lifts = 12;	/* two eyes */
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
 }
 
 static void
