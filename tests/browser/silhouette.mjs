@@ -137,3 +137,30 @@ export function roughness(xs) {
   }
   return k ? s / k : Infinity;
 }
+
+// Where a mesh-like mode's cavity (its back faces, drawn unlit) shows on
+// the skin: screenshot a with them against b, the same camera without
+// them. Pixels that differ (summed |RGB| over 30) inside the foreground
+// of b (every pixel 2 px away non-background: not the outline, where a
+// back face beyond the contour may share a pixel with the skin), left of
+// maxX; their count, the outline's, and up to 20 of the first.
+export async function backShows(page, a, b, maxX) {
+  await installPixels(page);
+  return page.evaluate(async ({ a64, b64, maxX }) => {
+    const A = await window.omotePixels(a64), B = await window.omotePixels(b64);
+    const { w, h } = B, bgi = (w * (h - 1)) * 4, bg = [B.d[bgi], B.d[bgi + 1], B.d[bgi + 2]];
+    const fg = (x, y) => { const i = (y * w + x) * 4; return Math.abs(B.d[i] - bg[0]) + Math.abs(B.d[i + 1] - bg[1]) + Math.abs(B.d[i + 2] - bg[2]) > 30; };
+    let inside = 0, outline = 0;
+    const where = [];
+    for (let y = 2; y < h - 2; y++) {
+      for (let x = 2; x < Math.min(w - 2, maxX); x++) {
+        const i = (y * w + x) * 4;
+        if (Math.abs(A.d[i] - B.d[i]) + Math.abs(A.d[i + 1] - B.d[i + 1]) + Math.abs(A.d[i + 2] - B.d[i + 2]) <= 30) continue;
+        let all = true;
+        for (let dy = -2; dy <= 2 && all; dy += 2) for (let dx = -2; dx <= 2 && all; dx += 2) all = fg(x + dx, y + dy);
+        if (all) { inside++; if (where.length < 20) where.push([x, y]); } else outline++;
+      }
+    }
+    return { inside, outline, where };
+  }, { a64: a.toString('base64'), b64: b.toString('base64'), maxX });
+}

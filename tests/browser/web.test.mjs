@@ -23,7 +23,7 @@ import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { cameraCase } from './camera.mjs';
 import { bail, done, installPixels, ok } from './lib.mjs';
-import { placeCamera, ears, reversals, distance, shoulder, cavity, roughness } from './silhouette.mjs';
+import { placeCamera, ears, reversals, distance, shoulder, cavity, roughness, backShows } from './silhouette.mjs';
 import { dragFigures, renderCost } from './drag.mjs';
 
 const [outDir, src, serverExe, cliExe] = process.argv.slice(2);
@@ -132,6 +132,13 @@ async function regions(page) {
 const shot = (page, name) => page.screenshot({ path: join(outDir, name + '.png') });
 const wait = (page, fn, arg, ms = 20000) => page.waitForFunction(fn, arg, { timeout: ms }).then(() => true, () => false);
 const om = (page, fn, arg) => page.evaluate(fn, arg);
+// Runs fn in the page (if given), then waits until the view has drawn again.
+async function drawn(page, fn) {
+  const r0 = await om(page, () => window.omote.view.renders);
+  if (fn) await om(page, fn);
+  await om(page, () => { window.omote.view.redraw = true; });
+  return wait(page, (r) => window.omote.view.renders > r, r0);
+}
 const logs = [];
 function watch(page, name) {
   page.on('console', (m) => { if (!/GL Driver|GPU stall/.test(m.text())) logs.push(`${name} ${m.type()}: ${m.text()}`); });
@@ -356,6 +363,27 @@ try {
   await sleep(1000);
   const mEars = await shot(page, 'mesh-ears');
   const meshTris = await om(page, () => (window.omote.view.refined ? window.omote.view.refined.idx.length / 3 : 0));
+  // from behind on either side: the cavity (the mesh's back faces, drawn
+  // unlit) never shows on the skin; where the surface turns away (the
+  // shoulders' back, the neck, behind the ears) a back face lies just
+  // behind the front one, and without the cavity's polygon offset it showed
+  // through at their shared edge as a dotted dark line (the demo's: 320 and
+  // 216 pixels from these cameras); screenshots with and without it
+  const panelW = (await page.locator('#panel').boundingBox()).x - 2;
+  for (const [side, x] of [['left', 500], ['right', -500]]) {
+    await placeCamera(page, { pos: [x, 60, -600], target: [0, 0, 0] });
+    await drawn(page);
+    const withBack = await shot(page, `mesh-behind-${side}`);
+    await drawn(page, () => { window.omote.view.group.children[0].visible = false; });
+    const noBack = await shot(page, `mesh-behind-${side}-no-cavity`);
+    await drawn(page, () => { window.omote.view.group.children[0].visible = true; });
+    const bs = await backShows(page, withBack, noBack, panelW);
+    figure(`MESH from behind ${side}: the cavity's pixels on the skin ${bs.inside}, on the outline ${bs.outline}`);
+    ok(bs.inside <= 10, `MESH from behind ${side}: no dark dotted line on the skin (the cavity shows at most 10 pixels inside the outline)`,
+      `${bs.inside} pixels, first at ${JSON.stringify(bs.where.slice(0, 8))}`);
+  }
+  await placeCamera(page);
+  await drawn(page);
   await page.selectOption('#mode', 'frame');
   await wait(page, () => window.omote.view.grid && window.omote.view.grid.framed && window.omote.frames > 0, null, 30000);
   await placeCamera(page);

@@ -33,6 +33,9 @@ import { LipGap } from './lipgap.js';
 
 // core/raster.c's cavity colour (linear light), as FRAME draws it
 const CAVITY = new THREE.Color().setRGB(0.035, 0.008, 0.006, THREE.LinearSRGBColorSpace);
+// the cavity's polygon offset (show), in depth slopes and units: 1 left a
+// few of the dotted line's pixels on the demo's shoulder, 4 none
+const BACK_OFFSET = 4;
 const f32 = (b) => new Float32Array(b.slice().buffer);
 const u32 = (b) => new Uint32Array(b.slice().buffer);
 const i16 = (b) => new Int16Array(b.slice().buffer);
@@ -338,10 +341,17 @@ export class AvatarView {
   }
 
   // The skin (front faces) and, behind it, the cavity (back faces, unlit).
+  // Where the surface turns away from the camera (a fold of the cylinder
+  // grid: the shoulders seen from behind) a back face lies just behind the
+  // front one at their shared edge and, depths equal to rounding there,
+  // showed through as a dotted dark line: the cavity is drawn pushed back
+  // (polygon offset), so the skin wins every tie; the mouth's cavity lies
+  // centimetres behind the lips, far beyond the offset.
   show(geo, skin) {
     this.group = new THREE.Group();
     const front = new THREE.Mesh(geo, skin);
-    const back = new THREE.Mesh(geo, new THREE.MeshBasicMaterial({ color: CAVITY, side: THREE.BackSide }));
+    const back = new THREE.Mesh(geo, new THREE.MeshBasicMaterial({ color: CAVITY, side: THREE.BackSide,
+      polygonOffset: true, polygonOffsetFactor: BACK_OFFSET, polygonOffsetUnits: BACK_OFFSET }));
     front.frustumCulled = back.frustumCulled = false;
     this.group.add(back, front);
     this.scene.add(this.group);
