@@ -82,6 +82,19 @@ export async function ears(page, png, er, el, maxX, half = 75) {
   };
 }
 
+// The jaw's outline under both ears: the rows from where ears() stops
+// (E_r and E_l's screen rows + 75 px) to 70 px lower, above where the neck
+// meets the shoulders (shoulder() measures those), outermost x outwards
+// from the face's middle (the jaw angle's silhouette, then the neck's).
+export async function jaw(page, png, er, el, maxX) {
+  const [left, right] = er.x < el.x ? [er, el] : [el, er];
+  const mid = (left.x + right.x) / 2, y0 = Math.max(er.y, el.y) + 75;
+  return {
+    left: await outline(page, png, y0, y0 + 70, left.x - 20, mid, -1),
+    right: await outline(page, png, y0, y0 + 70, mid, Math.min(maxX, right.x + 20), 1),
+  };
+}
+
 // The top outline of the shoulder on the left of the screen (the other
 // lies under the page's panel): per screen column, the topmost foreground
 // y below the ears (from 40 px under the rows of E_r and E_l down to maxY),

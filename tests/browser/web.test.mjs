@@ -3,18 +3,20 @@
 // Screenshots (look at them) and measured figures go to OUTDIR.
 //   node web.test.mjs OUTDIR SOURCE-ROOT OMOTE-SERVER OMOTE-CLI
 // What it checks, in order: the demo page draws and publishes; the Share
-// link carries the view token only and opens a read-only viewer whose
-// sliders follow; a second publisher (another browser, then another tab)
+// link carries the view token only (and is on the clipboard) and opens a
+// read-only viewer whose sliders follow; a second publisher (another browser, then another tab)
 // is told by the server that one is active, asks before taking over and
 // sends nothing by itself, and a waiting or taken-over page publishes once
 // the other leaves; mode switches keep the camera and go into the URL; the
-// mesh mode's mouth is dark when open and has no bright sliver when closed,
-// its ears' outline follows FRAME's without saw-teeth and its open cavity
-// FRAME's outline; a FRAME drag draws coarse, then full detail; FRAME_PACKED decodes as
+// mesh mode's mouth is dark when open and has no bright sliver when closed
+// (COEFFS, BASIS, MESH), from behind its cavity never shows on the skin,
+// its ears' and jaw's outline follows FRAME's without saw-teeth and its
+// open cavity FRAME's outline; a FRAME drag draws coarse, then full detail; FRAME_PACKED decodes as
 // FRAME_RAW with sub-rectangle texture updates; a restart under the open
-// page (it reconnects, says when it tries next, and its weights come back);
-// NOT_READY is retried (--load-on-demand); the phone layout and keyboard;
-// a 9-tile meeting with its frame rate and CPU per tile, join and leave;
+// page (it reconnects with backoff, says when it tries next, and its
+// weights come back); NOT_READY is retried (--load-on-demand); the phone
+// layout, folding, fullscreen and keyboard; a 9-tile meeting with its frame
+// rate and CPU per tile, your tile's sliders and presets, join and leave;
 // the camera switch driven by a fake camera playing omote renders.
 import { spawn, spawnSync } from 'node:child_process';
 import { mkdtempSync, rmSync, writeFileSync, mkdirSync, readFileSync, cpSync, readdirSync } from 'node:fs';
@@ -23,7 +25,7 @@ import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { cameraCase } from './camera.mjs';
 import { bail, done, installPixels, ok } from './lib.mjs';
-import { placeCamera, ears, reversals, distance, shoulder, cavity, roughness, backShows } from './silhouette.mjs';
+import { placeCamera, ears, reversals, distance, shoulder, cavity, roughness, backShows, jaw } from './silhouette.mjs';
 import { dragFigures, renderCost } from './drag.mjs';
 
 const [outDir, src, serverExe, cliExe] = process.argv.slice(2);
@@ -227,7 +229,11 @@ try {
 
   // ---- share: a view-only link, a read-only viewer that follows ----
   await page.click('#share');
+  await wait(page, () => !!window.omote.shared, null, 5000);
   const shared = await om(page, () => window.omote.shared);
+  const clip = await om(page, () => navigator.clipboard.readText().catch((e) => `(clipboard: ${e.message})`));
+  ok(clip === shared && /copied/.test(await page.locator('#share-note').textContent()),
+    'Share copies the view-only link to the clipboard and says so', `${clip}; ${await page.locator('#share-note').textContent()}`);
   const su = new URL(shared);
   ok(su.searchParams.get('view') === server.view && !shared.includes(server.pub),
     'Share gives a link with the view token and never the publish token', shared);
@@ -401,6 +407,14 @@ try {
   ok(fe.left.filter((x) => x >= 0).length > 100 && rev(me).every((v, i) => v <= rev(fe)[i] + 1) && far.every((v) => v < 1.5),
     "mesh mode's ears without saw-teeth: their outline turns back at most once more than FRAME's and stays within 1.5 px of it",
     `reversals mesh ${rev(me)}, frame ${rev(fe)}; distance ${far.map((v) => v.toFixed(2))}`);
+  // the jaw's outline under the ears, from the same camera (silhouette.mjs)
+  const fj = await jaw(page, fEars, eScr[0], eScr[1], panelX), mj = await jaw(page, mEars, eScr[0], eScr[1], panelX);
+  const jrev = (e) => [reversals(e.left), reversals(e.right)], jfar = [distance(mj.left, fj.left), distance(mj.right, fj.right)];
+  figure(`jaw outlines from the front (70 rows under the ears' rows, left/right): reversals frame ${jrev(fj).join('/')}, mesh ${jrev(mj).join('/')}; mesh outline to frame's ${jfar.map((v) => v.toFixed(2)).join('/')} px`);
+  ok(fj.left.filter((x) => x >= 0).length > 60 && fj.right.filter((x) => x >= 0).length > 60 &&
+    jrev(mj).every((v, i) => v <= jrev(fj)[i] + 1) && jfar.every((v) => v < 1.5),
+  "mesh mode's jaw without saw-teeth: its outline turns back at most once more than FRAME's and stays within 1.5 px of it",
+  `reversals mesh ${jrev(mj)}, frame ${jrev(fj)}; distance ${jfar.map((v) => v.toFixed(2))}`);
   // the open mouth's cavity from the same camera (surprise 1, happiness
   // 0.8): the lips' rows keep every column around the slit, so the dark
   // edge follows the lips (7-px steps before: IoU 0.88, edges 1.4 and
@@ -523,7 +537,22 @@ try {
     }
   }
   await om(page, () => { window.omote.view.opts.decode = 'worker'; });
-  await page.selectOption('#mode', 'mesh');
+  // the mouth closed (neutral) in MESH and BASIS: no bright sliver between
+  // the lips (the first check looked at COEFFS; the view mesh keeps the
+  // slit's rows, every column along the lips)
+  await page.locator('#panel .presets button', { hasText: 'neutral' }).first().click();
+  await wait(page, () => window.omote.weights && window.omote.weights.every((v) => v === 0), null, 20000);
+  for (const m of ['basis', 'mesh']) {
+    await page.selectOption('#mode', m);
+    await wait(page, (mm) => window.omote.view.geo && !window.omote.view.grid && (mm === 'basis') === !!window.omote.view.basis &&
+      window.omote.frames > 0, m, 30000);
+    await drawn(page);
+    R = await regions(page);
+    const closed = await shot(page, `${m}-mouth-closed`);
+    const mc = (await stats(page, closed, null, [R.mouth])).regions[0];
+    ok(mc.bright === 0 && mc.r > 90, `${m} mode, mouth closed: no bright sliver between the lips`,
+      `${mc.bright} bright pixels of ${mc.n} in the mouth box, mean red ${mc.r.toFixed(0)}`);
+  }
 
   // ---- restart under the open pages ----
   await page.locator('#w-happiness').fill('1.5');
@@ -536,6 +565,12 @@ try {
   ok(await wait(page, () => /^reconnecting .*next try in \d+ s/.test(window.omote.status), null, 10000),
     'server gone: the page says it reconnects and when it tries next', await om(page, () => window.omote.status));
   await shot(page, 'restart-reconnecting');
+  // with backoff: the next try after the first failed one waits twice as
+  // long (jitter aside: Link.backoff is the undithered delay)
+  const b1 = await om(page, () => window.omote.view.link.backoff);
+  await wait(page, (b) => window.omote.view.link.backoff > b, b1, 15000);
+  const b2 = await om(page, () => window.omote.view.link.backoff);
+  ok(b1 > 0 && b2 === Math.min(2 * b1, 15000), 'a dropped connection is retried with backoff (each failed try doubles the wait)', `${b1} -> ${b2} ms`);
   server = await startServer(port);
   ok(server.pub === su.searchParams.get('view') ? false : server.view === su.searchParams.get('view'),
     'after a restart the demo keeps its tokens', `${server.view}`);
@@ -606,6 +641,10 @@ try {
   const outBox = await phone.locator('output[for=w-anger]').boundingBox();
   ok(labelBox.x + labelBox.width <= trackBox.x && trackBox.x + trackBox.width + 4 <= outBox.x, 'labels and values do not touch the slider track',
     JSON.stringify([labelBox, trackBox, outBox].map((r) => Math.round(r.x) + '+' + Math.round(r.width))));
+  await phone.click('#fullscreen');
+  const full = await wait(phone, () => !!document.fullscreenElement, null, 5000);
+  await phone.click('#fullscreen');
+  ok(full && await wait(phone, () => !document.fullscreenElement, null, 5000), 'the fullscreen button enters fullscreen, and a second press leaves it');
   await page.click('#take-over').catch(() => {});
   await phone.close();
   await viewer.close();
@@ -622,6 +661,13 @@ try {
     window.omote.me && window.omote.me.publisher.publishing, null, 60000);
   ok(allLive, 'a meeting of 9 tiles from a JSON file: every tile live, yours publishing',
     JSON.stringify(await om(meet, () => window.omote.tiles.map((t) => t.statusText))));
+  // your own tile: the six sliders and the presets, which publish
+  const meSeq = await om(meet, () => window.omote.me.publisher.sentSeq);
+  const meCtl = await om(meet, () => [document.querySelectorAll('#me-controls input[type=range]:not([disabled])').length,
+    document.querySelectorAll('#me-controls .presets button').length, document.querySelectorAll('#grid input[type=range]').length]);
+  await meet.locator('#me-controls .presets button', { hasText: 'happiness' }).first().click();
+  ok(meCtl[0] === 6 && meCtl[1] >= 6 && meCtl[2] === 0 && await wait(meet, (q) => window.omote.me.publisher.sentSeq > q, meSeq, 10000),
+    'your tile has the six sliders and the presets (the others none), and a preset publishes', JSON.stringify(meCtl));
   // drive your face for 10 s, as a person moving a slider would
   await om(meet, () => {
     let t = 0;
