@@ -39,7 +39,7 @@ int om__kept_lines(int n, const struct axis *a, int *out);
  * head, the ears and the lips keep the rows they need only where they need
  * them (the view mesh); nseg 0: one segment of the `row` axis' rows.
  */
-#define MAX_SEG 9
+#define MAX_SEG 13
 struct grid {
 	struct axis col, row, ear_col, slit_col;
 	int ear_lo, ear_hi, slit_lo, slit_hi;

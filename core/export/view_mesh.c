@@ -111,8 +111,9 @@ ear_bands(const struct om_warp *warp, double sc, double sr, int level,
  * The view mesh's rows of their own (grid.seg): the back of the head keeps
  * only its own step's rows (its columns' step: the face's rows there were
  * thin slivers of 4 x 1), the lips' rows (every row the slit's box
- * touches, every column) only around the slit, the ears' bands the face's
- * rows and those ear_rows adds. Segment ends are columns every row keeps
+ * touches, every column) only around the slit, the ears' bands (in up to
+ * three pieces: band_pieces) the face's rows and those ear_rows adds.
+ * Segment ends are columns every row keeps
  * (no vertex added for them); their T-junctions are split. False, g
  * unchanged, when the layout is not the usual one (the bands over the
  * face box on a small scan): the global rows then.
@@ -131,6 +132,95 @@ snap(const int *list, int n, int x, bool up)
 	return best;
 }
 
+/* Range at (c, r) for interpolation: 0 without data. */
+static double
+rho_at(const struct om_scan *scan, int c, int r)
+{
+	float v = scan->range[(size_t)r * scan->cols + c % scan->cols];
+
+	return om_range_valid(v) ? v : 0.0;
+}
+
+/*
+ * Row r's outline seen from the front over band j's columns: the column
+ * of the largest x = rho |sin theta| (-1 without data), x in *x.
+ */
+static int
+outline_col(const struct om_scan *scan, const struct grid *g, int j, int r,
+	    double *x)
+{
+	int best = -1;
+
+	*x = 0;
+	for (int c = g->col.band_lo[j]; c <= g->col.band_hi[j]; c++) {
+		double v = rho_at(scan, c, r) * fabs(sin(om_scan_theta(scan, c)));
+
+		if (v > *x) {
+			*x = v;
+			best = c;
+		}
+	}
+	return best;
+}
+
+/*
+ * The ear's rim in band j: the columns where the ears' rows' outline lies
+ * behind the point beside the ear (E_r, E_l: in front of it, the head's
+ * side above and below the ear), RIM_PAD more either side, widened to
+ * columns every row keeps (both, nl of them). False without such rows.
+ */
+#define RIM_PAD 2
+
+static bool
+rim_cols(const struct om_warp *warp, const struct grid *g, int j,
+	 const int *both, int nl, int *a, int *b)
+{
+	const struct om_scan *scan = om_warp_scan(warp);
+	double img[OM_POINT_MAX][2], x;
+	int lo = INT_MAX, hi = -1, ce;
+	bool left;
+
+	om_warp_source_pixels(warp, img);
+	ce = (int)lrint(img[j ? OM_LM_E_L : OM_LM_E_R][0]);
+	left = ce < scan->cols / 2;
+	for (int r = (int)fmax(0, g->ear_lo); r <= g->ear_hi && r < scan->rows;
+	     r++) {
+		int c = outline_col(scan, g, j, r, &x);
+
+		if (c >= 0 && (left ? c < ce : c > ce)) {
+			lo = c < lo ? c : lo;
+			hi = c > hi ? c : hi;
+		}
+	}
+	if (hi < 0)
+		return false;
+	*a = snap(both, nl, lo - RIM_PAD, false);
+	*b = snap(both, nl, hi + RIM_PAD, true);
+	return *a >= 0 && *b != INT_MAX;
+}
+
+/*
+ * Band j's segments' first columns: the band's own, then, with the ears'
+ * rows, the rim's ends inside it (the rim a segment of its own: ear_rows
+ * adds rows only where the outline lies, at the rim's columns' cost).
+ */
+static int
+band_pieces(const struct om_warp *warp, const struct grid *g, int j,
+	    const int *both, int nl, int out[3])
+{
+	int lo = g->col.band_lo[j], hi = snap(both, nl, g->col.band_hi[j],
+					      false), a, b, n = 0;
+
+	out[n++] = lo;
+	if (g->ear_hi < g->ear_lo || !rim_cols(warp, g, j, both, nl, &a, &b))
+		return n;
+	if (a > lo && a < hi)
+		out[n++] = a;
+	if (b > out[n - 1] && b < hi)
+		out[n++] = b;
+	return n;
+}
+
 static bool
 local_rows(const struct om_warp *warp, const int box[4], int fc,
 	   uint8_t *masks, struct grid *g)
@@ -141,7 +231,7 @@ local_rows(const struct om_warp *warp, const int box[4], int fc,
 	int *e = malloc((size_t)cols * sizeof(*e));
 	int *both = malloc((size_t)cols * sizeof(*both));
 	int *rl = malloc((size_t)rows * sizeof(*rl));
-	int bound[MAX_SEG + 1], type[MAX_SEG];
+	int bound[MAX_SEG + 1], type[MAX_SEG], piece[3];
 	struct axis face = g->row, back = g->row;
 	double slit[4];
 	bool has_slit = om_warp_slit_box(warp, slit), ok = false;
@@ -169,7 +259,9 @@ local_rows(const struct om_warp *warp, const int box[4], int fc,
 	if (g->col.nband == 2) {
 		int j0 = g->col.band_lo[0] <= g->col.band_lo[1] ? 0 : 1;
 
-		BOUND(g->col.band_lo[j0], BAND);
+		for (int i = 0, n = band_pieces(warp, g, j0, both, nl, piece);
+		     i < n; i++)
+			BOUND(piece[i], BAND);
 		BOUND(snap(both, nl, g->col.band_hi[j0], false), SIDE);
 	}
 	BOUND(box[0], FACE);
@@ -181,7 +273,9 @@ local_rows(const struct om_warp *warp, const int box[4], int fc,
 	if (g->col.nband == 2) {
 		int j1 = g->col.band_lo[0] <= g->col.band_lo[1] ? 1 : 0;
 
-		BOUND(g->col.band_lo[j1], BAND);
+		for (int i = 0, n = band_pieces(warp, g, j1, both, nl, piece);
+		     i < n; i++)
+			BOUND(piece[i], BAND);
 		BOUND(snap(both, nl, g->col.band_hi[j1], false), BACK);
 	}
 #undef BOUND
@@ -224,25 +318,18 @@ out:
 	return ok;
 }
 
-/* Range at (c, r) for interpolation: 0 without data. */
-static double
-rho_at(const struct om_scan *scan, int c, int r)
-{
-	float v = scan->range[(size_t)r * scan->cols + c % scan->cols];
-
-	return om_range_valid(v) ? v : 0.0;
-}
-
 /*
- * Rows added to the ears' bands where their outline changes most: per row
- * the band's outline seen from the front (its largest |x| = rho |sin
- * theta| over every column of the band, data or not kept); of the rows
- * [ear_lo, ear_hi] a band does not keep, the one whose outline is furthest
- * from the straight line between the kept rows either side of it (what
- * the mesh shows there), while over EAR_TOL mm and the row's vertices fit
- * in `allowance`: the ear's top and bottom, where the outline jumps, get
- * rows first. Returns the vertices added (an upper bound: the columns
- * with data in those rows and the segment's two ends).
+ * Rows added to the ears' bands' pieces where their outline changes most:
+ * per row the band's outline seen from the front (its largest |x| = rho
+ * |sin theta| over every column of the band, data or not kept); of the
+ * rows [ear_lo, ear_hi] a piece does not keep and whose outline lies in
+ * its columns, the one whose outline is furthest from the straight line
+ * between the kept rows either side of it (what the mesh shows there),
+ * while over EAR_TOL mm and the row's vertices fit in `allowance`: the
+ * ear's top and bottom, where the outline jumps, get rows first, then the
+ * rim's middle, in the rim's piece at its columns' cost (band_pieces).
+ * Returns the vertices added (an upper bound: the columns with data in
+ * those rows and the piece's two ends).
  */
 #define EAR_TOL 0.3
 
@@ -253,23 +340,30 @@ ear_rows(const struct om_warp *warp, struct grid *g, size_t allowance)
 	int cols = scan->cols, rows = scan->rows;
 	int *e = malloc((size_t)cols * sizeof(*e)), ne;
 	double *X = calloc((size_t)MAX_SEG * rows, sizeof(*X));
+	int *A = calloc((size_t)MAX_SEG * rows, sizeof(*A));
 	size_t added = 0;
 
-	if (!e || !X)
+	if (!e || !X || !A)
 		goto out;
 	ne = om__kept_lines(cols, &g->ear_col, e);
 	for (int s = 0; s < g->nseg; s++) {
 		const struct seg *sg = &g->seg[s];
-		int j = sg->lo == g->col.band_lo[0] ? 0 : 1;
+		/* the band the segment is a piece of */
+		int j = sg->lo >= g->col.band_lo[1] &&
+			sg->lo < g->col.band_hi[1] ? 1 : 0;
+		/* the piece's columns; the band's last piece reaches to
+		 * band_hi (it ends at a column every row keeps) */
+		int hi = s + 1 < g->nseg && g->seg[s + 1].band ? sg->hi :
+			 g->col.band_hi[j];
 
 		if (!sg->band)
 			continue;
-		for (int r = 0; r < rows; r++)
-			for (int c = g->col.band_lo[j]; c <= g->col.band_hi[j];
-			     c++)
-				X[s * rows + r] = fmax(X[s * rows + r],
-						       rho_at(scan, c, r) *
-						       fabs(sin(om_scan_theta(scan, c))));
+		for (int r = 0; r < rows; r++) {
+			int c = outline_col(scan, g, j, r, &X[s * rows + r]);
+
+			/* -1: the outline lies in another piece (or none) */
+			A[s * rows + r] = c >= sg->lo && c <= hi ? c : -1;
+		}
 	}
 	for (;;) {
 		double worst = EAR_TOL;
@@ -288,7 +382,8 @@ ear_rows(const struct om_warp *warp, struct grid *g, size_t allowance)
 				double err;
 				size_t cost = 2;	/* the segment's ends */
 
-				if (sg->rows[r])
+				/* a row helps where the outline lies */
+				if (sg->rows[r] || A[s * rows + r] < 0)
 					continue;
 				while (ra > 0 && !sg->rows[ra])
 					ra--;
@@ -315,6 +410,7 @@ ear_rows(const struct om_warp *warp, struct grid *g, size_t allowance)
 		added += bcost;
 	}
 out:
+	free(A);
 	free(X);
 	free(e);
 	return added;	/* what the rows add */
