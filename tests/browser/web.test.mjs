@@ -168,6 +168,16 @@ if (process.env.OMOTE_WEB_DIR) {
   ok(r.status === 0, 'clients/web/vendor matches package-lock.json', (r.stderr || '').trim());
 }
 
+// issue 22's last bullet: the README shows the meeting page and the camera
+// switch (the pictures it names are there, PNGs from this test's screenshots)
+{
+  const readme = readFileSync(join(src, 'README.md'), 'utf8');
+  const png = (f) => { try { return readFileSync(join(src, f)).subarray(0, 8).toString('hex') === '89504e470d0a1a0a'; } catch { return false; } };
+  const shown = ['deploy/docs/web-meeting.png', 'deploy/docs/camera.png'].filter((f) => readme.includes(`](${f})`) && png(f));
+  ok(shown.length === 2 && /meeting\.html/.test(readme) && /Use my camera/.test(readme),
+    'README shows the meeting page and the camera switch (deploy/docs/web-meeting.png, camera.png)', shown.join(' '));
+}
+
 // --enable-unsafe-swiftshader: with --disable-gpu, WebGL needs Chromium's
 // software GL, which recent versions enable only with this flag.
 const chromiumArgs = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
