@@ -238,7 +238,7 @@ srv_fanout_new(srv_fanout_done_fn done, int threads, srv_fanout_wake_fn wake,
 	struct srv_fanout *f;
 	const char *e = getenv("OMOTE_IO_URING");
 	int n = threads >= 0 ? threads : env_int("OMOTE_FANOUT_THREADS", 0,
-						  SRV_FANOUT_THREADS_MAX, 1);
+						  SRV_FANOUT_THREADS_MAX, 0);
 	int rc;
 
 	if (e && !strcmp(e, "0"))

@@ -10,7 +10,7 @@
  *
  * The sends' kernel work (TCP, and on loopback the viewer socket's whole
  * receive path) runs in the thread that calls io_uring_enter(). With
- * fan-out threads (OMOTE_FANOUT_THREADS, default 1; 0: none) each full
+ * fan-out threads (OMOTE_FANOUT_THREADS=N, default 0: none) each full
  * batch is handed to one of them, which owns its own ring and submits it,
  * so the one lws service thread only queues: its CPU per output is the
  * topic's walk and the queueing, the sends run on the other core. A batch
@@ -50,7 +50,7 @@ typedef void (*srv_fanout_done_fn)(void *user, void *keep,
  * thread-safe and make the service thread call srv_fanout_reap(). */
 typedef void (*srv_fanout_wake_fn)(void *wake_arg);
 
-/* threads < 0: OMOTE_FANOUT_THREADS, else 1 (0: submit on this thread). */
+/* threads < 0: OMOTE_FANOUT_THREADS, else 0 (0: submit on this thread). */
 struct srv_fanout *srv_fanout_new(srv_fanout_done_fn done, int threads,
 				  srv_fanout_wake_fn wake, void *wake_arg);
 /* Waits for what is in flight (reports nothing more), ends the threads. */

@@ -130,12 +130,15 @@ if server_python.found() and server_protoc.found()
 	endforeach
 	# basis again on the fan-out's other paths (server/fanout.h): plain,
 	# one lws_write() per viewer instead of the io_uring batches; thread,
-	# every batch handed to the fan-out thread (by default only those of
-	# 256 sends or more: this test's few viewers' go on the service thread)
-	foreach v : [['plain', 'OMOTE_IO_URING', '0'],
-		     ['thread', 'OMOTE_FANOUT_HANDOFF_MIN', '1']]
+	# one fan-out thread (off by default) and every batch handed to it (by
+	# default only those of 256 sends or more would be)
+	foreach v : [['plain', [['OMOTE_IO_URING', '0']]],
+		     ['thread', [['OMOTE_FANOUT_THREADS', '1'],
+				 ['OMOTE_FANOUT_HANDOFF_MIN', '1']]]]
 		path_env = server_env
-		path_env.set(v[1], v[2])
+		foreach kv : v[1]
+			path_env.set(kv[0], kv[1])
+		endforeach
 		test('server-basis-' + v[0], server_python,
 			args: [files('integration/test_basis.py')],
 			depends: server_deps, env: path_env,

@@ -30,9 +30,11 @@ tok = {}
 OUTPUT = "basis_weights"
 # the fan-out's plain path (server/fanout.h): one lws_write() per viewer
 PLAIN = os.environ.get("OMOTE_IO_URING") == "0"
-# OMOTE_FANOUT_HANDOFF_MIN=1: every batch handed to the fan-out thread (by
-# default a batch of this test's few viewers is sent on the service thread)
-HANDED = os.environ.get("OMOTE_FANOUT_HANDOFF_MIN") == "1"
+# OMOTE_FANOUT_THREADS=1 and OMOTE_FANOUT_HANDOFF_MIN=1: every batch handed
+# to the fan-out thread (by default there is none and every batch is sent on
+# the service thread)
+THREADS = int(os.environ.get("OMOTE_FANOUT_THREADS") or "0")
+HANDED = THREADS > 0 and os.environ.get("OMOTE_FANOUT_HANDOFF_MIN") == "1"
 
 
 async def test_fixture_enrols():
@@ -179,9 +181,9 @@ async def test_full_socket():
            f"{sends:.0f} batched sends, {short:.0f} short")
         threads = srv.metric("omote_fanout_threads")
         handed = srv.metric("omote_fanout_handed_total")
-        ok(threads == 1 and (handed > 0 if HANDED else handed == 0),
+        ok(threads == THREADS and (handed > 0 if HANDED else handed == 0),
            "the batches went to the fan-out thread" if HANDED else
-           "the small batches stayed on the service thread",
+           "the batches stayed on the service thread",
            f"{threads:.0f} thread, {handed:.0f} batches handed over")
     diag(f"full socket: paused viewer got {len(slow_got)} of 600, skipped "
          f"{stats.frames_skipped}; fast got "
