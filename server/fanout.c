@@ -181,7 +181,8 @@ stop_threads(struct srv_fanout *f)
 	f->stop = false;
 }
 
-/* The environment's name, if a number from 1 or 0 to max, else dflt. */
+/* The environment variable `name` if it is a number from min to max,
+ * else dflt (a warning names the variable and its value). */
 static int
 env_int(const char *name, int min, int max, int dflt)
 {

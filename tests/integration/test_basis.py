@@ -246,11 +246,31 @@ async def test_sigint_with_viewer():
     v.transport.abort()
 
 
+async def test_bad_fanout_env():
+    """A fan-out variable that is not a number in its range is named in a
+    warning and its default kept: no fan-out thread."""
+    if PLAIN:
+        skip("the fan-out's variables", "OMOTE_IO_URING=0: no fan-out")
+        return
+    other = Server(tmp=tmp, store=srv.store + "-env",
+                   env={"OMOTE_FANOUT_THREADS": "two",
+                        "OMOTE_FANOUT_HANDOFF_MIN": "0"})
+    threads = other.metric("omote_fanout_threads")
+    ok(other.stop() == 0, "a server with bad fan-out variables stops cleanly")
+    log = other.log_text()
+    ok(threads == 0, "OMOTE_FANOUT_THREADS=two keeps the default, none",
+       f"{threads} threads")
+    ok("OMOTE_FANOUT_THREADS=two: not a number from 0 to 8" in log and
+       "OMOTE_FANOUT_HANDOFF_MIN=0: not a number from 1 to" in log,
+       "the warnings name each variable, its value and its range",
+       log[-1500:])
+
+
 async def test_shutdown_is_clean():
     ok(srv.stop() == 0, "clean shutdown", srv.log_text()[-2000:])
 
 
 run([test_fixture_enrols, test_fan_out_in_order_despite_abrupt_closes,
      test_full_socket, test_stuck_viewer_closed, test_sigint_with_viewer,
-     test_shutdown_is_clean])
+     test_bad_fanout_env, test_shutdown_is_clean])
 cleanup(tmp)
