@@ -108,13 +108,13 @@ om_warp_slit_row(const struct om_warp *warp, double c)
 	return polyline_row(warp->slit, SLIT_VERTS, c);
 }
 
-/* The upper lip's colour at column c, sampled in the neutral scan between
- * LIP_SAMPLE_MM0 and LIP_SAMPLE_MM1 above the neutral slit: core/warp.h. */
-bool
-om_warp_lip_rgb(const struct om_warp *warp, double c, float rgb[3])
+/* The upper lip's colour at column c, whose neutral slit row is s, sampled
+ * in the neutral scan between LIP_SAMPLE_MM0 and LIP_SAMPLE_MM1 above the
+ * slit: core/warp.h. */
+static bool
+lip_rgb(const struct om_warp *warp, double c, double s, float rgb[3])
 {
 	float sum[3] = { 0 }, rho, px[3];
-	double s = om_warp_slit_row(warp, c);
 	int n = 0;
 
 	for (int k = 0; k < LIP_SAMPLES; k++) {
@@ -134,13 +134,24 @@ om_warp_lip_rgb(const struct om_warp *warp, double c, float rgb[3])
 	return n > 0;
 }
 
+/* s: the neutral slit's row at the pixel's column */
+static double
+lip_shade(const struct om_warp *warp, double s, double r)
+{
+	return 1.0 - LIP_SHADE * fmax(1.0 - (s - r) * warp->s_r / LIP_SHADE_MM,
+				      0.0);
+}
+
+bool
+om_warp_lip_rgb(const struct om_warp *warp, double c, float rgb[3])
+{
+	return lip_rgb(warp, c, om_warp_slit_row(warp, c), rgb);
+}
+
 double
 om_warp_lip_shade(const struct om_warp *warp, double c, double r)
 {
-	double s = om_warp_slit_row(warp, c);
-
-	return 1.0 - LIP_SHADE * fmax(1.0 - (s - r) * warp->s_r / LIP_SHADE_MM,
-				      0.0);
+	return lip_shade(warp, om_warp_slit_row(warp, c), r);
 }
 
 /* A pixel of the opened mouth at (c, r): the cavity where the jaw's opening
@@ -154,12 +165,12 @@ mouth_pixel(struct om_synth *synth, struct om_scan *out, size_t px, int c,
 	float *rgb = out->rgb + px * 3, f;
 
 	out->range[px] = warp->scan->range[px] - CAVITY_RECESS_MM;
-	if (!(r < s) || !om_warp_lip_rgb(warp, c, rgb)) {
+	if (!(r < s) || !lip_rgb(warp, c, s, rgb)) {
 		memcpy(rgb, cavity_rgb, sizeof(cavity_rgb));
 		synth->stats.cavity++;
 		return;
 	}
-	f = (float)om_warp_lip_shade(warp, c, r);
+	f = (float)lip_shade(warp, s, r);
 	for (int d = 0; d < 3; d++)
 		rgb[d] *= f;
 	synth->stats.lip++;
