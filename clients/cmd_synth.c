@@ -212,8 +212,8 @@ cmd_synth(int argc, char **argv)
 		goto out;
 	}
 	if (om_synth_run(synth, w, &cli_log) < 0 ||
-	    om_synth_frame(synth, out, NULL) < 0 ||
-	    (folds && om_folds_apply(folds, synth, out, NULL) < 0))
+	    (folds ? om_folds_apply(folds, synth, out, NULL) :
+		     om_synth_frame(synth, out, NULL)) < 0)
 		goto out;
 	if (om_exr_write_file(out_path, out, NULL, &cli_log) < 0)
 		goto out;

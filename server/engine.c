@@ -650,10 +650,11 @@ srv_synth_run(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 				return rc;
 		}
 		rc = om_synth_run(s->full, w, &cl.log);
-		if (rc == 0)
-			rc = om_synth_frame(s->full, s->out, NULL);
-		if (rc == 0 && s->folds_on)
-			rc = om_folds_apply(s->folds, s->full, s->out, NULL);
+		if (rc == 0)	/* the folds draw the frame they shade */
+			rc = s->folds_on ?
+				     om_folds_apply(s->folds, s->full, s->out,
+						    NULL) :
+				     om_synth_frame(s->full, s->out, NULL);
 		if (rc < 0)
 			return rc;
 		quantise_frame(s->out, range, rgb);

@@ -46,7 +46,8 @@ main(void)
 	if (om_synth_create(warp, &synth) < 0)
 		return 1;
 	for (int f = 0; f < FRAMES; f++) {
-		double t0 = bench_animate(synth, out, rect, f, FRAMES, &td[f]);
+		double t0 = bench_animate(synth, NULL, out, rect, f, FRAMES,
+					  &td[f]);
 
 		tf[f] = bench_now() - t0;
 	}

@@ -3,8 +3,10 @@
  * region vertices of a lattice of every fourth column and row, the
  * principal stretches of the skin between the neutral surface and the
  * warped one; compression darkens, most along its ridge (where a fold
- * forms), stretch lightens a little; the frame's pixels take the shade of
- * the skin the warp brought there (an inverse map of the displacement).
+ * forms), stretch lightens a little. The shade is the skin's: it scales
+ * the colour of a copy of the neutral scan, which the raster then moves
+ * into the frame as it does the neutral colour (no inverse map, no second
+ * pass over the frame).
  */
 #include "config.h"
 
@@ -32,22 +34,13 @@
 /* How far to each side of a node the ridge test looks across the
  * compression, mm: about a fold's half width on a face. */
 #define RIDGE_MM 4.0
-/* Fixed-point steps of the inverse map x = p - shift(x): the field is
- * smooth (|grad shift| well under 1 off the mouth). */
-#define INVERSE_STEPS 2
-/* Output tiles, pixels a side: only those that shaded skin reaches are
- * visited. */
-#define TILE 8
-/* The inverse map's spacing inside a tile, pixels (divides TILE): the
- * lattice's, whose shade it samples. */
-#define OUT_STEP LAT
 /* A node whose displacement differs from each neighbour's by less than
  * this per pixel between them (domain units, mm) has a strain under 1.5 %,
  * half the default onset: it is not computed (most of the region, far
  * from the features, moves almost rigidly). */
 #define STILL_MM_PER_PX 0.015
 /* A shade closer to 1 than this is 1: under a step of the wire's 8-bit
- * colour, and it keeps the tiles to visit to where a fold shows. */
+ * colour, and it keeps the lattice cells to shade to where a fold shows. */
 #define SHADE_EPS (1.0 / 512)
 /* Nodes of border around the lattice's region: off values for sampling. */
 #define BORDER 3
@@ -73,9 +66,6 @@ struct node {
 					   neighbour's distance, pixels */
 	float ginv[3];			/* inverse neutral metric (cc, cr, rr)
 					   over (column, row) */
-	float tocr[3];			/* cartesian: the first-order (column,
-					   row) shift of an xyz move: dc = t0 ux
-					   + t1 uz, dr = t2 uy */
 };
 
 /* What a frame reads of a node (the rest is in the strain's columns):
@@ -83,7 +73,6 @@ struct node {
 struct vnode {
 	uint32_t v, at;
 	int32_t nb[4];
-	float tocr[3];
 };
 
 struct om_folds {
@@ -108,15 +97,13 @@ struct om_folds {
 	om__strain_fn strain;		/* ops.c's variant */
 	float *comp;			/* lattice: compression */
 	float *shade;			/* lattice: colour factor, 1 off it */
-	float *shift;			/* lattice x 2: (column, row) move */
-	uint8_t *tile;			/* output tiles to visit */
-	int tw, th;
-	/* The inverse map's shade at every OUT_STEP-th pixel of the output
-	 * (tiles share their edges' samples): samp_at[k] == frame when
-	 * samp[k] is this frame's. */
-	float *samp;
-	uint32_t *samp_at, frame;
-	int sw, sh;
+	/* The neutral scan's colour times the shade, where the shade is not
+	 * 1: the lattice cells (node (i, j) to (i + 1, j + 1), LAT pixels a
+	 * side) this frame shades are listed in cells, last frame's in prev,
+	 * and cell_at[k] == frame while cell k is this frame's. */
+	float *tex;
+	uint32_t *cells, *prev, *cell_at, frame;
+	size_t ncells, nprev;
 };
 
 void
@@ -159,8 +146,8 @@ om_folds_destroy(struct om_folds *f)
 {
 	if (!f)
 		return;
-	OM_FREE_ALL(f->node, f->vn, f->cols, f->comp, f->shade, f->shift, f->tile,
-		    f->samp, f->samp_at, f);
+	OM_FREE_ALL(f->node, f->vn, f->cols, f->comp, f->shade, f->tex, f->cells,
+		    f->prev, f->cell_at, f);
 }
 
 /* Pixel `step` away from (c, r) in direction k, or -1 off the grid (the
@@ -235,7 +222,7 @@ metric(const float tc[3], const float tr[3], float g[3])
 	g[2] = tr[0] * tr[0] + tr[1] * tr[1] + tr[2] * tr[2];
 }
 
-/* A lattice node's neighbours, metric and shift factors; false when it
+/* A lattice node's neighbours and metric; false when it
  * has no strain (no tangent, or a degenerate surface). */
 static bool
 node_init(struct om_folds *f, struct node *nd, size_t v)
@@ -298,13 +285,6 @@ node_init(struct om_folds *f, struct node *nd, size_t v)
 		}
 	nd->inv[0] = span[0] ? 1.0f / span[0] : 0;
 	nd->inv[1] = span[1] ? 1.0f / span[1] : 0;
-	if (f->cartesian) {
-		double theta = om_scan_theta(s, c), rho = s->range[px];
-
-		nd->tocr[0] = (float)(cos(theta) / (rho * f->dtheta));
-		nd->tocr[1] = (float)(-sin(theta) / (rho * f->dtheta));
-		nd->tocr[2] = (float)(-1.0 / s->pitch);
-	}
 	if (!tangents(f, nd, zero, none, tc, tr))
 		return false;
 	metric(tc, tr, g);
@@ -422,22 +402,20 @@ om_folds_create(const struct om_warp *warp,
 	f->nw = (cmax - cmin) / LAT + 1 + 2 * BORDER;
 	f->nh = (rmax - rmin) / LAT + 1 + 2 * BORDER;
 	lat = (size_t)f->nw * f->nh;
-	f->tw = (s->cols + TILE - 1) / TILE;
-	f->th = (s->rows + TILE - 1) / TILE;
 	f->node = malloc((nodes + 1) * sizeof(*f->node));
 	f->comp = calloc(lat, sizeof(*f->comp));
 	f->shade = malloc(lat * sizeof(*f->shade));
-	f->shift = calloc(lat, 2 * sizeof(*f->shift));
-	f->tile = calloc((size_t)f->tw * f->th, 1);
-	f->sw = f->tw * (TILE / OUT_STEP) + 1;
-	f->sh = f->th * (TILE / OUT_STEP) + 1;
-	f->samp = malloc((size_t)f->sw * f->sh * sizeof(*f->samp));
-	f->samp_at = calloc((size_t)f->sw * f->sh, sizeof(*f->samp_at));
+	f->tex = malloc((size_t)s->cols * s->rows * 3 * sizeof(*f->tex));
+	f->cells = malloc(lat * sizeof(*f->cells));
+	f->prev = malloc(lat * sizeof(*f->prev));
+	f->cell_at = calloc(lat, sizeof(*f->cell_at));
 	f->cartesian = warp->params.domain == OM_DOMAIN_CARTESIAN;
-	if (!f->node || !f->comp || !f->shade || !f->shift || !f->tile || !f->samp || !f->samp_at) {
+	if (!f->node || !f->comp || !f->shade || !f->tex || !f->cells ||
+	    !f->prev || !f->cell_at) {
 		om_folds_destroy(f);
 		return -ENOMEM;
 	}
+	memcpy(f->tex, s->rgb, (size_t)s->cols * s->rows * 3 * sizeof(*f->tex));
 	for (size_t i = 0; i < lat; i++)
 		f->shade[i] = 1.0f;
 	for (size_t v = 0; v < warp->region_n; v++) {
@@ -461,7 +439,6 @@ om_folds_create(const struct om_warp *warp,
 		f->vn[k].v = nd->v;
 		f->vn[k].at = nd->at;
 		memcpy(f->vn[k].nb, nd->nb, sizeof(nd->nb));
-		memcpy(f->vn[k].tocr, nd->tocr, sizeof(nd->tocr));
 	}
 	free(f->node);
 	f->node = NULL;
@@ -511,29 +488,6 @@ lat_at(const struct om_folds *f, const float *plane, int k, int o, double x,
 			a[(size_t)f->nw * k + k] * fx) * fy);
 }
 
-/* lat_at of both components of a 2-float plane. */
-static inline void
-lat_at2(const struct om_folds *f, const float *plane, double x, double y,
-	float out[2])
-{
-	double lx = f->nw - 1.001, ly = f->nh - 1.001;
-	int ix, iy;
-	float fx, fy;
-	const float *a, *b;
-
-	x = x < 0 ? 0 : x > lx ? lx : x;
-	y = y < 0 ? 0 : y > ly ? ly : y;
-	ix = (int)x;
-	iy = (int)y;
-	fx = (float)(x - ix);
-	fy = (float)(y - iy);
-	a = plane + ((size_t)iy * f->nw + ix) * 2;
-	b = a + (size_t)f->nw * 2;
-	for (int k = 0; k < 2; k++)
-		out[k] = (a[k] * (1 - fx) + a[2 + k] * fx) * (1 - fy) +
-			 (b[k] * (1 - fx) + b[2 + k] * fx) * fy;
-}
-
 /* Pass 1: each node's principal stretches (folds_strain.h): the node's
  * and its neighbours' displacements gathered into st's columns, the
  * kernel, then the compression into its lattice plane (the ridge test
@@ -563,24 +517,31 @@ strain(struct om_folds *f, const float *disp)
 		f->comp[f->vn[k].at] = st->comp[k];
 }
 
-/* Pass 2: each node's shade and shift; marks the output tiles its skin
- * reaches. Returns the number of shaded nodes. */
+/* Lists lattice cell k (of node k to k + nw + 1) for this frame. */
+static inline void
+cell_mark(struct om_folds *f, size_t k)
+{
+	if (f->cell_at[k] == f->frame)
+		return;
+	f->cell_at[k] = f->frame;
+	f->cells[f->ncells++] = (uint32_t)k;
+}
+
+/* Pass 2: each node's shade; lists the lattice cells it is a corner of.
+ * Returns the number of shaded nodes. */
 static size_t
-shade(struct om_folds *f, const float *disp)
+shade(struct om_folds *f)
 {
 	const struct om_folds_params *p = &f->p;
-	const struct om_warp *w = f->warp;
 	double span = p->full - p->onset;
 	size_t shaded = 0;
 
 	for (size_t k = 0; k < f->n; k++) {
 		const struct vnode *nd = &f->vn[k];
-		const float *u = disp + (size_t)nd->v * 3;
-		int i = (int)(nd->at % f->nw), j = (int)(nd->at / f->nw);
 		double c = f->st.comp[k], e = f->st.stretch[k], s = 1;
-		double sh[2];
 
 		if (c > p->onset) {
+			int i = (int)(nd->at % f->nw), j = (int)(nd->at / f->nw);
 			double hx = f->st.dir[0][k] * f->ridge[0];
 			double hy = f->st.dir[1][k] * f->ridge[1];
 			double side = 0.5 * (lat_at(f, f->comp, 1, 0, i + hx,
@@ -599,123 +560,92 @@ shade(struct om_folds *f, const float *disp)
 		if (fabs(s - 1) < SHADE_EPS)
 			s = 1;
 		f->shade[nd->at] = (float)s;
-		if (f->cartesian) {
-			sh[0] = nd->tocr[0] * u[0] + nd->tocr[1] * u[2];
-			sh[1] = nd->tocr[2] * u[1];
-		} else {
-			sh[0] = u[0] * f->inv_sc;
-			sh[1] = u[1] * f->inv_sr;
-		}
-		f->shift[nd->at * 2] = (float)sh[0];
-		f->shift[nd->at * 2 + 1] = (float)sh[1];
 		if (s == 1)
 			continue;
 		shaded++;
-		{
-			/* the tiles where this node's skin lands: its shade
-			 * reaches a lattice step around it, and the inverse
-			 * map's samples are OUT_STEP apart */
-			const int m = LAT + OUT_STEP;
-			int pc = (int)lround(f->c0 + LAT * i + sh[0]);
-			int pr = (int)lround(f->r0 + LAT * j + sh[1]);
-			int x0 = (pc - m) / TILE, x1 = (pc + m) / TILE;
-			int y0 = (pr - m) / TILE, y1 = (pr + m) / TILE;
-
-			x0 = x0 < 0 ? 0 : x0;
-			y0 = y0 < 0 ? 0 : y0;
-			x1 = x1 >= f->tw ? f->tw - 1 : x1;
-			y1 = y1 >= f->th ? f->th - 1 : y1;
-			for (int y = y0; y <= y1; y++)
-				for (int x = x0; x <= x1; x++)
-					f->tile[(size_t)y * f->tw + x] = 1;
-		}
+		/* the node is a corner of the four cells around it (the
+		 * border keeps them on the lattice) */
+		cell_mark(f, nd->at - f->nw - 1);
+		cell_mark(f, nd->at - f->nw);
+		cell_mark(f, nd->at - 1);
+		cell_mark(f, nd->at);
 	}
-	(void)w;
 	return shaded;
 }
 
-/* The shade of the skin the inverse map finds under output pixel
- * (OUT_STEP i, OUT_STEP j), once a frame: the tiles around it share it. */
-static float
-sample(struct om_folds *f, int i, int j)
+/* The pixels of lattice cell k in the scan's bounds: [c0, c1) x [r0, r1). */
+static void
+cell_px(const struct om_folds *f, size_t k, int b[4])
 {
-	size_t k = (size_t)j * f->sw + i;
+	const struct om_scan *s = f->warp->scan;
 
-	if (f->samp_at[k] != f->frame) {
-		const double inv = 1.0 / LAT;
-		int c = i * OUT_STEP, r = j * OUT_STEP;
-		double x = (c - f->c0) * inv, y = (r - f->r0) * inv;
-
-		for (int it = 0; it < INVERSE_STEPS; it++) {
-			float d[2];
-
-			lat_at2(f, f->shift, x, y, d);
-			x = (c - d[0] - f->c0) * inv;
-			y = (r - d[1] - f->r0) * inv;
-		}
-		f->samp[k] = lat_at(f, f->shade, 1, 0, x, y);
-		f->samp_at[k] = f->frame;
-	}
-	return f->samp[k];
+	b[0] = f->c0 + LAT * (int)(k % f->nw);
+	b[1] = f->r0 + LAT * (int)(k / f->nw);
+	b[2] = b[0] + LAT < s->cols ? b[0] + LAT : s->cols;
+	b[3] = b[1] + LAT < s->rows ? b[1] + LAT : s->rows;
+	b[0] = b[0] < 0 ? 0 : b[0];
+	b[1] = b[1] < 0 ? 0 : b[1];
 }
 
-/* The pixels of one output tile: each takes the shade of the skin the
- * inverse map finds under it, sampled at every OUT_STEP-th pixel (sample)
- * and interpolated between: the shade's own scale is the lattice's. A
- * block between four samples of 1 is all 1 (its weights are multiples of
- * 1 / OUT_STEP: the blend is exact) and is not visited. Grows box (c0,
- * r0, c1, r1) over the pixels it changes. */
+/* Pass 3: the shaded copy of the colour. Last frame's cells that this one
+ * does not shade get the neutral colour back; this frame's cells take, at
+ * each region pixel, the neutral colour times the shade interpolated
+ * between the cell's four nodes (the lattice's own scale), at most 1.
+ * Grows box (c0, r0, c1, r1) over the pixels shaded. */
 static void
-shade_tile(struct om_folds *f, struct om_scan *out, int tx, int ty,
-	   int box[4])
+texture(struct om_folds *f, int box[4])
 {
 	const struct om_warp *w = f->warp;
-	enum { NS = TILE / OUT_STEP };
-	int cols = out->cols;
-	float at[NS + 1][NS + 1];
+	const struct om_scan *s = w->scan;
+	size_t cols = (size_t)s->cols;
 
-	for (int j = 0; j <= NS; j++)
-		for (int i = 0; i <= NS; i++)
-			at[j][i] = sample(f, tx * NS + i, ty * NS + j);
-	for (int bj = 0; bj < NS; bj++)
-		for (int bi = 0; bi < NS; bi++) {
-			float a = at[bj][bi], b = at[bj][bi + 1];
-			float e = at[bj + 1][bi], g = at[bj + 1][bi + 1];
-			int c0 = tx * TILE + bi * OUT_STEP;
-			int r0 = ty * TILE + bj * OUT_STEP;
-			int c1 = c0 + OUT_STEP, r1 = r0 + OUT_STEP;
+	for (size_t n = 0; n < f->nprev; n++) {
+		int b[4];
 
-			if (a == 1.0f && b == 1.0f && e == 1.0f && g == 1.0f)
-				continue;
-			c1 = c1 > out->cols ? out->cols : c1;
-			r1 = r1 > out->rows ? out->rows : r1;
-			for (int r = r0; r < r1; r++)
-				for (int c = c0; c < c1; c++) {
-					size_t px = (size_t)r * cols + c;
-					float fx = (float)(c - c0) / OUT_STEP;
-					float fy = (float)(r - r0) / OUT_STEP;
-					float s, *rgb = out->rgb + px * 3;
+		if (f->cell_at[f->prev[n]] == f->frame)
+			continue;
+		cell_px(f, f->prev[n], b);
+		for (int r = b[1]; r < b[3]; r++)
+			if (b[0] < b[2])
+				memcpy(f->tex + (r * cols + b[0]) * 3,
+				       s->rgb + (r * cols + b[0]) * 3,
+				       (size_t)(b[2] - b[0]) * 3 * sizeof(float));
+	}
+	for (size_t n = 0; n < f->ncells; n++) {
+		size_t k = f->cells[n];
+		const float *q = f->shade + k;
+		float a = q[0], bb = q[1], e = q[f->nw], g = q[f->nw + 1];
+		int b[4], cx = f->c0 + LAT * (int)(k % f->nw);
+		int cy = f->r0 + LAT * (int)(k / f->nw);
 
-					/* off the region the frame is the
-					 * neutral scan */
-					if (w->region_of[px] < 0 ||
-					    !om_range_valid(out->range[px]))
-						continue;
-					s = (a * (1 - fx) + b * fx) * (1 - fy) +
-					    (e * (1 - fx) + g * fx) * fy;
-					if (s == 1.0f)
-						continue;
-					for (int k = 0; k < 3; k++) {
-						float v = rgb[k] * s;
+		cell_px(f, k, b);
+		for (int r = b[1]; r < b[3]; r++)
+			for (int c = b[0]; c < b[2]; c++) {
+				size_t px = (size_t)r * cols + c;
+				float fx = (float)(c - cx) / LAT;
+				float fy = (float)(r - cy) / LAT;
+				float sh = (a * (1 - fx) + bb * fx) * (1 - fy) +
+					   (e * (1 - fx) + g * fx) * fy;
+				const float *rgb = s->rgb + px * 3;
+				float *t = f->tex + px * 3;
 
-						rgb[k] = v > 1.0f ? 1.0f : v;
-					}
-					box[0] = c < box[0] ? c : box[0];
-					box[1] = r < box[1] ? r : box[1];
-					box[2] = c > box[2] ? c : box[2];
-					box[3] = r > box[3] ? r : box[3];
+				/* off the region the frame is the neutral
+				 * scan */
+				if (sh == 1.0f || w->region_of[px] < 0) {
+					memcpy(t, rgb, 3 * sizeof(float));
+					continue;
 				}
-		}
+				for (int d = 0; d < 3; d++) {
+					float v = rgb[d] * sh;
+
+					t[d] = v > 1.0f ? 1.0f : v;
+				}
+				box[0] = c < box[0] ? c : box[0];
+				box[1] = r < box[1] ? r : box[1];
+				box[2] = c > box[2] ? c : box[2];
+				box[3] = r > box[3] ? r : box[3];
+			}
+	}
 }
 
 int
@@ -723,24 +653,30 @@ om_folds_apply(struct om_folds *f, struct om_synth *synth,
 	       struct om_scan *out, int rect[4])
 {
 	const struct om_scan *s = f->warp->scan;
-	int box[4] = { s->cols, s->rows, -1, -1 };
+	int box[4] = { s->cols, s->rows, -1, -1 }, ret;
+	uint32_t *t;
 
 	if (synth->warp != f->warp || !synth->ran || out->cols != s->cols ||
 	    out->rows != s->rows)
 		return -EINVAL;
-	memset(f->tile, 0, (size_t)f->tw * f->th);
-	if (++f->frame == 0) {	/* wrapped: no sample is this frame's */
-		memset(f->samp_at, 0, (size_t)f->sw * f->sh *
-				      sizeof(*f->samp_at));
+	if (++f->frame == 0) {	/* wrapped: no cell is this frame's */
+		memset(f->cell_at, 0, (size_t)f->nw * f->nh *
+				      sizeof(*f->cell_at));
 		f->frame = 1;
 	}
+	t = f->prev;		/* this frame's cells become the last */
+	f->prev = f->cells;
+	f->cells = t;
+	f->nprev = f->ncells;
+	f->ncells = 0;
 	strain(f, om_synth_displacement(synth));
-	if (!shade(f, om_synth_displacement(synth)))
-		return 0;
-	for (int ty = 0; ty < f->th; ty++)
-		for (int tx = 0; tx < f->tw; tx++)
-			if (f->tile[(size_t)ty * f->tw + tx])
-				shade_tile(f, out, tx, ty, box);
+	shade(f);
+	texture(f, box);
+	synth->rgb = f->tex;
+	ret = om_synth_frame(synth, out, rect);
+	synth->rgb = s->rgb;
+	if (ret < 0)
+		return ret;
 	if (rect && box[0] <= box[2]) {
 		if (rect[0] == rect[2]) {
 			rect[0] = box[0];

@@ -160,6 +160,17 @@ quad_first(const struct om_synth *synth, int qc, int qr)
 	       (u[qc] == MOVE_LARGE) | (u[qc1] == MOVE_LARGE);
 }
 
+/* The scan as the passes that take one read it: its geometry and range,
+ * the synth's colour (state.h). */
+static inline struct om_scan
+colour_view(const struct om_synth *synth)
+{
+	struct om_scan view = *synth->warp->scan;
+
+	view.rgb = (float *)synth->rgb;
+	return view;
+}
+
 /* Corner at pixel (col mod cols, r) whose unwrapped column is `col`;
  * inv: 1 / s_c, 1 / s_r (a multiply, not a division, per corner). */
 static inline void
@@ -174,7 +185,7 @@ corner(const struct om_synth *synth, const double inv[2], int col, int r,
 	bool moved = synth->tier[(size_t)r * synth->tier_stride + c] != MOVE_NONE;
 	int32_t v = moved ? warp->region_of[px] : -1;
 
-	out->rgb = scan->rgb + px * 3;
+	out->rgb = synth->rgb + px * 3;
 	if (moved && warp->params.domain == OM_DOMAIN_IMAGE) {
 		const float *d = synth->disp + (size_t)v * 3;
 
@@ -212,7 +223,7 @@ land_vtx(const struct om_synth *synth, int col, int r, struct vtx *v)
 	v->c = synth->land[i];
 	v->r = synth->land[synth->land_cap + i];
 	v->rho = synth->land[2 * synth->land_cap + i];
-	v->rgb = scan->rgb + ((size_t)r * cols + c) * 3;
+	v->rgb = synth->rgb + ((size_t)r * cols + c) * 3;
 }
 
 #endif

@@ -76,7 +76,7 @@ place_vertices(struct om_synth *synth, struct om_scan *out,
 		double t = now_s();
 
 		memcpy(out->range + p0, scan->range + p0, n * sizeof(float));
-		memcpy(out->rgb + p0 * 3, scan->rgb + p0 * 3,
+		memcpy(out->rgb + p0 * 3, synth->rgb + p0 * 3,
 		       n * 3 * sizeof(float));
 		copy += now_s() - t;
 		place(synth, out, v, end, eps, inv_c, inv_r, &acc);

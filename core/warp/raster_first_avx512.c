@@ -100,7 +100,7 @@ om__raster_first_avx512(const struct om_synth *synth, struct om_scan *out,
 			struct box *touched)
 {
 	const struct om_warp *warp = synth->warp;
-	const struct om_scan *scan = warp->scan;
+	const struct om_scan view = colour_view(synth), *scan = &view;
 	size_t cols = (size_t)scan->cols, cap = synth->land_cap, n = 0;
 	const __m128i large = _mm_set1_epi8(MOVE_LARGE);
 	double rows = scan->rows;

@@ -31,13 +31,14 @@ bilinear(const struct om_scan *scan, float c, float r, size_t px[4],
 	px[3] = px[1] + cols;
 }
 
-/* Bilinear range and colour of the neutral scan at (c, r), a position
- * whose four neighbours are inside the scan and have data. */
+/* Bilinear range of the neutral scan and colour of t (the scan's or the
+ * synth's, state.h) at (c, r), a position whose four neighbours are inside
+ * the scan and have data. */
 static inline void
-sample_fast(const struct om_scan *scan, const size_t px[4], const float w[4],
-	    float *rho, float *rgb)
+sample_fast(const struct om_scan *scan, const float *t, const size_t px[4],
+	    const float w[4], float *rho, float *rgb)
 {
-	const float *g = scan->range, *t = scan->rgb;
+	const float *g = scan->range;
 
 	*rho = w[0] * g[px[0]] + w[1] * g[px[1]] + w[2] * g[px[2]] +
 	       w[3] * g[px[3]];
@@ -59,15 +60,15 @@ om__raster_sample(const struct om_scan *scan, double c, double r, float *rho,
 	for (int k = 0; k < 4; k++)
 		if (!om_range_valid(scan->range[px[k]]))
 			return false;
-	sample_fast(scan, px, w, rho, rgb);
+	sample_fast(scan, scan->rgb, px, w, rho, rgb);
 	return true;
 }
 
 /* Tier of a vertex moving (dc, dr) pixels, and its pixel's new range and
  * colour for the resampled tiers. */
 static inline uint8_t
-place_one(const struct om_warp *warp, struct om_scan *out, size_t v,
-	  size_t px, float c, float r, float dc, float dr, float drho)
+place_one(const struct om_warp *warp, const float *rgb, struct om_scan *out,
+	  size_t v, size_t px, float c, float r, float dc, float dr, float drho)
 {
 	const struct om_scan *scan = warp->scan;
 	float adc = fabsf(dc), adr = fabsf(dr);
@@ -93,7 +94,7 @@ place_one(const struct om_warp *warp, struct om_scan *out, size_t v,
 	if (adc < NEAR_PX && adr < NEAR_PX && warp->interior[v]) {
 		/* interior: the four neighbours have data */
 		bilinear(scan, c - dc, r - dr, nb, w);
-		sample_fast(scan, nb, w, &s, out->rgb + px * 3);
+		sample_fast(scan, rgb, nb, w, &s, out->rgb + px * 3);
 		out->range[px] = s + drho;
 		return MOVE_NEAR;
 	}
@@ -157,7 +158,8 @@ om__raster_place_scalar(struct om_synth *synth, struct om_scan *out, size_t v,
 		drho = (float)(trho - rho);
 	}
 	place_note(synth, acc, v, ic, ir,
-		   place_one(warp, out, v, px, ic, ir, dc, dr, drho));
+		   place_one(warp, synth->rgb, out, v, px, ic, ir, dc, dr,
+			     drho));
 }
 
 /* Vertices v .. end - 1, one by one (kernels.h). */

@@ -173,7 +173,7 @@ place_finish(struct om_synth *synth, struct om_scan *out,
 			r11 = _mm256_blendv_ps(r11, _mm256_loadu_ps(c + cols + 1),
 					       in);
 			if (_mm256_movemask_ps(_mm256_and_ps(in, b->t_near))) {
-				const float *t = scan->rgb + (px0 + o) * 3;
+				const float *t = synth->rgb + (px0 + o) * 3;
 				__m256 x[3];
 
 				deint3(t, &x[0], &x[1], &x[2]);

@@ -191,7 +191,7 @@ place_finish16(struct om_synth *synth, struct om_scan *out,
 			r10 = _mm512_mask_loadu_ps(r10, in, c + cols);
 			r11 = _mm512_mask_loadu_ps(r11, in, c + cols + 1);
 			if (in & b->nmask) {
-				const float *t = scan->rgb + (px0 + o) * 3;
+				const float *t = synth->rgb + (px0 + o) * 3;
 				const float *at[4] = { t, t + 3, t + cols * 3,
 						       t + cols * 3 + 3 };
 				__m512 *to[4] = { t00, t01, t10, t11 };

@@ -160,6 +160,10 @@ struct om_synth {
 	double src_col[WARP_MAX];	/* om_synth_solve: the source points'
 					   columns (om__points_solve_cols) */
 	float *disp;			/* region_n (padded to 16) x 3 */
+	/* The colour the raster moves: the neutral scan's, or for the one
+	 * frame om_folds_apply draws, its copy shaded by the folds (the
+	 * skin's shade travels with its colour). */
+	const float *rgb;
 	float *xyz;			/* region_n x 3 */
 
 	/* rasteriser scratch */

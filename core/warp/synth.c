@@ -31,6 +31,7 @@ om_synth_create(const struct om_warp *warp, struct om_synth **out)
 	if (!synth)
 		return -ENOMEM;
 	synth->warp = warp;
+	synth->rgb = warp->scan->rgb;
 	/* AUTO cannot fail */
 	om__warp_ops_select(OM_KERNEL_AUTO, &synth->ops);
 	synth->disp = calloc(((warp->region_n + P - 1) / P + 1) * P * 3,

@@ -255,14 +255,15 @@ main(int argc, char **argv)
 	    om_scan_create(scan->cols, scan->rows, &out) < 0)
 		return 1;
 	for (int f = 0; f < frames; f++) {
-		double t0 = bench_animate(synth, out, rect, f, frames, &td[f]);
+		double t0 = bench_animate(synth, folds, out, rect, f, frames,
+					  &td[f]);
 
-		ts[5][f] = bench_now();
-		if (folds)
-			om_folds_apply(folds, synth, out, rect);
 		tf[f] = bench_now() - t0;
-		ts[5][f] = bench_now() - ts[5][f];
 		om_synth_stats(synth, &st);
+		/* the folds draw the frame: their part is the rest */
+		ts[5][f] = folds ? tf[f] - td[f] - st.copy_s - st.resample_s -
+					   st.triangles_s :
+				   0;
 		ts[0][f] = st.copy_s;
 		ts[1][f] = st.resample_s;
 		ts[2][f] = st.triangles_s;
@@ -275,17 +276,18 @@ main(int argc, char **argv)
 	 * for bit the same) */
 	if (om_scan_create(scan->cols, scan->rows, &ref) == 0 &&
 	    om_synth_set_kernel(synth, OM_KERNEL_PORTABLE) == 0 &&
-	    om_synth_frame(synth, ref, NULL) == 0 &&
-	    (!folds || (om_folds_set_kernel(folds, OM_KERNEL_PORTABLE) == 0 &&
-			om_folds_apply(folds, synth, ref, NULL) == 0))) {
+	    (folds ? om_folds_set_kernel(folds, OM_KERNEL_PORTABLE) == 0 &&
+			     om_folds_apply(folds, synth, ref, NULL) == 0 :
+		     om_synth_frame(synth, ref, NULL) == 0)) {
 		for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)
 			mismatch += ref->range[i] != out->range[i] ||
 				    memcmp(ref->rgb + i * 3, out->rgb + i * 3,
 					   3 * sizeof(float)) != 0;
 		om_synth_set_kernel(synth, kernel);
-		om_synth_frame(synth, out, rect);
-		if (folds)
-			om_folds_set_kernel(folds, kernel);
+		if (folds && om_folds_set_kernel(folds, kernel) == 0)
+			om_folds_apply(folds, synth, out, rect);
+		else
+			om_synth_frame(synth, out, rect);
 	}
 	om_scan_destroy(ref);
 	for (size_t i = 0; i < (size_t)scan->cols * scan->rows; i++)

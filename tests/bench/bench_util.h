@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <time.h>
 
+#include "core/folds.h"
 #include "core/warp.h"
 
 /* CPU time of this thread: the machine is shared, and time spent waiting
@@ -42,12 +43,13 @@ bench_median(double *t, int n)
 /*
  * Frame f of the benchmarks' animation of `frames` (a blend changing every
  * frame, as in steady animation: happiness rising, surprise falling): the
- * per-frame solve, then the frame into out. Returns the time it started,
- * with the solve's seconds in *solve.
+ * per-frame solve, then the frame into out (drawn by folds when not NULL).
+ * Returns the time it started, with the solve's seconds in *solve.
  */
 static inline double
-bench_animate(struct om_synth *synth, struct om_scan *out, int rect[4], int f,
-	      int frames, double *solve)
+bench_animate(struct om_synth *synth, struct om_folds *folds,
+	      struct om_scan *out, int rect[4], int f, int frames,
+	      double *solve)
 {
 	double w[OM_EXPR_COUNT] = { 0 }, t0;
 
@@ -56,7 +58,10 @@ bench_animate(struct om_synth *synth, struct om_scan *out, int rect[4], int f,
 	t0 = bench_now();
 	om_synth_run(synth, w, NULL);
 	*solve = bench_now() - t0;
-	om_synth_frame(synth, out, rect);
+	if (folds)
+		om_folds_apply(folds, synth, out, rect);
+	else
+		om_synth_frame(synth, out, rect);
 	return t0;
 }
 

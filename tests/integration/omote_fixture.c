@@ -117,7 +117,6 @@ synth(const char *dir, const char *domain, char **wv, const char *out,
 	    om_folds_create(half, &fp, &folds, &logger) < 0 ||
 	    om_synth_run(hy, w, &logger) < 0 ||
 	    om_scan_dup(scan, &frame) < 0 ||
-	    om_synth_frame(hy, frame, NULL) < 0 ||
 	    om_folds_apply(folds, hy, frame, NULL) < 0)
 		goto out;
 	md = calloc(mesh->vertex_count * 3 + 1, sizeof(float));

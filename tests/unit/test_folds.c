@@ -67,7 +67,6 @@ run_init(struct run *r, enum om_domain domain, const double w[OM_EXPR_COUNT])
 	    om_scan_create(scan->cols, scan->rows, &r->shaded) < 0 ||
 	    om_synth_run(r->synth, w, NULL) < 0 ||
 	    om_synth_frame(r->synth, r->plain, NULL) < 0 ||
-	    om_synth_frame(r->synth, r->shaded, r->rect) < 0 ||
 	    om_folds_apply(r->folds, r->synth, r->shaded, r->rect) < 0) {
 		run_fini(r);
 		return -1;
@@ -202,13 +201,10 @@ surprise_forehead(void)
 	run_fini(&r);
 }
 
-/* The frame of w folded by f (its kernel set) into a fresh copy of
- * `plain`'s synth frame: rgb and the grown rectangle. */
+/* The frame of w folded by f (its kernel set): rgb and the rectangle. */
 static int
 folded(struct run *r, struct om_folds *f, struct om_scan *out, int rect[4])
 {
-	if (om_synth_frame(r->synth, out, rect) < 0)
-		return -1;
 	return om_folds_apply(f, r->synth, out, rect);
 }
 

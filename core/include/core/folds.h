@@ -5,9 +5,10 @@
  * skin: it comes from the strain of the displacement field on the neutral
  * surface and moves with the skin into the frame.
  *
- * A struct om_folds is one thread's scratch for one full-grid warp, used
- * after om_synth_frame of a synth of that warp. Nothing here changes a frame
- * unless om_folds_apply is called: frames without folds are the same bytes.
+ * A struct om_folds is one thread's scratch for one full-grid warp: its
+ * om_folds_apply draws a synth's frame in place of om_synth_frame. Nothing
+ * here changes a frame unless om_folds_apply is called: frames without
+ * folds are the same bytes.
  */
 #ifndef OM_FOLDS_H
 #define OM_FOLDS_H
@@ -56,13 +57,14 @@ void om_folds_destroy(struct om_folds *folds);
 int om_folds_set_kernel(struct om_folds *folds, enum om_kernel kernel);
 
 /*
- * Shades `out`, the frame om_synth_frame just drew from `synth` (a synth of
- * the folds' warp), by the strain of synth's last run: each output pixel's
- * colour is scaled by the shade of the skin the warp brought there. Pixels
- * where the skin is neither compressed nor stretched past the onset are not
- * written. If rect is not NULL it is om_synth_frame's changed rectangle and
- * is grown to hold every pixel this wrote. Returns 0 or -EINVAL (another
- * warp's synth, or `out` not the scan's size).
+ * Draws synth's frame into `out` as om_synth_frame does (`synth` a synth of
+ * the folds' warp, after om_synth_run), shaded by the strain of that run:
+ * the colour of the skin is scaled by its shade before the raster moves it,
+ * so each pixel shows the shade of the skin the warp brought there. Where
+ * the skin is neither compressed nor stretched past the onset the frame is
+ * om_synth_frame's. If rect is not NULL it gets om_synth_frame's changed
+ * rectangle grown to hold every pixel shaded. Returns 0 or om_synth_frame's
+ * errors (-EINVAL also for another warp's synth).
  */
 int om_folds_apply(struct om_folds *folds, struct om_synth *synth,
 		   struct om_scan *out, int rect[4]);
