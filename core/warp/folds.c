@@ -591,7 +591,7 @@ cell_px(const struct om_folds *f, size_t k, int b[4])
  * does not shade get the neutral colour back; this frame's cells take, at
  * each region pixel, the neutral colour times the shade interpolated
  * between the cell's four nodes (the lattice's own scale), at most 1.
- * Grows box (c0, r0, c1, r1) over the pixels shaded. */
+ * Grows box (c0, r0, c1, r1) over the cells with a pixel shaded. */
 static void
 texture(struct om_folds *f, int box[4])
 {
@@ -615,36 +615,51 @@ texture(struct om_folds *f, int box[4])
 		size_t k = f->cells[n];
 		const float *q = f->shade + k;
 		float a = q[0], bb = q[1], e = q[f->nw], g = q[f->nw + 1];
+		float sh[LAT][LAT];
 		int b[4], cx = f->c0 + LAT * (int)(k % f->nw);
 		int cy = f->r0 + LAT * (int)(k / f->nw);
+		bool any = false;
 
-		cell_px(f, k, b);
-		for (int r = b[1]; r < b[3]; r++)
-			for (int c = b[0]; c < b[2]; c++) {
-				size_t px = (size_t)r * cols + c;
-				float fx = (float)(c - cx) / LAT;
-				float fy = (float)(r - cy) / LAT;
-				float sh = (a * (1 - fx) + bb * fx) * (1 - fy) +
+		/* the shade at the cell's pixels, once for the cell */
+		for (int y = 0; y < LAT; y++)
+			for (int x = 0; x < LAT; x++) {
+				float fx = (float)x / LAT, fy = (float)y / LAT;
+
+				sh[y][x] = (a * (1 - fx) + bb * fx) * (1 - fy) +
 					   (e * (1 - fx) + g * fx) * fy;
-				const float *rgb = s->rgb + px * 3;
-				float *t = f->tex + px * 3;
+			}
+		cell_px(f, k, b);
+		for (int r = b[1]; r < b[3]; r++) {
+			const float *row = sh[r - cy];
+			const float *rgb = s->rgb + (r * cols + b[0]) * 3;
+			float *t = f->tex + (r * cols + b[0]) * 3;
+			const int32_t *reg = w->region_of + r * cols;
+
+			for (int c = b[0]; c < b[2]; c++, rgb += 3, t += 3) {
+				float v = row[c - cx];
 
 				/* off the region the frame is the neutral
 				 * scan */
-				if (sh == 1.0f || w->region_of[px] < 0) {
-					memcpy(t, rgb, 3 * sizeof(float));
+				if (v == 1.0f || reg[c] < 0) {
+					t[0] = rgb[0];
+					t[1] = rgb[1];
+					t[2] = rgb[2];
 					continue;
 				}
 				for (int d = 0; d < 3; d++) {
-					float v = rgb[d] * sh;
+					float x = rgb[d] * v;
 
-					t[d] = v > 1.0f ? 1.0f : v;
+					t[d] = x > 1.0f ? 1.0f : x;
 				}
-				box[0] = c < box[0] ? c : box[0];
-				box[1] = r < box[1] ? r : box[1];
-				box[2] = c > box[2] ? c : box[2];
-				box[3] = r > box[3] ? r : box[3];
+				any = true;
 			}
+		}
+		if (any) {	/* the cell's bounds: a rectangle may be wider */
+			box[0] = b[0] < box[0] ? b[0] : box[0];
+			box[1] = b[1] < box[1] ? b[1] : box[1];
+			box[2] = b[2] - 1 > box[2] ? b[2] - 1 : box[2];
+			box[3] = b[3] - 1 > box[3] ? b[3] - 1 : box[3];
+		}
 	}
 }
 

@@ -11,7 +11,8 @@
  *               [--dump DIR] [--folds]
  * --dump writes DIR/points.tsv (59 source and target points, radii; domain
  * coordinates), --folds shades each frame with folds (core/folds.h, as
- * the server's FRAME does; folds_ms is their part of frame_ms),
+ * the server's FRAME does; folds_ms is their part of frame_ms: the
+ * frame with them less the same frame drawn again without),
  * DIR/grid.f32 (region vertices' domain points, n x 3) and
  * DIR/disp.f32 (omote's displacement of the same frame, n x 3).
  */
@@ -160,7 +161,7 @@ main(int argc, char **argv)
 	const char *dump_dir = NULL;
 	enum om_kernel kernel = OM_KERNEL_AUTO;
 	struct om_warp_params params;
-	struct om_scan *scan = NULL, *out = NULL, *ref = NULL;
+	struct om_scan *scan = NULL, *out = NULL, *ref = NULL, *plain = NULL;
 	struct om_landmarks lm;
 	static struct om_model model;
 	struct om_warp *warp = NULL;
@@ -252,7 +253,8 @@ main(int argc, char **argv)
 	    !ts[5] ||
 	    om_synth_create(warp, &synth) < 0 ||
 	    om_synth_set_kernel(synth, kernel) < 0 ||
-	    om_scan_create(scan->cols, scan->rows, &out) < 0)
+	    om_scan_create(scan->cols, scan->rows, &out) < 0 ||
+	    om_scan_create(scan->cols, scan->rows, &plain) < 0)
 		return 1;
 	for (int f = 0; f < frames; f++) {
 		double t0 = bench_animate(synth, folds, out, rect, f, frames,
@@ -260,10 +262,16 @@ main(int argc, char **argv)
 
 		tf[f] = bench_now() - t0;
 		om_synth_stats(synth, &st);
-		/* the folds draw the frame: their part is the rest */
-		ts[5][f] = folds ? tf[f] - td[f] - st.copy_s - st.resample_s -
-					   st.triangles_s :
-				   0;
+		ts[5][f] = 0;
+		if (folds) {
+			/* the folds draw the frame: their part is what the
+			 * same frame takes more than one drawn without
+			 * them (into plain, right after) */
+			double t1 = bench_now();
+
+			om_synth_frame(synth, plain, NULL);
+			ts[5][f] = tf[f] - td[f] - (bench_now() - t1);
+		}
 		ts[0][f] = st.copy_s;
 		ts[1][f] = st.resample_s;
 		ts[2][f] = st.triangles_s;
@@ -383,6 +391,7 @@ main(int argc, char **argv)
 	om_synth_destroy(synth);
 	om_warp_destroy(warp);
 	om_scan_destroy(out);
+	om_scan_destroy(plain);
 	om_scan_destroy(scan);
 	return 0;
 usage:
