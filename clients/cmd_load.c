@@ -38,6 +38,7 @@ usage(FILE *out)
 "                  [--ramp SEC] [--json REPORT.json]\n"
 "                  [--max-p99-ms X] [--deflate] [--server-pid PID]\n"
 "                  [--raw-frames] [--spread] [--recv auto|uring|plain]\n"
+"                  [--send batch|plain]\n"
 "                  (--tokens FILE | --enroll SCAN.exr --landmarks L.tsv\n"
 "                   [--prefix P] [--keep [--save-tokens FILE]]\n"
 "                   [--admin-token-file F])\n"
@@ -65,6 +66,9 @@ usage(FILE *out)
 "                    with --deflate); plain: epoll and a recv() per arrival;\n"
 "                    auto (default): uring from %d viewers, where it was\n"
 "                    measured cheaper, plain below (its latency tail)\n"
+"  --send batch      (default) the publishers' emotions of a wake-up go out\n"
+"                    in one io_uring submission (one system call for all);\n"
+"                    plain: one send() each\n"
 "Bounds: N <= %d, N*(M+1) <= %d connections, rate <= 1000 Hz, duration\n"
 "<= 3600 s, loopback targets only. Exit status 1 also when no output\n"
 "arrived at all. Progress on stderr; the report on stdout (and --json).\n",
@@ -136,6 +140,8 @@ pub_fire(struct wsc_timer *t)
 
 	if (!L->publishing)
 		return;
+	if (L->batch)	/* the due ones' sends in one system call */
+		wsc_batch_begin(L->ws);
 	for (size_t i = 0; i < L->n_peers; i++) {
 		struct peer *p = &L->peers[i];
 
@@ -146,6 +152,8 @@ pub_fire(struct wsc_timer *t)
 		if (p->send_at < next)
 			next = p->send_at;
 	}
+	if (L->batch)
+		wsc_batch_end(L->ws);
 	wsc_timer_start(L->ws, &L->pub_timer, next > now ? next - now : 0,
 			pub_fire);
 }
@@ -510,7 +518,7 @@ int
 cmd_load(int argc, char **argv)
 {
 	static struct load L;	/* the histogram is big: not on the stack */
-	const char *tokens = NULL, *admin_file = NULL, *recv = "auto";
+	const char *tokens = NULL, *admin_file = NULL, *recv = "auto", *send = "batch";
 	struct wsc_opts wo = { 0 };
 	char why[256];
 	int status = 1;
@@ -539,6 +547,7 @@ cmd_load(int argc, char **argv)
 		OPT_STR("save-tokens", &L.tokens_out),
 		OPT_STR("admin-token-file", &admin_file),
 		OPT_STR("recv", &recv),
+		OPT_STR("send", &send),
 	};
 
 	memset(&L, 0, sizeof(L));
@@ -570,6 +579,11 @@ cmd_load(int argc, char **argv)
 		cli_error("--recv %s: auto, uring or plain", recv);
 		return 2;
 	}
+	if (strcmp(send, "batch") && strcmp(send, "plain")) {
+		cli_error("--send %s: batch or plain", send);
+		return 2;
+	}
+	L.batch = !strcmp(send, "batch");
 	if (L.tokens_out && !(L.enroll && L.keep)) {
 		cli_error("--save-tokens goes with --enroll and --keep");
 		return 2;

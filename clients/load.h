@@ -57,6 +57,7 @@ struct load {
 	double rate, duration, ramp, max_p99_ms;
 	bool enroll, keep, tty, deflate, raw_frames, spread;
 	bool uring;		/* --recv uring: viewers on wsc_fast_rx */
+	bool batch;		/* --send batch: wsc_batch_begin/end */
 	long server_pid;		/* 0: not sampled */
 	/* state */
 	struct wsc *ws;
@@ -91,6 +92,7 @@ struct load {
 	uint64_t wire0, wire1;			/* viewers' TCP bytes in */
 	uint64_t t_pub;				/* publishing start */
 	struct wsc_uring_stats ur0, ur1;	/* io_uring's, those times */
+	struct wsc_batch_stats sb0, sb1;	/* the publishers' batches */
 	uint64_t fast_rx;			/* viewers switched to it */
 };
 

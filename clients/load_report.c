@@ -91,6 +91,7 @@ load_mark_cpu(struct load *L, bool end)
 
 	if (end) {
 		wsc_uring_stats(L->ws, &L->ur1);
+		wsc_batch_stats(L->ws, &L->sb1);
 		L->srv_cpu1 = srv;
 		L->cpu1 = self_cpu_s();
 		L->frames1 = L->frames;
@@ -102,6 +103,7 @@ load_mark_cpu(struct load *L, bool end)
 		L->wire0 = wire;
 		L->t_pub = wsc_now_us();
 		wsc_uring_stats(L->ws, &L->ur0);
+		wsc_batch_stats(L->ws, &L->sb0);
 	}
 }
 
@@ -163,6 +165,29 @@ ur_report(const struct load *L)
 	       (unsigned long long)(L->ur1.rearms - L->ur0.rearms));
 }
 
+/* --send batch: the publishers' sends while publishing. */
+static json_t *
+sb_report(const struct load *L)
+{
+	uint64_t n = L->sb1.sends - L->sb0.sends,
+		 e = L->sb1.enters - L->sb0.enters;
+
+	if (!L->batch || !n) {
+		printf("sends: plain (a send() per emotion)\n");
+		return json_string("plain");
+	}
+	printf("sends: io_uring batches, %llu sends in %llu io_uring_enter() "
+	       "(%.1f each), %llu short, %llu failed\n",
+	       (unsigned long long)n, (unsigned long long)e,
+	       e ? (double)n / (double)e : 0.0,
+	       (unsigned long long)(L->sb1.short_sends - L->sb0.short_sends),
+	       (unsigned long long)(L->sb1.failed - L->sb0.failed));
+	return json_pack("{s:I, s:I, s:I, s:I}", "sends", (json_int_t)n,
+			 "enters", (json_int_t)e, "short",
+			 (json_int_t)(L->sb1.short_sends - L->sb0.short_sends),
+			 "failed", (json_int_t)(L->sb1.failed - L->sb0.failed));
+}
+
 /* Bytes and CPU per output: the figures that compare modes and deflate. */
 static json_t *
 cost_report(struct load *L)
@@ -207,6 +232,7 @@ cost_report(struct load *L)
 		      frames ? 1e3 * cli / (double)frames : 0.0);
 	json_object_set_new(j, "recv", json_string(L->uring ? "uring" :
 						       "plain"));
+	json_object_set_new(j, "send", sb_report(L));
 	if (L->uring)
 		json_object_set_new(j, "uring", json_pack(
 			"{s:I, s:I, s:I, s:I, s:I, s:I, s:I}",

@@ -406,6 +406,7 @@ wsc_destroy(struct wsc *ws)
 		c->opts.reconnect = false;
 		wsc_timer_stop(&c->retry);
 	}
+	wsc__batch_free(ws);	/* its sends end before the wsis go */
 	lws_context_destroy(ws->ctx);
 	wsc__uring_free(ws->uring);
 	if (ws->loop)

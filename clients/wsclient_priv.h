@@ -21,6 +21,7 @@ struct msg {
 
 struct wsc_arm;
 struct wsc_uring;
+struct wsc_batch;
 
 struct wsc_conn {
 	struct wsc_conn *next;	/* wsc.conns */
@@ -61,6 +62,7 @@ struct wsc_conn {
 	size_t pong_len;
 	struct wsc_arm *arm;	/* wsc_fast_rx: its multishot recv */
 	bool rx_failed;		/* that receive failed: close at WRITEABLE */
+	bool batched;		/* a frame in the open wsc_batch */
 };
 
 struct wsc {
@@ -70,6 +72,7 @@ struct wsc {
 	struct ev_loop *loop;	/* opts.epoll: lws runs on it */
 	void *loops[1];		/* info.foreign_loops */
 	struct wsc_uring *uring;	/* opts.uring (wsclient_uring.c) */
+	struct wsc_batch *batch;	/* wsc_batch_begin (wsclient_batch.c) */
 	void (*wake_fn)(void *arg);
 	void *wake_arg;
 };
@@ -106,6 +109,11 @@ void wsc__written(struct wsc_conn *c, struct lws *wsi, bool head_done);
  */
 #define WSC_RAW_NOW_MAX 65536
 int wsc__raw_send_now(struct wsc_conn *c, uint8_t *buf, size_t len);
+/* The open batch takes c's frame (at `frame`, len bytes, inside buf,
+ * which it frees): 1; 0 when no batch is open (write it now). */
+int wsc__batch_add(struct wsc_conn *c, uint8_t *buf, const uint8_t *frame,
+		   size_t len);
+void wsc__batch_free(struct wsc *ws);
 /* The "omote.v1" protocol's lws callback; the raw one's, for the rest. */
 int wsc__callback(struct lws *wsi, enum lws_callback_reasons reason,
 		  void *user, void *in, size_t len);

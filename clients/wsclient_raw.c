@@ -172,9 +172,15 @@ wsc__raw_send_now(struct wsc_conn *c, uint8_t *buf, size_t len)
 
 	if (!c->hs_done || c->head || c->pong_due || c->close_due ||
 	    c->closing || c->ops->drained || len > WSC_RAW_NOW_MAX ||
-	    lws_partial_buffered(c->wsi))
+	    c->batched || lws_partial_buffered(c->wsi))
 		return 0;
 	h = raw_frame(2, buf + WSC_PRE, len, &total);
+	if (wsc__batch_add(c, buf, h, total)) {
+		c->batched = true;
+		c->counters.bytes_out += len;
+		c->counters.messages_out++;
+		return 1;
+	}
 	if (lws_write(c->wsi, h, total, LWS_WRITE_RAW) < (int)total) {
 		free(buf);
 		raw_fail(c, "write failed");

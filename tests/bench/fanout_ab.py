@@ -3,7 +3,8 @@
 
   fanout_ab.py BUILD_DIR OUT_DIR [--rounds N] [--duration S]
                [--b-viewers V] [--a-avatars N,N,...] [--only b,a]
-               [--vary server|client|threads] [--threads T]
+               [--vary server|client|send|threads] [--threads T]
+               [--recv auto|uring|plain]
 
 One server (capacity.py's Server and Bench), restarted on the same store
 with OMOTE_IO_URING=0 (the plain path: one lws_write() per viewer) and
@@ -17,6 +18,11 @@ enrolled avatar. Prints one line per run and writes OUT_DIR/fanout_ab.json
 --vary client: the server stays on its io_uring fan-out (started once) and
 `omote load` alternates instead: --recv plain (epoll, a recv() per
 arrival) and --recv uring (multishot receives, clients/wsclient_uring.c).
+
+--vary send: as client, but `omote load` alternates --send plain (a
+send() per publisher's emotion) and --send batch (the emotions of a
+wake-up in one io_uring submission, clients/wsclient_batch.c); --recv R
+is passed to every run (default: omote load's auto).
 
 --vary threads: both paths batch over io_uring; the server is restarted
 with OMOTE_FANOUT_THREADS=0 (path "service": the batches submitted on the
@@ -141,12 +147,13 @@ def main():
     only = opt("--only", "b,a").split(",")
     vary = opt("--vary", "server")
     threads = opt("--threads", 1)
-    if vary not in ("server", "client", "threads"):
-        print("fanout_ab.py: --vary server, client or threads",
+    recv = opt("--recv", "")
+    if vary not in ("server", "client", "send", "threads"):
+        print("fanout_ab.py: --vary server, client, send or threads",
               file=sys.stderr)
         return 2
     paths = ("service", "threads") if vary == "threads" else \
-        ("plain", "uring")
+        ("plain", "batch") if vary == "send" else ("plain", "uring")
     tmp, admin = capacity.workdir(out, "omote-fanout-ab-")
     runs = []
     env0 = {k: os.environ.get(k)
@@ -161,7 +168,10 @@ def main():
             for r in range(rounds):
                 for path in paths:
                     extra = ()
-                    if vary == "client":
+                    if vary == "send":
+                        extra = ("--send", path) + \
+                            (("--recv", recv) if recv else ())
+                    elif vary == "client":
                         extra = ("--recv", path)
                     elif vary == "threads":
                         os.environ["OMOTE_FANOUT_THREADS"] = \
@@ -170,7 +180,7 @@ def main():
                         os.environ["OMOTE_IO_URING"] = "0"
                     else:
                         os.environ.pop("OMOTE_IO_URING", None)
-                    if vary != "client":	# the client's: one server
+                    if vary not in ("client", "send"):	# one server
                         srv.restart(bench.enrolled)
                     todo = []
                     if "b" in only:

@@ -414,6 +414,34 @@ sys.exit(0 if r['recv'] == recv and r['latency_ms']['count'] > 10 and
 PY
 	ok $? "load --recv $recv receives every viewer's outputs" "$(cat "$tmp/load.out" "$tmp/load.check")"
 done
+# the publishers' sends: due together (not --spread), 3 emotions a tick
+# go in one io_uring submission (--send batch, the default), or a send()
+# each; the outputs are the same
+for send in batch plain; do
+	"$omote" load --url "$url" --avatars 3 --viewers 1 --mode coeffs --rate 20 \
+		--duration 1 --ramp 0.3 --enroll "$scan" --landmarks "$lm" \
+		--prefix send- --send $send --json "$tmp/send.json" \
+		>"$tmp/load.out" 2>&1 &&
+		/usr/bin/python3 - "$tmp/send.json" $send >"$tmp/load.check" 2>&1 <<'PY'
+import json, sys
+r, send = json.load(open(sys.argv[1])), sys.argv[2]
+b = r['send']
+print(b, r['emotions_sent'], r['latency_ms'], r['errors'])
+ok = (r['latency_ms']['count'] > 10 and r['errors'] == {} and
+      r['connections']['failed'] == 0 and r['emotions_sent'] > 10)
+if send == 'batch':
+    ok = ok and (b['sends'] > 10 and b['enters'] < b['sends'] and
+                 b['short'] == 0 and b['failed'] == 0)
+else:
+    ok = ok and b == 'plain'
+sys.exit(0 if ok else 1)
+PY
+	ok $? "load --send $send: every publisher's emotions sent and shown" "$(cat "$tmp/load.out" "$tmp/load.check")"
+done
+"$omote" load --url "$url" --avatars 1 --viewers 1 --mode coeffs --rate 1 \
+	--duration 1 --tokens "$tmp/tokens" --send uring >/dev/null 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q -- '--send uring: batch or plain' "$tmp/err"
+ok $? "load --send rejects a path it does not know, naming it" "$(cat "$tmp/err")"
 "$omote" load --url "$url" --avatars 1 --viewers 1 --mode coeffs --rate 1 \
 	--duration 1 --tokens "$tmp/tokens" --recv epoll >/dev/null 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q -- '--recv epoll: auto, uring or plain' "$tmp/err"
