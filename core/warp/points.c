@@ -220,14 +220,24 @@ om__points_solve_cols(const struct om_warp *warp, double col[WARP_MAX])
  * there (0.25^31 / 31 < 2^-60 of |t|). */
 #define ATAN_T 0.25
 
+#define ATAN_C(k) (((k) % 2 ? -1.0 : 1.0) / (2 * (k) + 1))
+
+/* The series' 14 terms in t^2 by Estrin's scheme: a chain of four
+ * multiply-adds on the powers t^4, t^8, t^16 instead of Horner's 14 (each
+ * waiting for the last: 100 points a frame, om_synth_solve's targets). */
 static double
 atan_small(double t)
 {
-	double t2 = t * t, s = 0;
+	double t2 = t * t, t4 = t2 * t2, t8 = t4 * t4, t16 = t8 * t8;
+	double p0 = ATAN_C(1) + ATAN_C(2) * t2, p1 = ATAN_C(3) + ATAN_C(4) * t2;
+	double p2 = ATAN_C(5) + ATAN_C(6) * t2, p3 = ATAN_C(7) + ATAN_C(8) * t2;
+	double p4 = ATAN_C(9) + ATAN_C(10) * t2;
+	double p5 = ATAN_C(11) + ATAN_C(12) * t2;
+	double p6 = ATAN_C(13) + ATAN_C(14) * t2;
+	double r0 = (p0 + p1 * t4) + (p2 + p3 * t4) * t8;
+	double r1 = (p4 + p5 * t4) + p6 * t8;
 
-	for (int k = 14; k >= 1; k--)
-		s = s * t2 + (k % 2 ? -1.0 : 1.0) / (2 * k + 1);
-	return t + t * t2 * s;
+	return t + t * t2 * (r0 + r1 * t16);
 }
 
 void
