@@ -518,7 +518,8 @@ int
 cmd_load(int argc, char **argv)
 {
 	static struct load L;	/* the histogram is big: not on the stack */
-	const char *tokens = NULL, *admin_file = NULL, *recv = "auto", *send = "batch";
+	const char *tokens = NULL, *admin_file = NULL, *recv = "auto";
+	const char *send = "batch";
 	struct wsc_opts wo = { 0 };
 	char why[256];
 	int status = 1;

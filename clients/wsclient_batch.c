@@ -51,7 +51,8 @@ flush(struct wsc_batch *b)
 		unsigned k = 0, seen = 0, head;
 		struct io_uring_cqe *cqe;
 
-		for (size_t i = done; i < b->n && k < WSC_BATCH_DEPTH; i++, k++) {
+		for (size_t i = done; i < b->n && k < WSC_BATCH_DEPTH;
+		     i++, k++) {
 			struct io_uring_sqe *sqe = io_uring_get_sqe(&b->ring);
 			struct wsc_bslot *s = &b->slots[i];
 
@@ -69,8 +70,8 @@ flush(struct wsc_batch *b)
 			    rc != -EBUSY) {
 				/* a send in the ring reads its frame until it
 				 * completes: nothing may be freed before */
-				fprintf(stderr, "wsclient: io_uring_enter: %s\n",
-					strerror(-rc));
+				fprintf(stderr, "wsclient: io_uring_enter: "
+					"%s\n", strerror(-rc));
 				abort();
 			}
 			io_uring_for_each_cqe(&b->ring, head, cqe) {
