@@ -3,8 +3,8 @@
 
   fanout_ab.py BUILD_DIR OUT_DIR [--rounds N] [--duration S]
                [--b-viewers V] [--a-avatars N,N,...] [--only b,a]
-               [--vary server|client|send|threads] [--threads T]
-               [--recv auto|uring|plain]
+               [--vary server|client|send|threads|build] [--threads T]
+               [--recv auto|uring|plain] [--base BASE_BUILD_DIR]
 
 One server (capacity.py's Server and Bench), restarted on the same store
 with OMOTE_IO_URING=0 (the plain path: one lws_write() per viewer) and
@@ -32,6 +32,12 @@ T fan-out threads, each with its own ring). Each run also reports the CPU
 seconds of the service thread and of the fan-out threads
 (/proc/PID/task/*/stat), over the whole run (the viewers' connecting
 included).
+
+--vary build --base BASE_BUILD_DIR: two builds, each with its own
+omote-server and omote load (BASE_BUILD_DIR/server/omote-server and
+BASE_BUILD_DIR/clients/omote: a copy of an older build's two binaries
+will do), alternately on the same store and defaults: path "base" runs
+BASE_BUILD_DIR's, path "new" BUILD_DIR's (which enrols the avatars).
 """
 import json
 import os
@@ -148,12 +154,20 @@ def main():
     vary = opt("--vary", "server")
     threads = opt("--threads", 1)
     recv = opt("--recv", "")
-    if vary not in ("server", "client", "send", "threads"):
-        print("fanout_ab.py: --vary server, client, send or threads",
+    base = opt("--base", "")
+    if vary not in ("server", "client", "send", "threads", "build"):
+        print("fanout_ab.py: --vary server, client, send, threads or build",
               file=sys.stderr)
         return 2
+    if vary == "build" and not all(
+            os.access(f"{base}/{b}", os.X_OK)
+            for b in ("server/omote-server", "clients/omote")):
+        print("fanout_ab.py: --vary build needs --base BASE_BUILD_DIR with "
+              "server/omote-server and clients/omote", file=sys.stderr)
+        return 2
     paths = ("service", "threads") if vary == "threads" else \
-        ("plain", "batch") if vary == "send" else ("plain", "uring")
+        ("plain", "batch") if vary == "send" else \
+        ("base", "new") if vary == "build" else ("plain", "uring")
     tmp, admin = capacity.workdir(out, "omote-fanout-ab-")
     runs = []
     env0 = {k: os.environ.get(k)
@@ -176,6 +190,10 @@ def main():
                     elif vary == "threads":
                         os.environ["OMOTE_FANOUT_THREADS"] = \
                             "0" if path == "service" else str(threads)
+                    elif vary == "build":
+                        b = base if path == "base" else build
+                        srv.cmd[0] = f"{b}/server/omote-server"
+                        bench.build = b
                     elif path == "plain":
                         os.environ["OMOTE_IO_URING"] = "0"
                     else:
