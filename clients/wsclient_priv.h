@@ -24,37 +24,43 @@ struct wsc_uring;
 struct wsc_batch;
 
 struct wsc_conn {
+	/*
+	 * What an output read over io_uring touches comes first, in the
+	 * first three cache lines (omote load: 10,000 connections, each
+	 * touched once per output, a cache miss each line): the handshake's
+	 * and control frames' buffers come after.
+	 */
 	struct wsc_conn *next;	/* wsc.conns */
 	struct wsc *ws;
 	const struct wsc_ops *ops;
 	void *user;
 	struct wsc_conn_opts opts;
-	char *url, *path, *host, *hostport;
-	int port;
-	bool tls;
 	struct lws *wsi;	/* NULL while not connected */
 	bool open, closing, finished, error_reported;
-	struct msg *head, *tail;
-	size_t queued;
+	/* opts.raw: wsclient_raw.c's RFC 6455 framing on an lws RAW socket */
+	bool hs_sent, hs_done, pong_due, close_due;	/* close_due: echo */
+	bool in_payload, f_fin, in_msg;
+	int f_op;
+	size_t fh_len;
+	uint64_t f_left;	/* payload bytes of this frame still to come */
+	uint8_t fh[14];		/* frame header being read */
+	struct wsc_counters counters;
 	uint8_t *rx;		/* message being received */
 	size_t rx_len, rx_cap;
 	bool rx_overflow;
 	bool rx_decided, rx_skip;	/* ops->assemble asked; said no */
+	char *url, *path, *host, *hostport;
+	int port;
+	bool tls;
+	struct msg *head, *tail;
+	size_t queued;
 	unsigned retries;
 	uint64_t backoff_us;
 	struct wsc_timer retry;
 	char close_why[160];
-	struct wsc_counters counters;
-	/* opts.raw: wsclient_raw.c's RFC 6455 framing on an lws RAW socket */
-	bool hs_sent, hs_done, pong_due, close_due;	/* close_due: echo */
 	char hs[2048];		/* the server's handshake response */
 	char hs_accept[32];	/* the Sec-WebSocket-Accept it must carry */
 	size_t hs_len;
-	uint8_t fh[14];		/* frame header being read */
-	size_t fh_len;
-	bool in_payload, f_fin, in_msg;
-	int f_op;
-	uint64_t f_left;	/* payload bytes of this frame still to come */
 	uint8_t ctl[125];	/* control frame payload (ping, close) */
 	size_t ctl_len;
 	uint8_t pong[125];	/* the ping's payload, for the pong due: a

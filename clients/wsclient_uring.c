@@ -153,13 +153,53 @@ complete(struct wsc_uring *u, const struct io_uring_cqe *cqe, unsigned *nbuf)
 	arm_free(u, a);
 }
 
+/*
+ * The memory completion `ahead` will touch, asked for early: a run of the
+ * receives is a CQ of completions for connections all over the heap (each
+ * a miss: its arm, then its connection and what that points to), which
+ * the loop below would otherwise wait for one after the other. Far ahead
+ * the arm; nearer, the connection it names (its arm in cache by then) and
+ * the bytes read; nearest, the connection's owner (omote load's viewer).
+ */
+static void
+prefetch(const struct wsc_uring *u, unsigned head, unsigned tail)
+{
+	const struct io_uring_cqe *cq = u->ring.cq.cqes;
+	unsigned mask = u->ring.cq.ring_mask;
+	int left = (int)(tail - head);	/* what the tail read showed */
+	const struct wsc_arm *a;
+
+	if (left > 8)
+		__builtin_prefetch(io_uring_cqe_get_data(&cq[(head + 8) & mask]));
+	if (left > 4) {
+		const struct io_uring_cqe *e = &cq[(head + 4) & mask];
+
+		a = io_uring_cqe_get_data(e);
+		if (a && a->c) {
+			__builtin_prefetch(a->c);
+			__builtin_prefetch((const char *)a->c + 64);
+			__builtin_prefetch((const char *)a->c + 128);
+		}
+		if (e->flags & IORING_CQE_F_BUFFER)
+			__builtin_prefetch(u->bufs + (size_t)(e->flags >>
+				IORING_CQE_BUFFER_SHIFT) * UR_BUF_SIZE);
+	}
+	if (left > 2) {
+		a = io_uring_cqe_get_data(&cq[(head + 2) & mask]);
+		if (a && a->c)
+			__builtin_prefetch(a->c->user);
+	}
+}
+
 static void
 reap(struct wsc_uring *u)
 {
 	struct io_uring_cqe *cqe;
 	unsigned head, n = 0, nbuf = 0;
+	unsigned tail = io_uring_smp_load_acquire(u->ring.cq.ktail);
 
 	io_uring_for_each_cqe(&u->ring, head, cqe) {
+		prefetch(u, head, tail);
 		complete(u, cqe, &nbuf);
 		n++;
 		if (nbuf == UR_BUFS / 2) {	/* the ring's room for adds */
