@@ -28,6 +28,7 @@ static volatile sig_atomic_t interrupted;
  * (p90 29 ms against 10), at 256-1,024 (2 an avatar) no difference beyond
  * the machine's noise (deploy/docs/BENCHMARKS.md). */
 #define URING_FROM 2000
+#define CHECK_EVERY 1024	/* outputs: one of them unpacked whole */
 
 static void
 usage(FILE *out)
@@ -235,6 +236,13 @@ on_message(struct wsc_conn *c, const uint8_t *buf, size_t len, void *user)
 	/* MESH, BASIS and COEFFS outputs, thousands a second: not unpacked
 	 * (load_wire.c); a FRAME is unpacked below */
 	if (load_peek_output(buf, len, &msg, &seq, &t_us)) {
+		/* one in CHECK_EVERY unpacked whole too: the outputs are
+		 * well-formed, not only their first fields */
+		if (!(L->frames % CHECK_EVERY)) {
+			L->decoded++;
+			if (!load_check_output(buf, len, msg, seq, t_us))
+				L->errors[OM_ERROR_CODE_COUNT]++;
+		}
 		output(p, seq, t_us, len);
 		return;
 	}

@@ -78,6 +78,7 @@ struct load {
 	/* figures */
 	uint64_t conns_made, conns_failed, emotions_sent, emotions_dropped;
 	uint64_t frames, skipped, stale;
+	uint64_t decoded;	/* outputs checked whole (load_check_output) */
 	uint64_t errors[OM_ERROR_CODE_COUNT + 1];	/* last: undecodable */
 	struct latency lat;
 	uint64_t last_bytes_in, last_bytes_out;
@@ -110,6 +111,12 @@ int load_read_tokens(struct load *L, const char *path);
  * without unpacking; false for any other message or bad bytes. */
 bool load_peek_output(const uint8_t *buf, size_t len, int *msg,
 		      uint64_t *seq, uint64_t *client_time_us);
+/* load_wire.c: the same output unpacked whole (protobuf-c) as the check
+ * of a sample: true if it decodes, is that message with that seq and
+ * client time, and (COEFFS) has six weights and alpha of 3 float32 per
+ * point. */
+bool load_check_output(const uint8_t *buf, size_t len, int msg,
+		       uint64_t seq, uint64_t client_time_us);
 
 /* load_report.c */
 /* VmRSS of pid in kB, or -1. */

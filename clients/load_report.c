@@ -323,7 +323,8 @@ load_report(struct load *L, double secs)
 					    json_integer((json_int_t)L->errors[k]));
 			nerr += L->errors[k];
 		}
-	printf("%s\n", nerr ? "" : " none");
+	printf("%s (%llu outputs unpacked whole as a check)\n",
+	       nerr ? "" : " none", (unsigned long long)L->decoded);
 	cost = cost_report(L);
 	rss = rss_report(L);
 	if (!p99_ok)
@@ -360,6 +361,8 @@ load_report(struct load *L, double secs)
 		if (j) {
 			json_object_update(j, cost);
 			json_object_set_new(j, "spread", json_boolean(L->spread));
+			json_object_set_new(j, "outputs_decoded",
+					    json_integer((json_int_t)L->decoded));
 			json_object_set(j, "publisher_start_ms", starts);
 			if (rss)
 				json_object_set(j, "server_rss_kb", rss);

@@ -78,3 +78,42 @@ load_peek_output(const uint8_t *buf, size_t len, int *msg, uint64_t *seq,
 	}
 	return true;
 }
+
+bool
+load_check_output(const uint8_t *buf, size_t len, int msg, uint64_t seq,
+		  uint64_t client_time_us)
+{
+	Omote__V1__Envelope *m;
+	char why[160];
+	uint64_t s, t;
+	bool ok;
+
+	if (net_unpack(buf, len, &m, why, sizeof(why)) < 0)
+		return false;
+	switch (m->msg_case) {
+	case OMOTE__V1__ENVELOPE__MSG_COEFFS:
+		s = m->coeffs->seq;
+		t = m->coeffs->client_time_us;
+		/* six weights, alpha 3 float32 per point */
+		ok = m->coeffs->n_weights == 6 && m->coeffs->alpha.len &&
+		     m->coeffs->alpha.len % 12 == 0;
+		break;
+	case OMOTE__V1__ENVELOPE__MSG_BASIS_WEIGHTS:
+		s = m->basis_weights->seq;
+		t = m->basis_weights->client_time_us;
+		ok = true;
+		break;
+	case OMOTE__V1__ENVELOPE__MSG_MESH_DELTA:
+		s = m->mesh_delta->seq;
+		t = m->mesh_delta->client_time_us;
+		ok = true;
+		break;
+	default:
+		s = t = 0;
+		ok = false;
+		break;
+	}
+	ok = ok && (int)m->msg_case == msg && s == seq && t == client_time_us;
+	omote__v1__envelope__free_unpacked(m, NULL);
+	return ok;
+}

@@ -383,17 +383,21 @@ echo "demo $demo_token" >"$tmp/tokens"
 [ $? -eq 1 ] && grep -q 'FAIL: p99' "$tmp/load.out"
 ok $? "load --max-p99-ms 0.001 fails" "$(cat "$tmp/load.out")"
 # COEFFS outputs are measured from their wire bytes (load_wire.c: seq and
-# client time read without unpacking); the avatar has the default model's
-# 100 points (core/model.h), 12 B a point and 40 of the rest: 1,240 B
+# client time read without unpacking), one in 1,024 (the first included)
+# unpacked whole as a check (a bad one counts as UNDECODABLE); the avatar
+# has the default model's 100 points (core/model.h), 12 B a point and 40 of
+# the rest: 1,240 B
 "$omote" load --url "$url" --avatars 1 --viewers 2 --mode coeffs --rate 20 --duration 1 \
 	--ramp 0.2 --tokens "$tmp/tokens" --json "$tmp/coeffs.json" >"$tmp/load.out" 2>&1 &&
 	/usr/bin/python3 - "$tmp/coeffs.json" >"$tmp/load.check" 2>&1 <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
 lat = r['latency_ms']
-print(lat, r['bytes_per_output'], r['frames_received'], r['frames_stale'], r['errors'])
+print(lat, r['bytes_per_output'], r['frames_received'], r['frames_stale'], r['errors'],
+      r['outputs_decoded'])
 sys.exit(0 if lat['count'] > 10 and 0 < lat['p50'] <= lat['max'] and
          1200 < r['bytes_per_output'] < 1300 and r['errors'] == {} and
+         r['outputs_decoded'] >= 1 and
          r['viewers_set_up'] == 2 and r['passed'] else 1)
 PY
 ok $? "load --mode coeffs measures COEFFS outputs (seq and time from the wire)" "$(cat "$tmp/load.out" "$tmp/load.check")"
