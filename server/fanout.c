@@ -13,6 +13,7 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 
 #include <liburing.h>
@@ -52,6 +53,13 @@ struct srv_fanout {
 	unsigned handoff_min;		/* smaller batches: f->ring */
 	bool ring_up;
 	struct io_uring ring;
+	/* f->ring's registered files (io_uring_register_files_sparse): slot
+	 * fd holds fd's socket once fixed[fd] (1; 2: refused, not again), so
+	 * its sends skip the file lookup and reference count of every send
+	 * (fget/fput: 4 % of the server at 10,000 viewers). The table keeps
+	 * the socket open: srv_fanout_forget() before lws closes the fd. */
+	uint8_t *fixed;
+	unsigned nfixed;
 	struct thread th[SRV_FANOUT_THREADS_MAX];
 
 	pthread_mutex_t lock;
@@ -79,6 +87,45 @@ ring_init(struct io_uring *ring)
 	return rc;
 }
 
+/* fd registered in f->ring's table (at index fd), registering it the
+ * first time: false if it cannot be (outside the table, or refused). */
+static bool
+fix(struct srv_fanout *f, int fd)
+{
+	if (fd < 0 || (unsigned)fd >= f->nfixed)
+		return false;
+	if (!f->fixed[fd]) {
+		f->fixed[fd] = io_uring_register_files_update(&f->ring,
+							      (unsigned)fd,
+							      &fd, 1) == 1 ?
+			       1 : 2;
+		if (f->fixed[fd] == 1)
+			f->st.fixed++;
+	}
+	return f->fixed[fd] == 1;
+}
+
+/* f->ring's sparse table, one slot per possible fd (up to 65,536): the
+ * sends' fixed files; without it (an older kernel) plain fds. */
+static void
+fixed_init(struct srv_fanout *f)
+{
+	struct rlimit rl;
+	unsigned n = 65536;
+
+	if (getrlimit(RLIMIT_NOFILE, &rl) == 0 && rl.rlim_cur < n)
+		n = (unsigned)rl.rlim_cur;
+	f->fixed = calloc(n, 1);
+	if (!f->fixed)
+		return;
+	if (io_uring_register_files_sparse(&f->ring, n) < 0) {
+		free(f->fixed);
+		f->fixed = NULL;
+		return;
+	}
+	f->nfixed = n;
+}
+
 /*
  * Preps, submits and waits for every send of b (each completes at once:
  * MSG_DONTWAIT), its results in b's slots. A send in the ring reads its
@@ -86,7 +133,7 @@ ring_init(struct io_uring *ring)
  * interrupted wait is waited again, a broken ring ends us.
  */
 static void
-send_all(struct io_uring *ring, struct batch *b)
+send_all(struct io_uring *ring, struct batch *b, struct srv_fanout *fx)
 {
 	unsigned n = b->n, seen = 0;
 
@@ -94,13 +141,17 @@ send_all(struct io_uring *ring, struct batch *b)
 	for (unsigned i = 0; i < n; i++) {
 		struct io_uring_sqe *sqe = io_uring_get_sqe(ring);
 		struct slot *s = &b->slots[i];
+		bool fixed = fx && fix(fx, s->fd);
 
 		if (!sqe) {	/* n <= the ring's entries, all free */
 			srv_err("fan-out: io_uring ring full");
 			abort();
 		}
+		/* a fixed file's index is its fd (the table is sparse) */
 		io_uring_prep_send(sqe, s->fd, s->buf, s->len,
 				   MSG_DONTWAIT | MSG_NOSIGNAL);
+		if (fixed)
+			sqe->flags |= IOSQE_FIXED_FILE;
 		io_uring_sqe_set_data64(sqe, i);
 	}
 	while (seen < n) {
@@ -147,7 +198,7 @@ thread_main(void *arg)
 		if (!f->todo)
 			f->todo_tail = &f->todo;
 		pthread_mutex_unlock(&f->lock);
-		send_all(&ring, b);
+		send_all(&ring, b, NULL);
 		pthread_mutex_lock(&f->lock);
 		b->next = NULL;
 		*f->fin_tail = b;
@@ -270,6 +321,7 @@ srv_fanout_new(srv_fanout_done_fn done, int threads, srv_fanout_wake_fn wake,
 		return NULL;
 	}
 	f->ring_up = true;
+	fixed_init(f);
 	if (n && wake)
 		start_threads(f, n);
 	f->st.threads = f->nthreads;
@@ -295,7 +347,8 @@ srv_fanout_free(struct srv_fanout *f)
 	if (f->nthreads)
 		stop_threads(f);
 	if (f->ring_up)
-		io_uring_queue_exit(&f->ring);
+		io_uring_queue_exit(&f->ring);	/* drops the table's files */
+	free(f->fixed);
 	free_list(f->cur);
 	free_list(f->spare);
 	free_list(f->todo);
@@ -349,7 +402,7 @@ submit(struct srv_fanout *f)
 		return;
 	f->cur = NULL;		/* what the completions queue: a new one */
 	if (!f->nthreads || b->n < f->handoff_min) {
-		send_all(&f->ring, b);
+		send_all(&f->ring, b, f);
 		report(f, b);
 		return;
 	}
@@ -446,6 +499,22 @@ srv_fanout_sync(struct srv_fanout *f)
 	/* its own batch's completions go out after; they hold no fd of
 	 * the caller's (the caller queues none for what it closes) */
 	srv_fanout_reap(f);
+}
+
+void
+srv_fanout_forget(struct srv_fanout *f, int fd)
+{
+	int none = -1;
+
+	if (!f || fd < 0 || (unsigned)fd >= f->nfixed || !f->fixed[fd])
+		return;
+	if (f->fixed[fd] == 1) {
+		/* removing a slot cannot fail but for a bad index */
+		io_uring_register_files_update(&f->ring, (unsigned)fd, &none,
+					       1);
+		f->st.fixed--;
+	}
+	f->fixed[fd] = 0;
 }
 
 void

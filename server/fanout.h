@@ -78,9 +78,18 @@ void srv_fanout_reap(struct srv_fanout *f);
  * it all: after it no send holds any fd given before. */
 void srv_fanout_sync(struct srv_fanout *f);
 
+/*
+ * fd is about to be closed (the session's LWS_CALLBACK_CLOSED, nothing of
+ * it in flight: srv_fanout_sync() first): its socket leaves the service
+ * thread's registered files, which would otherwise keep it open, and a new
+ * socket with the same number gets registered afresh.
+ */
+void srv_fanout_forget(struct srv_fanout *f, int fd);
+
 /* Counters for /metrics and the benchmarks. */
 struct srv_fanout_stats {
 	uint64_t sends, enters, partial, again, handed;
+	uint64_t fixed;		/* fds in the registered table now */
 	int threads;
 };
 void srv_fanout_stats(const struct srv_fanout *f, struct srv_fanout_stats *st);

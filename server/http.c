@@ -85,6 +85,7 @@ request(struct lws *wsi, struct srv_http *h)
 		s->metrics.fanout_short = fo.partial + fo.again;
 		s->metrics.fanout_threads = (uint64_t)fo.threads;
 		s->metrics.fanout_handed = fo.handed;
+		s->metrics.fanout_fixed = fo.fixed;
 		if (srv_metrics_format(&s->metrics, &body, &len) < 0)
 			return 1;
 		return respond(wsi, h, 200, "text/plain; version=0.0.4", body,

@@ -69,6 +69,9 @@ static const struct {
 	{ "omote_fanout_threads", "gauge", "fan-out threads submitting "
 	  "those batches (0: the service thread)",
 	  offsetof(struct srv_metrics, fanout_threads) },
+	{ "omote_fanout_fixed_files", "gauge", "viewer sockets in the "
+	  "service thread's registered files (its batches' sends)",
+	  offsetof(struct srv_metrics, fanout_fixed) },
 };
 
 static void

@@ -48,7 +48,7 @@ struct srv_metrics {
 	 * left bytes to lws (the socket took part, or nothing); its threads
 	 * and the batches handed to them */
 	uint64_t fanout_sends, fanout_enters, fanout_short, fanout_threads;
-	uint64_t fanout_handed;
+	uint64_t fanout_handed, fanout_fixed;
 };
 
 /* Records one synthesis duration (seconds). */

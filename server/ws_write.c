@@ -188,10 +188,12 @@ srv_ws_settle(struct srv_session *ss)
 void
 srv_ws_closing(struct srv_session *ss)
 {
-	if (!ss->in_batch)
-		return;
-	ss->gone = true;
-	srv_fanout_sync(ss->srv->fanout);
+	if (ss->in_batch) {
+		ss->gone = true;
+		srv_fanout_sync(ss->srv->fanout);
+	}
+	/* lws closes the fd after this callback */
+	srv_fanout_forget(ss->srv->fanout, lws_get_socket_fd(ss->wsi));
 }
 
 /* Writes m (borrowed) whole, or its first fragment when it is big. In a
@@ -245,8 +247,8 @@ viewer_write(struct srv_session *ss)
 	o = srv_avatar_latest(a, &v, &behind);
 	if (!o || (o->frame_no == ss->have && !ss->force))
 		return 0;
-	now = lws_now_usecs();
 	if (ss->max_fps) {
+		now = lws_now_usecs();
 		if (now < ss->next_send) {
 			lws_sul_schedule(ss->srv->ctx, 0, &ss->pace, pace,
 					 ss->next_send - now);

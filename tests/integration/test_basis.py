@@ -14,7 +14,7 @@ import time
 import websockets
 
 from omote_test import (Server, cleanup, connect, diag, enroll,
-                        enroll_fixture, envelope,
+                        enroll_fixture, envelope, expect_error,
                         head_fixture, hello, ok, pb, recv, run, skip,
                         small_socket,
                         wait_metric_above, until_output)
@@ -214,6 +214,48 @@ async def test_stuck_viewer_closed():
         await v.close()
 
 
+async def test_registered_files():
+    """The service thread's batched sends go through registered files (a
+    slot per viewer socket in its io_uring table), which hold the socket
+    open: a viewer the server closes sees its connection end (its slot
+    dropped before lws closes the fd), and with every viewer gone the
+    table is empty."""
+    if "b" not in tok:
+        return
+    if PLAIN or HANDED:
+        skip("registered files", "no batches on the service thread")
+        return
+    vs = []
+    for _ in range(3):
+        # the client waits a minute for the server's end of a close
+        ws = await websockets.connect(
+            srv.url("/v1/avatars/b"), subprotocols=["omote.v1"],
+            max_size=None, compression=None, ping_interval=None,
+            close_timeout=60)
+        await ws.send(envelope(hello=pb.Hello(
+            version=1, role=pb.VIEWER, token=tok["b"][1], mode=pb.BASIS)))
+        await first_output(ws)
+        vs.append(ws)
+    p, pub = await publisher(5001, 5040, 200)
+    await asyncio.gather(pub(), *[read_to(v, 5040, []) for v in vs])
+    n = srv.metric("omote_fanout_fixed_files")
+    ok(n is not None and n >= 3, "the viewers' sends used registered files",
+       f"{n} registered")
+    await vs[0].send(b"\xff\xfe\x00garbage")     # fatal: the server closes
+    good, what = await expect_error(vs[0], pb.BAD_MESSAGE, 1007, timeout=20)
+    ok(good, "a viewer the server closes sees its connection end (the "
+       "registered file did not keep it open)", what)
+    for v in vs[1:] + [p]:
+        await v.close()
+    deadline = time.monotonic() + 10
+    while (srv.metric("omote_fanout_fixed_files") != 0 and
+           time.monotonic() < deadline):
+        await asyncio.sleep(0.1)
+    n = srv.metric("omote_fanout_fixed_files")
+    ok(n == 0, "with the viewers gone no socket stays registered",
+       f"{n} registered")
+
+
 async def test_sigint_with_viewer():
     """The service loop is libev's (main.c), which lws may have told to
     watch SIGINT itself: SIGINT still stops the server, at once and
@@ -271,6 +313,7 @@ async def test_shutdown_is_clean():
 
 
 run([test_fixture_enrols, test_fan_out_in_order_despite_abrupt_closes,
-     test_full_socket, test_stuck_viewer_closed, test_sigint_with_viewer,
+     test_full_socket, test_stuck_viewer_closed, test_registered_files,
+     test_sigint_with_viewer,
      test_bad_fanout_env, test_shutdown_is_clean])
 cleanup(tmp)
