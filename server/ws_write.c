@@ -9,6 +9,7 @@
 #include "config.h"
 
 #include <errno.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "fanout.h"
@@ -397,11 +398,47 @@ write_now(struct srv_session *ss)
 	return true;
 }
 
+/*
+ * An output's publish kicks its viewers in the topic's order (pubsub.c: a
+ * list through the sessions), 10,000 of them, each session and its wsi a
+ * few cache misses the kick would wait for one after the other. So each
+ * kick asks early for what the next ones touch: the one after next's
+ * session (the lines the fan-out reads: its state, mode, control queue,
+ * viewer fields, subscription and counters), the next one's wsi (its
+ * session having arrived since the kick before).
+ */
+static void
+prefetch_next(const struct srv_session *ss)
+{
+	static const size_t lines[] = {
+		offsetof(struct srv_session, state),
+		offsetof(struct srv_session, avatar),
+		offsetof(struct srv_session, ctl_n),
+		offsetof(struct srv_session, out),
+		offsetof(struct srv_session, need_init),
+		offsetof(struct srv_session, sub),
+		offsetof(struct srv_session, frames_sent),
+	};
+	const struct srv_session *n1, *n2;
+
+	if (!ss->sub.on || !ss->sub.next)
+		return;
+	n1 = lws_container_of(ss->sub.next, struct srv_session, sub);
+	__builtin_prefetch(n1->wsi);
+	__builtin_prefetch((const char *)n1->wsi + 64);
+	if (!n1->sub.next)
+		return;
+	n2 = lws_container_of(n1->sub.next, struct srv_session, sub);
+	for (size_t i = 0; i < sizeof(lines) / sizeof(lines[0]); i++)
+		__builtin_prefetch((const char *)n2 + lines[i]);
+}
+
 /* A viewer's newest output may have changed: write it now or ask for
  * WRITEABLE. */
 void
 srv_ws_kick(struct srv_session *ss)
 {
+	prefetch_next(ss);
 	if (ss->in_batch) {	/* its completion kicks it again */
 		ss->wake_after = true;
 		return;
