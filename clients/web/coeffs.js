@@ -67,8 +67,9 @@ export function coeffsGpuOk(renderer, s) {
 
 // GPU: patches `materials` (three.js built-in materials drawing `geo`) so
 // that their vertex shaders displace geo's neutral positions by Psi alpha;
-// returns { update(alpha) } to call per Coeffs.
-export function coeffsGpu(s, geo, materials) {
+// returns { update(alpha) } to call per Coeffs. weld: the seam's copies
+// (below).
+export function coeffsGpu(s, geo, materials, weld = null) {
   const per = Math.ceil(s.np / 4), W = 4096, texels = s.n * per;
   const H = Math.ceil(texels / W), data = new Float32Array(W * H * 4);
   for (let v = 0; v < s.n; v++) {
@@ -78,18 +79,23 @@ export function coeffsGpu(s, geo, materials) {
   tex.minFilter = tex.magFilter = THREE.NearestFilter;
   tex.needsUpdate = true;
   // each vertex's triangles (up to FACES) as the pairs of their other
-  // corners, counter-clockwise; -1: none
+  // corners, counter-clockwise; -1: none. A copy at the texture's seam
+  // (weld: pairs copy, original; lib/refine.js seamSplit) and its original
+  // both get the triangles of both sides, as the unsplit mesh's vertex had
+  // (no shading crease down the back of the head).
   const FACES = 8, idx = geo.index.array, fc = new Uint8Array(s.n);
-  const fv = new Float32Array(s.n * FACES * 2).fill(-1);
+  const fv = new Float32Array(s.n * FACES * 2).fill(-1), one = new Uint32Array(s.n).map((_, v) => v);
+  if (weld) for (let j = 0; j < weld.length; j += 2) one[weld[j]] = weld[j + 1];
   for (let t = 0; t < idx.length; t += 3) {
     for (let k = 0; k < 3; k++) {
-      const v = idx[t + k];
+      const v = one[idx[t + k]];
       if (fc[v] >= FACES) continue;
       fv[(v * FACES + fc[v]) * 2] = idx[t + (k + 1) % 3];
       fv[(v * FACES + fc[v]) * 2 + 1] = idx[t + (k + 2) % 3];
       fc[v]++;
     }
   }
+  for (let v = 0; v < s.n; v++) if (one[v] !== v) fv.copyWithin(v * FACES * 2, one[v] * FACES * 2, (one[v] + 1) * FACES * 2);
   for (let q = 0; q < FACES / 2; q++) {
     const a = new Float32Array(s.n * 4);
     for (let v = 0; v < s.n; v++) for (let l = 0; l < 4; l++) a[v * 4 + l] = fv[v * FACES * 2 + q * 4 + l];

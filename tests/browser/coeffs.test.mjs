@@ -12,12 +12,12 @@
 //   node coeffs.test.mjs OUTDIR SOURCE-ROOT SERVER
 // (web.test.mjs's arguments, so that run.sh runs either:
 // OMOTE_BROWSER_TEST=coeffs.test.mjs)
-import { spawn } from 'node:child_process';
 import { mkdtempSync, rmSync, writeFileSync, mkdirSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { done, installPixels, ok } from './lib.mjs';
+import { startDemoServer } from './harness.mjs';
 import { placeCamera } from './silhouette.mjs';
 import { eyeCamera, eyeOutline, screenBox, eyeClasses, iou } from './eyes.mjs';
 
@@ -25,21 +25,7 @@ const [outDir, src, serverExe] = process.argv.slice(2);
 const store = mkdtempSync(join(tmpdir(), 'omote-coeffs-store-'));
 const serverArgs = ['--port', '0', '--store', store, '--web-root', join(src, 'clients/web')];
 
-function startServer() {
-  return new Promise((resolve, reject) => {
-    const proc = spawn(serverExe, serverArgs, { stdio: ['ignore', 'pipe', 'pipe'] });
-    let out = '';
-    const timer = setTimeout(() => reject(new Error(`server printed no URL: ${out}`)), 20000);
-    const scan = (chunk) => {
-      out += chunk;
-      const t = out.match(/(http:\/\/\S+\?avatar=demo&token=[0-9a-f]+)/);
-      if (t) { clearTimeout(timer); resolve({ proc, url: t[1] }); }
-    };
-    proc.stdout.on('data', scan);
-    proc.stderr.on('data', scan);
-    proc.on('exit', (code) => reject(new Error(`server exited (${code}): ${out}`)));
-  });
-}
+const startServer = () => startDemoServer(serverExe, serverArgs);
 
 const until = async (page, fn, arg, ms = 120000) => page.waitForFunction(fn, arg, { timeout: ms, polling: 100 });
 

@@ -1,6 +1,25 @@
 // What the browser tests share: TAP lines and Debian's chromium started
 // headless with software WebGL (playwright-core, no browser download).
+import { spawn } from 'node:child_process';
 import { chromium } from 'playwright-core';
+
+// Starts omote-server with `args`; resolves with { proc, url } once it
+// prints the demo's publish link.
+export function startDemoServer(serverExe, args) {
+  return new Promise((resolve, reject) => {
+    const proc = spawn(serverExe, args, { stdio: ['ignore', 'pipe', 'pipe'] });
+    let out = '';
+    const timer = setTimeout(() => reject(new Error(`server printed no URL: ${out}`)), 20000);
+    const scan = (chunk) => {
+      out += chunk;
+      const t = out.match(/(http:\/\/\S+\?avatar=demo&token=[0-9a-f]+)/);
+      if (t) { clearTimeout(timer); resolve({ proc, url: t[1] }); }
+    };
+    proc.stdout.on('data', scan);
+    proc.stderr.on('data', scan);
+    proc.on('exit', (code) => reject(new Error(`server exited (${code}): ${out}`)));
+  });
+}
 
 export const tap = { n: 0, failed: 0 };
 

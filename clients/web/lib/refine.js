@@ -13,8 +13,11 @@
 // what comes per vertex (displacements, BASIS fields, COEFFS' Psi rows)
 // onto it: extend() and spread().
 
-// Area-weighted vertex normals of (pos, idx).
-function normals(pos, idx) {
+// Area-weighted vertex normals of (pos, idx) into `out` (a new
+// Float64Array if not given); weld: pairs (copy, original) of vertices at
+// one place (the texture seam's, seamSplit), whose normals are the sum
+// over both's triangles, as if they were one vertex.
+export function vertexNormals(pos, idx, weld = null, out = null) {
   const n = new Float64Array(pos.length);
   for (let t = 0; t < idx.length; t += 3) {
     const a = idx[t] * 3, b = idx[t + 1] * 3, c = idx[t + 2] * 3;
@@ -23,12 +26,20 @@ function normals(pos, idx) {
     const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
     for (const v of [a, b, c]) { n[v] += nx; n[v + 1] += ny; n[v + 2] += nz; }
   }
+  if (weld) {
+    for (let j = 0; j < weld.length; j += 2) {
+      const d = weld[j] * 3, o = weld[j + 1] * 3;
+      for (let k = 0; k < 3; k++) n[o + k] = n[d + k] = n[o + k] + n[d + k];
+    }
+  }
+  out = out || n;
   for (let v = 0; v < n.length; v += 3) {
     const l = Math.hypot(n[v], n[v + 1], n[v + 2]) || 1;
-    n[v] /= l; n[v + 1] /= l; n[v + 2] /= l;
+    out[v] = n[v] / l; out[v + 1] = n[v + 1] / l; out[v + 2] = n[v + 2] / l;
   }
-  return n;
+  return out;
 }
+const normals = (pos, idx) => vertexNormals(pos, idx);
 
 // The outline of (n vertices, idx): each vertex on an edge of one triangle
 // only, with its neighbours along such edges (a Map, vertex -> array).
@@ -88,7 +99,10 @@ export function refineMesh(pos0, uv0, idx0, maxLen, rounds = 2, bent = 0) {
       if (len > maxLen && Math.hypot(...bend) > bent * len) {
         m = pos.length / 3;
         for (let k = 0; k < 3; k++) pos.push(0.5 * (pos[pa + k] + pos[pb + k]) + bend[k]);
-        uv.push(0.5 * (uv[a * 2] + uv[b * 2]), 0.5 * (uv[a * 2 + 1] + uv[b * 2 + 1]));
+        // u the short way round: an edge across the texture's seam (u
+        // near 1 and near 0) has its midpoint beside the seam
+        const ua = uv[a * 2], ub = uv[b * 2], um = 0.5 * (ua + ub) + (Math.abs(ua - ub) > 0.5 ? 0.5 : 0);
+        uv.push(um > 1 ? um - 1 : um, 0.5 * (uv[a * 2 + 1] + uv[b * 2 + 1]));
         parents.push(a, b);
       }
       mids.set(key, m);
@@ -114,6 +128,41 @@ export function refineMesh(pos0, uv0, idx0, maxLen, rounds = 2, bent = 0) {
     idx = out;
   }
   return { pos: new Float32Array(pos), uv: new Float32Array(uv), idx: new Uint32Array(idx), n0, parents: new Uint32Array(parents) };
+}
+
+// The view mesh closes the cylinder: its triangles between the last
+// columns and column 0 have corners with u near 1 and near 0 (the
+// texture's two edges), and across them the texture would be sampled
+// backwards, all of it squeezed into a stripe down the back of the head.
+// seamSplit gives such a triangle copies of its corners with u < 0.5 at
+// u + 1 (the same place; the texture repeats), as the glTF export's
+// seam_split (core/export/gltf.c) does. The copies are new vertices whose
+// two parents are the original (so extend() and spread() carry the
+// displacements, fields and Psi rows onto them: nothing more on the wire),
+// and `weld` pairs (copy, original) so that normals are summed over both
+// sides (vertexNormals) and no shading crease shows. m: refineMesh's
+// result or { pos, uv, idx, n0, parents } of a mesh as given.
+export function seamSplit(m) {
+  const nv = m.pos.length / 3, copy = new Int32Array(nv).fill(-1), uv = m.uv, idx = m.idx.slice();
+  const pos = [], uvs = [], parents = Array.from(m.parents), weld = [];
+  for (let t = 0; t < idx.length; t += 3) {
+    const u = [uv[idx[t] * 2], uv[idx[t + 1] * 2], uv[idx[t + 2] * 2]];
+    if (Math.max(...u) - Math.min(...u) <= 0.5) continue;
+    for (let k = 0; k < 3; k++) {
+      const v = idx[t + k];
+      if (u[k] >= 0.5) continue;
+      if (copy[v] < 0) {
+        copy[v] = nv + weld.length / 2;
+        pos.push(m.pos[v * 3], m.pos[v * 3 + 1], m.pos[v * 3 + 2]);
+        uvs.push(uv[v * 2] + 1, uv[v * 2 + 1]);
+        parents.push(v, v);
+        weld.push(copy[v], v);
+      }
+      idx[t + k] = copy[v];
+    }
+  }
+  const grow = (a, more) => { const o = new Float32Array(a.length + more.length); o.set(a); o.set(more, a.length); return o; };
+  return { pos: grow(m.pos, pos), uv: grow(uv, uvs), idx, n0: m.n0, parents: new Uint32Array(parents), weld: new Uint32Array(weld) };
 }
 
 // Per-vertex data of the mesh as given (`per` values a vertex) extended

@@ -28,7 +28,7 @@ import { OMOTE_PROTO } from '../vendor/omote-proto.js';
 import { Folds, foldsWanted } from './folds.js';
 import { Eyes, eyesWanted } from './eyes.js';
 import { coeffsSetup, coeffsPositions, coeffsGpuOk, coeffsGpu } from '../coeffs.js';
-import { refineMesh, edgeLength, extend, spread, outlineNeighbours } from './refine.js';
+import { refineMesh, seamSplit, vertexNormals, edgeLength, extend, spread, outlineNeighbours } from './refine.js';
 import { LipGap } from './lipgap.js';
 
 // core/raster.c's cavity colour (linear light), as FRAME draws it
@@ -173,7 +173,7 @@ export class AvatarView {
       });
     }
     if (this.grid && this.grid.moving) this.renderer.setPixelRatio(this.pixelRatio);
-    this.group = this.geo = this.geoCoarse = this.base = this.basis = this.grid = this.folds = this.coeffs = this.refined = this.lipgap = null;
+    this.group = this.geo = this.geoCoarse = this.base = this.basis = this.grid = this.folds = this.coeffs = this.refined = this.weld = this.lipgap = null;
     this.eyes = null;
   }
 
@@ -262,18 +262,24 @@ export class AvatarView {
     // the coarse parts' curved edges (over 1.6 times the median edge, the
     // midpoint moved by over 3 % of the length) split twice at curved
     // midpoints (lib/refine.js): the demo's 5,636 triangles -> 8,860; a
-    // tile, or ?refine=0: as sent
-    this.refined = null;
+    // tile, or ?refine=0: as sent. Then the triangles across the
+    // texture's seam (the back of the head) get their own copies of the
+    // corners at u + 1 (seamSplit: no stripe of the whole texture there).
+    let R = { pos: base, uv: uvs, idx: indices, n0: base.length / 3, parents: new Uint32Array(0) };
     if (this.opts.refine !== false && !this.opts.light) {
-      const r = this.refined = refineMesh(base, uvs, indices, 1.6 * edgeLength(base, indices, 0.5), 2, 0.03);
-      base = r.pos; uvs = r.uv; indices = r.idx;
+      R = refineMesh(base, uvs, indices, 1.6 * edgeLength(base, indices, 0.5), 2, 0.03);
     }
+    R = seamSplit(R);
+    this.refined = R.parents.length ? R : null;
+    this.weld = R.weld;
+    base = R.pos; uvs = R.uv; indices = R.idx;
     this.base = base;
     const geo = this.geo = new THREE.BufferGeometry();
     geo.setAttribute('position', new THREE.BufferAttribute(this.base.slice(), 3));
     geo.setAttribute('uv', new THREE.BufferAttribute(uvs, 2));
+    geo.setAttribute('normal', new THREE.BufferAttribute(new Float32Array(base.length), 3));
     geo.setIndex(new THREE.BufferAttribute(indices, 1));
-    geo.computeVertexNormals();
+    this.normals();
     const tw = m.textureWidth, th = m.textureHeight, rgb = m.texture;
     const rgba = new Uint8Array(tw * th * 4);
     for (let i = 0; i < tw * th; i++) {
@@ -283,23 +289,24 @@ export class AvatarView {
     const tex = new THREE.DataTexture(rgba, tw, th, THREE.RGBAFormat);
     tex.colorSpace = THREE.SRGBColorSpace;
     tex.magFilter = tex.minFilter = THREE.LinearFilter;
+    tex.wrapS = THREE.RepeatWrapping;   // the seam's copies sample u just over 1
     tex.needsUpdate = true;
     this.disp = new Float32Array(this.base.length);
-    const R = this.refined, more = (data, per) => (R ? extend(data, R.n0, R.parents, per) : data);
+    const D = this.refined, more = (data, per) => (D ? extend(data, D.n0, D.parents, per) : data);
     if (m.basis && m.basis.length === 6) this.basis = m.basis.map((b) => more(f32(b), 3));
     const skin = new THREE.MeshLambertMaterial({ map: tex, side: THREE.FrontSide });
     this.show(geo, skin);
     if (m.pointCount) {
       const c = this.coeffs = coeffsSetup(m);
-      if (R) {
+      if (D) {
         c.psi = more(c.psi, c.np);
-        const px = new Uint32Array(c.n + R.parents.length / 2);   // the new ones unused: the mapping needs none
+        const px = new Uint32Array(c.n + D.parents.length / 2);   // the new ones unused: the mapping needs none
         px.set(c.pixels);
         c.pixels = px;
         c.n = px.length;
       }
       if (this.opts.coeffs !== 'cpu' && coeffsGpuOk(this.renderer, c)) {
-        c.gpu = coeffsGpu(c, geo, this.group.children.map((o) => o.material));
+        c.gpu = coeffsGpu(c, geo, this.group.children.map((o) => o.material), this.weld);
       }
     }
     // the closed eyes FRAME opens (lib/eyes.js; ?eyes=0: none), after the
@@ -318,6 +325,13 @@ export class AvatarView {
       this.group.add(lg.mesh);
       if (this.coeffs && this.coeffs.gpu) lg.coeffsSetup(this.coeffs, this.base);
     }
+  }
+
+  // The skin's normals, summed over both sides of the seam (seamSplit).
+  normals() {
+    const n = this.geo.attributes.normal;
+    vertexNormals(this.geo.attributes.position.array, this.geo.index.array, this.weld, n.array);
+    n.needsUpdate = true;
   }
 
   // COEFFS: the shader's uniforms, or the positions on the CPU.
@@ -744,7 +758,7 @@ export class AvatarView {
       this.geo.attributes.position.needsUpdate = true;
       if (this.folds) this.folds.update();
       if (this.lipgap) this.lipgap.follow(this.geo.attributes.position.array);
-      this.geo.computeVertexNormals();
+      this.normals();
       this.dirty = false;
       this.redraw = true;
     }
