@@ -198,9 +198,10 @@ test('web-client', clients_bash,
 # web-coeffs: COEFFS in the browser, GPU and CPU pages draw the MESH
 # page's face; web-enrol: the enrolment page (issue 21), drop the demo's
 # glb, drag a point, enrol, the new avatar streams; web-seam: no stripe or
-# crease down the back of the head (the texture's seam) in the mesh modes
+# crease down the back of the head (the texture's seam) in the mesh modes;
+# web-smoothing: the camera switch's smoothing of the weights
 foreach t : [['web-coeffs', 'coeffs.test.mjs'], ['web-enrol', 'enrol.test.mjs'],
-	     ['web-seam', 'seam.test.mjs']]
+	     ['web-seam', 'seam.test.mjs'], ['web-smoothing', 'smoothing.test.mjs']]
 	test(t[0], clients_bash,
 		args: [files('browser/run.sh'), server_exe,
 		       meson.project_source_root(),

@@ -126,7 +126,7 @@ function main() {
     camera = state.camera = cameraSwitch($('camera-box'), { onWeights: (w) => {
       controls.show(w);
       if (publisher) publisher.setWeights(w, 0);
-    } });
+    }, current: () => controls.current });
   }
   if (!viewToken && !publishToken) {
     setStatus('no token: open the link omote-server prints (…/?avatar=ID&view=…)', 'error');

@@ -1,6 +1,7 @@
 // What the browser tests share: TAP lines and Debian's chromium started
 // headless with software WebGL (playwright-core, no browser download).
 import { spawn } from 'node:child_process';
+import { rmSync } from 'node:fs';
 import { chromium } from 'playwright-core';
 
 // Starts omote-server with `args`; resolves with { proc, url } once it
@@ -38,11 +39,20 @@ export function done() {
   process.exit(tap.failed ? 1 : 0);
 }
 
-// A persistent context in `profile` (a fresh directory) of the given size.
-export function launchChromium(profile, width, height) {
+// A persistent context in `profile` (a fresh directory) of the given size;
+// extra: more chromium switches.
+export function launchChromium(profile, width, height, extra = []) {
   return chromium.launchPersistentContext(profile, {
     executablePath: '/usr/bin/chromium', headless: true, viewport: { width, height },
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-      '--disable-component-update', '--no-first-run', '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
+      '--disable-component-update', '--no-first-run', '--enable-unsafe-swiftshader', '--use-angle=swiftshader', ...extra],
   });
+}
+
+// The end of a test file's run: the browser closed, the server stopped,
+// the temporary directories removed.
+export async function finish(browser, server, ...dirs) {
+  if (browser) await browser.close();
+  if (server) server.proc.kill('SIGTERM');
+  for (const d of dirs) rmSync(d, { recursive: true, force: true });
 }

@@ -19,11 +19,11 @@
 // OUTDIR/seam-<mode>.png.
 //   node seam.test.mjs OUTDIR SOURCE-ROOT SERVER
 // (run.sh's arguments: OMOTE_BROWSER_TEST=seam.test.mjs)
-import { mkdtempSync, rmSync, writeFileSync, mkdirSync, readFileSync } from 'node:fs';
+import { mkdtempSync, writeFileSync, mkdirSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { done, installPixels, ok } from './lib.mjs';
-import { launchChromium, startDemoServer } from './harness.mjs';
+import { finish, launchChromium, startDemoServer } from './harness.mjs';
 import { placeCamera } from './silhouette.mjs';
 
 const [outDir, src, serverExe] = process.argv.slice(2);
@@ -175,9 +175,6 @@ try {
 } catch (e) {
   ok(false, `browser run: ${e.message}`);
 } finally {
-  if (browser) await browser.close();
-  if (server) server.proc.kill('SIGTERM');
-  rmSync(chromiumDir, { recursive: true, force: true });
-  rmSync(store, { recursive: true, force: true });
+  await finish(browser, server, chromiumDir, store);
 }
 done();

@@ -13,10 +13,26 @@
 //   p, FLOOR = 0.15: the net spreads a few percent over every class even
 //   on a still face, and that must not twitch the avatar.
 // The weights are smoothed exponentially (time constant TAU_S; they move
-// 1 - exp(-dt / TAU_S) of the way to the latest estimate every STEP_MS)
-// and ease back to neutral when no face is found for LOST_MS.
+// 1 - exp(-dt / TAU_S) of the way to the latest estimate every STEP_MS,
+// smoothWeights) and ease back to neutral when no face is found for
+// LOST_MS. They start from the weights the avatar shows when the switch is
+// turned on (opts.current: the sliders'), so the face does not jump, and
+// every step whose weights differ at the published 3 decimals is sent, the
+// last one (onto the target, within SNAP) too.
 export const CLASSES = ['angry', 'disgusted', 'fearful', 'happy', 'sad', 'surprised'];
-export const FLOOR = 0.15, TAU_S = 0.25, STEP_MS = 50, LOST_MS = 1000, PAUSE_MS = 60;
+export const FLOOR = 0.15, TAU_S = 0.25, STEP_MS = 50, LOST_MS = 1000, PAUSE_MS = 60, SNAP = 0.002;
+
+// One step of dt seconds from `weights` towards `target`: each weight
+// moves 1 - exp(-dt / TAU_S) of the way (never past it), onto it once
+// within SNAP.
+export function smoothWeights(weights, target, dt) {
+  const a = 1 - Math.exp(-Math.max(0, dt) / TAU_S);
+  return weights.map((w, k) => {
+    const v = w + (target[k] - w) * a;
+    return Math.abs(v - target[k]) < SNAP ? target[k] : v;
+  });
+}
+const published = (w) => w.map((v) => Math.round(v * 1000) / 1000);
 
 export function classesToWeights(probs) {
   return CLASSES.map((c) => Math.max(0, ((probs[c] || 0) - FLOOR) / (1 - FLOOR)));
@@ -47,19 +63,20 @@ async function loadModels() {
 }
 
 // Builds the switch, the preview and the indicator in `box`.
-// onWeights(weights) while on; canDrive() says whether this page may
-// publish (the switch is disabled otherwise). Returns { state, stop(),
+// onWeights(weights) while on; current() the weights shown when it is
+// turned on (the smoothing starts from them). Returns { state, stop(),
 // setEnabled(bool) }; state: off | starting | on | error, weights, probs,
-// face (a face in the last frame), estimates (frames classified).
-export function cameraSwitch(box, { onWeights, onState = () => {} }) {
+// face (a face in the last frame), estimates (frames classified), steps
+// (weights sent), ticks (smoothing steps taken) and dt (the last one's, s).
+export function cameraSwitch(box, { onWeights, onState = () => {}, current = () => [0, 0, 0, 0, 0, 0] }) {
   box.innerHTML = '<label class="camera-switch"><input type="checkbox" id="camera"> use my camera</label>' +
     '<span id="camera-on" class="camera-on" hidden>● camera on</span>' +
     '<div id="camera-note" class="note" aria-live="polite">the picture stays in this browser: only the six weights are sent</div>' +
     '<video id="camera-preview" muted playsinline hidden aria-label="camera preview"></video>';
   const input = box.querySelector('#camera'), lamp = box.querySelector('#camera-on'),
     noteEl = box.querySelector('#camera-note'), video = box.querySelector('#camera-preview');
-  const st = { state: 'off', weights: [0, 0, 0, 0, 0, 0], target: [0, 0, 0, 0, 0, 0], probs: null, face: false, estimates: 0 };
-  let stream = null, stepTimer = 0, running = false, lastFace = 0, lastStep = 0;
+  const st = { state: 'off', weights: [0, 0, 0, 0, 0, 0], target: [0, 0, 0, 0, 0, 0], probs: null, face: false, estimates: 0, steps: 0, ticks: 0, dt: 0 };
+  let stream = null, stepTimer = 0, running = false, lastFace = 0, lastStep = 0, sent = null;
   const set = (s, text) => {
     st.state = s;
     lamp.hidden = s !== 'on';
@@ -94,14 +111,15 @@ export function cameraSwitch(box, { onWeights, onState = () => {} }) {
   function step() {
     const now = performance.now(), dt = lastStep ? (now - lastStep) / 1000 : STEP_MS / 1000;
     lastStep = now;
-    const a = 1 - Math.exp(-dt / TAU_S);
-    let moved = false;
-    st.weights = st.weights.map((w, k) => {
-      const v = w + (st.target[k] - w) * a;
-      if (Math.abs(v - w) > 0.002) moved = true;
-      return Math.abs(v - st.target[k]) < 0.002 ? st.target[k] : v;
-    });
-    if (moved) onWeights(st.weights.map((v) => Math.round(v * 1000) / 1000));
+    st.ticks++;
+    st.dt = dt;
+    st.weights = smoothWeights(st.weights, st.target, dt);
+    const w = published(st.weights);
+    if (w.some((v, k) => v !== sent[k])) {
+      sent = w;
+      st.steps++;
+      onWeights(w);
+    }
   }
   async function start() {
     set('starting', 'starting the camera…');
@@ -115,6 +133,10 @@ export function cameraSwitch(box, { onWeights, onState = () => {} }) {
       if (!input.checked) { stop(); return; }
       running = true;
       lastStep = 0;
+      // from the face shown now, held there until the first estimate
+      st.weights = current().slice();
+      st.target = st.weights.slice();
+      sent = published(st.weights);
       stepTimer = setInterval(step, STEP_MS);
       set('on', 'the picture stays in this browser: only the six weights are sent');
       detectLoop(f);
