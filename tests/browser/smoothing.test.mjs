@@ -10,7 +10,10 @@
 // down monotonically from 1.0 without a jump (its first send one step from
 // 1.0, each send exp(-dt / TAU_S) of the way left for the time dt since the
 // one before) and reaches 0; a viewer page shows, render by render, points
-// of that curve only, monotonically down to 0. Screenshots: OUTDIR/smoothing-*.png.
+// of that curve only, monotonically down to 0. Before that, the view's own
+// camera (its damped orbit): after a drag it turns render by render
+// without a jump and comes to rest on the drag's turn. Screenshots:
+// OUTDIR/smoothing-*.png.
 //   node smoothing.test.mjs OUTDIR SOURCE-ROOT SERVER
 // (run.sh's arguments: OMOTE_BROWSER_TEST=smoothing.test.mjs)
 import { spawnSync } from 'node:child_process';
@@ -98,10 +101,56 @@ try {
   ok(Math.abs(R.twice[1] - R.once[0]) < 1e-9 && R.none[0] === 0.7,
     'two steps of 50 ms move as one of 100 ms; a step of 0 s does not move', `${R.twice[1]} ${R.once[0]}`);
 
-  // 2. the page: happiness 1.0 from the slider, seen by a viewer
+  // a viewer page
   const viewer = await browser.newPage();
   await viewer.goto(server.url.replace('token=', 'view=') + '&mode=mesh');
   await until(viewer, () => window.omote && window.omote.ready && window.omote.frames > 0);
+  // 2. the view's camera (OrbitControls with damping, lib/view.js): a drag
+  // of 100 px in one pointer move turns it by 2 pi 100 / height in all,
+  // spread over the renders that follow: render by render the azimuth
+  // moves one way only, by less each time, none jumps (the first render
+  // shows a small part of the turn), and it approaches the whole turn
+  await viewer.bringToFront();
+  const az0 = await viewer.evaluate(() => {
+    const v = window.omote.view, az = () => Math.atan2(v.camera.position.x - v.controls.target.x, v.camera.position.z - v.controls.target.z);
+    window.az = [];
+    let r = v.renders;
+    const look = () => {
+      if (v.renders !== r) { r = v.renders; window.az.push(az()); }
+      requestAnimationFrame(look);
+    };
+    requestAnimationFrame(look);
+    return az();
+  });
+  const box = await viewer.locator('#view canvas').boundingBox();
+  const hgt = await viewer.evaluate(() => window.omote.view.renderer.domElement.clientHeight);
+  await viewer.mouse.move(box.x + box.width / 3, box.y + box.height / 2);
+  await viewer.mouse.down();
+  await viewer.mouse.move(box.x + box.width / 3 + 100, box.y + box.height / 2);
+  await viewer.mouse.up();
+  const turn = -2 * Math.PI * 100 / hgt;
+  // until the renders have shown 99 % of it (headless chromium may stop
+  // animation frames once the changes fall below what it draws)
+  const near = await until(viewer, ([a0, t]) => window.az.length && Math.abs(window.az[window.az.length - 1] - a0 - t) < 0.01 * Math.abs(t),
+    [az0, turn], 90000).then(() => true, () => false);
+  // the camera now and what its damping has still to apply
+  const [now, left] = await viewer.evaluate(() => {
+    const v = window.omote.view;
+    return [Math.atan2(v.camera.position.x - v.controls.target.x, v.camera.position.z - v.controls.target.z), v.controls._sphericalDelta.theta];
+  });
+  const az = await viewer.evaluate(() => window.az), moved = az.map((x) => x - az0);
+  const steps = moved.map((m, i) => m - (i ? moved[i - 1] : 0)), last = moved[moved.length - 1];
+  console.log(`# the view's camera after the drag, per render (deg): ${moved.filter((_, i) => i % 10 === 0).map((m) => (m * 180 / Math.PI).toFixed(2)).join(' ')} (${az.length} renders)`);
+  ok(near && Math.abs(now - az0 + left - turn) < 1e-3 * Math.abs(turn),
+    'the view\'s camera approaches the whole turn the drag asked for: within 1 % of it, the rest still to come is exactly what is missing',
+    `${(last * 180 / Math.PI).toFixed(2)} of ${(turn * 180 / Math.PI).toFixed(2)} deg over ${az.length} renders, ${(left * 180 / Math.PI).toFixed(3)} deg to come`);
+  ok(steps.every((d) => d * turn >= 0) && moved.every((m) => Math.abs(m) <= Math.abs(turn) * (1 + 1e-6)),
+    'render by render it turns one way only, never past the end');
+  ok(Math.abs(moved[0]) > 0 && Math.abs(moved[0]) < 0.25 * Math.abs(turn), 'no jump on the first render: it shows under a quarter of the turn',
+    `${(100 * moved[0] / turn).toFixed(1)} %`);
+  ok(steps.slice(2).every((d, i) => Math.abs(d) <= Math.abs(steps[i + 1]) * (1 + 1e-6) + 1e-9), 'and by less at every render after it (damping)');
+
+  // 3. the switch in the page: happiness 1.0 from the slider
   await pub.evaluate(() => {
     const s = document.getElementById('w-happiness');
     s.value = '1';
