@@ -123,6 +123,11 @@ try {
     if (name === 'coeffs-gpu' || name === 'coeffs-cpu') {
       ok(await page.evaluate(() => window.omote.coeffsPath) === name.slice(7), `${name}: COEFFS on the ${name.slice(7).toUpperCase()}`);
     }
+    if (name !== 'frame') {
+      const c = await page.evaluate(() => { const v = window.omote.view; return [v.weld.length / 2, v.base.length / 3]; });
+      ok(c[0] > 0, `${name}: the seam's triangles have copies of their corners (the page's, none on the wire)`,
+        `${c[0]} copies of ${c[1]} vertices drawn`);
+    }
     await page.locator('#fold').click();   // the panel out of the way
     // the sun from behind and the side, where it grazes the back of the
     // head (from the front's light the back is lit by the ambient only, and
