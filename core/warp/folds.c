@@ -17,6 +17,7 @@
 
 #include "core/folds.h"
 #include "core/mem.h"
+#include "folds_brow.h"
 #include "folds_strain.h"
 #include "ops.h"
 #include "state.h"
@@ -104,6 +105,7 @@ struct om_folds {
 	float *tex;
 	uint32_t *cells, *prev, *cell_at, frame;
 	size_t ncells, nprev;
+	struct om__brow brow;		/* the crease under a lowered brow */
 };
 
 void
@@ -442,6 +444,7 @@ om_folds_create(const struct om_warp *warp,
 	}
 	free(f->node);
 	f->node = NULL;
+	om__brow_build(warp, &f->brow);
 	*out = f;
 	return 0;
 }
@@ -692,6 +695,8 @@ om_folds_apply(struct om_folds *f, struct om_synth *synth,
 	synth->rgb = s->rgb;
 	if (ret < 0)
 		return ret;
+	if (om__brow_frame(f->warp, om_synth_displacement(synth), &f->brow))
+		om__brow_apply(f->warp, &f->brow, out, box);
 	if (rect && box[0] <= box[2]) {
 		if (rect[0] == rect[2]) {
 			rect[0] = box[0];
@@ -713,4 +718,10 @@ om_folds_shade_at(const struct om_folds *f, double c, double r)
 {
 	return lat_at(f, f->shade, 1, 0, (c - f->c0) / LAT,
 		      (r - f->r0) / LAT);
+}
+
+float
+om_folds_crease_at(const struct om_folds *f, double c, double r)
+{
+	return om__brow_shade_at(f->warp, &f->brow, c, r);
 }

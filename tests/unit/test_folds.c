@@ -2,12 +2,14 @@
  * Folds (core/folds.h) on the demo avatar with a fixed model: the colour
  * darkens where the warp compresses the skin (the nasolabial region in
  * happiness, the forehead in surprise) and not on the cheek that happiness
- * lifts; nothing changes where nothing moves, and the range
- * is never touched.
+ * lifts; the upper lid's crease and the brow's shadow where anger lowers
+ * the brows, and none in the expressions whose brows do not come down;
+ * nothing changes where nothing moves, and the range is never touched.
  */
 #include "config.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,11 +22,13 @@
 #include "test.h"
 
 #define MODEL OMOTE_SRC_DATADIR "/../../tests/data/golden-model.tsv"
+#define DENSE_MODEL OMOTE_SRC_DATADIR "/../../tests/data/golden-dense-model.tsv"
 
 static struct om_scan *scan;
 static struct om_landmarks lm;
 static struct om_model model;
 static struct om_warp *image;	/* the image domain's warp, made once */
+static struct om_model dense;	/* the 100-point default's, fixed */
 
 struct run {
 	struct om_warp *warp;
@@ -46,6 +50,10 @@ run_fini(struct run *r)
 	memset(r, 0, sizeof(*r));
 }
 
+/* The model of run_init's warps (NULL: the 59-point golden one, whose
+ * image-domain warp is made once). */
+static const struct om_model *run_model;
+
 /* The frame of w without and with folds. */
 static int
 run_init(struct run *r, enum om_domain domain, const double w[OM_EXPR_COUNT])
@@ -57,10 +65,11 @@ run_init(struct run *r, enum om_domain domain, const double w[OM_EXPR_COUNT])
 	om_warp_params_default(&p);
 	p.domain = domain;
 	om_folds_params_default(&fp);
-	if (domain == OM_DOMAIN_IMAGE && image)
+	if (domain == OM_DOMAIN_IMAGE && image && !run_model)
 		r->warp = image;
 	if ((!r->warp &&
-	     om_warp_create(scan, &lm, &model, &p, &r->warp, NULL) < 0) ||
+	     om_warp_create(scan, &lm, run_model ? run_model : &model, &p,
+			    &r->warp, NULL) < 0) ||
 	    om_synth_create(r->warp, &r->synth) < 0 ||
 	    om_folds_create(r->warp, &fp, &r->folds, NULL) < 0 ||
 	    om_scan_create(scan->cols, scan->rows, &r->plain) < 0 ||
@@ -201,6 +210,76 @@ surprise_forehead(void)
 	run_fini(&r);
 }
 
+/* The crease's darkest factor over the frame, and where it is. */
+static double
+crease_min(const struct run *r, int *at_c, int *at_r)
+{
+	double lo = 1;
+
+	for (int row = 0; row < scan->rows; row++)
+		for (int c = 0; c < scan->cols; c++) {
+			double f = om_folds_crease_at(r->folds, c, row);
+
+			if (f < lo) {
+				lo = f;
+				*at_c = c;
+				*at_r = row;
+			}
+		}
+	return lo;
+}
+
+/* Anger (the 100-point model at twice its weight: it lowers the demo's
+ * brows by about 3 mm)
+ * draws the crease over each eye, between the lid and the brow, and the
+ * frame there is darker than without folds; happiness, surprise and
+ * sadness, whose brows do not come down, draw none. */
+static void
+anger_crease(void)
+{
+	static const double w[4][OM_EXPR_COUNT] = {
+		{ 2, 0, 0, 0, 0, 0 }, { 0, 0, 0, 1, 0, 0 },
+		{ 0, 0, 0, 0, 0, 1 }, { 0, 0, 0, 0, 1, 0 },
+	};
+	double img[OM_POINT_MAX][2];
+
+	run_model = &dense;
+	for (int k = 0; k < 4; k++) {
+		struct run r;
+		int c = -1, row = -1;
+		double lo;
+
+		CHECK_INT_EQ(run_init(&r, OM_DOMAIN_IMAGE, w[k]), 0);
+		if (!r.warp)
+			return;
+		lo = crease_min(&r, &c, &row);
+		om_warp_source_pixels(r.warp, img);
+		printf("# weights %d: crease %.3f at (%d, %d)\n", k, lo, c, row);
+		if (k == 0) {
+			size_t px = (size_t)row * scan->cols + c;
+			int side;
+
+			CHECK(lo < 0.8);
+			/* over an eye, between its lid and its brow (the
+			 * scan's picked upper lid and mid-brow points: 11, 14
+			 * and 2, 5) */
+			side = c < (img[OM_LM_M_R][0] + img[OM_LM_M_L][0]) / 2;
+			CHECK(row < lm.p[side ? OM_LM_LID_UPPER_R :
+					 OM_LM_LID_UPPER_L][1]);
+			CHECK(row > lm.p[side ? 1 : 4][1]);
+			CHECK(fabs(c - lm.p[side ? OM_LM_LID_UPPER_R :
+					    OM_LM_LID_UPPER_L][0]) < 20);
+			CHECK(r.shaded->rgb[px * 3 + 1] <
+			      0.9 * r.plain->rgb[px * 3 + 1]);
+		} else {
+			CHECK(lo == 1.0);
+		}
+		check_untouched(&r);
+		run_fini(&r);
+	}
+	run_model = NULL;
+}
+
 /* The frame of w folded by f (its kernel set): rgb and the rectangle. */
 static int
 folded(struct run *r, struct om_folds *f, struct om_scan *out, int rect[4])
@@ -318,7 +397,8 @@ main(void)
 	if (om_exr_read_file(OMOTE_SRC_DATADIR "/demo/scan.exr", &scan, NULL) < 0 ||
 	    om_landmarks_read_file(OMOTE_SRC_DATADIR "/demo/landmarks.tsv",
 				   OM_NEED_ENROLLED, &lm, NULL) < 0 ||
-	    om_model_read_file(MODEL, &model, NULL) < 0) {
+	    om_model_read_file(MODEL, &model, NULL) < 0 ||
+	    om_model_read_file(DENSE_MODEL, &dense, NULL) < 0) {
 		printf("Bail out! cannot read the demo avatar\n");
 		return 1;
 	}
@@ -330,6 +410,7 @@ main(void)
 	RUN(neutral_unchanged);
 	RUN(happiness_nasolabial);
 	RUN(surprise_forehead);
+	RUN(anger_crease);
 	RUN(kernels_same);
 	RUN(refuses);
 	om_warp_destroy(image);

@@ -73,4 +73,10 @@ int om_folds_apply(struct om_folds *folds, struct om_synth *synth,
  * position (c, r) in the last om_folds_apply, for tests and tools. */
 float om_folds_shade_at(const struct om_folds *folds, double c, double r);
 
+/* The factor (1: unchanged) by which the last om_folds_apply darkened
+ * output pixel (c, r) for the crease under a lowered brow and the brow's
+ * shadow (core/warp/folds_brow.c: over each eye, from the scan's own brow
+ * edge, as far as the warp lowers that brow), for tests and tools. */
+float om_folds_crease_at(const struct om_folds *folds, double c, double r);
+
 #endif
