@@ -230,10 +230,10 @@ crease_min(const struct run *r, int *at_c, int *at_r)
 }
 
 /* Anger (the 100-point model at twice its weight: it lowers the demo's
- * brows by about 3 mm)
- * draws the crease over each eye, between the lid and the brow, and the
- * frame there is darker than without folds; happiness, surprise and
- * sadness, whose brows do not come down, draw none. */
+ * brows by about 3 mm and draws them together) draws the crease over each
+ * eye, between the lid and the brow, where the frame is darker than
+ * without folds, and the glabellar lines between the brows; happiness,
+ * surprise and sadness, whose brows do not come down, draw neither. */
 static void
 anger_crease(void)
 {
@@ -247,7 +247,7 @@ anger_crease(void)
 	for (int k = 0; k < 4; k++) {
 		struct run r;
 		int c = -1, row = -1;
-		double lo;
+		double lo, glab;
 
 		CHECK_INT_EQ(run_init(&r, OM_DOMAIN_IMAGE, w[k]), 0);
 		if (!r.warp)
@@ -271,6 +271,17 @@ anger_crease(void)
 					    OM_LM_LID_UPPER_L][0]) < 20);
 			CHECK(r.shaded->rgb[px * 3 + 1] <
 			      0.9 * r.plain->rgb[px * 3 + 1]);
+			/* the glabellar lines: between the eyes' inner
+			 * corners (55, 56), above the inner brows' points
+			 * (1, 4) */
+			glab = 1;
+			for (int y = 0; y < (int)lm.p[0][1]; y++)
+				for (int x = (int)lm.p[OM_LM_M_R][0];
+				     x <= (int)lm.p[OM_LM_M_L][0]; x++)
+					glab = fmin(glab, om_folds_crease_at(
+							     r.folds, x, y));
+			printf("# glabella %.3f\n", glab);
+			CHECK(glab < 0.95);
 		} else {
 			CHECK(lo == 1.0);
 		}
