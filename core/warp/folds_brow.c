@@ -56,7 +56,7 @@
 /* The brow's fall towards the lid (mm, along the eye's "up") where the
  * crease begins and where it is full: a brow the warp lowers by less (a
  * nose wrinkle's pull, a cheek's push) has none. */
-#define FALL_ONSET 1.5
+#define FALL_ONSET 2.5
 #define FALL_FULL 4.5
 /* The brow's shadow between the crease and the brow, at the brow. */
 #define BROW_SHADE 0.25

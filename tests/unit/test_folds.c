@@ -229,29 +229,42 @@ crease_min(const struct run *r, int *at_c, int *at_r)
 	return lo;
 }
 
-/* Anger (the 100-point model at twice its weight: it lowers the demo's
- * brows by about 3 mm and draws them together) draws the crease over each
- * eye, between the lid and the brow, where the frame is darker than
- * without folds, and the glabellar lines between the brows; happiness,
- * surprise and sadness, whose brows do not come down, draw neither. */
+/* On the open-eyed ict avatar with the 100-point model, anger (which
+ * lowers its brows by 5-6 mm and draws them together) draws the crease
+ * over each eye, between the lid and the brow, where the frame is darker
+ * than without folds, and the glabellar lines between the brows;
+ * happiness, surprise and sadness draw neither, disgust (brows 2-3 mm
+ * lower) at most a trace. */
 static void
 anger_crease(void)
 {
-	static const double w[4][OM_EXPR_COUNT] = {
-		{ 2, 0, 0, 0, 0, 0 }, { 0, 0, 0, 1, 0, 0 },
-		{ 0, 0, 0, 0, 0, 1 }, { 0, 0, 0, 0, 1, 0 },
+	static const double w[5][OM_EXPR_COUNT] = {
+		{ 1, 0, 0, 0, 0, 0 }, { 0, 1, 0, 0, 0, 0 },
+		{ 0, 0, 0, 1, 0, 0 }, { 0, 0, 0, 0, 0, 1 },
+		{ 0, 0, 0, 0, 1, 0 },
 	};
 	double img[OM_POINT_MAX][2];
+	struct om_scan *demo = scan, *ict = NULL;
+	struct om_landmarks demo_lm = lm;
 
+	if (om_exr_read_file(OMOTE_SRC_DATADIR "/ict/scan.exr", &ict, NULL) < 0 ||
+	    om_landmarks_read_file(OMOTE_SRC_DATADIR "/ict/landmarks.tsv",
+				   OM_NEED_ENROLLED, &lm, NULL) < 0) {
+		CHECK(!"cannot read the ict avatar");
+		om_scan_destroy(ict);
+		lm = demo_lm;
+		return;
+	}
+	scan = ict;
 	run_model = &dense;
-	for (int k = 0; k < 4; k++) {
+	for (int k = 0; k < 5; k++) {
 		struct run r;
 		int c = -1, row = -1;
 		double lo, glab;
 
 		CHECK_INT_EQ(run_init(&r, OM_DOMAIN_IMAGE, w[k]), 0);
 		if (!r.warp)
-			return;
+			break;
 		lo = crease_min(&r, &c, &row);
 		om_warp_source_pixels(r.warp, img);
 		printf("# weights %d: crease %.3f at (%d, %d)\n", k, lo, c, row);
@@ -282,6 +295,10 @@ anger_crease(void)
 							     r.folds, x, y));
 			printf("# glabella %.3f\n", glab);
 			CHECK(glab < 0.95);
+		} else if (k == 1) {
+			/* disgust's brows fall 2-3 mm (the onset 2.5): at
+			 * most a trace at the crease's inner end */
+			CHECK(lo > 0.9);
 		} else {
 			CHECK(lo == 1.0);
 		}
@@ -289,6 +306,9 @@ anger_crease(void)
 		run_fini(&r);
 	}
 	run_model = NULL;
+	scan = demo;
+	lm = demo_lm;
+	om_scan_destroy(ict);
 }
 
 /* The frame of w folded by f (its kernel set): rgb and the rectangle. */
