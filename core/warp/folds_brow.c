@@ -15,10 +15,6 @@
  *    do not come down has none;
  *  - where in the frame: the crease moves with the skin (its neutral
  *    place plus the warp's displacement there).
- * And the glabellar lines: two short vertical lines between the brows'
- * inner ends (the scan's, as above), as dark as the warp draws those ends
- * together while it lowers them (AU4's corrugator; the brows of sadness
- * and fear come together too, but rise).
  */
 #include "config.h"
 
@@ -60,18 +56,6 @@
 #define FALL_FULL 4.5
 /* The brow's shadow between the crease and the brow, at the brow. */
 #define BROW_SHADE 0.25
-/* The glabellar lines (AU4's corrugator pulls the brows' inner ends
- * together and down): each this fraction of the way from a brow's inner
- * end to the middle between them, GLAB_MM long up from the brows' lower
- * edge, half width GLAB_LINE_MM, GLAB_DARK deep at full strength: the
- * inner ends' distance shrunk by GLAB_ONSET .. GLAB_FULL while they fall
- * FALL_ONSET .. FALL_FULL. */
-#define GLAB_AT 0.6
-#define GLAB_MM 11.0
-#define GLAB_LINE_MM 0.8
-#define GLAB_DARK 0.5
-#define GLAB_ONSET 0.04
-#define GLAB_FULL 0.15
 /* How far below a crease its shadow is drawn, mm (SHADOW_DARK e^-4.5 is
  * under a step of 8-bit colour). */
 #define SHADOW_REACH_MM (4.5 * SHADOW_MM)
@@ -145,39 +129,6 @@ brow_edge(const struct om_warp *warp, double x, double y, const double w[2])
 	return NAN;
 }
 
-/* The brow's inner end over eye k: its first sample's brow edge. */
-static const double *
-inner_brow(const struct om__brow *b, int k)
-{
-	for (int i = 0; i < OM__BROW_SAMPLES; i++)
-		if (b->eye[k].ok[i])
-			return b->eye[k].brow[i];
-	return NULL;
-}
-
-static void
-glabella_build(const struct om_warp *warp, struct om__brow *b)
-{
-	const double *in[2];
-	double up[2];
-
-	if (!b->eye[0].on || !b->eye[1].on)
-		return;
-	in[0] = inner_brow(b, 0);
-	in[1] = inner_brow(b, 1);
-	up[0] = (b->eye[0].up[0] + b->eye[1].up[0]) / 2;
-	up[1] = (b->eye[0].up[1] + b->eye[1].up[1]) / 2;
-	for (int k = 0; k < 2; k++)
-		for (int d = 0; d < 2; d++) {
-			double sc = d ? warp->s_r : warp->s_c;
-
-			b->gfoot[k][d] = in[k][d] + GLAB_AT * (in[1 - k][d] -
-							       in[k][d]) / 2;
-			b->ghead[k][d] = b->gfoot[k][d] + GLAB_MM * up[d] / sc;
-		}
-	b->glabella = true;
-}
-
 void
 om__brow_build(const struct om_warp *warp, struct om__brow *b)
 {
@@ -229,7 +180,6 @@ om__brow_build(const struct om_warp *warp, struct om__brow *b)
 		}
 		be->on = be->n >= 2;
 	}
-	glabella_build(warp, b);
 }
 
 /* The displacement at neutral pixel place p (bilinear over the region's
@@ -295,41 +245,6 @@ om__brow_frame(const struct om_warp *warp, const float *disp,
 						      (b->full - b->onset)) : 0;
 			any |= be->s[i] > 0;
 		}
-	}
-	b->gs = 0;
-	if (b->glabella) {
-		double m[2][2], d0 = 0, d1 = 0, fall = 0, st;
-
-		for (int k = 0; k < 2; k++) {
-			const double *in = inner_brow(b, k);
-			const struct om__brow_eye *be = &b->eye[k];
-			double sh[2];
-
-			shift_at(warp, disp, in, sh);
-			fall -= (sh[0] * warp->s_c * be->up[0] +
-				 sh[1] * warp->s_r * be->up[1]) / 2;
-			for (int d = 0; d < 2; d++)
-				m[k][d] = in[d] + sh[d];
-			shift_at(warp, disp, b->gfoot[k], sh);
-			b->gat[k][0][0] = b->gfoot[k][0] + sh[0];
-			b->gat[k][0][1] = b->gfoot[k][1] + sh[1];
-			shift_at(warp, disp, b->ghead[k], sh);
-			b->gat[k][1][0] = b->ghead[k][0] + sh[0];
-			b->gat[k][1][1] = b->ghead[k][1] + sh[1];
-		}
-		for (int d = 0; d < 2; d++) {
-			double sc = d ? warp->s_r : warp->s_c;
-			double a = (inner_brow(b, 1)[d] - inner_brow(b, 0)[d]) * sc;
-			double c = (m[1][d] - m[0][d]) * sc;
-
-			d0 += a * a;
-			d1 += c * c;
-		}
-		st = smooth01((1 - sqrt(d1 / d0) - GLAB_ONSET) /
-			      (GLAB_FULL - GLAB_ONSET)) *
-		     smooth01((fall - b->onset) / (b->full - b->onset));
-		b->gs = st;
-		any |= st > 0;
 	}
 	return any;
 }
@@ -406,36 +321,6 @@ eye_factor(const struct om_warp *warp, const struct om__brow *b,
 			     (row - brow) * warp->s_r * cs, s);
 }
 
-/* The glabellar lines' factor at output pixel (c, r): each a line along
- * its moved foot-head segment, fading to its two ends. */
-static double
-glabella_factor(const struct om_warp *warp, const struct om__brow *b,
-		double c, double r)
-{
-	double f = 1;
-
-	if (!(b->gs > 0))
-		return 1;
-	for (int k = 0; k < 2; k++) {
-		double ax = b->gat[k][0][0] * warp->s_c;
-		double ay = b->gat[k][0][1] * warp->s_r;
-		double bx = b->gat[k][1][0] * warp->s_c - ax;
-		double by = b->gat[k][1][1] * warp->s_r - ay;
-		double px = c * warp->s_c - ax, py = r * warp->s_r - ay;
-		double l2 = bx * bx + by * by, t, d2;
-
-		if (!(l2 > 0))
-			continue;
-		t = (px * bx + py * by) / l2;
-		if (t <= 0 || t >= 1)
-			continue;
-		d2 = (px - t * bx) * (px - t * bx) + (py - t * by) * (py - t * by);
-		f *= 1 - b->gs * GLAB_DARK * sin(M_PI * t) *
-			 exp(-d2 / (GLAB_LINE_MM * GLAB_LINE_MM));
-	}
-	return f;
-}
-
 float
 om__brow_shade_at(const struct om_warp *warp, const struct om__brow *b,
 		  double c, double r)
@@ -445,60 +330,13 @@ om__brow_shade_at(const struct om_warp *warp, const struct om__brow *b,
 	for (int k = 0; k < 2; k++)
 		if (b->eye[k].on)
 			f *= eye_factor(warp, b, &b->eye[k], c, r);
-	return (float)(f * glabella_factor(warp, b, c, r));
-}
-
-/* Multiplies pixel (c, r) of out by f (when it darkens by a step of
- * 8-bit colour or more, on the region's data); grows box. */
-static void
-darken(const struct om_warp *warp, struct om_scan *out, int c, int r,
-       float f, int box[4])
-{
-	size_t px = (size_t)r * out->cols + c;
-	float *rgb = out->rgb + px * 3;
-
-	if (f >= 1.0f - 1.0f / 512 || warp->region_of[px] < 0 ||
-	    !om_range_valid(out->range[px]))
-		return;
-	for (int ch = 0; ch < 3; ch++)
-		rgb[ch] *= f;
-	box[0] = c < box[0] ? c : box[0];
-	box[1] = r < box[1] ? r : box[1];
-	box[2] = c > box[2] ? c : box[2];
-	box[3] = r > box[3] ? r : box[3];
-}
-
-static void
-glabella_apply(const struct om_warp *warp, const struct om__brow *b,
-	       struct om_scan *out, int box[4])
-{
-	double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
-	double m = 3 * GLAB_LINE_MM;
-
-	if (!(b->gs > 0))
-		return;
-	for (int k = 0; k < 2; k++)
-		for (int e = 0; e < 2; e++) {
-			x0 = fmin(x0, b->gat[k][e][0] - m / warp->s_c);
-			x1 = fmax(x1, b->gat[k][e][0] + m / warp->s_c);
-			y0 = fmin(y0, b->gat[k][e][1] - m / warp->s_r);
-			y1 = fmax(y1, b->gat[k][e][1] + m / warp->s_r);
-		}
-	x0 = fmax(x0, 0);
-	y0 = fmax(y0, 0);
-	x1 = fmin(x1, out->cols - 1);
-	y1 = fmin(y1, out->rows - 1);
-	for (int r = (int)ceil(y0); r <= (int)floor(y1); r++)
-		for (int c = (int)ceil(x0); c <= (int)floor(x1); c++)
-			darken(warp, out, c, r,
-			       (float)glabella_factor(warp, b, c, r), box);
+	return (float)f;
 }
 
 void
 om__brow_apply(const struct om_warp *warp, const struct om__brow *b,
 	       struct om_scan *out, int box[4])
 {
-	glabella_apply(warp, b, out, box);
 	for (int k = 0; k < 2; k++) {
 		const struct om__brow_eye *be = &b->eye[k];
 		double x0 = INFINITY, x1 = -INFINITY, most = 0;
@@ -528,10 +366,25 @@ om__brow_apply(const struct om_warp *warp, const struct om__brow *b,
 			r1 = (int)ceil(row + SHADOW_REACH_MM / (warp->s_r * cs));
 			r0 = r0 < 0 ? 0 : r0;
 			r1 = r1 >= out->rows ? out->rows - 1 : r1;
-			for (int r = r0; r <= r1; r++)
-				darken(warp, out, c, r, (float)crease_factor(
+			for (int r = r0; r <= r1; r++) {
+				size_t px = (size_t)r * out->cols + c;
+				float f, *rgb = out->rgb + px * 3;
+
+				if (warp->region_of[px] < 0 ||
+				    !om_range_valid(out->range[px]))
+					continue;
+				f = (float)crease_factor(
 					b, (r - row) * warp->s_r * cs,
-					(row - brow) * warp->s_r * cs, s), box);
+					(row - brow) * warp->s_r * cs, s);
+				if (f >= 1.0f - 1.0f / 512)
+					continue;
+				for (int ch = 0; ch < 3; ch++)
+					rgb[ch] *= f;
+				box[0] = c < box[0] ? c : box[0];
+				box[1] = r < box[1] ? r : box[1];
+				box[2] = c > box[2] ? c : box[2];
+				box[3] = r > box[3] ? r : box[3];
+			}
 		}
 	}
 }

@@ -2,8 +2,7 @@
  * The folds under a lowered brow (folds_brow.c), for folds.c: over each
  * eye the warp knows (open or closed), the upper lid's crease where the
  * skin between the lid and the scan's own brow is pushed together, and the
- * brow's shadow above it; the glabellar lines between the brows where they
- * come together and down. Private to core/warp/.
+ * brow's shadow above it. Private to core/warp/.
  */
 #ifndef OM_WARP_FOLDS_BROW_H
 #define OM_WARP_FOLDS_BROW_H
@@ -35,12 +34,6 @@ struct om__brow {
 	struct om__brow_eye eye[2];
 	double onset, full;		/* the brow's fall (mm): onset, full */
 	double dark, shadow;		/* the crease's and the shadow's depth */
-	/* The glabellar lines between the brows' inner ends: whether both
-	 * eyes have one, each line's neutral foot (at the brows' lower edge)
-	 * and head (pixels), and per frame their moved places and strength
-	 * (how far the brows come together and down). */
-	bool glabella;
-	double gfoot[2][2], ghead[2][2], gat[2][2][2], gs;
 };
 
 /* Finds each eye's lid and brow on the warp's neutral scan (image

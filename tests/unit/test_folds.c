@@ -230,11 +230,10 @@ crease_min(const struct run *r, int *at_c, int *at_r)
 }
 
 /* On the open-eyed ict avatar with the 100-point model, anger (which
- * lowers its brows by 5-6 mm and draws them together) draws the crease
+ * lowers its brows by 5-6 mm) draws the crease
  * over each eye, between the lid and the brow, where the frame is darker
- * than without folds, and the glabellar lines between the brows;
- * happiness, surprise and sadness draw neither, disgust (brows 2-3 mm
- * lower) at most a trace. */
+ * than without folds; happiness, surprise and sadness draw none,
+ * disgust (brows 2-3 mm lower) at most a trace. */
 static void
 anger_crease(void)
 {
@@ -260,7 +259,7 @@ anger_crease(void)
 	for (int k = 0; k < 5; k++) {
 		struct run r;
 		int c = -1, row = -1;
-		double lo, glab;
+		double lo;
 
 		CHECK_INT_EQ(run_init(&r, OM_DOMAIN_IMAGE, w[k]), 0);
 		if (!r.warp)
@@ -284,17 +283,6 @@ anger_crease(void)
 					    OM_LM_LID_UPPER_L][0]) < 20);
 			CHECK(r.shaded->rgb[px * 3 + 1] <
 			      0.9 * r.plain->rgb[px * 3 + 1]);
-			/* the glabellar lines: between the eyes' inner
-			 * corners (55, 56), above the inner brows' points
-			 * (1, 4) */
-			glab = 1;
-			for (int y = 0; y < (int)lm.p[0][1]; y++)
-				for (int x = (int)lm.p[OM_LM_M_R][0];
-				     x <= (int)lm.p[OM_LM_M_L][0]; x++)
-					glab = fmin(glab, om_folds_crease_at(
-							     r.folds, x, y));
-			printf("# glabella %.3f\n", glab);
-			CHECK(glab < 0.95);
 		} else if (k == 1) {
 			/* disgust's brows fall 2-3 mm (the onset 2.5): at
 			 * most a trace at the crease's inner end */
