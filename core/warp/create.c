@@ -19,6 +19,7 @@
 #include "slit.h"
 #include "eyes.h"
 #include "eyeball.h"
+#include "raster_holes.h"
 
 #define N (warp->n)
 #define P WARP_PANEL
@@ -102,6 +103,9 @@ om_warp_create(const struct om_scan *scan, const struct om_landmarks *lm,
 	if (ret < 0)
 		goto err;
 	om__slit_build(warp);
+	ret = om__raster_lip_build(warp);
+	if (ret < 0)
+		goto err;
 	om__eyes_build(warp, lm);
 	om__eyeball_build(warp, lm);
 	ret = om__rbf_factor(warp, log);

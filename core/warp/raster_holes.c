@@ -6,7 +6,9 @@
  */
 #include "config.h"
 
+#include <errno.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "pass.h"
@@ -15,7 +17,7 @@
 
 /* The mouth cavity: how far behind the neutral surface, and its colour
  * (linear RGB: a dark red-brown, the inside of a mouth in shadow). */
-#define CAVITY_RECESS_MM 6.0f
+#define CAVITY_RECESS_MM ((float)OM_WARP_CAVITY_RECESS_MM)
 static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
 
 /*
@@ -37,7 +39,7 @@ static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
 #define LIP_SAMPLE_MM1 3.5
 #define LIP_SAMPLES 3
 #define LIP_SHADE OM_WARP_LIP_SHADE
-#define LIP_SHADE_MM 4.0
+#define LIP_SHADE_MM OM_WARP_LIP_SHADE_MM
 
 /* Point i's target of the last run in pixel coordinates (column, row). */
 void
@@ -154,23 +156,47 @@ om_warp_lip_shade(const struct om_warp *warp, double c, double r)
 	return lip_shade(warp, om_warp_slit_row(warp, c), r);
 }
 
+/* The slit's row and the lip's colour at every scan column, once per warp
+ * (with the slit): mouth_pixel's, the same values as om_warp_slit_row and
+ * om_warp_lip_rgb at that column. */
+int
+om__raster_lip_build(struct om_warp *warp)
+{
+	int cols = warp->scan->cols;
+
+	if (!warp->slit_on)
+		return 0;
+	warp->lip = calloc((size_t)cols, sizeof(*warp->lip));
+	if (!warp->lip)
+		return -ENOMEM;
+	for (int c = 0; c < cols; c++) {
+		struct om_warp_lip *l = &warp->lip[c];
+
+		l->s = om_warp_slit_row(warp, c);
+		l->ok = lip_rgb(warp, c, l->s, l->rgb);
+	}
+	return 0;
+}
+
 /* A pixel of the opened mouth at (c, r): the cavity where the jaw's opening
- * explains it, else the raised upper lip's colour (see LIP_SHADE). */
+ * explains it, else the raised upper lip's colour (see LIP_SHADE), from
+ * the column's om_warp_lip (om__raster_lip_build). */
 static void
 mouth_pixel(struct om_synth *synth, struct om_scan *out, size_t px, int c,
 	    int r)
 {
 	const struct om_warp *warp = synth->warp;
-	double s = om_warp_slit_row(warp, c);
+	const struct om_warp_lip *l = &warp->lip[c];
 	float *rgb = out->rgb + px * 3, f;
 
 	out->range[px] = warp->scan->range[px] - CAVITY_RECESS_MM;
-	if (!(r < s) || !lip_rgb(warp, c, s, rgb)) {
+	if (!(r < l->s) || !l->ok) {
 		memcpy(rgb, cavity_rgb, sizeof(cavity_rgb));
 		synth->stats.cavity++;
 		return;
 	}
-	f = (float)lip_shade(warp, s, r);
+	memcpy(rgb, l->rgb, sizeof(l->rgb));
+	f = (float)lip_shade(warp, l->s, r);
 	for (int d = 0; d < 3; d++)
 		rgb[d] *= f;
 	synth->stats.lip++;

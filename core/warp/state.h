@@ -61,6 +61,14 @@ struct om_warp_eye {
 	double kc, iris_r, a0, tc;
 };
 
+/* A scan column's neutral slit row s and the upper lip's linear colour
+ * above it (ok false: no data, the opened mouth's cavity there). */
+struct om_warp_lip {
+	double s;
+	float rgb[3];
+	bool ok;
+};
+
 struct om_warp {
 	struct om_scan *scan;		/* own copy of the neutral scan */
 	struct om_warp_params params;
@@ -83,6 +91,9 @@ struct om_warp {
 	int8_t slit_side[WARP_MAX][SLIT_VERTS - 1]; /* om__slit_sides of src_img */
 	double mask[WARP_MAX][WARP_MAX];	/* weight of pair i, j (1: not across) */
 	struct om_warp_eye eyes[2];	/* right, left: open ones (eyes.c) */
+	/* slit_on: per scan column, the neutral slit's row and the upper
+	 * lip's colour there (raster_holes.c, once per warp), else NULL */
+	struct om_warp_lip *lip;
 
 	double lu[WARP_MAX * WARP_MAX];	/* dgetrf factors, column-major,
 					   n x n, leading dimension n */

@@ -77,7 +77,7 @@ om_warp_destroy(struct om_warp *warp)
 	om_scan_destroy(warp->scan);
 	OM_FREE_ALL(warp->region, warp->region_of, warp->region_cr, warp->psi,
 		    warp->psi_h, warp->quad, warp->grad, warp->interior,
-		    warp->exact, warp->runs, warp);
+		    warp->exact, warp->runs, warp->lip, warp);
 }
 
 bool

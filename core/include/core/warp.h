@@ -187,10 +187,14 @@ bool om_warp_slit_box(const struct om_warp *warp, double box[4]);
  * the neutral scan 1.5-3.5 mm above the slit; false when none has data
  * (the pixel stays the cavity's).
  * om_warp_lip_shade: the factor on that colour at row r above the slit, from
- * 1 - OM_WARP_LIP_SHADE on the slit rising linearly to 1 at 4 mm above it
- * (the lip's underside, turned away).
+ * 1 - OM_WARP_LIP_SHADE on the slit rising linearly to 1 at
+ * OM_WARP_LIP_SHADE_MM above it (the lip's underside, turned away).
+ * Both, lip and cavity, lie OM_WARP_CAVITY_RECESS_MM behind the neutral
+ * surface.
  */
 #define OM_WARP_LIP_SHADE 0.35
+#define OM_WARP_LIP_SHADE_MM 4.0
+#define OM_WARP_CAVITY_RECESS_MM 6.0
 double om_warp_slit_row(const struct om_warp *warp, double c);
 bool om_warp_lip_rgb(const struct om_warp *warp, double c, float rgb[3]);
 double om_warp_lip_shade(const struct om_warp *warp, double c, double r);
