@@ -271,6 +271,52 @@ check_eyes(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 	return 0;
 }
 
+/* MeshInit.slit: 2 .. texture_width columns inside the texture, finite
+ * rows inside it, three lip channels a column in [0, 1] or all -1, the
+ * shade in [0, 1] over a positive height, a depth not negative. */
+static int
+check_slit(const Omote__V1__MeshInit *m, char *why, size_t why_len)
+{
+	const Omote__V1__MeshSlit *s = m->slit;
+
+	if (!s)
+		return 0;
+	if (s->n_rows < 2 || s->n_rows > m->texture_width ||
+	    s->first_column > m->texture_width - s->n_rows)
+		return bad(why, why_len, "MeshInit.slit: %zu columns from "
+			   "column %u, expected 2 or more inside the %u "
+			   "texture columns", s->n_rows, s->first_column,
+			   m->texture_width);
+	if (s->n_lip_rgb != s->n_rows * 3)
+		return bad(why, why_len, "MeshInit.slit: %zu lip_rgb values "
+			   "for %zu columns, expected 3 a column",
+			   s->n_lip_rgb, s->n_rows);
+	for (size_t k = 0; k < s->n_rows; k++) {
+		const float *c = s->lip_rgb + k * 3;
+		bool none = c[0] == -1.0f && c[1] == -1.0f && c[2] == -1.0f;
+
+		if (!(s->rows[k] >= 0 && s->rows[k] < m->texture_height))
+			return bad(why, why_len, "MeshInit.slit: row %g at "
+				   "column %zu, outside the %u texture rows",
+				   (double)s->rows[k], s->first_column + k,
+				   m->texture_height);
+		for (int d = 0; !none && d < 3; d++)
+			if (!(c[d] >= 0 && c[d] <= 1))
+				return bad(why, why_len, "MeshInit.slit: "
+					   "lip_rgb %g at column %zu, expected "
+					   "0 .. 1 (or -1 -1 -1: none)",
+					   (double)c[d], s->first_column + k);
+	}
+	if (!(s->lip_shade >= 0 && s->lip_shade <= 1) ||
+	    !(s->lip_shade_mm > 0) || !isfinite(s->lip_shade_mm) ||
+	    !(s->recess_mm >= 0) || !isfinite(s->recess_mm))
+		return bad(why, why_len, "MeshInit.slit: lip_shade %g, "
+			   "lip_shade_mm %g, recess_mm %g: expected 0 .. 1, "
+			   "positive and not negative", (double)s->lip_shade,
+			   (double)s->lip_shade_mm, (double)s->recess_mm);
+	return 0;
+}
+
 static int
 check_mesh_init(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 {
@@ -300,7 +346,7 @@ check_mesh_init(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 				   "MeshInit: basis %zu has %zu bytes, "
 				   "expected %llu", k, m->basis[k].len,
 				   (unsigned long long)(vc * 12));
-	if (check_eyes(m, why, why_len) < 0)
+	if (check_eyes(m, why, why_len) < 0 || check_slit(m, why, why_len) < 0)
 		return -EBADMSG;
 	/* COEFFS: Psi vertex_count x point_count floats, a pixel a vertex
 	 * on the grid, and the image domain's scales */

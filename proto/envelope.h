@@ -52,7 +52,10 @@ int om_envelope_pack(const Omote__V1__Envelope *env, size_t headroom,
  * cols x rows grid, domain "cartesian" or "image" with positive s_c and
  * s_r; MeshInit.eyes: at most one per side, finite with positive length,
  * scales and iris radius, three iris channels, lift_psi point_count*24
- * bytes; MeshDelta.eye_lifts: 6 per eye, at most 12, finite; Coeffs: alpha
+ * bytes; MeshInit.slit: 2 .. texture_width columns inside the texture,
+ * rows inside it, 3 lip_rgb a column in [0, 1] or -1 -1 -1, lip_shade in
+ * [0, 1], lip_shade_mm positive, recess_mm not negative;
+ * MeshDelta.eye_lifts: 6 per eye, at most 12, finite; Coeffs: alpha
  * of 1 .. OM_PROTO_POINTS_MAX points x 12 bytes and six weights. Other
  * messages pass.
  * Returns 0, or -EBADMSG with a one-line reason in `why` (may be NULL).

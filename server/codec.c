@@ -15,6 +15,7 @@
 
 #include "core/eyeball.h"
 #include "core/mem.h"
+#include "core/warp.h"
 #include "fcodec.h"
 
 #include "codec.h"
@@ -141,6 +142,7 @@ mesh_init(const struct srv_engine *e, bool basis, bool coeffs)
 	Omote__V1__MeshInit m = OMOTE__V1__MESH_INIT__INIT;
 	ProtobufCBinaryData fields[OM_EXPR_COUNT];
 	Omote__V1__MeshEye eye[2], *eyes[2];
+	Omote__V1__MeshSlit slit = OMOTE__V1__MESH_SLIT__INIT;
 	float iris[2][3];
 	struct srv_mesh_view v;
 
@@ -176,6 +178,17 @@ mesh_init(const struct srv_engine *e, bool basis, bool coeffs)
 		eyes[k] = &eye[k];
 		m.n_eyes = (size_t)k + 1;
 		m.eyes = eyes;
+	}
+	if (v.slit_n > 0) {	/* raster_holes.c's figures (core/warp.h) */
+		slit.first_column = (uint32_t)v.slit_c0;
+		slit.n_rows = (size_t)v.slit_n;
+		slit.rows = (float *)v.slit_row;
+		slit.n_lip_rgb = (size_t)v.slit_n * 3;
+		slit.lip_rgb = (float *)v.slit_rgb;
+		slit.lip_shade = (float)OM_WARP_LIP_SHADE;
+		slit.lip_shade_mm = (float)OM_WARP_LIP_SHADE_MM;
+		slit.recess_mm = (float)OM_WARP_CAVITY_RECESS_MM;
+		m.slit = &slit;
 	}
 	m.vertex_count = (uint32_t)v.vertex_count;
 	m.positions = bytes(v.position, v.vertex_count * 3 * sizeof(float));

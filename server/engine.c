@@ -56,6 +56,10 @@ struct srv_engine {
 	struct om_eye eyes[2];
 	int n_eyes;
 	float *eye_rows;
+	/* the neutral slit's row and the lip's colour (3, -1 for none) per
+	 * column slit_c0 .. + slit_n - 1 (slit_n 0: no slit), MeshInit.slit */
+	int slit_c0, slit_n;
+	float *slit_row, *slit_rgb;
 };
 
 struct srv_synth {
@@ -286,6 +290,36 @@ copy_psi(struct srv_engine *e)
 	return 0;
 }
 
+/* MeshInit.slit: the view warp's neutral slit and lip colour at each
+ * column of its bounding box (core/warp.h, FRAME's). */
+static int
+copy_slit(struct srv_engine *e)
+{
+	double box[4];
+	int c0, c1;
+
+	if (!om_warp_slit_box(e->warp, box))
+		return 0;
+	c0 = (int)fmax(floor(box[0]), 0.0);
+	c1 = (int)fmin(ceil(box[2]), om_warp_scan(e->warp)->cols - 1.0);
+	if (c1 <= c0)
+		return 0;
+	e->slit_row = malloc((size_t)(c1 - c0 + 1) * sizeof(float));
+	e->slit_rgb = malloc((size_t)(c1 - c0 + 1) * 3 * sizeof(float));
+	if (!e->slit_row || !e->slit_rgb)
+		return -ENOMEM;
+	e->slit_c0 = c0;
+	e->slit_n = c1 - c0 + 1;
+	for (int k = 0; k < e->slit_n; k++) {
+		float *rgb = e->slit_rgb + k * 3;
+
+		e->slit_row[k] = (float)om_warp_slit_row(e->warp, c0 + k);
+		if (!om_warp_lip_rgb(e->warp, c0 + k, rgb))
+			rgb[0] = rgb[1] = rgb[2] = -1.0f;
+	}
+	return 0;
+}
+
 /*
  * The view mesh and its subset warp: a warp of no pixels gives the grid's
  * slit and quads to build the mesh from (some 20 ms: no kernel is
@@ -403,6 +437,8 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 		rc = copy_core_mesh(e);
 	if (rc == 0)
 		rc = copy_psi(e);
+	if (rc == 0)
+		rc = copy_slit(e);
 	if (rc == 0) {
 		/* One copy of the neutral scan per avatar, not two. */
 		e->neutral = om_warp_scan(e->warp);
@@ -464,7 +500,7 @@ srv_engine_destroy(struct srv_engine *e)
 	om_warp_destroy(e->full);
 	om_scan_destroy(e->scan);
 	OM_FREE_ALL(e->region_vertex, e->texture, e->basis, e->psi,
-		    e->eye_rows, e);
+		    e->eye_rows, e->slit_row, e->slit_rgb, e);
 }
 
 void
@@ -503,6 +539,10 @@ srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m)
 	m->eyes = e->eyes;
 	m->n_eyes = e->n_eyes;
 	m->eye_rows = e->eye_rows;
+	m->slit_c0 = e->slit_c0;
+	m->slit_n = e->slit_n;
+	m->slit_row = e->slit_row;
+	m->slit_rgb = e->slit_rgb;
 }
 
 int

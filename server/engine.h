@@ -101,6 +101,11 @@ struct srv_mesh_view {
 	const struct om_eye *eyes;
 	int n_eyes;
 	const float *eye_rows;
+	/* every mode: the neutral slit's row and the upper lip's linear
+	 * colour (three -1: none) at columns slit_c0 .. slit_c0 + slit_n - 1
+	 * (slit_n 0: no slit; core/warp.h's om_warp_slit_row, _lip_rgb) */
+	int slit_c0, slit_n;
+	const float *slit_row, *slit_rgb;
 };
 
 void srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m);

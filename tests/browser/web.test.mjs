@@ -455,6 +455,28 @@ try {
   ok(bo.dark > 0.5 * fo.dark, 'mouth open: basis mode shows the dark cavity too', `${bo.dark}/${bo.n}`);
   await page.selectOption('#mode', 'mesh');
   await wait(page, () => window.omote.view.geo && !window.omote.view.basis && window.omote.frames > 0, null, 30000);
+  // the raised upper lip's strip (lib/lipgap.js) stands on the server's
+  // slit (MeshInit.slit): its columns and rows, FRAME's lip colours; a
+  // page told to ignore it (?slit=0, as with an older server) guesses the
+  // slit from the mesh outline and samples the colour from the texture
+  const lipOf = (p) => om(p, () => { const l = window.omote.view.lipgap; return l && { source: l.source, server: l.server, columns: l.columns, rows: l.slitRows, lip: Array.from(l.lip) }; });
+  const lg = await lipOf(page);
+  const guessPage = watch(await browser.newPage(), 'slit-0');
+  await guessPage.goto(`${server.viewUrl}&mode=mesh&slit=0`);
+  await wait(guessPage, () => window.omote.view.geo && window.omote.frames > 0, null, 30000);
+  const lo = await lipOf(guessPage);
+  await guessPage.close();
+  const sv = lg && lg.server, at = (c) => c - sv.firstColumn;
+  const own = lg && sv ? lg.columns.filter((c, i) => at(c) >= 0 && at(c) < sv.rows.length && lg.rows[i] === sv.rows[at(c)] &&
+    [0, 1, 2].every((k) => Math.abs(lg.lip[i * 3 + k] - sv.lipRgb[at(c) * 3 + k]) < 1e-6)).length : 0;
+  const both = lo && lg ? lo.columns.filter((c) => lg.columns.includes(c)) : [];
+  const dLip = both.length ? Math.max(...both.map((c) => Math.max(...[0, 1, 2].map((k) =>
+    Math.abs(lo.lip[lo.columns.indexOf(c) * 3 + k] - lg.lip[lg.columns.indexOf(c) * 3 + k]))))) : NaN;
+  figure(`the lip strip: ${lg && lg.columns.length} columns on the server's slit (${sv && sv.rows.length} sent, ${own} with its row and colour); ` +
+    `?slit=0 guesses ${lo && lo.columns.length} columns from the outline (${both.length} shared), its texture colours within ${dLip.toFixed(3)} of the server's`);
+  ok(lg && lg.source === 'server' && sv && own === lg.columns.length && own >= 0.8 * sv.rows.length && lo && lo.source === 'outline' && both.length >= 0.8 * lo.columns.length,
+    "the page's lip strip uses the server's slit (MeshInit.slit: every strip column has the server's row and colour; ?slit=0 falls back to the outline's guess)",
+    JSON.stringify({ lg: lg && { source: lg.source, n: lg.columns.length, own }, lo: lo && { source: lo.source, n: lo.columns.length } }));
 
   // ---- FRAME: packed = raw, sub-rectangle updates, a worker decodes ----
   const fpages = [];

@@ -62,7 +62,9 @@ async def measure(srv, avatar, ptok, vtok, label):
           f"COEFFS {max(sizes)} B, MESH key {max(msizes)} B; COEFFS vs "
           f"MESH over {len(SWEEP)} weight sets: max {worst:.5f} mm per axis "
           f"({' '.join(per)}); were Psi binary16 (scaled as core's half "
-          f"Psi), max {worst_h:.5f} mm")
+          f"Psi), max {worst_h:.5f} mm; the slit (MeshInit.slit): "
+          f"{len(minit.slit.rows)} columns, {minit.slit.ByteSize()} B "
+          f"(MESH), {cinit.slit.ByteSize()} B (COEFFS)")
     for ws in (p, mv, cv):
         await ws.close()
 

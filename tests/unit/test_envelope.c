@@ -397,6 +397,66 @@ eyes_checked(void)
 	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
 }
 
+/* env refused with text while *at is bad; *at restored after. */
+static void
+refused_at(const Omote__V1__Envelope *env, float *at, float bad,
+	   const char *text)
+{
+	float was = *at;
+
+	*at = bad;
+	refused_with(env, text);
+	*at = was;
+}
+
+/* MeshInit.slit: columns inside the texture, rows inside it, 3 lip
+ * channels a column in [0, 1] or -1 -1 -1, the shade and depth in range. */
+static void
+slit_checked(void)
+{
+	static uint8_t tex[8 * 400 * 3];
+	float rows[3] = { 300.5f, 301.0f, 300.25f };
+	float rgb[9] = { 0.3f, 0.1f, 0.1f, -1, -1, -1, 0.3f, 0.1f, 0.1f };
+	Omote__V1__MeshSlit sl = {
+		.base = PROTOBUF_C_MESSAGE_INIT(&omote__v1__mesh_slit__descriptor),
+		.first_column = 5, .n_rows = 3, .rows = rows, .n_lip_rgb = 9,
+		.lip_rgb = rgb, .lip_shade = 0.35f, .lip_shade_mm = 4,
+		.recess_mm = 6 };
+	Omote__V1__MeshInit mi = OMOTE__V1__MESH_INIT__INIT;
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	char why[200] = "";
+
+	mi.texture = (ProtobufCBinaryData){ sizeof(tex), tex };
+	mi.texture_width = 8;
+	mi.texture_height = 400;
+	mi.slit = &sl;
+	env.mesh_init = &mi;
+	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_INIT;
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
+	sl.first_column = 6;
+	refused_with(&env, "MeshInit.slit: 3 columns from column 6, expected 2 "
+			   "or more inside the 8 texture columns");
+	sl.first_column = UINT32_MAX;	/* no wrap past the texture */
+	refused_with(&env, "MeshInit.slit: 3 columns from column 4294967295");
+	sl.first_column = 0;
+	sl.n_rows = 1;
+	refused_with(&env, "MeshInit.slit: 1 columns");
+	sl.n_rows = 3;
+	sl.n_lip_rgb = 8;
+	refused_with(&env, "MeshInit.slit: 8 lip_rgb values for 3 columns");
+	sl.n_lip_rgb = 9;
+	refused_at(&env, &rows[1], NAN, "MeshInit.slit: row nan at column 1");
+	refused_at(&env, &rows[1], 400, "MeshInit.slit: row 400 at column 1, "
+		   "outside the 400 texture rows");
+	refused_at(&env, &rgb[7], 1.5f, "MeshInit.slit: lip_rgb 1.5 at column 2");
+	/* -1 0 -1: not "none" */
+	refused_at(&env, &rgb[4], 0, "MeshInit.slit: lip_rgb -1 at column 1");
+	refused_at(&env, &sl.lip_shade_mm, 0,
+		   "MeshInit.slit: lip_shade 0.35, lip_shade_mm 0");
+	refused_at(&env, &sl.recess_mm, INFINITY, "recess_mm inf");
+	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
+}
+
 static void
 mode_names(void)
 {
@@ -430,6 +490,7 @@ main(void)
 	RUN(mesh_lengths_match_the_counts);
 	RUN(coeffs_lengths_match_the_counts);
 	RUN(eyes_checked);
+	RUN(slit_checked);
 	RUN(avatar_ids);
 	RUN(mode_names);
 	return test_done();

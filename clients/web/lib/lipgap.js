@@ -11,13 +11,28 @@
 // the gap; where it came down (surprise, fear) the strip folds behind the
 // lip and the skin hides it; below the slit the mesh's inner side stays the
 // dark cavity (view.js).
+//
+// The slit and the lip's colours are the server's (MeshInit.slit: the
+// neutral slit's row and FRAME's lip colour at each texture column, and
+// FRAME's shade and depth); the upper lip's edge is the mesh outline's
+// vertex just above that row at each column, the lower lip's just below.
+// A server without MeshInit.slit (older), or ?slit=0: the slit is guessed
+// from the mesh outline (mouthChains' sizes) and the colour sampled from
+// the texture, as before.
 import * as THREE from 'three';
 import { coeffsPositions } from '../coeffs.js';
 import { outlineNeighbours } from './refine.js';
 
-// core/warp/raster_holes.c's figures
+// core/warp/raster_holes.c's figures (MeshInit.slit sends them)
 const RECESS_MM = 6, LIP_SAMPLE_MM = [1.5, 2.5, 3.5], LIP_SHADE = 0.35, LIP_SHADE_MM = 4;
+const CAVITY_RGB = [0.035, 0.008, 0.006];
 const OVERLAP_MM = 3;
+// the lips' outline vertices at most this many rows from the server's slit
+const NEAR_ROWS = 3;
+
+export function slitWanted(search = location.search) {
+  return new URLSearchParams(search).get('slit') !== '0';
+}
 
 // The outline loops of a triangle list: arrays of vertex indices in order.
 function outlineLoops(n, index) {
@@ -63,8 +78,53 @@ function mouthChains(pos, uv, loops, th) {
   return row(a) * th <= row(b) * th ? { upper: a, lower: b } : { upper: b, lower: a };
 }
 
-function recessed(out, o, x, y, z) {
-  const rho = Math.hypot(x, z), g = rho > RECESS_MM ? (rho - RECESS_MM) / rho : 0;
+// The columns of the strip from the server's slit (MeshInit.slit): at each
+// texture column, the outline's front vertex nearest above the slit's row
+// (u) and nearest below it (l), both within NEAR_ROWS; the slit's row s
+// and the server's lip colour (none where FRAME shows the cavity).
+function fromSlit(pos, index, colOf, rowOf, sl) {
+  const near = new Map();
+  for (const v of outlineNeighbours(pos.length / 3, index).keys()) {
+    if (!(pos[v * 3 + 2] > 0)) continue;
+    const k = colOf(v) - sl.firstColumn;
+    if (k < 0 || k >= sl.rows.length) continue;
+    const d = rowOf(v) - sl.rows[k];
+    if (Math.abs(d) > NEAR_ROWS) continue;
+    const e = near.get(k) || { u: -1, du: -Infinity, l: -1, dl: Infinity };
+    if (d < 0 && d > e.du) { e.u = v; e.du = d; }
+    if (d >= 0 && d < e.dl) { e.l = v; e.dl = d; }
+    near.set(k, e);
+  }
+  const out = [];
+  for (const k of [...near.keys()].sort((p, q) => p - q)) {
+    const e = near.get(k);
+    if (e.u < 0 || e.l < 0) continue;
+    const rgb = sl.lipRgb.slice(k * 3, k * 3 + 3);
+    out.push({ c: sl.firstColumn + k, s: sl.rows[k], u: e.u, l: e.l, rgb: rgb[0] >= 0 ? rgb : CAVITY_RGB });
+  }
+  return out;
+}
+
+// An older server's: the mouth's chains among the outline loops
+// (mouthChains); per column of the upper chain its vertex nearest the
+// slit, the lower chain's vertex there (the nearest column), the slit
+// halfway between them; the colour from the texture (rgb null).
+function fromOutline(pos, uv, index, th, colOf, rowOf) {
+  const ch = mouthChains(pos, uv, outlineLoops(pos.length / 3, index), th);
+  if (!ch) return null;
+  const upper = new Map();
+  for (const v of ch.upper) if (!upper.has(colOf(v)) || rowOf(v) > rowOf(upper.get(colOf(v)))) upper.set(colOf(v), v);
+  const lowerAt = (c) => ch.lower.reduce((best, v) => (best < 0 ||
+    Math.abs(colOf(v) - c) < Math.abs(colOf(best) - c) ||
+    (Math.abs(colOf(v) - c) === Math.abs(colOf(best) - c) && rowOf(v) < rowOf(best)) ? v : best), -1);
+  return [...upper.keys()].sort((p, q) => p - q).map((c) => {
+    const u = upper.get(c), l = lowerAt(c);
+    return { c, s: (rowOf(u) + rowOf(l)) / 2, u, l, rgb: null };
+  });
+}
+
+function recessed(out, o, x, y, z, mm = RECESS_MM) {
+  const rho = Math.hypot(x, z), g = rho > mm ? (rho - mm) / rho : 0;
   out[o] = x * g; out[o + 1] = y; out[o + 2] = z * g;
 }
 
@@ -73,36 +133,42 @@ const linear = (b) => new THREE.Color().setRGB(b / 255, 0, 0, THREE.SRGBColorSpa
 export class LipGap {
   // base: the neutral positions drawn (after view.js's outline smoothing
   // and refinement), uv, index; m: MeshInit (its texture); pitch: mm per row.
-  constructor(base, uv, index, m, pitch) {
+  constructor(base, uv, index, m, pitch, useSlit = true) {
     const tw = m.textureWidth, th = m.textureHeight, tex = m.texture;
-    const ch = mouthChains(base, uv, outlineLoops(base.length / 3, index), th);
     this.mesh = null;
-    if (!ch || !(pitch > 0) || !tex || tex.length !== tw * th * 3) return;
-    // per column of the upper chain: its vertex nearest the slit, and the
-    // lower chain's vertex there (the nearest column)
+    this.source = null;
+    if (!(pitch > 0) || !tex || tex.length !== tw * th * 3) return;
     const colOf = (v) => Math.round(uv[v * 2] * tw - 0.5), rowOf = (v) => uv[v * 2 + 1] * th - 0.5;
-    const upper = new Map();
-    for (const v of ch.upper) if (!upper.has(colOf(v)) || rowOf(v) > rowOf(upper.get(colOf(v)))) upper.set(colOf(v), v);
-    const cols = [...upper.keys()].sort((p, q) => p - q);
-    if (cols.length < 2) return;
-    const lowerAt = (c) => ch.lower.reduce((best, v) => (best < 0 ||
-      Math.abs(colOf(v) - c) < Math.abs(colOf(best) - c) ||
-      (Math.abs(colOf(v) - c) === Math.abs(colOf(best) - c) && rowOf(v) < rowOf(best)) ? v : best), -1);
-    const lin = new Float32Array(256).map((_, b) => linear(b));
-    const texel = (c, r, k) => tex[(Math.min(Math.max(r, 0), th - 1) * tw + Math.min(Math.max(c, 0), tw - 1)) * 3 + k];
-    const n = cols.length;
-    this.top = cols.map((c) => upper.get(c));
+    const sl = useSlit && m.slit && m.slit.rows && m.slit.rows.length >= 2 ? m.slit : null;
+    const at = sl ? fromSlit(base, index, colOf, rowOf, sl) : fromOutline(base, uv, index, th, colOf, rowOf);
+    if (!at || at.length < 2) return;
+    this.source = sl ? 'server' : 'outline';
+    this.server = sl && { firstColumn: sl.firstColumn, rows: Array.from(sl.rows), lipRgb: Array.from(sl.lipRgb) };
+    this.shade = sl ? sl.lipShade : LIP_SHADE;
+    this.shadeMm = sl && sl.lipShadeMm > 0 ? sl.lipShadeMm : LIP_SHADE_MM;
+    this.recess = sl ? sl.recessMm : RECESS_MM;
+    const n = at.length;
+    this.columns = at.map((e) => e.c);
+    this.slitRows = at.map((e) => e.s);
+    this.top = at.map((e) => e.u);
     this.bottom = new Float32Array(n * 3);
     this.lip = new Float32Array(n * 3);
-    cols.forEach((c, i) => {
-      const u = upper.get(c), l = lowerAt(c), s = (rowOf(u) + rowOf(l)) / 2;
-      recessed(this.bottom, i * 3, (base[u * 3] + base[l * 3]) / 2, (base[u * 3 + 1] + base[l * 3 + 1]) / 2,
-        (base[u * 3 + 2] + base[l * 3 + 2]) / 2);
+    const lin = new Float32Array(256).map((_, b) => linear(b));
+    const texel = (c, r, k) => tex[(Math.min(Math.max(r, 0), th - 1) * tw + Math.min(Math.max(c, 0), tw - 1)) * 3 + k];
+    at.forEach((e, i) => {
+      // the slit's point between the upper and the lower lip's vertex
+      const dr = rowOf(e.l) - rowOf(e.u), t = dr > 0 ? Math.min(Math.max((e.s - rowOf(e.u)) / dr, 0), 1) : 0.5;
+      const p = [0, 1, 2].map((k) => base[e.u * 3 + k] + t * (base[e.l * 3 + k] - base[e.u * 3 + k]));
+      recessed(this.bottom, i * 3, p[0], p[1], p[2], this.recess);
+      if (e.rgb) {
+        this.lip.set(e.rgb, i * 3);
+        return;
+      }
       // the lip's colour LIP_SAMPLE_MM above the slit, bilinear in rows
       for (const mm of LIP_SAMPLE_MM) {
-        const r = s - mm / pitch, r0 = Math.floor(r), f = r - r0;
+        const r = e.s - mm / pitch, r0 = Math.floor(r), f = r - r0;
         for (let k = 0; k < 3; k++) {
-          this.lip[i * 3 + k] += ((1 - f) * lin[texel(c, r0, k)] + f * lin[texel(c, r0 + 1, k)]) / LIP_SAMPLE_MM.length;
+          this.lip[i * 3 + k] += ((1 - f) * lin[texel(e.c, r0, k)] + f * lin[texel(e.c, r0 + 1, k)]) / LIP_SAMPLE_MM.length;
         }
       }
     });
@@ -152,20 +218,20 @@ export class LipGap {
   }
 
   place(pos, at) {
-    const P = this.pos, C = this.col, B = this.bottom, L = this.lip;
-    const shade = (d) => 1 - LIP_SHADE * Math.max(1 - d / LIP_SHADE_MM, 0);
+    const P = this.pos, C = this.col, B = this.bottom, L = this.lip, SM = this.shadeMm;
+    const shade = (d) => 1 - this.shade * Math.max(1 - d / SM, 0);
     at.forEach((v, i) => {
       const o = i * 9;
-      recessed(P, o + 6, pos[v * 3], pos[v * 3 + 1], pos[v * 3 + 2]);
+      recessed(P, o + 6, pos[v * 3], pos[v * 3 + 1], pos[v * 3 + 2], this.recess);
       P.set(B.subarray(i * 3, i * 3 + 3), o);
       // how far the lip's edge is above the slit (mm, 0 when below); the
       // top goes OVERLAP_MM further up, behind the lip, so that no ray
       // from a camera below the lip passes over the recessed strip's top
       const d = Math.max(P[o + 7] - P[o + 1], 0);
       P[o + 7] += OVERLAP_MM;
-      const h = Math.max(P[o + 7] - P[o + 1], 1e-6), f = Math.min(LIP_SHADE_MM / h, 1);
+      const h = Math.max(P[o + 7] - P[o + 1], 1e-6), f = Math.min(SM / h, 1);
       for (let k = 0; k < 3; k++) P[o + 3 + k] = P[o + k] + f * (P[o + 6 + k] - P[o + k]);
-      const g = [shade(0), shade(Math.min(d, LIP_SHADE_MM)), shade(d + OVERLAP_MM)];
+      const g = [shade(0), shade(Math.min(d, SM)), shade(d + OVERLAP_MM)];
       for (let j = 0; j < 3; j++) for (let k = 0; k < 3; k++) C[o + j * 3 + k] = L[i * 3 + k] * g[j];
     });
     this.geo.attributes.position.needsUpdate = true;

@@ -29,7 +29,7 @@ import { Folds, foldsWanted } from './folds.js';
 import { Eyes, eyesWanted } from './eyes.js';
 import { coeffsSetup, coeffsPositions, coeffsGpuOk, coeffsGpu } from '../coeffs.js';
 import { refineMesh, seamSplit, vertexNormals, edgeLength, extend, spread, outlineNeighbours } from './refine.js';
-import { LipGap } from './lipgap.js';
+import { LipGap, slitWanted } from './lipgap.js';
 
 // core/raster.c's cavity colour (linear light), as FRAME draws it
 const CAVITY = new THREE.Color().setRGB(0.035, 0.008, 0.006, THREE.LinearSRGBColorSpace);
@@ -318,8 +318,9 @@ export class AvatarView {
       this.folds = new Folds(geo, this.base, skin);
     }
     // the gap a raised upper lip opens shows the lip, as FRAME draws it
-    // (lib/lipgap.js); added after COEFFS patched the skin's materials
-    const lg = new LipGap(this.base, uvs, indices, m, this.welcome ? this.welcome.pitchMm : m.pitchMm);
+    // (lib/lipgap.js, on the server's slit: MeshInit.slit; ?slit=0 or an
+    // older server: the outline's); added after COEFFS patched the skin's materials
+    const lg = new LipGap(this.base, uvs, indices, m, this.welcome ? this.welcome.pitchMm : m.pitchMm, slitWanted());
     if (lg.mesh) {
       this.lipgap = lg;
       this.group.add(lg.mesh);
