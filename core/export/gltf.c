@@ -298,8 +298,12 @@ err:
 /*
  * The mouth cavity: a sheet CAVITY_MM behind the skin over the slit and the
  * lips around it (from CAVITY_ABOVE_MM above the neutral slit to
- * CAVITY_BELOW_MM below it, where the jaw drops to), so that the opened
- * mouth shows its inside rather than the back of the head's inner side.
+ * CAVITY_BELOW_MM below it, where the jaw drops to, and CAVITY_SIDE_MM
+ * past its ends), so that the opened mouth shows its inside rather than the
+ * back of the head's inner side (the material is double-sided: that showed
+ * as a light strip where the sheet stopped short: on the demo disgust's
+ * upper lip rises 10-13 mm, happiness moves the corners 6-7 mm out, and
+ * the sheet reached 8 mm above and 4 columns, some 4 mm, past the ends).
  * Its rows follow the slit, split on it as the frame output's
  * (core/warp/raster_holes.c): below, the texture's dark rows (the cavity);
  * above, where a raised upper lip opens a gap (disgust, anger), the upper
@@ -309,8 +313,9 @@ err:
  * mesh's grid step.
  */
 #define CAVITY_MM 10.0
-#define CAVITY_ABOVE_MM 8.0
+#define CAVITY_ABOVE_MM 16.0
 #define CAVITY_BELOW_MM 25.0
+#define CAVITY_SIDE_MM 12.0
 
 /* Row and texture v of the sheet's node j of column c (j <= above: the
  * lip's side, j == above on the slit; then the cavity's, from the slit). */
@@ -338,8 +343,8 @@ cavity_add(const struct om_warp *warp, int step, struct verts *v)
 {
 	const struct om_scan *scan = om_warp_scan(warp);
 	int cols = scan->cols;
-	double box[4];
-	int c0, c1, above, nc, nr;
+	double box[4], s_c, s_r;
+	int c0, c1, above, side, nc, nr;
 	size_t cells, n = 0, t = 0;
 	int32_t *id = NULL;
 	int ret = -ENOMEM;
@@ -347,8 +352,10 @@ cavity_add(const struct om_warp *warp, int step, struct verts *v)
 
 	if (!om_warp_slit_box(warp, box))
 		return 0;
-	c0 = (int)floor(box[0]) - 4;
-	c1 = (int)ceil(box[2]) + 4;
+	om_warp_scales(warp, &s_c, &s_r);
+	side = (int)ceil(CAVITY_SIDE_MM / s_c);
+	c0 = (int)floor(box[0]) - side;
+	c1 = (int)ceil(box[2]) + side;
 	c0 = c0 < 0 ? 0 : c0;
 	c1 = c1 > cols - 1 ? cols - 1 : c1;
 	above = (int)ceil(CAVITY_ABOVE_MM / scan->pitch / step);

@@ -86,6 +86,21 @@ window.render = (w) => {
     Math.abs(p[i + 1] - neutral[i + 1]), Math.abs(p[i + 2] - neutral[i + 2])) > 12);
   return d.n / d.total;
 };
+// With the given influences and only front faces drawn, on a green
+// background: the face-region pixels left green that the double-sided
+// picture draws, where the view goes
+// through the open mouth past the cavity's sheet to the head's inside (the
+// material is double-sided: that inside showed as a light strip).
+window.through = (w) => {
+  for (let k = 0; k < w.length; k++) mesh.morphTargetInfluences[k] = w[k];
+  const both = pixels();
+  mesh.material.side = THREE.FrontSide;
+  scene.background = new THREE.Color(0x00ff00);
+  const p = pixels();
+  mesh.material.side = THREE.DoubleSide;
+  scene.background = new THREE.Color(0x000000);
+  return region((i) => p[i + 1] > 200 && p[i] < 60 && p[i + 2] < 60 && both[i] + both[i + 1] + both[i + 2] > 0).n;
+};
 window.loaded = true;
 </script></body></html>`;
 
@@ -165,6 +180,16 @@ try {
     await page.screenshot({ path: join(outDir, `${name}.png`) });
     check(changed > 0.005, `${name} = 1 changes ${(100 * changed).toFixed(2)}% ` +
       'of the face region (> 0.5%)');
+  }
+  // the mouth's cavity sheet behind every opening (core/export/gltf.c: it
+  // reached 8 mm above the slit and 4 columns past it, and disgust's upper
+  // lip rises 10-13 mm, happiness's corners move 6-7 mm out: the demo's
+  // --decimate 20000 export showed 104, 15 and 35 pixels of the head's
+  // inside here in disgust, happiness and fear)
+  for (const [name, w] of [...names.map((s, k) => [s, names.map((_, j) => (j === k ? 1 : 0))]),
+    ['happiness 0.8 + surprise 1', [0, 0, 0, 0.8, 0, 1]]]) {
+    const through = await page.evaluate((x) => window.through(x), w);
+    check(through <= 2, `${name}: the open mouth shows the cavity, not the head's inside (${through} pixels through it, at most 2)`);
   }
   const blend = await page.evaluate(() => window.render([0, 0, 0, 0.5, 0, 0.5]));
   await page.screenshot({ path: join(outDir, 'happiness+surprise.png') });
