@@ -33,6 +33,8 @@ usage: capacity.py BUILD_DIR OUT_DIR [--duration S] [--knee-duration S]
                    [--sweep-duration S] [--only a,b,c,d,knee,sweep,deflate]
                    (a-coeffs, knee-coeffs, b-coeffs: COEFFS, opt-in)
                    (c-spread: (c) with omote load --spread, not in the default)
+                   (a-coeffs-spread: 1,000 avatars x 2 COEFFS viewers with
+                    --spread, opt-in)
                    [--knee-range PASSING,FAILING] [--copies]
        capacity.py --replot OUT_DIR   (the SVG again from OUT_DIR/capacity.json)
 """
@@ -60,8 +62,11 @@ SCENARIOS = {  # avatars, viewers per avatar, mode, rate, p99 target (ms)
     "c-spread": (8, 2, "frame", 30, 60),
     "a-coeffs": (32, 2, "coeffs", 30, 40),
     "b-coeffs": (1, 10000, "coeffs", 30, 100),
+    # (a) at its 1,000-avatar target with the publishers spread over the
+    # period as independent users would be (a-coeffs sends them all at once)
+    "a-coeffs-spread": (1000, 2, "coeffs", 30, 40),
 }
-EXTRA = {"c-spread": ("--spread",)}
+EXTRA = {"c-spread": ("--spread",), "a-coeffs-spread": ("--spread",)}
 SWEEP = [1, 10, 100, 250, 500, 1000]
 RSS_FLAT = 0.05
 
@@ -461,7 +466,8 @@ def main():
             # --frame-idle (60 s) after it, which would fall into the RSS
             # window of the next run
             for name in [s for s in ("a", "b", "d", "a-coeffs", "b-coeffs",
-                                     "c", "c-spread") if s in only]:
+                                     "a-coeffs-spread", "c", "c-spread")
+                          if s in only]:
                 res["runs"].append(bench.run(srv, name, *SCENARIOS[name], dur,
                                              EXTRA.get(name, ())))
             if "knee" in only:
