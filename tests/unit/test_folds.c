@@ -19,10 +19,9 @@
 #include "core/landmarks.h"
 #include "core/model.h"
 #include "core/warp.h"
+#include "golden_demo.h"
 #include "test.h"
 
-#define MODEL OMOTE_SRC_DATADIR "/../../tests/data/golden-model.tsv"
-#define DENSE_MODEL OMOTE_SRC_DATADIR "/../../tests/data/golden-dense-model.tsv"
 
 static struct om_scan *scan;
 static struct om_landmarks lm;
@@ -413,14 +412,8 @@ main(void)
 {
 	struct om_warp_params p;
 
-	if (om_exr_read_file(OMOTE_SRC_DATADIR "/demo/scan.exr", &scan, NULL) < 0 ||
-	    om_landmarks_read_file(OMOTE_SRC_DATADIR "/demo/landmarks.tsv",
-				   OM_NEED_ENROLLED, &lm, NULL) < 0 ||
-	    om_model_read_file(MODEL, &model, NULL) < 0 ||
-	    om_model_read_file(DENSE_MODEL, &dense, NULL) < 0) {
-		printf("Bail out! cannot read the demo avatar\n");
+	if (golden_demo_read(&scan, &lm, &model, &dense) < 0)
 		return 1;
-	}
 	om_warp_params_default(&p);
 	if (om_warp_create(scan, &lm, &model, &p, &image, NULL) < 0) {
 		printf("Bail out! cannot make the demo's warp\n");

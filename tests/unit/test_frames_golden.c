@@ -23,11 +23,10 @@
 #include "core/model.h"
 #include "core/scan.h"
 #include "core/warp.h"
+#include "golden_demo.h"
 #include "test.h"
 
 #define GOLDEN OMOTE_SRC_DATADIR "/../../tests/data/frames-golden.tsv"
-#define MODEL OMOTE_SRC_DATADIR "/../../tests/data/golden-model.tsv"
-#define DENSE_MODEL OMOTE_SRC_DATADIR "/../../tests/data/golden-dense-model.tsv"
 
 struct config {
 	const char *name;
@@ -173,14 +172,8 @@ same_as_golden(void)
 int
 main(int argc, char **argv)
 {
-	if (om_exr_read_file(OMOTE_SRC_DATADIR "/demo/scan.exr", &scan, NULL) < 0 ||
-	    om_landmarks_read_file(OMOTE_SRC_DATADIR "/demo/landmarks.tsv",
-				   OM_NEED_ENROLLED, &lm, NULL) < 0 ||
-	    om_model_read_file(MODEL, &model, NULL) < 0 ||
-	    om_model_read_file(DENSE_MODEL, &dense_model, NULL) < 0) {
-		printf("Bail out! cannot read the demo avatar\n");
+	if (golden_demo_read(&scan, &lm, &model, &dense_model) < 0)
 		return 1;
-	}
 	RUN(frames);
 	if (argc == 3 && !strcmp(argv[1], "--write")) {
 		FILE *f = fopen(argv[2], "w");
