@@ -243,6 +243,7 @@ coarse_triangles(const struct om_warp *warp, const struct grid *g,
 	struct seg one = { 0, cols, rowmask, true, false };
 	const struct seg *segs = g->nseg ? g->seg : &one;
 	int nseg = g->nseg ? g->nseg : 1;
+	int rc = -ENOMEM;
 
 	if (!rowlist || !collist || !earlist || !slitlist || !sa || !sb ||
 	    !rowmask)
@@ -290,20 +291,13 @@ coarse_triangles(const struct om_warp *warp, const struct grid *g,
 	if (T.oom)
 		goto oom;
 done:
-	free(rowlist);
-	free(collist);
-	free(earlist);
-	free(slitlist);
-	free(sa);
-	free(sb);
-	free(rowmask);
 	if (!T.t)
 		T.t = malloc(3 * sizeof(*T.t));
-	if (!T.t)
-		return -ENOMEM;
-	*tri = T.t;
-	*ntri = T.n / 3;
-	return 0;
+	if (T.t) {
+		*tri = T.t;
+		*ntri = T.n / 3;
+		rc = 0;
+	}
 oom:
 	free(rowlist);
 	free(collist);
@@ -312,8 +306,9 @@ oom:
 	free(sa);
 	free(sb);
 	free(rowmask);
-	free(T.t);
-	return -ENOMEM;
+	if (rc < 0)
+		free(T.t);
+	return rc;
 }
 
 /* The mesh of grid g (om_basis_mesh_create's rules). */
