@@ -461,13 +461,6 @@ om_folds_set_kernel(struct om_folds *f, enum om_kernel kernel)
 	return 0;
 }
 
-static double
-smooth01(double x)
-{
-	x = x < 0 ? 0 : x > 1 ? 1 : x;
-	return x * x * (3 - 2 * x);
-}
-
 /* Bilinear sample of a lattice plane (`k` floats a node, component `o`)
  * at lattice position (x, y), clamped into the border (off values). */
 static inline float
@@ -553,12 +546,12 @@ shade(struct om_folds *f)
 						    j - hy));
 			/* how far the compression here stands above its two
 			 * sides across the fold: 1 on a sharp ridge */
-			double ridge = smooth01((c - side) / (0.15 * c));
+			double ridge = om__smooth01((c - side) / (0.15 * c));
 
-			s = 1 - p->dark * smooth01((c - p->onset) / span) *
+			s = 1 - p->dark * om__smooth01((c - p->onset) / span) *
 				((1 - p->line) + p->line * ridge);
 		} else if (e > p->onset) {
-			s = 1 + p->light * smooth01((e - p->onset) / span);
+			s = 1 + p->light * om__smooth01((e - p->onset) / span);
 		}
 		if (fabs(s - 1) < SHADE_EPS)
 			s = 1;

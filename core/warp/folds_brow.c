@@ -60,13 +60,6 @@
  * under a step of 8-bit colour). */
 #define SHADOW_REACH_MM (4.5 * SHADOW_MM)
 
-static double
-smooth01(double x)
-{
-	x = x < 0 ? 0 : x > 1 ? 1 : x;
-	return x * x * (3 - 2 * x);
-}
-
 /* The eye's "up" unit (towards the brow: rows grow downwards), across its
  * corner line u. */
 static void
@@ -133,10 +126,6 @@ void
 om__brow_build(const struct om_warp *warp, struct om__brow *b)
 {
 	memset(b, 0, sizeof(*b));
-	b->onset = FALL_ONSET;
-	b->full = FALL_FULL;
-	b->dark = CREASE_DARK;
-	b->shadow = SHADOW_DARK;
 	if (warp->params.domain != OM_DOMAIN_IMAGE)
 		return;
 	for (int k = 0; k < 2; k++) {
@@ -241,8 +230,8 @@ om__brow_frame(const struct om_warp *warp, const float *disp,
 			}
 			fall = -(db[0] * warp->s_c * be->up[0] +
 				 db[1] * warp->s_r * be->up[1]);
-			be->s[i] = g1 < g0 ? smooth01((fall - b->onset) /
-						      (b->full - b->onset)) : 0;
+			be->s[i] = g1 < g0 ? om__smooth01((fall - FALL_ONSET) /
+					(FALL_FULL - FALL_ONSET)) : 0;
 			any |= be->s[i] > 0;
 		}
 	}
@@ -297,27 +286,27 @@ crease_col(const struct om_warp *warp, const struct om__brow_eye *be,
  * of strength s whose brow edge lies gap mm above it: the line, the fold's
  * shadow below it, the brow's shadow above it. */
 static double
-crease_factor(const struct om__brow *b, double v, double gap, double s)
+crease_factor(double v, double gap, double s)
 {
 	double line = exp(-(v * v) / (LINE_MM * LINE_MM)), sh = 0;
 
 	if (v > 0)
-		sh = b->shadow * exp(-v / SHADOW_MM);
+		sh = SHADOW_DARK * exp(-v / SHADOW_MM);
 	else if (-v < gap)
 		sh = BROW_SHADE * -v / gap;
-	return 1 - s * (b->dark * line + sh * (1 - line));
+	return 1 - s * (CREASE_DARK * line + sh * (1 - line));
 }
 
 /* The factor of one eye's crease at output pixel (c, r). */
 static double
-eye_factor(const struct om_warp *warp, const struct om__brow *b,
-	   const struct om__brow_eye *be, double c, double r)
+eye_factor(const struct om_warp *warp, const struct om__brow_eye *be,
+	   double c, double r)
 {
 	double row, brow, s, cs;
 
 	if (!crease_col(warp, be, c, &row, &brow, &s, &cs) || !(s > 0))
 		return 1;
-	return crease_factor(b, (r - row) * warp->s_r * cs,
+	return crease_factor((r - row) * warp->s_r * cs,
 			     (row - brow) * warp->s_r * cs, s);
 }
 
@@ -329,7 +318,7 @@ om__brow_shade_at(const struct om_warp *warp, const struct om__brow *b,
 
 	for (int k = 0; k < 2; k++)
 		if (b->eye[k].on)
-			f *= eye_factor(warp, b, &b->eye[k], c, r);
+			f *= eye_factor(warp, &b->eye[k], c, r);
 	return (float)f;
 }
 
@@ -374,7 +363,7 @@ om__brow_apply(const struct om_warp *warp, const struct om__brow *b,
 				    !om_range_valid(out->range[px]))
 					continue;
 				f = (float)crease_factor(
-					b, (r - row) * warp->s_r * cs,
+					(r - row) * warp->s_r * cs,
 					(row - brow) * warp->s_r * cs, s);
 				if (f >= 1.0f - 1.0f / 512)
 					continue;
