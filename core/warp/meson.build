@@ -6,7 +6,7 @@ core_src += files(
 	'warp.c', 'create.c', 'points.c', 'slit.c', 'eyes.c', 'eyeball.c', 'rbf.c', 'lattice.c', 'grid.c',
 	'synth.c', 'ops.c', 'psi.c', 'mesh.c',
 	'raster.c', 'raster_place.c', 'raster_first.c', 'raster_tri.c',
-	'raster_ring.c', 'raster_holes.c', 'folds.c', 'folds_brow.c', 'folds_strain.c',
+	'raster_ring.c', 'raster_holes.c', 'teeth.c', 'folds.c', 'folds_brow.c', 'folds_strain.c',
 	'preview.c', 'solve.c')
 
 # SIMD: one static library per instruction set, with its own flags, beside

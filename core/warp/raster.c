@@ -149,7 +149,8 @@ om_synth_frame(struct om_synth *synth, struct om_scan *out, int rect[4])
 		return ret;
 	om__raster_ring_draw(synth, out, 0, nq, &touched);
 	synth->stats.quads = n1 + nq;
-	synth->stats.cavity = synth->stats.lip = synth->stats.uncovered = 0;
+	synth->stats.cavity = synth->stats.lip = synth->stats.teeth = 0;
+	synth->stats.uncovered = 0;
 	/* the pixels the ring left open: of those open before it, since a
 	 * triangle only ever raises a pixel's range */
 	n_open = om__raster_still_open(synth, out, n_open);

@@ -1,8 +1,9 @@
 /*
  * The raster's holes: the pixels of far-moving vertices that no triangle
- * covered, the opened mouth's dark recessed cavity (or, where the upper lip
- * rose off the neutral slit, the lip's own colour) or the backward
- * resampling of the surface that came from there.
+ * covered, the opened mouth's teeth and dark recessed cavity (teeth.c; or,
+ * where the upper lip rose off the neutral slit beyond the teeth, the lip's
+ * own colour) or the backward resampling of the surface that came from
+ * there.
  */
 #include "config.h"
 
@@ -14,6 +15,7 @@
 #include "pass.h"
 #include "raster_holes.h"
 #include "raster_place.h"
+#include "teeth.h"
 
 /* The mouth cavity: how far behind the neutral surface, and its colour
  * (linear RGB: a dark red-brown, the inside of a mouth in shadow). */
@@ -27,13 +29,17 @@ static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
  * there), and a dark gap reads as an open mouth (surprise). The thesis
  * opens the mouth where the jaw drops (4.2.3: anger, surprise, fear,
  * happiness); here the cavity stays only where the jaw's opening explains
- * it, below the neutral slit's row (the lower lip moved down off it). Above
- * that row the pixel is where the upper lip was: it takes the upper lip's
+ * it, below the neutral slit's row (the lower lip moved down off it). Where
+ * the lips parted, the teeth come first (teeth.c): the rows of teeth, the
+ * cavity between them where the jaw opened. Above the neutral slit's row,
+ * past the upper teeth's crowns (the gum) or where the lips did not part,
+ * the pixel is where the upper lip was: it takes the upper lip's
  * colour at that column, sampled LIP_SAMPLE_MM above the neutral slit (the
  * lip's own rows, not the slit's dark line), darker by up to LIP_SHADE
  * over the LIP_SHADE_MM above the neutral slit (the lip's underside, turned
  * away). The range stays the cavity's: only the colour differs. The web
- * client's mesh modes draw the same (clients/web/lib/lipgap.js).
+ * client's mesh modes draw the same lip and cavity, without the teeth yet
+ * (clients/web/lib/lipgap.js).
  */
 #define LIP_SAMPLE_MM0 1.5
 #define LIP_SAMPLE_MM1 3.5
@@ -85,29 +91,10 @@ inside(const double poly[10][2], double c, double r)
 	return in;
 }
 
-/* Row of the polyline p[0..n-1] (column, row; columns ascending or
- * descending) at column c, its end rows beyond its ends. */
-static double
-polyline_row(const double (*p)[2], int n, double c)
-{
-	bool up = p[n - 1][0] >= p[0][0];
-
-	if ((c <= p[0][0]) == up)
-		return p[0][1];
-	for (int k = 0; k + 1 < n; k++) {
-		double c0 = p[k][0], c1 = p[k + 1][0];
-
-		if ((c <= c1) == up && c1 != c0)
-			return p[k][1] + (c - c0) / (c1 - c0) *
-					 (p[k + 1][1] - p[k][1]);
-	}
-	return p[n - 1][1];
-}
-
 double
 om_warp_slit_row(const struct om_warp *warp, double c)
 {
-	return polyline_row(warp->slit, SLIT_VERTS, c);
+	return om__polyline_row(warp->slit, SLIT_VERTS, c);
 }
 
 /* The upper lip's colour at column c, whose neutral slit row is s, sampled
@@ -178,19 +165,27 @@ om__raster_lip_build(struct om_warp *warp)
 	return 0;
 }
 
-/* A pixel of the opened mouth at (c, r): the cavity where the jaw's opening
- * explains it, else the raised upper lip's colour (see LIP_SHADE), from
- * the column's om_warp_lip (om__raster_lip_build). */
+/* A pixel of the opened mouth at (c, r): the teeth and the cavity between
+ * them (teeth.c), else the cavity where the jaw's opening explains it and
+ * the raised upper lip's colour above the neutral slit (see LIP_SHADE),
+ * from the column's om_warp_lip (om__raster_lip_build); m: this frame's
+ * mouth (om__teeth_frame). */
 static void
-mouth_pixel(struct om_synth *synth, struct om_scan *out, size_t px, int c,
-	    int r)
+mouth_pixel(struct om_synth *synth, const struct om__mouth *m,
+	    struct om_scan *out, size_t px, int c, int r)
 {
 	const struct om_warp *warp = synth->warp;
 	const struct om_warp_lip *l = &warp->lip[c];
 	float *rgb = out->rgb + px * 3, f;
+	enum om__tooth t;
 
 	out->range[px] = warp->scan->range[px] - CAVITY_RECESS_MM;
-	if (!(r < l->s) || !l->ok) {
+	t = om__teeth_pixel(warp, m, l->s, c, r, rgb);
+	if (t == OM_TOOTH_UPPER || t == OM_TOOTH_LOWER) {
+		synth->stats.teeth++;
+		return;
+	}
+	if (t == OM_TOOTH_CAVITY || !(r < l->s) || !l->ok) {
 		memcpy(rgb, cavity_rgb, sizeof(cavity_rgb));
 		synth->stats.cavity++;
 		return;
@@ -202,8 +197,8 @@ mouth_pixel(struct om_synth *synth, struct om_scan *out, size_t px, int c,
 	synth->stats.lip++;
 }
 
-/* Holes left where vertices moved away: the mouth cavity inside the opened
- * slit (or the raised upper lip's colour: mouth_pixel). Elsewhere a hole can only come from dropped triangles: the wedges
+/* Holes left where vertices moved away: the teeth and the mouth cavity
+ * inside the opened slit (or the raised upper lip's colour: mouth_pixel). Elsewhere a hole can only come from dropped triangles: the wedges
  * at the mouth corners where the closed slit's triangles are gone, or the
  * edge of the data. These take the surface that came from p - d(p), the
  * backward resampling of place_vertices, or stay neutral when that falls
@@ -215,14 +210,21 @@ om__raster_fill_holes(struct om_synth *synth, struct om_scan *out,
 	const struct om_warp *warp = synth->warp;
 	const struct om_scan *scan = warp->scan;
 	double poly[10][2];
+	struct om__mouth m;
 
 	mouth_polygon(synth, poly);
+	if (warp->slit_on) {
+		double chin[2];
+
+		om__raster_target_px(synth, OM_LM_CHIN_TIP, chin);
+		om__teeth_frame(warp, poly, chin, &m);
+	}
 	for (size_t k = 0; k < n_open; k++) {
 		size_t px = synth->open[k], v = (size_t)warp->region_of[px];
 		int c = warp->region_cr[v * 2], r = warp->region_cr[v * 2 + 1];
 
 		if (warp->slit_on && inside(poly, c, r)) {
-			mouth_pixel(synth, out, px, c, r);
+			mouth_pixel(synth, &m, out, px, c, r);
 		} else {
 			const float *d = synth->disp + v * 3;
 			double sc = c, sr = r, drho = d[2];

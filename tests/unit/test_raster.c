@@ -1,8 +1,8 @@
 /*
  * core/raster: the warped frame on the scan's grid. Weights 0 give the
  * neutral scan back exactly; pixels that cannot move stay neutral; an opened
- * mouth is filled with the dark recessed cavity where the jaw dropped and
- * with the lip's colour where the upper lip rose; the surface lands where the
+ * mouth shows the teeth where the lips part off them and the dark recessed
+ * cavity between the rows where the jaw dropped; the surface lands where the
  * warp sends the feature points; bad calls are refused.
  */
 #include "config.h"
@@ -128,8 +128,10 @@ opened_mouth_is_a_cavity(void)
 }
 
 /* Lip moves of their own: disgust raises the upper lip 8 mm off the still
- * lower one (the corners half as much), surprise drops the lower lip 8 mm
- * under the still upper one; nothing else moves. */
+ * lower one (the corners half as much), surprise drops the lower lip and the
+ * chin (the jaw) 8 mm under the still upper one, happiness lifts both lips
+ * and the corners 3 mm together (the mouth moves but stays closed); nothing
+ * else moves. */
 static void
 lip_move(int k, int id, double v[3])
 {
@@ -142,25 +144,33 @@ lip_move(int k, int id, double v[3])
 	if (k == OM_EXPR_DISGUST)
 		v[1] = upper ? 8 : corner ? 4 : 0;
 	else if (k == OM_EXPR_SURPRISE)
-		v[1] = lower ? -8 : corner ? -4 : 0;
+		v[1] = lower || i == 29 ? -8 : corner ? -4 : 0;
+	else if (k == OM_EXPR_HAPPINESS)
+		v[1] = upper || lower || corner ? 3 : 0;
 }
 
-/* Pixels of the middle column between the lips' targets in the frame of
- * weights w: how many are the gap's (the cavity's range) and of those how
- * many dark (the cavity's colour) and lip-red (red over 0.2, twice green). */
+/* What the middle column between the lips' targets shows in the frame of
+ * expression k at 1: how many pixels are the gap's (the cavity's range) and
+ * of those how many dark (the cavity's colour), lip-red (red over 0.2,
+ * twice green) and ivory (a tooth: red over 0.15, green and blue near it). */
+struct gap {
+	int gap, dark, red, ivory;
+	struct om_synth_stats st;
+};
+
 static void
-gap_pixels(struct om_synth *s, const struct om_warp *wp, int k, int *gap,
-	   int *dark, int *red, struct om_synth_stats *st)
+gap_pixels(struct om_synth *s, const struct om_warp *wp, int k,
+	   struct gap *g)
 {
 	double w[OM_EXPR_COUNT] = { 0 }, src[OM_POINT_MAX][3],
 	       dst[OM_POINT_MAX][3], s_c, s_r, top, bottom;
 	int c;
 
 	w[k] = 1.0;
-	*gap = *dark = *red = 0;
+	memset(g, 0, sizeof(*g));
 	CHECK_INT_EQ(om_synth_run(s, w, NULL), 0);
 	CHECK_INT_EQ(om_synth_frame(s, out, NULL), 0);
-	om_synth_stats(s, st);
+	om_synth_stats(s, &g->st);
 	CHECK_INT_EQ(om_warp_points(wp, w, src, dst, NULL), 0);
 	om_warp_scales(wp, &s_c, &s_r);
 	c = (int)round((dst[OM_LM_SLIT_UPPER_40][0] +
@@ -173,25 +183,32 @@ gap_pixels(struct om_synth *s, const struct om_warp *wp, int k, int *gap,
 
 		if (fabs(out->range[px] - (scan->range[px] - 6.0)) > 1e-4)
 			continue;	/* a lip's own pixel */
-		(*gap)++;
-		*dark += rgb[0] < 0.1f && rgb[1] < 0.1f;
-		*red += rgb[0] > 0.2f && rgb[0] > 2 * rgb[1];
+		g->gap++;
+		g->dark += rgb[0] < 0.1f && rgb[1] < 0.1f;
+		g->red += rgb[0] > 0.2f && rgb[0] > 2 * rgb[1];
+		g->ivory += rgb[0] > 0.15f && rgb[1] > 0.8f * rgb[0] &&
+			    rgb[2] > 0.6f * rgb[0];
 	}
+	printf("# %s: %d gap pixels in the middle column, %d dark, %d "
+	       "lip-red, %d ivory; frame: %zu lip, %zu cavity, %zu teeth\n",
+	       om_expr_name(k), g->gap, g->dark, g->red, g->ivory, g->st.lip,
+	       g->st.cavity, g->st.teeth);
 }
 
-/* The gap a raised upper lip opens over a still jaw shows the lip's colour
- * (issue 20: disgust's dark gap read as an open mouth), the gap a dropped
- * jaw opens stays the dark cavity. */
+/* Where the lips part the frame shows the teeth (issue 20: the ICT truth
+ * of anger reads angry because its upper lip lifts off them): a raised
+ * upper lip over a still jaw uncovers the upper teeth; a dropped jaw opens
+ * the dark cavity between the rows; a mouth that moves but stays closed
+ * shows none, and neither does the neutral. */
 static void
-raised_lip_gap_is_lip_coloured(void)
+teeth_where_lips_part(void)
 {
 	struct om_landmarks lm;
 	struct om_model model;
 	struct om_warp_params params;
 	struct om_warp *wp;
 	struct om_synth *s;
-	struct om_synth_stats st;
-	int gap, dark, red;
+	struct gap g;
 
 	head_landmarks(scan, &lm, false);
 	head_model_with(scan, &model, lip_move);
@@ -199,22 +216,25 @@ raised_lip_gap_is_lip_coloured(void)
 	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &wp, NULL), 0);
 	CHECK_INT_EQ(om_synth_create(wp, &s), 0);
 
-	gap_pixels(s, wp, OM_EXPR_DISGUST, &gap, &dark, &red, &st);
-	printf("# upper lip raised: %d gap pixels in the middle column, %d "
-	       "dark, %d lip-red; frame: %zu lip, %zu cavity\n", gap, dark,
-	       red, st.lip, st.cavity);
-	CHECK(gap >= 2);
-	CHECK_INT_EQ(dark, 0);
-	CHECK_INT_EQ(red, gap);
-	CHECK(st.lip > st.cavity);
+	gap_pixels(s, wp, OM_EXPR_DISGUST, &g);	/* upper lip raised 8 mm */
+	CHECK(g.gap >= 2);
+	CHECK_INT_EQ(g.dark, 0);
+	CHECK_INT_EQ(g.ivory, g.gap);
+	CHECK(g.st.teeth > g.st.cavity + g.st.lip);
 
-	gap_pixels(s, wp, OM_EXPR_SURPRISE, &gap, &dark, &red, &st);
-	printf("# jaw dropped: %d gap pixels in the middle column, %d dark, "
-	       "%d lip-red; frame: %zu lip, %zu cavity\n", gap, dark, red,
-	       st.lip, st.cavity);
-	CHECK(gap >= 2);
-	CHECK_INT_EQ(dark, gap);
-	CHECK(st.cavity > 4 * st.lip);
+	gap_pixels(s, wp, OM_EXPR_SURPRISE, &g);	/* jaw dropped 8 mm */
+	CHECK(g.gap >= 2);
+	CHECK(g.dark >= 1);
+	CHECK(g.ivory >= 1);	/* the upper teeth's edge under the lip */
+	CHECK_INT_EQ(g.dark + g.ivory, g.gap);
+	CHECK_INT_EQ(g.red, 0);
+	CHECK(g.st.cavity > g.st.teeth && g.st.teeth > 0);
+
+	gap_pixels(s, wp, OM_EXPR_HAPPINESS, &g);	/* moved, closed */
+	CHECK_INT_EQ(g.st.teeth, 0);
+	CHECK_INT_EQ(g.ivory, 0);
+	gap_pixels(s, wp, OM_EXPR_SADNESS, &g);	/* nothing moves */
+	CHECK_INT_EQ(g.st.teeth + g.st.cavity + g.st.lip, 0);
 	om_synth_destroy(s);
 	om_warp_destroy(wp);
 }
@@ -568,7 +588,7 @@ main(void)
 	RUN(zero_weights_give_neutral);
 	RUN(outside_is_neutral);
 	RUN(opened_mouth_is_a_cavity);
-	RUN(raised_lip_gap_is_lip_coloured);
+	RUN(teeth_where_lips_part);
 	RUN(surface_follows_points);
 	RUN(xyz_displacements);
 	RUN(avx2_matches_portable);

@@ -26,6 +26,7 @@ enum om_landmark_id {
 	OM_LM_EYE_OUTER_L = 12,
 	OM_LM_LID_UPPER_L = 13,
 	OM_LM_LID_LOWER_L = 14,
+	OM_LM_CHIN_TIP = 28,		/* 29, menton */
 	OM_LM_MOUTH_CORNER_R = 42,	/* 43 */
 	OM_LM_MOUTH_CORNER_L = 43,	/* 44 */
 	OM_LM_SLIT_UPPER_20 = 44,	/* 45; lower partner 46 */

@@ -264,9 +264,10 @@ const float *om_synth_displacement_xyz(struct om_synth *synth);
 /*
  * Rasterises the warped grid of the last run into `out`, a scan of the same
  * size (range and colour overwritten; pixels outside the region copied from
- * the neutral scan; the opened mouth filled with a dark recessed cavity
- * where the lower lip moved down off the neutral slit, with the upper lip's
- * colour where the upper lip rose off it).
+ * the neutral scan; the opened mouth filled with the teeth where the lips
+ * part off them, a dark recessed cavity between the rows of teeth where the
+ * jaw opened, and the upper lip's colour where the upper lip rose beyond
+ * the teeth: core/warp/teeth.c).
  * If rect is not NULL it receives a rectangle [c0, r0, c1, r1) outside which
  * every pixel equals the neutral scan: the bounding box of the pixels this
  * frame rewrote (empty, c0 == c1, when nothing moved). Returns 0, -EINVAL
@@ -284,6 +285,7 @@ struct om_synth_stats {
 	size_t cavity;		/* pixels filled as the mouth's cavity */
 	size_t lip;		/* of the opened mouth, above the neutral
 				   slit: the raised upper lip's colour */
+	size_t teeth;		/* of the opened mouth: a tooth's colour */
 	size_t uncovered;	/* pixels nothing covered outside the mouth,
 				   left neutral */
 	size_t near;		/* of `resampled`: moved over a quarter
