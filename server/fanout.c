@@ -51,6 +51,7 @@ struct srv_fanout {
 	struct batch *spare;		/* reported, to fill again */
 	int nthreads;			/* 0: f->ring, on the service thread */
 	unsigned handoff_min;		/* smaller batches: f->ring */
+	unsigned chunk;			/* f->ring's batches go out at this */
 	bool ring_up;
 	struct io_uring ring;
 	/* f->ring's registered files (io_uring_register_files_sparse): slot
@@ -304,6 +305,8 @@ srv_fanout_new(srv_fanout_done_fn done, int threads, srv_fanout_wake_fn wake,
 	f->handoff_min = (unsigned)env_int("OMOTE_FANOUT_HANDOFF_MIN", 1,
 					   SRV_FANOUT_DEPTH,
 					   SRV_FANOUT_HANDOFF_MIN);
+	f->chunk = (unsigned)env_int("OMOTE_FANOUT_CHUNK", 1, SRV_FANOUT_DEPTH,
+				     SRV_FANOUT_CHUNK);
 	f->done = done;
 	f->wake = wake;
 	f->wake_arg = wake_arg;
@@ -425,7 +428,7 @@ srv_fanout_add(struct srv_fanout *f, int fd, const uint8_t *buf, size_t len,
 
 	if (!f || !f->depth)
 		return false;
-	if (f->cur && f->cur->n == SRV_FANOUT_DEPTH)
+	if (f->cur && f->cur->n >= (f->nthreads ? SRV_FANOUT_DEPTH : f->chunk))
 		submit(f);
 	if (!f->cur) {
 		f->cur = f->spare;

@@ -2,8 +2,8 @@
  * Batched sends over io_uring for the fan-out (ws_write.c): one output's
  * WebSocket frame, built once (server frames are unmasked, so the bytes are
  * the same for every viewer), sent to every viewer socket that has nothing
- * pending, with one io_uring_enter() per SRV_FANOUT_DEPTH sends instead of
- * one send() each. Every send is MSG_DONTWAIT: a socket that cannot take
+ * pending, with one io_uring_enter() per SRV_FANOUT_CHUNK sends (per
+ * SRV_FANOUT_DEPTH with fan-out threads) instead of one send() each. Every send is MSG_DONTWAIT: a socket that cannot take
  * the whole frame completes at once with what it took (or -EAGAIN), never
  * waits in the ring, and the caller hands the rest to lws (which then
  * writes it before anything else on that connection).
@@ -36,6 +36,13 @@
 #include <stdint.h>
 
 #define SRV_FANOUT_DEPTH 1024	/* sends per io_uring_enter(), at most */
+/* Without fan-out threads a batch goes out once it holds this many sends
+ * (OMOTE_FANOUT_CHUNK), not SRV_FANOUT_DEPTH: a COEFFS burst's flush
+ * (room.c) then sends its first avatars' outputs while it solves the
+ * rest, and the viewers' side reads them meanwhile, instead of every
+ * output of the first 512 avatars waiting for the 512th's solve. One
+ * io_uring_enter() per 128 sends costs < 0.02 us an output. */
+#define SRV_FANOUT_CHUNK 128
 #define SRV_FANOUT_THREADS_MAX 8
 /* smaller batches: on the caller's ring (OMOTE_FANOUT_HANDOFF_MIN) */
 #define SRV_FANOUT_HANDOFF_MIN 256

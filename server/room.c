@@ -662,19 +662,33 @@ srv_avatar_flush(struct srv *s)
 {
 	if (!s->due)
 		return;
-	/* every avatar's outputs of this iteration in one batch: with two
-	 * viewers an avatar that is one io_uring_enter() for all of them */
+	/* every avatar's outputs of this iteration in batches of
+	 * SRV_FANOUT_CHUNK sends, sent as the loop goes (fanout.h) */
 	srv_fanout_begin(s->fanout);
 	while (s->due) {
-		struct srv_avatar *a = s->due;
+		struct srv_avatar *first = NULL;
 
-		s->due = a->due_next;
-		a->due_next = NULL;
-		a->busy = false;
-		s->flushing = true;
-		synth_submit(a);	/* may run it, or queue it for a worker */
-		s->flushing = false;
-		srv_avatar_unref(a);
+		/* in the order their emotions were read (s->due is the
+		 * reverse): a burst's first emotion does not wait for every
+		 * later avatar's solve */
+		while (s->due) {
+			struct srv_avatar *a = s->due;
+
+			s->due = a->due_next;
+			a->due_next = first;
+			first = a;
+		}
+		while (first) {
+			struct srv_avatar *a = first;
+
+			first = a->due_next;
+			a->due_next = NULL;
+			a->busy = false;
+			s->flushing = true;
+			synth_submit(a);	/* may run it, or queue it */
+			s->flushing = false;
+			srv_avatar_unref(a);
+		}
 	}
 	srv_fanout_end(s->fanout);
 }
