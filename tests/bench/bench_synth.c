@@ -7,8 +7,11 @@
  * frame must move / bandwidth bound of the frame.
  *   bench_synth [--scan S.exr --landmarks L.tsv --model M.tsv]
  *               [--no-slit] [--half] [--coarse] [--r-fixed R] [--threshold MM]
- *               [--kernel auto|portable|avx2] [--frames N] [--creates N]
- *               [--dump DIR] [--folds]
+ *               [--kernel auto|portable|avx2] [--frames N] [--repeat R]
+ *               [--creates N] [--dump DIR] [--folds]
+ * --repeat R plays the frames R times and takes each frame's figures
+ * at their least over the R (1: once; on a shared machine the medians of
+ * those minima, old build against new, are the figure to compare),
  * --dump writes DIR/points.tsv (59 source and target points, radii; domain
  * coordinates), --folds shades each frame with folds (core/folds.h, as
  * the server's FRAME does; folds_ms is their part of frame_ms: the
@@ -169,7 +172,7 @@ main(int argc, char **argv)
 	struct om_synth_stats st;
 	struct om_folds *folds = NULL;
 	bool want_folds = false;
-	int frames = 101, creates = 3, rect[4];
+	int frames = 101, creates = 3, repeat = 1, rect[4];
 	double *ts[6];	/* copy, resample, triangles, Psi alpha, means, folds */
 	size_t valid = 0, mismatch = 0, npx;
 	double half_err = 0, coarse_err[4] = { 0, 0, 0, 0 };
@@ -207,6 +210,8 @@ main(int argc, char **argv)
 			params.threshold_mm = atof(v);
 		else if (!strcmp(a, "--frames"))
 			frames = atoi(v) > 0 ? atoi(v) : 1;
+		else if (!strcmp(a, "--repeat"))
+			repeat = atoi(v) > 0 ? atoi(v) : 1;
 		else if (!strcmp(a, "--creates"))	/* 1 under callgrind */
 			creates = atoi(v) > 0 && atoi(v) <= 3 ? atoi(v) : 3;
 		else if (!strcmp(a, "--dump"))
@@ -256,28 +261,37 @@ main(int argc, char **argv)
 	    om_scan_create(scan->cols, scan->rows, &out) < 0 ||
 	    om_scan_create(scan->cols, scan->rows, &plain) < 0)
 		return 1;
-	for (int f = 0; f < frames; f++) {
-		double t0 = bench_animate(synth, folds, out, rect, f, frames,
-					  &td[f]);
+	for (int k = 0; k < repeat; k++)
+		for (int f = 0; f < frames; f++) {
+			double x[8], t0 = bench_animate(synth, folds, out, rect,
+							f, frames, &x[6]);
 
-		tf[f] = bench_now() - t0;
-		om_synth_stats(synth, &st);
-		ts[5][f] = 0;
-		if (folds) {
-			/* the folds draw the frame: their part is what the
-			 * same frame takes more than one drawn without
-			 * them (into plain, right after) */
-			double t1 = bench_now();
+			x[7] = bench_now() - t0;
+			om_synth_stats(synth, &st);
+			x[5] = 0;
+			if (folds) {
+				/* the folds draw the frame: their part is
+				 * what the same frame takes more than one
+				 * drawn without them (into plain, right
+				 * after) */
+				double t1 = bench_now();
 
-			om_synth_frame(synth, plain, NULL);
-			ts[5][f] = tf[f] - td[f] - (bench_now() - t1);
+				om_synth_frame(synth, plain, NULL);
+				x[5] = x[7] - x[6] - (bench_now() - t1);
+			}
+			x[0] = st.copy_s;
+			x[1] = st.resample_s;
+			x[2] = st.triangles_s;
+			x[3] = st.psi_s;
+			x[4] = st.means_s;
+			/* --repeat: each figure of frame f its least over
+			 * the passes (what the frame takes when no other
+			 * process took the core meanwhile) */
+			for (int j = 0; j < 6; j++)
+				ts[j][f] = k && ts[j][f] < x[j] ? ts[j][f] : x[j];
+			td[f] = k && td[f] < x[6] ? td[f] : x[6];
+			tf[f] = k && tf[f] < x[7] ? tf[f] : x[7];
 		}
-		ts[0][f] = st.copy_s;
-		ts[1][f] = st.resample_s;
-		ts[2][f] = st.triangles_s;
-		ts[3][f] = st.psi_s;
-		ts[4][f] = st.means_s;
-	}
 	om_synth_stats(synth, &st);
 	/* the last frame again with the portable rasteriser (and strain,
 	 * with --folds): pixels that differ from the SIMD one (0: it is bit
@@ -398,6 +412,6 @@ usage:
 	fprintf(stderr, "usage: bench_synth [--scan S --landmarks L --model M]"
 		" [--no-slit] [--half] [--coarse] [--r-fixed R] [--threshold MM]"
 		" [--kernel auto|portable|avx2|avx512]"
-		" [--frames N] [--creates N] [--dump DIR] [--folds]\n");
+		" [--frames N] [--repeat R] [--creates N] [--dump DIR] [--folds]\n");
 	return 2;
 }
