@@ -317,6 +317,76 @@ check_slit(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 	return 0;
 }
 
+/* MeshInit.crease: one or two eyes, at most one a side, a unit up, 2 ..
+ * 17 samples of three points each inside the texture, positive scales and
+ * widths, the onset under the full fall, the depths in [0, 1]. */
+static int
+check_crease(const Omote__V1__MeshInit *m, char *why, size_t why_len)
+{
+	const Omote__V1__MeshCrease *c = m->crease;
+	unsigned sides = 0;
+
+	if (!c)
+		return 0;
+	if (c->n_eyes < 1 || c->n_eyes > 2)
+		return bad(why, why_len, "MeshInit.crease: %zu eyes, expected "
+			   "1 or 2", c->n_eyes);
+	for (size_t k = 0; k < c->n_eyes; k++) {
+		const Omote__V1__MeshBrow *b = c->eyes[k];
+		const float *pts[3] = { b->lid, b->crease, b->brow };
+		double up = hypot(b->up_x, b->up_y);
+
+		if (b->side > 1 || (sides & (1u << b->side)))
+			return bad(why, why_len, "MeshInit.crease: eye %zu has "
+				   "side %u, expected 0 or 1, once each", k,
+				   b->side);
+		sides |= 1u << b->side;
+		if (!(fabs(up - 1) < 1e-3))
+			return bad(why, why_len, "MeshInit.crease: eye %zu's "
+				   "up (%g, %g) is not a unit", k,
+				   (double)b->up_x, (double)b->up_y);
+		if (b->n_lid < 4 || b->n_lid > 34 || b->n_lid % 2 ||
+		    b->n_crease != b->n_lid || b->n_brow != b->n_lid)
+			return bad(why, why_len, "MeshInit.crease: eye %zu has "
+				   "%zu lid, %zu crease and %zu brow values, "
+				   "expected the same even 4 .. 34", k,
+				   b->n_lid, b->n_crease, b->n_brow);
+		for (int j = 0; j < 3; j++)
+			for (size_t i = 0; i < b->n_lid; i++) {
+				double lim = i % 2 ? m->texture_height
+						   : m->texture_width;
+
+				if (!(pts[j][i] >= 0 && pts[j][i] < lim))
+					return bad(why, why_len, "MeshInit."
+						   "crease: eye %zu sample %zu: "
+						   "%g outside the %ux%u "
+						   "texture", k, i / 2,
+						   (double)pts[j][i],
+						   m->texture_width,
+						   m->texture_height);
+			}
+	}
+	if (!(c->s_c > 0 && c->s_r > 0 && c->line_mm > 0 &&
+	      c->shadow_mm > 0 && c->fall_onset_mm > 0 &&
+	      c->fall_full_mm > c->fall_onset_mm &&
+	      isfinite(c->s_c) && isfinite(c->s_r) && isfinite(c->line_mm) &&
+	      isfinite(c->shadow_mm) && isfinite(c->fall_full_mm)))
+		return bad(why, why_len, "MeshInit.crease: s_c %g, s_r %g, "
+			   "line_mm %g, shadow_mm %g, falls %g .. %g: expected "
+			   "positive and finite, the onset under the full",
+			   (double)c->s_c, (double)c->s_r, (double)c->line_mm,
+			   (double)c->shadow_mm, (double)c->fall_onset_mm,
+			   (double)c->fall_full_mm);
+	if (!(c->crease_dark >= 0 && c->crease_dark <= 1 &&
+	      c->shadow_dark >= 0 && c->shadow_dark <= 1 &&
+	      c->brow_shade >= 0 && c->brow_shade <= 1))
+		return bad(why, why_len, "MeshInit.crease: crease_dark %g, "
+			   "shadow_dark %g, brow_shade %g: expected 0 .. 1",
+			   (double)c->crease_dark, (double)c->shadow_dark,
+			   (double)c->brow_shade);
+	return 0;
+}
+
 static int
 check_mesh_init(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 {
@@ -346,7 +416,8 @@ check_mesh_init(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 				   "MeshInit: basis %zu has %zu bytes, "
 				   "expected %llu", k, m->basis[k].len,
 				   (unsigned long long)(vc * 12));
-	if (check_eyes(m, why, why_len) < 0 || check_slit(m, why, why_len) < 0)
+	if (check_eyes(m, why, why_len) < 0 || check_slit(m, why, why_len) < 0 ||
+	    check_crease(m, why, why_len) < 0)
 		return -EBADMSG;
 	/* COEFFS: Psi vertex_count x point_count floats, a pixel a vertex
 	 * on the grid, and the image domain's scales */

@@ -55,6 +55,9 @@ int om_envelope_pack(const Omote__V1__Envelope *env, size_t headroom,
  * bytes; MeshInit.slit: 2 .. texture_width columns inside the texture,
  * rows inside it, 3 lip_rgb a column in [0, 1] or -1 -1 -1, lip_shade in
  * [0, 1], lip_shade_mm positive, recess_mm not negative;
+ * MeshInit.crease: 1 or 2 eyes, a side each, a unit up, 2 .. 17 samples of
+ * lid, crease and brow points inside the texture, positive scales, widths
+ * and falls (onset under full), depths in [0, 1];
  * MeshDelta.eye_lifts: 6 per eye, at most 12, finite; Coeffs: alpha
  * of 1 .. OM_PROTO_POINTS_MAX points x 12 bytes and six weights. Other
  * messages pass.

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "core/eyeball.h"
+#include "core/crease.h"
 #include "core/mem.h"
 #include "core/warp.h"
 #include "fcodec.h"
@@ -133,6 +134,44 @@ bytes(const void *p, size_t n)
 	return (ProtobufCBinaryData){ .len = n, .data = (uint8_t *)p };
 }
 
+/* MeshInit.crease from core's (core/crease.h: folds_brow.c's samples and
+ * figures); brow, brows and pts are its storage. */
+static void
+mesh_crease(const struct om_crease *c, Omote__V1__MeshCrease *m,
+	    Omote__V1__MeshBrow brow[2], Omote__V1__MeshBrow *brows[2],
+	    float pts[2][3][OM_CREASE_SAMPLES * 2])
+{
+	for (int k = 0; k < c->n_eyes; k++) {
+		const struct om_crease_eye *e = &c->eye[k];
+		const double (*src[3])[2] = { e->lid, e->crease, e->brow };
+
+		omote__v1__mesh_brow__init(&brow[k]);
+		brow[k].side = (uint32_t)e->side;
+		brow[k].up_x = (float)e->up[0];
+		brow[k].up_y = (float)e->up[1];
+		for (int j = 0; j < 3; j++)
+			for (int i = 0; i < e->n * 2; i++)
+				pts[k][j][i] = (float)src[j][i / 2][i % 2];
+		brow[k].n_lid = brow[k].n_crease = brow[k].n_brow =
+			(size_t)e->n * 2;
+		brow[k].lid = pts[k][0];
+		brow[k].crease = pts[k][1];
+		brow[k].brow = pts[k][2];
+		brows[k] = &brow[k];
+	}
+	m->n_eyes = (size_t)c->n_eyes;
+	m->eyes = brows;
+	m->s_c = (float)c->s_c;
+	m->s_r = (float)c->s_r;
+	m->fall_onset_mm = (float)c->fall_onset_mm;
+	m->fall_full_mm = (float)c->fall_full_mm;
+	m->line_mm = (float)c->line_mm;
+	m->shadow_mm = (float)c->shadow_mm;
+	m->crease_dark = (float)c->crease_dark;
+	m->shadow_dark = (float)c->shadow_dark;
+	m->brow_shade = (float)c->brow_shade;
+}
+
 /* MeshInit of the engine's mesh, plus the six fields (BASIS) or Psi and
  * the domain's mapping (COEFFS). */
 static struct srv_msg *
@@ -143,6 +182,9 @@ mesh_init(const struct srv_engine *e, bool basis, bool coeffs)
 	ProtobufCBinaryData fields[OM_EXPR_COUNT];
 	Omote__V1__MeshEye eye[2], *eyes[2];
 	Omote__V1__MeshSlit slit = OMOTE__V1__MESH_SLIT__INIT;
+	Omote__V1__MeshCrease crease = OMOTE__V1__MESH_CREASE__INIT;
+	Omote__V1__MeshBrow brow[2], *brows[2];
+	float brow_pts[2][3][OM_CREASE_SAMPLES * 2];
 	float iris[2][3];
 	struct srv_mesh_view v;
 
@@ -189,6 +231,10 @@ mesh_init(const struct srv_engine *e, bool basis, bool coeffs)
 		slit.lip_shade_mm = (float)OM_WARP_LIP_SHADE_MM;
 		slit.recess_mm = (float)OM_WARP_CAVITY_RECESS_MM;
 		m.slit = &slit;
+	}
+	if (v.crease && v.crease->n_eyes > 0) {
+		mesh_crease(v.crease, &crease, brow, brows, brow_pts);
+		m.crease = &crease;
 	}
 	m.vertex_count = (uint32_t)v.vertex_count;
 	m.positions = bytes(v.position, v.vertex_count * 3 * sizeof(float));

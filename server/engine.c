@@ -16,6 +16,7 @@
 
 #include "core/basis.h"
 #include "core/color.h"
+#include "core/crease.h"
 #include "core/eyeball.h"
 #include "core/exr.h"
 #include "core/folds.h"
@@ -60,6 +61,7 @@ struct srv_engine {
 	 * column slit_c0 .. + slit_n - 1 (slit_n 0: no slit), MeshInit.slit */
 	int slit_c0, slit_n;
 	float *slit_row, *slit_rgb;
+	struct om_crease crease;	/* MeshInit.crease (n_eyes 0: none) */
 };
 
 struct srv_synth {
@@ -439,6 +441,8 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 		rc = copy_psi(e);
 	if (rc == 0)
 		rc = copy_slit(e);
+	if (rc == 0)
+		om_folds_crease_lines(e->warp, &e->crease);
 	if (rc == 0) {
 		/* One copy of the neutral scan per avatar, not two. */
 		e->neutral = om_warp_scan(e->warp);
@@ -543,6 +547,7 @@ srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m)
 	m->slit_n = e->slit_n;
 	m->slit_row = e->slit_row;
 	m->slit_rgb = e->slit_rgb;
+	m->crease = &e->crease;
 }
 
 int

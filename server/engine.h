@@ -14,6 +14,8 @@
 #include "core/model.h"
 #include "store.h"
 
+struct om_crease;
+
 /* Quantisation steps of the wire (Welcome.range_unit_mm, mesh_unit_mm). */
 #define SRV_RANGE_UNIT_MM 0.05f
 #define SRV_MESH_UNIT_MM 0.01f
@@ -106,6 +108,9 @@ struct srv_mesh_view {
 	 * (slit_n 0: no slit; core/warp.h's om_warp_slit_row, _lip_rgb) */
 	int slit_c0, slit_n;
 	const float *slit_row, *slit_rgb;
+	/* every mode: the crease under a lowered brow (core/crease.h;
+	 * n_eyes 0: none) */
+	const struct om_crease *crease;
 };
 
 void srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m);

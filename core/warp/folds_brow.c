@@ -21,7 +21,11 @@
 #include <math.h>
 #include <string.h>
 
+#include "core/crease.h"
 #include "folds_brow.h"
+
+_Static_assert(OM__BROW_SAMPLES <= OM_CREASE_SAMPLES,
+	       "core/crease.h's om_crease holds every sample");
 
 /* The samples' span along the lid (t from the inner corner): the inner
  * end stops short of the corner, where the lid meets the nose's side. */
@@ -376,4 +380,43 @@ om__brow_apply(const struct om_warp *warp, const struct om__brow *b,
 			}
 		}
 	}
+}
+
+int
+om_folds_crease_lines(const struct om_warp *warp, struct om_crease *out)
+{
+	struct om__brow b;
+
+	memset(out, 0, sizeof(*out));
+	om__brow_build(warp, &b);
+	out->s_c = warp->s_c;
+	out->s_r = warp->s_r;
+	out->fall_onset_mm = FALL_ONSET;
+	out->fall_full_mm = FALL_FULL;
+	out->line_mm = LINE_MM;
+	out->shadow_mm = SHADOW_MM;
+	out->crease_dark = CREASE_DARK;
+	out->shadow_dark = SHADOW_DARK;
+	out->brow_shade = BROW_SHADE;
+	for (int k = 0; k < 2; k++) {
+		const struct om__brow_eye *be = &b.eye[k];
+		struct om_crease_eye *o = &out->eye[out->n_eyes];
+
+		if (!be->on)
+			continue;
+		o->side = k;
+		o->up[0] = be->up[0];
+		o->up[1] = be->up[1];
+		for (int i = 0; i < OM__BROW_SAMPLES; i++) {
+			if (!be->ok[i])
+				continue;
+			memcpy(o->lid[o->n], be->lid[i], sizeof(o->lid[0]));
+			memcpy(o->crease[o->n], be->crease[i],
+			       sizeof(o->crease[0]));
+			memcpy(o->brow[o->n], be->brow[i], sizeof(o->brow[0]));
+			o->n++;
+		}
+		out->n_eyes++;
+	}
+	return out->n_eyes;
 }

@@ -409,12 +409,24 @@ refused_at(const Omote__V1__Envelope *env, float *at, float bad,
 	*at = was;
 }
 
+/* env holds mi, a MeshInit of no vertices with an 8 x 400 texture. */
+static void
+mesh_init_8x400(Omote__V1__Envelope *env, Omote__V1__MeshInit *mi)
+{
+	static uint8_t tex[8 * 400 * 3];
+
+	mi->texture = (ProtobufCBinaryData){ sizeof(tex), tex };
+	mi->texture_width = 8;
+	mi->texture_height = 400;
+	env->mesh_init = mi;
+	env->msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_INIT;
+}
+
 /* MeshInit.slit: columns inside the texture, rows inside it, 3 lip
  * channels a column in [0, 1] or -1 -1 -1, the shade and depth in range. */
 static void
 slit_checked(void)
 {
-	static uint8_t tex[8 * 400 * 3];
 	float rows[3] = { 300.5f, 301.0f, 300.25f };
 	float rgb[9] = { 0.3f, 0.1f, 0.1f, -1, -1, -1, 0.3f, 0.1f, 0.1f };
 	Omote__V1__MeshSlit sl = {
@@ -426,12 +438,8 @@ slit_checked(void)
 	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
 	char why[200] = "";
 
-	mi.texture = (ProtobufCBinaryData){ sizeof(tex), tex };
-	mi.texture_width = 8;
-	mi.texture_height = 400;
+	mesh_init_8x400(&env, &mi);
 	mi.slit = &sl;
-	env.mesh_init = &mi;
-	env.msg_case = OMOTE__V1__ENVELOPE__MSG_MESH_INIT;
 	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
 	sl.first_column = 6;
 	refused_with(&env, "MeshInit.slit: 3 columns from column 6, expected 2 "
@@ -455,6 +463,66 @@ slit_checked(void)
 		   "MeshInit.slit: lip_shade 0.35, lip_shade_mm 0");
 	refused_at(&env, &sl.recess_mm, INFINITY, "recess_mm inf");
 	CHECK_INT_EQ(check_output(&env, why, sizeof(why)), 0);
+}
+
+/* MeshInit.crease: one or two eyes, a side each, a unit up, 2 .. 17
+ * samples inside the texture, scales, widths and falls in range. */
+/* env passes the checks. */
+static void
+accepted(const Omote__V1__Envelope *env)
+{
+	char why[200] = "";
+
+	CHECK_INT_EQ(check_output(env, why, sizeof(why)), 0);
+	CHECK(why[0] == 0);
+}
+
+static void
+crease_checked(void)
+{
+	Omote__V1__MeshInit mi = OMOTE__V1__MESH_INIT__INIT;
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+	float lid[4] = { 1, 300, 6, 301 }, cr[4] = { 1, 296, 6, 297 };
+	float br[4] = { 1, 290, 6, 291 };
+	Omote__V1__MeshBrow b = {
+		.base = PROTOBUF_C_MESSAGE_INIT(&omote__v1__mesh_brow__descriptor),
+		.side = 1, .up_x = 0, .up_y = -1, .n_lid = 4, .lid = lid,
+		.n_crease = 4, .crease = cr, .n_brow = 4, .brow = br };
+	Omote__V1__MeshBrow *eyes[3] = { &b, &b, &b };
+	Omote__V1__MeshCrease c = {
+		.base = PROTOBUF_C_MESSAGE_INIT(&omote__v1__mesh_crease__descriptor),
+		.n_eyes = 1, .eyes = eyes, .s_c = 0.5f, .s_r = 0.5f,
+		.fall_onset_mm = 2.5f, .fall_full_mm = 4.5f, .line_mm = 0.7f,
+		.shadow_mm = 2.2f, .crease_dark = 0.7f, .shadow_dark = 0.18f,
+		.brow_shade = 0.25f };
+
+	mesh_init_8x400(&env, &mi);
+	mi.crease = &c;
+	accepted(&env);
+	c.n_eyes = 2;	/* the same side twice */
+	refused_with(&env, "MeshInit.crease: eye 1 has side 1, expected 0 or "
+			   "1, once each");
+	c.n_eyes = 3;
+	refused_with(&env, "MeshInit.crease: 3 eyes, expected 1 or 2");
+	c.n_eyes = 1;
+	refused_at(&env, &b.up_y, -0.5f, "MeshInit.crease: eye 0's up (0, "
+		   "-0.5) is not a unit");
+	b.side = 2;
+	refused_with(&env, "MeshInit.crease: eye 0 has side 2");
+	b.side = 0;
+	b.n_brow = 2;
+	refused_with(&env, "MeshInit.crease: eye 0 has 4 lid, 4 crease and 2 "
+			   "brow values, expected the same even 4 .. 34");
+	b.n_brow = 4;
+	refused_at(&env, &br[2], 8, "MeshInit.crease: eye 0 sample 1: 8 "
+		   "outside the 8x400 texture");
+	refused_at(&env, &cr[1], NAN, "MeshInit.crease: eye 0 sample 0: nan");
+	refused_at(&env, &c.fall_full_mm, 2.5f, "MeshInit.crease: s_c 0.5, "
+		   "s_r 0.5, line_mm 0.7, shadow_mm 2.2, falls 2.5 .. 2.5");
+	refused_at(&env, &c.line_mm, INFINITY, "line_mm inf");
+	refused_at(&env, &c.crease_dark, 1.5f, "MeshInit.crease: crease_dark "
+		   "1.5");
+	accepted(&env);
 }
 
 static void
@@ -491,6 +559,7 @@ main(void)
 	RUN(coeffs_lengths_match_the_counts);
 	RUN(eyes_checked);
 	RUN(slit_checked);
+	RUN(crease_checked);
 	RUN(avatar_ids);
 	RUN(mode_names);
 	return test_done();
