@@ -199,9 +199,12 @@ test('web-client', clients_bash,
 # page's face; web-enrol: the enrolment page (issue 21), drop the demo's
 # glb, drag a point, enrol, the new avatar streams; web-seam: no stripe or
 # crease down the back of the head (the texture's seam) in the mesh modes;
-# web-smoothing: the camera switch's smoothing of the weights
+# web-smoothing: the camera switch's smoothing of the weights; web-crease:
+# the upper-lid crease of ict's anger in MESH, BASIS and COEFFS where FRAME
+# draws it (MeshInit.crease), none in neutral
 foreach t : [['web-coeffs', 'coeffs.test.mjs'], ['web-enrol', 'enrol.test.mjs'],
-	     ['web-seam', 'seam.test.mjs'], ['web-smoothing', 'smoothing.test.mjs']]
+	     ['web-seam', 'seam.test.mjs'], ['web-smoothing', 'smoothing.test.mjs'],
+	     ['web-crease', 'crease.test.mjs']]
 	test(t[0], clients_bash,
 		args: [files('browser/run.sh'), server_exe,
 		       meson.project_source_root(),

@@ -20,14 +20,18 @@ export function eyesWanted(search = location.search) {
   return new URLSearchParams(search).get('eyes') !== '0';
 }
 
-const VERTEX_HEAD = `
-uniform vec3 eyeGrid;   // cols, top_y_mm, pitch_mm
-varying vec2 vEyeGrid;  // (column, row) of the displaced surface
-`;
-const VERTEX = `
-  vEyeGrid = vec2(eyeGrid.x * 0.5 + atan(transformed.x, transformed.z) * eyeGrid.x / 6.283185307,
-                  (eyeGrid.y - transformed.y) / eyeGrid.z);
-`;
+// The vertex shader's part that gives the fragments the output grid's
+// place (column, row) of the displaced surface, in varying `name` (FRAME
+// paints that grid: Welcome's cylinder, uniform `grid` = cols, top_y_mm,
+// pitch_mm). Shared with lib/crease.js.
+export function gridVarying(grid, name) {
+  return {
+    vertexHead: `\nuniform vec3 ${grid};\nvarying vec2 ${name};\n`,
+    vertex: `\n  ${name} = vec2(${grid}.x * 0.5 + atan(transformed.x, transformed.z) * ${grid}.x / 6.283185307,\n` +
+      `    (${grid}.y - transformed.y) / ${grid}.z);\n`,
+  };
+}
+const GRID = gridVarying('eyeGrid', 'vEyeGrid');
 const FRAGMENT_HEAD = `
 uniform int eyeN;
 uniform vec2 eyeScale;               // s_c, s_r
@@ -88,6 +92,24 @@ void eyeShade(inout vec3 rgb) {
 }
 `;
 
+// Patches a skin material mt (after any patch of it before) with uniforms
+// and GLSL: vertexHead and fragmentHead before the shaders, vertex before
+// the projection (where `transformed` is the displaced position), and
+// call(diffuseColor.rgb) on the texture's colour; key names the patch in
+// the program cache. Shared with lib/crease.js.
+export function patchSkin(mt, uniforms, key, { vertexHead, vertex, fragmentHead, call }) {
+  const prev = mt.onBeforeCompile, prevKey = mt.customProgramCacheKey();
+  mt.onBeforeCompile = (sh, renderer) => {
+    if (prev) prev.call(mt, sh, renderer);
+    Object.assign(sh.uniforms, uniforms);
+    sh.vertexShader = vertexHead + sh.vertexShader.replace('#include <project_vertex>', vertex + '#include <project_vertex>');
+    sh.fragmentShader = fragmentHead + sh.fragmentShader
+      .replace('#include <map_fragment>', `#include <map_fragment>\n  ${call}(diffuseColor.rgb);`);
+  };
+  mt.customProgramCacheKey = () => `${prevKey}|${key}`;
+  mt.needsUpdate = true;
+}
+
 export class Eyes {
   // m: MeshInit (its eyes), welcome: Welcome (the cylinder grid);
   // materials: the skin's, patched (after any other patch of theirs).
@@ -119,17 +141,7 @@ export class Eyes {
   }
 
   patch(mt) {
-    const prev = mt.onBeforeCompile, key = mt.customProgramCacheKey();
-    const uniforms = this.uniforms;
-    mt.onBeforeCompile = (sh, renderer) => {
-      if (prev) prev.call(mt, sh, renderer);
-      Object.assign(sh.uniforms, uniforms);
-      sh.vertexShader = VERTEX_HEAD + sh.vertexShader.replace('#include <project_vertex>', VERTEX + '#include <project_vertex>');
-      sh.fragmentShader = FRAGMENT_HEAD + sh.fragmentShader
-        .replace('#include <map_fragment>', '#include <map_fragment>\n  eyeShade(diffuseColor.rgb);');
-    };
-    mt.customProgramCacheKey = () => `${key}|eyes`;
-    mt.needsUpdate = true;
+    patchSkin(mt, this.uniforms, 'eyes', { ...GRID, fragmentHead: FRAGMENT_HEAD, call: 'eyeShade' });
   }
 
   // The lifts of every eye (MeshInit.eyes order, 6 each; empty: no lid rose).

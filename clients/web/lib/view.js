@@ -21,6 +21,8 @@
 // off the neutral slit, a strip behind it shows the lip (lib/lipgap.js).
 // The demo's closed eyes open on the same synthesised eyeball as FRAME's in
 // MESH and COEFFS (lib/eyes.js: MeshInit.eyes, the lifts of each frame).
+// The upper-lid crease under a lowered brow is FRAME's line too, drawn per
+// fragment from the server's samples (lib/crease.js: MeshInit.crease).
 import * as THREE from 'three';
 import { OrbitControls } from '../vendor/OrbitControls.js';
 import { Link, ROLE, MODE, FRAME_RAW, FRAME_PACKED, CLIENT, nowUs } from './wire.js';
@@ -30,6 +32,7 @@ import { Eyes, eyesWanted } from './eyes.js';
 import { coeffsSetup, coeffsPositions, coeffsGpuOk, coeffsGpu } from '../coeffs.js';
 import { refineMesh, seamSplit, vertexNormals, edgeLength, extend, spread, outlineNeighbours } from './refine.js';
 import { LipGap, slitWanted } from './lipgap.js';
+import { Crease, creaseWanted, creaseProblem } from './crease.js';
 
 // core/raster.c's cavity colour (linear light), as FRAME draws it
 const CAVITY = new THREE.Color().setRGB(0.035, 0.008, 0.006, THREE.LinearSRGBColorSpace);
@@ -174,7 +177,7 @@ export class AvatarView {
     }
     if (this.grid && this.grid.moving) this.renderer.setPixelRatio(this.pixelRatio);
     this.group = this.geo = this.geoCoarse = this.base = this.basis = this.grid = this.folds = this.coeffs = this.refined = this.weld = this.lipgap = null;
-    this.eyes = null;
+    this.eyes = this.crease = null;
   }
 
   // Fits the camera to the head, unless the user placed it (then kept).
@@ -312,6 +315,13 @@ export class AvatarView {
     // the closed eyes FRAME opens (lib/eyes.js; ?eyes=0: none), after the
     // COEFFS patch: their shader reads the displaced positions
     if (m.eyes && m.eyes.length && this.welcome && eyesWanted()) this.eyes = new Eyes(m, this.welcome, [skin]);
+    // the upper-lid crease under a lowered brow, per fragment (lib/crease.js:
+    // MeshInit.crease; ?crease=0 or ?folds=0: none), also after COEFFS' patch
+    if (m.crease && this.welcome && foldsWanted() && creaseWanted()) {
+      const why = creaseProblem(m.crease, tw, th);
+      if (why) this.errors.push(why);
+      else this.crease = new Crease(m.crease, this.welcome, base, uvs, indices, tw, th, [skin]);
+    }
     // ?folds=0: none. The folds are computed from the positions on the CPU,
     // which COEFFS on the GPU never writes: there the skin stays unshaded.
     if (foldsWanted() && !(this.coeffs && this.coeffs.gpu)) {
@@ -348,6 +358,7 @@ export class AvatarView {
     if (c.gpu) {
       c.gpu.update(alpha);
       if (this.lipgap) this.lipgap.coeffs(alpha);
+      if (this.crease) this.crease.fromAlpha(c.psi, c.np, alpha);
       this.redraw = true;
     } else {
       coeffsPositions(c, this.base, alpha, this.geo.attributes.position.array);
@@ -759,6 +770,7 @@ export class AvatarView {
       this.geo.attributes.position.needsUpdate = true;
       if (this.folds) this.folds.update();
       if (this.lipgap) this.lipgap.follow(this.geo.attributes.position.array);
+      if (this.crease) this.crease.follow(this.geo.attributes.position.array);
       this.normals();
       this.dirty = false;
       this.redraw = true;
