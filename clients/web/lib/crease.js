@@ -61,7 +61,7 @@ export function creaseProblem(c, tw, th) {
 const GRID = gridVarying('creaseGrid', 'vCreaseGrid');
 // folds_brow.c's crease_col and crease_factor
 const FRAGMENT_HEAD = `
-uniform int creaseN[2];                       // samples of each eye (0: none drawn)
+uniform int creaseN[2];                       // samples of each eye (0: none drawn this frame)
 uniform vec2 creaseAt[${2 * CREASE_SAMPLES}];  // the moved crease, pixels
 uniform float creaseBrow[${2 * CREASE_SAMPLES}];   // the moved brow edge's row
 uniform float creaseS[${2 * CREASE_SAMPLES}];  // strengths
@@ -124,7 +124,6 @@ export class Crease {
       creaseP: { value: new THREE.Vector4(c.lineMm, c.shadowMm, c.creaseDark || 0, c.shadowDark || 0) },
       creaseBrowShade: { value: c.browShade || 0 },
     };
-    this.eyes.forEach((e, k) => { this.uniforms.creaseN.value[k] = e.n; });
     this.strengths = this.eyes.map((e) => new Float32Array(e.n));
     this.setDisp(() => [0, 0]);
     for (const mt of materials) {
@@ -187,6 +186,8 @@ export class Crease {
         u.creaseAt.value[o + i].set(cr[0] + dc[0] / sc, cr[1] + dc[1] / sr);
         u.creaseBrow.value[o + i] = br[1] + db[1] / sr;
       }
+      // an eye whose brow is not lowered: none, and no loop per fragment
+      u.creaseN.value[k] = this.strengths[k].some((s) => s > 0) ? n : 0;
     });
   }
 
