@@ -24,6 +24,7 @@ import { iou } from './eyes.mjs';
 const [outDir, src, serverExe] = process.argv.slice(2);
 const store = mkdtempSync(join(tmpdir(), 'omote-crease-store-'));
 const profile = mkdtempSync(join(tmpdir(), 'omote-chromium-'));
+mkdirSync(outDir, { recursive: true });
 const CREASE_DARK_OF = 0.8;
 // the band around the moved crease: mm above and below it (the line's
 // half width is folds_brow.c's 0.7 mm)
@@ -89,7 +90,6 @@ async function darkLine(page, png, band) {
   }, { b64: png.toString('base64'), band, of: CREASE_DARK_OF });
 }
 
-mkdirSync(outDir, { recursive: true });
 let server = null, browser = null;
 try {
   server = await startServer();
