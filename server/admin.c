@@ -102,6 +102,8 @@ admin_run(struct srv_job *job, struct srv_ring *ring)
 		malloc_trim(0);
 		return;
 	}
+	if (!j->srv->opt.folds)
+		srv_engine_drop_crease(j->engine);
 	j->mesh_init = srv_codec_mesh_init(j->engine, false);
 	j->basis_init = srv_codec_mesh_init(j->engine, true);
 	if (!j->mesh_init || !j->basis_init) {

@@ -524,6 +524,12 @@ srv_engine_geometry(const struct srv_engine *e, struct srv_geometry *g)
 }
 
 void
+srv_engine_drop_crease(struct srv_engine *e)
+{
+	e->crease.n_eyes = 0;
+}
+
+void
 srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m)
 {
 	m->vertex_count = e->nv;

@@ -115,6 +115,11 @@ struct srv_mesh_view {
 
 void srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m);
 
+/* The server's --no-folds: MeshInit carries no crease, so that the mesh
+ * modes' pages draw none either, as FRAME does not. Before the MeshInits
+ * are made, on the worker that made the engine. */
+void srv_engine_drop_crease(struct srv_engine *e);
+
 /*
  * The wire's quantisation of n pixels: range rho (mm) to SRV_RANGE_UNIT_MM
  * steps (0: no data), linear colour (3 n) to sRGB 8-bit. With `simd`, AVX2

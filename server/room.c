@@ -139,6 +139,8 @@ load_run(struct srv_job *job, struct srv_ring *ring)
 			      &j->engine, &j->code, j->msg,
 			      sizeof(j->msg)) < 0)
 		return;
+	if (!j->a->srv->opt.folds)
+		srv_engine_drop_crease(j->engine);
 	j->mesh_init = srv_codec_mesh_init(j->engine, false);
 	j->basis_init = srv_codec_mesh_init(j->engine, true);
 }

@@ -76,7 +76,46 @@ async def test_demo_prints_url_then_streams_after_not_ready():
     ok(f.WhichOneof("msg") == "frame" and f.frame.key and
        len(f.frame.range) == 512 * 450 * 2, "demo: a key frame follows")
     await ws.close()
+    m = await mesh_init(srv, token)
+    ok(m is not None and len(m.crease.eyes) == 2,
+       "demo: a MESH viewer's MeshInit carries both eyes' lid crease",
+       str(m.crease) if m else "no MeshInit")
     ok(srv.stop() == 0, "clean stop", srv.log_text()[-1500:])
+
+
+async def mesh_init(srv, token):
+    """The MeshInit a MESH viewer of the demo gets, once its precompute is
+    done (None if none comes)."""
+    for _ in range(600):
+        ws = await hello(srv, "demo", token, mode=pb.MESH)
+        env = await recv(ws, 60)
+        if env.WhichOneof("msg") == "welcome":
+            break
+        await ws.close()
+        await asyncio.sleep(0.2)
+    else:
+        return None
+    env = await recv(ws, 60)
+    await ws.close()
+    return env.mesh_init if env.WhichOneof("msg") == "mesh_init" else None
+
+
+async def test_no_folds_sends_no_crease():
+    if not have_demo:
+        skip("--no-folds: no crease in MeshInit", "core/data/demo missing")
+        return
+    env = {"HOME": tmp, "XDG_STATE_HOME": ""}
+    srv = Server(tmp=tmp, bare=True, env=env, args=["--no-folds"])
+    url = next((l for l in srv.lines if "web client" in l), "")
+    m = re.search(r"token=([0-9a-f]{32})", url)
+    ok(m, "--no-folds: prints the web client URL", "\n".join(srv.lines))
+    if m:
+        mi = await mesh_init(srv, m.group(1))
+        ok(mi is not None and mi.vertex_count > 0 and
+           not mi.HasField("crease"),
+           "--no-folds: the MESH viewer's MeshInit has no crease",
+           str(mi.crease) if mi else "no MeshInit")
+    ok(srv.stop() == 0, "--no-folds: clean stop", srv.log_text()[-1500:])
 
 
 async def test_tls_serves_https_and_wss():
@@ -111,5 +150,5 @@ async def test_tls_serves_https_and_wss():
 
 
 run([test_help_version, test_demo_prints_url_then_streams_after_not_ready,
-     test_tls_serves_https_and_wss])
+     test_no_folds_sends_no_crease, test_tls_serves_https_and_wss])
 cleanup(tmp)
