@@ -18,9 +18,10 @@
 // table goes out as '#' comments. --no-human runs face-api alone (half the
 // time). How long each judge took goes to stderr.
 import { readFileSync, writeFileSync, existsSync } from 'node:fs';
-import { dirname, join, resolve, extname } from 'node:path';
+import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import { LAUNCH, ORIGIN, offlinePage } from './page.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const args = process.argv.slice(2);
@@ -85,9 +86,6 @@ if (tap && !expected.some((x) => x.judge === 'human')) withHuman = false;
 // Files the page may load: the two packages' bundles and models, and the
 // renders (by index, so no path from a TSV reaches the page).
 const mods = join(here, 'node_modules', '@vladmandic');
-const ORIGIN = 'http://classifier.invalid';
-const TYPES = { '.js': 'text/javascript', '.json': 'application/json', '.bin': 'application/octet-stream',
-  '.png': 'image/png', '.html': 'text/html' };
 function fileFor(pathname) {
   let m;
   if (pathname === '/') return null;
@@ -108,29 +106,11 @@ function fileFor(pathname) {
 // tracker would, takes a third of the time but moves the probabilities by
 // up to 0.25 on the demo: the judge is that sensitive to its box.)
 const FRAME = 1.4, CROP = 320;
-const LAUNCH = { executablePath: '/usr/bin/chromium',
-  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-    '--disable-component-update', '--no-first-run'] };
 const browser = await chromium.launch(LAUNCH);
 let results = renders.map(() => ({ fa: null, hu: null }));
 let crops = [];
 let backend = null;
-async function newPage() {
-  const page = await browser.newPage();
-  page.on('console', (m) => { if (m.type() === 'error') console.error(`page: ${m.text()}`); });
-  page.on('pageerror', (e) => console.error(`page error: ${e.message}`));
-  await page.route('**/*', async (route) => {
-    const url = new URL(route.request().url());
-    if (url.origin !== ORIGIN) return route.abort();
-    const file = fileFor(url.pathname);
-    if (file === null) return route.fulfill({ status: 200, contentType: 'text/html', body: '<!doctype html><title>classifier</title>' });
-    if (!file || !existsSync(file)) return route.fulfill({ status: 404, body: 'not found' });
-    return route.fulfill({ status: 200, contentType: TYPES[extname(file)] || 'application/octet-stream',
-      body: readFileSync(file) });
-  });
-  await page.goto(ORIGIN + '/');
-  return page;
-}
+const newPage = () => offlinePage(browser, fileFor);
 const t0 = Date.now();
 try {
   // face-api (and the framing), in its own page: the two packages each
