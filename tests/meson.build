@@ -201,10 +201,12 @@ test('web-client', clients_bash,
 # crease down the back of the head (the texture's seam) in the mesh modes;
 # web-smoothing: the camera switch's smoothing of the weights; web-crease:
 # the upper-lid crease of ict's anger in MESH, BASIS and COEFFS where FRAME
-# draws it (MeshInit.crease), none in neutral
+# draws it (MeshInit.crease), none in neutral; web-teeth: the upper teeth in
+# ict's anger's mouth gap in MESH, BASIS and COEFFS where FRAME draws them
+# (lib/lipgap.js's TEETH, teeth.c's constants), none in neutral
 foreach t : [['web-coeffs', 'coeffs.test.mjs'], ['web-enrol', 'enrol.test.mjs'],
 	     ['web-seam', 'seam.test.mjs'], ['web-smoothing', 'smoothing.test.mjs'],
-	     ['web-crease', 'crease.test.mjs']]
+	     ['web-crease', 'crease.test.mjs'], ['web-teeth', 'teeth.test.mjs']]
 	test(t[0], clients_bash,
 		args: [files('browser/run.sh'), server_exe,
 		       meson.project_source_root(),

@@ -12,12 +12,11 @@
 // client draws) has none. The pictures: crease-{neutral,anger}-<page>.png.
 //   node crease.test.mjs OUTDIR SOURCE-ROOT SERVER
 // (run.sh's arguments: OMOTE_BROWSER_TEST=crease.test.mjs)
-import { spawn } from 'node:child_process';
-import { mkdtempSync, writeFileSync, mkdirSync } from 'node:fs';
+import { mkdtempSync, mkdirSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { done, installPixels, ok } from './lib.mjs';
-import { launchChromium, finish, note } from './harness.mjs';
+import { bandColumns, done, ok } from './lib.mjs';
+import { launchChromium, finish, note, startIctServer, sendWeight, ictPages, shootCanvas } from './harness.mjs';
 import { placeCamera } from './silhouette.mjs';
 import { iou } from './eyes.mjs';
 
@@ -30,28 +29,6 @@ const CREASE_DARK_OF = 0.8;
 // half width is folds_brow.c's 0.7 mm)
 const BAND_MM = 1.5;
 
-// omote-server with the built-in avatars: resolves with the ict links.
-function startServer() {
-  return new Promise((resolve, reject) => {
-    const proc = spawn(serverExe, ['--port', '0', '--store', store, '--web-root', join(src, 'clients/web')],
-      { stdio: ['ignore', 'pipe', 'pipe'] });
-    let out = '';
-    const timer = setTimeout(() => reject(new Error(`server printed no ict URL: ${out}`)), 60000);
-    const scan = (chunk) => {
-      out += chunk;
-      const t = out.match(/(http:\/\/\S+\/)\?avatar=ict&token=([0-9a-f]+)&view=([0-9a-f]+)/);
-      const demo = out.match(/view-only link (http:\/\/\S+\?avatar=demo&view=[0-9a-f]+)/);
-      if (t && demo) {
-        clearTimeout(timer);
-        resolve({ proc, pub: `${t[1]}?avatar=ict&token=${t[2]}`, view: `${t[1]}?avatar=ict&view=${t[3]}`, demo: demo[1] });
-      }
-    };
-    proc.stdout.on('data', scan);
-    proc.stderr.on('data', scan);
-    proc.on('exit', (code) => reject(new Error(`server exited (${code}): ${out}`)));
-  });
-}
-
 const until = async (page, fn, arg, ms = 180000) => page.waitForFunction(fn, arg, { timeout: ms, polling: 100 });
 
 // The line's pixels of a screenshot in a band that follows the crease:
@@ -60,54 +37,25 @@ const until = async (page, fn, arg, ms = 180000) => page.waitForFunction(fn, arg
 // times the column's 90th percentile luma in the band (a line across the
 // band, not the folds' broad shade or the light), as indices.
 async function darkLine(page, png, band) {
-  await installPixels(page);
-  return page.evaluate(async ({ b64, band, of }) => {
-    const { w, h, d } = await window.omotePixels(b64);
-    const at = (pts, x) => {
-      for (let i = 1; i < pts.length; i++) {
-        const [x0, y0] = pts[i - 1], [x1, y1] = pts[i];
-        if ((x - x0) * (x - x1) <= 0 && x0 !== x1) return y0 + (x - x0) / (x1 - x0) * (y1 - y0);
-      }
-      return NaN;
-    };
-    const dark = [];
-    let px = 0;
-    const xa = Math.ceil(Math.max(band.top[0][0], band.bot[0][0]));
-    const xb = Math.floor(Math.min(band.top[band.top.length - 1][0], band.bot[band.bot.length - 1][0]));
-    for (let x = Math.max(0, xa); x <= Math.min(w - 1, xb); x++) {
-      const y0 = Math.max(0, Math.round(at(band.top, x))), y1 = Math.min(h - 1, Math.round(at(band.bot, x)));
-      if (!(y1 > y0)) continue;
-      const col = [];
-      for (let y = y0; y <= y1; y++) {
-        const i = (y * w + x) * 4;
-        col.push(0.2126 * d[i] + 0.7152 * d[i + 1] + 0.0722 * d[i + 2]);
-      }
-      const ref = col.slice().sort((a, b) => a - b)[Math.floor(0.9 * (col.length - 1))];
-      col.forEach((l, j) => { if (l < of * ref) dark.push((y0 + j) * w + x); });
-      px += col.length;
-    }
-    return { dark, px };
-  }, { b64: png.toString('base64'), band, of: CREASE_DARK_OF });
+  const dark = [];
+  let px = 0;
+  for (const { x, y0, rgb, w } of await bandColumns(page, png, band)) {
+    if (rgb.length < 6) continue;
+    const col = [];
+    for (let j = 0; j < rgb.length; j += 3) col.push(0.2126 * rgb[j] + 0.7152 * rgb[j + 1] + 0.0722 * rgb[j + 2]);
+    const ref = col.slice().sort((a, b) => a - b)[Math.floor(0.9 * (col.length - 1))];
+    col.forEach((l, j) => { if (l < CREASE_DARK_OF * ref) dark.push((y0 + j) * w + x); });
+    px += col.length;
+  }
+  return { dark, px };
 }
 
 let server = null, browser = null;
 try {
-  server = await startServer();
+  server = await startIctServer(serverExe, store, join(src, 'clients/web'));
   ok(true, 'server prints the ict avatar\'s links', server.pub);
   browser = await launchChromium(profile, 800, 600);
-  const open = async (url) => { const p = await browser.newPage(); await p.goto(url); return p; };
-  const pub = await open(`${server.pub}&mode=mesh`);
-  const pages = {
-    FRAME: await open(`${server.view}&mode=frame`),
-    MESH: pub,
-    BASIS: await open(`${server.view}&mode=basis`),
-    'COEFFS (GPU)': await open(`${server.view}&mode=coeffs`),
-    'COEFFS (CPU)': await open(`${server.view}&mode=coeffs&coeffs=cpu`),
-    'crease=0': await open(`${server.view}&mode=mesh&crease=0`),
-  };
-  const all = Object.values(pages);
-  for (const p of all) await until(p, () => window.omote && window.omote.ready && window.omote.frames > 0);
-  await until(pub, () => window.omote.canPublish);
+  const { pub, pages, all } = await ictPages(browser, server, { 'crease=0': 'mode=mesh&crease=0' });
   ok(await pages['COEFFS (GPU)'].evaluate(() => window.omote.coeffsPath) === 'gpu', 'a COEFFS page on the GPU');
   ok(await pages['COEFFS (CPU)'].evaluate(() => window.omote.coeffsPath) === 'cpu', 'a COEFFS page on the CPU');
   const info = await pub.evaluate(async () => {
@@ -141,7 +89,8 @@ try {
   ok(refusals[0] === '' && refusals.slice(1).every((r) => r.startsWith('MeshInit.crease: ')),
     'the page accepts the server\'s MeshInit.crease and refuses a wrong one (sizes, sides, ranges)',
     refusals.slice(1).join('; '));
-  const demo = await open(`${server.demo}&mode=mesh`);
+  const demo = await browser.newPage();
+  await demo.goto(`${server.demo}&mode=mesh`);
   await until(demo, () => window.omote && window.omote.ready && window.omote.frames > 0);
   const demoInfo = await demo.evaluate(async () => {
     const { envelope } = await import('./lib/wire.js');
@@ -163,24 +112,11 @@ try {
     await placeCamera(p, cam);
   }
 
-  const shot = async (p, name) => {
-    await p.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
-    const b = await p.locator('#view canvas').screenshot();
-    writeFileSync(join(outDir, `crease-${name}.png`), b);
-    return b;
-  };
+  const shot = (p, name) => shootCanvas(p, join(outDir, `crease-${name}.png`));
+
   const tag = (name) => name.toLowerCase().replace(/[^a-z0-9]+/g, '-').replace(/-$/, '');
   const expression = async (w, label) => {
-    const before = await pub.evaluate(() => window.omote.sentSeq);
-    await pub.evaluate((w) => {
-      const s = document.getElementById('w-anger');
-      s.value = String(w);
-      s.dispatchEvent(new Event('input'));
-    }, w);
-    await until(pub, (b) => window.omote.sentSeq > b, before);
-    const seq = await pub.evaluate(() => window.omote.sentSeq);
-    for (const p of all) await until(p, (s) => window.omote.lastFrameSeq >= s, seq);
-    await new Promise((r) => setTimeout(r, 1500));   // every page drew it
+    await sendWeight(pub, all, 'anger', w);
     const nos = await Promise.all(all.map((p) => p.evaluate(() => window.omote.lastFrameNo)));
     ok(nos.every((n) => n === nos[0]), `${label}: every page shows the same frame`, nos.join(' '));
     const shots = {};

@@ -38,3 +38,31 @@ export async function installPixels(page) {
     };
   });
 }
+
+// The pixels of a screenshot in a band (its top and bottom edges as
+// screen points, ascending x, linear between them): per screen column x
+// inside both edges, its rows y0 .. y0 + n - 1 as sRGB bytes rgb (3 n).
+export async function bandColumns(page, png, band) {
+  await installPixels(page);
+  return page.evaluate(async ({ b64, band }) => {
+    const { w, h, d } = await window.omotePixels(b64);
+    const at = (pts, x) => {
+      for (let i = 1; i < pts.length; i++) {
+        const [x0, y0] = pts[i - 1], [x1, y1] = pts[i];
+        if ((x - x0) * (x - x1) <= 0 && x0 !== x1) return y0 + (x - x0) / (x1 - x0) * (y1 - y0);
+      }
+      return NaN;
+    };
+    const cols = [];
+    const xa = Math.ceil(Math.max(band.top[0][0], band.bot[0][0]));
+    const xb = Math.floor(Math.min(band.top[band.top.length - 1][0], band.bot[band.bot.length - 1][0]));
+    for (let x = Math.max(0, xa); x <= Math.min(w - 1, xb); x++) {
+      const y0 = Math.max(0, Math.round(at(band.top, x))), y1 = Math.min(h - 1, Math.round(at(band.bot, x)));
+      if (!(y1 >= y0)) continue;
+      const rgb = [];
+      for (let y = y0; y <= y1; y++) rgb.push(d[(y * w + x) * 4], d[(y * w + x) * 4 + 1], d[(y * w + x) * 4 + 2]);
+      cols.push({ x, y0, rgb, w });
+    }
+    return cols;
+  }, { b64: png.toString('base64'), band });
+}

@@ -19,6 +19,19 @@
 // A server without MeshInit.slit (older), or ?slit=0: the slit is guessed
 // from the mesh outline (mouthChains' sizes) and the colour sampled from
 // the texture, as before.
+//
+// The upper teeth (issue 20; FRAME's core/warp/teeth.c): where the upper
+// lip rose TEETH.partMm or more off the slit, the strip shows the upper
+// row of teeth instead of the lip: fixed to the skull, their edge
+// TEETH.edgeMm under the neutral slit, crowns TEETH.crownMm tall (so up to
+// crownMm - edgeMm above the slit; past it the lip's colour again), ivory
+// in the lip's shadow over TEETH.lipShadowMm under its edge and darker
+// toward the corners. TEETH mirrors teeth.c's #defines (a mirror, not a
+// wire field: web-teeth compares the two). Not drawn here yet: the lower
+// row and the cavity below the slit (they need the lower lip's and the
+// chin's motion, which COEFFS's strip does not compute) and the one-pixel
+// lines between the front teeth; FRAME's parting also counts the lower
+// lip's drop, here only the upper lip's rise.
 import * as THREE from 'three';
 import { coeffsPositions } from '../coeffs.js';
 import { outlineNeighbours } from './refine.js';
@@ -27,6 +40,17 @@ import { outlineNeighbours } from './refine.js';
 const RECESS_MM = 6, LIP_SAMPLE_MM = [1.5, 2.5, 3.5], LIP_SHADE = 0.35, LIP_SHADE_MM = 4;
 const CAVITY_RGB = [0.035, 0.008, 0.006];
 const OVERLAP_MM = 3;
+// core/warp/teeth.c's TEETH_* and tooth_rgb (linear), compared with it by
+// tests/browser/teeth.test.mjs
+export const TEETH = {
+  edgeMm: 1.5, overbiteMm: 2.0, crownMm: 8.0, partMm: 1.0, lipShadowMm: 1.5,
+  lowerShade: 0.75, cornerIn: 0.35, cornerDark: 0.15, rgb: [0.70, 0.64, 0.50],
+  gapDark: 0.3,   // the lines between teeth: not drawn here (see above)
+};
+const smooth01 = (x) => { x = Math.min(Math.max(x, 0), 1); return x * x * (3 - 2 * x); };
+// rows a column: the slit, two along the teeth, the teeth's top twice (the
+// tooth's colour, then the lip's), the upper lip's edge + OVERLAP_MM
+const ROWS = 5;
 // the lips' outline vertices at most this many rows from the server's slit
 const NEAR_ROWS = 3;
 
@@ -172,17 +196,24 @@ export class LipGap {
         }
       }
     });
-    // three rows a column: the slit, LIP_SHADE_MM above it (or the top
-    // when nearer), the upper lip's edge
+    // the arch's turn (teeth.c tooth_shade): full light inside cornerIn of
+    // the slit's half width, cornerDark of it left at the corners
+    const c0 = this.columns[0], c1 = this.columns[n - 1], mid = (c0 + c1) / 2, half = Math.abs(c1 - c0) / 2;
+    this.arch = this.columns.map((c) => {
+      const u = half > 0 ? Math.abs(c - mid) / half : 1;
+      return 1 - (1 - TEETH.cornerDark) * smooth01((u - TEETH.cornerIn) / (1 - TEETH.cornerIn));
+    });
+    this.teethShown = new Uint8Array(n);
+    // ROWS rows a column (place)
     const geo = new THREE.BufferGeometry();
-    this.pos = new Float32Array(n * 9);
-    this.col = new Float32Array(n * 9);
+    this.pos = new Float32Array(n * ROWS * 3);
+    this.col = new Float32Array(n * ROWS * 3);
     geo.setAttribute('position', new THREE.BufferAttribute(this.pos, 3));
     geo.setAttribute('color', new THREE.BufferAttribute(this.col, 3));
     const idx = [];
     for (let i = 0; i + 1 < n; i++) {
-      for (let j = 0; j < 2; j++) {
-        const a = i * 3 + j, b = (i + 1) * 3 + j;
+      for (let j = 0; j + 1 < ROWS; j++) {
+        const a = i * ROWS + j, b = (i + 1) * ROWS + j;
         idx.push(a, b, b + 1, a, b + 1, a + 1);
       }
     }
@@ -218,21 +249,30 @@ export class LipGap {
   }
 
   place(pos, at) {
-    const P = this.pos, C = this.col, B = this.bottom, L = this.lip, SM = this.shadeMm;
+    const P = this.pos, C = this.col, B = this.bottom, L = this.lip, SM = this.shadeMm, R3 = ROWS * 3;
     const shade = (d) => 1 - this.shade * Math.max(1 - d / SM, 0);
+    const top = [0, 0, 0], crownTop = TEETH.crownMm - TEETH.edgeMm;
     at.forEach((v, i) => {
-      const o = i * 9;
-      recessed(P, o + 6, pos[v * 3], pos[v * 3 + 1], pos[v * 3 + 2], this.recess);
-      P.set(B.subarray(i * 3, i * 3 + 3), o);
+      const o = i * R3;
+      recessed(top, 0, pos[v * 3], pos[v * 3 + 1], pos[v * 3 + 2], this.recess);
       // how far the lip's edge is above the slit (mm, 0 when below); the
       // top goes OVERLAP_MM further up, behind the lip, so that no ray
       // from a camera below the lip passes over the recessed strip's top
-      const d = Math.max(P[o + 7] - P[o + 1], 0);
-      P[o + 7] += OVERLAP_MM;
-      const h = Math.max(P[o + 7] - P[o + 1], 1e-6), f = Math.min(SM / h, 1);
-      for (let k = 0; k < 3; k++) P[o + 3 + k] = P[o + k] + f * (P[o + 6 + k] - P[o + k]);
-      const g = [shade(0), shade(Math.min(d, SM)), shade(d + OVERLAP_MM)];
-      for (let j = 0; j < 3; j++) for (let k = 0; k < 3; k++) C[o + j * 3 + k] = L[i * 3 + k] * g[j];
+      const d = Math.max(top[1] - B[i * 3 + 1], 0);
+      top[1] += OVERLAP_MM;
+      const h = Math.max(top[1] - B[i * 3 + 1], 1e-6);
+      const teeth = d >= TEETH.partMm, t2 = Math.min(d, crownTop);
+      this.teethShown[i] = teeth ? 1 : 0;
+      const hs = teeth ? [0, Math.min(Math.max(d - TEETH.lipShadowMm, 0), crownTop), t2, t2, d + OVERLAP_MM] :
+        [0, d / 3, 2 * d / 3, d, d + OVERLAP_MM];
+      const tooth = (y) => this.arch[i] * (0.45 + 0.55 * smooth01((d - y) / TEETH.lipShadowMm));
+      hs.forEach((y, j) => {
+        const f = Math.min(y / h, 1);
+        for (let k = 0; k < 3; k++) P[o + j * 3 + k] = B[i * 3 + k] + f * (top[k] - B[i * 3 + k]);
+        const isTooth = teeth && (j < 3 || d <= crownTop);
+        const g = isTooth ? tooth(Math.min(y, d)) : shade(y);
+        for (let k = 0; k < 3; k++) C[o + j * 3 + k] = (isTooth ? TEETH.rgb[k] : L[i * 3 + k]) * g;
+      });
     });
     this.geo.attributes.position.needsUpdate = true;
     this.geo.attributes.color.needsUpdate = true;

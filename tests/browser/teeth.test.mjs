@@ -1,0 +1,134 @@
+// Browser test of the upper teeth in the mesh modes (issue 20; lib/lipgap.js
+// drawing what FRAME's core/warp/teeth.c draws where the lips part): the
+// real omote-server with its built-in avatar `ict` (whose anger lifts the
+// upper lip off the slit), Debian's chromium (software WebGL2) driven by
+// playwright-core. One close camera in front of the mouth; a band over the
+// server's neutral slit (MeshInit.slit: from the teeth's top, crownMm -
+// edgeMm above it, to 1 mm under it), placed on screen by the FRAME page's
+// own surface. In the band, "tooth" pixels are light and unsaturated
+// (ivory: green at least TOOTH_G of red, blue at least TOOTH_B of red, luma
+// at least TOOTH_LUMA), unlike the lips' red or the cavity's dark. In anger
+// FRAME has them; MESH, BASIS, COEFFS on the GPU and on the CPU must have
+// them too, where FRAME's are (overlap), and none in neutral. lipgap.js's
+// TEETH mirrors teeth.c's #defines: compared here with the source. The
+// pictures: teeth-{neutral,anger}-<page>.png.
+//   node teeth.test.mjs OUTDIR SOURCE-ROOT SERVER
+// (run.sh's arguments: OMOTE_BROWSER_TEST=teeth.test.mjs)
+import { mkdtempSync, mkdirSync, readFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { bandColumns, done, ok } from './lib.mjs';
+import { launchChromium, finish, note, startIctServer, sendWeight, ictPages, shootCanvas } from './harness.mjs';
+import { placeCamera } from './silhouette.mjs';
+import { iou } from './eyes.mjs';
+
+const [outDir, src, serverExe] = process.argv.slice(2);
+const store = mkdtempSync(join(tmpdir(), 'omote-teeth-store-'));
+const profile = mkdtempSync(join(tmpdir(), 'omote-chromium-'));
+mkdirSync(outDir, { recursive: true });
+const TOOTH_G = 0.85, TOOTH_B = 0.65, TOOTH_LUMA = 70;
+
+// teeth.c's #define TEETH_EDGE_MM 1.5 ... as { edgeMm: 1.5, ... } and its
+// tooth_rgb as rgb
+function coreTeeth() {
+  const c = readFileSync(join(src, 'core/warp/teeth.c'), 'utf8'), out = {};
+  for (const [, name, v] of c.matchAll(/^#define TEETH_([A-Z_]+)\s+([-0-9.]+)f?\b/gm)) {
+    out[name.toLowerCase().replace(/_([a-z])/g, (_, ch) => ch.toUpperCase())] = Number(v);
+  }
+  const rgb = c.match(/tooth_rgb\[3\]\s*=\s*\{([^}]*)\}/);
+  if (rgb) out.rgb = rgb[1].split(',').map((x) => parseFloat(x));
+  return out;
+}
+
+// The tooth pixels of a screenshot in a band (top and bottom edges as
+// screen points, ascending x, linear between them), as indices.
+async function toothPixels(page, png, band) {
+  const teeth = [];
+  let px = 0;
+  for (const { x, y0, rgb, w } of await bandColumns(page, png, band)) {
+    for (let j = 0; j < rgb.length; j += 3, px++) {
+      const R = rgb[j], G = rgb[j + 1], B = rgb[j + 2];
+      if (G >= TOOTH_G * R && B >= TOOTH_B * R && B <= G + 8 && 0.2126 * R + 0.7152 * G + 0.0722 * B >= TOOTH_LUMA) {
+        teeth.push((y0 + j / 3) * w + x);
+      }
+    }
+  }
+  return { teeth, px };
+}
+
+let server = null, browser = null;
+try {
+  server = await startIctServer(serverExe, store, join(src, 'clients/web'));
+  browser = await launchChromium(profile, 800, 600);
+  const { pub, pages, all } = await ictPages(browser, server);
+
+  const mirror = await pub.evaluate(async () => (await import('./lib/lipgap.js')).TEETH);
+  const core = coreTeeth();
+  const keys = Object.keys(core);
+  ok(keys.length >= 9 && keys.every((k) => JSON.stringify(mirror[k]) === JSON.stringify(core[k])) &&
+     Object.keys(mirror).every((k) => k in core),
+  "lipgap.js's TEETH is core/warp/teeth.c's constants", JSON.stringify(core));
+  for (const name of ['MESH', 'BASIS', 'COEFFS (GPU)', 'COEFFS (CPU)']) {
+    ok(await pages[name].evaluate(() => window.omote.view.lipgap?.source === 'server'), `the ${name} page draws the lip strip on the server's slit`);
+  }
+
+  // the camera: in front of the mouth, close, the panel hidden
+  const slit = await pub.evaluate(() => {
+    const v = window.omote.view, L = v.lipgap, W = v.welcome;
+    return { c0: L.server.firstColumn, rows: L.server.rows, top: W.topYMm, pitch: W.pitchMm };
+  });
+  const y = slit.top - slit.rows.reduce((a, b) => a + b, 0) / slit.rows.length * slit.pitch;
+  for (const p of all) {
+    await p.getByRole('button', { name: 'hide', exact: true }).click();
+    await placeCamera(p, { pos: [0, y, 230], target: [0, y, 0] });
+  }
+  const shot = (p, name) => shootCanvas(p, join(outDir, `teeth-${name}.png`));
+
+  const tag = (name) => name.toLowerCase().replace(/[^a-z0-9]+/g, '-').replace(/-$/, '');
+  const expression = async (w, label) => {
+    await sendWeight(pub, all, 'anger', w);
+    const shots = {};
+    for (const [name, p] of Object.entries(pages)) shots[name] = await shot(p, `${label}-${tag(name)}`);
+    return shots;
+  };
+  const teethShown = () => Promise.all(['MESH', 'BASIS', 'COEFFS (GPU)', 'COEFFS (CPU)'].map((n) =>
+    pages[n].evaluate(() => Array.from(window.omote.view.lipgap.teethShown).reduce((a, b) => a + b, 0))));
+  const neutral = await expression(0.01, 'neutral');
+  const shownNeutral = await teethShown();
+  const anger = await expression(1, 'anger');
+  const shown = await teethShown();
+  ok(shownNeutral.every((n) => n === 0) && shown.every((n) => n > 0.5 * slit.rows.length),
+    'the strip shows teeth in anger\'s raised lip, none in neutral',
+    `strip columns with teeth: anger ${shown.join(' ')}, neutral ${shownNeutral.join(' ')} (MESH, BASIS, COEFFS GPU, CPU) of ${slit.rows.length}`);
+
+  // the band over the slit, on FRAME's surface
+  const crown = mirror.crownMm - mirror.edgeMm;
+  const edge = (dmm) => pages.FRAME.evaluate((pts) => pts.map(([c, r]) => {
+    const p = window.omote.gridToScreen(c, r), rc = window.omote.view.renderer.domElement.getBoundingClientRect();
+    return [p.x - rc.left, p.y - rc.top];
+  }).sort((a, b) => a[0] - b[0]), slit.rows.map((r, k) => [slit.c0 + k, r + dmm / slit.pitch]));
+  const band = { top: await edge(-(crown + 0.5)), bot: await edge(1) };
+  const res = {};
+  for (const name of Object.keys(pages)) {
+    const N = await toothPixels(pages.FRAME, neutral[name], band), A = await toothPixels(pages.FRAME, anger[name], band);
+    res[name] = { n: N.teeth, a: A.teeth, px: A.px };
+  }
+  const F = res.FRAME;
+  ok(F.a.length > 30 && F.n.length < 0.1 * F.a.length, 'FRAME draws teeth in anger, none in neutral',
+    `band x ${band.top[0][0].toFixed(0)}-${band.top[band.top.length - 1][0].toFixed(0)} (${F.px} px): ` +
+    `anger ${F.a.length} tooth px, neutral ${F.n.length}`);
+  for (const name of ['MESH', 'BASIS', 'COEFFS (GPU)', 'COEFFS (CPU)']) {
+    const M = res[name], o = iou(F.a, M.a);
+    ok(M.a.length > 0.5 * F.a.length && M.a.length < 2 * F.a.length && o > 0.4 && M.n.length < 0.1 * F.a.length,
+      `${name}: tooth pixels where FRAME's are in anger, none in neutral`,
+      `anger ${M.a.length} tooth px (FRAME ${F.a.length}), overlap ${o.toFixed(2)}; neutral ${M.n.length}`);
+  }
+  const errs = await Promise.all(all.map((p) => p.evaluate(() => window.omote.errors.length)));
+  ok(errs.every((n) => n === 0), 'no error on any page', errs.join(' '));
+  note(`pictures: ${outDir}/teeth-{neutral,anger}-{frame,mesh,basis,coeffs-gpu,coeffs-cpu}.png`);
+} catch (e) {
+  ok(false, `browser run: ${e.message}`);
+} finally {
+  await finish(browser, server, profile, store);
+}
+done();
