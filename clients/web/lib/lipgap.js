@@ -23,15 +23,17 @@
 // The upper teeth (issue 20; FRAME's core/warp/teeth.c): where the upper
 // lip rose TEETH.partMm or more off the slit, the strip shows the upper
 // row of teeth instead of the lip: fixed to the skull, their edge
-// TEETH.edgeMm under the neutral slit, crowns TEETH.crownMm tall (so up to
-// crownMm - edgeMm above the slit; past it the lip's colour again), ivory
-// in the lip's shadow over TEETH.lipShadowMm under its edge and darker
-// toward the corners. TEETH mirrors teeth.c's #defines (a mirror, not a
-// wire field: web-teeth compares the two). Not drawn here yet: the lower
-// row and the cavity below the slit (they need the lower lip's and the
-// chin's motion, which COEFFS's strip does not compute) and the one-pixel
-// lines between the front teeth; FRAME's parting also counts the lower
-// lip's drop, here only the upper lip's rise.
+// TEETH.edgeMm under the neutral slit (the strip goes down to it, behind
+// the lower lip, so an opening jaw uncovers it), crowns TEETH.crownMm tall
+// (so up to crownMm - edgeMm above the slit; past it the lip's colour
+// again), ivory in the lip's shadow over TEETH.lipShadowMm under its edge
+// and darker toward the corners. The lips' parting is the upper lip's rise
+// plus the lower lip's drop (its vertex at each column; COEFFS computes
+// both from alpha). TEETH mirrors teeth.c's #defines (a mirror, not a wire
+// field: web-teeth compares the two). Not drawn here yet: the lower row
+// riding the chin (the page has no chin point: a MeshInit field) and the
+// one-pixel lines between the front teeth; below the upper teeth' edge
+// the mesh's inner side stays the dark cavity.
 import * as THREE from 'three';
 import { coeffsPositions } from '../coeffs.js';
 import { outlineNeighbours } from './refine.js';
@@ -48,9 +50,10 @@ export const TEETH = {
   gapDark: 0.3,   // the lines between teeth: not drawn here (see above)
 };
 const smooth01 = (x) => { x = Math.min(Math.max(x, 0), 1); return x * x * (3 - 2 * x); };
-// rows a column: the slit, two along the teeth, the teeth's top twice (the
-// tooth's colour, then the lip's), the upper lip's edge + OVERLAP_MM
-const ROWS = 5;
+// rows a column: the upper teeth's edge (edgeMm under the slit), the slit,
+// two along the teeth, the teeth's top twice (the tooth's colour, then the
+// lip's), the upper lip's edge + OVERLAP_MM
+const ROWS = 6;
 // the lips' outline vertices at most this many rows from the server's slit
 const NEAR_ROWS = 3;
 
@@ -175,6 +178,10 @@ export class LipGap {
     this.columns = at.map((e) => e.c);
     this.slitRows = at.map((e) => e.s);
     this.top = at.map((e) => e.u);
+    // the lower lip's vertex at each column and its neutral height: how
+    // far it dropped counts in the lips' parting, as FRAME's does
+    this.low = at.map((e) => e.l);
+    this.lowY = this.low.map((v) => base[v * 3 + 1]);
     this.bottom = new Float32Array(n * 3);
     this.lip = new Float32Array(n * 3);
     const lin = new Float32Array(256).map((_, b) => linear(b));
@@ -228,27 +235,28 @@ export class LipGap {
   // vertices' Psi rows), c as coeffsSetup gave it, base the neutral mesh.
   coeffsSetup(c, base) {
     if (!this.mesh) return;
-    const k = this.top.length, psi = new Float32Array(k * c.np), b = new Float32Array(k * 3);
-    this.top.forEach((v, i) => {
+    const v2 = [...this.top, ...this.low], k = v2.length, psi = new Float32Array(k * c.np), b = new Float32Array(k * 3);
+    v2.forEach((v, i) => {
       psi.set(c.psi.subarray(v * c.np, (v + 1) * c.np), i * c.np);
       b.set(base.subarray(v * 3, v * 3 + 3), i * 3);
     });
-    this.sub = { ...c, n: k, psi, base: b, out: new Float32Array(k * 3), at: this.top.map((_, i) => i) };
+    this.sub = { ...c, n: k, psi, base: b, out: new Float32Array(k * 3), at: this.top.map((_, i) => i),
+      low: this.low.map((_, i) => this.top.length + i) };
   }
 
   coeffs(alpha) {
     const s = this.sub;
     if (!s) return;
     coeffsPositions(s, s.base, alpha, s.out);
-    this.place(s.out, s.at);
+    this.place(s.out, s.at, s.low);
   }
 
   // The strip for the positions drawn (MESH, BASIS, COEFFS on the CPU).
   follow(pos) {
-    if (this.mesh) this.place(pos, this.top);
+    if (this.mesh) this.place(pos, this.top, this.low);
   }
 
-  place(pos, at) {
+  place(pos, at, low) {
     const P = this.pos, C = this.col, B = this.bottom, L = this.lip, SM = this.shadeMm, R3 = ROWS * 3;
     const shade = (d) => 1 - this.shade * Math.max(1 - d / SM, 0);
     const top = [0, 0, 0], crownTop = TEETH.crownMm - TEETH.edgeMm;
@@ -261,17 +269,23 @@ export class LipGap {
       const d = Math.max(top[1] - B[i * 3 + 1], 0);
       top[1] += OVERLAP_MM;
       const h = Math.max(top[1] - B[i * 3 + 1], 1e-6);
-      const teeth = d >= TEETH.partMm, t2 = Math.min(d, crownTop);
+      // the lips' parting: the upper lip's rise and the lower lip's drop
+      const drop = Math.max(this.lowY[i] - pos[low[i] * 3 + 1], 0);
+      const teeth = d + drop >= TEETH.partMm, t2 = Math.min(d, crownTop);
       this.teethShown[i] = teeth ? 1 : 0;
-      const hs = teeth ? [0, Math.min(Math.max(d - TEETH.lipShadowMm, 0), crownTop), t2, t2, d + OVERLAP_MM] :
-        [0, d / 3, 2 * d / 3, d, d + OVERLAP_MM];
+      const hs = teeth ? [-TEETH.edgeMm, 0, Math.min(Math.max(d - TEETH.lipShadowMm, 0), crownTop), t2, t2, d + OVERLAP_MM] :
+        [-TEETH.edgeMm, 0, d / 3, 2 * d / 3, d, d + OVERLAP_MM];
       const tooth = (y) => this.arch[i] * (0.45 + 0.55 * smooth01((d - y) / TEETH.lipShadowMm));
       hs.forEach((y, j) => {
-        const f = Math.min(y / h, 1);
+        // under the slit straight down (the upper teeth are the skull's),
+        // above it toward the upper lip's edge
+        const f = Math.min(Math.max(y, 0) / h, 1);
         for (let k = 0; k < 3; k++) P[o + j * 3 + k] = B[i * 3 + k] + f * (top[k] - B[i * 3 + k]);
-        const isTooth = teeth && (j < 3 || d <= crownTop);
-        const g = isTooth ? tooth(Math.min(y, d)) : shade(y);
-        for (let k = 0; k < 3; k++) C[o + j * 3 + k] = (isTooth ? TEETH.rgb[k] : L[i * 3 + k]) * g;
+        P[o + j * 3 + 1] += Math.min(y, 0);
+        const isTooth = teeth && (j < 4 || d <= crownTop);
+        const g = isTooth ? tooth(Math.min(y, d)) : shade(Math.max(y, 0));
+        const rgb = isTooth ? TEETH.rgb : j === 0 ? CAVITY_RGB : L.subarray(i * 3, i * 3 + 3);
+        for (let k = 0; k < 3; k++) C[o + j * 3 + k] = rgb[k] * (j === 0 && !isTooth ? 1 : g);
       });
     });
     this.geo.attributes.position.needsUpdate = true;
