@@ -105,9 +105,12 @@ export function shoulder(page, png, er, el, maxY, from = 60, width = 180) {
   return outline(page, png, y0, maxY, Math.max(0, left.x - from - width), left.x - from, 0, true);
 }
 
-// The open mouth's dark cavity of two screenshots (a mesh-like mode's, a,
+// The open mouth's inside of two screenshots (a mesh-like mode's, a,
 // against FRAME's, b, from one camera) in a box (CSS px): per column of
-// the box the top and bottom of its dark pixels (luma < 60); their count
+// the box the top and bottom of its dark pixels (luma < 60) or teeth (light
+// and unsaturated, as teeth.test.mjs counts them: FRAME draws both rows of
+// core/warp/teeth.c inside the lips, the mesh modes the upper row, so the
+// lips' outline is what the two share); their count
 // in each, the overlap of the two dark sets over their union (IoU), the
 // mean distance of a's top and bottom edges to b's (columns both have) and
 // each edge's roughness: the mean |second difference| along the columns
@@ -117,7 +120,11 @@ export async function cavity(page, a, b, box) {
   return page.evaluate(async ({ a64, b64, box }) => {
     const A = await window.omotePixels(a64), B = await window.omotePixels(b64);
     const [x0, y0, x1, y1] = box.map(Math.round);
-    const dark = (P, x, y) => { const i = (y * P.w + x) * 4; return 0.3 * P.d[i] + 0.59 * P.d[i + 1] + 0.11 * P.d[i + 2] < 60; };
+    const dark = (P, x, y) => {
+      const i = (y * P.w + x) * 4, R = P.d[i], G = P.d[i + 1], B = P.d[i + 2];
+      return 0.3 * R + 0.59 * G + 0.11 * B < 60 ||
+        (G >= 0.85 * R && B >= 0.65 * R && B <= G + 8 && 0.2126 * R + 0.7152 * G + 0.0722 * B >= 70);
+    };
     const edges = (P) => {
       const top = [], bot = [];
       let n = 0;
