@@ -593,8 +593,12 @@ synth_submit(struct srv_avatar *a)
 		/* due at the end of this iteration: the emotions still to be
 		 * read in it only update a->live (busy), as for a queued job */
 		a->busy = true;
-		a->due_next = s->due;
-		s->due = a;
+		a->due_next = NULL;
+		if (s->due_last)
+			s->due_last->due_next = a;
+		else
+			s->due = a;
+		s->due_last = a;
 		srv_avatar_ref(a);
 		return;
 	}
@@ -665,32 +669,22 @@ srv_avatar_flush(struct srv *s)
 	if (!s->due)
 		return;
 	/* every avatar's outputs of this iteration in batches of
-	 * SRV_FANOUT_CHUNK sends, sent as the loop goes (fanout.h) */
+	 * SRV_FANOUT_CHUNK sends, sent as the loop goes (fanout.h), in the
+	 * order their emotions were read: a burst's first emotion does not
+	 * wait for every later avatar's solve */
 	srv_fanout_begin(s->fanout);
 	while (s->due) {
-		struct srv_avatar *first = NULL;
+		struct srv_avatar *a = s->due;
 
-		/* in the order their emotions were read (s->due is the
-		 * reverse): a burst's first emotion does not wait for every
-		 * later avatar's solve */
-		while (s->due) {
-			struct srv_avatar *a = s->due;
-
-			s->due = a->due_next;
-			a->due_next = first;
-			first = a;
-		}
-		while (first) {
-			struct srv_avatar *a = first;
-
-			first = a->due_next;
-			a->due_next = NULL;
-			a->busy = false;
-			s->flushing = true;
-			synth_submit(a);	/* may run it, or queue it */
-			s->flushing = false;
-			srv_avatar_unref(a);
-		}
+		s->due = a->due_next;
+		if (!s->due)
+			s->due_last = NULL;
+		a->due_next = NULL;
+		a->busy = false;
+		s->flushing = true;
+		synth_submit(a);	/* may run it, or queue it for a worker */
+		s->flushing = false;
+		srv_avatar_unref(a);
 	}
 	srv_fanout_end(s->fanout);
 }

@@ -66,7 +66,9 @@ struct srv {
 	char server_id[64];
 	struct srv_avatar *avatars;	/* srv.avatars, by srv_avatar.next */
 	struct srv_avatar *due;		/* frames for srv_avatar_flush, by
-					 * srv_avatar.due_next, referenced */
+					 * srv_avatar.due_next, referenced,
+					 * first in first out */
+	struct srv_avatar *due_last;	/* the last of them (NULL: none) */
 	bool flushing;			/* in srv_avatar_flush */
 	struct srv_fanout *fanout;	/* batched sends, or NULL (fanout.h) */
 	struct srv_session *sessions;	/* srv.sessions, doubly linked */
