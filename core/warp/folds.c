@@ -20,6 +20,7 @@
 #include "folds_brow.h"
 #include "folds_strain.h"
 #include "ops.h"
+#include "ramp.h"
 #include "state.h"
 
 /* The lattice: every LAT-th column and row (4.8 mm on the demo). The

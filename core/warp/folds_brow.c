@@ -23,6 +23,7 @@
 
 #include "core/crease.h"
 #include "folds_brow.h"
+#include "ramp.h"
 
 _Static_assert(OM__BROW_SAMPLES <= OM_CREASE_SAMPLES,
 	       "core/crease.h's om_crease holds every sample");

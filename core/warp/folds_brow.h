@@ -34,15 +34,6 @@ struct om__brow {
 	struct om__brow_eye eye[2];
 };
 
-/* The folds' ramp: 0 up to x = 0, 1 from x = 1, smooth between (folds.c's
- * shade and the crease's strength). */
-static inline double
-om__smooth01(double x)
-{
-	x = x < 0 ? 0 : x > 1 ? 1 : x;
-	return x * x * (3 - 2 * x);
-}
-
 /* Finds each eye's lid and brow on the warp's neutral scan (image
  * domain only: the cartesian warp gets none). */
 void om__brow_build(const struct om_warp *warp, struct om__brow *b);

@@ -27,6 +27,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "ramp.h"
 #include "teeth.h"
 
 #define TEETH_EDGE_MM 1.5	/* upper incisal edge under the neutral slit */
@@ -76,13 +77,6 @@ om__teeth_frame(const struct om_warp *warp, const double poly[10][2],
 		     2.0 * warp->s_c;
 }
 
-static double
-smooth01(double x)
-{
-	x = x < 0.0 ? 0.0 : x > 1.0 ? 1.0 : x;
-	return x * x * (3.0 - 2.0 * x);
-}
-
 /* The shade of a tooth at column c, mm from its lip's edge */
 static float
 tooth_shade(const struct om_warp *warp, const struct om__mouth *m, int c,
@@ -92,8 +86,8 @@ tooth_shade(const struct om_warp *warp, const struct om__mouth *m, int c,
 
 	u = m->half_mm > 0 ? fabs(x) / m->half_mm : 1.0;
 	f = 1.0 - (1.0 - TEETH_CORNER_DARK) *
-		  smooth01((u - TEETH_CORNER_IN) / (1.0 - TEETH_CORNER_IN));
-	f *= 0.45 + 0.55 * smooth01(from_lip_mm / TEETH_LIP_SHADOW_MM);
+		  om__smooth01((u - TEETH_CORNER_IN) / (1.0 - TEETH_CORNER_IN));
+	f *= 0.45 + 0.55 * om__smooth01(from_lip_mm / TEETH_LIP_SHADOW_MM);
 	for (size_t k = 0; k < sizeof(gap_mm) / sizeof(gap_mm[0]); k++) {
 		double d = fabs(x - gap_mm[k]) / warp->s_c;	/* pixels */
 
