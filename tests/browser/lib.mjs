@@ -39,6 +39,16 @@ export async function installPixels(page) {
   });
 }
 
+// Whether an sRGB pixel shows a tooth (core/warp/teeth.c's ivory, lit or in
+// a lip's shadow): light and unsaturated, green at least 0.85 of red, blue
+// at least 0.65 of red and not above green, luma at least 70; unlike the
+// lips' red, the skin or the cavity's dark. Self-contained, so that a page
+// can take it as source (toothSource).
+export function isTooth(R, G, B) {
+  return G >= 0.85 * R && B >= 0.65 * R && B <= G + 8 && 0.2126 * R + 0.7152 * G + 0.0722 * B >= 70;
+}
+export const toothSource = isTooth.toString();
+
 // The pixels of a screenshot in a band (its top and bottom edges as
 // screen points, ascending x, linear between them): per screen column x
 // inside both edges, its rows y0 .. y0 + n - 1 as sRGB bytes rgb (3 n).

@@ -5,7 +5,7 @@
 // 2 px or more: a smooth ear turns about twice) and as distance to FRAME's
 // outline; the shoulders' top outline the same way, per column.
 // Used by web.test.mjs; screenshots go to OUTDIR.
-import { installPixels } from './lib.mjs';
+import { installPixels, toothSource } from './lib.mjs';
 
 // The camera both pictures are taken from (mm; Welcome's frame): the head's
 // front, 800 mm away, looking at its middle.
@@ -107,23 +107,22 @@ export function shoulder(page, png, er, el, maxY, from = 60, width = 180) {
 
 // The open mouth's inside of two screenshots (a mesh-like mode's, a,
 // against FRAME's, b, from one camera) in a box (CSS px): per column of
-// the box the top and bottom of its dark pixels (luma < 60) or teeth (light
-// and unsaturated, as teeth.test.mjs counts them: FRAME draws both rows of
-// core/warp/teeth.c inside the lips, the mesh modes the upper row, so the
-// lips' outline is what the two share); their count
-// in each, the overlap of the two dark sets over their union (IoU), the
+// the box the top and bottom of its dark pixels (luma < 60) or teeth
+// (lib.mjs's isTooth: FRAME draws both rows of core/warp/teeth.c inside the
+// lips, the mesh modes the upper row, so the lips' outline is what the two
+// share); their count in each, the overlap of the two dark sets over their union (IoU), the
 // mean distance of a's top and bottom edges to b's (columns both have) and
 // each edge's roughness: the mean |second difference| along the columns
 // (a staircase of 7-px steps has large ones where a smooth lip has few).
 export async function cavity(page, a, b, box) {
   await installPixels(page);
-  return page.evaluate(async ({ a64, b64, box }) => {
+  return page.evaluate(async ({ a64, b64, box, toothSrc }) => {
     const A = await window.omotePixels(a64), B = await window.omotePixels(b64);
+    const isTooth = (0, eval)(`(${toothSrc})`);
     const [x0, y0, x1, y1] = box.map(Math.round);
     const dark = (P, x, y) => {
       const i = (y * P.w + x) * 4, R = P.d[i], G = P.d[i + 1], B = P.d[i + 2];
-      return 0.3 * R + 0.59 * G + 0.11 * B < 60 ||
-        (G >= 0.85 * R && B >= 0.65 * R && B <= G + 8 && 0.2126 * R + 0.7152 * G + 0.0722 * B >= 70);
+      return 0.3 * R + 0.59 * G + 0.11 * B < 60 || isTooth(R, G, B);
     };
     const edges = (P) => {
       const top = [], bot = [];
@@ -145,7 +144,7 @@ export async function cavity(page, a, b, box) {
     const rough = (u) => { let s = 0, k = 0; for (let i = 1; i + 1 < u.length; i++) if (u[i - 1] >= 0 && u[i] >= 0 && u[i + 1] >= 0) { s += Math.abs(u[i - 1] - 2 * u[i] + u[i + 1]); k++; } return k ? s / k : Infinity; };
     return { darkA: ea.n, darkB: eb.n, iou: union ? inter / union : 0, top: dist(ea.top, eb.top), bottom: dist(ea.bot, eb.bot),
       roughA: [rough(ea.top), rough(ea.bot)], roughB: [rough(eb.top), rough(eb.bot)] };
-  }, { a64: a.toString('base64'), b64: b.toString('base64'), box });
+  }, { a64: a.toString('base64'), b64: b.toString('base64'), box, toothSrc: toothSource });
 }
 
 // Outline roughness: the mean |second difference| of an outline (-1s

@@ -6,8 +6,7 @@
 // server's neutral slit (MeshInit.slit: from the teeth's top, crownMm -
 // edgeMm above it, to 1 mm under it), placed on screen by the FRAME page's
 // own surface. In the band, "tooth" pixels are light and unsaturated
-// (ivory: green at least TOOTH_G of red, blue at least TOOTH_B of red, luma
-// at least TOOTH_LUMA), unlike the lips' red or the cavity's dark. In anger
+// (lib.mjs's isTooth), unlike the lips' red or the cavity's dark. In anger
 // FRAME has them; MESH, BASIS, COEFFS on the GPU and on the CPU must have
 // them too, where FRAME's are (overlap), and none in neutral. lipgap.js's
 // TEETH mirrors teeth.c's #defines: compared here with the source. The
@@ -17,7 +16,7 @@
 import { mkdtempSync, mkdirSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { bandColumns, done, ok } from './lib.mjs';
+import { bandColumns, done, isTooth, ok } from './lib.mjs';
 import { launchChromium, finish, note, startIctServer, sendWeight, ictPages, shootCanvas } from './harness.mjs';
 import { placeCamera } from './silhouette.mjs';
 import { iou } from './eyes.mjs';
@@ -26,7 +25,6 @@ const [outDir, src, serverExe] = process.argv.slice(2);
 const store = mkdtempSync(join(tmpdir(), 'omote-teeth-store-'));
 const profile = mkdtempSync(join(tmpdir(), 'omote-chromium-'));
 mkdirSync(outDir, { recursive: true });
-const TOOTH_G = 0.85, TOOTH_B = 0.65, TOOTH_LUMA = 70;
 
 // teeth.c's #define TEETH_EDGE_MM 1.5 ... as { edgeMm: 1.5, ... } and its
 // tooth_rgb as rgb
@@ -48,7 +46,7 @@ async function toothPixels(page, png, band) {
   for (const { x, y0, rgb, w } of await bandColumns(page, png, band)) {
     for (let j = 0; j < rgb.length; j += 3, px++) {
       const R = rgb[j], G = rgb[j + 1], B = rgb[j + 2];
-      if (G >= TOOTH_G * R && B >= TOOTH_B * R && B <= G + 8 && 0.2126 * R + 0.7152 * G + 0.0722 * B >= TOOTH_LUMA) {
+      if (isTooth(R, G, B)) {
         teeth.push((y0 + j / 3) * w + x);
       }
     }
