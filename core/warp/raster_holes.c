@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/teeth.h"
 #include "pass.h"
 #include "raster_holes.h"
 #include "raster_place.h"
@@ -20,7 +21,7 @@
 /* The mouth cavity: how far behind the neutral surface, and its colour
  * (linear RGB: a dark red-brown, the inside of a mouth in shadow). */
 #define CAVITY_RECESS_MM ((float)OM_WARP_CAVITY_RECESS_MM)
-static const float cavity_rgb[3] = { 0.035f, 0.008f, 0.006f };
+static const float cavity_rgb[3] = OM_TEETH_CAVITY_RGB;
 
 /*
  * The gap a raised upper lip opens (issue 20: disgust's AU10, anger's AU9)

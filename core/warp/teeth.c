@@ -27,26 +27,17 @@
 #include <math.h>
 #include <string.h>
 
+#include "core/teeth.h"
 #include "ramp.h"
 #include "teeth.h"
 
-#define TEETH_EDGE_MM 1.5	/* upper incisal edge under the neutral slit */
-#define TEETH_OVERBITE_MM 2.0	/* the lower edge above it, jaw closed */
-#define TEETH_CROWN_MM 8.0	/* a crown's visible height, to the gum */
+#define TEETH_EDGE_MM OM_TEETH_EDGE_MM
+#define TEETH_OVERBITE_MM OM_TEETH_OVERBITE_MM
+#define TEETH_CROWN_MM OM_TEETH_CROWN_MM
 #define TEETH_PART_MM 1.0	/* the lips' parting that shows teeth */
 #define TEETH_LIP_SHADOW_MM 1.5	/* shadow under a lip's edge */
-#define TEETH_LOWER_SHADE 0.75f
-/* the arch's turn: full light inside CORNER_IN of the half width, CORNER_DARK
- * of it left at the corners */
-#define TEETH_CORNER_IN 0.35
-#define TEETH_CORNER_DARK 0.15
-/* the lines between teeth, mm from the middle (incisors 8.5 mm, laterals
- * 6.5 mm, seen a little turned), and how much they darken */
-static const double gap_mm[] = { 0.0, 8.0, -8.0, 14.0, -14.0 };
-#define TEETH_GAP_DARK 0.3
 
-/* ivory, linear RGB */
-static const float tooth_rgb[3] = { 0.70f, 0.64f, 0.50f };
+static const float tooth_rgb[3] = OM_TEETH_RGB;
 
 void
 om__teeth_frame(const struct om_warp *warp, const double poly[10][2],
@@ -77,24 +68,33 @@ om__teeth_frame(const struct om_warp *warp, const double poly[10][2],
 		     2.0 * warp->s_c;
 }
 
-/* The shade of a tooth at column c, mm from its lip's edge */
+float
+om_teeth_shade(double x, double half_mm, double gap_mm, double from_lip_mm)
+{
+	static const double gaps[] = OM_TEETH_GAPS_MM;
+	double f, u;
+
+	u = half_mm > 0 ? fabs(x) / half_mm : 1.0;
+	f = 1.0 - (1.0 - OM_TEETH_CORNER_DARK) *
+		  om__smooth01((u - OM_TEETH_CORNER_IN) / (1.0 - OM_TEETH_CORNER_IN));
+	f *= 0.45 + 0.55 * om__smooth01(from_lip_mm / TEETH_LIP_SHADOW_MM);
+	for (size_t k = 0; k < sizeof(gaps) / sizeof(gaps[0]); k++) {
+		double d = fabs(x - gaps[k]) / gap_mm;	/* gap widths */
+
+		if (d < 1.0)
+			f *= 1.0 - OM_TEETH_GAP_DARK * (1.0 - d);
+	}
+	return (float)f;
+}
+
+/* The shade of a tooth at column c, mm from its lip's edge (a gap line
+ * one pixel wide) */
 static float
 tooth_shade(const struct om_warp *warp, const struct om__mouth *m, int c,
 	    double from_lip_mm)
 {
-	double x = (c - m->c_mid) * warp->s_c, f, u;
-
-	u = m->half_mm > 0 ? fabs(x) / m->half_mm : 1.0;
-	f = 1.0 - (1.0 - TEETH_CORNER_DARK) *
-		  om__smooth01((u - TEETH_CORNER_IN) / (1.0 - TEETH_CORNER_IN));
-	f *= 0.45 + 0.55 * om__smooth01(from_lip_mm / TEETH_LIP_SHADOW_MM);
-	for (size_t k = 0; k < sizeof(gap_mm) / sizeof(gap_mm[0]); k++) {
-		double d = fabs(x - gap_mm[k]) / warp->s_c;	/* pixels */
-
-		if (d < 1.0)
-			f *= 1.0 - TEETH_GAP_DARK * (1.0 - d);
-	}
-	return (float)f;
+	return om_teeth_shade((c - m->c_mid) * warp->s_c, m->half_mm,
+			      warp->s_c, from_lip_mm);
 }
 
 enum om__tooth
@@ -119,7 +119,7 @@ om__teeth_pixel(const struct om_warp *warp, const struct om__mouth *m,
 			 warp->s_r;
 		if (y >= lower_edge + TEETH_CROWN_MM)
 			return OM_TOOTH_NONE;
-		f = TEETH_LOWER_SHADE * tooth_shade(warp, m, c, lip_mm);
+		f = OM_TEETH_LOWER_SHADE * tooth_shade(warp, m, c, lip_mm);
 	} else {
 		return OM_TOOTH_CAVITY;
 	}
