@@ -17,6 +17,8 @@
 #include "core/file.h"
 #include "core/gltf.h"
 #include "core/mem.h"
+#include "core/teeth.h"
+#include "mouth.h"
 
 /* glTF enumerations (spec, 5.1 and 5.26) */
 #define GL_UNSIGNED_SHORT 5123
@@ -312,7 +314,7 @@ err:
  * It is hidden behind the closed lips, does not move, and is sampled on the
  * mesh's grid step.
  */
-#define CAVITY_MM 10.0
+#define CAVITY_MM OM_GLTF_CAVITY_MM
 #define CAVITY_ABOVE_MM 16.0
 #define CAVITY_BELOW_MM 25.0
 #define CAVITY_SIDE_MM 12.0
@@ -511,6 +513,79 @@ material_json(struct glb *g, json_t *root, const struct om_gltf_params *params)
 		      "pbrMetallicRoughness", pbr, "doubleSided", 1));
 }
 
+/*
+ * The teeth (gltf_mouth.c): a node and a mesh per row after the face's,
+ * the lower row with the face's six targets (the same names and weights:
+ * one weight vector drives all three meshes), in the material "mouth" that
+ * takes its colour from the vertices. Their data follows the texture's in
+ * the buffer, so the face's accessors and views stay as they were.
+ */
+static int
+teeth_json(struct glb *g, json_t *root, const struct om_warp *warp,
+	   const struct om_mesh *face, const float *field,
+	   struct om_gltf_info *inf)
+{
+	static const char *const name[OM__MOUTH_PARTS] = {
+		"teeth_upper", "teeth_lower", "lip_seal" };
+	json_t *nodes = json_object_get(root, "nodes");
+	json_t *meshes = json_object_get(root, "meshes");
+	json_t *scene = json_object_get(json_array_get(json_object_get(root,
+						"scenes"), 0), "nodes");
+	struct om__teeth_row row[OM__MOUTH_PARTS];
+	int ret = om__teeth_rows(warp, face, field, row);
+
+	if (ret < 0)
+		return ret;
+	for (int k = 0; k < OM__MOUTH_PARTS; k++) {
+		const struct om__teeth_row *t = &row[k];
+		json_t *prim, *mesh, *targets, *names, *weights;
+
+		if (!t->tri_n)
+			continue;
+		prim = json_pack("{s:{s:i, s:i, s:i}, s:i, s:i, s:i}",
+				 "attributes", "POSITION",
+				 dense_add(g, t->pos, t->n, 3, true), "NORMAL",
+				 dense_add(g, t->nrm, t->n, 3, false), "COLOR_0",
+				 dense_add(g, t->rgb, t->n, 3, false), "indices",
+				 indices_add(g, t->index, t->tri_n * 3, t->n),
+				 "material", 1, "mode", 4);
+		mesh = json_pack("{s:s}", "name", name[k]);
+		if (t->target[0]) {
+			targets = json_array();
+			names = json_array();
+			weights = json_array();
+			for (int e = 0; e < OM_EXPR_COUNT; e++) {
+				size_t stored;
+
+				append(g, targets, json_pack("{s:i}", "POSITION",
+					target_add(g, t->target[e], t->n, true,
+						   &stored)));
+				append(g, names, json_string(om_expr_name(e)));
+				append(g, weights, json_real(0.0));
+			}
+			set(g, prim, "targets", targets);
+			set(g, mesh, "weights", weights);
+			set(g, mesh, "extras",
+			    json_pack("{s:o}", "targetNames", names));
+		}
+		set(g, mesh, "primitives", json_pack("[o]", prim));
+		append(g, meshes, mesh);
+		append(g, nodes, json_pack("{s:s, s:I}", "name", name[k], "mesh",
+					   (json_int_t)json_array_size(meshes) - 1));
+		append(g, scene, json_integer((json_int_t)json_array_size(nodes) - 1));
+		inf->mouth_vertex_count += t->n;
+		inf->mouth_triangle_count += t->tri_n;
+	}
+	if (inf->mouth_triangle_count)
+		append(g, json_object_get(root, "materials"),
+		       json_pack("{s:s, s:{s:[f, f, f, f], s:f, s:f}}", "name",
+				 "mouth", "pbrMetallicRoughness",
+				 "baseColorFactor", 1.0, 1.0, 1.0, 1.0,
+				 "metallicFactor", 0.0, "roughnessFactor", 0.5));
+	om__teeth_rows_fini(row);
+	return 0;
+}
+
 static int
 container(json_t *root, const struct glb *g, void **glb, size_t *len,
 	  size_t *json_bytes)
@@ -660,6 +735,8 @@ om_gltf_encode(const struct om_warp *warp,
 	    json_pack("[{s:s, s:i}]", "name", "avatar", "mesh", 0));
 	set(&g, root, "meshes", json_pack("[o]", meshj));
 	material_json(&g, root, params);
+	if (teeth_json(&g, root, warp, mesh, field, &inf) < 0)
+		goto err;
 	g.len = (g.len + 3) & ~(size_t)3;	/* the buffer fills its chunk */
 	set(&g, root, "buffers",
 	    json_pack("[{s:I}]", "byteLength", (json_int_t)g.len));
@@ -718,8 +795,10 @@ om_gltf_texture(const struct om_scan *scan, const struct om_warp *warp,
 {
 	size_t n = (size_t)scan->cols * scan->rows * 3;
 	double box[4];
-	/* the inside of a mouth: dark red, in sRGB */
-	static const uint8_t cavity[3] = { 38, 12, 14 };
+	/* the inside of a mouth, the frame output's */
+	static const float dark[3] = OM_TEETH_CAVITY_RGB;
+	const uint8_t cavity[3] = { om_srgb8(dark[0]), om_srgb8(dark[1]),
+				    om_srgb8(dark[2]) };
 
 	for (size_t i = 0; i < n; i++)
 		rgb8[i] = om_srgb8(scan->rgb[i]);

@@ -1,6 +1,8 @@
 // Loads an exported .glb with three.js's GLTFLoader in headless Chromium
 // (Debian's, driven by playwright-core; WebGL on SwiftShader), sets
-// morphTargetInfluences and checks that the rendered face changes. TAP.
+// morphTargetInfluences (the same six on the face and the lower teeth) and
+// checks that the rendered face changes, and that the open mouth of anger,
+// fear and surprise shows teeth (close-ups of the mouth). TAP.
 //   node browser.mjs AVATAR.glb OUTDIR     (screenshots go to OUTDIR)
 import { createServer } from 'node:http';
 import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
@@ -8,6 +10,7 @@ import { tmpdir } from 'node:os';
 import { dirname, join, normalize } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import { toothSource } from '../browser/lib.mjs';
 
 const [glbPath, outDir] = process.argv.slice(2);
 const here = dirname(fileURLToPath(import.meta.url));
@@ -36,6 +39,12 @@ const sun = new THREE.DirectionalLight(0xffffff, 2.5);
 sun.position.set(0.4, 0.6, 1.0);
 scene.add(sun);
 let mesh, camera, neutral;
+const morphed = [];	// the face and the lower teeth: one weight vector
+const isTooth = ${toothSource};
+function weigh(w) {
+  for (const m of morphed)
+    for (let k = 0; k < w.length; k++) m.morphTargetInfluences[k] = w[k];
+}
 
 function pixels() {
   renderer.render(scene, camera);
@@ -56,7 +65,13 @@ function region(fn) {
 
 window.setup = async () => {
   const gltf = await new GLTFLoader().loadAsync('/avatar.glb');
-  gltf.scene.traverse((o) => { if (o.isMesh) mesh = o; });
+  const names = [];
+  gltf.scene.traverse((o) => {
+    if (!o.isMesh) return;
+    names.push(o.name);
+    if (o.name === 'avatar') mesh = o;
+    if (o.morphTargetInfluences) morphed.push(o);
+  });
   scene.add(gltf.scene);
   // aim at the nose tip: the vertex furthest toward +z
   const pos = mesh.geometry.attributes.position;
@@ -74,13 +89,15 @@ window.setup = async () => {
     influences: mesh.morphTargetInfluences.length,
     vertices: pos.count,
     covered: covered.n / covered.total,
+    meshes: names,
+    morphed: morphed.map((m) => m.name),
   };
 };
 
 // Renders with the given influences; counts face-region pixels that
 // differ from the neutral picture by more than 12 in some channel.
 window.render = (w) => {
-  for (let k = 0; k < w.length; k++) mesh.morphTargetInfluences[k] = w[k];
+  weigh(w);
   const p = pixels();
   const d = region((i) => Math.max(Math.abs(p[i] - neutral[i]),
     Math.abs(p[i + 1] - neutral[i + 1]), Math.abs(p[i + 2] - neutral[i + 2])) > 12);
@@ -92,7 +109,7 @@ window.render = (w) => {
 // through the open mouth past the cavity's sheet to the head's inside (the
 // material is double-sided: that inside showed as a light strip).
 window.through = (w) => {
-  for (let k = 0; k < w.length; k++) mesh.morphTargetInfluences[k] = w[k];
+  weigh(w);
   const both = pixels();
   mesh.material.side = THREE.FrontSide;
   scene.background = new THREE.Color(0x00ff00);
@@ -100,6 +117,30 @@ window.through = (w) => {
   mesh.material.side = THREE.DoubleSide;
   scene.background = new THREE.Color(0x000000);
   return region((i) => p[i + 1] > 200 && p[i] < 60 && p[i + 2] < 60 && both[i] + both[i + 1] + both[i + 2] > 0).n;
+};
+// A close-up of the mouth (the upper teeth's box, 10 cm in front of it)
+// with the given influences: the tooth-coloured pixels (tests/browser's
+// isTooth) in the middle third of the picture; the camera goes back after.
+window.mouth = (w) => {
+  const teeth = scene.getObjectByName('teeth_upper');
+  if (!teeth) return -1;
+  const box = new THREE.Box3().setFromObject(teeth), c = new THREE.Vector3();
+  box.getCenter(c);
+  const keep = camera;
+  camera = new THREE.PerspectiveCamera(30, 1, 0.01, 10);
+  camera.position.set(c.x, c.y, box.max.z + 0.1);
+  camera.lookAt(c);
+  weigh(w);
+  const p = pixels();
+  camera = keep;
+  let n = 0;
+  const lo = Math.floor(${SIZE} / 3), hi = Math.floor(${SIZE} * 2 / 3);
+  for (let y = lo; y < hi; y++)
+    for (let x = lo; x < hi; x++) {
+      const i = (y * ${SIZE} + x) * 4;
+      n += isTooth(p[i], p[i + 1], p[i + 2]) ? 1 : 0;
+    }
+  return n;	// (the close-up stays on the canvas for a screenshot)
 };
 window.loaded = true;
 </script></body></html>`;
@@ -170,6 +211,9 @@ try {
     JSON.stringify(Object.fromEntries(names.map((s, i) => [s, i]))),
     `GLTFLoader names the six targets (${JSON.stringify(info.dictionary)})`);
   check(info.influences === 6, 'six morphTargetInfluences');
+  console.log(`# meshes ${info.meshes.join(', ')}; morphed ${info.morphed.join(', ')}`);
+  check(info.meshes.includes('teeth_upper') && info.morphed.join() === 'avatar,teeth_lower',
+    'the teeth: an upper row, and a lower one with the face\'s targets');
   check(info.covered > 0.6, 'the face fills the middle of the picture');
   await page.screenshot({ path: join(outDir, 'neutral.png') });
   check(await page.evaluate(() => window.render([0, 0, 0, 0, 0, 0])) === 0,
@@ -190,6 +234,17 @@ try {
     ['happiness 0.8 + surprise 1', [0, 0, 0, 0.8, 0, 1]]]) {
     const through = await page.evaluate((x) => window.through(x), w);
     check(through <= 2, `${name}: the open mouth shows the cavity, not the head's inside (${through} pixels through it, at most 2)`);
+  }
+  // the teeth in the opened mouth (a close-up; neutral: the lips closed
+  // over them)
+  const shut = await page.evaluate(() => window.mouth([0, 0, 0, 0, 0, 0]));
+  await page.screenshot({ path: join(outDir, 'mouth-neutral.png') });
+  console.log(`# neutral close-up: ${shut} tooth-coloured pixels`);
+  for (const name of ['anger', 'fear', 'surprise']) {
+    const w = names.map((s) => (s === name ? 1 : 0));
+    const teeth = await page.evaluate((x) => window.mouth(x), w);
+    await page.screenshot({ path: join(outDir, `mouth-${name}.png`) });
+    check(teeth > 50 + 2 * shut, `${name}: the open mouth shows teeth (${teeth} tooth-coloured pixels in the close-up, neutral ${shut})`);
   }
   const blend = await page.evaluate(() => window.render([0, 0, 0, 0.5, 0, 0.5]));
   await page.screenshot({ path: join(outDir, 'happiness+surprise.png') });

@@ -7,8 +7,8 @@
  * Layout of the file (what tests and readers may rely on):
  * - units are metres (the scan's millimetres / 1000), +y up, the face looks
  *   toward +z, the origin on the cylinder's axis at height 0 of the scan;
- * - one scene, one node, one mesh with one indexed triangle primitive;
- *   its first V vertices are the basis mesh's, in its order (pixel order);
+ * - one scene; node 0 and mesh 0, "avatar", the face: one indexed
+ *   triangle primitive, material 0 ("skin"); its first V vertices are the basis mesh's, in its order (pixel order);
  *   after them come copies of column-0 vertices with u + 1 for the
  *   triangles that close the cylinder at the back (the sampler repeats in
  *   u), so the texture does not run backwards across that seam; with a
@@ -19,6 +19,17 @@
  *   but not zero); stored sparse (only the vertices that move) when that
  *   is smaller, which it is when fewer than 3/4 of the vertices move;
  *   mesh.weights are 0, mesh.extras.targetNames name them;
+ * - then, when the warp has a mouth slit, the mouth's interior
+ *   (core/teeth.h, as the frame output draws it; gltf_mouth.c), each a node
+ *   and a mesh of its own, in material 1 ("mouth", the colour in COLOR_0,
+ *   linear): "teeth_upper", fixed to the head, its incisal edge
+ *   OM_TEETH_EDGE_MM under the neutral slit; "teeth_lower", the face's six
+ *   targets (same names, POSITION only): the chin tip's fall in each
+ *   expression; "lip_seal", a dark strip behind each lip's edge that moves
+ *   with the lip (the face's targets there), so that a closed mouth shows
+ *   no teeth through the split along the slit. Set the same six weights on
+ *   every mesh that has targets. They stand 4-9.5 mm inside the skin, in
+ *   front of the cavity sheet;
  * - asset.copyright and asset.extras.credit carry the scan's credit line,
  *   asset.extras.model the model's provenance.
  */
@@ -51,6 +62,7 @@ struct om_gltf_info {
 	size_t triangle_count;
 	size_t moving[OM_EXPR_COUNT];	/* vertices with a POSITION delta, per target */
 	size_t json_bytes, bin_bytes, glb_bytes;
+	size_t mouth_vertex_count, mouth_triangle_count;	/* teeth, seal */
 };
 
 /*
