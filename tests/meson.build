@@ -229,6 +229,9 @@ test('expressions', clients_bash,
 test('gltf', executable('test_gltf', 'unit/test_gltf.c',
 		dependencies: [core_dep, test_dep, jansson_dep]),
 	suite: 'unit', protocol: 'tap', timeout: 60)
+test('gltf-teeth', executable('test_gltf_teeth', 'unit/test_gltf_teeth.c',
+		dependencies: [core_dep, test_dep, jansson_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
 foreach mode : [['cli', 'cli', 120], ['validate', 'cli', 300],
 		['browser', 'browser', 300]]
 	test('export-' + mode[0], find_program('bash'),

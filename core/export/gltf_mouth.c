@@ -249,7 +249,7 @@ seal_make(const struct om_warp *warp, const struct om_mesh *mesh,
 	for (int j = 0; j < cols_n; j++) {
 		int c = ((c0 + j) % scan->cols + scan->cols) % scan->cols;
 		long up = -1, lo = -1;
-		double r = ceil(om_warp_slit_row(warp, c)), gap;
+		double r = ceil(om_warp_slit_row(warp, c)), gap, rad[2];
 
 		if (r >= 1 && r < scan->rows) {
 			up = om_mesh_vertex_of_pixel(mesh, (size_t)(r - 1) * scan->cols + c);
@@ -262,16 +262,22 @@ seal_make(const struct om_warp *warp, const struct om_mesh *mesh,
 		ok[used] = true;
 		gap = SEAL_MM + fabs(mesh->position[(size_t)up * 3 + 1] -
 				     mesh->position[(size_t)lo * 3 + 1]);
+		rad[0] = hypot(mesh->position[up * 3], mesh->position[up * 3 + 2]);
+		rad[1] = hypot(mesh->position[lo * 3], mesh->position[lo * 3 + 2]);
 		for (int i = 0; i < 4; i++) {
 			size_t v = (size_t)used * 4 + i, m = (size_t)(i < 2 ? up : lo);
-			double p[3], back = SEAL_BEHIND_MM * (i == 0 || i == 3 ? 0.8 : 1.2);
+			/* the ends inside both lips */
+			double to = i == 0 || i == 3 ?
+					    rad[i / 2] - 0.8 * SEAL_BEHIND_MM :
+					    fmin(rad[0], rad[1]) - 1.2 * SEAL_BEHIND_MM;
+			double p[3];
 			float n[3];
 
 			for (int d = 0; d < 3; d++)
 				p[d] = mesh->position[m * 3 + d];
 			radial(p, n);
-			for (int d = 0; d < 3; d++)
-				p[d] -= back * (d == 1 ? 0.0 : n[d]);
+			p[0] *= to / rad[i / 2];
+			p[2] *= to / rad[i / 2];
 			p[1] += i == 1 ? -gap : i == 2 ? gap : 0.0;
 			for (int d = 0; d < 3; d++) {
 				t->pos[v * 3 + d] = (float)(p[d] * MM);
