@@ -185,6 +185,8 @@ cmd_export(int argc, char **argv)
 	       "(JSON %zu, binary %zu, texture %zu)\n", output,
 	       info.vertex_count, info.triangle_count, step, info.glb_bytes,
 	       info.json_bytes, info.bin_bytes, png_len);
+	printf("the mouth's interior (teeth, lips' seal): %zu vertices, %zu "
+	       "triangles\n", info.mouth_vertex_count, info.mouth_triangle_count);
 	printf("moving vertices per target:");
 	for (int k = 0; k < OM_EXPR_COUNT; k++)
 		printf(" %s %zu", om_expr_name(k), info.moving[k]);

@@ -51,6 +51,7 @@ cli)
 	ok "synthetic head exports" export_glb syn "${syn[@]}"
 	ok "it reports its size" contains "$tmp/syn.out" "vertices"
 	ok "and writes the file" test -s "$tmp/syn.glb"
+	ok "with the mouth's interior" contains "$tmp/syn.out" "the mouth's interior (teeth, lips' seal):"
 	ok "asset carries the scan's credit and the model's provenance" \
 		/usr/bin/python3 - "$tmp/syn.glb" <<'PY'
 import json, struct, sys
