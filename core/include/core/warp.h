@@ -179,8 +179,9 @@ bool om_warp_slit_box(const struct om_warp *warp, double box[4]);
  * The colour om_synth_frame gives the gap a raised upper lip opens above
  * the neutral slit (core/warp/raster_holes.c), for callers that draw it
  * themselves (the glTF export's cavity sheet; where the lips parted over
- * the teeth the frame draws those instead, core/warp/teeth.c, which these
- * callers do not yet). The slit needs the warp's
+ * the teeth the frame draws those instead, core/warp/teeth.c, and the
+ * export stands its own teeth in front of the sheet, core/teeth.h). The
+ * slit needs the warp's
  * slit (om_warp_slit_box true):
  * om_warp_slit_row: the neutral slit's row at scan column c (its end rows
  * beyond its ends); a pixel above it (a smaller row) shows the lip, one on
