@@ -40,9 +40,16 @@ AU = {
     12: [("mouthSmile", 1.0)], 15: [("mouthFrown", 1.0)],
     16: [("mouthLowerDown", 1.0)], 17: [("mouthShrugLower", 1.0)],
     20: [("mouthStretch", 1.0)],
-    # lip pressor: ICT's mouthPress alone (anger's; with a 0.3 inward roll of
-    # both lips, the AU23 of before, its truth read angry 0.45, without 0.52)
+    # lip pressor: ICT's mouthPress alone (anger's until 2026-12-25; with a
+    # 0.3 inward roll of both lips, the AU23 of before, its truth read angry
+    # 0.45, without 0.52)
     24: [("mouthPress", 1.0)],
+    # lips part over the teeth (anger's, EMFACS's 10+25 of 4+5+7+10+23+25):
+    # the lower lip lowered with the jaw still, the upper one raised a
+    # little, so the frame's teeth (core/warp/teeth.c) show between them;
+    # with AU9 at 0.5 instead of 1.0 the cheeks and the mouth no longer
+    # move as disgust's do at 0.7 (the demo read disgusted 0.86, angry 0.13)
+    25: [("mouthLowerDown", 0.6), ("mouthUpperUp", 0.3)],
     26: [("jawOpen", 1.0)],
 }
 PROTOTYPE = {
@@ -50,7 +57,7 @@ PROTOTYPE = {
     "sadness": {1: 1.0, 4: 1.0, 15: 1.0, 17: 1.0},
     "surprise": {1: 1.0, 2: 1.0, 5: 0.8, 26: 0.45},
     "fear": {1: 1.0, 2: 0.0, 4: 0.8, 5: 1.0, 20: 1.2, 16: 0.5, 26: 0.1},
-    "anger": {4: 1.2, 7: 1.0, 9: 1.0, 24: 1.0},
+    "anger": {4: 1.2, 7: 1.0, 9: 0.6, 25: 1.0},
     "disgust": {9: 1.0, 10: 0.5, 17: 0.7, 7: 0.8},
 }
 SUBJECT_INTENSITY_SD = 0.15     # per subject and expression: overall scale
