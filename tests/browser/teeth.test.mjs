@@ -91,7 +91,11 @@ try {
   };
   const teethShown = () => Promise.all(['MESH', 'BASIS', 'COEFFS (GPU)', 'COEFFS (CPU)'].map((n) =>
     pages[n].evaluate(() => Array.from(window.omote.view.lipgap.teethShown).reduce((a, b) => a + b, 0))));
-  const neutral = await expression(0.01, 'neutral');
+  // a true neutral: the slider moved off 0 first (it sends only when it
+  // moves), then back; at anger 0.01 one strip column of 51 showed teeth
+  // once anger's recipe lowered the lower lip (core/data/gen/README.md)
+  await sendWeight(pub, all, 'anger', 0.01);
+  const neutral = await expression(0, 'neutral');
   const shownNeutral = await teethShown();
   const anger = await expression(1, 'anger');
   const shown = await teethShown();
