@@ -32,7 +32,7 @@ EXPRESSIONS = ["neutral", "anger", "disgust", "fear", "happiness", "sadness", "s
 # furrow), mouthUpperUp (ARKit's upper lip raiser) lifts it at the sides
 # too (7 mm) and deepens the nasolabial furrow, FACS's AU10; baked into
 # the ICT head, disgust with it reads disgusted 0.95 to face-api, with
-# mouthFrown (AU15) instead sad 0.41 (core/data/gen/README.md).
+# mouthFrown (AU15) instead sad 0.41 (core/data/gen/recipes-log.md).
 AU = {
     1: [("browInnerUp", 1.0)], 2: [("browOuterUp", 1.0)], 4: [("browDown", 1.0)],
     5: [("eyeWide", 1.0)], 6: [("cheekSquint", 1.0)], 7: [("eyeSquint", 1.0)],
