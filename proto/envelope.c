@@ -387,6 +387,32 @@ check_crease(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 	return 0;
 }
 
+/* MeshInit.chin: the pixel inside the texture, six finite drops within
+ * OM_PROTO_CHIN_DROP_MM. */
+static int
+check_chin(const Omote__V1__MeshInit *m, char *why, size_t why_len)
+{
+	const Omote__V1__MeshChin *c = m->chin;
+
+	if (!c)
+		return 0;
+	if (!(c->column >= 0 && c->column < m->texture_width &&
+	      c->row >= 0 && c->row < m->texture_height))
+		return bad(why, why_len, "MeshInit.chin: pixel (%g, %g) "
+			   "outside the %ux%u texture", (double)c->column,
+			   (double)c->row, m->texture_width, m->texture_height);
+	if (c->n_drop_mm != OM_PROTO_WEIGHTS)
+		return bad(why, why_len, "MeshInit.chin: %zu drops, expected "
+			   "6", c->n_drop_mm);
+	for (size_t k = 0; k < c->n_drop_mm; k++)
+		if (!(fabsf(c->drop_mm[k]) <= OM_PROTO_CHIN_DROP_MM))
+			return bad(why, why_len, "MeshInit.chin: drop %zu is "
+				   "%g mm, expected within %g", k,
+				   (double)c->drop_mm[k],
+				   (double)OM_PROTO_CHIN_DROP_MM);
+	return 0;
+}
+
 static int
 check_mesh_init(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 {
@@ -417,7 +443,8 @@ check_mesh_init(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 				   "expected %llu", k, m->basis[k].len,
 				   (unsigned long long)(vc * 12));
 	if (check_eyes(m, why, why_len) < 0 || check_slit(m, why, why_len) < 0 ||
-	    check_crease(m, why, why_len) < 0)
+	    check_crease(m, why, why_len) < 0 ||
+	    check_chin(m, why, why_len) < 0)
 		return -EBADMSG;
 	/* COEFFS: Psi vertex_count x point_count floats, a pixel a vertex
 	 * on the grid, and the image domain's scales */

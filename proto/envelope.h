@@ -58,6 +58,8 @@ int om_envelope_pack(const Omote__V1__Envelope *env, size_t headroom,
  * MeshInit.crease: 1 or 2 eyes, a side each, a unit up, 2 .. 17 samples of
  * lid, crease and brow points inside the texture, positive scales, widths
  * and falls (onset under full), depths in [0, 1];
+ * MeshInit.chin: the pixel inside the texture, six drops, each finite
+ * and within OM_PROTO_CHIN_DROP_MM;
  * MeshDelta.eye_lifts: 6 per eye, at most 12, finite; Coeffs: alpha
  * of 1 .. OM_PROTO_POINTS_MAX points x 12 bytes and six weights. Other
  * messages pass.
@@ -65,6 +67,9 @@ int om_envelope_pack(const Omote__V1__Envelope *env, size_t headroom,
  */
 int om_envelope_check_output(const Omote__V1__Envelope *env, char *why,
 			     size_t why_len);
+
+/* MeshInit.chin's largest drop a weight (mm): a jaw opens some 20 mm. */
+#define OM_PROTO_CHIN_DROP_MM 100.0f
 
 /* Most RBF points a COEFFS stream may have (59 in the thesis's set). */
 #define OM_PROTO_POINTS_MAX 4096

@@ -183,6 +183,7 @@ mesh_init(const struct srv_engine *e, bool basis, bool coeffs)
 	Omote__V1__MeshEye eye[2], *eyes[2];
 	Omote__V1__MeshSlit slit = OMOTE__V1__MESH_SLIT__INIT;
 	Omote__V1__MeshCrease crease = OMOTE__V1__MESH_CREASE__INIT;
+	Omote__V1__MeshChin chin = OMOTE__V1__MESH_CHIN__INIT;
 	Omote__V1__MeshBrow brow[2], *brows[2];
 	float brow_pts[2][3][OM_CREASE_SAMPLES * 2];
 	float iris[2][3];
@@ -235,6 +236,13 @@ mesh_init(const struct srv_engine *e, bool basis, bool coeffs)
 	if (v.crease && v.crease->n_eyes > 0) {
 		mesh_crease(v.crease, &crease, brow, brows, brow_pts);
 		m.crease = &crease;
+	}
+	if (v.chin_px) {
+		chin.column = v.chin_px[0];
+		chin.row = v.chin_px[1];
+		chin.n_drop_mm = OM_EXPR_COUNT;
+		chin.drop_mm = (float *)v.chin_drop;
+		m.chin = &chin;
 	}
 	m.vertex_count = (uint32_t)v.vertex_count;
 	m.positions = bytes(v.position, v.vertex_count * 3 * sizeof(float));

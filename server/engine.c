@@ -62,6 +62,10 @@ struct srv_engine {
 	int slit_c0, slit_n;
 	float *slit_row, *slit_rgb;
 	struct om_crease crease;	/* MeshInit.crease (n_eyes 0: none) */
+	/* MeshInit.chin: the chin tip's neutral pixel and drop at weight 1
+	 * of each expression (chin_on false: none) */
+	bool chin_on;
+	float chin_px[2], chin_drop[OM_EXPR_COUNT];
 };
 
 struct srv_synth {
@@ -322,6 +326,42 @@ copy_slit(struct srv_engine *e)
 	return 0;
 }
 
+/* MeshInit.chin: the chin tip's neutral pixel and its drop at weight 1
+ * of each expression (FRAME's jaw_mm, core/warp/teeth.c: the target's row
+ * move times s_r, linear in the weights). Only with a slit: FRAME draws
+ * teeth only there. */
+static int
+copy_chin(struct srv_engine *e, const struct om_log *log)
+{
+	const struct om_scan *scan = om_warp_scan(e->warp);
+	double src[OM_POINT_MAX][3], dst[OM_POINT_MAX][3], img[OM_POINT_MAX][2];
+	double s_c, s_r;
+	bool image = om_warp_params(e->warp)->domain == OM_DOMAIN_IMAGE;
+	int i = OM_LM_CHIN_TIP;
+
+	if (e->slit_n <= 0)
+		return 0;
+	om_warp_scales(e->warp, &s_c, &s_r);
+	for (int k = 0; k < OM_EXPR_COUNT; k++) {
+		double w[OM_EXPR_COUNT] = { 0 };
+		int rc;
+
+		w[k] = 1;
+		rc = om_warp_points(e->warp, w, src, dst, log);
+		if (rc < 0)
+			return rc;
+		/* image: (c s_c, r s_r, rho); cartesian: xyz, rows down y */
+		e->chin_drop[k] = (float)(image ? dst[i][1] - src[i][1] :
+					  (src[i][1] - dst[i][1]) * s_r /
+						  scan->pitch);
+	}
+	om_warp_source_pixels(e->warp, img);
+	e->chin_px[0] = (float)img[i][0];
+	e->chin_px[1] = (float)img[i][1];
+	e->chin_on = true;
+	return 0;
+}
+
 /*
  * The view mesh and its subset warp: a warp of no pixels gives the grid's
  * slit and quads to build the mesh from (some 20 ms: no kernel is
@@ -443,6 +483,8 @@ srv_engine_create(const struct srv_profile *p, const struct om_model *model,
 		rc = copy_slit(e);
 	if (rc == 0)
 		om_folds_crease_lines(e->warp, &e->crease);
+	if (rc == 0)
+		rc = copy_chin(e, &cl.log);
 	if (rc == 0) {
 		/* One copy of the neutral scan per avatar, not two. */
 		e->neutral = om_warp_scan(e->warp);
@@ -554,6 +596,8 @@ srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m)
 	m->slit_row = e->slit_row;
 	m->slit_rgb = e->slit_rgb;
 	m->crease = &e->crease;
+	m->chin_px = e->chin_on ? e->chin_px : NULL;
+	m->chin_drop = e->chin_drop;
 }
 
 int

@@ -111,6 +111,10 @@ struct srv_mesh_view {
 	/* every mode: the crease under a lowered brow (core/crease.h;
 	 * n_eyes 0: none) */
 	const struct om_crease *crease;
+	/* every mode with a slit: the chin tip's neutral texture pixel (NULL:
+	 * none) and its drop (mm) at weight 1 of each expression
+	 * (MeshInit.chin) */
+	const float *chin_px, *chin_drop;
 };
 
 void srv_engine_mesh(const struct srv_engine *e, struct srv_mesh_view *m);

@@ -80,7 +80,27 @@ async def test_demo_prints_url_then_streams_after_not_ready():
     ok(m is not None and len(m.crease.eyes) == 2,
        "demo: a MESH viewer's MeshInit carries both eyes' lid crease",
        str(m.crease) if m else "no MeshInit")
+    if m is not None:
+        chin_checked(m, "demo")
     ok(srv.stop() == 0, "clean stop", srv.log_text()[-1500:])
+
+
+def chin_checked(m, what):
+    """MeshInit.chin: the chin tip's pixel under the slit and its drop at
+    weight 1 of each expression: surprise's (its jaw, AU26) over 5 mm, the
+    others' under it (its bytes printed: omote.proto's budget)."""
+    c = m.chin
+    slit = max(m.slit.rows) if m.slit.rows else None
+    d = list(c.drop_mm)
+    ok(m.HasField("chin") and len(d) == 6 and slit is not None and
+       c.row > slit + 10 and d[5] > 5 and max(d[:5]) < d[5],
+       "%s: the MESH MeshInit carries the chin tip, under the slit, "
+       "dropping in surprise" % what,
+       "%s; slit's lowest row %s" % (c, slit))
+    print("# %s: MeshInit.chin %d bytes (the field), at pixel (%.1f, %.1f), "
+          "drops %s mm, MeshInit %d bytes" %
+          (what, len(c.SerializeToString()) + 3, c.column, c.row,
+           " ".join("%.2f" % x for x in d), m.ByteSize()))
 
 
 async def mesh_init(srv, token):
@@ -115,6 +135,9 @@ async def test_no_folds_sends_no_crease():
            not mi.HasField("crease"),
            "--no-folds: the MESH viewer's MeshInit has no crease",
            str(mi.crease) if mi else "no MeshInit")
+        # FRAME draws the teeth with or without folds: the chin stays
+        if mi is not None:
+            chin_checked(mi, "--no-folds")
     ok(srv.stop() == 0, "--no-folds: clean stop", srv.log_text()[-1500:])
 
 

@@ -525,6 +525,37 @@ crease_checked(void)
 	accepted(&env);
 }
 
+/* MeshInit.chin: the pixel inside the texture, six finite drops within
+ * 100 mm. */
+static void
+chin_checked(void)
+{
+	float drop[7] = { 0.5f, -0.2f, 3.9f, 0, 0, 13.1f, 0 };
+	Omote__V1__MeshChin c = {
+		.base = PROTOBUF_C_MESSAGE_INIT(&omote__v1__mesh_chin__descriptor),
+		.column = 2.25f, .row = 302.5f, .n_drop_mm = 6, .drop_mm = drop };
+	Omote__V1__MeshInit mi = OMOTE__V1__MESH_INIT__INIT;
+	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
+
+	mesh_init_8x400(&env, &mi);
+	mi.chin = &c;
+	accepted(&env);
+	refused_at(&env, &c.row, 400, "MeshInit.chin: pixel (2.25, 400) "
+		   "outside the 8x400 texture");
+	refused_at(&env, &c.column, -1, "MeshInit.chin: pixel (-1, 302.5)");
+	refused_at(&env, &c.column, NAN, "MeshInit.chin: pixel (nan, 302.5)");
+	c.n_drop_mm = 7;
+	refused_with(&env, "MeshInit.chin: 7 drops, expected 6");
+	c.n_drop_mm = 5;
+	refused_with(&env, "MeshInit.chin: 5 drops, expected 6");
+	c.n_drop_mm = 6;
+	refused_at(&env, &drop[2], NAN, "MeshInit.chin: drop 2 is nan mm");
+	refused_at(&env, &drop[5], -150, "MeshInit.chin: drop 5 is -150 mm, "
+		   "expected within 100");
+	refused_at(&env, &drop[0], INFINITY, "MeshInit.chin: drop 0 is inf");
+	accepted(&env);
+}
+
 static void
 mode_names(void)
 {
@@ -560,6 +591,7 @@ main(void)
 	RUN(eyes_checked);
 	RUN(slit_checked);
 	RUN(crease_checked);
+	RUN(chin_checked);
 	RUN(avatar_ids);
 	RUN(mode_names);
 	return test_done();
