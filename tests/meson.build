@@ -202,7 +202,8 @@ test('web-client', clients_bash,
 # web-smoothing: the camera switch's smoothing of the weights; web-crease:
 # the upper-lid crease of ict's anger in MESH, BASIS and COEFFS where FRAME
 # draws it (MeshInit.crease), none in neutral; web-teeth: the upper teeth in
-# ict's anger's mouth gap in MESH, BASIS and COEFFS where FRAME draws them
+# ict's anger's mouth gap and the lower ones of fear and surprise
+# (MeshInit.chin) in MESH, BASIS and COEFFS where FRAME draws them
 # (lib/lipgap.js's TEETH, teeth.c's constants), none in neutral
 foreach t : [['web-coeffs', 'coeffs.test.mjs'], ['web-enrol', 'enrol.test.mjs'],
 	     ['web-seam', 'seam.test.mjs'], ['web-smoothing', 'smoothing.test.mjs'],

@@ -1,4 +1,4 @@
-// Browser test of the upper teeth in the mesh modes (issue 20; lib/lipgap.js
+// Browser test of the teeth in the mesh modes (issue 20; lib/lipgap.js
 // drawing what FRAME's core/warp/teeth.c draws where the lips part): the
 // real omote-server with its built-in avatar `ict` (whose anger lifts the
 // upper lip off the slit), Debian's chromium (software WebGL2) driven by
@@ -8,9 +8,13 @@
 // own surface. In the band, "tooth" pixels are light and unsaturated
 // (lib.mjs's isTooth), unlike the lips' red or the cavity's dark. In anger
 // FRAME has them; MESH, BASIS, COEFFS on the GPU and on the CPU must have
-// them too, where FRAME's are (overlap), and none in neutral. lipgap.js's
-// TEETH mirrors teeth.c's #defines: compared here with the source. The
-// pictures: teeth-{neutral,anger}-<page>.png.
+// them too, where FRAME's are (overlap), and none in neutral. The lower
+// row (MeshInit.chin: the chin tip's drop): in a band under the slit, none
+// in neutral nor in ict's anger (its lower lip stays), in fear and
+// surprise (the jaw drops) where FRAME's are; the page refuses a wrong
+// MeshInit.chin. lipgap.js's TEETH mirrors teeth.c's #defines: compared
+// here with the source. The pictures:
+// teeth-{neutral,anger,fear,surprise}-<page>.png.
 //   node teeth.test.mjs OUTDIR SOURCE-ROOT SERVER
 // (run.sh's arguments: OMOTE_BROWSER_TEST=teeth.test.mjs)
 import { mkdtempSync, mkdirSync, readFileSync } from 'node:fs';
@@ -83,12 +87,31 @@ try {
   const shot = (p, name) => shootCanvas(p, join(outDir, `teeth-${name}.png`));
 
   const tag = (name) => name.toLowerCase().replace(/[^a-z0-9]+/g, '-').replace(/-$/, '');
-  const expression = async (w, label) => {
-    await sendWeight(pub, all, 'anger', w);
+  const expression = async (w, label, name = 'anger') => {
+    await sendWeight(pub, all, name, w);
     const shots = {};
     for (const [name, p] of Object.entries(pages)) shots[name] = await shot(p, `${label}-${tag(name)}`);
     return shots;
   };
+  const meshNames = ['MESH', 'BASIS', 'COEFFS (GPU)', 'COEFFS (CPU)'];
+  ok((await Promise.all(meshNames.map((n) => pages[n].evaluate(() => !!window.omote.view.lipgap?.chin)))).every(Boolean),
+    'every mesh page has the chin tip (MeshInit.chin) for the lower teeth');
+  // the page's checks of MeshInit.chin (lib/lipgap.js chinProblem): a
+  // copy of the server's with one thing wrong at a time is refused
+  const refusals = await pub.evaluate(async () => {
+    const { chinProblem } = await import('./lib/lipgap.js');
+    const v = window.omote.view, C = v.lipgap.chin, tw = v.welcome.cols, th = v.welcome.rows;
+    const real = { column: C.column, row: C.row, dropMm: Array.from(C.drop) };
+    const bad = (f) => { const c = structuredClone(real); f(c); return chinProblem(c, tw, th); };
+    return [chinProblem(real, tw, th), bad((c) => { c.dropMm.pop(); }), bad((c) => { c.dropMm[5] = NaN; }),
+      bad((c) => { c.dropMm[0] = -150; }), bad((c) => { c.row = th; }), bad((c) => { c.column = -1; })];
+  });
+  ok(refusals[0] === '' && refusals.slice(1).every((r) => r.startsWith('MeshInit.chin: ')),
+    'the page accepts the server\'s MeshInit.chin and refuses a wrong one (drops, range, pixel)', refusals.slice(1).join('; '));
+  const chinState = () => Promise.all(meshNames.map((n) => pages[n].evaluate(() => {
+    const L = window.omote.view.lipgap;
+    return { jaw: L.jaw, lower: Array.from(L.lowerShown).reduce((a, b) => a + b, 0) };
+  })));
   const teethShown = () => Promise.all(['MESH', 'BASIS', 'COEFFS (GPU)', 'COEFFS (CPU)'].map((n) =>
     pages[n].evaluate(() => Array.from(window.omote.view.lipgap.teethShown).reduce((a, b) => a + b, 0))));
   // a true neutral: the slider moved off 0 first (it sends only when it
@@ -97,8 +120,17 @@ try {
   await sendWeight(pub, all, 'anger', 0.01);
   const neutral = await expression(0, 'neutral');
   const shownNeutral = await teethShown();
+  const chinNeutral = await chinState();
   const anger = await expression(1, 'anger');
   const shown = await teethShown();
+  const chin = { anger: await chinState() };
+  // the lower row: fear and surprise drop the jaw, anger the lower lip
+  await sendWeight(pub, all, 'anger', 0);
+  const fear = await expression(1, 'fear', 'fear');
+  chin.fear = await chinState();
+  await sendWeight(pub, all, 'fear', 0);
+  const surprise = await expression(1, 'surprise', 'surprise');
+  chin.surprise = await chinState();
   ok(shownNeutral.every((n) => n === 0) && shown.every((n) => n > 0.5 * slit.rows.length),
     'the strip shows teeth in anger\'s raised lip, none in neutral',
     `strip columns with teeth: anger ${shown.join(' ')}, neutral ${shownNeutral.join(' ')} (MESH, BASIS, COEFFS GPU, CPU) of ${slit.rows.length}`);
@@ -125,9 +157,37 @@ try {
       `${name}: tooth pixels where FRAME's are in anger, none in neutral`,
       `anger ${M.a.length} tooth px (FRAME ${F.a.length}), overlap ${o.toFixed(2)}; neutral ${M.n.length}`);
   }
+
+  // the lower row: a band under the slit, from 0.5 mm under the upper
+  // teeth's edge to 22 mm down (the jaw's drop and a crown)
+  const lowBand = { top: await edge(mirror.edgeMm + 0.5), bot: await edge(22) };
+  const lowN = {};
+  for (const name of Object.keys(pages)) lowN[name] = (await toothPixels(pages.FRAME, neutral[name], lowBand)).teeth;
+  note(`chin (jaw mm, strip columns with lower teeth; MESH BASIS COEFFS GPU CPU): neutral ${chinNeutral.map((c) => `${c.jaw.toFixed(2)}/${c.lower}`).join(' ')}`);
+  ok(chinNeutral.every((c) => c.jaw < 0.5 && c.lower === 0) && Object.values(lowN).every((t) => t.length < 10),
+    'neutral: no lower teeth in any page', `lower tooth px: ${Object.entries(lowN).map(([k, t]) => `${k} ${t.length}`).join(', ')}`);
+  for (const [label, shots] of [['anger', anger], ['fear', fear], ['surprise', surprise]]) {
+    const L = {};
+    for (const name of Object.keys(pages)) L[name] = (await toothPixels(pages.FRAME, shots[name], lowBand)).teeth;
+    note(`${label}: chin ${chin[label].map((c) => `${c.jaw.toFixed(2)}/${c.lower}`).join(' ')}; FRAME ${L.FRAME.length} lower tooth px`);
+    // ict's anger raises the upper lip, its lower lip stays: FRAME shows
+    // no lower teeth, and the mesh pages must not either
+    if (label === 'anger') {
+      ok(L.FRAME.length < 30 && meshNames.every((n) => L[n].length < 30), 'anger: no lower teeth where FRAME has none',
+        meshNames.map((n) => `${n} ${L[n].length}`).join(', '));
+      continue;
+    }
+    ok(L.FRAME.length > 30, `${label}: FRAME draws lower teeth`, `${L.FRAME.length} px in the band under the slit`);
+    for (const name of meshNames) {
+      const M = L[name], o = iou(L.FRAME, M);
+      ok(M.length > 0.5 * L.FRAME.length && M.length < 2 * L.FRAME.length && o > 0.4,
+        `${label}, ${name}: lower tooth pixels where FRAME's are`,
+        `${M.length} lower tooth px (FRAME ${L.FRAME.length}), overlap ${o.toFixed(2)}`);
+    }
+  }
   const errs = await Promise.all(all.map((p) => p.evaluate(() => window.omote.errors.length)));
   ok(errs.every((n) => n === 0), 'no error on any page', errs.join(' '));
-  note(`pictures: ${outDir}/teeth-{neutral,anger}-{frame,mesh,basis,coeffs-gpu,coeffs-cpu}.png`);
+  note(`pictures: ${outDir}/teeth-{neutral,anger,fear,surprise}-{frame,mesh,basis,coeffs-gpu,coeffs-cpu}.png`);
 } catch (e) {
   ok(false, `browser run: ${e.message}`);
 } finally {

@@ -30,10 +30,19 @@
 // and darker toward the corners. The lips' parting is the upper lip's rise
 // plus the lower lip's drop (its vertex at each column; COEFFS computes
 // both from alpha). TEETH mirrors teeth.c's #defines (a mirror, not a wire
-// field: web-teeth compares the two). Not drawn here yet: the lower row
-// riding the chin (the page has no chin point: a MeshInit field) and the
-// one-pixel lines between the front teeth; below the upper teeth' edge
-// the mesh's inner side stays the dark cavity.
+// field: web-teeth compares the two).
+//
+// The lower teeth ride the jaw: with MeshInit.chin (the chin tip's drop
+// at weight 1 of each expression: its target is linear in the weights)
+// the tip's drop this frame is jaw = max(sum w_k drop_k, 0) for the
+// weights shown (every mesh mode has them; view.js sets this.weights),
+// exactly FRAME's, and a second strip under the slit, straight down, shows the lower row as teeth.c
+// does: its edge edgeMm - overbiteMm + jaw under the slit (hidden behind
+// the upper row until the jaw drops), the cavity's colour between the two
+// rows, crowns crownMm tall, lowerShade darker, in the lower lip's shadow
+// over lipShadowMm above its edge. Without MeshInit.chin (an older server)
+// the lower strip is the cavity's colour. Not drawn: the one-pixel lines
+// between the front teeth.
 import * as THREE from 'three';
 import { coeffsPositions } from '../coeffs.js';
 import { outlineNeighbours } from './refine.js';
@@ -54,11 +63,29 @@ const smooth01 = (x) => { x = Math.min(Math.max(x, 0), 1); return x * x * (3 - 2
 // two along the teeth, the teeth's top twice (the tooth's colour, then the
 // lip's), the upper lip's edge + OVERLAP_MM
 const ROWS = 6;
+// and under the slit, the lower row: the upper teeth's edge and the lower
+// teeth's (the cavity's colour), the lower edge again, the lower lip's
+// shadow's two ends, the crowns' bottom (the tooth's colour)
+const LROWS = 6, R_ALL = ROWS + LROWS;
+// MeshInit.chin's largest drop a weight (envelope.h's OM_PROTO_CHIN_DROP_MM)
+const CHIN_DROP_MM = 100;
 // the lips' outline vertices at most this many rows from the server's slit
 const NEAR_ROWS = 3;
 
 export function slitWanted(search = location.search) {
   return new URLSearchParams(search).get('slit') !== '0';
+}
+
+// MeshInit.chin's problem ('' when none; envelope.c's check_chin): the
+// pixel inside the tw x th texture, six finite drops within 100 mm.
+export function chinProblem(c, tw, th) {
+  const col = c.column || 0, row = c.row || 0, d = c.dropMm || [];
+  if (!(col >= 0 && col < tw && row >= 0 && row < th)) return `MeshInit.chin: pixel (${col}, ${row}) outside the ${tw}x${th} texture`;
+  if (d.length !== 6) return `MeshInit.chin: ${d.length} drops, expected 6`;
+  for (let k = 0; k < 6; k++) {
+    if (!(Math.abs(d[k]) <= CHIN_DROP_MM)) return `MeshInit.chin: drop ${k} is ${d[k]} mm, expected within ${CHIN_DROP_MM}`;
+  }
+  return '';
 }
 
 // The outline loops of a triangle list: arrays of vertex indices in order.
@@ -159,8 +186,9 @@ const linear = (b) => new THREE.Color().setRGB(b / 255, 0, 0, THREE.SRGBColorSpa
 
 export class LipGap {
   // base: the neutral positions drawn (after view.js's outline smoothing
-  // and refinement), uv, index; m: MeshInit (its texture); pitch: mm per row.
-  constructor(base, uv, index, m, pitch, useSlit = true) {
+  // and refinement), uv, index; m: MeshInit (its texture); pitch: mm per
+  // row; chin: MeshInit.chin, checked (chinProblem), or null.
+  constructor(base, uv, index, m, pitch, useSlit = true, chin = null) {
     const tw = m.textureWidth, th = m.textureHeight, tex = m.texture;
     this.mesh = null;
     this.source = null;
@@ -211,17 +239,24 @@ export class LipGap {
       return 1 - (1 - TEETH.cornerDark) * smooth01((u - TEETH.cornerIn) / (1 - TEETH.cornerIn));
     });
     this.teethShown = new Uint8Array(n);
-    // ROWS rows a column (place)
+    this.lowerShown = new Uint8Array(n);
+    // the chin tip (MeshInit.chin): its drop at weight 1 of each expression
+    this.chin = chin && { column: chin.column || 0, row: chin.row || 0, drop: Array.from(chin.dropMm) };
+    this.weights = null;
+    this.jaw = 0;
+    // R_ALL rows a column (place): ROWS up, LROWS down
     const geo = new THREE.BufferGeometry();
-    this.pos = new Float32Array(n * ROWS * 3);
-    this.col = new Float32Array(n * ROWS * 3);
+    this.pos = new Float32Array(n * R_ALL * 3);
+    this.col = new Float32Array(n * R_ALL * 3);
     geo.setAttribute('position', new THREE.BufferAttribute(this.pos, 3));
     geo.setAttribute('color', new THREE.BufferAttribute(this.col, 3));
     const idx = [];
     for (let i = 0; i + 1 < n; i++) {
-      for (let j = 0; j + 1 < ROWS; j++) {
-        const a = i * ROWS + j, b = (i + 1) * ROWS + j;
-        idx.push(a, b, b + 1, a, b + 1, a + 1);
+      for (const [j0, j1] of [[0, ROWS], [ROWS, R_ALL]]) {
+        for (let j = j0; j + 1 < j1; j++) {
+          const a = i * R_ALL + j, b = (i + 1) * R_ALL + j;
+          idx.push(a, b, b + 1, a, b + 1, a + 1);
+        }
       }
     }
     geo.setIndex(idx);
@@ -256,8 +291,15 @@ export class LipGap {
     if (this.mesh) this.place(pos, this.top, this.low);
   }
 
+  // pos: positions; at, low: where in them the upper lip's vertex and the
+  // lower lip's are
   place(pos, at, low) {
-    const P = this.pos, C = this.col, B = this.bottom, L = this.lip, SM = this.shadeMm, R3 = ROWS * 3;
+    const P = this.pos, C = this.col, B = this.bottom, L = this.lip, SM = this.shadeMm, R3 = R_ALL * 3;
+    // the chin tip's drop, mm (teeth.c's jaw_mm)
+    const w = this.weights;
+    this.jaw = this.chin && w ? Math.max(this.chin.drop.reduce((j, d, k) => j + (w[k] || 0) * d, 0), 0) : 0;
+    const lowerEdge = TEETH.edgeMm - TEETH.overbiteMm + this.jaw, t0 = Math.max(lowerEdge, TEETH.edgeMm);
+    const crownBot = lowerEdge + TEETH.crownMm;
     const shade = (d) => 1 - this.shade * Math.max(1 - d / SM, 0);
     const top = [0, 0, 0], crownTop = TEETH.crownMm - TEETH.edgeMm;
     at.forEach((v, i) => {
@@ -286,6 +328,21 @@ export class LipGap {
         const g = isTooth ? tooth(Math.min(y, d)) : shade(Math.max(y, 0));
         const rgb = isTooth ? TEETH.rgb : j === 0 ? CAVITY_RGB : L.subarray(i * 3, i * 3 + 3);
         for (let k = 0; k < 3; k++) C[o + j * 3 + k] = rgb[k] * (j === 0 && !isTooth ? 1 : g);
+      });
+      // the lower row (mm under the slit): ul the lower lip's edge
+      const ul = B[i * 3 + 1] - pos[low[i] * 3 + 1], lower = teeth && !!this.chin && crownBot > t0;
+      this.lowerShown[i] = lower && ul > t0 ? 1 : 0;
+      // the strip ends OVERLAP_MM behind the lower lip (below it the
+      // crowns are hidden, and a strip further down would stand out of the
+      // receding skin at the mouth's corners)
+      const bot = Math.max(Math.min(crownBot, ul + OVERLAP_MM), t0);
+      const clampY = (y) => Math.min(Math.max(y, t0), bot);
+      const ls = [TEETH.edgeMm, t0, t0, clampY(ul - TEETH.lipShadowMm), clampY(ul), bot];
+      ls.forEach((y, j) => {
+        const q = o + (ROWS + j) * 3;
+        P[q] = B[i * 3]; P[q + 1] = B[i * 3 + 1] - y; P[q + 2] = B[i * 3 + 2];
+        const g = TEETH.lowerShade * this.arch[i] * (0.45 + 0.55 * smooth01((ul - y) / TEETH.lipShadowMm));
+        for (let k = 0; k < 3; k++) C[q + k] = lower && j >= 2 ? TEETH.rgb[k] * g : CAVITY_RGB[k];
       });
     });
     this.geo.attributes.position.needsUpdate = true;

@@ -31,7 +31,7 @@ import { Folds, foldsWanted } from './folds.js';
 import { Eyes, eyesWanted } from './eyes.js';
 import { coeffsSetup, coeffsPositions, coeffsGpuOk, coeffsGpu } from '../coeffs.js';
 import { refineMesh, seamSplit, vertexNormals, edgeLength, extend, spread, outlineNeighbours } from './refine.js';
-import { LipGap, slitWanted } from './lipgap.js';
+import { LipGap, slitWanted, chinProblem } from './lipgap.js';
 import { Crease, creaseWanted, creaseProblem } from './crease.js';
 
 // core/raster.c's cavity colour (linear light), as FRAME draws it
@@ -209,6 +209,8 @@ export class AvatarView {
   }
 
   handle(kind, m) {
+    // the lower teeth's drop comes from the weights shown (MeshInit.chin)
+    if (this.lipgap && m && m.weights && m.weights.length === 6) this.lipgap.weights = m.weights;
     switch (kind) {
       case 'welcome':
         this.keepCamera();
@@ -330,7 +332,12 @@ export class AvatarView {
     // the gap a raised upper lip opens shows the lip, as FRAME draws it
     // (lib/lipgap.js, on the server's slit: MeshInit.slit; ?slit=0 or an
     // older server: the outline's); added after COEFFS patched the skin's materials
-    const lg = new LipGap(this.base, uvs, indices, m, this.welcome ? this.welcome.pitchMm : m.pitchMm, slitWanted());
+    // and the lower teeth riding the chin tip (MeshInit.chin; a malformed
+    // one is an error and no lower row)
+    const chinWhy = m.chin ? chinProblem(m.chin, tw, th) : '';
+    if (chinWhy) this.errors.push(chinWhy);
+    const lg = new LipGap(this.base, uvs, indices, m, this.welcome ? this.welcome.pitchMm : m.pitchMm, slitWanted(),
+      m.chin && !chinWhy ? m.chin : null);
     if (lg.mesh) {
       this.lipgap = lg;
       this.group.add(lg.mesh);
