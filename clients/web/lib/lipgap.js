@@ -36,9 +36,11 @@
 // at weight 1 of each expression: its target is linear in the weights)
 // the tip's drop this frame is jaw = max(sum w_k drop_k, 0) for the
 // weights shown (every mesh mode has them; view.js sets this.weights),
-// exactly FRAME's, and a second strip under the slit, straight down, shows the lower row as teeth.c
-// does: its edge edgeMm - overbiteMm + jaw under the slit (hidden behind
-// the upper row until the jaw drops), the cavity's colour between the two
+// exactly FRAME's, and a second strip under the slit shows the lower row
+// as teeth.c does (down from the slit's point toward the lower lip's
+// edge, both recessed): its edge edgeMm - overbiteMm + jaw under the slit
+// (hidden behind the upper row until the jaw drops), the cavity's colour
+// between the two
 // rows, crowns crownMm tall, lowerShade darker, in the lower lip's shadow
 // over lipShadowMm above its edge. Without MeshInit.chin (an older server)
 // the lower strip is the cavity's colour. Not drawn: the one-pixel lines
@@ -51,7 +53,8 @@ import { outlineNeighbours } from './refine.js';
 const RECESS_MM = 6, LIP_SAMPLE_MM = [1.5, 2.5, 3.5], LIP_SHADE = 0.35, LIP_SHADE_MM = 4;
 const CAVITY_RGB = [0.035, 0.008, 0.006];
 const OVERLAP_MM = 3;
-// core/warp/teeth.c's TEETH_* and tooth_rgb (linear), compared with it by
+// core/teeth.h's OM_TEETH_* (OM_TEETH_RGB: linear) and core/warp/teeth.c's
+// TEETH_PART_MM, TEETH_LIP_SHADOW_MM, compared with them by
 // tests/browser/teeth.test.mjs
 export const TEETH = {
   edgeMm: 1.5, overbiteMm: 2.0, crownMm: 8.0, partMm: 1.0, lipShadowMm: 1.5,
@@ -338,9 +341,12 @@ export class LipGap {
       const bot = Math.max(Math.min(crownBot, ul + OVERLAP_MM), t0);
       const clampY = (y) => Math.min(Math.max(y, t0), bot);
       const ls = [TEETH.edgeMm, t0, t0, clampY(ul - TEETH.lipShadowMm), clampY(ul), bot];
+      // across, from the slit's point toward the lower lip's edge (both
+      // recessed), so that a lip that dropped back still hides the strip
+      recessed(top, 0, pos[low[i] * 3], pos[low[i] * 3 + 1], pos[low[i] * 3 + 2], this.recess);
       ls.forEach((y, j) => {
-        const q = o + (ROWS + j) * 3;
-        P[q] = B[i * 3]; P[q + 1] = B[i * 3 + 1] - y; P[q + 2] = B[i * 3 + 2];
+        const q = o + (ROWS + j) * 3, f = ul > 1e-6 ? Math.min(Math.max(y / ul, 0), 1) : 1;
+        P[q] = B[i * 3] + f * (top[0] - B[i * 3]); P[q + 1] = B[i * 3 + 1] - y; P[q + 2] = B[i * 3 + 2] + f * (top[2] - B[i * 3 + 2]);
         const g = TEETH.lowerShade * this.arch[i] * (0.45 + 0.55 * smooth01((ul - y) / TEETH.lipShadowMm));
         for (let k = 0; k < 3; k++) C[q + k] = lower && j >= 2 ? TEETH.rgb[k] * g : CAVITY_RGB[k];
       });
