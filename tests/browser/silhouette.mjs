@@ -109,8 +109,8 @@ export function shoulder(page, png, er, el, maxY, from = 60, width = 180) {
 // against FRAME's, b, from one camera) in a box (CSS px): per column of
 // the box the top and bottom of its dark pixels (luma < 60) or teeth
 // (lib.mjs's isTooth: FRAME draws both rows of core/warp/teeth.c inside the
-// lips, the mesh modes the upper row, so the lips' outline is what the two
-// share); their count in each, the overlap of the two dark sets over their union (IoU), the
+// lips, the mesh modes both rows of lib/lipgap.js, so the lips' outline is
+// what the two share); their count in each, the overlap of the two dark sets over their union (IoU), the
 // mean distance of a's top and bottom edges to b's (columns both have) and
 // each edge's roughness: the mean |second difference| along the columns
 // (a staircase of 7-px steps has large ones where a smooth lip has few).

@@ -435,15 +435,16 @@ try {
   const cav = await cavity(page, mEars, fEars, mBox);
   figure(`open mouth's cavity from the front (box ${mBox.map(Math.round)}): dark pixels mesh ${cav.darkA}, frame ${cav.darkB}, overlap/union ${cav.iou.toFixed(3)}; mesh edges to frame's: top ${cav.top.toFixed(2)} px, bottom ${cav.bottom.toFixed(2)} px; roughness top/bottom mesh ${cav.roughA.map((v) => v.toFixed(2)).join('/')}, frame ${cav.roughB.map((v) => v.toFixed(2)).join('/')}`);
   // FRAME draws both rows of teeth with per-pixel shading (core/warp/
-  // teeth.c), the mesh modes only the upper row and per vertex (lib/
-  // lipgap.js), so the two insides differ by the lower row and the teeth's
-  // blended edges (overlap 0.84, edges 1.6-1.9 px, where the dark cavity
-  // alone matched at 0.9 and 1.2 px before the teeth); the staircase this
-  // guards against shows in the edges' roughness (a 7-px step's corners: ~2
-  // against FRAME's 0.75)
+  // teeth.c), the mesh modes both rows too (the lower one from
+  // MeshInit.chin) but per vertex (lib/lipgap.js), so the two insides
+  // differ by the teeth's blended edges: overlap 0.848, top edge 1.88 px,
+  // bottom 1.51 px (the upper row alone: 0.824-0.843, 1.88 and 1.62 px; the
+  // dark cavity alone matched at 0.9 and 1.2 px before the teeth, bounds
+  // these do not meet); the staircase this guards against shows in the
+  // edges' roughness (a 7-px step's corners: ~2 against FRAME's 0.75)
   const rougher = cav.roughA.some((v, i) => v > cav.roughB[i] + 0.5);
-  ok(cav.darkB > 500 && cav.iou >= 0.8 && cav.top < 2 && cav.bottom < 2 && !rougher,
-    "mouth open: mesh mode's inside of the mouth has FRAME's outline (overlap/union >= 0.8, both edges within 2 px of FRAME's, neither rougher than FRAME's by 0.5)", JSON.stringify(cav));
+  ok(cav.darkB > 500 && cav.iou >= 0.82 && cav.top < 2 && cav.bottom < 2 && !rougher,
+    "mouth open: mesh mode's inside of the mouth has FRAME's outline (overlap/union >= 0.82, both edges within 2 px of FRAME's, neither rougher than FRAME's by 0.5)", JSON.stringify(cav));
   // the shoulder's top outline, MESH (its coarse parts refined in the page)
   // against FRAME: a polygon of the back's 28-pixel step lies 6.6 px from
   // FRAME's curve on the demo, the refined curve 5.1
