@@ -10,7 +10,7 @@
 // FRAME has them; MESH, BASIS, COEFFS on the GPU and on the CPU must have
 // them too, where FRAME's are (overlap), and none in neutral. The lower
 // row (MeshInit.chin: the chin tip's drop): in a band under the slit, none
-// in neutral nor in ict's anger (its lower lip stays), in fear and
+// in neutral, in anger (its recipe lowers the lower lip), fear and
 // surprise (the jaw drops) where FRAME's are; the page refuses a wrong
 // MeshInit.chin. lipgap.js's TEETH mirrors teeth.c's #defines: compared
 // here with the source. The pictures:
@@ -174,17 +174,19 @@ try {
     const L = {};
     for (const name of Object.keys(pages)) L[name] = (await toothPixels(pages.FRAME, shots[name], lowBand)).teeth;
     note(`${label}: chin ${chin[label].map((c) => `${c.jaw.toFixed(2)}/${c.lower}`).join(' ')}; FRAME ${L.FRAME.length} lower tooth px`);
-    // ict's anger raises the upper lip, its lower lip stays: FRAME shows
-    // no lower teeth, and the mesh pages must not either
-    if (label === 'anger') {
-      ok(L.FRAME.length < 30 && meshNames.every((n) => L[n].length < 30), 'anger: no lower teeth where FRAME has none',
+    // anger: FRAME shows the lower row where the recipe lowers the lower
+    // lip (checked as fear's and surprise's below), or none, and then the
+    // mesh pages must not either
+    if (label === 'anger' && L.FRAME.length <= 30) {
+      ok(meshNames.every((n) => L[n].length < 30), 'anger: no lower teeth where FRAME has none',
         meshNames.map((n) => `${n} ${L[n].length}`).join(', '));
       continue;
     }
     // the mesh's opened mouth is wider at the sides and its lower lip
     // lower than FRAME's (which clips the opening to the slit points'
-    // polygon): in surprise the lower row shows over 2.06 times FRAME's
-    // pixels, overlap 0.49 (web-client's open mouth measures the outline)
+    // polygon): in anger and surprise the lower row shows 2.15 and 2.06
+    // times FRAME's pixels, overlap 0.46 and 0.49 (web-client's open mouth
+    // measures the outline)
     ok(L.FRAME.length > 30, `${label}: FRAME draws lower teeth`, `${L.FRAME.length} px in the band under the slit`);
     for (const name of meshNames) {
       const M = L[name], o = iou(L.FRAME, M);
