@@ -39,8 +39,8 @@ static const float cavity_rgb[3] = OM_TEETH_CAVITY_RGB;
  * lip's own rows, not the slit's dark line), darker by up to LIP_SHADE
  * over the LIP_SHADE_MM above the neutral slit (the lip's underside, turned
  * away). The range stays the cavity's: only the colour differs. The web
- * client's mesh modes draw the same lip and cavity, without the teeth yet
- * (clients/web/lib/lipgap.js).
+ * client's mesh modes draw the same lip, cavity and both rows of teeth
+ * (clients/web/lib/lipgap.js; the lower row from MeshInit.chin).
  */
 #define LIP_SAMPLE_MM0 1.5
 #define LIP_SAMPLE_MM1 3.5
