@@ -233,26 +233,6 @@ stop_threads(struct srv_fanout *f)
 	f->stop = false;
 }
 
-/* The environment variable `name` if it is a number from min to max,
- * else dflt (a warning names the variable and its value). */
-static int
-env_int(const char *name, int min, int max, int dflt)
-{
-	const char *e = getenv(name);
-	char *end;
-	long v;
-
-	if (!e || !*e)
-		return dflt;
-	v = strtol(e, &end, 10);
-	if (*end || v < min || v > max) {
-		srv_warn("%s=%s: not a number from %d to %d; %d", name, e, min,
-			 max, dflt);
-		return dflt;
-	}
-	return (int)v;
-}
-
 /* Starts n threads, each with its ring; false (none left) if one fails. */
 static bool
 start_threads(struct srv_fanout *f, int n)
@@ -290,8 +270,9 @@ srv_fanout_new(srv_fanout_done_fn done, int threads, srv_fanout_wake_fn wake,
 {
 	struct srv_fanout *f;
 	const char *e = getenv("OMOTE_IO_URING");
-	int n = threads >= 0 ? threads : env_int("OMOTE_FANOUT_THREADS", 0,
-						  SRV_FANOUT_THREADS_MAX, 0);
+	int n = threads >= 0 ? threads :
+		srv_env_int("OMOTE_FANOUT_THREADS", 0, SRV_FANOUT_THREADS_MAX,
+			    0);
 	int rc;
 
 	if (e && !strcmp(e, "0"))
@@ -302,11 +283,11 @@ srv_fanout_new(srv_fanout_done_fn done, int threads, srv_fanout_wake_fn wake,
 	if (n > SRV_FANOUT_THREADS_MAX)
 		n = SRV_FANOUT_THREADS_MAX;
 	/* a test's 1 hands every batch over */
-	f->handoff_min = (unsigned)env_int("OMOTE_FANOUT_HANDOFF_MIN", 1,
-					   SRV_FANOUT_DEPTH,
-					   SRV_FANOUT_HANDOFF_MIN);
-	f->chunk = (unsigned)env_int("OMOTE_FANOUT_CHUNK", 1, SRV_FANOUT_DEPTH,
-				     SRV_FANOUT_CHUNK);
+	f->handoff_min = (unsigned)srv_env_int("OMOTE_FANOUT_HANDOFF_MIN", 1,
+					       SRV_FANOUT_DEPTH,
+					       SRV_FANOUT_HANDOFF_MIN);
+	f->chunk = (unsigned)srv_env_int("OMOTE_FANOUT_CHUNK", 1,
+					 SRV_FANOUT_DEPTH, SRV_FANOUT_CHUNK);
 	f->done = done;
 	f->wake = wake;
 	f->wake_arg = wake_arg;

@@ -10,6 +10,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -154,4 +155,24 @@ srv_core_log_init(struct srv_core_log *cl, const char *prefix)
 	cl->log.user = cl;
 	cl->prefix = prefix;
 	cl->first_error[0] = '\0';
+}
+
+/* The environment variable `name` if it is a number from min to max,
+ * else dflt (a warning names the variable and its value). */
+int
+srv_env_int(const char *name, int min, int max, int dflt)
+{
+	const char *e = getenv(name);
+	char *end;
+	long v;
+
+	if (!e || !*e)
+		return dflt;
+	v = strtol(e, &end, 10);
+	if (*end || v < min || v > max) {
+		srv_warn("%s=%s: not a number from %d to %d; %d", name, e, min,
+			 max, dflt);
+		return dflt;
+	}
+	return (int)v;
 }

@@ -37,4 +37,8 @@ struct srv_core_log {
 
 void srv_core_log_init(struct srv_core_log *cl, const char *prefix);
 
+/* The environment variable `name` if it is a number from min to max,
+ * else dflt (a warning names the variable and its value). */
+int srv_env_int(const char *name, int min, int max, int dflt);
+
 #endif

@@ -767,6 +767,8 @@ main(int argc, char **argv)
 	/* the sends on fan-out threads (OMOTE_FANOUT_THREADS) */
 	s->fanout = srv_fanout_new(srv_ws_fanout_done, -1, srv_ws_fanout_wake,
 				   s);
+	s->flush_at = (unsigned)srv_env_int("OMOTE_FLUSH_AT", 0, 1 << 20,
+						 SRV_FLUSH_AT);
 	if (o->demo) {
 		load_builtin(s, "demo", s->demo_publish, s->demo_view);
 		load_builtin(s, "ict", s->ict_publish, s->ict_view);

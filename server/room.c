@@ -599,6 +599,7 @@ synth_submit(struct srv_avatar *a)
 		else
 			s->due = a;
 		s->due_last = a;
+		s->n_due++;
 		srv_avatar_ref(a);
 		return;
 	}
@@ -672,6 +673,7 @@ srv_avatar_flush(struct srv *s)
 	 * SRV_FANOUT_CHUNK sends, sent as the loop goes (fanout.h), in the
 	 * order their emotions were read: a burst's first emotion does not
 	 * wait for every later avatar's solve */
+	s->n_due = 0;
 	srv_fanout_begin(s->fanout);
 	while (s->due) {
 		struct srv_avatar *a = s->due;

@@ -54,6 +54,18 @@ struct srv_pool;
 struct srv_store;
 struct srv_fanout;
 
+/*
+ * Within one iteration of the loop, once this many avatars' COEFFS and
+ * BASIS frames are due, they are made and sent at once (srv_avatar_flush
+ * from the receive of the last), not after the iteration's other reads: a
+ * burst of emotions read together (every publisher's at the same instant)
+ * then alternates 64 receives and their 128 sends (one fan-out chunk with
+ * 2 viewers each), so the first outputs do not wait for the last emotion's
+ * read and the viewers' side reads them meanwhile. On a shared 2-core
+ * machine: p99 0.43-0.83 x at 256 and 512 avatars x 2 COEFFS viewers.
+ */
+#define SRV_FLUSH_AT 64
+
 struct srv {
 	struct srv_options opt;
 	struct lws_context *ctx;
@@ -69,6 +81,10 @@ struct srv {
 					 * srv_avatar.due_next, referenced,
 					 * first in first out */
 	struct srv_avatar *due_last;	/* the last of them (NULL: none) */
+	unsigned n_due;			/* how many */
+	unsigned flush_at;		/* due ones flushed at once (0: at
+					 * the loop iteration's end only;
+					 * SRV_FLUSH_AT, OMOTE_FLUSH_AT) */
 	bool flushing;			/* in srv_avatar_flush */
 	struct srv_fanout *fanout;	/* batched sends, or NULL (fanout.h) */
 	struct srv_session *sessions;	/* srv.sessions, doubly linked */

@@ -735,6 +735,11 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 			return -1;
 		srv_ws_heard(ss);
 		receive(ss, wsi, in, len);
+		s = srv_of(wsi);
+		/* a burst's emotions read flush_at at a time, each lot's
+		 * frames sent before the next is read (OMOTE_FLUSH_AT) */
+		if (s->flush_at && s->n_due >= s->flush_at)
+			srv_avatar_flush(s);
 		return 0;
 	case LWS_CALLBACK_RECEIVE_PONG:
 		if (ss && ss->srv)

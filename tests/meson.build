@@ -131,10 +131,12 @@ if server_python.found() and server_protoc.found()
 	# basis again on the fan-out's other paths (server/fanout.h): plain,
 	# one lws_write() per viewer instead of the io_uring batches; thread,
 	# one fan-out thread (off by default) and every batch handed to it (by
-	# default only those of 256 sends or more would be)
+	# default only those of 256 sends or more would be); flush, every
+	# emotion's frame made and sent inside its receive (OMOTE_FLUSH_AT 1)
 	foreach v : [['plain', [['OMOTE_IO_URING', '0']]],
 		     ['thread', [['OMOTE_FANOUT_THREADS', '1'],
-				 ['OMOTE_FANOUT_HANDOFF_MIN', '1']]]]
+				 ['OMOTE_FANOUT_HANDOFF_MIN', '1']]],
+		     ['flush', [['OMOTE_FLUSH_AT', '1']]]]
 		path_env = server_env
 		foreach kv : v[1]
 			path_env.set(kv[0], kv[1])

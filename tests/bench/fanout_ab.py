@@ -5,6 +5,7 @@
                [--b-viewers V] [--a-avatars N,N,...] [--only b,a]
                [--vary server|client|send|threads|build] [--threads T]
                [--recv auto|uring|plain] [--base BASE_BUILD_DIR]
+               [--vary env --env NAME=VALUE]
 
 One server (capacity.py's Server and Bench), restarted on the same store
 with OMOTE_IO_URING=0 (the plain path: one lws_write() per viewer) and
@@ -38,6 +39,10 @@ omote-server and omote load (BASE_BUILD_DIR/server/omote-server and
 BASE_BUILD_DIR/clients/omote: a copy of an older build's two binaries
 will do), alternately on the same store and defaults: path "base" runs
 BASE_BUILD_DIR's, path "new" BUILD_DIR's (which enrols the avatars).
+
+--vary env --env NAME=VALUE: one build, the server restarted without
+NAME in its environment (path "base") and with NAME=VALUE (path "env"),
+alternately: a tunable of the server's against its default.
 """
 import json
 import os
@@ -155,8 +160,13 @@ def main():
     threads = opt("--threads", 1)
     recv = opt("--recv", "")
     base = opt("--base", "")
-    if vary not in ("server", "client", "send", "threads", "build"):
-        print("fanout_ab.py: --vary server, client, send, threads or build",
+    env_name, _, env_val = opt("--env", "").partition("=")
+    if vary not in ("server", "client", "send", "threads", "build", "env"):
+        print("fanout_ab.py: --vary server, client, send, threads, build or "
+              "env", file=sys.stderr)
+        return 2
+    if vary == "env" and not env_name:
+        print("fanout_ab.py: --vary env needs --env NAME=VALUE",
               file=sys.stderr)
         return 2
     if vary == "build" and not all(
@@ -167,11 +177,13 @@ def main():
         return 2
     paths = ("service", "threads") if vary == "threads" else \
         ("plain", "batch") if vary == "send" else \
-        ("base", "new") if vary == "build" else ("plain", "uring")
+        ("base", "new") if vary == "build" else \
+        ("base", "env") if vary == "env" else ("plain", "uring")
     tmp, admin = capacity.workdir(out, "omote-fanout-ab-")
     runs = []
     env0 = {k: os.environ.get(k)
-            for k in ("OMOTE_IO_URING", "OMOTE_FANOUT_THREADS")}
+            for k in ("OMOTE_IO_URING", "OMOTE_FANOUT_THREADS", env_name)
+            if k}
     try:
         big = ("--max-viewers", str(bv + 100), "--max-connections",
                str(bv + 200))
@@ -194,6 +206,11 @@ def main():
                         b = base if path == "base" else build
                         srv.cmd[0] = f"{b}/server/omote-server"
                         bench.build = b
+                    elif vary == "env":
+                        if path == "env":
+                            os.environ[env_name] = env_val
+                        else:
+                            os.environ.pop(env_name, None)
                     elif path == "plain":
                         os.environ["OMOTE_IO_URING"] = "0"
                     else:
