@@ -61,8 +61,10 @@ struct srv_fanout;
  * burst of emotions read together (every publisher's at the same instant)
  * then alternates 64 receives and their 128 sends (one fan-out chunk with
  * 2 viewers each), so the first outputs do not wait for the last emotion's
- * read and the viewers' side reads them meanwhile. On a shared 2-core
- * machine: p99 0.43-0.83 x at 256 and 512 avatars x 2 COEFFS viewers.
+ * read and the viewers' side reads them meanwhile. On the shared 2-core
+ * machine, against 0: p99 0.42-0.83 x at 256 and 512 avatars x 2 COEFFS
+ * viewers (BENCHMARKS.md, "COEFFS (a): a burst's reads and sends
+ * alternate").
  */
 #define SRV_FLUSH_AT 64
 
