@@ -102,7 +102,7 @@ admit(const char *msg, unsigned long *dropped)
 	return print;
 }
 
-static void
+static void __attribute__((format(printf, 3, 0)))
 vlog(enum om_log_level level, const char *prefix, const char *fmt,
      va_list ap)
 {

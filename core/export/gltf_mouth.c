@@ -37,9 +37,10 @@
 #define MM 0.001		/* mm -> m */
 #define ROWS 5			/* per column: edge, mid, crown, gum, gum */
 
-_Static_assert(TEETH_BEHIND_MM + TEETH_ARCH_MM + TEETH_LOWER_BACK_MM <
-		       OM_GLTF_CAVITY_MM,
-	       "the teeth stand in front of the cavity sheet");
+/* TEETH_BEHIND_MM + TEETH_ARCH_MM + TEETH_LOWER_BACK_MM must stay under
+ * OM_GLTF_CAVITY_MM, so the teeth stand in front of the cavity sheet: a
+ * floating sum is no integer constant expression for _Static_assert (clang
+ * refuses it), so test_gltf_teeth checks every tooth vertex's depth. */
 
 /* The skin's range at (c, r), else the nearest within 4 mm in its column;
  * false when none. */
