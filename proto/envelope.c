@@ -387,15 +387,12 @@ check_crease(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 	return 0;
 }
 
-/* MeshInit.chin: the pixel inside the texture, six finite drops within
- * OM_PROTO_CHIN_DROP_MM. */
+/* MeshInit.chin `c` (when there is one): the pixel inside the texture,
+ * six finite drops within OM_PROTO_CHIN_DROP_MM. */
 static int
-check_chin(const Omote__V1__MeshInit *m, char *why, size_t why_len)
+check_chin(const Omote__V1__MeshInit *m, const Omote__V1__MeshChin *c,
+	   char *why, size_t why_len)
 {
-	const Omote__V1__MeshChin *c = m->chin;
-
-	if (!c)
-		return 0;
 	if (!(c->column >= 0 && c->column < m->texture_width &&
 	      c->row >= 0 && c->row < m->texture_height))
 		return bad(why, why_len, "MeshInit.chin: pixel (%g, %g) "
@@ -444,7 +441,7 @@ check_mesh_init(const Omote__V1__MeshInit *m, char *why, size_t why_len)
 				   (unsigned long long)(vc * 12));
 	if (check_eyes(m, why, why_len) < 0 || check_slit(m, why, why_len) < 0 ||
 	    check_crease(m, why, why_len) < 0 ||
-	    check_chin(m, why, why_len) < 0)
+	    (m->chin && check_chin(m, m->chin, why, why_len) < 0))
 		return -EBADMSG;
 	/* COEFFS: Psi vertex_count x point_count floats, a pixel a vertex
 	 * on the grid, and the image domain's scales */
