@@ -12,7 +12,7 @@ unit_tests += ['exr', 'landmarks', 'model']
 # reference, and the choice between them) and the raster; test_warp, with
 # threads, is below
 unit_tests += ['raster', 'raster_coarse', 'mesh', 'psi_half', 'subset',
-	'kernel', 'folds', 'eyeball']
+	'kernel', 'folds', 'eyeball', 'solve']
 # data
 unit_tests += ['import', 'demo']
 # enrolment (issue 21)
@@ -350,7 +350,7 @@ benchmark('side-by-side', find_program('/usr/bin/python3'),
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 600)
 # knee: a COEFFS frame's solve (targets + inverse b) per avatar, by kernel
 bench_solve_exe = executable('bench_solve', 'bench/bench_solve.c',
-	dependencies: [core_dep, config_dep])
+	dependencies: [core_dep, test_dep])
 benchmark('solve-coeffs', bench_solve_exe,
 	env: ['OPENBLAS_NUM_THREADS=1'], timeout: 300)
 

@@ -17,6 +17,7 @@
 
 #include "core/warp.h"
 #include "folds_strain.h"
+#include "points_rest.h"
 
 struct om_synth;
 struct om_scan;
@@ -52,8 +53,8 @@ typedef size_t (*om__first_fn)(const struct om_synth *synth,
 /* The far-moving vertices' pixels still uncovered, at synth->open. */
 typedef int (*om__open_fn)(struct om_synth *synth, const struct om_scan *out,
 			   size_t *n);
-typedef void (*om__solve_fn)(const double *inv, int n, const double *b,
-			     double *x);
+typedef void (*om__solve_fn)(const float *blk, int n, const double *w,
+			     const double *res, double *x);
 
 /* What one synth runs; every pointer is set except psi_convert (NULL: no
  * half-precision Psi on this CPU) and land_row (NULL: corner() for all). */
@@ -67,6 +68,7 @@ struct om__warp_ops {
 	om__open_fn open;
 	om__strain_fn strain;	/* the folds' strain (folds_strain.h) */
 	om__solve_fn solve;	/* om_synth_solve's product (solve.h) */
+	om__rest_fn rest;	/* and its non-linear rest (points_rest.h) */
 	bool simd;		/* the raster's plain-C shortcuts that go with
 				   the SIMD kernels (raster_ring.c) */
 };

@@ -26,7 +26,8 @@ warp_simd = {
 		'args': ['-mavx2', '-mfma', '-mf16c'],
 	},
 	'avx512': {
-		'src': ['raster_place_avx512.c', 'raster_first_avx512.c'],
+		'src': ['raster_place_avx512.c', 'raster_first_avx512.c',
+			'solve_avx512.c', 'points_rest_avx512.c'],
 		'args': ['-mavx2', '-mfma', '-mavx512f', '-mavx512bw',
 			'-mavx512dq', '-mavx512vl', '-mbmi2'],
 	},

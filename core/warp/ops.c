@@ -18,6 +18,7 @@
 #include "raster_first.h"
 #include "raster_place.h"
 #include "raster_ring.h"
+#include "points_rest.h"
 #include "solve.h"
 
 enum {
@@ -68,7 +69,8 @@ cpu_flags(void)
  * Widest first. A row serves a kernel at least as wide as its own on a
  * CPU with all of its flags; a NULL entry leaves the operation to the
  * rows below, so each operation takes the first row that has it. The
- * AVX-512 kernel widens the raster's per-vertex and first passes only;
+ * AVX-512 kernel widens the raster's per-vertex and first passes, the
+ * folds' strain and om_synth_solve's product and rest only;
  * half-precision Psi needs F16C besides AVX2 and FMA.
  */
 static const struct row {
@@ -81,6 +83,8 @@ static const struct row {
 		.place = om__raster_place_avx512,
 		.first = om__raster_first_avx512,
 		.strain = om__folds_strain_avx512,
+		.solve = om__solve_avx512,
+		.rest = om__points_rest_avx512,
 	} },
 	{ OM_KERNEL_AVX2, CPU_AVX2 | CPU_FMA | CPU_F16C, {
 		.psi_half = om__psi_half_f16c,
@@ -105,6 +109,7 @@ static const struct row {
 		.open = om__raster_open_portable,
 		.strain = om__folds_strain_portable,
 		.solve = om__solve_portable,
+		.rest = om__points_rest_portable,
 	} },
 };
 
@@ -151,6 +156,7 @@ om__warp_ops_select(enum om_kernel kernel, struct om__warp_ops *out)
 		TAKE(open);
 		TAKE(strain);
 		TAKE(solve);
+		TAKE(rest);
 #undef TAKE
 		ops.simd = ops.simd || r->ops.simd;
 	}

@@ -14,6 +14,7 @@
 #include "core/frame.h"
 #include "state.h"
 #include "points.h"
+#include "points_rest.h"
 
 #define N (warp->n)
 
@@ -205,71 +206,76 @@ om__points_targets(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
 	}
 }
 
-void
-om__points_solve_cols(const struct om_warp *warp, double col[WARP_MAX])
+/* d (s_c column, range) / d (x, z) at source point i, as
+ * om__points_solve_rest's formulas make them: (j[0], j[1]) for the
+ * column, (j[2], j[3]) for the range (the row's is -1 in y). */
+static void
+jacobian(const struct om_warp *warp, int i, double j[4])
 {
-	for (int i = 0; i < N; i++) {
-		double r, rho;
+	const double *s = warp->src_xyz[i];
+	double c0 = warp->s_c * (warp->scan->cols / (2.0 * M_PI));
+	double rr = s[0] * s[0] + s[2] * s[2];
 
-		to_pixel(warp->scan, warp->src_xyz[i], warp->src_img[i][0],
-			 &col[i], &r, &rho);
-	}
-}
-
-/* atan(t) for |t| <= ATAN_T: its series to t^29, below double's rounding
- * there (0.25^31 / 31 < 2^-60 of |t|). */
-#define ATAN_T 0.25
-
-#define ATAN_C(k) (((k) % 2 ? -1.0 : 1.0) / (2 * (k) + 1))
-
-/* The series' 14 terms in t^2 by Estrin's scheme: a chain of four
- * multiply-adds on the powers t^4, t^8, t^16 instead of Horner's 14 (each
- * waiting for the last: 100 points a frame, om_synth_solve's targets). */
-static double
-atan_small(double t)
-{
-	double t2 = t * t, t4 = t2 * t2, t8 = t4 * t4, t16 = t8 * t8;
-	double p0 = ATAN_C(1) + ATAN_C(2) * t2, p1 = ATAN_C(3) + ATAN_C(4) * t2;
-	double p2 = ATAN_C(5) + ATAN_C(6) * t2, p3 = ATAN_C(7) + ATAN_C(8) * t2;
-	double p4 = ATAN_C(9) + ATAN_C(10) * t2;
-	double p5 = ATAN_C(11) + ATAN_C(12) * t2;
-	double p6 = ATAN_C(13) + ATAN_C(14) * t2;
-	double r0 = (p0 + p1 * t4) + (p2 + p3 * t4) * t8;
-	double r1 = (p4 + p5 * t4) + p6 * t8;
-
-	return t + t * t2 * (r0 + r1 * t16);
+	j[0] = c0 * s[2] / rr;
+	j[1] = -c0 * s[0] / rr;
+	j[2] = s[0] / sqrt(rr);
+	j[3] = s[2] / sqrt(rr);
 }
 
 void
-om__points_targets_near(const struct om_warp *warp,
-			const double w[OM_EXPR_COUNT],
-			const double col[WARP_MAX], double q[WARP_MAX][3])
+om__points_solve_src(const struct om_warp *warp, double *pts)
 {
-	const struct om_scan *scan = warp->scan;
-	const double per_rad = scan->cols / (2.0 * M_PI);
-
-	if (warp->params.domain != OM_DOMAIN_IMAGE) {
-		om__points_targets(warp, w, q);
-		return;
-	}
 	for (int i = 0; i < N; i++) {
 		const double *s = warp->src_xyz[i];
-		double x[3], cross, dot, t, dth;
+		double col, r, rho, j[4];
 
-		memcpy(x, s, sizeof(x));
-		for (int k = 0; k < OM_EXPR_COUNT; k++)
-			if (w[k] != 0)
-				for (int d = 0; d < 3; d++)
-					x[d] += w[k] * warp->vec[k][i][d];
-		/* the angle from the source point's, whose column is known */
-		cross = s[2] * x[0] - s[0] * x[2];
-		dot = s[0] * x[0] + s[2] * x[2];
-		t = dot > 0 ? cross / dot : INFINITY;
-		dth = fabs(t) <= ATAN_T ? atan_small(t) : atan2(cross, dot);
-		om__points_to_domain(warp, col[i] + dth * per_rad,
-				     om_scan_row(scan, x[1]),
-				     sqrt(x[0] * x[0] + x[2] * x[2]), q[i]);
+		to_pixel(warp->scan, s, warp->src_img[i][0], &col, &r, &rho);
+		jacobian(warp, i, j);
+		pts[SOLVE_S0 * N + i] = s[0];
+		pts[SOLVE_S2 * N + i] = s[2];
+		pts[SOLVE_Q0 * N + i] = col * warp->s_c - warp->src[i][0];
+		pts[SOLVE_Q2 * N + i] = -warp->src[i][2];
+		for (int k = 0; k < 4; k++)
+			pts[(SOLVE_J + k) * N + i] = j[k];
+		for (int k = 0; k < OM_EXPR_COUNT; k++) {
+			pts[(SOLVE_V + 2 * k) * N + i] = warp->vec[k][i][0];
+			pts[(SOLVE_V + 2 * k + 1) * N + i] = warp->vec[k][i][2];
+		}
 	}
+}
+
+void
+om__points_solve_linear(const struct om_warp *warp, int k, double *b)
+{
+	for (int i = 0; i < N; i++) {
+		const double *v = warp->vec[k][i];
+		double j[4];
+
+		if (warp->params.domain != OM_DOMAIN_IMAGE) {
+			for (int d = 0; d < 3; d++)
+				b[i + d * N] = v[d];
+			continue;
+		}
+		jacobian(warp, i, j);
+		b[i] = j[0] * v[0] + j[1] * v[2];
+		b[i + N] = -v[1];
+		b[i + 2 * N] = j[2] * v[0] + j[3] * v[2];
+	}
+}
+
+void
+om__points_rest_portable(const double *pts, int n, const double *w,
+			 double c0, double *res)
+{
+	om__rest_all(pts, n, w, c0, res);
+}
+
+void
+om__points_solve_rest(const struct om_warp *warp, om__rest_fn rest,
+		      const double *pts, const double w[OM_EXPR_COUNT],
+		      double *res)
+{
+	rest(pts, N, w, warp->s_c * (warp->scan->cols / (2.0 * M_PI)), res);
 }
 
 int

@@ -1,66 +1,78 @@
 /*
- * om_synth_solve's product with AVX2 and FMA (solve.h): a panel of 12 rows
- * is 3 vectors of 4 doubles, its sums 9 registers; each column of the
- * panel is loaded once and multiplied by the three right-hand sides'
- * broadcast entries. 100 points: 30,000 multiply-adds, 86 KB of inverse.
+ * om_synth_solve's product with AVX2 and FMA (solve.h): a panel of 16 rows
+ * is 4 vectors of 4 doubles widened from the float inverse, its column's
+ * and range's sums 8 registers (8 chains in flight for the FMA units'
+ * latency); each column of the panel is loaded once, in one pass (a pass
+ * per half panel read each cache line twice and was slower from memory).
  */
 #include "config.h"
 
 #include <immintrin.h>
-#include <string.h>
 
 #include "solve.h"
 
 #define P SOLVE_PANEL
+#define AHEAD 32		/* columns ahead to prefetch: 2 KB */
+
+static inline __m256d
+widen(const float *c)
+{
+	return _mm256_cvtps_pd(_mm_loadu_ps(c));
+}
 
 void
-om__solve_avx2(const double *inv, int n, const double *b, double *x)
+om__solve_avx2(const float *blk, int n, const double *w, const double *res,
+	       double *x)
 {
-	/*
-	 * The nine sums are named, not an array: with s[3][3] gcc kept them
-	 * in registers but also stored all nine to the stack every column
-	 * (9 stores to 9 multiply-adds, the loop's bound). Each sum's
-	 * multiply-adds are in the same order as before: the same bits.
-	 */
 	for (int i0 = 0; i0 < n; i0 += P) {
-		const double *pan = inv + (size_t)(i0 / P) * n * P;
-		const double *b0 = b, *b1 = b + n, *b2 = b + 2 * (size_t)n;
-		__m256d s00 = _mm256_setzero_pd(), s01 = s00, s02 = s00;
-		__m256d s10 = s00, s11 = s00, s12 = s00;
-		__m256d s20 = s00, s21 = s00, s22 = s00;
+		const double *l = (const double *)(blk + (size_t)(i0 / P) *
+						      om__solve_panel(n));
+		const float *pan = (const float *)(l + SOLVE_LIN * P);
+		__m256d s[3][4];
 		double out[3][P];
 		int m = n - i0 < P ? n - i0 : P;
 
-		for (int j = 0; j < n; j++) {
-			const double *c = pan + (size_t)j * P;
-			__m256d a0 = _mm256_loadu_pd(c);
-			__m256d a1 = _mm256_loadu_pd(c + 4);
-			__m256d a2 = _mm256_loadu_pd(c + 8);
-			__m256d bj = _mm256_broadcast_sd(b0 + j);
-
-			s00 = _mm256_fmadd_pd(a0, bj, s00);
-			s01 = _mm256_fmadd_pd(a1, bj, s01);
-			s02 = _mm256_fmadd_pd(a2, bj, s02);
-			bj = _mm256_broadcast_sd(b1 + j);
-			s10 = _mm256_fmadd_pd(a0, bj, s10);
-			s11 = _mm256_fmadd_pd(a1, bj, s11);
-			s12 = _mm256_fmadd_pd(a2, bj, s12);
-			bj = _mm256_broadcast_sd(b2 + j);
-			s20 = _mm256_fmadd_pd(a0, bj, s20);
-			s21 = _mm256_fmadd_pd(a1, bj, s21);
-			s22 = _mm256_fmadd_pd(a2, bj, s22);
-		}
-		_mm256_storeu_pd(out[0], s00);
-		_mm256_storeu_pd(out[0] + 4, s01);
-		_mm256_storeu_pd(out[0] + 8, s02);
-		_mm256_storeu_pd(out[1], s10);
-		_mm256_storeu_pd(out[1] + 4, s11);
-		_mm256_storeu_pd(out[1] + 8, s12);
-		_mm256_storeu_pd(out[2], s20);
-		_mm256_storeu_pd(out[2] + 4, s21);
-		_mm256_storeu_pd(out[2] + 8, s22);
 		for (int d = 0; d < 3; d++)
-			memcpy(x + d * (size_t)n + i0, out[d],
-			       (size_t)m * sizeof(double));
+			for (int q = 0; q < 4; q++)
+				s[d][q] = _mm256_setzero_pd();
+		for (int k = 0; k < OM_EXPR_COUNT; k++) {
+			__m256d wk = _mm256_set1_pd(w[k]);
+
+			for (int d = 0; w[k] != 0 && d < 3; d++)
+				for (int q = 0; q < 4; q++)
+					s[d][q] = _mm256_fmadd_pd(wk,
+						_mm256_loadu_pd(l + (3 * k + d) *
+								P + 4 * q),
+						s[d][q]);
+		}
+		for (int j = 0; res && j < n; j++) {
+			const float *c = pan + (size_t)j * P;
+			__m256d a0, a1, a2, a3, b;
+
+			/* from memory the hardware's prefetch alone left the
+			 * loop waiting (measured: 1.6 x slower) */
+			_mm_prefetch((const char *)(c + AHEAD * P), _MM_HINT_T0);
+			a0 = widen(c);
+			a1 = widen(c + 4);
+			a2 = widen(c + 8);
+			a3 = widen(c + 12);
+			b = _mm256_set1_pd(res[j]);
+
+			s[0][0] = _mm256_fmadd_pd(a0, b, s[0][0]);
+			s[0][1] = _mm256_fmadd_pd(a1, b, s[0][1]);
+			s[0][2] = _mm256_fmadd_pd(a2, b, s[0][2]);
+			s[0][3] = _mm256_fmadd_pd(a3, b, s[0][3]);
+			b = _mm256_set1_pd(res[n + j]);
+			s[2][0] = _mm256_fmadd_pd(a0, b, s[2][0]);
+			s[2][1] = _mm256_fmadd_pd(a1, b, s[2][1]);
+			s[2][2] = _mm256_fmadd_pd(a2, b, s[2][2]);
+			s[2][3] = _mm256_fmadd_pd(a3, b, s[2][3]);
+		}
+		for (int d = 0; d < 3; d++)
+			for (int q = 0; q < 4; q++)
+				_mm256_storeu_pd(out[d] + 4 * q, s[d][q]);
+		for (int d = 0; d < 3; d++)
+			for (int r = 0; r < m; r++)
+				x[d * (size_t)n + i0 + r] = out[d][r];
 	}
 }

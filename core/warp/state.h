@@ -165,11 +165,13 @@ struct om_synth {
 	double q[WARP_MAX][3];		/* targets of the last run, domain */
 	double alpha[WARP_MAX * 3];	/* column-major n x 3 */
 	float alpha_f[WARP_MAX * 3];	/* alpha[i][d] at i * 3 + d */
-	double *inv;			/* om_synth_solve: the system's inverse
-					   in panels (solve.h), made at its
-					   first call */
-	double src_col[WARP_MAX];	/* om_synth_solve: the source points'
-					   columns (om__points_solve_cols) */
+	/* om_synth_solve's, made at its first call: the system's inverse
+	 * and the exact alphas of the expressions' linear parts in one
+	 * block (solve.h), and what the image domain's non-linear rest
+	 * reads at each point (om__points_solve_src), in one allocation
+	 * (solve_pts, solve inside it) */
+	float *solve;
+	double *solve_pts;
 	float *disp;			/* region_n (padded to 16) x 3 */
 	/* The colour the raster moves: the neutral scan's, or for the one
 	 * frame om_folds_apply draws, its copy shaded by the folds (the

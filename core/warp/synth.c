@@ -69,7 +69,7 @@ om_synth_destroy(struct om_synth *synth)
 	OM_FREE_ALL(synth->disp, synth->xyz, synth->tgt, synth->tier,
 		    synth->lrow, synth->large, synth->stamp, synth->quads,
 		    synth->open, synth->span, synth->land_at, synth->land,
-		    synth->inv, synth);
+		    synth->solve_pts, synth);
 }
 
 int
@@ -87,18 +87,15 @@ om_synth_alpha(const struct om_synth *synth)
 /* Weights -> targets -> the system's right-hand side b (column-major
  * n x 3): target minus source at each point. */
 static int
-rhs(struct om_synth *synth, const double w[OM_EXPR_COUNT], bool solve,
-    double *b, const struct om_log *log)
+rhs(struct om_synth *synth, const double w[OM_EXPR_COUNT], double *b,
+    const struct om_log *log)
 {
 	const struct om_warp *warp = synth->warp;
 	int ret = om_weights_check(w, log);
 
 	if (ret < 0)
 		return ret;
-	if (solve)	/* om_synth_solve's: within rounding, 3 x faster */
-		om__points_targets_near(warp, w, synth->src_col, synth->q);
-	else
-		om__points_targets(warp, w, synth->q);
+	om__points_targets(warp, w, synth->q);
 	for (int d = 0; d < 3; d++)
 		for (int i = 0; i < N; i++)
 			b[i + d * N] = synth->q[i][d] - warp->src[i][d];
@@ -124,7 +121,7 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	const struct om_warp *warp = synth->warp;
 	double b[WARP_MAX * 3];
 	lapack_int info;
-	int ret = rhs(synth, w, false, b, log);
+	int ret = rhs(synth, w, b, log);
 
 	if (ret < 0)
 		return ret;
@@ -145,18 +142,29 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
  * once per synth) times b, a plain n x n by n x 3 product. For a 59 x 59
  * system with three right-hand sides OpenBLAS's dgetrs spends most of its
  * time packing the factors for its blocked kernels, every frame: the
- * product is several times faster, and with the inverse in panels
- * (solve.h) and the kernel's FMA (ops.solve) 6 x faster again than the
- * plain loop (100 points). Not om_synth_run's way, whose frames are the
- * reference (and hashed by test_frames_golden): the two alphas differ in
- * rounding only (the inverse's error is the factors' times the condition
- * number, as dgetrs's).
+ * product is several times faster. At a server's hundreds of avatars the
+ * inverses do not fit the caches and the product streams from memory, so
+ * it reads as little as it can: b = sum_k w_k b_k + res
+ * (om__points_solve_rest), the b_k's alphas lin_k = inverse b_k made once
+ * in double, and only the non-linear rest res (none in the cartesian
+ * domain, none in the row, small in the column and the range) through the
+ * inverse rounded to float (solve.h): the float's rounding scales with
+ * |res|, not |b|. Not om_synth_run's way, whose frames are the reference
+ * (and hashed by test_frames_golden): the two alphas differ in rounding
+ * only (test_solve measures how much).
  */
 static int
 make_inverse(struct om_synth *synth, const struct om_log *log)
 {
 	const struct om_warp *warp = synth->warp;
-	double *inv;
+	/* one block, the points' fields then the panels, 64-byte aligned
+	 * (panels start on cache lines, solve.h): a frame reads it in
+	 * order, as few pages as it can (from memory the TLB's misses cost
+	 * as much as the bytes) */
+	size_t pts = ((size_t)N * SOLVE_FIELDS * sizeof(double) + 63) / 64 * 64;
+	size_t bytes = (pts + om__solve_size(N) * sizeof(float) + 63) / 64 * 64;
+	double *inv, *lin = NULL;
+	lapack_int info;
 	int ret = om__rbf_inverse(warp, &inv);
 
 	if (ret == -EINVAL) {
@@ -165,12 +173,33 @@ make_inverse(struct om_synth *synth, const struct om_log *log)
 	}
 	if (ret < 0)
 		return ret;
-	synth->inv = malloc(om__solve_size(N) * sizeof(*synth->inv));
-	if (synth->inv)
-		om__solve_panels(inv, N, synth->inv);
-	om__points_solve_cols(warp, synth->src_col);
+	lin = malloc((size_t)N * SOLVE_LIN * sizeof(*lin));
+	synth->solve_pts = aligned_alloc(64, bytes);
+	if (!lin || !synth->solve_pts) {
+		ret = -ENOMEM;
+		goto err;
+	}
+	for (int k = 0; k < OM_EXPR_COUNT; k++)
+		om__points_solve_linear(warp, k, lin + (size_t)k * 3 * N);
+	info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'N', N, SOLVE_LIN,
+				   warp->lu, N, warp->ipiv, lin, N);
+	if (info != 0) {
+		om_log_error(log, "warp: dgetrs failed (%d)", (int)info);
+		ret = -EDOM;
+		goto err;
+	}
+	synth->solve = (float *)((char *)synth->solve_pts + pts);
+	om__solve_pack(inv, lin, N, synth->solve);
+	om__points_solve_src(warp, synth->solve_pts);
 	free(inv);
-	return synth->inv ? 0 : -ENOMEM;
+	free(lin);
+	return 0;
+err:
+	free(inv);
+	free(lin);
+	free(synth->solve_pts);
+	synth->solve_pts = NULL;
+	return ret;
 }
 
 int
@@ -178,17 +207,21 @@ om_synth_solve(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	       const struct om_log *log)
 {
 	const struct om_warp *warp = synth->warp;
-	double b[WARP_MAX * 3], x[WARP_MAX * 3];
-	int ret;
+	bool image = warp->params.domain == OM_DOMAIN_IMAGE;
+	double res[WARP_MAX * 2], x[WARP_MAX * 3];
+	int ret = om_weights_check(w, log);
 
-	if (!synth->inv && (ret = make_inverse(synth, log)) < 0)
-		return ret;
-	ret = rhs(synth, w, true, b, log);
 	if (ret < 0)
 		return ret;
-	synth->ops.solve(synth->inv, N, b, x);
+	if (!synth->solve && (ret = make_inverse(synth, log)) < 0)
+		return ret;
+	if (image)
+		om__points_solve_rest(warp, synth->ops.rest, synth->solve_pts,
+				      w, res);
+	synth->ops.solve(synth->solve, N, w, image ? res : NULL, x);
 	set_alpha(synth, x);
-	synth->ran = false;	/* no displacement of these weights */
+	synth->ran = false;	/* no displacement (nor targets) of these
+				   weights */
 	return 0;
 }
 
