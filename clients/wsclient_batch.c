@@ -10,6 +10,11 @@
  * writes it before anything else on the connection, as after a short
  * write of its own. Nothing else is written on a connection between its
  * add and the end (the loop does not run between the two calls).
+ *
+ * The sends name their sockets by a registered file (a sparse table, index =
+ * fd, a socket entered at its first batched send and taken out when it
+ * closes: wsc__batch_forget), not by fd: the file's lookup and its reference
+ * count's two atomics per send are spared.
  */
 #include "config.h"
 
@@ -18,6 +23,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 
 #include <libwebsockets.h>
@@ -28,6 +34,8 @@
 
 struct wsc_bslot {
 	struct wsc_conn *c;
+	int fd;			/* c's socket, read at the add (its wsi is
+				 * in cache then, a miss by the flush) */
 	uint8_t *buf;		/* taken from wsc_send; freed after */
 	const uint8_t *frame;	/* inside buf */
 	size_t len;
@@ -37,33 +45,56 @@ struct wsc_bslot {
 struct wsc_batch {
 	struct io_uring ring;
 	bool ring_ok, open;
+	unsigned n_files;	/* the file table's size; 0: no table */
 	struct wsc_bslot *slots;
 	size_t n, cap;
 	struct wsc_batch_stats st;
 };
 
+/* The completions in the CQ: their results into the slots; how many. */
+static unsigned
+reap(struct wsc_batch *b)
+{
+	struct io_uring_cqe *cqe;
+	unsigned head, got = 0;
+
+	io_uring_for_each_cqe(&b->ring, head, cqe) {
+		b->slots[cqe->user_data].res = cqe->res;
+		got++;
+	}
+	io_uring_cq_advance(&b->ring, got);
+	return got;
+}
+
+/*
+ * A MSG_DONTWAIT send completes inside the submission, so once
+ * io_uring_enter() returns its CQEs are there: read them, and enter again
+ * to wait only for any that are not (asking the first call to wait cost
+ * the wait's set-up and its locks every time, for nothing).
+ */
 static void
 flush(struct wsc_batch *b)
 {
 	size_t done = 0;
 
 	while (done < b->n) {
-		unsigned k = 0, seen = 0, head;
-		struct io_uring_cqe *cqe;
+		unsigned k = 0, seen = 0;
 
 		for (size_t i = done; i < b->n && k < WSC_BATCH_DEPTH;
 		     i++, k++) {
 			struct io_uring_sqe *sqe = io_uring_get_sqe(&b->ring);
 			struct wsc_bslot *s = &b->slots[i];
 
-			io_uring_prep_send(sqe, lws_get_socket_fd(s->c->wsi),
-					   s->frame, s->len,
+			io_uring_prep_send(sqe, s->fd, s->frame, s->len,
 					   MSG_DONTWAIT | MSG_NOSIGNAL);
+			if (s->c->fixed)
+				sqe->flags |= IOSQE_FIXED_FILE;
 			io_uring_sqe_set_data64(sqe, i);
 		}
-		while (seen < k) {
-			int rc = io_uring_submit_and_wait(&b->ring, k - seen);
-			unsigned got = 0;
+		for (bool wait = false; seen < k; wait = true) {
+			int rc = wait ? io_uring_submit_and_wait(&b->ring,
+								 k - seen) :
+				 io_uring_submit(&b->ring);
 
 			b->st.enters++;
 			if (rc < 0 && rc != -EINTR && rc != -EAGAIN &&
@@ -74,12 +105,7 @@ flush(struct wsc_batch *b)
 					"%s\n", strerror(-rc));
 				abort();
 			}
-			io_uring_for_each_cqe(&b->ring, head, cqe) {
-				b->slots[cqe->user_data].res = cqe->res;
-				got++;
-			}
-			io_uring_cq_advance(&b->ring, got);
-			seen += got;
+			seen += reap(b);
 		}
 		done += k;
 	}
@@ -126,6 +152,17 @@ wsc_batch_begin(struct wsc *ws)
 			return;		/* the plain path */
 		b->ring_ok = io_uring_queue_init(WSC_BATCH_DEPTH, &b->ring,
 						 IORING_SETUP_SUBMIT_ALL) == 0;
+		if (b->ring_ok) {
+			struct rlimit rl;
+
+			/* one entry per possible fd (omote load raised the
+			 * limit for its connections); none: plain fds */
+			if (getrlimit(RLIMIT_NOFILE, &rl) == 0 &&
+			    rl.rlim_cur <= 1u << 20 &&
+			    io_uring_register_files_sparse(&b->ring,
+				(unsigned)rl.rlim_cur) == 0)
+				b->n_files = (unsigned)rl.rlim_cur;
+		}
 	}
 	b->open = b->ring_ok;
 }
@@ -162,6 +199,7 @@ wsc__batch_add(struct wsc_conn *c, uint8_t *buf, const uint8_t *frame,
 	       size_t len)
 {
 	struct wsc_batch *b = c->ws->batch;
+	int fd;
 
 	if (!b || !b->open)
 		return 0;
@@ -174,10 +212,35 @@ wsc__batch_add(struct wsc_conn *c, uint8_t *buf, const uint8_t *frame,
 		b->slots = s;
 		b->cap = cap;
 	}
+	fd = lws_get_socket_fd(c->wsi);
+	if (c->fixed && c->fixed_fd != fd)	/* a closing not seen: the */
+		c->fixed = false;	/* slot may be another's by now */
+	if (!c->fixed && fd >= 0 && (unsigned)fd < b->n_files &&
+	    io_uring_register_files_update(&b->ring, (unsigned)fd, &fd,
+					   1) == 1) {
+		c->fixed = true;
+		c->fixed_fd = fd;
+	}
 	b->slots[b->n++] = (struct wsc_bslot){
-		.c = c, .buf = buf, .frame = frame, .len = len,
+		.c = c, .fd = fd, .buf = buf, .frame = frame, .len = len,
 	};
 	return 1;
+}
+
+void
+wsc__batch_forget(struct wsc_conn *c)
+{
+	struct wsc_batch *b = c->ws->batch;
+	int none = -1;
+
+	if (!c->fixed)
+		return;
+	c->fixed = false;
+	/* a send in flight holds its own reference: none is (the loop
+	 * does not run inside a batch) */
+	if (b && b->ring_ok)
+		io_uring_register_files_update(&b->ring,
+					       (unsigned)c->fixed_fd, &none, 1);
 }
 
 void

@@ -27,8 +27,9 @@ struct wsc_conn {
 	/*
 	 * What an output read over io_uring touches comes first, in the
 	 * first three cache lines (omote load: 10,000 connections, each
-	 * touched once per output, a cache miss each line): the handshake's
-	 * and control frames' buffers come after.
+	 * touched once per output, a cache miss each line), and what a send
+	 * reads in the first four (a publisher's, once a period: wsc_prefetch):
+	 * the handshake's and control frames' buffers come after.
 	 */
 	struct wsc_conn *next;	/* wsc.conns */
 	struct wsc *ws;
@@ -37,6 +38,10 @@ struct wsc_conn {
 	struct wsc_conn_opts opts;
 	struct lws *wsi;	/* NULL while not connected */
 	bool open, closing, finished, error_reported;
+	bool batched;		/* a frame in the open wsc_batch */
+	bool fixed;		/* its socket is in the batch ring's file
+				 * table, at index fixed_fd (wsclient_batch.c) */
+	int fixed_fd;
 	/* opts.raw: wsclient_raw.c's RFC 6455 framing on an lws RAW socket */
 	bool hs_sent, hs_done, pong_due, close_due;	/* close_due: echo */
 	bool in_payload, f_fin, in_msg;
@@ -68,7 +73,6 @@ struct wsc_conn {
 	size_t pong_len;
 	struct wsc_arm *arm;	/* wsc_fast_rx: its multishot recv */
 	bool rx_failed;		/* that receive failed: close at WRITEABLE */
-	bool batched;		/* a frame in the open wsc_batch */
 };
 
 struct wsc {
@@ -120,6 +124,9 @@ int wsc__raw_send_now(struct wsc_conn *c, uint8_t *buf, size_t len);
 int wsc__batch_add(struct wsc_conn *c, uint8_t *buf, const uint8_t *frame,
 		   size_t len);
 void wsc__batch_free(struct wsc *ws);
+/* c's socket is about to close: out of the batch ring's file table, which
+ * would otherwise hold it open. */
+void wsc__batch_forget(struct wsc_conn *c);
 /* The "omote.v1" protocol's lws callback; the raw one's, for the rest. */
 int wsc__callback(struct lws *wsi, enum lws_callback_reasons reason,
 		  void *user, void *in, size_t len);

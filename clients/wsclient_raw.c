@@ -413,12 +413,13 @@ wsc__raw_callback(struct lws *wsi, enum lws_callback_reasons reason,
 		if (!c)
 			return -1;
 		return raw_writeable(c, wsi);
-	case LWS_CALLBACK_RAW_CLOSE:
-		if (c)
+	case LWS_CALLBACK_RAW_CLOSE:	/* before lws closes the fd */
+		if (c) {
 			wsc__uring_disarm(c);
-		if (c)
+			wsc__batch_forget(c);
 			wsc__lost(c, c->close_why[0] ? c->close_why :
 				"connection closed");
+		}
 		return 0;
 	default:
 		return wsc__callback(wsi, reason, user, in, len);
