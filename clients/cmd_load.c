@@ -130,7 +130,10 @@ send_one(struct peer *p, uint64_t now)
  * PUB_SLACK_US) are sent, and the timer wakes at the next deadline. One
  * timer per publisher cost a sorted insert into lws's timer list per
  * emotion, a walk of all the others (5 % of omote load's CPU with 300
- * publishers, perf).
+ * publishers, perf). The walk is over the publishers alone (L->pubs, not
+ * every peer: with --spread it runs every PUB_SLACK_US or so), and asks
+ * early for the connection of the one due a few ahead: each is touched once
+ * a period, a cache miss each.
  */
 static void
 pub_fire(struct wsc_timer *t)
@@ -143,10 +146,14 @@ pub_fire(struct wsc_timer *t)
 		return;
 	if (L->batch)	/* the due ones' sends in one system call */
 		wsc_batch_begin(L->ws);
-	for (size_t i = 0; i < L->n_peers; i++) {
-		struct peer *p = &L->peers[i];
+	for (size_t i = 0; i < L->n_pubs; i++) {
+		struct peer *p = L->pubs[i];
+		struct peer *q = i + 4 < L->n_pubs ? L->pubs[i + 4] : NULL;
 
-		if (!p->publisher || !p->welcomed || !p->send_at)
+		if (q && q->conn && q->send_at &&
+		    q->send_at <= now + PUB_SLACK_US)
+			wsc_prefetch(q->conn);
+		if (!p->welcomed || !p->send_at)
 			continue;
 		if (p->send_at <= now + PUB_SLACK_US)
 			send_one(p, now);
@@ -495,6 +502,7 @@ load_begin_test(struct load *L)
 	size_t n = 0;
 
 	L->t0 = wsc_now_us();
+	L->n_pubs = 0;
 	for (long a = 0; a < L->n_avatars; a++) {
 		for (long v = 0; v <= L->viewers_per; v++) {
 			struct peer *p = &L->peers[n++];
@@ -504,6 +512,8 @@ load_begin_test(struct load *L)
 			/* viewers first, so they see the first emotions */
 			p->publisher = v == L->viewers_per;
 			p->phase = 0.7 * (double)a;
+			if (p->publisher)
+				L->pubs[L->n_pubs++] = p;
 		}
 	}
 	L->n_peers = n;
@@ -620,7 +630,8 @@ cmd_load(int argc, char **argv)
 	L.avatars = calloc((size_t)L.n_avatars, sizeof(*L.avatars));
 	L.peers = calloc((size_t)(L.n_avatars * (L.viewers_per + 1)),
 			 sizeof(*L.peers));
-	if (!L.avatars || !L.peers)
+	L.pubs = calloc((size_t)L.n_avatars, sizeof(*L.pubs));
+	if (!L.avatars || !L.peers || !L.pubs)
 		goto out;
 	latency_init(&L.lat);
 	L.tty = cli_stderr_is_tty();
@@ -681,6 +692,7 @@ cmd_load(int argc, char **argv)
 out:
 	free(L.avatars);
 	free(L.peers);
+	free(L.pubs);
 	free(L.scan);
 	free(L.lm);
 	return status;

@@ -64,6 +64,8 @@ struct load {
 	struct avatar *avatars;
 	struct peer *peers;
 	size_t n_peers;
+	struct peer **pubs;	/* the publishers among peers, in order */
+	size_t n_pubs;
 	uint64_t t0;		/* test start */
 	uint64_t t_close;	/* when everything was closed */
 	bool publishing, draining, finished;

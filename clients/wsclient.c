@@ -634,6 +634,14 @@ wsc_session_ok(struct wsc_conn *c)
 	c->backoff_us = BACKOFF_FIRST_US;
 }
 
+void
+wsc_prefetch(const struct wsc_conn *c)
+{
+	/* the send's fields are in the first four lines (wsclient_priv.h) */
+	for (size_t off = 0; off < 256; off += 64)
+		__builtin_prefetch((const char *)c + off);
+}
+
 bool
 wsc_is_open(const struct wsc_conn *c)
 {

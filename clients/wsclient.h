@@ -116,6 +116,10 @@ void wsc_close(struct wsc_conn *c);
  * that accepts the socket but refuses the session keeps backing off. */
 void wsc_session_ok(struct wsc_conn *c);
 
+/* Asks the cache early for what a wsc_send on c will read (a caller that
+ * sends on thousands of connections in a row, a miss each otherwise). */
+void wsc_prefetch(const struct wsc_conn *c);
+
 bool wsc_is_open(const struct wsc_conn *c);
 size_t wsc_queued(const struct wsc_conn *c);
 /* Bytes of the message being written that are already out (progress). */
