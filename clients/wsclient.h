@@ -141,7 +141,7 @@ int wsc_fast_rx(struct wsc_conn *c);
 
 /* opts.uring's counters since wsc_create_opts. */
 struct wsc_uring_stats {
-	uint64_t wakeups;	/* the eventfd woke the loop */
+	uint64_t wakeups;	/* the eventfd woke the loop, work queued */
 	uint64_t ticks;		/* the 1 ms timer ran the receives due */
 	uint64_t enters;	/* io_uring_enter() calls */
 	uint64_t cqes, bytes;	/* completions, bytes they received */

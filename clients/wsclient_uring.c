@@ -249,7 +249,19 @@ run_due(struct wsc_uring *u)
 	}
 }
 
-/* The eventfd: task work is due (the receives of sockets with data). */
+/* Nothing queued to run or reap (TASKRUN_FLAG: the kernel says so in the
+ * shared flags, at once): a run would be a system call for nothing. */
+static bool
+idle(const struct wsc_uring *u)
+{
+	return u->taskrun_flag && !io_uring_cq_ready(&u->ring) &&
+	       !io_uring_sq_ready(&u->ring) &&
+	       !(IO_URING_READ_ONCE(*u->ring.sq.kflags) &
+		 (IORING_SQ_TASKRUN | IORING_SQ_CQ_OVERFLOW));
+}
+
+/* The eventfd: task work was queued. Its signal comes 8-17 ms late (the
+ * file's comment), so a tick has usually run it by then. */
 static void
 on_wake(struct ev_loop *loop, ev_io *w, int revents)
 {
@@ -257,6 +269,8 @@ on_wake(struct ev_loop *loop, ev_io *w, int revents)
 	uint64_t v;
 
 	if (read(u->efd, &v, sizeof(v)) < 0 && errno != EAGAIN)
+		return;
+	if (idle(u))
 		return;
 	u->st.wakeups++;
 	run_due(u);
@@ -272,12 +286,7 @@ on_tick(struct ev_loop *loop, ev_timer *w, int revents)
 		ev_timer_stop(loop, w);
 		return;
 	}
-	/* nothing queued (TASKRUN_FLAG: the kernel says so in the shared
-	 * flags, at once): no system call */
-	if (u->taskrun_flag && !io_uring_cq_ready(&u->ring) &&
-	    !io_uring_sq_ready(&u->ring) &&
-	    !(IO_URING_READ_ONCE(*u->ring.sq.kflags) &
-	      (IORING_SQ_TASKRUN | IORING_SQ_CQ_OVERFLOW)))
+	if (idle(u))
 		return;
 	u->st.ticks++;
 	run_due(u);
