@@ -25,9 +25,12 @@ static volatile sig_atomic_t interrupted;
 
 /* --recv auto: io_uring receives from this many viewers. At 10,000 they
  * cost 0.62 x the plain path's CPU; at 500 the same CPU and a longer tail
- * (p90 29 ms against 10), at 256-1,024 (2 an avatar) no difference beyond
- * the machine's noise (deploy/docs/BENCHMARKS.md). */
+ * (p90 29 ms against 10); at 1,000 COEFFS viewers (500 avatars x 2)
+ * 0.78-0.93 x and no longer tail (deploy/docs/BENCHMARKS.md). The small
+ * outputs (COEFFS, BASIS) from URING_FROM_SMALL, a MeshDelta's 27 KB or a
+ * frame's in 4 KiB buffers from URING_FROM (not measured below). */
 #define URING_FROM 2000
+#define URING_FROM_SMALL 1000
 #define CHECK_EVERY 1024	/* outputs: one of them unpacked whole */
 
 static void
@@ -65,15 +68,16 @@ usage(FILE *out)
 "                    recv each, the receives of all sockets in one system\n"
 "                    call a 1 ms tick (plain where the kernel lacks it, and\n"
 "                    with --deflate); plain: epoll and a recv() per arrival;\n"
-"                    auto (default): uring from %d viewers, where it was\n"
-"                    measured cheaper, plain below (its latency tail)\n"
+"                    auto (default): uring from %d viewers (%d with\n"
+"                    coeffs or basis), where it was measured cheaper,\n"
+"                    plain below (its latency tail)\n"
 "  --send batch      (default) the publishers' emotions of a wake-up go out\n"
 "                    in one io_uring submission (one system call for all);\n"
 "                    plain: one send() each\n"
 "Bounds: N <= %d, N*(M+1) <= %d connections, rate <= 1000 Hz, duration\n"
 "<= 3600 s, loopback targets only. Exit status 1 also when no output\n"
 "arrived at all. Progress on stderr; the report on stdout (and --json).\n",
-		URING_FROM, MAX_AVATARS, MAX_CONNS);
+		URING_FROM, URING_FROM_SMALL, MAX_AVATARS, MAX_CONNS);
 }
 
 static uint64_t
@@ -668,7 +672,10 @@ cmd_load(int argc, char **argv)
 	wo.epoll = true;	/* 2,000 sockets: poll() over all per wake-up */
 	wo.uring = !L.deflate && (!strcmp(recv, "uring") ||
 				  (!strcmp(recv, "auto") &&
-				   L.n_avatars * L.viewers_per >= URING_FROM));
+				   L.n_avatars * L.viewers_per >=
+				   (L.mode == OMOTE__V1__MODE__COEFFS ||
+				    L.mode == OMOTE__V1__MODE__BASIS ?
+				    URING_FROM_SMALL : URING_FROM)));
 	if (wsc_create_opts(&wo, &L.ws) < 0)
 		goto out;
 	L.uring = wsc_uring_stats(L.ws, &L.ur0);
