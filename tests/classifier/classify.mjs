@@ -20,6 +20,7 @@
 import { readFileSync, writeFileSync, existsSync } from 'node:fs';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { availableParallelism } from 'node:os';
 import { chromium } from 'playwright-core';
 import { LAUNCH, ORIGIN, offlinePage } from './page.mjs';
 
@@ -106,6 +107,63 @@ function fileFor(pathname) {
 // tracker would, takes a third of the time but moves the probabilities by
 // up to 0.25 on the demo: the judge is that sensitive to its box.)
 const FRAME = 1.4, CROP = 320;
+// OMOTE_CLASSIFIER_PAGES: how many pages judge at once (default: the
+// cores, at most one per view)
+const PAGES = (() => {
+  const v = process.env.OMOTE_CLASSIFIER_PAGES;
+  if (v === undefined || v === '') return availableParallelism();
+  if (!/^[1-9][0-9]*$/.test(v)) die(`OMOTE_CLASSIFIER_PAGES='${v}' is not a positive count`);
+  return Number(v);
+})();
+// face-api's chain in a page on the renders todo (indices into renders;
+// neutralOf[i]: the neutral render of render i's view, which must be in
+// todo too): each neutral view's frame, then each render cropped to it and
+// judged. Resolves with the backend and [index, result] pairs.
+async function faceApiJudge({ todo, neutralOf, FRAME, CROP }) {
+  const faceapi = await import('/face-api/dist/face-api.esm.js');
+  // The CPU backend: WebGL (software in headless chromium, SwiftShader in
+  // the one GPU process all pages share) took as many CPU seconds and gave
+  // the same probabilities to 1e-6, and the CPU backend's pages each
+  // compute in their own renderer, so PAGES of them use PAGES cores.
+  await faceapi.tf.setBackend('cpu');
+  await faceapi.tf.ready();
+  await faceapi.nets.ssdMobilenetv1.loadFromUri('/face-api/model');
+  await faceapi.nets.faceLandmark68Net.loadFromUri('/face-api/model');
+  await faceapi.nets.faceExpressionNet.loadFromUri('/face-api/model');
+  const opts = new faceapi.SsdMobilenetv1Options({ minConfidence: 0.3 });
+  async function load(i) {
+    const img = new Image();
+    img.src = `/render/${i}.png`;
+    await img.decode();
+    return img;
+  }
+  // The frame of each neutral view.
+  const frames = {};
+  for (const i of new Set(todo.map((k) => neutralOf[k]))) {
+    if (i < 0) continue;
+    const img = await load(i);
+    const d = await faceapi.detectSingleFace(img, opts);
+    if (!d) { frames[i] = { error: 'no face in the neutral render' }; continue; }
+    const b = d.box, s = FRAME * Math.max(b.width, b.height);
+    frames[i] = { x: b.x + b.width / 2 - s / 2, y: b.y + b.height / 2 - s / 2, s };
+  }
+  const out = [];
+  for (const i of todo) {
+    const f = frames[neutralOf[i]];
+    if (!f || f.error) { out.push([i, { error: f ? f.error : 'no neutral render of this view' }]); continue; }
+    const img = await load(i);
+    const c = document.createElement('canvas');
+    c.width = CROP; c.height = CROP;
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0, 1, 1, 0, 0, CROP, CROP);   // the corner: background
+    g.drawImage(img, f.x, f.y, f.s, f.s, 0, 0, CROP, CROP);
+    const d = await faceapi.detectSingleFace(c, opts).withFaceLandmarks().withFaceExpressions();
+    out.push([i, { crop: c.toDataURL('image/png'), frame: f,
+      fa: d ? { score: d.detection.score, probs: { ...d.expressions } } : null }]);
+  }
+  return { backend: faceapi.tf.getBackend(), out };
+}
+
 const browser = await chromium.launch(LAUNCH);
 let results = renders.map(() => ({ fa: null, hu: null }));
 let crops = [];
@@ -113,68 +171,39 @@ let backend = null;
 const newPage = () => offlinePage(browser, fileFor);
 const t0 = Date.now();
 try {
-  // face-api (and the framing), in its own page: the two packages each
-  // bundle their own TensorFlow.js, which must not meet.
-  let page = await newPage();
+  // face-api (and the framing), in pages of its own: the two packages each
+  // bundle their own TensorFlow.js, which must not meet. The renders go to
+  // PAGES pages at once by view (an avatar and a yaw: the neutral render
+  // that frames them with its expressions), each page in its own renderer
+  // process: a render's figures do not depend on which page judged it.
   const neutralOf = renders.map((r) => renders.findIndex((x) => x.avatar === r.avatar && x.yaw === r.yaw &&
     x.expression === 'neutral'));
-  const fa = await page.evaluate(async ({ n, neutralOf, FRAME, CROP }) => {
-    const faceapi = await import('/face-api/dist/face-api.esm.js');
-    // WebGL (software in headless chromium) is several times faster than
-    // the CPU backend here and gives the same probabilities to 1e-6.
-    try { await faceapi.tf.setBackend('webgl'); await faceapi.tf.ready(); } catch (e) { /* below */ }
-    if (faceapi.tf.getBackend() !== 'webgl') { await faceapi.tf.setBackend('cpu'); await faceapi.tf.ready(); }
-    await faceapi.nets.ssdMobilenetv1.loadFromUri('/face-api/model');
-    await faceapi.nets.faceLandmark68Net.loadFromUri('/face-api/model');
-    await faceapi.nets.faceExpressionNet.loadFromUri('/face-api/model');
-    const opts = new faceapi.SsdMobilenetv1Options({ minConfidence: 0.3 });
-    async function load(i) {
-      const img = new Image();
-      img.src = `/render/${i}.png`;
-      await img.decode();
-      return img;
+  const views = [...new Set(neutralOf)];
+  const nPages = Math.max(1, Math.min(PAGES, views.length));
+  const share = Array.from({ length: nPages }, () => []);
+  renders.forEach((r, i) => share[views.indexOf(neutralOf[i]) % nPages].push(i));
+  const judged = await Promise.all(share.map(async (todo) => {
+    const p = await newPage();
+    const r = await p.evaluate(faceApiJudge, { todo, neutralOf, FRAME, CROP });
+    await p.close();
+    return r;
+  }));
+  backend = [...new Set(judged.map((r) => r.backend))].join(', ');
+  for (const { out } of judged) {
+    for (const [i, r] of out) {
+      if (r.error) die(`${renders[i].avatar} ${renders[i].expression} yaw ${renders[i].yaw}: ${r.error}`);
+      results[i].fa = r.fa;
+      results[i].frame = r.frame;
+      crops[i] = r.crop;
     }
-    // The frame of each neutral view.
-    const frames = {};
-    for (const i of new Set(neutralOf)) {
-      if (i < 0) continue;
-      const img = await load(i);
-      const d = await faceapi.detectSingleFace(img, opts);
-      if (!d) { frames[i] = { error: 'no face in the neutral render' }; continue; }
-      const b = d.box, s = FRAME * Math.max(b.width, b.height);
-      frames[i] = { x: b.x + b.width / 2 - s / 2, y: b.y + b.height / 2 - s / 2, s };
-    }
-    const out = [];
-    for (let i = 0; i < n; i++) {
-      const f = frames[neutralOf[i]];
-      if (!f || f.error) { out.push({ error: f ? f.error : 'no neutral render of this view' }); continue; }
-      const img = await load(i);
-      const c = document.createElement('canvas');
-      c.width = CROP; c.height = CROP;
-      const g = c.getContext('2d');
-      g.drawImage(img, 0, 0, 1, 1, 0, 0, CROP, CROP);   // the corner: background
-      g.drawImage(img, f.x, f.y, f.s, f.s, 0, 0, CROP, CROP);
-      const d = await faceapi.detectSingleFace(c, opts).withFaceLandmarks().withFaceExpressions();
-      out.push({ crop: c.toDataURL('image/png'), frame: f,
-        fa: d ? { score: d.detection.score, probs: { ...d.expressions } } : null });
-    }
-    return { backend: faceapi.tf.getBackend(), out };
-  }, { n: renders.length, neutralOf, FRAME, CROP });
-  backend = fa.backend;
-  fa.out.forEach((r, i) => {
-    if (r.error) die(`${renders[i].avatar} ${renders[i].expression} yaw ${renders[i].yaw}: ${r.error}`);
-    results[i].fa = r.fa;
-    results[i].frame = r.frame;
-    crops[i] = r.crop;
-  });
-  await page.close();
+  }
 
   const t1 = Date.now();
   console.error(`face-api (${backend}): ${renders.length} renders in ${((t1 - t0) / 1000).toFixed(0)} s`);
 
   // human, on the same crops.
   if (withHuman) {
-    page = await newPage();
+    const page = await newPage();
     const hu = await page.evaluate(async ({ crops }) => {
       const { Human } = await import('/human/dist/human.esm.js');
       const human = new Human({
