@@ -34,6 +34,7 @@
 #include "store.h"
 #include "worker.h"
 #include "ws.h"
+#include "ws_uring.h"
 #include "ws_write.h"
 
 static volatile sig_atomic_t stop;
@@ -111,7 +112,8 @@ usage(FILE *f)
 "  --verbose              debug logging\n"
 "  --help, --version\n"
 "Environment: OMOTE_ADMIN_TOKEN (admin token), OMOTE_IO_URING=0 (plain\n"
-"syscalls instead of io_uring for the store).\n");
+"syscalls instead of io_uring for the store, the fan-out and the\n"
+"publishers' receives), OMOTE_WS_URING=0 (publishers read by lws).\n");
 }
 
 enum {
@@ -769,6 +771,7 @@ main(int argc, char **argv)
 				   s);
 	s->flush_at = (unsigned)srv_env_int("OMOTE_FLUSH_AT", 0, 1 << 20,
 						 SRV_FLUSH_AT);
+	s->wsu = srv_wsu_create(s, loop);	/* OMOTE_WS_URING */
 	if (o->demo) {
 		load_builtin(s, "demo", s->demo_publish, s->demo_view);
 		load_builtin(s, "ict", s->ict_publish, s->ict_view);
@@ -828,6 +831,7 @@ out:
 	if (s->ctx)
 		lws_context_destroy(s->ctx);
 	srv_fanout_free(s->fanout);
+	srv_wsu_destroy(s->wsu);
 	if (loop)
 		ev_loop_destroy(loop);
 	srv_store_close(s->store);

@@ -53,6 +53,7 @@ struct srv_session;
 struct srv_pool;
 struct srv_store;
 struct srv_fanout;
+struct srv_wsu;
 
 /*
  * Within one iteration of the loop, once this many avatars' COEFFS and
@@ -89,6 +90,8 @@ struct srv {
 					 * SRV_FLUSH_AT, OMOTE_FLUSH_AT) */
 	bool flushing;			/* in srv_avatar_flush */
 	struct srv_fanout *fanout;	/* batched sends, or NULL (fanout.h) */
+	struct srv_wsu *wsu;		/* publishers' receives, or NULL
+					 * (ws_uring.h) */
 	struct srv_session *sessions;	/* srv.sessions, doubly linked */
 	uint64_t next_session_id;
 	int ws_sessions;

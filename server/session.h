@@ -23,6 +23,8 @@
 #include "pubsub.h"
 #include "server.h"
 
+struct srv_wsu_conn;
+
 #define SRV_CTL_MAX 6
 #define SRV_WRITE_CHUNK (128 * 1024)	/* bytes per WRITEABLE, at most */
 
@@ -92,6 +94,8 @@ struct srv_session {
 	bool gone;			/* closed: completion only drops it */
 	lws_sorted_usec_list_t pace;
 	struct srv_sub sub;		/* srv_avatar.outputs, a viewer's */
+	struct srv_wsu_conn *wsu;	/* a publisher read on io_uring
+					 * (ws_uring.c), or NULL: lws */
 
 	uint64_t frames_sent, frames_skipped, bytes_sent, emotions;
 };

@@ -26,6 +26,7 @@
 #include "share.h"
 #include "worker.h"
 #include "ws.h"
+#include "ws_uring.h"
 #include "ws_write.h"
 
 #define SWEEP_US (250 * LWS_US_PER_MS)
@@ -648,18 +649,23 @@ admin_authenticate(struct srv_session *ss, const void *in, size_t len)
 	return false;
 }
 
+/*
+ * A piece of a message's payload: `first` of the message, `final` its
+ * end, `binary` its opcode (lws's flags on its path, ws_uring.c's own).
+ */
 static void
-receive(struct srv_session *ss, struct lws *wsi, const void *in, size_t len)
+receive(struct srv_session *ss, const void *in, size_t len, bool first,
+	bool final, bool binary)
 {
 	size_t limit;
 
 	ss->srv->metrics.bytes_received += len;
 	if (ss->state == SRV_SESSION_CLOSING)
 		return;
-	if (lws_is_first_fragment(wsi)) {
+	if (first) {
 		ss->rx_len = 0;
 		ss->rx_skip = false;
-		ss->rx_text = !lws_frame_is_binary(wsi);
+		ss->rx_text = !binary;
 	}
 	if (ss->rx_text) {
 		srv_session_error(ss, OMOTE__V1__ERROR_CODE__BAD_MESSAGE, true,
@@ -671,7 +677,7 @@ receive(struct srv_session *ss, struct lws *wsi, const void *in, size_t len)
 	if (!ss->rx_skip && ss->kind == SRV_SESSION_ADMIN && ss->pending)
 		admin_authenticate(ss, in, len);
 	if (ss->rx_skip) {
-		if (lws_is_final_fragment(wsi))
+		if (final)
 			srv_session_error(ss, ss->rx_refused, true, "%s",
 					  ss->rx_why);
 		return;
@@ -700,7 +706,7 @@ receive(struct srv_session *ss, struct lws *wsi, const void *in, size_t len)
 	}
 	if (ss->rx_len + len > ss->rx_cap &&
 	    !rx_grow(ss, ss->rx_len + len, limit)) {
-		if (ss->rx_skip && lws_is_final_fragment(wsi))
+		if (ss->rx_skip && final)
 			srv_session_error(ss, ss->rx_refused, true, "%s",
 					  ss->rx_why);
 		return;
@@ -709,7 +715,7 @@ receive(struct srv_session *ss, struct lws *wsi, const void *in, size_t len)
 		memcpy(ss->rx + ss->rx_len, in, len);
 		ss->rx_len += len;
 	}
-	if (!lws_is_final_fragment(wsi))
+	if (!final)
 		return;
 	/* An empty message has no buffer yet: still a (refused) message. */
 	message(ss, ss->rx_len ? ss->rx : (const uint8_t *)"", ss->rx_len);
@@ -717,6 +723,20 @@ receive(struct srv_session *ss, struct lws *wsi, const void *in, size_t len)
 	/* Keep a small buffer; give back what an enrolment needed. */
 	if (ss->rx_cap > 65536)
 		rx_free(ss);
+}
+
+void
+srv_ws_received(struct srv_session *ss, const void *in, size_t len,
+		bool first, bool final, bool binary)
+{
+	struct srv *s = ss->srv;
+
+	srv_ws_heard(ss);
+	receive(ss, in, len, first, final, binary);
+	/* a burst's emotions read flush_at at a time, each lot's frames
+	 * sent before the next is read (OMOTE_FLUSH_AT) */
+	if (s->flush_at && s->n_due >= s->flush_at)
+		srv_avatar_flush(s);
 }
 
 int
@@ -733,13 +753,12 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 	case LWS_CALLBACK_RECEIVE:
 		if (!ss || !ss->srv)
 			return -1;
-		srv_ws_heard(ss);
-		receive(ss, wsi, in, len);
-		s = srv_of(wsi);
-		/* a burst's emotions read flush_at at a time, each lot's
-		 * frames sent before the next is read (OMOTE_FLUSH_AT) */
-		if (s->flush_at && s->n_due >= s->flush_at)
-			srv_avatar_flush(s);
+		srv_ws_received(ss, in, len, lws_is_first_fragment(wsi),
+				lws_is_final_fragment(wsi),
+				lws_frame_is_binary(wsi));
+		/* a publisher's next frames on io_uring (ws_uring.h) */
+		if (lws_is_final_fragment(wsi))
+			srv_wsu_want(ss);
 		return 0;
 	case LWS_CALLBACK_RECEIVE_PONG:
 		if (ss && ss->srv)
@@ -748,15 +767,20 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 	case LWS_CALLBACK_SERVER_WRITEABLE:
 		if (!ss || !ss->srv)
 			return -1;
-		return srv_ws_writeable(ss);
+		if (srv_ws_writeable(ss) == 0)
+			return 0;
+		srv_wsu_release(ss);	/* lws reads the close's answer */
+		return -1;
 	case LWS_CALLBACK_WS_PEER_INITIATED_CLOSE:
 		/* lws echoes the close next: after a frame in flight */
 		if (ss && ss->srv)
 			srv_ws_settle(ss);
 		return 0;
 	case LWS_CALLBACK_CLOSED:
-		if (ss && ss->srv)
+		if (ss && ss->srv) {
 			srv_ws_closing(ss);
+			srv_wsu_closed(ss);
+		}
 		if (ss)
 			closed(srv_of(wsi), ss);
 		return 0;

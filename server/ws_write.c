@@ -16,6 +16,7 @@
 #include "log.h"
 #include "room.h"
 #include "session.h"
+#include "ws_uring.h"
 #include "ws_write.h"
 
 static void
@@ -291,6 +292,9 @@ srv_ws_writeable(struct srv_session *ss)
 		return 0;
 	}
 	ss->want_since = 0;
+	rc = srv_wsu_writeable(ss);	/* a pong or close echo owed */
+	if (rc)
+		return rc < 0 ? -1 : 0;
 	if (ss->ping_due && !ss->out) {
 		/* with a payload: lws hands an empty PONG to nobody */
 		uint8_t ping[LWS_PRE + 4] = { [LWS_PRE] = 'o', 'm', 'o', 't' };

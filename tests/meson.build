@@ -133,16 +133,25 @@ if server_python.found() and server_protoc.found()
 	# one fan-out thread (off by default) and every batch handed to it (by
 	# default only those of 256 sends or more would be); flush, every
 	# emotion's frame made and sent inside its receive (OMOTE_FLUSH_AT 1)
-	foreach v : [['plain', [['OMOTE_IO_URING', '0']]],
-		     ['thread', [['OMOTE_FANOUT_THREADS', '1'],
+	#
+	# ws-frames: a publisher's raw WebSocket frames, read on io_uring with
+	# the server's own framing (server/ws_uring.c); -lws: the same answers
+	# from lws's path (OMOTE_WS_URING=0); -bufs: with 2 provided buffers,
+	# receives that find none armed again
+	foreach v : [['basis-plain', 'basis', [['OMOTE_IO_URING', '0']]],
+		     ['basis-thread', 'basis', [['OMOTE_FANOUT_THREADS', '1'],
 				 ['OMOTE_FANOUT_HANDOFF_MIN', '1']]],
-		     ['flush', [['OMOTE_FLUSH_AT', '1']]]]
+		     ['basis-flush', 'basis', [['OMOTE_FLUSH_AT', '1']]],
+		     ['ws-frames', 'ws_frames', []],
+		     ['ws-frames-lws', 'ws_frames', [['OMOTE_WS_URING', '0']]],
+		     ['ws-frames-bufs', 'ws_frames',
+		      [['OMOTE_WS_URING_BUFS', '2']]]]
 		path_env = server_env
-		foreach kv : v[1]
+		foreach kv : v[2]
 			path_env.set(kv[0], kv[1])
 		endforeach
-		test('server-basis-' + v[0], server_python,
-			args: [files('integration/test_basis.py')],
+		test('server-' + v[0], server_python,
+			args: [files('integration/test_' + v[1] + '.py')],
 			depends: server_deps, env: path_env,
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: 180)
