@@ -33,9 +33,10 @@
 #include "ws_write.h"
 
 #define WSU_SQ 1024
-#define WSU_CQ 8192
-#define WSU_BUFS 2048		/* provided buffers (OMOTE_WS_URING_BUFS) */
-#define WSU_BUF_SIZE 4096	/* an Emotion is ~60 bytes; frames may span */
+#define WSU_CQ 16384		/* > WSU_BUFS: a multishot ends on a full CQ */
+#define WSU_BUFS 8192		/* provided buffers (OMOTE_WS_URING_BUFS) */
+#define WSU_BUF_SIZE 1024	/* an arrival each: an Emotion is ~60 bytes,
+				 * longer frames span buffers */
 #define WSU_BGID 1
 #define WSU_CTL_MAX 125		/* a control frame's payload, at most */
 
@@ -43,6 +44,14 @@
  * after its session let go of it (c NULL) what it read is dropped. */
 struct wsu_arm {
 	struct srv_wsu_conn *c;
+};
+
+/* A completion copied out of the CQ, queued on its session (reap). */
+struct wsu_item {
+	struct wsu_arm *a;
+	int res;
+	unsigned flags;
+	int next;		/* the session's next, in srv_wsu.items, or -1 */
 };
 
 enum conn_state {
@@ -56,6 +65,8 @@ struct srv_wsu_conn {
 	struct wsu_arm *arm;
 	enum conn_state state;
 	struct srv_wsu_conn *due_next;	/* srv_wsu.due */
+	int q_head, q_tail;		/* its completions in a reap, or -1 */
+	struct srv_wsu_conn *q_next;	/* the reap's order of sessions */
 	bool stopped;			/* closing: the rest is dropped */
 
 	/* the frame being parsed */
@@ -87,9 +98,11 @@ struct srv_wsu {
 	uint8_t *bufs;
 	ev_prepare prepare;
 	ev_check check;
+	ev_idle again;		/* active: the loop polls without sleeping */
 	struct srv_wsu_conn *due;
 	unsigned nbufs;			/* provided buffers, a power of two */
 	unsigned nbuf;			/* buffers to give back */
+	struct wsu_item *items;		/* a reap's, one per CQ entry */
 	bool reaping;
 };
 
@@ -110,13 +123,15 @@ arm_submit(struct srv_wsu *u, struct wsu_arm *a, int fd)
 }
 
 /* Cancels c's multishot and waits for it: afterwards nothing of ours holds
- * the socket's file (its last completion, still to reap, drops its bytes). */
+ * the socket's file (its last completion, still to reap, drops its bytes).
+ * A poll-armed receive is cancelled at once; the bound is for the service
+ * thread's sake, should a kernel ever not. */
 static void
 disarm(struct srv_wsu *u, struct srv_wsu_conn *c)
 {
 	struct io_uring_sync_cancel_reg reg = {
 		.addr = (uint64_t)(uintptr_t)c->arm,
-		.timeout = { .tv_sec = -1, .tv_nsec = -1 },
+		.timeout = { .tv_sec = 1, .tv_nsec = 0 },
 	};
 	int rc;
 
@@ -347,14 +362,11 @@ rearm_or_end(struct srv_wsu *u, struct wsu_arm *a, int res)
 
 	if (c && (res > 0 || res == -ENOBUFS) && !c->stopped) {
 		/* out of buffers or the CQ was full: the bytes wait in the
-		 * socket; arm again at once, with the buffers this reap gave
-		 * back (those still in completions ahead come back before
-		 * the next attempt's) */
-		io_uring_buf_ring_advance(u->br, (int)u->nbuf);
-		u->nbuf = 0;
+		 * socket; armed again at the reap's end (run), with the
+		 * buffers it gave back. Nothing closes a session meanwhile:
+		 * lws does, from its own service. */
 		u->srv->metrics.wsu_rearms++;
-		if (arm_submit(u, a, lws_get_socket_fd(c->ss->wsi)) == 0 &&
-		    io_uring_submit(&u->ring) >= 0)
+		if (arm_submit(u, a, lws_get_socket_fd(c->ss->wsi)) == 0)
 			return;
 		res = -EBUSY;
 	}
@@ -368,14 +380,14 @@ rearm_or_end(struct srv_wsu *u, struct wsu_arm *a, int res)
 
 /* One completion; its buffer goes back to the ring. */
 static void
-complete(struct srv_wsu *u, const struct io_uring_cqe *cqe)
+complete(struct srv_wsu *u, const struct wsu_item *it)
 {
-	struct wsu_arm *a = io_uring_cqe_get_data(cqe);
-	int res = cqe->res;
+	struct wsu_arm *a = it->a;
+	int res = it->res;
 
 	u->srv->metrics.wsu_cqes++;
-	if (cqe->flags & IORING_CQE_F_BUFFER) {
-		unsigned bid = cqe->flags >> IORING_CQE_BUFFER_SHIFT;
+	if (it->flags & IORING_CQE_F_BUFFER) {
+		unsigned bid = it->flags >> IORING_CQE_BUFFER_SHIFT;
 		uint8_t *b = u->bufs + (size_t)bid * WSU_BUF_SIZE;
 
 		if (a && a->c && !a->c->stopped && res > 0)
@@ -386,28 +398,74 @@ complete(struct srv_wsu *u, const struct io_uring_cqe *cqe)
 				      (int)u->nbuf);
 		u->nbuf++;
 	}
-	if (a && !(cqe->flags & IORING_CQE_F_MORE))
+	if (a && !(it->flags & IORING_CQE_F_MORE))
 		rearm_or_end(u, a, res);
 }
 
-/* Takes what completed; true if anything did. */
+static void
+give_back(struct srv_wsu *u)
+{
+	if (u->nbuf >= u->nbufs / 2 + 1) {
+		io_uring_buf_ring_advance(u->br, (int)u->nbuf);
+		u->nbuf = 0;
+	}
+}
+
+/*
+ * Takes what had completed when it started (what completes meanwhile, in
+ * the system calls its messages' handling makes, waits for the next reap:
+ * under load it would otherwise never end and starve lws's own service),
+ * a session's completions together, sessions in the order they came. A
+ * server behind reads several arrivals of each publisher at once, as lws's
+ * one recv() of all a socket holds: taken in arrival order, each lot of
+ * flush_at would make a frame of an older emotion of the same avatars,
+ * solved and sent for nothing (p50 10 x lws's at 500 avatars here).
+ * True if anything had completed.
+ */
 static bool
 reap(struct srv_wsu *u)
 {
-	struct io_uring_cqe *cqe;
-	unsigned head, n = 0;
+	unsigned head = *u->ring.cq.khead, mask = u->ring.cq.ring_mask;
+	unsigned n = io_uring_smp_load_acquire(u->ring.cq.ktail) - head;
+	struct srv_wsu_conn *first = NULL, **last = &first, *c;
 
-	io_uring_for_each_cqe(&u->ring, head, cqe) {
-		complete(u, cqe);
-		n++;
-		if (u->nbuf == u->nbufs / 2 + 1) {
-			io_uring_buf_ring_advance(u->br, (int)u->nbuf);
-			u->nbuf = 0;
+	for (unsigned i = 0; i < n; i++) {
+		const struct io_uring_cqe *cqe = &u->ring.cq.cqes[(head + i) &
+								  mask];
+		struct wsu_item *it = &u->items[i];
+
+		it->a = io_uring_cqe_get_data(cqe);
+		it->res = cqe->res;
+		it->flags = cqe->flags;
+		it->next = -1;
+		c = it->a ? it->a->c : NULL;
+		if (!c) {	/* a cancel's, or let go: no order */
+			complete(u, it);
+			give_back(u);
+			continue;
+		}
+		if (c->q_head < 0) {
+			c->q_head = (int)i;
+			c->q_next = NULL;
+			*last = c;
+			last = &c->q_next;
+		} else {
+			u->items[c->q_tail].next = (int)i;
+		}
+		c->q_tail = (int)i;
+	}
+	io_uring_cq_advance(&u->ring, n);	/* copied; buffers still ours */
+	for (c = first; c; c = c->q_next) {
+		int i = c->q_head;
+
+		c->q_head = -1;
+		for (; i >= 0; i = u->items[i].next) {
+			complete(u, &u->items[i]);
+			give_back(u);
 		}
 	}
 	io_uring_buf_ring_advance(u->br, (int)u->nbuf);
 	u->nbuf = 0;
-	io_uring_cq_advance(&u->ring, n);
 	return n > 0;
 }
 
@@ -419,21 +477,18 @@ reap(struct srv_wsu *u)
 static void
 run(struct srv_wsu *u)
 {
-	bool any = false;
+	unsigned kf = IO_URING_READ_ONCE(*u->ring.sq.kflags);
+	bool any;
 
 	if (u->reaping)
 		return;
 	u->reaping = true;
-	for (int i = 0; i < 16; i++) {
-		unsigned kf = IO_URING_READ_ONCE(*u->ring.sq.kflags);
-
-		if (io_uring_sq_ready(&u->ring) ||
-		    (kf & (IORING_SQ_TASKRUN | IORING_SQ_CQ_OVERFLOW)))
-			io_uring_submit_and_get_events(&u->ring);
-		if (!io_uring_cq_ready(&u->ring))
-			break;
-		any |= reap(u);
-	}
+	/* the receives queued as task work, if its flag says any are */
+	if (kf & (IORING_SQ_TASKRUN | IORING_SQ_CQ_OVERFLOW))
+		io_uring_get_events(&u->ring);
+	any = reap(u);
+	if (io_uring_sq_ready(&u->ring))	/* the re-armed */
+		io_uring_submit(&u->ring);
 	u->reaping = false;
 	if (any)
 		srv_avatar_flush(u->srv);
@@ -489,15 +544,30 @@ switch_due(struct srv_wsu *u)
 		io_uring_submit(&u->ring);
 }
 
+/*
+ * Before the loop sleeps. What completed during the reap (task work runs
+ * at every system call's end) woke nobody: the loop then only polls, and
+ * the check after it reaps.
+ */
 static void
 on_prepare(struct ev_loop *loop, ev_prepare *w, int revents)
 {
 	struct srv_wsu *u = w->data;
 
-	(void)loop;
 	(void)revents;
 	switch_due(u);
 	run(u);
+	if (io_uring_cq_ready(&u->ring) ||
+	    (IO_URING_READ_ONCE(*u->ring.sq.kflags) &
+	     (IORING_SQ_TASKRUN | IORING_SQ_CQ_OVERFLOW)))
+		ev_idle_start(loop, &u->again);
+}
+
+static void
+on_again(struct ev_loop *loop, ev_idle *w, int revents)
+{
+	(void)revents;
+	ev_idle_stop(loop, w);
 }
 
 static void
@@ -523,6 +593,7 @@ srv_wsu_want(struct srv_session *ss)
 		return;		/* lws's path goes on */
 	c->ss = ss;
 	c->state = CONN_DUE;
+	c->q_head = -1;
 	c->due_next = u->due;
 	u->due = c;
 	ss->wsu = c;
@@ -637,7 +708,8 @@ srv_wsu_create(struct srv *s, struct ev_loop *loop)
 	u->br = mmap(NULL, u->br_size, PROT_READ | PROT_WRITE,
 		     MAP_ANONYMOUS | MAP_PRIVATE, -1, 0);
 	u->bufs = malloc((size_t)u->nbufs * WSU_BUF_SIZE);
-	if (u->br == MAP_FAILED || !u->bufs) {
+	u->items = calloc(u->ring.cq.ring_entries, sizeof(*u->items));
+	if (u->br == MAP_FAILED || !u->bufs || !u->items) {
 		rc = -ENOMEM;
 		goto fail;
 	}
@@ -659,6 +731,7 @@ srv_wsu_create(struct srv *s, struct ev_loop *loop)
 	ev_check_init(&u->check, on_check);
 	u->check.data = u;
 	ev_check_start(loop, &u->check);
+	ev_idle_init(&u->again, on_again);
 	return u;
 fail:
 	srv_warn("publishers' receive: io_uring set-up failed (%s); lws reads "
@@ -667,6 +740,7 @@ fail:
 	if (u->br != MAP_FAILED)
 		munmap(u->br, u->br_size);
 	free(u->bufs);
+	free(u->items);
 	free(u);
 	return NULL;
 }
@@ -678,6 +752,7 @@ srv_wsu_destroy(struct srv_wsu *u)
 		return;
 	ev_prepare_stop(u->loop, &u->prepare);
 	ev_check_stop(u->loop, &u->check);
+	ev_idle_stop(u->loop, &u->again);
 	/* every session CLOSED has cancelled its receive: their last
 	 * completions, which free their arms, are all in the CQ */
 	io_uring_get_events(&u->ring);
@@ -693,5 +768,6 @@ srv_wsu_destroy(struct srv_wsu *u)
 	}
 	munmap(u->br, u->br_size);
 	free(u->bufs);
+	free(u->items);
 	free(u);
 }
