@@ -113,7 +113,8 @@ usage(FILE *f)
 "  --help, --version\n"
 "Environment: OMOTE_ADMIN_TOKEN (admin token), OMOTE_IO_URING=0 (plain\n"
 "syscalls instead of io_uring for the store, the fan-out and the\n"
-"publishers' receives), OMOTE_WS_URING=0 (publishers read by lws).\n");
+"publishers' receives), OMOTE_WS_URING=1 (publishers' frames read on\n"
+"io_uring, not by lws).\n");
 }
 
 enum {

@@ -679,8 +679,10 @@ srv_wsu_create(struct srv *s, struct ev_loop *loop)
 	struct srv_wsu *u;
 	int rc;
 
+	/* off unless asked for: not yet shown to gain (BENCHMARKS.md, "the
+	 * publishers' frames received over io_uring") */
 	if ((e && !strcmp(e, "0")) || s->opt.deflate ||
-	    !srv_env_int("OMOTE_WS_URING", 0, 1, 1))
+	    !srv_env_int("OMOTE_WS_URING", 0, 1, 0))
 		return NULL;
 	u = calloc(1, sizeof(*u));
 	if (!u)

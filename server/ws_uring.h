@@ -12,10 +12,10 @@
 struct srv_wsu;
 
 /*
- * The ring and its loop watchers on `loop` (lws's). NULL when off:
- * OMOTE_IO_URING=0, OMOTE_WS_URING=0, --deflate (its frames are lws's to
- * inflate), or io_uring set-up failing (logged); sessions then stay on
- * lws's path.
+ * The ring and its loop watchers on `loop` (lws's). NULL when off: unless
+ * OMOTE_WS_URING=1 (the default is lws's path), with OMOTE_IO_URING=0,
+ * --deflate (its frames are lws's to inflate), or io_uring set-up failing
+ * (logged); sessions then stay on lws's path.
  */
 struct srv_wsu *srv_wsu_create(struct srv *s, struct ev_loop *loop);
 /* After lws_context_destroy() (every session CLOSED). NULL: no-op. */

@@ -135,17 +135,20 @@ if server_python.found() and server_protoc.found()
 	# emotion's frame made and sent inside its receive (OMOTE_FLUSH_AT 1)
 	#
 	# ws-frames: a publisher's raw WebSocket frames, read on io_uring with
-	# the server's own framing (server/ws_uring.c); -lws: the same answers
-	# from lws's path (OMOTE_WS_URING=0); -bufs: with 2 provided buffers,
-	# receives that find none armed again
+	# the server's own framing (server/ws_uring.c, OMOTE_WS_URING=1, off by
+	# default); -lws: the same answers from lws's path; -bufs: with 2
+	# provided buffers, receives that find none armed again; basis and
+	# stream with their publishers read so (-ws-uring)
 	foreach v : [['basis-plain', 'basis', [['OMOTE_IO_URING', '0']]],
 		     ['basis-thread', 'basis', [['OMOTE_FANOUT_THREADS', '1'],
 				 ['OMOTE_FANOUT_HANDOFF_MIN', '1']]],
 		     ['basis-flush', 'basis', [['OMOTE_FLUSH_AT', '1']]],
-		     ['ws-frames', 'ws_frames', []],
+		     ['basis-ws-uring', 'basis', [['OMOTE_WS_URING', '1']]],
+		     ['stream-ws-uring', 'stream', [['OMOTE_WS_URING', '1']]],
+		     ['ws-frames', 'ws_frames', [['OMOTE_WS_URING', '1']]],
 		     ['ws-frames-lws', 'ws_frames', [['OMOTE_WS_URING', '0']]],
-		     ['ws-frames-bufs', 'ws_frames',
-		      [['OMOTE_WS_URING_BUFS', '2']]]]
+		     ['ws-frames-bufs', 'ws_frames', [['OMOTE_WS_URING', '1'],
+				 ['OMOTE_WS_URING_BUFS', '2']]]]
 		path_env = server_env
 		foreach kv : v[2]
 			path_env.set(kv[0], kv[1])

@@ -2,9 +2,9 @@
 here): frames split across writes and several in one write, a fragmented
 message with a ping between its fragments, ping and pong, the close echo,
 an unmasked frame, reserved opcodes and bits, oversize input and a hangup.
-With OMOTE_WS_URING unset the server reads publishers on io_uring with its
-own framing (server/ws_uring.c) and this checks that it does; with
-OMOTE_WS_URING=0 (server-ws-frames-lws) the same answers come from lws."""
+With OMOTE_WS_URING=1 the server reads publishers on io_uring with its own
+framing (server/ws_uring.c) and this checks that it does; without it
+(server-ws-frames-lws) the same answers come from lws."""
 import asyncio
 import base64
 import os
@@ -15,7 +15,7 @@ import tempfile
 from omote_test import (Server, cleanup, enroll_fixture, envelope,
                         head_fixture, ok, pb, run, skip, wait_until)
 
-URING = os.environ.get("OMOTE_WS_URING", "1") != "0" and \
+URING = os.environ.get("OMOTE_WS_URING", "0") == "1" and \
     os.environ.get("OMOTE_IO_URING", "1") != "0"
 tmp = tempfile.mkdtemp(prefix="omote-it-")
 srv = Server(tmp=tmp, args=["--max-message", "1024",
@@ -174,7 +174,7 @@ async def test_split_and_together():
     p = publisher()
     ok(await sessions_on_uring(1),
        "the publisher is read on io_uring" if URING else
-       "the publisher stays on lws (OMOTE_WS_URING=0)",
+       "the publisher stays on lws (OMOTE_WS_URING unset or 0)",
        str(srv.metric("omote_ws_uring_sessions")))
     f = Raw.frame(emotion(1))
     p.send(f[:3])           # inside the mask
