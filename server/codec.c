@@ -20,6 +20,7 @@
 #include "fcodec.h"
 
 #include "codec.h"
+#include "coeffs_wire.h"
 #include "envelope.h"
 
 _Static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
@@ -37,8 +38,24 @@ srv_msg_unref(struct srv_msg *m)
 {
 	if (!m || --m->refs > 0)
 		return;
-	free(m->buf);
+	if (!m->cap)
+		free(m->buf);
 	free(m);
+}
+
+/* A message with room for cap payload bytes in its own block. */
+static struct srv_msg *
+msg_inline(size_t cap)
+{
+	struct srv_msg *m = malloc(sizeof(*m) + LWS_PRE + cap);
+
+	if (!m)
+		return NULL;
+	m->refs = 1;
+	m->len = 0;
+	m->buf = (uint8_t *)(m + 1);
+	m->cap = cap;
+	return m;
 }
 
 struct srv_msg *
@@ -57,18 +74,40 @@ srv_codec_pack(const Omote__V1__Envelope *env)
 }
 
 struct srv_output *
+srv_output_new(size_t alpha_cap)
+{
+	struct srv_output *o = calloc(1, sizeof(*o) +
+				      alpha_cap * sizeof(*o->alpha));
+
+	if (!o)
+		abort();
+	o->refs = 1;
+	o->alpha_cap = alpha_cap;
+	return o;
+}
+
+struct srv_output *
 srv_output_ref(struct srv_output *o)
 {
 	o->refs++;
 	return o;
 }
 
-void
-srv_output_unref(struct srv_output *o)
+float *
+srv_output_alpha(struct srv_output *o, size_t alpha_len)
 {
-	if (!o || --o->refs > 0)
-		return;
-	OM_FREE_ALL(o->range, o->rgb, o->mesh, o->alpha);
+	assert(!o->alpha);
+	return alpha_len <= o->alpha_cap ? (float *)(o + 1) :
+		malloc(alpha_len * sizeof(*o->alpha));
+}
+
+/* Everything o holds but its block and o->spare. */
+static void
+output_drop(struct srv_output *o)
+{
+	if (o->alpha != (float *)(o + 1))
+		free(o->alpha);
+	OM_FREE_ALL(o->range, o->rgb, o->mesh);
 	srv_msg_unref(o->coeffs);
 	srv_msg_unref(o->frame_key);
 	srv_msg_unref(o->mesh_key);
@@ -79,7 +118,35 @@ srv_output_unref(struct srv_output *o)
 		srv_msg_unref(o->delta[i].frame);
 		srv_msg_unref(o->delta[i].mesh);
 	}
+}
+
+void
+srv_output_unref(struct srv_output *o)
+{
+	if (!o || --o->refs > 0)
+		return;
+	output_drop(o);
+	srv_msg_unref(o->spare);
 	free(o);
+}
+
+void
+srv_output_reuse(struct srv_output *o)
+{
+	size_t cap = o->alpha_cap;
+	struct srv_msg *spare = o->spare;
+
+	assert(o->refs == 1);
+	if (o->coeffs && o->coeffs->cap && o->coeffs->refs == 1) {
+		srv_msg_unref(spare);
+		spare = o->coeffs;
+		o->coeffs = NULL;
+	}
+	output_drop(o);
+	memset(o, 0, sizeof(*o));
+	o->refs = 1;
+	o->alpha_cap = cap;
+	o->spare = spare;
 }
 
 struct srv_msg *
@@ -499,22 +566,28 @@ srv_codec_basis_weights(const struct srv_output *o)
 }
 
 struct srv_msg *
-srv_codec_coeffs(const struct srv_output *o)
+srv_codec_coeffs(struct srv_output *o)
 {
-	Omote__V1__Envelope env = OMOTE__V1__ENVELOPE__INIT;
-	Omote__V1__Coeffs c = OMOTE__V1__COEFFS__INIT;
-	float weights[OM_EXPR_COUNT];
+	struct srv_coeffs_frame f = {
+		.seq = o->seq,
+		.client_time_us = o->client_time_us,
+		.frame_no = o->frame_no,
+		.weights = o->weights,
+		.alpha = o->alpha,
+		.n_alpha = o->alpha_len,
+	};
+	size_t max = srv_coeffs_wire_max(o->alpha_len);
+	struct srv_msg *m = o->spare;
 
-	memcpy(weights, o->weights, sizeof(weights));
-	c.seq = o->seq;
-	c.client_time_us = o->client_time_us;
-	c.frame_no = o->frame_no;
-	c.n_weights = OM_EXPR_COUNT;
-	c.weights = weights;
-	c.alpha = bytes(o->alpha, o->alpha_len * sizeof(*o->alpha));
-	env.msg_case = OMOTE__V1__ENVELOPE__MSG_COEFFS;
-	env.coeffs = &c;
-	return srv_codec_pack(&env);
+	o->spare = NULL;
+	if (m && (m->refs != 1 || m->cap < max)) {
+		srv_msg_unref(m);
+		m = NULL;
+	}
+	if (!m && !(m = msg_inline(max)))
+		return NULL;
+	m->len = srv_coeffs_wire(&f, srv_msg_payload(m));
+	return m;
 }
 
 struct srv_msg *

@@ -23,7 +23,10 @@
 struct srv_msg {
 	int refs;
 	size_t len;
-	uint8_t *buf;
+	uint8_t *buf;			/* malloc'd, or right after this
+					 * struct in its block (cap > 0) */
+	size_t cap;			/* payload bytes buf holds, inline;
+					 * 0: its own allocation */
 };
 
 static inline uint8_t *
@@ -55,7 +58,10 @@ struct srv_output {
 	float eye_lifts[SRV_EYE_LIFTS_MAX];
 	int n_eye_lifts;
 	size_t alpha_len;		/* the model's points x 3 */
+	size_t alpha_cap;		/* floats after the struct, for alpha */
 	struct srv_msg *frame_key, *mesh_key, *basis, *coeffs;
+	struct srv_msg *spare;		/* an earlier frame's Coeffs, nobody
+					 * else's: its buffer takes the next */
 	/* FRAME_PACKED, made by the worker with the output: the key frame
 	 * (only when a viewer needs one, else NULL) and the delta against
 	 * frame packed_base (0: none). */
@@ -67,8 +73,23 @@ struct srv_output {
 	} delta[SRV_DELTA_CACHE];
 };
 
+/* A new output (refs 1, the rest 0) with room for alpha_cap floats of
+ * alpha in its own block (srv_output_alpha). Aborts on OOM (small). */
+struct srv_output *srv_output_new(size_t alpha_cap);
 struct srv_output *srv_output_ref(struct srv_output *o);
 void srv_output_unref(struct srv_output *o);
+
+/* The block's room for alpha_len floats (alpha_len <= alpha_cap), or a new
+ * allocation owned by o (NULL on OOM). */
+float *srv_output_alpha(struct srv_output *o, size_t alpha_len);
+
+/*
+ * o, whose one reference the caller holds, emptied as srv_output_new()
+ * made it, for the next frame: an output a frame costs no malloc and free
+ * of its block, its alpha and its Coeffs message (kept as o->spare when no
+ * one else holds it). Its messages' other references are unaffected.
+ */
+void srv_output_reuse(struct srv_output *o);
 
 /* Any Envelope, packed with LWS_PRE bytes of headroom. NULL on OOM. */
 struct Omote__V1__Envelope;
@@ -117,8 +138,9 @@ struct srv_msg *srv_codec_mesh_delta(const struct srv_output *o,
 
 struct srv_msg *srv_codec_basis_weights(const struct srv_output *o);
 
-/* Coeffs of `o`, which holds alpha. */
-struct srv_msg *srv_codec_coeffs(const struct srv_output *o);
+/* Coeffs of `o`, which holds alpha (coeffs_wire.h: written by hand, in
+ * o->spare's buffer when there is one). */
+struct srv_msg *srv_codec_coeffs(struct srv_output *o);
 
 struct srv_stats {
 	uint64_t frames_sent, frames_skipped, bytes_sent, emotions;

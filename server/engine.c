@@ -70,6 +70,8 @@ struct srv_engine {
 
 struct srv_synth {
 	const struct srv_engine *e;
+	int points;			/* e->warp's: read per frame, kept here
+					 * (e and its warp are cold by then) */
 	struct om_synth *synth;		/* of the view warp */
 	struct om_synth *full;		/* of e->full, or NULL */
 	unsigned full_gen;		/* e->full_gen it was made for */
@@ -681,6 +683,7 @@ srv_synth_create(const struct srv_engine *e, struct srv_synth **out)
 	if (!s)
 		return -ENOMEM;
 	s->e = e;
+	s->points = om_warp_point_count(e->warp);
 	rc = om_synth_create(e->warp, &s->synth);
 	if (rc < 0) {
 		srv_synth_destroy(s);
@@ -801,7 +804,7 @@ int
 srv_synth_alpha(struct srv_synth *s, const double w[OM_EXPR_COUNT],
 		bool solve, float *alpha)
 {
-	const int n = om_warp_point_count(s->e->warp);
+	const int n = s->points;
 	struct srv_core_log cl;
 	const double *a;
 	int rc;

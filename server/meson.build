@@ -5,6 +5,7 @@ server_src = files(
 	'admin.c',
 	'auth.c',
 	'codec.c',
+	'coeffs_wire.c',
 	'conffile.c',
 	'engine.c',
 	'fanout.c',

@@ -64,6 +64,7 @@ avatar_destroy(struct srv_avatar *a)
 	om_warp_destroy(a->full_pending);
 	for (int i = 0; i < SRV_OUTPUT_RING; i++)
 		srv_output_unref(a->out[i]);
+	srv_output_unref(a->spare);
 	srv_msg_unref(a->mesh_init);
 	srv_msg_unref(a->basis_init);
 	srv_msg_unref(a->coeffs_init);
@@ -254,8 +255,8 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 		return;
 	srv_synth_set_folds(a->synth, a->srv->opt.folds);
 	if (j->coeffs) {
-		o->alpha_len = (size_t)srv_engine_points(a->engine) * 3;
-		o->alpha = malloc(o->alpha_len * sizeof(*o->alpha));
+		o->alpha_len = a->n_alpha;
+		o->alpha = srv_output_alpha(o, o->alpha_len);
 		if (!o->alpha) {
 			j->rc = -ENOMEM;
 			return;
@@ -415,10 +416,27 @@ full_start(struct srv_avatar *a)
 	srv_pool_submit(a->srv->pool, &j->job);
 }
 
+/* The ring's oldest output leaves: kept as the next frame's when nobody
+ * else holds it (a frame's malloc and free of its block, alpha and
+ * Coeffs message were 3 % of the service thread at 450 avatars x 2 COEFFS
+ * viewers, the free's cache misses on a 4-frame-old block most of it). */
 static void
-synth_done(struct srv_job *job)
+ring_drop(struct srv_avatar *a, struct srv_output *o)
 {
-	struct synth_job *j = (struct synth_job *)job;
+	if (!o || o->refs > 1 || a->spare) {
+		srv_output_unref(o);
+		return;
+	}
+	srv_output_reuse(o);
+	a->spare = o;
+}
+
+/* A synthesis's end (the worker's job's done, or the service thread's
+ * own frame): its output published. */
+static void
+synth_finish(struct synth_job *j)
+{
+	struct srv_job *job = &j->job;
 	struct srv_avatar *a = j->a;
 	struct srv *s = a->srv;
 
@@ -447,7 +465,7 @@ synth_done(struct srv_job *job)
 			s->metrics.packed_keys += j->key;
 			s->metrics.packed_sum_s += j->packed_s;
 		}
-		srv_output_unref(a->out[SRV_OUTPUT_RING - 1]);
+		ring_drop(a, a->out[SRV_OUTPUT_RING - 1]);
 		memmove(&a->out[1], &a->out[0],
 			(SRV_OUTPUT_RING - 1) * sizeof(a->out[0]));
 		a->out[0] = j->out;
@@ -463,7 +481,13 @@ synth_done(struct srv_job *job)
 			synth_submit(a);
 	}
 	srv_avatar_unref(a);
-	free(j);
+}
+
+static void
+synth_done(struct srv_job *job)
+{
+	synth_finish((struct synth_job *)job);
+	free(job);
 }
 
 /* The newest output with FRAME_PACKED data, or NULL. */
@@ -578,9 +602,9 @@ static void
 synth_submit(struct srv_avatar *a)
 {
 	struct srv *s = a->srv;
-	struct synth_job *j;
+	struct synth_job *j, here;
 	struct srv_output *o;
-	bool frame;
+	bool frame, mesh;
 
 	if (a->state != SRV_AVATAR_READY || !a->listed)
 		return;
@@ -613,15 +637,24 @@ synth_submit(struct srv_avatar *a)
 		    !a->viewers[OMOTE__V1__MODE__COEFFS])
 			return;		/* stays dirty */
 	}
-	j = calloc(1, sizeof(*j));
-	o = calloc(1, sizeof(*o));
-	if (!j || !o)
-		abort();
+	mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
+	/* a frame made here, at once, needs no job of the heap */
+	if (frame || mesh) {
+		j = calloc(1, sizeof(*j));
+		if (!j)
+			abort();
+	} else {
+		j = memset(&here, 0, sizeof(here));
+	}
+	if (!a->n_alpha)	/* once: its engine's warp is cold later */
+		a->n_alpha = (size_t)srv_engine_points(a->engine) * 3;
+	o = a->spare ? a->spare : srv_output_new(a->n_alpha);
+	a->spare = NULL;
 	j->job.run = synth_run;
 	j->job.done = synth_done;
 	j->a = a;
 	j->frame = frame;
-	j->mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
+	j->mesh = mesh;
 	j->coeffs = a->viewers[OMOTE__V1__MODE__COEFFS] > 0;
 	j->packed = frame && a->packed_viewers > 0;
 	if (j->packed)
@@ -634,7 +667,6 @@ synth_submit(struct srv_avatar *a)
 	if (j->key)
 		a->key_wanted = false;
 	a->key_coming = j->key;
-	o->refs = 1;
 	o->frame_no = ++a->frame_no;
 	o->cols = a->geo.cols;
 	o->rows = a->geo.rows;
@@ -658,7 +690,7 @@ synth_submit(struct srv_avatar *a)
 
 		synth_run(&j->job, NULL);
 		j->job.seconds = now_s() - t0;
-		synth_done(&j->job);
+		synth_finish(j);
 		return;
 	}
 	srv_pool_submit(a->srv->pool, &j->job);

@@ -98,6 +98,11 @@ struct srv_avatar {
 	bool key_job;			/* a key job is in flight */
 	uint64_t frame_no;		/* last frame number handed out */
 	struct srv_output *out[SRV_OUTPUT_RING];	/* [0] newest */
+	/* The ring's oldest output when nobody else held it, emptied for
+	 * the next frame (srv_output_reuse), or NULL. */
+	struct srv_output *spare;
+	size_t n_alpha;			/* the model's points x 3, 0: not
+					 * known yet (synth_submit) */
 };
 
 /* Registry. */

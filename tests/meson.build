@@ -30,6 +30,10 @@ endforeach
 test('fcodec', executable('test_fcodec', 'unit/test_fcodec.c',
 		dependencies: [proto_dep, test_dep]),
 	suite: 'unit', protocol: 'tap', timeout: 60)
+# server: the Coeffs message written by hand is protobuf-c's bytes
+test('coeffs-wire', executable('test_coeffs_wire', 'unit/test_coeffs_wire.c',
+		dependencies: [server_dep, test_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
 
 # The frames are the same bytes after a refactoring (hashes of the demo's
 # frames in every warp configuration, every kernel against the portable one).
