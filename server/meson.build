@@ -19,6 +19,7 @@ server_src = files(
 	'pubsub.c',
 	'room.c',
 	'room_msg.c',
+	'room_view.c',
 	'session.c',
 	'share.c',
 	'store.c',

@@ -11,7 +11,6 @@
  */
 #include "config.h"
 
-#include <assert.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -296,7 +295,6 @@ synth_run(struct srv_job *job, struct srv_ring *ring)
 }
 
 static void synth_submit(struct srv_avatar *a);
-static void request(struct srv_avatar *a);
 
 /* --- the full-grid warp for FRAME ---------------------------------------- */
 
@@ -389,16 +387,15 @@ full_done(struct srv_job *job)
 			a->full_pending = j->warp;	/* synth_done installs */
 		} else {
 			full_install(a, j->warp);
-			request(a);
+			srv_avatar_request(a);
 		}
 	}
 	srv_avatar_unref(a);
 	free(j);
 }
 
-/* Starts building the full warp unless it exists or is being built. */
-static void
-full_start(struct srv_avatar *a)
+void
+srv_avatar_full_start(struct srv_avatar *a)
 {
 	struct full_job *j;
 
@@ -490,112 +487,14 @@ synth_done(struct srv_job *job)
 	free(job);
 }
 
-/* The newest output with FRAME_PACKED data, or NULL. */
-static struct srv_output *
-newest_packed(struct srv_avatar *a)
+struct srv_output *
+srv_avatar_newest_packed(struct srv_avatar *a)
 {
 	for (int i = 0; i < SRV_OUTPUT_RING; i++)
 		if (a->out[i] && (a->out[i]->packed_key ||
 				  a->out[i]->packed_delta))
 			return a->out[i];
 	return NULL;
-}
-
-/*
- * Whether FRAME_PACKED viewer `v` can take output `o` as it is: it has it
- * already, or o carries a key frame, or o's delta is against the frame it
- * has (and it asked for no key).
- */
-static bool
-serves(const struct srv_output *o, const struct srv_view *v)
-{
-	if (o->packed_key)
-		return true;
-	if (v->want_key || !v->have)
-		return false;
-	return v->have == o->frame_no ||
-		(o->packed_delta && v->have == o->packed_base);
-}
-
-/* The output of the ring with frame number `no`, or NULL. */
-static struct srv_output *
-ring_find(struct srv_avatar *a, uint64_t no)
-{
-	for (int i = 0; i < SRV_OUTPUT_RING; i++)
-		if (a->out[i] && a->out[i]->frame_no == no)
-			return a->out[i];
-	return NULL;
-}
-
-/* --- key frames on demand ------------------------------------------------ */
-
-struct key_job {
-	struct srv_job job;
-	struct srv_avatar *a;
-	struct srv_output *o;		/* referenced; read-only meanwhile */
-	struct srv_msg *key;
-	int rc;
-};
-
-static void
-key_run(struct srv_job *job, struct srv_ring *ring)
-{
-	struct key_job *j = (struct key_job *)job;
-	struct srv_msg *none;
-
-	j->rc = srv_codec_frames_packed(j->o, NULL, true, &j->key, &none);
-}
-
-static void
-key_done(struct srv_job *job)
-{
-	struct key_job *j = (struct key_job *)job;
-	struct srv_avatar *a = j->a;
-	struct srv *s = a->srv;
-
-	a->key_job = false;
-	if (job->cancelled || !a->listed || j->rc < 0) {
-		if (j->rc < 0 && !job->cancelled)
-			srv_err("avatar %s: key frame: %s", a->id,
-				strerror(-j->rc));
-	} else {
-		s->metrics.packed_keys++;
-		s->metrics.packed_sum_s += job->seconds;
-		assert(!j->o->packed_key);	/* one key job an output */
-		j->o->packed_key = j->key;
-		j->key = NULL;
-		srv_topic_publish(&a->outputs, j->o);
-	}
-	srv_msg_unref(j->key);
-	srv_output_unref(j->o);
-	srv_avatar_unref(a);
-	free(j);
-}
-
-/*
- * A FRAME_PACKED viewer needs a key frame that output `o`, the newest,
- * lacks: coded in a worker (a few ms; that viewer waits for it, not for
- * the next synthesis). A synthesis in flight codes its delta against `o`:
- * once `o` has its key the viewer takes both (srv_avatar_latest), so no
- * further key is needed for it.
- */
-static void
-want_key(struct srv_avatar *a, struct srv_output *o)
-{
-	struct key_job *j;
-
-	if (a->key_coming || a->key_job)
-		return;		/* on its way */
-	j = calloc(1, sizeof(*j));
-	if (!j)
-		abort();
-	j->job.run = key_run;
-	j->job.done = key_done;
-	j->a = a;
-	j->o = srv_output_ref(o);
-	a->key_job = true;
-	srv_avatar_ref(a);
-	srv_pool_submit(a->srv->pool, &j->job);
 }
 
 static void
@@ -630,7 +529,7 @@ synth_submit(struct srv_avatar *a)
 	if (frame && !srv_engine_has_full(a->engine)) {
 		/* Built in a worker; its completion requests the frame.
 		 * Until then the other modes go on without it. */
-		full_start(a);
+		srv_avatar_full_start(a);
 		frame = false;
 		if (!a->viewers[OMOTE__V1__MODE__MESH] &&
 		    !a->viewers[OMOTE__V1__MODE__BASIS] &&
@@ -658,7 +557,7 @@ synth_submit(struct srv_avatar *a)
 	j->coeffs = a->viewers[OMOTE__V1__MODE__COEFFS] > 0;
 	j->packed = frame && a->packed_viewers > 0;
 	if (j->packed)
-		j->base = newest_packed(a);
+		j->base = srv_avatar_newest_packed(a);
 	if (j->base)
 		srv_output_ref(j->base);
 	/* Keys only when a viewer needs one (want_key): a key and a delta
@@ -723,9 +622,8 @@ srv_avatar_flush(struct srv *s)
 	srv_fanout_end(s->fanout);
 }
 
-/* Another synthesis, whatever the weights: a viewer's mode, a warp. */
-static void
-request(struct srv_avatar *a)
+void
+srv_avatar_request(struct srv_avatar *a)
 {
 	a->dirty = a->redo = true;
 	if (!a->busy)
@@ -796,96 +694,6 @@ srv_avatar_emotion(struct srv_avatar *a, const double w[OM_EXPR_COUNT],
 	a->dur_us = (lws_usec_t)transition_ms * 1000;
 	lws_sul_schedule(a->srv->ctx, 0, &a->tick, tick,
 			 LWS_US_PER_SEC / a->srv->opt.fps);
-}
-
-bool
-srv_output_has_mode(const struct srv_output *o, int mode)
-{
-	switch (mode) {
-	case OMOTE__V1__MODE__FRAME:
-		return o->range != NULL;
-	case OMOTE__V1__MODE__MESH:
-		return o->mesh != NULL;
-	case SRV_MODE_PACKED:
-		return o->packed_key || o->packed_delta;
-	case OMOTE__V1__MODE__COEFFS:
-		return o->alpha != NULL;
-	default:
-		return true;
-	}
-}
-
-/*
- * What FRAME_PACKED viewer `v` can take now: the newest output, or, when
- * it cannot decode that, the newest's base if it can decode that one
- * (a key or a delta on the frame it has) and has not had it (or has it
- * and asked for a key, which b has): the newest follows as a delta on it
- * at once, instead of after a key job. Not for a paced viewer, whose next
- * write is a pace away. Else a key is coded for the newest and only this
- * viewer waits for it.
- */
-static struct srv_output *
-latest_packed(struct srv_avatar *a, const struct srv_view *v, bool *behind)
-{
-	struct srv_output *o = newest_packed(a), *b;
-
-	if (!o || serves(o, v))
-		return o;
-	b = o->packed_delta && !v->paced ?
-		ring_find(a, o->packed_base) : NULL;
-	/* A viewer that asked for a key while at b takes b's key: coded for
-	 * its request as o was synthesised, it would be wasted were a
-	 * second key coded for o. Never an older frame than it has. */
-	if (b && (b->frame_no > v->have ||
-		  (b->frame_no == v->have && v->want_key)) &&
-	    serves(b, v)) {
-		*behind = true;
-		return b;
-	}
-	want_key(a, o);
-	return NULL;
-}
-
-struct srv_output *
-srv_avatar_latest(struct srv_avatar *a, const struct srv_view *v,
-		  bool *behind)
-{
-	*behind = false;
-	if (v->mode == SRV_MODE_PACKED)
-		return latest_packed(a, v, behind);
-	for (int i = 0; i < SRV_OUTPUT_RING; i++)
-		if (a->out[i] && srv_output_has_mode(a->out[i], v->mode))
-			return a->out[i];
-	return NULL;
-}
-
-void
-srv_avatar_want(struct srv_avatar *a, int mode)
-{
-	struct srv_output *o = a->out[0], *p = newest_packed(a);
-
-	/* A FRAME viewer waits for the full warp, whose completion requests
-	 * its frame: no mesh-only job meanwhile for each one that joins. */
-	if (mode == OMOTE__V1__MODE__FRAME &&
-	    !srv_engine_has_full(a->engine)) {
-		full_start(a);
-		return;
-	}
-	/* A new viewer must see the current state even if nothing changes;
-	 * a FRAME_PACKED one starts from a key frame: the current output's,
-	 * or the next output codes one. */
-	if (mode == SRV_MODE_PACKED) {
-		if (p && p == o && !a->dirty) {
-			if (!p->packed_key)
-				want_key(a, p);
-			return;
-		}
-		a->key_wanted = true;
-		request(a);
-		return;
-	}
-	if (!o || !srv_output_has_mode(o, mode) || a->dirty)
-		request(a);
 }
 
 int

@@ -173,6 +173,16 @@ struct srv_msg *srv_avatar_coeffs_init(struct srv_avatar *a);
 /* Viewers of all modes. */
 int srv_avatar_viewers(const struct srv_avatar *a);
 
+/*
+ * room.c's, for room_view.c (no other file): another synthesis whatever
+ * the weights (a viewer's mode, a warp); the full warp's build, unless it
+ * exists or is being built; the newest output with FRAME_PACKED data, or
+ * NULL.
+ */
+void srv_avatar_request(struct srv_avatar *a);
+void srv_avatar_full_start(struct srv_avatar *a);
+struct srv_output *srv_avatar_newest_packed(struct srv_avatar *a);
+
 /* Heap bytes of the ready avatars (engines, cached MeshInit messages) and
  * how many hold the full-grid warp, for /metrics. */
 void srv_avatar_memory(struct srv *s, uint64_t *bytes, uint64_t *full);
