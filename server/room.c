@@ -11,6 +11,7 @@
  */
 #include "config.h"
 
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -595,6 +596,35 @@ synth_submit(struct srv_avatar *a)
 	srv_pool_submit(a->srv->pool, &j->job);
 }
 
+/*
+ * The flush's avatars were last touched a frame ago, and between two of an
+ * avatar's frames every other avatar's solve streams its inverse through
+ * the cache: each avatar's lines, its ring's oldest output (reused next),
+ * its first viewer's link and its synth are misses the frame would wait
+ * for one after the other. So each step asks early for the next avatar's
+ * lines and, its own having arrived meanwhile, for what they point to,
+ * which the solve's microseconds then hide.
+ */
+static void
+prefetch_due(const struct srv_avatar *a)
+{
+	const struct srv_avatar *n = a->due_next;
+	const struct srv_output *o = a->out[SRV_OUTPUT_RING - 1];
+
+	if (n)
+		for (size_t at = offsetof(struct srv_avatar, engine);
+		     at < sizeof(*n); at += 64)
+			__builtin_prefetch((const char *)n + at);
+	if (o) {
+		__builtin_prefetch(o);
+		__builtin_prefetch((const char *)o + 64);
+		__builtin_prefetch(o->coeffs);
+	}
+	__builtin_prefetch(a->spare);
+	__builtin_prefetch(a->outputs.subs);
+	__builtin_prefetch(a->synth);
+}
+
 void
 srv_avatar_flush(struct srv *s)
 {
@@ -612,6 +642,7 @@ srv_avatar_flush(struct srv *s)
 		s->due = a->due_next;
 		if (!s->due)
 			s->due_last = NULL;
+		prefetch_due(a);
 		a->due_next = NULL;
 		a->busy = false;
 		s->flushing = true;
