@@ -136,7 +136,8 @@ if server_python.found() and server_protoc.found()
 	# one lws_write() per viewer instead of the io_uring batches; thread,
 	# one fan-out thread (off by default) and every batch handed to it (by
 	# default only those of 256 sends or more would be); flush, every
-	# emotion's frame made and sent inside its receive (OMOTE_FLUSH_AT 1)
+	# emotion's frame made and sent inside its receive (OMOTE_FLUSH_AT 1);
+	# lot, each flush's frames made on a worker (OMOTE_FLUSH_WORKER 1)
 	#
 	# ws-frames: a publisher's raw WebSocket frames, read on io_uring with
 	# the server's own framing (server/ws_uring.c, OMOTE_WS_URING=1, off by
@@ -147,6 +148,7 @@ if server_python.found() and server_protoc.found()
 		     ['basis-thread', 'basis', [['OMOTE_FANOUT_THREADS', '1'],
 				 ['OMOTE_FANOUT_HANDOFF_MIN', '1']]],
 		     ['basis-flush', 'basis', [['OMOTE_FLUSH_AT', '1']]],
+		     ['basis-lot', 'basis', [['OMOTE_FLUSH_WORKER', '1']]],
 		     ['basis-ws-uring', 'basis', [['OMOTE_WS_URING', '1']]],
 		     ['stream-ws-uring', 'stream', [['OMOTE_WS_URING', '1']]],
 		     ['ws-frames', 'ws_frames', [['OMOTE_WS_URING', '1']]],
