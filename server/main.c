@@ -772,7 +772,11 @@ main(int argc, char **argv)
 				   s);
 	s->flush_at = (unsigned)srv_env_int("OMOTE_FLUSH_AT", 0, 1 << 20,
 						 SRV_FLUSH_AT);
-	s->wsu = srv_wsu_create(s, loop);	/* OMOTE_WS_URING */
+	s->wsu = srv_wsu_create(s, loop, &(struct srv_wsu_ops){
+		.received = srv_ws_received,
+		.heard = srv_ws_heard,
+		.settle = srv_ws_settle,
+	});			/* OMOTE_WS_URING */
 	s->flush_worker = srv_env_int("OMOTE_FLUSH_WORKER", 0, 1, 0);
 	if (o->demo) {
 		load_builtin(s, "demo", s->demo_publish, s->demo_view);

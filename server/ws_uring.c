@@ -28,9 +28,7 @@
 #include "log.h"
 #include "room.h"
 #include "session.h"
-#include "ws.h"
 #include "ws_uring.h"
-#include "ws_write.h"
 
 #define WSU_SQ 1024
 #define WSU_CQ 16384		/* > WSU_BUFS: a multishot ends on a full CQ */
@@ -91,6 +89,7 @@ struct srv_wsu_conn {
 
 struct srv_wsu {
 	struct srv *srv;
+	struct srv_wsu_ops ops;		/* the WebSocket layer's (ws_uring.h) */
 	struct ev_loop *loop;
 	struct io_uring ring;
 	struct io_uring_buf_ring *br;
@@ -193,7 +192,7 @@ control(struct srv_wsu_conn *c)
 		lws_callback_on_writable(ss->wsi);
 		return;
 	case 0xa:
-		srv_ws_heard(ss);
+		ss->srv->wsu->ops.heard(ss);
 		return;
 	default:	/* close: echoed, then the connection ends */
 		break;
@@ -221,7 +220,7 @@ control(struct srv_wsu_conn *c)
 			f[3] = LWS_CLOSE_STATUS_PROTOCOL_ERR & 0xff;
 		}
 	}
-	srv_ws_settle(ss);	/* LWS_CALLBACK_WS_PEER_INITIATED_CLOSE's */
+	ss->srv->wsu->ops.settle(ss);	/* as lws's PEER_INITIATED_CLOSE */
 	ss->state = SRV_SESSION_CLOSING;
 	c->close_due = true;
 	lws_callback_on_writable(ss->wsi);
@@ -303,7 +302,8 @@ data(struct srv_wsu_conn *c, const uint8_t *p, size_t n)
 {
 	bool final = c->fin && c->left == 0;
 
-	srv_ws_received(c->ss, p, n, c->first, final, c->msg_binary);
+	c->ss->srv->wsu->ops.received(c->ss, p, n, c->first, final,
+				       c->msg_binary);
 	c->first = false;
 	if (final)
 		c->in_msg = false;
@@ -664,7 +664,8 @@ srv_wsu_closed(struct srv_session *ss)
 }
 
 struct srv_wsu *
-srv_wsu_create(struct srv *s, struct ev_loop *loop)
+srv_wsu_create(struct srv *s, struct ev_loop *loop,
+	       const struct srv_wsu_ops *ops)
 {
 	struct io_uring_params p = {
 		.flags = IORING_SETUP_CQSIZE | IORING_SETUP_SINGLE_ISSUER |
@@ -688,6 +689,7 @@ srv_wsu_create(struct srv *s, struct ev_loop *loop)
 	if (!u)
 		return NULL;
 	u->srv = s;
+	u->ops = *ops;
 	u->loop = loop;
 	u->br = MAP_FAILED;
 	/* a test's few make the receives run out (server-ws-frames-bufs) */

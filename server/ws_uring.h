@@ -6,6 +6,8 @@
 #define SRV_WS_URING_H
 
 #include <ev.h>
+#include <stdbool.h>
+#include <stddef.h>
 
 #include "session.h"
 
@@ -17,7 +19,21 @@ struct srv_wsu;
  * --deflate (its frames are lws's to inflate), or io_uring set-up failing
  * (logged); sessions then stay on lws's path.
  */
-struct srv_wsu *srv_wsu_create(struct srv *s, struct ev_loop *loop);
+/*
+ * What a session's frames are handed to: the WebSocket layer's
+ * srv_ws_received (ws.h), srv_ws_heard and srv_ws_settle (ws_write.h),
+ * which call this file's hooks in turn; main.c passes them, so that this
+ * file includes neither header (no include cycle).
+ */
+struct srv_wsu_ops {
+	void (*received)(struct srv_session *ss, const void *in, size_t len,
+			 bool first, bool final, bool binary);
+	void (*heard)(struct srv_session *ss);
+	void (*settle)(struct srv_session *ss);
+};
+
+struct srv_wsu *srv_wsu_create(struct srv *s, struct ev_loop *loop,
+			       const struct srv_wsu_ops *ops);
 /* After lws_context_destroy() (every session CLOSED). NULL: no-op. */
 void srv_wsu_destroy(struct srv_wsu *u);
 

@@ -17,7 +17,12 @@
 
 #include "core/warp.h"
 #include "folds_strain.h"
-#include "points_rest.h"
+
+/* om_synth_solve's non-linear rest of n points (points_rest.h): res
+ * (n x 2) of pts for weights w; c0 = s_c cols / (2 pi). Declared here,
+ * not there, so that state.h's readers do not include the rest's module. */
+typedef void (*om__rest_fn)(const double *pts, int n, const double *w,
+			    double c0, double *res);
 
 struct om_synth;
 struct om_scan;

@@ -12,6 +12,7 @@
 
 #include "core/expr.h"
 #include "core/layout.h"
+#include "kernels.h"
 
 /* What the rest reads at each point: SOLVE_FIELDS rows of n doubles
  * (om__points_solve_src). */
@@ -23,10 +24,8 @@ enum {
 	SOLVE_FIELDS = SOLVE_V + 2 * OM_EXPR_COUNT,
 };
 
-/* res (n x 2) of pts for weights w; c0 = s_c cols / (2 pi). */
-typedef void (*om__rest_fn)(const double *pts, int n, const double *w,
-			    double c0, double *res);
-
+/* res (n x 2) of pts for weights w; c0 = s_c cols / (2 pi): the
+ * kernels of kernels.h's om__rest_fn. */
 void om__points_rest_portable(const double *pts, int n, const double *w,
 			      double c0, double *res);
 void om__points_rest_avx512(const double *pts, int n, const double *w,
