@@ -20,10 +20,15 @@ unit_tests += ['holes', 'ply', 'autolandmarks']
 # export
 unit_tests += []
 
+# Seconds each (x 10 under valgrind's setup). folds and raster_coarse warp
+# the demo's whole grid once per kernel and domain: under valgrind, beside
+# CI's other lane (tests/run.sh), folds passed 600 s
+unit_slow = {'folds': 240, 'raster_coarse': 120}
 foreach name : unit_tests
 	test(name, executable('test_' + name, 'unit/test_' + name + '.c',
 			dependencies: [core_dep, test_dep]),
-		suite: 'unit', protocol: 'tap', timeout: 60)
+		suite: 'unit', protocol: 'tap',
+		timeout: unit_slow.get(name, 60))
 endforeach
 
 # proto: the frame codec
