@@ -207,7 +207,7 @@ om__points_targets(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
 }
 
 /* d (s_c column, range) / d (x, z) at source point i, as
- * om__points_solve_rest's formulas make them: (j[0], j[1]) for the
+ * points_rest.h's formulas make them: (j[0], j[1]) for the
  * column, (j[2], j[3]) for the range (the row's is -1 in y). */
 static void
 jacobian(const struct om_warp *warp, int i, double j[4])
@@ -270,12 +270,11 @@ om__points_rest_portable(const double *pts, int n, const double *w,
 	om__rest_all(pts, n, w, c0, res);
 }
 
-void
-om__points_solve_rest(const struct om_warp *warp, om__rest_fn rest,
-		      const double *pts, const double w[OM_EXPR_COUNT],
-		      double *res)
+/* The rest's c0 (points_rest.h): s_c cols / (2 pi), mm per radian. */
+double
+om__points_solve_c0(const struct om_warp *warp)
 {
-	rest(pts, N, w, warp->s_c * (warp->scan->cols / (2.0 * M_PI)), res);
+	return warp->s_c * (warp->scan->cols / (2.0 * M_PI));
 }
 
 int

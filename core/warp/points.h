@@ -25,18 +25,17 @@ void om__points_targets(const struct om_warp *warp,
  * sum_k w_k b_k + res, b_k = J vec_k (om__points_solve_linear, column-major
  * n x 3), J the domain mapping's Jacobian at each source point (the
  * identity in the cartesian domain), res the image domain's non-linear
- * rest (om__points_solve_rest, column-major n x 2: the column's and the
+ * rest (points_rest.h's kernels, column-major n x 2: the column's and the
  * range's; the row is linear in y, and the cartesian domain has none).
  * The targets are om__points_targets's within rounding: the column from
  * the source point's and the small angle between them (a series, no
  * atan2), the weights that are 0 skipped. om__points_solve_src makes what
  * the rest reads at each point (points_rest.h's SOLVE_FIELDS rows of n
- * doubles); the rest is points_rest.h's, vectorised by ops.c's kernels.
+ * doubles), om__points_solve_c0 its c0; the rest is points_rest.h's,
+ * vectorised by ops.c's kernels.
  */
 void om__points_solve_src(const struct om_warp *warp, double *pts);
 void om__points_solve_linear(const struct om_warp *warp, int k, double *b);
-void om__points_solve_rest(const struct om_warp *warp, om__rest_fn rest,
-			   const double *pts, const double w[OM_EXPR_COUNT],
-			   double *res);
+double om__points_solve_c0(const struct om_warp *warp);
 
 #endif

@@ -162,16 +162,24 @@ struct om_synth {
 	bool ran;			/* a run om_synth_frame can draw: false
 					   for a subset warp (raster.c) */
 	bool xyz_valid;
-	double q[WARP_MAX][3];		/* targets of the last run, domain */
-	double alpha[WARP_MAX * 3];	/* column-major n x 3 */
-	float alpha_f[WARP_MAX * 3];	/* alpha[i][d] at i * 3 + d */
 	/* om_synth_solve's, made at its first call: the system's inverse
 	 * and the exact alphas of the expressions' linear parts in one
 	 * block (solve.h), and what the image domain's non-linear rest
 	 * reads at each point (om__points_solve_src), in one allocation
-	 * (solve_pts, solve inside it) */
+	 * (solve_pts, solve inside it); and what it needs of the warp,
+	 * here beside ops, in the lines it reads anyway: at a server's
+	 * hundreds of avatars the warp and its scan are out of the caches,
+	 * each a wait for memory before the solve could start */
+	bool solve_image;		/* the image domain: a rest to add */
+	int solve_n;			/* warp->n */
+	double solve_c0;		/* om__points_solve_c0 */
 	float *solve;
 	double *solve_pts;
+	double q[WARP_MAX][3];		/* targets of the last run, domain */
+	double alpha[WARP_MAX * 3];	/* column-major n x 3 */
+	/* alpha[i][d] at i * 3 + d, om_synth_run's only (om_synth_solve
+	 * leaves it) */
+	float alpha_f[WARP_MAX * 3];
 	float *disp;			/* region_n (padded to 16) x 3 */
 	/* The colour the raster moves: the neutral scan's, or for the one
 	 * frame om_folds_apply draws, its copy shaded by the folds (the

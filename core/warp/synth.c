@@ -145,7 +145,7 @@ solve_alpha(struct om_synth *synth, const double w[OM_EXPR_COUNT],
  * product is several times faster. At a server's hundreds of avatars the
  * inverses do not fit the caches and the product streams from memory, so
  * it reads as little as it can: b = sum_k w_k b_k + res
- * (om__points_solve_rest), the b_k's alphas lin_k = inverse b_k made once
+ * (points_rest.h), the b_k's alphas lin_k = inverse b_k made once
  * in double, and only the non-linear rest res (none in the cartesian
  * domain, none in the row, small in the column and the range) through the
  * inverse rounded to float (solve.h): the float's rounding scales with
@@ -188,6 +188,9 @@ make_inverse(struct om_synth *synth, const struct om_log *log)
 		ret = -EDOM;
 		goto err;
 	}
+	synth->solve_image = warp->params.domain == OM_DOMAIN_IMAGE;
+	synth->solve_n = N;
+	synth->solve_c0 = om__points_solve_c0(warp);
 	synth->solve = (float *)((char *)synth->solve_pts + pts);
 	om__solve_pack(inv, lin, N, synth->solve);
 	om__points_solve_src(warp, synth->solve_pts);
@@ -202,12 +205,34 @@ err:
 	return ret;
 }
 
+/*
+ * Asks for the start of what a frame's solve reads, all at once: the rows
+ * of the points' fields the rest reads (those of the weights that are not
+ * 0) and the block's first SOLVE_AHEAD bytes, which arrive while the rest
+ * runs; the kernels' own prefetches take over from there (solve.h).
+ */
+static void
+prefetch_solve(const struct om_synth *synth, const double w[OM_EXPR_COUNT])
+{
+	const char *pts = (const char *)synth->solve_pts;
+	const char *blk = (const char *)synth->solve;
+	size_t row = (size_t)synth->solve_n * sizeof(double);
+	size_t head = om__solve_size(synth->solve_n) * sizeof(float);
+
+	for (size_t at = 0; synth->solve_image && at < SOLVE_V * row; at += 64)
+		__builtin_prefetch(pts + at);
+	for (int k = 0; synth->solve_image && k < OM_EXPR_COUNT; k++)
+		for (size_t at = 0; w[k] != 0 && at < 2 * row; at += 64)
+			__builtin_prefetch(pts + (SOLVE_V + 2 * k) * row + at);
+	head = head < SOLVE_AHEAD ? head : SOLVE_AHEAD;
+	for (size_t at = 0; at < head; at += 64)
+		__builtin_prefetch(blk + at);
+}
+
 int
 om_synth_solve(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 	       const struct om_log *log)
 {
-	const struct om_warp *warp = synth->warp;
-	bool image = warp->params.domain == OM_DOMAIN_IMAGE;
 	double res[WARP_MAX * 2], x[WARP_MAX * 3];
 	int ret = om_weights_check(w, log);
 
@@ -215,11 +240,14 @@ om_synth_solve(struct om_synth *synth, const double w[OM_EXPR_COUNT],
 		return ret;
 	if (!synth->solve && (ret = make_inverse(synth, log)) < 0)
 		return ret;
-	if (image)
-		om__points_solve_rest(warp, synth->ops.rest, synth->solve_pts,
-				      w, res);
-	synth->ops.solve(synth->solve, N, w, image ? res : NULL, x);
-	set_alpha(synth, x);
+	/* from here on the synth's lines and its block only (state.h) */
+	prefetch_solve(synth, w);
+	if (synth->solve_image)
+		synth->ops.rest(synth->solve_pts, synth->solve_n, w,
+				synth->solve_c0, res);
+	synth->ops.solve(synth->solve, synth->solve_n, w,
+			 synth->solve_image ? res : NULL, x);
+	memcpy(synth->alpha, x, synth->solve_n * 3 * sizeof(*x));
 	synth->ran = false;	/* no displacement (nor targets) of these
 				   weights */
 	return 0;

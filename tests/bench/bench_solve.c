@@ -13,7 +13,10 @@
  * region vertex (mm, what a COEFFS viewer computes). Prints one JSON
  * object.
  *
- *   bench_solve [--synths K] [--rounds R] [--model M.tsv] [--shared-warp]
+ *   bench_solve [--synths K] [--rounds R] [--kernel NAME] [--model M.tsv]
+ *               [--shared-warp]
+ *
+ * --kernel: that kernel only (portable, avx2 or avx512), the others null.
  */
 #include "config.h"
 
@@ -81,6 +84,8 @@ main(int argc, char **argv)
 	struct om_synth **s, *ref_synth;
 	static const uint32_t none[1];
 	bool shared = false;
+	const char *only = NULL;
+	bool only_ok = false;
 	int k_synths = 1000, rounds = 20, n;
 	double us[KERNELS], ref[OM_POINT_MAX * 3];
 	double got[KERNELS][OM_POINT_MAX * 3];
@@ -99,12 +104,19 @@ main(int argc, char **argv)
 			k_synths = atoi(argv[i + 1]);
 		else if (!strcmp(argv[i], "--rounds"))
 			rounds = atoi(argv[i + 1]);
+		else if (!strcmp(argv[i], "--kernel"))
+			only = argv[i + 1];
 		else if (!strcmp(argv[i], "--model"))
 			model_path = argv[i + 1];
 		else
 			goto usage;
 	}
 	if (k_synths < 1 || k_synths > 4096 || rounds < 1)
+		goto usage;
+	for (int kn = 0; only && kn < KERNELS; kn++)
+		if (!strcmp(only, kernel_names[kn]))
+			only_ok = true;
+	if (only && !only_ok)
 		goto usage;
 	om_warp_params_default(&params);
 	if (om_exr_read_file(OMOTE_SRC_DATADIR "/demo/scan.exr", &scan,
@@ -143,7 +155,8 @@ main(int argc, char **argv)
 		double t[64], t0;
 		int f = 0;
 
-		if (om_synth_set_kernel(s[0], kernels[kn]) == -ENOTSUP)
+		if ((only && strcmp(only, kernel_names[kn])) ||
+		    om_synth_set_kernel(s[0], kernels[kn]) == -ENOTSUP)
 			continue;
 		blend(7, w);
 		for (int k = 0; k < k_synths; k++)
@@ -193,6 +206,7 @@ main(int argc, char **argv)
 	return 0;
 usage:
 	fprintf(stderr, "usage: bench_solve [--synths K (1-4096)] "
-		"[--rounds R] [--model M.tsv] [--shared-warp]\n");
+		"[--rounds R] [--kernel portable|avx2|avx512] [--model M.tsv] "
+		"[--shared-warp]\n");
 	return 2;
 }

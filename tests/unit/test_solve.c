@@ -5,7 +5,8 @@
  * both domains and with every kernel this CPU runs: the displacement a
  * viewer computes from it (Psi alpha, om_warp_psi_rows) at every region
  * vertex differs from the reference's by far less than the stream's
- * 0.01 mm; and the kernels agree.
+ * 0.01 mm; and the kernels agree. On the synthetic head's 59 points and
+ * the demo's 100 (the default model: a narrow last panel, solve.h).
  */
 #include "config.h"
 
@@ -15,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/exr.h"
 #include "core/warp.h"
 #include "psi_diff.h"
 #include "test.h"
@@ -48,8 +50,13 @@ blend(int t, double w[OM_EXPR_COUNT])
 	}
 }
 
+/* om_synth_solve against om_synth_run on the warp of sc, l and m, at
+ * every region vertex, or with `pixels` (pixel_count of them) those of a
+ * subset warp of them. */
 static void
-check_domain(enum om_domain domain)
+check_domain(const struct om_scan *sc, const struct om_landmarks *l,
+	     const struct om_model *m, enum om_domain domain,
+	     const uint32_t *pixels, size_t pixel_count)
 {
 	struct om_warp_params params;
 	struct om_warp *warp = NULL;
@@ -62,8 +69,9 @@ check_domain(enum om_domain domain)
 
 	om_warp_params_default(&params);
 	params.domain = domain;
-	CHECK_INT_EQ(om_warp_create(scan, &lm, &model, &params, &warp, NULL),
-		     0);
+	params.pixels = pixels;
+	params.pixel_count = pixel_count;
+	CHECK_INT_EQ(om_warp_create(sc, l, m, &params, &warp, NULL), 0);
 	if (!warp)
 		return;
 	n = om_warp_point_count(warp);
@@ -112,13 +120,53 @@ check_domain(enum om_domain domain)
 static void
 solve_equals_run_image(void)
 {
-	check_domain(OM_DOMAIN_IMAGE);
+	check_domain(scan, &lm, &model, OM_DOMAIN_IMAGE, NULL, 0);
 }
 
 static void
 solve_equals_run_cartesian(void)
 {
-	check_domain(OM_DOMAIN_CARTESIAN);
+	check_domain(scan, &lm, &model, OM_DOMAIN_CARTESIAN, NULL, 0);
+}
+
+/* The demo avatar with the default model's 100 points: a last panel of 4
+ * rows, stored narrow (solve.h), where the fixture's 59 fill a full one;
+ * at every 16th pixel (a subset warp: its Psi rows), not the whole
+ * region's 90 MB of them. */
+static void
+solve_equals_run_dense(void)
+{
+	static struct om_model dense;
+	struct om_landmarks demo_lm;
+	struct om_scan *demo = NULL;
+	uint32_t *pixels = NULL;
+	size_t count = 0;
+
+	CHECK_INT_EQ(om_exr_read_file(OMOTE_SRC_DATADIR "/demo/scan.exr",
+				      &demo, NULL), 0);
+	CHECK_INT_EQ(om_landmarks_read_file(OMOTE_SRC_DATADIR
+					    "/demo/landmarks.tsv",
+					    OM_NEED_ENROLLED, &demo_lm, NULL),
+		     0);
+	CHECK_INT_EQ(om_model_read_file(OMOTE_SRC_DATADIR "/"
+					OM_MODEL_DEFAULT_FILE, &dense, NULL),
+		     0);
+	/* the narrow last panel's case */
+	CHECK(om_model_points(&dense) % 16 > 0 &&
+	      om_model_points(&dense) % 16 <= 8);
+	if (demo)
+		pixels = malloc((size_t)demo->cols * demo->rows / 16 *
+				sizeof(*pixels));
+	CHECK(pixels != NULL);
+	if (demo && pixels)
+		for (size_t p = 0; p + 16 <= (size_t)demo->cols * demo->rows;
+		     p += 16)
+			pixels[count++] = (uint32_t)p;
+	if (demo && pixels)
+		check_domain(demo, &demo_lm, &dense, OM_DOMAIN_IMAGE, pixels,
+			     count);
+	free(pixels);
+	om_scan_destroy(demo);
 }
 
 /* Weights out of the box are refused before anything is made. */
@@ -152,6 +200,7 @@ main(void)
 		return 1;
 	RUN(solve_equals_run_image);
 	RUN(solve_equals_run_cartesian);
+	RUN(solve_equals_run_dense);
 	RUN(bad_weights_refused);
 	om_scan_destroy(scan);
 	return test_done();
