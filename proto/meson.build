@@ -9,7 +9,7 @@ proto_gen = custom_target('omote-proto',
 		  '--c_out=@OUTDIR@', '@INPUT@'])
 
 proto_lib = static_library('omote-proto', proto_gen, 'envelope.c',
-	'id.c', 'fcodec.c', 'fcodec_deflate.c', 'fcodec_jpeg.c',
+	'emotion_wire.c', 'id.c', 'fcodec.c', 'fcodec_deflate.c', 'fcodec_jpeg.c',
 	dependencies: [protoc_dep, config_dep, core_dep, zlib_dep, jpeg_dep])
 
 proto_dep = declare_dependency(

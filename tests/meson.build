@@ -35,6 +35,10 @@ endforeach
 test('fcodec', executable('test_fcodec', 'unit/test_fcodec.c',
 		dependencies: [proto_dep, test_dep]),
 	suite: 'unit', protocol: 'tap', timeout: 60)
+# proto: the Emotion reader written by hand reads what protobuf-c reads
+test('emotion-wire', executable('test_emotion_wire',
+		'unit/test_emotion_wire.c', dependencies: [proto_dep, test_dep]),
+	suite: 'unit', protocol: 'tap', timeout: 60)
 # server: the Coeffs message written by hand is protobuf-c's bytes
 test('coeffs-wire', executable('test_coeffs_wire', 'unit/test_coeffs_wire.c',
 		dependencies: [server_dep, test_dep]),
@@ -127,12 +131,15 @@ if server_python.found() and server_protoc.found()
 	# fd limit, deflate); queue, that a job takes the weights as it starts,
 	# not as it was queued; basis, the fan-out's direct writes (ordering,
 	# closes, full sockets); propose, the enrolment page's admin message
-	# (issue 21)
+	# (issue 21); ws-frames, a publisher's raw WebSocket frames (split,
+	# coalesced, fragmented, control frames, protocol errors, hangups)
 	foreach t : [['protocol', 180], ['stream', 180], ['store', 180],
 		     ['cycles', 180], ['demo', 180], ['scale', 180],
-		     ['queue', 120], ['basis', 180], ['propose', 300]]
+		     ['queue', 120], ['basis', 180], ['propose', 300],
+		     ['ws-frames', 180]]
 		test('server-' + t[0], server_python,
-			args: [files('integration/test_' + t[0] + '.py')],
+			args: [files('integration/test_' +
+				     t[0].replace('-', '_') + '.py')],
 			depends: server_deps, env: server_env,
 			suite: 'integration', protocol: 'tap',
 			is_parallel: false, timeout: t[1])
@@ -141,25 +148,11 @@ if server_python.found() and server_protoc.found()
 	# one lws_write() per viewer instead of the io_uring batches; thread,
 	# one fan-out thread (off by default) and every batch handed to it (by
 	# default only those of 256 sends or more would be); flush, every
-	# emotion's frame made and sent inside its receive (OMOTE_FLUSH_AT 1);
-	# lot, each flush's frames made on a worker (OMOTE_FLUSH_WORKER 1)
-	#
-	# ws-frames: a publisher's raw WebSocket frames, read on io_uring with
-	# the server's own framing (server/ws_uring.c, OMOTE_WS_URING=1, off by
-	# default); -lws: the same answers from lws's path; -bufs: with 2
-	# provided buffers, receives that find none armed again; basis and
-	# stream with their publishers read so (-ws-uring)
+	# emotion's frame made and sent inside its receive (OMOTE_FLUSH_AT 1)
 	foreach v : [['basis-plain', 'basis', [['OMOTE_IO_URING', '0']]],
 		     ['basis-thread', 'basis', [['OMOTE_FANOUT_THREADS', '1'],
 				 ['OMOTE_FANOUT_HANDOFF_MIN', '1']]],
-		     ['basis-flush', 'basis', [['OMOTE_FLUSH_AT', '1']]],
-		     ['basis-lot', 'basis', [['OMOTE_FLUSH_WORKER', '1']]],
-		     ['basis-ws-uring', 'basis', [['OMOTE_WS_URING', '1']]],
-		     ['stream-ws-uring', 'stream', [['OMOTE_WS_URING', '1']]],
-		     ['ws-frames', 'ws_frames', [['OMOTE_WS_URING', '1']]],
-		     ['ws-frames-lws', 'ws_frames', [['OMOTE_WS_URING', '0']]],
-		     ['ws-frames-bufs', 'ws_frames', [['OMOTE_WS_URING', '1'],
-				 ['OMOTE_WS_URING_BUFS', '2']]]]
+		     ['basis-flush', 'basis', [['OMOTE_FLUSH_AT', '1']]]]
 		path_env = server_env
 		foreach kv : v[2]
 			path_env.set(kv[0], kv[1])
@@ -271,7 +264,9 @@ endforeach
 test('include-cycles', find_program('/usr/bin/python3'),
 	args: [files('layout/include_cycles.py'),
 	       meson.project_source_root() / 'server',
-	       meson.project_source_root() / 'core'],
+	       meson.project_source_root() / 'core',
+	       meson.project_source_root() / 'clients',
+	       meson.project_source_root() / 'proto'],
 	suite: 'layout', protocol: 'tap', timeout: 30)
 
 # server: the store read by parallel workers
