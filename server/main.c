@@ -34,7 +34,6 @@
 #include "store.h"
 #include "worker.h"
 #include "ws.h"
-#include "ws_uring.h"
 #include "ws_write.h"
 
 static volatile sig_atomic_t stop;
@@ -112,9 +111,7 @@ usage(FILE *f)
 "  --verbose              debug logging\n"
 "  --help, --version\n"
 "Environment: OMOTE_ADMIN_TOKEN (admin token), OMOTE_IO_URING=0 (plain\n"
-"syscalls instead of io_uring for the store, the fan-out and the\n"
-"publishers' receives), OMOTE_WS_URING=1 (publishers' frames read on\n"
-"io_uring, not by lws).\n");
+"syscalls instead of io_uring for the store and the fan-out).\n");
 }
 
 enum {
@@ -772,12 +769,6 @@ main(int argc, char **argv)
 				   s);
 	s->flush_at = (unsigned)srv_env_int("OMOTE_FLUSH_AT", 0, 1 << 20,
 						 SRV_FLUSH_AT);
-	s->wsu = srv_wsu_create(s, loop, &(struct srv_wsu_ops){
-		.received = srv_ws_received,
-		.heard = srv_ws_heard,
-		.settle = srv_ws_settle,
-	});			/* OMOTE_WS_URING */
-	s->flush_worker = srv_env_int("OMOTE_FLUSH_WORKER", 0, 1, 0);
 	if (o->demo) {
 		load_builtin(s, "demo", s->demo_publish, s->demo_view);
 		load_builtin(s, "ict", s->ict_publish, s->ict_view);
@@ -837,7 +828,6 @@ out:
 	if (s->ctx)
 		lws_context_destroy(s->ctx);
 	srv_fanout_free(s->fanout);
-	srv_wsu_destroy(s->wsu);
 	if (loop)
 		ev_loop_destroy(loop);
 	srv_store_close(s->store);

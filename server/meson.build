@@ -25,7 +25,6 @@ server_src = files(
 	'store.c',
 	'worker.c',
 	'ws.c',
-	'ws_uring.c',
 	'ws_write.c',
 )
 server_inc = include_directories('.')

@@ -72,12 +72,6 @@ static const struct {
 	{ "omote_fanout_fixed_files", "gauge", "viewer sockets in the "
 	  "service thread's registered files (its batches' sends)",
 	  offsetof(struct srv_metrics, fanout_fixed) },
-	{ "omote_ws_uring_sessions", "gauge", "publishers read on io_uring",
-	  offsetof(struct srv_metrics, wsu_sessions) },
-	{ "omote_ws_uring_completions_total", "counter", "their receives",
-	  offsetof(struct srv_metrics, wsu_cqes) },
-	{ "omote_ws_uring_rearms_total", "counter", "out of buffers",
-	  offsetof(struct srv_metrics, wsu_rearms) },
 };
 
 static void

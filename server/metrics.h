@@ -49,9 +49,6 @@ struct srv_metrics {
 	 * and the batches handed to them */
 	uint64_t fanout_sends, fanout_enters, fanout_short, fanout_threads;
 	uint64_t fanout_handed, fanout_fixed;
-	/* ws_uring.c's: publishers read on io_uring now, its completions,
-	 * receives armed again (out of buffers) */
-	uint64_t wsu_sessions, wsu_cqes, wsu_rearms;
 };
 
 /* Records one synthesis duration (seconds). */

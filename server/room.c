@@ -187,12 +187,8 @@ load_done(struct srv_job *job)
 void
 srv_avatar_load(struct srv_avatar *a, struct srv_profile *p)
 {
-	struct load_job *j = calloc(1, sizeof(*j));
+	struct load_job *j = srv_job_new(sizeof(*j), load_run, load_done);
 
-	if (!j)
-		abort();
-	j->job.run = load_run;
-	j->job.done = load_done;
 	j->a = a;
 	j->p = *p;
 	memset(p, 0, sizeof(*p));
@@ -222,19 +218,6 @@ struct synth_job {
 	bool key;			/* FRAME_PACKED key frame too */
 	double packed_s;		/* of job.seconds: FRAME_PACKED coding */
 	int rc;
-	struct synth_job *lot_next;	/* lot_job.first, on a worker */
-};
-
-/*
- * With OMOTE_FLUSH_WORKER=1, a flush's COEFFS and BASIS frames (its lot,
- * SRV_FLUSH_AT avatars in a burst) are made and encoded by one worker job
- * instead of on the service thread, which reads the next lot's emotions
- * meanwhile; the completion publishes them all. One hand-over per lot, not
- * per frame (which cost more than the frame).
- */
-struct lot_job {
-	struct srv_job job;
-	struct synth_job *first, **tail;
 };
 
 static double
@@ -415,11 +398,7 @@ srv_avatar_full_start(struct srv_avatar *a)
 
 	if (a->full_building || a->full_pending)
 		return;
-	j = calloc(1, sizeof(*j));
-	if (!j)
-		abort();
-	j->job.run = full_run;
-	j->job.done = full_done;
+	j = srv_job_new(sizeof(*j), full_run, full_done);
 	j->a = a;
 	j->engine = a->engine;
 	a->full_building = true;
@@ -552,7 +531,7 @@ synth_submit(struct srv_avatar *a)
 	}
 	mesh = a->viewers[OMOTE__V1__MODE__MESH] > 0;
 	/* a frame made here, at once, needs no job of the heap */
-	if (frame || mesh || s->lot) {
+	if (frame || mesh) {
 		j = calloc(1, sizeof(*j));
 		if (!j)
 			abort();
@@ -599,59 +578,14 @@ synth_submit(struct srv_avatar *a)
 		 * synth_done() may submit the next frame, never this one
 		 * again (nothing changes meanwhile).
 		 */
-		double t0;
+		double t0 = now_s();
 
-		if (s->lot) {	/* made with the lot, on a worker */
-			*s->lot->tail = j;
-			s->lot->tail = &j->lot_next;
-			return;
-		}
-		t0 = now_s();
 		synth_run(&j->job, NULL);
 		j->job.seconds = now_s() - t0;
 		synth_finish(j);
 		return;
 	}
 	srv_pool_submit(a->srv->pool, &j->job);
-}
-
-static void
-lot_run(struct srv_job *job, struct srv_ring *ring)
-{
-	struct lot_job *l = (struct lot_job *)job;
-
-	for (struct synth_job *j = l->first; j; j = j->lot_next) {
-		double t0 = now_s();
-
-		synth_run(&j->job, ring);
-		j->job.seconds = now_s() - t0;
-		/* the output is the job's until its done: encoded here, the
-		 * message handed over whole with it */
-		if (!j->rc && j->out->alpha)
-			j->out->coeffs = srv_codec_coeffs(j->out);
-	}
-}
-
-static void
-lot_done(struct srv_job *job)
-{
-	struct lot_job *l = (struct lot_job *)job;
-	struct srv *s = NULL;
-	struct synth_job *j = l->first;
-
-	if (j)
-		s = j->a->srv;
-	srv_fanout_begin(s ? s->fanout : NULL);
-	while (j) {
-		struct synth_job *next = j->lot_next;
-
-		j->job.cancelled = job->cancelled;
-		synth_finish(j);
-		free(j);
-		j = next;
-	}
-	srv_fanout_end(s ? s->fanout : NULL);
-	free(l);
 }
 
 /*
@@ -693,14 +627,6 @@ srv_avatar_flush(struct srv *s)
 	 * order their emotions were read: a burst's first emotion does not
 	 * wait for every later avatar's solve */
 	s->n_due = 0;
-	if (s->flush_worker) {
-		s->lot = calloc(1, sizeof(*s->lot));
-		if (!s->lot)
-			abort();
-		s->lot->job.run = lot_run;
-		s->lot->job.done = lot_done;
-		s->lot->tail = &s->lot->first;
-	}
 	srv_fanout_begin(s->fanout);
 	while (s->due) {
 		struct srv_avatar *a = s->due;
@@ -717,13 +643,6 @@ srv_avatar_flush(struct srv *s)
 		srv_avatar_unref(a);
 	}
 	srv_fanout_end(s->fanout);
-	if (s->lot) {
-		if (s->lot->first)
-			srv_pool_submit(s->pool, &s->lot->job);
-		else
-			free(s->lot);
-		s->lot = NULL;
-	}
 }
 
 void
@@ -787,8 +706,11 @@ srv_avatar_emotion(struct srv_avatar *a, const double w[OM_EXPR_COUNT],
 	a->client_time_us = client_time_us;
 	memcpy(a->to, w, sizeof(a->to));
 	if (transition_ms == 0) {
+		/* the tick is scheduled only while a transition runs: no lws
+		 * call (and its miss on the avatar's timer) per emotion */
+		if (a->dur_us)
+			lws_sul_cancel(&a->tick);
 		a->dur_us = 0;
-		lws_sul_cancel(&a->tick);
 		memcpy(a->cur, w, sizeof(a->cur));
 		weights_changed(a);
 		return;

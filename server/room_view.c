@@ -101,11 +101,7 @@ want_key(struct srv_avatar *a, struct srv_output *o)
 
 	if (a->key_coming || a->key_job)
 		return;		/* on its way */
-	j = calloc(1, sizeof(*j));
-	if (!j)
-		abort();
-	j->job.run = key_run;
-	j->job.done = key_done;
+	j = srv_job_new(sizeof(*j), key_run, key_done);
 	j->a = a;
 	j->o = srv_output_ref(o);
 	a->key_job = true;

@@ -53,8 +53,6 @@ struct srv_session;
 struct srv_pool;
 struct srv_store;
 struct srv_fanout;
-struct srv_wsu;
-struct lot_job;
 
 /*
  * Within one iteration of the loop, once this many avatars' COEFFS and
@@ -90,12 +88,7 @@ struct srv {
 					 * the loop iteration's end only;
 					 * SRV_FLUSH_AT, OMOTE_FLUSH_AT) */
 	bool flushing;			/* in srv_avatar_flush */
-	bool flush_worker;		/* its frames made on a worker, a job
-					 * per flush (OMOTE_FLUSH_WORKER=1) */
-	struct lot_job *lot;		/* room.c: that job, being filled */
 	struct srv_fanout *fanout;	/* batched sends, or NULL (fanout.h) */
-	struct srv_wsu *wsu;		/* publishers' receives, or NULL
-					 * (ws_uring.h) */
 	struct srv_session *sessions;	/* srv.sessions, doubly linked */
 	uint64_t next_session_id;
 	int ws_sessions;

@@ -23,8 +23,6 @@
 #include "pubsub.h"
 #include "server.h"
 
-struct srv_wsu_conn;
-
 #define SRV_CTL_MAX 6
 #define SRV_WRITE_CHUNK (128 * 1024)	/* bytes per WRITEABLE, at most */
 
@@ -43,6 +41,9 @@ enum srv_session_state {
 struct srv_session {
 	struct srv *srv;
 	struct lws *wsi;
+	int fd;				/* lws_get_socket_fd(wsi), at the
+					 * upgrade: an lws call (a cache
+					 * miss in its wsi) per output less */
 	uint64_t id;
 	struct srv_session *next, *prev;	/* srv.sessions */
 	enum srv_session_kind kind;
@@ -94,8 +95,6 @@ struct srv_session {
 	bool gone;			/* closed: completion only drops it */
 	lws_sorted_usec_list_t pace;
 	struct srv_sub sub;		/* srv_avatar.outputs, a viewer's */
-	struct srv_wsu_conn *wsu;	/* a publisher read on io_uring
-					 * (ws_uring.c), or NULL: lws */
 
 	uint64_t frames_sent, frames_skipped, bytes_sent, emotions;
 };

@@ -138,6 +138,20 @@ srv_pool_create(int threads, struct lws_context *ctx, struct srv_pool **out)
 	return 0;
 }
 
+void *
+srv_job_new(size_t size,
+	    void (*run)(struct srv_job *job, struct srv_ring *ring),
+	    void (*done)(struct srv_job *job))
+{
+	struct srv_job *job = calloc(1, size);
+
+	if (!job)
+		abort();
+	job->run = run;
+	job->done = done;
+	return job;
+}
+
 void
 srv_pool_submit(struct srv_pool *pool, struct srv_job *job)
 {

@@ -8,6 +8,7 @@
 #define SRV_WORKER_H
 
 #include <stdbool.h>
+#include <stddef.h>
 
 struct lws_context;
 struct srv_ring;
@@ -40,6 +41,15 @@ struct srv_pool;
  */
 int srv_pool_create(int threads, struct lws_context *ctx,
 		    struct srv_pool **out);
+
+/*
+ * A zeroed job of `size` bytes (a struct whose first member is its struct
+ * srv_job) with its run() and done(). Aborts when out of memory: a job is
+ * small and of a fixed size.
+ */
+void *srv_job_new(size_t size,
+		  void (*run)(struct srv_job *job, struct srv_ring *ring),
+		  void (*done)(struct srv_job *job));
 
 /* Queues a job (FIFO). Any thread. The pool owns it until done(). */
 void srv_pool_submit(struct srv_pool *pool, struct srv_job *job);

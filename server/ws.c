@@ -15,6 +15,7 @@
 
 #include "admin.h"
 #include "auth.h"
+#include "emotion_wire.h"
 #include "envelope.h"
 #include "fanout.h"
 #include "front_tls.h"
@@ -26,7 +27,6 @@
 #include "share.h"
 #include "worker.h"
 #include "ws.h"
-#include "ws_uring.h"
 #include "ws_write.h"
 
 #define SWEEP_US (250 * LWS_US_PER_MS)
@@ -118,8 +118,9 @@ established(struct srv *s, struct srv_session *ss, struct lws *wsi)
 	s->metrics.connections++;
 	s->metrics.connections_total++;
 	ss->since = lws_now_usecs();
+	ss->fd = lws_get_socket_fd(wsi);
 	/* behind front.c's TLS relay, lws's peer is the socketpair */
-	if (!srv_tls_peer(s->tls, lws_get_socket_fd(wsi), ss->peer,
+	if (!srv_tls_peer(s->tls, ss->fd, ss->peer,
 			  sizeof(ss->peer)))
 		lws_get_peer_simple(wsi, ss->peer, sizeof(ss->peer));
 	/*
@@ -128,7 +129,7 @@ established(struct srv *s, struct srv_session *ss, struct lws *wsi)
 	 * any say. Now what can be queued is this plus one message in lws.
 	 */
 	if (s->opt.send_buffer > 0 &&
-	    setsockopt(lws_get_socket_fd(wsi), SOL_SOCKET, SO_SNDBUF,
+	    setsockopt(ss->fd, SOL_SOCKET, SO_SNDBUF,
 		       &s->opt.send_buffer, sizeof(s->opt.send_buffer)) < 0)
 		srv_debug("session %llu: SO_SNDBUF: %s",
 			  (unsigned long long)ss->id, strerror(errno));
@@ -367,12 +368,13 @@ hello(struct srv_session *ss, const Omote__V1__Hello *h)
 	}
 }
 
-/* Token bucket: max_publish_rate per second, bursts of as many. */
+/* Token bucket: max_publish_rate per second, bursts of as many. Its
+ * clock is the one received() read as this message arrived. */
 static bool
 rate_ok(struct srv_session *ss)
 {
 	double rate = ss->srv->opt.max_publish_rate;
-	lws_usec_t now = lws_now_usecs();
+	lws_usec_t now = ss->heard;
 
 	ss->bucket += rate * (double)(now - ss->bucket_t) / 1e6;
 	ss->bucket_t = now;
@@ -385,7 +387,7 @@ rate_ok(struct srv_session *ss)
 }
 
 static void
-emotion(struct srv_session *ss, const Omote__V1__Emotion *e)
+emotion(struct srv_session *ss, const struct om_emotion *e)
 {
 	double w[OM_EXPR_COUNT];
 	char why[200];
@@ -444,15 +446,40 @@ stats(struct srv_session *ss)
 	srv_session_send(ss, srv_codec_stats(&st));
 }
 
+/* protobuf-c's Emotion as the hand-written reader's (emotion_wire.h). */
+static const struct om_emotion *
+emotion_of(const Omote__V1__Emotion *m, struct om_emotion *e)
+{
+	size_t n = m->n_weights < OM_PROTO_WEIGHTS ? m->n_weights :
+		OM_PROTO_WEIGHTS;
+
+	e->seq = m->seq;
+	e->client_time_us = m->client_time_us;
+	e->transition_ms = m->transition_ms;
+	e->n_weights = m->n_weights;	/* more than six: refused by count */
+	memcpy(e->weights, m->weights, n * sizeof(*e->weights));
+	return e;
+}
+
 static void
 message(struct srv_session *ss, const uint8_t *buf, size_t len)
 {
 	size_t limit = ss->kind == SRV_SESSION_ADMIN ?
 		ss->srv->opt.max_enroll : ss->srv->opt.max_message;
 	Omote__V1__Envelope *env;
+	struct om_emotion e;
 	char why[200];
 	int rc;
 
+	/* A publisher's Emotion, the message of the hot path, is read
+	 * without protobuf-c's allocations; anything else, and every
+	 * message it refuses, goes through om_envelope_unpack(), which
+	 * names what is wrong. */
+	if (ss->kind == SRV_SESSION_AVATAR && ss->state == SRV_SESSION_ACTIVE &&
+	    len <= limit && om_emotion_unpack(buf, len, &e) == 1) {
+		emotion(ss, &e);
+		return;
+	}
 	rc = om_envelope_unpack(buf, len, limit, &env, why, sizeof(why));
 	if (rc < 0) {
 		srv_session_error(ss, rc == -EMSGSIZE ?
@@ -475,7 +502,7 @@ message(struct srv_session *ss, const uint8_t *buf, size_t len)
 	} else if (env->msg_case == OMOTE__V1__ENVELOPE__MSG_STATS_REQUEST) {
 		stats(ss);
 	} else if (env->msg_case == OMOTE__V1__ENVELOPE__MSG_EMOTION) {
-		emotion(ss, env->emotion);
+		emotion(ss, emotion_of(env->emotion, &e));
 	} else if (env->msg_case ==
 		   OMOTE__V1__ENVELOPE__MSG_KEY_FRAME_REQUEST &&
 		   ss->role == OMOTE__V1__ROLE__VIEWER) {
@@ -651,7 +678,7 @@ admin_authenticate(struct srv_session *ss, const void *in, size_t len)
 
 /*
  * A piece of a message's payload: `first` of the message, `final` its
- * end, `binary` its opcode (lws's flags on its path, ws_uring.c's own).
+ * end, `binary` its opcode (lws's flags).
  */
 static void
 receive(struct srv_session *ss, const void *in, size_t len, bool first,
@@ -704,6 +731,13 @@ receive(struct srv_session *ss, const void *in, size_t len, bool first,
 		rx_free(ss);
 		return;
 	}
+	/* A message in one piece (an Emotion always is) is read where lws
+	 * holds it, not copied into the session's buffer first: a copy, and
+	 * that buffer's cold lines, per message. */
+	if (first && final) {
+		message(ss, len ? in : (const uint8_t *)"", len);
+		return;
+	}
 	if (ss->rx_len + len > ss->rx_cap &&
 	    !rx_grow(ss, ss->rx_len + len, limit)) {
 		if (ss->rx_skip && final)
@@ -725,9 +759,11 @@ receive(struct srv_session *ss, const void *in, size_t len, bool first,
 		rx_free(ss);
 }
 
-void
-srv_ws_received(struct srv_session *ss, const void *in, size_t len,
-		bool first, bool final, bool binary)
+/* A piece of a client message's payload from lws's LWS_CALLBACK_RECEIVE
+ * (receive() above), then the flush a burst's lot calls for. */
+static void
+received(struct srv_session *ss, const void *in, size_t len, bool first,
+	 bool final, bool binary)
 {
 	struct srv *s = ss->srv;
 
@@ -753,12 +789,8 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 	case LWS_CALLBACK_RECEIVE:
 		if (!ss || !ss->srv)
 			return -1;
-		srv_ws_received(ss, in, len, lws_is_first_fragment(wsi),
-				lws_is_final_fragment(wsi),
-				lws_frame_is_binary(wsi));
-		/* a publisher's next frames on io_uring (ws_uring.h) */
-		if (lws_is_final_fragment(wsi))
-			srv_wsu_want(ss);
+		received(ss, in, len, lws_is_first_fragment(wsi),
+			 lws_is_final_fragment(wsi), lws_frame_is_binary(wsi));
 		return 0;
 	case LWS_CALLBACK_RECEIVE_PONG:
 		if (ss && ss->srv)
@@ -767,20 +799,15 @@ srv_ws_callback(struct lws *wsi, enum lws_callback_reasons reason,
 	case LWS_CALLBACK_SERVER_WRITEABLE:
 		if (!ss || !ss->srv)
 			return -1;
-		if (srv_ws_writeable(ss) == 0)
-			return 0;
-		srv_wsu_release(ss);	/* lws reads the close's answer */
-		return -1;
+		return srv_ws_writeable(ss);
 	case LWS_CALLBACK_WS_PEER_INITIATED_CLOSE:
 		/* lws echoes the close next: after a frame in flight */
 		if (ss && ss->srv)
 			srv_ws_settle(ss);
 		return 0;
 	case LWS_CALLBACK_CLOSED:
-		if (ss && ss->srv) {
+		if (ss && ss->srv)
 			srv_ws_closing(ss);
-			srv_wsu_closed(ss);
-		}
 		if (ss)
 			closed(srv_of(wsi), ss);
 		return 0;

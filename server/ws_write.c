@@ -16,7 +16,6 @@
 #include "log.h"
 #include "room.h"
 #include "session.h"
-#include "ws_uring.h"
 #include "ws_write.h"
 
 static void
@@ -115,7 +114,7 @@ batch_msg(struct srv_session *ss, struct srv_msg *m)
 	if (!ss->srv->fanout || ss->in_batch)
 		return false;
 	h = frame_of(m, &total);
-	if (!srv_fanout_add(ss->srv->fanout, lws_get_socket_fd(ss->wsi), h,
+	if (!srv_fanout_add(ss->srv->fanout, ss->fd, h,
 			    total, ss, srv_msg_ref(m))) {
 		srv_msg_unref(m);
 		return false;
@@ -195,7 +194,7 @@ srv_ws_closing(struct srv_session *ss)
 		srv_fanout_sync(ss->srv->fanout);
 	}
 	/* lws closes the fd after this callback */
-	srv_fanout_forget(ss->srv->fanout, lws_get_socket_fd(ss->wsi));
+	srv_fanout_forget(ss->srv->fanout, ss->fd);
 }
 
 /* Writes m (borrowed) whole, or its first fragment when it is big. In a
@@ -292,9 +291,6 @@ srv_ws_writeable(struct srv_session *ss)
 		return 0;
 	}
 	ss->want_since = 0;
-	rc = srv_wsu_writeable(ss);	/* a pong or close echo owed */
-	if (rc)
-		return rc < 0 ? -1 : 0;
 	if (ss->ping_due && !ss->out) {
 		/* with a payload: lws hands an empty PONG to nobody */
 		uint8_t ping[LWS_PRE + 4] = { [LWS_PRE] = 'o', 'm', 'o', 't' };

@@ -78,7 +78,7 @@ run_job() {	# run_job NAME: the job of that name with its settings
 		OMOTE_FAULT_BURST=2000 \
 		CC=clang job tsan --buildtype=debug -Db_sanitize=thread -Db_lundef=false -- \
 			server-protocol server-stream server-store server-cycles server-fcodec \
-			server-basis server-basis-thread server-basis-lot server-queue envelope_regress store_par ;;
+			server-basis server-basis-thread server-queue envelope_regress store_par ;;
 	# (envelope_regress keeps a worker pool alive across inputs, like a fuzzer:
 	# its threads are never joined, which valgrind reports as possibly lost)
 	valgrind) job valgrind --buildtype=debug -- --setup=valgrind --suite unit --no-suite threads ;;

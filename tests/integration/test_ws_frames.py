@@ -1,10 +1,8 @@
 """A publisher's WebSocket framing, spoken raw (masked client frames built
 here): frames split across writes and several in one write, a fragmented
 message with a ping between its fragments, ping and pong, the close echo,
-an unmasked frame, reserved opcodes and bits, oversize input and a hangup.
-With OMOTE_WS_URING=1 the server reads publishers on io_uring with its own
-framing (server/ws_uring.c) and this checks that it does; without it
-(server-ws-frames-lws) the same answers come from lws."""
+reserved opcodes and bits, oversize input and a hangup: the answers of
+lws's framing and the server's receive path (server/ws.c) to each."""
 import asyncio
 import base64
 import os
@@ -15,8 +13,6 @@ import tempfile
 from omote_test import (Server, cleanup, enroll_fixture, envelope,
                         head_fixture, ok, pb, run, skip, wait_until)
 
-URING = os.environ.get("OMOTE_WS_URING", "0") == "1" and \
-    os.environ.get("OMOTE_IO_URING", "1") != "0"
 tmp = tempfile.mkdtemp(prefix="omote-it-")
 srv = Server(tmp=tmp, args=["--max-message", "1024",
                             "--max-publish-rate", "2000"])
@@ -50,18 +46,16 @@ class Raw:
         self.buf += d
 
     @staticmethod
-    def frame(payload, op=0x2, fin=True, mask=True, rsv=0):
+    def frame(payload, op=0x2, fin=True, rsv=0):
+        """A masked client frame."""
         n = len(payload)
         b0 = (0x80 if fin else 0) | rsv | op
-        m = 0x80 if mask else 0
         if n < 126:
-            head = bytes([b0, m | n])
+            head = bytes([b0, 0x80 | n])
         elif n < 65536:
-            head = bytes([b0, m | 126]) + struct.pack(">H", n)
+            head = bytes([b0, 0x80 | 126]) + struct.pack(">H", n)
         else:
-            head = bytes([b0, m | 127]) + struct.pack(">Q", n)
-        if not mask:
-            return head + payload
+            head = bytes([b0, 0x80 | 127]) + struct.pack(">Q", n)
         key = os.urandom(4)
         return head + key + bytes(b ^ key[i & 3] for i, b in
                                   enumerate(payload))
@@ -152,10 +146,8 @@ def emotions(p):
             return env.stats.emotions_received
 
 
-async def sessions_on_uring(n):
-    want = n if URING else 0
-    return await wait_until(
-        lambda: srv.metric("omote_ws_uring_sessions") == want, 10)
+async def publishers(n):
+    return await wait_until(lambda: srv.metric("omote_publishers") == n, 10)
 
 
 async def test_enrols():
@@ -172,10 +164,8 @@ async def test_split_and_together():
     if "pub" not in tok:
         return skip("framing", "no avatar")
     p = publisher()
-    ok(await sessions_on_uring(1),
-       "the publisher is read on io_uring" if URING else
-       "the publisher stays on lws (OMOTE_WS_URING unset or 0)",
-       str(srv.metric("omote_ws_uring_sessions")))
+    ok(await publishers(1), "the publisher is connected",
+       str(srv.metric("omote_publishers")))
     f = Raw.frame(emotion(1))
     p.send(f[:3])           # inside the mask
     await asyncio.sleep(0.1)
@@ -196,17 +186,16 @@ async def test_split_and_together():
     ok(isinstance(env, pb.Envelope) and env.stats.emotions_received == 4,
        "a frame and the next one's first byte, then its rest", str(env))
     p.close()
-    ok(await sessions_on_uring(0), "its end is seen")
+    ok(await publishers(0), "its end is seen")
 
 
 async def test_many_at_once():
     if "pub" not in tok:
         return skip("many", "no avatar")
     ps = [publisher(f"m{i}") for i in range(8) if f"m{i}" in tok]
-    ok(len(ps) == 8 and await sessions_on_uring(len(ps)),
-       "eight publishers on the path", str(len(ps)))
-    # every publisher's emotions in one wake-up (with OMOTE_WS_URING_BUFS=2
-    # most find no buffer and are armed again)
+    ok(len(ps) == 8 and await publishers(len(ps)),
+       "eight publishers connected", str(len(ps)))
+    # every publisher's emotions in one wake-up
     for p in ps:
         p.send(b"".join(Raw.frame(emotion(10 + i)) for i in range(3)) +
                Raw.frame(STATS))
@@ -220,9 +209,8 @@ async def test_many_at_once():
                    if isinstance(env, pb.Envelope) else None)
     ok(got == [3] * len(ps), "each read all of its emotions among the "
        "others'", str(got))
-    # 300 frames in one write: several buffers' worth on one socket, its
-    # frames cut at the buffers' edges (and, with 2 buffers, the receive
-    # out of them and armed again)
+    # 300 frames in one write: several reads' worth on one socket, its
+    # frames cut at the reads' edges
     p = ps[0]
     p.send(b"".join(Raw.frame(emotion(100 + i)) for i in range(300)) +
            Raw.frame(STATS))
@@ -230,22 +218,16 @@ async def test_many_at_once():
     while isinstance(env, pb.Envelope) and env.WhichOneof("msg") != "stats":
         env = p.read_envelope()
     ok(isinstance(env, pb.Envelope) and env.stats.emotions_received == 303,
-       "300 frames in one write, over several buffers, are 300 messages",
-       str(env))
-    if URING and os.environ.get("OMOTE_WS_URING_BUFS") == "2":
-        ok(srv.metric("omote_ws_uring_rearms_total") > 0,
-           "with 2 buffers, receives were armed again",
-           str(srv.metric("omote_ws_uring_rearms_total")))
+       "300 frames in one write are 300 messages", str(env))
     for p in ps:
         p.close()
-    ok(await sessions_on_uring(0), "all eight let go")
+    ok(await publishers(0), "all eight let go")
 
 
 async def test_fragments_ping_pong():
     if "pub" not in tok:
         return skip("fragments", "no avatar")
     p = publisher()
-    await sessions_on_uring(1)
     m = emotion(7)
     p.send(Raw.frame(m[:4], op=0x2, fin=False) +
            Raw.frame(b"p1", op=0x9) +
@@ -266,29 +248,23 @@ async def test_fragments_ping_pong():
        "a close is echoed with its status and reason, then the end",
        f"{code} {reason} {eof}")
     p.close()
-    ok(await sessions_on_uring(0), "the closed session is let go")
+    ok(await publishers(0), "the closed session is let go")
 
 
 async def refused(name, data, code, contains=None):
     p = publisher()
-    await sessions_on_uring(1)
     p.send(data)
     got, reason, eof = p.until_closed()
     ok(got == code and eof and (contains is None or
                                 contains.encode() in reason),
        name, f"close {got} '{reason.decode(errors='replace')}' eof={eof}")
     p.close()
-    await sessions_on_uring(0)
+    await publishers(0)
 
 
 async def test_protocol_errors():
     if "pub" not in tok:
         return skip("protocol errors", "no avatar")
-    # RFC 6455 5.1: a server closes on an unmasked client frame; lws 4.1
-    # takes one as if masked
-    if URING:
-        await refused("an unmasked frame is closed 1002",
-                      Raw.frame(emotion(1), mask=False), 1002)
     await refused("a reserved opcode is closed 1002",
                   Raw.frame(b"x", op=0x3), 1002)
     await refused("a reserved bit is closed 1002",
@@ -317,14 +293,12 @@ async def test_hangup_and_fds():
     base = srv.fds()
     for i in range(5):
         p = publisher()
-        await sessions_on_uring(1)
         p.send(Raw.frame(emotion(1))[:4])   # mid-frame
         p.s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER,
                        struct.pack("ii", 1, 0) if i % 2 else
                        struct.pack("ii", 0, 0))
         p.close()       # odd ones reset, even ones end
-        ok(await sessions_on_uring(0) and await wait_until(
-            lambda: srv.metric("omote_publishers") == 0, 10),
+        ok(await publishers(0),
            f"a publisher's {'reset' if i % 2 else 'hangup'} closes its "
            "session")
     # (at most: the last test's sessions may still have been closing)
@@ -335,7 +309,7 @@ async def test_hangup_and_fds():
 async def test_server_exits_cleanly():
     p = publisher() if "pub" in tok else None
     st = srv.stop()
-    ok(st == 0, "the server exits cleanly with a publisher on the ring",
+    ok(st == 0, "the server exits cleanly with a publisher connected",
        f"status {st}")
     if p:
         p.close()
