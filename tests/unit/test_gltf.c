@@ -16,7 +16,7 @@
 #include "log_capture.h"
 #include "test.h"
 #include "unit/glb_read.h"
-#include "unit/head_fixture.h"
+#include "unit/head_test.h"
 
 #define COLS 192
 #define ROWS 160
@@ -630,15 +630,18 @@ texture_is_srgb(void)
 	om_scan_destroy(s);
 }
 
-int
-main(void)
+static void
+cartesian_warp_is_made(void)
 {
-	scan = head_fixture(COLS, ROWS, &lm, &model);
-	if (!scan)
-		return 1;
 	cart = make_warp(OM_DOMAIN_CARTESIAN);
+}
+
+static void
+tests(void)
+{
+	RUN(cartesian_warp_is_made);
 	if (!cart)
-		return 1;
+		return;
 	RUN(coarse_meshes_keep_the_mouth_open);
 	RUN(budget_picks_the_finest_step);
 	RUN(bad_steps_are_refused);
@@ -649,6 +652,10 @@ main(void)
 	RUN(cavity_sheet_splits_at_the_slit);
 	RUN(texture_is_srgb);
 	om_warp_destroy(cart);
-	om_scan_destroy(scan);
-	return test_done();
+}
+
+int
+main(void)
+{
+	return head_fixture_main(COLS, ROWS, &scan, &lm, &model, tests);
 }

@@ -12,7 +12,7 @@
 
 #include "core/warp.h"
 #include "test.h"
-#include "unit/head_fixture.h"
+#include "unit/head_test.h"
 
 static struct om_scan *scan;
 static struct om_landmarks lm;
@@ -77,13 +77,14 @@ out:
 	om_warp_destroy(warp);
 }
 
+static void
+tests(void)
+{
+	RUN(unknown_kernel_is_refused_and_keeps_the_choice);
+}
+
 int
 main(void)
 {
-	scan = head_fixture(256, 225, &lm, &model);
-	if (!scan)
-		return 1;
-	RUN(unknown_kernel_is_refused_and_keeps_the_choice);
-	om_scan_destroy(scan);
-	return test_done();
+	return head_fixture_main(256, 225, &scan, &lm, &model, tests);
 }

@@ -11,7 +11,7 @@
 
 #include "core/mesh.h"
 #include "test.h"
-#include "unit/head_fixture.h"
+#include "unit/head_test.h"
 
 #define COLS 160
 #define ROWS 128
@@ -177,16 +177,17 @@ region_maps_to_vertices(void)
 	om_mesh_destroy(NULL);
 }
 
-int
-main(void)
+static void
+tests(void)
 {
-	scan = head_fixture(COLS, ROWS, &lm, &model);
-	if (!scan)
-		return 1;
 	RUN(vertices_are_the_scan);
 	RUN(triangles_face_outwards);
 	RUN(slit_cuts_the_mesh);
 	RUN(region_maps_to_vertices);
-	om_scan_destroy(scan);
-	return test_done();
+}
+
+int
+main(void)
+{
+	return head_fixture_main(COLS, ROWS, &scan, &lm, &model, tests);
 }

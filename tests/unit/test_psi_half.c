@@ -11,7 +11,7 @@
 
 #include "core/warp.h"
 #include "test.h"
-#include "unit/head_fixture.h"
+#include "unit/head_test.h"
 
 static struct om_scan *scan;
 static struct om_landmarks lm;
@@ -74,13 +74,14 @@ out:
 	om_warp_destroy(wh);
 }
 
+static void
+tests(void)
+{
+	RUN(test_half_matches_float);
+}
+
 int
 main(void)
 {
-	scan = head_fixture(256, 225, &lm, &model);
-	if (!scan)
-		return 1;
-	RUN(test_half_matches_float);
-	om_scan_destroy(scan);
-	return test_done();
+	return head_fixture_main(256, 225, &scan, &lm, &model, tests);
 }

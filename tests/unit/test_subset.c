@@ -15,7 +15,7 @@
 #include "core/basis.h"
 #include "log_capture.h"
 #include "test.h"
-#include "unit/head_fixture.h"
+#include "unit/head_test.h"
 
 #define COLS 160
 #define ROWS 128
@@ -284,18 +284,19 @@ out:
 	om_warp_destroy(w);
 }
 
-int
-main(void)
+static void
+tests(void)
 {
-	scan = head_fixture(COLS, ROWS, &lm, &model);
-	if (!scan)
-		return 1;
 	RUN(subset_image);
 	RUN(subset_cartesian);
 	RUN(bad_subsets_refused);
 	RUN(frame_refuses_subset);
 	RUN(empty_subset);
 	RUN(view_mesh_budget);
-	om_scan_destroy(scan);
-	return test_done();
+}
+
+int
+main(void)
+{
+	return head_fixture_main(COLS, ROWS, &scan, &lm, &model, tests);
 }

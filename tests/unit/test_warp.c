@@ -14,7 +14,7 @@
 #include "core/warp.h"
 #include "log_capture.h"
 #include "test.h"
-#include "unit/head_fixture.h"
+#include "unit/head_test.h"
 
 #define COLS 160
 #define ROWS 128
@@ -529,12 +529,9 @@ domain_names_round_trip(void)
 	CHECK_INT_EQ(om_domain_parse("polar", &d), -EINVAL);
 }
 
-int
-main(void)
+static void
+tests(void)
 {
-	scan = head_fixture(COLS, ROWS, &lm, &model);
-	if (!scan)
-		return 1;
 	RUN(interpolates_points_with_slit);
 	RUN(interpolates_points_without_slit);
 	RUN(precomputed_equals_direct);
@@ -549,6 +546,10 @@ main(void)
 	RUN(measured_points_used_as_given);
 	RUN(faded_slit);
 	RUN(domain_names_round_trip);
-	om_scan_destroy(scan);
-	return test_done();
+}
+
+int
+main(void)
+{
+	return head_fixture_main(COLS, ROWS, &scan, &lm, &model, tests);
 }
