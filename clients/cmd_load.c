@@ -500,8 +500,9 @@ ramp_done(struct wsc_timer *t)
 			phase_fire);
 }
 
-void
-load_begin_test(struct load *L)
+/* Opens every connection over the ramp, then publishes. */
+static void
+begin_test(struct load *L)
 {
 	size_t n = 0;
 
@@ -681,10 +682,11 @@ cmd_load(int argc, char **argv)
 	L.uring = wsc_uring_stats(L.ws, &L.ur0);
 	net_catch_signals(&interrupted);
 	wsc_timer_start(L.ws, &L.tick, 1000000, tick_fire);
+	L.enrolled = begin_test;
 	if (L.enroll)
 		load_start_admin(&L);
 	else
-		load_begin_test(&L);
+		begin_test(&L);
 	wsc_run(L.ws);
 	if (!L.finished) {
 		close_all(&L);

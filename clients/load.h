@@ -77,6 +77,9 @@ struct load {
 	long admin_i;
 	bool admin_delete, admin_failed;
 	struct wsc_conn *admin_conn;
+	/* every avatar enrolled: cmd_load.c's, which begins the test
+	 * (load_admin.c is below cmd_load.c and does not call into it) */
+	void (*enrolled)(struct load *L);
 	/* figures */
 	uint64_t conns_made, conns_failed, emotions_sent, emotions_dropped;
 	uint64_t frames, skipped, stale;
@@ -99,11 +102,8 @@ struct load {
 	uint64_t fast_rx;			/* viewers switched to it */
 };
 
-/* cmd_load.c: open every connection over the ramp, then publish. */
-void load_begin_test(struct load *L);
-
 /* load_admin.c: enrol (or, with L->admin_delete, delete) avatar
- * L->admin_i and the ones after it, then begin the test (or stop). */
+ * L->admin_i and the ones after it, then call L->enrolled (or stop). */
 void load_start_admin(struct load *L);
 /* --tokens: the first L->n_avatars lines 'ID PUBLISH_TOKEN' of path. */
 int load_read_tokens(struct load *L, const char *path);

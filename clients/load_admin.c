@@ -100,7 +100,7 @@ admin_closed(struct wsc_conn *c, const char *why, bool retrying, void *user)
 			wsc_stop(L->ws);
 			return;
 		}
-		load_begin_test(L);
+		L->enrolled(L);
 	}
 }
 

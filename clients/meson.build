@@ -29,8 +29,8 @@ omote_src += files('image_io.c')
 # enrolment (issue 21): previews
 omote_src += files('preview.c')
 # clients (network)
-clients_net_src = files('jsonl.c', 'latency.c', 'wsclient.c', 'wsclient_raw.c',
-	'wsclient_uring.c', 'wsclient_batch.c')
+clients_net_src = files('jsonl.c', 'latency.c', 'wsclient.c', 'wsclient_conn.c',
+	'wsclient_raw.c', 'wsclient_uring.c', 'wsclient_batch.c')
 omote_src += clients_net_src
 omote_src += files('netutil.c', 'publish.c')
 clients_net_lib = static_library('omote-clients-net', clients_net_src,

@@ -28,6 +28,7 @@
 
 #include <libwebsockets.h>
 
+#include "wsclient_batch.h"
 #include "wsclient_priv.h"
 
 #define WSC_BATCH_DEPTH 1024

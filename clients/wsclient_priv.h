@@ -1,7 +1,11 @@
 /*
- * What clients/wsclient.c (the lws protocol, connections, the loop) and
- * clients/wsclient_raw.c (opts.raw: RFC 6455 framing of our own) share;
- * nothing outside those two includes it.
+ * What the files of clients/' WebSocket layer share and nothing outside
+ * them includes: the connection and the context. The layers, each calling
+ * only the ones below it: wsclient.c (the context, connecting, the public
+ * calls); wsclient_raw.c (opts.raw: RFC 6455 framing of our own);
+ * wsclient_uring.c and wsclient_batch.c (io_uring receives and sends);
+ * wsclient_conn.c (the omote.v1 protocol, the send queue, the received
+ * message, the loss of a wsi).
  */
 #ifndef OM_WSCLIENT_PRIV_H
 #define OM_WSCLIENT_PRIV_H
@@ -10,7 +14,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "wsclient.h"
+#include "wsclient_types.h"
 
 
 struct msg {
@@ -85,10 +89,14 @@ struct wsc {
 	struct wsc_batch *batch;	/* wsc_batch_begin (wsclient_batch.c) */
 	void (*wake_fn)(void *arg);
 	void *wake_arg;
+	/* wsclient.c's: reconnect c later (wsc__lost, in wsclient_conn.c, is
+	 * below the connecting it would otherwise call) */
+	void (*retry)(struct wsc_conn *c);
 };
 
+/* wsclient_conn.c */
 void wsc__queue_clear(struct wsc_conn *c);
-/* The wsi is gone (or never came): tell the owner, maybe schedule a retry. */
+/* The wsi is gone (or never came): tell the owner, maybe ws->retry(c). */
 void wsc__lost(struct wsc_conn *c, const char *why);
 /* Appends to the message being received (ops->assemble, the size bound). */
 int wsc__rx_append(struct wsc_conn *c, const void *in, size_t len);
@@ -97,18 +105,29 @@ void wsc__deliver(struct wsc_conn *c);
 /* A whole message still in the bytes read (one unfragmented frame):
  * handed over from there, not copied. -1: above opts.max_message. */
 int wsc__deliver_whole(struct wsc_conn *c, const uint8_t *buf, size_t len);
-/* Bytes received for an open opts.raw connection outside lws's reads
- * (wsclient_uring.c): its frames parsed. -1: close it (c->close_why). */
-int wsc__raw_rx(struct wsc_conn *c, const uint8_t *in, size_t len);
-/* opts.uring: the context's ring on ws->loop; a negative errno when the
- * kernel lacks what it needs. */
-int wsc__uring_new(struct wsc *ws, struct wsc_uring **out);
+/* After a write: drop the head message if it is done, ask for more. */
+void wsc__written(struct wsc_conn *c, struct lws *wsi, bool head_done);
+/* The "omote.v1" protocol's lws callback; the raw one's, for the rest. */
+int wsc__callback(struct lws *wsi, enum lws_callback_reasons reason,
+		  void *user, void *in, size_t len);
+
+/* wsclient_uring.c */
+/* What the ring hands the bytes it received for an open opts.raw
+ * connection: wsclient_raw.c's parser. -1: close it (c->close_why). */
+typedef int (*wsc_rx_fn)(struct wsc_conn *c, const uint8_t *in, size_t len);
+/* opts.uring: the context's ring on ws->loop, handing what it receives to
+ * rx; a negative errno when the kernel lacks what it needs. */
+int wsc__uring_new(struct wsc *ws, wsc_rx_fn rx, struct wsc_uring **out);
 void wsc__uring_free(struct wsc_uring *u);
 /* The connection's wsi is going: its multishot is cancelled, the data
  * still to come dropped. */
 void wsc__uring_disarm(struct wsc_conn *c);
-/* After a write: drop the head message if it is done, ask for more. */
-void wsc__written(struct wsc_conn *c, struct lws *wsi, bool head_done);
+
+/* wsclient_raw.c */
+/* Bytes received for an open opts.raw connection outside lws's reads
+ * (wsclient_uring.c, as its wsc_rx_fn): its frames parsed. -1: close it
+ * (c->close_why). */
+int wsc__raw_rx(struct wsc_conn *c, const uint8_t *in, size_t len);
 /*
  * wsc_send on an opts.raw connection with nothing ahead of `buf` (no queue,
  * no control frame or close due, nothing lws buffered) and no drained
@@ -119,6 +138,11 @@ void wsc__written(struct wsc_conn *c, struct lws *wsi, bool head_done);
  */
 #define WSC_RAW_NOW_MAX 65536
 int wsc__raw_send_now(struct wsc_conn *c, uint8_t *buf, size_t len);
+/* The "omote.raw" protocol's lws callback. */
+int wsc__raw_callback(struct lws *wsi, enum lws_callback_reasons reason,
+		      void *user, void *in, size_t len);
+
+/* wsclient_batch.c */
 /* The open batch takes c's frame (at `frame`, len bytes, inside buf,
  * which it frees): 1; 0 when no batch is open (write it now). */
 int wsc__batch_add(struct wsc_conn *c, uint8_t *buf, const uint8_t *frame,
@@ -127,11 +151,5 @@ void wsc__batch_free(struct wsc *ws);
 /* c's socket is about to close: out of the batch ring's file table, which
  * would otherwise hold it open. */
 void wsc__batch_forget(struct wsc_conn *c);
-/* The "omote.v1" protocol's lws callback; the raw one's, for the rest. */
-int wsc__callback(struct lws *wsi, enum lws_callback_reasons reason,
-		  void *user, void *in, size_t len);
-/* The "omote.raw" protocol's lws callback (wsclient_raw.c). */
-int wsc__raw_callback(struct lws *wsi, enum lws_callback_reasons reason,
-		      void *user, void *in, size_t len);
 
 #endif

@@ -30,6 +30,7 @@
 #include <liburing.h>
 
 #include "wsclient_priv.h"
+#include "wsclient_uring.h"
 
 #define UR_SQ 4096
 #define UR_CQ 32768		/* a wake-up's completions, one per socket */
@@ -59,6 +60,7 @@ struct wsc_uring {
 	struct wsc_arm **arms;	/* alive (freed at the end if still there) */
 	size_t n_arms, cap_arms;
 	struct wsc_uring_stats st;
+	wsc_rx_fn rx;		/* wsclient_raw.c's parser */
 };
 
 static struct io_uring_sqe *
@@ -127,7 +129,7 @@ complete(struct wsc_uring *u, const struct io_uring_cqe *cqe, unsigned *nbuf)
 
 		if (a && a->c && res > 0) {
 			u->st.bytes += (uint64_t)res;
-			if (wsc__raw_rx(a->c, b, (size_t)res) < 0)
+			if (u->rx(a->c, b, (size_t)res) < 0)
 				arm_fail(a, NULL);
 		}
 		io_uring_buf_ring_add(u->br, b, UR_BUF_SIZE, (unsigned short)bid,
@@ -306,7 +308,7 @@ on_flush(struct ev_loop *loop, ev_prepare *w, int revents)
 }
 
 int
-wsc__uring_new(struct wsc *ws, struct wsc_uring **out)
+wsc__uring_new(struct wsc *ws, wsc_rx_fn rx, struct wsc_uring **out)
 {
 	struct io_uring_params p = {
 		.flags = IORING_SETUP_CQSIZE | IORING_SETUP_SINGLE_ISSUER |
@@ -320,6 +322,7 @@ wsc__uring_new(struct wsc *ws, struct wsc_uring **out)
 	if (!u)
 		return -ENOMEM;
 	u->ws = ws;
+	u->rx = rx;
 	u->efd = -1;
 	rc = io_uring_queue_init_params(UR_SQ, &u->ring, &p);
 	if (rc == -EINVAL) {	/* before 6.1: task work at every entry */

@@ -15,6 +15,7 @@
 #include <immintrin.h>
 #include <zlib.h>
 
+#include "fcodec.h"
 #include "fcodec_priv.h"
 
 static inline bool

@@ -7,34 +7,18 @@
 #ifndef OM_FCODEC_H
 #define OM_FCODEC_H
 
-#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
 #include "core/log.h"
 #include "core/kernel.h"
 
-/* The values of omote.proto's FrameCodec. */
-enum om_fcodec {
-	OM_FCODEC_RAW = 0,
-	OM_FCODEC_PACKED = 1,
-};
+#include "fcodec_deflate.h"
+#include "fcodec_image.h"
+#include "fcodec_jpeg.h"
 
-/* Defaults of the server's encoder: zlib level and JPEG quality. */
+/* Default zlib level of the server's encoder (key frames' range). */
 #define OM_FCODEC_ZLIB_LEVEL 1
-#define OM_FCODEC_JPEG_QUALITY 90
-
-/* A picture: cols x rows, row-major; range 0 = no data; rgb 3 per pixel. */
-struct om_fcodec_image {
-	uint32_t cols, rows;
-	uint16_t *range;
-	uint8_t *rgb;
-};
-
-/* Columns [x, x + w), rows [y, y + h). */
-struct om_fcodec_rect {
-	uint32_t x, y, w, h;
-};
 
 /*
  * The smallest rectangle holding every pixel where `cur` differs from
@@ -59,28 +43,6 @@ int om_fcodec_range_pack(const struct om_fcodec_image *cur,
 			 uint8_t **out, size_t *len, struct om_log *log);
 
 /*
- * A zlib stream (RFC 1950) of the n bytes `in`: literals and distance-1
- * matches (runs) in dynamic-Huffman blocks, as zlib's Z_RLE codes them, in
- * under half its time. For a delta's residuals, mostly 0 and +-1. Our own
- * because the libraries are slower on them: on the demo's 230 KB deltas
- * 0.5-0.6 ms against 1.5 for zlib's Z_RLE and 1.07 for Debian's
- * libdeflate at level 1 (same data, one run); any inflate reads it
- * (fuzz_deflate checks against zlib's). The
- * same bytes with either kernel (AVX2 when the CPU has it and the kernel
- * allows). *out malloc'd (caller frees), *len its length. 0 or -ENOMEM.
- */
-int om_fcodec_rle_deflate(const uint8_t *in, size_t n, enum om_kernel kernel,
-			  uint8_t **out, size_t *len);
-
-/*
- * Adler-32 of n bytes continuing from `adler` (1 to start), as zlib's
- * adler32_z (OM_KERNEL_PORTABLE calls it); AVX2 when the CPU has it and
- * the kernel allows.
- */
-uint32_t om_fcodec_adler32(uint32_t adler, const uint8_t *p, size_t n,
-			   enum om_kernel kernel);
-
-/*
  * om_fcodec_range_pack with the residuals' implementation chosen
  * (OM_KERNEL_AUTO: AVX2 when the CPU has it): the same bytes either way.
  * -ENOTSUP when AVX2 is asked for and missing.
@@ -90,24 +52,6 @@ int om_fcodec_range_pack_kernel(const struct om_fcodec_image *cur,
 				const struct om_fcodec_rect *r, int level,
 				enum om_kernel kernel, uint8_t **out,
 				size_t *len, struct om_log *log);
-
-/*
- * FRAME_PACKED colour of rectangle `r`: a baseline JPEG (YCbCr 4:2:0) at
- * `quality` 1..100. Out and errors as om_fcodec_range_pack; -EIO if
- * libjpeg fails (logged).
- */
-int om_fcodec_rgb_pack(const struct om_fcodec_image *cur,
-		       const struct om_fcodec_rect *r, int quality,
-		       uint8_t **out, size_t *len, struct om_log *log);
-
-/* One received Frame's picture data (borrowed bytes). */
-struct om_fcodec_frame {
-	enum om_fcodec codec;
-	bool key;
-	struct om_fcodec_rect rect;
-	const uint8_t *range, *rgb;
-	size_t range_len, rgb_len;
-};
 
 /*
  * Applies frame `f` to the viewer's picture `img` (a key frame first

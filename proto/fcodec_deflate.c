@@ -5,13 +5,14 @@
 #include "config.h"
 
 #include <errno.h>
+#include <stdbool.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <immintrin.h>
 #include <zlib.h>
 
-#include "fcodec_priv.h"
+#include "fcodec_deflate.h"
 
 /*
  * A delta's residuals are mostly 0 and +-1 in short runs, and with the

@@ -12,6 +12,7 @@
 
 #include <jpeglib.h>
 
+#include "fcodec_jpeg.h"
 #include "fcodec_priv.h"
 
 /* libjpeg reports by calling error_exit, which must not return. */

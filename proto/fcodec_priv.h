@@ -1,7 +1,7 @@
 /*
- * What proto/'s frame codec files share and nothing outside proto/ sees:
- * fcodec.c (the rectangle, range, the viewer's side), fcodec_deflate.c (the
- * residuals' one-pass deflate) and fcodec_jpeg.c (colour).
+ * What fcodec.c (the rectangle, range, the viewer's side) and fcodec_jpeg.c
+ * (colour) share and nothing outside proto/ sees. fcodec_deflate.c, below
+ * both, needs only fcodec_deflate.h.
  */
 #ifndef OM_FCODEC_PRIV_H
 #define OM_FCODEC_PRIV_H
@@ -9,7 +9,9 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "fcodec.h"
+#include "core/log.h"
+
+#include "fcodec_image.h"
 
 static inline bool
 om__fcodec_rect_inside(const struct om_fcodec_image *img,

@@ -20,6 +20,9 @@ SOURCE = ('.c', '.h')
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.M)
 DEFINE = re.compile(r'^([A-Za-z_]\w*)\s*\(', re.M)
 WORD = re.compile(r'[A-Za-z_]\w*')
+# a tag names a type, not the function of the same name (struct om_fcodec_rect
+# and om_fcodec_rect())
+TAG = re.compile(r'\b(?:struct|union|enum)\s+[A-Za-z_]\w*')
 # comments, then string and character literals (which may hold "/*")
 NOISE = re.compile(r'/\*.*?\*/|//[^\n]*|"(?:\\.|[^"\\\n])*"|'
                    r"'(?:\\.|[^'\\\n])*'", re.S)
@@ -139,7 +142,7 @@ def graph(top):
     for f in sorted(files):
         if not f.endswith('.c'):
             continue
-        for fn in sorted(set(WORD.findall(text[f]))):
+        for fn in sorted(set(WORD.findall(TAG.sub(' ', text[f])))):
             if fn in owner:
                 add(module[f], owner[fn], '%s uses %s()' %
                     (os.path.relpath(f, top), fn))
