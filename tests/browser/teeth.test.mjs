@@ -78,6 +78,20 @@ try {
     ok(await pages[name].evaluate(() => window.omote.view.lipgap?.source === 'server'), `the ${name} page draws the lip strip on the server's slit`);
   }
 
+  // the slit's six vertices (lib/lipgap.js slitKnots: FRAME's polygon of
+  // the slit points) in the server's MeshSlit.rows, and in a made polyline
+  // (vertices at columns 0, 10.3, 20.6, 30.2, 40.8 and 50, flat beyond)
+  const knots = await pub.evaluate(async () => {
+    const { slitKnots } = await import('./lib/lipgap.js');
+    const V = [[0, 100], [10.3, 101.5], [20.6, 102.2], [30.2, 102], [40.8, 101], [50, 99.5]];
+    const row = (c) => { for (let k = 0; k + 1 < V.length; k++) if (c <= V[k + 1][0]) return V[k][1] + (c - V[k][0]) / (V[k + 1][0] - V[k][0]) * (V[k + 1][1] - V[k][1]); return V[5][1]; };
+    const made = slitKnots(Array.from({ length: 51 }, (_, c) => Math.fround(row(c))));
+    return { server: window.omote.view.lipgap.knots?.map((k) => k.c) ?? null, made, line: slitKnots(Array.from({ length: 51 }, (_, c) => c / 10)) };
+  });
+  ok(knots.server?.length === 6 && knots.made?.every((x, k) => Math.abs(x - [0, 10.3, 20.6, 30.2, 40.8, 50][k]) < 0.01) && knots.line === null,
+    "the page finds the slit's six vertices in MeshInit.slit's rows (none in a straight line)",
+    `server ${knots.server?.map((c) => c.toFixed(1)).join(' ')}; made ${knots.made?.map((c) => c.toFixed(2)).join(' ')}`);
+
   // the camera: in front of the mouth, close, the panel hidden
   const slit = await pub.evaluate(() => {
     const v = window.omote.view, L = v.lipgap, W = v.welcome;
@@ -182,15 +196,17 @@ try {
         meshNames.map((n) => `${n} ${L[n].length}`).join(', '));
       continue;
     }
-    // the mesh's opened mouth is wider at the sides and its lower lip
-    // lower than FRAME's (which clips the opening to the slit points'
-    // polygon): in anger and surprise the lower row shows 2.15 and 2.06
-    // times FRAME's pixels, overlap 0.46 and 0.49 (web-client's open mouth
-    // measures the outline)
+    // lipgap.js draws FRAME's pixels: its rows of the grid, on the
+    // neutral surface, stopped at the slit points' polygon. Measured:
+    // overlap 0.62-0.63, 0.84 and 0.70 with 1.57, 1.08 and 1.38 times
+    // FRAME's pixels (the lips' own heights and depths before: 0.46, 0.75
+    // and 0.49, 2.15, 1.22 and 2.06 times); the rest is the mesh's smooth
+    // edges against FRAME's pixels and its lower lip's middle vertex
+    const least = { anger: 0.55, fear: 0.78, surprise: 0.6 }[label];
     ok(L.FRAME.length > 30, `${label}: FRAME draws lower teeth`, `${L.FRAME.length} px in the band under the slit`);
     for (const name of meshNames) {
       const M = L[name], o = iou(L.FRAME, M);
-      ok(M.length > 0.5 * L.FRAME.length && M.length < 2.5 * L.FRAME.length && o > 0.4,
+      ok(M.length > 0.5 * L.FRAME.length && M.length < 1.8 * L.FRAME.length && o > least,
         `${label}, ${name}: lower tooth pixels where FRAME's are`,
         `${M.length} lower tooth px (FRAME ${L.FRAME.length}), overlap ${o.toFixed(2)}`);
     }

@@ -42,8 +42,16 @@
 // (hidden behind the upper row until the jaw drops), the cavity's colour
 // between the two
 // rows, crowns crownMm tall, lowerShade darker, in the lower lip's shadow
-// over lipShadowMm above its edge. Without MeshInit.chin (an older server)
-// the lower strip is the cavity's colour. Not drawn: the one-pixel lines
+// over lipShadowMm above its edge. The lower row is FRAME's pixels: the
+// rows of its grid (Welcome's topYMm, pitchMm) whose centres lie between
+// that edge and the lower lip's, colours linear between the centres as
+// FRAME's picture is filtered (the cavity's row above, the lower lip's
+// colour below), on the neutral surface RECESS_MM behind (FRAME's range
+// there, not the moved lip's: 10 mm nearer in surprise), and the lower
+// lip's edge and the lips' parting are those of FRAME's polygon of the
+// slit points (straight between the slit's vertices, found in
+// MeshSlit.rows: slitKnots). Without MeshInit.chin (an older server) the
+// lower strip is the cavity's colour. Not drawn: the one-pixel lines
 // between the front teeth.
 import * as THREE from 'three';
 import { coeffsPositions } from '../coeffs.js';
@@ -53,6 +61,8 @@ import { outlineNeighbours } from './refine.js';
 const RECESS_MM = 6, LIP_SAMPLE_MM = [1.5, 2.5, 3.5], LIP_SHADE = 0.35, LIP_SHADE_MM = 4;
 const CAVITY_RGB = [0.035, 0.008, 0.006];
 const OVERLAP_MM = 3;
+// how far under the slit the lower row can reach (a jaw's drop and a crown)
+const UNDER_MM = 40;
 // core/teeth.h's OM_TEETH_* (OM_TEETH_RGB: linear) and core/warp/teeth.c's
 // TEETH_PART_MM, TEETH_LIP_SHADOW_MM, compared with them by
 // tests/browser/teeth.test.mjs
@@ -66,14 +76,41 @@ const smooth01 = (x) => { x = Math.min(Math.max(x, 0), 1); return x * x * (3 - 2
 // two along the teeth, the teeth's top twice (the tooth's colour, then the
 // lip's), the upper lip's edge + OVERLAP_MM
 const ROWS = 6;
-// and under the slit, the lower row: the upper teeth's edge and the lower
-// teeth's (the cavity's colour), the lower edge again, the lower lip's
-// shadow's two ends, the crowns' bottom (the tooth's colour)
-const LROWS = 6, R_ALL = ROWS + LROWS;
+// and under the slit, the lower row: the upper teeth's edge and the
+// cavity's last (the cavity's colour), the lower teeth's first, the lower
+// lip's shadow's start, their last (the tooth's colour; FRAME's pixel
+// centres, or their edges without the grid), the row after and the
+// strip's end (the lower lip's colour, or the cavity's without the grid)
+const LROWS = 7, R_ALL = ROWS + LROWS;
 // MeshInit.chin's largest drop a weight (envelope.h's OM_PROTO_CHIN_DROP_MM)
 const CHIN_DROP_MM = 100;
 // the lips' outline vertices at most this many rows from the server's slit
 const NEAR_ROWS = 3;
+
+// The slit polyline's vertices (teeth.c's SLIT_VERTS: the two corners and
+// the four lips' midpoints) in MeshSlit.rows (FRAME's om_warp_slit_row at
+// each column: linear between them), as offsets from its first column:
+// the ends, and between them where two straight runs of two columns or
+// more meet. null unless there are four such (collinear points, or two
+// within three columns: then the mesh's own lips, as before).
+export function slitKnots(rows, eps = 1e-3) {
+  const n = rows.length, runs = [];
+  for (let j = 0; j + 1 < n;) {
+    const m = rows[j + 1] - rows[j];
+    let e = j + 1;
+    while (e + 1 < n && Math.abs(rows[e + 1] - rows[e] - m) < eps) e++;
+    if (e - j >= 2) runs.push({ a: j, m });
+    j = e;
+  }
+  const knots = [0];
+  for (let k = 0; k + 1 < runs.length; k++) {
+    const L = runs[k], R = runs[k + 1];
+    if (Math.abs(L.m - R.m) < eps) return null;
+    knots.push((rows[R.a] - R.m * R.a - rows[L.a] + L.m * L.a) / (L.m - R.m));
+  }
+  knots.push(n - 1);
+  return knots.length === 6 ? knots : null;
+}
 
 export function slitWanted(search = location.search) {
   return new URLSearchParams(search).get('slit') !== '0';
@@ -180,6 +217,45 @@ function fromOutline(pos, uv, index, th, colOf, rowOf) {
   });
 }
 
+// The neutral surface (base, uv, index: the mesh drawn) at texture pixel
+// (column cs[i], row floor(ss[i]) + k) for k = 0 .. rows - 1, each column's
+// rows * 3 values, recessed by mm (FRAME draws the mouth's inside on the
+// neutral range there, raster_holes.c); a pixel no triangle covers (the
+// slit's gap) takes its column's nearest; null when a column has none.
+function neutralUnder(base, uv, index, tw, th, cs, ss, rows, mm) {
+  const c0 = cs[0] - 1, c1 = cs[cs.length - 1] + 1, r0 = Math.floor(Math.min(...ss)) - 1, r1 = Math.ceil(Math.max(...ss)) + rows + 1;
+  const U = (v) => uv[v * 2] * tw - 0.5, V = (v) => uv[v * 2 + 1] * th - 0.5, tris = [];
+  for (let t = 0; t < index.length; t += 3) {
+    const a = index[t], b = index[t + 1], c = index[t + 2];
+    if (Math.max(U(a), U(b), U(c)) < c0 || Math.min(U(a), U(b), U(c)) > c1 ||
+        Math.max(V(a), V(b), V(c)) < r0 || Math.min(V(a), V(b), V(c)) > r1) continue;
+    if (!(base[a * 3 + 2] > 0 && base[b * 3 + 2] > 0 && base[c * 3 + 2] > 0)) continue;
+    tris.push([a, b, c]);
+  }
+  const out = [];
+  for (let i = 0; i < cs.length; i++) {
+    const col = new Float32Array(rows * 3).fill(NaN), rb = Math.floor(ss[i]), x = cs[i];
+    const here = tris.filter(([a, b, c]) => Math.min(U(a), U(b), U(c)) <= x && Math.max(U(a), U(b), U(c)) >= x);
+    for (let k = 0; k < rows; k++) {
+      const y = rb + k;
+      for (const [a, b, c] of here) {
+        const ax = U(a), ay = V(a), d = (U(b) - ax) * (V(c) - ay) - (U(c) - ax) * (V(b) - ay);
+        if (d === 0) continue;
+        const l1 = ((x - ax) * (V(c) - ay) - (U(c) - ax) * (y - ay)) / d, l2 = ((U(b) - ax) * (y - ay) - (x - ax) * (V(b) - ay)) / d;
+        if (l1 < -1e-6 || l2 < -1e-6 || l1 + l2 > 1 + 1e-6) continue;
+        const p = [0, 1, 2].map((j) => base[a * 3 + j] + l1 * (base[b * 3 + j] - base[a * 3 + j]) + l2 * (base[c * 3 + j] - base[a * 3 + j]));
+        recessed(col, k * 3, p[0], p[1], p[2], mm);
+        break;
+      }
+    }
+    for (let k = 0, last = -1; k < rows; k++) if (!Number.isNaN(col[k * 3])) last = k; else if (last >= 0) col.copyWithin(k * 3, last * 3, last * 3 + 3);
+    for (let k = rows - 1, next = -1; k >= 0; k--) if (!Number.isNaN(col[k * 3])) next = k; else if (next >= 0) col.copyWithin(k * 3, next * 3, next * 3 + 3);
+    if (Number.isNaN(col[0])) return null;
+    out.push(col);
+  }
+  return out;
+}
+
 function recessed(out, o, x, y, z, mm = RECESS_MM) {
   const rho = Math.hypot(x, z), g = rho > mm ? (rho - mm) / rho : 0;
   out[o] = x * g; out[o + 1] = y; out[o + 2] = z * g;
@@ -190,8 +266,9 @@ const linear = (b) => new THREE.Color().setRGB(b / 255, 0, 0, THREE.SRGBColorSpa
 export class LipGap {
   // base: the neutral positions drawn (after view.js's outline smoothing
   // and refinement), uv, index; m: MeshInit (its texture); pitch: mm per
-  // row; chin: MeshInit.chin, checked (chinProblem), or null.
-  constructor(base, uv, index, m, pitch, useSlit = true, chin = null) {
+  // row; chin: MeshInit.chin, checked (chinProblem), or null; topY: the
+  // y (mm) of the grid's row 0 (Welcome.topYMm), or null.
+  constructor(base, uv, index, m, pitch, useSlit = true, chin = null, topY = null) {
     const tw = m.textureWidth, th = m.textureHeight, tex = m.texture;
     this.mesh = null;
     this.source = null;
@@ -213,6 +290,26 @@ export class LipGap {
     // far it dropped counts in the lips' parting, as FRAME's does
     this.low = at.map((e) => e.l);
     this.lowY = this.low.map((v) => base[v * 3 + 1]);
+    this.topY = this.top.map((v) => base[v * 3 + 1]);
+    // FRAME's opened mouth is the polygon of the lips' points at the
+    // slit's vertices (raster_holes.c's mouth_polygon), straight between
+    // them: the strip's columns of those vertices (i, f: between columns
+    // i and i + 1), from the server's slit (slitKnots), or null
+    const kn = sl && slitKnots(sl.rows);
+    this.knots = kn && kn.map((x) => {
+      const c = sl.firstColumn + x, cs = this.columns;
+      let i = 0;
+      while (i + 2 < n && cs[i + 1] < c) i++;
+      return { i, f: Math.min(Math.max((c - cs[i]) / (cs[i + 1] - cs[i]), 0), 1), c };
+    });
+    this.poly = { lower: new Float32Array(n), parted: new Float32Array(n) };
+    // FRAME's grid rows (y = topY - row pitch): its lower row is whole
+    // pixels, rows whose centres lie between the lower teeth's edge and
+    // the lower lip's (null: the lips' own heights, unsnapped)
+    this.grid = this.knots && Number.isFinite(topY) ? { topY, pitch } : null;
+    // and draws them on the neutral surface's range there, recess behind
+    this.under = this.grid && neutralUnder(base, uv, index, tw, th, this.columns, this.slitRows,
+      Math.ceil(UNDER_MM / pitch) + 2, this.recess);
     this.bottom = new Float32Array(n * 3);
     this.lip = new Float32Array(n * 3);
     const lin = new Float32Array(256).map((_, b) => linear(b));
@@ -233,6 +330,12 @@ export class LipGap {
           this.lip[i * 3 + k] += ((1 - f) * lin[texel(e.c, r0, k)] + f * lin[texel(e.c, r0 + 1, k)]) / LIP_SAMPLE_MM.length;
         }
       }
+    });
+    // the lower lip's colour just under the slit (what FRAME shows past
+    // its lower row's last pixel: the lower lip moved there)
+    this.lipLow = new Float32Array(n * 3);
+    at.forEach((e, i) => {
+      for (let k = 0; k < 3; k++) this.lipLow[i * 3 + k] = lin[texel(e.c, Math.ceil(e.s) + 1, k)];
     });
     // the arch's turn (teeth.c tooth_shade): full light inside cornerIn of
     // the slit's half width, cornerDark of it left at the corners
@@ -294,6 +397,32 @@ export class LipGap {
     if (this.mesh) this.place(pos, this.top, this.low);
   }
 
+  // FRAME's opened mouth this frame from the lips' vertices at the slit's
+  // vertices (this.knots), linear in the column between them: the lower
+  // lip's edge (y) FRAME's lower row stops at, and the lips' parting (mm)
+  // teeth.c's parted[] (the corners 0: both lips meet there). null
+  // without the knots.
+  polygon(pos, at, low) {
+    const K = this.knots, P = this.poly, cs = this.columns;
+    if (!K) return null;
+    const at2 = (idx, y0, { i, f }) => {
+      const a = pos[idx[i] * 3 + 1], b = pos[idx[i + 1] * 3 + 1];
+      return { y: a + f * (b - a), rest: y0 ? y0[i] + f * (y0[i + 1] - y0[i]) : 0 };
+    };
+    const v = K.map((k, j) => {
+      const u = at2(at, this.topY, k), l = at2(low, this.lowY, k);
+      return j === 0 || j === K.length - 1 ? { lo: (u.y + l.y) / 2, parted: 0 } :
+        { lo: l.y, parted: (u.y - u.rest) + (l.rest - l.y) };
+    });
+    for (let i = 0, j = 0; i < cs.length; i++) {
+      while (j + 2 < K.length && cs[i] > K[j + 1].c) j++;
+      const f = Math.min(Math.max((cs[i] - K[j].c) / (K[j + 1].c - K[j].c), 0), 1);
+      P.lower[i] = v[j].lo + f * (v[j + 1].lo - v[j].lo);
+      P.parted[i] = v[j].parted + f * (v[j + 1].parted - v[j].parted);
+    }
+    return P;
+  }
+
   // pos: positions; at, low: where in them the upper lip's vertex and the
   // lower lip's are
   place(pos, at, low) {
@@ -305,6 +434,7 @@ export class LipGap {
     const crownBot = lowerEdge + TEETH.crownMm;
     const shade = (d) => 1 - this.shade * Math.max(1 - d / SM, 0);
     const top = [0, 0, 0], crownTop = TEETH.crownMm - TEETH.edgeMm;
+    const poly = this.polygon(pos, at, low);
     at.forEach((v, i) => {
       const o = i * R3;
       recessed(top, 0, pos[v * 3], pos[v * 3 + 1], pos[v * 3 + 2], this.recess);
@@ -332,23 +462,54 @@ export class LipGap {
         const rgb = isTooth ? TEETH.rgb : j === 0 ? CAVITY_RGB : L.subarray(i * 3, i * 3 + 3);
         for (let k = 0; k < 3; k++) C[o + j * 3 + k] = rgb[k] * (j === 0 && !isTooth ? 1 : g);
       });
-      // the lower row (mm under the slit): ul the lower lip's edge
-      const ul = B[i * 3 + 1] - pos[low[i] * 3 + 1], lower = teeth && !!this.chin && crownBot > t0;
-      this.lowerShown[i] = lower && ul > t0 ? 1 : 0;
+      // the lower row (mm under the slit, y0 the slit's y: on FRAME's grid
+      // when there is one): ul the lower lip's edge, pl FRAME's (its
+      // polygon's: the teeth stop there, in its shadow)
+      const G = this.grid, s = this.slitRows[i], y0 = G ? G.topY - s * G.pitch : B[i * 3 + 1];
+      const ul = y0 - pos[low[i] * 3 + 1];
+      const pl = poly ? y0 - poly.lower[i] : ul;
+      const lower = (poly ? poly.parted[i] >= TEETH.partMm : teeth) && !!this.chin && crownBot > t0;
+      // the teeth from ta to tb: with the grid FRAME's pixels, the rows
+      // from the first whose centre is t0 or more under the slit to the
+      // last above both lips' edges and the crowns' bottom, each a row tall
+      // (FRAME's picture filtered linearly between pixel centres: the
+      // cavity's row above, the lip's below, ya and yb)
+      let ta = t0, tb = Math.max(Math.min(ul, pl, crownBot), t0), ya = ta, yb = tb, some = tb > ta;
+      if (G) {
+        const ra = Math.ceil(s + t0 / G.pitch - 1e-6), rb = Math.ceil(s + tb / G.pitch - 1e-6) - 1;
+        some = rb >= ra;
+        ta = tb = ya = yb = t0;
+        if (some) {
+          ta = (ra - s) * G.pitch; tb = (rb - s) * G.pitch;
+          ya = Math.max(ta - G.pitch, TEETH.edgeMm); yb = tb + G.pitch;
+        }
+      }
+      this.lowerShown[i] = lower && some ? 1 : 0;
       // the strip ends OVERLAP_MM behind the lower lip (below it the
       // crowns are hidden, and a strip further down would stand out of the
       // receding skin at the mouth's corners)
-      const bot = Math.max(Math.min(crownBot, ul + OVERLAP_MM), t0);
-      const clampY = (y) => Math.min(Math.max(y, t0), bot);
-      const ls = [TEETH.edgeMm, t0, t0, clampY(ul - TEETH.lipShadowMm), clampY(ul), bot];
+      // (the rows of a column with teeth, but its end, on the neutral
+      // surface: a lip that moved back can stand behind it, so the rest
+      // stays between the slit and the lower lip's edge)
+      const U = lower && some && this.under && this.under[i];
+      const bot = Math.max(Math.min(crownBot, ul + OVERLAP_MM), yb);
+      const clampY = (y) => Math.min(Math.max(y, ta), tb);
+      const ls = [TEETH.edgeMm, ya, ta, clampY(pl - TEETH.lipShadowMm), tb, yb, bot];
+      const past = G ? this.lipLow.subarray(i * 3, i * 3 + 3) : CAVITY_RGB;
       // across, from the slit's point toward the lower lip's edge (both
       // recessed), so that a lip that dropped back still hides the strip
       recessed(top, 0, pos[low[i] * 3], pos[low[i] * 3 + 1], pos[low[i] * 3 + 2], this.recess);
       ls.forEach((y, j) => {
         const q = o + (ROWS + j) * 3, f = ul > 1e-6 ? Math.min(Math.max(y / ul, 0), 1) : 1;
-        P[q] = B[i * 3] + f * (top[0] - B[i * 3]); P[q + 1] = B[i * 3 + 1] - y; P[q + 2] = B[i * 3 + 2] + f * (top[2] - B[i * 3 + 2]);
-        const g = TEETH.lowerShade * this.arch[i] * (0.45 + 0.55 * smooth01((ul - y) / TEETH.lipShadowMm));
-        for (let k = 0; k < 3; k++) C[q + k] = lower && j >= 2 ? TEETH.rgb[k] * g : CAVITY_RGB[k];
+        if (U && j < LROWS - 1) {
+          const k = Math.min(Math.max(s + y / this.grid.pitch - Math.floor(s), 0), U.length / 3 - 1.001), k0 = Math.floor(k), g = k - k0;
+          P[q] = U[k0 * 3] + g * (U[k0 * 3 + 3] - U[k0 * 3]); P[q + 2] = U[k0 * 3 + 2] + g * (U[k0 * 3 + 5] - U[k0 * 3 + 2]);
+        } else {
+          P[q] = B[i * 3] + f * (top[0] - B[i * 3]); P[q + 2] = B[i * 3 + 2] + f * (top[2] - B[i * 3 + 2]);
+        }
+        P[q + 1] = y0 - y;
+        const g = TEETH.lowerShade * this.arch[i] * (0.45 + 0.55 * smooth01((pl - y) / TEETH.lipShadowMm));
+        for (let k = 0; k < 3; k++) C[q + k] = lower && j >= 2 && j <= 4 ? TEETH.rgb[k] * g : j >= 5 && lower ? past[k] : CAVITY_RGB[k];
       });
     });
     this.geo.attributes.position.needsUpdate = true;

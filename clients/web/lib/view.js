@@ -337,7 +337,7 @@ export class AvatarView {
     const chinWhy = m.chin ? chinProblem(m.chin, tw, th) : '';
     if (chinWhy) this.errors.push(chinWhy);
     const lg = new LipGap(this.base, uvs, indices, m, this.welcome ? this.welcome.pitchMm : m.pitchMm, slitWanted(),
-      m.chin && !chinWhy ? m.chin : null);
+      m.chin && !chinWhy ? m.chin : null, this.welcome ? this.welcome.topYMm : m.topYMm);
     if (lg.mesh) {
       this.lipgap = lg;
       this.group.add(lg.mesh);
