@@ -206,9 +206,9 @@ om__points_targets(const struct om_warp *warp, const double w[OM_EXPR_COUNT],
 	}
 }
 
-/* d (s_c column, range) / d (x, z) at source point i, as
- * points_rest.h's formulas make them: (j[0], j[1]) for the
- * column, (j[2], j[3]) for the range (the row's is -1 in y). */
+/* d (s_c column, range) / d (x, z) at source point i: (j[0], j[1]) for
+ * the column, (j[2], j[3]) for the range (the row's is -1 in y); the
+ * rest (points_rest.h) subtracts the same from 1 / rho. */
 static void
 jacobian(const struct om_warp *warp, int i, double j[4])
 {
@@ -227,16 +227,14 @@ om__points_solve_src(const struct om_warp *warp, double *pts)
 {
 	for (int i = 0; i < N; i++) {
 		const double *s = warp->src_xyz[i];
-		double col, r, rho, j[4];
+		double col, r, rho;
 
 		to_pixel(warp->scan, s, warp->src_img[i][0], &col, &r, &rho);
-		jacobian(warp, i, j);
 		pts[SOLVE_S0 * N + i] = s[0];
 		pts[SOLVE_S2 * N + i] = s[2];
 		pts[SOLVE_Q0 * N + i] = col * warp->s_c - warp->src[i][0];
 		pts[SOLVE_Q2 * N + i] = -warp->src[i][2];
-		for (int k = 0; k < 4; k++)
-			pts[(SOLVE_J + k) * N + i] = j[k];
+		pts[SOLVE_U * N + i] = 1.0 / sqrt(s[0] * s[0] + s[2] * s[2]);
 		for (int k = 0; k < OM_EXPR_COUNT; k++) {
 			pts[(SOLVE_V + 2 * k) * N + i] = warp->vec[k][i][0];
 			pts[(SOLVE_V + 2 * k + 1) * N + i] = warp->vec[k][i][2];

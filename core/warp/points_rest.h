@@ -19,8 +19,9 @@
 enum {
 	SOLVE_S0, SOLVE_S2,	/* the source point's x and z */
 	SOLVE_Q0, SOLVE_Q2,	/* s_c column - source, - source range */
-	SOLVE_J,		/* 4 rows: points.c's jacobian() */
-	SOLVE_V = SOLVE_J + 4,	/* 2 per expression: vec's x and z */
+	SOLVE_U,		/* 1 / rho, rho = hypot(x, z): with x and z
+				 * points.c's jacobian() */
+	SOLVE_V,		/* 2 per expression: vec's x and z */
 	SOLVE_FIELDS = SOLVE_V + 2 * OM_EXPR_COUNT,
 };
 
@@ -57,7 +58,7 @@ om__atan_small(double t)
 
 /* The rows of pts by name. */
 struct om__rest_rows {
-	const double *s0, *s2, *q0, *q2, *j0, *j1, *j2, *j3;
+	const double *s0, *s2, *q0, *q2, *u;
 };
 
 static inline struct om__rest_rows
@@ -65,9 +66,7 @@ om__rest_rows(const double *pts, int n)
 {
 	return (struct om__rest_rows){
 		pts + SOLVE_S0 * n, pts + SOLVE_S2 * n, pts + SOLVE_Q0 * n,
-		pts + SOLVE_Q2 * n, pts + SOLVE_J * n,
-		pts + (SOLVE_J + 1) * n, pts + (SOLVE_J + 2) * n,
-		pts + (SOLVE_J + 3) * n,
+		pts + SOLVE_Q2 * n, pts + SOLVE_U * n,
 	};
 }
 
@@ -109,7 +108,8 @@ om__rest_far(const double *pts, int n, const double *w, double c0,
 		if (dot > 0 && fabs(cross / dot) <= ATAN_T)
 			continue;
 		res[i] = p.q0[i] + c0 * atan2(cross, dot) -
-			 (p.j0[i] * dx[i] + p.j1[i] * dz[i]);
+			 c0 * (p.u[i] * p.u[i]) *
+			 (p.s2[i] * dx[i] - p.s0[i] * dz[i]);
 	}
 }
 
@@ -117,8 +117,10 @@ om__rest_far(const double *pts, int n, const double *w, double c0,
  * Each point's move, then its rest: the column's from the angle between
  * the moved and the source point (the series for every point, a
  * branch-free loop; om__rest_far redoes the few out of its reach), the
- * range's from hypot; both less the Jacobian's linear part. The row has
- * no rest (linear in y).
+ * range's from hypot; both less the Jacobian's linear part, made from
+ * the source point and 1 / rho (one row read instead of jacobian()'s
+ * four): c0 (z dx - x dz) / rho^2 in the column, (x dx + z dz) / rho in
+ * the range. The row has no rest (linear in y).
  */
 static inline void
 om__rest_all(const double *pts, int n, const double *w, double c0,
@@ -137,9 +139,10 @@ om__rest_all(const double *pts, int n, const double *w, double c0,
 
 		far += !(dot > 0 && fabs(t) <= ATAN_T);
 		r0[i] = p.q0[i] + c0 * om__atan_small(t) -
-			(p.j0[i] * dx[i] + p.j1[i] * dz[i]);
+			c0 * (p.u[i] * p.u[i]) *
+			(p.s2[i] * dx[i] - p.s0[i] * dz[i]);
 		r2[i] = p.q2[i] + sqrt(x * x + z * z) -
-			(p.j2[i] * dx[i] + p.j3[i] * dz[i]);
+			p.u[i] * (p.s0[i] * dx[i] + p.s2[i] * dz[i]);
 	}
 	if (far)
 		om__rest_far(pts, n, w, c0, res);

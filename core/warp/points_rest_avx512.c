@@ -46,7 +46,7 @@ om__points_rest_avx512(const double *pts, int n, const double *w, double c0,
 	for (int i = 0; i < n; i += 8) {
 		__mmask8 m = (__mmask8)(n - i >= 8 ? 0xff :
 					(1u << (n - i)) - 1), ok;
-		__m512d dx = zero, dz = zero, x, z, a0, a2, cross, dot, t, r;
+		__m512d dx = zero, dz = zero, x, z, a0, a2, cross, dot, t, r, u;
 
 		for (int k = 0; k < OM_EXPR_COUNT; k++) {
 			const double *vx = pts + (SOLVE_V + 2 * k) * n + i;
@@ -68,13 +68,13 @@ om__points_rest_avx512(const double *pts, int n, const double *w, double c0,
 		     _mm512_cmp_pd_mask(_mm512_and_pd(t, abs), lim,
 					_CMP_LE_OQ);
 		far |= (__mmask8)(~ok & m);
-		r = ADD(MUL(_mm512_maskz_loadu_pd(m, p.j0 + i), dx),
-			MUL(_mm512_maskz_loadu_pd(m, p.j1 + i), dz));
+		u = _mm512_maskz_loadu_pd(m, p.u + i);
+		r = MUL(MUL(vc0, MUL(u, u)),
+			_mm512_sub_pd(MUL(a2, dx), MUL(a0, dz)));
 		r = _mm512_sub_pd(ADD(_mm512_maskz_loadu_pd(m, p.q0 + i),
 				      MUL(vc0, atan_small8(t))), r);
 		_mm512_mask_storeu_pd(res + i, m, r);
-		r = ADD(MUL(_mm512_maskz_loadu_pd(m, p.j2 + i), dx),
-			MUL(_mm512_maskz_loadu_pd(m, p.j3 + i), dz));
+		r = MUL(u, ADD(MUL(a0, dx), MUL(a2, dz)));
 		r = _mm512_sub_pd(ADD(_mm512_maskz_loadu_pd(m, p.q2 + i),
 				      _mm512_sqrt_pd(ADD(MUL(x, x),
 							 MUL(z, z)))), r);
