@@ -234,7 +234,7 @@ om__points_solve_src(const struct om_warp *warp, double *pts)
 		pts[SOLVE_S2 * N + i] = s[2];
 		pts[SOLVE_Q0 * N + i] = col * warp->s_c - warp->src[i][0];
 		pts[SOLVE_Q2 * N + i] = -warp->src[i][2];
-		pts[SOLVE_U * N + i] = 1.0 / sqrt(s[0] * s[0] + s[2] * s[2]);
+		pts[SOLVE_U * N + i] = 1.0 / rho;	/* hypot(x, z) */
 		for (int k = 0; k < OM_EXPR_COUNT; k++) {
 			pts[(SOLVE_V + 2 * k) * N + i] = warp->vec[k][i][0];
 			pts[(SOLVE_V + 2 * k + 1) * N + i] = warp->vec[k][i][2];

@@ -290,7 +290,7 @@ export class LipGap {
     // far it dropped counts in the lips' parting, as FRAME's does
     this.low = at.map((e) => e.l);
     this.lowY = this.low.map((v) => base[v * 3 + 1]);
-    this.topY = this.top.map((v) => base[v * 3 + 1]);
+    this.upY = this.top.map((v) => base[v * 3 + 1]);
     // FRAME's opened mouth is the polygon of the lips' points at the
     // slit's vertices (raster_holes.c's mouth_polygon), straight between
     // them: the strip's columns of those vertices (i, f: between columns
@@ -410,7 +410,7 @@ export class LipGap {
       return { y: a + f * (b - a), rest: y0 ? y0[i] + f * (y0[i + 1] - y0[i]) : 0 };
     };
     const v = K.map((k, j) => {
-      const u = at2(at, this.topY, k), l = at2(low, this.lowY, k);
+      const u = at2(at, this.upY, k), l = at2(low, this.lowY, k);
       return j === 0 || j === K.length - 1 ? { lo: (u.y + l.y) / 2, parted: 0 } :
         { lo: l.y, parted: (u.y - u.rest) + (l.rest - l.y) };
     });
